@@ -1,0 +1,52 @@
+# firedrop: one command to run, one to test.
+#   make demo    service on 127.0.0.1:8000, viewer on 127.0.0.1:8080
+#   make test    the whole suite (installs Debian chromium when root and missing)
+#   make bench   speed and scale figures
+
+VENV   ?= .venv
+PYTHON ?= python3
+PY     := $(VENV)/bin/python
+RUNTIME_STAMP := $(VENV)/.firedrop-runtime
+TEST_STAMP    := $(VENV)/.firedrop-test
+
+.PHONY: install install-runtime demo test bench browser lint clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+$(RUNTIME_STAMP): pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e .
+	touch $@
+
+$(TEST_STAMP): pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@ $(RUNTIME_STAMP)
+
+install-runtime: $(RUNTIME_STAMP)
+
+install: $(TEST_STAMP)
+
+demo: $(RUNTIME_STAMP)
+	$(VENV)/bin/firedrop demo
+
+browser:
+	@if [ -x /usr/bin/chromium ]; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		echo "installing Debian chromium for the viewer's browser tests"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	else \
+		echo "warning: /usr/bin/chromium is missing; install Debian's chromium (root) or the browser tests fail"; \
+	fi
+
+test: install browser
+	$(PY) -m pytest
+
+bench: install
+	$(PY) -m bench
+
+lint: install
+	$(VENV)/bin/ruff check .
+
+clean:
+	rm -rf $(VENV) var .pytest_cache .hypothesis

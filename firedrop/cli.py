@@ -1,0 +1,197 @@
+"""The ``firedrop`` command: plan, envelope, serve, view, demo.
+
+Each subcommand imports its package only when it runs, so ``firedrop --help``
+is instant and ``firedrop plan`` does not load the web stack.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="firedrop",
+        description="Plan aggressive payload drops for firefighting multicopters.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    plan = sub.add_parser("plan", help="plan the drop of one or more scenario files (JSON)")
+    plan.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    plan.add_argument("--out-dir", type=Path, help="write one plan per input here")
+    plan.add_argument("--server", help="plan on a firedrop service at this URL instead")
+    plan.add_argument("--api-key", default=os.environ.get("FIREDROP_API_KEY"))
+    plan.add_argument("--deadline", type=float, default=10.0, help="seconds per plan")
+    plan.set_defaults(run=_run_plan)
+
+    envelope = sub.add_parser("envelope", help="print the envelope figures (eqs. 3-5)")
+    envelope.add_argument("file", type=Path, metavar="FILE")
+    envelope.set_defaults(run=_run_envelope)
+
+    serve = sub.add_parser("serve", help="run the planning service (REST)")
+    serve.add_argument("--host", default="127.0.0.1")
+    serve.add_argument("--port", type=int, default=8000)
+    serve.set_defaults(run=_run_serve)
+
+    view = sub.add_parser("view", help="run the operator viewer (browser)")
+    view.add_argument("--server", default="http://127.0.0.1:8000")
+    view.add_argument("--host", default="127.0.0.1")
+    view.add_argument("--port", type=int, default=8080)
+    view.set_defaults(run=_run_view)
+
+    demo = sub.add_parser("demo", help="run the service and the viewer together")
+    demo.add_argument("--port", type=int, default=8000, help="service port")
+    demo.add_argument("--viewer-port", type=int, default=8080)
+    demo.set_defaults(run=_run_demo)
+    return parser
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except OSError as exc:
+        raise SystemExit(f"firedrop: cannot read {path}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"firedrop: {path} is not JSON: {exc}") from None
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from schemas import PlanRequest
+
+    requests = []
+    for path in args.files:
+        try:
+            requests.append((path, PlanRequest.model_validate(_read_json(path))))
+        except ValidationError as exc:
+            print(f"firedrop: {path}: invalid request", file=sys.stderr)
+            for err in exc.errors():
+                loc = ".".join(str(p) for p in err["loc"])
+                print(f"  {loc}: {err['msg']}", file=sys.stderr)
+            return 2
+
+    if args.server:
+        from server.client import FiredropClient, PlanningError
+
+        with FiredropClient(args.server, api_key=args.api_key) as client:
+            plans = []
+            for path, request in requests:
+                try:
+                    plans.append((path, client.plan(request, deadline_s=args.deadline)))
+                except PlanningError as exc:
+                    print(f"firedrop: {path}: {exc}", file=sys.stderr)
+                    return 1
+            outputs = [(path, plan.model_dump(mode="json")) for path, plan in plans]
+    else:
+        from planner import Planner, ScenarioError
+
+        planner = Planner()
+        outputs = []
+        for path, request in requests:
+            try:
+                result = planner.plan(request.model_dump(mode="json"), max_wall_s=args.deadline)
+            except ScenarioError as exc:
+                print(f"firedrop: {path}: {exc}", file=sys.stderr)
+                return 2
+            outputs.append((path, result.to_dict()))
+
+    failed = False
+    for path, plan in outputs:
+        text = json.dumps(plan, indent=2)
+        if args.out_dir:
+            args.out_dir.mkdir(parents=True, exist_ok=True)
+            (args.out_dir / path.name).write_text(text + "\n")
+        else:
+            print(text)
+        status = plan["status"]
+        if status != "optimal":
+            failed = True
+            print(f"firedrop: {path}: {status}: {plan.get('reason')}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _run_envelope(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from planner import envelope_dict
+    from schemas import PlanRequest
+
+    try:
+        request = PlanRequest.model_validate(_read_json(args.file))
+    except ValidationError as exc:
+        for err in exc.errors():
+            loc = ".".join(str(p) for p in err["loc"])
+            print(f"firedrop: {args.file}: {loc}: {err['msg']}", file=sys.stderr)
+        return 2
+    figures = envelope_dict(request.vehicle.model_dump(), request.payload.mass_kg)
+    print(f"usable thrust      {figures['usable_thrust_n']:8.2f} N")
+    for name in ("loaded", "unloaded"):
+        f = figures[name]
+        theta = "-" if f["theta_nd_deg"] is None else f"{f['theta_nd_deg']:.1f} deg"
+        v_nd = "-" if f["v_nd_mps"] is None else f"{f['v_nd_mps']:.2f} m/s"
+        print(
+            f"{name:9s} m={f['mass_kg']:.3f} kg  T/W={f['thrust_to_weight']:.3f}  "
+            f"theta_nd={theta}  v_nd={v_nd}  v_max={f['v_max_mps']:.2f} m/s"
+        )
+    print(figures["note"])
+    return 0
+
+
+def _run_serve(args: argparse.Namespace) -> int:
+    from server.main import run
+
+    return run(host=args.host, port=args.port)
+
+
+def _run_view(args: argparse.Namespace) -> int:
+    from viewer.app import run
+
+    return run(server_url=args.server, host=args.host, port=args.port)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    """Start the service and the viewer as two processes; Ctrl-C stops both."""
+    exe = [sys.executable, "-m", "firedrop"]
+    service_url = f"http://127.0.0.1:{args.port}"
+    procs = [
+        subprocess.Popen([*exe, "serve", "--host", "127.0.0.1", "--port", str(args.port)]),
+        subprocess.Popen(
+            [*exe, "view", "--server", service_url, "--port", str(args.viewer_port)]
+        ),
+    ]
+    print(f"firedrop service: {service_url}/docs", flush=True)
+    print(f"firedrop viewer:  http://127.0.0.1:{args.viewer_port}", flush=True)
+    print("Ctrl-C stops both.", flush=True)
+    try:
+        while all(p.poll() is None for p in procs):
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    codes = [p.returncode for p in procs]
+    return 0 if all(c in (0, -signal.SIGINT, 130) for c in codes) else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _build_parser().parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

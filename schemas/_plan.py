@@ -1,0 +1,145 @@
+"""The plan: the optimised manoeuvre, its verification and the solver's figures."""
+
+from datetime import datetime
+from typing import Literal
+
+from pydantic import Field
+
+from schemas._base import Output, Vec3
+from schemas._envelope import EnvelopeResponse
+from schemas._request import PlanRequest
+
+PlanStatus = Literal["optimal", "infeasible", "solver_failed"]
+StageName = Literal["approach", "release", "recovery"]
+
+
+class Entry(Output):
+    """The start of the manoeuvre: where the vehicle must be, and how fast."""
+
+    position_m: Vec3
+    velocity_mps: Vec3
+    pitch_rad: float
+
+
+class ReleaseEvent(Output):
+    """When and where the release mechanism fires (the first parcel for gradual release)."""
+
+    time_s: float
+    position_m: Vec3
+    velocity_mps: Vec3
+    height_above_terrain_m: float
+    horizontal_distance_m: float = Field(description="From the release point to the target")
+    fall_time_s: float = Field(description="t_ff of the aimed parcel")
+    end_time_s: float = Field(description="When the payload is gone (= time_s if immediate)")
+
+
+class StageTimes(Output):
+    name: StageName
+    start_s: float
+    end_s: float
+    intervals: int
+
+
+class TrajectorySample(Output):
+    t_s: float
+    stage: StageName
+    position_m: Vec3
+    velocity_mps: Vec3
+    pitch_rad: float
+    pitch_ref_rad: float
+    thrust_n: float
+    mass_kg: float
+
+
+class Footprint(Output):
+    """Where the released payload lands on the terrain (planned, ideal ballistics)."""
+
+    aim: Literal["first", "centroid"]
+    first_m: Vec3
+    last_m: Vec3
+    centroid_m: Vec3
+    spread_m: float = Field(description="Mass-weighted RMS distance of parcels from the centroid")
+    length_m: float = Field(description="Distance from the first to the last parcel")
+    parcels_m: list[Vec3] = Field(description="Landing points of the released parcels, in order")
+
+
+class ReleaseFailure(Output):
+    """The same controls flown with the payload stuck (full mass), then full thrust level."""
+
+    hits_terrain: bool
+    impact_m: Vec3 | None
+    impact_time_s: float | None
+    impact_speed_mps: float | None
+    min_clearance_m: float
+    path_m: list[Vec3] = Field(description="The stuck-payload path, sampled at 0.05 s")
+
+
+class Verification(Output):
+    """The plan re-flown by an independent fine-step integrator."""
+
+    integrator: str
+    impact_m: Vec3 = Field(description="Where the aimed payload hits the terrain")
+    miss_distance_m: float = Field(description="From the aimed impact to the target")
+    centroid_miss_m: float = Field(description="From the verified mass centroid to the target")
+    min_clearance_m: float
+    min_clearance_position_m: Vec3
+    min_clearance_time_s: float
+    peak_speed_mps: float
+    max_state_error_m: float = Field(description="Largest gap between plan and re-flight")
+    survives_release_failure: bool
+    release_failure: ReleaseFailure
+
+
+class CostTerms(Output):
+    """The terms of eq. 15: J = w_t t_f + w_pz p_z(t_rel) - w_vx v_x(t_rel)."""
+
+    total: float
+    time: float
+    release_altitude: float
+    release_speed: float
+
+
+class SolverFigures(Output):
+    iterations: int
+    wall_ms: float
+    solves: int = Field(description="NLP solves, heading search included")
+    return_status: str
+    warm_started: bool = False
+    headings_tried_deg: list[float] = Field(default_factory=list)
+
+
+class Plan(Output):
+    """One planned drop. ``id`` and ``created_at`` are set by the service."""
+
+    id: str | None = None
+    created_at: datetime | None = None
+    replanned_from: str | None = None
+    status: PlanStatus
+    reason: str | None = Field(None, description="Why it is not optimal, in words")
+    request: PlanRequest
+    heading_deg: float | None = None
+    cost: CostTerms | None = None
+    entry: Entry | None = None
+    release: ReleaseEvent | None = None
+    stages: list[StageTimes] = Field(default_factory=list)
+    dt_s: float = 0.02
+    trajectory: list[TrajectorySample] = Field(default_factory=list)
+    envelope: EnvelopeResponse
+    peak_horizontal_speed_mps: float | None = None
+    speed_gain: float | None = Field(None, description="Peak horizontal speed / v_nd (loaded)")
+    footprint: Footprint | None = None
+    verification: Verification | None = None
+    solver: SolverFigures
+
+
+class PlanSummary(Output):
+    """A plan without its trajectory, for listings."""
+
+    id: str
+    created_at: datetime
+    status: PlanStatus
+    reason: str | None = None
+    heading_deg: float | None = None
+    miss_distance_m: float | None = None
+    release_model: str
+    wall_ms: float

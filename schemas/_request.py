@@ -1,0 +1,180 @@
+"""The plan request: vehicle, payload, environment, start, constraints, weights, nodes.
+
+Every field but ``payload.mass_kg`` defaults to the paper's experiment
+(see docs/design.md). Frames: ENU with the origin at the target on the ground;
+bearings are compass degrees clockwise from north.
+"""
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from schemas._base import Strict, Vec3
+
+Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
+
+MAX_NODES_PER_STAGE = 200
+"""Upper bound on nodes per stage: keeps any one solve short (see server limits)."""
+
+
+class Vehicle(Strict):
+    """The multicopter without payload."""
+
+    mass_kg: float = Field(3.02, gt=0.0, le=500.0, description="m_UAV, without payload")
+    max_thrust_n: float = Field(51.0, gt=0.0, le=50000.0, description="All motors at full power")
+    usable_thrust_fraction: float = Field(
+        0.8, gt=0.0, le=1.0, description="Share of max thrust the planner may use (paper: 0.8)"
+    )
+    drag_k_kg_per_m: float = Field(
+        0.17, gt=0.0, le=100.0, description="Lumped drag k = rho C_D A in eq. 2 and 13"
+    )
+    pitch_gain_per_s: float = Field(
+        4.0, gt=0.0, le=100.0, description="K_theta of the pitch loop, eq. 6"
+    )
+
+
+class ImmediateRelease(Strict):
+    """Eq. 8: the whole payload leaves at once (a ball, a balloon)."""
+
+    model: Literal["immediate"] = "immediate"
+
+
+class PumpRelease(Strict):
+    """Eq. 9: a constant-flow pump empties the tank."""
+
+    model: Literal["pump"] = "pump"
+    flow_kg_per_s: float = Field(2.0, gt=0.0, le=1000.0, description="Constant outflow")
+    aim: Literal["first", "centroid"] = Field(
+        "first", description="Aim the first parcel (paper) or the mass-weighted centroid"
+    )
+
+
+class BucketRelease(Strict):
+    """Eq. 11: a hole in the bottom of a bucket, Torricelli outflow under felt gravity."""
+
+    model: Literal["bucket"] = "bucket"
+    hole_area_m2: float = Field(1.3e-3, gt=0.0, le=1.0, description="a_hole")
+    base_area_m2: float = Field(0.01, gt=0.0, le=10.0, description="a_bucket")
+    fluid_density_kg_per_m3: float = Field(1000.0, gt=0.0, le=5000.0, description="rho_f")
+    aim: Literal["first", "centroid"] = Field(
+        "first", description="Aim the first parcel (paper) or the mass-weighted centroid"
+    )
+
+    @model_validator(mode="after")
+    def _hole_smaller_than_base(self) -> "BucketRelease":
+        if self.hole_area_m2 >= self.base_area_m2:
+            raise ValueError(
+                f"hole_area_m2 ({self.hole_area_m2}) must be smaller than base_area_m2 "
+                f"({self.base_area_m2}): a hole cannot be the whole bottom"
+            )
+        return self
+
+
+Release = Annotated[
+    ImmediateRelease | PumpRelease | BucketRelease, Field(discriminator="model")
+]
+
+
+class Payload(Strict):
+    """The extinguishing agent carried and dropped."""
+
+    mass_kg: float = Field(gt=0.0, le=500.0, description="m_pyld")
+    release: Release = Field(default_factory=ImmediateRelease)
+
+
+class Wind(Strict):
+    """Uniform wind parallel to the terrain; bearing is where it blows FROM."""
+
+    speed_mps: float = Field(0.0, ge=0.0, le=40.0)
+    from_bearing_deg: Bearing = 0.0
+
+
+class Terrain(Strict):
+    """The plane through the target: grade (100 % = 45 degrees) and uphill bearing."""
+
+    grade_percent: float = Field(0.0, ge=0.0, le=100.0)
+    uphill_bearing_deg: Bearing = 0.0
+
+
+class Environment(Strict):
+    wind: Wind = Field(default_factory=Wind)
+    terrain: Terrain = Field(default_factory=Terrain)
+
+
+class Start(Strict):
+    """Where the manoeuvre begins: d behind the target along the heading, h above it."""
+
+    distance_m: float = Field(40.0, gt=0.0, le=1000.0, description="d, horizontal")
+    altitude_m: float = Field(25.0, gt=0.0, le=500.0, description="h, above the target")
+    speed_mps: float = Field(0.0, ge=0.0, le=60.0, description="Ground speed along the heading")
+
+
+class HeadingSector(Strict):
+    """Allowed headings, clockwise from ``min_deg`` to ``max_deg`` (may wrap through north)."""
+
+    min_deg: Bearing
+    max_deg: Bearing
+
+
+class Constraints(Strict):
+    min_clearance_m: float = Field(3.0, ge=0.0, le=200.0, description="h_min in eq. 18")
+    heading_deg: Bearing | None = Field(None, description="Fix the heading (psi)")
+    heading_sector_deg: HeadingSector | None = Field(None, description="Limit the heading")
+
+    @model_validator(mode="after")
+    def _one_heading_rule(self) -> "Constraints":
+        if self.heading_deg is not None and self.heading_sector_deg is not None:
+            raise ValueError("give heading_deg or heading_sector_deg, not both")
+        return self
+
+
+class Weights(Strict):
+    """w_t, w_pz and w_vx of the cost, eq. 15."""
+
+    time: float = Field(1.0, ge=0.0, le=1000.0)
+    release_altitude: float = Field(1.0, ge=0.0, le=1000.0)
+    release_speed: float = Field(1.0, ge=0.0, le=1000.0)
+
+
+class Nodes(Strict):
+    """Shooting intervals per stage: N_app, N_rel (gradual release only), N_rec."""
+
+    approach: int = Field(40, ge=4, le=MAX_NODES_PER_STAGE)
+    release: int = Field(10, ge=2, le=MAX_NODES_PER_STAGE)
+    recovery: int = Field(40, ge=4, le=MAX_NODES_PER_STAGE)
+
+
+class GeodeticPoint(Strict):
+    """The target on WGS84; enables geodetic output."""
+
+    lat_deg: float = Field(ge=-90.0, le=90.0)
+    lon_deg: float = Field(ge=-180.0, le=180.0)
+    alt_m: float = Field(0.0, ge=-500.0, le=9000.0, description="Height above the ellipsoid")
+
+
+class PlanRequest(Strict):
+    """Everything the planner needs for one drop."""
+
+    vehicle: Vehicle = Field(default_factory=Vehicle)
+    payload: Payload
+    environment: Environment = Field(default_factory=Environment)
+    start: Start = Field(default_factory=Start)
+    constraints: Constraints = Field(default_factory=Constraints)
+    weights: Weights = Field(default_factory=Weights)
+    nodes: Nodes = Field(default_factory=Nodes)
+    target: GeodeticPoint | None = None
+
+
+class VehicleState(Strict):
+    """The vehicle's measured state, ENU about the target."""
+
+    position_m: Vec3
+    velocity_mps: Vec3
+    pitch_rad: float = Field(ge=-1.5708, le=1.5708)
+
+
+class ReplanRequest(Strict):
+    """Re-plan from the current state along a stored plan, optionally with new wind."""
+
+    state: VehicleState
+    wind: Wind | None = None
