@@ -14,6 +14,7 @@ from schemas._plan import (
     Plan,
     PlanStatus,
     PlanSummary,
+    PlanTimings,
     ReleaseEvent,
     ReleaseFailure,
     SolverFigures,
@@ -42,6 +43,7 @@ from schemas._request import (
     Weights,
     Wind,
 )
+from schemas._service import Health, PlanJob, PlanPage, Readiness, WorkerStatus
 
 __all__ = [
     "BucketRelease",
@@ -56,15 +58,20 @@ __all__ = [
     "Footprint",
     "GeodeticPoint",
     "HeadingSector",
+    "Health",
     "ImmediateRelease",
     "Nodes",
     "Payload",
     "Plan",
+    "PlanJob",
+    "PlanPage",
     "PlanRequest",
     "PlanStatus",
     "PlanSummary",
+    "PlanTimings",
     "Problem",
     "PumpRelease",
+    "Readiness",
     "Release",
     "ReleaseEvent",
     "ReleaseFailure",
@@ -79,4 +86,5 @@ __all__ = [
     "Verification",
     "Weights",
     "Wind",
+    "WorkerStatus",
 ]

@@ -108,6 +108,14 @@ class SolverFigures(Output):
     headings_tried_deg: list[float] = Field(default_factory=list)
 
 
+class PlanTimings(Output):
+    """Where the time of one plan went, as the planning service measured it."""
+
+    queue_ms: float = Field(description="Waiting for a free solver worker")
+    solve_ms: float = Field(description="In the worker: planner.plan or planner.replan")
+    total_ms: float = Field(description="From acceptance of the request to the stored plan")
+
+
 class Plan(Output):
     """One planned drop. ``id`` and ``created_at`` are set by the service."""
 
@@ -130,6 +138,7 @@ class Plan(Output):
     footprint: Footprint | None = None
     verification: Verification | None = None
     solver: SolverFigures
+    timings: PlanTimings | None = Field(None, description="Set by the service")
 
 
 class PlanSummary(Output):
