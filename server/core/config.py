@@ -1,0 +1,108 @@
+"""The service's settings: one pydantic-settings class, read from ``FIREDROP_*`` variables.
+
+Every field is an environment variable named ``FIREDROP_`` + the field name in
+capitals, e.g. ``FIREDROP_DATA_DIR`` or ``FIREDROP_API_KEYS=key1,key2``.
+docs/service.md has the table.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+from pathlib import Path
+from typing import Annotated
+
+from pydantic import Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
+
+# A worker holds CasADi, IPOPT and every compiled solver: budget this much
+# resident memory for each when sizing the pool from the machine.
+WORKER_MEMORY_BUDGET_BYTES = 700 * 1024 * 1024
+
+
+def _split_commas(value: object) -> object:
+    if isinstance(value, str):
+        return [part.strip() for part in value.split(",") if part.strip()]
+    return value
+
+
+class Settings(BaseSettings):
+    """Configuration of one service process. Defaults suit the 127.0.0.1 demo."""
+
+    model_config = SettingsConfigDict(env_prefix="FIREDROP_", extra="ignore")
+
+    data_dir: Path = Field(Path("./var"), description="Where the plan store lives")
+    api_keys: Annotated[list[SecretStr], NoDecode] = Field(
+        default_factory=list, description="Comma-separated keys; required for writes when set"
+    )
+    allow_unauthenticated: bool = Field(
+        False, description="Allow a non-loopback bind without API keys (closed networks only)"
+    )
+    cors_origins: Annotated[list[str], NoDecode] = Field(
+        default_factory=list, description="Comma-separated origins allowed by CORS; empty = off"
+    )
+
+    workers: int | None = Field(
+        None, ge=1, le=64, description="Solver worker processes; default from CPUs and memory"
+    )
+    queue_limit: int | None = Field(
+        None, ge=0, le=10_000, description="Plans waiting for a worker; default 4 per worker"
+    )
+    default_deadline_s: float = Field(5.0, gt=0.0, le=600.0)
+    max_deadline_s: float = Field(30.0, gt=0.0, le=600.0)
+    kill_grace_s: float = Field(
+        3.0, ge=0.0, le=60.0, description="Past its deadline, a worker is killed after this"
+    )
+    max_nodes_total: int = Field(
+        300, ge=10, le=600, description="Approach + release + recovery nodes of one request"
+    )
+    max_body_bytes: int = Field(256 * 1024, ge=1024, le=64 * 1024 * 1024)
+    max_export_samples: int = Field(200_000, ge=100)
+    job_retention_s: float = Field(
+        3600.0, gt=0.0, description="How long a failed async job's problem stays visible"
+    )
+    store_max_bytes: int | None = Field(
+        None, ge=64 * 1024, description="Cap on the SQLite file; full -> 507 (None = disk)"
+    )
+    log_level: str = "info"
+
+    @field_validator("api_keys", "cors_origins", mode="before")
+    @classmethod
+    def _comma_separated(cls, value: object) -> object:
+        return _split_commas(value)
+
+    @property
+    def database_path(self) -> Path:
+        return self.data_dir / "plans.sqlite3"
+
+    @property
+    def worker_count(self) -> int:
+        return self.workers or default_worker_count()
+
+    @property
+    def queue_capacity(self) -> int:
+        return self.queue_limit if self.queue_limit is not None else 4 * self.worker_count
+
+    def key_values(self) -> list[str]:
+        return [key.get_secret_value() for key in self.api_keys]
+
+
+def default_worker_count() -> int:
+    """One worker per usable CPU, as many as memory allows, at least one."""
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    try:
+        available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        by_memory = max(1, available // WORKER_MEMORY_BUDGET_BYTES)
+    except (ValueError, OSError):
+        by_memory = cpus or 1
+    return max(1, min(cpus or 1, by_memory, 16))
+
+
+def is_loopback(host: str) -> bool:
+    """True for 127.0.0.0/8, ::1 and ``localhost``; any other name counts as public."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False

@@ -1,0 +1,120 @@
+"""The solver pool's interface: tasks, outcomes, errors and the ``SolverPool`` protocol."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol
+
+TaskKind = Literal["plan", "replan"]
+
+
+@dataclass(frozen=True)
+class SolveTask:
+    """One unit of work for a worker.
+
+    ``payload`` is plain JSON data: ``{"request": ...}`` for a plan,
+    ``{"previous_plan": ..., "state": ..., "wind": ...}`` for a re-plan.
+    ``max_wall_s`` is the solver's own wall-time limit (IPOPT); the pool
+    stops the worker hard if it has not answered ``kill_grace_s`` later.
+    """
+
+    kind: TaskKind
+    payload: dict[str, Any]
+    max_wall_s: float
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    plan: dict[str, Any]
+    solve_ms: float
+    queue_ms: float
+    worker_pid: int | None
+
+
+@dataclass(frozen=True)
+class WorkerInfo:
+    pid: int | None
+    state: Literal["starting", "idle", "busy", "failed"]
+    plans_solved: int
+    restarts: int
+    task_id: str | None = None
+
+
+@dataclass(frozen=True)
+class PoolStatus:
+    ready: bool
+    workers: list[WorkerInfo] = field(default_factory=list)
+    queue_depth: int = 0
+    queue_limit: int = 0
+    detail: str = ""
+
+    @property
+    def workers_ready(self) -> int:
+        return sum(1 for w in self.workers if w.state in ("idle", "busy"))
+
+
+class PoolError(Exception):
+    """Base of every pool failure; ``str()`` is a sentence for an operator."""
+
+
+class PoolFull(PoolError):
+    def __init__(self, message: str, retry_after_s: int):
+        super().__init__(message)
+        self.retry_after_s = retry_after_s
+
+
+class PoolBroken(PoolError):
+    """No worker can take work (all failed to start)."""
+
+
+class PoolClosed(PoolError):
+    """The service is shutting down."""
+
+
+class TaskCancelled(PoolError):
+    pass
+
+
+class WorkerCrashed(PoolError):
+    """The worker died while solving this task (signal, segfault, out of memory)."""
+
+
+class DeadlineExceeded(PoolError):
+    """The worker did not answer within the deadline and was stopped."""
+
+
+class PlannerFailed(PoolError):
+    """The planner raised an unexpected error (a bug); the worker lives on."""
+
+
+class ScenarioRejected(PoolError):
+    """The planner's physics refused the request (``planner.ScenarioError``)."""
+
+    def __init__(self, loc: str, message: str, value: Any = None, limit: Any = None):
+        super().__init__(f"{loc}: {message}")
+        self.loc = loc
+        self.message = message
+        self.value = value
+        self.limit = limit
+
+
+class SolverPool(Protocol):
+    """What the service needs from whatever computes plans."""
+
+    def submit(self, task: SolveTask) -> str:
+        """Queue a task and return its id at once; raise ``PoolFull`` or ``PoolBroken``."""
+        ...
+
+    async def result(self, task_id: str) -> SolveOutcome:
+        """Wait for the task; raise one of the ``PoolError`` kinds if it produced no plan."""
+        ...
+
+    def cancel(self, task_id: str) -> bool:
+        """Drop a task that has not started; False if it runs already or is unknown."""
+        ...
+
+    def status(self) -> PoolStatus: ...
+
+    async def start(self) -> None: ...
+
+    async def close(self) -> None: ...

@@ -1,0 +1,420 @@
+"""``ProcessPool``: solver worker processes on this machine, one thread watching each.
+
+Each slot owns one worker process and one thread in the service process. The
+thread takes the next task from a bounded queue, hands it to its worker over
+a pipe and waits for the answer, the worker's death, or the task's deadline,
+whichever comes first. A dead or overrunning worker is killed and a fresh
+one built in its place; only the task it was solving fails, with a clear
+error. Everything else (the queue, the other workers) carries on.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+import logging
+import math
+import multiprocessing
+import signal
+import threading
+import time
+import uuid
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from server.pool.base import (
+    DeadlineExceeded,
+    PlannerFailed,
+    PoolBroken,
+    PoolClosed,
+    PoolError,
+    PoolFull,
+    PoolStatus,
+    ScenarioRejected,
+    SolveOutcome,
+    SolveTask,
+    TaskCancelled,
+    WorkerCrashed,
+    WorkerInfo,
+)
+from server.pool.worker import worker_main
+
+log = logging.getLogger("firedrop.pool")
+
+_RESTART_BACKOFF_MAX_S = 30.0
+
+
+@dataclass
+class _Pending:
+    id: str
+    task: SolveTask
+    future: concurrent.futures.Future = field(default_factory=concurrent.futures.Future)
+    submitted: float = field(default_factory=time.monotonic)
+    started: float | None = None
+
+
+@dataclass
+class _Slot:
+    index: int
+    process: Any = None
+    conn: Connection | None = None
+    state: str = "starting"
+    pid: int | None = None
+    plans_solved: int = 0
+    restarts: int = 0
+    task_id: str | None = None
+    tried_once: bool = False
+    thread: threading.Thread | None = None
+
+
+def _describe_exit(code: int | None) -> str:
+    if code is None:
+        return "stopped answering"
+    if code < 0:
+        try:
+            return f"was killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"was killed by signal {-code}"
+    return f"exited with code {code}"
+
+
+class ProcessPool:
+    """Solver workers as local processes; implements ``SolverPool``.
+
+    Parameters
+    ----------
+    size
+        Number of worker processes.
+    queue_limit
+        Tasks that may wait for a worker; one more is refused with ``PoolFull``.
+    kill_grace_s
+        A worker still busy ``max_wall_s + kill_grace_s`` after it took a task
+        is killed and replaced.
+    start_timeout_s
+        A worker that has not built its solvers by then is killed and retried.
+    on_restart
+        Called with the reason ("crashed", "deadline", "start_failed") each
+        time a worker is replaced; the service counts them in its metrics.
+    """
+
+    def __init__(
+        self,
+        size: int,
+        queue_limit: int,
+        kill_grace_s: float = 3.0,
+        start_timeout_s: float = 180.0,
+        on_restart: Callable[[str], None] | None = None,
+        worker_target: Callable[[Connection], None] = worker_main,
+    ):
+        self._size = size
+        self._queue_limit = queue_limit
+        self._kill_grace_s = kill_grace_s
+        self._start_timeout_s = start_timeout_s
+        self._on_restart = on_restart or (lambda reason: None)
+        self._worker_target = worker_target
+        self._context = multiprocessing.get_context("spawn")
+        self._cond = threading.Condition()
+        self._waiting: deque[_Pending] = deque()
+        self._tasks: dict[str, _Pending] = {}
+        self._slots = [_Slot(i) for i in range(size)]
+        self._closing = threading.Event()
+        self._mean_solve_s = 1.0
+
+    # The SolverPool interface.
+
+    async def start(self) -> None:
+        """Start every slot; workers build their solvers in the background."""
+        for slot in self._slots:
+            slot.thread = threading.Thread(
+                target=self._run_slot,
+                args=(slot,),
+                name=f"firedrop-slot-{slot.index}",
+                daemon=True,
+            )
+            slot.thread.start()
+
+    def submit(self, task: SolveTask) -> str:
+        with self._cond:
+            if self._closing.is_set():
+                raise PoolClosed("the service is shutting down; try again when it is back")
+            if self._broken():
+                raise PoolBroken("no solver worker could be started; the service log says why")
+            idle = sum(1 for s in self._slots if s.state == "idle")
+            if len(self._waiting) >= self._queue_limit + idle:
+                raise PoolFull(
+                    f"all {self._size} solver workers are busy and {len(self._waiting)} plans "
+                    f"are waiting (the limit); try again in a moment",
+                    self._retry_after_s(),
+                )
+            pending = _Pending(uuid.uuid4().hex, task)
+            self._waiting.append(pending)
+            self._tasks[pending.id] = pending
+            self._cond.notify()
+        return pending.id
+
+    async def result(self, task_id: str) -> SolveOutcome:
+        pending = self._tasks.get(task_id)
+        if pending is None:
+            raise PoolError(f"no task {task_id} in this pool")
+        try:
+            return await asyncio.wrap_future(pending.future)
+        except concurrent.futures.CancelledError:
+            raise TaskCancelled(f"task {task_id} was cancelled before it started") from None
+        finally:
+            self._tasks.pop(task_id, None)
+
+    def cancel(self, task_id: str) -> bool:
+        with self._cond:
+            pending = self._tasks.get(task_id)
+            if pending is None or pending.started is not None:
+                return False
+            try:
+                self._waiting.remove(pending)
+            except ValueError:
+                return False
+            return pending.future.cancel()
+
+    def status(self) -> PoolStatus:
+        with self._cond:
+            workers = [
+                WorkerInfo(s.pid, s.state, s.plans_solved, s.restarts, s.task_id)  # type: ignore[arg-type]
+                for s in self._slots
+            ]
+            depth = len(self._waiting)
+            started = all(s.tried_once for s in self._slots)
+        live = sum(1 for w in workers if w.state in ("idle", "busy"))
+        ready = started and live > 0 and not self._closing.is_set()
+        if self._closing.is_set():
+            detail = "shutting down"
+        elif not started:
+            detail = f"building solvers: {live} of {self._size} workers ready"
+        elif live == 0:
+            detail = f"no worker is running ({self._size} starting or failed)"
+        else:
+            detail = f"{live} of {self._size} workers ready"
+        return PoolStatus(ready, workers, depth, self._queue_limit, detail)
+
+    async def close(self, timeout_s: float = 10.0) -> None:
+        """Refuse new work, fail what waits, let running plans end for ``timeout_s``, then kill."""
+        await asyncio.to_thread(self._close, timeout_s)
+
+    # Internals.
+
+    def queue_depth(self) -> int:
+        return len(self._waiting)
+
+    def workers_ready(self) -> int:
+        return sum(1 for s in self._slots if s.state in ("idle", "busy"))
+
+    def _broken(self) -> bool:
+        return all(s.tried_once and s.state == "failed" for s in self._slots)
+
+    def _retry_after_s(self) -> int:
+        live = max(1, sum(1 for s in self._slots if s.state in ("idle", "busy")))
+        seconds = (len(self._waiting) + 1) * self._mean_solve_s / live
+        return int(min(30, max(1, math.ceil(seconds))))
+
+    def _close(self, timeout_s: float) -> None:
+        with self._cond:
+            self._closing.set()
+            while self._waiting:
+                pending = self._waiting.popleft()
+                if not pending.future.done():
+                    pending.future.set_exception(PoolClosed("the service is shutting down"))
+            self._cond.notify_all()
+        give_up = time.monotonic() + timeout_s
+        for slot in self._slots:
+            if slot.thread is not None:
+                slot.thread.join(max(0.0, give_up - time.monotonic()))
+        for slot in self._slots:
+            self._kill(slot)
+            if slot.thread is not None:
+                slot.thread.join(2.0)
+
+    def _run_slot(self, slot: _Slot) -> None:
+        backoff = 1.0
+        while not self._closing.is_set():
+            if slot.process is None or not slot.process.is_alive():
+                if not self._spawn(slot):
+                    self._on_restart("start_failed")
+                    self._closing.wait(backoff)
+                    backoff = min(backoff * 2, _RESTART_BACKOFF_MAX_S)
+                    continue
+                backoff = 1.0
+            pending = self._take(slot)
+            if pending is None:
+                break
+            self._execute(slot, pending)
+        self._stop(slot)
+
+    def _spawn(self, slot: _Slot) -> bool:
+        """Start a worker and wait until it has built its solvers; False if it could not."""
+        self._kill(slot)
+        parent, child = self._context.Pipe(duplex=True)
+        process = self._context.Process(
+            target=self._worker_target,
+            args=(child,),
+            name=f"firedrop-worker-{slot.index}",
+            daemon=True,
+        )
+        with self._cond:
+            slot.state, slot.task_id = "starting", None
+        process.start()
+        child.close()
+        with self._cond:
+            slot.process, slot.conn, slot.pid = process, parent, process.pid
+        ready = wait([parent, process.sentinel], timeout=self._start_timeout_s)
+        message: Any = None
+        if parent in ready:
+            try:
+                message = parent.recv()
+            except (EOFError, OSError):
+                message = None
+        ok = isinstance(message, tuple) and message[0] == "ready"
+        with self._cond:
+            slot.tried_once = True
+            slot.state = "idle" if ok else "failed"
+            self._cond.notify_all()
+        if ok:
+            log.info(
+                "solver worker %d (pid %d) ready in %.0f ms", slot.index, message[1], message[2]
+            )
+            return True
+        if isinstance(message, tuple) and message[0] == "failed":
+            why = message[1]
+        elif not ready:
+            why = f"did not build its solvers within {self._start_timeout_s:g} s"
+        else:
+            process.join(1.0)
+            why = _describe_exit(process.exitcode)
+        log.error("solver worker %d (pid %s) failed to start: %s", slot.index, process.pid, why)
+        self._kill(slot)
+        return False
+
+    def _take(self, slot: _Slot) -> _Pending | None:
+        with self._cond:
+            while True:
+                while not self._waiting and not self._closing.is_set():
+                    self._cond.wait()
+                if self._closing.is_set():
+                    return None
+                pending = self._waiting.popleft()
+                if pending.future.set_running_or_notify_cancel():
+                    pending.started = time.monotonic()
+                    slot.state, slot.task_id = "busy", pending.id
+                    return pending
+
+    def _execute(self, slot: _Slot, pending: _Pending) -> None:
+        task = pending.task
+        # Local references: close() may clear the slot from another thread meanwhile.
+        process, conn = slot.process, slot.conn
+        assert process is not None and conn is not None
+        queue_ms = ((pending.started or pending.submitted) - pending.submitted) * 1e3
+        message: Any = None
+        ready: list = []
+        try:
+            conn.send((pending.id, task.kind, task.payload, task.max_wall_s))
+            ready = wait([conn, process.sentinel], timeout=task.max_wall_s + self._kill_grace_s)
+            if conn in ready:
+                message = conn.recv()
+        except (EOFError, OSError):
+            message, ready = None, [process.sentinel]
+
+        if message is not None:
+            self._deliver(slot, pending, message, queue_ms)
+            return
+        if self._closing.is_set():
+            self._replace(
+                slot,
+                pending,
+                "closing",
+                PoolClosed(
+                    "the service shut down while this plan was being computed; submit it again"
+                ),
+            )
+            return
+        if not ready:
+            self._replace(
+                slot,
+                pending,
+                "deadline",
+                DeadlineExceeded(
+                    f"the plan did not finish within its deadline of {task.max_wall_s:g} s "
+                    f"(+{self._kill_grace_s:g} s grace); its worker was stopped and replaced. "
+                    "Give a longer deadline_s or fewer nodes"
+                ),
+            )
+            return
+        process.join(1.0)
+        how = _describe_exit(process.exitcode)
+        self._replace(
+            slot,
+            pending,
+            "crashed",
+            WorkerCrashed(
+                f"the solver worker (pid {process.pid}) {how} while planning this request; it has "
+                "been replaced. Submit the request again"
+            ),
+        )
+
+    def _deliver(self, slot: _Slot, pending: _Pending, message: tuple, queue_ms: float) -> None:
+        _, kind, body, solve_ms = message
+        with self._cond:
+            slot.state, slot.task_id = "idle", None
+            self._cond.notify_all()
+        if kind == "ok":
+            slot.plans_solved += 1
+            self._mean_solve_s = 0.8 * self._mean_solve_s + 0.2 * solve_ms / 1e3
+            pending.future.set_result(SolveOutcome(body, solve_ms, queue_ms, slot.pid))
+        elif kind == "scenario":
+            pending.future.set_exception(
+                ScenarioRejected(
+                    str(body.get("loc") or "request"),
+                    str(body.get("message")),
+                    body.get("value"),
+                    body.get("limit"),
+                )
+            )
+        else:
+            log.error("planner error in worker %s: %s", slot.pid, body)
+            pending.future.set_exception(
+                PlannerFailed(
+                    "the planner failed on this request (a bug, logged by the service); "
+                    "try other values or report it"
+                )
+            )
+
+    def _replace(self, slot: _Slot, pending: _Pending, reason: str, error: PoolError) -> None:
+        log.warning("solver worker %d (pid %s): %s", slot.index, slot.pid, error)
+        self._kill(slot)
+        with self._cond:
+            slot.state, slot.task_id = "starting", None
+            if reason != "closing":
+                slot.restarts += 1
+        if reason != "closing":
+            self._on_restart(reason)
+        if not pending.future.done():
+            pending.future.set_exception(error)
+
+    def _kill(self, slot: _Slot) -> None:
+        process, conn = slot.process, slot.conn
+        slot.process, slot.conn = None, None
+        if process is not None and process.is_alive():
+            process.kill()
+        if process is not None:
+            process.join(5.0)
+        if conn is not None:
+            conn.close()
+
+    def _stop(self, slot: _Slot) -> None:
+        """Ask an idle worker to exit; kill it if it does not."""
+        if slot.conn is not None and slot.process is not None and slot.process.is_alive():
+            try:
+                slot.conn.send(None)
+                slot.process.join(2.0)
+            except (OSError, BrokenPipeError):
+                pass
+        self._kill(slot)
