@@ -1,0 +1,28 @@
+"""The one error a caller of the planner must handle: a scenario it refuses."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class ScenarioError(ValueError):
+    """A request the physics rejects, with the field, its value and the limit.
+
+    Parameters
+    ----------
+    loc
+        Dotted path of the offending field in the request, e.g. ``"payload.mass_kg"``.
+    message
+        What is wrong and what to change, in an operator's words.
+    value
+        The value that was given.
+    limit
+        The bound it broke, when there is one.
+    """
+
+    def __init__(self, loc: str, message: str, value: Any = None, limit: Any = None) -> None:
+        super().__init__(f"{loc}: {message}")
+        self.loc = loc
+        self.message = message
+        self.value = value
+        self.limit = limit

@@ -1,0 +1,394 @@
+"""The multi-stage drop OCP of eqs. 12-17, built once and solved many times.
+
+Direct multiple shooting with one RK4 step per interval (eq. 16). Three
+stages, approach -> release -> recovery, each with its own free duration
+tau_a = N_a dt_a (dt_a >= 1 ms); the immediate model has no release stage.
+Decision variables, in order:
+
+    X[0..N] (p_x, v_x, p_z, v_z, theta)   states at the nodes
+    U[0..N-1] (theta_ref, u)               controls, held over each interval
+    tau                                     stage durations
+    t_ff                                    fall time of the aimed payload
+    s[0..N_rel]                             sqrt of the payload left (bucket only)
+    x_T = (east, north)                     heading (free heading only)
+
+u in [0, 1] scales the thrust left in the plane after the crosswind (eq. 7),
+so the thrust bound stays a plain box whatever the heading. Every scenario
+value (vehicle, payload, wind, terrain, start, weights, clearance, heading)
+is a parameter: a problem is compiled once per :class:`ProblemShape` and
+then serves any scenario of that shape.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from planner.ballistics import landing_along_plane
+from planner.constants import GRAVITY_MPS2
+from planner.dynamics import drag, felt_gravity, rk4_step, state_derivative
+from planner.environment import in_plane, in_plane_thrust_limit
+from planner.release import bucket_sqrt_rate
+
+N_STATES = 5
+N_CONTROLS = 2
+MIN_STEP_S = 1e-3
+"""Smallest shooting step: the paper's lower bound on dt_a (section III-B)."""
+MAX_STEP_S = 1.0
+PITCH_LIMIT_RAD = math.pi / 2
+
+PARAMETERS = (
+    "m_uav", "m_pyld", "f_usable", "k_drag", "k_theta",
+    "wind_e", "wind_n", "grad_e", "grad_n",
+    "px0", "vx0", "pz0", "vz0", "theta0", "theta0_is_equilibrium",
+    "h_min", "w_t", "w_pz", "w_vx", "aim_centroid",
+    "flow", "hole_area", "base_area", "rho_f",
+    "heading_e", "heading_n",
+    "window_a_e", "window_a_n", "window_b_e", "window_b_n",
+)
+"""Names of the parameter vector p, in order (see :func:`pack_parameters`)."""
+
+
+def pack_parameters(values: dict[str, float]) -> np.ndarray:
+    """Parameter vector from a name -> value mapping; unknown names are an error."""
+    unknown = set(values) - set(PARAMETERS)
+    if unknown:
+        raise KeyError(f"unknown OCP parameters {sorted(unknown)}")
+    return np.array([float(values.get(name, 0.0)) for name in PARAMETERS])
+
+
+@dataclass(frozen=True)
+class ProblemShape:
+    """What a compiled problem is built for; everything else is a parameter."""
+
+    release_model: str  # "immediate", "pump" or "bucket"
+    approach: int
+    release: int  # N_rel; 0 for "immediate"
+    recovery: int
+    heading_free: bool
+
+    @property
+    def intervals(self) -> int:
+        return self.approach + self.release + self.recovery
+
+    @property
+    def stages(self) -> tuple[tuple[str, int], ...]:
+        """(name, intervals) of the stages that have length."""
+        stages = [("approach", self.approach)]
+        if self.release:
+            stages.append(("release", self.release))
+        stages.append(("recovery", self.recovery))
+        return tuple(stages)
+
+    @property
+    def release_node(self) -> int:
+        """k_rel = N_app."""
+        return self.approach
+
+
+@dataclass
+class Layout:
+    """Where each block of decision variables sits in the flat vector."""
+
+    blocks: dict[str, tuple[int, tuple[int, ...]]] = field(default_factory=dict)
+    size: int = 0
+
+    def add(self, name: str, *shape: int) -> None:
+        self.blocks[name] = (self.size, shape)
+        self.size += int(np.prod(shape))
+
+    def slice(self, name: str) -> slice:
+        start, shape = self.blocks[name]
+        return slice(start, start + int(np.prod(shape)))
+
+    def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
+        w = np.asarray(w, dtype=float).ravel()
+        return {name: w[self.slice(name)].reshape(shape) for name, (_, shape) in self.blocks.items()}
+
+    def pack(self, parts: dict[str, np.ndarray]) -> np.ndarray:
+        w = np.zeros(self.size)
+        for name, (_, shape) in self.blocks.items():
+            w[self.slice(name)] = np.broadcast_to(np.asarray(parts[name], dtype=float), shape).ravel()
+        return w
+
+
+@dataclass
+class RawSolution:
+    """What IPOPT returned, unpacked by block."""
+
+    shape: ProblemShape
+    success: bool
+    return_status: str
+    iterations: int
+    wall_s: float
+    cost: float
+    w: np.ndarray
+    lam_w: np.ndarray
+    lam_g: np.ndarray
+    parts: dict[str, np.ndarray]
+    violations: dict[str, float]
+
+
+DEFAULT_IPOPT = {
+    "print_level": 0,
+    "sb": "yes",
+    "tol": 1e-6,
+    "acceptable_tol": 1e-4,
+    "acceptable_iter": 5,
+    "max_iter": 400,
+    "max_wall_time": 2.0,
+    "mu_strategy": "adaptive",
+    "linear_solver": "mumps",
+}
+
+
+class DropProblem:
+    """The NLP of eq. 16 for one :class:`ProblemShape`, compiled once.
+
+    Parameters
+    ----------
+    shape
+        Release model, node counts and heading mode.
+    ipopt
+        IPOPT options on top of :data:`DEFAULT_IPOPT`.
+    """
+
+    def __init__(self, shape: ProblemShape, ipopt: dict[str, Any] | None = None) -> None:
+        started = time.perf_counter()
+        self.shape = shape
+        self.layout = Layout()
+        lay = self.layout
+        n = shape.intervals
+        lay.add("X", n + 1, N_STATES)
+        lay.add("U", n, N_CONTROLS)
+        lay.add("tau", len(shape.stages))
+        lay.add("t_ff", 1)
+        if shape.release_model == "bucket":
+            lay.add("s", shape.release + 1)
+        if shape.heading_free:
+            lay.add("heading", 2)
+
+        w = ca.SX.sym("w", lay.size)
+        p = ca.SX.sym("p", len(PARAMETERS))
+        self._p_index = {name: i for i, name in enumerate(PARAMETERS)}
+        self._w_sym = w
+        par = {name: p[i] for i, name in enumerate(PARAMETERS)}
+        blocks = {name: w[lay.slice(name)] for name in lay.blocks}
+        X = ca.reshape(blocks["X"], N_STATES, n + 1)  # column k is X[k]
+        U = ca.reshape(blocks["U"], N_CONTROLS, n)
+        X = [[X[i, k] for i in range(N_STATES)] for k in range(n + 1)]
+        U = [[U[i, k] for i in range(N_CONTROLS)] for k in range(n)]
+        tau = blocks["tau"]
+        t_ff = blocks["t_ff"][0]
+
+        if shape.heading_free:
+            heading = (blocks["heading"][0], blocks["heading"][1])
+        else:
+            heading = (par["heading_e"], par["heading_n"])
+        plane = in_plane((par["wind_e"], par["wind_n"]), (par["grad_e"], par["grad_n"]), heading)
+        thrust_max = in_plane_thrust_limit(par["f_usable"], par["k_drag"], plane.wind_across)
+        k, k_theta = par["k_drag"], par["k_theta"]
+        m_loaded = par["m_uav"] + par["m_pyld"]
+
+        def vehicle_rhs(z, mass, u):
+            return state_derivative(z, u[0], u[1] * thrust_max, mass, k, k_theta,
+                                    plane.wind_along, plane.wind_vertical)
+
+        g_blocks: dict[str, list] = {"start": [], "dynamics": [], "ballistic": [],
+                                     "clearance": [], "heading": []}
+
+        # Start: the given state; theta may instead be the trim for the start
+        # velocity in this wind, which depends on the (free) heading.
+        trim = ca.atan2(drag(k, par["vx0"], plane.wind_along),
+                        m_loaded * GRAVITY_MPS2 + drag(k, par["vz0"], plane.wind_vertical))
+        theta0 = par["theta0_is_equilibrium"] * trim + (1 - par["theta0_is_equilibrium"]) * par["theta0"]
+        g_blocks["start"] += [X[0][0] - par["px0"], X[0][1] - par["vx0"], X[0][2] - par["pz0"],
+                              X[0][3] - par["vz0"], X[0][4] - theta0]
+
+        # Dynamics, stage by stage (eq. 16 with the masses of eq. 17).
+        node = 0
+        step_of_stage = {}
+        for index, (name, count) in enumerate(shape.stages):
+            dt = tau[index] / count
+            step_of_stage[name] = dt
+            for j in range(count):
+                kk = node + j
+                if name == "approach":
+                    nxt = rk4_step(lambda z, u=U[kk]: vehicle_rhs(z, m_loaded, u), X[kk], dt)
+                elif name == "recovery":
+                    nxt = rk4_step(lambda z, u=U[kk]: vehicle_rhs(z, par["m_uav"], u), X[kk], dt)
+                elif shape.release_model == "pump":
+                    # Augmented with the mass, dm/dt = -flow (eq. 9); RK4 is exact for it.
+                    mass0 = m_loaded - par["flow"] * dt * j
+
+                    def pump_rhs(z, u=U[kk]):
+                        return vehicle_rhs(z[:5], z[5], u) + [-par["flow"]]
+
+                    nxt = rk4_step(pump_rhs, X[kk] + [mass0], dt)[:5]
+                else:
+                    s = blocks["s"]
+
+                    def bucket_rhs(z, u=U[kk]):
+                        mass = par["m_uav"] + z[5] * z[5]
+                        g_f = felt_gravity(z[:5], u[1] * thrust_max, mass, k, plane.wind_vertical)
+                        rate = bucket_sqrt_rate(par["hole_area"], par["base_area"], par["rho_f"], g_f)
+                        return vehicle_rhs(z[:5], mass, u) + [-rate]
+
+                    full = rk4_step(bucket_rhs, X[kk] + [s[j]], dt)
+                    nxt = full[:5]
+                    g_blocks["dynamics"].append(s[j + 1] - full[5])
+                g_blocks["dynamics"] += [a - b for a, b in zip(X[kk + 1], nxt, strict=True)]
+            node += count
+
+        # Ballistic constraint G: the aimed parcel reaches the target.
+        k_rel = shape.release_node
+        px, vx, pz, vz, _ = X[k_rel]
+        first_x = px + vx * t_ff
+        if shape.release_model == "immediate":
+            aimed_x = first_x
+        else:
+            centroid = self._centroid_expr(X, blocks, par, plane.rise, step_of_stage)
+            aimed_x = (1 - par["aim_centroid"]) * first_x + par["aim_centroid"] * centroid
+        g_blocks["ballistic"] += [aimed_x, pz + vz * t_ff - 0.5 * GRAVITY_MPS2 * t_ff * t_ff]
+
+        # Clearance H (eq. 18) at every node: h = p_z - p_x (x_T . r) >= h_min.
+        g_blocks["clearance"] += [X[kk][2] - X[kk][0] * plane.rise - par["h_min"] for kk in range(n + 1)]
+
+        if shape.heading_free:
+            he, hn = heading
+            g_blocks["heading"] += [
+                he * he + hn * hn - 1.0,
+                par["window_a_e"] * he + par["window_a_n"] * hn,
+                par["window_b_e"] * he + par["window_b_n"] * hn,
+            ]
+
+        # Cost (15).
+        t_f = ca.sum1(tau)
+        cost = par["w_t"] * t_f + par["w_pz"] * pz - par["w_vx"] * vx
+
+        lbg, ubg, self.g_slices = [], [], {}
+        rows = []
+        for name, exprs in g_blocks.items():
+            start = len(rows)
+            rows += exprs
+            self.g_slices[name] = slice(start, len(rows))
+            if name in ("clearance",):
+                lbg += [0.0] * len(exprs)
+                ubg += [np.inf] * len(exprs)
+            elif name == "heading" and exprs:
+                lbg += [0.0, 0.0, 0.0]
+                ubg += [0.0, np.inf, np.inf]
+            else:
+                lbg += [0.0] * len(exprs)
+                ubg += [0.0] * len(exprs)
+        self.lbg = np.array(lbg)
+        self.ubg = np.array(ubg)
+        g = ca.vertcat(*rows)
+        self.n_constraints = g.numel()
+
+        options = {"ipopt": {**DEFAULT_IPOPT, **(ipopt or {})}, "print_time": False,
+                   "error_on_fail": False}
+        self.solver = ca.nlpsol(f"drop_{shape.release_model}", "ipopt",
+                                {"x": w, "p": p, "f": cost, "g": g}, options)
+        self.constraint_function = ca.Function("g", [w, p], [g])
+        self.cost_function = ca.Function("J", [w, p], [cost])
+        self.build_s = time.perf_counter() - started
+
+    def _centroid_expr(self, X, blocks, par, rise, steps):
+        """Mass-weighted mean landing point along x_T of the parcels of the release stage.
+
+        Each interval's parcel (the mass lost over it) lands midway between the
+        landing points of parcels released at its two ends.
+        """
+        shape = self.shape
+        start = shape.release_node
+        m_p = par["m_pyld"]
+
+        def remaining(j):
+            if shape.release_model == "pump":
+                return m_p - par["flow"] * steps["release"] * j
+            return blocks["s"][j] * blocks["s"][j]
+
+        def lands(kk):
+            px, vx, pz, vz, _ = X[kk]
+            return landing_along_plane(px, vx, pz, vz, rise)
+
+        total = 0
+        for j in range(shape.release):
+            parcel = remaining(j) - remaining(j + 1)
+            total += parcel * 0.5 * (lands(start + j) + lands(start + j + 1))
+        return total / m_p
+
+    # -- solving ---------------------------------------------------------
+
+    def bounds(self, values: dict[str, float], fixed_tau: dict[str, float] | None = None):
+        """Numeric variable bounds (lbx, ubx) for one scenario."""
+        lay, shape = self.layout, self.shape
+        lo = {name: np.full(s, -np.inf) for name, (_, s) in lay.blocks.items()}
+        hi = {name: np.full(s, np.inf) for name, (_, s) in lay.blocks.items()}
+        lo["X"][:, 4], hi["X"][:, 4] = -PITCH_LIMIT_RAD, PITCH_LIMIT_RAD
+        # Terminal box: past the target, moving forward, climbing.
+        lo["X"][-1, 0] = 0.0
+        lo["X"][-1, 1] = 0.0
+        lo["X"][-1, 3] = 0.0
+        lo["U"][:, 0], hi["U"][:, 0] = -PITCH_LIMIT_RAD, PITCH_LIMIT_RAD
+        lo["U"][:, 1], hi["U"][:, 1] = 0.0, 1.0
+        for index, (name, count) in enumerate(shape.stages):
+            lo["tau"][index] = count * MIN_STEP_S
+            hi["tau"][index] = count * MAX_STEP_S
+            if fixed_tau and name in fixed_tau:
+                lo["tau"][index] = hi["tau"][index] = fixed_tau[name]
+        lo["t_ff"][:], hi["t_ff"][:] = 0.0, 30.0
+        if "s" in lay.blocks:
+            lo["s"][:], hi["s"][:] = 0.0, math.sqrt(values["m_pyld"])
+            lo["s"][0] = hi["s"][0] = math.sqrt(values["m_pyld"])
+            lo["s"][-1] = hi["s"][-1] = 0.0
+        if "heading" in lay.blocks:
+            lo["heading"][:], hi["heading"][:] = -1.0, 1.0
+        return lay.pack(lo), lay.pack(hi)
+
+    def solve(self, values: dict[str, float], guess: np.ndarray, *,
+              fixed_tau: dict[str, float] | None = None,
+              lam_w: np.ndarray | None = None, lam_g: np.ndarray | None = None) -> RawSolution:
+        """Solve for one scenario from an initial guess (and optional multipliers)."""
+        p = pack_parameters(values)
+        lbx, ubx = self.bounds(values, fixed_tau)
+        x0 = np.clip(guess, lbx, ubx)
+        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": self.ubg}
+        if lam_w is not None:
+            args["lam_x0"] = lam_w
+        if lam_g is not None:
+            args["lam_g0"] = lam_g
+        started = time.perf_counter()
+        out = self.solver(**args)
+        wall = time.perf_counter() - started
+        stats = self.solver.stats()
+        w = np.array(out["x"]).ravel()
+        g = np.array(out["g"]).ravel()
+        violations = {}
+        for name, sl in self.g_slices.items():
+            if sl.stop == sl.start:
+                continue
+            below = np.maximum(self.lbg[sl] - g[sl], 0.0)
+            above = np.maximum(g[sl] - self.ubg[sl], 0.0)
+            violations[name] = float(np.max(np.maximum(below, above)))
+        bound_gap = np.maximum(np.maximum(lbx - w, 0.0), np.maximum(w - ubx, 0.0))
+        violations["bounds"] = float(np.max(bound_gap)) if bound_gap.size else 0.0
+        return RawSolution(
+            shape=self.shape,
+            success=bool(stats.get("success", False)),
+            return_status=str(stats.get("return_status", "unknown")),
+            iterations=int(stats.get("iter_count", 0)),
+            wall_s=wall,
+            cost=float(out["f"]),
+            w=w,
+            lam_w=np.array(out["lam_x"]).ravel(),
+            lam_g=np.array(out["lam_g"]).ravel(),
+            parts=self.layout.unpack(w),
+            violations=violations,
+        )
