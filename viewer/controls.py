@@ -1,0 +1,383 @@
+"""The operator's controls: GUI folders, their values, and the PlanRequest they make.
+
+:class:`ControlValues` is a plain snapshot of every input; :func:`plan_request`
+maps it to a :class:`schemas.PlanRequest` and is unit-tested. :class:`ControlPanel`
+builds the viser GUI and reads it into a snapshot.
+
+The target lives in a site frame (ENU, origin on the terrain). Plans are
+relative to the target, so moving it on the slope changes the request only when
+the site is geodetic (the request then carries the target's WGS84 position).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import pymap3d
+import viser
+
+import schemas
+from viewer.terrain import gradient, height
+
+HeadingRule = Literal["free", "fixed", "sector"]
+ReleaseModel = Literal["immediate", "pump", "bucket"]
+
+HEADING_RULES: tuple[HeadingRule, ...] = ("free", "fixed", "sector")
+RELEASE_MODELS: tuple[ReleaseModel, ...] = ("immediate", "pump", "bucket")
+
+PAPER_VEHICLE = schemas.Vehicle()
+"""The paper's experiment (schemas' defaults): 3.02 kg hexacopter, 51 N, k = 0.17 kg/m."""
+VEHICLE_PRESETS: dict[str, schemas.Vehicle] = {
+    "Paper experiment (hexacopter 3.02 kg)": PAPER_VEHICLE,
+}
+CUSTOM_PRESET = "Custom"
+
+_PUMP = schemas.PumpRelease()
+_BUCKET = schemas.BucketRelease()
+_START = schemas.Start()
+_CONSTRAINTS = schemas.Constraints()
+_NODES = schemas.Nodes()
+
+
+@dataclass(frozen=True)
+class ControlValues:
+    """Every operator input, as plain numbers and names. Defaults: the paper's experiment."""
+
+    # The target, in the site frame, and the site's WGS84 origin.
+    target_east_m: float = 0.0
+    target_north_m: float = 0.0
+    geodetic: bool = False
+    site_lat_deg: float = 50.0767
+    site_lon_deg: float = 14.4180
+    site_alt_m: float = 250.0
+    fire_radius_m: float = 5.0
+    # Environment.
+    wind_speed_mps: float = 0.0
+    wind_from_deg: float = 0.0
+    grade_percent: float = 0.0
+    uphill_deg: float = 0.0
+    # Payload and release model (eqs. 8, 9, 11).
+    payload_kg: float = 0.85
+    release_model: ReleaseModel = "immediate"
+    pump_flow_kg_per_s: float = _PUMP.flow_kg_per_s
+    hole_area_m2: float = _BUCKET.hole_area_m2
+    base_area_m2: float = _BUCKET.base_area_m2
+    fluid_density_kg_per_m3: float = _BUCKET.fluid_density_kg_per_m3
+    aim: Literal["first", "centroid"] = "first"
+    # Vehicle.
+    vehicle_mass_kg: float = PAPER_VEHICLE.mass_kg
+    max_thrust_n: float = PAPER_VEHICLE.max_thrust_n
+    usable_thrust_fraction: float = PAPER_VEHICLE.usable_thrust_fraction
+    drag_k_kg_per_m: float = PAPER_VEHICLE.drag_k_kg_per_m
+    pitch_gain_per_s: float = PAPER_VEHICLE.pitch_gain_per_s
+    # Start and constraints.
+    start_distance_m: float = _START.distance_m
+    start_altitude_m: float = _START.altitude_m
+    start_speed_mps: float = _START.speed_mps
+    heading_rule: HeadingRule = "free"
+    heading_deg: float = 0.0
+    sector_min_deg: float = 0.0
+    sector_max_deg: float = 90.0
+    min_clearance_m: float = _CONSTRAINTS.min_clearance_m
+    # Solver.
+    nodes_approach: int = _NODES.approach
+    nodes_release: int = _NODES.release
+    nodes_recovery: int = _NODES.recovery
+    deadline_s: float = 10.0
+
+
+def release(values: ControlValues) -> schemas.Release:
+    """The release model and its parameters."""
+    if values.release_model == "pump":
+        return schemas.PumpRelease(flow_kg_per_s=values.pump_flow_kg_per_s, aim=values.aim)
+    if values.release_model == "bucket":
+        return schemas.BucketRelease(
+            hole_area_m2=values.hole_area_m2,
+            base_area_m2=values.base_area_m2,
+            fluid_density_kg_per_m3=values.fluid_density_kg_per_m3,
+            aim=values.aim,
+        )
+    return schemas.ImmediateRelease()
+
+
+def constraints(values: ControlValues) -> schemas.Constraints:
+    """Clearance and the heading rule: free, fixed (psi) or a clockwise sector."""
+    heading = sector = None
+    if values.heading_rule == "fixed":
+        heading = values.heading_deg % 360.0
+    elif values.heading_rule == "sector":
+        sector = schemas.HeadingSector(
+            min_deg=values.sector_min_deg % 360.0, max_deg=values.sector_max_deg % 360.0
+        )
+    return schemas.Constraints(
+        min_clearance_m=values.min_clearance_m, heading_deg=heading, heading_sector_deg=sector
+    )
+
+
+def target_geodetic(values: ControlValues) -> schemas.GeodeticPoint | None:
+    """The target on WGS84 when the site is geodetic: the site origin plus the target's ENU."""
+    if not values.geodetic:
+        return None
+    r = gradient(values.grade_percent, values.uphill_deg)
+    up_m = float(height(r, (values.target_east_m, values.target_north_m)))
+    lat, lon, alt = pymap3d.enu2geodetic(
+        values.target_east_m,
+        values.target_north_m,
+        up_m,
+        values.site_lat_deg,
+        values.site_lon_deg,
+        values.site_alt_m,
+    )
+    return schemas.GeodeticPoint(lat_deg=float(lat), lon_deg=float(lon), alt_m=float(alt))
+
+
+def site_offset(values: ControlValues, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+    """East and north (m) of a typed WGS84 position from the site origin."""
+    east, north, _ = pymap3d.geodetic2enu(
+        lat_deg, lon_deg, values.site_alt_m, values.site_lat_deg, values.site_lon_deg,
+        values.site_alt_m,
+    )  # fmt: skip
+    return float(east), float(north)
+
+
+def plan_request(values: ControlValues) -> schemas.PlanRequest:
+    """The request the Plan button sends. Raises pydantic's ValidationError on bad input."""
+    return schemas.PlanRequest(
+        vehicle=schemas.Vehicle(
+            mass_kg=values.vehicle_mass_kg,
+            max_thrust_n=values.max_thrust_n,
+            usable_thrust_fraction=values.usable_thrust_fraction,
+            drag_k_kg_per_m=values.drag_k_kg_per_m,
+            pitch_gain_per_s=values.pitch_gain_per_s,
+        ),
+        payload=schemas.Payload(mass_kg=values.payload_kg, release=release(values)),
+        environment=schemas.Environment(
+            wind=schemas.Wind(
+                speed_mps=values.wind_speed_mps, from_bearing_deg=values.wind_from_deg % 360.0
+            ),
+            terrain=schemas.Terrain(
+                grade_percent=values.grade_percent, uphill_bearing_deg=values.uphill_deg % 360.0
+            ),
+        ),
+        start=schemas.Start(
+            distance_m=values.start_distance_m,
+            altitude_m=values.start_altitude_m,
+            speed_mps=values.start_speed_mps,
+        ),
+        constraints=constraints(values),
+        nodes=schemas.Nodes(
+            approach=values.nodes_approach,
+            release=values.nodes_release,
+            recovery=values.nodes_recovery,
+        ),
+        target=target_geodetic(values),
+    )
+
+
+def vehicle_values(vehicle: schemas.Vehicle) -> dict[str, float]:
+    """The ControlValues fields of a vehicle preset."""
+    return {
+        "vehicle_mass_kg": vehicle.mass_kg,
+        "max_thrust_n": vehicle.max_thrust_n,
+        "usable_thrust_fraction": vehicle.usable_thrust_fraction,
+        "drag_k_kg_per_m": vehicle.drag_k_kg_per_m,
+        "pitch_gain_per_s": vehicle.pitch_gain_per_s,
+    }
+
+
+SCENE_ONLY_FIELDS = frozenset({"fire_radius_m"})
+"""Inputs that change the picture but never the request."""
+
+
+class ControlPanel:
+    """The operator's GUI folders. Call :meth:`values` for a snapshot.
+
+    ``on_change(field_name)`` is called after the operator changes any input
+    (not after the app sets one), so the app can redraw and re-plan.
+    """
+
+    def __init__(self, gui: viser.GuiApi, initial: ControlValues | None = None) -> None:
+        self._gui = gui
+        self._handles: dict[str, viser.GuiInputHandle] = {}
+        self._listeners: list[Callable[[str], None]] = []
+        self._setting = False
+        v = initial or ControlValues()
+
+        with gui.add_folder("Target"):
+            self.pick_button = gui.add_button(
+                "Pick target on terrain", hint="Then click the terrain in the 3D view"
+            )
+            self._number("target_east_m", "East (m)", v.target_east_m, step=0.5)
+            self._number("target_north_m", "North (m)", v.target_north_m, step=0.5)
+            self._checkbox("geodetic", "Geodetic site (WGS84)", v.geodetic)
+            self._number("site_lat_deg", "Site lat (deg)", v.site_lat_deg, -90, 90, 1e-6)
+            self._number("site_lon_deg", "Site lon (deg)", v.site_lon_deg, -180, 180, 1e-6)
+            self._number("site_alt_m", "Site alt (m)", v.site_alt_m, -500, 9000, 0.1)
+            self.target_lat = gui.add_number("Target lat (deg)", 0.0, step=1e-6)
+            self.target_lon = gui.add_number("Target lon (deg)", 0.0, step=1e-6)
+            self._slider("fire_radius_m", "Fire zone radius (m)", v.fire_radius_m, 0.5, 30, 0.5)
+
+        with gui.add_folder("Environment"):
+            self._slider("wind_speed_mps", "Wind speed (m/s)", v.wind_speed_mps, 0, 15, 0.5)
+            self._slider("wind_from_deg", "Wind from (deg)", v.wind_from_deg, 0, 360, 5)
+            self._slider("grade_percent", "Terrain grade (%)", v.grade_percent, 0, 100, 5)
+            self._slider("uphill_deg", "Uphill bearing (deg)", v.uphill_deg, 0, 360, 5)
+
+        with gui.add_folder("Payload"):
+            self._number("payload_kg", "Payload (kg)", v.payload_kg, 0.01, 500, 0.01)
+            self._dropdown("release_model", "Release model", RELEASE_MODELS, v.release_model)
+            self._number("pump_flow_kg_per_s", "Pump flow (kg/s)", v.pump_flow_kg_per_s,
+                         0.01, 1000, 0.1)  # fmt: skip
+            self._number("hole_area_m2", "Hole area (m²)", v.hole_area_m2, 1e-5, 1, 1e-4)
+            self._number("base_area_m2", "Bucket base (m²)", v.base_area_m2, 1e-4, 10, 1e-3)
+            self._number("fluid_density_kg_per_m3", "Fluid density (kg/m³)",
+                         v.fluid_density_kg_per_m3, 1, 5000, 10)  # fmt: skip
+            self._dropdown("aim", "Aim parcel", ("first", "centroid"), v.aim)
+
+        with gui.add_folder("Vehicle", expand_by_default=False):
+            self.preset = gui.add_dropdown(
+                "Preset",
+                (*VEHICLE_PRESETS, CUSTOM_PRESET),
+                initial_value=next(iter(VEHICLE_PRESETS)),
+            )
+            self._number("vehicle_mass_kg", "Mass m_UAV (kg)", v.vehicle_mass_kg, 0.01, 500, 0.01)
+            self._number("max_thrust_n", "Max thrust (N)", v.max_thrust_n, 0.1, 50000, 0.1)
+            self._number("usable_thrust_fraction", "Usable fraction", v.usable_thrust_fraction,
+                         0.05, 1.0, 0.01)  # fmt: skip
+            self._number("drag_k_kg_per_m", "Drag k (kg/m)", v.drag_k_kg_per_m, 0.001, 100, 0.01)
+            self._number("pitch_gain_per_s", "K_theta (1/s)", v.pitch_gain_per_s, 0.1, 100, 0.1)
+
+        with gui.add_folder("Start and heading"):
+            self._slider("start_distance_m", "Start distance d (m)", v.start_distance_m,
+                         5, 150, 1)  # fmt: skip
+            self._slider("start_altitude_m", "Start altitude h (m)", v.start_altitude_m,
+                         5, 80, 1)  # fmt: skip
+            self._slider("start_speed_mps", "Start speed (m/s)", v.start_speed_mps, 0, 15, 0.5)
+            self._dropdown("heading_rule", "Heading rule", HEADING_RULES, v.heading_rule)
+            self._slider("heading_deg", "Heading (deg)", v.heading_deg, 0, 360, 1)
+            self._slider("sector_min_deg", "Sector from (deg)", v.sector_min_deg, 0, 360, 5)
+            self._slider("sector_max_deg", "Sector to (deg)", v.sector_max_deg, 0, 360, 5)
+            self._slider("min_clearance_m", "Min clearance (m)", v.min_clearance_m, 0, 20, 0.5)
+
+        with gui.add_folder("Solver", expand_by_default=False):
+            self._number("nodes_approach", "Nodes approach", v.nodes_approach, 4, 200, 1)
+            self._number("nodes_release", "Nodes release", v.nodes_release, 2, 200, 1)
+            self._number("nodes_recovery", "Nodes recovery", v.nodes_recovery, 4, 200, 1)
+            self._number("deadline_s", "Deadline (s)", v.deadline_s, 0.5, 120, 0.5)
+
+        self._wire_dependent_inputs()
+        self._refresh_visibility()
+        self._refresh_target_geodetic()
+
+    # Building blocks. Each input reports its own field name on change.
+
+    def _register(self, field: str, handle: viser.GuiInputHandle) -> None:
+        self._handles[field] = handle
+
+        @handle.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is None or self._setting:
+                return  # Set by the app, not by the operator.
+            self._changed(field)
+
+    def _number(self, field, label, value, min=None, max=None, step=None) -> None:
+        self._register(field, self._gui.add_number(label, value, min=min, max=max, step=step))
+
+    def _slider(self, field, label, value, min, max, step) -> None:
+        self._register(
+            field, self._gui.add_slider(label, min=min, max=max, step=step, initial_value=value)
+        )
+
+    def _checkbox(self, field, label, value) -> None:
+        self._register(field, self._gui.add_checkbox(label, value))
+
+    def _dropdown(self, field, label, options, value) -> None:
+        self._register(field, self._gui.add_dropdown(label, options, initial_value=value))
+
+    def _changed(self, field: str) -> None:
+        if field in vehicle_values(PAPER_VEHICLE):
+            self.preset.value = CUSTOM_PRESET
+        if field in ("release_model", "heading_rule", "geodetic"):
+            self._refresh_visibility()
+        if field in ("target_east_m", "target_north_m", "geodetic", "site_lat_deg",
+                     "site_lon_deg", "site_alt_m", "grade_percent", "uphill_deg"):  # fmt: skip
+            self._refresh_target_geodetic()
+        for listener in self._listeners:
+            listener(field)
+
+    def _wire_dependent_inputs(self) -> None:
+        @self.preset.on_update
+        def _(event: viser.GuiEvent) -> None:
+            vehicle = VEHICLE_PRESETS.get(self.preset.value)
+            if event.client is None or vehicle is None:
+                return
+            self.set(**vehicle_values(vehicle))
+            for listener in self._listeners:
+                listener("vehicle_mass_kg")
+
+        # Typing the target's lat/lon moves it in the site frame.
+        for handle in (self.target_lat, self.target_lon):
+
+            @handle.on_update
+            def _(event: viser.GuiEvent) -> None:
+                if event.client is None or self._setting:
+                    return
+                east, north = site_offset(
+                    self.values(), self.target_lat.value, self.target_lon.value
+                )
+                self.set(target_east_m=east, target_north_m=north)
+                for listener in self._listeners:
+                    listener("target_east_m")
+
+    def _refresh_visibility(self) -> None:
+        model = self._handles["release_model"].value
+        self._handles["pump_flow_kg_per_s"].visible = model == "pump"
+        for field in ("hole_area_m2", "base_area_m2", "fluid_density_kg_per_m3"):
+            self._handles[field].visible = model == "bucket"
+        self._handles["aim"].visible = model != "immediate"
+        self._handles["nodes_release"].visible = model != "immediate"
+        rule = self._handles["heading_rule"].value
+        self._handles["heading_deg"].visible = rule == "fixed"
+        self._handles["sector_min_deg"].visible = rule == "sector"
+        self._handles["sector_max_deg"].visible = rule == "sector"
+        geodetic = bool(self._handles["geodetic"].value)
+        for field in ("site_lat_deg", "site_lon_deg", "site_alt_m"):
+            self._handles[field].visible = geodetic
+        self.target_lat.visible = geodetic
+        self.target_lon.visible = geodetic
+
+    def _refresh_target_geodetic(self) -> None:
+        point = target_geodetic(dataclasses.replace(self.values(), geodetic=True))
+        self._setting = True
+        try:
+            self.target_lat.value = round(point.lat_deg, 7)
+            self.target_lon.value = round(point.lon_deg, 7)
+        finally:
+            self._setting = False
+
+    # Public surface.
+
+    def on_change(self, listener: Callable[[str], None]) -> None:
+        """Call ``listener(field)`` after the operator changes an input."""
+        self._listeners.append(listener)
+
+    def values(self) -> ControlValues:
+        """A snapshot of every input."""
+        return ControlValues(**{f: h.value for f, h in self._handles.items()})
+
+    def set(self, **fields: float | str | bool) -> None:
+        """Set inputs from the app (no change is reported back)."""
+        self._setting = True
+        try:
+            for name, value in fields.items():
+                self._handles[name].value = value
+        finally:
+            self._setting = False
+        if {"target_east_m", "target_north_m"} & fields.keys():
+            self._refresh_target_geodetic()
+
+    def request(self) -> schemas.PlanRequest:
+        return plan_request(self.values())
