@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 import schemas
 
 G = 9.80665
@@ -66,8 +67,12 @@ def make_plan(
 ) -> schemas.Plan:
     """A plausible plan in the plane T of ``heading_deg`` over the given terrain."""
     x_t = np.array([math.sin(math.radians(heading_deg)), math.cos(math.radians(heading_deg))])
-    r = grade_percent / 100 * np.array(
-        [math.sin(math.radians(uphill_bearing_deg)), math.cos(math.radians(uphill_bearing_deg))]
+    r = (
+        grade_percent
+        / 100
+        * np.array(
+            [math.sin(math.radians(uphill_bearing_deg)), math.cos(math.radians(uphill_bearing_deg))]
+        )
     )
     rise = float(x_t @ r)  # terrain rise per metre along the heading
 
@@ -183,9 +188,13 @@ def make_plan(
         cost=schemas.CostTerms(total=1.0, time=6.5, release_altitude=z_rel, release_speed=vx),
         entry=schemas.Entry(position_m=enu(entry_x, entry_z), velocity_mps=[0, 0, 0], pitch_rad=0),
         release=schemas.ReleaseEvent(
-            time_s=t_rel, position_m=list(rel_p), velocity_mps=list(rel_v),
+            time_s=t_rel,
+            position_m=list(rel_p),
+            velocity_mps=list(rel_v),
             height_above_terrain_m=float(rel_p[2] - r @ rel_p[:2]),
-            horizontal_distance_m=float(abs(x_rel)), fall_time_s=fall_time_s, end_time_s=t_end,
+            horizontal_distance_m=float(abs(x_rel)),
+            fall_time_s=fall_time_s,
+            end_time_s=t_end,
         ),  # fmt: skip
         stages=[
             schemas.StageTimes(name="approach", start_s=0.0, end_s=t_app, intervals=40),
@@ -199,11 +208,16 @@ def make_plan(
         speed_gain=peak / env.loaded.v_nd_mps,
         footprint=footprint,
         verification=schemas.Verification(
-            integrator="made-up", impact_m=[0.05, -0.02, 0.0], miss_distance_m=0.054,
-            centroid_miss_m=0.054, min_clearance_m=float(clearance[k]),
+            integrator="made-up",
+            impact_m=[0.05, -0.02, 0.0],
+            miss_distance_m=0.054,
+            centroid_miss_m=0.054,
+            min_clearance_m=float(clearance[k]),
             min_clearance_position_m=list(positions[k]),
-            min_clearance_time_s=float(samples[k].t_s), peak_speed_mps=peak,
-            max_state_error_m=0.01, survives_release_failure=not stuck_hits_terrain,
+            min_clearance_time_s=float(samples[k].t_s),
+            peak_speed_mps=peak,
+            max_state_error_m=0.01,
+            survives_release_failure=not stuck_hits_terrain,
             release_failure=failure,
         ),  # fmt: skip
         solver=schemas.SolverFigures(

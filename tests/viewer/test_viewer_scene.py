@@ -82,7 +82,9 @@ def test_heading_arrow_starts_at_the_entry_along_x_t(plan):
 def test_footprint_shows_every_parcel_and_the_centroid(pump_plan):
     geometry = scene.plan_geometry(pump_plan)
     np.testing.assert_allclose(geometry.footprint_points, pump_plan.footprint.parcels_m)
-    np.testing.assert_allclose(geometry.footprint_centroid.position_m, pump_plan.footprint.centroid_m)
+    np.testing.assert_allclose(
+        geometry.footprint_centroid.position_m, pump_plan.footprint.centroid_m
+    )
     # Gradual release: the last parcel leaves at end_time_s, from the vehicle's state then.
     t_end = pump_plan.release.end_time_s
     times = np.array([s.t_s for s in pump_plan.trajectory])
@@ -135,7 +137,12 @@ def test_min_clearance_marker_sits_where_the_verification_says(plan):
 
 def test_a_plan_without_a_path_says_why(plan):
     infeasible = plan.model_copy(
-        update={"status": "infeasible", "reason": "too heavy", "heading_deg": None, "trajectory": []}
+        update={
+            "status": "infeasible",
+            "reason": "too heavy",
+            "heading_deg": None,
+            "trajectory": [],
+        }
     )
     with pytest.raises(ValueError, match="too heavy"):
         scene.plan_geometry(infeasible)

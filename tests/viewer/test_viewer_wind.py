@@ -31,7 +31,9 @@ def test_the_arrow_points_downwind_is_scaled_and_ends_upwind_of_the_target():
     b = math.radians(135.0)
     downwind = -np.array([math.sin(b), math.cos(b)])
     along = end - start
-    assert np.linalg.norm(along) == pytest.approx(2.0 * np.linalg.norm(wind.wind_velocity(3, 135, r)))
+    assert np.linalg.norm(along) == pytest.approx(
+        2.0 * np.linalg.norm(wind.wind_velocity(3, 135, r))
+    )
     horizontal = along[:2] / np.linalg.norm(along[:2])
     np.testing.assert_allclose(horizontal, downwind, atol=1e-12)
     # The head stops short of the target, on the upwind side.
