@@ -201,6 +201,17 @@ def validation_problem(errors: list[FieldError], detail: str | None = None) -> S
     )
 
 
+def scenario_problem(loc: str, message: str, value: Any = None, limit: Any = None) -> ServiceError:
+    """422 for a request that is valid JSON but that the planner's physics refuses."""
+    return ServiceError(
+        422,
+        f"the planner cannot fly this scenario: {loc}: {message}",
+        title="Scenario not flyable",
+        slug="scenario-rejected",
+        errors=[FieldError(loc=loc, message=message, value=value, limit=limit)],
+    )
+
+
 # Handlers.
 
 

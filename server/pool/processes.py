@@ -239,6 +239,8 @@ class ProcessPool:
         while not self._closing.is_set():
             if slot.process is None or not slot.process.is_alive():
                 if not self._spawn(slot):
+                    if self._closing.is_set():
+                        break
                     self._on_restart("start_failed")
                     self._closing.wait(backoff)
                     backoff = min(backoff * 2, _RESTART_BACKOFF_MAX_S)
@@ -290,8 +292,10 @@ class ProcessPool:
         else:
             process.join(1.0)
             why = _describe_exit(process.exitcode)
-        log.error("solver worker %d (pid %s) failed to start: %s", slot.index, process.pid, why)
         self._kill(slot)
+        if self._closing.is_set():
+            return False  # Stopped by close(), not a failure worth a log line.
+        log.error("solver worker %d (pid %s) failed to start: %s", slot.index, process.pid, why)
         return False
 
     def _take(self, slot: _Slot) -> _Pending | None:

@@ -53,6 +53,10 @@ def worker_main(conn: Connection) -> None:
     # Ctrl-C in a terminal reaches the whole process group; the service decides
     # when workers stop, so a solve in flight is not torn down mid-answer.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # One worker per core is the plan: BLAS or OpenMP threads on top would only
+    # make the workers fight over the same cores.
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
     started = time.perf_counter()
     try:
         from planner import Planner, ScenarioError

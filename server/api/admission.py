@@ -1,0 +1,65 @@
+"""What a plan request must pass before it may take a worker: deadline, nodes, physics.
+
+These checks are cheap and run in the service process, so a request the
+planner would refuse never waits in the queue or ties up a solver.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from starlette.concurrency import run_in_threadpool
+
+from schemas import FieldError
+from server.core.config import Settings
+from server.core.problems import scenario_problem, validation_problem
+
+
+def resolve_deadline(deadline_s: float | None, settings: Settings) -> float:
+    if deadline_s is None:
+        return settings.default_deadline_s
+    if deadline_s > settings.max_deadline_s:
+        raise validation_problem(
+            [
+                FieldError(
+                    loc="deadline_s",
+                    message=f"must be at most {settings.max_deadline_s:g} s on this service "
+                    "(FIREDROP_MAX_DEADLINE_S), so that no plan ties up a worker for long",
+                    value=deadline_s,
+                    limit=settings.max_deadline_s,
+                )
+            ]
+        )
+    return deadline_s
+
+
+def _node_count(request: dict[str, Any]) -> tuple[int, str]:
+    nodes = request["nodes"]
+    gradual = request["payload"]["release"]["model"] != "immediate"
+    total = nodes["approach"] + nodes["recovery"] + (nodes["release"] if gradual else 0)
+    terms = "approach + release + recovery" if gradual else "approach + recovery"
+    return total, terms
+
+
+async def check_scenario(request: dict[str, Any], settings: Settings) -> None:
+    """Refuse, with 422 naming the field, what is too big or physically impossible."""
+    total, terms = _node_count(request)
+    if total > settings.max_nodes_total:
+        raise validation_problem(
+            [
+                FieldError(
+                    loc="nodes",
+                    message=f"{terms} = {total} nodes; this service takes at most "
+                    f"{settings.max_nodes_total} (FIREDROP_MAX_NODES_TOTAL). Fewer nodes solve "
+                    "faster and still verify",
+                    value=total,
+                    limit=settings.max_nodes_total,
+                )
+            ]
+        )
+    from planner import ScenarioError, check_request
+
+    try:
+        await run_in_threadpool(check_request, request)
+    except ScenarioError as exc:
+        raise scenario_problem(exc.loc, exc.message, exc.value, exc.limit) from None

@@ -1,0 +1,82 @@
+"""The routes' dependencies as ``Annotated`` aliases: settings, store, jobs, pool, API key."""
+
+from __future__ import annotations
+
+import hmac
+from typing import Annotated
+
+from fastapi import Depends, Request, Security
+from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
+
+from server.core.config import Settings
+from server.core.metrics import Metrics
+from server.core.problems import ServiceError
+from server.jobs import JobBoard
+from server.pool import SolverPool
+from server.store import PlanStore
+
+
+def _settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def _store(request: Request) -> PlanStore:
+    return request.app.state.store
+
+
+def _jobs(request: Request) -> JobBoard:
+    return request.app.state.jobs
+
+
+def _pool(request: Request) -> SolverPool:
+    return request.app.state.pool
+
+
+def _metrics(request: Request) -> Metrics:
+    return request.app.state.metrics
+
+
+SettingsDep = Annotated[Settings, Depends(_settings)]
+StoreDep = Annotated[PlanStore, Depends(_store)]
+JobsDep = Annotated[JobBoard, Depends(_jobs)]
+PoolDep = Annotated[SolverPool, Depends(_pool)]
+MetricsDep = Annotated[Metrics, Depends(_metrics)]
+
+_api_key_header = APIKeyHeader(
+    name="X-API-Key", auto_error=False, description="One of FIREDROP_API_KEYS"
+)
+_bearer = HTTPBearer(auto_error=False, description="One of FIREDROP_API_KEYS, as a bearer token")
+
+
+def require_writer(
+    settings: SettingsDep,
+    api_key: Annotated[str | None, Security(_api_key_header)],
+    bearer: Annotated[HTTPAuthorizationCredentials | None, Security(_bearer)],
+) -> None:
+    """Let a write through only with a configured key (when keys are configured at all)."""
+    keys = settings.key_values()
+    if not keys:
+        return
+    given = api_key or (bearer.credentials if bearer else None)
+    challenge = {"WWW-Authenticate": 'Bearer realm="firedrop"'}
+    if not given:
+        raise ServiceError(
+            401,
+            "this service needs an API key for writes: send it in the X-API-Key header "
+            "or as Authorization: Bearer <key>",
+            slug="api-key-required",
+            headers=challenge,
+        )
+    # Compare against every key in constant time, so timing tells nothing about them.
+    matches = [hmac.compare_digest(given.encode(), key.encode()) for key in keys]
+    if not any(matches):
+        raise ServiceError(
+            401,
+            "the API key is not one this service accepts; check FIREDROP_API_KEYS on the server",
+            title="API key rejected",
+            slug="api-key-rejected",
+            headers=challenge,
+        )
+
+
+Writer = Depends(require_writer)

@@ -1,0 +1,230 @@
+"""``/v1/plans``: plan a drop, poll it, list, delete, and re-plan from the vehicle's state."""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+from datetime import datetime
+from typing import Annotated
+
+from fastapi import APIRouter, Path, Query, Response
+from fastapi.responses import JSONResponse
+from starlette.concurrency import run_in_threadpool
+
+from schemas import (
+    FieldError,
+    Plan,
+    PlanJob,
+    PlanPage,
+    PlanRequest,
+    PlanStatus,
+    PlanSummary,
+    ReplanRequest,
+)
+from server.api.admission import check_scenario, resolve_deadline
+from server.api.deps import JobsDep, PoolDep, SettingsDep, StoreDep, Writer
+from server.api.lookup import load_record
+from server.core.config import Settings
+from server.core.problems import ServiceError, responses, validation_problem
+from server.jobs import Job, JobBoard
+from server.store import PlanRecord
+
+router = APIRouter(prefix="/v1/plans", tags=["plans"])
+
+PlanId = Annotated[str, Path(description="The plan's id, as returned when it was made")]
+Wait = Annotated[
+    bool,
+    Query(description="Wait for the plan (201), or answer 202 at once with a Location to poll"),
+]
+Deadline = Annotated[
+    float | None,
+    Query(
+        gt=0.0,
+        description="Solver wall-time budget in seconds (default FIREDROP_DEFAULT_DEADLINE_S, "
+        "at most FIREDROP_MAX_DEADLINE_S)",
+    ),
+]
+
+_PLAN_ANSWERS = {
+    201: {"model": Plan, "description": "The plan (also when infeasible: see status, reason)"},
+    202: {"model": PlanJob, "description": "Accepted: poll Location for the plan"},
+    **responses(401, 404, 413, 422, 500, 503, 504, 507),
+}
+
+
+def _job_answer(job: Job) -> JSONResponse:
+    body = PlanJob.model_validate(job.view()).model_dump(mode="json")
+    return JSONResponse(
+        body, status_code=202, headers={"Location": job.location, "Retry-After": "1"}
+    )
+
+
+async def _answer(job: Job, jobs: JobBoard, wait: bool, settings: Settings) -> Response:
+    if wait and await jobs.wait(job, job.deadline_s + settings.kill_grace_s + 1.0):
+        if job.error is not None:
+            raise job.error
+        assert job.plan_json is not None
+        return Response(
+            job.plan_json,
+            status_code=201,
+            media_type="application/json",
+            headers={"Location": job.location},
+        )
+    # Not waiting, or still queued behind others: the client polls Location.
+    return _job_answer(job)
+
+
+@router.post(
+    "",
+    status_code=201,
+    response_model=Plan,
+    responses=_PLAN_ANSWERS,
+    dependencies=[Writer],
+    summary="Plan a drop",
+)
+async def create_plan(
+    request: PlanRequest,
+    jobs: JobsDep,
+    settings: SettingsDep,
+    wait: Wait = True,
+    deadline_s: Deadline = None,
+) -> Response:
+    """Plan the dive-release-recover drop of ``request``.
+
+    ``infeasible`` and ``solver_failed`` plans are answers too (201), with
+    their reason: the request was fine, the sky is not.
+    """
+    deadline = resolve_deadline(deadline_s, settings)
+    payload = request.model_dump(mode="json")
+    await check_scenario(payload, settings)
+    job = jobs.submit("plan", {"request": payload}, deadline)
+    return await _answer(job, jobs, wait, settings)
+
+
+@router.get(
+    "",
+    response_model=PlanPage,
+    responses=responses(422, 503),
+    summary="List plans, newest first",
+)
+async def list_plans(
+    store: StoreDep,
+    limit: Annotated[int, Query(ge=1, le=500)] = 50,
+    cursor: Annotated[str | None, Query(description="next_cursor of the previous page")] = None,
+    since: Annotated[datetime | None, Query(description="Plans created at or after")] = None,
+    until: Annotated[datetime | None, Query(description="Plans created before")] = None,
+    status: Annotated[PlanStatus | None, Query()] = None,
+) -> PlanPage:
+    before = _decode_cursor(cursor) if cursor else None
+    records = await run_in_threadpool(
+        lambda: store.list(limit=limit + 1, before=before, since=since, until=until, status=status)
+    )
+    items = [PlanSummary.model_validate(r.summary()) for r in records[:limit]]
+    next_cursor = _encode_cursor(records[limit - 1]) if len(records) > limit else None
+    return PlanPage(items=items, next_cursor=next_cursor)
+
+
+@router.get(
+    "/{plan_id}",
+    response_model=Plan,
+    responses={
+        202: {"model": PlanJob, "description": "Still being computed: poll again"},
+        **responses(404, 500, 503, 504, 507),
+    },
+    summary="Get a plan (202 while it is being computed)",
+)
+async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
+    job = jobs.get(plan_id)
+    if job is not None and job.state == "failed" and job.error is not None:
+        raise job.error
+    if job is not None and job.state in ("queued", "running"):
+        return _job_answer(job)
+    record = await load_record(store, plan_id)
+    return Response(record.plan_json, media_type="application/json")
+
+
+@router.delete(
+    "/{plan_id}",
+    status_code=204,
+    dependencies=[Writer],
+    responses=responses(401, 404, 409, 503),
+    summary="Delete a plan",
+)
+async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep, pool: PoolDep) -> Response:
+    job = jobs.get(plan_id)
+    if job is not None and job.state in ("queued", "running"):
+        if job.task_id is None or not pool.cancel(job.task_id):
+            raise ServiceError(
+                409,
+                f"plan {plan_id} is being computed right now; delete it once it is done",
+                slug="plan-running",
+            )
+        return Response(status_code=204)
+    if not await run_in_threadpool(store.delete, plan_id):
+        raise ServiceError(404, f"there is no plan {plan_id}", slug="plan-not-found")
+    return Response(status_code=204)
+
+
+@router.post(
+    "/{plan_id}/replan",
+    status_code=201,
+    response_model=Plan,
+    responses={**_PLAN_ANSWERS, **responses(409)},
+    dependencies=[Writer],
+    summary="Re-plan from the vehicle's current state (warm start)",
+)
+async def replan(
+    plan_id: PlanId,
+    request: ReplanRequest,
+    store: StoreDep,
+    jobs: JobsDep,
+    settings: SettingsDep,
+    wait: Wait = True,
+    deadline_s: Deadline = None,
+) -> Response:
+    """Re-plan along stored plan ``plan_id`` from ``state``, optionally with new wind.
+
+    The heading is kept and the solver starts from the stored solution. The
+    new plan is stored under its own id, with ``replanned_from`` set.
+    """
+    deadline = resolve_deadline(deadline_s, settings)
+    record = await load_record(store, plan_id)
+    previous = json.loads(record.plan_json)
+    if not previous.get("trajectory"):
+        raise ServiceError(
+            409,
+            f"plan {plan_id} is {previous.get('status')}: it has no trajectory to re-plan "
+            "along. Plan anew from the current state instead",
+            slug="nothing-to-replan",
+        )
+    payload = {
+        "previous_plan": previous,
+        "state": request.state.model_dump(mode="json"),
+        "wind": request.wind.model_dump(mode="json") if request.wind else None,
+    }
+    job = jobs.submit("replan", payload, deadline, replanned_from=plan_id)
+    return await _answer(job, jobs, wait, settings)
+
+
+def _encode_cursor(record: PlanRecord) -> str:
+    raw = f"{record.created_at.isoformat()}|{record.id}".encode()
+    return base64.urlsafe_b64encode(raw).decode().rstrip("=")
+
+
+def _decode_cursor(cursor: str) -> tuple[datetime, str]:
+    try:
+        raw = base64.urlsafe_b64decode(cursor + "=" * (-len(cursor) % 4)).decode()
+        moment, plan_id = raw.split("|", 1)
+        return datetime.fromisoformat(moment), plan_id
+    except (ValueError, binascii.Error, UnicodeDecodeError):
+        raise validation_problem(
+            [
+                FieldError(
+                    loc="cursor",
+                    message="is not a cursor this service gave out; "
+                    "pass next_cursor from the previous page unchanged",
+                    value=cursor,
+                )
+            ]
+        ) from None

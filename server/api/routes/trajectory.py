@@ -1,0 +1,97 @@
+"""``/v1/plans/{id}/trajectory``: the plan's trajectory in a ground station's format."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Path, Query, Response
+from starlette.concurrency import run_in_threadpool
+
+from schemas import FieldError
+from server.api.deps import JobsDep, SettingsDep, StoreDep
+from server.api.lookup import load_record
+from server.core.problems import ServiceError, responses, validation_problem
+
+router = APIRouter(prefix="/v1/plans", tags=["plans"])
+
+Format = Literal["json", "csv", "mrs", "px4", "qgc"]
+
+MEDIA_TYPES = {
+    "json": "application/json",
+    "csv": "text/csv; charset=utf-8",
+    "mrs": "text/csv; charset=utf-8",
+    "px4": "text/csv; charset=utf-8",
+    "qgc": "application/json",
+}
+FILE_NAMES = {
+    "json": "trajectory-{id}.json",
+    "csv": "trajectory-{id}.csv",
+    "mrs": "trajectory-{id}-mrs.txt",
+    "px4": "trajectory-{id}-px4.csv",
+    "qgc": "plan-{id}.plan",
+}
+
+
+@router.get(
+    "/{plan_id}/trajectory",
+    responses={
+        200: {
+            "description": "The export text",
+            "content": {
+                "text/csv": {"schema": {"type": "string"}},
+                "application/json": {"schema": {"type": "object"}},
+            },
+        },
+        **responses(404, 409, 422, 503),
+    },
+    summary="Export the trajectory: json, csv, mrs, px4 or a QGroundControl .plan",
+)
+async def trajectory(
+    plan_id: Annotated[str, Path()],
+    store: StoreDep,
+    jobs: JobsDep,
+    settings: SettingsDep,
+    format: Annotated[Format, Query(description="json, csv, mrs, px4 or qgc")] = "json",
+    dt: Annotated[
+        float, Query(gt=0.0, le=10.0, description="Sample interval, s (not used by qgc)")
+    ] = 0.02,
+) -> Response:
+    """The trajectory resampled at ``dt``; WGS84 columns too when the request had a target.
+
+    ``mrs`` is the MRS UAV system trajectory loader's ``x,y,z,heading`` (ENU
+    yaw); ``px4`` is local NED with yaw = bearing; ``qgc`` is a waypoint
+    fallback that cannot reproduce the dive's timing (the file says so).
+    """
+    from planner.export import ExportError, export
+
+    job = jobs.get(plan_id)
+    if job is not None and job.state in ("queued", "running"):
+        raise ServiceError(
+            409,
+            f"plan {plan_id} is still {job.state}; export it once GET /v1/plans/{plan_id} "
+            "answers 200",
+            title="Plan not ready",
+            slug="plan-not-ready",
+        )
+    record = await load_record(store, plan_id)
+    plan = json.loads(record.plan_json)
+    try:
+        text = await run_in_threadpool(export, plan, format, dt, settings.max_export_samples)
+    except ExportError as exc:
+        error = FieldError(loc=exc.loc, message=exc.message, value=exc.value, limit=exc.limit)
+        if exc.loc in ("dt", "format", "request.target"):
+            raise validation_problem([error], f"cannot export {format}: {exc}") from None
+        raise ServiceError(
+            409,
+            f"cannot export plan {plan_id}: {exc.message}",
+            title="Nothing to export",
+            slug="nothing-to-export",
+            errors=[error],
+        ) from None
+    filename = FILE_NAMES[format].format(id=plan_id)
+    return Response(
+        text,
+        media_type=MEDIA_TYPES[format],
+        headers={"Content-Disposition": f'inline; filename="{filename}"'},
+    )

@@ -1,0 +1,159 @@
+"""Build the FastAPI app (``create_app``) and run it under uvicorn (``run``).
+
+``firedrop serve --host H --port P`` calls ``run``. It refuses to bind a
+non-loopback address without API keys unless FIREDROP_ALLOW_UNAUTHENTICATED
+is true, and says in the log when the service runs without keys.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
+from pydantic import ValidationError
+
+from server.api.routes import envelope, health, plans, trajectory
+from server.core import problems
+from server.core.config import Settings, is_loopback
+from server.core.metrics import Metrics
+from server.core.middleware import BodyLimit, RequestMetrics
+from server.jobs import JobBoard
+from server.pool import ProcessPool
+from server.store import PlanStore, SqlitePlanStore, StoreError
+
+log = logging.getLogger("firedrop.server")
+
+DESCRIPTION = """\
+Plans the aggressive dive-release-recover payload drop of a firefighting
+multicopter, and keeps every plan. Writes need an API key (`X-API-Key` or
+`Authorization: Bearer`) when the service has keys. Every error is an RFC 9457
+`application/problem+json` naming the field to change.
+"""
+
+
+def create_app(settings: Settings | None = None, store: PlanStore | None = None) -> FastAPI:
+    """The app, with its store, solver pool and job board started by the lifespan."""
+    settings = settings or Settings()
+    metrics = Metrics()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        plan_store = store or SqlitePlanStore(settings.database_path, settings.store_max_bytes)
+        pool = ProcessPool(
+            size=settings.worker_count,
+            queue_limit=settings.queue_capacity,
+            kill_grace_s=settings.kill_grace_s,
+            on_restart=lambda reason: metrics.worker_restarts.labels(reason).inc(),
+        )
+        metrics.watch(pool.queue_depth, pool.workers_ready)
+        await pool.start()
+        app.state.store = plan_store
+        app.state.pool = pool
+        app.state.jobs = JobBoard(pool, plan_store, metrics, settings.job_retention_s)
+        log.info(
+            "plan store %s (%d plans, %s); %d solver workers, queue limit %d",
+            settings.database_path, plan_store.count(), plan_store.health(),
+            settings.worker_count, settings.queue_capacity,
+        )  # fmt: skip
+        try:
+            yield
+        finally:
+            await pool.close()
+            await app.state.jobs.drain()
+            plan_store.close()
+
+    app = FastAPI(
+        title="firedrop planning service",
+        version=health.VERSION,
+        description=DESCRIPTION,
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.state.metrics = metrics
+    problems.install(app)
+    for module in (plans, trajectory, envelope, health):
+        app.include_router(module.router)
+
+    # Outermost last: metrics see every answer, the body cap runs before parsing.
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "POST", "DELETE"],
+            allow_headers=["Content-Type", "X-API-Key", "Authorization"],
+            expose_headers=["Location", "Retry-After"],
+        )
+    app.add_middleware(RequestMetrics, metrics=metrics)
+    return app
+
+
+def _configure_logging(level: str) -> None:
+    logging.basicConfig(
+        level=level.upper(),
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+
+
+def check_exposure(settings: Settings, host: str) -> str | None:
+    """Why this bind must not start, or None. Logs that the demo runs without keys."""
+    if settings.api_keys:
+        log.info("API keys configured: %d; writes need one", len(settings.api_keys))
+        return None
+    if not is_loopback(host) and not settings.allow_unauthenticated:
+        return (
+            f"refusing to serve on {host} without API keys: anyone who can reach it could "
+            "plan and delete. Set FIREDROP_API_KEYS=key1,key2 (or, on a closed network "
+            "only, FIREDROP_ALLOW_UNAUTHENTICATED=true)"
+        )
+    log.warning(
+        "running WITHOUT API keys on %s: anyone who can reach it can plan and delete. "
+        "Fine for the local demo; set FIREDROP_API_KEYS for anything else",
+        host,
+    )
+    return None
+
+
+def run(host: str = "127.0.0.1", port: int = 8000) -> int:
+    """Serve until interrupted; the exit code for ``firedrop serve``."""
+    try:
+        settings = Settings()
+    except ValidationError as exc:
+        for err in exc.errors():
+            name = "FIREDROP_" + "_".join(str(p) for p in err["loc"]).upper()
+            print(f"firedrop serve: {name}: {err['msg']}", file=sys.stderr)
+        return 2
+    _configure_logging(settings.log_level)
+    refusal = check_exposure(settings, host)
+    if refusal:
+        log.error("%s", refusal)
+        return 2
+    try:
+        store = SqlitePlanStore(settings.database_path, settings.store_max_bytes)
+    except StoreError as exc:
+        log.error("cannot open the plan store: %s", exc)
+        return 1
+
+    import uvicorn
+
+    config = uvicorn.Config(
+        create_app(settings, store),
+        host=host,
+        port=port,
+        log_level=settings.log_level.lower(),
+        timeout_graceful_shutdown=15,
+        server_header=False,
+    )
+    server = uvicorn.Server(config)
+    try:
+        server.run()
+    except SystemExit as exc:  # uvicorn exits this way when it cannot bind.
+        return int(exc.code or 1)
+    finally:
+        store.close()
+    return 0 if server.started else 1
