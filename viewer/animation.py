@@ -26,8 +26,8 @@ from viewer.trajectory import Trajectory
 
 Rgb = tuple[int, int, int]
 
-MODEL_SCALE = 3.0
-"""The model is drawn three times its size: a 1 m hexacopter is a speck at 50 m."""
+MODEL_SCALE = 4.0
+"""The model is drawn four times its size: a 1 m hexacopter is a speck at 50 m."""
 
 ARM_LENGTH_M = 0.45
 ROTOR_RADIUS_M = 0.17

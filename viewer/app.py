@@ -141,6 +141,10 @@ class ViewerApp:
                 True,
                 hint="After a plan, moving a control re-plans in the background",
             )
+            self.frame_button = gui.add_button(
+                "Frame plan", icon=viser.Icon.FOCUS_CENTERED, disabled=True
+            )
+            self.frame_button.on_click(lambda _: self._frame_active())
             self.progress = gui.add_progress_bar(100.0, animated=True, visible=False)
             self.status = gui.add_html(_alert("Set the scene, then press Plan.", "info"))
         with gui.add_folder("Playback"):
@@ -421,6 +425,8 @@ class ViewerApp:
             self.active_choice.value = kept.label
             self._activate(kept)
             self._refresh_comparison()
+            if len(self.history) == 1 or kept.number == 1:
+                self._frame_active()
 
     def _activate(self, kept: KeptPlan) -> None:
         """Make ``kept`` the plan the summary, plots and animation show."""
@@ -434,13 +440,32 @@ class ViewerApp:
             self._active_trajectory = trajectory
             self.playback.load(float(trajectory.t_s[0]), trajectory.duration_s)
             self.time_slider.min = float(trajectory.t_s[0])
-            self.time_slider.max = float(trajectory.t_s[-1])
+            self.time_slider.max = round(float(trajectory.t_s[-1]), 2)
             self.time_slider.disabled = False
             self.playback.playing = True
             self.play_button.label = "Pause"
             self.play_button.icon = viser.Icon.PLAYER_PAUSE
             self.vehicle.visible = True
+            self.frame_button.disabled = False
             self._pose(self.playback.time_s)
+
+    def _frame_active(self) -> None:
+        """Point every camera at the inspected plan from the side, as in the paper's Fig. 3."""
+        kept = self._active
+        if kept is None or kept.plan.heading_deg is None:
+            return
+        geometry = scene.plan_geometry(kept.plan)
+        values = self.controls.values()
+        r = terrain.gradient(values.grade_percent, values.uphill_deg)
+        target = terrain.on_terrain(r, [values.target_east_m, values.target_north_m])
+        points = np.vstack([geometry.path_segments.reshape(-1, 3), [[0.0, 0.0, 0.0]]]) + target
+        position, look_at = scene.side_view(points, kept.plan.heading_deg)
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.look_at = tuple(look_at)
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.position = position
+                client.camera.look_at = look_at
 
     def _draw_plan(self, kept: KeptPlan, emphasised: bool) -> None:
         """Draw one plan under ``/plans/<key>``; only the inspected one gets labels."""
@@ -460,39 +485,45 @@ class ViewerApp:
                 thickness=4.0 if emphasised else 2.0,
                 thickness_units="screen",
             )
-            s.add_arrows(
-                f"{root}/heading",
-                geometry.heading_arrow[None],
-                scene.ENTRY_COLOR,
-                shaft_radius=0.12,
-                head_radius=0.45,
-                head_length=1.2,
-            )
-            markers = [geometry.entry, geometry.release, geometry.impact]
-            markers += [geometry.min_clearance, geometry.footprint_centroid]
-            markers += [geometry.failure_impact]
-            for name, marker in zip(
-                ("entry", "release", "impact", "min_clearance", "centroid", "failure_impact"),
-                markers,
-                strict=True,
-            ):
-                if marker is None:
+            if emphasised:
+                s.add_arrows(
+                    f"{root}/heading",
+                    geometry.heading_arrow[None],
+                    scene.ENTRY_COLOR,
+                    shaft_radius=0.12,
+                    head_radius=0.45,
+                    head_length=1.2,
+                )
+            # The inspected plan shows every marker with its label; the others keep
+            # only their release and impact, so several plans stay readable.
+            markers = {
+                "entry": (geometry.entry, "bottom-center"),
+                "release": (geometry.release, "bottom-right"),
+                "impact": (geometry.impact, "bottom-center"),
+                "min_clearance": (geometry.min_clearance, "top-left"),
+                "centroid": (geometry.footprint_centroid, "top-right"),
+                "failure_impact": (geometry.failure_impact, "top-center"),
+            }
+            for name, (marker, anchor) in markers.items():
+                if marker is None or (not emphasised and name not in ("release", "impact")):
                     continue
                 s.add_icosphere(
                     f"{root}/{name}",
-                    radius=marker.radius_m,
+                    radius=marker.radius_m if emphasised else 0.6 * marker.radius_m,
                     color=marker.color,
                     position=marker.position_m,
                     subdivisions=2,
                 )
-                if emphasised:
+                if emphasised and marker.label:
+                    lift = marker.radius_m + 0.3
                     s.add_label(
                         f"{root}/{name}_label",
                         marker.label,
-                        position=marker.position_m + [0.0, 0.0, marker.radius_m + 0.4],
-                        anchor="bottom-center",
+                        position=marker.position_m
+                        + [0.0, 0.0, -lift if anchor.startswith("top") else lift],
+                        anchor=anchor,
                     )
-            if geometry.min_clearance is not None:
+            if emphasised and geometry.min_clearance is not None:
                 # A plumb line from the closest point down to the terrain shows the clearance.
                 p = geometry.min_clearance.position_m
                 foot = terrain.on_terrain(scene.plan_gradient(kept.plan), p[:2])
@@ -550,6 +581,7 @@ class ViewerApp:
                         series=chart.series,
                         title=title,
                         cursor={"sync": {"key": plots.CURSOR_SYNC_KEY}},
+                        scales={"x": {"time": False}},
                         aspect=1.6,
                         order=order,
                     )

@@ -9,6 +9,7 @@ Colours follow the paper's Fig. 3: approach red, release green, recovery black.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,6 +136,32 @@ def clipped_at_impact(
     return np.concatenate([kept, np.asarray(impact_m, dtype=np.float64)[None, :]], axis=0)
 
 
+def is_gradual(plan: schemas.Plan) -> bool:
+    """True for a pump or a bucket: the payload leaves over time, so it has a footprint."""
+    return plan.request.payload.release.model != "immediate"
+
+
+def side_view(
+    points_m: npt.ArrayLike, heading_deg: float, fov_rad: float = 1.0
+) -> tuple[FloatArray, FloatArray]:
+    """Camera position and look-at point that show ``points_m`` from the side.
+
+    As in the paper's Fig. 3, the vehicle moves from left to right: the camera
+    stands to the right of the heading (along -y_T), a little behind and above,
+    far enough back for the whole manoeuvre to fit the vertical field of view.
+    """
+    p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    center = (lo + hi) / 2.0
+    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 5.0)
+    x_t = np.array([*unit_vector(heading_deg), 0.0])
+    right = np.array([x_t[1], -x_t[0], 0.0])
+    direction = right + np.array([0.0, 0.0, 0.45]) - 0.2 * x_t
+    direction /= np.linalg.norm(direction)
+    distance = 1.15 * radius / math.tan(fov_rad / 2.0)
+    return center + distance * direction, center
+
+
 def plan_geometry(plan: schemas.Plan) -> PlanGeometry:
     """Build the geometry of one plan. The plan must be optimal (have a trajectory)."""
     if plan.heading_deg is None or plan.entry is None or not plan.trajectory:
@@ -159,7 +186,7 @@ def plan_geometry(plan: schemas.Plan) -> PlanGeometry:
             f"release {plan.release.height_above_terrain_m:.1f} m",
         )
         payload_arc = ballistics.arc(release_position, plan.release.velocity_mps, r)
-        impact = Marker(payload_arc[-1], IMPACT_COLOR, "impact", radius_m=0.4)
+        impact = Marker(payload_arc[-1], IMPACT_COLOR, "", radius_m=0.4)
         if plan.release.end_time_s > plan.release.time_s:
             last_parcel_arc = ballistics.arc(
                 trajectory.position_at(plan.release.end_time_s),
@@ -168,7 +195,7 @@ def plan_geometry(plan: schemas.Plan) -> PlanGeometry:
             )
 
     footprint_points = footprint_centroid = None
-    if plan.footprint is not None:
+    if plan.footprint is not None and is_gradual(plan):
         footprint_points = np.asarray(plan.footprint.parcels_m, dtype=np.float64).reshape(-1, 3)
         footprint_centroid = Marker(
             np.asarray(plan.footprint.centroid_m, dtype=np.float64),

@@ -59,7 +59,8 @@ def release_failure(plan: schemas.Plan) -> str:
 def solve(plan: schemas.Plan) -> str:
     s = plan.solver
     warm = ", warm start" if s.warm_started else ""
-    return f"{s.wall_ms:.0f} ms ({s.iterations} iterations, {s.solves} solves{warm})"
+    service = "" if plan.timings is None else f"; {plan.timings.total_ms:.0f} ms in the service"
+    return f"{s.wall_ms:.0f} ms ({s.iterations} iterations, {s.solves} solves{warm}){service}"
 
 
 def summary_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
@@ -79,7 +80,7 @@ def summary_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
             ("Fall time", seconds(release.fall_time_s)),
         ]
     rows.append(("Peak speed", peak_speed(plan)))
-    if plan.footprint is not None:
+    if plan.footprint is not None and plan.request.payload.release.model != "immediate":
         f = plan.footprint
         rows.append(
             ("Footprint", f"{metres(f.length_m)} long, spread {metres(f.spread_m)}, aim {f.aim}")
@@ -88,7 +89,7 @@ def summary_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
     if v is not None:
         limit = plan.request.constraints.min_clearance_m
         rows += [
-            ("Miss distance", f"{metres(v.miss_distance_m)} (verified, {v.integrator})"),
+            ("Miss distance", f"{v.miss_distance_m:.2f} m (verified by re-flight)"),
             ("Min clearance", f"{metres(v.min_clearance_m)} (limit {metres(limit)})"),
             ("Release failure", release_failure(plan)),
         ]
@@ -105,12 +106,33 @@ def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
 
 def summary_markdown(plan: schemas.Plan) -> str:
     """The summary panel: a two-column table, and the envelope's note below it."""
-    return _table(("", "Value"), summary_rows(plan)) + f"\n\n*{plan.envelope.note}*"
+    return _table(("Figure", "Value"), summary_rows(plan)) + f"\n\n*{plan.envelope.note}*"
+
+
+def request_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
+    """What the plan was asked for: the inputs an operator changes between two plans."""
+    q = plan.request
+    wind, slope = q.environment.wind, q.environment.terrain
+    if q.constraints.heading_deg is not None:
+        rule = f"fixed {degrees(q.constraints.heading_deg)}"
+    elif q.constraints.heading_sector_deg is not None:
+        sector = q.constraints.heading_sector_deg
+        rule = f"sector {degrees(sector.min_deg)} to {degrees(sector.max_deg)}"
+    else:
+        rule = "free"
+    return [
+        ("Wind", f"{speed(wind.speed_mps)} from {degrees(wind.from_bearing_deg)}"),
+        ("Terrain", f"{slope.grade_percent:.0f} % up {degrees(slope.uphill_bearing_deg)}"),
+        ("Payload", f"{q.payload.mass_kg:.2f} kg, {q.payload.release.model}"),
+        ("Start", f"{metres(q.start.distance_m)} back, {metres(q.start.altitude_m)} up"),
+        ("Heading rule", rule),
+    ]
 
 
 def comparison_markdown(a: schemas.Plan, b: schemas.Plan) -> str:
-    """Two plans' summaries side by side, row by row."""
-    rows_a, rows_b = dict(summary_rows(a)), dict(summary_rows(b))
+    """Two plans side by side, row by row: first what was asked, then what came out."""
+    rows_a = dict(request_rows(a) + summary_rows(a))
+    rows_b = dict(request_rows(b) + summary_rows(b))
     labels = list(rows_a) + [k for k in rows_b if k not in rows_a]
     rows = [(k, rows_a.get(k, "-"), rows_b.get(k, "-")) for k in labels if k != "Plan"]
     return _table(("", f"A: {a.id}", f"B: {b.id}"), rows)
