@@ -37,6 +37,7 @@ _TITLES = {
     415: "Unsupported media type",
     422: "Invalid request",
     500: "Internal error",
+    501: "Not implemented",
     503: "Service unavailable",
     504: "Deadline exceeded",
     507: "Plan store full",
@@ -180,9 +181,11 @@ def field_errors(errors: list[dict], body: Any = None) -> list[FieldError]:
     result = []
     for err in errors:
         message, limit = _message(err)
+        # A parse error's location is a character offset, not a field.
+        where = ("body",) if err.get("type") == "json_invalid" else tuple(err.get("loc", ()))
         result.append(
             FieldError(
-                loc=_dotted(tuple(err.get("loc", ())), body),
+                loc=_dotted(where, body),
                 message=message,
                 value=_json_safe(err.get("input")),
                 limit=_json_safe(limit),

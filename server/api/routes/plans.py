@@ -170,7 +170,7 @@ async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep, pool: Poo
     "/{plan_id}/replan",
     status_code=201,
     response_model=Plan,
-    responses={**_PLAN_ANSWERS, **responses(409)},
+    responses={**_PLAN_ANSWERS, **responses(409, 501)},
     dependencies=[Writer],
     summary="Re-plan from the vehicle's current state (warm start)",
 )
@@ -189,6 +189,7 @@ async def replan(
     new plan is stored under its own id, with ``replanned_from`` set.
     """
     deadline = resolve_deadline(deadline_s, settings)
+    _require_replanning()
     record = await load_record(store, plan_id)
     previous = json.loads(record.plan_json)
     if not previous.get("trajectory"):
@@ -205,6 +206,19 @@ async def replan(
     }
     job = jobs.submit("replan", payload, deadline, replanned_from=plan_id)
     return await _answer(job, jobs, wait, settings)
+
+
+def _require_replanning() -> None:
+    from planner import Planner
+
+    if not callable(getattr(Planner, "replan", None)):
+        raise ServiceError(
+            501,
+            "this service's planner cannot re-plan yet; plan anew from the current state "
+            "with POST /v1/plans",
+            title="Re-planning not available",
+            slug="replan-unavailable",
+        )
 
 
 def _encode_cursor(record: PlanRecord) -> str:
