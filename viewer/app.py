@@ -358,6 +358,7 @@ class ViewerApp:
             "Re-planning with the new wind (warm start)…" if use_replan else "Planning…", "info"
         )
         started = time.monotonic()
+        fallback_note = ""
         try:
             plan = None
             if use_replan:
@@ -370,10 +371,14 @@ class ViewerApp:
                         deadline_s=job.deadline_s,
                     )
                 except PlanningError as err:
-                    # The stored plan may be gone (the store is bounded) or the
-                    # service may not re-plan this one: a new plan still answers.
-                    if err.status not in (404, 405, 409, 410, 501):
+                    # The stored plan may be gone (the store is bounded), or the
+                    # service may fail to re-plan this one: a new plan still
+                    # answers. Not when it is unreachable or busy, though: a new
+                    # plan would meet the same fate.
+                    if err.status in (0, 429, 503):
                         raise
+                    log.warning("re-plan of %s failed, planning afresh: %s", latest.plan.id, err)
+                    fallback_note = f" (re-plan failed with HTTP {err.status}; planned afresh)"
             if plan is None:
                 self._requests_sent += 1
                 plan = self.client.plan(job.request, deadline_s=job.deadline_s)
@@ -390,10 +395,14 @@ class ViewerApp:
             self._set_status(f"No drop planned ({plan.status}): {reason}", "warning")
             return
         kept, evicted = self.history.add(plan, job.request)
-        self._show_new_plan(kept, evicted)
+        # An explicit Plan may turn the heading anywhere: frame it. A background
+        # re-plan leaves the camera where the operator put it.
+        self._show_new_plan(kept, evicted, frame=job.trigger == "button")
         how = "re-planned" if plan.replanned_from else "planned"
         self._set_status(
-            f"Plan {plan.id} {how} in {elapsed:.2f} s: heading {plan.heading_deg:.1f}°.", "info"
+            f"Plan {plan.id} {how} in {elapsed:.2f} s: heading {plan.heading_deg:.1f}°."
+            + fallback_note,
+            "info",
         )
 
     def _set_status(self, text: str, tone: Literal["error", "warning", "info"]) -> None:
@@ -401,7 +410,7 @@ class ViewerApp:
 
     # Showing plans.
 
-    def _show_new_plan(self, kept: KeptPlan, evicted: list[KeptPlan]) -> None:
+    def _show_new_plan(self, kept: KeptPlan, evicted: list[KeptPlan], frame: bool) -> None:
         with self._lock:
             for old in evicted:
                 self.server.scene.remove_by_name(f"/plans/{old.key}")
@@ -425,7 +434,7 @@ class ViewerApp:
             self.active_choice.value = kept.label
             self._activate(kept)
             self._refresh_comparison()
-            if len(self.history) == 1 or kept.number == 1:
+            if frame:
                 self._frame_active()
 
     def _activate(self, kept: KeptPlan) -> None:
@@ -715,22 +724,31 @@ def run(server_url: str, host: str = "127.0.0.1", port: int = 8080) -> int:
     ``FIREDROP_API_KEY``, when set, is sent to the service with every call.
     """
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    # One line per service call would drown the viewer's own messages.
+    logging.getLogger("httpx").setLevel(logging.WARNING)
     server = viser.ViserServer(host=host, port=port, label="firedrop", verbose=False)
     client = FiredropClient(server_url, api_key=os.environ.get("FIREDROP_API_KEY"), timeout=60.0)
     app = ViewerApp(server, client)
-    print(f"firedrop viewer: http://{host}:{port} (planning service {server_url})", flush=True)
+    # Viser moves to the next free port when the asked one is taken: say which.
+    print(
+        f"firedrop viewer: http://{host}:{server.get_port()} (planning service {server_url})",
+        flush=True,
+    )
 
-    def _terminate(signum: int, frame: object) -> None:
+    def _stop(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    # A shell starts background jobs with SIGINT ignored; Ctrl-C (and the
+    # SIGINT that `firedrop demo` sends) must stop the viewer all the same.
+    previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
         pass
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         app.close()
         server.stop()
         client.close()
