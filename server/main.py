@@ -54,9 +54,13 @@ def create_app(settings: Settings | None = None, store: PlanStore | None = None)
         app.state.store = plan_store
         app.state.pool = pool
         app.state.jobs = JobBoard(pool, plan_store, metrics, settings.job_retention_s)
+        try:
+            stored = str(plan_store.count())
+        except StoreError as exc:
+            stored = f"unknown: {exc}"
         log.info(
-            "plan store %s (%d plans, %s); %d solver workers, queue limit %d",
-            settings.database_path, plan_store.count(), plan_store.health(),
+            "plan store %s (%s plans, %s); %d solver workers, queue limit %d",
+            settings.database_path, stored, plan_store.health(),
             settings.worker_count, settings.queue_capacity,
         )  # fmt: skip
         try:

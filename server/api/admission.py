@@ -13,6 +13,20 @@ from starlette.concurrency import run_in_threadpool
 from schemas import FieldError
 from server.core.config import Settings
 from server.core.problems import scenario_problem, validation_problem
+from server.jobs import store_problem
+from server.store import PlanStore, StoreReadOnly
+
+
+def require_writable(store: PlanStore) -> None:
+    """Refuse at once a plan that could not be stored: no solve for nothing."""
+    if store.health() == "read_only":
+        raise store_problem(
+            StoreReadOnly(
+                "the plan store is read-only, so no new plan can be kept; make the data "
+                "directory writable (FIREDROP_DATA_DIR) and restart the service. Stored "
+                "plans can still be read"
+            )
+        )
 
 
 def resolve_deadline(deadline_s: float | None, settings: Settings) -> float:

@@ -15,6 +15,7 @@ import sqlite3
 import threading
 from datetime import UTC, datetime
 from pathlib import Path
+from urllib.parse import quote
 
 from server.store.base import (
     PlanRecord,
@@ -109,7 +110,33 @@ class SqlitePlanStore:
                 raise error from None
             # A read-only store still serves the plans it holds; writes say why not.
             log.warning("%s", error)
+            self._db.close()
+            self._db = self._open_read_only()
             self._health = "read_only"
+
+    def _open_read_only(self) -> sqlite3.Connection:
+        """Open for reading only, when the file or its directory cannot be written.
+
+        WAL mode needs a writable ``-shm`` beside the file. Without a ``-wal``
+        file every committed plan is in the main file, so ``immutable=1``
+        reads it exactly; with one, SQLite can read both if they exist.
+        """
+        wal = self.path.with_name(self.path.name + "-wal")
+        query = "mode=ro" if wal.exists() else "mode=ro&immutable=1"
+        try:
+            db = sqlite3.connect(
+                f"file:{quote(str(self.path.resolve()))}?{query}",
+                uri=True,
+                timeout=10.0,
+                isolation_level=None,
+                check_same_thread=False,
+            )
+            db.execute("SELECT count(*) FROM plans").fetchone()
+        except sqlite3.Error as exc:
+            raise StoreUnavailable(
+                f"the plan store {self.path} is read-only and cannot be read either: {exc}"
+            ) from None
+        return db
 
     def _open(self, max_bytes: int | None) -> None:
         mode = self._db.execute("PRAGMA journal_mode = WAL").fetchone()[0]
@@ -223,7 +250,10 @@ class SqlitePlanStore:
 
     def count(self) -> int:
         with self._lock:
-            return self._db.execute("SELECT count(*) FROM plans").fetchone()[0]
+            try:
+                return self._db.execute("SELECT count(*) FROM plans").fetchone()[0]
+            except sqlite3.Error as exc:
+                raise _classify(exc, self.path) from None
 
     def health(self) -> StoreHealth:
         return self._health

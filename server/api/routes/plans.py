@@ -22,7 +22,7 @@ from schemas import (
     PlanSummary,
     ReplanRequest,
 )
-from server.api.admission import check_scenario, resolve_deadline
+from server.api.admission import check_scenario, require_writable, resolve_deadline
 from server.api.deps import JobsDep, PoolDep, SettingsDep, StoreDep, Writer
 from server.api.lookup import load_record
 from server.core.config import Settings
@@ -85,6 +85,7 @@ async def _answer(job: Job, jobs: JobBoard, wait: bool, settings: Settings) -> R
 )
 async def create_plan(
     request: PlanRequest,
+    store: StoreDep,
     jobs: JobsDep,
     settings: SettingsDep,
     wait: Wait = True,
@@ -96,6 +97,7 @@ async def create_plan(
     their reason: the request was fine, the sky is not.
     """
     deadline = resolve_deadline(deadline_s, settings)
+    require_writable(store)
     payload = request.model_dump(mode="json")
     await check_scenario(payload, settings)
     job = jobs.submit("plan", {"request": payload}, deadline)
@@ -190,6 +192,7 @@ async def replan(
     """
     deadline = resolve_deadline(deadline_s, settings)
     _require_replanning()
+    require_writable(store)
     record = await load_record(store, plan_id)
     previous = json.loads(record.plan_json)
     if not previous.get("trajectory"):

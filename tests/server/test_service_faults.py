@@ -1,0 +1,209 @@
+"""Faults of the solver pool and of the service process, on a real server.
+
+A worker killed with SIGKILL mid-solve, a worker that overruns its deadline,
+the service killed and restarted: each time the one request concerned gets
+a clear 5xx problem, every other request and every stored plan is untouched.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import os
+import signal
+import sqlite3
+import time
+
+import httpx
+import pytest
+from service_harness import API_KEY, Server, small_request
+
+# A shape no other request uses: its solver is built on first use, which
+# together with the solve keeps the worker busy for seconds.
+HEAVY = {
+    "payload": {"mass_kg": 0.85, "release": {"model": "bucket"}},
+    "nodes": {"approach": 190, "release": 20, "recovery": 190},
+    "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}},
+}
+HEADERS = {"X-API-Key": API_KEY}
+
+
+@pytest.fixture(scope="module")
+def data_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("faults") / "data"
+
+
+@pytest.fixture(scope="module")
+def fault_server(data_dir):
+    server = Server(
+        data_dir,
+        env={
+            "FIREDROP_WORKERS": "2",
+            "FIREDROP_API_KEYS": API_KEY,
+            "FIREDROP_KILL_GRACE_S": "0",
+            "FIREDROP_MAX_NODES_TOTAL": "600",
+            "FIREDROP_MAX_DEADLINE_S": "60",
+        },
+        log_name="fault.log",
+    ).start()
+    try:
+        server.wait_ready()
+        yield server
+    finally:
+        server.cleanup()
+
+
+def _busy_worker(server: Server, timeout_s: float = 30.0) -> int:
+    give_up = time.monotonic() + timeout_s
+    while time.monotonic() < give_up:
+        busy = [w for w in server.readiness()["workers"] if w["state"] == "busy"]
+        if busy:
+            return busy[0]["pid"]
+        time.sleep(0.02)
+    raise AssertionError("no worker took the request")
+
+
+def _wait_workers(server: Server, count: int, timeout_s: float = 240.0) -> dict:
+    give_up = time.monotonic() + timeout_s
+    while time.monotonic() < give_up:
+        readiness = server.readiness()
+        if readiness["workers_ready"] == count:
+            return readiness
+        time.sleep(0.2)
+    raise AssertionError(f"workers did not come back: {server.readiness()}\n{server.log()}")
+
+
+def _post(server: Server, body: dict, **params) -> httpx.Response:
+    return httpx.post(
+        f"{server.url}/v1/plans", json=body, params=params, headers=HEADERS, timeout=120
+    )
+
+
+def test_a_worker_killed_mid_solve_fails_only_its_request(fault_server):
+    with concurrent.futures.ThreadPoolExecutor(2) as threads:
+        heavy = threads.submit(_post, fault_server, HEAVY, deadline_s=60)
+        victim = _busy_worker(fault_server)
+        light = threads.submit(_post, fault_server, small_request(), deadline_s=30)
+        time.sleep(0.3)  # Let the light request reach the other worker.
+        os.kill(victim, signal.SIGKILL)
+        heavy_answer, light_answer = heavy.result(120), light.result(120)
+
+    assert heavy_answer.status_code == 500, heavy_answer.text
+    assert heavy_answer.headers["content-type"] == "application/problem+json"
+    problem = heavy_answer.json()
+    assert problem["title"] == "Solver worker died"
+    assert "SIGKILL" in problem["detail"] and "again" in problem["detail"]
+    assert "Traceback" not in heavy_answer.text
+    # The other request did not notice.
+    assert light_answer.status_code == 201, light_answer.text
+
+    readiness = _wait_workers(fault_server, 2)
+    assert victim not in [w["pid"] for w in readiness["workers"]]
+    assert sum(w["restarts"] for w in readiness["workers"]) == 1
+    metrics = httpx.get(fault_server.url + "/metrics").text
+    assert 'firedrop_worker_restarts_total{reason="crashed"} 1.0' in metrics
+    # And the next request is served.
+    assert _post(fault_server, small_request()).status_code == 201
+
+
+def test_an_async_job_whose_worker_dies_reports_it_when_polled(fault_server):
+    accepted = _post(fault_server, HEAVY, wait="false", deadline_s=60)
+    assert accepted.status_code == 202
+    location = accepted.headers["location"]
+    victim = _busy_worker(fault_server)
+    os.kill(victim, signal.SIGKILL)
+    give_up = time.monotonic() + 60
+    while time.monotonic() < give_up:
+        poll = httpx.get(fault_server.url + location, timeout=30)
+        if poll.status_code != 202:
+            break
+        time.sleep(0.1)
+    assert poll.status_code == 500
+    assert poll.json()["title"] == "Solver worker died"
+    _wait_workers(fault_server, 2)
+
+
+def test_a_worker_past_its_deadline_is_stopped_and_replaced(fault_server):
+    # Grace is 0 on this server: 50 ms is far less than building and solving take.
+    answer = _post(
+        fault_server,
+        HEAVY | {"nodes": {"approach": 150, "release": 20, "recovery": 150}},
+        deadline_s=0.05,
+    )
+    assert answer.status_code == 504, answer.text
+    problem = answer.json()
+    assert problem["title"] == "Deadline exceeded"
+    assert "deadline_s" in problem["detail"]
+    _wait_workers(fault_server, 2)
+    metrics = httpx.get(fault_server.url + "/metrics").text
+    assert 'firedrop_worker_restarts_total{reason="deadline"} 1.0' in metrics
+    assert _post(fault_server, small_request()).status_code == 201
+
+
+def _all_plans(url: str) -> dict[str, dict]:
+    plans, cursor = {}, None
+    while True:
+        params = {"limit": 100, **({"cursor": cursor} if cursor else {})}
+        page = httpx.get(url + "/v1/plans", params=params, timeout=30).json()
+        for item in page["items"]:
+            plans[item["id"]] = httpx.get(f"{url}/v1/plans/{item['id']}", timeout=30).json()
+        cursor = page["next_cursor"]
+        if not cursor:
+            return plans
+
+
+def test_killed_and_restarted_server_keeps_every_plan(fault_server, data_dir):
+    for _ in range(3):
+        assert _post(fault_server, small_request()).status_code == 201
+    before = _all_plans(fault_server.url)
+    assert len(before) >= 5
+    workers = fault_server.children()
+    assert workers, "the workers should be in the service's process group"
+
+    fault_server.kill()  # SIGKILL: no shutdown code runs.
+    give_up = time.monotonic() + 10
+    while time.monotonic() < give_up and any(_alive(pid) for pid in workers):
+        time.sleep(0.1)
+    assert not any(_alive(pid) for pid in workers), "workers outlived the killed service"
+
+    with sqlite3.connect(f"file:{data_dir / 'plans.sqlite3'}?mode=ro", uri=True) as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+    restarted = Server(data_dir, env={"FIREDROP_WORKERS": "1"}, log_name="restart.log").start()
+    try:
+        restarted.wait_healthy()
+        after = _all_plans(restarted.url)
+        assert after == before
+        # A clean stop and start keeps them too. (uvicorn re-raises the signal it caught.)
+        assert restarted.stop() in (0, -signal.SIGTERM)
+        assert "Application shutdown complete" in restarted.log()
+        again = Server(data_dir, env={"FIREDROP_WORKERS": "1"}, log_name="again.log").start()
+        try:
+            again.wait_healthy()
+            assert _all_plans(again.url) == before
+        finally:
+            again.cleanup()
+    finally:
+        restarted.cleanup()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_the_plan_json_in_the_store_is_the_plan_served(data_dir):
+    with sqlite3.connect(f"file:{data_dir / 'plans.sqlite3'}?mode=ro", uri=True) as db:
+        rows = db.execute(
+            "SELECT id, plan_json, queue_ms, solve_ms, total_ms FROM plans"
+        ).fetchall()
+    assert rows
+    for plan_id, text, queue_ms, solve_ms, total_ms in rows:
+        plan = json.loads(text)
+        assert plan["id"] == plan_id
+        assert plan["request"]["payload"]["mass_kg"] == 0.85
+        assert plan["timings"]["solve_ms"] == pytest.approx(solve_ms)
+        assert 0 <= queue_ms and solve_ms <= total_ms
