@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from planner.envelope import vehicle_envelope
 from planner.environment import terrain_gradient, unit_vector, wind_velocity
-from planner.feasibility import check_scenario, heading_problem
+from planner.feasibility import check_scenario, explain_failure, heading_problem
 from planner.footprint import planned_footprint
 from planner.guess import envelope_guess
 from planner.heading import in_sector, local_minima, sweep_headings, window, window_parameters
@@ -25,9 +25,9 @@ from planner.release import pump_duration_s, release_intervals
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
-from planner.verify import verify
+from planner.verify import Flights, verify
 
-COARSE_NODES = Nodes(approach=10, release=4, recovery=10)
+COARSE_NODES = Nodes(approach=16, release=4, recovery=16)
 """Mesh of the heading sweep: coarse, but it ranks the basins as the full mesh does."""
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -96,6 +96,7 @@ class Planner:
     def __init__(self, ipopt: dict[str, Any] | None = None) -> None:
         self._ipopt = ipopt or {}
         self._problems: dict[ProblemShape, DropProblem] = {}
+        self._flights = Flights()
 
     # -- compiled problems ----------------------------------------------------
 
@@ -132,9 +133,11 @@ class Planner:
         """
         started = time.perf_counter()
         if isinstance(request, Scenario):
-            scenario, request_dict = request, None
+            scenario, target = request, None
         else:
-            scenario, request_dict = Scenario.from_dict(request), dict(request)
+            scenario, target = Scenario.from_dict(request), request.get("target")
+        # The plan carries the request in full, defaults filled in.
+        request_dict = {**_scenario_request(scenario), "target": target}
         check_scenario(scenario)
         deadline = started + max_wall_s
         figures = SolverFigures()
@@ -220,10 +223,9 @@ class Planner:
                 break
         return raw
 
-    def _finish(self, scenario: Scenario, request: dict | None, attempts: list[_Attempt],
+    def _finish(self, scenario: Scenario, request: dict, attempts: list[_Attempt],
                 figures: SolverFigures, started: float) -> PlanResult:
         envelope = vehicle_envelope(scenario.vehicle, scenario.payload.mass_kg)
-        request = request if request is not None else _scenario_request(scenario)
         good = [a for a in attempts if a.raw.return_status in ACCEPTED]
         sector = scenario.constraints.heading_sector_deg
         result = PlanResult(status="solver_failed", request=request, scenario=scenario,
@@ -237,12 +239,13 @@ class Planner:
             else:
                 result.status = "optimal"
                 result.manoeuvre = plan
-                result.verification = verify(plan)
+                result.verification = verify(plan, self._flights)
                 result.footprint = planned_footprint(plan)
         else:
             worst = min(attempts, key=lambda a: max(a.raw.violations.values()))
             figures.return_status = worst.raw.return_status
-            result.status, result.reason = _explain_failure(scenario, worst.raw)
+            result.status, result.reason = explain_failure(scenario, worst.raw.return_status,
+                                                           worst.raw.violations)
         figures.wall_ms = (time.perf_counter() - started) * 1e3
         return result
 
@@ -255,37 +258,8 @@ def _fixed_tau(scenario: Scenario) -> dict[str, float] | None:
     return None
 
 
-def _explain_failure(scenario: Scenario, raw: RawSolution) -> tuple[str, str]:
-    """Status and a reason in words for a solve that did not succeed."""
-    v = raw.violations
-    worst = max(v, key=v.get)
-    h_min = scenario.constraints.min_clearance_m
-    words = {
-        "clearance": f"the vehicle cannot pull out of the dive and keep the minimum clearance "
-                     f"of {h_min:g} m (short by {v['clearance']:.2f} m at best); start higher, "
-                     "carry less or allow a lower clearance",
-        "ballistic": "no release point was found from which the payload falls onto the target; "
-                     "start further away or higher",
-        "dynamics": "the vehicle cannot fly any dive-release-recover manoeuvre with its usable "
-                    "thrust in this wind; reduce the wind, the payload or the drag",
-        "start": "the start state cannot be held",
-        "heading": "no heading inside the allowed sector works",
-        "bounds": "the manoeuvre cannot end past the target climbing within the limits "
-                  "(pitch within +-90 deg, thrust within the usable share)",
-    }
-    infeasible = raw.return_status in ("Infeasible_Problem_Detected", "Restoration_Failed",
-                                       "Local_Infeasibility")
-    status_words = raw.return_status.replace("_", " ").lower()
-    if infeasible or v[worst] > 1e-2:
-        return "infeasible", f"{words.get(worst, worst)} (IPOPT: {status_words})"
-    return "solver_failed", (f"the solver stopped before converging ({status_words}); "
-                             "the scenario may be feasible: try again with more nodes or time")
-
-
 def _scenario_request(scenario: Scenario) -> dict[str, Any]:
-    """The request dict of a Scenario built in code (CLI and REST pass the dict itself)."""
-    from dataclasses import asdict
-
+    """The request of a scenario with every default filled in (as ``schemas.PlanRequest``)."""
     out = asdict(scenario)
     sector = out["constraints"]["heading_sector_deg"]
     if sector is not None:

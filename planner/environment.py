@@ -30,7 +30,8 @@ def unit_vector(bearing_deg: float) -> tuple[float, float]:
 
 def bearing_deg(east: float, north: float) -> float:
     """Compass bearing of a horizontal vector, in [0, 360)."""
-    return math.degrees(math.atan2(east, north)) % 360.0
+    bearing = math.degrees(math.atan2(east, north)) % 360.0
+    return 0.0 if bearing >= 360.0 - 1e-9 else bearing
 
 
 def wind_velocity(wind: Wind) -> tuple[float, float]:

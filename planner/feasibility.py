@@ -13,7 +13,9 @@ import math
 from planner.constants import GRAVITY_MPS2
 from planner.environment import conditions, crosswind_drag
 from planner.errors import ScenarioError
-from planner.scenario import Scenario
+from planner.ocp import MAX_STEP_S
+from planner.release import bucket_drain_time_s, pump_duration_s
+from planner.scenario import BucketRelease, PumpRelease, Scenario
 
 
 def check_scenario(scenario: Scenario) -> None:
@@ -41,6 +43,7 @@ def check_scenario(scenario: Scenario) -> None:
             scenario.start.altitude_m,
             clearance,
         )
+    _check_time_budget(scenario)
     headings = allowed_headings(scenario)
     reasons = [heading_problem(scenario, h) for h in headings]
     flyable = [h for h, r in zip(headings, reasons, strict=True) if r is None]
@@ -51,6 +54,47 @@ def check_scenario(scenario: Scenario) -> None:
     if not fixed:
         message = "no allowed heading can be flown: " + message
     raise ScenarioError(loc, message, value, limit)
+
+
+def _check_time_budget(scenario: Scenario) -> None:
+    """Stages last at most N x MAX_STEP_S: the run-in and the release must fit."""
+    nodes = scenario.nodes
+    v = scenario.vehicle
+    best_speed = math.sqrt(v.usable_thrust_n / v.drag_k_kg_per_m) + scenario.environment.wind.speed_mps
+    longest = nodes.approach * MAX_STEP_S
+    if scenario.start.distance_m > best_speed * longest:
+        raise ScenarioError(
+            "start.distance_m",
+            f"{scenario.start.distance_m:g} m cannot be flown in the at most {longest:g} s that "
+            f"{nodes.approach} approach intervals of at most {MAX_STEP_S:g} s allow, even at "
+            f"{best_speed:.1f} m/s (v_max plus the wind); start closer or use more approach nodes",
+            scenario.start.distance_m,
+            best_speed * longest,
+        )
+    release = scenario.payload.release
+    longest = nodes.release * MAX_STEP_S
+    if isinstance(release, PumpRelease):
+        duration = pump_duration_s(scenario.payload.mass_kg, release)
+        if duration > longest:
+            raise ScenarioError(
+                "payload.release.flow_kg_per_s",
+                f"the pump needs {duration:.1f} s to empty the tank, more than the {longest:g} s "
+                f"that {nodes.release} release intervals allow; raise the flow or the release nodes",
+                release.flow_kg_per_s,
+                scenario.payload.mass_kg / longest,
+            )
+    if isinstance(release, BucketRelease):
+        # Felt gravity in a pull-out is at most T/W g: the fastest the bucket can drain.
+        fastest_g = v.usable_thrust_n / v.mass_kg
+        duration = bucket_drain_time_s(scenario.payload.mass_kg, fastest_g, release)
+        if duration > longest:
+            raise ScenarioError(
+                "payload.release.hole_area_m2",
+                f"the bucket needs at least {duration:.1f} s to empty, more than the {longest:g} s "
+                f"that {nodes.release} release intervals allow; use a larger hole",
+                release.hole_area_m2,
+                release.hole_area_m2 * duration / longest,
+            )
 
 
 def allowed_headings(scenario: Scenario, step_deg: float = 5.0) -> list[float]:
@@ -114,3 +158,57 @@ def heading_problem(scenario: Scenario, heading_deg: float):
             start.altitude_m + h_min - start_clearance,
         )
     return None
+
+
+INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
+
+
+def explain_failure(scenario: Scenario, return_status: str,
+                    violations: dict[str, float]) -> tuple[str, str]:
+    """Status and a reason in words for a plan whose every solve failed.
+
+    ``violations`` is the largest violation per constraint group of the best
+    failed attempt. The physical diagnoses come first; the violated group is
+    the fallback.
+    """
+    status_words = return_status.replace("_", " ").lower()
+    worst = max(violations, key=violations.get) if violations else "unknown"
+    if return_status not in INFEASIBLE_STATUSES and violations.get(worst, 1.0) <= 1e-2:
+        return "solver_failed", (f"the solver stopped before converging ({status_words}); the "
+                                 "scenario may be feasible: try again with more nodes or time")
+    reason = _headwind_diagnosis(scenario)
+    if reason is None:
+        h_min = scenario.constraints.min_clearance_m
+        reason = {
+            "clearance": f"the vehicle cannot pull out of the dive and keep the minimum "
+                         f"clearance of {h_min:g} m; start higher, carry less or allow a lower "
+                         "clearance",
+            "ballistic": "no release point was found from which the payload falls onto the "
+                         "target; start further away or higher",
+            "heading": "no heading inside the allowed sector works; widen the sector",
+        }.get(worst, "no dive-release-recover manoeuvre meets every constraint: the vehicle "
+                     "cannot reach the target, release and pull out above the clearance with its "
+                     "usable thrust; start higher, carry less or wait for less wind")
+    return "infeasible", f"{reason} (IPOPT: {status_words})"
+
+
+def _headwind_diagnosis(scenario: Scenario) -> str | None:
+    """Into a headwind the vehicle may not out-fly the wind without losing height."""
+    heading = scenario.constraints.heading_deg
+    if heading is None:
+        return None
+    v = scenario.vehicle
+    plane = conditions(scenario.environment, heading)
+    if plane.wind_along >= 0.0:
+        return None
+    k, thrust = v.drag_k_kg_per_m, v.usable_thrust_n
+    limit = math.sqrt(max(thrust**2 - crosswind_drag(k, plane.wind_across) ** 2, 0.0))
+    headwind = -plane.wind_along
+    needed = math.hypot(k * headwind**2, scenario.loaded_mass_kg * GRAVITY_MPS2)
+    if needed < 0.97 * limit:
+        return None
+    margin = scenario.start.altitude_m - scenario.constraints.min_clearance_m
+    return (f"into a headwind of {headwind:.1f} m/s at heading {heading:.0f} deg the loaded "
+            f"vehicle cannot fly level faster than the wind (it needs {needed:.1f} N of the "
+            f"{limit:.1f} N it has) and only {margin:.1f} m of height above the clearance are "
+            "left to trade for speed; turn downwind, start higher or wait for less wind")

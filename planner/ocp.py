@@ -349,7 +349,8 @@ class DropProblem:
             lo["s"][0] = hi["s"][0] = math.sqrt(values["m_pyld"])
             lo["s"][-1] = hi["s"][-1] = 0.0
         if "heading" in lay.blocks:
-            lo["heading"][:], hi["heading"][:] = -1.0, 1.0
+            # Looser than the unit circle: a bound active with ||x_T|| = 1 would be degenerate.
+            lo["heading"][:], hi["heading"][:] = -1.5, 1.5
         return lay.pack(lo), lay.pack(hi)
 
     def solve(self, values: dict[str, float], guess: np.ndarray, *,

@@ -41,8 +41,12 @@ class PlanResult:
     footprint: Footprint | None = None
     dt_s: float = DEFAULT_DT_S
 
-    def to_dict(self) -> dict[str, Any]:
-        """The plan as a JSON-ready dict that validates as ``schemas.Plan``."""
+    def to_dict(self, dt_s: float | None = None) -> dict[str, Any]:
+        """The plan as a JSON-ready dict that validates as ``schemas.Plan``.
+
+        ``dt_s`` overrides the sampling step of the trajectory.
+        """
+        dt_s = dt_s or self.dt_s
         out: dict[str, Any] = {
             "id": None,
             "created_at": None,
@@ -59,12 +63,14 @@ class PlanResult:
                 "warm_started": self.solver.warm_started,
                 "headings_tried_deg": self.solver.headings_tried_deg,
             },
-            "dt_s": self.dt_s,
+            "dt_s": dt_s,
+            "stages": [],
+            "trajectory": [],
         }
         plan = self.manoeuvre
         if plan is None:
             return out
-        samples = sample(plan, self.dt_s)
+        samples = sample(plan, dt_s)
         x_rel = plan.states[plan.release_node]
         rel_pos = plan.to_enu(x_rel[0], x_rel[2])
         rel_vel = plan.velocity_enu(x_rel[1], x_rel[3])

@@ -1,12 +1,12 @@
 """Every plan re-flown before anyone flies it.
 
 The planned controls (held over each interval, as planned) are flown again by
-an independent, adaptive, high-order integrator (scipy's DOP853, tight
-tolerances) with the release model integrated as the ODE it is: the mass
-step of eq. 8, the constant flow of eq. 9, and eq. 11 in the mass itself
-(not the sqrt substitution of the compiled problem). From that flight come
-the payload's impact on the terrain plane and its miss distance, the
-minimum clearance and the peak speed.
+an independent integrator, SUNDIALS CVODES (variable order and step, tight
+tolerances, through CasADi), with the release model integrated as the ODE it
+is: the mass step of eq. 8, the constant flow of eq. 9, and eq. 11 in the
+mass itself (not the sqrt substitution of the compiled problem). From that
+flight come the payload's impact on the terrain plane and its miss distance,
+the minimum clearance and the peak speed.
 
 Then the release-failure check: the same controls with the payload stuck
 (full mass to the end), followed by the best a tracker could do (level
@@ -17,34 +17,86 @@ crashed in exactly this case.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from planner.ballistics import landing_along_plane
-from planner.dynamics import accelerations, state_derivative
+from planner.dynamics import felt_gravity, state_derivative
 from planner.manoeuvre import Manoeuvre
-from planner.scenario import BucketRelease, PumpRelease
 
-RTOL = 1e-10
-ATOL = 1e-9
-INTEGRATOR = f"scipy DOP853 rtol={RTOL:g} atol={ATOL:g}, controls held per interval"
-FAILURE_HORIZON_S = 15.0
-"""How long the stuck-payload flight may go on after the plan ends."""
+TOLERANCE = 1e-10
+SAMPLES_PER_INTERVAL = 8
+INTEGRATOR = (f"SUNDIALS CVODES (Adams, abstol = reltol = {TOLERANCE:g}), controls held per "
+              f"interval, {SAMPLES_PER_INTERVAL} samples per interval")
+FAILURE_STEP_S = 0.25
+FAILURE_STEPS = 60
+"""After the plan, the stuck vehicle flies level at full thrust for up to 15 s."""
 PATH_STEP_S = 0.05
+
+# Per-interval inputs of the flight function, in order.
+_INPUTS = ("theta_ref", "thrust", "dt", "releasing", "drop", "m_uav", "k_drag", "k_theta",
+           "wind_along", "wind_vertical", "flow", "hole_area", "base_area", "rho_f")
+
+
+def _flight_step(release_model: str) -> ca.Function:
+    """One interval: (z, q) -> (z at its end, z at the samples); z = (X, payload mass)."""
+    z = ca.SX.sym("z", 6)
+    q = ca.SX.sym("q", len(_INPUTS))
+    par = {name: q[i] for i, name in enumerate(_INPUTS)}
+    x = [z[i] for i in range(5)]
+    payload = ca.fmax(z[5], 0.0)
+    mass = par["m_uav"] + payload
+    dx = state_derivative(x, par["theta_ref"], par["thrust"], mass, par["k_drag"],
+                          par["k_theta"], par["wind_along"], par["wind_vertical"])
+    if release_model == "pump":
+        rate = par["flow"]  # eq. 9
+    elif release_model == "bucket":
+        g_f = ca.fmax(felt_gravity(x, par["thrust"], mass, par["k_drag"], par["wind_vertical"]), 0.0)
+        rate = par["hole_area"] * ca.sqrt(2.0 * g_f * par["rho_f"] * payload / par["base_area"])
+    else:
+        rate = 0.0
+    dm = -ca.if_else(z[5] > 1e-12, par["releasing"] * rate, 0.0)
+    # Time normalised to the interval: dz/ds = dt f(z), s in [0, 1].
+    ode = ca.vertcat(*dx, dm) * par["dt"]
+    grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
+    integrator = ca.integrator(
+        f"flight_{release_model}", "cvodes", {"x": z, "p": q, "ode": ode}, 0.0, grid,
+        {"abstol": TOLERANCE, "reltol": TOLERANCE, "linear_multistep_method": "adams",
+         "nonlinear_solver_iteration": "functional", "max_num_steps": 20000},
+    )
+    Z = ca.MX.sym("z", 6)
+    Q = ca.MX.sym("q", len(_INPUTS))
+    # The immediate model drops the whole payload at the start of the release interval (eq. 8).
+    start = ca.vertcat(Z[:5], Z[5] * (1.0 - Q[_INPUTS.index("drop")]))
+    out = integrator(x0=start, p=Q)["xf"]
+    return ca.Function("flight_step", [Z, Q], [out[:, -1], out])
+
+
+class Flights:
+    """Compiled re-flight functions, one per (release model, intervals); build once."""
+
+    def __init__(self) -> None:
+        self._steps: dict[str, ca.Function] = {}
+        self._chains: dict[tuple[str, int], ca.Function] = {}
+
+    def chain(self, release_model: str, intervals: int) -> ca.Function:
+        key = (release_model, intervals)
+        if key not in self._chains:
+            if release_model not in self._steps:
+                self._steps[release_model] = _flight_step(release_model)
+            self._chains[key] = self._steps[release_model].mapaccum("flight", intervals)
+        return self._chains[key]
 
 
 @dataclass
 class Flight:
-    """A re-flown trajectory: dense samples and where it ended."""
+    """A re-flown trajectory at the samples: times, states (n, 5), payload aboard (n,)."""
 
     times: np.ndarray
-    states: np.ndarray  # (n, 5)
-    payload: np.ndarray  # (n,) payload mass still on board
-    hit_terrain: bool = False
-    parcels: list[tuple[float, float]] = field(default_factory=list)  # (mass, landing p_x)
-    first_px: float = float("nan")  # landing of the parcel released at t_rel
+    states: np.ndarray
+    payload: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -67,162 +119,119 @@ class Verification:
     failure_path: np.ndarray  # (n, 2): p_x, p_z
 
 
-def verify(plan: Manoeuvre) -> Verification:
+def fly(plan: Manoeuvre, flights: Flights, payload_stuck: bool) -> Flight:
+    """Fly the planned controls from the planned start with the real release model."""
+    scenario = plan.scenario
+    vehicle, payload = scenario.vehicle, scenario.payload
+    release = payload.release
+    n = plan.shape.intervals
+    steps = np.diff(plan.node_times)
+    q = np.zeros((len(_INPUTS), n + (FAILURE_STEPS if payload_stuck else 0)))
+    row = {name: i for i, name in enumerate(_INPUTS)}
+    q[row["theta_ref"], :n] = plan.controls[:, 0]
+    q[row["thrust"], :n] = plan.controls[:, 1] * plan.thrust_limit
+    q[row["dt"], :n] = steps
+    if not payload_stuck:
+        # The release starts at t_rel and outflow goes on while fluid is left.
+        q[row["releasing"], plan.release_node:n] = 1.0
+        if release.model == "immediate":
+            q[row["drop"], plan.release_node] = 1.0
+    if payload_stuck:
+        # The tracker's best effort after the plan: level attitude, full thrust.
+        q[row["theta_ref"], n:] = 0.0
+        q[row["thrust"], n:] = plan.thrust_limit
+        q[row["dt"], n:] = FAILURE_STEP_S
+    q[row["m_uav"]] = vehicle.mass_kg
+    q[row["k_drag"]] = vehicle.drag_k_kg_per_m
+    q[row["k_theta"]] = vehicle.pitch_gain_per_s
+    q[row["wind_along"]] = plan.plane.wind_along
+    q[row["wind_vertical"]] = plan.plane.wind_vertical
+    q[row["flow"]] = getattr(release, "flow_kg_per_s", 0.0)
+    q[row["hole_area"]] = getattr(release, "hole_area_m2", 0.0)
+    q[row["base_area"]] = getattr(release, "base_area_m2", 1.0)
+    q[row["rho_f"]] = getattr(release, "fluid_density_kg_per_m3", 0.0)
+
+    chain = flights.chain(release.model, q.shape[1])
+    z0 = np.array([*plan.states[0], payload.mass_kg])
+    _, grid = chain(z0, q)
+    grid = np.array(grid)
+    fractions = np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:]
+    starts = np.concatenate([[0.0], np.cumsum(q[row["dt"]])[:-1]])
+    times = (starts[:, None] + q[row["dt"]][:, None] * fractions[None, :]).ravel()
+    return Flight(
+        times=np.concatenate([[0.0], times]),
+        states=np.vstack([plan.states[0], grid[:5].T]),
+        payload=np.concatenate([[payload.mass_kg], grid[5]]),
+    )
+
+
+def verify(plan: Manoeuvre, flights: Flights) -> Verification:
     """Re-fly ``plan`` and report the figures of :class:`Verification`."""
-    flight = fly(plan, payload_stuck=False)
-    stuck = fly(plan, payload_stuck=True)
     rise = plan.plane.rise
+    flight = fly(plan, flights, payload_stuck=False)
     clearance = flight.states[:, 2] - flight.states[:, 0] * rise
     i_min = int(np.argmin(clearance))
     speed = np.hypot(flight.states[:, 1], flight.states[:, 3])
 
-    # Plan against re-flight at the nodes.
-    errors = []
-    for t, x in zip(plan.node_times, plan.states, strict=True):
-        j = int(np.argmin(np.abs(flight.times - t)))
-        errors.append(math.hypot(flight.states[j, 0] - x[0], flight.states[j, 2] - x[2]))
+    # Plan against re-flight at the nodes (every SAMPLES_PER_INTERVAL-th sample).
+    at_nodes = flight.states[::SAMPLES_PER_INTERVAL]
+    gaps = np.hypot(at_nodes[:, 0] - plan.states[:, 0], at_nodes[:, 2] - plan.states[:, 2])
 
-    total = sum(m for m, _ in flight.parcels)
-    centroid = sum(m * x for m, x in flight.parcels) / total if total > 0 else float("nan")
-    first = flight.first_px
-    aim = plan.scenario.payload.release.aim
-    aimed = centroid if aim == "centroid" else first
+    # Landing of the parcel released at t_rel, and of the fluid as it leaves.
+    k0 = plan.release_node * SAMPLES_PER_INTERVAL
+    px, vx, pz, vz, _ = flight.states[k0]
+    first = float(landing_along_plane(px, vx, pz, vz, rise))
+    if plan.shape.release == 0:
+        centroid = first
+    else:
+        lost = -np.diff(flight.payload)
+        mid = 0.5 * (flight.states[1:] + flight.states[:-1])
+        lands = np.array([landing_along_plane(*m[:4], rise) for m in mid[lost > 0]])
+        centroid = float(np.dot(lost[lost > 0], lands) / lost[lost > 0].sum())
+    aimed = centroid if plan.scenario.payload.release.aim == "centroid" else first
+    stretch = math.sqrt(1.0 + rise * rise)  # distances along the terrain plane
 
-    def miss(px: float) -> float:
-        return abs(px) * math.sqrt(1.0 + rise * rise)  # along the terrain plane
-
+    stuck = fly(plan, flights, payload_stuck=True)
     s_clear = stuck.states[:, 2] - stuck.states[:, 0] * rise
-    failure_impact = failure_time = failure_speed = None
-    if stuck.hit_terrain:
-        last = stuck.states[-1]
-        failure_impact = (float(last[0]), float(last[2]))
-        failure_time = float(stuck.times[-1])
-        failure_speed = float(math.hypot(last[1], last[3]))
-    path_times = np.arange(0.0, stuck.times[-1], PATH_STEP_S)
+    end = len(stuck.times)
+    after_plan = stuck.times >= plan.final_time - 1e-9
+    recovered = np.nonzero(after_plan & (stuck.states[:, 3] >= 0.0) & (s_clear > 0.0))[0]
+    if recovered.size:
+        end = int(recovered[0]) + 1
+    below = np.nonzero(s_clear[:end] < 0.0)[0]
+    impact = impact_time = impact_speed = None
+    if below.size:
+        i = int(below[0])
+        a = s_clear[i - 1] / (s_clear[i - 1] - s_clear[i])  # where the clearance crosses zero
+        point = stuck.states[i - 1] + a * (stuck.states[i] - stuck.states[i - 1])
+        impact = (float(point[0]), float(point[2]))
+        impact_time = float(stuck.times[i - 1] + a * (stuck.times[i] - stuck.times[i - 1]))
+        impact_speed = float(math.hypot(point[1], point[3]))
+        path_end = impact_time
+    else:
+        path_end = float(stuck.times[end - 1])
+    path_times = np.append(np.arange(0.0, path_end, PATH_STEP_S), path_end)
     path = np.column_stack([np.interp(path_times, stuck.times, stuck.states[:, 0]),
                             np.interp(path_times, stuck.times, stuck.states[:, 2])])
-    path = np.vstack([path, stuck.states[-1, [0, 2]]])
+    if impact is not None:
+        path[-1] = impact
     return Verification(
-        impact_px=float(aimed),
-        miss_distance_m=miss(aimed),
-        centroid_px=float(centroid),
-        centroid_miss_m=miss(centroid),
+        impact_px=aimed,
+        miss_distance_m=abs(aimed) * stretch,
+        centroid_px=centroid,
+        centroid_miss_m=abs(centroid) * stretch,
         min_clearance_m=float(clearance[i_min]),
         min_clearance_px_pz=(float(flight.states[i_min, 0]), float(flight.states[i_min, 2])),
         min_clearance_time_s=float(flight.times[i_min]),
         peak_speed_mps=float(speed.max()),
         peak_horizontal_speed_mps=float(np.abs(flight.states[:, 1]).max()),
-        max_state_error_m=float(max(errors)),
-        failure_hits_terrain=stuck.hit_terrain,
-        failure_impact_px_pz=failure_impact,
-        failure_impact_time_s=failure_time,
-        failure_impact_speed_mps=failure_speed,
-        failure_min_clearance_m=float(s_clear.min()),
+        max_state_error_m=float(gaps.max()),
+        failure_hits_terrain=impact is not None,
+        failure_impact_px_pz=impact,
+        failure_impact_time_s=impact_time,
+        failure_impact_speed_mps=impact_speed,
+        failure_min_clearance_m=float(s_clear[:end].min()) if impact is None else float(
+            s_clear[: below[0] + 1].min()),
         failure_path=path,
     )
 
-
-def fly(plan: Manoeuvre, payload_stuck: bool) -> Flight:
-    """Fly the planned controls from the planned start with the real release model."""
-    scenario = plan.scenario
-    vehicle = scenario.vehicle
-    release = scenario.payload.release
-    m_uav, m_p = vehicle.mass_kg, scenario.payload.mass_kg
-    k, k_theta = vehicle.drag_k_kg_per_m, vehicle.pitch_gain_per_s
-    wa, wv, rise = plan.plane.wind_along, plan.plane.wind_vertical, plan.plane.rise
-    t_rel = plan.release_time
-
-    def rhs_for(theta_ref: float, thrust: float, releasing: bool):
-        def rhs(_t, z):
-            payload = max(z[5], 0.0)
-            mass = m_uav + payload
-            dx = state_derivative(z[:5], theta_ref, thrust, mass, k, k_theta, wa, wv)
-            dm = 0.0
-            if releasing and payload > 0.0:
-                if isinstance(release, PumpRelease):
-                    dm = -release.flow_kg_per_s
-                elif isinstance(release, BucketRelease):
-                    _, az = accelerations(z[:5], thrust, mass, k, wa, wv)
-                    g_f = max(az + 9.80665, 0.0)  # g + dv_z/dt, eq. 11
-                    dm = -release.hole_area_m2 * math.sqrt(
-                        2.0 * g_f * release.fluid_density_kg_per_m3 * payload
-                        / release.base_area_m2)
-            return [*dx, dm]
-        return rhs
-
-    def ground(_t, z):
-        return z[2] - z[0] * rise
-
-    ground.terminal = True
-    ground.direction = -1
-
-    z = [*plan.states[0], m_p]
-    times, states, payload = [0.0], [list(plan.states[0])], [m_p]
-    flight = Flight(np.array([]), np.array([]), np.array([]))
-    parcels: list[tuple[float, float]] = []
-    first_px = float("nan")
-
-    def record(sol, t0, t1):
-        ts = np.linspace(t0, t1, 9)[1:]
-        ys = sol.sol(ts) if sol.sol is not None else sol.y[:, -1:]
-        for t, y in zip(ts, ys.T, strict=False):
-            times.append(float(t))
-            states.append(list(y[:5]))
-            payload.append(float(y[5]))
-
-    def leg(theta_ref, thrust, releasing, t0, t1):
-        nonlocal z
-        sol = solve_ivp(rhs_for(theta_ref, thrust, releasing), (t0, t1), z, method="DOP853",
-                        rtol=RTOL, atol=ATOL, dense_output=True, events=ground)
-        end = float(sol.t[-1])
-        record(sol, t0, end)
-        z = list(sol.y[:, -1])
-        if releasing and not payload_stuck and release.model != "immediate":
-            _collect_parcels(sol, t0, end, rise, parcels)
-        return sol.status == 1  # stopped by the ground event
-
-    hit = False
-    for kk in range(plan.shape.intervals):
-        t0, t1 = float(plan.node_times[kk]), float(plan.node_times[kk + 1])
-        if not payload_stuck and kk == plan.release_node:
-            first_px = float(landing_along_plane(z[0], z[1], z[2], z[3], rise))
-            if release.model == "immediate":
-                parcels.append((m_p, first_px))
-                z[5] = 0.0  # eq. 8: the whole payload leaves at t_rel
-        theta_ref, u = plan.controls[kk]
-        # Outflow goes on past the planned release stage while fluid is left.
-        releasing = (not payload_stuck) and t0 >= t_rel - 1e-12
-        if leg(float(theta_ref), float(u) * plan.thrust_limit, releasing, t0, t1):
-            hit = True
-            break
-    if payload_stuck and not hit:
-        # The tracker's best effort: level attitude, full thrust, until the fall stops.
-        t0 = plan.final_time
-        t_end = t0 + FAILURE_HORIZON_S
-        while t0 < t_end and not hit:
-            t1 = min(t0 + 0.25, t_end)
-            hit = leg(0.0, plan.thrust_limit, False, t0, t1)
-            t0 = t1
-            if z[3] >= 0.0 and z[2] - z[0] * rise > 0.0:
-                break
-    flight.times = np.array(times)
-    flight.states = np.array(states)
-    flight.payload = np.array(payload)
-    flight.hit_terrain = hit
-    flight.parcels = parcels
-    flight.first_px = first_px
-    return flight
-
-
-def _collect_parcels(sol, t0: float, t1: float, rise: float,
-                     parcels: list[tuple[float, float]]) -> None:
-    """Landing points of the fluid that left between t0 and t1 (ideal ballistics)."""
-    ts = np.linspace(t0, t1, 17)
-    ys = sol.sol(ts)
-    for a in range(len(ts) - 1):
-        mass = ys[5, a] - ys[5, a + 1]
-        if mass <= 0.0:
-            continue
-        mid = 0.5 * (ys[:, a] + ys[:, a + 1])
-        parcels.append((float(mass),
-                        float(landing_along_plane(mid[0], mid[1], mid[2], mid[3], rise))))

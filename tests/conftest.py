@@ -14,3 +14,15 @@ def pytest_runtest_makereport(item, call):
     if IN_CI and report.skipped and not hasattr(report, "wasxfail"):
         report.outcome = "failed"
         report.longrepr = f"skipped under CI=true, which must run every test: {report.longrepr}"
+
+
+# Hypothesis: random in development; in CI a fixed sequence, so a landing does
+# not hinge on the draw (a failure found locally is still reproducible).
+try:
+    from hypothesis import settings
+
+    settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+    settings.register_profile("dev", deadline=None, print_blob=True)
+    settings.load_profile("ci" if IN_CI else "dev")
+except ImportError:  # pragma: no cover - hypothesis is a test dependency
+    pass

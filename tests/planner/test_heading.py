@@ -1,0 +1,110 @@
+"""The heading: Fig. 7 behaviour, the global optimum, fixed headings and sectors."""
+
+import pytest
+
+from planner.heading import in_sector, window, window_parameters
+from planner.environment import unit_vector
+
+# Start 40 m above the target: on a 50 % slope the start then clears the terrain
+# at every heading (at 25 m, a downhill run would start 5 m above the slope, and
+# the best run turns away from it).
+HIGH_START = {"distance_m": 40.0, "altitude_m": 40.0}
+WIND_135 = {"speed_mps": 3.0, "from_bearing_deg": 135.0}
+SLOPE_NORTH = {"grade_percent": 50.0, "uphill_bearing_deg": 0.0}
+
+
+def _plan(planner, environment, **sections):
+    request = {"payload": {"mass_kg": 0.85}, "environment": environment, "start": HIGH_START}
+    request.update(sections)
+    plan = planner.plan(request).to_dict()
+    assert plan["status"] == "optimal", plan["reason"]
+    return plan
+
+
+def _arc(a, b):
+    """Smallest angle between two bearings."""
+    d = abs(a - b) % 360.0
+    return min(d, 360.0 - d)
+
+
+def test_wind_alone_runs_downwind(planner):
+    plan = _plan(planner, {"wind": WIND_135})
+    assert _arc(plan["heading_deg"], 315.0) <= 10.0
+
+
+def test_slope_alone_runs_downhill(planner):
+    plan = _plan(planner, {"terrain": SLOPE_NORTH})
+    assert _arc(plan["heading_deg"], 180.0) <= 10.0
+
+
+@pytest.mark.parametrize("wind_speed", [1.5, 3.0])
+def test_wind_and_slope_together_run_in_between(planner, wind_speed):
+    plan = _plan(planner, {"wind": {**WIND_135, "speed_mps": wind_speed},
+                           "terrain": SLOPE_NORTH})
+    heading = plan["heading_deg"]
+    assert 180.0 < heading < 315.0  # between downhill and downwind
+
+
+def test_strong_wind_blowing_uphill_turns_the_run_uphill(planner):
+    plan = _plan(planner, {"wind": {"speed_mps": 7.0, "from_bearing_deg": 180.0},
+                           "terrain": {"grade_percent": 20.0, "uphill_bearing_deg": 0.0}})
+    assert _arc(plan["heading_deg"], 0.0) <= 10.0
+
+
+@pytest.mark.parametrize("environment", [
+    {"wind": WIND_135, "terrain": SLOPE_NORTH},
+    {"wind": {"speed_mps": 5.0, "from_bearing_deg": 20.0},
+     "terrain": {"grade_percent": 30.0, "uphill_bearing_deg": 250.0}},
+])
+def test_global_heading_beats_a_dense_sweep(planner, environment):
+    best = _plan(planner, environment)
+    sweep = []
+    for heading in range(0, 360, 10):
+        fixed = planner.plan({"payload": {"mass_kg": 0.85}, "environment": environment,
+                              "start": HIGH_START,
+                              "constraints": {"heading_deg": float(heading)}}).to_dict()
+        if fixed["status"] == "optimal":
+            sweep.append(fixed["cost"]["total"])
+    assert len(sweep) > 20
+    best_swept = min(sweep)
+    assert best["cost"]["total"] <= best_swept + 0.01 * abs(best_swept)
+
+
+def test_fixed_heading_is_kept(planner):
+    plan = _plan(planner, {"wind": WIND_135}, constraints={"heading_deg": 100.0})
+    assert plan["heading_deg"] == pytest.approx(100.0)
+    samples = plan["trajectory"]
+    # Every position lies in the vertical plane through the target at 100 degrees.
+    e, n = unit_vector(100.0)
+    for s in samples:
+        x, y, _ = s["position_m"]
+        assert abs(x * n - y * e) < 1e-9
+
+
+def test_sector_keeps_the_heading_inside(planner):
+    # Downwind (315) lies outside [200, 260]: the best allowed is the edge nearest to it.
+    plan = _plan(planner, {"wind": WIND_135},
+                 constraints={"heading_sector_deg": {"min_deg": 200.0, "max_deg": 260.0}})
+    assert 200.0 - 0.5 <= plan["heading_deg"] <= 260.0 + 0.5
+    assert _arc(plan["heading_deg"], 260.0) <= 5.0
+
+
+def test_sector_through_north(planner):
+    plan = _plan(planner, {"wind": {"speed_mps": 4.0, "from_bearing_deg": 180.0}},
+                 constraints={"heading_sector_deg": {"min_deg": 330.0, "max_deg": 30.0}})
+    assert in_sector(plan["heading_deg"], (330.0, 30.0), slack_deg=0.5)
+    assert _arc(plan["heading_deg"], 0.0) <= 10.0  # downwind lies inside the sector
+
+
+def test_window_normals_admit_the_inside_only():
+    params = window_parameters(350.0, 40.0)
+    for heading, inside in [(0.0, True), (20.0, True), (355.0, True), (90.0, False), (300.0, False)]:
+        e, n = unit_vector(heading)
+        a = params["window_a_e"] * e + params["window_a_n"] * n
+        b = params["window_b_e"] * e + params["window_b_n"] * n
+        assert (a >= 0 and b >= 0) == inside
+
+
+def test_refinement_window_stays_in_the_sector():
+    assert window(210.0, (200.0, 260.0)) == (200.0, 250.0)
+    assert window(0.0, None) == (320.0, 40.0)

@@ -1,0 +1,104 @@
+"""Property tests over random feasible scenarios: every plan hits, clears and obeys eq. 13."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from planner import ScenarioError, check_request
+
+G = 9.80665
+K_DRAG = 0.17
+
+
+@st.composite
+def scenarios(draw):
+    vehicle_kg = 3.02
+    payload_share = draw(st.floats(0.10, 0.25))  # of the total mass; T/W stays above 1
+    release = draw(st.sampled_from([
+        {"model": "immediate"},
+        {"model": "pump", "flow_kg_per_s": 2.0},
+        {"model": "bucket"},
+    ]))
+    return {
+        "payload": {"mass_kg": round(vehicle_kg * payload_share / (1 - payload_share), 3),
+                    "release": release},
+        "environment": {
+            "wind": {"speed_mps": draw(st.floats(0.0, 5.0)),
+                     "from_bearing_deg": draw(st.floats(0.0, 359.0))},
+            "terrain": {"grade_percent": draw(st.floats(0.0, 30.0)),
+                        "uphill_bearing_deg": draw(st.floats(0.0, 359.0))},
+        },
+        "start": {"distance_m": draw(st.floats(30.0, 70.0)),
+                  "altitude_m": draw(st.floats(25.0, 40.0))},
+        "nodes": {"approach": 30, "release": 8, "recovery": 30},
+    }
+
+
+def _feasible(request) -> bool:
+    try:
+        check_request(request)
+    except ScenarioError:
+        return False
+    return True
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_every_plan_hits_the_target_and_keeps_its_clearance(planner, request_data):
+    assume(_feasible(request_data))
+    # Sampled finely, so that the finite differences resolve eq. 13; the rest of
+    # the gap is the RK4 step between nodes (the plan's own interpolant), < 1 %.
+    plan = planner.plan(request_data, max_wall_s=20.0).to_dict(dt_s=0.004)
+    assert plan["status"] == "optimal", (plan["reason"], request_data)
+    verification = plan["verification"]
+    assert verification["miss_distance_m"] <= 0.5
+    assert verification["min_clearance_m"] >= 3.0 - 0.05
+    _samples_obey_eq13(plan)
+
+
+def _samples_obey_eq13(plan):
+    """Finite differences of the sampled trajectory against eq. 13, written out here."""
+    request = plan["request"]
+    psi = math.radians(plan["heading_deg"])
+    xt = np.array([math.sin(psi), math.cos(psi)])
+    wind = request["environment"]["wind"]
+    b = math.radians(wind["from_bearing_deg"])
+    w_xy = -wind["speed_mps"] * np.array([math.sin(b), math.cos(b)])
+    terrain = request["environment"]["terrain"]
+    u = math.radians(terrain["uphill_bearing_deg"])
+    r = terrain["grade_percent"] / 100.0 * np.array([math.sin(u), math.cos(u)])
+    w_along = float(w_xy @ xt)
+    w_across = float(w_xy @ np.array([-xt[1], xt[0]]))
+    w_up = float(r @ w_xy)
+    k_theta = request["vehicle"]["pitch_gain_per_s"]
+
+    s = plan["trajectory"]
+    t = np.array([p["t_s"] for p in s])
+    pos = np.array([p["position_m"] for p in s])
+    vel = np.array([p["velocity_mps"] for p in s])
+    along = vel[:, :2] @ xt
+    checked = 0
+    for i in range(1, len(s) - 2):
+        before, here, after = s[i - 1], s[i], s[i + 1]
+        steady = all(abs(a[key] - here[key]) < 1e-9 for a in (before, after)
+                     for key in ("thrust_n", "pitch_ref_rad"))
+        if not steady or abs(before["mass_kg"] - after["mass_kg"]) > 0.1:
+            continue  # a control switch or the release step lies between the samples
+        dt = t[i + 1] - t[i - 1]
+        # Position: dp/dt = v.
+        assert np.allclose((pos[i + 1] - pos[i - 1]) / dt, vel[i], atol=0.005)
+        m, theta = here["mass_kg"], here["pitch_rad"]
+        thrust = math.sqrt(max(here["thrust_n"] ** 2 - (K_DRAG * w_across**2) ** 2, 0.0))
+        ax = (thrust * math.sin(theta) - K_DRAG * (along[i] - w_along) * abs(along[i] - w_along)) / m
+        az = (thrust * math.cos(theta) - K_DRAG * (vel[i, 2] - w_up) * abs(vel[i, 2] - w_up)) / m - G
+        where = f"t = {here['t_s']:.3f} s, {here['stage']}"
+        assert (along[i + 1] - along[i - 1]) / dt == pytest.approx(ax, rel=0.01, abs=0.02), where
+        assert (vel[i + 1, 2] - vel[i - 1, 2]) / dt == pytest.approx(az, rel=0.01, abs=0.02), where
+        dtheta = (after["pitch_rad"] - before["pitch_rad"]) / dt
+        assert dtheta == pytest.approx(k_theta * (here["pitch_ref_rad"] - theta), rel=0.01,
+                                       abs=0.01), where
+        checked += 1
+    assert checked > len(s) // 3
