@@ -49,6 +49,7 @@ class Server:
         port: int | None = None,
         prefix: list[str] | None = None,
         log_name: str = "server.log",
+        argv: list[str] | None = None,
     ):
         self.data_dir = data_dir
         self.host = host
@@ -64,21 +65,14 @@ class Server:
             **(env or {}),
         }
         self.prefix = prefix or []
+        self.argv = argv
         self.process: subprocess.Popen | None = None
 
     def start(self) -> Server:
         self._log = open(self.log_path, "ab")
-        command = [
-            *self.prefix,
-            sys.executable,
-            "-m",
-            "firedrop",
-            "serve",
-            "--host",
-            self.host,
-            "--port",
-            str(self.port),
-        ]
+        serve = self.argv or [sys.executable, "-m", "firedrop", "serve",
+                              "--host", self.host, "--port", str(self.port)]  # fmt: skip
+        command = [*self.prefix, *serve]
         self.process = subprocess.Popen(
             command,
             cwd=REPO,

@@ -27,8 +27,8 @@ from server.api.deps import JobsDep, PoolDep, SettingsDep, StoreDep, Writer
 from server.api.lookup import load_record
 from server.core.config import Settings
 from server.core.problems import ServiceError, responses, validation_problem
-from server.jobs import Job, JobBoard
-from server.store import PlanRecord
+from server.jobs import Job, JobBoard, store_problem
+from server.store import PlanRecord, StoreError
 
 router = APIRouter(prefix="/v1/plans", tags=["plans"])
 
@@ -163,7 +163,11 @@ async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep, pool: Poo
                 slug="plan-running",
             )
         return Response(status_code=204)
-    if not await run_in_threadpool(store.delete, plan_id):
+    try:
+        deleted = await run_in_threadpool(store.delete, plan_id)
+    except StoreError as exc:
+        raise store_problem(exc) from None
+    if not deleted:
         raise ServiceError(404, f"there is no plan {plan_id}", slug="plan-not-found")
     return Response(status_code=204)
 
