@@ -14,7 +14,7 @@ router = APIRouter(prefix="/v1", tags=["envelope"])
 @router.post(
     "/envelope",
     response_model=EnvelopeResponse,
-    responses=responses(413, 422),
+    responses=responses(400, 413, 422, 500),
     summary="Envelope figures: theta_nd, v_nd, v_max, loaded and unloaded",
 )
 async def envelope(request: EnvelopeRequest) -> EnvelopeResponse:

@@ -49,7 +49,7 @@ Deadline = Annotated[
 _PLAN_ANSWERS = {
     201: {"model": Plan, "description": "The plan (also when infeasible: see status, reason)"},
     202: {"model": PlanJob, "description": "Accepted: poll Location for the plan"},
-    **responses(401, 404, 413, 422, 500, 503, 504, 507),
+    **responses(400, 401, 404, 413, 422, 500, 503, 504, 507),
 }
 
 
@@ -132,7 +132,7 @@ async def list_plans(
     response_model=Plan,
     responses={
         202: {"model": PlanJob, "description": "Still being computed: poll again"},
-        **responses(404, 500, 503, 504, 507),
+        **responses(404, 422, 500, 503, 504, 507),
     },
     summary="Get a plan (202 while it is being computed)",
 )
@@ -195,9 +195,9 @@ async def replan(
     new plan is stored under its own id, with ``replanned_from`` set.
     """
     deadline = resolve_deadline(deadline_s, settings)
-    _require_replanning()
     require_writable(store)
     record = await load_record(store, plan_id)
+    _require_replanning()
     previous = json.loads(record.plan_json)
     if not previous.get("trajectory"):
         raise ServiceError(

@@ -1,0 +1,80 @@
+"""schemathesis over the service's own OpenAPI schema: no 5xx, every answer conforms.
+
+Cases come from the schema, valid (positive) and invalid (negative), for
+every operation; each is sent over real HTTP to the shared server and its
+answer checked against the schema: status code documented, content type
+documented, body valid for it, headers as declared, invalid data refused.
+"""
+
+from __future__ import annotations
+
+import httpx
+import pytest
+import schemathesis
+from hypothesis import HealthCheck, Phase, given, settings
+from schemathesis.checks import not_a_server_error
+from schemathesis.specs.openapi.checks import (
+    content_type_conformance,
+    negative_data_rejection,
+    response_headers_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+)
+from service_harness import API_KEY
+
+CHECKS = [
+    not_a_server_error,
+    status_code_conformance,
+    content_type_conformance,
+    response_headers_conformance,
+    response_schema_conformance,
+]
+# Fewer cases for the operations that solve: each valid one may run the planner.
+EXAMPLES = {"POST /v1/plans": 25, "POST /v1/plans/{plan_id}/replan": 10}
+
+
+@pytest.fixture(scope="module")
+def schema(service):
+    document = httpx.get(service.url + "/openapi.json", timeout=30).json()
+    loaded = schemathesis.openapi.from_dict(document)
+    loaded.config.update(base_url=service.url)
+    return loaded
+
+
+def _operations(schema) -> list:
+    return [result.ok() for result in schema.get_all_operations()]
+
+
+def _fuzz(operation, mode, url: str) -> None:
+    """Send every generated case of one operation and check the answer."""
+    label = f"{operation.method.upper()} {operation.path}"
+    checks = CHECKS + ([negative_data_rejection] if mode == "negative" else [])
+    headers = {"X-API-Key": API_KEY}
+
+    @settings(
+        max_examples=EXAMPLES.get(label, 40),
+        deadline=None,
+        database=None,
+        derandomize=True,
+        phases=[Phase.explicit, Phase.generate],
+        suppress_health_check=list(HealthCheck),
+    )
+    @given(case=operation.as_strategy(generation_mode=mode))
+    def run(case) -> None:
+        response = case.call(base_url=url, headers=headers, timeout=60)
+        case.validate_response(response, checks=checks, headers=headers)
+
+    run()
+
+
+@pytest.mark.parametrize(
+    "mode", [schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE]
+)
+def test_every_operation_conforms(schema, service, mode):
+    failures: list[str] = []
+    for operation in _operations(schema):
+        try:
+            _fuzz(operation, mode, service.url)
+        except Exception as exc:  # Collect every operation's failure, then report them all.
+            failures.append(f"{operation.method.upper()} {operation.path}: {exc}")
+    assert not failures, "\n\n".join(failures)

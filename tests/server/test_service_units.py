@@ -1,0 +1,152 @@
+"""The service's pieces on their own: settings, the SQLite store, problem translation."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from datetime import UTC, datetime, timedelta
+
+import pytest
+
+from schemas import PlanRequest
+from server.core.config import Settings, default_worker_count, is_loopback
+from server.core.problems import field_errors
+from server.store import PlanRecord, SqlitePlanStore, StoreFull
+
+
+def test_settings_read_firedrop_variables(monkeypatch, tmp_path):
+    monkeypatch.setenv("FIREDROP_DATA_DIR", str(tmp_path))
+    monkeypatch.setenv("FIREDROP_API_KEYS", " alpha, beta ,,gamma ")
+    monkeypatch.setenv("FIREDROP_CORS_ORIGINS", "https://a.example,https://b.example")
+    monkeypatch.setenv("FIREDROP_WORKERS", "3")
+    settings = Settings()
+    assert settings.database_path == tmp_path / "plans.sqlite3"
+    assert settings.key_values() == ["alpha", "beta", "gamma"]
+    assert "alpha" not in repr(settings)  # Keys are secrets: never in logs.
+    assert settings.cors_origins == ["https://a.example", "https://b.example"]
+    assert settings.worker_count == 3 and settings.queue_capacity == 12
+
+
+def test_settings_defaults(monkeypatch):
+    for name in (
+        "FIREDROP_DATA_DIR",
+        "FIREDROP_API_KEYS",
+        "FIREDROP_WORKERS",
+        "FIREDROP_CORS_ORIGINS",
+    ):
+        monkeypatch.delenv(name, raising=False)
+    settings = Settings()
+    assert str(settings.data_dir) == "var"
+    assert settings.api_keys == [] and settings.cors_origins == []
+    assert settings.allow_unauthenticated is False
+    assert 1 <= settings.worker_count == default_worker_count()
+
+
+@pytest.mark.parametrize(
+    "host,loopback",
+    [
+        ("127.0.0.1", True),
+        ("127.3.2.1", True),
+        ("::1", True),
+        ("[::1]", True),
+        ("localhost", True),
+        ("0.0.0.0", False),
+        ("::", False),
+        ("10.0.0.5", False),
+        ("planner.local", False),
+    ],
+)
+def test_loopback_hosts(host, loopback):
+    assert is_loopback(host) is loopback
+
+
+def _record(plan_id: str, created: datetime, status: str = "optimal") -> PlanRecord:
+    return PlanRecord(
+        id=plan_id, created_at=created, status=status, reason=None, heading_deg=12.0,
+        miss_distance_m=0.1, release_model="immediate", wall_ms=100.0, queue_ms=1.0,
+        solve_ms=99.0, total_ms=101.0, replanned_from=None,
+        plan_json=json.dumps({"id": plan_id, "padding": "x" * 2000}),
+    )  # fmt: skip
+
+
+def test_store_round_trip_order_and_filters(tmp_path):
+    store = SqlitePlanStore(tmp_path / "plans.sqlite3")
+    t0 = datetime(2026, 1, 1, tzinfo=UTC)
+    for i in range(5):
+        store.put(
+            _record(f"p{i}", t0 + timedelta(seconds=i), "infeasible" if i == 2 else "optimal")
+        )
+    assert store.count() == 5
+    assert [r.id for r in store.list(limit=10)] == ["p4", "p3", "p2", "p1", "p0"]
+    page = store.list(limit=2)
+    rest = store.list(limit=10, before=(page[-1].created_at, page[-1].id))
+    assert [r.id for r in rest] == ["p2", "p1", "p0"]
+    assert [r.id for r in store.list(limit=10, since=t0 + timedelta(seconds=3))] == ["p4", "p3"]
+    assert [r.id for r in store.list(limit=10, until=t0 + timedelta(seconds=1))] == ["p0"]
+    assert [r.id for r in store.list(limit=10, status="infeasible")] == ["p2"]
+    got = store.get("p3")
+    assert got is not None and json.loads(got.plan_json)["id"] == "p3"
+    assert got.created_at == t0 + timedelta(seconds=3)
+    assert store.delete("p3") and not store.delete("p3") and store.get("p3") is None
+    store.close()
+
+
+def test_store_is_wal_and_survives_reopening(tmp_path):
+    path = tmp_path / "plans.sqlite3"
+    store = SqlitePlanStore(path)
+    store.put(_record("kept", datetime.now(UTC)))
+    # No close: as if the process died. A second opener sees the committed plan.
+    with sqlite3.connect(path) as db:
+        assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    again = SqlitePlanStore(path)
+    assert again.get("kept") is not None
+    again.close()
+    store.close()
+
+
+def test_store_quota_full_is_store_full_and_keeps_what_it_had(tmp_path):
+    store = SqlitePlanStore(tmp_path / "plans.sqlite3", max_bytes=96 * 1024)
+    kept = []
+    with pytest.raises(StoreFull) as err:
+        for i in range(1000):
+            store.put(_record(f"p{i:04d}", datetime.now(UTC)))
+            kept.append(f"p{i:04d}")
+    assert "full" in str(err.value) and kept
+    assert store.health() == "full"
+    assert all(store.get(plan_id) is not None for plan_id in kept)
+    assert store.integrity() == "ok"
+    # Deleting frees pages: the store takes plans again.
+    for plan_id in kept[:10]:
+        store.delete(plan_id)
+    store.put(_record("after", datetime.now(UTC)))
+    assert store.health() == "ok"
+    store.close()
+
+
+def _errors(body: dict) -> list:
+    from pydantic import ValidationError
+
+    try:
+        PlanRequest.model_validate(body)
+    except ValidationError as exc:
+        # FastAPI reports body fields under "body"; the translation removes it.
+        raw = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors()]
+        return field_errors(raw, body)
+    raise AssertionError("expected a validation error")
+
+
+def test_union_tags_are_not_part_of_the_path():
+    errors = _errors({"payload": {"mass_kg": 1, "release": {"model": "pump", "flow_kg_per_s": -1}}})
+    assert [e.loc for e in errors] == ["payload.release.flow_kg_per_s"]
+    assert errors[0].limit == 0.0 and errors[0].value == -1
+
+
+def test_messages_say_what_to_change():
+    errors = _errors(
+        {"payload": {"mass_kg": float("nan")}, "wat": 1, "start": {"altitude_m": 1000}}
+    )
+    by_loc = {e.loc: e for e in errors}
+    assert "finite" in by_loc["payload.mass_kg"].message
+    assert by_loc["payload.mass_kg"].value == "nan"
+    assert "not a known field" in by_loc["wat"].message
+    assert by_loc["start.altitude_m"].message == "must be at most 500.0 (got 1000)"
