@@ -204,7 +204,10 @@ class JobBoard:
             outcome = await self._pool.result(job.task_id)
             self._metrics.solve_seconds.labels(job.kind).observe(outcome.solve_ms / 1e3)
             self._metrics.queue_wait_seconds.observe(outcome.queue_ms / 1e3)
-            record = self._record(job, outcome.plan, outcome.queue_ms, outcome.solve_ms)
+            # Validating and serialising a plan takes milliseconds of CPU: keep it off the loop.
+            record = await run_in_threadpool(
+                self._record, job, outcome.plan, outcome.queue_ms, outcome.solve_ms
+            )
             await run_in_threadpool(self._store.put, record)
         except PoolError as exc:
             self._metrics.failures.labels(_failure_reason(exc)).inc()
