@@ -5,9 +5,10 @@ thrust left in the plane after the roll holds the crosswind (f_th c_th of
 eq. 7). Drag is per axis and quadratic in the airspeed, ``k (v - w) |v - w|``,
 with w the wind along that axis.
 
-The functions take plain floats or CasADi symbols alike: CasADi's maths
-functions accept both, so one definition serves the compiled problem and the
-independent re-simulation of :mod:`planner.verify`.
+The functions take plain floats or CasADi symbols alike (CasADi's maths
+functions accept both), or numpy arrays with ``ops=numpy``: one definition
+serves the compiled problem, the re-flight of :mod:`planner.verify` and the
+vectorised sampling of :mod:`planner.trajectory`.
 """
 
 from __future__ import annotations
@@ -21,31 +22,31 @@ from planner.constants import GRAVITY_MPS2
 STATE_NAMES = ("p_x", "v_x", "p_z", "v_z", "theta")
 
 
-def drag(k, velocity, wind):
+def drag(k, velocity, wind, ops=ca):
     """f_D along one axis: k (v - w) |v - w| (eqs. 2 and 13)."""
     airspeed = velocity - wind
-    return k * airspeed * ca.fabs(airspeed)
+    return k * airspeed * ops.fabs(airspeed)
 
 
-def accelerations(state: Sequence, thrust, mass, k, wind_along, wind_vertical):
+def accelerations(state: Sequence, thrust, mass, k, wind_along, wind_vertical, ops=ca):
     """(dv_x/dt, dv_z/dt) of eq. 13."""
     _, vx, _, vz, theta = state
-    ax = (thrust * ca.sin(theta) - drag(k, vx, wind_along)) / mass
-    az = (thrust * ca.cos(theta) - drag(k, vz, wind_vertical)) / mass - GRAVITY_MPS2
+    ax = (thrust * ops.sin(theta) - drag(k, vx, wind_along, ops)) / mass
+    az = (thrust * ops.cos(theta) - drag(k, vz, wind_vertical, ops)) / mass - GRAVITY_MPS2
     return ax, az
 
 
-def felt_gravity(state: Sequence, thrust, mass, k, wind_vertical):
+def felt_gravity(state: Sequence, thrust, mass, k, wind_vertical, ops=ca):
     """g + dv_z/dt: the vertical specific force the fluid feels (eq. 11)."""
     _, _, _, vz, theta = state
-    return (thrust * ca.cos(theta) - drag(k, vz, wind_vertical)) / mass
+    return (thrust * ops.cos(theta) - drag(k, vz, wind_vertical, ops)) / mass
 
 
 def state_derivative(state: Sequence, theta_ref, thrust, mass, k, k_theta,
-                     wind_along, wind_vertical) -> list:
+                     wind_along, wind_vertical, ops=ca) -> list:
     """dX/dt of eq. 13, with the pitch loop of eq. 6: theta' = K_theta (theta_ref - theta)."""
     _, vx, _, vz, theta = state
-    ax, az = accelerations(state, thrust, mass, k, wind_along, wind_vertical)
+    ax, az = accelerations(state, thrust, mass, k, wind_along, wind_vertical, ops)
     return [vx, ax, vz, az, k_theta * (theta_ref - theta)]
 
 

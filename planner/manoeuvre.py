@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.dynamics import felt_gravity, rk4_step, state_derivative
 from planner.environment import (
     InPlane,
     bearing_deg,
@@ -21,7 +20,6 @@ from planner.environment import (
     wind_velocity,
 )
 from planner.ocp import ProblemShape, RawSolution
-from planner.release import bucket_sqrt_rate
 from planner.scenario import BucketRelease, PumpRelease, Scenario
 
 
@@ -145,43 +143,3 @@ class Manoeuvre:
     def velocity_enu(self, vx: float, vz: float) -> list[float]:
         e, n = self.heading_xy
         return [vx * e, vx * n, vz]
-
-    # -- the plan between nodes ------------------------------------------------
-
-    def interval_at(self, t: float) -> int:
-        k = int(np.searchsorted(self.node_times, t, side="right") - 1)
-        return min(max(k, 0), self.shape.intervals - 1)
-
-    def state_at(self, t: float) -> tuple[np.ndarray, float]:
-        """Planned state and mass at time t: the RK4 step of the plan, cut short at t."""
-        k = self.interval_at(t)
-        tau = min(max(t - self.node_times[k], 0.0), self.node_times[k + 1] - self.node_times[k])
-        theta_ref, u = self.controls[k]
-        v = self.scenario.vehicle
-        release = self.scenario.payload.release
-        stage = self.stage_names[k]
-        x = list(self.states[k])
-        thrust = u * self.thrust_limit
-        wa, wv = self.plane.wind_along, self.plane.wind_vertical
-
-        def rhs(z, mass):
-            return state_derivative(z, theta_ref, thrust, mass, v.drag_k_kg_per_m,
-                                    v.pitch_gain_per_s, wa, wv)
-
-        if stage == "release" and isinstance(release, BucketRelease):
-            def bucket(z):
-                mass = v.mass_kg + z[5] ** 2
-                g_f = felt_gravity(z[:5], thrust, mass, v.drag_k_kg_per_m, wv)
-                rate = bucket_sqrt_rate(release.hole_area_m2, release.base_area_m2,
-                                        release.fluid_density_kg_per_m3, g_f)
-                return rhs(z[:5], mass) + [-rate]
-
-            j = k - self.release_node
-            z = rk4_step(bucket, x + [float(self.bucket_sqrt[j])], tau)
-            return np.array(z[:5]), v.mass_kg + z[5] ** 2
-        if stage == "release":
-            flow = release.flow_kg_per_s
-            z = rk4_step(lambda z: rhs(z[:5], z[5]) + [-flow], x + [self.interval_mass[k]], tau)
-            return np.array(z[:5]), z[5]
-        mass = self.interval_mass[k]
-        return np.array(rk4_step(lambda z: rhs(z, mass), x, tau)), mass

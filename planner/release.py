@@ -54,15 +54,12 @@ def bucket_drain_time_s(payload_kg: float, felt_gravity_mps2: float,
     return math.sqrt(payload_kg) / rate
 
 
-def bucket_sqrt_rate(hole_area, base_area, fluid_density, felt_gravity):
+def bucket_sqrt_rate(hole_area, base_area, fluid_density, felt_gravity, ops=ca):
     """-ds/dt with s = sqrt(m): (a_hole / 2) sqrt(2 rho_f g_f / a_bucket) (eq. 11).
 
-    Works on floats and CasADi symbols. A felt gravity at or below zero
-    (falling faster than free fall) stops the outflow; the smooth floor keeps
-    the derivative finite there.
+    Works on floats, CasADi symbols and (with ``ops=numpy``) arrays. A felt
+    gravity at or below zero (falling faster than free fall) stops the
+    outflow; the smooth floor (within 0.005 m/s^2) keeps the derivative finite there.
     """
-    if isinstance(felt_gravity, (int, float)):
-        g_f = max(felt_gravity, 0.0)
-        return 0.5 * hole_area * math.sqrt(2.0 * fluid_density * g_f / base_area)
-    g_f = 0.5 * (felt_gravity + ca.sqrt(felt_gravity * felt_gravity + 1e-4))
-    return 0.5 * hole_area * ca.sqrt(2.0 * fluid_density * g_f / base_area)
+    g_f = 0.5 * (felt_gravity + ops.sqrt(felt_gravity * felt_gravity + 1e-4))
+    return 0.5 * hole_area * ops.sqrt(2.0 * fluid_density * g_f / base_area)

@@ -49,8 +49,7 @@ def _feasible(request) -> bool:
 @given(scenarios())
 def test_every_plan_hits_the_target_and_keeps_its_clearance(planner, request_data):
     assume(_feasible(request_data))
-    # Sampled finely, so that the finite differences resolve eq. 13; the rest of
-    # the gap is the RK4 step between nodes (the plan's own interpolant), < 1 %.
+    # Sampled finely, so that central differences resolve eq. 13 to 0.02 m/s^2.
     plan = planner.plan(request_data, max_wall_s=20.0).to_dict(dt_s=0.004)
     assert plan["status"] == "optimal", (plan["reason"], request_data)
     verification = plan["verification"]
@@ -80,25 +79,27 @@ def _samples_obey_eq13(plan):
     pos = np.array([p["position_m"] for p in s])
     vel = np.array([p["velocity_mps"] for p in s])
     along = vel[:, :2] @ xt
+    # Node times from the stages (each stage has evenly spaced intervals, eq. 16):
+    # the controls switch there, so differences must not straddle a node.
+    nodes = np.unique(np.concatenate([
+        np.linspace(st["start_s"], st["end_s"], st["intervals"] + 1) for st in plan["stages"]]))
+    interval = np.searchsorted(nodes, t, side="right")
     checked = 0
     for i in range(1, len(s) - 2):
         before, here, after = s[i - 1], s[i], s[i + 1]
-        steady = all(abs(a[key] - here[key]) < 1e-9 for a in (before, after)
-                     for key in ("thrust_n", "pitch_ref_rad"))
-        if not steady or abs(before["mass_kg"] - after["mass_kg"]) > 0.1:
-            continue  # a control switch or the release step lies between the samples
+        if not interval[i - 1] == interval[i] == interval[i + 1]:
+            continue
         dt = t[i + 1] - t[i - 1]
         # Position: dp/dt = v.
-        assert np.allclose((pos[i + 1] - pos[i - 1]) / dt, vel[i], atol=0.005)
+        assert np.allclose((pos[i + 1] - pos[i - 1]) / dt, vel[i], atol=0.002)
         m, theta = here["mass_kg"], here["pitch_rad"]
         thrust = math.sqrt(max(here["thrust_n"] ** 2 - (K_DRAG * w_across**2) ** 2, 0.0))
         ax = (thrust * math.sin(theta) - K_DRAG * (along[i] - w_along) * abs(along[i] - w_along)) / m
         az = (thrust * math.cos(theta) - K_DRAG * (vel[i, 2] - w_up) * abs(vel[i, 2] - w_up)) / m - G
         where = f"t = {here['t_s']:.3f} s, {here['stage']}"
-        assert (along[i + 1] - along[i - 1]) / dt == pytest.approx(ax, rel=0.01, abs=0.02), where
-        assert (vel[i + 1, 2] - vel[i - 1, 2]) / dt == pytest.approx(az, rel=0.01, abs=0.02), where
+        assert (along[i + 1] - along[i - 1]) / dt == pytest.approx(ax, abs=0.02), where
+        assert (vel[i + 1, 2] - vel[i - 1, 2]) / dt == pytest.approx(az, abs=0.02), where
         dtheta = (after["pitch_rad"] - before["pitch_rad"]) / dt
-        assert dtheta == pytest.approx(k_theta * (here["pitch_ref_rad"] - theta), rel=0.01,
-                                       abs=0.01), where
+        assert dtheta == pytest.approx(k_theta * (here["pitch_ref_rad"] - theta), abs=0.01), where
         checked += 1
     assert checked > len(s) // 3

@@ -7,6 +7,7 @@ import pytest
 
 from planner.release import bucket_drain_time_s, bucket_outflow_kg_per_s
 from planner.scenario import BucketRelease
+from planner.trajectory import dense
 
 G = 9.80665
 HEADING_NORTH = {"heading_deg": 0.0}
@@ -26,8 +27,8 @@ def _release_samples(planner, release):
 
 
 def _mass_at(plan, t):
-    """The planned mass at any time (the plan's own RK4 interpolant, not the samples)."""
-    return float(plan["_manoeuvre"].state_at(t)[1])
+    """The planned mass at any time (the dense plan, not the samples)."""
+    return float(dense(plan["_manoeuvre"]).at([t])[1][0])
 
 
 def test_pump_mass_falls_linearly_and_empties_at_the_stage_end(planner):
