@@ -43,6 +43,7 @@ log = logging.getLogger(__name__)
 REPLAN_QUIET_S = 0.6
 """How long the controls must rest before a background re-plan goes out."""
 FRAME_PERIOD_S = 1.0 / 30.0
+SLIDER_PERIOD_S = 0.25
 PLAYBACK_SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
 TARGET_COLOR = (235, 80, 20)
 
@@ -108,8 +109,16 @@ class ViewerApp:
         self._chart_handles: dict[str, viser.GuiUplotHandle] = {}
         self._closed = threading.Event()
         self._requests_sent = 0
+        self._parcels_shown = 0
+        self._parcels_last: np.ndarray | None = None
+        self._slider_sent_at = 0.0
 
         server.scene.set_up_direction("+z")
+        # Shadows cost more than anything else on a software renderer (the
+        # browser tests, and many ground-station laptops) and say little here.
+        # So does image-based lighting: it halves the frame rate of the animation.
+        server.scene.configure_default_lights(cast_shadow=False)
+        server.scene.configure_environment_map(None)
         server.gui.configure_theme(brand_color=(200, 60, 20), show_logo=False)
         server.gui.set_panel_label("firedrop")
         server.initial_camera.position = (-55.0, -75.0, 55.0)
@@ -232,7 +241,7 @@ class ViewerApp:
                 mesh.faces,
                 color=terrain.TERRAIN_COLOR,
                 side="double",
-                receive_shadow=0.3,
+                receive_shadow=False,
                 cast_shadow=False,
             )
             scene_api.add_line_segments(
@@ -680,17 +689,30 @@ class ViewerApp:
                 if plan.release is not None
                 else np.zeros((0, 3))
             )
+            # Send only what changed: every message costs the browser a re-render,
+            # and a software renderer has none to spare.
+            carried = aboard > 0.02
             with self.server.atomic():
                 self.vehicle.position = position
                 self.vehicle.wxyz = wxyz
-                self.payload_aboard.visible = aboard > 0.02
-                self.payload_aboard.scale = max(aboard, 0.05) ** (1.0 / 3.0)
-                if len(parcels):
+                if self.payload_aboard.visible != carried:
+                    self.payload_aboard.visible = carried
+                if carried and aboard < 0.999:
+                    self.payload_aboard.scale = aboard ** (1.0 / 3.0)
+                landed = len(parcels) == self._parcels_shown and not self._parcels_moving(parcels)
+                if len(parcels) and not landed:
                     self.parcels.points = parcels.astype(np.float32)
                     self.parcels.colors = np.tile(
                         np.array(scene.PAYLOAD_COLOR, dtype=np.uint8), (len(parcels), 1)
                     )
-                self.parcels.visible = len(parcels) > 0
+                if self.parcels.visible != bool(len(parcels)):
+                    self.parcels.visible = bool(len(parcels))
+                self._parcels_shown = len(parcels)
+                self._parcels_last = parcels
+
+    def _parcels_moving(self, parcels: np.ndarray) -> bool:
+        last = self._parcels_last
+        return last is None or last.shape != parcels.shape or not np.allclose(last, parcels)
 
     def _animate(self) -> None:
         last = time.monotonic()
@@ -702,7 +724,10 @@ class ViewerApp:
             t = self.playback.advance(dt)
             try:
                 self._pose(t)
-                self.time_slider.value = round(t, 2)
+                # The slider re-renders the whole panel: a few times a second will do.
+                if now - self._slider_sent_at > SLIDER_PERIOD_S:
+                    self._slider_sent_at = now
+                    self.time_slider.value = round(t, 1)
             except Exception:
                 # The scene may be torn down under us at shutdown.
                 log.debug("animation frame skipped", exc_info=True)

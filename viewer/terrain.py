@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.float64]
 
-TERRAIN_COLOR = (176, 170, 132)
+TERRAIN_COLOR = (206, 198, 152)
 """Dry grass: light enough that the black recovery stage stands out on it."""
 
 GRID_COLOR = (120, 112, 84)

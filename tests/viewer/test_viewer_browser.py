@@ -1,0 +1,340 @@
+"""The viewer in a real browser, against the real service.
+
+Starts ``firedrop serve`` and ``firedrop view`` as processes on free ports, opens
+the page in headless Chromium (Debian's, never a downloaded one) and drives it
+as an operator would: press Plan, read the summary, move the wind, ask for the
+impossible. Screenshots go to ``artifacts/screenshots/`` (kept by CI).
+
+No skips: without /usr/bin/chromium these tests fail and say how to fix it.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+from PIL import Image
+from playwright.sync_api import Browser, Page, sync_playwright
+
+import schemas
+from server.client import FiredropClient, PlanningError
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+REPO = Path(__file__).resolve().parents[2]
+SCREENSHOTS = REPO / "artifacts" / "screenshots"
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+# Small problems: these tests check what the page shows, not the optimum.
+# (The immediate release has no release stage to discretise, so its nodes stay put.)
+NODES = schemas.Nodes(approach=12, recovery=12)
+VIEWPORT = {"width": 1600, "height": 1000}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(url: str, process: subprocess.Popen, log: Path, timeout_s: float, what: str) -> None:
+    """Poll ``url`` until it answers 200; fail with the process's log if it dies."""
+    give_up = time.monotonic() + timeout_s
+    while time.monotonic() < give_up:
+        if process.poll() is not None:
+            pytest.fail(
+                f"{what} exited with {process.returncode} before it was ready:\n{log.read_text()}"
+            )
+        try:
+            if httpx.get(url, timeout=2.0).status_code == 200:
+                return
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.25)
+    pytest.fail(f"{what} was not ready at {url} after {timeout_s:.0f} s")
+
+
+def stop(process: subprocess.Popen) -> int:
+    """Ctrl-C, as an operator would; returns the exit code."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode
+
+
+@pytest.fixture(scope="module")
+def service_url(tmp_path_factory) -> Iterator[str]:
+    port = free_port()
+    data_dir = tmp_path_factory.mktemp("firedrop-data")
+    log = data_dir / "serve.log"
+    # The logs go to files: an unread pipe fills up and stalls the process.
+    process = subprocess.Popen(
+        [sys.executable, "-m", "firedrop", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        cwd=REPO,
+        env={**os.environ, "FIREDROP_DATA_DIR": str(data_dir)},
+        stdout=log.open("w"),
+        stderr=subprocess.STDOUT,
+    )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        wait_for(f"{url}/readyz", process, log, 120.0, "firedrop serve")
+        yield url
+    finally:
+        stop(process)
+
+
+@pytest.fixture(scope="module")
+def viewer_url(service_url, tmp_path_factory) -> Iterator[str]:
+    port = free_port()
+    log = tmp_path_factory.mktemp("firedrop-view") / "view.log"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "firedrop", "view", "--server", service_url, "--port", str(port)],
+        cwd=REPO,
+        stdout=log.open("w"),
+        stderr=subprocess.STDOUT,
+    )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        wait_for(url, process, log, 60.0, "firedrop view")
+        yield url
+    finally:
+        # The CLI's contract: block until Ctrl-C, then return 0.
+        assert stop(process) == 0
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Browser]:
+    assert CHROMIUM.exists(), (
+        f"{CHROMIUM} is missing: install Debian's chromium (make browser) to run the viewer tests"
+    )
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture
+def client(service_url) -> Iterator[FiredropClient]:
+    with FiredropClient(service_url) as c:
+        yield c
+
+
+@pytest.fixture
+def page(browser, viewer_url) -> Iterator[Page]:
+    page = browser.new_page(viewport=VIEWPORT)
+    page.goto(viewer_url)
+    plan_button(page).wait_for(timeout=60_000)
+    yield page
+    page.close()
+
+
+# Operating the page.
+
+
+def plan_button(page: Page):
+    return page.get_by_role("button", name="Plan", exact=True)
+
+
+def input_box(page: Page, label: str):
+    """The typing box of a viser number or slider row, found by the row's label."""
+    row = page.locator("div.mantine-Flex-root", has=page.locator("label", has_text=label)).last
+    return row.locator("input.mantine-NumberInput-input").first
+
+
+def type_value(page: Page, label: str, value: float) -> None:
+    box = input_box(page, label)
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def drag_slider(page: Page, label: str, fraction: float, steps: int) -> None:
+    """Drag a slider's thumb right by ``fraction`` of its track, in ``steps`` mouse moves."""
+    row = page.locator("div.mantine-Flex-root", has=page.locator("label", has_text=label)).last
+    track = row.locator(".mantine-Slider-root").first.bounding_box()
+    thumb = row.locator("[role=slider]").first.bounding_box()
+    x, y = thumb["x"] + thumb["width"] / 2, thumb["y"] + thumb["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + fraction * track["width"], y, steps=steps)
+    page.mouse.up()
+
+
+def open_folder(page: Page, title: str) -> None:
+    """Expand a collapsed GUI folder so its inputs can be typed into."""
+    if input_box(page, "Nodes approach").is_visible():
+        return
+    page.get_by_text(title, exact=True).first.click()
+    input_box(page, "Nodes approach").wait_for(state="visible")
+
+
+def set_small_problem(page: Page, payload_kg: float) -> None:
+    open_folder(page, "Solver")
+    type_value(page, "Nodes approach", NODES.approach)
+    type_value(page, "Nodes recovery", NODES.recovery)
+    type_value(page, "Payload (kg)", payload_kg)
+
+
+def summary_rows(page: Page) -> dict[str, str]:
+    """The summary table as {figure: value}, read from the page."""
+    table = page.locator("table", has_text="Figure").first
+    rows = {}
+    for line in table.inner_text().splitlines():
+        label, _, value = line.partition("\t")
+        rows[label.strip()] = value.strip()
+    return rows
+
+
+def shown_plan_id(page: Page) -> str | None:
+    """The id of the plan the summary shows now, if any (the GUI outlives a page)."""
+    table = page.locator("table", has_text="Release height")
+    return summary_rows(page).get("Plan") if table.count() else None
+
+
+def press_plan(page: Page) -> dict[str, str]:
+    """Press Plan and wait until the summary shows the new plan; return its rows."""
+    before = shown_plan_id(page)
+    plan_button(page).click()
+    return wait_for_summary_of_a_new_plan(page, previous_id=before)
+
+
+def wait_for_summary_of_a_new_plan(page: Page, previous_id: str | None) -> dict[str, str]:
+    give_up = time.monotonic() + 90.0
+    while time.monotonic() < give_up:
+        table = page.locator("table", has_text="Release height")
+        if table.count() and table.first.is_visible():
+            rows = summary_rows(page)
+            if rows.get("Plan") and rows["Plan"] != previous_id:
+                return rows
+        time.sleep(0.2)
+    pytest.fail(f"no new plan in the summary; status says: {status_text(page)}")
+
+
+def status_text(page: Page) -> str:
+    box = page.locator(".firedrop-error, .firedrop-warning, .firedrop-info").first
+    return box.inner_text() if box.count() else "(no status)"
+
+
+def dismiss_notifications(page: Page) -> None:
+    """Close viser's "software WebGL" notice so it does not cover the screenshots."""
+    for button in page.locator(".mantine-Notification-root button").all():
+        if button.is_visible():
+            button.click()
+
+
+def screenshot(page: Page, name: str) -> bytes:
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    return page.screenshot(path=str(SCREENSHOTS / f"{name}.png"))
+
+
+def scene_canvas(page: Page):
+    """Viser's WebGL canvas: the largest canvas on the page (uPlot draws small ones)."""
+    canvases = page.locator("canvas").all()
+    areas = [(c.bounding_box() or {"width": 0, "height": 0}) for c in canvases]
+    return canvases[int(np.argmax([a["width"] * a["height"] for a in areas]))]
+
+
+def normalise(text: str) -> str:
+    return " ".join(text.split())
+
+
+# The tests.
+
+
+def test_plan_shows_the_figures_of_the_services_plan(page, client):
+    set_small_problem(page, payload_kg=0.85)
+    rows = press_plan(page)
+
+    plan = client.get_plan(rows["Plan"])
+    assert plan.status == "optimal"
+    # The GUI's values reached the service as a request.
+    assert plan.request.nodes == NODES
+    assert plan.request.payload.mass_kg == pytest.approx(0.85)
+    # The page shows the figures of the plan the API returns.
+    release = plan.release
+    assert rows["Heading"] == f"{plan.heading_deg:.1f}°"
+    assert rows["Release height"].startswith(f"{release.height_above_terrain_m:.1f} m")
+    assert rows["Release distance"].startswith(f"{release.horizontal_distance_m:.1f} m")
+    speed = float(np.hypot(*release.velocity_mps[:2]))
+    assert rows["Release speed"].startswith(f"{speed:.1f} m/s")
+    assert rows["Release time"] == f"{release.time_s:.2f} s"
+    assert rows["Fall time"] == f"{release.fall_time_s:.2f} s"
+    assert rows["Miss distance"].startswith(f"{plan.verification.miss_distance_m:.2f} m")
+
+    dismiss_notifications(page)
+    time.sleep(1.0)  # Let the animation draw a few frames.
+    screenshot(page, "viewer-plan")
+    canvas_png = scene_canvas(page).screenshot(path=str(SCREENSHOTS / "viewer-canvas.png"))
+    pixels = np.asarray(Image.open(io.BytesIO(canvas_png)).convert("RGB"), dtype=np.float64)
+    # A blank canvas is one colour; the scene has terrain, grid, path and labels.
+    assert pixels.shape[0] > 300 and pixels.shape[1] > 300
+    assert pixels.var(axis=(0, 1)).sum() > 100.0
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50
+
+    page.get_by_role("tab", name="Plots").click()
+    page.locator(".u-title", has_text="Speed").first.wait_for(timeout=10_000)
+    screenshot(page, "viewer-plots")
+
+
+def test_moving_the_wind_replans_once_in_the_background(page, client):
+    set_small_problem(page, payload_kg=0.85)
+    type_value(page, "Wind speed", 0.0)
+    first = press_plan(page)
+    count_before = len(client.list_plans(limit=100).items)
+
+    # An operator pauses the animation and drags the wind slider: a burst of
+    # updates, then a rest. (Paused, because a software renderer playing the
+    # animation delivers a drag's updates seconds apart, which is a rest each.)
+    page.get_by_role("button", name="Pause").click()
+    drag_slider(page, "Wind speed", fraction=0.3, steps=12)
+    dragged_to = float(input_box(page, "Wind speed").input_value())
+    assert dragged_to > 0.0
+    rows = wait_for_summary_of_a_new_plan(page, previous_id=first["Plan"])
+    time.sleep(1.5)  # Longer than the viewer's quiet period: nothing more may follow.
+
+    plans = client.list_plans(limit=100).items
+    assert len(plans) == count_before + 1, "one re-plan for the whole drag, not one per step"
+    newest = client.get_plan(rows["Plan"])
+    assert newest.request.environment.wind.speed_mps == pytest.approx(dragged_to)
+    if newest.replanned_from is not None:
+        assert newest.replanned_from == first["Plan"]
+    screenshot(page, "viewer-replanned")
+
+
+def test_an_impossible_payload_shows_the_services_message(page, client):
+    # Far more than 40.8 N of usable thrust can hold: thrust-to-weight below 1.
+    heavy = 5.0
+    page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+    set_small_problem(page, payload_kg=heavy)
+    type_value(page, "Wind speed", 0.0)
+    plan_button(page).click()
+    alert = page.locator(".firedrop-error")
+    alert.wait_for(timeout=60_000)
+
+    with pytest.raises(PlanningError) as refused:
+        client.plan(schemas.PlanRequest(payload=schemas.Payload(mass_kg=heavy), nodes=NODES))
+    assert refused.value.status == 422
+    assert normalise(alert.inner_text()) == normalise(str(refused.value))
+    dismiss_notifications(page)
+    screenshot(page, "viewer-impossible-payload")
+    page.get_by_role("checkbox", name="Re-plan on change").check()
