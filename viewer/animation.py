@@ -113,7 +113,10 @@ def multicopter_parts() -> list[MeshPart]:
     parts = [MeshPart("frame", frame_v, frame_f, BODY_COLOR)]
     front, rear = [], []
     for hub in rotors:
-        (front if hub[0] > 0 else rear).append(_disc(hub + [0, 0, 0.04], ROTOR_RADIUS_M, 0.015))
+        # The two rotors either side of the nose; the side ones (x = 0) are rear.
+        (front if hub[0] > 0.25 * ARM_LENGTH_M else rear).append(
+            _disc(hub + [0, 0, 0.04], ROTOR_RADIUS_M, 0.015)
+        )
     for name, discs, color in (
         ("rotors_front", front, FRONT_ROTOR_COLOR),
         ("rotors_rear", rear, REAR_ROTOR_COLOR),

@@ -44,6 +44,7 @@ REPLAN_QUIET_S = 0.6
 """How long the controls must rest before a background re-plan goes out."""
 FRAME_PERIOD_S = 1.0 / 30.0
 SLIDER_PERIOD_S = 0.25
+STALE_NOTE = "The current inputs did not plan (see the message); this is the last plan."
 PLAYBACK_SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
 TARGET_COLOR = (235, 80, 20)
 
@@ -393,6 +394,7 @@ class ViewerApp:
                 plan = self.client.plan(job.request, deadline_s=job.deadline_s)
         except PlanningError as err:
             self._set_status(str(err), "error")
+            self._mark_summary_stale()
             return
         finally:
             self.progress.visible = False
@@ -402,6 +404,7 @@ class ViewerApp:
         if plan.status != "optimal" or not plan.trajectory:
             reason = plan.reason or "the service gave no reason"
             self._set_status(f"No drop planned ({plan.status}): {reason}", "warning")
+            self._mark_summary_stale()
             return
         kept, evicted = self.history.add(plan, job.request)
         # An explicit Plan may turn the heading anywhere: frame it. A background
@@ -416,6 +419,13 @@ class ViewerApp:
 
     def _set_status(self, text: str, tone: Literal["error", "warning", "info"]) -> None:
         self.status.content = _alert(text, tone)
+
+    def _mark_summary_stale(self) -> None:
+        """Say that the plan on screen is not for the inputs that just failed."""
+        if self._active is not None:
+            self.summary.content = f"**{STALE_NOTE}**\n\n" + summary.summary_markdown(
+                self._active.plan
+            )
 
     # Showing plans.
 

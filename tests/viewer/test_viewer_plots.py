@@ -1,0 +1,56 @@
+"""A plan as uPlot charts (viewer.plots): reference lines from the envelope, units."""
+
+import math
+
+import numpy as np
+
+from viewer import plots
+
+
+def by_label(chart):
+    return {s["label"]: column for s, column in zip(chart.series, chart.data, strict=True)}
+
+
+def test_every_chart_has_one_series_per_column_of_equal_length(plan):
+    for chart in plots.plan_charts(plan):
+        assert len(chart.series) == len(chart.data) >= 2
+        assert {len(column) for column in chart.data} == {len(plan.trajectory)}
+        np.testing.assert_allclose(chart.data[0], [s.t_s for s in plan.trajectory])
+
+
+def test_speed_chart_has_v_nd_and_v_max_lines(plan):
+    speed = by_label(plots.plan_charts(plan)[0])
+    np.testing.assert_allclose(speed["v_nd"], plan.envelope.loaded.v_nd_mps)
+    np.testing.assert_allclose(speed["v_max"], plan.envelope.loaded.v_max_mps)
+    # v_x is the velocity along the heading's x_T.
+    psi = math.radians(plan.heading_deg)
+    expected = [s.velocity_mps[0] * math.sin(psi) + s.velocity_mps[1] * math.cos(psi)
+                for s in plan.trajectory]  # fmt: skip
+    np.testing.assert_allclose(speed["v_x (m/s)"], expected)
+    np.testing.assert_allclose(speed["v_z (m/s)"], [s.velocity_mps[2] for s in plan.trajectory])
+
+
+def test_a_vehicle_that_cannot_hover_has_no_v_nd_line(plan):
+    loaded = plan.envelope.loaded.model_copy(update={"v_nd_mps": None, "theta_nd_rad": None})
+    envelope = plan.envelope.model_copy(update={"loaded": loaded})
+    speed = by_label(plots.speed_chart(plan.model_copy(update={"envelope": envelope}),
+                                       plots.Trajectory.from_plan(plan)))  # fmt: skip
+    assert "v_nd" not in speed and "v_max" in speed
+
+
+def test_pitch_in_degrees_thrust_with_its_limit_and_mass(plan):
+    _, pitch, thrust, mass = (by_label(c) for c in plots.plan_charts(plan))
+    np.testing.assert_allclose(pitch["theta"], [math.degrees(s.pitch_rad) for s in plan.trajectory])
+    np.testing.assert_allclose(
+        pitch["theta_ref"], [math.degrees(s.pitch_ref_rad) for s in plan.trajectory]
+    )
+    np.testing.assert_allclose(thrust["usable"], plan.envelope.usable_thrust_n)
+    np.testing.assert_allclose(thrust["f_th"], [s.thrust_n for s in plan.trajectory])
+    np.testing.assert_allclose(mass["m (kg)"], [s.mass_kg for s in plan.trajectory])
+
+
+def test_reference_lines_are_dashed_and_titles_carry_the_release_time(plan):
+    speed = plots.plan_charts(plan)[0]
+    dashed = {s["label"] for s in speed.series if "dash" in s}
+    assert dashed == {"v_nd", "v_max"}
+    assert f"{plan.release.time_s:.2f} s" in plots.chart_title(speed, plan)
