@@ -180,6 +180,13 @@ class JobBoard:
             job.state = self._live_state(job)
         return job
 
+    def cancel(self, job: Job) -> bool:
+        """Drop a job that has not started; afterwards it is as if it never was (404)."""
+        if job.task_id is None or not self._pool.cancel(job.task_id):
+            return False
+        self._jobs.pop(job.id, None)
+        return True
+
     async def wait(self, job: Job, timeout_s: float) -> bool:
         """Wait for the job to finish; False if it has not after ``timeout_s``."""
         try:

@@ -337,3 +337,19 @@ def test_async_client_round_trip(service):
             assert len(page.items) == 1
 
     asyncio.run(main())
+
+
+def test_deleting_a_queued_plan_cancels_it(http):
+    # Two plans keep both workers busy for a while; the last of four waits in the queue.
+    big = small_request(nodes={"approach": 58, "release": 4, "recovery": 58})
+    ids = [
+        http.post("/v1/plans", params={"wait": "false"}, json=big).json()["id"] for _ in range(4)
+    ]
+    assert http.get(f"/v1/plans/{ids[-1]}").json()["state"] == "queued"
+    assert http.delete(f"/v1/plans/{ids[-1]}").status_code == 204
+    assert http.get(f"/v1/plans/{ids[-1]}").status_code == 404
+    for plan_id in ids[:-1]:
+        give_up = time.monotonic() + 120
+        while http.get(f"/v1/plans/{plan_id}").status_code == 202 and time.monotonic() < give_up:
+            time.sleep(0.1)
+        assert http.get(f"/v1/plans/{plan_id}").status_code == 200

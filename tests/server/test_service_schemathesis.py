@@ -12,6 +12,7 @@ import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis.errors import Unsatisfiable
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import (
     content_type_conformance,
@@ -75,6 +76,9 @@ def test_every_operation_conforms(schema, service, mode):
     for operation in _operations(schema):
         try:
             _fuzz(operation, mode, service.url)
+        except Unsatisfiable:
+            # No invalid input exists for it (no parameters, or any string is a valid id).
+            assert mode == schemathesis.GenerationMode.NEGATIVE
         except Exception as exc:  # Collect every operation's failure, then report them all.
             failures.append(f"{operation.method.upper()} {operation.path}: {exc}")
     assert not failures, "\n\n".join(failures)

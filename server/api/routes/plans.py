@@ -23,7 +23,7 @@ from schemas import (
     ReplanRequest,
 )
 from server.api.admission import check_scenario, require_writable, resolve_deadline
-from server.api.deps import JobsDep, PoolDep, SettingsDep, StoreDep, Writer
+from server.api.deps import JobsDep, SettingsDep, StoreDep, Writer
 from server.api.lookup import load_record
 from server.core.config import Settings
 from server.core.problems import ServiceError, responses, validation_problem
@@ -153,10 +153,10 @@ async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
     responses=responses(401, 404, 409, 503),
     summary="Delete a plan",
 )
-async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep, pool: PoolDep) -> Response:
+async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
     job = jobs.get(plan_id)
     if job is not None and job.state in ("queued", "running"):
-        if job.task_id is None or not pool.cancel(job.task_id):
+        if not jobs.cancel(job):
             raise ServiceError(
                 409,
                 f"plan {plan_id} is being computed right now; delete it once it is done",
