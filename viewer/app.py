@@ -130,7 +130,7 @@ class ViewerApp:
         self._build_plan_list()
         self._build_result_panel()
         self._build_vehicle()
-        self.controls.on_change(self._on_control_change)
+        self.controls.on_change(self.on_control_change)
         self.controls.pick_button.on_click(self._on_pick_target)
 
         self.worker: LatestJobWorker[PlanJob] = LatestJobWorker(self._run_job)
@@ -338,7 +338,8 @@ class ViewerApp:
         job = PlanJob(trigger, request, self.controls.values().deadline_s)
         self.worker.submit(job, delay_s=0.0 if trigger == "button" else REPLAN_QUIET_S)
 
-    def _on_control_change(self, field: str) -> None:
+    def on_control_change(self, field: str) -> None:
+        """After the operator changed ``field``: redraw the site, re-plan in the background."""
         values = self.controls.values()
         if field in SITE_FIELDS:
             self._draw_site(values)
@@ -662,7 +663,7 @@ class ViewerApp:
                 target_east_m=round(float(hit[0]), 1), target_north_m=round(float(hit[1]), 1)
             )
             self._set_status(f"Target at east {hit[0]:.1f} m, north {hit[1]:.1f} m.", "info")
-            self._on_control_change("target_east_m")
+            self.on_control_change("target_east_m")
 
     # Animation.
 

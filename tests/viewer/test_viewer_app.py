@@ -1,0 +1,179 @@
+"""The viewer's wiring (viewer.app) against a fake service: what it asks, what it shows.
+
+A real viser server runs on a free port (no browser); the service is a fake
+with the interface of server.client.FiredropClient that records its calls.
+"""
+
+from __future__ import annotations
+
+import socket
+
+import pytest
+import viser
+from made_up_plans import make_plan
+
+import schemas
+from server.client import PlanningError
+from viewer.app import STALE_NOTE, ViewerApp
+
+
+class FakeService:
+    """Records plan and replan calls; answers with made-up plans or a given problem."""
+
+    def __init__(self):
+        self.calls: list[tuple[str, object]] = []
+        self.refuse_with: PlanningError | None = None
+        self.replan_refusal: PlanningError | None = None
+        self.infeasible = False
+
+    def _answer(self, request, replanned_from=None):
+        if self.refuse_with is not None:
+            raise self.refuse_with
+        n = len(self.calls) - 1
+        plan = make_plan(plan_id=f"fake{n}", heading_deg=10.0 * n)
+        plan = plan.model_copy(update={"request": request, "replanned_from": replanned_from})
+        if self.infeasible:
+            plan = plan.model_copy(
+                update={"status": "infeasible", "reason": "no path clears the terrain",
+                        "trajectory": [], "heading_deg": None}
+            )  # fmt: skip
+        return plan
+
+    def plan(self, request, deadline_s=5.0):
+        self.calls.append(("plan", request))
+        return self._answer(request)
+
+    def replan(self, plan_id, request, deadline_s=5.0):
+        self.calls.append(("replan", (plan_id, request)))
+        if self.replan_refusal is not None:
+            raise self.replan_refusal
+        return self._answer(schemas.PlanRequest(payload=schemas.Payload(mass_kg=0.85)), plan_id)
+
+
+def problem(status, title, detail):
+    return PlanningError(status, schemas.Problem(title=title, status=status, detail=detail))
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def service():
+    return FakeService()
+
+
+@pytest.fixture
+def app(service):
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    app = ViewerApp(server, service)
+    yield app
+    app.close()
+    server.stop()
+
+
+def press_plan(app):
+    app.request_plan("button")
+    assert app.worker.wait_idle(timeout_s=10.0)
+
+
+def operator_sets(app, **fields):
+    app.controls.set(**fields)
+    for name in fields:
+        app.on_control_change(name)
+
+
+def settle(app):
+    assert app.worker.wait_idle(timeout_s=10.0)
+
+
+def test_plan_sends_the_controls_request_and_shows_the_plan(app, service):
+    operator_sets(app, payload_kg=1.0, nodes_approach=12)
+    settle(app)
+    assert service.calls == []  # No plan yet: changes alone do not plan.
+    press_plan(app)
+    assert [kind for kind, _ in service.calls] == ["plan"]
+    request = service.calls[0][1]
+    assert request == app.controls.request()
+    assert request.payload.mass_kg == 1.0 and request.nodes.approach == 12
+    assert "fake0" in app.summary.content
+    assert app.server.scene.get_handle_by_name("/plans/plan1/path") is not None
+    assert app.server.scene.get_handle_by_name("/plans/plan1/payload_arc") is not None
+
+
+def test_a_wind_change_replans_from_the_stored_plan(app, service):
+    press_plan(app)
+    operator_sets(app, wind_speed_mps=3.0, wind_from_deg=135.0)
+    settle(app)
+    kind, (plan_id, replan) = service.calls[-1]
+    assert kind == "replan" and plan_id == "fake0"
+    assert replan.wind == schemas.Wind(speed_mps=3.0, from_bearing_deg=135.0)
+    assert len(service.calls) == 2
+
+
+def test_any_other_change_makes_a_new_plan(app, service):
+    press_plan(app)
+    operator_sets(app, wind_speed_mps=2.0, payload_kg=0.5)
+    settle(app)
+    assert [kind for kind, _ in service.calls] == ["plan", "plan"]
+    assert service.calls[-1][1].payload.mass_kg == 0.5
+
+
+def test_a_burst_of_slider_moves_sends_one_request(app, service):
+    press_plan(app)
+    for speed in range(1, 15):
+        operator_sets(app, wind_speed_mps=float(speed))
+    settle(app)
+    assert len(service.calls) == 2
+    assert service.calls[-1][1][1].wind.speed_mps == 14.0
+
+
+def test_moving_the_target_on_a_local_site_needs_no_plan(app, service):
+    press_plan(app)
+    operator_sets(app, target_east_m=12.0, target_north_m=-4.0, fire_radius_m=9.0)
+    settle(app)
+    assert len(service.calls) == 1
+    frame = app.server.scene.get_handle_by_name("/plans/plan1")
+    assert tuple(frame.position[:2]) == pytest.approx((12.0, -4.0))
+
+
+def test_a_failed_replan_falls_back_to_a_new_plan(app, service):
+    press_plan(app)
+    service.replan_refusal = problem(500, "Internal Server Error", "replan is not there yet")
+    operator_sets(app, wind_speed_mps=5.0)
+    settle(app)
+    assert [kind for kind, _ in service.calls] == ["plan", "replan", "plan"]
+    assert "planned afresh" in app.status.content
+
+
+def test_the_services_message_is_shown_as_it_is(app, service):
+    press_plan(app)
+    service.refuse_with = problem(
+        422, "Scenario not flyable", "cannot hover: T/W = 0.52 < 1; use a payload below 1.14 kg"
+    )
+    operator_sets(app, payload_kg=5.0)
+    settle(app)
+    # Escaped for HTML (the "<" would otherwise open a tag), otherwise untouched.
+    assert str(service.refuse_with).replace("<", "&lt;") in app.status.content
+    assert "firedrop-error" in app.status.content
+    assert STALE_NOTE in app.summary.content
+
+
+def test_an_infeasible_plan_is_reported_not_drawn(app, service):
+    service.infeasible = True
+    press_plan(app)
+    assert "no path clears the terrain" in app.status.content
+    assert len(app.history) == 0
+
+
+def test_plans_are_kept_compared_and_hidden(app, service):
+    press_plan(app)
+    operator_sets(app, payload_kg=0.6)
+    settle(app)
+    first, second = list(app.history)
+    assert app.compare_a.value == first.label and app.compare_b.value == second.label
+    assert "A: fake0" in app.comparison.content and "B: fake1" in app.comparison.content
+    app._set_visible(first, False)
+    assert app.server.scene.get_handle_by_name(f"/plans/{first.key}").visible is False
