@@ -500,3 +500,24 @@ class AsyncFiredropClient:
 
     async def readyz(self) -> Readiness:
         return _readiness(await self._send(_Call("GET", "/readyz", ok=(200, 503))))
+
+    async def wait_ready(self, timeout_s: float = 60.0) -> Readiness:
+        give_up = time.monotonic() + timeout_s
+        while True:
+            try:
+                readiness = await self.readyz()
+                if readiness.ready:
+                    return readiness
+                why = readiness.detail
+            except PlanningError as exc:
+                why = str(exc)
+            if time.monotonic() > give_up:
+                raise PlanningError(
+                    503,
+                    Problem(
+                        title="Service not ready",
+                        status=503,
+                        detail=f"not ready after {timeout_s:g} s: {why}",
+                    ),
+                )
+            await asyncio.sleep(0.2)
