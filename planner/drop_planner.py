@@ -13,18 +13,36 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from planner.envelope import vehicle_envelope
 from planner.environment import terrain_gradient, unit_vector, wind_velocity
-from planner.feasibility import check_scenario, explain_failure, heading_problem
+from planner.errors import ScenarioError
+from planner.feasibility import check_scenario, explain_failure
 from planner.footprint import planned_footprint
 from planner.guess import envelope_guess
-from planner.heading import in_sector, local_minima, sweep_headings, window, window_parameters
+from planner.heading import (
+    in_sector,
+    local_minima,
+    sweep_candidates,
+    window,
+    window_parameters,
+)
 from planner.manoeuvre import Manoeuvre
-from planner.ocp import DropProblem, ProblemShape, RawSolution
+from planner.ocp import (
+    N_CONTROLS,
+    N_STATES,
+    DropProblem,
+    Layout,
+    ProblemShape,
+    RawSolution,
+    pack_parameters,
+)
 from planner.release import pump_duration_s, release_intervals
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
+from planner.trajectory import dense
 from planner.verify import Flights, verify
 
 COARSE_NODES = Nodes(approach=16, release=4, recovery=16)
@@ -144,6 +162,53 @@ class Planner:
         attempts = self._search(scenario, figures, deadline)
         return self._finish(scenario, request_dict, attempts, figures, started)
 
+    def replan(self, previous: Mapping[str, Any], state: Mapping[str, Any],
+               wind: Mapping[str, Any] | None = None, max_wall_s: float = 5.0,
+               warm: bool = True) -> PlanResult:
+        """Re-plan from the vehicle's current state along ``previous``, keeping its heading.
+
+        The MPC path: the previous solution, shifted to the current time, is the
+        initial guess and its multipliers the dual start (``warm=False`` solves the
+        same problem cold, from the shifted guess). ``state`` is a
+        ``schemas.VehicleState`` dumped (ENU position, velocity, pitch); ``wind``
+        optionally replaces the wind. The new plan's time starts at the state.
+
+        Raises
+        ------
+        ScenarioError
+            When ``previous`` is not an optimal plan with its solution, or the
+            vehicle has passed the release point.
+        """
+        started = time.perf_counter()
+        old = _previous_manoeuvre(previous)
+        request = dict(previous["request"])
+        if wind is not None:
+            request["environment"] = {**request.get("environment", {}), "wind": dict(wind)}
+        scenario = Scenario.from_dict(request)
+        heading_deg = float(previous["heading_deg"])
+        scenario = replace(scenario, constraints=replace(
+            scenario.constraints, heading_deg=heading_deg, heading_sector_deg=None))
+        check_scenario(scenario)
+        current = _state_in_plane(state, old.heading_xy)
+        t_now = _time_along(old, current)
+
+        problem = self.problem(old.shape)
+        values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
+        guess = _shifted_guess(problem, old, current, t_now, values)
+        lam_w, lam_g = _multipliers(previous["solution"], problem)
+        figures = SolverFigures(warm_started=warm, headings_tried_deg=[heading_deg])
+        tau = _fixed_tau(scenario)
+        raw = problem.solve(values, guess, fixed_tau=tau, lam_w=lam_w if warm else None,
+                            lam_g=lam_g if warm else None, warm=warm)
+        figures.solves, figures.iterations = 1, raw.iterations
+        if raw.return_status not in ACCEPTED and warm:
+            raw = self._first_success(problem, values, [guess], figures, tau)
+        request_dict = {**_scenario_request(scenario), "target": request.get("target")}
+        result = self._finish(scenario, request_dict, [_Attempt(raw, old.heading_xy)], figures,
+                              started)
+        result.replanned_from = previous.get("id")
+        return result
+
     def _search(self, scenario: Scenario, figures: SolverFigures, deadline: float) -> list[_Attempt]:
         c = scenario.constraints
         sector = c.heading_sector_deg
@@ -155,43 +220,54 @@ class Planner:
             figures.headings_tried_deg.append(c.heading_deg)
             return [self._solve_fixed(scenario, heading, figures)]
 
-        # Coarse sweep with continuation around the circle or across the sector.
-        coarse = self.problem(shape_for(scenario, COARSE_NODES, False))
-        headings = [h for h in sweep_headings(sector) if heading_problem(scenario, h) is None]
-        costs: list[float | None] = []
-        solutions: list[RawSolution | None] = []
+        # Sweep: the full mesh at fixed headings around the circle (or across the
+        # sector), each started from its solved neighbour (continuation), with the
+        # envelope guess as the fallback.
+        fixed = self.problem(shape_for(scenario, scenario.nodes, False))
+        tau = _fixed_tau(scenario)
+        headings = sweep_candidates(scenario, sector)
+        sweep: list[_Attempt | None] = []
         previous: RawSolution | None = None
         for h in headings:
-            if time.perf_counter() > deadline:
-                costs.append(None)
-                solutions.append(None)
+            if time.perf_counter() > deadline and any(sweep):
+                sweep.append(None)
                 continue
-            values = scenario_values(scenario, heading_xy=unit_vector(h))
+            heading = unit_vector(h)
+            values = scenario_values(scenario, heading_xy=heading)
             guesses = [previous.w] if previous is not None else []
-            guesses.append(envelope_guess(coarse, values, unit_vector(h)))
-            raw = self._first_success(coarse, values, guesses, figures, _fixed_tau(scenario))
+            guesses.append(envelope_guess(fixed, values, heading))
+            raw = self._first_success(fixed, values, guesses, figures, tau)
             figures.headings_tried_deg.append(h)
             ok = raw.return_status in ACCEPTED
-            costs.append(raw.cost if ok else None)
-            solutions.append(raw if ok else None)
-            previous = raw if ok else previous
+            sweep.append(_Attempt(raw, heading) if ok else None)
+            previous = raw if ok else None
+        costs = [a.raw.cost if a else None for a in sweep]
         candidates = local_minima(headings, costs, circular=sector is None)
         if not candidates:
-            # Nothing solved on the coarse mesh: try the full mesh along the best guess.
-            heading = unit_vector(headings[0]) if headings else (0.0, 1.0)
-            return [self._solve_fixed(scenario, heading, figures)]
+            failed = [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
+            return failed or [self._solve_fixed(scenario, (0.0, 1.0), figures)]
 
+        attempts = [a for a in sweep if a is not None]
         free = self.problem(shape_for(scenario, scenario.nodes, True))
-        attempts = []
         for i in candidates:
-            if time.perf_counter() > deadline and attempts:
+            if time.perf_counter() > deadline:
                 break
-            centre = headings[i]
+            centre, best = headings[i], sweep[i]
+            values = scenario_values(scenario, heading_xy=best.heading_xy)
+            # Continuation can trap a sweep point in a poor family of dives: the
+            # envelope guess at the basin's best heading is the second opinion.
+            fresh = fixed.solve(values, envelope_guess(fixed, values, best.heading_xy),
+                                fixed_tau=tau)
+            figures.solves += 1
+            figures.iterations += fresh.iterations
+            if fresh.return_status in ACCEPTED and fresh.cost < best.raw.cost:
+                best = _Attempt(fresh, best.heading_xy)
+                attempts.append(best)
+            # Refinement: the heading free in a window around the basin, from its best dive.
             lo, hi = window(centre, sector)
             values = scenario_values(scenario, window_deg=(lo, hi))
-            guesses = [resample(solutions[i].parts, coarse.shape, free, unit_vector(centre)),
-                       envelope_guess(free, values, unit_vector(centre))]
-            raw = self._first_success(free, values, guesses, figures, _fixed_tau(scenario))
+            parts = dict(best.raw.parts, heading=np.asarray(best.heading_xy))
+            raw = self._first_success(free, values, [free.layout.pack(parts)], figures, tau)
             attempts.append(_Attempt(raw, None))
         return attempts
 
@@ -239,6 +315,7 @@ class Planner:
             else:
                 result.status = "optimal"
                 result.manoeuvre = plan
+                result.raw = best.raw
                 result.verification = verify(plan, self._flights)
                 result.footprint = planned_footprint(plan)
         else:
@@ -248,6 +325,96 @@ class Planner:
                                                            worst.raw.violations)
         figures.wall_ms = (time.perf_counter() - started) * 1e3
         return result
+
+
+def _previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
+    """The manoeuvre of a stored plan dict, rebuilt from its solution."""
+    solution = previous.get("solution")
+    if previous.get("status") != "optimal" or not solution:
+        raise ScenarioError(
+            "plan", f"only an optimal plan with its solution can be re-planned; this one is "
+                    f"{previous.get('status')!r}: plan it afresh")
+    scenario = Scenario.from_dict(previous["request"])
+    free = ProblemShape(solution["release_model"], solution["approach"], solution["release"],
+                        solution["recovery"], bool(solution["heading_free"]))
+    shape = replace(free, heading_free=False)
+    expected = shape_for(scenario, scenario.nodes, False)
+    if shape != expected:
+        raise ScenarioError("plan.solution", "the stored solution does not match its request")
+    layout = _layout_of(shape)
+    w = np.asarray(solution["w"], dtype=float)[: layout.size]
+    psi = np.radians(float(previous["heading_deg"]))
+    return Manoeuvre.from_parts(scenario, shape, layout.unpack(w),
+                                (float(np.sin(psi)), float(np.cos(psi))))
+
+
+def _layout_of(shape: ProblemShape):
+    """The variable layout of a fixed-heading problem of ``shape`` (no build needed)."""
+    layout = Layout()
+    layout.add("X", shape.intervals + 1, N_STATES)
+    layout.add("U", shape.intervals, N_CONTROLS)
+    layout.add("tau", len(shape.stages))
+    layout.add("t_ff", 1)
+    if shape.release_model == "bucket":
+        layout.add("s", shape.release + 1)
+    return layout
+
+
+def _multipliers(solution: Mapping[str, Any], problem: DropProblem):
+    """The stored duals, cut to the fixed-heading problem (the heading rows come last)."""
+    lam_w = np.asarray(solution["lam_w"], dtype=float)[: problem.layout.size]
+    lam_g = np.asarray(solution["lam_g"], dtype=float)[: problem.n_constraints]
+    if lam_w.size != problem.layout.size or lam_g.size != problem.n_constraints:
+        return None, None
+    return lam_w, lam_g
+
+
+def _state_in_plane(state: Mapping[str, Any], heading_xy) -> tuple[float, ...]:
+    """(p_x, v_x, p_z, v_z, theta) of an ENU vehicle state in the plane of ``heading_xy``."""
+    e, n = heading_xy
+    x, y, z = (float(v) for v in state["position_m"])
+    ve, vn, vz = (float(v) for v in state["velocity_mps"])
+    return (x * e + y * n, ve * e + vn * n, z, vz, float(state["pitch_rad"]))
+
+
+def _time_along(plan: Manoeuvre, current: tuple[float, ...]) -> float:
+    """Time of the planned approach point nearest to the current position."""
+    d = dense(plan)
+    approach = plan.shape.approach
+    times = d.times[:approach].ravel()
+    states = d.states[:approach].reshape(-1, 5)
+    gap = np.hypot(states[:, 0] - current[0], states[:, 2] - current[2])
+    i = int(np.argmin(gap))
+    if current[0] >= plan.states[plan.release_node, 0] or i >= len(times) - 1:
+        raise ScenarioError(
+            "state.position_m",
+            f"the vehicle is at or past the release point ({plan.states[plan.release_node, 0]:.1f}"
+            f" m along the run); the recovery is the tracker's to fly, not a re-plan's")
+    return float(times[i])
+
+
+def _shifted_guess(problem: DropProblem, old: Manoeuvre, current, t_now: float,
+                   values: dict[str, float]) -> np.ndarray:
+    """The previous solution from ``t_now`` on: the approach squeezed into what is left,
+    its controls flown again from the current state (so the guess meets eq. 16)."""
+    parts = {name: value.copy() for name, value in problem.layout.unpack(
+        np.concatenate([old.states.ravel(), old.controls.ravel(),
+                        _taus(old), [old.fall_time],
+                        old.bucket_sqrt if old.bucket_sqrt is not None else []])).items()}
+    n = old.shape.approach
+    t_rel = old.release_time
+    times = t_now + (t_rel - t_now) * np.linspace(0.0, 1.0, n + 1)
+    k = np.clip(np.searchsorted(old.node_times, times[:-1], side="right") - 1, 0, n - 1)
+    parts["U"][:n] = old.controls[k]
+    parts["tau"][0] = t_rel - t_now
+    flown = problem.approach_rollout(np.asarray(current), parts["U"][:n].T, t_rel - t_now,
+                                     pack_parameters(values))
+    parts["X"][: n + 1] = np.array(flown).T
+    return problem.layout.pack(parts)
+
+
+def _taus(plan: Manoeuvre) -> list[float]:
+    return [t1 - t0 for _, t0, t1, _ in plan.stage_bounds()]
 
 
 def _fixed_tau(scenario: Scenario) -> dict[str, float] | None:

@@ -1,12 +1,14 @@
-"""The global heading: a coarse sweep, then free-heading refinement in the best basins.
+"""The global heading: a sweep of fixed headings, then free-heading refinement.
 
 The cost over heading has several local optima (the paper's Fig. 7: downwind
 against downhill), so a free-heading NLP started anywhere finds the nearest
-one. The search therefore solves a coarse fixed-heading problem around the
-allowed circle or sector (each solve warm-started from its neighbour), keeps
-the best local minima of that curve, and refines each with the heading free
-inside a window around it. The window's two edges are linear constraints on
-x_T; together with ||x_T|| = 1 they keep the refinement in its basin.
+one. The search therefore solves the fixed-heading problem around the allowed
+circle or sector, keeps the best local minima of that curve, and refines each
+with the heading free inside a window around it. The window's two edges are
+linear constraints on x_T; with ||x_T|| = 1 they keep the refinement in its
+basin. Where the start point is under the slope (or the crosswind too strong)
+for some headings, the edges of the flyable range join the sweep: the best run
+often lies right at such an edge.
 """
 
 from __future__ import annotations
@@ -28,6 +30,37 @@ def sweep_headings(sector: tuple[float, float] | None, step_deg: float = SWEEP_S
     width = (hi - lo) % 360.0
     count = max(int(math.ceil(width / step_deg)), 1)
     return [(lo + width * i / count) % 360.0 for i in range(count + 1)]
+
+
+def sweep_candidates(scenario, sector: tuple[float, float] | None) -> list[float]:
+    """Flyable sweep headings in order around the circle or across the sector, with the
+    edges of the flyable range (to 0.5 degrees) where it is cut."""
+    from planner.feasibility import heading_problem
+
+    grid = sweep_headings(sector)
+    flyable = [heading_problem(scenario, h) is None for h in grid]
+    out = []
+    count = len(grid)
+    for i, h in enumerate(grid):
+        if flyable[i]:
+            out.append(h)
+        if sector is not None and i == count - 1:
+            break
+        j = (i + 1) % count
+        if flyable[i] != flyable[j]:
+            inside = h if flyable[i] else grid[j]
+            span = (grid[j] - h) % 360.0
+            a, b = (0.0, span) if flyable[i] else (span, 0.0)  # offsets from h: in, out
+            for _ in range(8):
+                mid = 0.5 * (a + b)
+                if heading_problem(scenario, (h + mid) % 360.0) is None:
+                    a = mid
+                else:
+                    b = mid
+            edge = (h + a) % 360.0
+            if min(abs(edge - inside) % 360.0, 360.0 - abs(edge - inside) % 360.0) > 1.0:
+                out.append(edge)
+    return out
 
 
 def local_minima(headings: list[float], costs: list[float | None], circular: bool) -> list[int]:

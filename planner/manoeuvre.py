@@ -59,8 +59,13 @@ class Manoeuvre:
     @classmethod
     def from_solution(cls, scenario: Scenario, raw: RawSolution,
                       heading_xy: tuple[float, float] | None = None) -> Manoeuvre:
-        shape = raw.shape
-        parts = raw.parts
+        return cls.from_parts(scenario, raw.shape, raw.parts, heading_xy, raw.cost)
+
+    @classmethod
+    def from_parts(cls, scenario: Scenario, shape: ProblemShape, parts: dict[str, np.ndarray],
+                   heading_xy: tuple[float, float] | None = None,
+                   cost: float = float("nan")) -> Manoeuvre:
+        """The manoeuvre of NLP solution blocks ``parts`` (see :class:`planner.ocp.Layout`)."""
         if shape.heading_free:
             he, hn = parts["heading"]
             norm = math.hypot(he, hn)
@@ -98,7 +103,7 @@ class Manoeuvre:
             stage_names=tuple(names), node_mass=mass, interval_mass=interval_mass,
             bucket_sqrt=bucket_sqrt,
             thrust_limit=float(thrust_limit), fall_time=float(parts["t_ff"][0]),
-            cost=raw.cost,
+            cost=cost,
         )
 
     # -- derived figures ------------------------------------------------------

@@ -134,6 +134,19 @@ class RawSolution:
     violations: dict[str, float]
 
 
+WARM_IPOPT = {
+    # Start from the given primal and dual point, close to the boundary, with a
+    # small barrier: the previous plan is already nearly optimal.
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+    "mu_init": 1e-5,
+}
+"""IPOPT options of the warm-start solver (re-planning)."""
+
 DEFAULT_IPOPT = {
     "print_level": 0,
     "sb": "yes",
@@ -291,13 +304,33 @@ class DropProblem:
         g = ca.vertcat(*rows)
         self.n_constraints = g.numel()
 
-        options = {"ipopt": {**DEFAULT_IPOPT, **(ipopt or {})}, "print_time": False,
-                   "error_on_fail": False}
-        self.solver = ca.nlpsol(f"drop_{shape.release_model}", "ipopt",
-                                {"x": w, "p": p, "f": cost, "g": g}, options)
+        if not shape.heading_free:
+            self.approach_rollout = self._build_rollout(par, p, m_loaded, vehicle_rhs)
+        self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
+        self._nlp = {"x": w, "p": p, "f": cost, "g": g}
+        self.solver = self._nlpsol(self._ipopt)
+        self._warm_solver: ca.Function | None = None
         self.constraint_function = ca.Function("g", [w, p], [g])
         self.cost_function = ca.Function("J", [w, p], [cost])
         self.build_s = time.perf_counter() - started
+
+    def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:
+        """(x0, U_app, tau_app, p) -> X_app: the approach flown by eq. 16 from x0.
+
+        Re-planning starts from the previous controls flown from the current
+        state, so that the guess meets the dynamics exactly.
+        """
+        n = self.shape.approach
+        x0 = ca.SX.sym("x0", N_STATES)
+        controls = ca.SX.sym("U", N_CONTROLS, n)
+        tau = ca.SX.sym("tau")
+        x = [x0[i] for i in range(N_STATES)]
+        states = [ca.vertcat(*x)]
+        for j in range(n):
+            u = [controls[0, j], controls[1, j]]
+            x = rk4_step(lambda z, u=u: vehicle_rhs(z, m_loaded, u), x, tau / n)
+            states.append(ca.vertcat(*x))
+        return ca.Function("approach_rollout", [x0, controls, tau, p], [ca.horzcat(*states)])
 
     def _centroid_expr(self, X, blocks, par, rise, steps):
         """Mass-weighted mean landing point along x_T of the parcels of the release stage.
@@ -323,6 +356,19 @@ class DropProblem:
             parcel = remaining(j) - remaining(j + 1)
             total += parcel * 0.5 * (lands(start + j) + lands(start + j + 1))
         return total / m_p
+
+    def _nlpsol(self, ipopt: dict[str, Any]) -> ca.Function:
+        options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        return ca.nlpsol(f"drop_{self.shape.release_model}", "ipopt", self._nlp, options)
+
+    @property
+    def warm_solver(self) -> ca.Function:
+        """The same NLP with IPOPT's warm-start options, built on first use."""
+        if self._warm_solver is None:
+            started = time.perf_counter()
+            self._warm_solver = self._nlpsol({**self._ipopt, **WARM_IPOPT})
+            self.build_s += time.perf_counter() - started
+        return self._warm_solver
 
     # -- solving ---------------------------------------------------------
 
@@ -355,8 +401,12 @@ class DropProblem:
 
     def solve(self, values: dict[str, float], guess: np.ndarray, *,
               fixed_tau: dict[str, float] | None = None,
-              lam_w: np.ndarray | None = None, lam_g: np.ndarray | None = None) -> RawSolution:
-        """Solve for one scenario from an initial guess (and optional multipliers)."""
+              lam_w: np.ndarray | None = None, lam_g: np.ndarray | None = None,
+              warm: bool = False) -> RawSolution:
+        """Solve for one scenario from an initial guess (and optional multipliers).
+
+        ``warm`` uses the warm-start solver, which trusts the guess and multipliers.
+        """
         p = pack_parameters(values)
         lbx, ubx = self.bounds(values, fixed_tau)
         x0 = np.clip(guess, lbx, ubx)
@@ -366,9 +416,10 @@ class DropProblem:
         if lam_g is not None:
             args["lam_g0"] = lam_g
         started = time.perf_counter()
-        out = self.solver(**args)
+        solver = self.warm_solver if warm else self.solver
+        out = solver(**args)
         wall = time.perf_counter() - started
-        stats = self.solver.stats()
+        stats = solver.stats()
         w = np.array(out["x"]).ravel()
         g = np.array(out["g"]).ravel()
         violations = {}

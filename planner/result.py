@@ -11,6 +11,7 @@ from planner.envelope import Envelope
 from planner.environment import terrain_gradient
 from planner.footprint import Footprint, on_terrain
 from planner.manoeuvre import Manoeuvre
+from planner.ocp import RawSolution
 from planner.scenario import Scenario
 from planner.trajectory import DEFAULT_DT_S, peak_horizontal_speed, sample
 from planner.verify import INTEGRATOR, Verification
@@ -39,6 +40,8 @@ class PlanResult:
     manoeuvre: Manoeuvre | None = None
     verification: Verification | None = None
     footprint: Footprint | None = None
+    raw: RawSolution | None = None
+    replanned_from: str | None = None
     dt_s: float = DEFAULT_DT_S
 
     def to_dict(self, dt_s: float | None = None) -> dict[str, Any]:
@@ -50,7 +53,7 @@ class PlanResult:
         out: dict[str, Any] = {
             "id": None,
             "created_at": None,
-            "replanned_from": None,
+            "replanned_from": self.replanned_from,
             "status": self.status,
             "reason": self.reason,
             "request": self.request,
@@ -109,6 +112,14 @@ class PlanResult:
             "peak_horizontal_speed_mps": peak,
             "speed_gain": peak / v_nd if v_nd else None,
         })
+        if self.raw is not None:
+            shape = self.raw.shape
+            out["solution"] = {
+                "release_model": shape.release_model, "approach": shape.approach,
+                "release": shape.release, "recovery": shape.recovery,
+                "heading_free": shape.heading_free, "w": self.raw.w.tolist(),
+                "lam_w": self.raw.lam_w.tolist(), "lam_g": self.raw.lam_g.tolist(),
+            }
         if self.footprint is not None:
             f = self.footprint
             out["footprint"] = {

@@ -108,6 +108,22 @@ class SolverFigures(Output):
     headings_tried_deg: list[float] = Field(default_factory=list)
 
 
+class SolverState(Output):
+    """The raw NLP solution (primal and dual), kept so a re-plan can warm-start from it.
+
+    Opaque to clients: its layout is the planner's, for one problem shape.
+    """
+
+    release_model: str
+    approach: int
+    release: int
+    recovery: int
+    heading_free: bool
+    w: list[float]
+    lam_w: list[float]
+    lam_g: list[float]
+
+
 class PlanTimings(Output):
     """Where the time of one plan went, as the planning service measured it."""
 
@@ -139,6 +155,7 @@ class Plan(Output):
     verification: Verification | None = None
     solver: SolverFigures
     timings: PlanTimings | None = Field(None, description="Set by the service")
+    solution: SolverState | None = Field(None, description="For warm-started re-planning")
 
 
 class PlanSummary(Output):

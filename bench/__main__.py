@@ -1,0 +1,17 @@
+"""``python -m bench`` (``make bench``): every benchmark, one table each."""
+
+import sys
+
+from bench import bench_planner, bench_service
+
+
+def main() -> int:
+    quick = "--quick" in sys.argv
+    planner_args = ["--per-model", "10", "--paper-repeats", "5"] if quick else []
+    code = bench_planner.main(planner_args)
+    service_args = ["--seconds", "5"] if quick else []
+    return code or bench_service.main(service_args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,211 @@
+"""Planner speed and robustness: cold plans, warm re-plans, the naive baseline.
+
+One run on this machine prints one table:
+
+    scenario class | cold p50/p95 ms | warm re-plan p50/p95 ms | naive p50 ms | speed-up | solved %
+
+- cold: ``Planner.plan`` with the global heading search and verification, on
+  solvers built once (the build is measured separately, in a new process).
+- warm re-plan: from a plan, the state moved 0.1-0.5 s along it (and, in its
+  own column, the wind changed by 0.5 m/s), ``Planner.replan``.
+- naive: :mod:`bench.naive` (Opti, MX, built per request, straight-line
+  guess, IPOPT defaults), on every ``--naive-every``-th scenario, interleaved
+  with the cold plans in the same process so that machine noise hits both.
+- solved: of the feasible scenarios (a plan exists: ours, or any heading of a
+  dense 10-degree fixed-heading sweep), those planned with a cost within 1 %
+  of the sweep's best. Every failure is listed with its cause.
+
+    .venv/bin/python -m bench.bench_planner [--per-model 70] [--naive-every 3] [--seed 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bench.naive import solve_naive
+from bench.scenarios import paper_experiment, random_scenarios
+from planner import Planner, ScenarioError
+from planner.drop_planner import ACCEPTED
+from planner.environment import unit_vector
+from planner.feasibility import heading_problem
+from planner.scenario import Scenario
+
+SWEEP_STEP_DEG = 10
+
+
+@dataclass
+class ClassFigures:
+    name: str
+    cold_ms: list[float] = field(default_factory=list)
+    warm_ms: list[float] = field(default_factory=list)
+    wind_ms: list[float] = field(default_factory=list)
+    naive_ms: list[float] = field(default_factory=list)
+    paired: list[tuple[float, float]] = field(default_factory=list)  # (ours, naive) ms
+    feasible: int = 0
+    solved: int = 0
+    rejected: int = 0
+    infeasible: int = 0
+    failures: list[str] = field(default_factory=list)
+
+
+def _sweep_best(planner: Planner, request: dict) -> float | None:
+    """Best cost of a dense fixed-heading sweep (full mesh, no verification)."""
+    scenario = Scenario.from_dict(request)
+    best = None
+    for heading in range(0, 360, SWEEP_STEP_DEG):
+        if heading_problem(scenario, heading) is not None:
+            continue
+        fixed = Scenario.from_dict({**request, "constraints": {
+            **request["constraints"], "heading_deg": float(heading), "heading_sector_deg": None}})
+        attempt = planner._solve_fixed(fixed, unit_vector(heading), _Figures())
+        if attempt.raw.return_status in ACCEPTED and (best is None or attempt.raw.cost < best):
+            best = attempt.raw.cost
+    return best
+
+
+class _Figures:
+    """A throwaway solver-figures sink for the sweep."""
+
+    solves = 0
+    iterations = 0
+
+
+def _state_after(plan: dict, seconds: float) -> dict:
+    sample = min(plan["trajectory"], key=lambda s: abs(s["t_s"] - seconds))
+    return {"position_m": sample["position_m"], "velocity_mps": sample["velocity_mps"],
+            "pitch_rad": sample["pitch_rad"]}
+
+
+def run_class(planner: Planner, name: str, requests: list[dict], naive_every: int,
+              sweep: bool, rng: np.random.Generator) -> ClassFigures:
+    figures = ClassFigures(name)
+    for i, request in enumerate(requests):
+        started = time.perf_counter()
+        try:
+            result = planner.plan(request, max_wall_s=10.0)
+        except ScenarioError as exc:
+            figures.rejected += 1
+            figures.failures.append(f"  rejected #{i}: {exc}")
+            continue
+        cold_ms = (time.perf_counter() - started) * 1e3
+        plan = result.to_dict()
+        if naive_every and i % naive_every == 0:
+            naive = solve_naive(request)
+            figures.naive_ms.append(naive.wall_s * 1e3)
+            figures.paired.append((cold_ms, naive.wall_s * 1e3))
+        best = _sweep_best(planner, request) if sweep else None
+        optimal = result.status == "optimal"
+        if optimal or best is not None:
+            figures.feasible += 1
+        if not optimal:
+            if best is None:
+                figures.infeasible += 1
+                figures.failures.append(f"  infeasible #{i} ({result.status}): {result.reason}")
+            else:
+                figures.failures.append(f"  FAILED #{i}: {result.status} ({result.reason}) "
+                                        f"though a fixed heading reaches J = {best:.3f}")
+            continue
+        figures.cold_ms.append(cold_ms)
+        cost = plan["cost"]["total"]
+        if best is None or cost <= best + 0.01 * abs(best) + 1e-9:
+            figures.solved += 1
+        else:
+            figures.failures.append(
+                f"  WRONG HEADING #{i}: J = {cost:.3f} at {plan['heading_deg']:.0f} deg, "
+                f"the sweep reaches {best:.3f}")
+        # Warm re-plans along the plan, and with the wind 0.5 m/s stronger.
+        t_rel = plan["release"]["time_s"]
+        shift = float(rng.uniform(0.1, 0.5))
+        if shift < 0.8 * t_rel:
+            state = _state_after(plan, shift)
+            for column, wind in ((figures.warm_ms, None), (figures.wind_ms, {
+                    **request["environment"]["wind"],
+                    "speed_mps": request["environment"]["wind"]["speed_mps"] + 0.5})):
+                started = time.perf_counter()
+                try:
+                    again = planner.replan(plan, state, wind=wind)
+                except ScenarioError as exc:
+                    figures.failures.append(f"  replan rejected #{i}: {exc}")
+                    continue
+                if again.status == "optimal":
+                    column.append((time.perf_counter() - started) * 1e3)
+                else:
+                    figures.failures.append(f"  replan #{i}: {again.status}: {again.reason}")
+    return figures
+
+
+def first_plan_in_new_process() -> tuple[float, float]:
+    """Seconds from a fresh interpreter's first import to its first plan, and the build."""
+    code = (
+        "import time; t0 = time.perf_counter()\n"
+        "from planner import Planner\n"
+        "p = Planner(); r = p.plan({'payload': {'mass_kg': 0.85}})\n"
+        "print(time.perf_counter() - t0, p.build_s)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    total, build = (float(v) for v in out.stdout.split())
+    return total, build
+
+
+def _p(values: list[float], q: float) -> str:
+    return f"{np.percentile(values, q):7.1f}" if values else "      -"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--per-model", type=int, default=70, help="random scenarios per model")
+    parser.add_argument("--naive-every", type=int, default=3)
+    parser.add_argument("--paper-repeats", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--no-sweep", action="store_true", help="skip the 10-degree sweep")
+    args = parser.parse_args(argv)
+
+    total, build = first_plan_in_new_process()
+    planner = Planner()
+    warm_up = planner.warm_up()
+    rng = np.random.default_rng(args.seed)
+    classes = [run_class(planner, "paper experiment", [paper_experiment()] * args.paper_repeats,
+                         args.naive_every, sweep=False, rng=rng)]
+    for model in ("immediate", "pump", "bucket"):
+        requests = random_scenarios(args.per_model, model, args.seed)
+        classes.append(run_class(planner, f"random {model}", requests, args.naive_every,
+                                 sweep=not args.no_sweep, rng=rng))
+
+    print()
+    print(f"first plan in a new process: {total:.2f} s (of which building solvers "
+          f"{build:.2f} s); warm-up of every solver: {warm_up:.2f} s")
+    header = ("| scenario class     |  n  | cold p50 / p95 ms | warm re-plan p50 / p95 ms "
+              "| wind +0.5 p50 ms | naive p50 ms | speed-up cold vs naive | solved % |")
+    print(header)
+    print("|" + "|".join("-" * (len(c)) for c in header.split("|")[1:-1]) + "|")
+    for c in classes:
+        ratios = [naive / ours for ours, naive in c.paired]
+        speedup = f"{np.median(ratios):6.1f}x" if ratios else "     -"
+        solved = f"{100.0 * c.solved / c.feasible:6.1f}" if c.feasible else "     -"
+        print(f"| {c.name:18s} | {len(c.cold_ms):3d} | {_p(c.cold_ms, 50)} / {_p(c.cold_ms, 95)} "
+              f"  |    {_p(c.warm_ms, 50)} / {_p(c.warm_ms, 95)}      |    {_p(c.wind_ms, 50)}      "
+              f"|   {_p(c.naive_ms, 50)}    |        {speedup}          |  {solved}  |")
+    print()
+    immediate = next(c for c in classes if c.name == "random immediate")
+    bucket = next(c for c in classes if c.name == "random bucket")
+    if immediate.cold_ms and bucket.cold_ms:
+        print(f"bucket / immediate cold p50: "
+              f"{np.median(bucket.cold_ms) / np.median(immediate.cold_ms):.2f}")
+    for c in classes:
+        print(f"{c.name}: {c.feasible} feasible, {c.solved} solved, {c.infeasible} infeasible "
+              f"(reported with reasons), {c.rejected} rejected before solving")
+        for line in c.failures:
+            print(line)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
