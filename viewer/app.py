@@ -63,6 +63,53 @@ SITE_FIELDS = frozenset(
 )
 
 
+# Fields that change the envelope figures (eqs. 3-5) shown under the payload.
+ENVELOPE_FIELDS = frozenset(
+    {
+        "payload_kg",
+        "vehicle_mass_kg",
+        "max_thrust_n",
+        "usable_thrust_fraction",
+        "drag_k_kg_per_m",
+        "pitch_gain_per_s",
+    }
+)
+
+
+# Markers near the target crowd each other: these few carry a label in 3D,
+# the rest are named by the legend (and their figures are in the summary).
+LABELLED_MARKERS = frozenset({"entry", "release", "failure_impact"})
+
+
+def _legend() -> str:
+    """What the colours of the 3D view mean, as HTML swatches."""
+
+    def swatch(color: tuple[int, int, int], text: str) -> str:
+        r, g, b = color
+        return (
+            f'<span style="display:inline-block;width:0.9em;height:0.9em;'
+            f'background:rgb({r},{g},{b});margin:0 0.3em 0 0.6em;vertical-align:-0.1em"></span>'
+            f"{html.escape(text)}"
+        )
+
+    items = [
+        (scene.STAGE_COLORS["approach"], "approach"),
+        (scene.STAGE_COLORS["release"], "release"),
+        (scene.STAGE_COLORS["recovery"], "recovery"),
+        (scene.PAYLOAD_COLOR, "payload arc, impact, footprint"),
+        (scene.CLEARANCE_COLOR, "minimum clearance"),
+        (scene.FAILURE_WARNING_COLOR, "payload stuck: crash"),
+        (scene.FAILURE_SAFE_COLOR, "payload stuck: recovers"),
+        (wind.WIND_COLOR, "wind"),
+        (terrain.FIRE_RING_COLOR, "fire zone"),
+    ]
+    return (
+        '<div style="font-size:0.8em;line-height:1.7">'
+        + "".join(swatch(c, t) for c, t in items)
+        + "</div>"
+    )
+
+
 @dataclass(frozen=True)
 class PlanJob:
     """One request for the planning worker: from the Plan button, or a background re-plan."""
@@ -134,6 +181,12 @@ class ViewerApp:
         self.controls.pick_button.on_click(self._on_pick_target)
 
         self.worker: LatestJobWorker[PlanJob] = LatestJobWorker(self._run_job)
+        with self.controls.payload_folder:
+            self.envelope_note = server.gui.add_markdown("")
+        self.envelope_worker: LatestJobWorker[schemas.EnvelopeRequest] = LatestJobWorker(
+            self._show_envelope, name="firedrop-envelope"
+        )
+        self._request_envelope()
         self._draw_site(self.controls.values())
         self._animator = threading.Thread(target=self._animate, name="firedrop-animation")
         self._animator.daemon = True
@@ -187,6 +240,7 @@ class ViewerApp:
         panel = gui.add_panel()
         with panel.add_tab("Summary", viser.Icon.LIST_DETAILS):
             self.summary = gui.add_markdown("No plan yet: press **Plan**.")
+            gui.add_html(_legend())
         with panel.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots_note = gui.add_markdown("The plots appear with the first plan.")
             self.plots_folder = gui.add_folder(None)
@@ -341,6 +395,8 @@ class ViewerApp:
     def on_control_change(self, field: str) -> None:
         """After the operator changed ``field``: redraw the site, re-plan in the background."""
         values = self.controls.values()
+        if field in ENVELOPE_FIELDS:
+            self._request_envelope()
         if field in SITE_FIELDS:
             self._draw_site(values)
         if field in (
@@ -418,6 +474,34 @@ class ViewerApp:
             "info",
         )
 
+    def _request_envelope(self) -> None:
+        v = self.controls.values()
+        try:
+            request = schemas.EnvelopeRequest(
+                vehicle=self.controls.request().vehicle, payload_mass_kg=v.payload_kg
+            )
+        except ValidationError:
+            return  # The Plan button will say what is wrong.
+        self.envelope_worker.submit(request, delay_s=0.3)
+
+    def _show_envelope(self, request: schemas.EnvelopeRequest) -> None:
+        """On the envelope worker: eqs. 3-5 for the payload, so a hopeless one shows at once."""
+        try:
+            loaded = self.client.envelope(request).loaded
+        except PlanningError as err:
+            self.envelope_note.content = f"*Envelope unavailable: {err.problem.title}.*"
+            return
+        if loaded.v_nd_mps is None:
+            self.envelope_note.content = (
+                f"**Cannot hover loaded**: T/W = {loaded.thrust_to_weight:.2f} "
+                f"at {loaded.mass_kg:.2f} kg."
+            )
+            return
+        self.envelope_note.content = (
+            f"Loaded {loaded.mass_kg:.2f} kg: T/W {loaded.thrust_to_weight:.2f}, "
+            f"v_nd {loaded.v_nd_mps:.1f} m/s, v_max {loaded.v_max_mps:.1f} m/s (eqs. 3-5)."
+        )
+
     def _set_status(self, text: str, tone: Literal["error", "warning", "info"]) -> None:
         self.status.content = _alert(text, tone)
 
@@ -487,14 +571,23 @@ class ViewerApp:
         values = self.controls.values()
         r = terrain.gradient(values.grade_percent, values.uphill_deg)
         target = terrain.on_terrain(r, [values.target_east_m, values.target_north_m])
-        points = np.vstack([geometry.path_segments.reshape(-1, 3), [[0.0, 0.0, 0.0]]]) + target
-        position, look_at = scene.side_view(points, kept.plan.heading_deg)
+        parts = [geometry.path_segments.reshape(-1, 3), np.zeros((1, 3))]
+        for extra in (geometry.payload_arc, geometry.failure_segments):
+            if extra is not None:
+                parts.append(extra.reshape(-1, 3))
+        points = np.vstack(parts) + target
+        position, look_at = scene.side_view(points, kept.plan.heading_deg, r)
         self.server.initial_camera.position = tuple(position)
         self.server.initial_camera.look_at = tuple(look_at)
         for client in self.server.get_clients().values():
+            # Fit the narrower of the client's two fields of view.
+            camera = client.camera
+            horizontal = 2.0 * math.atan(math.tan(camera.fov / 2.0) * camera.aspect)
+            fov = min(camera.fov, horizontal)
+            position, look_at = scene.side_view(points, kept.plan.heading_deg, r, fov)
             with client.atomic():
-                client.camera.position = position
-                client.camera.look_at = look_at
+                camera.position = position
+                camera.look_at = look_at
 
     def _draw_plan(self, kept: KeptPlan, emphasised: bool) -> None:
         """Draw one plan under ``/plans/<key>``; only the inspected one gets labels."""
@@ -543,7 +636,7 @@ class ViewerApp:
                     position=marker.position_m,
                     subdivisions=2,
                 )
-                if emphasised and marker.label:
+                if emphasised and marker.label and name in LABELLED_MARKERS:
                     lift = marker.radius_m + 0.3
                     s.add_label(
                         f"{root}/{name}_label",
@@ -751,6 +844,7 @@ class ViewerApp:
     def close(self) -> None:
         self._closed.set()
         self.worker.close()
+        self.envelope_worker.close()
         self._animator.join(timeout=2.0)
 
 

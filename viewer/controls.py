@@ -226,7 +226,8 @@ class ControlPanel:
             self._slider("grade_percent", "Terrain grade (%)", v.grade_percent, 0, 100, 5)
             self._slider("uphill_deg", "Uphill bearing (deg)", v.uphill_deg, 0, 360, 5)
 
-        with gui.add_folder("Payload"):
+        self.payload_folder = gui.add_folder("Payload")
+        with self.payload_folder:
             self._number("payload_kg", "Payload (kg)", v.payload_kg, 0.01, 500, 0.01)
             self._dropdown("release_model", "Release model", RELEASE_MODELS, v.release_model)
             self._number("pump_flow_kg_per_s", "Pump flow (kg/s)", v.pump_flow_kg_per_s,

@@ -39,6 +39,10 @@ FAILURE_WARNING_COLOR: Rgb = (255, 140, 0)
 FAILURE_SAFE_COLOR: Rgb = (150, 150, 150)
 """The release-failure path when the vehicle would recover even with the payload stuck."""
 HEADING_ARROW_LENGTH_M = 8.0
+FRAME_MARGIN = 1.15
+"""How much farther back than a tight fit the side view stands (labels stick out)."""
+UPHILL_SIDE_GRADE = 0.15
+"""Above this rise towards the right of the heading, the side view moves to the left."""
 
 
 @dataclass(frozen=True)
@@ -142,23 +146,46 @@ def is_gradual(plan: schemas.Plan) -> bool:
 
 
 def side_view(
-    points_m: npt.ArrayLike, heading_deg: float, fov_rad: float = 1.0
+    points_m: npt.ArrayLike,
+    heading_deg: float,
+    r: npt.ArrayLike = (0.0, 0.0),
+    fov_rad: float = 1.0,
 ) -> tuple[FloatArray, FloatArray]:
     """Camera position and look-at point that show ``points_m`` from the side.
 
     As in the paper's Fig. 3, the vehicle moves from left to right: the camera
-    stands to the right of the heading (along -y_T), a little behind and above,
-    far enough back for the whole manoeuvre to fit the vertical field of view.
+    stands to the right of the heading (along -y_T), square to the plane T and above,
+    far enough back for the whole manoeuvre to fit the field of view
+    ``fov_rad``. When the terrain (gradient ``r``) rises to the right, the
+    camera moves to the downhill side instead and looks at the hillside: from
+    up the slope it would look down on the path and flatten the dive.
     """
     p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     lo, hi = p.min(axis=0), p.max(axis=0)
     center = (lo + hi) / 2.0
-    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 5.0)
     x_t = np.array([*unit_vector(heading_deg), 0.0])
-    right = np.array([x_t[1], -x_t[0], 0.0])
-    direction = right + np.array([0.0, 0.0, 0.45]) - 0.2 * x_t
+    side = np.array([x_t[1], -x_t[0]])
+    r = np.asarray(r, dtype=np.float64)
+    elevation = 0.45
+    if float(r @ side) > UPHILL_SIDE_GRADE:
+        # Nearly level, so the hillside is the backdrop of the dive.
+        side, elevation = -side, 0.15
+    # Square to the plane T: the whole path at one depth, as in a figure.
+    horizontal = side
+    rise = max(float(r @ horizontal), 0.0)
+    direction = np.array([*horizontal, elevation + rise])
     direction /= np.linalg.norm(direction)
-    distance = 1.15 * radius / math.tan(fov_rad / 2.0)
+
+    # Back off until every point is inside the frustum: a point at (x, y) on the
+    # screen axes and s farther than the centre needs |x|, |y| <= (d + s) tan(fov/2).
+    view = -direction
+    screen_x = np.cross(view, [0.0, 0.0, 1.0])
+    screen_x /= np.linalg.norm(screen_x)
+    screen_y = np.cross(screen_x, view)
+    offsets = p - center
+    spread = np.maximum(np.abs(offsets @ screen_x), np.abs(offsets @ screen_y))
+    needed = spread / math.tan(fov_rad / 2.0) - offsets @ view
+    distance = FRAME_MARGIN * max(float(needed.max()), 10.0)
     return center + distance * direction, center
 
 

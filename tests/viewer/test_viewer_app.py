@@ -29,7 +29,7 @@ class FakeService:
     def _answer(self, request, replanned_from=None):
         if self.refuse_with is not None:
             raise self.refuse_with
-        n = len(self.calls) - 1
+        n = len([call for call in self.calls if call[0] != "envelope"]) - 1
         plan = make_plan(plan_id=f"fake{n}", heading_deg=10.0 * n)
         plan = plan.model_copy(update={"request": request, "replanned_from": replanned_from})
         if self.infeasible:
@@ -42,6 +42,10 @@ class FakeService:
     def plan(self, request, deadline_s=5.0):
         self.calls.append(("plan", request))
         return self._answer(request)
+
+    def envelope(self, request):
+        self.calls.append(("envelope", request))
+        return make_plan().envelope
 
     def replan(self, plan_id, request, deadline_s=5.0):
         self.calls.append(("replan", (plan_id, request)))
@@ -87,15 +91,21 @@ def operator_sets(app, **fields):
 
 def settle(app):
     assert app.worker.wait_idle(timeout_s=10.0)
+    assert app.envelope_worker.wait_idle(timeout_s=10.0)
+
+
+def planning_calls(service):
+    """The plan and replan calls, without the envelope look-ups."""
+    return [(kind, args) for kind, args in service.calls if kind != "envelope"]
 
 
 def test_plan_sends_the_controls_request_and_shows_the_plan(app, service):
     operator_sets(app, payload_kg=1.0, nodes_approach=12)
     settle(app)
-    assert service.calls == []  # No plan yet: changes alone do not plan.
+    assert planning_calls(service) == []  # No plan yet: changes alone do not plan.
     press_plan(app)
-    assert [kind for kind, _ in service.calls] == ["plan"]
-    request = service.calls[0][1]
+    assert [kind for kind, _ in planning_calls(service)] == ["plan"]
+    request = planning_calls(service)[0][1]
     assert request == app.controls.request()
     assert request.payload.mass_kg == 1.0 and request.nodes.approach == 12
     assert "fake0" in app.summary.content
@@ -107,18 +117,18 @@ def test_a_wind_change_replans_from_the_stored_plan(app, service):
     press_plan(app)
     operator_sets(app, wind_speed_mps=3.0, wind_from_deg=135.0)
     settle(app)
-    kind, (plan_id, replan) = service.calls[-1]
+    kind, (plan_id, replan) = planning_calls(service)[-1]
     assert kind == "replan" and plan_id == "fake0"
     assert replan.wind == schemas.Wind(speed_mps=3.0, from_bearing_deg=135.0)
-    assert len(service.calls) == 2
+    assert len(planning_calls(service)) == 2
 
 
 def test_any_other_change_makes_a_new_plan(app, service):
     press_plan(app)
     operator_sets(app, wind_speed_mps=2.0, payload_kg=0.5)
     settle(app)
-    assert [kind for kind, _ in service.calls] == ["plan", "plan"]
-    assert service.calls[-1][1].payload.mass_kg == 0.5
+    assert [kind for kind, _ in planning_calls(service)] == ["plan", "plan"]
+    assert planning_calls(service)[-1][1].payload.mass_kg == 0.5
 
 
 def test_a_burst_of_slider_moves_sends_one_request(app, service):
@@ -126,15 +136,15 @@ def test_a_burst_of_slider_moves_sends_one_request(app, service):
     for speed in range(1, 15):
         operator_sets(app, wind_speed_mps=float(speed))
     settle(app)
-    assert len(service.calls) == 2
-    assert service.calls[-1][1][1].wind.speed_mps == 14.0
+    assert len(planning_calls(service)) == 2
+    assert planning_calls(service)[-1][1][1].wind.speed_mps == 14.0
 
 
 def test_moving_the_target_on_a_local_site_needs_no_plan(app, service):
     press_plan(app)
     operator_sets(app, target_east_m=12.0, target_north_m=-4.0, fire_radius_m=9.0)
     settle(app)
-    assert len(service.calls) == 1
+    assert len(planning_calls(service)) == 1
     frame = app.server.scene.get_handle_by_name("/plans/plan1")
     assert tuple(frame.position[:2]) == pytest.approx((12.0, -4.0))
 
@@ -144,7 +154,7 @@ def test_a_failed_replan_falls_back_to_a_new_plan(app, service):
     service.replan_refusal = problem(500, "Internal Server Error", "replan is not there yet")
     operator_sets(app, wind_speed_mps=5.0)
     settle(app)
-    assert [kind for kind, _ in service.calls] == ["plan", "replan", "plan"]
+    assert [kind for kind, _ in planning_calls(service)] == ["plan", "replan", "plan"]
     assert "planned afresh" in app.status.content
 
 
@@ -177,3 +187,13 @@ def test_plans_are_kept_compared_and_hidden(app, service):
     assert "A: fake0" in app.comparison.content and "B: fake1" in app.comparison.content
     app._set_visible(first, False)
     assert app.server.scene.get_handle_by_name(f"/plans/{first.key}").visible is False
+
+
+def test_the_envelope_of_the_payload_shows_before_any_plan(app, service):
+    operator_sets(app, payload_kg=1.1)
+    settle(app)
+    kind, request = service.calls[-1]
+    assert kind == "envelope" and request.payload_mass_kg == 1.1
+    loaded = make_plan().envelope.loaded
+    assert f"T/W {loaded.thrust_to_weight:.2f}" in app.envelope_note.content
+    assert f"v_nd {loaded.v_nd_mps:.1f} m/s" in app.envelope_note.content

@@ -321,6 +321,21 @@ def test_moving_the_wind_replans_once_in_the_background(page, client):
     screenshot(page, "viewer-replanned")
 
 
+def test_clicking_the_terrain_places_the_target(page):
+    page.get_by_role("button", name="Pick target on terrain").click()
+    canvas = scene_canvas(page).bounding_box()
+    # Below the middle of the view: the terrain, not the sky.
+    page.mouse.click(canvas["x"] + 0.4 * canvas["width"], canvas["y"] + 0.8 * canvas["height"])
+    page.get_by_text("Target at east").wait_for(timeout=20_000)
+    east = float(input_box(page, "East (m)").input_value())
+    north = float(input_box(page, "North (m)").input_value())
+    assert (east, north) != (0.0, 0.0)
+    assert f"east {east:.1f} m, north {north:.1f} m" in status_text(page)
+    screenshot(page, "viewer-target-picked")
+    type_value(page, "East (m)", 0.0)
+    type_value(page, "North (m)", 0.0)
+
+
 def test_an_impossible_payload_shows_the_services_message(page, client):
     # Far more than 40.8 N of usable thrust can hold: thrust-to-weight below 1.
     heavy = 5.0

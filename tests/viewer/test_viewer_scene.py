@@ -146,3 +146,46 @@ def test_a_plan_without_a_path_says_why(plan):
     )
     with pytest.raises(ValueError, match="too heavy"):
         scene.plan_geometry(infeasible)
+
+
+@pytest.mark.parametrize("heading", [0.0, 75.0, 180.0, 290.0])
+def test_side_view_sees_the_vehicle_fly_from_left_to_right(plan, heading):
+    points = np.array([s.position_m for s in plan.trajectory])
+    camera, look_at = scene.side_view(points, heading, fov_rad=1.0)
+    psi = math.radians(heading)
+    x_t = np.array([math.sin(psi), math.cos(psi), 0.0])
+    view = (look_at - camera) / np.linalg.norm(look_at - camera)
+    # Screen right is view x up; it must point along the heading, like the paper's Fig. 3.
+    right = np.cross(view, [0.0, 0.0, 1.0])
+    assert right @ x_t > 0.9 * np.linalg.norm(right)
+    assert camera[2] > look_at[2]  # from above the ground
+    # Every point is inside the frustum of a 1 rad field of view, on both screen axes.
+    offsets = points - camera
+    depth = offsets @ view
+    screen_x = right / np.linalg.norm(right)
+    screen_y = np.cross(screen_x, view)
+    assert np.all(np.abs(offsets @ screen_x) <= depth * math.tan(0.5))
+    assert np.all(np.abs(offsets @ screen_y) <= depth * math.tan(0.5))
+    # ... and stands no farther back than its margin: any closer, a point drops out.
+    closer = look_at + (camera - look_at) / (1.05 * scene.FRAME_MARGIN)
+    offsets = points - closer
+    depth = offsets @ view
+    outside = (np.abs(offsets @ screen_x) > depth * math.tan(0.5)) | (
+        np.abs(offsets @ screen_y) > depth * math.tan(0.5)
+    )
+    assert outside.any()
+
+
+def test_side_view_looks_at_a_hillside_from_below(plan):
+    points = np.array([s.position_m for s in plan.trajectory])
+    heading = 300.0
+    psi = math.radians(heading)
+    right = np.array([math.cos(psi), -math.sin(psi)])
+    r = 0.5 * right  # 50 % grade rising to the right of the heading
+    camera, look_at = scene.side_view(points, heading, r)
+    # The camera stands on the downhill (left) side, above the terrain there.
+    assert float((camera - look_at)[:2] @ right) < 0.0
+    assert camera[2] > float(r @ camera[:2])
+    # Gentle slopes keep the paper's left-to-right view.
+    camera, look_at = scene.side_view(points, heading, 0.1 * right)
+    assert float((camera - look_at)[:2] @ right) > 0.0

@@ -1,0 +1,116 @@
+"""Take the README's screenshot of a running viewer: ``python -m viewer.screenshot``.
+
+Drives the page in headless Chromium (Debian's ``/usr/bin/chromium``, through
+playwright, a test dependency) to a scene (by default the paper's Fig. 7:
+terrain of 50 % rising to the north, wind from 135°), then plans, stops the animation just
+after the release so the payload is in the air, and saves the page.
+
+Example::
+
+    firedrop serve --port 8000 &
+    firedrop view --server http://127.0.0.1:8000 --port 8080 &
+    python -m viewer.screenshot --viewer http://127.0.0.1:8080 --out docs/img/viewer.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+def _row_input(page, label: str):
+    row = page.locator("div.mantine-Flex-root", has=page.locator("label", has_text=label)).last
+    return row.locator("input.mantine-NumberInput-input").first
+
+
+def _type(page, label: str, value: float) -> None:
+    box = _row_input(page, label)
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def take(
+    viewer_url: str,
+    out: Path,
+    scene: dict[str, float],
+    release_model: str = "immediate",
+    width: int = 1600,
+    height: int = 1000,
+) -> None:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = browser.new_page(viewport={"width": width, "height": height})
+        page.goto(viewer_url)
+        plan = page.get_by_role("button", name="Plan", exact=True)
+        plan.wait_for(timeout=60_000)
+        for label, value in scene.items():
+            _type(page, label, value)
+        if release_model != "immediate":
+            page.get_by_label("Release model").click()
+            page.get_by_role("option", name=release_model).click()
+        before = (
+            page.locator("table", has_text="Figure").inner_text()
+            if page.locator("table", has_text="Figure").count()
+            else ""
+        )
+        plan.click()
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            table = page.locator("table", has_text="Release time")
+            if table.count() and table.first.inner_text() != before:
+                break
+            time.sleep(0.3)
+        rows = dict(
+            line.split("\t", 1)
+            for line in page.locator("table", has_text="Figure").first.inner_text().splitlines()
+            if "\t" in line
+        )
+        release_s = float(rows["Release time"].split()[0])
+        # Paused, then scrubbed: the payload just left, on its arc. (Pause first:
+        # a playing clock rewrites the time box while it is being typed in.)
+        page.get_by_role("button", name="Pause").click()
+        _type(page, "Time (s)", round(release_s + 0.35, 1))
+        for button in page.locator(".mantine-Notification-root button").all():
+            if button.is_visible():
+                button.click()
+        time.sleep(1.5)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(out))
+        browser.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--viewer", default="http://127.0.0.1:8080")
+    parser.add_argument("--out", type=Path, default=Path("docs/img/viewer.png"))
+    parser.add_argument("--grade", type=float, default=50.0, help="terrain grade, percent")
+    parser.add_argument("--uphill", type=float, default=0.0, help="uphill bearing, degrees")
+    parser.add_argument("--wind", type=float, default=3.0, help="wind speed, m/s")
+    parser.add_argument("--wind-from", type=float, default=135.0, help="wind from, degrees")
+    parser.add_argument("--release", default="immediate", choices=("immediate", "pump", "bucket"))
+    args = parser.parse_args()
+    scene = {
+        "Terrain grade": args.grade,
+        "Uphill bearing": args.uphill,
+        "Wind from": args.wind_from,
+        "Wind speed": args.wind,
+    }
+    take(args.viewer, args.out, scene, args.release)
+    print(f"saved {args.out}")
+
+
+if __name__ == "__main__":
+    main()
