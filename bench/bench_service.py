@@ -117,12 +117,12 @@ def _start(workers: int | None, data_dir: Path) -> tuple[subprocess.Popen, str]:
     raise SystemExit("the service did not become ready within 300 s")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="per concurrency level")
     parser.add_argument("--workers", type=int, help="FIREDROP_WORKERS (default: the machine's)")
     parser.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
 
     with tempfile.TemporaryDirectory(prefix="firedrop-bench-") as tmp:
         process, url = _start(args.workers, Path(tmp) / "data")
@@ -145,7 +145,8 @@ def main() -> None:
         p50, p99 = (np.percentile(lat, 50), np.percentile(lat, 99)) if len(lat) else (0, 0)
         print(f"| {run.clients:7d} | {len(lat):5d} | {len(lat) / run.elapsed_s:7.2f} | "
               f"{p50:6.0f} | {p99:6.0f} | {run.rejected:11d} | {run.failed:6d} |")  # fmt: skip
+    return 1 if any(run.failed for run in runs) else 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
