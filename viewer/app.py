@@ -160,6 +160,7 @@ class ViewerApp:
         self._parcels_shown = 0
         self._parcels_last: np.ndarray | None = None
         self._slider_sent_at = 0.0
+        self._site_drawn: dict[str, tuple] = {}
 
         server.scene.set_up_direction("+z")
         # Shadows cost more than anything else on a software renderer (the
@@ -281,104 +282,136 @@ class ViewerApp:
     # The site: terrain, compass, target, fire ring, wind.
 
     def _draw_site(self, v: ControlValues) -> None:
-        scene_api = self.server.scene
+        """Draw what changed of the site: ground, target and fire ring, wind arrow.
+
+        A slider sends a stream of updates; re-sending the terrain mesh for each
+        wind step would keep a software renderer busy for nothing.
+        """
         r = terrain.gradient(v.grade_percent, v.uphill_deg)
         target_xy = np.array([v.target_east_m, v.target_north_m])
-        target = terrain.on_terrain(r, target_xy)
         # Big enough for the start point and the recovery beyond the target.
         half = max(60.0, v.start_distance_m + 35.0)
         center = np.round(target_xy / 10.0) * 10.0
+        parts = {
+            "ground": (v.grade_percent, v.uphill_deg, tuple(center), half, tuple(target_xy)),
+            "target": (v.grade_percent, v.uphill_deg, tuple(target_xy), v.fire_radius_m),
+            "wind": (v.wind_speed_mps, v.wind_from_deg, v.grade_percent, v.uphill_deg,
+                     tuple(target_xy)),
+        }  # fmt: skip
         with self._lock, self.server.atomic():
-            mesh = terrain.terrain_mesh(r, center, half)
-            scene_api.add_mesh_simple(
-                "/site/terrain",
-                mesh.vertices,
-                mesh.faces,
-                color=terrain.TERRAIN_COLOR,
-                side="double",
-                receive_shadow=False,
-                cast_shadow=False,
+            changed = {k for k, key in parts.items() if self._site_drawn.get(k) != key}
+            if "ground" in changed:
+                self._draw_ground(v, r, center, half, target_xy)
+            if "target" in changed:
+                self._draw_target(v, r, target_xy)
+            if "wind" in changed:
+                self._draw_wind(v, r, target_xy)
+            self._site_drawn.update(parts)
+
+    def _draw_ground(
+        self, v: ControlValues, r: np.ndarray, center: np.ndarray, half: float, target_xy
+    ) -> None:
+        """The terrain patch, its grid, the compass letters and the uphill arrow."""
+        scene_api = self.server.scene
+        mesh = terrain.terrain_mesh(r, center, half)
+        scene_api.add_mesh_simple(
+            "/site/terrain",
+            mesh.vertices,
+            mesh.faces,
+            color=terrain.TERRAIN_COLOR,
+            side="double",
+            receive_shadow=False,
+            cast_shadow=False,
+        )
+        scene_api.add_line_segments(
+            "/site/grid",
+            terrain.grid_lines(r, center, half),
+            terrain.GRID_COLOR,
+            thickness=1.0,
+            thickness_units="screen",
+        )
+        for letter, position in terrain.compass_labels(r, center, half - 4.0):
+            scene_api.add_label(
+                f"/site/compass/{letter}",
+                letter,
+                position=position,
+                anchor="center-center",
+                font_screen_scale=1.6,
             )
-            scene_api.add_line_segments(
-                "/site/grid",
-                terrain.grid_lines(r, center, half),
+        uphill = terrain.uphill_arrow(r, target_xy + [6.0, 6.0], 10.0)
+        if uphill is not None:
+            scene_api.add_arrows(
+                "/site/uphill",
+                uphill[None],
                 terrain.GRID_COLOR,
-                thickness=1.0,
-                thickness_units="screen",
-            )
-            for letter, position in terrain.compass_labels(r, center, half - 4.0):
-                scene_api.add_label(
-                    f"/site/compass/{letter}",
-                    letter,
-                    position=position,
-                    anchor="center-center",
-                    font_screen_scale=1.6,
-                )
-            uphill = terrain.uphill_arrow(r, target_xy + [6.0, 6.0], 10.0)
-            if uphill is not None:
-                scene_api.add_arrows(
-                    "/site/uphill",
-                    uphill[None],
-                    terrain.GRID_COLOR,
-                    shaft_radius=0.12,
-                    head_radius=0.45,
-                    head_length=1.2,
-                )
-                scene_api.add_label(
-                    "/site/uphill_label",
-                    f"uphill {v.grade_percent:.0f} %",
-                    position=uphill[1] + [0.0, 0.0, 0.6],
-                    anchor="bottom-center",
-                )
-            else:
-                scene_api.remove_by_name("/site/uphill")
-                scene_api.remove_by_name("/site/uphill_label")
-            scene_api.add_cylinder(
-                "/site/target",
-                radius=0.25,
-                height=2.0,
-                color=TARGET_COLOR,
-                position=target + [0.0, 0.0, 1.0],
-                wxyz=(math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0),
+                shaft_radius=0.12,
+                head_radius=0.45,
+                head_length=1.2,
             )
             scene_api.add_label(
-                "/site/target_label",
-                "target",
-                position=target + [0.0, 0.0, 2.4],
+                "/site/uphill_label",
+                f"uphill {v.grade_percent:.0f} %",
+                position=uphill[1] + [0.0, 0.0, 0.6],
                 anchor="bottom-center",
             )
-            scene_api.add_line_segments(
-                "/site/fire_ring",
-                terrain.ring(r, target_xy, v.fire_radius_m),
-                terrain.FIRE_RING_COLOR,
-                thickness=3.0,
-                thickness_units="screen",
+        else:
+            scene_api.remove_by_name("/site/uphill")
+            scene_api.remove_by_name("/site/uphill_label")
+
+    def _draw_target(self, v: ControlValues, r: np.ndarray, target_xy: np.ndarray) -> None:
+        """The target post and the fire ring; every plan frame moves with the target."""
+        scene_api = self.server.scene
+        target = terrain.on_terrain(r, target_xy)
+        scene_api.add_cylinder(
+            "/site/target",
+            radius=0.25,
+            height=2.0,
+            color=TARGET_COLOR,
+            position=target + [0.0, 0.0, 1.0],
+            wxyz=(math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0),
+        )
+        scene_api.add_label(
+            "/site/target_label",
+            "target",
+            position=target + [0.0, 0.0, 2.4],
+            anchor="bottom-center",
+        )
+        scene_api.add_line_segments(
+            "/site/fire_ring",
+            terrain.ring(r, target_xy, v.fire_radius_m),
+            terrain.FIRE_RING_COLOR,
+            thickness=3.0,
+            thickness_units="screen",
+        )
+        # Plans are relative to the target: their frames follow it.
+        for kept in self.history:
+            handle = scene_api.get_handle_by_name(f"/plans/{kept.key}")
+            if handle is not None:
+                handle.position = target
+        self.anim_frame.position = target
+
+    def _draw_wind(self, v: ControlValues, r: np.ndarray, target_xy: np.ndarray) -> None:
+        """The wind arrow upwind of the target, or none in calm air."""
+        scene_api = self.server.scene
+        arrow = wind.wind_arrow(v.wind_speed_mps, v.wind_from_deg, r, target_xy)
+        if arrow is not None:
+            scene_api.add_arrows(
+                "/site/wind",
+                arrow[None],
+                wind.WIND_COLOR,
+                shaft_radius=0.15,
+                head_radius=0.55,
+                head_length=1.5,
             )
-            arrow = wind.wind_arrow(v.wind_speed_mps, v.wind_from_deg, r, target_xy)
-            if arrow is not None:
-                scene_api.add_arrows(
-                    "/site/wind",
-                    arrow[None],
-                    wind.WIND_COLOR,
-                    shaft_radius=0.15,
-                    head_radius=0.55,
-                    head_length=1.5,
-                )
-                scene_api.add_label(
-                    "/site/wind_label",
-                    f"wind {v.wind_speed_mps:.1f} m/s from {v.wind_from_deg:.0f}°",
-                    position=arrow[0] + [0.0, 0.0, 0.8],
-                    anchor="bottom-center",
-                )
-            else:
-                scene_api.remove_by_name("/site/wind")
-                scene_api.remove_by_name("/site/wind_label")
-            # Plans are relative to the target: their frames follow it.
-            for kept in self.history:
-                handle = scene_api.get_handle_by_name(f"/plans/{kept.key}")
-                if handle is not None:
-                    handle.position = target
-            self.anim_frame.position = target
+            scene_api.add_label(
+                "/site/wind_label",
+                f"wind {v.wind_speed_mps:.1f} m/s from {v.wind_from_deg:.0f}°",
+                position=arrow[0] + [0.0, 0.0, 0.8],
+                anchor="bottom-center",
+            )
+        else:
+            scene_api.remove_by_name("/site/wind")
+            scene_api.remove_by_name("/site/wind_label")
 
     # Planning.
 
