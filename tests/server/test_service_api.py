@@ -102,6 +102,20 @@ def test_replan_from_the_vehicle_state(client):
     start = replanned.trajectory[0].position_m
     assert math.dist(start, sample.position_m) < 0.5
     assert client.get_plan(replanned.id).replanned_from == plan.id
+    # A re-plan is stored with its solution too, so it can be re-planned in turn (MPC).
+    later = replanned.trajectory[len(replanned.trajectory) // 10]
+    again = client.replan(
+        replanned.id,
+        {
+            "state": {
+                "position_m": later.position_m,
+                "velocity_mps": later.velocity_mps,
+                "pitch_rad": later.pitch_rad,
+            }
+        },
+        deadline_s=4,
+    )
+    assert again.status == "optimal" and again.replanned_from == replanned.id
 
 
 def test_replan_with_new_wind(client):
