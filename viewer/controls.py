@@ -282,7 +282,7 @@ class ControlPanel:
         def _(event: viser.GuiEvent) -> None:
             if event.client is None or self._setting:
                 return  # Set by the app, not by the operator.
-            self._changed(field)
+            self.notify_changed(field)
 
     def _number(self, field, label, value, min=None, max=None, step=None) -> None:
         self._register(field, self._gui.add_number(label, value, min=min, max=max, step=step))
@@ -298,7 +298,8 @@ class ControlPanel:
     def _dropdown(self, field, label, options, value) -> None:
         self._register(field, self._gui.add_dropdown(label, options, initial_value=value))
 
-    def _changed(self, field: str) -> None:
+    def notify_changed(self, field: str) -> None:
+        """What follows an operator's change of ``field``: preset, visibility, listeners."""
         if field in vehicle_values(PAPER_VEHICLE):
             self.preset.value = CUSTOM_PRESET
         if field in ("release_model", "heading_rule", "geodetic"):

@@ -84,9 +84,10 @@ def press_plan(app):
 
 
 def operator_sets(app, **fields):
+    """As if the operator typed each value: the panel reacts, then the app."""
     app.controls.set(**fields)
     for name in fields:
-        app.on_control_change(name)
+        app.controls.notify_changed(name)
 
 
 def settle(app):
@@ -197,3 +198,26 @@ def test_the_envelope_of_the_payload_shows_before_any_plan(app, service):
     loaded = make_plan().envelope.loaded
     assert f"T/W {loaded.thrust_to_weight:.2f}" in app.envelope_note.content
     assert f"v_nd {loaded.v_nd_mps:.1f} m/s" in app.envelope_note.content
+
+
+def test_release_model_and_heading_rule_reach_the_request_and_the_gui(app, service):
+    operator_sets(
+        app, release_model="bucket", hole_area_m2=2e-3, heading_rule="sector",
+        sector_min_deg=300.0, sector_max_deg=40.0,
+    )  # fmt: skip
+    press_plan(app)
+    request = planning_calls(service)[-1][1]
+    assert request.payload.release == schemas.BucketRelease(hole_area_m2=2e-3)
+    assert request.constraints.heading_sector_deg == schemas.HeadingSector(
+        min_deg=300.0, max_deg=40.0
+    )
+    # Only the inputs of the chosen model and rule are on show.
+    handles = app.controls._handles
+    assert handles["hole_area_m2"].visible and not handles["pump_flow_kg_per_s"].visible
+    assert handles["sector_min_deg"].visible and not handles["heading_deg"].visible
+
+
+def test_editing_the_vehicle_makes_it_custom(app):
+    operator_sets(app, max_thrust_n=60.0)
+    assert app.controls.preset.value == "Custom"
+    assert app.controls.request().vehicle.max_thrust_n == 60.0
