@@ -45,8 +45,13 @@ from planner.scenario import Nodes, PumpRelease, Scenario
 from planner.trajectory import dense
 from planner.verify import Flights, verify
 
-COARSE_NODES = Nodes(approach=16, release=4, recovery=16)
-"""Mesh of the heading sweep: coarse, but it ranks the basins as the full mesh does."""
+
+def sweep_nodes(nodes: Nodes) -> Nodes:
+    """Mesh of the heading sweep: half the requested nodes (at least 12/3/12). It ranks the
+    basins as the full mesh does; coarser meshes (10 approach nodes) do not."""
+    return Nodes(approach=max(nodes.approach // 2, min(nodes.approach, 12)),
+                 release=max(nodes.release // 2, min(nodes.release, 3)),
+                 recovery=max(nodes.recovery // 2, min(nodes.recovery, 12)))
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -136,7 +141,7 @@ class Planner:
             scenario = Scenario.from_dict({"payload": {"mass_kg": 1.0, "release": {"model": model}}})
             for free in (False, True):
                 self.problem(shape_for(scenario, nodes, free))
-            self.problem(shape_for(scenario, COARSE_NODES, False))
+            self.problem(shape_for(scenario, sweep_nodes(nodes), False))
         return time.perf_counter() - started
 
     # -- planning ---------------------------------------------------------------
@@ -220,13 +225,13 @@ class Planner:
             figures.headings_tried_deg.append(c.heading_deg)
             return [self._solve_fixed(scenario, heading, figures)]
 
-        # Sweep: the full mesh at fixed headings around the circle (or across the
-        # sector), each started from its solved neighbour (continuation), with the
-        # envelope guess as the fallback.
-        fixed = self.problem(shape_for(scenario, scenario.nodes, False))
+        # Sweep: fixed headings around the circle (or across the sector) on a mesh
+        # of half the requested nodes, each started from its solved neighbour
+        # (continuation), with the envelope guess as the fallback.
+        sweep_problem = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False))
         tau = _fixed_tau(scenario)
         headings = sweep_candidates(scenario, sector)
-        sweep: list[_Attempt | None] = []
+        sweep: list[RawSolution | None] = []
         previous: RawSolution | None = None
         for h in headings:
             if time.perf_counter() > deadline and any(sweep):
@@ -235,48 +240,54 @@ class Planner:
             heading = unit_vector(h)
             values = scenario_values(scenario, heading_xy=heading)
             guesses = [previous.w] if previous is not None else []
-            guesses.append(envelope_guess(fixed, values, heading))
-            raw = self._first_success(fixed, values, guesses, figures, tau)
+            guesses.append(envelope_guess(sweep_problem, values, heading))
+            raw = self._first_success(sweep_problem, values, guesses, figures, tau)
             figures.headings_tried_deg.append(h)
             ok = raw.return_status in ACCEPTED
-            sweep.append(_Attempt(raw, heading) if ok else None)
+            sweep.append(raw if ok else None)
             previous = raw if ok else None
-        costs = [a.raw.cost if a else None for a in sweep]
+        costs = [raw.cost if raw else None for raw in sweep]
         candidates = local_minima(headings, costs, circular=sector is None)
         if not candidates:
-            failed = [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
-            return failed or [self._solve_fixed(scenario, (0.0, 1.0), figures)]
+            return [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
 
-        attempts = [a for a in sweep if a is not None]
         free = self.problem(shape_for(scenario, scenario.nodes, True))
+        attempts = []
         for i in candidates:
-            if time.perf_counter() > deadline:
+            if time.perf_counter() > deadline and attempts:
                 break
             centre, best = headings[i], sweep[i]
-            values = scenario_values(scenario, heading_xy=best.heading_xy)
+            heading = unit_vector(centre)
+            values = scenario_values(scenario, heading_xy=heading)
             # Continuation can trap a sweep point in a poor family of dives: the
             # envelope guess at the basin's best heading is the second opinion.
-            fresh = fixed.solve(values, envelope_guess(fixed, values, best.heading_xy),
-                                fixed_tau=tau)
+            fresh = sweep_problem.solve(values, envelope_guess(sweep_problem, values, heading),
+                                        fixed_tau=tau)
             figures.solves += 1
             figures.iterations += fresh.iterations
-            if fresh.return_status in ACCEPTED and fresh.cost < best.raw.cost:
-                best = _Attempt(fresh, best.heading_xy)
-                attempts.append(best)
-            # Refinement: the heading free in a window around the basin, from its best dive.
+            if fresh.return_status in ACCEPTED and fresh.cost < best.cost:
+                best = fresh
+            # Refinement on the full mesh, the heading free in a window around the basin.
             lo, hi = window(centre, sector)
             values = scenario_values(scenario, window_deg=(lo, hi))
-            parts = dict(best.raw.parts, heading=np.asarray(best.heading_xy))
-            raw = self._first_success(free, values, [free.layout.pack(parts)], figures, tau)
-            attempts.append(_Attempt(raw, None))
+            guess = resample(best.parts, sweep_problem.shape, free, heading)
+            raw = self._first_success(free, values, [guess], figures, tau)
+            if raw.return_status in ACCEPTED:
+                attempts.append(_Attempt(raw, None))
+            else:
+                attempts.append(self._solve_fixed(scenario, heading, figures, start=best))
         return attempts
 
     def _solve_fixed(self, scenario: Scenario, heading: tuple[float, float],
-                     figures: SolverFigures) -> _Attempt:
+                     figures: SolverFigures, start: RawSolution | None = None) -> _Attempt:
+        """The requested mesh at one heading, from ``start`` (another mesh's solution)
+        or the envelope guess."""
         problem = self.problem(shape_for(scenario, scenario.nodes, False))
         values = scenario_values(scenario, heading_xy=heading)
         guesses = [envelope_guess(problem, values, heading)]
-        coarse = self.problem(shape_for(scenario, COARSE_NODES, False))
+        if start is not None:
+            guesses.insert(0, resample(start.parts, start.shape, problem))
+        coarse = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False))
         raw = self._first_success(problem, values, guesses, figures, _fixed_tau(scenario))
         if raw.return_status not in ACCEPTED:
             # Second chance: solve the coarse mesh first and start from it.

@@ -29,6 +29,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from planner import codegen
 from planner.ballistics import landing_along_plane
 from planner.constants import GRAVITY_MPS2
 from planner.dynamics import drag, felt_gravity, rk4_step, state_derivative
@@ -308,6 +309,7 @@ class DropProblem:
             self.approach_rollout = self._build_rollout(par, p, m_loaded, vehicle_rhs)
         self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
         self._nlp = {"x": w, "p": p, "f": cost, "g": g}
+        self.library = codegen.cached_library(self.key)
         self.solver = self._nlpsol(self._ipopt)
         self._warm_solver: ca.Function | None = None
         self.constraint_function = ca.Function("g", [w, p], [g])
@@ -357,9 +359,26 @@ class DropProblem:
             total += parcel * 0.5 * (lands(start + j) + lands(start + j + 1))
         return total / m_p
 
+    @property
+    def key(self) -> str:
+        """A file-name-safe name of this problem's shape (for the compiled-solver cache)."""
+        s = self.shape
+        heading = "free" if s.heading_free else "fixed"
+        return f"drop_{s.release_model}_{s.approach}_{s.release}_{s.recovery}_{heading}"
+
     def _nlpsol(self, ipopt: dict[str, Any]) -> ca.Function:
+        """IPOPT on the compiled library when the cache has it, else on CasADi's VM."""
         options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
-        return ca.nlpsol(f"drop_{self.shape.release_model}", "ipopt", self._nlp, options)
+        name = f"drop_{self.shape.release_model}"
+        if self.library is not None:
+            return ca.nlpsol(name, "ipopt", str(self.library), options)
+        return ca.nlpsol(name, "ipopt", self._nlp, options)
+
+    def compile(self) -> None:
+        """Compile this problem's NLP to C, cache it, and use it from now on."""
+        self.library = codegen.compile_library(self.solver, self.key)
+        self.solver = self._nlpsol(self._ipopt)
+        self._warm_solver = None
 
     @property
     def warm_solver(self) -> ca.Function:

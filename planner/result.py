@@ -14,7 +14,7 @@ from planner.manoeuvre import Manoeuvre
 from planner.ocp import RawSolution
 from planner.scenario import Scenario
 from planner.trajectory import DEFAULT_DT_S, peak_horizontal_speed, sample
-from planner.verify import INTEGRATOR, Verification
+from planner.verify import Verification
 
 
 @dataclass
@@ -135,7 +135,7 @@ class PlanResult:
             v = self.verification
             failure_path = [plan.to_enu(px, pz) for px, pz in v.failure_path]
             out["verification"] = {
-                "integrator": INTEGRATOR,
+                "integrator": v.integrator,
                 "impact_m": on_terrain(plan, v.impact_px),
                 "miss_distance_m": v.miss_distance_m,
                 "centroid_miss_m": v.centroid_miss_m,

@@ -1,9 +1,8 @@
 """Every plan re-flown before anyone flies it.
 
 The planned controls (held over each interval, as planned) are flown again by
-an independent integrator, SUNDIALS CVODES (variable order and step, tight
-tolerances, through CasADi), with the release model integrated as the ODE it
-is: the mass step of eq. 8, the constant flow of eq. 9, and eq. 11 in the
+an independent fine-step integrator with the release model integrated as the
+ODE it is: the mass step of eq. 8, the constant flow of eq. 9, and eq. 11 in the
 mass itself (not the sqrt substitution of the compiled problem). From that
 flight come the payload's impact on the terrain plane and its miss distance,
 the minimum clearance and the peak speed.
@@ -28,8 +27,20 @@ from planner.manoeuvre import Manoeuvre
 
 TOLERANCE = 1e-10
 SAMPLES_PER_INTERVAL = 8
-INTEGRATOR = (f"SUNDIALS CVODES (Adams, abstol = reltol = {TOLERANCE:g}), controls held per "
-              f"interval, {SAMPLES_PER_INTERVAL} samples per interval")
+FINE_STEPS = 8
+"""RK4 steps between two samples: 64 per shooting interval, against the plan's one."""
+INTEGRATORS = {
+    # The default: fixed fine steps, cheap and deterministic.
+    "rk": ("rk", {"number_of_finite_elements": FINE_STEPS}),
+    # The reference the tests hold "rk" to: variable order and step, tight tolerances.
+    "cvodes": ("cvodes", {"abstol": TOLERANCE, "reltol": TOLERANCE,
+                          "linear_multistep_method": "adams",
+                          "nonlinear_solver_iteration": "functional", "max_num_steps": 20000}),
+}
+DESCRIPTIONS = {
+    "rk": f"RK4, {FINE_STEPS * SAMPLES_PER_INTERVAL} steps per shooting interval (CasADi rk)",
+    "cvodes": f"SUNDIALS CVODES, Adams, abstol = reltol = {TOLERANCE:g}",
+}
 FAILURE_STEP_S = 0.25
 FAILURE_STEPS = 60
 """After the plan, the stuck vehicle flies level at full thrust for up to 15 s."""
@@ -40,7 +51,7 @@ _INPUTS = ("theta_ref", "thrust", "dt", "releasing", "drop", "m_uav", "k_drag", 
            "wind_along", "wind_vertical", "flow", "hole_area", "base_area", "rho_f")
 
 
-def _flight_step(release_model: str) -> ca.Function:
+def _flight_step(release_model: str, method: str) -> ca.Function:
     """One interval: (z, q) -> (z at its end, z at the samples); z = (X, payload mass)."""
     z = ca.SX.sym("z", 6)
     q = ca.SX.sym("q", len(_INPUTS))
@@ -61,11 +72,9 @@ def _flight_step(release_model: str) -> ca.Function:
     # Time normalised to the interval: dz/ds = dt f(z), s in [0, 1].
     ode = ca.vertcat(*dx, dm) * par["dt"]
     grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
-    integrator = ca.integrator(
-        f"flight_{release_model}", "cvodes", {"x": z, "p": q, "ode": ode}, 0.0, grid,
-        {"abstol": TOLERANCE, "reltol": TOLERANCE, "linear_multistep_method": "adams",
-         "nonlinear_solver_iteration": "functional", "max_num_steps": 20000},
-    )
+    plugin, options = INTEGRATORS[method]
+    integrator = ca.integrator(f"flight_{release_model}", plugin,
+                               {"x": z, "p": q, "ode": ode}, 0.0, grid, options)
     Z = ca.MX.sym("z", 6)
     Q = ca.MX.sym("q", len(_INPUTS))
     # The immediate model drops the whole payload at the start of the release interval (eq. 8).
@@ -75,9 +84,14 @@ def _flight_step(release_model: str) -> ca.Function:
 
 
 class Flights:
-    """Compiled re-flight functions, one per (release model, intervals); build once."""
+    """Compiled re-flight functions, one per (release model, intervals); build once.
 
-    def __init__(self) -> None:
+    ``method`` is a key of :data:`INTEGRATORS`.
+    """
+
+    def __init__(self, method: str = "rk") -> None:
+        self.method = method
+        self.description = DESCRIPTIONS[method]
         self._steps: dict[str, ca.Function] = {}
         self._chains: dict[tuple[str, int], ca.Function] = {}
 
@@ -85,7 +99,7 @@ class Flights:
         key = (release_model, intervals)
         if key not in self._chains:
             if release_model not in self._steps:
-                self._steps[release_model] = _flight_step(release_model)
+                self._steps[release_model] = _flight_step(release_model, self.method)
             self._chains[key] = self._steps[release_model].mapaccum("flight", intervals)
         return self._chains[key]
 
@@ -101,6 +115,7 @@ class Flight:
 
 @dataclass(frozen=True)
 class Verification:
+    integrator: str
     impact_px: float
     miss_distance_m: float
     centroid_px: float
@@ -216,6 +231,7 @@ def verify(plan: Manoeuvre, flights: Flights) -> Verification:
     if impact is not None:
         path[-1] = impact
     return Verification(
+        integrator=flights.description,
         impact_px=aimed,
         miss_distance_m=abs(aimed) * stretch,
         centroid_px=centroid,
