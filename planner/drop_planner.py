@@ -54,6 +54,12 @@ def sweep_nodes(nodes: Nodes) -> Nodes:
                  recovery=max(nodes.recovery // 2, min(nodes.recovery, 12)))
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 60}
+"""The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
+60 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
+SECOND_BASIN_MARGIN = 0.05
+"""A second basin is refined only if its sweep cost is within this share (of |J|, at
+least 0.5) of the best one's: far worse basins do not turn into the best on refinement."""
 
 
 def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemShape:
@@ -118,15 +124,19 @@ class Planner:
 
     def __init__(self, ipopt: dict[str, Any] | None = None) -> None:
         self._ipopt = ipopt or {}
-        self._problems: dict[ProblemShape, DropProblem] = {}
+        self._problems: dict[tuple[ProblemShape, bool], DropProblem] = {}
         self._flights = Flights()
 
     # -- compiled problems ----------------------------------------------------
 
-    def problem(self, shape: ProblemShape) -> DropProblem:
-        if shape not in self._problems:
-            self._problems[shape] = DropProblem(shape, self._ipopt)
-        return self._problems[shape]
+    def problem(self, shape: ProblemShape, sweep: bool = False) -> DropProblem:
+        """The compiled problem of ``shape``; ``sweep`` ones solve to a looser tolerance
+        (they only rank headings; the refinement solves to the full one)."""
+        key = (shape, sweep)
+        if key not in self._problems:
+            options = {**self._ipopt, **(SWEEP_IPOPT if sweep else {})}
+            self._problems[key] = DropProblem(shape, options)
+        return self._problems[key]
 
     @property
     def build_s(self) -> float:
@@ -141,7 +151,7 @@ class Planner:
             scenario = Scenario.from_dict({"payload": {"mass_kg": 1.0, "release": {"model": model}}})
             for free in (False, True):
                 self.problem(shape_for(scenario, nodes, free))
-            self.problem(shape_for(scenario, sweep_nodes(nodes), False))
+            self.problem(shape_for(scenario, sweep_nodes(nodes), False), sweep=True)
         return time.perf_counter() - started
 
     # -- planning ---------------------------------------------------------------
@@ -226,9 +236,11 @@ class Planner:
             return [self._solve_fixed(scenario, heading, figures)]
 
         # Sweep: fixed headings around the circle (or across the sector) on a mesh
-        # of half the requested nodes, each started from its solved neighbour
-        # (continuation), with the envelope guess as the fallback.
-        sweep_problem = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False))
+        # of half the requested nodes, each from the envelope guess for its heading
+        # (one family of dives for all; continuation from a neighbour can carry a
+        # poor family around the circle), the neighbour's solution as the fallback.
+        sweep_problem = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False),
+                                     sweep=True)
         tau = _fixed_tau(scenario)
         headings = sweep_candidates(scenario, sector)
         sweep: list[RawSolution | None] = []
@@ -239,8 +251,9 @@ class Planner:
                 continue
             heading = unit_vector(h)
             values = scenario_values(scenario, heading_xy=heading)
-            guesses = [previous.w] if previous is not None else []
-            guesses.append(envelope_guess(sweep_problem, values, heading))
+            guesses = [envelope_guess(sweep_problem, values, heading)]
+            if previous is not None:
+                guesses.append(previous.w)
             raw = self._first_success(sweep_problem, values, guesses, figures, tau)
             figures.headings_tried_deg.append(h)
             ok = raw.return_status in ACCEPTED
@@ -253,20 +266,25 @@ class Planner:
 
         free = self.problem(shape_for(scenario, scenario.nodes, True))
         attempts = []
+        best_cost = costs[candidates[0]]
+        margin = max(SECOND_BASIN_MARGIN * abs(best_cost), 0.5)
         for i in candidates:
-            if time.perf_counter() > deadline and attempts:
+            if attempts and (time.perf_counter() > deadline or costs[i] > best_cost + margin):
                 break
             centre, best = headings[i], sweep[i]
             heading = unit_vector(centre)
             values = scenario_values(scenario, heading_xy=heading)
-            # Continuation can trap a sweep point in a poor family of dives: the
-            # envelope guess at the basin's best heading is the second opinion.
-            fresh = sweep_problem.solve(values, envelope_guess(sweep_problem, values, heading),
-                                        fixed_tau=tau)
-            figures.solves += 1
-            figures.iterations += fresh.iterations
-            if fresh.return_status in ACCEPTED and fresh.cost < best.cost:
-                best = fresh
+            # The envelope guess can land in a poor family of dives: the solutions of
+            # the neighbouring headings are the second opinions.
+            for j in (i - 1, (i + 1) % len(sweep)):
+                neighbour = sweep[j] if 0 <= j < len(sweep) else None
+                if neighbour is None or j == i:
+                    continue
+                other = sweep_problem.solve(values, neighbour.w, fixed_tau=tau)
+                figures.solves += 1
+                figures.iterations += other.iterations
+                if other.return_status in ACCEPTED and other.cost < best.cost:
+                    best = other
             # Refinement on the full mesh, the heading free in a window around the basin.
             lo, hi = window(centre, sector)
             values = scenario_values(scenario, window_deg=(lo, hi))
@@ -287,7 +305,7 @@ class Planner:
         guesses = [envelope_guess(problem, values, heading)]
         if start is not None:
             guesses.insert(0, resample(start.parts, start.shape, problem))
-        coarse = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False))
+        coarse = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True)
         raw = self._first_success(problem, values, guesses, figures, _fixed_tau(scenario))
         if raw.return_status not in ACCEPTED:
             # Second chance: solve the coarse mesh first and start from it.

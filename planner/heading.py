@@ -17,8 +17,8 @@ import math
 
 from planner.environment import unit_vector
 
-SWEEP_STEP_DEG = 30.0
-WINDOW_HALF_WIDTH_DEG = 40.0
+SWEEP_STEP_DEG = 45.0
+WINDOW_HALF_WIDTH_DEG = 50.0
 MAX_REFINED_BASINS = 2
 
 
