@@ -22,7 +22,7 @@ def check_request(request: dict[str, Any]) -> None:
 
 def envelope_dict(vehicle: dict[str, Any], payload_mass_kg: float) -> dict[str, Any]:
     """Envelope figures (eqs. 3-5) as a dict valid for ``schemas.EnvelopeResponse``."""
-    parsed = Scenario.from_dict({"vehicle": vehicle, "payload": {"mass_kg": max(payload_mass_kg, 1e-9)}})
+    parsed = Scenario.from_dict({"vehicle": vehicle, "payload": {"mass_kg": 1.0}})
     return vehicle_envelope(parsed.vehicle, payload_mass_kg).to_dict()
 
 

@@ -42,7 +42,6 @@ from planner.release import pump_duration_s, release_intervals
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
-from planner.trajectory import dense
 from planner.verify import Flights, verify
 
 
@@ -205,7 +204,7 @@ class Planner:
             scenario.constraints, heading_deg=heading_deg, heading_sector_deg=None))
         check_scenario(scenario)
         current = _state_in_plane(state, old.heading_xy)
-        t_now = _time_along(old, current)
+        t_now = _time_along(old, current, previous["trajectory"])
 
         problem = self.problem(old.shape)
         values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
@@ -406,20 +405,21 @@ def _state_in_plane(state: Mapping[str, Any], heading_xy) -> tuple[float, ...]:
     return (x * e + y * n, ve * e + vn * n, z, vz, float(state["pitch_rad"]))
 
 
-def _time_along(plan: Manoeuvre, current: tuple[float, ...]) -> float:
-    """Time of the planned approach point nearest to the current position."""
-    d = dense(plan)
-    approach = plan.shape.approach
-    times = d.times[:approach].ravel()
-    states = d.states[:approach].reshape(-1, 5)
-    gap = np.hypot(states[:, 0] - current[0], states[:, 2] - current[2])
-    i = int(np.argmin(gap))
-    if current[0] >= plan.states[plan.release_node, 0] or i >= len(times) - 1:
+def _time_along(plan: Manoeuvre, current: tuple[float, ...],
+                samples: list[Mapping[str, Any]]) -> float:
+    """Time of the planned approach sample nearest to the current position."""
+    e, n = plan.heading_xy
+    t_rel = plan.release_time
+    approach = [s for s in samples if s["t_s"] < t_rel]
+    if current[0] >= plan.states[plan.release_node, 0] or not approach:
         raise ScenarioError(
             "state.position_m",
             f"the vehicle is at or past the release point ({plan.states[plan.release_node, 0]:.1f}"
             f" m along the run); the recovery is the tracker's to fly, not a re-plan's")
-    return float(times[i])
+    along = np.array([s["position_m"][0] * e + s["position_m"][1] * n for s in approach])
+    up = np.array([s["position_m"][2] for s in approach])
+    i = int(np.argmin(np.hypot(along - current[0], up - current[2])))
+    return float(approach[i]["t_s"])
 
 
 def _shifted_guess(problem: DropProblem, old: Manoeuvre, current, t_now: float,

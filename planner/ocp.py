@@ -136,15 +136,15 @@ class RawSolution:
 
 
 WARM_IPOPT = {
-    # Start from the given primal and dual point, close to the boundary, with a
-    # small barrier: the previous plan is already nearly optimal.
+    # Start from the given primal and dual point, pushed only 1e-3 inside its
+    # bounds: the previous plan is nearly optimal. (Pushing 1e-9 inside, IPOPT's
+    # usual warm-start advice, took twice the iterations on re-plans here.)
     "warm_start_init_point": "yes",
-    "warm_start_bound_push": 1e-9,
-    "warm_start_bound_frac": 1e-9,
-    "warm_start_slack_bound_frac": 1e-9,
-    "warm_start_slack_bound_push": 1e-9,
-    "warm_start_mult_bound_push": 1e-9,
-    "mu_init": 1e-5,
+    "warm_start_bound_push": 1e-3,
+    "warm_start_bound_frac": 1e-3,
+    "warm_start_slack_bound_push": 1e-3,
+    "warm_start_slack_bound_frac": 1e-3,
+    "warm_start_mult_bound_push": 1e-3,
 }
 """IPOPT options of the warm-start solver (re-planning)."""
 

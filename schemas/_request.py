@@ -20,16 +20,16 @@ MAX_NODES_PER_STAGE = 200
 class Vehicle(Strict):
     """The multicopter without payload."""
 
-    mass_kg: float = Field(3.02, gt=0.0, le=500.0, description="m_UAV, without payload")
-    max_thrust_n: float = Field(51.0, gt=0.0, le=50000.0, description="All motors at full power")
+    mass_kg: float = Field(3.02, ge=0.05, le=500.0, description="m_UAV, without payload")
+    max_thrust_n: float = Field(51.0, ge=0.5, le=50000.0, description="All motors at full power")
     usable_thrust_fraction: float = Field(
-        0.8, gt=0.0, le=1.0, description="Share of max thrust the planner may use (paper: 0.8)"
+        0.8, ge=0.05, le=1.0, description="Share of max thrust the planner may use (paper: 0.8)"
     )
     drag_k_kg_per_m: float = Field(
-        0.17, gt=0.0, le=100.0, description="Lumped drag k = rho C_D A in eq. 2 and 13"
+        0.17, ge=1e-3, le=100.0, description="Lumped drag k = rho C_D A in eq. 2 and 13"
     )
     pitch_gain_per_s: float = Field(
-        4.0, gt=0.0, le=100.0, description="K_theta of the pitch loop, eq. 6"
+        4.0, ge=0.1, le=100.0, description="K_theta of the pitch loop, eq. 6"
     )
 
 
@@ -43,7 +43,7 @@ class PumpRelease(Strict):
     """Eq. 9: a constant-flow pump empties the tank."""
 
     model: Literal["pump"] = "pump"
-    flow_kg_per_s: float = Field(2.0, gt=0.0, le=1000.0, description="Constant outflow")
+    flow_kg_per_s: float = Field(2.0, ge=1e-3, le=1000.0, description="Constant outflow")
     aim: Literal["first", "centroid"] = Field(
         "first", description="Aim the first parcel (paper) or the mass-weighted centroid"
     )
@@ -53,9 +53,9 @@ class BucketRelease(Strict):
     """Eq. 11: a hole in the bottom of a bucket, Torricelli outflow under felt gravity."""
 
     model: Literal["bucket"] = "bucket"
-    hole_area_m2: float = Field(1.3e-3, gt=0.0, le=1.0, description="a_hole")
-    base_area_m2: float = Field(0.01, gt=0.0, le=10.0, description="a_bucket")
-    fluid_density_kg_per_m3: float = Field(1000.0, gt=0.0, le=5000.0, description="rho_f")
+    hole_area_m2: float = Field(1.3e-3, ge=1e-6, le=1.0, description="a_hole")
+    base_area_m2: float = Field(0.01, ge=1e-4, le=10.0, description="a_bucket")
+    fluid_density_kg_per_m3: float = Field(1000.0, ge=1.0, le=5000.0, description="rho_f")
     aim: Literal["first", "centroid"] = Field(
         "first", description="Aim the first parcel (paper) or the mass-weighted centroid"
     )
@@ -78,7 +78,7 @@ Release = Annotated[
 class Payload(Strict):
     """The extinguishing agent carried and dropped."""
 
-    mass_kg: float = Field(gt=0.0, le=500.0, description="m_pyld")
+    mass_kg: float = Field(ge=0.001, le=500.0, description="m_pyld")
     release: Release = Field(default_factory=ImmediateRelease)
 
 
@@ -104,8 +104,8 @@ class Environment(Strict):
 class Start(Strict):
     """Where the manoeuvre begins: d behind the target along the heading, h above it."""
 
-    distance_m: float = Field(40.0, gt=0.0, le=1000.0, description="d, horizontal")
-    altitude_m: float = Field(25.0, gt=0.0, le=500.0, description="h, above the target")
+    distance_m: float = Field(40.0, ge=1.0, le=1000.0, description="d, horizontal")
+    altitude_m: float = Field(25.0, ge=0.5, le=500.0, description="h, above the target")
     speed_mps: float = Field(0.0, ge=0.0, le=60.0, description="Ground speed along the heading")
 
 

@@ -20,8 +20,9 @@ def _with(path: str, value):
 
 
 @pytest.mark.parametrize("path,value,loc,words", [
-    ("vehicle.mass_kg", 0.0, "vehicle.mass_kg", "greater than 0"),
-    ("payload.mass_kg", -1.0, "payload.mass_kg", "greater than 0"),
+    ("vehicle.mass_kg", 0.0, "vehicle.mass_kg", "at least 0.05"),
+    ("vehicle.mass_kg", 5e-324, "vehicle.mass_kg", "at least 0.05"),
+    ("payload.mass_kg", -1.0, "payload.mass_kg", "at least 0.001"),
     ("payload.mass_kg", 1.5, "payload.mass_kg", "cannot hover: T/W = 0.92"),
     ("vehicle.max_thrust_n", 30.0, "payload.mass_kg", "cannot hover"),
     ("start.altitude_m", 2.0, "start.altitude_m", "minimum clearance"),
@@ -29,7 +30,7 @@ def _with(path: str, value):
     ("environment.wind.speed_mps", math.inf, "environment.wind.speed_mps", "finite"),
     ("payload.release", {"model": "catapult"}, "payload.release.model", "unknown release model"),
     ("payload.release", {"model": "pump", "flow_kg_per_s": 0.0},
-     "payload.release.flow_kg_per_s", "greater than 0"),
+     "payload.release.flow_kg_per_s", "at least 0.001"),
     ("payload.release", {"model": "pump", "flow_kg_per_s": 0.01},
      "payload.release.flow_kg_per_s", "to empty the tank"),
     ("payload.release", {"model": "bucket", "hole_area_m2": 0.02, "base_area_m2": 0.01},

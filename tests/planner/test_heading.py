@@ -2,7 +2,7 @@
 
 import pytest
 
-from planner.heading import in_sector, window, window_parameters
+from planner.heading import WINDOW_HALF_WIDTH_DEG, in_sector, window, window_parameters
 from planner.environment import unit_vector
 
 # Start 40 m above the target: on a 50 % slope the start then clears the terrain
@@ -106,5 +106,7 @@ def test_window_normals_admit_the_inside_only():
 
 
 def test_refinement_window_stays_in_the_sector():
-    assert window(210.0, (200.0, 260.0)) == (200.0, 250.0)
-    assert window(0.0, None) == (320.0, 40.0)
+    hw = WINDOW_HALF_WIDTH_DEG
+    assert window(210.0, (200.0, 260.0)) == (max(200.0, 210.0 - hw), min(260.0, 210.0 + hw))
+    assert window(250.0, (100.0, 255.0)) == (250.0 - hw, 255.0)
+    assert window(0.0, None) == (360.0 - hw, hw)
