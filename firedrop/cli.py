@@ -35,6 +35,14 @@ def _build_parser() -> argparse.ArgumentParser:
     envelope.add_argument("file", type=Path, metavar="FILE")
     envelope.set_defaults(run=_run_envelope)
 
+    compile_ = sub.add_parser(
+        "compile-solvers",
+        help="compile the solvers to C and cache them (FIREDROP_SOLVER_CACHE); takes minutes",
+    )
+    compile_.add_argument("--nodes", type=int, nargs=3, metavar=("APPROACH", "RELEASE", "RECOVERY"),
+                          default=(40, 10, 40), help="node counts to compile for")
+    compile_.set_defaults(run=_run_compile)
+
     serve = sub.add_parser("serve", help="run the planning service (REST)")
     serve.add_argument("--host", default="127.0.0.1")
     serve.add_argument("--port", type=int, default=8000)
@@ -44,6 +52,7 @@ def _build_parser() -> argparse.ArgumentParser:
     view.add_argument("--server", default="http://127.0.0.1:8000")
     view.add_argument("--host", default="127.0.0.1")
     view.add_argument("--port", type=int, default=8080)
+    view.add_argument("--api-key", help="the service's API key (default: FIREDROP_API_KEY)")
     view.set_defaults(run=_run_view)
 
     demo = sub.add_parser("demo", help="run the service and the viewer together")
@@ -145,6 +154,24 @@ def _run_envelope(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_compile(args: argparse.Namespace) -> int:
+    from planner import Planner
+    from planner.codegen import cache_dir
+    from planner.scenario import Nodes
+
+    nodes = Nodes(*args.nodes)
+    planner = Planner()
+    print(f"compiling solvers for nodes {tuple(args.nodes)} into {cache_dir()}", flush=True)
+    for problem in planner.problems_for(nodes):
+        started = time.perf_counter()
+        if problem.library is None:
+            problem.compile()
+            print(f"  {problem.key}: {time.perf_counter() - started:.1f} s", flush=True)
+        else:
+            print(f"  {problem.key}: cached", flush=True)
+    return 0
+
+
 def _run_serve(args: argparse.Namespace) -> int:
     from server.main import run
 
@@ -154,6 +181,8 @@ def _run_serve(args: argparse.Namespace) -> int:
 def _run_view(args: argparse.Namespace) -> int:
     from viewer.app import run
 
+    if args.api_key:
+        os.environ["FIREDROP_API_KEY"] = args.api_key  # the viewer's client reads it
     return run(server_url=args.server, host=args.host, port=args.port)
 
 

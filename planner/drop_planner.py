@@ -42,7 +42,7 @@ from planner.release import pump_duration_s, release_intervals
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
-from planner.verify import Flights, verify
+from planner.verify import FAILURE_STEPS, Flights, verify
 
 
 def sweep_nodes(nodes: Nodes) -> Nodes:
@@ -142,15 +142,28 @@ class Planner:
         """Seconds spent building the problems compiled so far."""
         return sum(p.build_s for p in self._problems.values())
 
-    def warm_up(self, nodes: Nodes | None = None) -> float:
-        """Build every problem the default requests need; returns the seconds it took."""
-        nodes = nodes or Nodes()
-        started = time.perf_counter()
+    def problems_for(self, nodes: Nodes) -> list[DropProblem]:
+        """Every problem requests with these node counts use (built now if need be)."""
+        problems = []
         for model in ("immediate", "pump", "bucket"):
             scenario = Scenario.from_dict({"payload": {"mass_kg": 1.0, "release": {"model": model}}})
             for free in (False, True):
-                self.problem(shape_for(scenario, nodes, free))
-            self.problem(shape_for(scenario, sweep_nodes(nodes), False), sweep=True)
+                problems.append(self.problem(shape_for(scenario, nodes, free)))
+            problems.append(self.problem(shape_for(scenario, sweep_nodes(nodes), False), sweep=True))
+        return problems
+
+    def warm_up(self, nodes: Nodes | None = None) -> float:
+        """Build every problem the default requests need, and the re-flights; returns
+        the seconds it took."""
+        started = time.perf_counter()
+        for problem in self.problems_for(nodes or Nodes()):
+            shape = problem.shape
+            if shape.heading_free:
+                continue
+            if shape.approach == (nodes or Nodes()).approach:
+                problem.warm_solver  # noqa: B018 - built now, not on the first re-plan
+            for intervals in (shape.intervals, shape.intervals + FAILURE_STEPS):
+                self._flights.chain(shape.release_model, intervals)
         return time.perf_counter() - started
 
     # -- planning ---------------------------------------------------------------

@@ -1,0 +1,91 @@
+"""Warm-started re-planning: the same optimum as a cold solve, clean failures."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner import ScenarioError
+
+REQUEST = {"payload": {"mass_kg": 0.85},
+           "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}}}
+
+
+@pytest.fixture(scope="module")
+def plan(planner):
+    result = planner.plan(REQUEST).to_dict()
+    assert result["status"] == "optimal"
+    result["id"] = "plan-1"
+    return result
+
+
+def _state(plan, seconds):
+    sample = min(plan["trajectory"], key=lambda s: abs(s["t_s"] - seconds))
+    return {"position_m": sample["position_m"], "velocity_mps": sample["velocity_mps"],
+            "pitch_rad": sample["pitch_rad"]}
+
+
+@pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
+def test_warm_replan_finds_the_cold_optimum(planner, plan, seconds):
+    state = _state(plan, seconds)
+    warm = planner.replan(plan, state).to_dict()
+    cold = planner.replan(plan, state, warm=False).to_dict()
+    assert warm["status"] == cold["status"] == "optimal"
+    assert warm["solver"]["warm_started"] is True and cold["solver"]["warm_started"] is False
+    assert warm["cost"]["total"] == pytest.approx(cold["cost"]["total"], abs=1e-4)
+    # Same manoeuvre: release point within centimetres.
+    assert np.allclose(warm["release"]["position_m"], cold["release"]["position_m"], atol=0.05)
+    assert warm["heading_deg"] == pytest.approx(plan["heading_deg"])
+    assert warm["replanned_from"] == "plan-1"
+    # The new plan starts where the vehicle is.
+    assert np.allclose(warm["entry"]["position_m"], state["position_m"], atol=1e-6)
+    assert warm["verification"]["miss_distance_m"] < 0.5
+
+
+def test_replan_from_the_plan_keeps_to_it(planner, plan):
+    # Bellman: from a state on the optimal path, the rest of the path stays optimal,
+    # so the release is (nearly) where the plan had it.
+    again = planner.replan(plan, _state(plan, 0.3)).to_dict()
+    assert np.allclose(again["release"]["position_m"], plan["release"]["position_m"], atol=0.3)
+
+
+def test_replan_with_new_wind_changes_the_plan(planner, plan):
+    stronger = {"speed_mps": 3.5, "from_bearing_deg": 135.0}
+    again = planner.replan(plan, _state(plan, 0.3), wind=stronger).to_dict()
+    assert again["status"] == "optimal"
+    assert again["request"]["environment"]["wind"]["speed_mps"] == 3.5
+    gap = math.dist(again["release"]["position_m"], plan["release"]["position_m"])
+    assert gap > 0.05  # a stronger tailwind moves the release point
+
+
+def test_replan_past_the_release_is_refused(planner, plan):
+    after = plan["release"]["time_s"] + 0.2
+    with pytest.raises(ScenarioError) as caught:
+        planner.replan(plan, _state(plan, after))
+    assert caught.value.loc == "state.position_m"
+
+
+def test_replan_of_a_plan_without_solution_is_refused(planner, plan):
+    with pytest.raises(ScenarioError):
+        planner.replan({**plan, "solution": None}, _state(plan, 0.2))
+    with pytest.raises(ScenarioError):
+        planner.replan({**plan, "status": "infeasible"}, _state(plan, 0.2))
+
+
+def test_warm_start_from_a_wrong_plan_converges_or_fails_cleanly(planner, plan):
+    rng = np.random.default_rng(7)
+    solution = dict(plan["solution"])
+    # Multipliers of another problem entirely, and a primal point shaken hard.
+    solution["lam_g"] = list(rng.normal(0.0, 50.0, len(solution["lam_g"])))
+    solution["lam_w"] = list(rng.normal(0.0, 50.0, len(solution["lam_w"])))
+    solution["w"] = list(np.asarray(solution["w"]) * rng.uniform(0.5, 1.5, len(solution["w"])))
+    wrong = {**plan, "solution": solution}
+    state = _state(plan, 0.3)
+    result = planner.replan(wrong, state).to_dict()
+    assert result["status"] in ("optimal", "infeasible", "solver_failed")
+    if result["status"] == "optimal":
+        cold = planner.replan(plan, state, warm=False).to_dict()
+        assert result["cost"]["total"] == pytest.approx(cold["cost"]["total"], abs=1e-3)
+        assert result["verification"]["miss_distance_m"] < 0.5
+    else:
+        assert result["reason"]
