@@ -5,7 +5,8 @@ FROM python:3.11-slim
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_NO_CACHE_DIR=1 \
-    FIREDROP_DATA_DIR=/data
+    FIREDROP_DATA_DIR=/data \
+    FIREDROP_SOLVER_CACHE=/opt/firedrop/solvers
 
 RUN useradd --create-home --uid 10001 firedrop \
     && mkdir -p /data \
@@ -19,6 +20,13 @@ COPY schemas ./schemas
 COPY server ./server
 COPY viewer ./viewer
 RUN pip install .
+
+# Solvers compiled to C once, at build time: faster solves, instant worker start.
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends gcc libc6-dev \
+    && firedrop compile-solvers \
+    && apt-get purge -y gcc libc6-dev && apt-get autoremove -y \
+    && rm -rf /var/lib/apt/lists/*
 
 USER firedrop
 VOLUME ["/data"]

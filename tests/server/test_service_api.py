@@ -314,7 +314,7 @@ def test_client_error_reads_like_an_operator_message(client):
     text = str(err.value)
     assert err.value.status == 422
     assert err.value.problem.status == 422
-    assert "payload.mass_kg: must be greater than or equal to 0.001" in text
+    assert "payload.mass_kg: must be at least 0.001" in text
     assert "nodez: is not a known field" in text
 
 

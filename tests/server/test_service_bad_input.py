@@ -161,7 +161,7 @@ def test_the_limit_is_reported(http):
     response = http.post("/v1/plans", json=_with("payload.mass_kg", -1.0))
     error = response.json()["errors"][0]
     assert error["value"] == -1.0 and error["limit"] == 0.001
-    assert "greater than or equal to 0.001" in error["message"]
+    assert "at least 0.001" in error["message"]
 
 
 def test_thrust_to_weight_message_is_in_operator_terms(http):
