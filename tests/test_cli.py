@@ -44,3 +44,75 @@ def test_plan_of_an_invalid_request_names_the_field(tmp_path):
     assert result.returncode == 2
     assert "payload.mass_kg" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_plan_writes_one_plan_per_file(tmp_path):
+    import json
+
+    scenarios = tmp_path / "in"
+    scenarios.mkdir()
+    for name, release in (("ball.json", {"model": "immediate"}), ("pump.json", {"model": "pump"})):
+        (scenarios / name).write_text(json.dumps({
+            "payload": {"mass_kg": 0.85, "release": release},
+            "constraints": {"heading_deg": 0.0},
+            "nodes": {"approach": 12, "release": 4, "recovery": 12},
+        }))
+    out = tmp_path / "out"
+    result = _firedrop("plan", str(scenarios / "ball.json"), str(scenarios / "pump.json"),
+                       "--out-dir", str(out))
+    assert result.returncode == 0, result.stderr
+    for name, model in (("ball.json", "immediate"), ("pump.json", "pump")):
+        plan = json.loads((out / name).read_text())
+        assert plan["status"] == "optimal"
+        assert plan["request"]["payload"]["release"]["model"] == model
+        assert plan["verification"]["miss_distance_m"] < 0.5
+
+
+def test_plan_to_stdout_is_json(tmp_path):
+    import json
+
+    scenario = tmp_path / "s.json"
+    scenario.write_text(json.dumps({"payload": {"mass_kg": 0.85},
+                                    "constraints": {"heading_deg": 90.0},
+                                    "nodes": {"approach": 12, "release": 4, "recovery": 12}}))
+    result = _firedrop("plan", str(scenario))
+    assert result.returncode == 0, result.stderr
+    plan = json.loads(result.stdout)
+    assert abs(plan["heading_deg"] - 90.0) < 1e-6
+
+
+def test_plan_that_cannot_hover_names_the_field(tmp_path):
+    scenario = tmp_path / "heavy.json"
+    scenario.write_text('{"payload": {"mass_kg": 2.0}}')
+    result = _firedrop("plan", str(scenario))
+    assert result.returncode == 2
+    assert "payload.mass_kg" in result.stderr and "cannot hover" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_envelope_prints_the_paper_figures(tmp_path):
+    import math
+
+    scenario = tmp_path / "s.json"
+    scenario.write_text('{"payload": {"mass_kg": 0.85}}')
+    result = _firedrop("envelope", str(scenario))
+    assert result.returncode == 0, result.stderr
+    g = 9.80665
+    v_nd = math.sqrt(40.8 * math.sin(math.acos(3.87 * g / 40.8)) / 0.17)
+    assert "40.80 N" in result.stdout
+    assert f"v_nd={v_nd:.2f} m/s" in result.stdout
+    assert f"v_max={math.sqrt(40.8 / 0.17):.2f} m/s" in result.stdout
+
+
+def test_compile_solvers_fills_the_cache(tmp_path):
+    # The Dockerfile runs `firedrop compile-solvers` (default nodes) at build time.
+    env = {**__import__("os").environ, "FIREDROP_SOLVER_CACHE": str(tmp_path)}
+    result = _firedrop("compile-solvers", "--nodes", "8", "2", "8", env=env)
+    assert result.returncode == 0, result.stderr
+    libraries = sorted(p.name for p in tmp_path.glob("*.so"))
+    # 3 release models x (fixed, free heading); at 8 nodes the sweep mesh is the
+    # fixed one, and shares its library.
+    assert len(libraries) == 6
+    assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
+    again = _firedrop("compile-solvers", "--nodes", "8", "2", "8", env=env)
+    assert again.returncode == 0 and again.stdout.count("cached") == 9

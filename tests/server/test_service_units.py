@@ -138,7 +138,7 @@ def _errors(body: dict) -> list:
 def test_union_tags_are_not_part_of_the_path():
     errors = _errors({"payload": {"mass_kg": 1, "release": {"model": "pump", "flow_kg_per_s": -1}}})
     assert [e.loc for e in errors] == ["payload.release.flow_kg_per_s"]
-    assert errors[0].limit == 0.0 and errors[0].value == -1
+    assert errors[0].limit == 0.001 and errors[0].value == -1
 
 
 def test_messages_say_what_to_change():

@@ -5,11 +5,12 @@ from __future__ import annotations
 import base64
 import binascii
 import json
-from datetime import datetime
+from datetime import UTC, datetime
 from typing import Annotated
 
 from fastapi import APIRouter, Path, Query, Response
 from fastapi.responses import JSONResponse
+from pydantic import BeforeValidator, Field
 from starlette.concurrency import run_in_threadpool
 
 from schemas import (
@@ -104,6 +105,31 @@ async def create_plan(
     return await _answer(job, jobs, wait, settings)
 
 
+UnixSeconds = Annotated[float, Field(ge=0.0, le=253402300799.0)]
+"""A time as Unix seconds, up to the end of the year 9999."""
+
+
+def _iso_only(value: object) -> object:
+    """Leave numbers to :data:`UnixSeconds` (and its bounds): pydantic would read them
+    as datetimes without any."""
+    if isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            return value
+        raise ValueError("a number: read as Unix seconds")
+    return value
+
+
+IsoTime = Annotated[datetime, BeforeValidator(_iso_only)]
+
+
+def _as_datetime(value: datetime | float | None) -> datetime | None:
+    if value is None or isinstance(value, datetime):
+        return value
+    return datetime.fromtimestamp(value, tz=UTC)
+
+
 @router.get(
     "",
     response_model=PlanPage,
@@ -114,10 +140,18 @@ async def list_plans(
     store: StoreDep,
     limit: Annotated[int, Query(ge=1, le=500)] = 50,
     cursor: Annotated[str | None, Query(description="next_cursor of the previous page")] = None,
-    since: Annotated[datetime | None, Query(description="Plans created at or after")] = None,
-    until: Annotated[datetime | None, Query(description="Plans created before")] = None,
+    since: Annotated[
+        IsoTime | UnixSeconds | None,
+        Query(description="Plans created at or after: ISO 8601, or Unix seconds"),
+    ] = None,
+    until: Annotated[
+        IsoTime | UnixSeconds | None,
+        Query(description="Plans created before: ISO 8601, or Unix seconds"),
+    ] = None,
     status: Annotated[PlanStatus | None, Query()] = None,
 ) -> PlanPage:
+    # pydantic reads "217" as a datetime in Unix seconds: the schema says so too.
+    since, until = _as_datetime(since), _as_datetime(until)
     before = _decode_cursor(cursor) if cursor else None
     records = await run_in_threadpool(
         lambda: store.list(limit=limit + 1, before=before, since=since, until=until, status=status)
