@@ -7,7 +7,7 @@ from bench import bench_planner, bench_service
 
 def main() -> int:
     quick = "--quick" in sys.argv
-    planner_args = ["--per-model", "10", "--paper-repeats", "5"] if quick else []
+    planner_args = ["--per-model", "10", "--paper-repeats", "5", "--no-compile"] if quick else []
     code = bench_planner.main(planner_args)
     service_args = ["--seconds", "5"] if quick else []
     return code or bench_service.main(service_args)

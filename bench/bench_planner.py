@@ -21,7 +21,6 @@ One run on this machine prints one table:
 from __future__ import annotations
 
 import argparse
-import math
 import subprocess
 import sys
 import time
@@ -62,8 +61,16 @@ def _sweep_best(planner: Planner, request: dict) -> float | None:
     for heading in range(0, 360, SWEEP_STEP_DEG):
         if heading_problem(scenario, heading) is not None:
             continue
-        fixed = Scenario.from_dict({**request, "constraints": {
-            **request["constraints"], "heading_deg": float(heading), "heading_sector_deg": None}})
+        fixed = Scenario.from_dict(
+            {
+                **request,
+                "constraints": {
+                    **request["constraints"],
+                    "heading_deg": float(heading),
+                    "heading_sector_deg": None,
+                },
+            }
+        )
         attempt = planner._solve_fixed(fixed, unit_vector(heading), _Figures())
         if attempt.raw.return_status in ACCEPTED and (best is None or attempt.raw.cost < best):
             best = attempt.raw.cost
@@ -79,12 +86,21 @@ class _Figures:
 
 def _state_after(plan: dict, seconds: float) -> dict:
     sample = min(plan["trajectory"], key=lambda s: abs(s["t_s"] - seconds))
-    return {"position_m": sample["position_m"], "velocity_mps": sample["velocity_mps"],
-            "pitch_rad": sample["pitch_rad"]}
+    return {
+        "position_m": sample["position_m"],
+        "velocity_mps": sample["velocity_mps"],
+        "pitch_rad": sample["pitch_rad"],
+    }
 
 
-def run_class(planner: Planner, name: str, requests: list[dict], naive_every: int,
-              sweep: bool, rng: np.random.Generator) -> ClassFigures:
+def run_class(
+    planner: Planner,
+    name: str,
+    requests: list[dict],
+    naive_every: int,
+    sweep: bool,
+    rng: np.random.Generator,
+) -> ClassFigures:
     figures = ClassFigures(name)
     for i, request in enumerate(requests):
         started = time.perf_counter()
@@ -109,8 +125,10 @@ def run_class(planner: Planner, name: str, requests: list[dict], naive_every: in
                 figures.infeasible += 1
                 figures.failures.append(f"  infeasible #{i} ({result.status}): {result.reason}")
             else:
-                figures.failures.append(f"  FAILED #{i}: {result.status} ({result.reason}) "
-                                        f"though a fixed heading reaches J = {best:.3f}")
+                figures.failures.append(
+                    f"  FAILED #{i}: {result.status} ({result.reason}) "
+                    f"though a fixed heading reaches J = {best:.3f}"
+                )
             continue
         figures.cold_ms.append(cold_ms)
         cost = plan["cost"]["total"]
@@ -119,15 +137,23 @@ def run_class(planner: Planner, name: str, requests: list[dict], naive_every: in
         else:
             figures.failures.append(
                 f"  WRONG HEADING #{i}: J = {cost:.3f} at {plan['heading_deg']:.0f} deg, "
-                f"the sweep reaches {best:.3f}")
+                f"the sweep reaches {best:.3f}"
+            )
         # Warm re-plans along the plan, and with the wind 0.5 m/s stronger.
         t_rel = plan["release"]["time_s"]
         shift = float(rng.uniform(0.1, 0.5))
         if shift < 0.8 * t_rel:
             state = _state_after(plan, shift)
-            for column, wind in ((figures.warm_ms, None), (figures.wind_ms, {
-                    **request["environment"]["wind"],
-                    "speed_mps": request["environment"]["wind"]["speed_mps"] + 0.5})):
+            for column, wind in (
+                (figures.warm_ms, None),
+                (
+                    figures.wind_ms,
+                    {
+                        **request["environment"]["wind"],
+                        "speed_mps": request["environment"]["wind"]["speed_mps"] + 0.5,
+                    },
+                ),
+            ):
                 started = time.perf_counter()
                 try:
                     again = planner.replan(plan, state, wind=wind)
@@ -149,10 +175,55 @@ def first_plan_in_new_process() -> tuple[float, float]:
         "p = Planner(); r = p.plan({'payload': {'mass_kg': 0.85}})\n"
         "print(time.perf_counter() - t0, p.build_s)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     total, build = (float(v) for v in out.stdout.split())
     return total, build
+
+
+def compiled_solver_figures() -> str:
+    """Build (VM) vs compile vs load (compiled), and solve time VM vs compiled, measured
+    on the default immediate fixed-heading problem in a fresh cache directory."""
+    import os
+    import tempfile
+
+    from planner.drop_planner import scenario_values, shape_for
+    from planner.guess import envelope_guess
+    from planner.ocp import DropProblem
+
+    scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
+    shape = shape_for(scenario, scenario.nodes, False)
+    previous = os.environ.get("FIREDROP_SOLVER_CACHE")
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["FIREDROP_SOLVER_CACHE"] = cache
+        try:
+            started = time.perf_counter()
+            vm = DropProblem(shape)
+            build_s = time.perf_counter() - started
+            started = time.perf_counter()
+            compiled = DropProblem(shape)
+            compiled.compile()
+            compile_s = time.perf_counter() - started
+            started = time.perf_counter()
+            loaded = DropProblem(shape)
+            load_s = time.perf_counter() - started
+            assert loaded.library is not None
+        finally:
+            if previous is None:
+                os.environ.pop("FIREDROP_SOLVER_CACHE", None)
+            else:
+                os.environ["FIREDROP_SOLVER_CACHE"] = previous
+    values = scenario_values(scenario, heading_xy=(0.0, 1.0))
+    guess = envelope_guess(vm, values, (0.0, 1.0))
+    vm_ms, compiled_ms = [], []
+    for _ in range(20):  # interleaved, so that noise hits both
+        vm_ms.append(vm.solve(values, guess).wall_s * 1e3)
+        compiled_ms.append(loaded.solve(values, guess).wall_s * 1e3)
+    return (
+        f"solver build (CasADi VM) {build_s:.2f} s; compile to C {compile_s:.1f} s (once, "
+        f"cached); problem with the cached library {load_s:.2f} s; one solve: VM "
+        f"{np.median(vm_ms):.1f} ms, compiled {np.median(compiled_ms):.1f} ms "
+        f"(ratio {np.median(vm_ms) / np.median(compiled_ms):.2f})"
+    )
 
 
 def _p(values: list[float], q: float) -> str:
@@ -166,42 +237,76 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paper-repeats", type=int, default=20)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--no-sweep", action="store_true", help="skip the 10-degree sweep")
+    parser.add_argument(
+        "--no-compile",
+        action="store_true",
+        help="skip the compiled-solver figures (compiling takes ~30 s)",
+    )
     args = parser.parse_args(argv)
 
+    solver_figures = None if args.no_compile else compiled_solver_figures()
     total, build = first_plan_in_new_process()
     planner = Planner()
     warm_up = planner.warm_up()
     rng = np.random.default_rng(args.seed)
-    classes = [run_class(planner, "paper experiment", [paper_experiment()] * args.paper_repeats,
-                         args.naive_every, sweep=False, rng=rng)]
+    classes = [
+        run_class(
+            planner,
+            "paper experiment",
+            [paper_experiment()] * args.paper_repeats,
+            args.naive_every,
+            sweep=False,
+            rng=rng,
+        )
+    ]
     for model in ("immediate", "pump", "bucket"):
         requests = random_scenarios(args.per_model, model, args.seed)
-        classes.append(run_class(planner, f"random {model}", requests, args.naive_every,
-                                 sweep=not args.no_sweep, rng=rng))
+        classes.append(
+            run_class(
+                planner,
+                f"random {model}",
+                requests,
+                args.naive_every,
+                sweep=not args.no_sweep,
+                rng=rng,
+            )
+        )
 
     print()
-    print(f"first plan in a new process: {total:.2f} s (of which building solvers "
-          f"{build:.2f} s); warm-up of every solver: {warm_up:.2f} s")
-    header = ("| scenario class     |  n  | cold p50 / p95 ms | warm re-plan p50 / p95 ms "
-              "| wind +0.5 p50 ms | naive p50 ms | speed-up cold vs naive | solved % |")
+    print(
+        f"first plan in a new process: {total:.2f} s (of which building solvers "
+        f"{build:.2f} s); warm-up of every solver: {warm_up:.2f} s"
+    )
+    if solver_figures:
+        print(solver_figures)
+    header = (
+        "| scenario class     |  n  | cold p50 / p95 ms | warm re-plan p50 / p95 ms "
+        "| wind +0.5 p50 ms | naive p50 ms | speed-up cold vs naive | solved % |"
+    )
     print(header)
     print("|" + "|".join("-" * (len(c)) for c in header.split("|")[1:-1]) + "|")
     for c in classes:
         ratios = [naive / ours for ours, naive in c.paired]
         speedup = f"{np.median(ratios):6.1f}x" if ratios else "     -"
         solved = f"{100.0 * c.solved / c.feasible:6.1f}" if c.feasible else "     -"
-        print(f"| {c.name:18s} | {len(c.cold_ms):3d} | {_p(c.cold_ms, 50)} / {_p(c.cold_ms, 95)} "
-              f"  |    {_p(c.warm_ms, 50)} / {_p(c.warm_ms, 95)}      |    {_p(c.wind_ms, 50)}      "
-              f"|   {_p(c.naive_ms, 50)}    |        {speedup}          |  {solved}  |")
+        print(
+            f"| {c.name:18s} | {len(c.cold_ms):3d} | {_p(c.cold_ms, 50)} / {_p(c.cold_ms, 95)} "
+            f"  |    {_p(c.warm_ms, 50)} / {_p(c.warm_ms, 95)}      |    {_p(c.wind_ms, 50)}      "
+            f"|   {_p(c.naive_ms, 50)}    |        {speedup}          |  {solved}  |"
+        )
     print()
     immediate = next(c for c in classes if c.name == "random immediate")
     bucket = next(c for c in classes if c.name == "random bucket")
     if immediate.cold_ms and bucket.cold_ms:
-        print(f"bucket / immediate cold p50: "
-              f"{np.median(bucket.cold_ms) / np.median(immediate.cold_ms):.2f}")
+        print(
+            f"bucket / immediate cold p50: "
+            f"{np.median(bucket.cold_ms) / np.median(immediate.cold_ms):.2f}"
+        )
     for c in classes:
-        print(f"{c.name}: {c.feasible} feasible, {c.solved} solved, {c.infeasible} infeasible "
-              f"(reported with reasons), {c.rejected} rejected before solving")
+        print(
+            f"{c.name}: {c.feasible} feasible, {c.solved} solved, {c.infeasible} infeasible "
+            f"(reported with reasons), {c.rejected} rejected before solving"
+        )
         for line in c.failures:
             print(line)
     return 0

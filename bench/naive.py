@@ -77,7 +77,8 @@ def solve_naive(request: dict) -> NaiveResult:
         c_th = ca.sqrt(1 - (k * w_perp**2 / ctrl[1]) ** 2)
         g_f = (ctrl[1] * c_th * ca.cos(x[4]) - k * (x[3] - w_up) * ca.fabs(x[3] - w_up)) / m
         return -release["hole_area_m2"] * ca.sqrt(
-            2 * g_f * release["fluid_density_kg_per_m3"] * (m - m_uav) / release["base_area_m2"])
+            2 * g_f * release["fluid_density_kg_per_m3"] * (m - m_uav) / release["base_area_m2"]
+        )
 
     for i in range(n):
         stage = 0 if i < n_app else (1 if i < n_app + n_rel else 2)
@@ -106,7 +107,7 @@ def solve_naive(request: dict) -> NaiveResult:
     if mass is not None:
         opti.subject_to(mass[n_app] == m_uav + m_p)
         opti.subject_to(mass[n_app + n_rel] == m_uav)
-        opti.subject_to(opti.bounded(m_uav, mass[n_app:n_app + n_rel + 1], m_uav + m_p))
+        opti.subject_to(opti.bounded(m_uav, mass[n_app : n_app + n_rel + 1], m_uav + m_p))
         if model == "pump":
             opti.subject_to(dt[1] * n_rel * release["flow_kg_per_s"] == m_p)
 
@@ -121,8 +122,9 @@ def solve_naive(request: dict) -> NaiveResult:
     opti.subject_to(opti.bounded(1e-3, U[1, :], f_max))
     opti.subject_to(dt >= 1e-3)
     opti.subject_to(dt <= 1.0)
-    opti.subject_to(X[:, 0] == ca.vertcat(-start["distance_m"], start["speed_mps"],
-                                          start["altitude_m"], 0, 0))
+    opti.subject_to(
+        X[:, 0] == ca.vertcat(-start["distance_m"], start["speed_mps"], start["altitude_m"], 0, 0)
+    )
     opti.subject_to(X[0, n] >= 0)
     opti.subject_to(X[1, n] >= 0)
     opti.subject_to(X[3, n] >= 0)
@@ -136,8 +138,9 @@ def solve_naive(request: dict) -> NaiveResult:
     # Straight line from the start to 20 m past the target, hovering thrust.
     for i in range(n + 1):
         s = i / n
-        opti.set_initial(X[:, i], [-start["distance_m"] * (1 - s) + 20 * s, 5.0,
-                                   start["altitude_m"], 0.0, 0.3])
+        opti.set_initial(
+            X[:, i], [-start["distance_m"] * (1 - s) + 20 * s, 5.0, start["altitude_m"], 0.0, 0.3]
+        )
     opti.set_initial(U[0, :], 0.3)
     opti.set_initial(U[1, :], 0.9 * f_max)
     opti.set_initial(dt, 0.1)
@@ -145,16 +148,26 @@ def solve_naive(request: dict) -> NaiveResult:
     opti.set_initial(x_t, [0.0, 1.0])
     if mass is not None:
         opti.set_initial(mass, m_uav + m_p / 2)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes",
-                                                  "max_wall_time": 30.0})
+    opti.solver(
+        "ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_wall_time": 30.0}
+    )
     try:
         sol = opti.solve()
         stats = sol.stats()
         xt = sol.value(x_t)
-        return NaiveResult(True, float(sol.value(opti.f)),
-                           math.degrees(math.atan2(xt[0], xt[1])) % 360.0,
-                           time.perf_counter() - started, stats["return_status"])
+        return NaiveResult(
+            True,
+            float(sol.value(opti.f)),
+            math.degrees(math.atan2(xt[0], xt[1])) % 360.0,
+            time.perf_counter() - started,
+            stats["return_status"],
+        )
     except RuntimeError:
         stats = opti.stats()
-        return NaiveResult(False, float("nan"), float("nan"), time.perf_counter() - started,
-                           stats.get("return_status", "failed"))
+        return NaiveResult(
+            False,
+            float("nan"),
+            float("nan"),
+            time.perf_counter() - started,
+            stats.get("return_status", "failed"),
+        )

@@ -33,18 +33,28 @@ def random_scenarios(count: int, model: str, seed: int) -> list[dict]:
         payload_kg = round(vehicle_kg * share / (1.0 - share), 3)
         thrust_to_weight = rng.uniform(1.05, 1.5)
         max_thrust = thrust_to_weight * (vehicle_kg + payload_kg) * 9.80665 / 0.8
-        out.append(_full({
-            "vehicle": {"mass_kg": vehicle_kg, "max_thrust_n": round(max_thrust, 2)},
-            "payload": {"mass_kg": payload_kg, "release": RELEASES[model]},
-            "environment": {
-                "wind": {"speed_mps": rng.uniform(0.0, 8.0),
-                         "from_bearing_deg": rng.uniform(0.0, 360.0)},
-                "terrain": {"grade_percent": rng.uniform(0.0, 60.0),
-                            "uphill_bearing_deg": rng.uniform(0.0, 360.0)},
-            },
-            "start": {"distance_m": rng.uniform(25.0, 80.0),
-                      "altitude_m": rng.uniform(15.0, 40.0)},
-        }))
+        out.append(
+            _full(
+                {
+                    "vehicle": {"mass_kg": vehicle_kg, "max_thrust_n": round(max_thrust, 2)},
+                    "payload": {"mass_kg": payload_kg, "release": RELEASES[model]},
+                    "environment": {
+                        "wind": {
+                            "speed_mps": rng.uniform(0.0, 8.0),
+                            "from_bearing_deg": rng.uniform(0.0, 360.0),
+                        },
+                        "terrain": {
+                            "grade_percent": rng.uniform(0.0, 60.0),
+                            "uphill_bearing_deg": rng.uniform(0.0, 360.0),
+                        },
+                    },
+                    "start": {
+                        "distance_m": rng.uniform(25.0, 80.0),
+                        "altitude_m": rng.uniform(15.0, 40.0),
+                    },
+                }
+            )
+        )
     return out
 
 

@@ -39,8 +39,14 @@ def _build_parser() -> argparse.ArgumentParser:
         "compile-solvers",
         help="compile the solvers to C and cache them (FIREDROP_SOLVER_CACHE); takes minutes",
     )
-    compile_.add_argument("--nodes", type=int, nargs=3, metavar=("APPROACH", "RELEASE", "RECOVERY"),
-                          default=(40, 10, 40), help="node counts to compile for")
+    compile_.add_argument(
+        "--nodes",
+        type=int,
+        nargs=3,
+        metavar=("APPROACH", "RELEASE", "RECOVERY"),
+        default=(40, 10, 40),
+        help="node counts to compile for",
+    )
     compile_.set_defaults(run=_run_compile)
 
     serve = sub.add_parser("serve", help="run the planning service (REST)")
@@ -192,9 +198,7 @@ def _run_demo(args: argparse.Namespace) -> int:
     service_url = f"http://127.0.0.1:{args.port}"
     procs = [
         subprocess.Popen([*exe, "serve", "--host", "127.0.0.1", "--port", str(args.port)]),
-        subprocess.Popen(
-            [*exe, "view", "--server", service_url, "--port", str(args.viewer_port)]
-        ),
+        subprocess.Popen([*exe, "view", "--server", service_url, "--port", str(args.viewer_port)]),
     ]
     print(f"firedrop service: {service_url}/docs", flush=True)
     print(f"firedrop viewer:  http://127.0.0.1:{args.viewer_port}", flush=True)

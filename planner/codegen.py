@@ -23,8 +23,15 @@ from pathlib import Path
 
 import casadi as ca
 
-MATHS_MODULES = ("ocp.py", "dynamics.py", "environment.py", "release.py", "ballistics.py",
-                 "constants.py", "codegen.py")
+MATHS_MODULES = (
+    "ocp.py",
+    "dynamics.py",
+    "environment.py",
+    "release.py",
+    "ballistics.py",
+    "constants.py",
+    "codegen.py",
+)
 COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
@@ -70,8 +77,11 @@ def compile_library(solver: ca.Function, key: str) -> Path:
         finally:
             os.chdir(cwd)
         built = Path(work) / f"{key}.so"
-        subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(built), "-lm"],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [compiler, *COMPILER_FLAGS, str(source), "-o", str(built), "-lm"],
+            check=True,
+            capture_output=True,
+        )
         # Atomic: a worker starting meanwhile sees the old library or the new, never half.
         partial = target.with_suffix(f".{os.getpid()}.part")
         shutil.copyfile(built, partial)

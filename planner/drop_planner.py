@@ -48,9 +48,12 @@ from planner.verify import FAILURE_STEPS, Flights, verify
 def sweep_nodes(nodes: Nodes) -> Nodes:
     """Mesh of the heading sweep: half the requested nodes (at least 12/3/12). It ranks the
     basins as the full mesh does; coarser meshes (10 approach nodes) do not."""
-    return Nodes(approach=max(nodes.approach // 2, min(nodes.approach, 12)),
-                 release=max(nodes.release // 2, min(nodes.release, 3)),
-                 recovery=max(nodes.recovery // 2, min(nodes.recovery, 12)))
+    return Nodes(
+        approach=max(nodes.approach // 2, min(nodes.approach, 12)),
+        release=max(nodes.release // 2, min(nodes.release, 3)),
+        recovery=max(nodes.recovery // 2, min(nodes.recovery, 12)),
+    )
+
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 60}
@@ -72,21 +75,35 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
     )
 
 
-def scenario_values(scenario: Scenario, heading_xy: tuple[float, float] | None = None,
-                    window_deg: tuple[float, float] | None = None,
-                    start_state: tuple[float, ...] | None = None) -> dict[str, float]:
+def scenario_values(
+    scenario: Scenario,
+    heading_xy: tuple[float, float] | None = None,
+    window_deg: tuple[float, float] | None = None,
+    start_state: tuple[float, ...] | None = None,
+) -> dict[str, float]:
     """The parameter values of the compiled problem for one scenario."""
     v, p, s = scenario.vehicle, scenario.payload, scenario.start
     we, wn = wind_velocity(scenario.environment.wind)
     ge, gn = terrain_gradient(scenario.environment.terrain)
     values = {
-        "m_uav": v.mass_kg, "m_pyld": p.mass_kg, "f_usable": v.usable_thrust_n,
-        "k_drag": v.drag_k_kg_per_m, "k_theta": v.pitch_gain_per_s,
-        "wind_e": we, "wind_n": wn, "grad_e": ge, "grad_n": gn,
-        "px0": -s.distance_m, "vx0": s.speed_mps, "pz0": s.altitude_m, "vz0": 0.0,
-        "theta0": 0.0, "theta0_is_equilibrium": 1.0,
+        "m_uav": v.mass_kg,
+        "m_pyld": p.mass_kg,
+        "f_usable": v.usable_thrust_n,
+        "k_drag": v.drag_k_kg_per_m,
+        "k_theta": v.pitch_gain_per_s,
+        "wind_e": we,
+        "wind_n": wn,
+        "grad_e": ge,
+        "grad_n": gn,
+        "px0": -s.distance_m,
+        "vx0": s.speed_mps,
+        "pz0": s.altitude_m,
+        "vz0": 0.0,
+        "theta0": 0.0,
+        "theta0_is_equilibrium": 1.0,
         "h_min": scenario.constraints.min_clearance_m,
-        "w_t": scenario.weights.time, "w_pz": scenario.weights.release_altitude,
+        "w_t": scenario.weights.time,
+        "w_pz": scenario.weights.release_altitude,
         "w_vx": scenario.weights.release_speed,
         "aim_centroid": 1.0 if p.release.aim == "centroid" else 0.0,
     }
@@ -94,8 +111,11 @@ def scenario_values(scenario: Scenario, heading_xy: tuple[float, float] | None =
     if release.model == "pump":
         values["flow"] = release.flow_kg_per_s
     if release.model == "bucket":
-        values.update(hole_area=release.hole_area_m2, base_area=release.base_area_m2,
-                      rho_f=release.fluid_density_kg_per_m3)
+        values.update(
+            hole_area=release.hole_area_m2,
+            base_area=release.base_area_m2,
+            rho_f=release.fluid_density_kg_per_m3,
+        )
     if start_state is not None:
         px, vx, pz, vz, theta = start_state
         values.update(px0=px, vx0=vx, pz0=pz, vz0=vz, theta0=theta, theta0_is_equilibrium=0.0)
@@ -146,10 +166,14 @@ class Planner:
         """Every problem requests with these node counts use (built now if need be)."""
         problems = []
         for model in ("immediate", "pump", "bucket"):
-            scenario = Scenario.from_dict({"payload": {"mass_kg": 1.0, "release": {"model": model}}})
+            scenario = Scenario.from_dict(
+                {"payload": {"mass_kg": 1.0, "release": {"model": model}}}
+            )
             for free in (False, True):
                 problems.append(self.problem(shape_for(scenario, nodes, free)))
-            problems.append(self.problem(shape_for(scenario, sweep_nodes(nodes), False), sweep=True))
+            problems.append(
+                self.problem(shape_for(scenario, sweep_nodes(nodes), False), sweep=True)
+            )
         return problems
 
     def warm_up(self, nodes: Nodes | None = None) -> float:
@@ -189,9 +213,14 @@ class Planner:
         attempts = self._search(scenario, figures, deadline)
         return self._finish(scenario, request_dict, attempts, figures, started)
 
-    def replan(self, previous: Mapping[str, Any], state: Mapping[str, Any],
-               wind: Mapping[str, Any] | None = None, max_wall_s: float = 5.0,
-               warm: bool = True) -> PlanResult:
+    def replan(
+        self,
+        previous: Mapping[str, Any],
+        state: Mapping[str, Any],
+        wind: Mapping[str, Any] | None = None,
+        max_wall_s: float = 5.0,
+        warm: bool = True,
+    ) -> PlanResult:
         """Re-plan from the vehicle's current state along ``previous``, keeping its heading.
 
         The MPC path: the previous solution, shifted to the current time, is the
@@ -213,8 +242,12 @@ class Planner:
             request["environment"] = {**request.get("environment", {}), "wind": dict(wind)}
         scenario = Scenario.from_dict(request)
         heading_deg = float(previous["heading_deg"])
-        scenario = replace(scenario, constraints=replace(
-            scenario.constraints, heading_deg=heading_deg, heading_sector_deg=None))
+        scenario = replace(
+            scenario,
+            constraints=replace(
+                scenario.constraints, heading_deg=heading_deg, heading_sector_deg=None
+            ),
+        )
         check_scenario(scenario)
         current = _state_in_plane(state, old.heading_xy)
         t_now = _time_along(old, current, previous["trajectory"])
@@ -225,18 +258,27 @@ class Planner:
         lam_w, lam_g = _multipliers(previous["solution"], problem)
         figures = SolverFigures(warm_started=warm, headings_tried_deg=[heading_deg])
         tau = _fixed_tau(scenario)
-        raw = problem.solve(values, guess, fixed_tau=tau, lam_w=lam_w if warm else None,
-                            lam_g=lam_g if warm else None, warm=warm)
+        raw = problem.solve(
+            values,
+            guess,
+            fixed_tau=tau,
+            lam_w=lam_w if warm else None,
+            lam_g=lam_g if warm else None,
+            warm=warm,
+        )
         figures.solves, figures.iterations = 1, raw.iterations
         if raw.return_status not in ACCEPTED and warm:
             raw = self._first_success(problem, values, [guess], figures, tau)
         request_dict = {**_scenario_request(scenario), "target": request.get("target")}
-        result = self._finish(scenario, request_dict, [_Attempt(raw, old.heading_xy)], figures,
-                              started)
+        result = self._finish(
+            scenario, request_dict, [_Attempt(raw, old.heading_xy)], figures, started
+        )
         result.replanned_from = previous.get("id")
         return result
 
-    def _search(self, scenario: Scenario, figures: SolverFigures, deadline: float) -> list[_Attempt]:
+    def _search(
+        self, scenario: Scenario, figures: SolverFigures, deadline: float
+    ) -> list[_Attempt]:
         c = scenario.constraints
         sector = c.heading_sector_deg
         if sector is not None and (sector[1] - sector[0]) % 360.0 == 0.0:
@@ -251,8 +293,9 @@ class Planner:
         # of half the requested nodes, each from the envelope guess for its heading
         # (one family of dives for all; continuation from a neighbour can carry a
         # poor family around the circle), the neighbour's solution as the fallback.
-        sweep_problem = self.problem(shape_for(scenario, sweep_nodes(scenario.nodes), False),
-                                     sweep=True)
+        sweep_problem = self.problem(
+            shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True
+        )
         tau = _fixed_tau(scenario)
         headings = sweep_candidates(scenario, sector)
         sweep: list[RawSolution | None] = []
@@ -308,8 +351,13 @@ class Planner:
                 attempts.append(self._solve_fixed(scenario, heading, figures, start=best))
         return attempts
 
-    def _solve_fixed(self, scenario: Scenario, heading: tuple[float, float],
-                     figures: SolverFigures, start: RawSolution | None = None) -> _Attempt:
+    def _solve_fixed(
+        self,
+        scenario: Scenario,
+        heading: tuple[float, float],
+        figures: SolverFigures,
+        start: RawSolution | None = None,
+    ) -> _Attempt:
         """The requested mesh at one heading, from ``start`` (another mesh's solution)
         or the envelope guess."""
         problem = self.problem(shape_for(scenario, scenario.nodes, False))
@@ -321,16 +369,26 @@ class Planner:
         raw = self._first_success(problem, values, guesses, figures, _fixed_tau(scenario))
         if raw.return_status not in ACCEPTED:
             # Second chance: solve the coarse mesh first and start from it.
-            c_raw = self._first_success(coarse, values, [envelope_guess(coarse, values, heading)],
-                                        figures, _fixed_tau(scenario))
+            c_raw = self._first_success(
+                coarse,
+                values,
+                [envelope_guess(coarse, values, heading)],
+                figures,
+                _fixed_tau(scenario),
+            )
             if c_raw.return_status in ACCEPTED:
-                raw = self._first_success(problem, values,
-                                          [resample(c_raw.parts, coarse.shape, problem)],
-                                          figures, _fixed_tau(scenario))
+                raw = self._first_success(
+                    problem,
+                    values,
+                    [resample(c_raw.parts, coarse.shape, problem)],
+                    figures,
+                    _fixed_tau(scenario),
+                )
         return _Attempt(raw, heading)
 
-    def _first_success(self, problem: DropProblem, values, guesses, figures: SolverFigures,
-                       fixed_tau) -> RawSolution:
+    def _first_success(
+        self, problem: DropProblem, values, guesses, figures: SolverFigures, fixed_tau
+    ) -> RawSolution:
         raw = None
         for guess in guesses:
             raw = problem.solve(values, guess, fixed_tau=fixed_tau)
@@ -340,13 +398,24 @@ class Planner:
                 break
         return raw
 
-    def _finish(self, scenario: Scenario, request: dict, attempts: list[_Attempt],
-                figures: SolverFigures, started: float) -> PlanResult:
+    def _finish(
+        self,
+        scenario: Scenario,
+        request: dict,
+        attempts: list[_Attempt],
+        figures: SolverFigures,
+        started: float,
+    ) -> PlanResult:
         envelope = vehicle_envelope(scenario.vehicle, scenario.payload.mass_kg)
         good = [a for a in attempts if a.raw.return_status in ACCEPTED]
         sector = scenario.constraints.heading_sector_deg
-        result = PlanResult(status="solver_failed", request=request, scenario=scenario,
-                            envelope=envelope, solver=figures)
+        result = PlanResult(
+            status="solver_failed",
+            request=request,
+            scenario=scenario,
+            envelope=envelope,
+            solver=figures,
+        )
         if good:
             best = min(good, key=lambda a: a.raw.cost)
             plan = Manoeuvre.from_solution(scenario, best.raw, best.heading_xy)
@@ -362,8 +431,9 @@ class Planner:
         else:
             worst = min(attempts, key=lambda a: max(a.raw.violations.values()))
             figures.return_status = worst.raw.return_status
-            result.status, result.reason = explain_failure(scenario, worst.raw.return_status,
-                                                           worst.raw.violations)
+            result.status, result.reason = explain_failure(
+                scenario, worst.raw.return_status, worst.raw.violations
+            )
         figures.wall_ms = (time.perf_counter() - started) * 1e3
         return result
 
@@ -373,11 +443,18 @@ def _previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
     solution = previous.get("solution")
     if previous.get("status") != "optimal" or not solution:
         raise ScenarioError(
-            "plan", f"only an optimal plan with its solution can be re-planned; this one is "
-                    f"{previous.get('status')!r}: plan it afresh")
+            "plan",
+            f"only an optimal plan with its solution can be re-planned; this one is "
+            f"{previous.get('status')!r}: plan it afresh",
+        )
     scenario = Scenario.from_dict(previous["request"])
-    free = ProblemShape(solution["release_model"], solution["approach"], solution["release"],
-                        solution["recovery"], bool(solution["heading_free"]))
+    free = ProblemShape(
+        solution["release_model"],
+        solution["approach"],
+        solution["release"],
+        solution["recovery"],
+        bool(solution["heading_free"]),
+    )
     shape = replace(free, heading_free=False)
     expected = shape_for(scenario, scenario.nodes, False)
     if shape != expected:
@@ -385,8 +462,9 @@ def _previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
     layout = _layout_of(shape)
     w = np.asarray(solution["w"], dtype=float)[: layout.size]
     psi = np.radians(float(previous["heading_deg"]))
-    return Manoeuvre.from_parts(scenario, shape, layout.unpack(w),
-                                (float(np.sin(psi)), float(np.cos(psi))))
+    return Manoeuvre.from_parts(
+        scenario, shape, layout.unpack(w), (float(np.sin(psi)), float(np.cos(psi)))
+    )
 
 
 def _layout_of(shape: ProblemShape):
@@ -418,8 +496,9 @@ def _state_in_plane(state: Mapping[str, Any], heading_xy) -> tuple[float, ...]:
     return (x * e + y * n, ve * e + vn * n, z, vz, float(state["pitch_rad"]))
 
 
-def _time_along(plan: Manoeuvre, current: tuple[float, ...],
-                samples: list[Mapping[str, Any]]) -> float:
+def _time_along(
+    plan: Manoeuvre, current: tuple[float, ...], samples: list[Mapping[str, Any]]
+) -> float:
     """Time of the planned approach sample nearest to the current position."""
     e, n = plan.heading_xy
     t_rel = plan.release_time
@@ -428,29 +507,42 @@ def _time_along(plan: Manoeuvre, current: tuple[float, ...],
         raise ScenarioError(
             "state.position_m",
             f"the vehicle is at or past the release point ({plan.states[plan.release_node, 0]:.1f}"
-            f" m along the run); the recovery is the tracker's to fly, not a re-plan's")
+            f" m along the run); the recovery is the tracker's to fly, not a re-plan's",
+        )
     along = np.array([s["position_m"][0] * e + s["position_m"][1] * n for s in approach])
     up = np.array([s["position_m"][2] for s in approach])
     i = int(np.argmin(np.hypot(along - current[0], up - current[2])))
     return float(approach[i]["t_s"])
 
 
-def _shifted_guess(problem: DropProblem, old: Manoeuvre, current, t_now: float,
-                   values: dict[str, float]) -> np.ndarray:
+def _shifted_guess(
+    problem: DropProblem, old: Manoeuvre, current, t_now: float, values: dict[str, float]
+) -> np.ndarray:
     """The previous solution from ``t_now`` on: the approach squeezed into what is left,
     its controls flown again from the current state (so the guess meets eq. 16)."""
-    parts = {name: value.copy() for name, value in problem.layout.unpack(
-        np.concatenate([old.states.ravel(), old.controls.ravel(),
-                        _taus(old), [old.fall_time],
-                        old.bucket_sqrt if old.bucket_sqrt is not None else []])).items()}
+    parts = {
+        name: value.copy()
+        for name, value in problem.layout.unpack(
+            np.concatenate(
+                [
+                    old.states.ravel(),
+                    old.controls.ravel(),
+                    _taus(old),
+                    [old.fall_time],
+                    old.bucket_sqrt if old.bucket_sqrt is not None else [],
+                ]
+            )
+        ).items()
+    }
     n = old.shape.approach
     t_rel = old.release_time
     times = t_now + (t_rel - t_now) * np.linspace(0.0, 1.0, n + 1)
     k = np.clip(np.searchsorted(old.node_times, times[:-1], side="right") - 1, 0, n - 1)
     parts["U"][:n] = old.controls[k]
     parts["tau"][0] = t_rel - t_now
-    flown = problem.approach_rollout(np.asarray(current), parts["U"][:n].T, t_rel - t_now,
-                                     pack_parameters(values))
+    flown = problem.approach_rollout(
+        np.asarray(current), parts["U"][:n].T, t_rel - t_now, pack_parameters(values)
+    )
     parts["X"][: n + 1] = np.array(flown).T
     return problem.layout.pack(parts)
 

@@ -42,8 +42,9 @@ def felt_gravity(state: Sequence, thrust, mass, k, wind_vertical, ops=ca):
     return (thrust * ops.cos(theta) - drag(k, vz, wind_vertical, ops)) / mass
 
 
-def state_derivative(state: Sequence, theta_ref, thrust, mass, k, k_theta,
-                     wind_along, wind_vertical, ops=ca) -> list:
+def state_derivative(
+    state: Sequence, theta_ref, thrust, mass, k, k_theta, wind_along, wind_vertical, ops=ca
+) -> list:
     """dX/dt of eq. 13, with the pitch loop of eq. 6: theta' = K_theta (theta_ref - theta)."""
     _, vx, _, vz, theta = state
     ax, az = accelerations(state, thrust, mass, k, wind_along, wind_vertical, ops)

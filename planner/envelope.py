@@ -52,9 +52,7 @@ def envelope_figures(mass_kg: float, usable_thrust_n: float, drag_k: float) -> E
         return EnvelopeFigures(mass_kg, thrust_to_weight, None, None, None, v_max)
     theta_nd = math.acos(weight / usable_thrust_n)
     v_nd = math.sqrt(usable_thrust_n * math.sin(theta_nd) / drag_k)
-    return EnvelopeFigures(
-        mass_kg, thrust_to_weight, theta_nd, math.degrees(theta_nd), v_nd, v_max
-    )
+    return EnvelopeFigures(mass_kg, thrust_to_weight, theta_nd, math.degrees(theta_nd), v_nd, v_max)
 
 
 @dataclass(frozen=True)

@@ -25,8 +25,11 @@ def check_scenario(scenario: Scenario) -> None:
     weight = scenario.loaded_mass_kg * GRAVITY_MPS2
     if thrust <= weight:
         lightest = thrust / GRAVITY_MPS2 - vehicle.mass_kg
-        hint = (f"use a payload below {lightest:.2f} kg" if lightest > 0
-                else "raise vehicle.max_thrust_n or usable_thrust_fraction")
+        hint = (
+            f"use a payload below {lightest:.2f} kg"
+            if lightest > 0
+            else "raise vehicle.max_thrust_n or usable_thrust_fraction"
+        )
         raise ScenarioError(
             "payload.mass_kg",
             f"cannot hover: T/W = {thrust / weight:.2f} with the payload (usable thrust "
@@ -60,7 +63,9 @@ def _check_time_budget(scenario: Scenario) -> None:
     """Stages last at most N x MAX_STEP_S: the run-in and the release must fit."""
     nodes = scenario.nodes
     v = scenario.vehicle
-    best_speed = math.sqrt(v.usable_thrust_n / v.drag_k_kg_per_m) + scenario.environment.wind.speed_mps
+    best_speed = (
+        math.sqrt(v.usable_thrust_n / v.drag_k_kg_per_m) + scenario.environment.wind.speed_mps
+    )
     longest = nodes.approach * MAX_STEP_S
     if scenario.start.distance_m > best_speed * longest:
         raise ScenarioError(
@@ -78,8 +83,9 @@ def _check_time_budget(scenario: Scenario) -> None:
         if duration > longest:
             raise ScenarioError(
                 "payload.release.flow_kg_per_s",
-                f"the pump needs {duration:.1f} s to empty the tank, more than the {longest:g} s "
-                f"that {nodes.release} release intervals allow; raise the flow or the release nodes",
+                f"the pump needs {duration:.1f} s to empty the tank, more than the "
+                f"{longest:g} s that {nodes.release} release intervals allow; raise the flow "
+                "or the release nodes",
                 release.flow_kg_per_s,
                 scenario.payload.mass_kg / longest,
             )
@@ -163,8 +169,9 @@ def heading_problem(scenario: Scenario, heading_deg: float):
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
 
 
-def explain_failure(scenario: Scenario, return_status: str,
-                    violations: dict[str, float]) -> tuple[str, str]:
+def explain_failure(
+    scenario: Scenario, return_status: str, violations: dict[str, float]
+) -> tuple[str, str]:
     """Status and a reason in words for a plan whose every solve failed.
 
     ``violations`` is the largest violation per constraint group of the best
@@ -174,21 +181,26 @@ def explain_failure(scenario: Scenario, return_status: str,
     status_words = return_status.replace("_", " ").lower()
     worst = max(violations, key=violations.get) if violations else "unknown"
     if return_status not in INFEASIBLE_STATUSES and violations.get(worst, 1.0) <= 1e-2:
-        return "solver_failed", (f"the solver stopped before converging ({status_words}); the "
-                                 "scenario may be feasible: try again with more nodes or time")
+        return "solver_failed", (
+            f"the solver stopped before converging ({status_words}); the "
+            "scenario may be feasible: try again with more nodes or time"
+        )
     reason = _headwind_diagnosis(scenario)
     if reason is None:
         h_min = scenario.constraints.min_clearance_m
         reason = {
             "clearance": f"the vehicle cannot pull out of the dive and keep the minimum "
-                         f"clearance of {h_min:g} m; start higher, carry less or allow a lower "
-                         "clearance",
+            f"clearance of {h_min:g} m; start higher, carry less or allow a lower "
+            "clearance",
             "ballistic": "no release point was found from which the payload falls onto the "
-                         "target; start further away or higher",
+            "target; start further away or higher",
             "heading": "no heading inside the allowed sector works; widen the sector",
-        }.get(worst, "no dive-release-recover manoeuvre meets every constraint: the vehicle "
-                     "cannot reach the target, release and pull out above the clearance with its "
-                     "usable thrust; start higher, carry less or wait for less wind")
+        }.get(
+            worst,
+            "no dive-release-recover manoeuvre meets every constraint: the vehicle "
+            "cannot reach the target, release and pull out above the clearance with its "
+            "usable thrust; start higher, carry less or wait for less wind",
+        )
     return "infeasible", f"{reason} (IPOPT: {status_words})"
 
 
@@ -208,7 +220,9 @@ def _headwind_diagnosis(scenario: Scenario) -> str | None:
     if needed < 0.97 * limit:
         return None
     margin = scenario.start.altitude_m - scenario.constraints.min_clearance_m
-    return (f"into a headwind of {headwind:.1f} m/s at heading {heading:.0f} deg the loaded "
-            f"vehicle cannot fly level faster than the wind (it needs {needed:.1f} N of the "
-            f"{limit:.1f} N it has) and only {margin:.1f} m of height above the clearance are "
-            "left to trade for speed; turn downwind, start higher or wait for less wind")
+    return (
+        f"into a headwind of {headwind:.1f} m/s at heading {heading:.0f} deg the loaded "
+        f"vehicle cannot fly level faster than the wind (it needs {needed:.1f} N of the "
+        f"{limit:.1f} N it has) and only {margin:.1f} m of height above the clearance are "
+        "left to trade for speed; turn downwind, start higher or wait for less wind"
+    )

@@ -49,8 +49,9 @@ def planned_footprint(plan: Manoeuvre) -> Footprint:
     centroid = float(np.dot(weights, parcels))
     stretch = math.sqrt(1.0 + rise * rise)  # distances along the terrain plane
     spread = float(math.sqrt(np.dot(weights, (np.array(parcels) - centroid) ** 2))) * stretch
-    return Footprint(aim, parcels, masses, ends[0], ends[-1], centroid, spread,
-                     abs(ends[-1] - ends[0]) * stretch)
+    return Footprint(
+        aim, parcels, masses, ends[0], ends[-1], centroid, spread, abs(ends[-1] - ends[0]) * stretch
+    )
 
 
 def on_terrain(plan: Manoeuvre, px: float) -> list[float]:

@@ -18,8 +18,9 @@ from planner.constants import GRAVITY_MPS2
 from planner.ocp import DropProblem
 
 
-def envelope_guess(problem: DropProblem, values: dict[str, float],
-                   heading: tuple[float, float]) -> np.ndarray:
+def envelope_guess(
+    problem: DropProblem, values: dict[str, float], heading: tuple[float, float]
+) -> np.ndarray:
     """A dive-release-recover guess for ``problem`` with parameters ``values``.
 
     ``heading`` is x_T = (east, north) of the run (the window's middle when
@@ -68,11 +69,17 @@ def envelope_guess(problem: DropProblem, values: dict[str, float],
     # Approach: position blends smoothly, speed ramps to the release state.
     for j in range(shape.approach + 1):
         s = j / shape.approach
-        X.append([px0 + (x_rel - px0) * (s * s * (1.0 - vx0 / max(vx_rel, 1e-6)) + s * vx0 / max(vx_rel, 1e-6)),
-                  vx0 + (vx_rel - vx0) * s,
-                  pz0 + (z_rel - pz0) * s * s,
-                  vz_rel * s,
-                  theta_dive * min(3.0 * s, 1.0)])
+        X.append(
+            [
+                px0
+                + (x_rel - px0)
+                * (s * s * (1.0 - vx0 / max(vx_rel, 1e-6)) + s * vx0 / max(vx_rel, 1e-6)),
+                vx0 + (vx_rel - vx0) * s,
+                pz0 + (z_rel - pz0) * s * s,
+                vz_rel * s,
+                theta_dive * min(3.0 * s, 1.0),
+            ]
+        )
     for _ in range(shape.approach):
         U.append([theta_dive, 1.0])
     # Release: carry on along the release velocity.
@@ -104,4 +111,3 @@ def envelope_guess(problem: DropProblem, values: dict[str, float],
     if shape.heading_free:
         parts["heading"] = np.array(heading)
     return problem.layout.pack(parts)
-

@@ -22,7 +22,9 @@ WINDOW_HALF_WIDTH_DEG = 50.0
 MAX_REFINED_BASINS = 2
 
 
-def sweep_headings(sector: tuple[float, float] | None, step_deg: float = SWEEP_STEP_DEG) -> list[float]:
+def sweep_headings(
+    sector: tuple[float, float] | None, step_deg: float = SWEEP_STEP_DEG
+) -> list[float]:
     """Headings for the coarse sweep: the circle, or the sector with its two edges."""
     if sector is None:
         return [i * step_deg for i in range(int(round(360.0 / step_deg)))]
@@ -80,8 +82,11 @@ def local_minima(headings: list[float], costs: list[float | None], circular: boo
     return sorted(minima, key=lambda i: costs[i])[:MAX_REFINED_BASINS]
 
 
-def window(center_deg: float, sector: tuple[float, float] | None,
-           half_width_deg: float = WINDOW_HALF_WIDTH_DEG) -> tuple[float, float]:
+def window(
+    center_deg: float,
+    sector: tuple[float, float] | None,
+    half_width_deg: float = WINDOW_HALF_WIDTH_DEG,
+) -> tuple[float, float]:
     """The refinement window [lo, hi] (clockwise) around a sweep minimum, inside the sector."""
     lo, hi = center_deg - half_width_deg, center_deg + half_width_deg
     if sector is not None:
@@ -101,7 +106,9 @@ def window_parameters(lo_deg: float, hi_deg: float) -> dict[str, float]:
     return {"window_a_e": an, "window_a_n": -ae, "window_b_e": -bn, "window_b_n": be}
 
 
-def in_sector(heading_deg: float, sector: tuple[float, float] | None, slack_deg: float = 1e-6) -> bool:
+def in_sector(
+    heading_deg: float, sector: tuple[float, float] | None, slack_deg: float = 1e-6
+) -> bool:
     if sector is None:
         return True
     lo, hi = sector

@@ -57,25 +57,35 @@ class Manoeuvre:
     cost: float
 
     @classmethod
-    def from_solution(cls, scenario: Scenario, raw: RawSolution,
-                      heading_xy: tuple[float, float] | None = None) -> Manoeuvre:
+    def from_solution(
+        cls, scenario: Scenario, raw: RawSolution, heading_xy: tuple[float, float] | None = None
+    ) -> Manoeuvre:
         return cls.from_parts(scenario, raw.shape, raw.parts, heading_xy, raw.cost)
 
     @classmethod
-    def from_parts(cls, scenario: Scenario, shape: ProblemShape, parts: dict[str, np.ndarray],
-                   heading_xy: tuple[float, float] | None = None,
-                   cost: float = float("nan")) -> Manoeuvre:
+    def from_parts(
+        cls,
+        scenario: Scenario,
+        shape: ProblemShape,
+        parts: dict[str, np.ndarray],
+        heading_xy: tuple[float, float] | None = None,
+        cost: float = float("nan"),
+    ) -> Manoeuvre:
         """The manoeuvre of NLP solution blocks ``parts`` (see :class:`planner.ocp.Layout`)."""
         if shape.heading_free:
             he, hn = parts["heading"]
             norm = math.hypot(he, hn)
             heading_xy = (he / norm, hn / norm)
         assert heading_xy is not None
-        plane = in_plane(wind_velocity(scenario.environment.wind),
-                         terrain_gradient(scenario.environment.terrain), heading_xy)
+        plane = in_plane(
+            wind_velocity(scenario.environment.wind),
+            terrain_gradient(scenario.environment.terrain),
+            heading_xy,
+        )
         v = scenario.vehicle
-        thrust_limit = in_plane_thrust_limit(v.usable_thrust_n, v.drag_k_kg_per_m,
-                                             plane.wind_across)
+        thrust_limit = in_plane_thrust_limit(
+            v.usable_thrust_n, v.drag_k_kg_per_m, plane.wind_across
+        )
         steps, names = [], []
         for (name, count), tau in zip(shape.stages, parts["tau"], strict=True):
             steps += [tau / count] * count
@@ -88,21 +98,30 @@ class Manoeuvre:
         release = scenario.payload.release
         k0 = shape.release_node
         if isinstance(release, PumpRelease):
-            elapsed = node_times[k0: k0 + shape.release + 1] - node_times[k0]
-            mass[k0: k0 + shape.release + 1] = m_uav + np.maximum(
-                m_p - release.flow_kg_per_s * elapsed, 0.0)
+            elapsed = node_times[k0 : k0 + shape.release + 1] - node_times[k0]
+            mass[k0 : k0 + shape.release + 1] = m_uav + np.maximum(
+                m_p - release.flow_kg_per_s * elapsed, 0.0
+            )
         elif isinstance(release, BucketRelease):
             bucket_sqrt = np.asarray(parts["s"], dtype=float)
-            mass[k0: k0 + shape.release + 1] = m_uav + bucket_sqrt**2
+            mass[k0 : k0 + shape.release + 1] = m_uav + bucket_sqrt**2
         interval_mass = mass[:-1].copy()
         if shape.release == 0:
             interval_mass[k0:] = m_uav  # the step of eq. 14 happens at the release node
         return cls(
-            scenario=scenario, shape=shape, heading_xy=heading_xy, plane=plane,
-            states=parts["X"].copy(), controls=parts["U"].copy(), node_times=node_times,
-            stage_names=tuple(names), node_mass=mass, interval_mass=interval_mass,
+            scenario=scenario,
+            shape=shape,
+            heading_xy=heading_xy,
+            plane=plane,
+            states=parts["X"].copy(),
+            controls=parts["U"].copy(),
+            node_times=node_times,
+            stage_names=tuple(names),
+            node_mass=mass,
+            interval_mass=interval_mass,
             bucket_sqrt=bucket_sqrt,
-            thrust_limit=float(thrust_limit), fall_time=float(parts["t_ff"][0]),
+            thrust_limit=float(thrust_limit),
+            fall_time=float(parts["t_ff"][0]),
             cost=cost,
         )
 
@@ -131,7 +150,9 @@ class Manoeuvre:
     def stage_bounds(self) -> list[tuple[str, float, float, int]]:
         out, node = [], 0
         for name, count in self.shape.stages:
-            out.append((name, float(self.node_times[node]), float(self.node_times[node + count]), count))
+            out.append(
+                (name, float(self.node_times[node]), float(self.node_times[node + count]), count)
+            )
             node += count
         return out
 

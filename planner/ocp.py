@@ -44,13 +44,36 @@ MAX_STEP_S = 1.0
 PITCH_LIMIT_RAD = math.pi / 2
 
 PARAMETERS = (
-    "m_uav", "m_pyld", "f_usable", "k_drag", "k_theta",
-    "wind_e", "wind_n", "grad_e", "grad_n",
-    "px0", "vx0", "pz0", "vz0", "theta0", "theta0_is_equilibrium",
-    "h_min", "w_t", "w_pz", "w_vx", "aim_centroid",
-    "flow", "hole_area", "base_area", "rho_f",
-    "heading_e", "heading_n",
-    "window_a_e", "window_a_n", "window_b_e", "window_b_n",
+    "m_uav",
+    "m_pyld",
+    "f_usable",
+    "k_drag",
+    "k_theta",
+    "wind_e",
+    "wind_n",
+    "grad_e",
+    "grad_n",
+    "px0",
+    "vx0",
+    "pz0",
+    "vz0",
+    "theta0",
+    "theta0_is_equilibrium",
+    "h_min",
+    "w_t",
+    "w_pz",
+    "w_vx",
+    "aim_centroid",
+    "flow",
+    "hole_area",
+    "base_area",
+    "rho_f",
+    "heading_e",
+    "heading_n",
+    "window_a_e",
+    "window_a_n",
+    "window_b_e",
+    "window_b_n",
 )
 """Names of the parameter vector p, in order (see :func:`pack_parameters`)."""
 
@@ -109,12 +132,16 @@ class Layout:
 
     def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
         w = np.asarray(w, dtype=float).ravel()
-        return {name: w[self.slice(name)].reshape(shape) for name, (_, shape) in self.blocks.items()}
+        return {
+            name: w[self.slice(name)].reshape(shape) for name, (_, shape) in self.blocks.items()
+        }
 
     def pack(self, parts: dict[str, np.ndarray]) -> np.ndarray:
         w = np.zeros(self.size)
         for name, (_, shape) in self.blocks.items():
-            w[self.slice(name)] = np.broadcast_to(np.asarray(parts[name], dtype=float), shape).ravel()
+            w[self.slice(name)] = np.broadcast_to(
+                np.asarray(parts[name], dtype=float), shape
+            ).ravel()
         return w
 
 
@@ -210,19 +237,34 @@ class DropProblem:
         m_loaded = par["m_uav"] + par["m_pyld"]
 
         def vehicle_rhs(z, mass, u):
-            return state_derivative(z, u[0], u[1] * thrust_max, mass, k, k_theta,
-                                    plane.wind_along, plane.wind_vertical)
+            return state_derivative(
+                z, u[0], u[1] * thrust_max, mass, k, k_theta, plane.wind_along, plane.wind_vertical
+            )
 
-        g_blocks: dict[str, list] = {"start": [], "dynamics": [], "ballistic": [],
-                                     "clearance": [], "heading": []}
+        g_blocks: dict[str, list] = {
+            "start": [],
+            "dynamics": [],
+            "ballistic": [],
+            "clearance": [],
+            "heading": [],
+        }
 
         # Start: the given state; theta may instead be the trim for the start
         # velocity in this wind, which depends on the (free) heading.
-        trim = ca.atan2(drag(k, par["vx0"], plane.wind_along),
-                        m_loaded * GRAVITY_MPS2 + drag(k, par["vz0"], plane.wind_vertical))
-        theta0 = par["theta0_is_equilibrium"] * trim + (1 - par["theta0_is_equilibrium"]) * par["theta0"]
-        g_blocks["start"] += [X[0][0] - par["px0"], X[0][1] - par["vx0"], X[0][2] - par["pz0"],
-                              X[0][3] - par["vz0"], X[0][4] - theta0]
+        trim = ca.atan2(
+            drag(k, par["vx0"], plane.wind_along),
+            m_loaded * GRAVITY_MPS2 + drag(k, par["vz0"], plane.wind_vertical),
+        )
+        theta0 = (
+            par["theta0_is_equilibrium"] * trim + (1 - par["theta0_is_equilibrium"]) * par["theta0"]
+        )
+        g_blocks["start"] += [
+            X[0][0] - par["px0"],
+            X[0][1] - par["vx0"],
+            X[0][2] - par["pz0"],
+            X[0][3] - par["vz0"],
+            X[0][4] - theta0,
+        ]
 
         # Dynamics, stage by stage (eq. 16 with the masses of eq. 17).
         node = 0
@@ -250,7 +292,9 @@ class DropProblem:
                     def bucket_rhs(z, u=U[kk]):
                         mass = par["m_uav"] + z[5] * z[5]
                         g_f = felt_gravity(z[:5], u[1] * thrust_max, mass, k, plane.wind_vertical)
-                        rate = bucket_sqrt_rate(par["hole_area"], par["base_area"], par["rho_f"], g_f)
+                        rate = bucket_sqrt_rate(
+                            par["hole_area"], par["base_area"], par["rho_f"], g_f
+                        )
                         return vehicle_rhs(z[:5], mass, u) + [-rate]
 
                     full = rk4_step(bucket_rhs, X[kk] + [s[j]], dt)
@@ -271,7 +315,9 @@ class DropProblem:
         g_blocks["ballistic"] += [aimed_x, pz + vz * t_ff - 0.5 * GRAVITY_MPS2 * t_ff * t_ff]
 
         # Clearance H (eq. 18) at every node: h = p_z - p_x (x_T . r) >= h_min.
-        g_blocks["clearance"] += [X[kk][2] - X[kk][0] * plane.rise - par["h_min"] for kk in range(n + 1)]
+        g_blocks["clearance"] += [
+            X[kk][2] - X[kk][0] * plane.rise - par["h_min"] for kk in range(n + 1)
+        ]
 
         if shape.heading_free:
             he, hn = heading
@@ -418,10 +464,16 @@ class DropProblem:
             lo["heading"][:], hi["heading"][:] = -1.5, 1.5
         return lay.pack(lo), lay.pack(hi)
 
-    def solve(self, values: dict[str, float], guess: np.ndarray, *,
-              fixed_tau: dict[str, float] | None = None,
-              lam_w: np.ndarray | None = None, lam_g: np.ndarray | None = None,
-              warm: bool = False) -> RawSolution:
+    def solve(
+        self,
+        values: dict[str, float],
+        guess: np.ndarray,
+        *,
+        fixed_tau: dict[str, float] | None = None,
+        lam_w: np.ndarray | None = None,
+        lam_g: np.ndarray | None = None,
+        warm: bool = False,
+    ) -> RawSolution:
         """Solve for one scenario from an initial guess (and optional multipliers).
 
         ``warm`` uses the warm-start solver, which trusts the guess and multipliers.

@@ -35,22 +35,31 @@ def pump_duration_s(payload_kg: float, release: PumpRelease) -> float:
     return payload_kg / release.flow_kg_per_s
 
 
-def bucket_outflow_kg_per_s(payload_kg: float, felt_gravity_mps2: float,
-                            release: BucketRelease) -> float:
+def bucket_outflow_kg_per_s(
+    payload_kg: float, felt_gravity_mps2: float, release: BucketRelease
+) -> float:
     """-dm/dt of eq. 11 for the fluid left in the bucket (kg/s, >= 0)."""
     if payload_kg <= 0.0 or felt_gravity_mps2 <= 0.0:
         return 0.0
     return release.hole_area_m2 * math.sqrt(
-        2.0 * felt_gravity_mps2 * release.fluid_density_kg_per_m3 * payload_kg
+        2.0
+        * felt_gravity_mps2
+        * release.fluid_density_kg_per_m3
+        * payload_kg
         / release.base_area_m2
     )
 
 
-def bucket_drain_time_s(payload_kg: float, felt_gravity_mps2: float,
-                        release: BucketRelease) -> float:
+def bucket_drain_time_s(
+    payload_kg: float, felt_gravity_mps2: float, release: BucketRelease
+) -> float:
     """Time to empty the bucket under a constant felt gravity (closed form of eq. 11)."""
-    rate = bucket_sqrt_rate(release.hole_area_m2, release.base_area_m2,
-                            release.fluid_density_kg_per_m3, felt_gravity_mps2)
+    rate = bucket_sqrt_rate(
+        release.hole_area_m2,
+        release.base_area_m2,
+        release.fluid_density_kg_per_m3,
+        felt_gravity_mps2,
+    )
     return math.sqrt(payload_kg) / rate
 
 

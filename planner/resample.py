@@ -7,8 +7,12 @@ import numpy as np
 from planner.ocp import DropProblem, ProblemShape
 
 
-def resample(parts: dict[str, np.ndarray], source: ProblemShape, target: DropProblem,
-             heading_xy: tuple[float, float] | None = None) -> np.ndarray:
+def resample(
+    parts: dict[str, np.ndarray],
+    source: ProblemShape,
+    target: DropProblem,
+    heading_xy: tuple[float, float] | None = None,
+) -> np.ndarray:
     """Guess for ``target`` from solution blocks ``parts`` of a ``source``-shaped problem.
 
     States are interpolated linearly in each stage's normalised time; controls
@@ -23,8 +27,10 @@ def resample(parts: dict[str, np.ndarray], source: ProblemShape, target: DropPro
     for (_, n_src), (_, n_dst) in zip(source.stages, shape.stages, strict=True):
         s_src = np.linspace(0.0, 1.0, n_src + 1)
         s_dst = np.linspace(0.0, 1.0, n_dst + 1)
-        block = X_src[node_src: node_src + n_src + 1]
-        stage_x = np.column_stack([np.interp(s_dst, s_src, block[:, i]) for i in range(block.shape[1])])
+        block = X_src[node_src : node_src + n_src + 1]
+        stage_x = np.column_stack(
+            [np.interp(s_dst, s_src, block[:, i]) for i in range(block.shape[1])]
+        )
         X.append(stage_x if not X else stage_x[1:])
         idx = np.minimum((s_dst[:-1] * n_src).astype(int), n_src - 1)
         U.append(U_src[node_src + idx])

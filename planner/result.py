@@ -82,43 +82,49 @@ class PlanResult:
         w = self.scenario.weights
         peak = peak_horizontal_speed(plan, samples)
         v_nd = self.envelope.loaded.v_nd_mps
-        out.update({
-            "heading_deg": plan.heading_deg,
-            "cost": {
-                "total": plan.cost,
-                "time": w.time * plan.final_time,
-                "release_altitude": w.release_altitude * float(x_rel[2]),
-                "release_speed": -w.release_speed * float(x_rel[1]),
-            },
-            "entry": {
-                "position_m": plan.to_enu(plan.states[0, 0], plan.states[0, 2]),
-                "velocity_mps": plan.velocity_enu(plan.states[0, 1], plan.states[0, 3]),
-                "pitch_rad": float(plan.states[0, 4]),
-            },
-            "release": {
-                "time_s": plan.release_time,
-                "position_m": [float(v) for v in rel_pos],
-                "velocity_mps": [float(v) for v in rel_vel],
-                "height_above_terrain_m": float(x_rel[2] - x_rel[0] * plan.plane.rise),
-                "horizontal_distance_m": float(abs(x_rel[0])),
-                "fall_time_s": float(fall_time),
-                "end_time_s": plan.release_end_time,
-            },
-            "stages": [
-                {"name": name, "start_s": t0, "end_s": t1, "intervals": count}
-                for name, t0, t1, count in plan.stage_bounds()
-            ],
-            "trajectory": samples,
-            "peak_horizontal_speed_mps": peak,
-            "speed_gain": peak / v_nd if v_nd else None,
-        })
+        out.update(
+            {
+                "heading_deg": plan.heading_deg,
+                "cost": {
+                    "total": plan.cost,
+                    "time": w.time * plan.final_time,
+                    "release_altitude": w.release_altitude * float(x_rel[2]),
+                    "release_speed": -w.release_speed * float(x_rel[1]),
+                },
+                "entry": {
+                    "position_m": plan.to_enu(plan.states[0, 0], plan.states[0, 2]),
+                    "velocity_mps": plan.velocity_enu(plan.states[0, 1], plan.states[0, 3]),
+                    "pitch_rad": float(plan.states[0, 4]),
+                },
+                "release": {
+                    "time_s": plan.release_time,
+                    "position_m": [float(v) for v in rel_pos],
+                    "velocity_mps": [float(v) for v in rel_vel],
+                    "height_above_terrain_m": float(x_rel[2] - x_rel[0] * plan.plane.rise),
+                    "horizontal_distance_m": float(abs(x_rel[0])),
+                    "fall_time_s": float(fall_time),
+                    "end_time_s": plan.release_end_time,
+                },
+                "stages": [
+                    {"name": name, "start_s": t0, "end_s": t1, "intervals": count}
+                    for name, t0, t1, count in plan.stage_bounds()
+                ],
+                "trajectory": samples,
+                "peak_horizontal_speed_mps": peak,
+                "speed_gain": peak / v_nd if v_nd else None,
+            }
+        )
         if self.raw is not None:
             shape = self.raw.shape
             out["solution"] = {
-                "release_model": shape.release_model, "approach": shape.approach,
-                "release": shape.release, "recovery": shape.recovery,
-                "heading_free": shape.heading_free, "w": self.raw.w.tolist(),
-                "lam_w": self.raw.lam_w.tolist(), "lam_g": self.raw.lam_g.tolist(),
+                "release_model": shape.release_model,
+                "approach": shape.approach,
+                "release": shape.release,
+                "recovery": shape.recovery,
+                "heading_free": shape.heading_free,
+                "w": self.raw.w.tolist(),
+                "lam_w": self.raw.lam_w.tolist(),
+                "lam_g": self.raw.lam_g.tolist(),
             }
         if self.footprint is not None:
             f = self.footprint
@@ -147,8 +153,9 @@ class PlanResult:
                 "survives_release_failure": not v.failure_hits_terrain,
                 "release_failure": {
                     "hits_terrain": v.failure_hits_terrain,
-                    "impact_m": (plan.to_enu(*v.failure_impact_px_pz)
-                                 if v.failure_impact_px_pz else None),
+                    "impact_m": (
+                        plan.to_enu(*v.failure_impact_px_pz) if v.failure_impact_px_pz else None
+                    ),
                     "impact_time_s": v.failure_impact_time_s,
                     "impact_speed_mps": v.failure_impact_speed_mps,
                     "min_clearance_m": v.failure_min_clearance_m,

@@ -309,16 +309,26 @@ def _sector(value: Any, loc: str) -> tuple[float, float] | None:
         unknown = set(value) - {"min_deg", "max_deg"}
         if unknown or len(value) != 2:
             raise ScenarioError(loc, "must be {'min_deg': ..., 'max_deg': ...}", value)
-        return (_number(value["min_deg"], f"{loc}.min_deg"),
-                _number(value["max_deg"], f"{loc}.max_deg"))
+        return (
+            _number(value["min_deg"], f"{loc}.min_deg"),
+            _number(value["max_deg"], f"{loc}.max_deg"),
+        )
     raise ScenarioError(loc, "must be {'min_deg': ..., 'max_deg': ...}", value)
 
 
 def _parse_scenario(data: Mapping[str, Any]) -> Scenario:
     if not isinstance(data, Mapping):
         raise ScenarioError("request", "must be an object")
-    allowed = {"vehicle", "payload", "environment", "start", "constraints", "weights",
-               "nodes", "target"}
+    allowed = {
+        "vehicle",
+        "payload",
+        "environment",
+        "start",
+        "constraints",
+        "weights",
+        "nodes",
+        "target",
+    }
     for key in data:
         if key not in allowed:
             raise ScenarioError(key, f"unknown field; expected one of {sorted(allowed)}")

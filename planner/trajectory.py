@@ -76,15 +76,21 @@ def dense(plan: Manoeuvre) -> Dense:
 
     def rhs(x, a):
         m = mass_of(a)
-        dx = state_derivative(list(x.T), theta_ref, thrust, m, v.drag_k_kg_per_m,
-                              v.pitch_gain_per_s, wa, wv, ops=np)
+        dx = state_derivative(
+            list(x.T), theta_ref, thrust, m, v.drag_k_kg_per_m, v.pitch_gain_per_s, wa, wv, ops=np
+        )
         da = np.zeros(n)
         if isinstance(release, PumpRelease):
             da = np.where(pump, -release.flow_kg_per_s, 0.0)
         elif isinstance(release, BucketRelease):
             g_f = felt_gravity(list(x.T), thrust, m, v.drag_k_kg_per_m, wv, ops=np)
-            rate = bucket_sqrt_rate(release.hole_area_m2, release.base_area_m2,
-                                    release.fluid_density_kg_per_m3, g_f, ops=np)
+            rate = bucket_sqrt_rate(
+                release.hole_area_m2,
+                release.base_area_m2,
+                release.fluid_density_kg_per_m3,
+                g_f,
+                ops=np,
+            )
             da = np.where(bucket, -rate, 0.0)
         return np.column_stack([np.broadcast_to(d, (n,)) for d in dx]), da
 
@@ -120,24 +126,27 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
     if t_f - times[-1] > 1e-9:
         times = np.append(times, t_f)
     states, mass = dense(plan).at(times)
-    k = np.clip(np.searchsorted(plan.node_times, times, side="right") - 1, 0,
-                plan.shape.intervals - 1)
+    k = np.clip(
+        np.searchsorted(plan.node_times, times, side="right") - 1, 0, plan.shape.intervals - 1
+    )
     e, n = plan.heading_xy
     thrust = [plan.thrust_n(float(u)) for u in plan.controls[:, 1]]
     out = []
     for i, t in enumerate(times):
         px, vx, pz, vz, theta = (float(v) for v in states[i])
         kk = int(k[i])
-        out.append({
-            "t_s": float(t),
-            "stage": plan.stage_names[kk],
-            "position_m": [px * e, px * n, pz],
-            "velocity_mps": [vx * e, vx * n, vz],
-            "pitch_rad": theta,
-            "pitch_ref_rad": float(plan.controls[kk, 0]),
-            "thrust_n": thrust[kk],
-            "mass_kg": float(mass[i]),
-        })
+        out.append(
+            {
+                "t_s": float(t),
+                "stage": plan.stage_names[kk],
+                "position_m": [px * e, px * n, pz],
+                "velocity_mps": [vx * e, vx * n, vz],
+                "pitch_rad": theta,
+                "pitch_ref_rad": float(plan.controls[kk, 0]),
+                "thrust_n": thrust[kk],
+                "mass_kg": float(mass[i]),
+            }
+        )
     return out
 
 

@@ -33,9 +33,16 @@ INTEGRATORS = {
     # The default: fixed fine steps, cheap and deterministic.
     "rk": ("rk", {"number_of_finite_elements": FINE_STEPS}),
     # The reference the tests hold "rk" to: variable order and step, tight tolerances.
-    "cvodes": ("cvodes", {"abstol": TOLERANCE, "reltol": TOLERANCE,
-                          "linear_multistep_method": "adams",
-                          "nonlinear_solver_iteration": "functional", "max_num_steps": 20000}),
+    "cvodes": (
+        "cvodes",
+        {
+            "abstol": TOLERANCE,
+            "reltol": TOLERANCE,
+            "linear_multistep_method": "adams",
+            "nonlinear_solver_iteration": "functional",
+            "max_num_steps": 20000,
+        },
+    ),
 }
 DESCRIPTIONS = {
     "rk": f"RK4, {FINE_STEPS * SAMPLES_PER_INTERVAL} steps per shooting interval (CasADi rk)",
@@ -47,8 +54,22 @@ FAILURE_STEPS = 60
 PATH_STEP_S = 0.05
 
 # Per-interval inputs of the flight function, in order.
-_INPUTS = ("theta_ref", "thrust", "dt", "releasing", "drop", "m_uav", "k_drag", "k_theta",
-           "wind_along", "wind_vertical", "flow", "hole_area", "base_area", "rho_f")
+_INPUTS = (
+    "theta_ref",
+    "thrust",
+    "dt",
+    "releasing",
+    "drop",
+    "m_uav",
+    "k_drag",
+    "k_theta",
+    "wind_along",
+    "wind_vertical",
+    "flow",
+    "hole_area",
+    "base_area",
+    "rho_f",
+)
 
 
 def _flight_step(release_model: str, method: str) -> ca.Function:
@@ -59,12 +80,22 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
     x = [z[i] for i in range(5)]
     payload = ca.fmax(z[5], 0.0)
     mass = par["m_uav"] + payload
-    dx = state_derivative(x, par["theta_ref"], par["thrust"], mass, par["k_drag"],
-                          par["k_theta"], par["wind_along"], par["wind_vertical"])
+    dx = state_derivative(
+        x,
+        par["theta_ref"],
+        par["thrust"],
+        mass,
+        par["k_drag"],
+        par["k_theta"],
+        par["wind_along"],
+        par["wind_vertical"],
+    )
     if release_model == "pump":
         rate = par["flow"]  # eq. 9
     elif release_model == "bucket":
-        g_f = ca.fmax(felt_gravity(x, par["thrust"], mass, par["k_drag"], par["wind_vertical"]), 0.0)
+        g_f = ca.fmax(
+            felt_gravity(x, par["thrust"], mass, par["k_drag"], par["wind_vertical"]), 0.0
+        )
         rate = par["hole_area"] * ca.sqrt(2.0 * g_f * par["rho_f"] * payload / par["base_area"])
     else:
         rate = 0.0
@@ -73,8 +104,9 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
     ode = ca.vertcat(*dx, dm) * par["dt"]
     grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
     plugin, options = INTEGRATORS[method]
-    integrator = ca.integrator(f"flight_{release_model}", plugin,
-                               {"x": z, "p": q, "ode": ode}, 0.0, grid, options)
+    integrator = ca.integrator(
+        f"flight_{release_model}", plugin, {"x": z, "p": q, "ode": ode}, 0.0, grid, options
+    )
     Z = ca.MX.sym("z", 6)
     Q = ca.MX.sym("q", len(_INPUTS))
     # The immediate model drops the whole payload at the start of the release interval (eq. 8).
@@ -148,7 +180,7 @@ def fly(plan: Manoeuvre, flights: Flights, payload_stuck: bool) -> Flight:
     q[row["dt"], :n] = steps
     if not payload_stuck:
         # The release starts at t_rel and outflow goes on while fluid is left.
-        q[row["releasing"], plan.release_node:n] = 1.0
+        q[row["releasing"], plan.release_node : n] = 1.0
         if release.model == "immediate":
             q[row["drop"], plan.release_node] = 1.0
     if payload_stuck:
@@ -226,8 +258,12 @@ def verify(plan: Manoeuvre, flights: Flights) -> Verification:
     else:
         path_end = float(stuck.times[end - 1])
     path_times = np.append(np.arange(0.0, path_end, PATH_STEP_S), path_end)
-    path = np.column_stack([np.interp(path_times, stuck.times, stuck.states[:, 0]),
-                            np.interp(path_times, stuck.times, stuck.states[:, 2])])
+    path = np.column_stack(
+        [
+            np.interp(path_times, stuck.times, stuck.states[:, 0]),
+            np.interp(path_times, stuck.times, stuck.states[:, 2]),
+        ]
+    )
     if impact is not None:
         path[-1] = impact
     return Verification(
@@ -246,8 +282,8 @@ def verify(plan: Manoeuvre, flights: Flights) -> Verification:
         failure_impact_px_pz=impact,
         failure_impact_time_s=impact_time,
         failure_impact_speed_mps=impact_speed,
-        failure_min_clearance_m=float(s_clear[:end].min()) if impact is None else float(
-            s_clear[: below[0] + 1].min()),
+        failure_min_clearance_m=float(s_clear[:end].min())
+        if impact is None
+        else float(s_clear[: below[0] + 1].min()),
         failure_path=path,
     )
-

@@ -16,7 +16,9 @@ class EnvelopeFigures(Output):
 
     mass_kg: float
     thrust_to_weight: float = Field(description="Usable thrust over weight")
-    theta_nd_rad: float | None = Field(description="Max tilt that still holds altitude; None if T/W <= 1")
+    theta_nd_rad: float | None = Field(
+        description="Max tilt that still holds altitude; None if T/W <= 1"
+    )
     theta_nd_deg: float | None
     v_nd_mps: float | None = Field(description="Max level speed; None if T/W <= 1")
     v_max_mps: float = Field(description="Speed with thrust horizontal (falling)")

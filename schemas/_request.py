@@ -70,9 +70,7 @@ class BucketRelease(Strict):
         return self
 
 
-Release = Annotated[
-    ImmediateRelease | PumpRelease | BucketRelease, Field(discriminator="model")
-]
+Release = Annotated[ImmediateRelease | PumpRelease | BucketRelease, Field(discriminator="model")]
 
 
 class Payload(Strict):

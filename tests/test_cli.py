@@ -52,14 +52,19 @@ def test_plan_writes_one_plan_per_file(tmp_path):
     scenarios = tmp_path / "in"
     scenarios.mkdir()
     for name, release in (("ball.json", {"model": "immediate"}), ("pump.json", {"model": "pump"})):
-        (scenarios / name).write_text(json.dumps({
-            "payload": {"mass_kg": 0.85, "release": release},
-            "constraints": {"heading_deg": 0.0},
-            "nodes": {"approach": 12, "release": 4, "recovery": 12},
-        }))
+        (scenarios / name).write_text(
+            json.dumps(
+                {
+                    "payload": {"mass_kg": 0.85, "release": release},
+                    "constraints": {"heading_deg": 0.0},
+                    "nodes": {"approach": 12, "release": 4, "recovery": 12},
+                }
+            )
+        )
     out = tmp_path / "out"
-    result = _firedrop("plan", str(scenarios / "ball.json"), str(scenarios / "pump.json"),
-                       "--out-dir", str(out))
+    result = _firedrop(
+        "plan", str(scenarios / "ball.json"), str(scenarios / "pump.json"), "--out-dir", str(out)
+    )
     assert result.returncode == 0, result.stderr
     for name, model in (("ball.json", "immediate"), ("pump.json", "pump")):
         plan = json.loads((out / name).read_text())
@@ -72,9 +77,15 @@ def test_plan_to_stdout_is_json(tmp_path):
     import json
 
     scenario = tmp_path / "s.json"
-    scenario.write_text(json.dumps({"payload": {"mass_kg": 0.85},
-                                    "constraints": {"heading_deg": 90.0},
-                                    "nodes": {"approach": 12, "release": 4, "recovery": 12}}))
+    scenario.write_text(
+        json.dumps(
+            {
+                "payload": {"mass_kg": 0.85},
+                "constraints": {"heading_deg": 90.0},
+                "nodes": {"approach": 12, "release": 4, "recovery": 12},
+            }
+        )
+    )
     result = _firedrop("plan", str(scenario))
     assert result.returncode == 0, result.stderr
     plan = json.loads(result.stdout)

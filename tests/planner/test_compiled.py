@@ -8,14 +8,21 @@ from planner.drop_planner import shape_for
 from planner.scenario import Scenario
 from planner.verify import Flights, verify
 
-SMALL = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 20.0},
-         "environment": {"wind": {"speed_mps": 2.0, "from_bearing_deg": 200.0}},
-         "nodes": {"approach": 8, "release": 2, "recovery": 8}}
+SMALL = {
+    "payload": {"mass_kg": 0.85},
+    "constraints": {"heading_deg": 20.0},
+    "environment": {"wind": {"speed_mps": 2.0, "from_bearing_deg": 200.0}},
+    "nodes": {"approach": 8, "release": 2, "recovery": 8},
+}
 
 
 def _key_figures(plan):
-    return (plan["cost"]["total"], plan["release"]["position_m"], plan["release"]["time_s"],
-            plan["verification"]["miss_distance_m"])
+    return (
+        plan["cost"]["total"],
+        plan["release"]["position_m"],
+        plan["release"]["time_s"],
+        plan["verification"]["miss_distance_m"],
+    )
 
 
 def test_the_same_request_gives_the_same_plan(planner):
@@ -29,9 +36,12 @@ def test_parameters_not_rebuilds(planner):
     # Another vehicle, payload and wind use the same compiled problem.
     planner.plan(SMALL)
     built = planner.build_s
-    other = {**SMALL, "payload": {"mass_kg": 0.5},
-             "vehicle": {"mass_kg": 2.5, "max_thrust_n": 45.0},
-             "environment": {"wind": {"speed_mps": 4.0, "from_bearing_deg": 10.0}}}
+    other = {
+        **SMALL,
+        "payload": {"mass_kg": 0.5},
+        "vehicle": {"mass_kg": 2.5, "max_thrust_n": 45.0},
+        "environment": {"wind": {"speed_mps": 4.0, "from_bearing_deg": 10.0}},
+    }
     assert planner.plan(other).status == "optimal"
     assert planner.build_s == built
 
@@ -47,18 +57,25 @@ def test_compiled_library_gives_the_same_plan(tmp_path, monkeypatch):
     assert problem.library is not None and problem.library.parent == tmp_path
     after = vm.plan(SMALL).to_dict()
     assert after["cost"]["total"] == pytest.approx(before["cost"]["total"], abs=1e-9)
-    assert np.allclose(after["release"]["position_m"], before["release"]["position_m"],
-                       atol=1e-9)
+    assert np.allclose(after["release"]["position_m"], before["release"]["position_m"], atol=1e-9)
     # A new process would load the cached library instead of building the VM solver.
     loaded = Planner().problem(shape_for(scenario, scenario.nodes, False))
     assert loaded.library == problem.library
 
 
 def test_fine_step_reflight_agrees_with_cvodes(planner):
-    for release in ({"model": "immediate"}, {"model": "pump", "aim": "centroid"},
-                    {"model": "bucket"}):
-        result = planner.plan({**SMALL, "payload": {"mass_kg": 0.85, "release": release},
-                               "nodes": {"approach": 20, "release": 5, "recovery": 20}})
+    for release in (
+        {"model": "immediate"},
+        {"model": "pump", "aim": "centroid"},
+        {"model": "bucket"},
+    ):
+        result = planner.plan(
+            {
+                **SMALL,
+                "payload": {"mass_kg": 0.85, "release": release},
+                "nodes": {"approach": 20, "release": 5, "recovery": 20},
+            }
+        )
         rk = verify(result.manoeuvre, Flights("rk"))
         reference = verify(result.manoeuvre, Flights("cvodes"))
         assert rk.impact_px == pytest.approx(reference.impact_px, abs=0.01)

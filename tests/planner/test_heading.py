@@ -2,8 +2,8 @@
 
 import pytest
 
-from planner.heading import WINDOW_HALF_WIDTH_DEG, in_sector, window, window_parameters
 from planner.environment import unit_vector
+from planner.heading import WINDOW_HALF_WIDTH_DEG, in_sector, window, window_parameters
 
 # Start 40 m above the target: on a 50 % slope the start then clears the terrain
 # at every heading (at 25 m, a downhill run would start 5 m above the slope, and
@@ -39,30 +39,44 @@ def test_slope_alone_runs_downhill(planner):
 
 @pytest.mark.parametrize("wind_speed", [1.5, 3.0])
 def test_wind_and_slope_together_run_in_between(planner, wind_speed):
-    plan = _plan(planner, {"wind": {**WIND_135, "speed_mps": wind_speed},
-                           "terrain": SLOPE_NORTH})
+    plan = _plan(planner, {"wind": {**WIND_135, "speed_mps": wind_speed}, "terrain": SLOPE_NORTH})
     heading = plan["heading_deg"]
     assert 180.0 < heading < 315.0  # between downhill and downwind
 
 
 def test_strong_wind_blowing_uphill_turns_the_run_uphill(planner):
-    plan = _plan(planner, {"wind": {"speed_mps": 7.0, "from_bearing_deg": 180.0},
-                           "terrain": {"grade_percent": 20.0, "uphill_bearing_deg": 0.0}})
+    plan = _plan(
+        planner,
+        {
+            "wind": {"speed_mps": 7.0, "from_bearing_deg": 180.0},
+            "terrain": {"grade_percent": 20.0, "uphill_bearing_deg": 0.0},
+        },
+    )
     assert _arc(plan["heading_deg"], 0.0) <= 10.0
 
 
-@pytest.mark.parametrize("environment", [
-    {"wind": WIND_135, "terrain": SLOPE_NORTH},
-    {"wind": {"speed_mps": 5.0, "from_bearing_deg": 20.0},
-     "terrain": {"grade_percent": 30.0, "uphill_bearing_deg": 250.0}},
-])
+@pytest.mark.parametrize(
+    "environment",
+    [
+        {"wind": WIND_135, "terrain": SLOPE_NORTH},
+        {
+            "wind": {"speed_mps": 5.0, "from_bearing_deg": 20.0},
+            "terrain": {"grade_percent": 30.0, "uphill_bearing_deg": 250.0},
+        },
+    ],
+)
 def test_global_heading_beats_a_dense_sweep(planner, environment):
     best = _plan(planner, environment)
     sweep = []
     for heading in range(0, 360, 10):
-        fixed = planner.plan({"payload": {"mass_kg": 0.85}, "environment": environment,
-                              "start": HIGH_START,
-                              "constraints": {"heading_deg": float(heading)}}).to_dict()
+        fixed = planner.plan(
+            {
+                "payload": {"mass_kg": 0.85},
+                "environment": environment,
+                "start": HIGH_START,
+                "constraints": {"heading_deg": float(heading)},
+            }
+        ).to_dict()
         if fixed["status"] == "optimal":
             sweep.append(fixed["cost"]["total"])
     assert len(sweep) > 20
@@ -83,22 +97,34 @@ def test_fixed_heading_is_kept(planner):
 
 def test_sector_keeps_the_heading_inside(planner):
     # Downwind (315) lies outside [200, 260]: the best allowed is the edge nearest to it.
-    plan = _plan(planner, {"wind": WIND_135},
-                 constraints={"heading_sector_deg": {"min_deg": 200.0, "max_deg": 260.0}})
+    plan = _plan(
+        planner,
+        {"wind": WIND_135},
+        constraints={"heading_sector_deg": {"min_deg": 200.0, "max_deg": 260.0}},
+    )
     assert 200.0 - 0.5 <= plan["heading_deg"] <= 260.0 + 0.5
     assert _arc(plan["heading_deg"], 260.0) <= 5.0
 
 
 def test_sector_through_north(planner):
-    plan = _plan(planner, {"wind": {"speed_mps": 4.0, "from_bearing_deg": 180.0}},
-                 constraints={"heading_sector_deg": {"min_deg": 330.0, "max_deg": 30.0}})
+    plan = _plan(
+        planner,
+        {"wind": {"speed_mps": 4.0, "from_bearing_deg": 180.0}},
+        constraints={"heading_sector_deg": {"min_deg": 330.0, "max_deg": 30.0}},
+    )
     assert in_sector(plan["heading_deg"], (330.0, 30.0), slack_deg=0.5)
     assert _arc(plan["heading_deg"], 0.0) <= 10.0  # downwind lies inside the sector
 
 
 def test_window_normals_admit_the_inside_only():
     params = window_parameters(350.0, 40.0)
-    for heading, inside in [(0.0, True), (20.0, True), (355.0, True), (90.0, False), (300.0, False)]:
+    for heading, inside in [
+        (0.0, True),
+        (20.0, True),
+        (355.0, True),
+        (90.0, False),
+        (300.0, False),
+    ]:
         e, n = unit_vector(heading)
         a = params["window_a_e"] * e + params["window_a_n"] * n
         b = params["window_b_e"] * e + params["window_b_n"] * n

@@ -24,7 +24,10 @@ def default_weights(planner):
 def paper_weights(planner):
     # The paper does not publish its weights. Not penalising the release altitude
     # (w_pz = 0) reproduces its measured release: 12.4 m high, 11.8 m out.
-    request = {**EXPERIMENT, "weights": {"time": 1.0, "release_altitude": 0.0, "release_speed": 1.0}}
+    request = {
+        **EXPERIMENT,
+        "weights": {"time": 1.0, "release_altitude": 0.0, "release_speed": 1.0},
+    }
     return Plan.model_validate(planner.plan(request).to_dict())
 
 

@@ -17,22 +17,34 @@ K_DRAG = 0.17
 def scenarios(draw):
     vehicle_kg = 3.02
     payload_share = draw(st.floats(0.10, 0.25))  # of the total mass; T/W stays above 1
-    release = draw(st.sampled_from([
-        {"model": "immediate"},
-        {"model": "pump", "flow_kg_per_s": 2.0},
-        {"model": "bucket"},
-    ]))
+    release = draw(
+        st.sampled_from(
+            [
+                {"model": "immediate"},
+                {"model": "pump", "flow_kg_per_s": 2.0},
+                {"model": "bucket"},
+            ]
+        )
+    )
     return {
-        "payload": {"mass_kg": round(vehicle_kg * payload_share / (1 - payload_share), 3),
-                    "release": release},
-        "environment": {
-            "wind": {"speed_mps": draw(st.floats(0.0, 5.0)),
-                     "from_bearing_deg": draw(st.floats(0.0, 359.0))},
-            "terrain": {"grade_percent": draw(st.floats(0.0, 30.0)),
-                        "uphill_bearing_deg": draw(st.floats(0.0, 359.0))},
+        "payload": {
+            "mass_kg": round(vehicle_kg * payload_share / (1 - payload_share), 3),
+            "release": release,
         },
-        "start": {"distance_m": draw(st.floats(30.0, 70.0)),
-                  "altitude_m": draw(st.floats(25.0, 40.0))},
+        "environment": {
+            "wind": {
+                "speed_mps": draw(st.floats(0.0, 5.0)),
+                "from_bearing_deg": draw(st.floats(0.0, 359.0)),
+            },
+            "terrain": {
+                "grade_percent": draw(st.floats(0.0, 30.0)),
+                "uphill_bearing_deg": draw(st.floats(0.0, 359.0)),
+            },
+        },
+        "start": {
+            "distance_m": draw(st.floats(30.0, 70.0)),
+            "altitude_m": draw(st.floats(25.0, 40.0)),
+        },
         "nodes": {"approach": 30, "release": 8, "recovery": 30},
     }
 
@@ -81,8 +93,11 @@ def _samples_obey_eq13(plan):
     along = vel[:, :2] @ xt
     # Node times from the stages (each stage has evenly spaced intervals, eq. 16):
     # the controls switch there, so differences must not straddle a node.
-    nodes = np.unique(np.concatenate([
-        np.linspace(st["start_s"], st["end_s"], st["intervals"] + 1) for st in plan["stages"]]))
+    nodes = np.unique(
+        np.concatenate(
+            [np.linspace(st["start_s"], st["end_s"], st["intervals"] + 1) for st in plan["stages"]]
+        )
+    )
     interval = np.searchsorted(nodes, t, side="right")
     checked = 0
     for i in range(1, len(s) - 2):
@@ -94,8 +109,12 @@ def _samples_obey_eq13(plan):
         assert np.allclose((pos[i + 1] - pos[i - 1]) / dt, vel[i], atol=0.002)
         m, theta = here["mass_kg"], here["pitch_rad"]
         thrust = math.sqrt(max(here["thrust_n"] ** 2 - (K_DRAG * w_across**2) ** 2, 0.0))
-        ax = (thrust * math.sin(theta) - K_DRAG * (along[i] - w_along) * abs(along[i] - w_along)) / m
-        az = (thrust * math.cos(theta) - K_DRAG * (vel[i, 2] - w_up) * abs(vel[i, 2] - w_up)) / m - G
+        ax = (
+            thrust * math.sin(theta) - K_DRAG * (along[i] - w_along) * abs(along[i] - w_along)
+        ) / m
+        az = (
+            thrust * math.cos(theta) - K_DRAG * (vel[i, 2] - w_up) * abs(vel[i, 2] - w_up)
+        ) / m - G
         where = f"t = {here['t_s']:.3f} s, {here['stage']}"
         assert (along[i + 1] - along[i - 1]) / dt == pytest.approx(ax, abs=0.02), where
         assert (vel[i + 1, 2] - vel[i - 1, 2]) / dt == pytest.approx(az, abs=0.02), where

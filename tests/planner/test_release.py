@@ -14,8 +14,9 @@ HEADING_NORTH = {"heading_deg": 0.0}
 
 
 def _release_samples(planner, release):
-    result = planner.plan({"payload": {"mass_kg": 0.85, "release": release},
-                           "constraints": HEADING_NORTH})
+    result = planner.plan(
+        {"payload": {"mass_kg": 0.85, "release": release}, "constraints": HEADING_NORTH}
+    )
     plan = result.to_dict()
     plan["_manoeuvre"] = result.manoeuvre
     assert plan["status"] == "optimal", plan["reason"]
@@ -94,7 +95,7 @@ def test_gradual_release_reports_its_footprint(planner):
         assert fp["length_m"] > 0.5 and fp["spread_m"] > 0.1
         # Parcels land in order along the run (heading north: increasing y).
         ys = [p[1] for p in fp["parcels_m"]]
-        assert all(b >= a for a, b in zip(ys, ys[1:]))
+        assert all(b >= a for a, b in zip(ys, ys[1:], strict=False))
         aimed = fp["first_m"] if aim == "first" else fp["centroid_m"]
         assert math.hypot(aimed[0], aimed[1]) < 0.05  # the aimed point is on the target
         assert plan["verification"]["miss_distance_m"] < 0.5

@@ -7,8 +7,10 @@ import pytest
 
 from planner import ScenarioError
 
-REQUEST = {"payload": {"mass_kg": 0.85},
-           "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}}}
+REQUEST = {
+    "payload": {"mass_kg": 0.85},
+    "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}},
+}
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +23,11 @@ def plan(planner):
 
 def _state(plan, seconds):
     sample = min(plan["trajectory"], key=lambda s: abs(s["t_s"] - seconds))
-    return {"position_m": sample["position_m"], "velocity_mps": sample["velocity_mps"],
-            "pitch_rad": sample["pitch_rad"]}
+    return {
+        "position_m": sample["position_m"],
+        "velocity_mps": sample["velocity_mps"],
+        "pitch_rad": sample["pitch_rad"],
+    }
 
 
 @pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
