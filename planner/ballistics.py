@@ -21,7 +21,8 @@ def fall_time_to_level(height_m, vz_mps):
     disc = vz_mps * vz_mps + 2.0 * GRAVITY_MPS2 * height_m
     if isinstance(disc, (int, float)):
         return (vz_mps + math.sqrt(max(disc, 0.0))) / GRAVITY_MPS2
-    return (vz_mps + ca.sqrt(ca.fmax(disc, 0.0))) / GRAVITY_MPS2
+    # The floor keeps the derivative finite where an infeasible iterate has disc < 0.
+    return (vz_mps + ca.sqrt(ca.fmax(disc, 1e-9))) / GRAVITY_MPS2
 
 
 def time_to_terrain(height_above_m, closing_vz_mps):

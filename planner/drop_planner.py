@@ -267,8 +267,10 @@ class Planner:
             warm=warm,
         )
         figures.solves, figures.iterations = 1, raw.iterations
-        if raw.return_status not in ACCEPTED and warm:
-            raw = self._first_success(problem, values, [guess], figures, tau)
+        if raw.return_status not in ACCEPTED:
+            # Cold from the shifted plan, then from the envelope guess for this state.
+            guesses = ([guess] if warm else []) + [envelope_guess(problem, values, old.heading_xy)]
+            raw = self._first_success(problem, values, guesses, figures, tau)
         request_dict = {**_scenario_request(scenario), "target": request.get("target")}
         result = self._finish(
             scenario, request_dict, [_Attempt(raw, old.heading_xy)], figures, started
