@@ -193,7 +193,15 @@ def _run_view(args: argparse.Namespace) -> int:
 
 
 def _run_demo(args: argparse.Namespace) -> int:
-    """Start the service and the viewer as two processes; Ctrl-C stops both."""
+    """Start the service and the viewer as two processes; Ctrl-C (or SIGTERM) stops both."""
+
+    def stop(signum, _frame):
+        raise KeyboardInterrupt
+
+    # Explicit handlers: a shell starts background jobs with SIGINT ignored, and
+    # Python then never raises KeyboardInterrupt on Ctrl-C.
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
     exe = [sys.executable, "-m", "firedrop"]
     service_url = f"http://127.0.0.1:{args.port}"
     procs = [
