@@ -158,6 +158,10 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
         server.run()
     except SystemExit as exc:  # uvicorn exits this way when it cannot bind.
         return int(exc.code or 1)
+    except KeyboardInterrupt:
+        # uvicorn re-raises Ctrl-C after its graceful shutdown: that is a clean stop.
+        log.info("stopped")
+        return 0
     finally:
         store.close()
     return 0 if server.started else 1
