@@ -127,3 +127,47 @@ def test_compile_solvers_fills_the_cache(tmp_path):
     assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
     again = _firedrop("compile-solvers", "--nodes", "8", "2", "8", env=env)
     assert again.returncode == 0 and again.stdout.count("cached") == 9
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def test_demo_runs_service_and_viewer_and_stops_on_ctrl_c(tmp_path):
+    # `make demo` runs exactly this command (with ports 8000 and 8080).
+    import os
+    import signal
+    import time
+
+    import httpx
+
+    service, viewer = _free_port(), _free_port()
+    env = {**os.environ, "FIREDROP_DATA_DIR": str(tmp_path / "var"), "FIREDROP_WORKERS": "1"}
+    demo = subprocess.Popen(
+        [sys.executable, "-m", "firedrop", "demo", "--port", str(service),
+         "--viewer-port", str(viewer)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        up = {"service": False, "viewer": False}
+        while time.monotonic() < deadline and not all(up.values()):
+            for name, url in (("service", f"http://127.0.0.1:{service}/readyz"),
+                              ("viewer", f"http://127.0.0.1:{viewer}/")):  # fmt: skip
+                try:
+                    up[name] = up[name] or httpx.get(url, timeout=2).status_code == 200
+                except httpx.HTTPError:
+                    pass
+            time.sleep(0.5)
+        assert up == {"service": True, "viewer": True}
+    finally:
+        demo.send_signal(signal.SIGINT)
+        output, _ = demo.communicate(timeout=60)
+    assert demo.returncode == 0, output
+    assert f"http://127.0.0.1:{service}/docs" in output
+    assert f"http://127.0.0.1:{viewer}" in output
+    assert "Traceback" not in output
