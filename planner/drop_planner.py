@@ -13,11 +13,8 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-import numpy as np
-
 from planner.envelope import vehicle_envelope
 from planner.environment import terrain_gradient, unit_vector, wind_velocity
-from planner.errors import ScenarioError
 from planner.feasibility import check_scenario, explain_failure
 from planner.footprint import planned_footprint
 from planner.guess import envelope_guess
@@ -30,15 +27,18 @@ from planner.heading import (
 )
 from planner.manoeuvre import Manoeuvre
 from planner.ocp import (
-    N_CONTROLS,
-    N_STATES,
     DropProblem,
-    Layout,
     ProblemShape,
     RawSolution,
-    pack_parameters,
 )
 from planner.release import pump_duration_s, release_intervals
+from planner.replan import (
+    multipliers,
+    previous_manoeuvre,
+    shifted_guess,
+    state_in_plane,
+    time_along,
+)
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
@@ -236,7 +236,7 @@ class Planner:
             vehicle has passed the release point.
         """
         started = time.perf_counter()
-        old = _previous_manoeuvre(previous)
+        old = previous_manoeuvre(previous)
         request = dict(previous["request"])
         if wind is not None:
             request["environment"] = {**request.get("environment", {}), "wind": dict(wind)}
@@ -249,13 +249,13 @@ class Planner:
             ),
         )
         check_scenario(scenario)
-        current = _state_in_plane(state, old.heading_xy)
-        t_now = _time_along(old, current, previous["trajectory"])
+        current = state_in_plane(state, old.heading_xy)
+        t_now = time_along(old, current, previous["trajectory"])
 
         problem = self.problem(old.shape)
         values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
-        guess = _shifted_guess(problem, old, current, t_now, values)
-        lam_w, lam_g = _multipliers(previous["solution"], problem)
+        guess = shifted_guess(problem, old, current, t_now, values)
+        lam_w, lam_g = multipliers(previous["solution"], problem)
         figures = SolverFigures(warm_started=warm, headings_tried_deg=[heading_deg])
         tau = _fixed_tau(scenario)
         raw = problem.solve(
@@ -438,119 +438,6 @@ class Planner:
             )
         figures.wall_ms = (time.perf_counter() - started) * 1e3
         return result
-
-
-def _previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
-    """The manoeuvre of a stored plan dict, rebuilt from its solution."""
-    solution = previous.get("solution")
-    if previous.get("status") != "optimal" or not solution:
-        raise ScenarioError(
-            "plan",
-            f"only an optimal plan with its solution can be re-planned; this one is "
-            f"{previous.get('status')!r}: plan it afresh",
-        )
-    scenario = Scenario.from_dict(previous["request"])
-    free = ProblemShape(
-        solution["release_model"],
-        solution["approach"],
-        solution["release"],
-        solution["recovery"],
-        bool(solution["heading_free"]),
-    )
-    shape = replace(free, heading_free=False)
-    expected = shape_for(scenario, scenario.nodes, False)
-    if shape != expected:
-        raise ScenarioError("plan.solution", "the stored solution does not match its request")
-    layout = _layout_of(shape)
-    w = np.asarray(solution["w"], dtype=float)[: layout.size]
-    psi = np.radians(float(previous["heading_deg"]))
-    return Manoeuvre.from_parts(
-        scenario, shape, layout.unpack(w), (float(np.sin(psi)), float(np.cos(psi)))
-    )
-
-
-def _layout_of(shape: ProblemShape):
-    """The variable layout of a fixed-heading problem of ``shape`` (no build needed)."""
-    layout = Layout()
-    layout.add("X", shape.intervals + 1, N_STATES)
-    layout.add("U", shape.intervals, N_CONTROLS)
-    layout.add("tau", len(shape.stages))
-    layout.add("t_ff", 1)
-    if shape.release_model == "bucket":
-        layout.add("s", shape.release + 1)
-    return layout
-
-
-def _multipliers(solution: Mapping[str, Any], problem: DropProblem):
-    """The stored duals, cut to the fixed-heading problem (the heading rows come last)."""
-    lam_w = np.asarray(solution["lam_w"], dtype=float)[: problem.layout.size]
-    lam_g = np.asarray(solution["lam_g"], dtype=float)[: problem.n_constraints]
-    if lam_w.size != problem.layout.size or lam_g.size != problem.n_constraints:
-        return None, None
-    return lam_w, lam_g
-
-
-def _state_in_plane(state: Mapping[str, Any], heading_xy) -> tuple[float, ...]:
-    """(p_x, v_x, p_z, v_z, theta) of an ENU vehicle state in the plane of ``heading_xy``."""
-    e, n = heading_xy
-    x, y, z = (float(v) for v in state["position_m"])
-    ve, vn, vz = (float(v) for v in state["velocity_mps"])
-    return (x * e + y * n, ve * e + vn * n, z, vz, float(state["pitch_rad"]))
-
-
-def _time_along(
-    plan: Manoeuvre, current: tuple[float, ...], samples: list[Mapping[str, Any]]
-) -> float:
-    """Time of the planned approach sample nearest to the current position."""
-    e, n = plan.heading_xy
-    t_rel = plan.release_time
-    approach = [s for s in samples if s["t_s"] < t_rel]
-    if current[0] >= plan.states[plan.release_node, 0] or not approach:
-        raise ScenarioError(
-            "state.position_m",
-            f"the vehicle is at or past the release point ({plan.states[plan.release_node, 0]:.1f}"
-            f" m along the run); the recovery is the tracker's to fly, not a re-plan's",
-        )
-    along = np.array([s["position_m"][0] * e + s["position_m"][1] * n for s in approach])
-    up = np.array([s["position_m"][2] for s in approach])
-    i = int(np.argmin(np.hypot(along - current[0], up - current[2])))
-    return float(approach[i]["t_s"])
-
-
-def _shifted_guess(
-    problem: DropProblem, old: Manoeuvre, current, t_now: float, values: dict[str, float]
-) -> np.ndarray:
-    """The previous solution from ``t_now`` on: the approach squeezed into what is left,
-    its controls flown again from the current state (so the guess meets eq. 16)."""
-    parts = {
-        name: value.copy()
-        for name, value in problem.layout.unpack(
-            np.concatenate(
-                [
-                    old.states.ravel(),
-                    old.controls.ravel(),
-                    _taus(old),
-                    [old.fall_time],
-                    old.bucket_sqrt if old.bucket_sqrt is not None else [],
-                ]
-            )
-        ).items()
-    }
-    n = old.shape.approach
-    t_rel = old.release_time
-    times = t_now + (t_rel - t_now) * np.linspace(0.0, 1.0, n + 1)
-    k = np.clip(np.searchsorted(old.node_times, times[:-1], side="right") - 1, 0, n - 1)
-    parts["U"][:n] = old.controls[k]
-    parts["tau"][0] = t_rel - t_now
-    flown = problem.approach_rollout(
-        np.asarray(current), parts["U"][:n].T, t_rel - t_now, pack_parameters(values)
-    )
-    parts["X"][: n + 1] = np.array(flown).T
-    return problem.layout.pack(parts)
-
-
-def _taus(plan: Manoeuvre) -> list[float]:
-    return [t1 - t0 for _, t0, t1, _ in plan.stage_bounds()]
 
 
 def _fixed_tau(scenario: Scenario) -> dict[str, float] | None:

@@ -145,6 +145,20 @@ class Layout:
         return w
 
 
+def layout_of(shape: ProblemShape) -> Layout:
+    """The decision variables of a problem of ``shape``, in order (module docstring)."""
+    layout = Layout()
+    layout.add("X", shape.intervals + 1, N_STATES)
+    layout.add("U", shape.intervals, N_CONTROLS)
+    layout.add("tau", len(shape.stages))
+    layout.add("t_ff", 1)
+    if shape.release_model == "bucket":
+        layout.add("s", shape.release + 1)
+    if shape.heading_free:
+        layout.add("heading", 2)  # last, so a free-heading solution starts as a fixed one
+    return layout
+
+
 @dataclass
 class RawSolution:
     """What IPOPT returned, unpacked by block."""
@@ -202,17 +216,8 @@ class DropProblem:
     def __init__(self, shape: ProblemShape, ipopt: dict[str, Any] | None = None) -> None:
         started = time.perf_counter()
         self.shape = shape
-        self.layout = Layout()
-        lay = self.layout
+        self.layout = lay = layout_of(shape)
         n = shape.intervals
-        lay.add("X", n + 1, N_STATES)
-        lay.add("U", n, N_CONTROLS)
-        lay.add("tau", len(shape.stages))
-        lay.add("t_ff", 1)
-        if shape.release_model == "bucket":
-            lay.add("s", shape.release + 1)
-        if shape.heading_free:
-            lay.add("heading", 2)
 
         w = ca.SX.sym("w", lay.size)
         p = ca.SX.sym("p", len(PARAMETERS))
