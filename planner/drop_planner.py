@@ -56,9 +56,9 @@ def sweep_nodes(nodes: Nodes) -> Nodes:
 
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 60}
+SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
 """The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
-60 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
+40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
 SECOND_BASIN_MARGIN = 0.05
 """A second basin is refined only if its sweep cost is within this share (of |J|, at
 least 0.5) of the best one's: far worse basins do not turn into the best on refinement."""
