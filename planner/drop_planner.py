@@ -430,6 +430,9 @@ class Planner:
                 result.raw = best.raw
                 result.verification = verify(plan, self._flights)
                 result.footprint = planned_footprint(plan)
+        elif not attempts:
+            result.status = "infeasible"
+            result.reason = "no allowed heading can be flown from this start in this wind"
         else:
             worst = min(attempts, key=lambda a: max(a.raw.violations.values()))
             figures.return_status = worst.raw.return_status

@@ -34,35 +34,71 @@ def sweep_headings(
     return [(lo + width * i / count) % 360.0 for i in range(count + 1)]
 
 
+SCAN_STEP_DEG = 5.0
+"""Resolution of the (analytic, cheap) scan for the flyable range of headings."""
+
+
 def sweep_candidates(scenario, sector: tuple[float, float] | None) -> list[float]:
-    """Flyable sweep headings in order around the circle or across the sector, with the
-    edges of the flyable range (to 0.5 degrees) where it is cut."""
+    """Flyable sweep headings in order around the circle or across the sector.
+
+    The flyable range (start above the terrain, crosswind and start hold within the
+    thrust) is scanned every 5 degrees; each flyable run contributes the sweep-grid
+    headings inside it, its edges (refined to 0.1 degree) and, if it holds no grid
+    heading, its middle.
+    """
     from planner.feasibility import heading_problem
 
+    def flyable(h: float) -> bool:
+        return heading_problem(scenario, h % 360.0) is None
+
+    scan = sweep_headings(sector, SCAN_STEP_DEG)
+    ok = [flyable(h) for h in scan]
+    circular = sector is None
+    n = len(scan)
+    if all(ok):
+        return sweep_headings(sector)
+    if circular and ok[0]:
+        # Start the scan at an unflyable heading so that no run wraps around.
+        first = ok.index(False)
+        scan, ok = scan[first:] + scan[:first], ok[first:] + ok[:first]
     grid = sweep_headings(sector)
-    flyable = [heading_problem(scenario, h) is None for h in grid]
-    out = []
-    count = len(grid)
-    for i, h in enumerate(grid):
-        if flyable[i]:
-            out.append(h)
-        if sector is not None and i == count - 1:
-            break
-        j = (i + 1) % count
-        if flyable[i] != flyable[j]:
-            inside = h if flyable[i] else grid[j]
-            span = (grid[j] - h) % 360.0
-            a, b = (0.0, span) if flyable[i] else (span, 0.0)  # offsets from h: in, out
-            for _ in range(8):
-                mid = 0.5 * (a + b)
-                if heading_problem(scenario, (h + mid) % 360.0) is None:
-                    a = mid
-                else:
-                    b = mid
-            edge = (h + a) % 360.0
-            if min(abs(edge - inside) % 360.0, 360.0 - abs(edge - inside) % 360.0) > 1.0:
-                out.append(edge)
+    out: list[float] = []
+    i = 0
+    while i < n:
+        if not ok[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and ok[j + 1]:
+            j += 1
+        lo, hi = scan[i], scan[j]
+        if i > 0:
+            lo = _edge(flyable, lo, scan[i - 1])
+        if j < n - 1 or circular:
+            hi = _edge(flyable, hi, scan[(j + 1) % n])
+        width = (hi - lo) % 360.0
+        inside = [g for g in grid if (g - lo) % 360.0 <= width]
+        members = sorted(inside, key=lambda g: (g - lo) % 360.0)
+        if not members:
+            members = [(lo + 0.5 * width) % 360.0]
+        for h in [lo, *members, hi % 360.0]:
+            if all(min(abs(h - o) % 360.0, 360.0 - abs(h - o) % 360.0) > 1.0 for o in out):
+                out.append(h % 360.0)
+        i = j + 1
     return out
+
+
+def _edge(flyable, inside: float, outside: float) -> float:
+    """The flyable heading nearest to ``outside``, by bisection (0.1 degree)."""
+    span = (outside - inside + 180.0) % 360.0 - 180.0  # signed, shortest way
+    a, b = 0.0, span
+    while abs(b - a) > 0.1:
+        mid = 0.5 * (a + b)
+        if flyable(inside + mid):
+            a = mid
+        else:
+            b = mid
+    return (inside + a) % 360.0
 
 
 def local_minima(headings: list[float], costs: list[float | None], circular: bool) -> list[int]:

@@ -136,3 +136,25 @@ def test_refinement_window_stays_in_the_sector():
     assert window(210.0, (200.0, 260.0)) == (max(200.0, 210.0 - hw), min(260.0, 210.0 + hw))
     assert window(250.0, (100.0, 255.0)) == (250.0 - hw, 255.0)
     assert window(0.0, None) == (360.0 - hw, hw)
+
+
+def test_a_narrow_flyable_range_between_sweep_headings_is_found(planner):
+    # On a 60 % slope with a low start, only runs within a few tens of degrees of
+    # uphill start above the terrain; the sweep must find that range and plan in it.
+    from planner.feasibility import heading_problem
+    from planner.heading import sweep_candidates
+    from planner.scenario import Scenario
+
+    request = {
+        "payload": {"mass_kg": 0.85},
+        "start": {"distance_m": 60.0, "altitude_m": 5.0},
+        "environment": {"terrain": {"grade_percent": 60.0, "uphill_bearing_deg": 0.0}},
+    }
+    scenario = Scenario.from_dict(request)
+    candidates = sweep_candidates(scenario, None)
+    assert candidates and all(heading_problem(scenario, h) is None for h in candidates)
+    flyable = [h for h in range(0, 360) if heading_problem(scenario, float(h)) is None]
+    assert len(flyable) < 360
+    plan = planner.plan(request).to_dict()
+    assert plan["status"] == "optimal", plan["reason"]
+    assert heading_problem(scenario, plan["heading_deg"]) is None
