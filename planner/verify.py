@@ -26,9 +26,9 @@ from planner.dynamics import felt_gravity, state_derivative
 from planner.manoeuvre import Manoeuvre
 
 TOLERANCE = 1e-10
-SAMPLES_PER_INTERVAL = 8
-FINE_STEPS = 8
-"""RK4 steps between two samples: 64 per shooting interval, against the plan's one."""
+SAMPLES_PER_INTERVAL = 4
+FINE_STEPS = 4
+"""RK4 steps between two samples: 16 per shooting interval, against the plan's one."""
 INTEGRATORS = {
     # The default: fixed fine steps, cheap and deterministic.
     "rk": ("rk", {"number_of_finite_elements": FINE_STEPS}),
@@ -48,8 +48,8 @@ DESCRIPTIONS = {
     "rk": f"RK4, {FINE_STEPS * SAMPLES_PER_INTERVAL} steps per shooting interval (CasADi rk)",
     "cvodes": f"SUNDIALS CVODES, Adams, abstol = reltol = {TOLERANCE:g}",
 }
-FAILURE_STEP_S = 0.25
-FAILURE_STEPS = 60
+FAILURE_STEP_S = 0.5
+FAILURE_STEPS = 30
 """After the plan, the stuck vehicle flies level at full thrust for up to 15 s."""
 PATH_STEP_S = 0.05
 
