@@ -221,8 +221,6 @@ class DropProblem:
 
         w = ca.SX.sym("w", lay.size)
         p = ca.SX.sym("p", len(PARAMETERS))
-        self._p_index = {name: i for i, name in enumerate(PARAMETERS)}
-        self._w_sym = w
         par = {name: p[i] for i, name in enumerate(PARAMETERS)}
         blocks = {name: w[lay.slice(name)] for name in lay.blocks}
         X = ca.reshape(blocks["X"], N_STATES, n + 1)  # column k is X[k]
@@ -363,8 +361,6 @@ class DropProblem:
         self.library = codegen.cached_library(self.key)
         self.solver = self._nlpsol(self._ipopt)
         self._warm_solver: ca.Function | None = None
-        self.constraint_function = ca.Function("g", [w, p], [g])
-        self.cost_function = ca.Function("J", [w, p], [cost])
         self.build_s = time.perf_counter() - started
 
     def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:

@@ -26,10 +26,6 @@ def release_intervals(release: Release, requested: int) -> int:
     return 0 if release.model == "immediate" else requested
 
 
-def is_gradual(release: Release) -> bool:
-    return release.model != "immediate"
-
-
 def pump_duration_s(payload_kg: float, release: PumpRelease) -> float:
     """tau_rel of the pump: the tank empties at a constant rate (eq. 9)."""
     return payload_kg / release.flow_kg_per_s
