@@ -1,12 +1,12 @@
-"""The one error a caller of the planner must handle: a scenario it refuses."""
+"""Errors a caller can act on: the field, what is wrong, the value and the limit."""
 
 from __future__ import annotations
 
 from typing import Any
 
 
-class ScenarioError(ValueError):
-    """A request the physics rejects, with the field, its value and the limit.
+class FieldError(ValueError):
+    """Something wrong with one field of the input: its path, what to change, the limit.
 
     Parameters
     ----------
@@ -26,3 +26,7 @@ class ScenarioError(ValueError):
         self.message = message
         self.value = value
         self.limit = limit
+
+
+class ScenarioError(FieldError):
+    """A request the physics rejects, with the field, its value and the limit."""

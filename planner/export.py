@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from planner.errors import FieldError
+
 FORMATS = ("json", "csv", "mrs", "px4", "qgc")
 
 MAV_CMD_NAV_WAYPOINT = 16
@@ -47,15 +49,8 @@ QGC_NOTE = (
 )
 
 
-class ExportError(ValueError):
+class ExportError(FieldError):
     """An export that cannot be made from this plan, naming the field to change."""
-
-    def __init__(self, loc: str, message: str, value: Any = None, limit: Any = None):
-        super().__init__(f"{loc}: {message}")
-        self.loc = loc
-        self.message = message
-        self.value = value
-        self.limit = limit
 
 
 @dataclass(frozen=True)
