@@ -42,6 +42,7 @@ from planner.replan import (
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
+from planner.solver_options import SWEEP_IPOPT, SWEEP_WARM_IPOPT
 from planner.verify import FAILURE_STEPS, Flights, verify
 
 
@@ -56,9 +57,6 @@ def sweep_nodes(nodes: Nodes) -> Nodes:
 
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
-"""The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
-40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
 SECOND_BASIN_MARGIN = 0.05
 """A second basin is refined only if its sweep cost is within this share (of |J|, at
 least 0.5) of the best one's: far worse basins do not turn into the best on refinement."""
@@ -154,7 +152,8 @@ class Planner:
         key = (shape, sweep)
         if key not in self._problems:
             options = {**self._ipopt, **(SWEEP_IPOPT if sweep else {})}
-            self._problems[key] = DropProblem(shape, options)
+            warm = SWEEP_WARM_IPOPT if sweep else {}
+            self._problems[key] = DropProblem(shape, options, warm)
         return self._problems[key]
 
     @property
@@ -292,32 +291,41 @@ class Planner:
             return [self._solve_fixed(scenario, heading, figures)]
 
         # Sweep: fixed headings around the circle (or across the sector) on a mesh
-        # of half the requested nodes, each from the envelope guess for its heading
-        # (one family of dives for all; continuation from a neighbour can carry a
-        # poor family around the circle), the neighbour's solution as the fallback.
+        # of half the requested nodes. Each heading starts from its neighbour's
+        # solution, primal and dual (continuation: ~10 iterations a step), and
+        # falls back to the envelope guess for its heading; a heading still
+        # unsolved gets its other neighbour's solution after the pass.
         sweep_problem = self.problem(
             shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True
         )
         tau = _fixed_tau(scenario)
         headings = sweep_candidates(scenario, sector)
-        sweep: list[RawSolution | None] = []
-        previous: RawSolution | None = None
-        for h in headings:
+        count = len(headings)
+        circular = sector is None
+        sweep: list[RawSolution | None] = [None] * count
+        source: list[int | None] = [None] * count  # whose solution each one started from
+        for i, h in enumerate(headings):
             if time.perf_counter() > deadline and any(sweep):
-                sweep.append(None)
-                continue
-            heading = unit_vector(h)
-            values = scenario_values(scenario, heading_xy=heading)
-            guesses = [envelope_guess(sweep_problem, values, heading)]
-            if previous is not None:
-                guesses.append(previous.w)
-            raw = self._first_success(sweep_problem, values, guesses, figures, tau)
+                break
+            values = scenario_values(scenario, heading_xy=unit_vector(h))
+            j = i - 1 if i > 0 else None
+            if j is not None and sweep[j] is not None:
+                sweep[i] = self._continue(sweep_problem, values, sweep[j], figures, tau)
+                source[i] = j if sweep[i] is not None else None
+            if sweep[i] is None:
+                guess = envelope_guess(sweep_problem, values, unit_vector(h))
+                sweep[i] = _accepted(
+                    self._first_success(sweep_problem, values, [guess], figures, tau)
+                )
             figures.headings_tried_deg.append(h)
-            ok = raw.return_status in ACCEPTED
-            sweep.append(raw if ok else None)
-            previous = raw if ok else None
+        for i in reversed(range(count)):
+            j = (i + 1) % count if circular or i + 1 < count else None
+            if sweep[i] is None and j is not None and j != i and sweep[j] is not None:
+                values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
+                sweep[i] = self._continue(sweep_problem, values, sweep[j], figures, tau)
+                source[i] = j if sweep[i] is not None else None
         costs = [raw.cost if raw else None for raw in sweep]
-        candidates = local_minima(headings, costs, circular=sector is None)
+        candidates = local_minima(headings, costs, circular=circular)
         if not candidates:
             return [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
 
@@ -331,21 +339,31 @@ class Planner:
             centre, best = headings[i], sweep[i]
             heading = unit_vector(centre)
             values = scenario_values(scenario, heading_xy=heading)
-            # The envelope guess can land in a poor family of dives: the solutions of
-            # the neighbouring headings are the second opinions.
-            for j in (i - 1, (i + 1) % len(sweep)):
-                neighbour = sweep[j] if 0 <= j < len(sweep) else None
-                if neighbour is None or j == i:
-                    continue
-                other = sweep_problem.solve(values, neighbour.w, fixed_tau=tau)
+            # Continuation can carry a poor family of dives along: the envelope
+            # guess and the other neighbour's solution are the second opinions.
+            opinions = []
+            if source[i] is not None:
+                opinions.append(envelope_guess(sweep_problem, values, heading))
+            for j in (i - 1, i + 1):
+                if circular:
+                    j %= count
+                if 0 <= j < count and j not in (i, source[i]) and sweep[j] is not None:
+                    opinions.append(sweep[j].w)
+            for start in opinions:
+                other = sweep_problem.solve(values, start, fixed_tau=tau)
                 figures.solves += 1
                 figures.iterations += other.iterations
                 if other.return_status in ACCEPTED and other.cost < best.cost:
                     best = other
+            costs[i] = best.cost
+            # Start the refinement at the vertex of the parabola through this
+            # heading's cost and its neighbours': between two sweep headings the
+            # nearer local optimum need not be the better one.
+            start_heading = unit_vector(_vertex(headings, costs, i, circular))
             # Refinement on the full mesh, the heading free in a window around the basin.
             lo, hi = window(centre, sector)
             values = scenario_values(scenario, window_deg=(lo, hi))
-            guess = resample(best.parts, sweep_problem.shape, free, heading)
+            guess = resample(best.parts, sweep_problem.shape, free, start_heading)
             raw = self._first_success(free, values, [guess], figures, tau)
             if raw.return_status in ACCEPTED:
                 attempts.append(_Attempt(raw, None))
@@ -387,6 +405,27 @@ class Planner:
                     _fixed_tau(scenario),
                 )
         return _Attempt(raw, heading)
+
+    def _continue(
+        self,
+        problem: DropProblem,
+        values,
+        neighbour: RawSolution,
+        figures: SolverFigures,
+        fixed_tau,
+    ) -> RawSolution | None:
+        """Solve from a neighbouring heading's solution and multipliers (warm)."""
+        raw = problem.solve(
+            values,
+            neighbour.w,
+            fixed_tau=fixed_tau,
+            lam_w=neighbour.lam_w,
+            lam_g=neighbour.lam_g,
+            warm=True,
+        )
+        figures.solves += 1
+        figures.iterations += raw.iterations
+        return _accepted(raw)
 
     def _first_success(
         self, problem: DropProblem, values, guesses, figures: SolverFigures, fixed_tau
@@ -441,6 +480,32 @@ class Planner:
             )
         figures.wall_ms = (time.perf_counter() - started) * 1e3
         return result
+
+
+def _accepted(raw: RawSolution) -> RawSolution | None:
+    return raw if raw.return_status in ACCEPTED else None
+
+
+def _vertex(headings: list[float], costs: list[float | None], i: int, circular: bool) -> float:
+    """Heading of the vertex of the parabola through sweep point ``i`` and its two
+    neighbours (``headings[i]`` when a neighbour is missing or the fit is not convex),
+    kept between the neighbours."""
+    count = len(headings)
+    lo, hi = (i - 1) % count if circular else i - 1, (i + 1) % count if circular else i + 1
+    if not (0 <= lo < count and 0 <= hi < count) or lo == i or hi == i:
+        return headings[i]
+    c0, c1, c2 = costs[lo], costs[i], costs[hi]
+    if c0 is None or c1 is None or c2 is None:
+        return headings[i]
+    a = -((headings[i] - headings[lo]) % 360.0)  # signed offsets from the centre
+    b = (headings[hi] - headings[i]) % 360.0
+    # Parabola through (a, c0), (0, c1), (b, c2): c = c1 + p x + q x^2.
+    q = ((c2 - c1) / b - (c0 - c1) / a) / (b - a)
+    if q <= 0.0:
+        return headings[i]
+    p = (c2 - c1) / b - q * b
+    x = min(max(-p / (2.0 * q), 0.5 * a), 0.5 * b)
+    return (headings[i] + x) % 360.0
 
 
 def _fixed_tau(scenario: Scenario) -> dict[str, float] | None:

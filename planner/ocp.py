@@ -35,6 +35,7 @@ from planner.constants import GRAVITY_MPS2
 from planner.dynamics import drag, felt_gravity, rk4_step, state_derivative
 from planner.environment import in_plane, in_plane_thrust_limit
 from planner.release import bucket_sqrt_rate
+from planner.solver_options import DEFAULT_IPOPT, WARM_IPOPT
 
 N_STATES = 5
 N_CONTROLS = 2
@@ -176,32 +177,6 @@ class RawSolution:
     violations: dict[str, float]
 
 
-WARM_IPOPT = {
-    # Start from the given primal and dual point, pushed only 1e-3 inside its
-    # bounds: the previous plan is nearly optimal. (Pushing 1e-9 inside, IPOPT's
-    # usual warm-start advice, took twice the iterations on re-plans here.)
-    "warm_start_init_point": "yes",
-    "warm_start_bound_push": 1e-3,
-    "warm_start_bound_frac": 1e-3,
-    "warm_start_slack_bound_push": 1e-3,
-    "warm_start_slack_bound_frac": 1e-3,
-    "warm_start_mult_bound_push": 1e-3,
-}
-"""IPOPT options of the warm-start solver (re-planning)."""
-
-DEFAULT_IPOPT = {
-    "print_level": 0,
-    "sb": "yes",
-    "tol": 1e-6,
-    "acceptable_tol": 1e-4,
-    "acceptable_iter": 5,
-    "max_iter": 400,
-    "max_wall_time": 2.0,
-    "mu_strategy": "adaptive",
-    "linear_solver": "mumps",
-}
-
-
 class DropProblem:
     """The NLP of eq. 16 for one :class:`ProblemShape`, compiled once.
 
@@ -211,9 +186,16 @@ class DropProblem:
         Release model, node counts and heading mode.
     ipopt
         IPOPT options on top of :data:`DEFAULT_IPOPT`.
+    warm_ipopt
+        Options of the warm-start solver on top of those and :data:`WARM_IPOPT`.
     """
 
-    def __init__(self, shape: ProblemShape, ipopt: dict[str, Any] | None = None) -> None:
+    def __init__(
+        self,
+        shape: ProblemShape,
+        ipopt: dict[str, Any] | None = None,
+        warm_ipopt: dict[str, Any] | None = None,
+    ) -> None:
         started = time.perf_counter()
         self.shape = shape
         self.layout = lay = layout_of(shape)
@@ -357,6 +339,7 @@ class DropProblem:
         if not shape.heading_free:
             self.approach_rollout = self._build_rollout(par, p, m_loaded, vehicle_rhs)
         self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
+        self._warm_ipopt = {**self._ipopt, **WARM_IPOPT, **(warm_ipopt or {})}
         self._nlp = {"x": w, "p": p, "f": cost, "g": g}
         self.library = codegen.cached_library(self.key)
         self.solver = self._nlpsol(self._ipopt)
@@ -432,7 +415,7 @@ class DropProblem:
         """The same NLP with IPOPT's warm-start options, built on first use."""
         if self._warm_solver is None:
             started = time.perf_counter()
-            self._warm_solver = self._nlpsol({**self._ipopt, **WARM_IPOPT})
+            self._warm_solver = self._nlpsol(self._warm_ipopt)
             self.build_s += time.perf_counter() - started
         return self._warm_solver
 

@@ -1,0 +1,42 @@
+"""IPOPT's options for the drop problems: cold solves, warm re-plans, the heading sweep.
+
+Kept apart from the maths (:mod:`planner.ocp`): options do not change the
+compiled NLP functions, so tuning them never invalidates a compiled solver
+(:mod:`planner.codegen` hashes the maths modules only).
+"""
+
+from __future__ import annotations
+
+WARM_IPOPT = {
+    # Start from the given primal and dual point, pushed only 1e-3 inside its
+    # bounds: the previous plan is nearly optimal. (Pushing 1e-9 inside, IPOPT's
+    # usual warm-start advice, took twice the iterations on re-plans here.)
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-3,
+    "warm_start_bound_frac": 1e-3,
+    "warm_start_slack_bound_push": 1e-3,
+    "warm_start_slack_bound_frac": 1e-3,
+    "warm_start_mult_bound_push": 1e-3,
+}
+"""IPOPT options of the warm-start solver (re-planning)."""
+
+DEFAULT_IPOPT = {
+    "print_level": 0,
+    "sb": "yes",
+    "tol": 1e-6,
+    "acceptable_tol": 1e-4,
+    "acceptable_iter": 5,
+    "max_iter": 400,
+    "max_wall_time": 2.0,
+    "mu_strategy": "adaptive",
+    "linear_solver": "mumps",
+}
+
+SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
+"""The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
+40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
+
+SWEEP_WARM_IPOPT = {"max_iter": 25, "mu_init": 1e-3}
+"""Continuation from the neighbouring heading: the barrier starts small (the neighbour's
+solution is close), and a step that needs more than 25 iterations falls back to the
+envelope guess."""
