@@ -43,6 +43,7 @@ test: install browser
 	$(PY) -m pytest
 
 bench: install
+	$(VENV)/bin/firedrop compile-solvers   # once per machine (minutes); cached after
 	$(PY) -m bench
 
 lint: install

@@ -31,6 +31,7 @@ import numpy as np
 from bench.naive import solve_naive
 from bench.scenarios import paper_experiment, random_scenarios
 from planner import Planner, ScenarioError
+from planner.codegen import cache_dir
 from planner.drop_planner import ACCEPTED
 from planner.environment import unit_vector
 from planner.feasibility import heading_problem
@@ -279,6 +280,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     if solver_figures:
         print(solver_figures)
+    compiled = sum(1 for problem in planner._problems.values() if problem.library is not None)
+    print(
+        f"solvers: {compiled} of {len(planner._problems)} problems on compiled C libraries "
+        f"from {cache_dir()} (`firedrop compile-solvers`), the rest on CasADi's VM"
+    )
     header = (
         "| scenario class     |  n  | cold p50 / p95 ms | warm re-plan p50 / p95 ms "
         "| wind +0.5 p50 ms | naive p50 ms | speed-up cold vs naive | solved % |"

@@ -42,7 +42,7 @@ from planner.replan import (
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
-from planner.solver_options import SWEEP_IPOPT, SWEEP_WARM_IPOPT
+from planner.solver_options import SWEEP_IPOPT, SWEEP_VARIANTS
 from planner.verify import FAILURE_STEPS, Flights, verify
 
 
@@ -152,8 +152,8 @@ class Planner:
         key = (shape, sweep)
         if key not in self._problems:
             options = {**self._ipopt, **(SWEEP_IPOPT if sweep else {})}
-            warm = SWEEP_WARM_IPOPT if sweep else {}
-            self._problems[key] = DropProblem(shape, options, warm)
+            variants = SWEEP_VARIANTS if sweep else {}
+            self._problems[key] = DropProblem(shape, options, variants)
         return self._problems[key]
 
     @property

@@ -186,15 +186,17 @@ class DropProblem:
         Release model, node counts and heading mode.
     ipopt
         IPOPT options on top of :data:`DEFAULT_IPOPT`.
-    warm_ipopt
-        Options of the warm-start solver on top of those and :data:`WARM_IPOPT`.
+    variants
+        Further solvers of the same NLP by name, each with its options on top of
+        ``ipopt`` (built on first use). ``"warm"`` (:data:`WARM_IPOPT` and these
+        options) is the warm-start solver of re-plans and continuation.
     """
 
     def __init__(
         self,
         shape: ProblemShape,
         ipopt: dict[str, Any] | None = None,
-        warm_ipopt: dict[str, Any] | None = None,
+        variants: dict[str, dict[str, Any]] | None = None,
     ) -> None:
         started = time.perf_counter()
         self.shape = shape
@@ -339,11 +341,13 @@ class DropProblem:
         if not shape.heading_free:
             self.approach_rollout = self._build_rollout(par, p, m_loaded, vehicle_rhs)
         self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
-        self._warm_ipopt = {**self._ipopt, **WARM_IPOPT, **(warm_ipopt or {})}
+        variants = dict(variants or {})
+        variants["warm"] = {**WARM_IPOPT, **variants.get("warm", {})}
+        self._variant_options = {k: {**self._ipopt, **v} for k, v in variants.items()}
         self._nlp = {"x": w, "p": p, "f": cost, "g": g}
         self.library = codegen.cached_library(self.key)
         self.solver = self._nlpsol(self._ipopt)
-        self._warm_solver: ca.Function | None = None
+        self._variants: dict[str, ca.Function] = {}
         self.build_s = time.perf_counter() - started
 
     def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:
@@ -408,16 +412,20 @@ class DropProblem:
         """Compile this problem's NLP to C, cache it, and use it from now on."""
         self.library = codegen.compile_library(self.solver, self.key)
         self.solver = self._nlpsol(self._ipopt)
-        self._warm_solver = None
+        self._variants.clear()
+
+    def variant(self, name: str) -> ca.Function:
+        """The solver ``name`` of ``variants`` (same NLP, other options), built on first use."""
+        if name not in self._variants:
+            started = time.perf_counter()
+            self._variants[name] = self._nlpsol(self._variant_options[name])
+            self.build_s += time.perf_counter() - started
+        return self._variants[name]
 
     @property
     def warm_solver(self) -> ca.Function:
         """The same NLP with IPOPT's warm-start options, built on first use."""
-        if self._warm_solver is None:
-            started = time.perf_counter()
-            self._warm_solver = self._nlpsol(self._warm_ipopt)
-            self.build_s += time.perf_counter() - started
-        return self._warm_solver
+        return self.variant("warm")
 
     # -- solving ---------------------------------------------------------
 
@@ -457,10 +465,12 @@ class DropProblem:
         lam_w: np.ndarray | None = None,
         lam_g: np.ndarray | None = None,
         warm: bool = False,
+        variant: str | None = None,
     ) -> RawSolution:
         """Solve for one scenario from an initial guess (and optional multipliers).
 
-        ``warm`` uses the warm-start solver, which trusts the guess and multipliers.
+        ``warm`` uses the warm-start solver, which trusts the guess and multipliers;
+        ``variant`` names another solver of ``variants``.
         """
         p = pack_parameters(values)
         lbx, ubx = self.bounds(values, fixed_tau)
@@ -471,7 +481,7 @@ class DropProblem:
         if lam_g is not None:
             args["lam_g0"] = lam_g
         started = time.perf_counter()
-        solver = self.warm_solver if warm else self.solver
+        solver = self.variant(variant or "warm") if warm or variant else self.solver
         out = solver(**args)
         wall = time.perf_counter() - started
         stats = solver.stats()

@@ -36,7 +36,9 @@ SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
 """The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
 40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
 
-SWEEP_WARM_IPOPT = {"max_iter": 25, "mu_init": 1e-3}
-"""Continuation from the neighbouring heading: the barrier starts small (the neighbour's
-solution is close), and a step that needs more than 25 iterations falls back to the
-envelope guess."""
+SWEEP_VARIANTS = {"warm": {"max_iter": 25, "mu_init": 1e-3}}
+"""The sweep's warm solver: continuation from the neighbouring heading, the barrier
+starting small (the neighbour's solution is close); a step that needs more than 25
+iterations falls back to the envelope guess. (A 20-iteration cap on the envelope guess,
+leaving the heading to continuation, lost the best family of dives in 8 of 120 random
+scenarios: continuation drifts into poorer ones.)"""
