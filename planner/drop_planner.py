@@ -22,6 +22,7 @@ from planner.heading import (
     in_sector,
     local_minima,
     sweep_candidates,
+    sweep_walk,
     window,
     window_parameters,
 )
@@ -304,26 +305,28 @@ class Planner:
         circular = sector is None
         sweep: list[RawSolution | None] = [None] * count
         source: list[int | None] = [None] * count  # whose solution each one started from
-        for i, h in enumerate(headings):
+        walk = sweep_walk(scenario, headings, circular)
+        for i, j in walk:
             if time.perf_counter() > deadline and any(sweep):
                 break
-            values = scenario_values(scenario, heading_xy=unit_vector(h))
-            j = i - 1 if i > 0 else None
+            values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
             if j is not None and sweep[j] is not None:
                 sweep[i] = self._continue(sweep_problem, values, sweep[j], figures, tau)
                 source[i] = j if sweep[i] is not None else None
             if sweep[i] is None:
-                guess = envelope_guess(sweep_problem, values, unit_vector(h))
+                guess = envelope_guess(sweep_problem, values, unit_vector(headings[i]))
                 sweep[i] = _accepted(
                     self._first_success(sweep_problem, values, [guess], figures, tau)
                 )
-            figures.headings_tried_deg.append(h)
-        for i in reversed(range(count)):
-            j = (i + 1) % count if circular or i + 1 < count else None
-            if sweep[i] is None and j is not None and j != i and sweep[j] is not None:
-                values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
-                sweep[i] = self._continue(sweep_problem, values, sweep[j], figures, tau)
-                source[i] = j if sweep[i] is not None else None
+            figures.headings_tried_deg.append(headings[i])
+        for i, j in reversed(walk):
+            # The other neighbour: the one the walk did not come from.
+            others = [k for k in _neighbours(i, count, circular) if k != j]
+            if sweep[i] is not None or not others or sweep[others[0]] is None:
+                continue
+            values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
+            sweep[i] = self._continue(sweep_problem, values, sweep[others[0]], figures, tau)
+            source[i] = others[0] if sweep[i] is not None else None
         costs = [raw.cost if raw else None for raw in sweep]
         candidates = local_minima(headings, costs, circular=circular)
         if not candidates:
@@ -344,10 +347,8 @@ class Planner:
             opinions = []
             if source[i] is not None:
                 opinions.append(envelope_guess(sweep_problem, values, heading))
-            for j in (i - 1, i + 1):
-                if circular:
-                    j %= count
-                if 0 <= j < count and j not in (i, source[i]) and sweep[j] is not None:
+            for j in _neighbours(i, count, circular):
+                if j != source[i] and sweep[j] is not None:
                     opinions.append(sweep[j].w)
             for start in opinions:
                 other = sweep_problem.solve(values, start, fixed_tau=tau)
@@ -484,6 +485,12 @@ class Planner:
 
 def _accepted(raw: RawSolution) -> RawSolution | None:
     return raw if raw.return_status in ACCEPTED else None
+
+
+def _neighbours(i: int, count: int, circular: bool) -> list[int]:
+    """Indices next to sweep point ``i`` (around the circle, or along the sector)."""
+    around = [(i - 1) % count, (i + 1) % count] if circular else [i - 1, i + 1]
+    return [j for j in dict.fromkeys(around) if 0 <= j < count and j != i]
 
 
 def _vertex(headings: list[float], costs: list[float | None], i: int, circular: bool) -> float:
