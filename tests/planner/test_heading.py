@@ -158,3 +158,64 @@ def test_a_narrow_flyable_range_between_sweep_headings_is_found(planner):
     plan = planner.plan(request).to_dict()
     assert plan["status"] == "optimal", plan["reason"]
     assert heading_problem(scenario, plan["heading_deg"]) is None
+
+
+def test_sweep_walk_visits_every_heading_once_continuing_from_a_visited_neighbour():
+    from planner.heading import sweep_headings, sweep_walk
+    from planner.scenario import Scenario
+
+    scenario = Scenario.from_dict(
+        {
+            "payload": {"mass_kg": 0.85},
+            "environment": {"wind": {"speed_mps": 5.0, "from_bearing_deg": 90.0}},
+        }
+    )
+    for sector in (None, (30.0, 200.0)):
+        headings = sweep_headings(sector)
+        walk = sweep_walk(scenario, headings, circular=sector is None)
+        assert sorted(i for i, _ in walk) == list(range(len(headings)))
+        seen = set()
+        for i, j in walk:
+            if j is None:
+                assert not seen  # only the first has no one to continue from
+            else:
+                assert j in seen and min(abs(i - j), len(headings) - abs(i - j)) == 1
+            seen.add(i)
+
+
+def test_sweep_walk_starts_across_the_wind_or_with_it_not_into_it():
+    from planner.heading import sweep_headings, sweep_walk
+    from planner.scenario import Scenario
+
+    # Wind from the east blows towards 270: a run to 90 faces 5 m/s of headwind.
+    scenario = Scenario.from_dict(
+        {
+            "payload": {"mass_kg": 0.85},
+            "environment": {"wind": {"speed_mps": 5.0, "from_bearing_deg": 90.0}},
+        }
+    )
+    headings = sweep_headings(None)
+    start = headings[sweep_walk(scenario, headings, circular=True)[0][0]]
+    e, _ = unit_vector(start)
+    tailwind = -5.0 * e
+    assert 0.0 <= tailwind <= 5.0 * 0.75  # across the wind, or nearly: never into it
+
+
+@pytest.mark.parametrize("true_min", [10.0, 30.0, 44.0, -20.0])
+def test_refinement_starts_at_the_vertex_of_a_quadratic_cost(true_min):
+    from planner.drop_planner import _vertex
+
+    headings = [315.0, 0.0, 45.0]
+    offsets = [-45.0, 0.0, 45.0]
+    costs = [0.01 * (x - true_min) ** 2 for x in offsets]
+    vertex = _vertex(headings, costs, 1, circular=False)
+    expected = max(min(true_min, 22.5), -22.5) % 360.0  # kept within half a step
+    assert _arc(vertex, expected) < 1e-9
+
+
+def test_refinement_starts_at_the_sweep_heading_without_a_convex_fit():
+    from planner.drop_planner import _vertex
+
+    assert _vertex([0.0, 45.0, 90.0], [1.0, 2.0, 1.0], 1, circular=False) == 45.0
+    assert _vertex([0.0, 45.0, 90.0], [None, 0.0, 1.0], 1, circular=False) == 45.0
+    assert _vertex([0.0, 45.0], [0.0, 1.0], 0, circular=False) == 0.0
