@@ -17,6 +17,10 @@ WARM_IPOPT = {
     "warm_start_slack_bound_push": 1e-3,
     "warm_start_slack_bound_frac": 1e-3,
     "warm_start_mult_bound_push": 1e-3,
+    # A re-plan is the MPC step: 1e-5 ends one iteration earlier than 1e-6 (7
+    # against 8 on 30 re-plans) at costs within 2e-5 of the tighter optimum.
+    "tol": 1e-5,
+    "acceptable_tol": 1e-4,
 }
 """IPOPT options of the warm-start solver (re-planning)."""
 
@@ -36,7 +40,7 @@ SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
 """The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
 40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
 
-SWEEP_VARIANTS = {"warm": {"max_iter": 25, "mu_init": 1e-3}}
+SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25, "mu_init": 1e-3}}
 """The sweep's warm solver: continuation from the neighbouring heading, the barrier
 starting small (the neighbour's solution is close); a step that needs more than 25
 iterations falls back to the envelope guess. (A 20-iteration cap on the envelope guess,
