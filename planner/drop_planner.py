@@ -43,7 +43,7 @@ from planner.replan import (
 from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
-from planner.solver_options import SWEEP_IPOPT, SWEEP_VARIANTS
+from planner.solver_options import FULL_VARIANTS, SWEEP_IPOPT, SWEEP_VARIANTS
 from planner.verify import FAILURE_STEPS, Flights, verify
 
 
@@ -153,7 +153,7 @@ class Planner:
         key = (shape, sweep)
         if key not in self._problems:
             options = {**self._ipopt, **(SWEEP_IPOPT if sweep else {})}
-            variants = SWEEP_VARIANTS if sweep else {}
+            variants = SWEEP_VARIANTS if sweep else FULL_VARIANTS
             self._problems[key] = DropProblem(shape, options, variants)
         return self._problems[key]
 
@@ -291,18 +291,82 @@ class Planner:
             figures.headings_tried_deg.append(c.heading_deg)
             return [self._solve_fixed(scenario, heading, figures)]
 
-        # Sweep: fixed headings around the circle (or across the sector) on a mesh
-        # of half the requested nodes. Each heading starts from its neighbour's
-        # solution, primal and dual (continuation: ~10 iterations a step), and
-        # falls back to the envelope guess for its heading; a heading still
-        # unsolved gets its other neighbour's solution after the pass.
         sweep_problem = self.problem(
             shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True
         )
         tau = _fixed_tau(scenario)
+        circular = sector is None
         headings = sweep_candidates(scenario, sector)
         count = len(headings)
-        circular = sector is None
+        sweep, source = self._sweep(scenario, sweep_problem, headings, circular, figures, deadline)
+        costs = [raw.cost if raw else None for raw in sweep]
+        candidates = local_minima(headings, costs, circular=circular)
+        if not candidates:
+            return [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
+
+        free = self.problem(shape_for(scenario, scenario.nodes, True))
+        attempts = []
+        best_cost = costs[candidates[0]]
+        margin = max(SECOND_BASIN_MARGIN * abs(best_cost), 0.5)
+        for i in candidates:
+            if attempts and (time.perf_counter() > deadline or costs[i] > best_cost + margin):
+                break
+            centre, best = headings[i], sweep[i]
+            heading = unit_vector(centre)
+            values = scenario_values(scenario, heading_xy=heading)
+            # Continuation can carry a poor family of dives along: the envelope
+            # guess and the other neighbour's solution are second opinions.
+            opinions = [] if source[i] is None else [envelope_guess(sweep_problem, values, heading)]
+            for j in _neighbours(i, count, circular):
+                if j != source[i] and sweep[j] is not None:
+                    opinions.append(sweep[j].w)
+            for start in opinions:
+                other = sweep_problem.solve(values, start, fixed_tau=tau)
+                figures.solves += 1
+                figures.iterations += other.iterations
+                if other.return_status in ACCEPTED and other.cost < best.cost:
+                    best = other
+            # Refinement on the full mesh, the heading free in a window around the
+            # basin, from the sweep's solution and from the envelope guess: the
+            # full mesh can hold a better family of dives than the sweep's.
+            lo, hi = window(centre, sector)
+            values = scenario_values(scenario, window_deg=(lo, hi))
+            guess = resample(best.parts, sweep_problem.shape, free, heading)
+            raw = self._first_success(free, values, [guess], figures, tau)
+            other = free.solve(
+                values, envelope_guess(free, values, heading), fixed_tau=tau, variant="opinion"
+            )
+            figures.solves += 1
+            figures.iterations += other.iterations
+            if other.return_status in ACCEPTED and (
+                raw.return_status not in ACCEPTED or other.cost < raw.cost
+            ):
+                raw = other
+            if raw.return_status in ACCEPTED:
+                attempts.append(_Attempt(raw, None))
+            else:
+                attempts.append(self._solve_fixed(scenario, heading, figures, start=best))
+        return attempts
+
+    def _sweep(
+        self,
+        scenario: Scenario,
+        sweep_problem: DropProblem,
+        headings: list[float],
+        circular: bool,
+        figures: SolverFigures,
+        deadline: float,
+    ) -> tuple[list[RawSolution | None], list[int | None]]:
+        """Solve the fixed-heading problem at each of ``headings`` on the sweep mesh.
+
+        Each heading starts from its neighbour's solution, primal and dual
+        (continuation: about 9 iterations a 45-degree step), and falls back to the
+        envelope guess for its heading; a heading still unsolved gets its other
+        neighbour's solution after the pass. Returns the solutions (None where none
+        was found) and the index each one continued from (None: the envelope guess).
+        """
+        tau = _fixed_tau(scenario)
+        count = len(headings)
         sweep: list[RawSolution | None] = [None] * count
         source: list[int | None] = [None] * count  # whose solution each one started from
         walk = sweep_walk(scenario, headings, circular)
@@ -327,50 +391,7 @@ class Planner:
             values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
             sweep[i] = self._continue(sweep_problem, values, sweep[others[0]], figures, tau)
             source[i] = others[0] if sweep[i] is not None else None
-        costs = [raw.cost if raw else None for raw in sweep]
-        candidates = local_minima(headings, costs, circular=circular)
-        if not candidates:
-            return [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
-
-        free = self.problem(shape_for(scenario, scenario.nodes, True))
-        attempts = []
-        best_cost = costs[candidates[0]]
-        margin = max(SECOND_BASIN_MARGIN * abs(best_cost), 0.5)
-        for i in candidates:
-            if attempts and (time.perf_counter() > deadline or costs[i] > best_cost + margin):
-                break
-            centre, best = headings[i], sweep[i]
-            heading = unit_vector(centre)
-            values = scenario_values(scenario, heading_xy=heading)
-            # Continuation can carry a poor family of dives along: the envelope
-            # guess and the other neighbour's solution are the second opinions.
-            opinions = []
-            if source[i] is not None:
-                opinions.append(envelope_guess(sweep_problem, values, heading))
-            for j in _neighbours(i, count, circular):
-                if j != source[i] and sweep[j] is not None:
-                    opinions.append(sweep[j].w)
-            for start in opinions:
-                other = sweep_problem.solve(values, start, fixed_tau=tau)
-                figures.solves += 1
-                figures.iterations += other.iterations
-                if other.return_status in ACCEPTED and other.cost < best.cost:
-                    best = other
-            costs[i] = best.cost
-            # Start the refinement at the vertex of the parabola through this
-            # heading's cost and its neighbours': between two sweep headings the
-            # nearer local optimum need not be the better one.
-            start_heading = unit_vector(_vertex(headings, costs, i, circular))
-            # Refinement on the full mesh, the heading free in a window around the basin.
-            lo, hi = window(centre, sector)
-            values = scenario_values(scenario, window_deg=(lo, hi))
-            guess = resample(best.parts, sweep_problem.shape, free, start_heading)
-            raw = self._first_success(free, values, [guess], figures, tau)
-            if raw.return_status in ACCEPTED:
-                attempts.append(_Attempt(raw, None))
-            else:
-                attempts.append(self._solve_fixed(scenario, heading, figures, start=best))
-        return attempts
+        return sweep, source
 
     def _solve_fixed(
         self,
@@ -491,28 +512,6 @@ def _neighbours(i: int, count: int, circular: bool) -> list[int]:
     """Indices next to sweep point ``i`` (around the circle, or along the sector)."""
     around = [(i - 1) % count, (i + 1) % count] if circular else [i - 1, i + 1]
     return [j for j in dict.fromkeys(around) if 0 <= j < count and j != i]
-
-
-def _vertex(headings: list[float], costs: list[float | None], i: int, circular: bool) -> float:
-    """Heading of the vertex of the parabola through sweep point ``i`` and its two
-    neighbours (``headings[i]`` when a neighbour is missing or the fit is not convex),
-    kept between the neighbours."""
-    count = len(headings)
-    lo, hi = (i - 1) % count if circular else i - 1, (i + 1) % count if circular else i + 1
-    if not (0 <= lo < count and 0 <= hi < count) or lo == i or hi == i:
-        return headings[i]
-    c0, c1, c2 = costs[lo], costs[i], costs[hi]
-    if c0 is None or c1 is None or c2 is None:
-        return headings[i]
-    a = -((headings[i] - headings[lo]) % 360.0)  # signed offsets from the centre
-    b = (headings[hi] - headings[i]) % 360.0
-    # Parabola through (a, c0), (0, c1), (b, c2): c = c1 + p x + q x^2.
-    q = ((c2 - c1) / b - (c0 - c1) / a) / (b - a)
-    if q <= 0.0:
-        return headings[i]
-    p = (c2 - c1) / b - q * b
-    x = min(max(-p / (2.0 * q), 0.5 * a), 0.5 * b)
-    return (headings[i] + x) % 360.0
 
 
 def _fixed_tau(scenario: Scenario) -> dict[str, float] | None:

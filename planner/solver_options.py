@@ -46,3 +46,7 @@ starting small (the neighbour's solution is close); a step that needs more than 
 iterations falls back to the envelope guess. (A 20-iteration cap on the envelope guess,
 leaving the heading to continuation, lost the best family of dives in 8 of 120 random
 scenarios: continuation drifts into poorer ones.)"""
+
+FULL_VARIANTS = {"opinion": {"max_iter": 40}}
+"""The requested mesh's other solver: the envelope guess as a second opinion on the
+refinement, given up after 40 iterations (the refinement from the sweep stands)."""

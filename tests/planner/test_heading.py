@@ -199,23 +199,3 @@ def test_sweep_walk_starts_across_the_wind_or_with_it_not_into_it():
     e, _ = unit_vector(start)
     tailwind = -5.0 * e
     assert 0.0 <= tailwind <= 5.0 * 0.75  # across the wind, or nearly: never into it
-
-
-@pytest.mark.parametrize("true_min", [10.0, 30.0, 44.0, -20.0])
-def test_refinement_starts_at_the_vertex_of_a_quadratic_cost(true_min):
-    from planner.drop_planner import _vertex
-
-    headings = [315.0, 0.0, 45.0]
-    offsets = [-45.0, 0.0, 45.0]
-    costs = [0.01 * (x - true_min) ** 2 for x in offsets]
-    vertex = _vertex(headings, costs, 1, circular=False)
-    expected = max(min(true_min, 22.5), -22.5) % 360.0  # kept within half a step
-    assert _arc(vertex, expected) < 1e-9
-
-
-def test_refinement_starts_at_the_sweep_heading_without_a_convex_fit():
-    from planner.drop_planner import _vertex
-
-    assert _vertex([0.0, 45.0, 90.0], [1.0, 2.0, 1.0], 1, circular=False) == 45.0
-    assert _vertex([0.0, 45.0, 90.0], [None, 0.0, 1.0], 1, circular=False) == 45.0
-    assert _vertex([0.0, 45.0], [0.0, 1.0], 0, circular=False) == 0.0
