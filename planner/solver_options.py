@@ -40,12 +40,12 @@ SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
 """The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
 40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
 
-SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25, "mu_init": 1e-3}}
-"""The sweep's warm solver: continuation from the neighbouring heading, the barrier
-starting small (the neighbour's solution is close); a step that needs more than 25
-iterations falls back to the envelope guess. (A 20-iteration cap on the envelope guess,
-leaving the heading to continuation, lost the best family of dives in 8 of 120 random
-scenarios: continuation drifts into poorer ones.)"""
+SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25}}
+"""The sweep's warm solver: continuation from the neighbouring heading (about 9
+iterations a 45-degree step); a step that needs more than 25 iterations falls back to
+the envelope guess. (A 20-iteration cap on the envelope guess, leaving the heading to
+continuation, lost the best family of dives in 8 of 120 random scenarios: continuation
+drifts into poorer ones. mu_init 1e-2, 1e-3 or 1e-4 gave the same iterations.)"""
 
 FULL_VARIANTS = {"opinion": {"max_iter": 40}}
 """The requested mesh's other solver: the envelope guess as a second opinion on the
