@@ -333,15 +333,16 @@ class Planner:
             values = scenario_values(scenario, window_deg=(lo, hi))
             guess = resample(best.parts, sweep_problem.shape, free, heading)
             raw = self._first_success(free, values, [guess], figures, tau)
-            other = free.solve(
-                values, envelope_guess(free, values, heading), fixed_tau=tau, variant="opinion"
-            )
-            figures.solves += 1
-            figures.iterations += other.iterations
-            if other.return_status in ACCEPTED and (
-                raw.return_status not in ACCEPTED or other.cost < raw.cost
-            ):
-                raw = other
+            if time.perf_counter() < deadline or raw.return_status not in ACCEPTED:
+                other = free.solve(
+                    values, envelope_guess(free, values, heading), fixed_tau=tau, variant="opinion"
+                )
+                figures.solves += 1
+                figures.iterations += other.iterations
+                if other.return_status in ACCEPTED and (
+                    raw.return_status not in ACCEPTED or other.cost < raw.cost
+                ):
+                    raw = other
             if raw.return_status in ACCEPTED:
                 attempts.append(_Attempt(raw, None))
             else:
@@ -388,6 +389,8 @@ class Planner:
             others = [k for k in _neighbours(i, count, circular) if k != j]
             if sweep[i] is not None or not others or sweep[others[0]] is None:
                 continue
+            if time.perf_counter() > deadline:
+                break
             values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
             sweep[i] = self._continue(sweep_problem, values, sweep[others[0]], figures, tau)
             source[i] = others[0] if sweep[i] is not None else None

@@ -199,3 +199,18 @@ def test_sweep_walk_starts_across_the_wind_or_with_it_not_into_it():
     e, _ = unit_vector(start)
     tailwind = -5.0 * e
     assert 0.0 <= tailwind <= 5.0 * 0.75  # across the wind, or nearly: never into it
+
+
+def test_a_spent_deadline_cuts_the_search_short_but_still_plans(planner):
+    # With no time left the sweep stops after its first solved heading and the
+    # refinement runs once, without the envelope guess's second opinion.
+    environment = {"wind": WIND_135, "terrain": SLOPE_NORTH}
+    full = _plan(planner, environment)
+    hurried = planner.plan(
+        {"payload": {"mass_kg": 0.85}, "environment": environment, "start": HIGH_START},
+        max_wall_s=0.0,
+    ).to_dict()
+    assert hurried["status"] == "optimal", hurried["reason"]
+    assert len(hurried["solver"]["headings_tried_deg"]) == 1
+    assert hurried["solver"]["solves"] < full["solver"]["solves"]
+    assert hurried["verification"]["miss_distance_m"] < 0.5
