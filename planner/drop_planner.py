@@ -264,9 +264,9 @@ class Planner:
             fixed_tau=tau,
             lam_w=lam_w if warm else None,
             lam_g=lam_g if warm else None,
-            warm=warm,
+            variant="warm" if warm else None,
         )
-        figures.solves, figures.iterations = 1, raw.iterations
+        figures.count(raw)
         if raw.return_status not in ACCEPTED:
             # Cold from the shifted plan, then from the envelope guess for this state.
             guesses = ([guess] if warm else []) + [envelope_guess(problem, values, old.heading_xy)]
@@ -322,8 +322,7 @@ class Planner:
                     opinions.append(sweep[j].w)
             for start in opinions:
                 other = sweep_problem.solve(values, start, fixed_tau=tau)
-                figures.solves += 1
-                figures.iterations += other.iterations
+                figures.count(other)
                 if other.return_status in ACCEPTED and other.cost < best.cost:
                     best = other
             # Refinement on the full mesh, the heading free in a window around the
@@ -337,8 +336,7 @@ class Planner:
                 other = free.solve(
                     values, envelope_guess(free, values, heading), fixed_tau=tau, variant="opinion"
                 )
-                figures.solves += 1
-                figures.iterations += other.iterations
+                figures.count(other)
                 if other.return_status in ACCEPTED and (
                     raw.return_status not in ACCEPTED or other.cost < raw.cost
                 ):
@@ -446,10 +444,9 @@ class Planner:
             fixed_tau=fixed_tau,
             lam_w=neighbour.lam_w,
             lam_g=neighbour.lam_g,
-            warm=True,
+            variant="warm",
         )
-        figures.solves += 1
-        figures.iterations += raw.iterations
+        figures.count(raw)
         return _accepted(raw)
 
     def _first_success(
@@ -458,8 +455,7 @@ class Planner:
         raw = None
         for guess in guesses:
             raw = problem.solve(values, guess, fixed_tau=fixed_tau)
-            figures.solves += 1
-            figures.iterations += raw.iterations
+            figures.count(raw)
             if raw.return_status in ACCEPTED:
                 break
         return raw

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from planner.environment import unit_vector
+from planner.environment import terrain_gradient, unit_vector, wind_velocity
 
 SWEEP_STEP_DEG = 45.0
 WINDOW_HALF_WIDTH_DEG = 50.0
@@ -97,8 +97,6 @@ def sweep_walk(scenario, headings: list[float], circular: bool) -> list[tuple[in
     of those into more than 1.5 m/s of headwind, a quarter on a rise of over 16 %).
     From there it walks round the circle, or to both ends of the sector.
     """
-    from planner.environment import terrain_gradient, wind_velocity
-
     we, wn = wind_velocity(scenario.environment.wind)
     ge, gn = terrain_gradient(scenario.environment.terrain)
 

@@ -464,13 +464,12 @@ class DropProblem:
         fixed_tau: dict[str, float] | None = None,
         lam_w: np.ndarray | None = None,
         lam_g: np.ndarray | None = None,
-        warm: bool = False,
         variant: str | None = None,
     ) -> RawSolution:
         """Solve for one scenario from an initial guess (and optional multipliers).
 
-        ``warm`` uses the warm-start solver, which trusts the guess and multipliers;
-        ``variant`` names another solver of ``variants``.
+        ``variant`` names a solver of ``variants`` instead of the cold one:
+        ``"warm"`` trusts the guess and the multipliers.
         """
         p = pack_parameters(values)
         lbx, ubx = self.bounds(values, fixed_tau)
@@ -481,7 +480,7 @@ class DropProblem:
         if lam_g is not None:
             args["lam_g0"] = lam_g
         started = time.perf_counter()
-        solver = self.variant(variant or "warm") if warm or variant else self.solver
+        solver = self.variant(variant) if variant else self.solver
         out = solver(**args)
         wall = time.perf_counter() - started
         stats = solver.stats()

@@ -26,6 +26,11 @@ class SolverFigures:
     warm_started: bool = False
     headings_tried_deg: list[float] = field(default_factory=list)
 
+    def count(self, raw) -> None:
+        """Add one NLP solve (a ``RawSolution``) to the totals."""
+        self.solves += 1
+        self.iterations += raw.iterations
+
 
 @dataclass
 class PlanResult:

@@ -161,7 +161,7 @@ def test_demo_runs_service_and_viewer_and_stops_on_ctrl_c(tmp_path):
                 try:
                     up[name] = up[name] or httpx.get(url, timeout=2).status_code == 200
                 except httpx.HTTPError:
-                    pass
+                    continue  # not listening yet: poll again
             time.sleep(0.5)
         assert up == {"service": True, "viewer": True}
     finally:
