@@ -164,6 +164,7 @@ def _run_compile(args: argparse.Namespace) -> int:
     from planner import Planner
     from planner.codegen import cache_dir
     from planner.scenario import Nodes
+    from planner.verify import Flights
 
     nodes = Nodes(*args.nodes)
     planner = Planner()
@@ -175,6 +176,13 @@ def _run_compile(args: argparse.Namespace) -> int:
             print(f"  {problem.key}: {time.perf_counter() - started:.1f} s", flush=True)
         else:
             print(f"  {problem.key}: cached", flush=True)
+    flights = Flights()
+    started = time.perf_counter()
+    if flights.compiled:
+        print("  re-flight steps: cached", flush=True)
+    else:
+        flights.compile()
+        print(f"  re-flight steps: {time.perf_counter() - started:.1f} s", flush=True)
     return 0
 
 

@@ -5,8 +5,11 @@ Hessian) in its virtual machine unless they are generated as C and compiled.
 The compiled library is about a third faster per solve and loads in
 milliseconds, so a restarted worker does not pay the symbolic build again.
 
+The re-flight of :mod:`planner.verify` is compiled the same way (one step
+function per release model, a few seconds each).
+
 Libraries live in ``FIREDROP_SOLVER_CACHE`` (default ``~/.cache/firedrop``),
-keyed by the problem shape and a hash of the planner's maths modules, so a
+keyed by the problem shape and a hash of the modules that define it, so a
 change to the model never loads a stale solver. ``firedrop compile-solvers``
 fills the cache (the Dockerfile runs it at build time); without a cached
 library the planner uses CasADi's virtual machine, which gives the same plans.
@@ -19,6 +22,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
@@ -30,8 +34,10 @@ MATHS_MODULES = (
     "release.py",
     "ballistics.py",
     "constants.py",
-    "codegen.py",
 )
+"""What the NLP is made of (with CasADi's version and the compiler flags, the cache key)."""
+FLIGHT_MODULES = ("verify.py", "dynamics.py", "release.py", "constants.py")
+"""What the re-flight is made of (re-flight libraries are keyed ``flight_*``)."""
 COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
@@ -40,20 +46,21 @@ def cache_dir() -> Path:
     return Path(os.environ.get("FIREDROP_SOLVER_CACHE", default))
 
 
-def _maths_hash() -> str:
+def _hash(modules: tuple[str, ...]) -> str:
     here = Path(__file__).parent
-    digest = hashlib.sha256(ca.__version__.encode())
-    for name in MATHS_MODULES:
+    digest = hashlib.sha256(" ".join((ca.__version__, *COMPILER_FLAGS)).encode())
+    for name in modules:
         digest.update((here / name).read_bytes())
     return digest.hexdigest()[:16]
 
 
-_HASH = _maths_hash()
+_HASHES = {"nlp": _hash(MATHS_MODULES), "flight": _hash(FLIGHT_MODULES)}
 
 
 def library_path(key: str) -> Path:
-    """Where the compiled library of problem ``key`` is cached."""
-    return cache_dir() / f"{key}-{_HASH}.so"
+    """Where the compiled library of ``key`` (a problem, or ``flight_*``) is cached."""
+    kind = "flight" if key.startswith("flight_") else "nlp"
+    return cache_dir() / f"{key}-{_HASHES[kind]}.so"
 
 
 def cached_library(key: str) -> Path | None:
@@ -63,6 +70,15 @@ def cached_library(key: str) -> Path | None:
 
 def compile_library(solver: ca.Function, key: str) -> Path:
     """Generate C for ``solver``'s NLP functions, compile it, and cache the library."""
+    return _build(key, solver.generate_dependencies)
+
+
+def compile_function(function: ca.Function, key: str) -> Path:
+    """Generate C for ``function`` itself (load it with ``ca.external``), compile, cache."""
+    return _build(key, lambda name: function.generate(name))
+
+
+def _build(key: str, generate: Callable[[str], object]) -> Path:
     target = library_path(key)
     target.parent.mkdir(parents=True, exist_ok=True)
     compiler = shutil.which("gcc") or shutil.which("cc")
@@ -72,8 +88,8 @@ def compile_library(solver: ca.Function, key: str) -> Path:
         source = Path(work) / f"{key}.c"
         cwd = os.getcwd()
         try:
-            os.chdir(work)  # generate_dependencies writes into the working directory
-            solver.generate_dependencies(source.name)
+            os.chdir(work)  # CasADi's generators write into the working directory
+            generate(source.name)
         finally:
             os.chdir(cwd)
         built = Path(work) / f"{key}.so"

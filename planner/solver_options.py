@@ -17,6 +17,11 @@ WARM_IPOPT = {
     "warm_start_slack_bound_push": 1e-3,
     "warm_start_slack_bound_frac": 1e-3,
     "warm_start_mult_bound_push": 1e-3,
+    # Near the optimum the barrier need not be steered: a fixed small mu is
+    # about 14 % faster than the adaptive oracle (whose extra solves cost more
+    # than they save here), at costs within 1e-4 (25 re-plans, bench/README.md).
+    "mu_strategy": "monotone",
+    "mu_init": 1e-6,
     # A re-plan is the MPC step: 1e-5 ends one iteration earlier than 1e-6 (7
     # against 8 on 30 re-plans) at costs within 2e-5 of the tighter optimum.
     "tol": 1e-5,
@@ -34,13 +39,20 @@ DEFAULT_IPOPT = {
     "max_wall_time": 2.0,
     "mu_strategy": "adaptive",
     "linear_solver": "mumps",
+    # The KKT systems here are small and well scaled (IPOPT scales the NLP):
+    # MUMPS's own scaling and permutation, and a refinement step on every solve
+    # (IPOPT still refines when the residual asks for it), cost about a tenth of
+    # every iteration; the iterates agree to the last digits (bench/README.md).
+    "min_refinement_steps": 0,
+    "mumps_permuting_scaling": 0,
+    "mumps_scaling": 0,
 }
 
 SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
 """The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
 40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
 
-SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25}}
+SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25, "mu_strategy": "adaptive"}}
 """The sweep's warm solver: continuation from the neighbouring heading (about 9
 iterations a 45-degree step); a step that needs more than 25 iterations falls back to
 the envelope guess. (A 20-iteration cap on the envelope guess, leaving the heading to

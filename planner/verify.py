@@ -21,8 +21,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from planner import codegen
 from planner.ballistics import landing_along_plane
-from planner.dynamics import felt_gravity, state_derivative
+from planner.dynamics import felt_gravity, rk4_step, state_derivative
 from planner.manoeuvre import Manoeuvre
 
 TOLERANCE = 1e-10
@@ -30,8 +31,6 @@ SAMPLES_PER_INTERVAL = 4
 FINE_STEPS = 4
 """RK4 steps between two samples: 16 per shooting interval, against the plan's one."""
 INTEGRATORS = {
-    # The default: fixed fine steps, cheap and deterministic.
-    "rk": ("rk", {"number_of_finite_elements": FINE_STEPS}),
     # The reference the tests hold "rk" to: variable order and step, tight tolerances.
     "cvodes": (
         "cvodes",
@@ -45,13 +44,14 @@ INTEGRATORS = {
     ),
 }
 DESCRIPTIONS = {
-    "rk": f"RK4, {FINE_STEPS * SAMPLES_PER_INTERVAL} steps per shooting interval (CasADi rk)",
+    "rk": f"RK4, {FINE_STEPS * SAMPLES_PER_INTERVAL} steps per shooting interval",
     "cvodes": f"SUNDIALS CVODES, Adams, abstol = reltol = {TOLERANCE:g}",
 }
 FAILURE_STEP_S = 0.5
 FAILURE_STEPS = 30
 """After the plan, the stuck vehicle flies level at full thrust for up to 15 s."""
 PATH_STEP_S = 0.05
+RELEASE_MODELS = ("immediate", "pump", "bucket")
 
 # Per-interval inputs of the flight function, in order.
 _INPUTS = (
@@ -72,8 +72,8 @@ _INPUTS = (
 )
 
 
-def _flight_step(release_model: str, method: str) -> ca.Function:
-    """One interval: (z, q) -> (z at its end, z at the samples); z = (X, payload mass)."""
+def _flight_ode(release_model: str) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(z, q, dz/ds): the flight over one interval in time normalised to it, s in [0, 1]."""
     z = ca.SX.sym("z", 6)
     q = ca.SX.sym("q", len(_INPUTS))
     par = {name: q[i] for i, name in enumerate(_INPUTS)}
@@ -100,8 +100,27 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
     else:
         rate = 0.0
     dm = -ca.if_else(z[5] > 1e-12, par["releasing"] * rate, 0.0)
-    # Time normalised to the interval: dz/ds = dt f(z), s in [0, 1].
-    ode = ca.vertcat(*dx, dm) * par["dt"]
+    return z, q, ca.vertcat(*dx, dm) * par["dt"]
+
+
+def _flight_step(release_model: str, method: str) -> ca.Function:
+    """One interval: (z, q) -> (z at its end, z at the samples); z = (X, payload mass)."""
+    z, q, ode = _flight_ode(release_model)
+    # The immediate model drops the whole payload at the start of the release interval (eq. 8).
+    drop = q[_INPUTS.index("drop")]
+    if method == "rk":
+        # Plain SX RK4 steps rather than CasADi's "rk" integrator: the same
+        # arithmetic, and it can be generated as C (planner.codegen).
+        rhs = ca.Function("rhs", [z, q], [ode])
+        state = [*(z[i] for i in range(5)), z[5] * (1.0 - drop)]
+        h = 1.0 / (SAMPLES_PER_INTERVAL * FINE_STEPS)
+        samples = []
+        for _ in range(SAMPLES_PER_INTERVAL):
+            for _ in range(FINE_STEPS):
+                state = rk4_step(lambda v: ca.vertsplit(rhs(ca.vertcat(*v), q)), state, h)
+            samples.append(ca.vertcat(*state))
+        out = ca.horzcat(*samples)
+        return ca.Function(f"flight_{release_model}", [z, q], [out[:, -1], out])
     grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
     plugin, options = INTEGRATORS[method]
     integrator = ca.integrator(
@@ -109,16 +128,17 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
     )
     Z = ca.MX.sym("z", 6)
     Q = ca.MX.sym("q", len(_INPUTS))
-    # The immediate model drops the whole payload at the start of the release interval (eq. 8).
     start = ca.vertcat(Z[:5], Z[5] * (1.0 - Q[_INPUTS.index("drop")]))
     out = integrator(x0=start, p=Q)["xf"]
     return ca.Function("flight_step", [Z, Q], [out[:, -1], out])
 
 
 class Flights:
-    """Compiled re-flight functions, one per (release model, intervals); build once.
+    """Re-flight functions, one per (release model, intervals); build once.
 
-    ``method`` is a key of :data:`INTEGRATORS`.
+    ``method`` is ``"rk"`` (fixed fine RK4 steps, cheap and deterministic: the
+    default) or a key of :data:`INTEGRATORS`. The ``"rk"`` step runs as C when
+    :meth:`compile` has cached it (about ten times faster than CasADi's VM).
     """
 
     def __init__(self, method: str = "rk") -> None:
@@ -127,13 +147,38 @@ class Flights:
         self._steps: dict[str, ca.Function] = {}
         self._chains: dict[tuple[str, int], ca.Function] = {}
 
+    def step(self, release_model: str) -> ca.Function:
+        if release_model not in self._steps:
+            library = codegen.cached_library(_key(release_model)) if self.method == "rk" else None
+            if library is not None:
+                step = ca.external(_key(release_model), str(library))
+            else:
+                step = _flight_step(release_model, self.method)
+            self._steps[release_model] = step
+        return self._steps[release_model]
+
     def chain(self, release_model: str, intervals: int) -> ca.Function:
         key = (release_model, intervals)
         if key not in self._chains:
-            if release_model not in self._steps:
-                self._steps[release_model] = _flight_step(release_model, self.method)
-            self._chains[key] = self._steps[release_model].mapaccum("flight", intervals)
+            self._chains[key] = self.step(release_model).mapaccum("flight", intervals)
         return self._chains[key]
+
+    @property
+    def compiled(self) -> bool:
+        """Whether every release model's step is cached as C."""
+        return all(codegen.cached_library(_key(m)) is not None for m in RELEASE_MODELS)
+
+    def compile(self) -> None:
+        """Generate the ``"rk"`` steps as C, compile and cache them, and use them."""
+        for model in RELEASE_MODELS:
+            codegen.compile_function(_flight_step(model, "rk"), _key(model))
+        self._steps.clear()
+        self._chains.clear()
+
+
+def _key(release_model: str) -> str:
+    """The cache key of a release model's compiled flight step (its function's name)."""
+    return f"flight_{release_model}"
 
 
 @dataclass

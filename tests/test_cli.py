@@ -122,11 +122,12 @@ def test_compile_solvers_fills_the_cache(tmp_path):
     assert result.returncode == 0, result.stderr
     libraries = sorted(p.name for p in tmp_path.glob("*.so"))
     # 3 release models x (fixed, free heading); at 8 nodes the sweep mesh is the
-    # fixed one, and shares its library.
-    assert len(libraries) == 6
+    # fixed one, and shares its library. Then the 3 re-flight steps.
+    assert len(libraries) == 9
     assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
+    assert sum(name.startswith("flight_") for name in libraries) == 3
     again = _firedrop("compile-solvers", "--nodes", "8", "2", "8", env=env)
-    assert again.returncode == 0 and again.stdout.count("cached") == 9
+    assert again.returncode == 0 and again.stdout.count("cached") == 10
 
 
 def _free_port() -> int:

@@ -83,3 +83,18 @@ def test_fine_step_reflight_agrees_with_cvodes(planner):
         assert rk.min_clearance_m == pytest.approx(reference.min_clearance_m, abs=1e-3)
         assert rk.failure_hits_terrain == reference.failure_hits_terrain
         assert rk.max_state_error_m == pytest.approx(reference.max_state_error_m, abs=1e-3)
+
+
+def test_compiled_reflight_gives_the_same_figures(tmp_path, monkeypatch, planner):
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    result = planner.plan({**SMALL, "payload": {"mass_kg": 0.85, "release": {"model": "bucket"}}})
+    flights = Flights()
+    assert not flights.compiled
+    before = verify(result.manoeuvre, flights)
+    flights.compile()
+    assert flights.compiled and len(list(tmp_path.glob("flight_*.so"))) == 3
+    after = verify(result.manoeuvre, flights)
+    for name in ("impact_px", "centroid_px", "min_clearance_m", "peak_speed_mps"):
+        assert getattr(after, name) == pytest.approx(getattr(before, name), abs=1e-9)
+    assert after.failure_hits_terrain == before.failure_hits_terrain
+    assert np.allclose(after.failure_path, before.failure_path, atol=1e-9)
