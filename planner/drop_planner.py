@@ -26,6 +26,7 @@ from planner.heading import (
     window,
     window_parameters,
 )
+from planner.helper import SolveHelper
 from planner.manoeuvre import Manoeuvre
 from planner.ocp import (
     DropProblem,
@@ -138,12 +139,22 @@ class Planner:
     ----------
     ipopt
         Extra IPOPT options for every compiled problem.
+    helper
+        Hand one solve of each refined basin to a second process
+        (:mod:`planner.helper`), so a plan uses two cores. The plans are the same
+        either way.
     """
 
-    def __init__(self, ipopt: dict[str, Any] | None = None) -> None:
+    def __init__(self, ipopt: dict[str, Any] | None = None, helper: bool = True) -> None:
         self._ipopt = ipopt or {}
         self._problems: dict[tuple[ProblemShape, bool], DropProblem] = {}
         self._flights = Flights()
+        self._helper = SolveHelper(self._ipopt) if helper else None
+
+    def close(self) -> None:
+        """Stop the helper process (a plan after this starts a new one)."""
+        if self._helper is not None:
+            self._helper.close()
 
     # -- compiled problems ----------------------------------------------------
 
@@ -183,6 +194,8 @@ class Planner:
         for problem in self.problems_for(nodes or Nodes()):
             shape = problem.shape
             if shape.heading_free:
+                if self._helper is not None:
+                    self._helper.warm_up([(shape, False, "opinion")])
                 continue
             if shape.approach == (nodes or Nodes()).approach:
                 problem.warm_solver  # noqa: B018 - built now, not on the first re-plan
@@ -313,6 +326,23 @@ class Planner:
                 break
             centre, best = headings[i], sweep[i]
             heading = unit_vector(centre)
+            # The refinement on the full mesh (below) starts from the sweep's solution
+            # and from the envelope guess; the helper solves the second meanwhile.
+            lo, hi = window(centre, sector)
+            refine_values = scenario_values(scenario, window_deg=(lo, hi))
+            from_envelope = envelope_guess(free, refine_values, heading)
+            handed = (
+                self._helper is not None
+                and time.perf_counter() < deadline
+                and self._helper.submit(
+                    free.shape,
+                    False,
+                    refine_values,
+                    from_envelope,
+                    fixed_tau=tau,
+                    variant="opinion",
+                )
+            )
             values = scenario_values(scenario, heading_xy=heading)
             # Continuation can carry a poor family of dives along: the envelope
             # guess and the other neighbour's solution are second opinions.
@@ -325,17 +355,16 @@ class Planner:
                 figures.count(other)
                 if other.return_status in ACCEPTED and other.cost < best.cost:
                     best = other
-            # Refinement on the full mesh, the heading free in a window around the
-            # basin, from the sweep's solution and from the envelope guess: the
-            # full mesh can hold a better family of dives than the sweep's.
-            lo, hi = window(centre, sector)
-            values = scenario_values(scenario, window_deg=(lo, hi))
+            # Refinement, the heading free in a window around the basin: the full
+            # mesh can hold a better family of dives than the sweep's.
             guess = resample(best.parts, sweep_problem.shape, free, heading)
-            raw = self._first_success(free, values, [guess], figures, tau)
-            if time.perf_counter() < deadline or raw.return_status not in ACCEPTED:
-                other = free.solve(
-                    values, envelope_guess(free, values, heading), fixed_tau=tau, variant="opinion"
-                )
+            raw = self._first_success(free, refine_values, [guess], figures, tau)
+            other = self._helper.result() if handed else None
+            if other is None and (
+                time.perf_counter() < deadline or raw.return_status not in ACCEPTED
+            ):
+                other = free.solve(refine_values, from_envelope, fixed_tau=tau, variant="opinion")
+            if other is not None:
                 figures.count(other)
                 if other.return_status in ACCEPTED and (
                     raw.return_status not in ACCEPTED or other.cost < raw.cost

@@ -1,0 +1,173 @@
+"""A second process that solves drop NLPs while the planner goes on: one plan, two cores.
+
+CasADi holds Python's GIL through a solve, so threads cannot overlap two
+solves; a process can. The heading search hands the helper the refinement
+from the envelope guess (the longest solve of a plan, about a quarter of it)
+while it runs the second opinions and the refinement from the sweep itself.
+Both results are the ones the planner would compute alone, in the same
+order of preference: the helper changes when a plan is ready, never which.
+
+The helper is a plain child process running :func:`serve` (not a
+``multiprocessing`` one, which the service's daemonic workers may not have).
+It talks pickles over its own pipes, builds the problems it is asked for
+once (compiled libraries when the cache has them) and exits when its parent
+closes the pipe or dies. Anything wrong with it (it died, it sent garbage,
+it took longer than a solve can) is logged, the helper is dropped, and the
+planner solves that problem itself; the next plan starts a fresh helper.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+import select
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from planner.ocp import DropProblem, ProblemShape, RawSolution
+
+log = logging.getLogger("firedrop.planner")
+
+ANSWER_TIMEOUT_S = 30.0
+"""Longer than any solve (IPOPT stops at 2 s wall time) plus the problem's first build."""
+
+
+class SolveHelper:
+    """The client side: submit one solve, do other work, collect its result.
+
+    Parameters
+    ----------
+    ipopt
+        The planner's extra IPOPT options (:class:`planner.Planner`): the helper's
+        problems are built as the planner's own.
+    """
+
+    def __init__(self, ipopt: dict[str, Any]) -> None:
+        self._ipopt = ipopt
+        self._process: subprocess.Popen | None = None
+        self._pending = False
+
+    def _start(self) -> None:
+        # The planner package's parent on the path: the helper imports what we run.
+        root = str(Path(__file__).resolve().parents[1])
+        path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+        self._process = subprocess.Popen(
+            [sys.executable, "-c", "from planner.helper import serve; raise SystemExit(serve())"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env={**os.environ, "PYTHONPATH": path},
+        )
+        pickle.dump(self._ipopt, self._process.stdin)
+
+    def warm_up(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> None:
+        """Start the helper and have it build these (shape, sweep, variant) solvers now."""
+        self._send(("warm_up", solvers), answered=False)
+
+    def submit(
+        self,
+        shape: ProblemShape,
+        sweep: bool,
+        values: dict[str, float],
+        guess,
+        **solve_options: Any,
+    ) -> bool:
+        """Hand the helper ``problem(shape, sweep).solve(values, guess, **solve_options)``;
+        False if it could not take it (then solve it yourself)."""
+        return self._send(("solve", shape, sweep, values, guess, solve_options))
+
+    def result(self) -> RawSolution | None:
+        """The submitted solve's result; None if the helper failed (it is dropped)."""
+        answer = self._receive()
+        return answer if isinstance(answer, RawSolution) else None
+
+    def _send(self, message, answered: bool = True) -> bool:
+        if self._pending:
+            self._receive()  # a result nobody collected (the plan failed meanwhile)
+        try:
+            if self._process is None or self._process.poll() is not None:
+                self._start()
+            pickle.dump(message, self._process.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+            self._process.stdin.flush()
+        except (OSError, pickle.PicklingError) as exc:
+            self._drop(f"could not send it a task ({exc})")
+            return False
+        self._pending = answered
+        return True
+
+    def _receive(self):
+        self._pending = False
+        if self._process is None:
+            return None
+        try:
+            ready, _, _ = select.select([self._process.stdout], [], [], ANSWER_TIMEOUT_S)
+            if not ready:
+                self._drop(f"gave no answer in {ANSWER_TIMEOUT_S:.0f} s")
+                return None
+            answer = pickle.load(self._process.stdout)
+        except (OSError, EOFError, pickle.UnpicklingError) as exc:
+            self._drop(f"died or sent garbage ({exc!r})")
+            return None
+        if isinstance(answer, BaseException):
+            log.warning("solver helper: the solve raised %r; solving it here", answer)
+            return None
+        return answer
+
+    def _drop(self, why: str) -> None:
+        log.warning("solver helper %s; solving here, a new helper next time", why)
+        self.close()
+
+    def close(self) -> None:
+        """Stop the helper (it exits when its pipe closes)."""
+        process, self._process, self._pending = self._process, None, False
+        if process is None:
+            return
+        for stream in (process.stdin, process.stdout):
+            try:
+                stream.close()
+            except OSError:
+                pass  # already broken: the process is gone or going
+        try:
+            process.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def serve() -> int:
+    """The helper's loop: the planner's IPOPT options, then one task in, one answer out
+    (warm-ups are not answered), until the pipe closes."""
+    from planner.drop_planner import Planner
+
+    # The protocol owns the original stdout; anything printed (CasADi, IPOPT) goes to stderr.
+    answers = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    tasks = sys.stdin.buffer
+    try:
+        problem_for = Planner(ipopt=pickle.load(tasks), helper=False).problem
+    except EOFError:
+        return 0
+    while True:
+        try:
+            message = pickle.load(tasks)
+        except EOFError:
+            return 0
+        kind, *args = message
+        try:
+            if kind == "warm_up":
+                for shape, sweep, variant in args[0]:
+                    problem: DropProblem = problem_for(shape, sweep)
+                    if variant:
+                        problem.variant(variant)
+                continue  # no answer: warm-up is fire and forget
+            shape, sweep, values, guess, options = args
+            answer = problem_for(shape, sweep).solve(values, guess, **options)
+        except Exception as exc:  # noqa: BLE001 - sent back; the planner solves it itself
+            answer = RuntimeError(f"{type(exc).__name__}: {exc}")
+        try:
+            pickle.dump(answer, answers, protocol=pickle.HIGHEST_PROTOCOL)
+            answers.flush()
+        except OSError:
+            return 0  # the planner is gone

@@ -1,0 +1,100 @@
+"""The solver helper process: it changes when a plan is ready, never which plan."""
+
+import logging
+
+import pytest
+
+from planner import Planner
+from planner.drop_planner import scenario_values, shape_for
+from planner.guess import envelope_guess
+from planner.helper import SolveHelper
+from planner.scenario import Scenario
+
+# Global heading (the search hands a solve to the helper), on a small mesh for speed.
+SCENARIO = {
+    "payload": {"mass_kg": 0.85},
+    "environment": {
+        "wind": {"speed_mps": 3.0, "from_bearing_deg": 120.0},
+        "terrain": {"grade_percent": 20.0, "uphill_bearing_deg": 20.0},
+    },
+    "nodes": {"approach": 16, "release": 4, "recovery": 16},
+}
+
+
+def _figures(result):
+    plan = result.to_dict()
+    return plan["cost"]["total"], plan["heading_deg"], plan["release"]["position_m"]
+
+
+@pytest.fixture(scope="module")
+def alone():
+    planner = Planner(helper=False)
+    return planner.plan(SCENARIO)
+
+
+def test_the_helper_gives_the_plan_the_planner_finds_alone(alone):
+    helped = Planner(helper=True)
+    try:
+        result = helped.plan(SCENARIO)
+        assert result.status == alone.status == "optimal"
+        assert _figures(result) == _figures(alone)
+        # The helper's solve is counted like the planner's own.
+        assert result.solver.solves == alone.solver.solves
+        assert result.solver.iterations == alone.solver.iterations
+    finally:
+        helped.close()
+
+
+def test_a_helper_that_dies_mid_plan_is_replaced_and_the_plan_stands(alone, monkeypatch, caplog):
+    helped = Planner(helper=True)
+    helper = helped._helper
+    submit = SolveHelper.submit
+
+    def submit_then_die(self, *args, **kwargs):
+        taken = submit(self, *args, **kwargs)
+        self._process.kill()
+        return taken
+
+    monkeypatch.setattr(SolveHelper, "submit", submit_then_die)
+    try:
+        with caplog.at_level(logging.WARNING, logger="firedrop.planner"):
+            result = helped.plan(SCENARIO)
+        assert _figures(result) == _figures(alone)
+        assert any("solver helper died" in r.getMessage() for r in caplog.records)
+        assert helper._process is None  # dropped; the next plan starts a fresh one
+        monkeypatch.setattr(SolveHelper, "submit", submit)
+        assert _figures(helped.plan(SCENARIO)) == _figures(alone)
+        assert helper._process is not None and helper._process.poll() is None
+    finally:
+        helped.close()
+
+
+def test_a_solve_that_raises_in_the_helper_is_reported_and_the_helper_goes_on(caplog):
+    scenario = Scenario.from_dict(SCENARIO)
+    planner = Planner(helper=False)
+    shape = shape_for(scenario, scenario.nodes, True)
+    problem = planner.problem(shape)
+    values = scenario_values(scenario, window_deg=(0.0, 90.0))
+    guess = envelope_guess(problem, values, (0.0, 1.0))
+    helper = SolveHelper({})
+    try:
+        with caplog.at_level(logging.WARNING, logger="firedrop.planner"):
+            assert helper.submit(shape, False, {"no_such_parameter": 1.0}, guess)
+            assert helper.result() is None
+        assert any("no_such_parameter" in r.getMessage() for r in caplog.records)
+        assert helper.submit(shape, False, values, guess)
+        raw = helper.result()
+        mine = problem.solve(values, guess)
+        assert raw is not None and raw.cost == pytest.approx(mine.cost, abs=1e-9)
+    finally:
+        helper.close()
+    assert helper._process is None
+
+
+def test_close_stops_the_helper_process():
+    helped = Planner(helper=True)
+    helped.plan(SCENARIO)
+    process = helped._helper._process
+    assert process is not None and process.poll() is None
+    helped.close()
+    assert process.poll() is not None
