@@ -191,16 +191,20 @@ class Planner:
         """Build every problem the default requests need, and the re-flights; returns
         the seconds it took."""
         started = time.perf_counter()
-        for problem in self.problems_for(nodes or Nodes()):
-            shape = problem.shape
+        self.problems_for(nodes or Nodes())
+        handed = []  # what the helper solves: the refinements and the sweep's walks
+        for (shape, sweep), problem in self._problems.items():
             if shape.heading_free:
-                if self._helper is not None:
-                    self._helper.warm_up([(shape, False, "opinion")])
+                handed.append((shape, sweep, "opinion"))
                 continue
-            if shape.approach == (nodes or Nodes()).approach:
+            if sweep:
+                handed.append((shape, sweep, "warm"))
+            else:
                 problem.warm_solver  # noqa: B018 - built now, not on the first re-plan
             for intervals in (shape.intervals, shape.intervals + FAILURE_STEPS):
                 self._flights.chain(shape.release_model, intervals)
+        if self._helper is not None:
+            self._helper.warm_up(handed)
         return time.perf_counter() - started
 
     # -- planning ---------------------------------------------------------------
@@ -335,6 +339,7 @@ class Planner:
                 self._helper is not None
                 and time.perf_counter() < deadline
                 and self._helper.submit(
+                    "solve",
                     free.shape,
                     False,
                     refine_values,
@@ -387,30 +392,35 @@ class Planner:
     ) -> tuple[list[RawSolution | None], list[int | None]]:
         """Solve the fixed-heading problem at each of ``headings`` on the sweep mesh.
 
-        Each heading starts from its neighbour's solution, primal and dual
-        (continuation: about 9 iterations a 45-degree step), and falls back to the
-        envelope guess for its heading; a heading still unsolved gets its other
-        neighbour's solution after the pass. Returns the solutions (None where none
+        From the start heading two walks go each way (:meth:`walk`; the helper
+        takes one). Each heading starts from its neighbour's solution, primal and
+        dual (continuation: about 9 iterations a 45-degree step), and falls back to
+        the envelope guess for its heading; a heading still unsolved gets its other
+        neighbour's solution after the walks. Returns the solutions (None where none
         was found) and the index each one continued from (None: the envelope guess).
         """
-        tau = _fixed_tau(scenario)
         count = len(headings)
         sweep: list[RawSolution | None] = [None] * count
         source: list[int | None] = [None] * count  # whose solution each one started from
-        walk = sweep_walk(scenario, headings, circular)
-        for i, j in walk:
-            if time.perf_counter() > deadline and any(sweep):
-                break
-            values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
-            if j is not None and sweep[j] is not None:
-                sweep[i] = self._continue(sweep_problem, values, sweep[j], figures, tau)
-                source[i] = j if sweep[i] is not None else None
-            if sweep[i] is None:
-                guess = envelope_guess(sweep_problem, values, unit_vector(headings[i]))
-                sweep[i] = _accepted(
-                    self._first_success(sweep_problem, values, [guess], figures, tau)
-                )
-            figures.headings_tried_deg.append(headings[i])
+        start, ahead, back = sweep_walk(scenario, headings, circular)
+        shape = sweep_problem.shape
+        first = self.walk(scenario, shape, headings, [(start, None)], {}, deadline)
+        # The two walks away from the start are independent: the helper takes one.
+        handed = (
+            self._helper is not None
+            and bool(back)
+            and time.perf_counter() < deadline
+            and self._helper.submit("walk", scenario, shape, headings, back, first[0], deadline)
+        )
+        walks = [first, self.walk(scenario, shape, headings, ahead, first[0], deadline)]
+        helped = self._helper.result() if handed else None
+        walks.append(helped or self.walk(scenario, shape, headings, back, first[0], deadline))
+        for solved, sources, spent in walks:
+            for i, raw in solved.items():
+                sweep[i], source[i] = raw, sources[i]
+            figures.absorb(spent)
+        tau = _fixed_tau(scenario)
+        walk = [(start, None), *ahead, *back]
         for i, j in reversed(walk):
             # The other neighbour: the one the walk did not come from.
             others = [k for k in _neighbours(i, count, circular) if k != j]
@@ -422,6 +432,41 @@ class Planner:
             sweep[i] = self._continue(sweep_problem, values, sweep[others[0]], figures, tau)
             source[i] = others[0] if sweep[i] is not None else None
         return sweep, source
+
+    def walk(
+        self,
+        scenario: Scenario,
+        sweep_shape: ProblemShape,
+        headings: list[float],
+        walk: list[tuple[int, int | None]],
+        solved: dict[int, RawSolution | None],
+        deadline: float,
+    ) -> tuple[dict[int, RawSolution | None], dict[int, int | None], SolverFigures]:
+        """Solve the sweep headings of ``walk`` in order (:func:`planner.heading.sweep_walk`).
+
+        Each starts from its neighbour's solution (``solved`` holds those from
+        before the walk) and falls back to the envelope guess for its heading.
+        Returns the walk's solutions (None where none was found), the index each
+        continued from (None: the envelope guess) and the solver figures.
+        """
+        problem = self.problem(sweep_shape, sweep=True)
+        tau = _fixed_tau(scenario)
+        figures = SolverFigures()
+        solved, sources = dict(solved), {}
+        for i, j in walk:
+            if time.perf_counter() > deadline and any(solved.values()):
+                break
+            values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
+            raw, sources[i] = None, None
+            if j is not None and solved.get(j) is not None:
+                raw = self._continue(problem, values, solved[j], figures, tau)
+                sources[i] = j if raw is not None else None
+            if raw is None:
+                guess = envelope_guess(problem, values, unit_vector(headings[i]))
+                raw = _accepted(self._first_success(problem, values, [guess], figures, tau))
+            solved[i] = raw
+            figures.headings_tried_deg.append(headings[i])
+        return {i: solved[i] for i in sources}, sources, figures
 
     def _solve_fixed(
         self,

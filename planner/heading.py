@@ -88,14 +88,19 @@ def sweep_candidates(scenario, sector: tuple[float, float] | None) -> list[float
     return out
 
 
-def sweep_walk(scenario, headings: list[float], circular: bool) -> list[tuple[int, int | None]]:
-    """The order the sweep solves ``headings`` in: (index, index it continues from).
+Walk = list[tuple[int, int]]
+"""Sweep headings in the order solved: (index, index of the neighbour it continues from)."""
+
+
+def sweep_walk(scenario, headings: list[float], circular: bool) -> tuple[int, Walk, Walk]:
+    """Where the sweep starts, and its two walks away from there: (start, ahead, back).
 
     It starts where the envelope guess converges most often: a light tailwind over
     level ground (from the envelope guess on 30 random scenarios, 8 headings each:
     17 % of the solves fail, none with a tailwind of 0-1.5 m/s along the run, a third
     of those into more than 1.5 m/s of headwind, a quarter on a rise of over 16 %).
-    From there it walks round the circle, or to both ends of the sector.
+    From there one walk goes each way: half round the circle each, or to the two
+    ends of the sector. The walks are independent, so two processes can take one each.
     """
     we, wn = wind_velocity(scenario.environment.wind)
     ge, gn = terrain_gradient(scenario.environment.terrain)
@@ -106,13 +111,14 @@ def sweep_walk(scenario, headings: list[float], circular: bool) -> list[tuple[in
 
     count = len(headings)
     start = min(range(count), key=lambda i: difficulty(headings[i]))
-    walk: list[tuple[int, int | None]] = [(start, None)]
     if circular:
-        walk += [((start + k) % count, (start + k - 1) % count) for k in range(1, count)]
+        half = count // 2
+        ahead = [((start + k) % count, (start + k - 1) % count) for k in range(1, half + 1)]
+        back = [((start - k) % count, (start - k + 1) % count) for k in range(1, count - half)]
     else:
-        walk += [(i, i - 1) for i in range(start + 1, count)]
-        walk += [(i, i + 1) for i in range(start - 1, -1, -1)]
-    return walk
+        ahead = [(i, i - 1) for i in range(start + 1, count)]
+        back = [(i, i + 1) for i in range(start - 1, -1, -1)]
+    return start, ahead, back
 
 
 def _edge(flyable, inside: float, outside: float) -> float:

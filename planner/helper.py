@@ -1,9 +1,10 @@
 """A second process that solves drop NLPs while the planner goes on: one plan, two cores.
 
 CasADi holds Python's GIL through a solve, so threads cannot overlap two
-solves; a process can. The heading search hands the helper the refinement
-from the envelope guess (the longest solve of a plan, about a quarter of it)
-while it runs the second opinions and the refinement from the sweep itself.
+solves; a process can. The heading search hands the helper one of the
+sweep's two walks away from its start heading, and the refinement from the
+envelope guess (the longest solve of a plan) while it runs the second
+opinions and the refinement from the sweep itself.
 Both results are the ones the planner would compute alone, in the same
 order of preference: the helper changes when a plan is ready, never which.
 
@@ -27,7 +28,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from planner.ocp import DropProblem, ProblemShape, RawSolution
+from planner.ocp import DropProblem, ProblemShape
 
 log = logging.getLogger("firedrop.planner")
 
@@ -64,24 +65,20 @@ class SolveHelper:
 
     def warm_up(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> None:
         """Start the helper and have it build these (shape, sweep, variant) solvers now."""
-        self._send(("warm_up", solvers), answered=False)
+        self._send(("warm_up", (solvers,), {}), answered=False)
 
-    def submit(
-        self,
-        shape: ProblemShape,
-        sweep: bool,
-        values: dict[str, float],
-        guess,
-        **solve_options: Any,
-    ) -> bool:
-        """Hand the helper ``problem(shape, sweep).solve(values, guess, **solve_options)``;
-        False if it could not take it (then solve it yourself)."""
-        return self._send(("solve", shape, sweep, values, guess, solve_options))
+    def submit(self, task: str, *args: Any, **kwargs: Any) -> bool:
+        """Hand the helper a task; False if it could not take it (then do it yourself).
 
-    def result(self) -> RawSolution | None:
-        """The submitted solve's result; None if the helper failed (it is dropped)."""
-        answer = self._receive()
-        return answer if isinstance(answer, RawSolution) else None
+        ``"solve"``: ``(shape, sweep, values, guess, **solve options)``, the planner's
+        ``problem(shape, sweep).solve(values, guess, ...)``. ``"walk"``: the arguments of
+        :meth:`planner.Planner.walk`.
+        """
+        return self._send((task, args, kwargs))
+
+    def result(self) -> Any:
+        """The submitted task's result; None if the helper failed (it is dropped)."""
+        return self._receive()
 
     def _send(self, message, answered: bool = True) -> bool:
         if self._pending:
@@ -146,7 +143,7 @@ def serve() -> int:
     os.dup2(2, 1)
     tasks = sys.stdin.buffer
     try:
-        problem_for = Planner(ipopt=pickle.load(tasks), helper=False).problem
+        planner = Planner(ipopt=pickle.load(tasks), helper=False)
     except EOFError:
         return 0
     while True:
@@ -154,16 +151,19 @@ def serve() -> int:
             message = pickle.load(tasks)
         except EOFError:
             return 0
-        kind, *args = message
+        task, args, kwargs = message
         try:
-            if kind == "warm_up":
+            if task == "warm_up":
                 for shape, sweep, variant in args[0]:
-                    problem: DropProblem = problem_for(shape, sweep)
+                    problem: DropProblem = planner.problem(shape, sweep)
                     if variant:
                         problem.variant(variant)
                 continue  # no answer: warm-up is fire and forget
-            shape, sweep, values, guess, options = args
-            answer = problem_for(shape, sweep).solve(values, guess, **options)
+            if task == "solve":
+                shape, sweep, *rest = args
+                answer = planner.problem(shape, sweep).solve(*rest, **kwargs)
+            else:
+                answer = planner.walk(*args, **kwargs)
         except Exception as exc:  # noqa: BLE001 - sent back; the planner solves it itself
             answer = RuntimeError(f"{type(exc).__name__}: {exc}")
         try:

@@ -31,6 +31,12 @@ class SolverFigures:
         self.solves += 1
         self.iterations += raw.iterations
 
+    def absorb(self, other: SolverFigures) -> None:
+        """Add the solves and headings of ``other`` (part of the same plan)."""
+        self.solves += other.solves
+        self.iterations += other.iterations
+        self.headings_tried_deg += other.headings_tried_deg
+
 
 @dataclass
 class PlanResult:

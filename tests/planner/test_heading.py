@@ -172,15 +172,15 @@ def test_sweep_walk_visits_every_heading_once_continuing_from_a_visited_neighbou
     )
     for sector in (None, (30.0, 200.0)):
         headings = sweep_headings(sector)
-        walk = sweep_walk(scenario, headings, circular=sector is None)
-        assert sorted(i for i, _ in walk) == list(range(len(headings)))
-        seen = set()
-        for i, j in walk:
-            if j is None:
-                assert not seen  # only the first has no one to continue from
-            else:
+        start, ahead, back = sweep_walk(scenario, headings, circular=sector is None)
+        assert sorted([start] + [i for i, _ in ahead + back]) == list(range(len(headings)))
+        for walk in (ahead, back):
+            seen = {start}  # each walk continues from the start or its own last heading
+            for i, j in walk:
                 assert j in seen and min(abs(i - j), len(headings) - abs(i - j)) == 1
-            seen.add(i)
+                seen.add(i)
+        if sector is None:
+            assert abs(len(ahead) - len(back)) <= 1  # half round the circle each
 
 
 def test_sweep_walk_starts_across_the_wind_or_with_it_not_into_it():
@@ -195,7 +195,7 @@ def test_sweep_walk_starts_across_the_wind_or_with_it_not_into_it():
         }
     )
     headings = sweep_headings(None)
-    start = headings[sweep_walk(scenario, headings, circular=True)[0][0]]
+    start = headings[sweep_walk(scenario, headings, circular=True)[0]]
     e, _ = unit_vector(start)
     tailwind = -5.0 * e
     assert 0.0 <= tailwind <= 5.0 * 0.75  # across the wind, or nearly: never into it

@@ -79,10 +79,10 @@ def test_a_solve_that_raises_in_the_helper_is_reported_and_the_helper_goes_on(ca
     helper = SolveHelper({})
     try:
         with caplog.at_level(logging.WARNING, logger="firedrop.planner"):
-            assert helper.submit(shape, False, {"no_such_parameter": 1.0}, guess)
+            assert helper.submit("solve", shape, False, {"no_such_parameter": 1.0}, guess)
             assert helper.result() is None
         assert any("no_such_parameter" in r.getMessage() for r in caplog.records)
-        assert helper.submit(shape, False, values, guess)
+        assert helper.submit("solve", shape, False, values, guess)
         raw = helper.result()
         mine = problem.solve(values, guess)
         assert raw is not None and raw.cost == pytest.approx(mine.cost, abs=1e-9)
