@@ -48,6 +48,7 @@ class ClassFigures:
     wind_ms: list[float] = field(default_factory=list)
     naive_ms: list[float] = field(default_factory=list)
     paired: list[tuple[float, float]] = field(default_factory=list)  # (ours, naive) ms
+    one_core: list[tuple[float, float]] = field(default_factory=list)  # (no helper, naive) ms
     feasible: int = 0
     solved: int = 0
     rejected: int = 0
@@ -96,6 +97,7 @@ def _state_after(plan: dict, seconds: float) -> dict:
 
 def run_class(
     planner: Planner,
+    one_core: Planner,
     name: str,
     requests: list[dict],
     naive_every: int,
@@ -117,6 +119,9 @@ def run_class(
             naive = solve_naive(request)
             figures.naive_ms.append(naive.wall_s * 1e3)
             figures.paired.append((cold_ms, naive.wall_s * 1e3))
+            started = time.perf_counter()
+            one_core.plan(request, max_wall_s=10.0)
+            figures.one_core.append(((time.perf_counter() - started) * 1e3, naive.wall_s * 1e3))
         best = _sweep_best(planner, request) if sweep else None
         optimal = result.status == "optimal"
         if optimal or best is not None:
@@ -249,10 +254,14 @@ def main(argv: list[str] | None = None) -> int:
     total, build = first_plan_in_new_process()
     planner = Planner()
     warm_up = planner.warm_up()
+    # The same planner without its helper process: what one core does.
+    one_core = Planner(helper=False)
+    one_core.warm_up()
     rng = np.random.default_rng(args.seed)
     classes = [
         run_class(
             planner,
+            one_core,
             "paper experiment",
             [paper_experiment()] * args.paper_repeats,
             args.naive_every,
@@ -265,6 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         classes.append(
             run_class(
                 planner,
+                one_core,
                 f"random {model}",
                 requests,
                 args.naive_every,
@@ -300,6 +310,17 @@ def main(argv: list[str] | None = None) -> int:
             f"  |    {_p(c.warm_ms, 50)} / {_p(c.warm_ms, 95)}      |    {_p(c.wind_ms, 50)}      "
             f"|   {_p(c.naive_ms, 50)}    |        {speedup}          |  {solved}  |"
         )
+    print()
+    print("One core (the planner without its helper process), on the plans the naive baseline ran:")
+    for c in classes:
+        if c.one_core:
+            alone = [ours for ours, _ in c.one_core]
+            ratio = np.median([naive / ours for ours, naive in c.one_core])
+            print(
+                f"  {c.name}: cold p50 {np.median(alone):.1f} ms, p95 "
+                f"{np.percentile(alone, 95):.1f} ms, {ratio:.1f}x the naive baseline "
+                f"(n={len(alone)})"
+            )
     print()
     immediate = next(c for c in classes if c.name == "random immediate")
     bucket = next(c for c in classes if c.name == "random bucket")
