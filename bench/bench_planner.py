@@ -35,6 +35,7 @@ from planner.codegen import cache_dir
 from planner.drop_planner import ACCEPTED
 from planner.environment import unit_vector
 from planner.feasibility import heading_problem
+from planner.result import SolverFigures
 from planner.scenario import Scenario
 
 SWEEP_STEP_DEG = 10
@@ -73,17 +74,10 @@ def _sweep_best(planner: Planner, request: dict) -> float | None:
                 },
             }
         )
-        attempt = planner._solve_fixed(fixed, unit_vector(heading), _Figures())
+        attempt = planner._solve_fixed(fixed, unit_vector(heading), SolverFigures())
         if attempt.raw.return_status in ACCEPTED and (best is None or attempt.raw.cost < best):
             best = attempt.raw.cost
     return best
-
-
-class _Figures:
-    """A throwaway solver-figures sink for the sweep."""
-
-    solves = 0
-    iterations = 0
 
 
 def _state_after(plan: dict, seconds: float) -> dict:

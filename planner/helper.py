@@ -19,10 +19,12 @@ planner solves that problem itself; the next plan starts a fresh helper.
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import os
 import pickle
 import select
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -32,6 +34,7 @@ from planner.ocp import DropProblem, ProblemShape
 
 log = logging.getLogger("firedrop.planner")
 
+_PR_SET_PDEATHSIG = 1
 ANSWER_TIMEOUT_S = 30.0
 """Longer than any solve (IPOPT stops at 2 s wall time) plus the problem's first build."""
 
@@ -133,11 +136,23 @@ class SolveHelper:
             process.wait()
 
 
+def die_with_parent() -> None:
+    """Ask Linux to SIGKILL this process when its parent dies (kill -9 included)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        pass  # not Linux after all: the closed pipe still ends the helper when idle
+
+
 def serve() -> int:
     """The helper's loop: the planner's IPOPT options, then one task in, one answer out
     (warm-ups are not answered), until the pipe closes."""
     from planner.drop_planner import Planner
 
+    die_with_parent()  # mid-solve too: a killed worker takes its helper along
     # The protocol owns the original stdout; anything printed (CasADi, IPOPT) goes to stderr.
     answers = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)

@@ -95,6 +95,9 @@ def time_along(
     return float(approach[i]["t_s"])
 
 
+CONTROL_SAMPLES = 8
+
+
 def shifted_guess(
     problem: DropProblem, old: Manoeuvre, current, t_now: float, values: dict[str, float]
 ) -> np.ndarray:
@@ -117,8 +120,14 @@ def shifted_guess(
     n = old.shape.approach
     t_rel = old.release_time
     times = t_now + (t_rel - t_now) * np.linspace(0.0, 1.0, n + 1)
-    k = np.clip(np.searchsorted(old.node_times, times[:-1], side="right") - 1, 0, n - 1)
-    parts["U"][:n] = old.controls[k]
+    # Each new interval flies the mean of the old controls over the time it spans
+    # (8 samples inside it): the re-flown approach then keeps to the old one within
+    # centimetres, where flying each interval's control at its new start time drifted
+    # 0.4-2 m by the release, and IPOPT took 8 iterations instead of 5.
+    inside = (np.arange(CONTROL_SAMPLES) + 0.5) / CONTROL_SAMPLES
+    t_inside = times[:-1, None] + (times[1:] - times[:-1])[:, None] * inside[None, :]
+    k = np.clip(np.searchsorted(old.node_times, t_inside, side="right") - 1, 0, n - 1)
+    parts["U"][:n] = old.controls[k].mean(axis=1)
     parts["tau"][0] = t_rel - t_now
     flown = problem.approach_rollout(
         np.asarray(current), parts["U"][:n].T, t_rel - t_now, pack_parameters(values)

@@ -17,8 +17,8 @@ WARM_IPOPT = {
     "warm_start_slack_bound_push": 1e-3,
     "warm_start_slack_bound_frac": 1e-3,
     "warm_start_mult_bound_push": 1e-3,
-    # Near the optimum the barrier need not be steered: a fixed small mu is
-    # about 14 % faster than the adaptive oracle (whose extra solves cost more
+    # Near the optimum the barrier need not be steered: a fixed small mu takes
+    # a fifth less time than the adaptive oracle (whose extra solves cost more
     # than they save here), at costs within 1e-4 (25 re-plans, bench/README.md).
     "mu_strategy": "monotone",
     "mu_init": 1e-6,

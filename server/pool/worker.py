@@ -16,27 +16,12 @@ own planner. This module must not import FastAPI: it is the spawn target.
 
 from __future__ import annotations
 
-import ctypes
 import os
 import signal
-import sys
 import time
 import traceback
 from multiprocessing.connection import Connection
 from typing import Any
-
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent() -> None:
-    """Ask Linux to SIGKILL this worker if the service process dies (kill -9 included)."""
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except (OSError, AttributeError):
-        pass
 
 
 def _solve(planner: Any, kind: str, payload: dict, max_wall_s: float) -> Any:
@@ -49,7 +34,9 @@ def _solve(planner: Any, kind: str, payload: dict, max_wall_s: float) -> Any:
 
 def worker_main(conn: Connection) -> None:
     """Entry point of a worker process (``multiprocessing`` spawn target)."""
-    _die_with_parent()
+    from planner.helper import die_with_parent  # the planner's helper dies the same way
+
+    die_with_parent()
     # Ctrl-C in a terminal reaches the whole process group; the service decides
     # when workers stop, so a solve in flight is not torn down mid-answer.
     signal.signal(signal.SIGINT, signal.SIG_IGN)

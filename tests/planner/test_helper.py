@@ -98,3 +98,41 @@ def test_close_stops_the_helper_process():
     assert process is not None and process.poll() is None
     helped.close()
     assert process.poll() is not None
+
+
+def test_the_helper_dies_with_a_killed_planner_process():
+    # A worker killed mid-plan (deadline, OOM) must not leave its helper behind.
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "from planner.helper import SolveHelper\n"
+        "h = SolveHelper({}); h.warm_up([])\n"
+        "print(h._process.pid, flush=True)\n"
+        "import time; time.sleep(60)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        helper_pid = int(parent.stdout.readline())
+        time.sleep(1.0)  # the helper has imported the planner and asked for PDEATHSIG
+        assert _alive(helper_pid)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and _alive(helper_pid):
+            time.sleep(0.05)
+        if _alive(helper_pid):
+            raise AssertionError(f"helper {helper_pid} outlived its killed parent")
+    finally:
+        parent.kill()
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie nobody has reaped yet counts as dead)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False

@@ -94,3 +94,24 @@ def test_warm_start_from_a_wrong_plan_converges_or_fails_cleanly(planner, plan):
         assert result["verification"]["miss_distance_m"] < 0.5
     else:
         assert result["reason"]
+
+
+@pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
+def test_the_shifted_guess_keeps_to_the_previous_plan(planner, plan, seconds):
+    # The old controls, flown again from a state along the plan on the new (shorter)
+    # grid, must arrive near the old release state: IPOPT then starts almost
+    # feasible (flying each old control at its new node time drifted 0.4-2 m).
+    from planner.drop_planner import scenario_values
+    from planner.replan import previous_manoeuvre, shifted_guess, state_in_plane, time_along
+    from planner.scenario import Scenario
+
+    old = previous_manoeuvre(plan)
+    current = state_in_plane(_state(plan, seconds), old.heading_xy)
+    t_now = time_along(old, current, plan["trajectory"])
+    problem = planner.problem(old.shape)
+    scenario = Scenario.from_dict(plan["request"])
+    values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
+    guess = problem.layout.unpack(shifted_guess(problem, old, current, t_now, values))
+    released = guess["X"][old.shape.approach]
+    planned = old.states[old.release_node]
+    assert math.hypot(released[0] - planned[0], released[2] - planned[2]) < 0.25
