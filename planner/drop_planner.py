@@ -140,9 +140,9 @@ class Planner:
     ipopt
         Extra IPOPT options for every compiled problem.
     helper
-        Hand one solve of each refined basin to a second process
-        (:mod:`planner.helper`), so a plan uses two cores. The plans are the same
-        either way.
+        Hand one of the sweep's two walks and each basin's refinement from the
+        envelope guess to a second process (:mod:`planner.helper`), so a plan
+        uses two cores. The plans are the same either way.
     """
 
     def __init__(self, ipopt: dict[str, Any] | None = None, helper: bool = True) -> None:
