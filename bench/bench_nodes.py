@@ -18,6 +18,7 @@ import numpy as np
 
 from bench.scenarios import paper_experiment, random_scenarios
 from planner import Planner, ScenarioError
+from planner.verify import RELEASE_MODELS
 
 MESHES = [(10, 3, 10), (16, 4, 16), (20, 5, 20), (30, 8, 30), (40, 10, 40), (60, 15, 60)]
 
@@ -29,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     planner = Planner()
     requests = [paper_experiment()]
-    for model in ("immediate", "pump", "bucket"):
+    for model in RELEASE_MODELS:
         requests += random_scenarios(args.per_model, model, args.seed)
     figures = {mesh: {"miss": [], "gap": [], "clear": [], "ms": [], "failed": 0} for mesh in MESHES}
     for request in requests:

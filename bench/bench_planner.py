@@ -37,6 +37,7 @@ from planner.environment import unit_vector
 from planner.feasibility import heading_problem
 from planner.result import SolverFigures
 from planner.scenario import Scenario
+from planner.verify import RELEASE_MODELS
 
 SWEEP_STEP_DEG = 10
 
@@ -263,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
             rng=rng,
         )
     ]
-    for model in ("immediate", "pump", "bucket"):
+    for model in RELEASE_MODELS:
         requests = random_scenarios(args.per_model, model, args.seed)
         classes.append(
             run_class(

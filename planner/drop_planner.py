@@ -45,7 +45,7 @@ from planner.resample import resample
 from planner.result import PlanResult, SolverFigures
 from planner.scenario import Nodes, PumpRelease, Scenario
 from planner.solver_options import FULL_VARIANTS, SWEEP_IPOPT, SWEEP_VARIANTS
-from planner.verify import FAILURE_STEPS, Flights, verify
+from planner.verify import FAILURE_STEPS, RELEASE_MODELS, Flights, verify
 
 
 def sweep_nodes(nodes: Nodes) -> Nodes:
@@ -176,7 +176,7 @@ class Planner:
     def problems_for(self, nodes: Nodes) -> list[DropProblem]:
         """Every problem requests with these node counts use (built now if need be)."""
         problems = []
-        for model in ("immediate", "pump", "bucket"):
+        for model in RELEASE_MODELS:
             scenario = Scenario.from_dict(
                 {"payload": {"mass_kg": 1.0, "release": {"model": model}}}
             )
