@@ -161,17 +161,18 @@ def _run_envelope(args: argparse.Namespace) -> int:
 
 
 def _run_compile(args: argparse.Namespace) -> int:
-    from planner import Planner
-    from planner.codegen import cache_dir
+    from planner import Planner, codegen
     from planner.scenario import Nodes
     from planner.verify import Flights
 
     nodes = Nodes(*args.nodes)
     planner = Planner()
-    print(f"compiling solvers for nodes {tuple(args.nodes)} into {cache_dir()}", flush=True)
+    print(f"compiling solvers for nodes {tuple(args.nodes)} into {codegen.cache_dir()}", flush=True)
     for problem in planner.problems_for(nodes):
         started = time.perf_counter()
-        if problem.library is None:
+        # Not problem.library: at tiny node counts the sweep's problem has the same
+        # shape as the fixed one, and the library compiled a moment ago serves both.
+        if codegen.cached_library(problem.key) is None:
             problem.compile()
             print(f"  {problem.key}: {time.perf_counter() - started:.1f} s", flush=True)
         else:

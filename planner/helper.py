@@ -35,6 +35,8 @@ from planner.ocp import DropProblem, ProblemShape
 log = logging.getLogger("firedrop.planner")
 
 _PR_SET_PDEATHSIG = 1
+WARMED = "warmed"
+"""The helper's answer to a warm-up."""
 ANSWER_TIMEOUT_S = 30.0
 """Longer than any solve (IPOPT stops at 2 s wall time) plus the problem's first build."""
 
@@ -53,6 +55,7 @@ class SolveHelper:
         self._ipopt = ipopt
         self._process: subprocess.Popen | None = None
         self._pending = False
+        self._warming = 0  # warm-ups sent and not yet done
 
     def _start(self) -> None:
         # The planner package's parent on the path: the helper imports what we run.
@@ -67,8 +70,13 @@ class SolveHelper:
         pickle.dump(self._ipopt, self._process.stdin)
 
     def warm_up(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> None:
-        """Start the helper and have it build these (shape, sweep, variant) solvers now."""
-        self._send(("warm_up", (solvers,), {}), answered=False)
+        """Start the helper and have it build these (shape, sweep, variant) solvers now.
+
+        Until it has, :meth:`submit` declines: a plan does not wait for the
+        helper's builds (seconds on CasADi's VM), it solves alone meanwhile.
+        """
+        if self._send(("warm_up", (solvers,), {}), answered=False):
+            self._warming += 1
 
     def submit(self, task: str, *args: Any, **kwargs: Any) -> bool:
         """Hand the helper a task; False if it could not take it (then do it yourself).
@@ -77,17 +85,34 @@ class SolveHelper:
         ``problem(shape, sweep).solve(values, guess, ...)``. ``"walk"``: the arguments of
         :meth:`planner.Planner.walk`.
         """
-        return self._send((task, args, kwargs))
+        return self._warmed() and self._send((task, args, kwargs))
 
     def result(self) -> Any:
         """The submitted task's result; None if the helper failed (it is dropped)."""
         return self._receive()
+
+    def _warmed(self) -> bool:
+        """Whether every warm-up is done (collects their answers without waiting)."""
+        while self._warming and self._process is not None:
+            try:
+                ready, _, _ = select.select([self._process.stdout], [], [], 0.0)
+                if not ready:
+                    return False
+                answer = pickle.load(self._process.stdout)
+            except (OSError, EOFError, pickle.UnpicklingError) as exc:
+                self._drop(f"died warming up ({exc!r})")
+                return False
+            if answer != WARMED:
+                log.warning("solver helper: its warm-up failed (%r); it builds on demand", answer)
+            self._warming -= 1
+        return True
 
     def _send(self, message, answered: bool = True) -> bool:
         if self._pending:
             self._receive()  # a result nobody collected (the plan failed meanwhile)
         try:
             if self._process is None or self._process.poll() is not None:
+                self._warming = 0  # a new process: the old one's warm-ups are gone
                 self._start()
             pickle.dump(message, self._process.stdin, protocol=pickle.HIGHEST_PROTOCOL)
             self._process.stdin.flush()
@@ -121,7 +146,7 @@ class SolveHelper:
 
     def close(self) -> None:
         """Stop the helper (it exits when its pipe closes)."""
-        process, self._process, self._pending = self._process, None, False
+        process, self._process, self._pending, self._warming = self._process, None, False, 0
         if process is None:
             return
         for stream in (process.stdin, process.stdout):
@@ -149,7 +174,7 @@ def die_with_parent() -> None:
 
 def serve() -> int:
     """The helper's loop: the planner's IPOPT options, then one task in, one answer out
-    (warm-ups are not answered), until the pipe closes."""
+    (a warm-up's is :data:`WARMED`), until the pipe closes."""
     from planner.drop_planner import Planner
 
     die_with_parent()  # mid-solve too: a killed worker takes its helper along
@@ -173,8 +198,8 @@ def serve() -> int:
                     problem: DropProblem = planner.problem(shape, sweep)
                     if variant:
                         problem.variant(variant)
-                continue  # no answer: warm-up is fire and forget
-            if task == "solve":
+                answer = WARMED
+            elif task == "solve":
                 shape, sweep, *rest = args
                 answer = planner.problem(shape, sweep).solve(*rest, **kwargs)
             else:

@@ -11,7 +11,7 @@ def _firedrop(*args: str, **kwargs) -> subprocess.CompletedProcess:
         [sys.executable, "-m", "firedrop", *args],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=300,  # compile-solvers takes 1-2 min on a slow shared machine
         **kwargs,
     )
 

@@ -136,3 +136,27 @@ def _alive(pid: int) -> bool:
             return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def test_a_helper_still_warming_up_is_not_waited_for():
+    # Until its warm-up is done the helper declines tasks: the plan solves alone.
+    import time
+
+    scenario = Scenario.from_dict(SCENARIO)
+    planner = Planner(helper=False)
+    shape = shape_for(scenario, scenario.nodes, True)
+    values = scenario_values(scenario, window_deg=(0.0, 90.0))
+    guess = envelope_guess(planner.problem(shape), values, (0.0, 1.0))
+    helper = SolveHelper({})
+    try:
+        helper.warm_up([(shape, False, "opinion")])
+        assert not helper.submit("solve", shape, False, values, guess)  # still importing
+        deadline = time.monotonic() + 60.0
+        while not helper.submit("solve", shape, False, values, guess):
+            assert time.monotonic() < deadline, "the helper never finished warming up"
+            time.sleep(0.05)
+        raw = helper.result()
+        assert raw is not None
+        assert raw.cost == pytest.approx(planner.problem(shape).solve(values, guess).cost, abs=1e-9)
+    finally:
+        helper.close()
