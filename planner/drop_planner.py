@@ -272,7 +272,7 @@ class Planner:
         problem = self.problem(old.shape)
         values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
         guess = shifted_guess(problem, old, current, t_now, values)
-        lam_w, lam_g = multipliers(previous["solution"], problem)
+        lam_w, lam_g = multipliers(previous["solution"], problem, old, t_now)
         figures = SolverFigures(warm_started=warm, headings_tried_deg=[heading_deg])
         tau = _fixed_tau(scenario)
         raw = problem.solve(

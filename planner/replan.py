@@ -59,12 +59,40 @@ def previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
     )
 
 
-def multipliers(solution: Mapping[str, Any], problem: DropProblem):
-    """The stored duals, cut to the fixed-heading problem (the heading rows come last)."""
+def multipliers(
+    solution: Mapping[str, Any], problem: DropProblem, old: Manoeuvre, t_now: float
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The stored duals, cut to the fixed-heading problem (the heading rows come last),
+    with the approach's moved in time as :func:`shifted_guess` moves its primal.
+
+    Index-aligned duals no longer belong to their variables once the approach is
+    squeezed: a thrust the guess holds at full came with the multiplier of an
+    earlier interval's lower bound, IPOPT's first step crashed into the bound and
+    was cut to 2-6 % of its length (one iteration of five spent on that).
+    """
     lam_w = np.asarray(solution["lam_w"], dtype=float)[: problem.layout.size]
     lam_g = np.asarray(solution["lam_g"], dtype=float)[: problem.n_constraints]
     if lam_w.size != problem.layout.size or lam_g.size != problem.n_constraints:
         return None, None
+    grid = _ApproachGrid(old, t_now)
+    n = grid.n
+    z = problem.layout.unpack(lam_w.copy())
+    # Bound multipliers of the controls: those of the old intervals the new ones span.
+    z["U"][:n] = z["U"][grid.spanned].mean(axis=1)
+    # Of the states (pitch limits): the old node at the same time.
+    z["X"][1 : n + 1] = grid.at_nodes(z["X"][: n + 1])[1:]
+    lam_w = problem.layout.pack(z)
+    lam_g = lam_g.copy()
+    # Costates of the approach's dynamics rows (interval k ends at node k + 1), and
+    # the clearance multipliers of its nodes (a measure: they scale with the step).
+    dyn = problem.g_slices["dynamics"]
+    costates = lam_g[dyn.start : dyn.start + 5 * n].reshape(n, 5)
+    nodes = np.vstack([np.zeros(5), costates])
+    lam_g[dyn.start : dyn.start + 5 * n] = grid.at_nodes(nodes)[1:].ravel()
+    clear = problem.g_slices["clearance"]
+    lam_g[clear.start : clear.start + n + 1] = grid.at_nodes(
+        lam_g[clear.start : clear.start + n + 1, None]
+    )[:, 0] * ((grid.t_rel - t_now) / grid.t_rel)
     return lam_w, lam_g
 
 
@@ -98,6 +126,29 @@ def time_along(
 CONTROL_SAMPLES = 8
 
 
+class _ApproachGrid:
+    """The old approach's time from ``t_now`` to the release, on the new n intervals."""
+
+    def __init__(self, old: Manoeuvre, t_now: float) -> None:
+        self.n = n = old.shape.approach
+        self.t_rel = old.release_time
+        self.old_times = old.node_times[: n + 1]
+        self.times = t_now + (self.t_rel - t_now) * np.linspace(0.0, 1.0, n + 1)
+        # CONTROL_SAMPLES times inside each new interval, and the old interval of each.
+        inside = (np.arange(CONTROL_SAMPLES) + 0.5) / CONTROL_SAMPLES
+        spans = self.times[1:] - self.times[:-1]
+        t_inside = self.times[:-1, None] + spans[:, None] * inside[None, :]
+        self.spanned = np.clip(
+            np.searchsorted(old.node_times, t_inside, side="right") - 1, 0, n - 1
+        )
+
+    def at_nodes(self, old_values: np.ndarray) -> np.ndarray:
+        """Old per-node rows (n + 1, m), interpolated in time at the new nodes."""
+        return np.column_stack(
+            [np.interp(self.times, self.old_times, column) for column in old_values.T]
+        )
+
+
 def shifted_guess(
     problem: DropProblem, old: Manoeuvre, current, t_now: float, values: dict[str, float]
 ) -> np.ndarray:
@@ -117,17 +168,13 @@ def shifted_guess(
             )
         ).items()
     }
-    n = old.shape.approach
-    t_rel = old.release_time
-    times = t_now + (t_rel - t_now) * np.linspace(0.0, 1.0, n + 1)
+    grid = _ApproachGrid(old, t_now)
+    n, t_rel = grid.n, grid.t_rel
     # Each new interval flies the mean of the old controls over the time it spans
     # (8 samples inside it): the re-flown approach then keeps to the old one within
     # centimetres, where flying each interval's control at its new start time drifted
     # 0.4-2 m by the release, and IPOPT took 8 iterations instead of 5.
-    inside = (np.arange(CONTROL_SAMPLES) + 0.5) / CONTROL_SAMPLES
-    t_inside = times[:-1, None] + (times[1:] - times[:-1])[:, None] * inside[None, :]
-    k = np.clip(np.searchsorted(old.node_times, t_inside, side="right") - 1, 0, n - 1)
-    parts["U"][:n] = old.controls[k].mean(axis=1)
+    parts["U"][:n] = old.controls[grid.spanned].mean(axis=1)
     parts["tau"][0] = t_rel - t_now
     flown = problem.approach_rollout(
         np.asarray(current), parts["U"][:n].T, t_rel - t_now, pack_parameters(values)

@@ -115,3 +115,63 @@ def test_the_shifted_guess_keeps_to_the_previous_plan(planner, plan, seconds):
     released = guess["X"][old.shape.approach]
     planned = old.states[old.release_node]
     assert math.hypot(released[0] - planned[0], released[2] - planned[2]) < 0.25
+
+
+def _replan_parts(planner, plan, seconds):
+    from planner.drop_planner import scenario_values
+    from planner.replan import previous_manoeuvre, state_in_plane, time_along
+    from planner.scenario import Scenario
+
+    old = previous_manoeuvre(plan)
+    current = state_in_plane(_state(plan, seconds), old.heading_xy)
+    t_now = time_along(old, current, plan["trajectory"])
+    problem = planner.problem(old.shape)
+    values = scenario_values(
+        Scenario.from_dict(plan["request"]), heading_xy=old.heading_xy, start_state=current
+    )
+    return old, current, t_now, problem, values
+
+
+@pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
+def test_the_moved_multipliers_belong_to_the_guess(planner, plan, seconds):
+    # A thrust the shifted guess holds at full must not start with a lower-bound
+    # multiplier (CasADi's lam_x < 0): index-aligned duals gave exactly that.
+    from planner.replan import multipliers, shifted_guess
+
+    old, current, t_now, problem, values = _replan_parts(planner, plan, seconds)
+    guess = problem.layout.unpack(shifted_guess(problem, old, current, t_now, values))
+    lam_w, lam_g = multipliers(plan["solution"], problem, old, t_now)
+    z = problem.layout.unpack(lam_w)
+    n = old.shape.approach
+    at_full = guess["U"][:n, 1] >= 1.0 - 1e-9
+    at_zero = guess["U"][:n, 1] <= 1e-9
+    assert at_full.any() or at_zero.any()  # the plan does use its thrust limits
+    assert np.all(z["U"][:n, 1][at_full] >= -1e-9)
+    assert np.all(z["U"][:n, 1][at_zero] <= 1e-9)
+    assert lam_g.shape == (problem.n_constraints,)
+
+
+def test_the_moved_multipliers_save_iterations(planner, plan):
+    # The same warm solves with the stored duals index-aligned take more iterations.
+    from planner.drop_planner import _fixed_tau
+    from planner.replan import multipliers, shifted_guess
+    from planner.scenario import Scenario
+
+    tau = _fixed_tau(Scenario.from_dict(plan["request"]))
+    moved = aligned = 0
+    for seconds in (0.1, 0.3, 0.5):
+        old, current, t_now, problem, values = _replan_parts(planner, plan, seconds)
+        guess = shifted_guess(problem, old, current, t_now, values)
+        lam_w, lam_g = multipliers(plan["solution"], problem, old, t_now)
+        raw_w = np.asarray(plan["solution"]["lam_w"])[: problem.layout.size]
+        raw_g = np.asarray(plan["solution"]["lam_g"])[: problem.n_constraints]
+        for duals, counter in (((lam_w, lam_g), "moved"), ((raw_w, raw_g), "aligned")):
+            raw = problem.solve(
+                values, guess, fixed_tau=tau, lam_w=duals[0], lam_g=duals[1], variant="warm"
+            )
+            assert raw.return_status == "Solve_Succeeded"
+            if counter == "moved":
+                moved += raw.iterations
+            else:
+                aligned += raw.iterations
+    assert moved < aligned
