@@ -311,75 +311,85 @@ class Planner:
         sweep_problem = self.problem(
             shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True
         )
-        tau = _fixed_tau(scenario)
         circular = sector is None
         headings = sweep_candidates(scenario, sector)
-        count = len(headings)
         sweep, source = self._sweep(scenario, sweep_problem, headings, circular, figures, deadline)
         costs = [raw.cost if raw else None for raw in sweep]
         candidates = local_minima(headings, costs, circular=circular)
         if not candidates:
             return [self._solve_fixed(scenario, unit_vector(h), figures) for h in headings[:1]]
 
-        free = self.problem(shape_for(scenario, scenario.nodes, True))
         attempts = []
         best_cost = costs[candidates[0]]
         margin = max(SECOND_BASIN_MARGIN * abs(best_cost), 0.5)
         for i in candidates:
             if attempts and (time.perf_counter() > deadline or costs[i] > best_cost + margin):
                 break
-            centre, best = headings[i], sweep[i]
-            heading = unit_vector(centre)
-            # The refinement on the full mesh (below) starts from the sweep's solution
-            # and from the envelope guess; the helper solves the second meanwhile.
-            lo, hi = window(centre, sector)
-            refine_values = scenario_values(scenario, window_deg=(lo, hi))
-            from_envelope = envelope_guess(free, refine_values, heading)
-            handed = (
-                self._helper is not None
-                and time.perf_counter() < deadline
-                and self._helper.submit(
-                    "solve",
-                    free.shape,
-                    False,
-                    refine_values,
-                    from_envelope,
-                    fixed_tau=tau,
-                    variant="opinion",
-                )
+            attempts.append(
+                self._refine(scenario, sweep_problem, headings, sweep, source, i, figures, deadline)
             )
-            values = scenario_values(scenario, heading_xy=heading)
-            # Continuation can carry a poor family of dives along: the envelope
-            # guess and the other neighbour's solution are second opinions.
-            opinions = [] if source[i] is None else [envelope_guess(sweep_problem, values, heading)]
-            for j in _neighbours(i, count, circular):
-                if j != source[i] and sweep[j] is not None:
-                    opinions.append(sweep[j].w)
-            for start in opinions:
-                other = sweep_problem.solve(values, start, fixed_tau=tau)
-                figures.count(other)
-                if other.return_status in ACCEPTED and other.cost < best.cost:
-                    best = other
-            # Refinement, the heading free in a window around the basin: the full
-            # mesh can hold a better family of dives than the sweep's.
-            guess = resample(best.parts, sweep_problem.shape, free, heading)
-            raw = self._first_success(free, refine_values, [guess], figures, tau)
-            other = self._helper.result() if handed else None
-            if other is None and (
-                time.perf_counter() < deadline or raw.return_status not in ACCEPTED
-            ):
-                other = free.solve(refine_values, from_envelope, fixed_tau=tau, variant="opinion")
-            if other is not None:
-                figures.count(other)
-                if other.return_status in ACCEPTED and (
-                    raw.return_status not in ACCEPTED or other.cost < raw.cost
-                ):
-                    raw = other
-            if raw.return_status in ACCEPTED:
-                attempts.append(_Attempt(raw, None))
-            else:
-                attempts.append(self._solve_fixed(scenario, heading, figures, start=best))
         return attempts
+
+    def _refine(
+        self,
+        scenario: Scenario,
+        sweep_problem: DropProblem,
+        headings: list[float],
+        sweep: list[RawSolution | None],
+        source: list[int | None],
+        i: int,
+        figures: SolverFigures,
+        deadline: float,
+    ) -> _Attempt:
+        """The basin of sweep point ``i`` on the requested mesh, the heading free in a
+        window around it: the full mesh can hold a better family of dives than the sweep's.
+
+        Continuation can carry a poor family of dives along, so the envelope guess and
+        the neighbour the sweep did not continue from give second opinions on the sweep
+        mesh first; the best of them is refined. The refinement from the envelope guess
+        is a third start, on the full mesh, and the helper solves it meanwhile.
+        """
+        sector = scenario.constraints.heading_sector_deg
+        free = self.problem(shape_for(scenario, scenario.nodes, True))
+        tau = _fixed_tau(scenario)
+        best = sweep[i]
+        heading = unit_vector(headings[i])
+        refine_values = scenario_values(scenario, window_deg=window(headings[i], sector))
+        from_envelope = envelope_guess(free, refine_values, heading)
+        handed = (
+            self._helper is not None
+            and time.perf_counter() < deadline
+            and self._helper.submit(
+                "solve",
+                free.shape,
+                False,
+                refine_values,
+                from_envelope,
+                fixed_tau=tau,
+                variant="opinion",
+            )
+        )
+        values = scenario_values(scenario, heading_xy=heading)
+        opinions = [] if source[i] is None else [envelope_guess(sweep_problem, values, heading)]
+        for j in _neighbours(i, len(headings), sector is None):
+            if j != source[i] and sweep[j] is not None:
+                opinions.append(sweep[j].w)
+        for start in opinions:
+            other = sweep_problem.solve(values, start, fixed_tau=tau)
+            figures.count(other)
+            if other.return_status in ACCEPTED and other.cost < best.cost:
+                best = other
+        guess = resample(best.parts, sweep_problem.shape, free, heading)
+        raw = self._first_success(free, refine_values, [guess], figures, tau)
+        other = self._helper.result() if handed else None
+        if other is None and (time.perf_counter() < deadline or raw.return_status not in ACCEPTED):
+            other = free.solve(refine_values, from_envelope, fixed_tau=tau, variant="opinion")
+        if other is not None:
+            figures.count(other)
+            raw = _better(raw, other)
+        if raw.return_status in ACCEPTED:
+            return _Attempt(raw, None)
+        return self._solve_fixed(scenario, heading, figures, start=best)
 
     def _sweep(
         self,
@@ -575,6 +585,13 @@ class Planner:
             )
         figures.wall_ms = (time.perf_counter() - started) * 1e3
         return result
+
+
+def _better(a: RawSolution, b: RawSolution) -> RawSolution:
+    """The accepted one of lower cost (``a`` when neither is accepted)."""
+    if b.return_status in ACCEPTED and (a.return_status not in ACCEPTED or b.cost < a.cost):
+        return b
+    return a
 
 
 def _accepted(raw: RawSolution) -> RawSolution | None:

@@ -335,6 +335,10 @@ class DropProblem:
                 ubg += [0.0] * len(exprs)
         self.lbg = np.array(lbg)
         self.ubg = np.array(ubg)
+        # CasADi's conversion of a numpy vector costs ~50 us a call (a tenth of a
+        # re-plan's overhead): the constant inputs are converted once.
+        self._lbg_dm, self._ubg_dm = ca.DM(self.lbg), ca.DM(self.ubg)
+        self._bounds: dict[tuple, tuple] = {}
         g = ca.vertcat(*rows)
         self.n_constraints = g.numel()
 
@@ -472,9 +476,15 @@ class DropProblem:
         ``"warm"`` trusts the guess and the multipliers.
         """
         p = pack_parameters(values)
-        lbx, ubx = self.bounds(values, fixed_tau)
+        # The bounds depend on the scenario only through the payload and fixed durations.
+        key = (values["m_pyld"], tuple(sorted((fixed_tau or {}).items())))
+        if key not in self._bounds:
+            lbx, ubx = self.bounds(values, fixed_tau)
+            self._bounds = {key: (lbx, ubx, ca.DM(lbx), ca.DM(ubx))}  # the last one only
+        lbx, ubx, lbx_dm, ubx_dm = self._bounds[key]
         x0 = np.clip(guess, lbx, ubx)
-        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": self.ubg}
+        args = {"x0": x0, "p": p, "lbx": lbx_dm, "ubx": ubx_dm}
+        args.update(lbg=self._lbg_dm, ubg=self._ubg_dm)
         if lam_w is not None:
             args["lam_x0"] = lam_w
         if lam_g is not None:
