@@ -22,9 +22,11 @@ WARM_IPOPT = {
     # than they save here), at costs within 1e-4 (25 re-plans, bench/README.md).
     "mu_strategy": "monotone",
     "mu_init": 1e-6,
-    # A re-plan is the MPC step: 1e-5 ends one iteration earlier than 1e-6 (7
-    # against 8 on 30 re-plans) at costs within 2e-5 of the tighter optimum.
-    "tol": 1e-5,
+    # A re-plan is the MPC step: 1e-4 takes a tenth fewer iterations than 1e-5
+    # (276 against 306 on 75 re-plans, 1e-5 one fewer than 1e-6) at costs within
+    # 1e-5 of the tighter optimum; the dynamics still hold to IPOPT's
+    # constr_viol_tol (1e-4), and the re-flight checks the plan as ever.
+    "tol": 1e-4,
     "acceptable_tol": 1e-4,
 }
 """IPOPT options of the warm-start solver (re-planning)."""
