@@ -335,8 +335,8 @@ class DropProblem:
                 ubg += [0.0] * len(exprs)
         self.lbg = np.array(lbg)
         self.ubg = np.array(ubg)
-        # CasADi's conversion of a numpy vector costs ~50 us a call (a tenth of a
-        # re-plan's overhead): the constant inputs are converted once.
+        # CasADi converts a numpy vector in ~50 us: the constant inputs are converted
+        # once (0.16 ms a solve; a re-plan's IPOPT takes about 4 ms).
         self._lbg_dm, self._ubg_dm = ca.DM(self.lbg), ca.DM(self.ubg)
         self._bounds: dict[tuple, tuple] = {}
         g = ca.vertcat(*rows)

@@ -83,8 +83,9 @@ def multipliers(
     z["X"][1 : n + 1] = grid.at_nodes(z["X"][: n + 1])[1:]
     lam_w = problem.layout.pack(z)
     lam_g = lam_g.copy()
-    # Costates of the approach's dynamics rows (interval k ends at node k + 1), and
-    # the clearance multipliers of its nodes (a measure: they scale with the step).
+    # Costates of the approach's dynamics rows (the first 5 n: interval k ends at
+    # node k + 1), and the clearance multipliers of its nodes (a measure: they
+    # scale with the step).
     dyn = problem.g_slices["dynamics"]
     costates = lam_g[dyn.start : dyn.start + 5 * n].reshape(n, 5)
     nodes = np.vstack([np.zeros(5), costates])
