@@ -19,6 +19,7 @@ from planner.feasibility import check_scenario, explain_failure
 from planner.footprint import planned_footprint
 from planner.guess import envelope_guess
 from planner.heading import (
+    Walk,
     in_sector,
     local_minima,
     sweep_candidates,
@@ -448,7 +449,7 @@ class Planner:
         scenario: Scenario,
         sweep_shape: ProblemShape,
         headings: list[float],
-        walk: list[tuple[int, int | None]],
+        walk: Walk,
         solved: dict[int, RawSolution | None],
         deadline: float,
     ) -> tuple[dict[int, RawSolution | None], dict[int, int | None], SolverFigures]:

@@ -88,8 +88,9 @@ def sweep_candidates(scenario, sector: tuple[float, float] | None) -> list[float
     return out
 
 
-Walk = list[tuple[int, int]]
-"""Sweep headings in the order solved: (index, index of the neighbour it continues from)."""
+Walk = list[tuple[int, int | None]]
+"""Sweep headings in the order solved: (index, index of the neighbour it continues from;
+None: the envelope guess, as for the start)."""
 
 
 def sweep_walk(scenario, headings: list[float], circular: bool) -> tuple[int, Walk, Walk]:

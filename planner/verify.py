@@ -120,7 +120,7 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
                 state = rk4_step(lambda v: ca.vertsplit(rhs(ca.vertcat(*v), q)), state, h)
             samples.append(ca.vertcat(*state))
         out = ca.horzcat(*samples)
-        return ca.Function(f"flight_{release_model}", [z, q], [out[:, -1], out])
+        return ca.Function(_key(release_model), [z, q], [out[:, -1], out])
     grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
     plugin, options = INTEGRATORS[method]
     integrator = ca.integrator(

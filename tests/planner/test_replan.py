@@ -96,27 +96,6 @@ def test_warm_start_from_a_wrong_plan_converges_or_fails_cleanly(planner, plan):
         assert result["reason"]
 
 
-@pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
-def test_the_shifted_guess_keeps_to_the_previous_plan(planner, plan, seconds):
-    # The old controls, flown again from a state along the plan on the new (shorter)
-    # grid, must arrive near the old release state: IPOPT then starts almost
-    # feasible (flying each old control at its new node time drifted 0.4-2 m).
-    from planner.drop_planner import scenario_values
-    from planner.replan import previous_manoeuvre, shifted_guess, state_in_plane, time_along
-    from planner.scenario import Scenario
-
-    old = previous_manoeuvre(plan)
-    current = state_in_plane(_state(plan, seconds), old.heading_xy)
-    t_now = time_along(old, current, plan["trajectory"])
-    problem = planner.problem(old.shape)
-    scenario = Scenario.from_dict(plan["request"])
-    values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
-    guess = problem.layout.unpack(shifted_guess(problem, old, current, t_now, values))
-    released = guess["X"][old.shape.approach]
-    planned = old.states[old.release_node]
-    assert math.hypot(released[0] - planned[0], released[2] - planned[2]) < 0.25
-
-
 def _replan_parts(planner, plan, seconds):
     from planner.drop_planner import scenario_values
     from planner.replan import previous_manoeuvre, state_in_plane, time_along
@@ -130,6 +109,20 @@ def _replan_parts(planner, plan, seconds):
         Scenario.from_dict(plan["request"]), heading_xy=old.heading_xy, start_state=current
     )
     return old, current, t_now, problem, values
+
+
+@pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
+def test_the_shifted_guess_keeps_to_the_previous_plan(planner, plan, seconds):
+    # The old controls, flown again from a state along the plan on the new (shorter)
+    # grid, must arrive near the old release state: IPOPT then starts almost
+    # feasible (flying each old control at its new node time drifted 0.4-2 m).
+    from planner.replan import shifted_guess
+
+    old, current, t_now, problem, values = _replan_parts(planner, plan, seconds)
+    guess = problem.layout.unpack(shifted_guess(problem, old, current, t_now, values))
+    released = guess["X"][old.shape.approach]
+    planned = old.states[old.release_node]
+    assert math.hypot(released[0] - planned[0], released[2] - planned[2]) < 0.25
 
 
 @pytest.mark.parametrize("seconds", [0.1, 0.3, 0.5])
@@ -162,16 +155,15 @@ def test_the_moved_multipliers_save_iterations(planner, plan):
     for seconds in (0.1, 0.3, 0.5):
         old, current, t_now, problem, values = _replan_parts(planner, plan, seconds)
         guess = shifted_guess(problem, old, current, t_now, values)
-        lam_w, lam_g = multipliers(plan["solution"], problem, old, t_now)
-        raw_w = np.asarray(plan["solution"]["lam_w"])[: problem.layout.size]
-        raw_g = np.asarray(plan["solution"]["lam_g"])[: problem.n_constraints]
-        for duals, counter in (((lam_w, lam_g), "moved"), ((raw_w, raw_g), "aligned")):
-            raw = problem.solve(
-                values, guess, fixed_tau=tau, lam_w=duals[0], lam_g=duals[1], variant="warm"
-            )
-            assert raw.return_status == "Solve_Succeeded"
-            if counter == "moved":
-                moved += raw.iterations
-            else:
-                aligned += raw.iterations
+        stored = (
+            np.asarray(plan["solution"]["lam_w"])[: problem.layout.size],
+            np.asarray(plan["solution"]["lam_g"])[: problem.n_constraints],
+        )
+        runs = [
+            problem.solve(values, guess, fixed_tau=tau, lam_w=w, lam_g=g, variant="warm")
+            for w, g in (multipliers(plan["solution"], problem, old, t_now), stored)
+        ]
+        assert all(raw.return_status == "Solve_Succeeded" for raw in runs)
+        moved += runs[0].iterations
+        aligned += runs[1].iterations
     assert moved < aligned
