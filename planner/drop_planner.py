@@ -345,10 +345,12 @@ class Planner:
         """The basin of sweep point ``i`` on the requested mesh, the heading free in a
         window around it: the full mesh can hold a better family of dives than the sweep's.
 
-        Continuation can carry a poor family of dives along, so the envelope guess and
-        the neighbour the sweep did not continue from give second opinions on the sweep
-        mesh first; the best of them is refined. The refinement from the envelope guess
-        is a third start, on the full mesh, and the helper solves it meanwhile.
+        Continuation can carry a poor family of dives along, so the neighbour the sweep
+        did not continue from gives a second opinion on the sweep mesh first; the better
+        of the two is refined. The refinement from the envelope guess is a third start,
+        on the full mesh, and the helper solves it meanwhile. (An envelope guess on the
+        sweep mesh as well, before its refinement, decided none of 290 plans that this
+        third start did not: 20 iterations a plan for nothing.)
         """
         sector = scenario.constraints.heading_sector_deg
         free = self.problem(shape_for(scenario, scenario.nodes, True))
@@ -371,12 +373,10 @@ class Planner:
             )
         )
         values = scenario_values(scenario, heading_xy=heading)
-        opinions = [] if source[i] is None else [envelope_guess(sweep_problem, values, heading)]
         for j in _neighbours(i, len(headings), sector is None):
-            if j != source[i] and sweep[j] is not None:
-                opinions.append(sweep[j].w)
-        for start in opinions:
-            other = sweep_problem.solve(values, start, fixed_tau=tau)
+            if j == source[i] or sweep[j] is None:
+                continue
+            other = sweep_problem.solve(values, sweep[j].w, fixed_tau=tau)
             figures.count(other)
             if other.return_status in ACCEPTED and other.cost < best.cost:
                 best = other

@@ -61,6 +61,10 @@ the envelope guess. (A 20-iteration cap on the envelope guess, leaving the headi
 continuation, lost the best family of dives in 8 of 120 random scenarios: continuation
 drifts into poorer ones. mu_init 1e-2, 1e-3 or 1e-4 gave the same iterations.)"""
 
-FULL_VARIANTS = {"opinion": {"max_iter": 40}}
+FULL_VARIANTS = {"opinion": {"max_iter": 40, "mu_strategy": "monotone"}}
 """The requested mesh's other solver: the envelope guess as a second opinion on the
-refinement, given up after 40 iterations (the refinement from the sweep stands)."""
+refinement, given up after 40 iterations (the refinement from the sweep stands). A
+monotone barrier here: 689 iterations against the adaptive one's 778 on 31 such solves,
+each a fifth cheaper (no quality-function search), 30 % less time; on 210 random plans
+no cost higher by over 0.1 %, a few lower. (mu_init 0.03 or 0.3 instead of 0.1 lost
+one plan's best family.)"""
