@@ -50,9 +50,13 @@ DEFAULT_IPOPT = {
     "mumps_scaling": 0,
 }
 
-SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40}
+SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40, "mu_strategy": "monotone"}
 """The sweep ranks headings: costs to 1e-4 are plenty, and a point that needs more than
-40 iterations is in a poor family of dives (its neighbour's solution is the fallback)."""
+40 iterations is in a poor family of dives (its neighbour's solution is the fallback).
+Its cold solves (the start heading, the envelope fallbacks, the neighbour's opinion) on a
+monotone barrier: on 450 random plans (three seeds) 1-14 % fewer iterations a plan than
+adaptive, each cheaper, and 3 plans off the dense sweep's best instead of 5 (three gained,
+one lost)."""
 
 SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25, "mu_strategy": "adaptive"}}
 """The sweep's warm solver: continuation from the neighbouring heading (about 9
