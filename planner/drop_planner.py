@@ -348,9 +348,10 @@ class Planner:
         Continuation can carry a poor family of dives along, so the neighbour the sweep
         did not continue from gives a second opinion on the sweep mesh first; the better
         of the two is refined. The refinement from the envelope guess is a third start,
-        on the full mesh, and the helper solves it meanwhile. (An envelope guess on the
-        sweep mesh as well, before its refinement, decided none of 290 plans that this
-        third start did not: 20 iterations a plan for nothing.)
+        on the full mesh, and the helper solves it meanwhile. (The envelope guess on the
+        sweep mesh too, refined if better, cost 20 iterations a plan and decided 1 of 450
+        random plans; with the sweep's monotone barrier 3 of 450 miss the dense sweep's
+        best without it, against 4 with it and adaptive.)
         """
         sector = scenario.constraints.heading_sector_deg
         free = self.problem(shape_for(scenario, scenario.nodes, True))
