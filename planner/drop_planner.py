@@ -345,9 +345,9 @@ class Planner:
         """The basin of sweep point ``i`` on the requested mesh, the heading free in a
         window around it: the full mesh can hold a better family of dives than the sweep's.
 
-        Continuation can carry a poor family of dives along, so the neighbour the sweep
-        did not continue from gives a second opinion on the sweep mesh first; the better
-        of the two is refined. The refinement from the envelope guess is a third start,
+        Continuation can carry a poor family of dives along, so the neighbours the sweep
+        did not continue from give second opinions on the sweep mesh first; the best of
+        them is refined. The refinement from the envelope guess is a third start,
         on the full mesh, and the helper solves it meanwhile. (The envelope guess on the
         sweep mesh too, refined if better, cost 20 iterations a plan and decided 1 of 450
         random plans; with the sweep's monotone barrier 3 of 450 miss the dense sweep's

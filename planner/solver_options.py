@@ -63,7 +63,8 @@ SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25, "mu_strategy": "adapti
 iterations a 45-degree step); a step that needs more than 25 iterations falls back to
 the envelope guess. (A 20-iteration cap on the envelope guess, leaving the heading to
 continuation, lost the best family of dives in 8 of 120 random scenarios: continuation
-drifts into poorer ones. mu_init 1e-2, 1e-3 or 1e-4 gave the same iterations.)"""
+drifts into poorer ones. mu_init 1e-2, 1e-3 or 1e-4 gave the same iterations; a
+monotone barrier took more: 1237 -> 1457-1794 on 140 steps, so this one stays adaptive.)"""
 
 FULL_VARIANTS = {"opinion": {"max_iter": 40, "mu_strategy": "monotone"}}
 """The requested mesh's other solver: the envelope guess as a second opinion on the
