@@ -31,6 +31,7 @@ import numpy as np
 
 from planner import codegen
 from planner.ballistics import landing_along_plane
+from planner.buffered import BufferedSolver
 from planner.constants import GRAVITY_MPS2
 from planner.dynamics import drag, felt_gravity, rk4_step, state_derivative
 from planner.environment import in_plane, in_plane_thrust_limit
@@ -335,10 +336,11 @@ class DropProblem:
                 ubg += [0.0] * len(exprs)
         self.lbg = np.array(lbg)
         self.ubg = np.array(ubg)
-        # CasADi converts a numpy vector in ~50 us: the constant inputs are converted
-        # once (0.16 ms a solve; a re-plan's IPOPT takes about 4 ms).
-        self._lbg_dm, self._ubg_dm = ca.DM(self.lbg), ca.DM(self.ubg)
-        self._bounds: dict[tuple, tuple] = {}
+        # Where each constraint group starts, for one reduceat over all of g.
+        groups = [(name, sl) for name, sl in self.g_slices.items() if sl.stop > sl.start]
+        self._group_names = [name for name, _ in groups]
+        self._group_starts = np.array([sl.start for _, sl in groups], dtype=np.intp)
+        self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         g = ca.vertcat(*rows)
         self.n_constraints = g.numel()
 
@@ -352,6 +354,7 @@ class DropProblem:
         self.library = codegen.cached_library(self.key)
         self.solver = self._nlpsol(self._ipopt)
         self._variants: dict[str, ca.Function] = {}
+        self._buffered: dict[str | None, BufferedSolver] = {}
         self.build_s = time.perf_counter() - started
 
     def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:
@@ -406,7 +409,9 @@ class DropProblem:
 
     def _nlpsol(self, ipopt: dict[str, Any]) -> ca.Function:
         """IPOPT on the compiled library when the cache has it, else on CasADi's VM."""
-        options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        # lam_p (the parameters' multipliers) is not used: its extra evaluation of the
+        # Lagrangian's gradient costs 2 % of a short solve.
+        options = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "calc_lam_p": False}
         name = f"drop_{self.shape.release_model}"
         if self.library is not None:
             return ca.nlpsol(name, "ipopt", str(self.library), options)
@@ -417,6 +422,7 @@ class DropProblem:
         self.library = codegen.compile_library(self.solver, self.key)
         self.solver = self._nlpsol(self._ipopt)
         self._variants.clear()
+        self._buffered.clear()
 
     def variant(self, name: str) -> ca.Function:
         """The solver ``name`` of ``variants`` (same NLP, other options), built on first use."""
@@ -425,6 +431,12 @@ class DropProblem:
             self._variants[name] = self._nlpsol(self._variant_options[name])
             self.build_s += time.perf_counter() - started
         return self._variants[name]
+
+    def _buffered_solver(self, variant: str | None) -> BufferedSolver:
+        if variant not in self._buffered:
+            function = self.variant(variant) if variant else self.solver
+            self._buffered[variant] = BufferedSolver(function)
+        return self._buffered[variant]
 
     @property
     def warm_solver(self) -> ca.Function:
@@ -479,30 +491,26 @@ class DropProblem:
         # The bounds depend on the scenario only through the payload and fixed durations.
         key = (values["m_pyld"], tuple(sorted((fixed_tau or {}).items())))
         if key not in self._bounds:
-            lbx, ubx = self.bounds(values, fixed_tau)
-            self._bounds = {key: (lbx, ubx, ca.DM(lbx), ca.DM(ubx))}  # the last one only
-        lbx, ubx, lbx_dm, ubx_dm = self._bounds[key]
-        x0 = np.clip(guess, lbx, ubx)
-        args = {"x0": x0, "p": p, "lbx": lbx_dm, "ubx": ubx_dm}
-        args.update(lbg=self._lbg_dm, ubg=self._ubg_dm)
-        if lam_w is not None:
-            args["lam_x0"] = lam_w
-        if lam_g is not None:
-            args["lam_g0"] = lam_g
+            self._bounds = {key: self.bounds(values, fixed_tau)}  # the last one only
+        lbx, ubx = self._bounds[key]
+        solver = self._buffered_solver(variant)
         started = time.perf_counter()
-        solver = self.variant(variant) if variant else self.solver
-        out = solver(**args)
+        out, stats = solver(
+            x0=np.clip(guess, lbx, ubx),
+            p=p,
+            lbx=lbx,
+            ubx=ubx,
+            lbg=self.lbg,
+            ubg=self.ubg,
+            lam_x0=lam_w,
+            lam_g0=lam_g,
+        )
         wall = time.perf_counter() - started
-        stats = solver.stats()
-        w = np.array(out["x"]).ravel()
-        g = np.array(out["g"]).ravel()
-        violations = {}
-        for name, sl in self.g_slices.items():
-            if sl.stop == sl.start:
-                continue
-            below = np.maximum(self.lbg[sl] - g[sl], 0.0)
-            above = np.maximum(g[sl] - self.ubg[sl], 0.0)
-            violations[name] = float(np.max(np.maximum(below, above)))
+        w, g = out["x"], out["g"]
+        # The largest violation of each constraint group, and of the variable bounds.
+        outside = np.maximum(np.maximum(self.lbg - g, g - self.ubg), 0.0)
+        worst = np.maximum.reduceat(outside, self._group_starts) if g.size else []
+        violations = {name: float(v) for name, v in zip(self._group_names, worst, strict=True)}
         bound_gap = np.maximum(np.maximum(lbx - w, 0.0), np.maximum(w - ubx, 0.0))
         violations["bounds"] = float(np.max(bound_gap)) if bound_gap.size else 0.0
         return RawSolution(
@@ -511,10 +519,10 @@ class DropProblem:
             return_status=str(stats.get("return_status", "unknown")),
             iterations=int(stats.get("iter_count", 0)),
             wall_s=wall,
-            cost=float(out["f"]),
+            cost=float(out["f"][0]),
             w=w,
-            lam_w=np.array(out["lam_x"]).ravel(),
-            lam_g=np.array(out["lam_g"]).ravel(),
+            lam_w=out["lam_x"],
+            lam_g=out["lam_g"],
             parts=self.layout.unpack(w),
             violations=violations,
         )
