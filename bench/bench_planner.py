@@ -7,8 +7,7 @@ One run on this machine prints one table:
 - cold: ``Planner.plan`` with the global heading search and verification, on
   solvers built once (the build is measured separately, in a new process).
 - warm re-plan: from a plan, the state moved 0.1-0.5 s along it (and, in its
-  own column, the wind changed by 0.5 m/s), ``Planner.replan``, straight
-  after the plan (as the MPC loop re-plans in flight).
+  own column, the wind changed by 0.5 m/s), ``Planner.replan``.
 - naive: :mod:`bench.naive` (Opti, MX, built per request, straight-line
   guess, IPOPT defaults), on every ``--naive-every``-th scenario, interleaved
   with the cold plans in the same process so that machine noise hits both.
@@ -91,40 +90,6 @@ def _state_after(plan: dict, seconds: float) -> dict:
     }
 
 
-def _replans(
-    planner: Planner, request: dict, plan: dict, i: int, figures: ClassFigures, rng
-) -> None:
-    """Warm re-plans along ``plan``, and with the wind 0.5 m/s stronger, timed.
-
-    They run straight after the plan they start from, as in flight (the MPC loop
-    re-plans from the last plan), not after the naive baseline and the dense sweep.
-    """
-    t_rel = plan["release"]["time_s"]
-    shift = float(rng.uniform(0.1, 0.5))
-    if shift < 0.8 * t_rel:
-        state = _state_after(plan, shift)
-        for column, wind in (
-            (figures.warm_ms, None),
-            (
-                figures.wind_ms,
-                {
-                    **request["environment"]["wind"],
-                    "speed_mps": request["environment"]["wind"]["speed_mps"] + 0.5,
-                },
-            ),
-        ):
-            started = time.perf_counter()
-            try:
-                again = planner.replan(plan, state, wind=wind)
-            except ScenarioError as exc:
-                figures.failures.append(f"  replan rejected #{i}: {exc}")
-                continue
-            if again.status == "optimal":
-                column.append((time.perf_counter() - started) * 1e3)
-            else:
-                figures.failures.append(f"  replan #{i}: {again.status}: {again.reason}")
-
-
 def run_class(
     planner: Planner,
     one_core: Planner,
@@ -145,8 +110,6 @@ def run_class(
             continue
         cold_ms = (time.perf_counter() - started) * 1e3
         plan = result.to_dict()
-        if result.status == "optimal":
-            _replans(planner, request, plan, i, figures, rng)
         if naive_every and i % naive_every == 0:
             naive = solve_naive(request)
             figures.naive_ms.append(naive.wall_s * 1e3)
@@ -177,6 +140,31 @@ def run_class(
                 f"  WRONG HEADING #{i}: J = {cost:.3f} at {plan['heading_deg']:.0f} deg, "
                 f"the sweep reaches {best:.3f}"
             )
+        # Warm re-plans along the plan, and with the wind 0.5 m/s stronger.
+        t_rel = plan["release"]["time_s"]
+        shift = float(rng.uniform(0.1, 0.5))
+        if shift < 0.8 * t_rel:
+            state = _state_after(plan, shift)
+            for column, wind in (
+                (figures.warm_ms, None),
+                (
+                    figures.wind_ms,
+                    {
+                        **request["environment"]["wind"],
+                        "speed_mps": request["environment"]["wind"]["speed_mps"] + 0.5,
+                    },
+                ),
+            ):
+                started = time.perf_counter()
+                try:
+                    again = planner.replan(plan, state, wind=wind)
+                except ScenarioError as exc:
+                    figures.failures.append(f"  replan rejected #{i}: {exc}")
+                    continue
+                if again.status == "optimal":
+                    column.append((time.perf_counter() - started) * 1e3)
+                else:
+                    figures.failures.append(f"  replan #{i}: {again.status}: {again.reason}")
     return figures
 
 
