@@ -353,8 +353,8 @@ class DropProblem:
         self._nlp = {"x": w, "p": p, "f": cost, "g": g}
         self.library = codegen.cached_library(self.key)
         self.solver = self._nlpsol(self._ipopt)
-        self._variants: dict[str, ca.Function] = {}
-        self._buffered: dict[str | None, BufferedSolver] = {}
+        # The solvers as called, by variant (None: the cold one), each with its buffers.
+        self._solvers: dict[str | None, BufferedSolver] = {None: BufferedSolver(self.solver)}
         self.build_s = time.perf_counter() - started
 
     def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:
@@ -421,22 +421,19 @@ class DropProblem:
         """Compile this problem's NLP to C, cache it, and use it from now on."""
         self.library = codegen.compile_library(self.solver, self.key)
         self.solver = self._nlpsol(self._ipopt)
-        self._variants.clear()
-        self._buffered.clear()
+        self._solvers = {None: BufferedSolver(self.solver)}
 
     def variant(self, name: str) -> ca.Function:
         """The solver ``name`` of ``variants`` (same NLP, other options), built on first use."""
-        if name not in self._variants:
-            started = time.perf_counter()
-            self._variants[name] = self._nlpsol(self._variant_options[name])
-            self.build_s += time.perf_counter() - started
-        return self._variants[name]
+        return self._buffered_solver(name).function
 
     def _buffered_solver(self, variant: str | None) -> BufferedSolver:
-        if variant not in self._buffered:
-            function = self.variant(variant) if variant else self.solver
-            self._buffered[variant] = BufferedSolver(function)
-        return self._buffered[variant]
+        if variant not in self._solvers:
+            started = time.perf_counter()
+            function = self._nlpsol(self._variant_options[variant])
+            self._solvers[variant] = BufferedSolver(function)
+            self.build_s += time.perf_counter() - started
+        return self._solvers[variant]
 
     @property
     def warm_solver(self) -> ca.Function:
