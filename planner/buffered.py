@@ -1,45 +1,78 @@
-"""An NLP solver called on numpy arrays it owns: no conversion of its inputs and outputs.
+"""CasADi functions called on numpy arrays they own: no conversion of inputs and outputs.
 
 Calling a CasADi ``Function`` with numpy arrays converts each input to a ``DM``
-and each output back, and allocates the solver's work vectors, on every call:
-about 0.3 ms a solve here, a tenth of a re-plan's IPOPT and as much as half an
-iteration of a sweep solve. A ``FunctionBuffer`` binds the inputs and outputs
-once to arrays and then evaluates in place (bench/README.md, seventh session).
+and each output back, and allocates the function's work vectors, on every
+call: about 0.3 ms a solve here, a tenth of a re-plan's IPOPT and as much as
+half an iteration of a sweep solve, and half of a re-flight's 0.56 ms. A
+``FunctionBuffer`` binds the inputs and outputs once to arrays and then
+evaluates in place (bench/README.md, seventh and eighth sessions).
 """
 
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 
-class BufferedSolver:
-    """``solver`` (an ``nlpsol``) evaluated on its own input and output arrays.
+class BufferedFunction:
+    """``function`` (dense inputs and outputs) evaluated on its own arrays.
 
+    Inputs are given as CasADi takes them: a matrix input as an array of its
+    shape (stored column by column, as CasADi stores it), a vector as a 1-D
+    array. Outputs come back as copies: column vectors 1-D, matrices 2-D.
     One call at a time: the arrays are shared, so calls from several threads
-    take turns (a planner solves in one thread; the helper is a process).
+    take turns (a planner runs in one thread; the helper is a process).
     """
 
-    def __init__(self, solver: ca.Function) -> None:
-        self.function = solver
-        self._buffer, self._evaluate = solver.buffer()
-        self._defaults = {
-            solver.name_in(i): np.asarray(solver.default_in(i), dtype=float)
-            for i in range(solver.n_in())
-        }
-        self._in = {
-            name: np.full(solver.nnz_in(i), self._defaults[name])
-            for i, name in enumerate(solver.name_in())
-        }
-        self._out = {name: np.zeros(solver.nnz_out(i)) for i, name in enumerate(solver.name_out())}
-        for i, name in enumerate(solver.name_in()):
-            self._buffer.set_arg(i, memoryview(self._in[name]))
-        for i, name in enumerate(solver.name_out()):
-            self._buffer.set_res(i, memoryview(self._out[name]))
+    def __init__(self, function: ca.Function) -> None:
+        for i in range(function.n_in()):
+            if not function.sparsity_in(i).is_dense():
+                raise ValueError(f"{function.name()}: input {function.name_in(i)} is sparse")
+        self.function = function
+        self._buffer, self._evaluate = function.buffer()
+        self._defaults = [
+            np.asarray(function.default_in(i), dtype=float) for i in range(function.n_in())
+        ]
+        self._in = [np.full(function.nnz_in(i), self._defaults[i]) for i in range(function.n_in())]
+        self._out = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        self._out_shapes = [function.size_out(i) for i in range(function.n_out())]
+        for i, array in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(array))
+        for i, array in enumerate(self._out):
+            self._buffer.set_res(i, memoryview(array))
         self._lock = threading.Lock()
+
+    def __call__(self, *args: np.ndarray | float) -> list[np.ndarray]:
+        """The outputs for inputs in ``function``'s order (all of them)."""
+        if len(args) != len(self._in):
+            raise TypeError(f"{self.function.name()} takes {len(self._in)} inputs, not {len(args)}")
+        with self._lock:
+            return self._evaluated(args)
+
+    def _evaluated(self, args: Sequence[np.ndarray | float | None]) -> list[np.ndarray]:
+        """Evaluate on ``args`` (None: the input's default); the caller holds the lock."""
+        for array, default, value in zip(self._in, self._defaults, args, strict=True):
+            if value is None:
+                array[:] = default
+            else:
+                # Column by column, as CasADi stores a matrix; a wrong size raises here.
+                array[:] = np.asarray(value, dtype=float).ravel(order="F")
+        self._evaluate()
+        code = self._buffer.ret()
+        if code != 0:
+            raise RuntimeError(f"{self.function.name()} failed (return code {code})")
+        outputs = []
+        for array, (rows, cols) in zip(self._out, self._out_shapes, strict=True):
+            outputs.append(array.copy() if cols == 1 else array.reshape(cols, rows).T.copy())
+        return outputs
+
+
+class BufferedSolver(BufferedFunction):
+    """``solver`` (an ``nlpsol``) evaluated on its own input and output arrays."""
 
     def __call__(self, **inputs: np.ndarray | None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Solve; inputs left out (or None) take the solver's defaults (zero multipliers).
@@ -47,15 +80,11 @@ class BufferedSolver:
         Returns copies of the outputs (``x``, ``f``, ``g``, ``lam_x``, ``lam_g``, ...)
         and IPOPT's statistics.
         """
-        unknown = set(inputs) - set(self._in)
+        names = self.function.name_in()
+        unknown = set(inputs) - set(names)
         if unknown:
             raise KeyError(f"unknown solver inputs {sorted(unknown)}")
         with self._lock:
-            for name, array in self._in.items():
-                value = inputs.get(name)
-                array[:] = self._defaults[name] if value is None else value
-            self._evaluate()
-            code = self._buffer.ret()
-            if code != 0:
-                raise RuntimeError(f"{self.function.name()} failed (return code {code})")
-            return {name: array.copy() for name, array in self._out.items()}, self._buffer.stats()
+            outputs = self._evaluated([inputs.get(name) for name in names])
+            stats = self._buffer.stats()
+        return dict(zip(self.function.name_out(), outputs, strict=True)), stats

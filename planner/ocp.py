@@ -31,7 +31,7 @@ import numpy as np
 
 from planner import codegen
 from planner.ballistics import landing_along_plane
-from planner.buffered import BufferedSolver
+from planner.buffered import BufferedFunction, BufferedSolver
 from planner.constants import GRAVITY_MPS2
 from planner.dynamics import drag, felt_gravity, rk4_step, state_derivative
 from planner.environment import in_plane, in_plane_thrust_limit
@@ -345,7 +345,9 @@ class DropProblem:
         self.n_constraints = g.numel()
 
         if not shape.heading_free:
-            self.approach_rollout = self._build_rollout(par, p, m_loaded, vehicle_rhs)
+            self.approach_rollout = BufferedFunction(
+                self._build_rollout(par, p, m_loaded, vehicle_rhs)
+            )
         self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
         variants = dict(variants or {})
         variants["warm"] = {**WARM_IPOPT, **variants.get("warm", {})}

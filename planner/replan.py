@@ -177,10 +177,10 @@ def shifted_guess(
     # 0.4-2 m by the release, and IPOPT took 8 iterations instead of 5.
     parts["U"][:n] = old.controls[grid.spanned].mean(axis=1)
     parts["tau"][0] = t_rel - t_now
-    flown = problem.approach_rollout(
+    (flown,) = problem.approach_rollout(
         np.asarray(current), parts["U"][:n].T, t_rel - t_now, pack_parameters(values)
     )
-    parts["X"][: n + 1] = np.array(flown).T
+    parts["X"][: n + 1] = flown.T
     return problem.layout.pack(parts)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from planner import codegen
 from planner.ballistics import landing_along_plane
+from planner.buffered import BufferedFunction
 from planner.dynamics import felt_gravity, rk4_step, state_derivative
 from planner.manoeuvre import Manoeuvre
 
@@ -145,7 +146,7 @@ class Flights:
         self.method = method
         self.description = DESCRIPTIONS[method]
         self._steps: dict[str, ca.Function] = {}
-        self._chains: dict[tuple[str, int], ca.Function] = {}
+        self._chains: dict[tuple[str, int], BufferedFunction] = {}
 
     def step(self, release_model: str) -> ca.Function:
         if release_model not in self._steps:
@@ -157,10 +158,12 @@ class Flights:
             self._steps[release_model] = step
         return self._steps[release_model]
 
-    def chain(self, release_model: str, intervals: int) -> ca.Function:
+    def chain(self, release_model: str, intervals: int) -> BufferedFunction:
+        """(z0, q (inputs x intervals)) -> (z at each interval's end, z at every sample)."""
         key = (release_model, intervals)
         if key not in self._chains:
-            self._chains[key] = self.step(release_model).mapaccum("flight", intervals)
+            chain = self.step(release_model).mapaccum("flight", intervals)
+            self._chains[key] = BufferedFunction(chain)
         return self._chains[key]
 
     @property
@@ -246,7 +249,6 @@ def fly(plan: Manoeuvre, flights: Flights, payload_stuck: bool) -> Flight:
     chain = flights.chain(release.model, q.shape[1])
     z0 = np.array([*plan.states[0], payload.mass_kg])
     _, grid = chain(z0, q)
-    grid = np.array(grid)
     fractions = np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:]
     starts = np.concatenate([[0.0], np.cumsum(q[row["dt"]])[:-1]])
     times = (starts[:, None] + q[row["dt"]][:, None] * fractions[None, :]).ravel()

@@ -1,4 +1,4 @@
-"""The buffered solver call gives what CasADi's ordinary call gives, call after call."""
+"""The buffered calls give what CasADi's ordinary call gives, call after call."""
 
 import casadi as ca
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.buffered import BufferedSolver
+from planner.buffered import BufferedFunction, BufferedSolver
 
 
 def _nlp() -> ca.Function:
@@ -78,3 +78,54 @@ def test_wrong_length_input_is_an_error():
     buffered = BufferedSolver(SOLVER)
     with pytest.raises(ValueError):
         buffered(x0=np.zeros(3), p=np.array([1.0, 10.0, 1.0]))
+
+
+def _matrix_function() -> ca.Function:
+    """A function with a vector and a matrix input, and a vector and a matrix output."""
+    z = ca.SX.sym("z", 3)
+    q = ca.SX.sym("q", 2, 4)
+    columns = [z[0] * q[0, j] + z[1] * q[1, j] + z[2] * j for j in range(4)]
+    grid = ca.vertcat(ca.horzcat(*columns), ca.horzcat(*(c * c for c in columns)))
+    return ca.Function("mixed", [z, q], [ca.sum2(grid)[0] * z, grid])
+
+
+MIXED = _matrix_function()
+
+
+@settings(max_examples=25)
+@given(
+    z=st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=3),
+    q=st.lists(st.floats(-10.0, 10.0), min_size=8, max_size=8),
+)
+def test_function_outputs_equal_the_plain_call_in_shape_and_value(z, q):
+    """Matrices go in and come out column by column, as CasADi stores them."""
+    q = np.array(q).reshape(2, 4)
+    got = BufferedFunction(MIXED)(np.array(z), q)
+    want = [np.array(out) for out in MIXED(np.array(z), q)]
+    assert got[0].shape == (3,) and got[1].shape == (2, 4)
+    np.testing.assert_allclose(got[0], want[0].ravel(), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(got[1], want[1], rtol=1e-12, atol=1e-12)
+
+
+def test_function_results_are_copies():
+    buffered = BufferedFunction(MIXED)
+    first = buffered(np.ones(3), np.ones((2, 4)))
+    kept = first[1].copy()
+    buffered(np.zeros(3), np.zeros((2, 4)))
+    np.testing.assert_array_equal(first[1], kept)
+
+
+def test_function_wants_every_input():
+    with pytest.raises(TypeError, match="takes 2 inputs, not 1"):
+        BufferedFunction(MIXED)(np.ones(3))
+
+
+def test_function_with_a_wrong_size_input_is_an_error():
+    with pytest.raises(ValueError):
+        BufferedFunction(MIXED)(np.ones(3), np.ones((2, 3)))
+
+
+def test_sparse_inputs_are_refused():
+    x = ca.SX.sym("x", ca.Sparsity.diag(3))
+    with pytest.raises(ValueError, match="sparse"):
+        BufferedFunction(ca.Function("diag", [x], [ca.sum1(ca.sum2(x))]))
