@@ -48,6 +48,10 @@ DEFAULT_IPOPT = {
     "min_refinement_steps": 0,
     "mumps_permuting_scaling": 0,
     "mumps_scaling": 0,
+    # Nor is each step's residual computed to check the linear solve: on 210
+    # random plans and 180 re-plans the same iterations and costs (within 1e-13),
+    # a cold plan 2-9 % faster at p50 on one core (bench/README.md, eighth session).
+    "fast_step_computation": "yes",
 }
 
 SWEEP_IPOPT = {"tol": 1e-4, "acceptable_tol": 1e-3, "max_iter": 40, "mu_strategy": "monotone"}
