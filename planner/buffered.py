@@ -33,6 +33,7 @@ class BufferedFunction:
             if not function.sparsity_in(i).is_dense():
                 raise ValueError(f"{function.name()}: input {function.name_in(i)} is sparse")
         self.function = function
+        self._names_in, self._names_out = function.name_in(), function.name_out()
         self._buffer, self._evaluate = function.buffer()
         self._defaults = [
             np.asarray(function.default_in(i), dtype=float) for i in range(function.n_in())
@@ -80,11 +81,10 @@ class BufferedSolver(BufferedFunction):
         Returns copies of the outputs (``x``, ``f``, ``g``, ``lam_x``, ``lam_g``, ...)
         and IPOPT's statistics.
         """
-        names = self.function.name_in()
-        unknown = set(inputs) - set(names)
+        unknown = set(inputs) - set(self._names_in)
         if unknown:
             raise KeyError(f"unknown solver inputs {sorted(unknown)}")
         with self._lock:
-            outputs = self._evaluated([inputs.get(name) for name in names])
+            outputs = self._evaluated([inputs.get(name) for name in self._names_in])
             stats = self._buffer.stats()
-        return dict(zip(self.function.name_out(), outputs, strict=True)), stats
+        return dict(zip(self._names_out, outputs, strict=True)), stats

@@ -354,9 +354,10 @@ class DropProblem:
         self._variant_options = {k: {**self._ipopt, **v} for k, v in variants.items()}
         self._nlp = {"x": w, "p": p, "f": cost, "g": g}
         self.library = codegen.cached_library(self.key)
-        self.solver = self._nlpsol(self._ipopt)
         # The solvers as called, by variant (None: the cold one), each with its buffers.
-        self._solvers: dict[str | None, BufferedSolver] = {None: BufferedSolver(self.solver)}
+        self._solvers: dict[str | None, BufferedSolver] = {
+            None: BufferedSolver(self._nlpsol(self._ipopt))
+        }
         self.build_s = time.perf_counter() - started
 
     def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:
@@ -422,8 +423,12 @@ class DropProblem:
     def compile(self) -> None:
         """Compile this problem's NLP to C, cache it, and use it from now on."""
         self.library = codegen.compile_library(self.solver, self.key)
-        self.solver = self._nlpsol(self._ipopt)
-        self._solvers = {None: BufferedSolver(self.solver)}
+        self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
+
+    @property
+    def solver(self) -> ca.Function:
+        """The cold solver (IPOPT with this problem's options)."""
+        return self._solvers[None].function
 
     def variant(self, name: str) -> ca.Function:
         """The solver ``name`` of ``variants`` (same NLP, other options), built on first use."""
