@@ -29,6 +29,7 @@ import casadi as ca
 
 MATHS_MODULES = (
     "ocp.py",
+    "hessian.py",
     "dynamics.py",
     "environment.py",
     "release.py",
@@ -68,9 +69,28 @@ def cached_library(key: str) -> Path | None:
     return path if path.is_file() else None
 
 
-def compile_library(solver: ca.Function, key: str) -> Path:
-    """Generate C for ``solver``'s NLP functions, compile it, and cache the library."""
-    return _build(key, solver.generate_dependencies)
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad")
+"""What IPOPT calls besides the Lagrangian's Hessian (and the oracle, ``nlp``)."""
+
+
+def compile_library(solver: ca.Function, key: str, hessian: ca.Function) -> Path:
+    """Generate C for ``solver``'s NLP functions with ``hessian`` as its ``nlp_hess_l``
+    (:mod:`planner.hessian`), compile it, and cache the library.
+
+    ``solver`` is an ``nlpsol`` on CasADi's VM; the library holds the same
+    functions under the same names as its ``generate_dependencies``, so
+    ``nlpsol`` loads it in the same way.
+    """
+
+    def generate(name: str) -> None:
+        generator = ca.CodeGenerator(name, {"with_header": False})
+        generator.add(solver.oracle())
+        for function in NLP_FUNCTIONS:
+            generator.add(solver.get_function(function))
+        generator.add(hessian)
+        generator.generate()
+
+    return _build(key, generate)
 
 
 def compile_function(function: ca.Function, key: str) -> Path:

@@ -161,6 +161,100 @@ def layout_of(shape: ProblemShape) -> Layout:
     return layout
 
 
+class PlaneVehicle:
+    """Eq. 13 in the plane T of one heading, on CasADi symbols, and its F of eq. 16.
+
+    ``par`` maps parameter names to symbols; ``heading`` is x_T, the decision
+    variables of a free heading or the parameters of a fixed one.
+    """
+
+    def __init__(self, par: dict[str, Any], heading: tuple[Any, Any]) -> None:
+        self.par = par
+        self.plane = in_plane(
+            (par["wind_e"], par["wind_n"]), (par["grad_e"], par["grad_n"]), heading
+        )
+        self.thrust_max = in_plane_thrust_limit(
+            par["f_usable"], par["k_drag"], self.plane.wind_across
+        )
+        self.m_loaded = par["m_uav"] + par["m_pyld"]
+
+    def rhs(self, z: list, mass: Any, u: list) -> list:
+        par, plane = self.par, self.plane
+        return state_derivative(
+            z,
+            u[0],
+            u[1] * self.thrust_max,
+            mass,
+            par["k_drag"],
+            par["k_theta"],
+            plane.wind_along,
+            plane.wind_vertical,
+        )
+
+    def step(self, stage: str, model: str, x: list, u: list, dt: Any, j: Any, s: Any = None):
+        """X[k+1] = F(X[k], U[k]) over interval ``j`` of ``stage`` (eq. 16, masses of eq. 17).
+
+        The bucket's release intervals also return s[j+1], last.
+        """
+        par = self.par
+        if stage == "approach":
+            return rk4_step(lambda z: self.rhs(z, self.m_loaded, u), x, dt)
+        if stage == "recovery":
+            return rk4_step(lambda z: self.rhs(z, par["m_uav"], u), x, dt)
+        if model == "pump":
+            # Augmented with the mass, dm/dt = -flow (eq. 9); RK4 is exact for it.
+            mass0 = self.m_loaded - par["flow"] * dt * j
+            return rk4_step(lambda z: self.rhs(z[:5], z[5], u) + [-par["flow"]], [*x, mass0], dt)[
+                :5
+            ]
+
+        def bucket_rhs(z):
+            mass = par["m_uav"] + z[5] * z[5]
+            g_f = felt_gravity(
+                z[:5], u[1] * self.thrust_max, mass, par["k_drag"], self.plane.wind_vertical
+            )
+            rate = bucket_sqrt_rate(par["hole_area"], par["base_area"], par["rho_f"], g_f)
+            return self.rhs(z[:5], mass, u) + [-rate]
+
+        return rk4_step(bucket_rhs, [*x, s], dt)
+
+
+@dataclass(frozen=True)
+class ShootingInterval:
+    """One interval of eq. 16: the variables its step F reads, the rows of g it closes."""
+
+    stage: str
+    count: int  # intervals in its stage
+    j: int  # its index within the stage
+    variables: tuple[int, ...]  # in w, in the order of :func:`interval_step`'s z
+    rows: tuple[int, ...]  # in g, in the order of F's outputs
+
+
+def interval_variables(layout: Layout, stage_index: int, k: int, j: int) -> tuple[int, ...]:
+    """Where z = (X[k], U[k], tau of the stage[, s[j]][, x_T]) of interval k sits in w."""
+    x, u = layout.slice("X").start + N_STATES * k, layout.slice("U").start + N_CONTROLS * k
+    z = [
+        *range(x, x + N_STATES),
+        *range(u, u + N_CONTROLS),
+        layout.slice("tau").start + stage_index,
+    ]
+    if "s" in layout.blocks and stage_index == 1:  # the bucket's release stage
+        z.append(layout.slice("s").start + j)
+    if "heading" in layout.blocks:
+        z += [layout.slice("heading").start, layout.slice("heading").start + 1]
+    return tuple(z)
+
+
+def interval_step(shape: ProblemShape, stage: str, count: int, z, j, p) -> list:
+    """F of eq. 16 for one interval of ``stage`` from its own variables ``z``
+    (:func:`interval_variables`), the interval's index ``j`` and the parameters ``p``."""
+    par = {name: p[i] for i, name in enumerate(PARAMETERS)}
+    heading = (z[-2], z[-1]) if shape.heading_free else (par["heading_e"], par["heading_n"])
+    x, u = [z[i] for i in range(N_STATES)], [z[5], z[6]]
+    s = z[8] if stage == "release" and shape.release_model == "bucket" else None
+    return PlaneVehicle(par, heading).step(stage, shape.release_model, x, u, z[7] / count, j, s)
+
+
 @dataclass
 class RawSolution:
     """What IPOPT returned, unpacked by block."""
@@ -219,15 +313,8 @@ class DropProblem:
             heading = (blocks["heading"][0], blocks["heading"][1])
         else:
             heading = (par["heading_e"], par["heading_n"])
-        plane = in_plane((par["wind_e"], par["wind_n"]), (par["grad_e"], par["grad_n"]), heading)
-        thrust_max = in_plane_thrust_limit(par["f_usable"], par["k_drag"], plane.wind_across)
-        k, k_theta = par["k_drag"], par["k_theta"]
-        m_loaded = par["m_uav"] + par["m_pyld"]
-
-        def vehicle_rhs(z, mass, u):
-            return state_derivative(
-                z, u[0], u[1] * thrust_max, mass, k, k_theta, plane.wind_along, plane.wind_vertical
-            )
+        vehicle = PlaneVehicle(par, heading)
+        plane, k, m_loaded = vehicle.plane, par["k_drag"], vehicle.m_loaded
 
         g_blocks: dict[str, list] = {
             "start": [],
@@ -257,38 +344,22 @@ class DropProblem:
         # Dynamics, stage by stage (eq. 16 with the masses of eq. 17).
         node = 0
         step_of_stage = {}
+        intervals = []  # (stage, count, j, variables, rows within the dynamics block)
+        dynamics = g_blocks["dynamics"]
         for index, (name, count) in enumerate(shape.stages):
             dt = tau[index] / count
             step_of_stage[name] = dt
             for j in range(count):
                 kk = node + j
-                if name == "approach":
-                    nxt = rk4_step(lambda z, u=U[kk]: vehicle_rhs(z, m_loaded, u), X[kk], dt)
-                elif name == "recovery":
-                    nxt = rk4_step(lambda z, u=U[kk]: vehicle_rhs(z, par["m_uav"], u), X[kk], dt)
-                elif shape.release_model == "pump":
-                    # Augmented with the mass, dm/dt = -flow (eq. 9); RK4 is exact for it.
-                    mass0 = m_loaded - par["flow"] * dt * j
-
-                    def pump_rhs(z, u=U[kk]):
-                        return vehicle_rhs(z[:5], z[5], u) + [-par["flow"]]
-
-                    nxt = rk4_step(pump_rhs, X[kk] + [mass0], dt)[:5]
-                else:
-                    s = blocks["s"]
-
-                    def bucket_rhs(z, u=U[kk]):
-                        mass = par["m_uav"] + z[5] * z[5]
-                        g_f = felt_gravity(z[:5], u[1] * thrust_max, mass, k, plane.wind_vertical)
-                        rate = bucket_sqrt_rate(
-                            par["hole_area"], par["base_area"], par["rho_f"], g_f
-                        )
-                        return vehicle_rhs(z[:5], mass, u) + [-rate]
-
-                    full = rk4_step(bucket_rhs, X[kk] + [s[j]], dt)
-                    nxt = full[:5]
-                    g_blocks["dynamics"].append(s[j + 1] - full[5])
-                g_blocks["dynamics"] += [a - b for a, b in zip(X[kk + 1], nxt, strict=True)]
+                bucket = name == "release" and shape.release_model == "bucket"
+                s_j = blocks["s"][j] if bucket else None
+                nxt = vehicle.step(name, shape.release_model, X[kk], U[kk], dt, j, s_j)
+                rows = list(range(len(dynamics), len(dynamics) + len(nxt)))
+                if bucket:
+                    dynamics.append(blocks["s"][j + 1] - nxt[5])
+                    rows = rows[1:] + rows[:1]  # g has s_j+1 first, F returns it last
+                dynamics += [a - b for a, b in zip(X[kk + 1], nxt[:5], strict=True)]
+                intervals.append((name, count, j, interval_variables(lay, index, kk, j), rows))
             node += count
 
         # Ballistic constraint G: the aimed parcel reaches the target.
@@ -344,10 +415,13 @@ class DropProblem:
         g = ca.vertcat(*rows)
         self.n_constraints = g.numel()
 
+        first = self.g_slices["dynamics"].start
+        self.intervals = [
+            ShootingInterval(name, count, j, variables, tuple(first + r for r in rows))
+            for name, count, j, variables, rows in intervals
+        ]
         if not shape.heading_free:
-            self.approach_rollout = BufferedFunction(
-                self._build_rollout(par, p, m_loaded, vehicle_rhs)
-            )
+            self.approach_rollout = BufferedFunction(self._build_rollout(p, vehicle))
         self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
         variants = dict(variants or {})
         variants["warm"] = {**WARM_IPOPT, **variants.get("warm", {})}
@@ -360,7 +434,7 @@ class DropProblem:
         }
         self.build_s = time.perf_counter() - started
 
-    def _build_rollout(self, par, p, m_loaded, vehicle_rhs) -> ca.Function:
+    def _build_rollout(self, p, vehicle: PlaneVehicle) -> ca.Function:
         """(x0, U_app, tau_app, p) -> X_app: the approach flown by eq. 16 from x0.
 
         Re-planning starts from the previous controls flown from the current
@@ -374,7 +448,7 @@ class DropProblem:
         states = [ca.vertcat(*x)]
         for j in range(n):
             u = [controls[0, j], controls[1, j]]
-            x = rk4_step(lambda z, u=u: vehicle_rhs(z, m_loaded, u), x, tau / n)
+            x = vehicle.step("approach", self.shape.release_model, x, u, tau / n, j)
             states.append(ca.vertcat(*x))
         return ca.Function("approach_rollout", [x0, controls, tau, p], [ca.horzcat(*states)])
 
@@ -421,8 +495,16 @@ class DropProblem:
         return ca.nlpsol(name, "ipopt", self._nlp, options)
 
     def compile(self) -> None:
-        """Compile this problem's NLP to C, cache it, and use it from now on."""
-        self.library = codegen.compile_library(self.solver, self.key)
+        """Compile this problem's NLP to C, cache it, and use it from now on.
+
+        The library's Lagrangian Hessian is :mod:`planner.hessian`'s, in blocks.
+        """
+        from planner.hessian import blocked_hessian  # it builds on this module
+
+        options = {"print_time": False, "calc_lam_p": False}
+        vm = ca.nlpsol(f"drop_{self.shape.release_model}", "ipopt", self._nlp, options)
+        hessian = blocked_hessian(self, vm.get_function("nlp_hess_l"))
+        self.library = codegen.compile_library(vm, self.key, hessian)
         self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
 
     @property
