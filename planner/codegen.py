@@ -29,7 +29,7 @@ import casadi as ca
 
 MATHS_MODULES = (
     "ocp.py",
-    "hessian.py",
+    "blocks.py",
     "dynamics.py",
     "environment.py",
     "release.py",
@@ -69,13 +69,13 @@ def cached_library(key: str) -> Path | None:
     return path if path.is_file() else None
 
 
-NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad")
-"""What IPOPT calls besides the Lagrangian's Hessian (and the oracle, ``nlp``)."""
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad", "nlp_hess_l")
+"""What IPOPT calls, besides the oracle ``nlp``: the names ``nlpsol`` loads from a library."""
 
 
-def compile_library(solver: ca.Function, key: str, hessian: ca.Function) -> Path:
-    """Generate C for ``solver``'s NLP functions with ``hessian`` as its ``nlp_hess_l``
-    (:mod:`planner.hessian`), compile it, and cache the library.
+def compile_library(solver: ca.Function, key: str, replacements: dict[str, ca.Function]) -> Path:
+    """Generate C for ``solver``'s NLP functions, with ``replacements`` (by name: the
+    blocked functions of :mod:`planner.blocks`) for CasADi's own, compile, and cache.
 
     ``solver`` is an ``nlpsol`` on CasADi's VM; the library holds the same
     functions under the same names as its ``generate_dependencies``, so
@@ -86,8 +86,7 @@ def compile_library(solver: ca.Function, key: str, hessian: ca.Function) -> Path
         generator = ca.CodeGenerator(name, {"with_header": False})
         generator.add(solver.oracle())
         for function in NLP_FUNCTIONS:
-            generator.add(solver.get_function(function))
-        generator.add(hessian)
+            generator.add(replacements.get(function) or solver.get_function(function))
         generator.generate()
 
     return _build(key, generate)

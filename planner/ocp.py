@@ -228,6 +228,7 @@ class ShootingInterval:
     j: int  # its index within the stage
     variables: tuple[int, ...]  # in w, in the order of :func:`interval_step`'s z
     rows: tuple[int, ...]  # in g, in the order of F's outputs
+    following: tuple[int, ...]  # in w: X[k+1][, s[j+1]], what each row sets equal to F
 
 
 def interval_variables(layout: Layout, stage_index: int, k: int, j: int) -> tuple[int, ...]:
@@ -344,7 +345,7 @@ class DropProblem:
         # Dynamics, stage by stage (eq. 16 with the masses of eq. 17).
         node = 0
         step_of_stage = {}
-        intervals = []  # (stage, count, j, variables, rows within the dynamics block)
+        intervals = []  # (stage, count, j, variables, rows within the dynamics block, following)
         dynamics = g_blocks["dynamics"]
         for index, (name, count) in enumerate(shape.stages):
             dt = tau[index] / count
@@ -359,7 +360,12 @@ class DropProblem:
                     dynamics.append(blocks["s"][j + 1] - nxt[5])
                     rows = rows[1:] + rows[:1]  # g has s_j+1 first, F returns it last
                 dynamics += [a - b for a, b in zip(X[kk + 1], nxt[:5], strict=True)]
-                intervals.append((name, count, j, interval_variables(lay, index, kk, j), rows))
+                x_next = lay.slice("X").start + N_STATES * (kk + 1)
+                following = [*range(x_next, x_next + N_STATES)]
+                if bucket:
+                    following.append(lay.slice("s").start + j + 1)
+                variables = interval_variables(lay, index, kk, j)
+                intervals.append((name, count, j, variables, rows, tuple(following)))
             node += count
 
         # Ballistic constraint G: the aimed parcel reaches the target.
@@ -417,8 +423,8 @@ class DropProblem:
 
         first = self.g_slices["dynamics"].start
         self.intervals = [
-            ShootingInterval(name, count, j, variables, tuple(first + r for r in rows))
-            for name, count, j, variables, rows in intervals
+            ShootingInterval(name, count, j, variables, tuple(first + r for r in rows), following)
+            for name, count, j, variables, rows, following in intervals
         ]
         if not shape.heading_free:
             self.approach_rollout = BufferedFunction(self._build_rollout(p, vehicle))
@@ -497,14 +503,20 @@ class DropProblem:
     def compile(self) -> None:
         """Compile this problem's NLP to C, cache it, and use it from now on.
 
-        The library's Lagrangian Hessian is :mod:`planner.hessian`'s, in blocks.
+        The library's constraints, Jacobian and Hessian come from :mod:`planner.blocks`.
         """
-        from planner.hessian import blocked_hessian  # it builds on this module
+        from planner import blocks  # it builds on this module
 
         options = {"print_time": False, "calc_lam_p": False}
         vm = ca.nlpsol(f"drop_{self.shape.release_model}", "ipopt", self._nlp, options)
-        hessian = blocked_hessian(self, vm.get_function("nlp_hess_l"))
-        self.library = codegen.compile_library(vm, self.key, hessian)
+        blocked = {
+            "nlp_g": blocks.blocked_constraints(self, vm.get_function("nlp_g"), jacobian=False),
+            "nlp_jac_g": blocks.blocked_constraints(
+                self, vm.get_function("nlp_jac_g"), jacobian=True
+            ),
+            "nlp_hess_l": blocks.blocked_hessian(self, vm.get_function("nlp_hess_l")),
+        }
+        self.library = codegen.compile_library(vm, self.key, blocked)
         self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
 
     @property
