@@ -106,10 +106,9 @@ def blocked_constraints(problem: DropProblem, reference: ca.Function, jacobian: 
         variables = np.array([interval.variables for interval in intervals]).T
         rows = np.array([interval.rows for interval in intervals]).T
         following = np.array([interval.following for interval in intervals]).T
-        mapped = block.map(len(intervals), "serial")(
-            _columns(x, variables), ca.DM([[interval.j for interval in intervals]]), p
+        mapped = block.map(len(intervals), "serial").call(
+            [_columns(x, variables), ca.DM([[interval.j for interval in intervals]]), p]
         )
-        mapped = mapped if isinstance(mapped, list | tuple) else [mapped]
         # Row r of interval k: following[r] - F_r(z_k).
         g.add(x[following.ravel(order="F").tolist()], [(r, 0) for r in rows.ravel(order="F")])
         g.add(ca.vec(mapped[0]), [(r, 0) for r in rows.ravel(order="F")])
@@ -128,8 +127,7 @@ def blocked_constraints(problem: DropProblem, reference: ca.Function, jacobian: 
     g_rest = nlp["g"][rest]
     d_rest = ca.jacobian(g_rest, nlp["x"])
     outputs = [g_rest, ca.vertcat(*d_rest.nonzeros())] if jacobian else [g_rest]
-    rest_values = ca.Function("rest_g", [nlp["x"], nlp["p"]], outputs)(x, p)
-    rest_values = rest_values if isinstance(rest_values, list | tuple) else [rest_values]
+    rest_values = ca.Function("rest_g", [nlp["x"], nlp["p"]], outputs).call([x, p])
     g.add(rest_values[0], [(row, 0) for row in rest])
     if jac is not None:
         jac.add(rest_values[1], [(rest[a], b) for a, b in _triplets(d_rest)])

@@ -204,9 +204,10 @@ class PlaneVehicle:
         if model == "pump":
             # Augmented with the mass, dm/dt = -flow (eq. 9); RK4 is exact for it.
             mass0 = self.m_loaded - par["flow"] * dt * j
-            return rk4_step(lambda z: self.rhs(z[:5], z[5], u) + [-par["flow"]], [*x, mass0], dt)[
-                :5
-            ]
+            augmented = rk4_step(
+                lambda z: self.rhs(z[:5], z[5], u) + [-par["flow"]], [*x, mass0], dt
+            )
+            return augmented[:5]
 
         def bucket_rhs(z):
             mass = par["m_uav"] + z[5] * z[5]
@@ -244,6 +245,13 @@ def interval_variables(layout: Layout, stage_index: int, k: int, j: int) -> tupl
     if "heading" in layout.blocks:
         z += [layout.slice("heading").start, layout.slice("heading").start + 1]
     return tuple(z)
+
+
+def interval_following(layout: Layout, k: int, j: int, bucket: bool) -> tuple[int, ...]:
+    """Where X[k+1] (and s[j+1] in the bucket's release) of interval k sit in w."""
+    x = layout.slice("X").start + N_STATES * (k + 1)
+    s = (layout.slice("s").start + j + 1,) if bucket else ()
+    return (*range(x, x + N_STATES), *s)
 
 
 def interval_step(shape: ProblemShape, stage: str, count: int, z, j, p) -> list:
@@ -360,12 +368,9 @@ class DropProblem:
                     dynamics.append(blocks["s"][j + 1] - nxt[5])
                     rows = rows[1:] + rows[:1]  # g has s_j+1 first, F returns it last
                 dynamics += [a - b for a, b in zip(X[kk + 1], nxt[:5], strict=True)]
-                x_next = lay.slice("X").start + N_STATES * (kk + 1)
-                following = [*range(x_next, x_next + N_STATES)]
-                if bucket:
-                    following.append(lay.slice("s").start + j + 1)
                 variables = interval_variables(lay, index, kk, j)
-                intervals.append((name, count, j, variables, rows, tuple(following)))
+                following = interval_following(lay, kk, j, bucket)
+                intervals.append((name, count, j, variables, rows, following))
             node += count
 
         # Ballistic constraint G: the aimed parcel reaches the target.
