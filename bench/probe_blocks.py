@@ -16,12 +16,13 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
+import time
 
 import casadi as ca
 import numpy as np
 
 from bench.scenarios import random_scenarios
-from planner import blocks, codegen
+from planner import Planner, blocks, codegen
 from planner.drop_planner import scenario_values, shape_for, sweep_nodes
 from planner.environment import unit_vector
 from planner.guess import envelope_guess
@@ -38,7 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--free", action="store_true", help="heading free (full mesh only)")
     parser.add_argument("--solves", type=int, default=40)
     args = parser.parse_args(argv)
-    scenario = Scenario.from_dict(random_scenarios(1, args.model, 1)[0])
+    request = random_scenarios(1, args.model, 1)[0]
+    scenario = Scenario.from_dict(request)
     nodes = scenario.nodes if args.full else sweep_nodes(scenario.nodes)
     os.environ["FIREDROP_SOLVER_CACHE"] = tempfile.mkdtemp()  # no library: the SX problem
     problem = DropProblem(shape_for(scenario, nodes, args.free and args.full))
@@ -55,10 +57,13 @@ def main(argv: list[str] | None = None) -> int:
         library = codegen.compile_library(vm, problem.key, replacements)
         print(f"{problem.key} with {tag}'s functions: {library.stat().st_size / 1e6:.2f} MB")
         solvers[tag] = ca.nlpsol(tag, "ipopt", str(library), options)
-    values = scenario_values(scenario, heading_xy=unit_vector(0.0))
+    # The heading the planner picks (on CasADi's VM), so that the probe solves a real drop.
+    heading = Planner().plan(request).manoeuvre.heading_deg
+    print(f"scenario 0 of seed 1 ({args.model}), heading {heading:.1f} deg")
+    values = scenario_values(scenario, heading_xy=unit_vector(heading))
     lbx, ubx = problem.bounds(values)
     inputs = {
-        "x0": np.clip(envelope_guess(problem, values, unit_vector(0.0)), lbx, ubx),
+        "x0": np.clip(envelope_guess(problem, values, unit_vector(heading)), lbx, ubx),
         "p": pack_parameters(values),
         "lbx": lbx,
         "ubx": ubx,
@@ -70,9 +75,10 @@ def main(argv: list[str] | None = None) -> int:
     result = {}
     for _ in range(args.solves):
         for tag, solver in solvers.items():
+            started = time.perf_counter()
             result[tag] = solver(**inputs)
+            wall[tag].append(time.perf_counter() - started)
             stats = solver.stats()
-            wall[tag].append(stats["t_wall_total"])
             for name in FUNCTIONS:
                 calls = max(stats[f"n_call_{name}"], 1)
                 per_call[tag][name].append(stats[f"t_wall_{name}"] / calls)
