@@ -2,8 +2,10 @@
 
 CasADi evaluates the NLP's functions (constraints, Jacobian, Lagrangian
 Hessian) in its virtual machine unless they are generated as C and compiled.
-The compiled library is about a third faster per solve and loads in
-milliseconds, so a restarted worker does not pay the symbolic build again.
+A solve on the compiled library takes about two thirds of the VM's time
+(with the compact derivatives of :mod:`planner.blocks`), and the library
+loads in milliseconds, so a restarted worker does not pay the symbolic build
+again.
 
 The re-flight of :mod:`planner.verify` is compiled the same way (one step
 function per release model, a few seconds each).
