@@ -15,6 +15,9 @@ import sys
 import time
 from pathlib import Path
 
+MAX_QUIET_S = 10.0
+"""Longest rest ``firedrop view --replan-quiet-s`` accepts: beyond it a drag looks dead."""
+
 
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -59,6 +62,12 @@ def _build_parser() -> argparse.ArgumentParser:
     view.add_argument("--host", default="127.0.0.1")
     view.add_argument("--port", type=int, default=8080)
     view.add_argument("--api-key", help="the service's API key (default: FIREDROP_API_KEY)")
+    view.add_argument(
+        "--replan-quiet-s",
+        type=_quiet_seconds,
+        help="seconds the controls must rest before a background re-plan (default 0.6); "
+        "longer on a slow link",
+    )
     view.set_defaults(run=_run_view)
 
     demo = sub.add_parser("demo", help="run the service and the viewer together")
@@ -193,12 +202,26 @@ def _run_serve(args: argparse.Namespace) -> int:
     return run(host=args.host, port=args.port)
 
 
+def _quiet_seconds(text: str) -> float:
+    try:
+        seconds = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not 0.0 <= seconds <= MAX_QUIET_S:
+        raise argparse.ArgumentTypeError(
+            f"{seconds:g} s is outside 0-{MAX_QUIET_S:g} s: give a rest of at most "
+            f"{MAX_QUIET_S:g} s (0 re-plans on every change)"
+        )
+    return seconds
+
+
 def _run_view(args: argparse.Namespace) -> int:
     from viewer.app import run
 
     if args.api_key:
         os.environ["FIREDROP_API_KEY"] = args.api_key  # the viewer's client reads it
-    return run(server_url=args.server, host=args.host, port=args.port)
+    quiet = {} if args.replan_quiet_s is None else {"replan_quiet_s": args.replan_quiet_s}
+    return run(server_url=args.server, host=args.host, port=args.port, **quiet)
 
 
 def _run_demo(args: argparse.Namespace) -> int:

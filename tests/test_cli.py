@@ -29,6 +29,14 @@ def test_unknown_subcommand_is_a_usage_error():
     assert "invalid choice" in result.stderr
 
 
+def test_view_refuses_a_quiet_period_out_of_range():
+    for bad, says in (("-1", "outside 0-10 s"), ("60", "outside 0-10 s"), ("soon", "seconds")):
+        result = _firedrop("view", "--replan-quiet-s", bad)
+        assert result.returncode == 2, bad
+        assert "--replan-quiet-s" in result.stderr and says in result.stderr
+        assert "Traceback" not in result.stderr
+
+
 def test_plan_of_a_missing_file_says_which_file(tmp_path):
     missing = tmp_path / "nope.json"
     result = _firedrop("plan", str(missing))

@@ -145,9 +145,15 @@ def _validation_text(exc: ValidationError) -> str:
 class ViewerApp:
     """One viewer: a viser server, a service client, and the state between them."""
 
-    def __init__(self, server: viser.ViserServer, client: FiredropClient) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        client: FiredropClient,
+        replan_quiet_s: float = REPLAN_QUIET_S,
+    ) -> None:
         self.server = server
         self.client = client
+        self.replan_quiet_s = replan_quiet_s
         self.history = PlanHistory()
         self.playback = animation.Playback()
         self._lock = threading.RLock()
@@ -423,7 +429,7 @@ class ViewerApp:
             self._set_status(_validation_text(exc), "error")
             return
         job = PlanJob(trigger, request, self.controls.values().deadline_s)
-        self.worker.submit(job, delay_s=0.0 if trigger == "button" else REPLAN_QUIET_S)
+        self.worker.submit(job, delay_s=0.0 if trigger == "button" else self.replan_quiet_s)
 
     def on_control_change(self, field: str) -> None:
         """After the operator changed ``field``: redraw the site, re-plan in the background."""
@@ -881,17 +887,24 @@ class ViewerApp:
         self._animator.join(timeout=2.0)
 
 
-def run(server_url: str, host: str = "127.0.0.1", port: int = 8080) -> int:
+def run(
+    server_url: str,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    replan_quiet_s: float = REPLAN_QUIET_S,
+) -> int:
     """Serve the viewer until Ctrl-C (or SIGTERM); return 0.
 
     ``FIREDROP_API_KEY``, when set, is sent to the service with every call.
+    ``replan_quiet_s``: how long the controls must rest before a background
+    re-plan (longer on a slow link, where a drag's updates arrive far apart).
     """
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
     # One line per service call would drown the viewer's own messages.
     logging.getLogger("httpx").setLevel(logging.WARNING)
     server = viser.ViserServer(host=host, port=port, label="firedrop", verbose=False)
     client = FiredropClient(server_url, api_key=os.environ.get("FIREDROP_API_KEY"), timeout=60.0)
-    app = ViewerApp(server, client)
+    app = ViewerApp(server, client, replan_quiet_s)
     # Viser moves to the next free port when the asked one is taken: say which.
     print(
         f"firedrop viewer: http://{host}:{server.get_port()} (planning service {server_url})",

@@ -46,6 +46,10 @@ CHROMIUM_ARGS = [
 # (The immediate release has no release stage to discretise, so its nodes stay put.)
 NODES = schemas.Nodes(approach=12, recovery=12)
 VIEWPORT = {"width": 1600, "height": 1000}
+QUIET_S = 2.0
+"""The viewer's rest before a background re-plan, longer than its default 0.6 s: a
+software renderer on a loaded machine can hold a drag's mouse moves that long apart,
+which the viewer rightly takes as a rest (a second re-plan, CI of 2026-12-15)."""
 
 
 def free_port() -> int:
@@ -109,7 +113,10 @@ def viewer_url(service_url, tmp_path_factory) -> Iterator[str]:
     port = free_port()
     log = tmp_path_factory.mktemp("firedrop-view") / "view.log"
     process = subprocess.Popen(
-        [sys.executable, "-m", "firedrop", "view", "--server", service_url, "--port", str(port)],
+        [
+            *(sys.executable, "-m", "firedrop", "view", "--server", service_url),
+            *("--port", str(port), "--replan-quiet-s", str(QUIET_S)),
+        ],
         cwd=REPO,
         stdout=log.open("w"),
         stderr=subprocess.STDOUT,
@@ -310,7 +317,7 @@ def test_moving_the_wind_replans_once_in_the_background(page, client):
     dragged_to = float(input_box(page, "Wind speed").input_value())
     assert dragged_to > 0.0
     rows = wait_for_summary_of_a_new_plan(page, previous_id=first["Plan"])
-    time.sleep(1.5)  # Longer than the viewer's quiet period: nothing more may follow.
+    time.sleep(QUIET_S + 1.0)  # Longer than the viewer's quiet period: nothing more may follow.
 
     plans = client.list_plans(limit=100).items
     assert len(plans) == count_before + 1, "one re-plan for the whole drag, not one per step"
