@@ -39,11 +39,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--free", action="store_true", help="heading free (full mesh only)")
     parser.add_argument("--solves", type=int, default=40)
     args = parser.parse_args(argv)
+    if args.free and not args.full:
+        parser.error("--free needs --full: the sweep mesh holds the heading fixed")
     request = random_scenarios(1, args.model, 1)[0]
     scenario = Scenario.from_dict(request)
     nodes = scenario.nodes if args.full else sweep_nodes(scenario.nodes)
     os.environ["FIREDROP_SOLVER_CACHE"] = tempfile.mkdtemp()  # no library: the SX problem
-    problem = DropProblem(shape_for(scenario, nodes, args.free and args.full))
+    problem = DropProblem(shape_for(scenario, nodes, args.free))
     vm = ca.nlpsol("vm", "ipopt", problem._nlp, {"print_time": False})
     blocked = {
         "nlp_g": blocks.blocked_constraints(problem, vm.get_function("nlp_g"), jacobian=False),

@@ -5,7 +5,7 @@ Lagrangian ``sigma f + lambda . g`` every iteration. CasADi generates each for
 the whole SX problem as one straight-line C function: on the sweep mesh the
 Hessian alone is 52 thousand instructions and 0.6 MB of machine code, which
 with the Jacobian and MUMPS no longer fits a core's L2 cache. Inside IPOPT
-it ran 4-6 times slower than in a loop of its own.
+it ran 4-9 times slower than in a loop of its own (16 against 70-140 us).
 
 The multiple-shooting structure (eq. 16) makes all three sums of small pieces.
 Interval k closes the rows ``X[k+1] - F(z_k)`` (and ``s[j+1] - F_s`` in the
@@ -20,7 +20,9 @@ and F is the same function for every interval of a stage, evaluated in a loop
 (CasADi's map). The other rows (start, ballistic aim, clearance, heading) and
 the cost touch few variables; their parts are CasADi's, generated as they are.
 A constant 0/1 matrix adds every piece into its nonzero of CasADi's own
-sparsity, so IPOPT gets the same numbers (to rounding) from a tenth of the code.
+sparsity, so IPOPT gets the same numbers (to rounding) from far less code: the
+sweep mesh's Hessian is 2.7 thousand instructions instead of 52, its library
+0.58 MB instead of 1.43.
 
 :func:`planner.codegen.compile_library` writes these into a problem's library
 under CasADi's names (``nlp_g``, ``nlp_jac_g``, ``nlp_hess_l``); without a

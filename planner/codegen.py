@@ -88,7 +88,8 @@ def compile_library(solver: ca.Function, key: str, replacements: dict[str, ca.Fu
         generator = ca.CodeGenerator(name, {"with_header": False})
         generator.add(solver.oracle())
         for function in NLP_FUNCTIONS:
-            generator.add(replacements.get(function) or solver.get_function(function))
+            replaced = function in replacements
+            generator.add(replacements[function] if replaced else solver.get_function(function))
         generator.generate()
 
     return _build(key, generate)
