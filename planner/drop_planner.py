@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from planner.envelope import vehicle_envelope
-from planner.environment import terrain_gradient, unit_vector, wind_velocity
+from planner.environment import bearing_deg, terrain_gradient, unit_vector, wind_velocity
 from planner.feasibility import check_scenario, explain_failure
 from planner.footprint import planned_footprint
 from planner.guess import envelope_guess
@@ -23,6 +23,7 @@ from planner.heading import (
     in_sector,
     local_minima,
     sweep_candidates,
+    sweep_vertex,
     sweep_walk,
     window,
     window_parameters,
@@ -389,9 +390,42 @@ class Planner:
         if other is not None:
             figures.count(other)
             raw = _better(raw, other)
+        costs = [raw.cost if raw is not None else None for raw in sweep]
+        vertex = sweep_vertex(headings, costs, i, sector is None)
+        if (
+            vertex is not None
+            and time.perf_counter() < deadline
+            and not _towards(raw, headings[i], vertex)
+        ):
+            other = self._from_vertex(scenario, sweep_problem, sweep[i], vertex, figures)
+            raw = raw if other is None else _better(raw, other)
         if raw.return_status in ACCEPTED:
             return _Attempt(raw, None)
         return self._solve_fixed(scenario, heading, figures, start=best)
+
+    def _from_vertex(
+        self,
+        scenario: Scenario,
+        sweep_problem: DropProblem,
+        minimum: RawSolution,
+        vertex: float,
+        figures: SolverFigures,
+    ) -> RawSolution | None:
+        """A further start for a basin: the sweep mesh at the vertex of the parabola
+        through the sweep's minimum (continued from it), refined in a window around
+        the vertex if it beats the minimum there. Kept only if it refines better."""
+        tau = _fixed_tau(scenario)
+        values = scenario_values(scenario, heading_xy=unit_vector(vertex))
+        trial = self._continue(sweep_problem, values, minimum, figures, tau)
+        if trial is None or trial.cost >= minimum.cost:
+            return None
+        free = self.problem(shape_for(scenario, scenario.nodes, True))
+        sector = scenario.constraints.heading_sector_deg
+        refine_values = scenario_values(scenario, window_deg=window(vertex, sector))
+        guess = resample(trial.parts, sweep_problem.shape, free, unit_vector(vertex))
+        raw = free.solve(refine_values, guess, fixed_tau=tau)
+        figures.count(raw)
+        return raw
 
     def _sweep(
         self,
@@ -598,6 +632,16 @@ def _better(a: RawSolution, b: RawSolution) -> RawSolution:
 
 def _accepted(raw: RawSolution) -> RawSolution | None:
     return raw if raw.return_status in ACCEPTED else None
+
+
+def _towards(raw: RawSolution, grid_deg: float, vertex_deg: float) -> bool:
+    """Whether a refinement from the sweep's minimum at ``grid_deg`` went to the side
+    of the parabola's vertex (then the vertex is in the basin it found)."""
+    if raw.return_status not in ACCEPTED:
+        return False
+    moved = (bearing_deg(*raw.parts["heading"]) - grid_deg + 180.0) % 360.0 - 180.0
+    predicted = (vertex_deg - grid_deg + 180.0) % 360.0 - 180.0
+    return moved * predicted > 0.0
 
 
 def _neighbours(i: int, count: int, circular: bool) -> list[int]:

@@ -152,6 +152,37 @@ def local_minima(headings: list[float], costs: list[float | None], circular: boo
     return sorted(minima, key=lambda i: costs[i])[:MAX_REFINED_BASINS]
 
 
+VERTEX_MIN_OFFSET_DEG = 5.0
+"""A vertex closer than this to the sweep's minimum is not worth a further start."""
+
+
+def sweep_vertex(
+    headings: list[float], costs: list[float | None], i: int, circular: bool
+) -> float | None:
+    """The heading where a parabola through sweep point ``i`` and its two neighbours
+    bottoms out, or None (a neighbour unsolved, no minimum between them, or the
+    vertex within 5 degrees of heading ``i``).
+
+    A basin's best heading can lie a third of a sweep step from the grid point,
+    past a small bump the free-heading refinement from the grid point does not
+    cross (seed 1 pump #7: the best at 285 degrees, 315 refined to 331).
+    """
+    count = len(headings)
+    lo, hi = ((i - 1) % count, (i + 1) % count) if circular else (i - 1, i + 1)
+    if lo < 0 or hi >= count or lo == hi or costs[lo] is None or costs[hi] is None:
+        return None
+    x0 = -((headings[i] - headings[lo]) % 360.0)
+    x2 = (headings[hi] - headings[i]) % 360.0
+    y0, y1, y2 = costs[lo], costs[i], costs[hi]
+    curvature = x0 * (y1 - y2) + x2 * (y0 - y1)  # > 0: opens upwards through the three
+    if curvature <= 0.0:
+        return None
+    offset = 0.5 * (x0 * x0 * (y1 - y2) + x2 * x2 * (y0 - y1)) / curvature
+    if abs(offset) < VERTEX_MIN_OFFSET_DEG or not x0 < offset < x2:
+        return None
+    return (headings[i] + offset) % 360.0
+
+
 def window(
     center_deg: float,
     sector: tuple[float, float] | None,

@@ -1,9 +1,18 @@
 """The heading: Fig. 7 behaviour, the global optimum, fixed headings and sectors."""
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from planner.environment import unit_vector
-from planner.heading import WINDOW_HALF_WIDTH_DEG, in_sector, window, window_parameters
+from planner.heading import (
+    VERTEX_MIN_OFFSET_DEG,
+    WINDOW_HALF_WIDTH_DEG,
+    in_sector,
+    sweep_vertex,
+    window,
+    window_parameters,
+)
 
 # Start 40 m above the target: on a 50 % slope the start then clears the terrain
 # at every heading (at 25 m, a downhill run would start 5 m above the slope, and
@@ -214,3 +223,71 @@ def test_a_spent_deadline_cuts_the_search_short_but_still_plans(planner):
     assert len(hurried["solver"]["headings_tried_deg"]) == 1
     assert hurried["solver"]["solves"] < full["solver"]["solves"]
     assert hurried["verification"]["miss_distance_m"] < 0.5
+
+
+@settings(max_examples=200)
+@given(
+    step=st.sampled_from([30.0, 45.0, 60.0]),
+    i=st.integers(0, 5),
+    offset_share=st.floats(-0.45, 0.45),
+    curvature=st.floats(1e-4, 1.0),
+    base=st.floats(-20.0, 20.0),
+)
+def test_sweep_vertex_is_the_vertex_of_the_parabola_through_three_points(
+    step, i, offset_share, curvature, base
+):
+    headings = [k * step for k in range(int(360 / step))]
+    vertex = (headings[i] + offset_share * step) % 360.0
+
+    def cost(h):  # a parabola in the angle from the vertex
+        d = (h - vertex + 180.0) % 360.0 - 180.0
+        return base + curvature * d * d
+
+    costs = [cost(h) for h in headings]
+    found = sweep_vertex(headings, costs, i, circular=True)
+    if abs(offset_share * step) < VERTEX_MIN_OFFSET_DEG:
+        assert found is None  # too close to the grid point to be worth a start
+    else:
+        assert found is not None and _arc(found, vertex) < 1e-6
+
+
+def test_sweep_vertex_needs_both_neighbours_and_a_minimum():
+    headings = [k * 45.0 for k in range(8)]
+    costs = [1.0, 3.0, 9.0, 9.0, 9.0, 9.0, 9.0, 1.5]
+    unsolved = [1.0, 3.0, 9.0, 9.0, 9.0, 9.0, 9.0, None]
+    slope = [1.0, 2.0, 3.0, 9.0, 9.0, 9.0, 9.0, 0.0]
+    assert sweep_vertex(headings, unsolved, 0, circular=True) is None
+    assert sweep_vertex(headings, slope, 0, circular=True) is None  # no minimum between
+    assert sweep_vertex(headings, costs, 0, circular=False) is None  # the end of a sector
+    # Around the circle the first point's neighbours are the last and the second:
+    # the vertex lies on the side of the lower one, 315 degrees.
+    found = sweep_vertex(headings, costs, 0, circular=True)
+    assert found is not None and 315.0 < found < 360.0
+
+
+# Seed 1 pump #7 of bench/scenarios.py: a small bump in the cost at 320-330 degrees
+# kept the refinement from the sweep's 315 in a local optimum at 331, 2 % above the
+# best heading near 285.
+BUMPY = {
+    "vehicle": {"mass_kg": 3.02, "max_thrust_n": 77.25, "drag_k_kg_per_m": 0.17},
+    "payload": {"mass_kg": 1.945, "release": {"model": "pump", "flow_kg_per_s": 2.0}},
+    "environment": {
+        "wind": {"speed_mps": 0.58, "from_bearing_deg": 144.15},
+        "terrain": {"grade_percent": 48.54, "uphill_bearing_deg": 21.17},
+    },
+    "start": {"distance_m": 64.34, "altitude_m": 34.91},
+    "constraints": {"min_clearance_m": 3.0},
+}
+
+
+def test_the_global_heading_is_found_past_a_bump_in_the_cost(planner):
+    free = planner.plan(BUMPY).to_dict()
+    assert free["status"] == "optimal", free["reason"]
+    fixed = []
+    for heading in range(260, 360, 10):  # the dense sweep's side of the circle
+        constraints = {**BUMPY["constraints"], "heading_deg": float(heading)}
+        plan = planner.plan({**BUMPY, "constraints": constraints}).to_dict()
+        if plan["status"] == "optimal":
+            fixed.append(plan["cost"]["total"])
+    best = min(fixed)
+    assert free["cost"]["total"] <= best + 0.01 * abs(best)
