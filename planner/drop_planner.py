@@ -352,7 +352,10 @@ class Planner:
         on the full mesh, and the helper solves it meanwhile. (The envelope guess on the
         sweep mesh too, refined if better, cost 20 iterations a plan and decided 1 of 450
         random plans; with the sweep's monotone barrier 3 of 450 miss the dense sweep's
-        best without it, against 4 with it and adaptive.)
+        best without it, against 4 with it and adaptive.) When the refinement went away
+        from the vertex of the parabola through the sweep point and its neighbours
+        (:func:`planner.heading.sweep_vertex`), the vertex is a fourth start
+        (:meth:`_from_vertex`): 10 of 210 random plans, decisive in 1.
         """
         sector = scenario.constraints.heading_sector_deg
         free = self.problem(shape_for(scenario, scenario.nodes, True))
