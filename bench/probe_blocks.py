@@ -47,11 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["FIREDROP_SOLVER_CACHE"] = tempfile.mkdtemp()  # no library: the SX problem
     problem = DropProblem(shape_for(scenario, nodes, args.free))
     vm = ca.nlpsol("vm", "ipopt", problem._nlp, {"print_time": False})
-    blocked = {
-        "nlp_g": blocks.blocked_constraints(problem, vm.get_function("nlp_g"), jacobian=False),
-        "nlp_jac_g": blocks.blocked_constraints(problem, vm.get_function("nlp_jac_g"), True),
-        "nlp_hess_l": blocks.blocked_hessian(problem, vm.get_function("nlp_hess_l")),
-    }
+    blocked = blocks.blocked_functions(problem, vm)
     options = {"ipopt": problem._ipopt, "print_time": False, "error_on_fail": False}
     solvers = {}
     for tag, replacements in (("casadi", {}), ("blocks", blocked)):

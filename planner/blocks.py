@@ -75,6 +75,16 @@ def _columns(symbol: ca.MX, indices: np.ndarray) -> ca.MX:
     return ca.reshape(symbol[indices.ravel(order="F").tolist()], *indices.shape)
 
 
+def _indices(intervals: list[ShootingInterval], field: str) -> np.ndarray:
+    """The intervals' ``field`` (variables, rows, following) as columns, one per interval."""
+    return np.array([getattr(interval, field) for interval in intervals]).T
+
+
+def _positions(intervals: list[ShootingInterval]) -> ca.DM:
+    """Each interval's index j within its stage, as the row a mapped block takes."""
+    return ca.DM([[interval.j for interval in intervals]])
+
+
 def _interval_symbols(problem: DropProblem, stage: str, count: int, interval: ShootingInterval):
     z = ca.SX.sym("z", len(interval.variables))
     j = ca.SX.sym("j")
@@ -105,11 +115,10 @@ def blocked_constraints(problem: DropProblem, reference: ca.Function, jacobian: 
         d_step = ca.jacobian(-step, z)
         outputs = [-step, ca.vertcat(*d_step.nonzeros())] if jacobian else [-step]
         block = ca.Function(f"{stage}_interval_g", [z, j, p_sym], outputs)
-        variables = np.array([interval.variables for interval in intervals]).T
-        rows = np.array([interval.rows for interval in intervals]).T
-        following = np.array([interval.following for interval in intervals]).T
+        variables, rows = _indices(intervals, "variables"), _indices(intervals, "rows")
+        following = _indices(intervals, "following")
         mapped = block.map(len(intervals), "serial").call(
-            [_columns(x, variables), ca.DM([[interval.j for interval in intervals]]), p]
+            [_columns(x, variables), _positions(intervals), p]
         )
         # Row r of interval k: following[r] - F_r(z_k).
         g.add(x[following.ravel(order="F").tolist()], [(r, 0) for r in rows.ravel(order="F")])
@@ -157,13 +166,9 @@ def blocked_hessian(problem: DropProblem, reference: ca.Function) -> ca.Function
         function = ca.Function(
             f"{stage}_interval_hessian", [z, lam_sym, j, p_sym], [ca.vertcat(*block.nonzeros())]
         )
-        variables = np.array([interval.variables for interval in intervals]).T
-        rows = np.array([interval.rows for interval in intervals]).T
+        variables, rows = _indices(intervals, "variables"), _indices(intervals, "rows")
         mapped = function.map(len(intervals), "serial")(
-            _columns(x, variables),
-            _columns(lam, rows),
-            ca.DM([[interval.j for interval in intervals]]),
-            p,
+            _columns(x, variables), _columns(lam, rows), _positions(intervals), p
         )
         entries = _triplets(block)
         hessian.add(
@@ -188,3 +193,13 @@ def blocked_hessian(problem: DropProblem, reference: ca.Function) -> ca.Function
         reference.name_in(),
         reference.name_out(),
     )
+
+
+def blocked_functions(problem: DropProblem, vm: ca.Function) -> dict[str, ca.Function]:
+    """The blocked ``nlp_g``, ``nlp_jac_g`` and ``nlp_hess_l`` of ``problem``, by name, to
+    replace those of ``vm`` (an ``nlpsol`` of ``problem`` on CasADi's VM) in its library."""
+    return {
+        "nlp_g": blocked_constraints(problem, vm.get_function("nlp_g"), jacobian=False),
+        "nlp_jac_g": blocked_constraints(problem, vm.get_function("nlp_jac_g"), jacobian=True),
+        "nlp_hess_l": blocked_hessian(problem, vm.get_function("nlp_hess_l")),
+    }

@@ -400,7 +400,7 @@ class Planner:
             and time.perf_counter() < deadline
             and not _towards(raw, headings[i], vertex)
         ):
-            other = self._from_vertex(scenario, sweep_problem, sweep[i], vertex, figures)
+            other = self._from_vertex(scenario, sweep_problem, free, sweep[i], vertex, figures)
             raw = raw if other is None else _better(raw, other)
         if raw.return_status in ACCEPTED:
             return _Attempt(raw, None)
@@ -410,6 +410,7 @@ class Planner:
         self,
         scenario: Scenario,
         sweep_problem: DropProblem,
+        free: DropProblem,
         minimum: RawSolution,
         vertex: float,
         figures: SolverFigures,
@@ -422,7 +423,6 @@ class Planner:
         trial = self._continue(sweep_problem, values, minimum, figures, tau)
         if trial is None or trial.cost >= minimum.cost:
             return None
-        free = self.problem(shape_for(scenario, scenario.nodes, True))
         sector = scenario.constraints.heading_sector_deg
         refine_values = scenario_values(scenario, window_deg=window(vertex, sector))
         guess = resample(trial.parts, sweep_problem.shape, free, unit_vector(vertex))

@@ -514,14 +514,7 @@ class DropProblem:
 
         options = {"print_time": False, "calc_lam_p": False}
         vm = ca.nlpsol(f"drop_{self.shape.release_model}", "ipopt", self._nlp, options)
-        blocked = {
-            "nlp_g": blocks.blocked_constraints(self, vm.get_function("nlp_g"), jacobian=False),
-            "nlp_jac_g": blocks.blocked_constraints(
-                self, vm.get_function("nlp_jac_g"), jacobian=True
-            ),
-            "nlp_hess_l": blocks.blocked_hessian(self, vm.get_function("nlp_hess_l")),
-        }
-        self.library = codegen.compile_library(vm, self.key, blocked)
+        self.library = codegen.compile_library(vm, self.key, blocks.blocked_functions(self, vm))
         self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
 
     @property
