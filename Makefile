@@ -1,6 +1,6 @@
 # firedrop: one command to run, one to test.
 #   make demo    service on 127.0.0.1:8000, viewer on 127.0.0.1:8080
-#   make test    the whole suite (installs Debian chromium and proj-data when root and missing)
+#   make test    the whole suite (installs Debian chromium, proj-data and postgresql when root and missing)
 #   make bench   speed and scale figures
 
 VENV   ?= .venv
@@ -9,7 +9,7 @@ PY     := $(VENV)/bin/python
 RUNTIME_STAMP := $(VENV)/.firedrop-runtime
 TEST_STAMP    := $(VENV)/.firedrop-test
 
-.PHONY: install install-runtime demo test bench browser geoid lint clean
+.PHONY: install install-runtime demo test bench browser geoid postgres lint clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -20,7 +20,7 @@ $(RUNTIME_STAMP): pyproject.toml | $(PY)
 	touch $@
 
 $(TEST_STAMP): pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[test,viewer]'
+	$(PY) -m pip install --quiet -e '.[test,viewer,postgres,ray]'
 	touch $@ $(RUNTIME_STAMP)
 
 install-runtime: $(RUNTIME_STAMP)
@@ -49,7 +49,17 @@ geoid:
 		echo "warning: /usr/share/proj/egm96_15.gtx is missing; install Debian's proj-data (root) or the geoid tests fail"; \
 	fi
 
-test: install browser geoid
+# The PostgreSQL server binaries the store tests start a throwaway cluster with (tests/pg_cluster.py).
+postgres:
+	@if ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		echo "installing Debian postgresql for the PostgreSQL store tests"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null; \
+	else \
+		echo "warning: PostgreSQL's initdb is missing; install Debian's postgresql (root) or the PostgreSQL store tests fail"; \
+	fi
+
+test: install browser geoid postgres
 	$(PY) -m pytest
 
 bench: install

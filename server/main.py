@@ -28,8 +28,10 @@ from server.core.logs import configure as configure_logging
 from server.core.metrics import Metrics
 from server.core.middleware import AllowedHosts, BodyLimit, RequestMetrics
 from server.jobs import JobBoard
-from server.pool import ProcessPool
-from server.store import PlanStore, SqlitePlanStore, StoreError
+from server.pool import SolverPool
+from server.pool.factory import make_pool
+from server.store import PlanStore, StoreError
+from server.store.factory import describe_store, open_store
 
 log = logging.getLogger("firedrop.server")
 
@@ -68,13 +70,8 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        plan_store = store or SqlitePlanStore(settings.database_path, settings.store_max_bytes)
-        pool = ProcessPool(
-            size=settings.worker_count,
-            queue_limit=settings.queue_capacity,
-            kill_grace_s=settings.kill_grace_s,
-            on_restart=lambda reason: metrics.worker_restarts.labels(reason).inc(),
-        )
+        plan_store = store or open_store(settings)
+        pool = make_pool(settings, lambda reason: metrics.worker_restarts.labels(reason).inc())
         metrics.watch(pool.queue_depth, pool.workers_ready)
         await pool.start()
         announcer = asyncio.create_task(_announce_ready(app, pool, settings.worker_count))
@@ -87,7 +84,7 @@ def create_app(
             stored = f"unknown: {exc}"
         log.info(
             "plan store %s (%s plans, %s); %d solver workers, queue limit %d",
-            settings.database_path, stored, plan_store.health(),
+            describe_store(settings), stored, plan_store.health(),
             settings.worker_count, settings.queue_capacity,
         )  # fmt: skip
         try:
@@ -135,7 +132,7 @@ def create_app(
     return app
 
 
-async def _announce_ready(app: FastAPI, pool: ProcessPool, workers: int) -> None:
+async def _announce_ready(app: FastAPI, pool: SolverPool, workers: int) -> None:
     """Log the ready banner once, when every worker has built its solvers."""
     while pool.workers_ready() < workers:
         await asyncio.sleep(0.2)
@@ -201,7 +198,7 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
         log.error("%s", refusal)
         return 2
     try:
-        store = SqlitePlanStore(settings.database_path, settings.store_max_bytes)
+        store = open_store(settings)
     except StoreError as exc:
         log.error("cannot open the plan store: %s", exc)
         return 1

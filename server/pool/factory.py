@@ -1,0 +1,20 @@
+"""Which solver pool a service starts, from its settings."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from server.core.config import Settings
+from server.pool.base import SolverPool
+
+
+def make_pool(settings: Settings, on_restart: Callable[[str], None]) -> SolverPool:
+    """Local worker processes (``ProcessPool``), sized by the settings."""
+    from server.pool.processes import ProcessPool
+
+    return ProcessPool(
+        size=settings.worker_count,
+        queue_limit=settings.queue_capacity,
+        kill_grace_s=settings.kill_grace_s,
+        on_restart=on_restart,
+    )
