@@ -10,7 +10,7 @@ from __future__ import annotations
 import ipaddress
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
@@ -94,6 +94,19 @@ class Settings(BaseSettings):
         None, ge=64 * 1024, description="Cap on the SQLite file; full -> 507 (None = disk)"
     )
     log_level: str = "info"
+
+    # Beyond one machine (docs/deployment.md): a shared PostgreSQL store and a Ray pool.
+    database_url: SecretStr | None = Field(
+        None,
+        description="postgresql://user:password@host/db: plans and jobs in PostgreSQL "
+        "(shared by replicas); unset = the SQLite file under FIREDROP_DATA_DIR",
+    )
+    pool: Literal["processes", "ray"] = Field(
+        "processes", description="Where plans are solved: local worker processes or a Ray cluster"
+    )
+    ray_address: str | None = Field(
+        None, description="Ray cluster to join (host:port or ray://...); unset = a local Ray"
+    )
 
     @field_validator("api_keys", "cors_origins", "allowed_hosts", mode="before")
     @classmethod
