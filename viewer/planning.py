@@ -138,7 +138,9 @@ class Planning:
                 wind = job.request.environment.wind
                 plan = self._service.replan(
                     replan_from.plan.id,
-                    replan_request(replan_from.plan, wind),
+                    # The risk settings of the request on screen: the re-plan is
+                    # assessed as the plan it replaces would have been.
+                    replan_request(replan_from.plan, wind, job.request.risk),
                     deadline_s=job.deadline_s,
                 )
                 return plan, ""

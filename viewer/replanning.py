@@ -43,18 +43,25 @@ def change_kind(previous: schemas.PlanRequest | None, current: schemas.PlanReque
     return "wind" if same_but_wind == current else "full"
 
 
-def replan_request(plan: schemas.Plan, wind: schemas.Wind) -> schemas.ReplanRequest:
-    """Re-plan a stored plan from its own entry state, under a new wind."""
+def replan_request(
+    plan: schemas.Plan, wind: schemas.Wind, risk: schemas.RiskSettings | None = None
+) -> schemas.ReplanRequest:
+    """Re-plan a stored plan from its own entry state, under a new wind.
+
+    ``risk`` is the Monte Carlo the new plan should carry: the service assesses a
+    re-plan only when asked (``ReplanRequest.risk`` defaults to off), so without it
+    a wind change would answer with ``risk: null`` and the risk box would go blank.
+    """
     if plan.entry is None:
         raise ValueError(f"plan {plan.id} has no entry state to re-plan from")
-    return schemas.ReplanRequest(
-        state=schemas.VehicleState(
-            position_m=plan.entry.position_m,
-            velocity_mps=plan.entry.velocity_mps,
-            pitch_rad=plan.entry.pitch_rad,
-        ),
-        wind=wind,
+    state = schemas.VehicleState(
+        position_m=plan.entry.position_m,
+        velocity_mps=plan.entry.velocity_mps,
+        pitch_rad=plan.entry.pitch_rad,
     )
+    if risk is None:
+        return schemas.ReplanRequest(state=state, wind=wind)
+    return schemas.ReplanRequest(state=state, wind=wind, risk=risk)
 
 
 class LatestJobWorker(Generic[Job]):

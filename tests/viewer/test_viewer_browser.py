@@ -377,12 +377,9 @@ def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, 
     set_small_problem(page, payload_kg=0.85)
     type_value(page, "Wind speed", 0.0)
     rows = press_plan(page)
+    # After the impossible-payload test this plan may be a background wind re-plan
+    # (the plan on screen had another wind): it must carry its risk all the same.
     plan = client.get_plan(rows["Plan"])
-    if plan.risk is None:
-        # Seen in full-suite runs right after the impossible-payload test (never alone):
-        # the first plan came back without its risk. Known, in the session notes; one more.
-        rows = press_plan(page)
-        plan = client.get_plan(rows["Plan"])
     assert plan.risk is not None and len(plan.risk.sample_flights or []) == SAMPLE_FLIGHTS
     _, worst = worst_contact(plan.risk)
     assert worst > 0.0, "the paper's drop touches the terrain in some open-loop flights"

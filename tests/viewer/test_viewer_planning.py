@@ -73,6 +73,17 @@ def test_a_wind_change_replans_the_kept_plan_and_leaves_the_camera(rig):
     assert "re-planned" in rig.panel.status.content
 
 
+def test_a_wind_replan_asks_for_the_risk_the_plan_on_screen_has(rig):
+    # The service assesses a re-plan only when asked: without the request's risk
+    # settings the re-planned plan came back with risk null (the flaky browser test).
+    rig.plan()
+    rig.plan("change", wind_speed_mps=3.0)
+    _, replan = rig.service.planning_calls()[-1][1]
+    sent = rig.service.planning_calls()[0][1]
+    assert replan.risk == sent.risk
+    assert replan.risk.samples > 0 and replan.risk.sample_flights > 0
+
+
 def test_a_change_to_nothing_sends_nothing(rig):
     rig.plan()
     rig.plan("change")

@@ -36,6 +36,13 @@ def test_replan_starts_from_the_plans_entry_with_the_new_wind(plan):
     assert request.state.velocity_mps == plan.entry.velocity_mps
     assert request.state.pitch_rad == plan.entry.pitch_rad
     assert request.wind == wind
+    assert request.risk.samples == 0, "the service's default for a re-plan: no Monte Carlo"
+
+
+def test_a_replan_carries_the_risk_it_is_given(plan):
+    risk = schemas.RiskSettings(samples=200, seed=7, sample_flights=4)
+    request = replan_request(plan, schemas.Wind(speed_mps=2.0, from_bearing_deg=0.0), risk)
+    assert request.risk == risk
 
 
 def test_a_burst_of_changes_runs_once_with_the_newest():
