@@ -52,6 +52,8 @@ RUN python -m firedrop compile-solvers
 # The service: no viewer code, no viser, no compiler.
 FROM deps AS service
 COPY --from=solvers /opt/firedrop/solvers /opt/firedrop/solvers
+# The image ships the libraries and no compiler: nothing to compile at start-up.
+ENV FIREDROP_BACKGROUND_COMPILE=false
 COPY pyproject.toml README.md ./
 COPY firedrop ./firedrop
 COPY schemas ./schemas

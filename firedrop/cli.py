@@ -12,7 +12,6 @@ import json
 import logging
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -159,6 +158,10 @@ def _add_compile(sub: Any) -> None:
     compile_.add_argument(
         "--nodes", type=int, nargs=3, metavar=("APPROACH", "RELEASE", "RECOVERY"),
         default=(40, 10, 40), help="node counts to compile for",
+    )  # fmt: skip
+    compile_.add_argument(
+        "--conventional", action=argparse.BooleanOptionalAction, default=True,
+        help="also the conventional drop's problems (inside the envelope; plans compare to it)",
     )  # fmt: skip
 
 
@@ -335,30 +338,10 @@ def _run_envelope(args: argparse.Namespace) -> int:
 
 
 def _run_compile(args: argparse.Namespace) -> int:
-    from planner import Planner
-    from planner.compiled import codegen
     from planner.model.scenario import Nodes
-    from planner.report.verify import Flights
+    from planner.search.compile_all import compile_missing
 
-    nodes = Nodes(*args.nodes)
-    planner = Planner()
-    print(f"compiling solvers for nodes {tuple(args.nodes)} into {codegen.cache_dir()}", flush=True)
-    for problem in planner.problems_for(nodes):
-        started = time.perf_counter()
-        # Not problem.library: at tiny node counts the sweep's problem has the same
-        # shape as the fixed one, and the library compiled a moment ago serves both.
-        if codegen.cached_library(problem.key) is None:
-            problem.compile()
-            print(f"  {problem.key}: {time.perf_counter() - started:.1f} s", flush=True)
-        else:
-            print(f"  {problem.key}: cached", flush=True)
-    flights = Flights()
-    started = time.perf_counter()
-    if flights.compiled:
-        print("  re-flight steps: cached", flush=True)
-    else:
-        flights.compile()
-        print(f"  re-flight steps: {time.perf_counter() - started:.1f} s", flush=True)
+    compile_missing(Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional)
     return 0
 
 

@@ -20,6 +20,7 @@ from fastapi_offline import FastAPIOffline
 from pydantic import ValidationError
 
 from server.api.routes import envelope, health, plans, trajectory
+from server.background_compile import compile_in_background
 from server.core import problems
 from server.core.access_log import AccessLog
 from server.core.config import Settings, is_loopback
@@ -75,6 +76,9 @@ def create_app(
         metrics.watch(pool.queue_depth, pool.workers_ready)
         await pool.start()
         announcer = asyncio.create_task(_announce_ready(app, pool, settings.worker_count))
+        compiler = (
+            asyncio.create_task(compile_in_background()) if settings.background_compile else None
+        )
         app.state.store = plan_store
         app.state.pool = pool
         app.state.jobs = JobBoard(pool, plan_store, metrics, settings.job_retention_s)
@@ -91,6 +95,9 @@ def create_app(
             yield
         finally:
             announcer.cancel()
+            if compiler is not None:
+                compiler.cancel()
+                await asyncio.gather(compiler, return_exceptions=True)
             await pool.close()
             await app.state.jobs.drain()
             plan_store.close()

@@ -1,10 +1,14 @@
-"""Suite-wide rules: under CI=true a skipped test is a failure, not a pass."""
+"""Suite-wide rules: a skipped test fails under CI=true; services start no background compile."""
 
 import os
 
 import pytest
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+# Every service the suite starts would otherwise spend minutes of gcc on the
+# solver libraries (server/background_compile.py); its own tests turn it on.
+os.environ["FIREDROP_BACKGROUND_COMPILE"] = "false"
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -138,16 +138,21 @@ def test_envelope_prints_the_paper_figures(tmp_path):
 def test_compile_solvers_fills_the_cache(tmp_path):
     # The Dockerfile runs `firedrop compile-solvers` (default nodes) at build time.
     env = {**__import__("os").environ, "FIREDROP_SOLVER_CACHE": str(tmp_path)}
-    result = _firedrop("compile-solvers", "--nodes", "8", "2", "8", env=env)
+    command = ("compile-solvers", "--nodes", "8", "2", "8", "--no-conventional")
+    result = _firedrop(*command, env=env)
     assert result.returncode == 0, result.stderr
     libraries = sorted(p.name for p in tmp_path.glob("*.so"))
     # 3 release models x (fixed, free heading); at 8 nodes the sweep mesh is the
-    # fixed one, and shares its library. Then the 3 re-flight steps.
+    # fixed one, and shares its library. Then the 3 re-flight steps (one "n of N" line).
     assert len(libraries) == 9
     assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
     assert sum(name.startswith("flight_") for name in libraries) == 3
-    again = _firedrop("compile-solvers", "--nodes", "8", "2", "8", env=env)
-    assert again.returncode == 0 and again.stdout.count("cached") == 10
+    assert "compiling 7 solver libraries" in result.stdout
+    assert "compiled 7 of 7: re-flight steps" in result.stdout
+    built = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")}
+    again = _firedrop(*command, env=env)
+    assert again.returncode == 0 and "compiling 0 solver libraries" in again.stdout
+    assert {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")} == built
 
 
 def _free_port() -> int:

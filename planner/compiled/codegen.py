@@ -88,6 +88,32 @@ def cached_library(key: str) -> Path | None:
     return path if path.is_file() else None
 
 
+class LibraryWatch:
+    """Tells when libraries may have been added to the cache since the last look.
+
+    A background compile (``firedrop serve``) adds libraries while workers solve
+    on the VM; one ``stat`` of the cache directory per look is cheap enough for
+    every problem lookup, and a library is moved in by a rename, which changes it.
+    """
+
+    def __init__(self) -> None:
+        self._seen = self._mtime()
+
+    @staticmethod
+    def _mtime() -> int:
+        try:
+            return cache_dir().stat().st_mtime_ns
+        except OSError:
+            return 0
+
+    def changed(self) -> bool:
+        now = self._mtime()
+        if now == self._seen:
+            return False
+        self._seen = now
+        return True
+
+
 NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad", "nlp_hess_l")
 """What IPOPT calls, besides the oracle ``nlp``: the names ``nlpsol`` loads from a library."""
 

@@ -106,6 +106,22 @@ class CompiledProblem:
         self.library = codegen.compile_library(vm, self.key, replacements)
         self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
 
+    def adopt_library(self) -> bool:
+        """Solve on the compiled library from now on if it was cached since this problem
+        was built on the VM (a background compile); the solvers built so far are rebuilt
+        on it. True when it was swapped in."""
+        if self.library is not None:
+            return False
+        library = codegen.cached_library(self.key)
+        if library is None:
+            return False
+        self.library = library
+        variants = [name for name in self._solvers if name is not None]
+        self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
+        for name in variants:
+            self._buffered_solver(name)
+        return True
+
     @property
     def solver(self) -> ca.Function:
         """The cold solver (IPOPT with this problem's options)."""

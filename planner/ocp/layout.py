@@ -107,6 +107,18 @@ class ProblemShape:
     keep_out: bool = False  # the release and recovery nodes outside the plume cylinder
 
     @property
+    def key(self) -> str:
+        """A file-name-safe name of this shape (the compiled-solver cache's key)."""
+        heading = "free" if self.heading_free else "fixed"
+        flags = "_failsafe" if self.failsafe else ""
+        flags += "_envelope" if self.envelope else ""
+        flags += "_keepout" if self.keep_out else ""
+        return (
+            f"drop_{self.release_model}_{self.approach}_{self.release}_{self.recovery}"
+            f"_{heading}{flags}"
+        )
+
+    @property
     def failsafe_intervals(self) -> int:
         """N_F: the branch has as many intervals as the nominal plan after k_rel (0 without)."""
         return self.release + self.recovery if self.failsafe else 0

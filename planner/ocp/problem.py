@@ -427,12 +427,7 @@ class DropProblem:
     @property
     def key(self) -> str:
         """A file-name-safe name of this problem's shape (for the compiled-solver cache)."""
-        s = self.shape
-        heading = "free" if s.heading_free else "fixed"
-        flags = "_failsafe" if s.failsafe else ""
-        flags += "_envelope" if s.envelope else ""
-        flags += "_keepout" if s.keep_out else ""
-        return f"drop_{s.release_model}_{s.approach}_{s.release}_{s.recovery}_{heading}{flags}"
+        return self.shape.key
 
 
 def envelope_pitch_rad(values: dict[str, float]) -> float:

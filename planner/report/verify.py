@@ -149,6 +149,8 @@ class Flights:
         self.description = DESCRIPTIONS[method]
         self._steps: dict[str, ca.Function] = {}
         self._chains: dict[tuple[str, int], BufferedFunction] = {}
+        self._on_vm: set[str] = set()  # release models whose step runs on CasADi's VM
+        self._watch = codegen.LibraryWatch()
 
     def step(self, release_model: str) -> ca.Function:
         if release_model not in self._steps:
@@ -157,16 +159,30 @@ class Flights:
                 step = ca.external(_key(release_model), str(library))
             else:
                 step = _flight_step(release_model, self.method)
+                self._on_vm.add(release_model)
             self._steps[release_model] = step
         return self._steps[release_model]
 
     def chain(self, release_model: str, intervals: int) -> BufferedFunction:
         """(z0, q (inputs x intervals)) -> (z at each interval's end, z at every sample)."""
+        if self._watch.changed():
+            self._adopt_compiled()
         key = (release_model, intervals)
         if key not in self._chains:
             chain = self.step(release_model).mapaccum("flight", intervals)
             self._chains[key] = BufferedFunction(chain)
         return self._chains[key]
+
+    def _adopt_compiled(self) -> None:
+        """Drop the VM steps (and their chains) whose C has been cached since: a background
+        compile; they are rebuilt on the library at their next use."""
+        if self.method != "rk":
+            return
+        for model in [m for m in self._on_vm if codegen.cached_library(_key(m)) is not None]:
+            self._on_vm.discard(model)
+            del self._steps[model]
+            for key in [k for k in self._chains if k[0] == model]:
+                del self._chains[key]
 
     @property
     def compiled(self) -> bool:
@@ -179,6 +195,7 @@ class Flights:
             codegen.compile_function(_flight_step(model, "rk"), _key(model))
         self._steps.clear()
         self._chains.clear()
+        self._on_vm.clear()
 
 
 def _key(release_model: str) -> str:

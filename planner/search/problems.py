@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import replace
 from typing import Any
 
+from planner.compiled import codegen
 from planner.compiled.solver_options import FULL_VARIANTS, SWEEP_IPOPT, SWEEP_VARIANTS
 from planner.compiled.solvers import CompiledProblem
 from planner.model.scenario import Nodes, Scenario
@@ -58,6 +59,22 @@ def _trim_heap() -> None:
         trim(0)
 
 
+def request_shapes(nodes: Nodes, conventional: bool = False) -> list[Key]:
+    """The (shape, sweep) of every problem a request with these node counts meets, per
+    release model: fixed and free heading, the sweep's; with ``conventional`` also those
+    of its conventional drop (the envelope's, :mod:`planner.search.conventional`)."""
+    keys: list[Key] = []
+    for model in RELEASE_MODELS:
+        request = {"payload": {"mass_kg": 1.0, "release": {"model": model}}}
+        scenario = replace(Scenario.from_dict(request), nodes=nodes)
+        for envelope in (False, True) if conventional else (False,):
+            scenario = replace(scenario, within_envelope=envelope)
+            keys.append((shape_for(scenario, nodes, False), False))
+            keys.append((shape_for(scenario, nodes, True), False))
+            keys.append((shape_for(scenario, sweep_nodes(nodes), False), True))
+    return keys
+
+
 class ProblemCache:
     """Compiled problems by (shape, sweep), least recently used dropped beyond ``max_shapes``.
 
@@ -89,8 +106,20 @@ class ProblemCache:
         self._problems: OrderedDict[Key, CompiledProblem] = OrderedDict()
         self._dropped_build_s = 0.0
         self.evictions = 0
+        self._watch = codegen.LibraryWatch()
+        self.adopted = 0
+        """Problems swapped from the VM to a library compiled after they were built."""
+
+    def adopt_compiled(self) -> int:
+        """Swap in the libraries a background compile has cached since the problems were
+        built (:meth:`CompiledProblem.adopt_library`); returns how many were."""
+        swapped = sum(problem.adopt_library() for problem in self._problems.values())
+        self.adopted += swapped
+        return swapped
 
     def get(self, shape: ProblemShape, sweep: bool = False) -> CompiledProblem:
+        if self._watch.changed():
+            self.adopt_compiled()
         key = (shape, sweep)
         problem = self._problems.get(key)
         if problem is not None:
@@ -129,13 +158,7 @@ class ProblemCache:
 
     def for_nodes(self, nodes: Nodes) -> list[CompiledProblem]:
         """Every problem requests with these node counts use (built now if need be)."""
-        problems = []
-        for model in RELEASE_MODELS:
-            request = {"payload": {"mass_kg": 1.0, "release": {"model": model}}}
-            scenario = replace(Scenario.from_dict(request), nodes=nodes)
-            problems += [self.requested(scenario, False), self.requested(scenario, True)]
-            problems.append(self.sweep(scenario))
-        return problems
+        return [self.get(shape, sweep) for shape, sweep in request_shapes(nodes)]
 
     def items(self) -> Iterator[tuple[Key, CompiledProblem]]:
         return iter(list(self._problems.items()))

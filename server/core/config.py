@@ -94,6 +94,11 @@ class Settings(BaseSettings):
         None, ge=64 * 1024, description="Cap on the SQLite file; full -> 507 (None = disk)"
     )
     log_level: str = "info"
+    background_compile: bool = Field(
+        True,
+        description="Compile missing solver libraries in a background process at start-up "
+        "(the VM serves meanwhile; the workers swap each library in as it lands)",
+    )
 
     # Beyond one machine (docs/deployment.md): a shared PostgreSQL store and a Ray pool.
     database_url: SecretStr | None = Field(

@@ -98,3 +98,40 @@ def test_compiled_reflight_gives_the_same_figures(tmp_path, monkeypatch, planner
         assert getattr(after, name) == pytest.approx(getattr(before, name), abs=1e-9)
     assert after.failure_hits_terrain == before.failure_hits_terrain
     assert np.allclose(after.failure_path, before.failure_path, atol=1e-9)
+
+
+def test_a_library_compiled_by_another_process_is_swapped_in(tmp_path, monkeypatch):
+    # The background compile of `firedrop serve`: another process writes the library
+    # while this planner solves on the VM; its next lookup adopts it, same plan.
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    planner = Planner(helper=False)
+    before = planner.plan(SMALL).to_dict()
+    scenario = Scenario.from_dict(SMALL)
+    shape = shape_for(scenario, scenario.nodes, False)
+    on_vm = planner.problem(shape)
+    warm_built = on_vm.warm_solver
+    assert on_vm.library is None
+    from planner.compiled.solvers import CompiledProblem
+
+    CompiledProblem(shape).compile()  # what the compile process does, in a problem of its own
+    assert planner.problem(shape) is on_vm and on_vm.library is not None
+    assert planner.problems.adopted >= 1
+    assert on_vm.warm_solver is not warm_built  # the warm variant rebuilt on the library too
+    after = planner.plan(SMALL).to_dict()
+    assert after["cost"]["total"] == pytest.approx(before["cost"]["total"], abs=1e-9)
+    assert after["status"] == before["status"] == "optimal"
+
+
+def test_re_flight_steps_compiled_later_are_swapped_in(tmp_path, monkeypatch):
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    flights = Flights()
+    on_vm = flights.chain("pump", 4)
+    Flights().compile()  # another process's compile
+    on_library = flights.chain("pump", 4)
+    assert on_library is not on_vm
+    # Any inputs will do: the two must agree on them (a hover-ish state, mild inputs).
+    z0 = np.array([0.0, 30.0, 8.0, -2.0, 0.3, 1.0])
+    q = np.full(on_vm.function.size_in(1), 0.2)
+    expected, got = on_vm.function(z0, q), on_library.function(z0, q)
+    for a, b in zip(expected, got, strict=True):
+        assert np.allclose(np.array(a), np.array(b), atol=1e-9)

@@ -1,0 +1,91 @@
+"""Compiled solvers without asking: the service compiles what is missing in the background.
+
+At start-up the service looks for the libraries of the default requests
+(:func:`planner.search.compile_all.missing_count`, a few file checks). When
+some are missing it runs ``firedrop compile-solvers`` as a child process at a
+lower CPU priority, and logs its "n of N" lines; the workers keep solving on
+CasADi's VM (the same plans, slower) and swap each library in as it lands.
+A stopping service stops the child (Ctrl-C, so its temporary files go too).
+``FIREDROP_BACKGROUND_COMPILE=false`` turns it off (the Docker image ships
+the libraries; the test suite has no use for minutes of gcc).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import signal
+import sys
+import time
+
+from planner.model.scenario import Nodes
+from planner.search.compile_all import missing_count
+
+log = logging.getLogger("firedrop.server")
+
+STOP_GRACE_S = 5.0
+"""A child that has not stopped this long after Ctrl-C is killed."""
+
+
+def _lower_priority() -> None:
+    # The workers plan meanwhile: the compile takes the cores only when they are idle.
+    os.nice(10)
+
+
+async def compile_in_background(nodes: Nodes | None = None) -> int | None:
+    """Compile the missing libraries in a child; its exit code, or None when nothing was
+    missing. Cancelling the task stops the child."""
+    nodes = nodes or Nodes()
+    missing = missing_count(nodes)
+    if missing == 0:
+        log.info("compiled solvers: every library for nodes %s is cached", _words(nodes))
+        return None
+    log.info(
+        "compiling %d solver libraries in the background; the workers solve on CasADi's VM "
+        "until each lands (same plans, slower)",
+        missing,
+    )
+    started = time.monotonic()
+    child = await asyncio.create_subprocess_exec(
+        sys.executable, "-m", "firedrop", "compile-solvers",
+        "--nodes", str(nodes.approach), str(nodes.release), str(nodes.recovery),
+        stdout=asyncio.subprocess.PIPE,
+        stderr=asyncio.subprocess.STDOUT,
+        preexec_fn=_lower_priority,
+    )  # fmt: skip
+    try:
+        assert child.stdout is not None
+        async for line in child.stdout:
+            text = line.decode(errors="replace").rstrip()
+            if text:
+                log.info("background compile: %s", text)
+        code = await child.wait()
+    except asyncio.CancelledError:
+        await _stop(child)
+        raise
+    if code == 0:
+        log.info("background compile done in %.0f s", time.monotonic() - started)
+    else:
+        log.warning(
+            "background compile failed (exit %d): the workers stay on CasADi's VM; "
+            "run `firedrop compile-solvers` to see why",
+            code,
+        )
+    return code
+
+
+async def _stop(child: asyncio.subprocess.Process) -> None:
+    if child.returncode is not None:
+        return
+    child.send_signal(signal.SIGINT)
+    try:
+        await asyncio.wait_for(child.wait(), STOP_GRACE_S)
+    except TimeoutError:
+        child.kill()
+        await child.wait()
+    log.info("background compile stopped with the service; it resumes at the next start")
+
+
+def _words(nodes: Nodes) -> str:
+    return f"{nodes.approach}/{nodes.release}/{nodes.recovery}"

@@ -1,0 +1,86 @@
+"""The service compiles missing solver libraries in a niced child, logs "n of N", and
+stops it when the service stops; with every library cached it starts none."""
+
+import asyncio
+import logging
+from pathlib import Path
+
+import pytest
+
+from planner.compiled import codegen
+from planner.model.scenario import Nodes
+from planner.search.compile_all import missing_count, missing_problems
+from server.background_compile import compile_in_background
+
+NODES = Nodes(8, 2, 8)
+
+
+def _children_with(cache: Path) -> list[int]:
+    """Processes whose environment names this test's cache (the compile child)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                environ = (entry / "environ").read_bytes()
+            except OSError:
+                continue
+            if f"FIREDROP_SOLVER_CACHE={cache}".encode() in environ.split(b"\0"):
+                found.append(int(entry.name))
+    return found
+
+
+def test_missing_libraries_are_listed_once_each_with_the_conventional_drop(
+    tmp_path, monkeypatch
+):
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    plain = missing_problems(Nodes(), conventional=False)
+    both = missing_problems(Nodes(), conventional=True)
+    keys = [shape.key for shape, _ in both]
+    assert len(keys) == len(set(keys))
+    assert {shape.key for shape, _ in plain} < set(keys)
+    assert all(shape.envelope for shape, _ in both if shape.key not in {s.key for s, _ in plain})
+    # A library that lands is no longer missing.
+    first = plain[0][0]
+    codegen.library_path(first.key).parent.mkdir(parents=True, exist_ok=True)
+    codegen.library_path(first.key).touch()
+    assert missing_count(Nodes()) == len(both)  # flights (1) still missing, one problem less
+
+
+def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
+    tmp_path, monkeypatch, caplog
+):
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    expected = missing_count(NODES)
+    caplog.set_level(logging.INFO, logger="firedrop.server")
+
+    async def scenario() -> None:
+        task = asyncio.create_task(compile_in_background(NODES))
+        for _ in range(1200):  # the first library: seconds at 8 nodes, longer under load
+            await asyncio.sleep(0.25)
+            if "compiled 1 of" in caplog.text:
+                break
+        assert _children_with(tmp_path), "no compile child is running"
+        task.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await task
+
+    asyncio.run(scenario())
+    assert f"compiling {expected} solver libraries in the background" in caplog.text
+    assert f"background compile: compiled 1 of {expected}: drop_" in caplog.text
+    assert "background compile stopped with the service" in caplog.text
+    assert _children_with(tmp_path) == []
+    assert list(tmp_path.glob("*.so")), "the library compiled before the stop is kept"
+    assert not list(tmp_path.glob("*.part")), "no half-written library is left"
+
+
+def test_nothing_is_started_when_every_library_is_cached(tmp_path, monkeypatch, caplog):
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    tmp_path.mkdir(exist_ok=True)
+    for shape, _ in missing_problems(NODES):
+        codegen.library_path(shape.key).touch()
+    for model in ("immediate", "pump", "bucket"):
+        codegen.library_path(f"flight_{model}").touch()
+    caplog.set_level(logging.INFO, logger="firedrop.server")
+    assert asyncio.run(compile_in_background(NODES)) is None
+    assert "every library for nodes 8/2/8 is cached" in caplog.text
+    assert _children_with(tmp_path) == []
