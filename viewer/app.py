@@ -15,6 +15,8 @@ Scene tree (site frame, ENU, z up):
   (:mod:`viewer.vehicle_view`).
 * ``/risk/...`` the inspected plan's landing ellipses, clearance band and sampled
   flights, in a frame at the target (:mod:`viewer.risk_view`).
+* ``/safety/...`` the inspected plan's stuck-payload branch, fire plume and conventional
+  ghost, in a frame at the target (:mod:`viewer.safety_view`).
 """
 
 from __future__ import annotations
@@ -42,13 +44,14 @@ from viewer.planning import REPLAN_QUIET_S, Planning, PlanningService, Trigger
 from viewer.player import Player
 from viewer.results import ResultPanel
 from viewer.risk_view import RiskView
+from viewer.safety_view import SafetyView
 from viewer.scenario import ScenarioPanel
 from viewer.site_view import SITE_FIELDS, SiteView, site_gradient, target_point
 from viewer.target_pick import TargetPicker
 from viewer.terrain import FloatArray
 from viewer.vehicle_view import VehicleView
 
-LOCAL_TARGET_FIELDS = frozenset({"target_east_m", "target_north_m", "fire_radius_m"})
+LOCAL_TARGET_FIELDS = frozenset({"target_east_m", "target_north_m"})
 """A plan is relative to the target: on a local site, moving it needs no new plan."""
 
 
@@ -101,6 +104,8 @@ class ViewerApp:
         self.risk = RiskView(server, self.results.risk_box)
         with self.controls.payload_folder:
             self.envelope = EnvelopeNote(gui, client)
+        with self.controls.safety_folder:
+            self.safety = SafetyView(server)
 
         # The scene.
         self.map_overlay = MapOverlay(server)
@@ -148,6 +153,7 @@ class ViewerApp:
             self.results.show(kept.plan)
             self.exports.show(kept.plan)
             self.risk.show(kept.plan, target)
+            self.safety.show(kept.plan, target)
             start_s = self.player.load(self.vehicle.show(kept.plan))
             self.plan_panel.frame_button.disabled = False
             self.plan_panel.frame_release_button.disabled = False
@@ -220,6 +226,7 @@ class ViewerApp:
         self.plans.move_to(self.history, target)
         self.vehicle.move_to(target)
         self.risk.move_to(target)
+        self.safety.move_to(target)
 
     def _pose(self, t_s: float) -> None:
         self.vehicle.pose(t_s)

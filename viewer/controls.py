@@ -45,6 +45,13 @@ _BUCKET = schemas.BucketRelease.model_validate({})
 _START = schemas.Start.model_validate({})
 _CONSTRAINTS = schemas.Constraints.model_validate({})
 _NODES = schemas.Nodes.model_validate({})
+_SAFETY = schemas.Safety.model_validate({})
+_FIRE_ZONE = schemas.FireZone.model_validate({})
+DEFAULT_CONTACT_BOUND = 1e-3
+"""The risk bound the control offers when ticked: the issue's example, 1e-3."""
+DEFAULT_FIRE_RADIUS_M = 5.0
+"""The radius the control offers when the operator sets one (the default zone of an
+immediate release: half of no footprint plus the 5 m margin)."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +67,6 @@ class ControlValues:
     site_lat_deg: float = 50.0767
     site_lon_deg: float = 14.4180
     site_alt_m: float = 250.0
-    fire_radius_m: float = 5.0
     # Environment.
     wind_speed_mps: float = 0.0
     wind_from_deg: float = 0.0
@@ -94,6 +100,16 @@ class ControlValues:
     nodes_release: int = _NODES.release
     nodes_recovery: int = _NODES.recovery
     deadline_s: float = 10.0
+    # Safety (issue 18): the stuck-payload branch, the risk bound, the fire zone.
+    failsafe: bool = False
+    risk_bounded: bool = False
+    max_ground_contact_probability: float = DEFAULT_CONTACT_BOUND
+    risk_confidence: float = _SAFETY.confidence
+    fire_radius_auto: bool = True
+    """The service's default radius (from the footprint) instead of ``fire_radius_m``."""
+    fire_radius_m: float = DEFAULT_FIRE_RADIUS_M
+    plume_height_m: float = _FIRE_ZONE.plume_height_m
+    keep_out: bool = _FIRE_ZONE.keep_out
 
 
 def release(values: ControlValues) -> dict[str, Any]:
@@ -126,6 +142,26 @@ def constraints(values: ControlValues) -> dict[str, Any]:
         "min_clearance_m": values.min_clearance_m,
         "heading_deg": heading,
         "heading_sector_deg": sector,
+    }
+
+
+def safety(values: ControlValues) -> dict[str, Any]:
+    """The stuck-payload failsafe and the ground-contact bound (none unless ticked)."""
+    return {
+        "failsafe": "stuck_payload" if values.failsafe else "none",
+        "max_ground_contact_probability": (
+            values.max_ground_contact_probability if values.risk_bounded else None
+        ),
+        "confidence": values.risk_confidence,
+    }
+
+
+def fire_zone(values: ControlValues) -> dict[str, Any]:
+    """The fire zone: the service's default radius unless the operator sets one."""
+    return {
+        "radius_m": None if values.fire_radius_auto else values.fire_radius_m,
+        "plume_height_m": values.plume_height_m,
+        "keep_out": values.keep_out,
     }
 
 
@@ -168,8 +204,8 @@ says otherwise: the risk box and the scene draw a few sampled flights (viewer.ri
 def request_fields(values: ControlValues, carried: dict[str, Any] | None = None) -> dict[str, Any]:
     """The request the Plan button sends, as plain JSON fields (not yet validated).
 
-    ``carried`` holds the sections no control sets (weights, safety, uncertainty,
-    risk), as a loaded scenario had them; the default is :data:`DEFAULT_CARRIED`.
+    ``carried`` holds the sections no control sets (weights, uncertainty, risk,
+    conventional), as a loaded scenario had them; the default is :data:`DEFAULT_CARRIED`.
     """
     target = target_geodetic(values)
     fields = {
@@ -204,6 +240,8 @@ def request_fields(values: ControlValues, carried: dict[str, Any] | None = None)
             "recovery": values.nodes_recovery,
         },
         "target": None if target is None else target.model_dump(),
+        "safety": safety(values),
+        "fire_zone": fire_zone(values),
     }
     fields.update(DEFAULT_CARRIED if carried is None else carried)
     return fields
@@ -226,10 +264,6 @@ def vehicle_values(vehicle: schemas.Vehicle) -> dict[str, float]:
         "drag_k_kg_per_m": vehicle.drag_k_kg_per_m,
         "pitch_gain_per_s": vehicle.pitch_gain_per_s,
     }
-
-
-SCENE_ONLY_FIELDS = frozenset({"fire_radius_m"})
-"""Inputs that change the picture but never the request."""
 
 
 class ControlPanel:
@@ -267,6 +301,7 @@ class ControlPanel:
         self._build_payload(v)
         self._build_vehicle(v)
         self._build_start(v)
+        self._build_safety(v)
         with gui.add_folder("Solver", expand_by_default=False):
             self._number("nodes_approach", "Nodes approach", v.nodes_approach, 1)
             self._number("nodes_release", "Nodes release", v.nodes_release, 1)
@@ -294,9 +329,6 @@ class ControlPanel:
             self._number("site_alt_m", "Site alt (m)", v.site_alt_m, 0.1)
             self.target_lat = gui.add_number("Target lat (deg)", 0.0, step=1e-6)
             self.target_lon = gui.add_number("Target lon (deg)", 0.0, step=1e-6)
-            self._register("fire_radius_m", gui.add_slider(
-                "Fire zone radius (m)", min=0.5, max=30, step=0.5, initial_value=v.fire_radius_m
-            ))  # fmt: skip
 
     def _build_payload(self, v: ControlValues) -> None:
         gui = self._gui
@@ -338,6 +370,21 @@ class ControlPanel:
             self._slider("sector_min_deg", "Sector from (deg)", v.sector_min_deg, 5)
             self._slider("sector_max_deg", "Sector to (deg)", v.sector_max_deg, 5)
             self._number("min_clearance_m", "Min clearance (m)", v.min_clearance_m, 0.5)
+
+    def _build_safety(self, v: ControlValues) -> None:
+        """Issue 18's modes: the stuck-payload branch, the risk bound, the fire zone."""
+        gui = self._gui
+        self.safety_folder = gui.add_folder("Safety", expand_by_default=False)
+        with self.safety_folder:
+            self._checkbox("failsafe", "Stuck-payload failsafe", v.failsafe)
+            self._checkbox("risk_bounded", "Bound ground contact", v.risk_bounded)
+            self._number("max_ground_contact_probability", "Max P(ground contact)",
+                         v.max_ground_contact_probability, 1e-4)  # fmt: skip
+            self._number("risk_confidence", "Bound confidence", v.risk_confidence, 0.01)
+            self._checkbox("fire_radius_auto", "Zone radius from footprint", v.fire_radius_auto)
+            self._number("fire_radius_m", "Fire zone radius (m)", v.fire_radius_m, 0.5)
+            self._number("plume_height_m", "Plume height (m)", v.plume_height_m, 0.5)
+            self._checkbox("keep_out", "Keep out of the plume", v.keep_out)
 
     # Building blocks. Each input reports its own field name on change.
 
@@ -387,7 +434,8 @@ class ControlPanel:
         """What follows an operator's change of ``field``: preset, visibility, listeners."""
         if field in vehicle_values(PAPER_VEHICLE):
             set_value(self.preset, CUSTOM_PRESET)
-        if field in ("release_model", "heading_rule", "geodetic"):
+        if field in ("release_model", "heading_rule", "geodetic", "risk_bounded",
+                     "fire_radius_auto"):  # fmt: skip
             self._refresh_visibility()
         if field in ("target_east_m", "target_north_m", "geodetic", "site_lat_deg",
                      "site_lon_deg", "site_alt_m", "grade_percent", "uphill_deg"):  # fmt: skip
@@ -435,6 +483,10 @@ class ControlPanel:
             self._handles[field].visible = geodetic
         self.target_lat.visible = geodetic
         self.target_lon.visible = geodetic
+        bounded = bool(self._handles["risk_bounded"].value)
+        self._handles["max_ground_contact_probability"].visible = bounded
+        self._handles["risk_confidence"].visible = bounded
+        self._handles["fire_radius_m"].visible = not self._handles["fire_radius_auto"].value
 
     def _refresh_target_geodetic(self) -> None:
         point = target_geodetic(dataclasses.replace(self.values(), geodetic=True))

@@ -72,6 +72,10 @@ FIELD_MODELS: dict[str, tuple[type[BaseModel], str]] = {
     "nodes_approach": (schemas.Nodes, "approach"),
     "nodes_release": (schemas.Nodes, "release"),
     "nodes_recovery": (schemas.Nodes, "recovery"),
+    "max_ground_contact_probability": (schemas.Safety, "max_ground_contact_probability"),
+    "risk_confidence": (schemas.Safety, "confidence"),
+    "fire_radius_m": (schemas.FireZone, "radius_m"),
+    "plume_height_m": (schemas.FireZone, "plume_height_m"),
 }
 """Each bounded ControlValues field and the schema field it becomes in the request."""
 

@@ -11,7 +11,7 @@ import html
 import viser
 
 import schemas
-from viewer import plots, scene, summary, terrain, wind
+from viewer import plots, safety_geometry, scene, summary, terrain, wind
 from viewer.compare import ComparePanel
 
 STALE_NOTE = "The current inputs did not plan (see the message); this is the last plan."
@@ -28,8 +28,11 @@ LEGEND = (
     (scene.CLEARANCE_COLOR, "minimum clearance"),
     (scene.FAILURE_WARNING_COLOR, "payload stuck: crash"),
     (scene.FAILURE_SAFE_COLOR, "payload stuck: recovers"),
+    (safety_geometry.FAILSAFE_SURVIVES_COLOR, "failsafe branch (beaded): survives"),
+    (safety_geometry.FAILSAFE_CRASH_COLOR, "failsafe branch (beaded): crashes"),
+    (safety_geometry.CONVENTIONAL_COLOR, "conventional drop (ghost)"),
     (wind.WIND_COLOR, "wind"),
-    (terrain.FIRE_RING_COLOR, "fire zone"),
+    (terrain.FIRE_RING_COLOR, "fire zone and plume"),
 )
 """What the colours of the 3D view mean."""
 

@@ -21,7 +21,7 @@ import schemas
 from viewer.controls import ControlPanel, ControlValues
 from viewer.status import Tone
 
-CARRIED_SECTIONS = ("weights", "safety", "uncertainty", "risk")
+CARRIED_SECTIONS = ("weights", "uncertainty", "risk", "conventional")
 """Request sections no control sets: a loaded scenario keeps them as they were."""
 
 
@@ -75,6 +75,25 @@ def _release_values(release: schemas.Release) -> dict[str, Any]:
     return {"release_model": "immediate"}
 
 
+def _safety_values(request: schemas.PlanRequest, current: ControlValues) -> dict[str, Any]:
+    """The Safety folder of a request; an unset bound or radius keeps the control's value
+    (unticked), so ticking it again offers what the operator had."""
+    safety, zone = request.safety, request.fire_zone
+    bound = safety.max_ground_contact_probability
+    return {
+        "failsafe": safety.failsafe == "stuck_payload",
+        "risk_bounded": bound is not None,
+        "max_ground_contact_probability": (
+            current.max_ground_contact_probability if bound is None else bound
+        ),
+        "risk_confidence": safety.confidence,
+        "fire_radius_auto": zone.radius_m is None,
+        "fire_radius_m": current.fire_radius_m if zone.radius_m is None else zone.radius_m,
+        "plume_height_m": zone.plume_height_m,
+        "keep_out": zone.keep_out,
+    }
+
+
 def _site_values(request: schemas.PlanRequest, current: ControlValues) -> dict[str, Any]:
     """A geodetic request puts the site origin at its target; a local one keeps the site."""
     if request.target is None:
@@ -94,8 +113,8 @@ def values_from_request(
 ) -> tuple[ControlValues, dict[str, Any]]:
     """The controls that make ``request``, and the sections they carry unchanged.
 
-    What a request does not hold (the deadline, the fire zone, a local target's
-    place on the site) stays as in ``current``.
+    What a request does not hold (the deadline, a local target's place on the
+    site) stays as in ``current``.
     """
     vehicle, start, environment = request.vehicle, request.start, request.environment
     fields: dict[str, Any] = {
@@ -120,6 +139,7 @@ def values_from_request(
         **_heading_values(request.constraints),
         **_release_values(request.payload.release),
         **_site_values(request, current),
+        **_safety_values(request, current),
     }
     carried = request.model_dump(mode="json", include=set(CARRIED_SECTIONS))
     return dataclasses.replace(current, **fields), carried

@@ -1,5 +1,8 @@
 """The site in the scene, under ``/site``: terrain, grid, compass, target, fire ring, wind.
 
+The fire ring is the radius the operator set; with the default radius (from the
+footprint, the service's) the plan's plume shows the zone (:mod:`viewer.safety_view`).
+
 A slider sends a stream of updates; re-sending the terrain mesh for each wind
 step would keep a software renderer busy for nothing, so each part is redrawn
 only when an input it depends on changed.
@@ -30,6 +33,7 @@ SITE_FIELDS = frozenset(
         "grade_percent",
         "uphill_deg",
         "fire_radius_m",
+        "fire_radius_auto",
         "wind_speed_mps",
         "wind_from_deg",
         "start_distance_m",
@@ -67,7 +71,8 @@ class SiteView:
         center = np.round(target_xy / 10.0) * 10.0
         parts: dict[str, tuple[object, ...]] = {
             "ground": (v.grade_percent, v.uphill_deg, tuple(center), half, tuple(target_xy)),
-            "target": (v.grade_percent, v.uphill_deg, tuple(target_xy), v.fire_radius_m),
+            "target": (v.grade_percent, v.uphill_deg, tuple(target_xy), v.fire_radius_m,
+                       v.fire_radius_auto),
             "wind": (v.wind_speed_mps, v.wind_from_deg, v.grade_percent, v.uphill_deg,
                      tuple(target_xy)),
         }  # fmt: skip
@@ -191,13 +196,18 @@ class SiteView:
             position=target + [0.0, 0.0, 2.4],
             anchor="bottom-center",
         )
-        scene_api.add_line_segments(
-            "/site/fire_ring",
-            terrain.ring(r, target_xy, v.fire_radius_m),
-            terrain.FIRE_RING_COLOR,
-            thickness=3.0,
-            thickness_units="screen",
-        )
+        if v.fire_radius_auto:
+            # The service's default radius comes with the plan: the plume of
+            # viewer.safety_view draws the zone the plan was measured against.
+            scene_api.remove_by_name("/site/fire_ring")
+        else:
+            scene_api.add_line_segments(
+                "/site/fire_ring",
+                terrain.ring(r, target_xy, v.fire_radius_m),
+                terrain.FIRE_RING_COLOR,
+                thickness=3.0,
+                thickness_units="screen",
+            )
         self._on_target_moved(target)
 
     def _draw_wind(self, v: ControlValues, r: FloatArray, target_xy: FloatArray) -> None:

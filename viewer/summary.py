@@ -12,6 +12,7 @@ import math
 from collections.abc import Sequence
 
 import schemas
+from viewer.safety_summary import safety_rows
 
 
 def degrees(value: float | None) -> str:
@@ -95,6 +96,8 @@ def summary_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
             ("Min clearance", f"{metres(v.min_clearance_m)} (limit {metres(limit)})"),
             ("Release failure", release_failure(plan)),
         ]
+    if plan.status == "optimal":
+        rows += safety_rows(plan)
     rows.append(("Solve time", solve(plan)))
     return rows
 

@@ -94,11 +94,32 @@ def test_a_burst_of_slider_moves_sends_one_request(app, service):
 
 def test_moving_the_target_on_a_local_site_needs_no_plan(app, service):
     press_plan(app)
-    operator_sets(app, target_east_m=12.0, target_north_m=-4.0, fire_radius_m=9.0)
+    operator_sets(app, target_east_m=12.0, target_north_m=-4.0)
     settle(app)
     assert len(planning_calls(service)) == 1
     frame = app.server.scene.get_handle_by_name("/plans/plan1")
     assert tuple(frame.position[:2]) == pytest.approx((12.0, -4.0))
+    assert tuple(app.server.scene.get_handle_by_name("/safety").position[:2]) == pytest.approx(
+        (12.0, -4.0)
+    )
+
+
+def test_the_safety_modes_re_plan_with_the_request_they_make(app, service):
+    press_plan(app)
+    # The fire zone is in the request now (the plan's exposure is measured against it).
+    operator_sets(app, fire_radius_auto=False, fire_radius_m=9.0, plume_height_m=20.0)
+    settle(app)
+    operator_sets(app, failsafe=True, risk_bounded=True, max_ground_contact_probability=2e-3)
+    settle(app)
+    kinds = [kind for kind, _ in planning_calls(service)]
+    assert kinds == ["plan", "plan", "plan"]
+    zone_request, safety_request = planning_calls(service)[1][1], planning_calls(service)[2][1]
+    assert zone_request.fire_zone.radius_m == 9.0 and zone_request.fire_zone.plume_height_m == 20.0
+    assert zone_request.safety.failsafe == "none"
+    assert safety_request.safety.failsafe == "stuck_payload"
+    assert safety_request.safety.max_ground_contact_probability == 2e-3
+    ring = app.server.scene.get_handle_by_name("/site/fire_ring")
+    assert ring is not None  # the radius the operator set, on the ground
 
 
 def test_the_services_message_is_shown_as_it_is(app, service):

@@ -107,3 +107,22 @@ def test_a_target_up_the_slope_is_higher():
     site = ControlValues(geodetic=True, grade_percent=20.0, uphill_deg=0.0, site_alt_m=100.0)
     up = target_geodetic(dataclasses.replace(site, target_north_m=50.0))
     assert up.alt_m == pytest.approx(100.0 + 0.2 * 50.0, abs=0.01)
+
+
+def test_the_safety_modes_map_to_the_request():
+    plain = plan_request(ControlValues())
+    assert plain.safety.failsafe == "none"
+    assert plain.safety.max_ground_contact_probability is None
+    assert plain.fire_zone.radius_m is None  # the service's default radius, from the footprint
+    # An unticked bound sends no bound, whatever value its box holds.
+    assert plan_request(ControlValues(max_ground_contact_probability=0.2)).safety \
+        .max_ground_contact_probability is None  # fmt: skip
+    safe = plan_request(ControlValues(
+        failsafe=True, risk_bounded=True, max_ground_contact_probability=2e-3,
+        risk_confidence=0.9, fire_radius_auto=False, fire_radius_m=8.0, plume_height_m=20.0,
+        keep_out=True,
+    ))  # fmt: skip
+    assert safe.safety == schemas.Safety(
+        failsafe="stuck_payload", max_ground_contact_probability=2e-3, confidence=0.9
+    )
+    assert safe.fire_zone == schemas.FireZone(radius_m=8.0, plume_height_m=20.0, keep_out=True)

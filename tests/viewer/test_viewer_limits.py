@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import annotated_types
 import pydantic
 import pytest
 
@@ -26,13 +27,26 @@ WRAPPED_BEARINGS = {"wind_from_deg", "uphill_deg", "heading_deg", "sector_min_de
 def test_each_bound_is_taken_and_one_step_beyond_is_refused(field):
     bounds = control_bounds(field)
     assert bounds.lower is not None and bounds.upper is not None
-    for edge in (bounds.lower, bounds.upper):
-        plan_request(_values_with(field, edge))  # the service takes the bound itself
+    if _lower_is_exclusive(field):
+        # gt 0 (the fire zone's radius and plume, the contact bound): the input's
+        # minimum is the bound, which the service refuses, and just above it takes.
+        with pytest.raises(pydantic.ValidationError):
+            plan_request(_values_with(field, bounds.lower))
+        plan_request(_values_with(field, bounds.lower + 1e-6))
+        plan_request(_values_with(field, bounds.upper))
+    else:
+        for edge in (bounds.lower, bounds.upper):
+            plan_request(_values_with(field, edge))  # the service takes the bound itself
     if field in WRAPPED_BEARINGS:
         return  # The controls send a bearing modulo 360: nothing beyond reaches the service.
     beyond = bounds.upper + (1 if "nodes" in field else bounds.upper * 0.01 + 1e-6)
     with pytest.raises(pydantic.ValidationError):
         plan_request(_values_with(field, beyond))
+
+
+def _lower_is_exclusive(field: str) -> bool:
+    model, name = FIELD_MODELS[field]
+    return any(isinstance(m, annotated_types.Gt) for m in model.model_fields[name].metadata)
 
 
 def _values_with(field: str, value: float) -> ControlValues:
@@ -46,6 +60,10 @@ def _values_with(field: str, value: float) -> ControlValues:
         extra = {"heading_rule": "fixed"}
     if field.startswith("sector"):
         extra = {"heading_rule": "sector"}
+    if field == "fire_radius_m":
+        extra = {"fire_radius_auto": False}
+    if field in ("max_ground_contact_probability", "risk_confidence"):
+        extra = {"risk_bounded": True}
     if "nodes" in field:
         value = int(value)
     values = ControlValues(**extra)

@@ -39,6 +39,16 @@ SCENARIOS = [
         start_distance_m=80.0,
         nodes_recovery=30,
     ),  # fmt: skip
+    ControlValues(
+        failsafe=True,
+        risk_bounded=True,
+        max_ground_contact_probability=2e-3,
+        risk_confidence=0.9,
+        fire_radius_auto=False,
+        fire_radius_m=12.5,
+        plume_height_m=22.0,
+        keep_out=True,
+    ),  # fmt: skip
 ]
 
 
@@ -54,9 +64,23 @@ def test_a_saved_scenario_loads_back_to_the_same_request(values):
 def test_sections_no_control_sets_are_carried_along():
     fields = json.loads(scenario_json(plan_request(ControlValues())))
     fields["weights"] = {"time": 2.0, "release_altitude": 0.5, "release_speed": 1.0}
-    fields["safety"] = {"failsafe": "stuck_payload"}
+    fields["conventional"] = {"enabled": False, "trajectory": False}
     request = schemas.PlanRequest.model_validate(fields)
     values, carried = values_from_request(request, ControlValues())
+    assert plan_request(values, carried) == request
+
+
+def test_a_scenarios_safety_and_fire_zone_become_the_safety_controls():
+    fields = json.loads(scenario_json(plan_request(ControlValues())))
+    fields["safety"] = {"failsafe": "stuck_payload", "max_ground_contact_probability": 5e-4}
+    fields["fire_zone"] = {"radius_m": 7.0, "plume_height_m": 18.0}
+    request = schemas.PlanRequest.model_validate(fields)
+    values, carried = values_from_request(request, ControlValues())
+    assert "safety" not in carried and "fire_zone" not in carried
+    assert values.failsafe and values.risk_bounded
+    assert values.max_ground_contact_probability == 5e-4
+    assert not values.fire_radius_auto and values.fire_radius_m == 7.0
+    assert values.plume_height_m == 18.0
     assert plan_request(values, carried) == request
 
 
