@@ -188,6 +188,22 @@ class SafetyReport(Output):
     reached: float | None = Field(description="The lowest upper bound of any round")
 
 
+OmittedPart = Literal["risk", "conventional", "conventional.risk"]
+
+
+class Omission(Output):
+    """Something the request asked for that the plan does not carry, and why: the deadline
+    left no time for it (the plan's own solve comes first), or it failed."""
+
+    part: OmittedPart = Field(
+        description=(
+            "risk (the plan's Monte Carlo: `risk` is null), conventional (the "
+            "conventional drop: `conventional` is null) or conventional.risk (its Monte Carlo)"
+        )
+    )
+    reason: str = Field(description="Why, in words, and what to change to get it")
+
+
 class Plan(Output):
     """One planned drop. ``id`` and ``created_at`` are set by the service."""
 
@@ -260,6 +276,15 @@ class Plan(Output):
         description=(
             "Conventional time in zone / this plan's time in zone: how much longer the "
             "conventional drop stays in the heat (the paper's claim, quantified)"
+        ),
+    )
+    omitted: list[Omission] = Field(
+        default_factory=list,
+        description=(
+            "What the request asked that the plan leaves out, with the reason: the risk "
+            "Monte Carlo or the conventional drop when the deadline (deadline_s, spent on "
+            "the plan's own solve first) left no time for them, or a Monte Carlo that "
+            "failed. Empty when the plan carries everything asked"
         ),
     )
     solver: SolverFigures = Field(description="The solver's figures")

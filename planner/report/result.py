@@ -65,6 +65,9 @@ class PlanResult:
     """The rounds of a risk-bounded plan (:mod:`planner.search.risk_bound`), when asked."""
     conventional: PlanResult | None = None
     """The conventional drop of the same scenario (:mod:`planner.search.conventional`)."""
+    omitted: list[dict[str, str]] = field(default_factory=list)
+    """What the request asked and the plan left out, each ``{"part", "reason"}``
+    (``schemas.Omission``): work the deadline left no time for, or that failed."""
 
     def to_dict(self, dt_s: float | None = None) -> dict[str, Any]:
         """The plan as a JSON-ready dict that validates as ``schemas.Plan``.
@@ -85,6 +88,7 @@ class PlanResult:
             "stages": [],
             "trajectory": [],
             "failsafe_trajectory": None,
+            "omitted": self._omitted(),
         }
         if self.safety is not None:  # a risk-bounded plan's rounds, met or not
             out["safety"] = self.safety
@@ -104,6 +108,14 @@ class PlanResult:
             out["risk"] = self.risk
         out.update(self._exposure_dict(out["trajectory"], dt_s))
         return _finite(out)
+
+    def _omitted(self) -> list[dict[str, str]]:
+        """This plan's omissions, then its conventional drop's (``conventional.<part>``)."""
+        out = [dict(o) for o in self.omitted]
+        if self.conventional is not None:
+            for o in self.conventional.omitted:
+                out.append({"part": f"conventional.{o['part']}", "reason": o["reason"]})
+        return out
 
     def _exposure_dict(self, samples: list[dict], dt_s: float) -> dict[str, Any]:
         """``exposure`` of the sampled trajectory, and the ``conventional`` drop with the

@@ -22,8 +22,9 @@ from planner.ocp.layout import ProblemShape, RawSolution
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import FAILURE_STEPS, Flights
 from planner.search.attempts import ACCEPTED, Attempt, first_success
+from planner.search.budget import MIN_SEARCH_S, Budget, RiskCost, conventional_skip_reason
 from planner.search.conventional import plan_conventional
-from planner.search.failsafe_limit import largest_payload
+from planner.search.failsafe_limit import LIMIT_BUDGET_S, largest_payload
 from planner.search.guess import envelope_guess
 from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
@@ -43,9 +44,6 @@ from planner.search.values import fixed_durations, scenario_values
 
 __all__ = ["ACCEPTED", "Planner"]
 
-MIN_CONVENTIONAL_S = 0.5
-"""The conventional drop gets at least this, past the plan's deadline if need be (a plan
-with no time left for it still gets an answer: a plan or the reason there is none)."""
 MIN_ROUND_BUDGET_S = 1.0
 """A risk-bounded round's plan gets at least this, past the deadline if need be: a
 round cut shorter finds no plan, and the rounds stop at the deadline anyway."""
@@ -70,6 +68,7 @@ class Planner:
         self._flights = Flights()
         self._helper = SolveHelper(self._ipopt) if helper else None
         self._search = HeadingSearch(self.problems, self._helper)
+        self._risk_cost = RiskCost()  # measured by each Monte Carlo, for the next budget
 
     def close(self) -> None:
         """Stop the helper process (a plan after this starts a new one)."""
@@ -140,35 +139,41 @@ class Planner:
         else:
             result = self._plan(scenario, target, started, max_wall_s)
         if result.status == "optimal" and scenario.conventional.enabled:
-            deadline = started + max_wall_s
-            result.conventional = self._conventional(scenario, target, deadline)
+            budget = Budget.starting(started, max_wall_s)
+            skipped = conventional_skip_reason(budget)
+            if skipped is None:
+                result.conventional = self._conventional(scenario, target, budget)
+            else:
+                result.omitted.append({"part": "conventional", "reason": skipped})
         if not isinstance(request, Scenario):
             result.request["name"] = request.get("name")  # the operator's, carried through
         return result
 
-    def _conventional(self, scenario: Scenario, target: Any, deadline: float) -> PlanResult:
+    def _conventional(self, scenario: Scenario, target: Any, budget: Budget) -> PlanResult:
         """The conventional drop of the scenario (:mod:`planner.search.conventional`) in what
         is left of the plan's wall time (a service kills a plan past its deadline); the
         plan's own solver figures stay those of its own solves."""
 
         def plan_once(conventional: Scenario) -> PlanResult:
-            left = max(deadline - time.perf_counter(), MIN_CONVENTIONAL_S)
-            return self._plan(conventional, target, time.perf_counter(), left)
+            return self._plan(conventional, target, time.perf_counter(), budget.left_s())
 
         return plan_conventional(scenario, target, plan_once)
 
     def _plan(
         self, scenario: Scenario, target: Any, started: float, max_wall_s: float
     ) -> PlanResult:
-        """One plan of the scenario as asked (the heading search, the outcome, its risk)."""
+        """One plan of the scenario as asked (the heading search, the outcome, its risk if
+        the budget has room for it)."""
         # The plan carries the request in full, defaults filled in.
         request_dict = scenario_request(scenario, target)
         check_scenario(scenario)
         figures = SolverFigures()
         attempts = self._search.search(scenario, figures, started + max_wall_s)
         result = plan_result(scenario, request_dict, attempts, figures, started, self._flights)
+        budget = Budget.starting(started, max_wall_s)
         if scenario.safety.stuck_payload and result.status != "optimal":
-            self._failsafe_limit(result, max_wall_s)
+            self._failsafe_limit(result, budget)
+        plan_risk(result, budget, self._risk_cost)
         return result
 
     def _risk_bounded(
@@ -187,28 +192,36 @@ class Planner:
         if result.manoeuvre is not None:
             # Reported as the real vehicle flies it: the request's clearance and thrust.
             result.manoeuvre = replace(result.manoeuvre, scenario=scenario)
-            result.risk = plan_risk(result)
+            plan_risk(result, Budget(deadline), self._risk_cost)
         # The request as asked: the backed-off clearance and thrust are the plan's own.
         result.scenario, result.request = scenario, scenario_request(scenario, target)
         result.solver.wall_ms = (time.perf_counter() - started) * 1e3
         return result
 
-    def _failsafe_limit(self, result: PlanResult, max_wall_s: float) -> None:
+    def _failsafe_limit(self, result: PlanResult, budget: Budget) -> None:
         """No plan survives a stuck payload: say so, with the largest payload for which
-        one does (:func:`planner.search.failsafe_limit.largest_payload`)."""
+        one does (:func:`planner.search.failsafe_limit.largest_payload`) when what is
+        left of ``budget`` has room for the bisection."""
         figures = result.solver
 
         def survives(lighter: Scenario, deadline: float) -> bool:
-            end = min(deadline, time.perf_counter() + max_wall_s)
-            attempts = self._search.search(lighter, figures, end)
+            attempts = self._search.search(lighter, figures, deadline)
             return any(a.raw.return_status in ACCEPTED for a in attempts)
 
         started = time.perf_counter()
-        limit = largest_payload(result.scenario, survives)
+        if budget.fits(MIN_SEARCH_S):
+            limit = largest_payload(
+                result.scenario, survives, min(LIMIT_BUDGET_S, budget.left_s())
+            ).words()
+        else:
+            limit = (
+                f"the largest payload that has one was not searched: {budget.left_s():.2f} s "
+                "of the deadline was left (give a longer deadline_s)"
+            )
         result.status = "infeasible"
         result.reason = (
             f"no plan survives a stuck payload (safety.failsafe = stuck_payload): "
-            f"{result.reason}; {limit.words()}"
+            f"{result.reason}; {limit}"
         )
         result.solver.wall_ms += (time.perf_counter() - started) * 1e3
 
@@ -255,6 +268,7 @@ class Planner:
         request_dict["name"] = request.get("name")  # the operator's, carried through
         attempts = [Attempt(raw, old.heading_xy)]
         result = plan_result(scenario, request_dict, attempts, figures, started, self._flights)
+        plan_risk(result, Budget(deadline), self._risk_cost)
         result.replanned_from = previous.get("id")
         return result
 

@@ -32,9 +32,16 @@ class PayloadLimit:
     largest_kg: float | None
     failed_kg: float
     plans: int
+    out_of_time: bool = False
+    """The budget ran out: the last plan may have failed for want of time, not of a plan."""
 
     def words(self) -> str:
         """The limit in the crew's terms, for the plan's reason."""
+        if self.largest_kg is None and self.out_of_time:
+            return (
+                f"no plan at {self.failed_kg:.3g} kg of payload was found before the deadline: "
+                "give a longer deadline_s for the largest payload that has one"
+            )
         if self.largest_kg is None:
             return (
                 f"not even {self.failed_kg:.3g} kg of payload gives one (bisection stopped "
@@ -65,7 +72,7 @@ def largest_payload(
         return survives(lighter, deadline)
 
     if not plans_at(light):
-        return PayloadLimit(None, light, 1)
+        return PayloadLimit(None, light, 1, time.perf_counter() >= deadline)
     largest, plans = light, 1
     while plans < LIMIT_PLANS and time.perf_counter() < deadline:
         middle = 0.5 * (largest + failed)

@@ -16,6 +16,7 @@ from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import Flights, verify
 from planner.risk import assess_scenario
 from planner.search.attempts import ACCEPTED, Attempt
+from planner.search.budget import Budget, RiskCost, risk_skip_reason
 from planner.search.heading import in_sector
 
 logger = logging.getLogger(__name__)
@@ -63,19 +64,39 @@ def plan_result(
             scenario, worst.raw.return_status, worst.raw.violations
         )
     figures.wall_ms = (time.perf_counter() - started) * 1e3
-    # After the solver's wall time: its figures stay those of the solves (bench/).
-    result.risk = plan_risk(result)
     return result
 
 
-def plan_risk(result: PlanResult) -> dict[str, Any] | None:
-    """The risk figures the scenario asks for (``scenario.risk``), None if none or none
-    could be computed: a Monte Carlo that fails is logged and does not take the plan."""
+def plan_risk(result: PlanResult, budget: Budget, cost: RiskCost) -> None:
+    """Set the risk figures the scenario asks for (``scenario.risk``) on ``result``, when
+    they fit in ``budget``; otherwise, or when the Monte Carlo fails (logged), the plan's
+    ``omitted`` says why there are none. After the solver's wall time: the plan's solver
+    figures stay those of its solves (bench/)."""
+    plan = result.manoeuvre
+    samples = plan.scenario.risk.samples if plan is not None else 0
+    if samples <= 0:
+        return
+    reason = risk_skip_reason(budget, cost, samples)
+    if reason is not None:
+        result.omitted.append({"part": "risk", "reason": reason})
+        return
+    started = time.perf_counter()
     try:
-        return assess_scenario(result)
-    except Exception:
+        result.risk = assess_scenario(result)
+    except Exception as exc:
         logger.exception("the risk assessment of an optimal plan failed")
-        return None
+        result.omitted.append({"part": "risk", "reason": _failure_words(exc)})
+        return
+    cost.observe(samples, time.perf_counter() - started)
+
+
+def _failure_words(exc: Exception) -> str:
+    """A failed Monte Carlo in the plan's words: the exception's type only, as its text may
+    carry the service's internals (the worker's log has the traceback)."""
+    return (
+        f"the Monte Carlo failed ({type(exc).__name__}); the plan itself is unchanged and "
+        "the service's log has the details"
+    )
 
 
 def scenario_request(scenario: Scenario, target: Any = None) -> dict[str, Any]:

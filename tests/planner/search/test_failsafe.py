@@ -116,7 +116,8 @@ def test_without_the_failsafe_the_problem_has_no_branch():
 
 def test_no_survivable_plan_is_infeasible_with_the_largest_payload(planner: Planner):
     assert planner.plan(HEADWIND, max_wall_s=10.0).status == "optimal"  # without the failsafe
-    result = planner.plan({**HEADWIND, "safety": FAILSAFE}, max_wall_s=10.0)
+    # The payload bisection runs inside the deadline: 10 s for the plan, 30 s for it.
+    result = planner.plan({**HEADWIND, "safety": FAILSAFE}, max_wall_s=40.0)
     assert result.status == "infeasible"
     assert "stuck payload" in result.reason
     found = re.search(r"largest payload for which one exists is ([0-9.]+) kg", result.reason)

@@ -1,0 +1,155 @@
+"""The plan's wall-time budget: the work after the search runs only when it fits.
+
+The budget itself is checked on a fake clock (no timing in the assertions); the
+planner's use of it with deadlines short enough that the extras cannot fit whatever
+the machine's speed: 0.5 s leaves less than the conventional drop's 0.5 s, and 5000
+samples take at least 1.5 s at the reference rate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import schemas
+from planner import Planner
+from planner.search import outcome
+from planner.search.budget import (
+    MIN_SEARCH_S,
+    RISK_S_PER_SAMPLE,
+    Budget,
+    RiskCost,
+    conventional_skip_reason,
+    risk_skip_reason,
+)
+
+PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
+HEADWIND = {
+    "payload": {"mass_kg": 0.95},
+    "environment": {"wind": {"speed_mps": 8.0, "from_bearing_deg": 0.0}},
+    "constraints": {"heading_deg": 0.0},
+    "safety": {"failsafe": "stuck_payload"},
+}
+"""No stuck-payload-survivable plan exists (tests/planner/search/test_failsafe.py)."""
+
+seconds = st.floats(min_value=0.0, max_value=1e4, allow_nan=False)
+
+
+@dataclass
+class FakeClock:
+    """A clock the test moves by hand."""
+
+    now: float = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@given(start=seconds, wall=seconds, elapsed=seconds, work=seconds)
+def test_the_budget_is_what_is_left_of_the_deadline(start, wall, elapsed, work):
+    clock = FakeClock(start)
+    budget = Budget.starting(start, wall, clock)
+    clock.now = start + elapsed
+    assert budget.left_s() == pytest.approx(max(0.0, wall - elapsed), abs=1e-6)
+    assert budget.left_s() >= 0.0
+    if work + elapsed <= wall - 1e-6:
+        assert budget.fits(work)
+    if work + elapsed >= wall + 1e-6:
+        assert not budget.fits(work)
+
+
+@given(samples=st.integers(2, 5000), left=st.floats(0.0, 10.0))
+def test_a_monte_carlo_runs_only_when_its_estimate_fits(samples, left):
+    clock = FakeClock(100.0)
+    budget = Budget(100.0 + left, clock)
+    cost = RiskCost()
+    reason = risk_skip_reason(budget, cost, samples)
+    if cost.estimate_s(samples) <= left:
+        assert reason is None
+    else:
+        assert reason is not None
+        assert f"{samples} samples" in reason and "deadline_s" in reason
+
+
+def test_the_monte_carlo_estimate_follows_the_last_one_measured():
+    cost = RiskCost()
+    first = cost.estimate_s(500)
+    cost.observe(500, 4.0 * first)  # a loaded machine: four times slower
+    assert cost.estimate_s(500) == pytest.approx(4.0 * first, rel=0.05)
+    cost.observe(500, 0.0)  # never below the reference machine's rate
+    assert cost.per_sample_s == pytest.approx(RISK_S_PER_SAMPLE / 2.0)
+    cost.observe(0, 100.0)  # no samples: nothing learnt
+    assert cost.per_sample_s == pytest.approx(RISK_S_PER_SAMPLE / 2.0)
+
+
+def test_the_conventional_drop_needs_a_search_s_worth_of_budget():
+    clock = FakeClock(0.0)
+    budget = Budget(MIN_SEARCH_S, clock)
+    assert conventional_skip_reason(budget) is None
+    clock.now = 1e-3
+    reason = conventional_skip_reason(budget)
+    assert reason is not None and "conventional.enabled" in reason
+
+
+@pytest.fixture(scope="module")
+def warm(planner: Planner) -> Planner:
+    """The planner with the paper's shapes built, so a 0.5 s search finds its plan."""
+    quiet = {**PAPER, "risk": {"samples": 0}, "conventional": {"enabled": False}}
+    assert planner.plan(quiet, max_wall_s=10.0).status == "optimal"
+    return planner
+
+
+def test_a_short_deadline_plans_and_says_what_it_left_out(warm: Planner):
+    result = warm.plan({**PAPER, "risk": {"samples": 5000}}, max_wall_s=0.5)
+    assert result.status == "optimal", result.reason
+    plan = schemas.Plan.model_validate(result.to_dict())
+    assert plan.risk is None and plan.conventional is None
+    parts = {o.part: o.reason for o in plan.omitted}
+    assert set(parts) == {"risk", "conventional"}
+    assert "5000 samples" in parts["risk"]
+    assert "not planned" in parts["conventional"]
+
+
+def test_a_plan_with_time_carries_everything(warm: Planner):
+    result = warm.plan({**PAPER, "risk": {"samples": 50}}, max_wall_s=20.0)
+    plan = schemas.Plan.model_validate(result.to_dict())
+    assert plan.omitted == []
+    assert plan.risk is not None and plan.risk.samples == 50
+    assert plan.conventional is not None and plan.conventional.risk is not None
+
+
+def test_a_failed_monte_carlo_says_so_in_the_plan(warm: Planner, monkeypatch):
+    result = warm.plan({**PAPER, "risk": {"samples": 50}}, max_wall_s=10.0)
+    result.risk, result.omitted = None, []
+
+    def broken(_plan):
+        raise FloatingPointError("/srv/secret/path: overflow")
+
+    monkeypatch.setattr(outcome, "assess_scenario", broken)
+    outcome.plan_risk(result, Budget(float("inf")), RiskCost())
+    assert result.risk is None
+    [omission] = result.omitted
+    assert omission["part"] == "risk"
+    assert "FloatingPointError" in omission["reason"]
+    assert "/srv" not in omission["reason"]  # internals stay in the log
+
+
+def test_no_time_left_for_the_payload_bisection_says_so(warm: Planner):
+    result = warm.plan(HEADWIND, max_wall_s=0.5)
+    assert result.status == "infeasible"
+    assert "was not searched" in result.reason and "deadline_s" in result.reason
+
+
+def test_a_bisection_out_of_time_does_not_blame_the_payload():
+    from planner.model.scenario import Scenario
+    from planner.search.failsafe_limit import largest_payload
+
+    scenario = Scenario.from_dict(HEADWIND)
+    limit = largest_payload(scenario, lambda _lighter, _deadline: False, budget_s=0.0)
+    assert limit.largest_kg is None and limit.out_of_time
+    assert "deadline_s" in limit.words() and "not even" not in limit.words()
+    limit = largest_payload(scenario, lambda _lighter, _deadline: False, budget_s=1e6)
+    assert not limit.out_of_time and "not even" in limit.words()
