@@ -5,9 +5,9 @@ The uncertainty fields mirror ``planner.risk.Uncertainty`` one for one (names
 and defaults; tests/schemas hold them to it). Every spread is one sigma.
 """
 
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, ValidationInfo, field_validator
+from pydantic import Field, ValidationInfo, WithJsonSchema, field_validator
 from pydantic_core import PydanticCustomError
 
 from schemas._base import Output, Strict, Vec3
@@ -99,15 +99,23 @@ class Uncertainty(Strict):
     )
 
 
+SAMPLES_JSON_SCHEMA = {
+    "type": "integer",
+    "anyOf": [{"const": 0}, {"minimum": 2, "maximum": MAX_RISK_SAMPLES}],
+}
+"""``risk.samples`` as the document states it: 0 or 2..5000 (one flight has no spread),
+so a client or a fuzzer generating from the schema never sends the refused 1."""
+
+
 class RiskSettings(Strict):
     """Whether and how the plan's risk is assessed (a Monte Carlo of the plan)."""
 
-    samples: int = Field(
+    samples: Annotated[int, WithJsonSchema(SAMPLES_JSON_SCHEMA)] = Field(
         DEFAULT_RISK_SAMPLES,
         ge=0,
         le=MAX_RISK_SAMPLES,
-        description="Monte Carlo samples; 0 turns the assessment off (the default of a "
-        "re-plan), at least 2 otherwise",
+        description="Monte Carlo samples: 0 turns the assessment off (the default of a "
+        f"re-plan), otherwise 2 to {MAX_RISK_SAMPLES}",
     )
     seed: int = Field(1, ge=0, le=2**32 - 1, description="Same seed, same figures")
     sample_flights: int = Field(

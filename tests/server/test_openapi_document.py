@@ -11,6 +11,8 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from schemas._base import readable_title
 from server.main import create_app
@@ -104,3 +106,35 @@ def test_request_examples_are_valid_requests(document):
             model.model_validate(example["value"])
         for example in document["components"]["schemas"][model.__name__].get("examples", []):
             model.model_validate(example)
+
+
+def test_risk_samples_are_documented_as_zero_or_two_and_more(document):
+    samples = document["components"]["schemas"]["RiskSettings"]["properties"]["samples"]
+    assert samples["type"] == "integer"
+    assert {"const": 0} in samples["anyOf"]
+    assert {"minimum": 2, "maximum": 5000} in samples["anyOf"]
+    assert "minimum" not in samples  # the document's bound is the validator's, not ge=0
+
+
+@given(st.integers(-10, 6000))
+def test_the_document_and_the_validator_agree_on_risk_samples(document, samples):
+    """A value the document admits is accepted, one it refuses is refused, at risk.samples
+    with the schemas' one wording ("must be at least 2 (got 1)")."""
+    import jsonschema
+    from pydantic import ValidationError
+
+    import schemas
+
+    schema = document["components"]["schemas"]["RiskSettings"]["properties"]["samples"]
+    documented = jsonschema.Draft202012Validator(schema).is_valid(samples)
+    try:
+        schemas.RiskSettings(samples=samples)
+        accepted = True
+    except ValidationError as exc:
+        accepted = False
+        [error] = schemas.field_errors(exc.errors())
+        assert error.loc == "samples" and error.value == samples
+        assert error.message.startswith("must be at")
+    assert accepted == documented
+    if samples == 1:
+        assert not accepted
