@@ -1,11 +1,14 @@
 """The plan store: every plan with its request and timings, behind a small interface.
 
-``PlanStore`` is what the service needs; ``SqlitePlanStore`` is the default
-implementation (one WAL-mode file under the data directory). A PostgreSQL
-store would implement the same protocol.
+``PlanStore`` is what the service needs, plans and accepted jobs;
+``SqlitePlanStore`` is the default implementation (one WAL-mode file under
+the data directory), ``server.store.postgres.PostgresPlanStore`` the one that
+replicas share (``FIREDROP_DATABASE_URL``; psycopg is an optional extra, so it
+is not imported here).
 """
 
 from server.store.base import (
+    JobRecord,
     PlanRecord,
     PlanStore,
     StoreError,
@@ -17,6 +20,7 @@ from server.store.base import (
 from server.store.sqlite import SqlitePlanStore
 
 __all__ = [
+    "JobRecord",
     "PlanRecord",
     "PlanStore",
     "SqlitePlanStore",

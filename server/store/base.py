@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Any, Literal, Protocol
@@ -42,6 +43,27 @@ class PlanRecord:
             "wall_ms": self.wall_ms,
             "seq": self.seq,
         }
+
+
+@dataclass(frozen=True)
+class JobRecord:
+    """One accepted plan job as the store keeps it until its plan is stored.
+
+    ``state`` is "queued" (waiting, or claimed and in a replica's solver pool),
+    "running" (a worker solves it) or "failed" (``problem_json`` says why, kept
+    for ``FIREDROP_JOB_RETENTION_S``). A claim is ``claimed_by`` (a replica's
+    id) until ``lease_until``; a replica renews its leases while it works.
+    """
+
+    id: str
+    kind: str
+    payload_json: str
+    deadline_s: float
+    created_at: datetime
+    replanned_from: str | None = None
+    state: str = "queued"
+    claimed_by: str | None = None
+    problem_json: str | None = None
 
 
 class StoreError(Exception):
@@ -91,3 +113,41 @@ class PlanStore(Protocol):
     def health(self) -> StoreHealth: ...
 
     def close(self) -> None: ...
+
+    # The job queue lives in the same database as the plans: a job's plan is
+    # stored and the job deleted in one transaction, so a poller always finds
+    # one of the two, and a job whose claim was lost stores nothing.
+
+    def add_job(self, job: JobRecord, replica: str, lease_s: float) -> None:
+        """Store an accepted job, claimed by ``replica`` (committed before it returns)."""
+        ...
+
+    def get_job(self, job_id: str) -> JobRecord | None: ...
+
+    def claim_jobs(
+        self, replica: str, lease_s: float, limit: int
+    ) -> builtins.list[JobRecord]:
+        """Claim up to ``limit`` unfinished jobs nobody holds (never claimed, released, or
+        their lease expired), oldest first; none is given to two replicas."""
+        ...
+
+    def renew_leases(self, replica: str, states: dict[str, str], lease_s: float) -> set[str]:
+        """Extend the leases of ``replica``'s jobs (id -> state now); the ids still held."""
+        ...
+
+    def release_job(self, job_id: str, replica: str) -> None:
+        """Give a claimed job back to the queue (a replica stopping before it ran)."""
+        ...
+
+    def finish_job(self, job_id: str, replica: str, record: PlanRecord) -> bool:
+        """Store the job's plan and delete the job, if ``replica`` still holds it; else
+        store nothing and answer False (another replica took it over)."""
+        ...
+
+    def fail_job(self, job_id: str, replica: str, problem_json: str, keep_s: float) -> bool:
+        """Mark the held job failed with its problem, kept ``keep_s`` for pollers."""
+        ...
+
+    def delete_job(self, job_id: str) -> bool:
+        """Remove a job (cancelled before it ran); False if there was none."""
+        ...

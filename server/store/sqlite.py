@@ -14,6 +14,7 @@ import logging
 import os
 import sqlite3
 import threading
+from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 from urllib.parse import quote
@@ -26,11 +27,13 @@ from server.store.base import (
     StoreReadOnly,
     StoreUnavailable,
 )
+from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
 
 log = logging.getLogger("firedrop.store")
 
-SCHEMA_VERSION = 2
-"""1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from)."""
+SCHEMA_VERSION = 3
+"""1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from);
+3: the accepted jobs (``sqlite_jobs``)."""
 
 RESERVE_BYTES = 512 * 1024
 """A file of this size kept beside the store and given up when the disk is full, so that
@@ -74,7 +77,8 @@ _COLUMNS = (
 )
 # Listings read the sequence as rowid in a version-1 store that could not be migrated
 # (read-only or full): nothing is stored there, so rowid order is store order.
-_SEQ = {1: "rowid", 2: "seq"}
+_SEQ = {1: "rowid", 2: "seq", 3: "seq"}
+_MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA}
 
 
 def _to_us(moment: datetime) -> int:
@@ -125,7 +129,7 @@ def _read_only_mount(directory: Path) -> bool:
     return not os.access(directory, os.W_OK)
 
 
-class SqlitePlanStore:
+class SqlitePlanStore(SqliteJobQueue):
     """Implements ``PlanStore`` on SQLite. Thread-safe: one connection behind a lock.
 
     Degraded states keep every stored plan readable: a read-only file or mount
@@ -231,7 +235,7 @@ class SqlitePlanStore:
             db.execute(f"PRAGMA max_page_count = {max(16, max_bytes // page)}")
         # Only an older file is written to here: a restart on a full disk must not write.
         if version < SCHEMA_VERSION:
-            steps = (_SCHEMA if version < 1 else "") + _MIGRATE_2
+            steps = "".join(_MIGRATIONS[v] for v in range(version + 1, SCHEMA_VERSION + 1))
             db.executescript(f"BEGIN; {steps} PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;")
 
     def _make_reserve(self) -> None:
@@ -259,6 +263,9 @@ class SqlitePlanStore:
     # PlanStore.
 
     def put(self, record: PlanRecord) -> None:
+        self._transaction(lambda: self._insert_plan(record))
+
+    def _insert_plan(self, record: PlanRecord) -> None:
         row = (
             record.id,
             _to_us(record.created_at),
@@ -274,18 +281,21 @@ class SqlitePlanStore:
             record.replanned_from,
             record.plan_json,
         )
+        seq = self._db.execute(
+            "UPDATE store_sequence SET last_seq = last_seq + 1 RETURNING last_seq"
+        ).fetchone()[0]
+        self._db.execute(
+            f"INSERT INTO plans ({_COLUMNS}, plan_json, seq) VALUES "
+            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (*row, seq),
+        )
+
+    def _transaction(self, body: Callable[[], T]) -> T:
         with self._lock:
             self._require_writable()
             try:
                 self._db.execute("BEGIN IMMEDIATE")
-                seq = self._db.execute(
-                    "UPDATE store_sequence SET last_seq = last_seq + 1 RETURNING last_seq"
-                ).fetchone()[0]
-                self._db.execute(
-                    f"INSERT INTO plans ({_COLUMNS}, plan_json, seq) VALUES "
-                    "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    (*row, seq),
-                )
+                result = body()
                 self._db.execute("COMMIT")
             except sqlite3.Error as exc:
                 self._rollback()
@@ -293,6 +303,29 @@ class SqlitePlanStore:
                 self._health = _health_of(error)
                 raise error from None
             self._recovered()
+            return result
+
+    def _execute(self, sql: str, args: tuple) -> int:
+        return self._db.execute(sql, args).rowcount
+
+    def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
+        with self._lock:
+            self._require_writable()
+            try:
+                cursor = self._db.execute(sql, args)
+                rows = cursor.fetchall()
+            except sqlite3.Error as exc:
+                error = _classify(exc, self.path)
+                self._health = _health_of(error)
+                raise error from None
+            return cursor.rowcount, rows
+
+    def _read(self, sql: str, args: tuple) -> list[tuple]:
+        with self._lock:
+            try:
+                return self._db.execute(sql, args).fetchall()
+            except sqlite3.Error as exc:
+                raise _classify(exc, self.path) from None
 
     def get(self, plan_id: str) -> PlanRecord | None:
         with self._lock:

@@ -14,6 +14,28 @@ import pytest
 from service_harness import API_KEY, OTHER_KEY, Server
 
 
+@pytest.fixture(scope="session")
+def pg_cluster():
+    """A real PostgreSQL server for the session (tests/pg_cluster.py); fails if none installed."""
+    from pg_cluster import ClusterMissing, PgCluster
+
+    try:
+        cluster = PgCluster()
+    except ClusterMissing as exc:
+        pytest.fail(str(exc), pytrace=False)
+    try:
+        cluster.init().start()
+        yield cluster
+    finally:
+        cluster.destroy()
+
+
+@pytest.fixture
+def pg_url(pg_cluster) -> str:
+    """The URL of a fresh, empty database on the session's PostgreSQL server."""
+    return pg_cluster.create_database()
+
+
 @pytest.fixture
 def make_server(tmp_path) -> Iterator:
     """Factory of extra servers for one test; all of them are cleaned up after it."""

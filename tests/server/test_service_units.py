@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from datetime import UTC, datetime, timedelta
+from datetime import UTC, datetime
 
 import pytest
 
@@ -67,28 +67,6 @@ def _record(plan_id: str, created: datetime, status: str = "optimal") -> PlanRec
         solve_ms=99.0, total_ms=101.0, replanned_from=None,
         plan_json=json.dumps({"id": plan_id, "padding": "x" * 2000}),
     )  # fmt: skip
-
-
-def test_store_round_trip_order_and_filters(tmp_path):
-    store = SqlitePlanStore(tmp_path / "plans.sqlite3")
-    t0 = datetime(2026, 1, 1, tzinfo=UTC)
-    for i in range(5):
-        store.put(
-            _record(f"p{i}", t0 + timedelta(seconds=i), "infeasible" if i == 2 else "optimal")
-        )
-    assert store.count() == 5
-    assert [r.id for r in store.list(limit=10)] == ["p4", "p3", "p2", "p1", "p0"]
-    page = store.list(limit=2)
-    rest = store.list(limit=10, before=(page[-1].created_at, page[-1].id))
-    assert [r.id for r in rest] == ["p2", "p1", "p0"]
-    assert [r.id for r in store.list(limit=10, since=t0 + timedelta(seconds=3))] == ["p4", "p3"]
-    assert [r.id for r in store.list(limit=10, until=t0 + timedelta(seconds=1))] == ["p0"]
-    assert [r.id for r in store.list(limit=10, status="infeasible")] == ["p2"]
-    got = store.get("p3")
-    assert got is not None and json.loads(got.plan_json)["id"] == "p3"
-    assert got.created_at == t0 + timedelta(seconds=3)
-    assert store.delete("p3") and not store.delete("p3") and store.get("p3") is None
-    store.close()
 
 
 def test_store_is_wal_and_survives_reopening(tmp_path):

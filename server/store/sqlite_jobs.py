@@ -1,0 +1,167 @@
+"""The job queue of the SQLite store: accepted jobs survive a restart of the one service.
+
+One SQLite file serves one service process (docs/deployment.md), so a claim
+held by any other replica id is a claim of a process that is gone: the new
+process takes such jobs at once instead of waiting for their leases. Times
+are the machine's clock in microseconds, as the plans' are.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from datetime import UTC, datetime
+from typing import TypeVar
+
+from server.store.base import JobRecord, PlanRecord
+
+T = TypeVar("T")
+
+JOBS_SCHEMA = """
+CREATE TABLE jobs (
+    id             TEXT PRIMARY KEY,
+    kind           TEXT NOT NULL,
+    payload_json   TEXT NOT NULL,
+    deadline_s     REAL NOT NULL,
+    created_us     INTEGER NOT NULL,
+    replanned_from TEXT,
+    state          TEXT NOT NULL DEFAULT 'queued',
+    claimed_by     TEXT,
+    lease_until_us INTEGER,
+    problem_json   TEXT,
+    expires_us     INTEGER
+);
+"""
+"""Version 3 of the SQLite schema: the jobs, until their plan is stored."""
+
+_JOB_COLUMNS = (
+    "id, kind, payload_json, deadline_s, created_us, replanned_from, state, claimed_by, "
+    "problem_json"
+)
+
+
+def _now_us(after_s: float = 0.0) -> int:
+    return int((time.time() + after_s) * 1e6)
+
+
+class SqliteJobQueue:
+    """The ``PlanStore`` job methods on SQLite; mixed into ``SqlitePlanStore``."""
+
+    # SqlitePlanStore provides these: each under its lock, SQLite's errors classified.
+    _version: int
+    _writable: bool
+
+    def _read(self, sql: str, args: tuple) -> list[tuple]:
+        raise NotImplementedError
+
+    def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
+        """One statement in its own transaction: (rows changed, rows returned)."""
+        raise NotImplementedError
+
+    def _transaction(self, body: Callable[[], T]) -> T:
+        """``body`` inside BEGIN IMMEDIATE ... COMMIT, rolled back if it raises."""
+        raise NotImplementedError
+
+    def _insert_plan(self, record: PlanRecord) -> None:
+        """Number and insert a plan, inside the caller's transaction."""
+        raise NotImplementedError
+
+    def _execute(self, sql: str, args: tuple) -> int:
+        """One statement inside ``_transaction``'s body: the rows it changed."""
+        raise NotImplementedError
+
+    def add_job(self, job: JobRecord, replica: str, lease_s: float) -> None:
+        self._write(
+            "INSERT INTO jobs (id, kind, payload_json, deadline_s, created_us, replanned_from, "
+            "state, claimed_by, lease_until_us) VALUES (?, ?, ?, ?, ?, ?, 'queued', ?, ?)",
+            (job.id, job.kind, job.payload_json, job.deadline_s, _to_us(job.created_at),
+             job.replanned_from, replica, _now_us(lease_s)),
+        )  # fmt: skip
+
+    def get_job(self, job_id: str) -> JobRecord | None:
+        if self._version < 3:
+            return None  # A read-only store from before jobs were stored has none.
+        rows = self._read(
+            f"SELECT {_JOB_COLUMNS} FROM jobs WHERE id = ? "
+            "AND (state <> 'failed' OR expires_us > ?)",
+            (job_id, _now_us()),
+        )
+        return _job(rows[0]) if rows else None
+
+    def claim_jobs(self, replica: str, lease_s: float, limit: int) -> list[JobRecord]:
+        if limit <= 0 or self._version < 3 or not self._writable:
+            return []
+        now = _now_us()
+        self._write("DELETE FROM jobs WHERE state = 'failed' AND expires_us < ?", (now,))
+        _, rows = self._write(
+            "UPDATE jobs SET claimed_by = ?, lease_until_us = ?, state = 'queued' "
+            "WHERE id IN (SELECT id FROM jobs WHERE state <> 'failed' "
+            "AND (claimed_by IS NULL OR claimed_by <> ? OR lease_until_us < ?) "
+            f"ORDER BY created_us LIMIT ?) RETURNING {_JOB_COLUMNS}",
+            (replica, _now_us(lease_s), replica, now, limit),
+        )
+        return sorted((_job(row) for row in rows), key=lambda j: j.created_at)
+
+    def renew_leases(self, replica: str, states: dict[str, str], lease_s: float) -> set[str]:
+        held: set[str] = set()
+        until = _now_us(lease_s)
+        for job_id, state in states.items():
+            changed, _ = self._write(
+                "UPDATE jobs SET lease_until_us = ?, state = ? "
+                "WHERE id = ? AND claimed_by = ? AND state <> 'failed'",
+                (until, state, job_id, replica),
+            )
+            if changed:
+                held.add(job_id)
+        return held
+
+    def release_job(self, job_id: str, replica: str) -> None:
+        self._write(
+            "UPDATE jobs SET claimed_by = NULL, lease_until_us = NULL, state = 'queued' "
+            "WHERE id = ? AND claimed_by = ? AND state <> 'failed'",
+            (job_id, replica),
+        )
+
+    def finish_job(self, job_id: str, replica: str, record: PlanRecord) -> bool:
+        def body() -> bool:
+            held = self._execute(
+                "DELETE FROM jobs WHERE id = ? AND claimed_by = ? AND state <> 'failed'",
+                (job_id, replica),
+            )
+            if held:
+                self._insert_plan(record)
+            return held > 0
+
+        return self._transaction(body)
+
+    def fail_job(self, job_id: str, replica: str, problem_json: str, keep_s: float) -> bool:
+        changed, _ = self._write(
+            "UPDATE jobs SET state = 'failed', problem_json = ?, claimed_by = NULL, "
+            "lease_until_us = NULL, expires_us = ? "
+            "WHERE id = ? AND claimed_by = ? AND state <> 'failed'",
+            (problem_json, _now_us(keep_s), job_id, replica),
+        )
+        return changed > 0
+
+    def delete_job(self, job_id: str) -> bool:
+        return self._write("DELETE FROM jobs WHERE id = ?", (job_id,))[0] > 0
+
+
+def _to_us(moment: datetime) -> int:
+    if moment.tzinfo is None:
+        moment = moment.replace(tzinfo=UTC)
+    return int(round(moment.timestamp() * 1e6))
+
+
+def _job(row: tuple) -> JobRecord:
+    return JobRecord(
+        id=row[0],
+        kind=row[1],
+        payload_json=row[2],
+        deadline_s=row[3],
+        created_at=datetime.fromtimestamp(row[4] / 1e6, tz=UTC),
+        replanned_from=row[5],
+        state=row[6],
+        claimed_by=row[7],
+        problem_json=row[8],
+    )
