@@ -341,7 +341,12 @@ def _run_compile(args: argparse.Namespace) -> int:
     from planner.model.scenario import Nodes
     from planner.search.compile_all import compile_missing
 
-    compile_missing(Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional)
+    try:
+        compile_missing(Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional)
+    except KeyboardInterrupt:
+        # What was compiled is kept (each library lands whole); the next run goes on.
+        print("compile-solvers stopped; the libraries compiled so far are kept", flush=True)
+        return 130
     return 0
 
 

@@ -53,6 +53,8 @@ async def compile_in_background(nodes: Nodes | None = None) -> int | None:
         stdout=asyncio.subprocess.PIPE,
         stderr=asyncio.subprocess.STDOUT,
         preexec_fn=_lower_priority,
+        # Its own session: a Ctrl-C in the terminal reaches the service, which stops it.
+        start_new_session=True,
     )  # fmt: skip
     try:
         assert child.stdout is not None

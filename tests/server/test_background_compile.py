@@ -68,6 +68,7 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
     assert f"compiling {expected} solver libraries in the background" in caplog.text
     assert f"background compile: compiled 1 of {expected}: drop_" in caplog.text
     assert "background compile stopped with the service" in caplog.text
+    assert "Traceback" not in caplog.text
     assert _children_with(tmp_path) == []
     assert list(tmp_path.glob("*.so")), "the library compiled before the stop is kept"
     assert not list(tmp_path.glob("*.part")), "no half-written library is left"
