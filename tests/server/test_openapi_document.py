@@ -138,3 +138,25 @@ def test_the_document_and_the_validator_agree_on_risk_samples(document, samples)
     assert accepted == documented
     if samples == 1:
         assert not accepted
+
+
+def test_every_export_format_lists_its_media_type_and_an_example(document):
+    """Each ``format`` of the trajectory export is documented under the media type it
+    answers in (``MEDIA_TYPES``, what the route sends), with an example of its text."""
+    from typing import get_args
+
+    from server.api.routes.trajectory import MEDIA_TYPES, Format
+
+    answer = document["paths"]["/v1/plans/{plan_id}/trajectory"]["get"]["responses"]["200"]
+    content = answer["content"]
+    assert set(MEDIA_TYPES) == set(get_args(Format))  # every format has its media type
+    for format in get_args(Format):
+        media = MEDIA_TYPES[format].split(";")[0]
+        assert media in content, f"format={format} answers {media}, not in the document"
+        example = content[media]["examples"][format]["value"]
+        if media == "application/json":
+            assert isinstance(example, dict) and example
+        else:
+            assert isinstance(example, str) and "\n" in example
+    assert "text/plain" in content and "text/csv" in content
+    assert format in answer["description"]

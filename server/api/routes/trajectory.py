@@ -13,6 +13,7 @@ from starlette.concurrency import run_in_threadpool
 
 from schemas import FieldError
 from server.api.deps import JobsDep, SettingsDep, StoreDep
+from server.api.export_examples import export_content, export_description
 from server.api.lookup import load_record
 from server.core.problems import ServiceError, responses, validation_problem
 from server.exports import export
@@ -132,10 +133,14 @@ def _export_file(
     "/{plan_id}/trajectory",
     responses={
         200: {
-            "description": "The export text",
-            "content": {
-                "text/csv": {"schema": {"type": "string"}},
-                "application/json": {"schema": {"type": "object"}},
+            "description": export_description(MEDIA_TYPES),
+            "content": export_content(MEDIA_TYPES),
+            "headers": {
+                "Content-Disposition": {
+                    "description": "inline, with the file name of the format",
+                    "schema": {"type": "string"},
+                    "example": 'inline; filename="trajectory-3f2c9a6e-mrs.txt"',
+                }
             },
         },
         **responses(404, 409, 422, 503),
