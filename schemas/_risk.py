@@ -165,6 +165,15 @@ class ClearanceQuantiles(Output):
     p50: float = Field(description="m")
 
 
+class ClearanceBand(Output):
+    """The clearance above the terrain (eq. 18) along the flight, over the samples: at each
+    of the plan's node times, the 5 % and 50 % quantiles of the flights' clearance there."""
+
+    time_s: list[float] = Field(description="The plan's node times, s from its start")
+    p05_m: list[float] = Field(description="5 % of the flights are lower than this there, m")
+    p50_m: list[float] = Field(description="The median flight's clearance there, m")
+
+
 class Probability(Output):
     """A share of the samples, with its Wilson score 95 % interval."""
 
@@ -200,6 +209,9 @@ class LoopFigures(LandingFigures):
     )
     stuck_payload_crash_probability: Probability = Field(
         description="The same flight with the payload stuck hits the terrain"
+    )
+    clearance_band: ClearanceBand | None = Field(
+        None, description="The clearance along the flight over the samples (per time, p05/p50)"
     )
     centroid: LandingFigures | None = Field(
         None, description="The mass-weighted centroid's landing (gradual release only)"

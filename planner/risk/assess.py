@@ -8,7 +8,8 @@ and reports, per loop and trigger, the figures F of issue 17::
      "cep50_m", "cep90_m", "min_clearance_m": {"p01", "p05", "p50"},
      "ground_contact_probability": {"estimate", "ci95": [lo, hi]},
      "below_min_clearance_probability": {...},
-     "stuck_payload_crash_probability": {...}}
+     "stuck_payload_crash_probability": {...},
+     "clearance_band": {"time_s", "p05_m", "p50_m"}}
 
 plus, for a gradual release (pump, bucket), ``"centroid"``: the landing
 figures of the mass-weighted centroid. Landings are of the aimed parcel
@@ -24,7 +25,12 @@ from typing import Any
 import numpy as np
 
 from planner.report.manoeuvre import Manoeuvre
-from planner.risk.figures import clearance_quantiles, landing_figures, probability
+from planner.risk.figures import (
+    clearance_band,
+    clearance_quantiles,
+    landing_figures,
+    probability,
+)
 from planner.risk.montecarlo import MonteCarlo, Outcomes, monte_carlo
 from planner.risk.sampled import sampled_flights
 from planner.risk.tracker import TrackerWeights
@@ -114,6 +120,7 @@ def outcome_figures(outcomes: Outcomes, result: MonteCarlo) -> dict[str, Any]:
             o.min_clearance < result.min_clearance_m - BELOW_TOLERANCE_M
         ),
         "stuck_payload_crash_probability": probability(o.stuck_crash),
+        "clearance_band": clearance_band(o.clearance_times, o.clearance),
     }
     if result.gradual and np.isfinite(o.centroid_along).all():
         figures["centroid"] = landing_figures(o.centroid_along, o.centroid_across)

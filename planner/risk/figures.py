@@ -70,3 +70,14 @@ def landing_figures(along: np.ndarray, across: np.ndarray) -> dict[str, Any]:
         "landing_cross_m": moments(across),
         **circular_errors(along, across),
     }
+
+
+def clearance_band(times: np.ndarray, clearance: np.ndarray) -> dict[str, list[float]]:
+    """The per-time band of eq. 18 over the samples: at each time (K,), the 5 % and 50 %
+    quantiles of the flights' clearance (K, S) there, m."""
+    p05, p50 = np.quantile(clearance, [0.05, 0.5], axis=1)
+    return {
+        "time_s": [round(float(t), 4) for t in times],
+        "p05_m": [round(float(c), 4) for c in p05],
+        "p50_m": [round(float(c), 4) for c in p50],
+    }

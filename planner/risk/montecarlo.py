@@ -41,6 +41,8 @@ class Outcomes:
         nan for the immediate one).
     min_clearance : eq. 18 over the flight; stuck_crash : the same sample with the
         payload stuck hit the terrain.
+    clearance_times : (K,) s, the plan's node times; clearance : (K, S) eq. 18 of each
+        flight there (the per-time band of :func:`planner.risk.figures.clearance_band`).
     """
 
     trigger: str
@@ -50,6 +52,8 @@ class Outcomes:
     centroid_across: np.ndarray
     min_clearance: np.ndarray
     stuck_crash: np.ndarray
+    clearance_times: np.ndarray
+    clearance: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -212,6 +216,8 @@ class _Landing:
         centroid_along = flights.centroid_along[cols] + (along - ideal.along)
         centroid_across = flights.centroid_across[cols] + (across - ideal.across)
         samples = cols.stop - cols.start
+        # The band at the plan's nodes: the boundaries where the shooting interval changes.
+        nodes = np.r_[0, np.flatnonzero(np.diff(grid.interval)) + 1, grid.steps]
         return Outcomes(
             trigger=trigger,
             along=centroid_along if self.aims_centroid else along,
@@ -220,4 +226,6 @@ class _Landing:
             centroid_across=centroid_across,
             min_clearance=flights.min_clearance[cols],
             stuck_crash=flights.stuck_crash[-samples:],
+            clearance_times=grid.times[nodes],
+            clearance=flights.clearance[nodes][:, cols],
         )

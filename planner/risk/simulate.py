@@ -60,6 +60,7 @@ class Flights:
     min_clearance : (C,) over [0, t_f] (m); centroid_along, centroid_across :
     (C,) the mass-weighted landing of a gradual release (nan otherwise);
     stuck_crash : (C,) a stuck column hit the terrain before it climbed;
+    clearance : (M+1, C) eq. 18 at every step boundary (the per-time band's input);
     path : (M+1, 8, C) the states at the step boundaries, when recorded.
     """
 
@@ -69,6 +70,7 @@ class Flights:
     centroid_along: np.ndarray
     centroid_across: np.ndarray
     stuck_crash: np.ndarray
+    clearance: np.ndarray
     path: np.ndarray | None = None
 
 
@@ -107,6 +109,7 @@ def fly(
         centroid_along=run.centroid(1),
         centroid_across=run.centroid(2),
         stuck_crash=stuck_recovery(grid, run.cols, run.z, run.min_clearance),
+        clearance=np.stack(run.clearances),
         path=None if path is None else np.stack(path),
     )
 
@@ -145,6 +148,7 @@ class Run:
         self.z, self.z_prev = z, z
         self.caught = np.full((6, cols.count), np.nan)
         self.min_clearance = self.clearance(z)
+        self.clearances = [self.min_clearance]  # at each step boundary so far
         self.aboard = cols.payload_mass.copy()
         self.parcels = np.zeros((3, cols.count))  # mass, mass x along, mass x across
         self.prediction = np.full(cols.count, -np.inf)
@@ -155,6 +159,7 @@ class Run:
         run = Run(self.grid, self.law, cols, self.z[:, cols.sample])
         run.z_prev = self.z_prev[:, cols.sample]
         run.min_clearance = self.min_clearance[cols.sample]
+        run.clearances = [c[cols.sample] for c in self.clearances]
         return run
 
     def clearance(self, z: np.ndarray) -> np.ndarray:
@@ -186,7 +191,9 @@ class Run:
         self._catch(t0, t1, self.z, z_next)
         if self.law.gradual:
             self._parcels(t1, self.z, z_next)
-        self.min_clearance = np.minimum(self.min_clearance, self.clearance(z_next))
+        clearance = self.clearance(z_next)
+        self.clearances.append(clearance)
+        self.min_clearance = np.minimum(self.min_clearance, clearance)
         self.z_prev, self.z = self.z, z_next
 
     def _catch(self, t0: float, t1: float, z0: np.ndarray, z1: np.ndarray) -> None:

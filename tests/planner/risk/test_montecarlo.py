@@ -146,3 +146,33 @@ def test_gradual_release_without_uncertainty_lands_where_verify_lands(planner, m
         "cep50_m",
         "cep90_m",
     }
+
+
+def test_without_uncertainty_the_clearance_band_is_the_plans_own_clearance(paper_plan):
+    result = monte_carlo(paper_plan, Uncertainty.none(), samples=3, seed=1)
+    rise = float(paper_plan.plane.rise)
+    nominal = paper_plan.states[:, 2] - rise * paper_plan.states[:, 0]  # eq. 18 on the track
+    for outcomes in (result.open_loop, result.closed_loop, result.closed_loop_time_trigger):
+        band = assess_band(outcomes)
+        assert np.allclose(band["time_s"], paper_plan.node_times, atol=1e-4)
+        assert np.abs(np.array(band["p05_m"]) - nominal).max() < 0.02
+        assert np.abs(np.array(band["p50_m"]) - nominal).max() < 0.02
+
+
+def test_the_band_sits_above_the_least_clearance_quantile_and_in_order(paper_plan):
+    # At every time each flight is at least as high as its own lowest point, so the
+    # band's 5 % at any time is at least the 5 % of the flights' least clearance.
+    result = monte_carlo(paper_plan, Uncertainty(), samples=80, seed=3)
+    for outcomes in (result.open_loop, result.closed_loop):
+        band = assess_band(outcomes)
+        p05, p50 = np.array(band["p05_m"]), np.array(band["p50_m"])
+        assert (p05 <= p50 + 1e-12).all()
+        assert p05.min() >= np.quantile(outcomes.min_clearance, 0.05) - 1e-4  # rounded to 0.1 mm
+        # And it is a real band: the samples spread at some time.
+        assert (p50 - p05).max() > 0.05
+
+
+def assess_band(outcomes):
+    from planner.risk.figures import clearance_band
+
+    return clearance_band(outcomes.clearance_times, outcomes.clearance)
