@@ -503,3 +503,68 @@ def test_the_comparison_uses_short_labels_and_highlights_what_differs(page, clie
     screenshot(page, "viewer-compare")
     page.get_by_role("tab", name="Summary").click()
     page.get_by_role("checkbox", name="Re-plan on change").check()
+
+
+# Issue 18: the safety modes, the stuck-payload branch, the plume, the conventional ghost.
+
+
+def tick(page: Page, label: str, checked: bool) -> None:
+    box = page.get_by_role("checkbox", name=label)
+    box.check() if checked else box.uncheck()
+
+
+def canvas_pixels(page: Page, name: str) -> np.ndarray:
+    png = scene_canvas(page).screenshot(path=str(SCREENSHOTS / f"{name}.png"))
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+
+def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_drawn(page, client):
+    from viewer import safety_geometry
+
+    page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+    set_small_problem(page, payload_kg=0.85)
+    type_value(page, "Wind speed", 0.0)
+    open_folder_of(page, "Safety", "Stuck-payload failsafe")
+    tick(page, "Stuck-payload failsafe", True)
+    tick(page, "Zone radius from footprint", False)
+    type_value(page, "Fire zone radius (m)", 6.0)
+    type_value(page, "Plume height (m)", 18.0)
+    rows = press_plan(page)
+
+    plan = client.get_plan(rows["Plan"])
+    assert plan.request.safety.failsafe == "stuck_payload"
+    assert plan.request.fire_zone.radius_m == 6.0 and plan.request.fire_zone.plume_height_m == 18.0
+    assert plan.failsafe_trajectory is not None and plan.exposure is not None
+    survives = plan.verification.survives_release_failure
+    failsafe_row = rows["Stuck-payload failsafe"]
+    assert ("survives" in failsafe_row) == survives and ("crashes" in failsafe_row) != survives
+    assert rows["Exposure"].startswith(f"{plan.exposure.time_in_zone_s:.2f} s inside")
+    if plan.exposure_ratio is not None:
+        assert rows["Exposure ratio"].startswith(f"{plan.exposure_ratio:.2f} (conventional")
+
+    # The branch in its own colour, marked by the verdict; its label in words.
+    page.get_by_role("button", name="Pause").click()
+    dismiss_notifications(page)
+    time.sleep(1.0)
+    color = (safety_geometry.FAILSAFE_SURVIVES_COLOR if survives
+             else safety_geometry.FAILSAFE_CRASH_COLOR)  # fmt: skip
+    with_ghost = canvas_pixels(page, "viewer-failsafe-canvas")
+    near = np.linalg.norm(with_ghost - np.array(color), axis=-1) < 30.0
+    assert near.sum() > 20, "the failsafe branch in its verdict's colour"
+    verdict = "survives" if survives else "⚠ crashes"
+    page.get_by_text(f"stuck payload: {verdict}").first.wait_for(timeout=20_000)
+    screenshot(page, "viewer-failsafe")
+
+    # The conventional ghost is in the scene: hiding it changes the picture, showing it back
+    # restores it.
+    assert plan.conventional is not None and plan.conventional.status == "optimal"
+    tick(page, "Show conventional drop", False)
+    time.sleep(1.0)
+    without_ghost = canvas_pixels(page, "viewer-failsafe-no-ghost")
+    changed = (np.abs(with_ghost - without_ghost).sum(axis=-1) > 30).sum()
+    assert changed > 50, "the conventional drop's ghost was on screen"
+    tick(page, "Show conventional drop", True)
+    tick(page, "Stuck-payload failsafe", False)
+    tick(page, "Zone radius from footprint", True)
+    page.get_by_role("button", name="Play").click()
+    page.get_by_role("checkbox", name="Re-plan on change").check()
