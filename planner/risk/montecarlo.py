@@ -16,16 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.ballistics import landing_along_plane
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import IMPACT, STUCK, TIME
 from planner.risk.draws import Draws, draw
 from planner.risk.grid import StepGrid, step_grid
 from planner.risk.mass import release_law
 from planner.risk.payload_flight import drag_landing, ideal_landing
-from planner.risk.plane import Air
+from planner.risk.reference import reference_tracking
 from planner.risk.simulate import Flights, Tracking, fly
-from planner.risk.tracker import TrackerWeights, tracker_gains
+from planner.risk.tracker import TrackerWeights
 from planner.risk.uncertainty import Uncertainty
 
 OPEN_LOOP_STEPS = 1
@@ -150,43 +149,7 @@ def _triggers(samples: int, released: int) -> np.ndarray:
 
 def nominal_tracking(plan: Manoeuvre, weights: TrackerWeights) -> Tracking:
     """The nominal flight on the closed loop's grid (no uncertainty) and the tracker about it."""
-    grid = step_grid(plan, CLOSED_LOOP_STEPS)
-    law = release_law(plan)
-    nominal_draws = draw(plan, grid, Uncertainty.none(), 1, np.random.default_rng(0))
-    flown = fly(
-        grid, law, plan.states[0], nominal_draws, np.zeros(1, int), np.full(1, TIME), record=True
-    )
-    assert flown.path is not None
-    nominal = flown.path[:, :5, 0]
-    vehicle, payload = plan.scenario.vehicle, plan.scenario.payload
-    one = np.ones(1)
-    mass = np.array(
-        [
-            1.0
-            / law.inverse_mass(
-                t0, h, grid.release_time * one, payload.mass_kg * one, vehicle.mass_kg
-            )[0]
-            for t0, h in zip(grid.times[:-1], grid.dt, strict=True)
-        ]
-    )
-    u = np.vstack([grid.theta_ref, grid.thrust_in_plane])
-    n = grid.steps
-    p = grid.plane
-    air = Air(np.full(n, p.wind_along), np.full(n, p.wind_across), np.full(n, p.wind_vertical))
-    gains = tracker_gains(
-        nominal[:-1].T,
-        u,
-        grid.dt,
-        mass,
-        vehicle.drag_k_kg_per_m,
-        vehicle.pitch_gain_per_s,
-        air,
-        weights,
-    )
-    px, vx, pz, vz, _ = plan.states[plan.release_node]
-    aim = float(landing_along_plane(float(px), float(vx), float(pz), float(vz), float(p.rise)))
-    limit = grid.usable_thrust if weights.thrust_limit_n is None else weights.thrust_limit_n
-    return Tracking(nominal, u, mass, gains, aim, limit)
+    return reference_tracking(plan, step_grid(plan, CLOSED_LOOP_STEPS), weights)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,114 @@
+"""A re-planned reference on the flight's own step grid: what the closed loop tracks next.
+
+When the closed loop re-plans (:mod:`planner.search.replan_loop`), the new plan
+starts at the state measured at time t0 and has nodes of its own. The flight
+keeps its step grid (its gusts and navigation noise are drawn on it), so
+the new plan is laid on that grid from the step of t0: each step flies the
+new plan's control of the interval its middle falls in (held after the new
+plan's end), and the tracker is rebuilt about the new plan's nominal flight
+over those steps (:func:`reference_tracking`). With t0 = 0 and the plan's own
+grid this is the tracker of the plan itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from planner.model.ballistics import landing_along_plane
+from planner.report.manoeuvre import Manoeuvre
+from planner.risk.columns import TIME
+from planner.risk.draws import draw
+from planner.risk.grid import StepGrid
+from planner.risk.mass import release_law
+from planner.risk.plane import Air
+from planner.risk.simulate import Tracking, fly
+from planner.risk.tracker import TrackerWeights, tracker_gains
+from planner.risk.uncertainty import Uncertainty
+
+
+def reference_grid(grid: StepGrid, plan: Manoeuvre, t0: float) -> StepGrid:
+    """``grid`` with the controls of ``plan`` (which starts at ``t0``) from t0's step on,
+    and its release time."""
+    k0 = first_step(grid, t0)
+    middle = grid.times[k0:-1] + 0.5 * grid.dt[k0:] - t0
+    j = np.clip(
+        np.searchsorted(plan.node_times, middle, side="right") - 1, 0, len(plan.controls) - 1
+    )
+    theta_ref, thrust = grid.theta_ref.copy(), grid.thrust_in_plane.copy()
+    theta_ref[k0:] = plan.controls[j, 0]
+    thrust[k0:] = plan.controls[j, 1] * plan.thrust_limit
+    return replace(
+        grid, theta_ref=theta_ref, thrust_in_plane=thrust, release_time=t0 + plan.release_time
+    )
+
+
+def first_step(grid: StepGrid, t0: float) -> int:
+    """The step that starts at or just after ``t0`` (a re-plan takes over from there)."""
+    return min(int(np.searchsorted(grid.times, t0 - 1e-9)), grid.steps)
+
+
+def reference_tracking(
+    plan: Manoeuvre,
+    grid: StepGrid,
+    weights: TrackerWeights,
+    t0: float = 0.0,
+    before: Tracking | None = None,
+) -> Tracking:
+    """The tracker about ``plan`` flown on ``grid`` (a :func:`reference_grid`) from ``t0``:
+    its nominal flight without uncertainty from the plan's first state, and the LQR gains
+    along it; the steps before t0 keep those of ``before``."""
+    k0 = first_step(grid, t0)
+    sub = _steps_from(grid, k0)
+    law = release_law(plan)
+    nominal_draws = draw(plan, sub, Uncertainty.none(), 1, np.random.default_rng(0))
+    flown = fly(
+        sub, law, plan.states[0], nominal_draws, np.zeros(1, int), np.full(1, TIME), record=True
+    )
+    assert flown.path is not None
+    nominal = flown.path[:, :5, 0]
+    vehicle, payload = plan.scenario.vehicle, plan.scenario.payload
+    one = np.ones(1)
+    mass = np.array(
+        [
+            1.0
+            / law.inverse_mass(
+                t, h, sub.release_time * one, payload.mass_kg * one, vehicle.mass_kg
+            )[0]
+            for t, h in zip(sub.times[:-1], sub.dt, strict=True)
+        ]
+    )
+    u = np.vstack([sub.theta_ref, sub.thrust_in_plane])
+    p = sub.plane
+    n = sub.steps
+    air = Air(np.full(n, p.wind_along), np.full(n, p.wind_across), np.full(n, p.wind_vertical))
+    gains = tracker_gains(
+        nominal[:-1].T, u, sub.dt, mass, vehicle.drag_k_kg_per_m, vehicle.pitch_gain_per_s,
+        air, weights,
+    )  # fmt: skip
+    px, vx, pz, vz, _ = plan.states[plan.release_node]
+    aim = float(landing_along_plane(float(px), float(vx), float(pz), float(vz), float(p.rise)))
+    limit = grid.usable_thrust if weights.thrust_limit_n is None else weights.thrust_limit_n
+    if k0 == 0 or before is None:
+        return Tracking(nominal, u, mass, gains, aim, limit)
+    return Tracking(
+        np.concatenate([before.nominal[:k0], nominal]),
+        np.concatenate([before.nominal_u[:, :k0], u], axis=1),
+        np.concatenate([before.nominal_mass[:k0], mass]),
+        replace(gains, in_plane=np.concatenate([before.gains.in_plane[:k0], gains.in_plane])),
+        aim,
+        limit,
+    )
+
+
+def _steps_from(grid: StepGrid, k0: int) -> StepGrid:
+    """The steps of ``grid`` from ``k0`` on (absolute times kept)."""
+    return replace(
+        grid,
+        times=grid.times[k0:],
+        dt=grid.dt[k0:],
+        interval=grid.interval[k0:],
+        theta_ref=grid.theta_ref[k0:],
+        thrust_in_plane=grid.thrust_in_plane[k0:],
+    )
