@@ -49,8 +49,13 @@ COPY schemas ./schemas
 COPY planner ./planner
 RUN python -m firedrop compile-solvers
 
-# The service: no viewer code, no viser, no compiler.
+# The service: no viewer code, no viser, no compiler. With the extras that scale it
+# out (docs/deployment.md): psycopg for FIREDROP_DATABASE_URL, Ray for FIREDROP_POOL=ray
+# (the Ray nodes of compose.yaml run this image too).
 FROM deps AS service
+RUN python -c "import tomllib; extras = tomllib.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']; print('\n'.join(extras['postgres'] + extras['ray']))" > /tmp/scale.txt \
+    && pip install -r /tmp/scale.txt \
+    && python -c "import psycopg, psycopg_pool, ray"
 COPY --from=solvers /opt/firedrop/solvers /opt/firedrop/solvers
 # The image ships the libraries and no compiler: nothing to compile at start-up.
 ENV FIREDROP_BACKGROUND_COMPILE=false

@@ -87,8 +87,7 @@ def _cmd(stage: str) -> list[str]:
 
 
 def test_the_images_and_compose_run_commands_the_cli_takes():
-    compose = yaml.safe_load((REPO / "compose.yaml").read_text())["services"]
-    commands = [_cmd("service"), _cmd("viewer"), compose["viewer"]["command"]]
+    commands = [_cmd("service"), _cmd("viewer"), COMPOSE["viewer"]["command"]]
     for command in commands:
         assert command[0] == "firedrop"
         _build_parser().parse_args(command[1:])  # exits 2 on an unknown option
@@ -96,13 +95,69 @@ def test_the_images_and_compose_run_commands_the_cli_takes():
     assert view.host == "0.0.0.0" and view.allow_remote  # a container binds all to be reached
 
 
-def test_compose_publishes_both_ports_on_loopback_only():
-    services = yaml.safe_load((REPO / "compose.yaml").read_text())["services"]
-    assert set(services) == {"planner", "viewer"}
-    assert services["planner"]["build"]["target"] == "service"
-    assert services["viewer"]["build"]["target"] == "viewer"
-    for service in services.values():
-        for port in service["ports"]:
+COMPOSE = yaml.safe_load((REPO / "compose.yaml").read_text())["services"]
+REPLICAS = ("planner-a", "planner-b")
+
+
+def test_compose_publishes_every_port_on_loopback_only():
+    assert set(COMPOSE) == {"postgres", "ray-head", "ray-worker", *REPLICAS, "viewer"}
+    for name in REPLICAS:
+        assert COMPOSE[name]["build"]["target"] == "service"
+    assert COMPOSE["viewer"]["build"]["target"] == "viewer"
+    for service in COMPOSE.values():
+        for port in service.get("ports", []):
             assert port.startswith("127.0.0.1:"), port
-    assert services["viewer"]["depends_on"]["planner"]["condition"] == "service_healthy"
-    assert "FIREDROP_API_KEYS" in services["planner"]["environment"]
+    hosts = [p.rsplit(":", 2)[1] for s in COMPOSE.values() for p in s.get("ports", [])]
+    assert len(hosts) == len(set(hosts)) == 3  # two replicas and the viewer, no clash
+    assert "ports" not in COMPOSE["postgres"] and "ports" not in COMPOSE["ray-head"]
+
+
+def test_every_compose_service_has_a_healthcheck_and_waits_for_what_it_needs():
+    for name, service in COMPOSE.items():
+        check = service.get("healthcheck", {})
+        assert check.get("test", [None])[0] in ("CMD", "CMD-SHELL"), name
+    for name in REPLICAS:
+        needs = COMPOSE[name]["depends_on"]
+        assert needs["postgres"]["condition"] == needs["ray-head"]["condition"] == "service_healthy"
+    assert COMPOSE["ray-worker"]["depends_on"]["ray-head"]["condition"] == "service_healthy"
+    # The viewer talks to a replica that is defined, once it is healthy.
+    viewer = _build_parser().parse_args(COMPOSE["viewer"]["command"][1:])
+    target = viewer.server.split("//")[1].split(":")[0]
+    assert COMPOSE["viewer"]["depends_on"][target]["condition"] == "service_healthy"
+
+
+def test_the_replicas_share_one_database_and_one_ray_cluster():
+    from server.core.config import Settings
+
+    environments = [COMPOSE[name]["environment"] for name in REPLICAS]
+    assert environments[0] == environments[1]
+    env = environments[0]
+    for name in env:  # every variable is a setting the service reads (no typo goes unread)
+        assert name.removeprefix("FIREDROP_").lower() in Settings.model_fields, name
+    url = env["FIREDROP_DATABASE_URL"]
+    assert url.startswith("postgresql://firedrop:") and url.endswith("@postgres:5432/firedrop")
+    # The password is the one variable both sides read, never written into the file.
+    password = COMPOSE["postgres"]["environment"]["POSTGRES_PASSWORD"]
+    assert password.startswith("${FIREDROP_DB_PASSWORD") and "${FIREDROP_DB_PASSWORD" in url
+    assert env["FIREDROP_POOL"] == "ray" and env["FIREDROP_RAY_ADDRESS"] == "ray-head:6379"
+    assert "FIREDROP_API_KEYS" in env
+    assert COMPOSE["postgres"]["image"].startswith("postgres:15")
+
+
+def test_the_ray_nodes_run_the_firedrop_image():
+    image = COMPOSE["planner-a"]["image"]
+    assert COMPOSE["ray-head"]["image"] == COMPOSE["ray-worker"]["image"] == image
+    assert COMPOSE["ray-head"]["command"] == ["ray", "start", "--head", "--port=6379", "--block"]
+    assert COMPOSE["ray-worker"]["command"] == [
+        "ray", "start", "--address=ray-head:6379", "--block"
+    ]  # fmt: skip
+
+
+def test_the_service_image_installs_the_scale_out_extras():
+    service = stages()["service"]
+    line = next(ln for ln in service if "optional-dependencies" in ln)
+    code = re.search(r'python -c "(.*?)" >', line).group(1)
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO,
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    names = {re.split(r"[\[<>=]", r)[0] for r in done.stdout.split("\n") if r}
+    assert names == {"psycopg", "psycopg-pool", "ray"}
