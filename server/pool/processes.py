@@ -61,6 +61,24 @@ IDLE_CHECK_S = 0.5
 _DEAD = object()
 
 
+def build_allowance_s(announced: list[float | None]) -> float:
+    """Seconds a task's kill time moves on for the builds its worker announced.
+
+    ``None`` announces a build: :data:`SHAPE_BUILD_ALLOWANCE_S` while it runs; a
+    number ends one: only the build's own time (at most the allowance) stays. Past
+    :data:`MAX_BUILDS_ALLOWED` builds, announcements extend nothing.
+    """
+    allowance, builds = 0.0, 0
+    for seconds in announced:
+        if seconds is None:
+            builds += 1
+            if builds <= MAX_BUILDS_ALLOWED:
+                allowance += SHAPE_BUILD_ALLOWANCE_S
+        elif builds <= MAX_BUILDS_ALLOWED:
+            allowance += min(float(seconds), SHAPE_BUILD_ALLOWANCE_S) - SHAPE_BUILD_ALLOWANCE_S
+    return allowance
+
+
 @dataclass
 class _Pending:
     id: str
@@ -259,7 +277,7 @@ class ProcessPool:
     def _run_slot(self, slot: _Slot) -> None:
         backoff = 1.0
         while not self._closing.is_set():
-            if slot.process is None or not slot.process.is_alive():
+            if not self._worker_alive(slot):
                 if not self._spawn(slot):
                     if self._closing.is_set():
                         break
@@ -277,6 +295,9 @@ class ProcessPool:
             assert isinstance(pending, _Pending)
             self._execute(slot, pending)
         self._stop(slot)
+
+    def _worker_alive(self, slot: _Slot) -> bool:
+        return slot.process is not None and slot.process.is_alive()
 
     def _spawn(self, slot: _Slot) -> bool:
         """Start a worker and wait until it has built its solvers; False if it could not."""
@@ -357,25 +378,19 @@ class ProcessPool:
     def _answer(self, conn: Connection, process: Any, task: SolveTask) -> tuple[Any, list]:
         """The worker's answer and what woke the wait (``[]``: the deadline passed).
 
-        While the worker builds a problem the kill time moves on by
-        :data:`SHAPE_BUILD_ALLOWANCE_S`; once built, by the build's own time.
+        The kill time moves on by :func:`build_allowance_s` of the builds announced.
         """
         kill_at = time.monotonic() + task.max_wall_s + self._kill_grace_s
-        builds = 0
+        announced: list[float | None] = []
         while True:
-            ready = wait([conn, process.sentinel], timeout=max(0.0, kill_at - time.monotonic()))
+            timeout = kill_at + build_allowance_s(announced) - time.monotonic()
+            ready = wait([conn, process.sentinel], timeout=max(0.0, timeout))
             if conn not in ready:
                 return None, ready
             message = conn.recv()
             if message[1] != "building":
                 return message, ready
-            seconds = message[2]
-            if seconds is None:
-                builds += 1
-                if builds <= MAX_BUILDS_ALLOWED:
-                    kill_at += SHAPE_BUILD_ALLOWANCE_S
-            elif builds <= MAX_BUILDS_ALLOWED:
-                kill_at += min(float(seconds), SHAPE_BUILD_ALLOWANCE_S) - SHAPE_BUILD_ALLOWANCE_S
+            announced.append(message[2])
 
     def _execute(self, slot: _Slot, pending: _Pending) -> None:
         task = pending.task

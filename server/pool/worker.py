@@ -13,7 +13,8 @@ The parent talks to it over a ``multiprocessing`` pipe:
 - ``None`` or a closed pipe ends it.
 
 CasADi and IPOPT are not thread-safe, so each worker is a process with its
-own planner. This module must not import FastAPI: it is the spawn target.
+own planner. This module must not import FastAPI: it is the spawn target. The Ray
+pool's actors (``server.pool.ray_actor``) run the same ``start_planner`` and ``run_task``.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import os
 import signal
 import time
 import traceback
+from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -38,25 +40,67 @@ def _solve(planner: Any, kind: str, payload: dict, max_wall_s: float) -> Any:
     )
 
 
-def worker_main(conn: Connection) -> None:
-    """Entry point of a worker process (``multiprocessing`` spawn target)."""
-    # One worker per core is the plan: BLAS or OpenMP threads on top would only
-    # make the workers fight over the same cores.
+def limit_threads() -> None:
+    """One worker per core is the plan: BLAS or OpenMP threads on top would only
+    make the workers fight over the same cores. Call it before the planner is imported:
+    numpy's OpenBLAS reads the limits once when it loads (imported first, it ran two
+    threads on two cores)."""
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, "1")
-    # The planner is imported here, after the limits, because numpy's OpenBLAS reads
-    # them once when it loads (imported first, it ran two threads on two cores).
-    from planner import Planner, ScenarioError
+
+
+def start_planner() -> Any:
+    """A warm planner (every default problem built), in a process that dies with its parent.
+
+    Ctrl-C in a terminal reaches the whole process group; the pool decides when
+    workers stop, so SIGINT is ignored and a solve in flight is not torn down mid-answer.
+    """
+    limit_threads()
+    from planner import Planner
     from planner.search.helper import die_with_parent  # the planner's helper dies the same way
 
     die_with_parent()
-    # Ctrl-C in a terminal reaches the whole process group; the service decides
-    # when workers stop, so a solve in flight is not torn down mid-answer.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    planner = Planner()
+    planner.warm_up()
+    return planner
+
+
+def run_task(
+    planner: Any,
+    task_id: str,
+    kind: str,
+    payload: dict,
+    max_wall_s: float,
+    announce: Callable[[float | None], None],
+) -> tuple:
+    """Solve one task: ``(task_id, "ok" | "scenario" | "error", body, solve_ms)``.
+
+    ``announce`` is called with None before each problem the plan builds and with
+    its seconds once built, so the pool does not count a build (0.2-3 s, once per
+    shape) against the plan's deadline. Never raises for the planner's sake.
+    """
+    from planner import ScenarioError
+
+    planner.problems.on_build = lambda shape, sweep, seconds: announce(seconds)
+    t0 = time.perf_counter()
+    try:
+        result = _solve(planner, kind, payload, max_wall_s)
+        answer: tuple = (task_id, "ok", result.to_dict())
+    except ScenarioError as exc:
+        details = {"loc": exc.loc, "message": exc.message, "value": exc.value, "limit": exc.limit}
+        answer = (task_id, "scenario", details)
+    except Exception as exc:  # A planner bug must not kill the worker.
+        text = f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+        answer = (task_id, "error", text)
+    return (*answer, (time.perf_counter() - t0) * 1e3)
+
+
+def worker_main(conn: Connection) -> None:
+    """Entry point of a worker process (``multiprocessing`` spawn target)."""
     started = time.perf_counter()
     try:
-        planner = Planner()
-        planner.warm_up()
+        planner = start_planner()
     except BaseException as exc:  # Report any start failure, then exit.
         conn.send(("failed", f"{type(exc).__name__}: {exc}"))
         conn.close()
@@ -71,28 +115,13 @@ def worker_main(conn: Connection) -> None:
         if message is None:
             return
         task_id, kind, payload, max_wall_s = message
-        # A problem built for this plan is announced, before and after, so the pool does
-        # not count its build (0.2-3 s, once per shape) against the plan's deadline.
-        planner.problems.on_build = lambda shape, sweep, seconds, task=task_id: conn.send(
-            (task, "building", seconds, 0.0)
-        )
-        t0 = time.perf_counter()
+
+        def announce(seconds: float | None, task: str = task_id) -> None:
+            conn.send((task, "building", seconds, 0.0))
+
+        answer = run_task(planner, task_id, kind, payload, max_wall_s, announce)
         try:
-            result = _solve(planner, kind, payload, max_wall_s)
-            answer: tuple = (task_id, "ok", result.to_dict())
-        except ScenarioError as exc:
-            details = {
-                "loc": exc.loc,
-                "message": exc.message,
-                "value": exc.value,
-                "limit": exc.limit,
-            }
-            answer = (task_id, "scenario", details)
-        except Exception as exc:  # A planner bug must not kill the worker.
-            text = f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
-            answer = (task_id, "error", text)
-        try:
-            conn.send((*answer, (time.perf_counter() - t0) * 1e3))
+            conn.send(answer)
         except (OSError, ValueError, TypeError) as exc:
             # An unpicklable value in the answer would otherwise leave the parent waiting.
             conn.send((task_id, "error", f"cannot send the answer: {exc}", 0.0))
