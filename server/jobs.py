@@ -1,10 +1,15 @@
-"""The job board: each accepted plan request, from the pool to the store.
+"""The job board: each accepted plan request, from the store's job queue to a stored plan.
 
-A job is created when a request passes the checks, handed to the solver
-pool, and completed by a background task that validates the plan against
-``schemas.Plan`` and stores it. The task runs whether or not the client still
-waits, so a plan asked for is a plan stored. Failed jobs keep their problem
-for a while (``job_retention_s``) so that a poller learns why.
+A job is created when a request passes the checks, handed to the solver pool
+and written to the store's jobs table (the write runs while the pool solves,
+so a waiting client pays nothing for it; a 202 goes out only after it). A
+background task validates the plan against ``schemas.Plan`` and stores it, in
+the transaction that deletes the job. Whatever this replica holds it renews
+the lease of; what nobody holds (a replica died or stopped, this one just
+started) it claims while its pool has room, so every accepted job is finished
+by some replica, and only the replica holding its claim may store it. Failed
+jobs keep their problem in the store for ``job_retention_s``: a poller on any
+replica learns why.
 """
 
 from __future__ import annotations
@@ -12,6 +17,8 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
+import os
+import socket
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -25,6 +32,7 @@ from schemas import Plan
 from server.core.metrics import Metrics
 from server.core.problems import ServiceError, scenario_problem
 from server.flight_stacks.limits import with_flight_stack_limits
+from server.job_problems import problem_from_json, problem_json
 from server.pool import (
     DeadlineExceeded,
     PlannerFailed,
@@ -38,7 +46,14 @@ from server.pool import (
     TaskCancelled,
     WorkerCrashed,
 )
-from server.store import PlanRecord, PlanStore, StoreError, StoreFull, StoreReadOnly
+from server.store import (
+    JobRecord,
+    PlanRecord,
+    PlanStore,
+    StoreError,
+    StoreFull,
+    StoreReadOnly,
+)
 
 log = logging.getLogger("firedrop.server")
 
@@ -59,6 +74,9 @@ class Job:
     error: ServiceError | None = None
     finished: float | None = None
     done: asyncio.Event = field(default_factory=asyncio.Event)
+    payload: dict[str, Any] = field(default_factory=dict)
+    remote: bool = False
+    """A job another replica holds (read from the store): this one only reports it."""
 
     @property
     def location(self) -> str:
@@ -134,6 +152,21 @@ def _failure_reason(exc: PoolError) -> str:
     }.get(type(exc), "unavailable")
 
 
+def replica_id() -> str:
+    """This process's name in the job queue's claims: host, pid and a random tail."""
+    return f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:6]}"
+
+
+def _remote_job(row: JobRecord) -> Job:
+    """The view of a job from the store, as any replica reports it."""
+    job = Job(row.id, row.kind, row.deadline_s, created_at=row.created_at,  # type: ignore[arg-type]
+              replanned_from=row.replanned_from, remote=True)  # fmt: skip
+    job.state = row.state if row.state in ("queued", "running", "failed") else "queued"  # type: ignore[assignment]
+    if row.state == "failed" and row.problem_json:
+        job.error = problem_from_json(row.problem_json)
+    return job
+
+
 class JobBoard:
     """Accepts plan jobs, completes them into the store, answers where each one is."""
 
@@ -144,48 +177,89 @@ class JobBoard:
         metrics: Metrics,
         retention_s: float = 3600.0,
         max_failed: int = 10_000,
+        lease_s: float = 30.0,
     ):
         self._pool = pool
         self._store = store
         self._metrics = metrics
         self._retention_s = retention_s
         self._max_failed = max_failed
+        self._lease_s = lease_s
+        self.replica = replica_id()
         self._jobs: dict[str, Job] = {}
         self._background: set[asyncio.Task] = set()
+        self._queue_task: asyncio.Task | None = None
 
-    def submit(
+    async def submit(
         self,
         kind: JobKind,
         payload: dict[str, Any],
         deadline_s: float,
         replanned_from: str | None = None,
     ) -> Job:
-        """Queue a job; raises ``ServiceError`` (503) at once if the pool cannot take it."""
+        """Queue a job and store it; raises ``ServiceError`` (503/507) if either refuses.
+
+        The pool takes it first (a full pool refuses at once, nothing stored), and
+        solves while the job's row is written.
+        """
         self._prune()
         job = Job(uuid.uuid4().hex, kind, deadline_s, replanned_from=replanned_from)
+        job.payload = payload
+        self._hand_to_pool(job)
+        row = JobRecord(job.id, kind, json.dumps(payload), deadline_s, job.created_at,
+                        replanned_from)  # fmt: skip
         try:
-            job.task_id = self._pool.submit(SolveTask(kind, payload, deadline_s))
+            await run_in_threadpool(self._store.add_job, row, self.replica, self._lease_s)
+        except StoreError as exc:
+            assert job.task_id is not None
+            if not self._pool.cancel(job.task_id):
+                # Solving already: it completes, finds no job to finish and stores nothing.
+                self._start_completion(job)
+            raise store_problem(exc) from None
+        self._jobs[job.id] = job
+        self._start_completion(job)
+        return job
+
+    def _hand_to_pool(self, job: Job) -> None:
+        try:
+            job.task_id = self._pool.submit(SolveTask(job.kind, job.payload, job.deadline_s))
         except PoolError as exc:
             if isinstance(exc, PoolFull):
                 self._metrics.rejected.inc()
             raise pool_problem(exc) from None
-        self._jobs[job.id] = job
+
+    def _start_completion(self, job: Job) -> None:
         task = asyncio.get_running_loop().create_task(self._complete(job))
         self._background.add(task)
         task.add_done_callback(self._background.discard)
-        return job
 
     def get(self, job_id: str) -> Job | None:
+        """A job this replica holds, or None."""
         job = self._jobs.get(job_id)
         if job is not None and job.state in ("queued", "running"):
             job.state = self._live_state(job)
         return job
 
-    def cancel(self, job: Job) -> bool:
+    async def lookup(self, job_id: str) -> Job | None:
+        """The job wherever it is: held here, or in the store (another replica's, or failed)."""
+        job = self.get(job_id)
+        if job is not None:
+            return job
+        try:
+            row = await run_in_threadpool(self._store.get_job, job_id)
+        except StoreError as exc:
+            raise store_problem(exc) from None
+        return _remote_job(row) if row is not None else None
+
+    async def cancel(self, job: Job) -> bool:
         """Drop a job that has not started; afterwards it is as if it never was (404)."""
-        if job.task_id is None or not self._pool.cancel(job.task_id):
+        if job.remote or job.task_id is None or not self._pool.cancel(job.task_id):
             return False
         self._jobs.pop(job.id, None)
+        try:
+            await run_in_threadpool(self._store.delete_job, job.id)
+        except StoreError as exc:
+            log.warning("job %s cancelled but still in the store: %s", job.id, exc)
         return True
 
     async def wait(self, job: Job, timeout_s: float) -> bool:
@@ -196,8 +270,18 @@ class JobBoard:
             return False
         return True
 
+    def start(self) -> None:
+        """Take part in the shared queue: renew this replica's leases, claim what nobody holds."""
+        self._queue_task = asyncio.get_running_loop().create_task(self._tend_queue())
+
+    async def stop_claiming(self) -> None:
+        if self._queue_task is not None:
+            self._queue_task.cancel()
+            await asyncio.gather(self._queue_task, return_exceptions=True)
+
     async def drain(self) -> None:
         """Let the completion tasks still running finish (at shutdown, after the pool)."""
+        await self.stop_claiming()
         if self._background:
             await asyncio.gather(*self._background, return_exceptions=True)
 
@@ -205,6 +289,77 @@ class JobBoard:
         status = self._pool.status()
         running = any(w.task_id == job.task_id for w in status.workers)
         return "running" if running else "queued"
+
+    async def _tend_queue(self) -> None:
+        """Renew this replica's leases and claim waiting jobs, a few times per lease."""
+        period = min(1.0, self._lease_s / 3)
+        failing = False
+        while True:
+            try:
+                await self._renew()
+                await self._claim()
+            except StoreError as exc:
+                if not failing:
+                    log.warning("job queue: %s", exc)
+                failing = True
+            else:
+                if failing:
+                    log.info("job queue reachable again")
+                failing = False
+            await asyncio.sleep(period)
+
+    async def _renew(self) -> None:
+        held: dict[str, str] = {
+            job_id: self._live_state(job)
+            for job_id, job in self._jobs.items()
+            if job.state in ("queued", "running")
+        }
+        if not held:
+            return
+        kept = await run_in_threadpool(self._store.renew_leases, self.replica, held, self._lease_s)
+        for job_id in set(held) - kept:
+            job = self._jobs.get(job_id)
+            if job is None or job.task_id is None:
+                continue  # Finished meanwhile: its row is gone because its plan is stored.
+            # The lease ended (this replica stalled, or the store was away) and another
+            # replica took the job: let it finish there; a waiter here is told to poll.
+            log.warning("job %s was taken over by another replica", job_id)
+            if self._pool.cancel(job.task_id):
+                self._hand_over(job)
+
+    def _hand_over(self, job: Job) -> None:
+        job.remote = True
+        self._jobs.pop(job.id, None)
+        job.done.set()
+
+    async def _claim(self) -> None:
+        """Take waiting jobs while a worker here is idle: fresh requests keep the queue."""
+        status = self._pool.status()
+        if not status.ready:
+            return
+        idle = sum(1 for w in status.workers if w.state == "idle")
+        room = idle - status.queue_depth
+        if room <= 0:
+            return
+        rows = await run_in_threadpool(self._store.claim_jobs, self.replica, self._lease_s, room)
+        for row in rows:
+            await self._adopt(row)
+
+    async def _adopt(self, row: JobRecord) -> None:
+        """Solve a claimed job here, as if it had been posted here."""
+        waited_s = (datetime.now(UTC) - row.created_at).total_seconds()
+        job = Job(row.id, row.kind, row.deadline_s, created_at=row.created_at,  # type: ignore[arg-type]
+                  accepted=time.monotonic() - max(0.0, waited_s),
+                  replanned_from=row.replanned_from)  # fmt: skip
+        job.payload = json.loads(row.payload_json)
+        try:
+            self._hand_to_pool(job)
+        except ServiceError:
+            await run_in_threadpool(self._store.release_job, row.id, self.replica)
+            return
+        log.info("job %s taken from the queue, accepted %.1f s ago", row.id, waited_s)
+        self._jobs[job.id] = job
+        self._start_completion(job)
 
     async def _complete(self, job: Job) -> None:
         assert job.task_id is not None
@@ -216,36 +371,58 @@ class JobBoard:
             record = await run_in_threadpool(
                 self._record, job, outcome.plan, outcome.queue_ms, outcome.solve_ms
             )
-            await run_in_threadpool(self._store.put, record)
+            stored = await run_in_threadpool(self._store.finish_job, job.id, self.replica, record)
+        except PoolClosed as exc:
+            # Shutting down before the plan was made: back to the queue, for another
+            # replica or this one's restart.
+            await self._settle(job, pool_problem(exc), release=True)
         except PoolError as exc:
             self._metrics.failures.labels(_failure_reason(exc)).inc()
-            self._fail(job, pool_problem(exc))
+            await self._settle(job, pool_problem(exc))
         except StoreError as exc:
             log.error("plan %s computed but not stored: %s", job.id, exc)
             self._metrics.failures.labels("store").inc()
-            self._fail(job, store_problem(exc))
+            await self._settle(job, store_problem(exc))
         except ServiceError as exc:
             self._metrics.failures.labels("invalid_plan").inc()
-            self._fail(job, exc)
+            await self._settle(job, exc)
         except Exception:  # Never leave a waiter hanging, whatever went wrong.
             log.exception("plan job %s failed unexpectedly", job.id)
             self._metrics.failures.labels("internal").inc()
-            self._fail(
-                job,
-                ServiceError(500, "the service failed on this plan; see its log", slug="internal"),
+            error = ServiceError(
+                500, "the service failed on this plan; see its log", slug="internal"
             )
+            await self._settle(job, error)
         else:
-            self._metrics.plans.labels(record.status).inc()
-            job.plan_json = record.plan_json
-            job.state = "done"
-            job.finished = time.monotonic()
-            # The store has it now; pollers find it there.
+            if stored:
+                self._metrics.plans.labels(record.status).inc()
+                job.plan_json = record.plan_json
+                job.state = "done"
+                job.finished = time.monotonic()
+            else:
+                log.warning("job %s: another replica holds it now; this plan is dropped", job.id)
+                job.remote = True
+            # The store has it now (or the replica that holds it will); pollers find it there.
             self._jobs.pop(job.id, None)
         finally:
             job.done.set()
 
-    def _fail(self, job: Job, error: ServiceError) -> None:
+    async def _settle(self, job: Job, error: ServiceError, release: bool = False) -> None:
+        """A job that produced no plan: failed here and in the store, or given back."""
+        if job.remote:
+            return  # Handed over: the replica that holds it answers for it.
         job.state, job.error, job.finished = "failed", error, time.monotonic()
+        try:
+            if release:
+                await run_in_threadpool(self._store.release_job, job.id, self.replica)
+            else:
+                await run_in_threadpool(
+                    self._store.fail_job, job.id, self.replica, problem_json(error),
+                    self._retention_s,
+                )  # fmt: skip
+        except StoreError as exc:
+            # Its row stays claimed: when the lease ends it is run again, by some replica.
+            log.warning("job %s: its failure could not be stored: %s", job.id, exc)
 
     def _record(
         self, job: Job, plan: dict[str, Any], queue_ms: float, solve_ms: float

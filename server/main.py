@@ -81,7 +81,10 @@ def create_app(
         )
         app.state.store = plan_store
         app.state.pool = pool
-        app.state.jobs = JobBoard(pool, plan_store, metrics, settings.job_retention_s)
+        app.state.jobs = JobBoard(
+            pool, plan_store, metrics, settings.job_retention_s, lease_s=settings.job_lease_s
+        )
+        app.state.jobs.start()  # Takes up unfinished jobs once the workers are ready.
         try:
             stored = str(plan_store.count())
         except StoreError as exc:
@@ -98,6 +101,7 @@ def create_app(
             if compiler is not None:
                 compiler.cancel()
                 await asyncio.gather(compiler, return_exceptions=True)
+            await app.state.jobs.stop_claiming()
             await pool.close()
             await app.state.jobs.drain()
             plan_store.close()

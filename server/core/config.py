@@ -90,6 +90,13 @@ class Settings(BaseSettings):
     job_retention_s: float = Field(
         3600.0, gt=0.0, description="How long a failed async job's problem stays visible"
     )
+    job_lease_s: float = Field(
+        30.0,
+        ge=0.5,
+        le=3600.0,
+        description="A replica's claim on a job lasts this long unless renewed; a job whose "
+        "replica died is taken over by another this long after",
+    )
     store_max_bytes: int | None = Field(
         None, ge=64 * 1024, description="Cap on the SQLite file; full -> 507 (None = disk)"
     )

@@ -77,7 +77,8 @@ async def _answer(job: Job, jobs: JobBoard, wait: bool, settings: Settings) -> R
     if wait and await jobs.wait(job, job.deadline_s + settings.kill_grace_s + 1.0):
         if job.error is not None:
             raise job.error
-        assert job.plan_json is not None
+        if job.plan_json is None:  # Another replica took it over: it stores the plan.
+            return _job_answer(job)
         return Response(
             job.plan_json,
             status_code=201,
@@ -112,7 +113,7 @@ async def create_plan(
     deadline = resolve_deadline(deadline_s, settings)
     require_writable(store)
     await check_scenario(request, settings)
-    job = jobs.submit("plan", {"request": request.model_dump(mode="json")}, deadline)
+    job = await jobs.submit("plan", {"request": request.model_dump(mode="json")}, deadline)
     return await _answer(job, jobs, wait, settings)
 
 
@@ -231,7 +232,9 @@ async def list_plans(
     summary="Get a plan (202 while it is being computed)",
 )
 async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
-    job = jobs.get(plan_id)
+    # A job is in this replica or in the store until its plan is stored, in the one
+    # transaction: looking for the job first, the plan is there whenever the job is not.
+    job = await jobs.lookup(plan_id)
     if job is not None and job.state == "failed" and job.error is not None:
         raise job.error
     if job is not None and job.state in ("queued", "running"):
@@ -248,9 +251,9 @@ async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
     summary="Delete a plan",
 )
 async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
-    job = jobs.get(plan_id)
+    job = await jobs.lookup(plan_id)
     if job is not None and job.state in ("queued", "running"):
-        if not jobs.cancel(job):
+        if not await jobs.cancel(job):
             raise ServiceError(
                 409,
                 f"plan {plan_id} is being computed right now; delete it once it is done",
@@ -305,7 +308,7 @@ async def replan(
         "wind": request.wind.model_dump(mode="json") if request.wind else None,
         "risk": request.risk.model_dump(mode="json"),
     }
-    job = jobs.submit("replan", payload, deadline, replanned_from=plan_id)
+    job = await jobs.submit("replan", payload, deadline, replanned_from=plan_id)
     return await _answer(job, jobs, wait, settings)
 
 
