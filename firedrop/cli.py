@@ -28,6 +28,7 @@ examples:
   firedrop list --limit 10                                the service's newest plans
   firedrop export PLAN_ID --format mrs > drop.csv          a stored plan for the MRS loader
   firedrop export plans/scenario.json --format px4 --out drop.px4.csv
+  firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85   a grid of plans on Ray
   firedrop demo                                           service and viewer on this machine
 """
 DEFAULT_SERVER = os.environ.get("FIREDROP_SERVER", "http://127.0.0.1:8000")
@@ -44,7 +45,7 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"firedrop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in (_add_plan, _add_export, _add_list, _add_envelope, _add_compile, _add_stream,
-                _add_serve, _add_view, _add_demo):  # fmt: skip
+                _add_sweep, _add_serve, _add_view, _add_demo):  # fmt: skip
         add(sub)
     return parser
 
@@ -176,6 +177,77 @@ def _add_stream(sub: Any) -> None:
     stream.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
     stream.add_argument("--dt", type=float, default=0.05, help="setpoint interval, s")
     stream.add_argument("--dry-run", action="store_true", help="print, send nothing")
+
+
+def _add_sweep(sub: Any) -> None:
+    sweep = _command(
+        sub, "sweep",
+        "plan a grid of wind, slope and payload about one scenario, on Ray or local workers",
+        "  firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85\n"
+        "  firedrop sweep scenario.json --wind 0,3 --pool processes --csv sweep.csv\n"
+        "  firedrop sweep --ray-address 10.0.0.5:6379 --workers 32 --wind 0,1,2,3,4,5,6\n",
+        _run_sweep,
+    )  # fmt: skip
+    sweep.add_argument("file", nargs="?", type=Path, metavar="FILE",
+        help="base scenario (JSON, as the REST request); none: the defaults")  # fmt: skip
+    sweep.add_argument("--wind", type=_values("m/s"), default=[0.0, 2.0, 4.0],
+                       help="mean wind speeds, m/s (the base's bearing)")  # fmt: skip
+    sweep.add_argument("--slope", type=_values("%"), default=[0.0, 10.0, 20.0],
+                       help="terrain grades, percent (the base's uphill bearing)")  # fmt: skip
+    sweep.add_argument("--payload", type=_values("kg"), default=[0.5, 0.85],
+                       help="payload masses, kg")  # fmt: skip
+    sweep.add_argument("--pool", choices=("ray", "processes"), default="ray",
+                       help="where the plans are solved")  # fmt: skip
+    sweep.add_argument("--ray-address", default=os.environ.get("FIREDROP_RAY_ADDRESS"),
+                       help="the Ray cluster's head, host:port (default FIREDROP_RAY_ADDRESS; "
+                       "none: a local Ray)")  # fmt: skip
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="solver workers (Ray actors: at most the cluster's CPUs); "
+                       "default: this machine's CPUs")  # fmt: skip
+    sweep.add_argument("--deadline", type=float, default=10.0, help="seconds per plan")
+    sweep.add_argument("--csv", type=Path, help="also write the rows to this CSV file")
+
+
+def _values(unit: str) -> Any:
+    """An argparse type: comma-separated numbers, e.g. ``0,2.5,5``."""
+
+    def parse(text: str) -> list[float]:
+        try:
+            values = [float(part) for part in text.split(",") if part.strip()]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected numbers in {unit} separated by commas, e.g. 0,2,4; got {text!r}"
+            ) from None
+        if not values:
+            raise argparse.ArgumentTypeError(f"expected at least one value in {unit}")
+        return values
+
+    return parse
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    import asyncio
+
+    from firedrop.sweep import SweepError, sweep, sweep_requests, table, write_csv
+    from server.core.config import default_worker_count
+
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        print(f"firedrop sweep: --workers must be 1-1024 (got {args.workers})", file=sys.stderr)
+        return 2
+    try:
+        requests = sweep_requests(
+            _read_json(args.file) if args.file else {}, args.wind, args.slope, args.payload
+        )
+        workers = min(args.workers or default_worker_count(), len(requests))
+        rows = asyncio.run(sweep(requests, args.pool, workers, args.ray_address, args.deadline))
+    except SweepError as exc:
+        print(f"firedrop sweep: {exc}", file=sys.stderr)
+        return 2
+    print(table(rows))
+    if args.csv:
+        write_csv(rows, args.csv)
+        print(f"{len(rows)} rows -> {args.csv}", file=sys.stderr)
+    return 0 if all(row.status == "optimal" for row in rows) else 1
 
 
 def _add_serve(sub: Any) -> None:
@@ -384,6 +456,15 @@ def _run_stream(args: argparse.Namespace) -> int:
 
 
 def _run_serve(args: argparse.Namespace) -> int:
+    if os.environ.get("FIREDROP_POOL") == "ray":
+        from server.pool.base import PoolBroken
+        from server.pool.ray_pool import import_ray
+
+        try:
+            import_ray()  # Before anything starts: a missing extra is a sentence, not a trace.
+        except PoolBroken as exc:
+            print(f"firedrop serve: {exc}", file=sys.stderr)
+            return 2
     from server.main import run
 
     return run(host=args.host, port=args.port)

@@ -1,0 +1,189 @@
+"""The Ray solver pool under a real ``firedrop serve``, on a real two-node loopback cluster.
+
+The service joins the session's cluster (``FIREDROP_POOL=ray``,
+``FIREDROP_RAY_ADDRESS``) with one actor per node. Each test drives it over HTTP
+as a ground station would, and breaks it the way a cluster breaks: an actor
+killed mid-solve (retried once, answered), killed again on the retry (a clear
+500), a plan past its deadline (504, the actor replaced), every actor busy and no
+queue left (503 with Retry-After).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import httpx
+import pytest
+from cluster import actor_pids
+from service_harness import API_KEY, REPO, Server, small_request
+
+HEADERS = {"X-API-Key": API_KEY}
+# A shape no other request uses: its build and solve keep an actor busy for seconds.
+HEAVY = {
+    "payload": {"mass_kg": 0.85, "release": {"model": "bucket"}},
+    "nodes": {"approach": 190, "release": 20, "recovery": 190},
+    "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}},
+    "risk": {"samples": 0},
+}
+
+
+@pytest.fixture(scope="module")
+def ray_server(ray_cluster, tmp_path_factory):
+    server = Server(
+        tmp_path_factory.mktemp("ray") / "data",
+        env={
+            "FIREDROP_POOL": "ray",
+            "FIREDROP_RAY_ADDRESS": ray_cluster.address,
+            "FIREDROP_WORKERS": "2",
+            "FIREDROP_QUEUE_LIMIT": "0",
+            "FIREDROP_API_KEYS": API_KEY,
+            "FIREDROP_KILL_GRACE_S": "0",
+            "FIREDROP_MAX_NODES_TOTAL": "600",
+            "FIREDROP_MAX_DEADLINE_S": "60",
+        },
+        log_name="ray.log",
+    ).start()
+    try:
+        server.wait_ready()
+        yield server
+    finally:
+        server.cleanup()
+
+
+def _post(server: Server, body: dict, **params) -> httpx.Response:
+    return httpx.post(
+        f"{server.url}/v1/plans", json=body, params=params, headers=HEADERS, timeout=180
+    )
+
+
+def _solving_actor(other_than: int | None = None, timeout_s: float = 120.0) -> int:
+    """The pid of an actor running ``solve`` now (not ``other_than``)."""
+    give_up = time.monotonic() + timeout_s
+    while time.monotonic() < give_up:
+        pids = [pid for pid in actor_pids("solve") if pid != other_than]
+        if pids:
+            return pids[0]
+        time.sleep(0.02)
+    raise AssertionError("no actor took the request")
+
+
+def _wait_workers(server: Server, count: int, timeout_s: float = 180.0) -> dict:
+    give_up = time.monotonic() + timeout_s
+    while time.monotonic() < give_up:
+        readiness = server.readiness()
+        if readiness["workers_ready"] == count:
+            return readiness
+        time.sleep(0.2)
+    raise AssertionError(f"actors did not come back: {server.readiness()}\n{server.log()}")
+
+
+def _restarts(server: Server, reason: str) -> float:
+    for line in httpx.get(server.url + "/metrics", timeout=10).text.splitlines():
+        if line.startswith(f'firedrop_worker_restarts_total{{reason="{reason}"}}'):
+            return float(line.split()[-1])
+    return 0.0
+
+
+def test_a_plan_round_trip_through_ray_actors(ray_server):
+    answer = _post(ray_server, small_request(risk={"samples": 0}), deadline_s=30)
+    assert answer.status_code == 201, answer.text
+    plan = answer.json()
+    assert plan["status"] == "optimal"
+    stored = httpx.get(f"{ray_server.url}/v1/plans/{plan['id']}", timeout=10)
+    assert stored.status_code == 200 and stored.json()["release"] == plan["release"]
+    # The solvers are Ray actors on the cluster's two nodes, not children of the service.
+    actors = actor_pids()
+    assert len(actors) == 2, actors
+    assert not set(actors) & set(ray_server.children())
+    assert "solver actor 1" in ray_server.log() and "ready" in ray_server.log()
+
+
+def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server):
+    before = _restarts(ray_server, "crashed")
+    with concurrent.futures.ThreadPoolExecutor(1) as threads:
+        heavy = threads.submit(_post, ray_server, HEAVY, deadline_s=60)
+        victim = _solving_actor()
+        os.kill(victim, signal.SIGKILL)
+        answer = heavy.result(300)
+
+    assert answer.status_code == 201, answer.text
+    assert answer.json()["status"] in ("optimal", "infeasible")
+    assert victim not in actor_pids()
+    assert _restarts(ray_server, "crashed") == before + 1
+    assert "attempt 1 of 2" in ray_server.log()
+
+
+def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
+    _wait_workers(ray_server, 2)
+    request = HEAVY | {"nodes": {"approach": 185, "release": 20, "recovery": 190}}
+    with concurrent.futures.ThreadPoolExecutor(1) as threads:
+        heavy = threads.submit(_post, ray_server, request, deadline_s=60)
+        first = _solving_actor()
+        os.kill(first, signal.SIGKILL)
+        second = _solving_actor(other_than=first, timeout_s=240)
+        os.kill(second, signal.SIGKILL)
+        answer = heavy.result(300)
+
+    assert answer.status_code == 500, answer.text
+    assert answer.headers["content-type"] == "application/problem+json"
+    problem = answer.json()
+    assert problem["title"] == "Solver worker died"
+    assert "retried" in problem["detail"] and "again" in problem["detail"]
+    assert "Traceback" not in answer.text
+    # Ray restarts the actor once more; the next plan is served.
+    _wait_workers(ray_server, 2, timeout_s=240)
+    assert _post(ray_server, small_request(risk={"samples": 0})).status_code == 201
+
+
+def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
+    before = _restarts(ray_server, "deadline")
+    # Grace is 0 on this server: 0.5 s is far less than a solve of 390 nodes takes.
+    request = HEAVY | {"nodes": {"approach": 180, "release": 20, "recovery": 190}}
+    answer = _post(ray_server, request, deadline_s=0.5)
+    assert answer.status_code == 504, answer.text
+    problem = answer.json()
+    assert problem["title"] == "Deadline exceeded"
+    assert "deadline_s" in problem["detail"]
+    assert _restarts(ray_server, "deadline") == before + 1
+    readiness = _wait_workers(ray_server, 2, timeout_s=240)
+    assert sum(w["restarts"] for w in readiness["workers"]) >= 1
+    assert _post(ray_server, small_request(risk={"samples": 0})).status_code == 201
+
+
+def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
+    _wait_workers(ray_server, 2, timeout_s=240)
+    for approach in (170, 175):
+        request = HEAVY | {"nodes": {"approach": approach, "release": 20, "recovery": 190}}
+        assert _post(ray_server, request, wait="false", deadline_s=60).status_code == 202
+    give_up = time.monotonic() + 60
+    while time.monotonic() < give_up:
+        states = [w["state"] for w in ray_server.readiness()["workers"]]
+        if states == ["busy", "busy"]:
+            break
+        time.sleep(0.05)
+    assert states == ["busy", "busy"], states
+    refused = _post(ray_server, small_request(risk={"samples": 0}))
+    assert refused.status_code == 503, refused.text
+    assert int(refused.headers["retry-after"]) >= 1
+    assert refused.json()["title"] == "Planner busy"
+
+
+def test_the_ray_pool_without_ray_installed_says_what_to_install(tmp_path):
+    # This interpreter has Ray; hide it from the service as an install without the extra.
+    hide = "import sys; sys.modules['ray'] = None; from firedrop.cli import main; "
+    done = subprocess.run(
+        [sys.executable, "-c", hide + "sys.exit(main(['serve', '--port', '1']))"],
+        cwd=REPO,
+        env={**os.environ, "FIREDROP_POOL": "ray", "FIREDROP_DATA_DIR": str(tmp_path)},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2, done.stderr
+    assert "pip install 'firedrop[ray]'" in done.stderr
+    assert "Traceback" not in done.stderr
