@@ -107,6 +107,11 @@ SAMPLES_JSON_SCHEMA = {
 so a client or a fuzzer generating from the schema never sends the refused 1."""
 
 
+DEFAULT_REPLAN_SAMPLES = 20
+MAX_REPLAN_SAMPLES = 200
+MAX_REPLAN_HZ = 10.0
+
+
 class RiskSettings(Strict):
     """Whether and how the plan's risk is assessed (a Monte Carlo of the plan)."""
 
@@ -124,6 +129,22 @@ class RiskSettings(Strict):
         le=MAX_SAMPLE_FLIGHTS,
         description="Sampled closed-loop flights to return in risk.sample_flights (the "
         "viewer draws them); at most samples",
+    )
+
+    replan_hz: float = Field(
+        0.0,
+        ge=0.0,
+        le=MAX_REPLAN_HZ,
+        description="Also fly the closed loop re-planning from the measured state at this "
+        "rate during the approach (risk.closed_loop_replanning), Hz; 0 turns it off (the "
+        "default): it solves one NLP per re-plan per sample, seconds per plan",
+    )
+    replan_samples: int = Field(
+        DEFAULT_REPLAN_SAMPLES,
+        ge=2,
+        le=MAX_REPLAN_SAMPLES,
+        description="Samples of the re-planning closed loop (the same draws flown by the "
+        "tracker alone as well, for comparison)",
     )
 
     @field_validator("samples")
@@ -227,6 +248,25 @@ class SampledFlight(Output):
     min_clearance_m: float = Field(description="Least height above the terrain of this flight, m")
 
 
+class ReplanningFigures(Output):
+    """The closed loop that re-plans (``risk.replan_hz``): the same samples re-planning and
+    flown by the tracker alone."""
+
+    replan_hz: float = Field(description="Re-plans per second during the approach")
+    samples: int = Field(description="Samples flown (the first draws of the same seed)")
+    replans: int = Field(description="Re-plans that gave a new plan, over all samples")
+    failed_replans: int = Field(
+        description="Re-plans that gave none (the plan flown was kept): not optimal, or the "
+        "estimate already past the release point"
+    )
+    wall_ms: float = Field(description="Time this took")
+    predicted_impact: LoopFigures = Field(description="Re-planning, predicted-impact release")
+    time_trigger: LoopFigures = Field(description="Re-planning, released on the clock")
+    tracker_only: LoopFigures = Field(
+        description="The same samples by the tracker alone, predicted-impact release"
+    )
+
+
 class Risk(Output):
     """The plan's Monte Carlo under ``uncertainty``: open loop, closed loop, both triggers."""
 
@@ -239,6 +279,9 @@ class Risk(Output):
     )
     closed_loop_time_trigger: LoopFigures = Field(
         description="The same tracker, released on the clock (the paper's system)"
+    )
+    closed_loop_replanning: ReplanningFigures | None = Field(
+        None, description="With risk.replan_hz > 0 in the request"
     )
     sample_flights: list[SampledFlight] | None = Field(
         None, description="With risk.sample_flights > 0 in the request"

@@ -104,11 +104,14 @@ class Safety:
 @dataclass(frozen=True)
 class RiskSettings:
     """The plan's Monte Carlo (:mod:`planner.risk`): ``samples`` (0: none), its ``seed``,
-    and how many of the sampled closed-loop flights the plan carries."""
+    how many of the sampled closed-loop flights the plan carries, and the re-planning
+    closed loop's rate (0: off) and samples."""
 
     samples: int = schemas.DEFAULT_RISK_SAMPLES
     seed: int = 1
     sample_flights: int = 0
+    replan_hz: float = 0.0  # the re-planning closed loop (planner.search.replan_loop); 0: off
+    replan_samples: int = schemas.DEFAULT_REPLAN_SAMPLES
 
 
 @dataclass(frozen=True)

@@ -102,14 +102,19 @@ def risk_dict(result: MonteCarlo) -> dict[str, Any]:
         "samples": result.samples,
         "seed": result.seed,
         "uncertainty": result.uncertainty.to_dict(),
-        "open_loop": outcome_figures(result.open_loop, result),
-        "closed_loop": outcome_figures(result.closed_loop, result),
-        "closed_loop_time_trigger": outcome_figures(result.closed_loop_time_trigger, result),
+        "open_loop": outcome_figures(result.open_loop, result.min_clearance_m, result.gradual),
+        "closed_loop": outcome_figures(
+            result.closed_loop, result.min_clearance_m, result.gradual
+        ),
+        "closed_loop_time_trigger": outcome_figures(
+            result.closed_loop_time_trigger, result.min_clearance_m, result.gradual
+        ),
     }
 
 
-def outcome_figures(outcomes: Outcomes, result: MonteCarlo) -> dict[str, Any]:
-    """F of one loop and trigger."""
+def outcome_figures(outcomes: Outcomes, min_clearance_m: float, gradual: bool) -> dict[str, Any]:
+    """F of one loop and trigger (``min_clearance_m``: the plan's bound, eq. 18; ``gradual``:
+    a pump or bucket release, which adds its centroid's landing)."""
     o = outcomes
     figures: dict[str, Any] = {
         "release_trigger": o.trigger,
@@ -117,11 +122,11 @@ def outcome_figures(outcomes: Outcomes, result: MonteCarlo) -> dict[str, Any]:
         "min_clearance_m": clearance_quantiles(o.min_clearance),
         "ground_contact_probability": probability(o.min_clearance < 0.0),
         "below_min_clearance_probability": probability(
-            o.min_clearance < result.min_clearance_m - BELOW_TOLERANCE_M
+            o.min_clearance < min_clearance_m - BELOW_TOLERANCE_M
         ),
         "stuck_payload_crash_probability": probability(o.stuck_crash),
         "clearance_band": clearance_band(o.clearance_times, o.clearance),
     }
-    if result.gradual and np.isfinite(o.centroid_along).all():
+    if gradual and np.isfinite(o.centroid_along).all():
         figures["centroid"] = landing_figures(o.centroid_along, o.centroid_across)
     return figures

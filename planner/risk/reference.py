@@ -21,7 +21,7 @@ from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import TIME
 from planner.risk.draws import draw
 from planner.risk.grid import StepGrid
-from planner.risk.mass import release_law
+from planner.risk.mass import ReleaseLaw, release_law
 from planner.risk.plane import Air
 from planner.risk.simulate import Tracking, fly
 from planner.risk.tracker import TrackerWeights, tracker_gains
@@ -62,12 +62,7 @@ def reference_tracking(
     k0 = first_step(grid, t0)
     sub = _steps_from(grid, k0)
     law = release_law(plan)
-    nominal_draws = draw(plan, sub, Uncertainty.none(), 1, np.random.default_rng(0))
-    flown = fly(
-        sub, law, plan.states[0], nominal_draws, np.zeros(1, int), np.full(1, TIME), record=True
-    )
-    assert flown.path is not None
-    nominal = flown.path[:, :5, 0]
+    nominal = _nominal_flight(plan, sub, law) if t0 == 0.0 else interpolated(plan, sub.times - t0)
     vehicle, payload = plan.scenario.vehicle, plan.scenario.payload
     one = np.ones(1)
     mass = np.array(
@@ -100,6 +95,44 @@ def reference_tracking(
         aim,
         limit,
     )
+
+
+def _nominal_flight(plan: Manoeuvre, grid: StepGrid, law: ReleaseLaw) -> np.ndarray:
+    """(M+1, 5): the plan's controls flown on ``grid`` without uncertainty (the plan's own
+    grid: its sub-steps of the shooting intervals, exactly as the Monte Carlo flies)."""
+    nominal_draws = draw(plan, grid, Uncertainty.none(), 1, np.random.default_rng(0))
+    flown = fly(
+        grid, law, plan.states[0], nominal_draws, np.zeros(1, int), np.full(1, TIME), record=True
+    )
+    assert flown.path is not None
+    return flown.path[:, :5, 0]
+
+
+def interpolated(plan: Manoeuvre, times: np.ndarray) -> np.ndarray:
+    """(len(times), 5): the plan's states at ``times`` (its own clock), from its nodes:
+    positions by cubic Hermite on the node velocities, the rest linear; held past t_f.
+
+    A re-planned reference's steps do not fall on its nodes; a re-flight of each
+    re-plan on the flight's grid would cost a hundred tiny numpy steps for centimetres.
+    """
+    t = np.clip(times, 0.0, plan.node_times[-1])
+    nodes, x = plan.node_times, plan.states
+    j = np.clip(np.searchsorted(nodes, t, side="right") - 1, 0, len(nodes) - 2)
+    h = nodes[j + 1] - nodes[j]
+    s = np.where(h > 0.0, (t - nodes[j]) / np.where(h > 0.0, h, 1.0), 0.0)
+    out = np.empty((len(t), 5))
+    for row in range(5):
+        out[:, row] = x[j, row] + s * (x[j + 1, row] - x[j, row])
+    for position, velocity in ((0, 1), (2, 3)):
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        out[:, position] = (
+            h00 * x[j, position]
+            + h10 * h * x[j, velocity]
+            + h01 * x[j + 1, position]
+            + h11 * h * x[j + 1, velocity]
+        )
+    return out
 
 
 def _steps_from(grid: StepGrid, k0: int) -> StepGrid:

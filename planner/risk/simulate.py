@@ -102,16 +102,13 @@ def fly(
         path = [p[:, run.cols.sample] for p in path]
     _fly_steps(run, range(split, grid.steps), tracking, path, gusts)
     run.finish()
-    return Flights(
-        release=Release(*run.caught),
-        release_time=run.release_time,
-        min_clearance=run.min_clearance,
-        centroid_along=run.centroid(1),
-        centroid_across=run.centroid(2),
-        stuck_crash=stuck_recovery(grid, run.cols, run.z, run.min_clearance),
-        clearance=np.stack(run.clearances),
-        path=None if path is None else np.stack(path),
-    )
+    return run.flights(path)
+
+
+def fly_steps(run: Run, steps: range, tracking: Tracking | None, gusts: np.ndarray) -> None:
+    """Steps ``steps`` of ``run``'s grid (a segment of a flight that re-plans between
+    segments: :mod:`planner.search.replan_loop`)."""
+    _fly_steps(run, steps, tracking, None, gusts)
 
 
 def _fly_steps(
@@ -153,13 +150,15 @@ class Run:
         self.parcels = np.zeros((3, cols.count))  # mass, mass x along, mass x across
         self.prediction = np.full(cols.count, -np.inf)
 
-    def split(self, cols: Columns) -> Run:
-        """The columns ``cols`` from this shared run of one column per sample (nothing
-        released yet): each takes its sample's state so far."""
-        run = Run(self.grid, self.law, cols, self.z[:, cols.sample])
-        run.z_prev = self.z_prev[:, cols.sample]
-        run.min_clearance = self.min_clearance[cols.sample]
-        run.clearances = [c[cols.sample] for c in self.clearances]
+    def split(self, cols: Columns, source: np.ndarray | None = None) -> Run:
+        """The columns ``cols`` from this shared run (nothing released yet): each takes
+        the state so far of this run's column ``source`` (default: one column per sample,
+        so its sample's)."""
+        at = cols.sample if source is None else source
+        run = Run(self.grid, self.law, cols, self.z[:, at])
+        run.z_prev = self.z_prev[:, at]
+        run.min_clearance = self.min_clearance[at]
+        run.clearances = [c[at] for c in self.clearances]
         return run
 
     def clearance(self, z: np.ndarray) -> np.ndarray:
@@ -221,6 +220,20 @@ class Run:
         late = np.isnan(self.caught[0]) & (self.cols.trigger != STUCK)
         self.caught[:, late] = self.z[MEASURED_ROWS][:, late]
         self.release_time[late & (self.release_time > self.grid.final_time)] = self.grid.final_time
+
+    def flights(self, path: list | None = None) -> Flights:
+        """What became of each column, once :meth:`finish` has run (``path``: the recorded
+        states, if any)."""
+        return Flights(
+            release=Release(*self.caught),
+            release_time=self.release_time,
+            min_clearance=self.min_clearance,
+            centroid_along=self.centroid(1),
+            centroid_across=self.centroid(2),
+            stuck_crash=stuck_recovery(self.grid, self.cols, self.z, self.min_clearance),
+            clearance=np.stack(self.clearances),
+            path=None if path is None else np.stack(path),
+        )
 
     def centroid(self, row: int) -> np.ndarray:
         """The parcels' mass-weighted landing along (row 1) or across (row 2); nan if none."""

@@ -35,6 +35,8 @@ def conventional_scenario(scenario: Scenario) -> Scenario:
         within_envelope=True,
         safety=Safety(),
         conventional=ConventionalSettings(enabled=False, trajectory=False),
+        # Its plain Monte Carlo as the request asks; the re-planning one is the plan's own.
+        risk=replace(scenario.risk, replan_hz=0.0),
     )
 
 

@@ -38,6 +38,7 @@ from planner.search.replan import (
     state_in_plane,
     time_along,
 )
+from planner.search.replan_loop import assess_replanning
 from planner.search.risk_bound import risk_bounded
 from planner.search.sweep import Solved, Sources
 from planner.search.values import fixed_durations, scenario_values
@@ -174,6 +175,7 @@ class Planner:
         if scenario.safety.stuck_payload and result.status != "optimal":
             self._failsafe_limit(result, budget)
         plan_risk(result, budget, self._risk_cost)
+        assess_replanning(self, result, budget)
         return result
 
     def _risk_bounded(
@@ -181,7 +183,7 @@ class Planner:
     ) -> PlanResult:
         """The plan that meets ``safety.max_ground_contact_probability``
         (:mod:`planner.search.risk_bound`), then its risk figures as the request asks."""
-        quiet = replace(scenario, risk=replace(scenario.risk, samples=0))
+        quiet = replace(scenario, risk=replace(scenario.risk, samples=0, replan_hz=0.0))
         deadline = started + max_wall_s
 
         def plan_once(tightened: Scenario) -> PlanResult:
@@ -193,6 +195,7 @@ class Planner:
             # Reported as the real vehicle flies it: the request's clearance and thrust.
             result.manoeuvre = replace(result.manoeuvre, scenario=scenario)
             plan_risk(result, Budget(deadline), self._risk_cost)
+            assess_replanning(self, result, Budget(deadline))
         # The request as asked: the backed-off clearance and thrust are the plan's own.
         result.scenario, result.request = scenario, scenario_request(scenario, target)
         result.solver.wall_ms = (time.perf_counter() - started) * 1e3

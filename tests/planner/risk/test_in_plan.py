@@ -91,7 +91,13 @@ def test_a_plan_carries_the_figures_of_its_requests_uncertainty_and_seed(planner
     expected = assess(result, Uncertainty(**asked), samples=60, seed=7)
     assert risk == expected  # the same draws: the same numbers, bit for bit
     assert plan["request"]["uncertainty"] == Uncertainty(**asked).to_dict()
-    assert plan["request"]["risk"] == {"samples": 60, "seed": 7, "sample_flights": 0}
+    assert plan["request"]["risk"] == {
+        "samples": 60,
+        "seed": 7,
+        "sample_flights": 0,
+        "replan_hz": 0.0,
+        "replan_samples": schemas.DEFAULT_REPLAN_SAMPLES,
+    }
 
 
 def test_a_plan_has_the_default_risk_and_none_when_turned_off(planner, paper_result):
