@@ -187,8 +187,11 @@ class RayPool(ProcessPool):
     def _ping(self, slot: _Slot) -> str | None:
         """Wait until the actor answers (built, or restarted by Ray); None, or why it did not."""
         ray = self._ray
+        # Retried without end: a call to an actor Ray is restarting fails at once otherwise;
+        # an actor that is dead for good still raises ActorDiedError.
+        ping = slot.process.ready.options(max_task_retries=-1).remote()
         try:
-            pid, host, _ = ray.get(slot.process.ready.remote(), timeout=self._start_timeout_s)
+            pid, host, _ = ray.get(ping, timeout=self._start_timeout_s)
         except ray.exceptions.GetTimeoutError:
             return (
                 f"did not build its solvers within {self._start_timeout_s:g} s (is there a "
@@ -230,8 +233,8 @@ class RayPool(ProcessPool):
                     "Give a longer deadline_s or fewer nodes"
                 ))  # fmt: skip
                 return
-            log.warning("solver actor %d (pid %s) died while planning task %s (attempt %d of %d)",
-                        slot.index, slot.pid, pending.id, attempt, ATTEMPTS)  # fmt: skip
+            log.warning("solver actor %d (pid %s) died planning task %s (attempt %d of %d)",
+                        slot.index, slot.pid or "?", pending.id, attempt, ATTEMPTS)  # fmt: skip
             slot.restarts += 1
             slot.pid = None  # Ray restarts it; the next ping learns the new pid.
             self._on_restart("crashed")

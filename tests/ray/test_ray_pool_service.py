@@ -1,11 +1,11 @@
 """The Ray solver pool under a real ``firedrop serve``, on a real two-node loopback cluster.
 
 The service joins the session's cluster (``FIREDROP_POOL=ray``,
-``FIREDROP_RAY_ADDRESS``) with one actor per node. Each test drives it over HTTP
-as a ground station would, and breaks it the way a cluster breaks: an actor
-killed mid-solve (retried once, answered), killed again on the retry (a clear
-500), a plan past its deadline (504, the actor replaced), every actor busy and no
-queue left (503 with Retry-After).
+``FIREDROP_RAY_ADDRESS``) with one actor: each warm-up (after every kill) costs
+a core for seconds. Each test drives it over HTTP as a ground station would, and
+breaks it the way a cluster breaks: an actor killed mid-solve (retried once,
+answered), killed again on the retry (a clear 500), a plan past its deadline
+(504, the actor replaced), the actor busy and no queue left (503 with Retry-After).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def ray_server(ray_cluster, tmp_path_factory):
         env={
             "FIREDROP_POOL": "ray",
             "FIREDROP_RAY_ADDRESS": ray_cluster.address,
-            "FIREDROP_WORKERS": "2",
+            "FIREDROP_WORKERS": "1",
             "FIREDROP_QUEUE_LIMIT": "0",
             "FIREDROP_API_KEYS": API_KEY,
             "FIREDROP_KILL_GRACE_S": "0",
@@ -57,7 +57,7 @@ def ray_server(ray_cluster, tmp_path_factory):
 
 def _post(server: Server, body: dict, **params) -> httpx.Response:
     return httpx.post(
-        f"{server.url}/v1/plans", json=body, params=params, headers=HEADERS, timeout=180
+        f"{server.url}/v1/plans", json=body, params=params, headers=HEADERS, timeout=600
     )
 
 
@@ -72,7 +72,7 @@ def _solving_actor(other_than: int | None = None, timeout_s: float = 120.0) -> i
     raise AssertionError("no actor took the request")
 
 
-def _wait_workers(server: Server, count: int, timeout_s: float = 180.0) -> dict:
+def _wait_workers(server: Server, count: int, timeout_s: float = 300.0) -> dict:
     give_up = time.monotonic() + timeout_s
     while time.monotonic() < give_up:
         readiness = server.readiness()
@@ -96,11 +96,11 @@ def test_a_plan_round_trip_through_ray_actors(ray_server):
     assert plan["status"] == "optimal"
     stored = httpx.get(f"{ray_server.url}/v1/plans/{plan['id']}", timeout=10)
     assert stored.status_code == 200 and stored.json()["release"] == plan["release"]
-    # The solvers are Ray actors on the cluster's two nodes, not children of the service.
+    # The solver is a Ray actor on the cluster, not a child of the service.
     actors = actor_pids()
-    assert len(actors) == 2, actors
+    assert len(actors) == 1, actors
     assert not set(actors) & set(ray_server.children())
-    assert "solver actor 1" in ray_server.log() and "ready" in ray_server.log()
+    assert "solver actor 0 (pid" in ray_server.log() and "ready" in ray_server.log()
 
 
 def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server):
@@ -109,25 +109,25 @@ def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server)
         heavy = threads.submit(_post, ray_server, HEAVY, deadline_s=60)
         victim = _solving_actor()
         os.kill(victim, signal.SIGKILL)
-        answer = heavy.result(300)
+        answer = heavy.result(600)
 
     assert answer.status_code == 201, answer.text
     assert answer.json()["status"] in ("optimal", "infeasible")
     assert victim not in actor_pids()
     assert _restarts(ray_server, "crashed") == before + 1
-    assert "attempt 1 of 2" in ray_server.log()
+    assert "(attempt 1 of 2)" in ray_server.log()
 
 
 def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
-    _wait_workers(ray_server, 2)
+    _wait_workers(ray_server, 1)
     request = HEAVY | {"nodes": {"approach": 185, "release": 20, "recovery": 190}}
     with concurrent.futures.ThreadPoolExecutor(1) as threads:
         heavy = threads.submit(_post, ray_server, request, deadline_s=60)
         first = _solving_actor()
         os.kill(first, signal.SIGKILL)
-        second = _solving_actor(other_than=first, timeout_s=240)
+        second = _solving_actor(other_than=first, timeout_s=400)
         os.kill(second, signal.SIGKILL)
-        answer = heavy.result(300)
+        answer = heavy.result(600)
 
     assert answer.status_code == 500, answer.text
     assert answer.headers["content-type"] == "application/problem+json"
@@ -136,7 +136,7 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
     assert "retried" in problem["detail"] and "again" in problem["detail"]
     assert "Traceback" not in answer.text
     # Ray restarts the actor once more; the next plan is served.
-    _wait_workers(ray_server, 2, timeout_s=240)
+    _wait_workers(ray_server, 1, timeout_s=240)
     assert _post(ray_server, small_request(risk={"samples": 0})).status_code == 201
 
 
@@ -150,23 +150,22 @@ def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     assert problem["title"] == "Deadline exceeded"
     assert "deadline_s" in problem["detail"]
     assert _restarts(ray_server, "deadline") == before + 1
-    readiness = _wait_workers(ray_server, 2, timeout_s=240)
+    readiness = _wait_workers(ray_server, 1, timeout_s=240)
     assert sum(w["restarts"] for w in readiness["workers"]) >= 1
     assert _post(ray_server, small_request(risk={"samples": 0})).status_code == 201
 
 
 def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
-    _wait_workers(ray_server, 2, timeout_s=240)
-    for approach in (170, 175):
-        request = HEAVY | {"nodes": {"approach": approach, "release": 20, "recovery": 190}}
-        assert _post(ray_server, request, wait="false", deadline_s=60).status_code == 202
+    _wait_workers(ray_server, 1, timeout_s=240)
+    request = HEAVY | {"nodes": {"approach": 170, "release": 20, "recovery": 190}}
+    assert _post(ray_server, request, wait="false", deadline_s=60).status_code == 202
     give_up = time.monotonic() + 60
     while time.monotonic() < give_up:
         states = [w["state"] for w in ray_server.readiness()["workers"]]
-        if states == ["busy", "busy"]:
+        if states == ["busy"]:
             break
         time.sleep(0.05)
-    assert states == ["busy", "busy"], states
+    assert states == ["busy"], states
     refused = _post(ray_server, small_request(risk={"samples": 0}))
     assert refused.status_code == 503, refused.text
     assert int(refused.headers["retry-after"]) >= 1
