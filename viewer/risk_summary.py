@@ -42,11 +42,26 @@ def warns(plan: schemas.Plan, threshold: float = CONTACT_THRESHOLD) -> bool:
     return plan.risk is not None and worst_contact(plan.risk)[1] > threshold
 
 
+def omission(plan: schemas.Plan, part: str) -> str | None:
+    """Why the plan leaves ``part`` out (``risk``, ``conventional``), if it says so."""
+    return next((o.reason for o in plan.omitted if o.part == part), None)
+
+
+def not_assessed(plan: schemas.Plan) -> str:
+    """Why a plan has no risk: left out (the deadline, a failure), or never asked."""
+    reason = omission(plan, "risk")
+    if reason is not None:
+        return f"not assessed: {reason}"
+    if plan.request.risk.samples == 0:
+        return "not assessed (risk.samples = 0)"
+    return "not assessed"
+
+
 def risk_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
     """(label, value) rows per loop: landing spread, CEP50/90, clearance p05, contact."""
     risk = plan.risk
     if risk is None:
-        return [("Risk", "not assessed (risk.samples = 0)")]
+        return [("Risk", not_assessed(plan))]
     rows = [("Monte Carlo", f"{risk.samples} samples, seed {risk.seed}")]
     for key, label in LOOPS:
         f: schemas.LoopFigures = getattr(risk, key)

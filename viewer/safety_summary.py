@@ -11,7 +11,7 @@ time in the heat: the paper's claim, quantified for this scenario).
 from __future__ import annotations
 
 import schemas
-from viewer.risk_summary import percent
+from viewer.risk_summary import omission, percent
 
 
 def _metres(value: float | None) -> str:
@@ -48,6 +48,9 @@ def fire_zone_text(plan: schemas.Plan) -> str:
 def conventional_text(plan: schemas.Plan) -> str:
     """The conventional drop's exposure, or why there is none."""
     c = plan.conventional
+    left_out = omission(plan, "conventional")
+    if c is None and left_out is not None:
+        return f"left out: {left_out}"
     if c is None:
         if plan.replanned_from is not None:
             return "not planned (a re-plan does not plan it; press Plan)"

@@ -45,6 +45,9 @@ CHROMIUM_ARGS = [
 # Small problems: these tests check what the page shows, not the optimum.
 # (The immediate release has no release stage to discretise, so its nodes stay put.)
 NODES = schemas.Nodes(approach=12, recovery=12)
+DEADLINE_S = 30.0
+"""The service's default FIREDROP_MAX_DEADLINE_S: on a loaded machine a 10 s plan left no
+time for its risk (the plan's omitted said so, 2026-12-17)."""
 VIEWPORT = {"width": 1600, "height": 1000}
 QUIET_S = 2.0
 """The viewer's rest before a background re-plan, longer than its default 0.6 s: a
@@ -102,7 +105,9 @@ def service_url(tmp_path_factory) -> Iterator[str]:
     )
     url = f"http://127.0.0.1:{port}"
     try:
-        wait_for(f"{url}/readyz", process, log, 120.0, "firedrop serve")
+        # Ready once its solver workers have built their problems (the conventional
+        # drop's too): 106-120 s on a loaded 2-core machine, 2026-12-17.
+        wait_for(f"{url}/readyz", process, log, 300.0, "firedrop serve")
         yield url
     finally:
         stop(process)
@@ -199,6 +204,9 @@ def set_small_problem(page: Page, payload_kg: float) -> None:
     open_folder(page, "Solver")
     type_value(page, "Nodes approach", NODES.approach)
     type_value(page, "Nodes recovery", NODES.recovery)
+    # The service's longest deadline: a plan that spends its deadline solving leaves out
+    # its Monte Carlo and its conventional drop (the plan's omitted), which these tests read.
+    type_value(page, "Deadline (s)", DEADLINE_S)
     type_value(page, "Payload (kg)", payload_kg)
 
 
@@ -380,7 +388,8 @@ def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, 
     # After the impossible-payload test this plan may be a background wind re-plan
     # (the plan on screen had another wind): it must carry its risk all the same.
     plan = client.get_plan(rows["Plan"])
-    assert plan.risk is not None and len(plan.risk.sample_flights or []) == SAMPLE_FLIGHTS
+    assert plan.risk is not None, f"no risk: omitted {plan.omitted}, from {plan.replanned_from}"
+    assert len(plan.risk.sample_flights or []) == SAMPLE_FLIGHTS
     _, worst = worst_contact(plan.risk)
     assert worst > 0.0, "the paper's drop touches the terrain in some open-loop flights"
 
@@ -524,7 +533,10 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     page.get_by_role("checkbox", name="Re-plan on change").uncheck()
     set_small_problem(page, payload_kg=0.85)
     type_value(page, "Wind speed", 0.0)
-    open_folder_of(page, "Safety", "Stuck-payload failsafe")
+    failsafe = page.get_by_role("checkbox", name="Stuck-payload failsafe")
+    if not failsafe.is_visible():
+        page.get_by_text("Safety", exact=True).first.click()  # the folder starts collapsed
+        failsafe.wait_for(state="visible")
     tick(page, "Stuck-payload failsafe", True)
     tick(page, "Zone radius from footprint", False)
     type_value(page, "Fire zone radius (m)", 6.0)

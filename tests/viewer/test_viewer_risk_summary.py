@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from made_up_plans import make_plan
 from risky_plans import loop, with_risk
 
+import schemas
 from viewer import risk_summary
 
 
@@ -46,6 +47,12 @@ def test_the_rows_show_each_loops_figures():
     assert text["Monte Carlo"] == "500 samples, seed 1"
 
 
-def test_a_plan_without_risk_says_so(plan):
-    assert risk_summary.risk_rows(plan) == [("Risk", "not assessed (risk.samples = 0)")]
-    assert "data-warn='false'" in risk_summary.risk_html(plan)
+def test_a_plan_without_risk_says_why(plan):
+    off = plan.request.model_copy(update={"risk": schemas.RiskSettings(samples=0)})
+    unasked = plan.model_copy(update={"request": off})
+    assert risk_summary.risk_rows(unasked) == [("Risk", "not assessed (risk.samples = 0)")]
+    assert "data-warn='false'" in risk_summary.risk_html(unasked)
+    # Asked, but the deadline left no time for it: the plan's omitted says so.
+    reason = "the deadline left 0.2 s, the Monte Carlo needs about 1.1 s; raise deadline_s"
+    left_out = plan.model_copy(update={"omitted": [schemas.Omission(part="risk", reason=reason)]})
+    assert risk_summary.risk_rows(left_out) == [("Risk", f"not assessed: {reason}")]

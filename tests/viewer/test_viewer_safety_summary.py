@@ -35,6 +35,15 @@ def test_without_a_conventional_drop_the_ratio_says_why(plan):
     assert rows["Conventional drop"].startswith("not planned (a re-plan")
 
 
+def test_a_conventional_drop_left_out_by_the_deadline_says_so(plan):
+    reason = "no time left for the conventional drop; raise deadline_s"
+    safe = with_safety(plan).model_copy(
+        update={"conventional": None, "exposure_ratio": None,
+                "omitted": [schemas.Omission(part="conventional", reason=reason)]}
+    )  # fmt: skip
+    assert dict(safety_rows(safe))["Conventional drop"] == f"left out: {reason}"
+
+
 def test_the_fire_zone_says_where_its_radius_came_from(plan):
     assert "(default: footprint + 5 m)" in dict(safety_rows(with_safety(plan)))["Fire zone"]
     assert "radius 8.0 m (set)" in dict(safety_rows(with_safety(plan, radius_m=8.0)))["Fire zone"]
