@@ -25,6 +25,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import httpx
 import numpy as np
@@ -58,13 +59,15 @@ class Run:
     elapsed_s: float = 0.0
 
 
-def _client(url: str, seconds: float, run: Run, lock: threading.Lock, seed: int) -> None:
+def _client(
+    url: str, seconds: float, run: Run, lock: threading.Lock, seed: int, request: Any = _request
+) -> None:
     rng = random.Random(seed)
     stop = time.monotonic() + seconds
     with httpx.Client(base_url=url, headers={"X-API-Key": KEY}, timeout=120) as http:
         while time.monotonic() < stop:
             started = time.perf_counter()
-            body = _request(rng)
+            body = request(rng)
             while True:
                 response = http.post("/v1/plans", json=body)
                 if response.status_code != 503:
@@ -79,10 +82,13 @@ def _client(url: str, seconds: float, run: Run, lock: threading.Lock, seed: int)
                     run.failed += 1
 
 
-def measure(url: str, clients: int, seconds: float) -> Run:
+def measure(url: str, clients: int, seconds: float, request: Any = _request) -> Run:
+    """``clients`` threads planning ``request(rng)`` bodies for ``seconds``."""
     run, lock = Run(clients), threading.Lock()
     threads = [
-        threading.Thread(target=_client, args=(url, seconds, run, lock, 1000 * clients + i))
+        threading.Thread(
+            target=_client, args=(url, seconds, run, lock, 1000 * clients + i, request)
+        )
         for i in range(clients)
     ]
     started = time.perf_counter()
@@ -94,10 +100,13 @@ def measure(url: str, clients: int, seconds: float) -> Run:
     return run
 
 
-def _start(workers: int | None, data_dir: Path) -> tuple[subprocess.Popen, str]:
+def start(
+    workers: int | None, data_dir: Path, extra_env: dict[str, str] | None = None
+) -> tuple[subprocess.Popen, str]:
+    """A ``firedrop serve`` on a free port, once ready: (its process, its URL)."""
     port = _free_port()
     env = {**os.environ, "FIREDROP_DATA_DIR": str(data_dir), "FIREDROP_API_KEYS": KEY,
-           "FIREDROP_LOG_LEVEL": "warning"}  # fmt: skip
+           "FIREDROP_LOG_LEVEL": "warning", **(extra_env or {})}  # fmt: skip
     if workers:
         env["FIREDROP_WORKERS"] = str(workers)
     process = subprocess.Popen(
@@ -125,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     with tempfile.TemporaryDirectory(prefix="firedrop-bench-") as tmp:
-        process, url = _start(args.workers, Path(tmp) / "data")
+        process, url = start(args.workers, Path(tmp) / "data")
         try:
             workers = httpx.get(url + "/readyz").json()["workers"]
             # Build the solvers of this request's shape in every worker before timing.
