@@ -45,8 +45,19 @@ def plan_summary(name: str, plan: Mapping[str, Any]) -> str:
         return "\n".join(lines)
     lines += _release_lines(plan)
     risk = plan.get("risk")
-    lines += risk_lines(risk) if risk else ["  risk        not assessed (risk.samples = 0)"]
+    lines += risk_lines(risk) if risk else [f"  risk        {_no_risk(plan)}"]
+    for left_out in plan.get("omitted") or []:
+        if left_out["part"] != "risk":
+            lines.append(f"  omitted     {left_out['part']}: {left_out['reason']}")
     return "\n".join(lines)
+
+
+def _no_risk(plan: Mapping[str, Any]) -> str:
+    """Why a plan has no risk figures: the reason it gives, else that none were asked."""
+    for left_out in plan.get("omitted") or []:
+        if left_out["part"] == "risk":
+            return str(left_out["reason"])
+    return "not assessed (risk.samples = 0)"
 
 
 def _headline(plan: Mapping[str, Any]) -> str:

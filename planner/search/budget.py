@@ -9,15 +9,19 @@ what it left out and why (``PlanResult.omitted``, ``schemas.Omission``) instead.
 
 from __future__ import annotations
 
+import statistics
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 RISK_S_PER_SAMPLE = 0.0006
 """The Monte Carlo's cost per sample before one is measured: twice the reference
 machine's (500 samples in 139-151 ms, bench/README.md), as a loaded machine is slower."""
 RISK_FIXED_S = 0.02
 """And its cost whatever the samples (the tracker's gains, the figures)."""
+OUT_OF_TIME = "not run: deadline passed"
+"""``solver.return_status`` of a search that solved no heading before its deadline (and
+its slack, :data:`planner.search.sweep.UNSOLVED_SLACK_S`) and stopped without trying more."""
 MIN_SEARCH_S = 0.5
 """A heading search after the plan's own (the conventional drop, the failsafe's payload
 bisection) starts only with this much left: one cut shorter finds no plan (a warm
@@ -47,12 +51,21 @@ class Budget:
         return self.clock() + seconds <= self.deadline
 
 
+RISK_RATE_SPAN = (0.5, 5.0)
+"""The Monte Carlo's rate per sample is taken within these multiples of the reference
+one: a first run that pays one-off costs, or a load spike, cannot make the next plan
+skip its risk (500 samples at most 1.5 s), and a rate below half the reference machine's
+is a clock's artefact."""
+RECENT_RUNS = 5
+
+
 @dataclass
 class RiskCost:
-    """The Monte Carlo's expected wall time, from the last one measured in this process
-    (the machine's load moves it 2-4x; never below the reference rate)."""
+    """The Monte Carlo's expected wall time, from the median rate of the last few measured
+    in this process (the machine's load moves it 2-4x), within :data:`RISK_RATE_SPAN`."""
 
     per_sample_s: float = RISK_S_PER_SAMPLE
+    recent: list[float] = field(default_factory=list)
 
     def estimate_s(self, samples: int) -> float:
         """Expected seconds of a Monte Carlo of ``samples``."""
@@ -60,9 +73,11 @@ class RiskCost:
 
     def observe(self, samples: int, seconds: float) -> None:
         """Record one Monte Carlo of ``samples`` that took ``seconds``."""
-        if samples > 0:
-            rate = max(0.0, seconds - RISK_FIXED_S) / samples
-            self.per_sample_s = max(RISK_S_PER_SAMPLE / 2.0, rate)
+        if samples <= 0:
+            return
+        self.recent = [*self.recent, max(0.0, seconds - RISK_FIXED_S) / samples][-RECENT_RUNS:]
+        low, high = (RISK_S_PER_SAMPLE * k for k in RISK_RATE_SPAN)
+        self.per_sample_s = min(max(float(statistics.median(self.recent)), low), high)
 
 
 def risk_skip_reason(budget: Budget, cost: RiskCost, samples: int) -> str | None:

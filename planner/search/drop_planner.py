@@ -169,9 +169,12 @@ class Planner:
         request_dict = scenario_request(scenario, target)
         check_scenario(scenario)
         figures = SolverFigures()
+        built = self.problems.build_s
         attempts = self._search.search(scenario, figures, started + max_wall_s)
         result = plan_result(scenario, request_dict, attempts, figures, started, self._flights)
-        budget = Budget.starting(started, max_wall_s)
+        # Building a problem of a new shape (seconds, once) is not the plan's time: a
+        # fresh CLI process would otherwise spend its deadline there and omit the risk.
+        budget = Budget.starting(started + (self.problems.build_s - built), max_wall_s)
         if scenario.safety.stuck_payload and result.status != "optimal":
             self._failsafe_limit(result, budget)
         plan_risk(result, budget, self._risk_cost)

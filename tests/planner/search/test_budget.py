@@ -19,6 +19,7 @@ from planner import Planner
 from planner.search import outcome
 from planner.search.budget import (
     MIN_SEARCH_S,
+    RISK_FIXED_S,
     RISK_S_PER_SAMPLE,
     Budget,
     RiskCost,
@@ -74,15 +75,27 @@ def test_a_monte_carlo_runs_only_when_its_estimate_fits(samples, left):
         assert f"{samples} samples" in reason and "deadline_s" in reason
 
 
-def test_the_monte_carlo_estimate_follows_the_last_one_measured():
+def test_the_monte_carlo_estimate_follows_the_recent_ones_measured():
     cost = RiskCost()
     first = cost.estimate_s(500)
-    cost.observe(500, 4.0 * first)  # a loaded machine: four times slower
+    for _ in range(3):
+        cost.observe(500, 4.0 * first)  # a loaded machine: four times slower
     assert cost.estimate_s(500) == pytest.approx(4.0 * first, rel=0.05)
-    cost.observe(500, 0.0)  # never below the reference machine's rate
-    assert cost.per_sample_s == pytest.approx(RISK_S_PER_SAMPLE / 2.0)
+    cost.observe(500, 0.0)  # one fast run among slow ones moves the median little
+    assert cost.estimate_s(500) == pytest.approx(4.0 * first, rel=0.05)
     cost.observe(0, 100.0)  # no samples: nothing learnt
+    assert cost.estimate_s(500) == pytest.approx(4.0 * first, rel=0.05)
+    for _ in range(5):
+        cost.observe(500, 0.0)  # never below half the reference machine's rate
     assert cost.per_sample_s == pytest.approx(RISK_S_PER_SAMPLE / 2.0)
+
+
+def test_one_slow_first_run_cannot_make_the_next_plan_skip_its_risk():
+    # A process's first Monte Carlo pays one-off costs; it once took 7 s per 500 samples.
+    cost = RiskCost()
+    cost.observe(60, 0.9)
+    assert cost.estimate_s(500) <= RISK_FIXED_S + 500 * 5.0 * RISK_S_PER_SAMPLE + 1e-12
+    assert cost.estimate_s(500) < 2.0
 
 
 def test_the_conventional_drop_needs_a_search_s_worth_of_budget():
