@@ -65,3 +65,19 @@ def test_firedrop_plan_prints_the_summary_next_to_the_files(tmp_path):
     )  # fmt: skip
     again = json.loads((out / "ball.json").read_text())
     assert plan_summary(str(scenario), again) in detailed.stdout
+
+
+def test_a_plan_without_risk_says_why_and_lists_what_else_it_left_out(plan):
+    reason = "not assessed: 0.10 s of the deadline was left; give a longer deadline_s"
+    rushed = {
+        **plan,
+        "risk": None,
+        "omitted": [
+            {"part": "risk", "reason": reason},
+            {"part": "conventional", "reason": "not planned: no time"},
+        ],
+    }
+    text = plan_summary("ball.json", rushed)
+    assert f"risk        {reason}" in text
+    assert "omitted     conventional: not planned: no time" in text
+    assert "risk.samples = 0" in plan_summary("ball.json", {**plan, "risk": None, "omitted": []})
