@@ -16,11 +16,12 @@ from planner.model.scenario import Scenario
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
 from planner.search.basin import BasinRefinement
+from planner.search.budget import OUT_OF_TIME
 from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
 from planner.search.problems import ProblemCache
-from planner.search.sweep import HeadingSweep
+from planner.search.sweep import UNSOLVED_SLACK_S, HeadingSweep
 
 SECOND_BASIN_MARGIN = 0.05
 """A second basin is refined only if its sweep cost is within this share (of |J|, at
@@ -52,6 +53,11 @@ class HeadingSearch:
         costs = [raw.cost if raw else None for raw in sweep]
         candidates = local_minima(headings, costs, circular=circular)
         if not candidates:
+            if time.perf_counter() > deadline + UNSOLVED_SLACK_S:
+                # Nothing solved and no time left: the requested mesh's fallback (up to
+                # three solves of 2 s each) would overrun the service's kill.
+                figures.return_status = OUT_OF_TIME
+                return []
             return [solve_fixed(self._problems, scenario, unit_vector(h), figures)
                     for h in headings[:1]]
         attempts: list[Attempt] = []

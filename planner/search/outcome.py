@@ -16,7 +16,7 @@ from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import Flights, verify
 from planner.risk import assess_scenario
 from planner.search.attempts import ACCEPTED, Attempt
-from planner.search.budget import Budget, RiskCost, risk_skip_reason
+from planner.search.budget import OUT_OF_TIME, Budget, RiskCost, risk_skip_reason
 from planner.search.heading import in_sector
 
 logger = logging.getLogger(__name__)
@@ -54,6 +54,11 @@ def plan_result(
             result.raw = best.raw
             result.verification = verify(plan, flights)
             result.footprint = planned_footprint(plan)
+    elif not attempts and figures.return_status == OUT_OF_TIME:
+        result.reason = (
+            "no heading was solved before the deadline: give a longer deadline_s "
+            "(or fewer nodes); this says nothing about whether the drop can be flown"
+        )
     elif not attempts:
         result.status = "infeasible"
         result.reason = "no allowed heading can be flown from this start in this wind"

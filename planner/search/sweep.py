@@ -23,6 +23,12 @@ from planner.search.values import fixed_durations, scenario_values
 Solved = dict[int, RawSolution | None]
 Sources = dict[int, int | None]
 
+UNSOLVED_SLACK_S = 0.5
+"""A walk with nothing solved yet goes on past the deadline (a plan a little late beats
+none), but at most this long: an infeasible scenario solves no heading, and walking every
+one took 10.9 s at deadline_s 0.89 (a pump drop with the stuck-payload failsafe, found by
+bench/fuzz_service), past the service's kill at the deadline plus its grace."""
+
 
 class HeadingSweep:
     """Solves the sweep headings of one scenario; see the module docstring."""
@@ -114,7 +120,8 @@ class HeadingSweep:
         solved = dict(solved)
         sources: Sources = {}
         for i, j in walk:
-            if time.perf_counter() > deadline and any(solved.values()):
+            now = time.perf_counter()
+            if now > deadline and (any(solved.values()) or now > deadline + UNSOLVED_SLACK_S):
                 break
             values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
             raw, sources[i] = None, None

@@ -166,3 +166,92 @@ def test_a_bisection_out_of_time_does_not_blame_the_payload():
     assert "deadline_s" in limit.words() and "not even" not in limit.words()
     limit = largest_payload(scenario, lambda _lighter, _deadline: False, budget_s=1e6)
     assert not limit.out_of_time and "not even" in limit.words()
+
+
+class Unsolvable:
+    """Stands in for the solver: every solve fails and takes ``solve_s`` of the fake clock."""
+
+    def __init__(self, clock: FakeClock, solve_s: float) -> None:
+        self.clock, self.solve_s, self.solves = clock, solve_s, 0
+
+    def __call__(self, *_args, **_kwargs):
+        self.solves += 1
+        self.clock.now += self.solve_s
+        return None
+
+
+@given(solve_s=st.floats(0.01, 1.0), headings=st.integers(2, 72))
+def test_a_walk_that_solves_nothing_stops_at_the_deadline_and_its_slack(solve_s, headings):
+    from types import SimpleNamespace
+
+    from planner.search import sweep as sweep_module
+
+    clock = FakeClock(0.0)
+    unsolvable = Unsolvable(clock, solve_s)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(sweep_module.time, "perf_counter", clock)
+        patch.setattr(sweep_module, "first_success", unsolvable)
+        patch.setattr(sweep_module, "accepted", lambda raw: raw)
+        patch.setattr(sweep_module, "envelope_guess", lambda *_a: None)
+        patch.setattr(sweep_module, "scenario_values", lambda *_a, **_k: None)
+        patch.setattr(sweep_module, "fixed_durations", lambda _s: None)
+        problems = SimpleNamespace(get=lambda *_a, **_k: None)
+        walk = [(i, None) for i in range(headings)]
+        deadline = 1.0
+        sweep = sweep_module.HeadingSweep(problems, None)
+        solved, _, _ = sweep.walk(None, None, [0.0] * headings, walk, {}, deadline)
+    assert all(raw is None for raw in solved.values())
+    # Every solve started before the deadline plus its slack, none after it.
+    assert unsolvable.solves <= headings
+    assert (unsolvable.solves - 1) * solve_s <= deadline + sweep_module.UNSOLVED_SLACK_S
+    if unsolvable.solves < headings:
+        assert clock.now > deadline + sweep_module.UNSOLVED_SLACK_S
+
+
+@pytest.mark.parametrize("late", [False, True])
+def test_a_search_out_of_time_tries_no_fallback_and_says_so(late, monkeypatch):
+    from planner.model.scenario import Scenario
+    from planner.report.result import SolverFigures
+    from planner.search import heading_search
+    from planner.search.budget import OUT_OF_TIME
+
+    clock = FakeClock(5.0 if late else 0.5)
+    fallbacks: list[float] = []
+    monkeypatch.setattr(heading_search.time, "perf_counter", clock)
+    monkeypatch.setattr(
+        heading_search.HeadingSweep,
+        "run",
+        lambda self, s, headings, *a: ([None] * len(headings),) * 2,
+    )
+    monkeypatch.setattr(
+        heading_search, "solve_fixed", lambda *a, **k: fallbacks.append(clock.now) or "tried"
+    )
+    search = heading_search.HeadingSearch(problems=None, helper=None)
+    figures = SolverFigures()
+    scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
+    attempts = search.search(scenario, figures, deadline=1.0)
+    if late:
+        assert attempts == [] and fallbacks == []
+        assert figures.return_status == OUT_OF_TIME
+    else:
+        assert attempts == ["tried"] and fallbacks == [0.5]
+        assert figures.return_status != OUT_OF_TIME
+
+
+def test_a_search_out_of_time_is_a_solver_failure_not_an_infeasible_drop():
+    import time as time_module
+
+    from planner.model.scenario import Scenario
+    from planner.report.result import SolverFigures
+    from planner.report.verify import Flights
+    from planner.search.budget import OUT_OF_TIME
+    from planner.search.outcome import plan_result, scenario_request
+
+    scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
+    figures = SolverFigures(return_status=OUT_OF_TIME)
+    request = scenario_request(scenario)
+    result = plan_result(scenario, request, [], figures, time_module.perf_counter(), Flights())
+    assert result.status == "solver_failed"
+    assert "deadline_s" in result.reason
+    lost = plan_result(scenario, request, [], SolverFigures(), 0.0, Flights())
+    assert lost.status == "infeasible"
