@@ -22,7 +22,13 @@ from planner.ocp.layout import ProblemShape, RawSolution
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import FAILURE_STEPS, Flights
 from planner.search.attempts import ACCEPTED, Attempt, first_success
-from planner.search.budget import MIN_SEARCH_S, Budget, RiskCost, conventional_skip_reason
+from planner.search.budget import (
+    MIN_SEARCH_S,
+    OUT_OF_TIME,
+    Budget,
+    RiskCost,
+    conventional_skip_reason,
+)
 from planner.search.conventional import plan_conventional
 from planner.search.failsafe_limit import LIMIT_BUDGET_S, largest_payload
 from planner.search.guess import envelope_guess
@@ -175,7 +181,9 @@ class Planner:
         # Building a problem of a new shape (seconds, once) is not the plan's time: a
         # fresh CLI process would otherwise spend its deadline there and omit the risk.
         budget = Budget.starting(started + (self.problems.build_s - built), max_wall_s)
-        if scenario.safety.stuck_payload and result.status != "optimal":
+        # A search that ran out of time says nothing about the payload: no bisection.
+        out_of_time = result.solver.return_status == OUT_OF_TIME
+        if scenario.safety.stuck_payload and result.status != "optimal" and not out_of_time:
             self._failsafe_limit(result, budget)
         plan_risk(result, budget, self._risk_cost)
         assess_replanning(self, result, budget)

@@ -255,3 +255,16 @@ def test_a_search_out_of_time_is_a_solver_failure_not_an_infeasible_drop():
     assert "deadline_s" in result.reason
     lost = plan_result(scenario, request, [], SolverFigures(), 0.0, Flights())
     assert lost.status == "infeasible"
+
+
+def test_a_failsafe_search_out_of_time_is_not_blamed_on_the_payload(warm: Planner, monkeypatch):
+    from planner.search.budget import OUT_OF_TIME
+
+    def out_of_time(_scenario, figures, _deadline):
+        figures.return_status = OUT_OF_TIME
+        return []
+
+    monkeypatch.setattr(warm._search, "search", out_of_time)
+    result = warm.plan(HEADWIND, max_wall_s=5.0)
+    assert result.status == "solver_failed"
+    assert "deadline_s" in result.reason and "stuck payload" not in result.reason
