@@ -130,7 +130,7 @@ def start_service(args, data_dir: Path, log_path: Path) -> tuple[subprocess.Pope
         "FIREDROP_MAX_NODES_TOTAL": str(args.max_nodes),
         "FIREDROP_LOG_LEVEL": "info",  # one access line per request, its status counted
     }
-    log = open(log_path, "ab")  # noqa: SIM115 - the service writes to it until it stops
+    log = open(log_path, "wb")  # noqa: SIM115 - the service writes to it until it stops
     process = subprocess.Popen(
         [sys.executable, "-m", "firedrop", "serve", "--port", str(port)],
         cwd=REPO,
@@ -150,6 +150,26 @@ def start_service(args, data_dir: Path, log_path: Path) -> tuple[subprocess.Pope
         time.sleep(0.5)
     os.killpg(process.pid, signal.SIGTERM)
     raise SystemExit("the service did not become ready within 600 s")
+
+
+COMPILE_SETTLED = (
+    "background compile done",
+    "every library for nodes",
+    "background compile failed",
+)
+"""The service's log lines that end its background compile (server/background_compile.py)."""
+
+
+def wait_for_compile(log_path: Path, give_up_s: float = 1200.0) -> float:
+    """Wait until the service's background compile has settled; the seconds waited. The
+    compiler shares the cores with the workers: fuzzing meanwhile measures the compiler."""
+    started = time.monotonic()
+    while time.monotonic() - started < give_up_s:
+        text = log_path.read_text(errors="replace")
+        if any(line in text for line in COMPILE_SETTLED):
+            break
+        time.sleep(2.0)
+    return time.monotonic() - started
 
 
 def _risk_off(case) -> None:
@@ -194,7 +214,8 @@ def fuzz_operation(operation, mode, url: str, examples: int, seed: int, tally: T
             summary = " | ".join(str(exc).strip().splitlines()[:6])
             tally.note(f"{label} ({mode.value}) {response.status_code}: {summary}", case)
         if response.status_code == 202 and label in SOLVING:
-            final = job_outcome(url, response.headers.get("location", ""))
+            location = response.headers.get("location") or [""]  # schemathesis: lists
+            final = job_outcome(url, location[0] if isinstance(location, list) else location)
             tally.jobs[final] += 1
             if final >= 500:
                 tally.note(f"{label} ({mode.value}) 202, then the job {final}", case)
@@ -301,6 +322,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="firedrop-fuzz-") as tmp:
         log_path = args.log or Path(tmp) / "service.log"
         process, url = start_service(args, Path(tmp) / "data", log_path)
+        waited = wait_for_compile(log_path)
+        print(f"background compile settled after {waited:.0f} s", file=sys.stderr, flush=True)
         tally, started = Tally(), time.perf_counter()
         try:
             rounds = fuzz(url, args, tally)
