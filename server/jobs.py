@@ -347,6 +347,8 @@ class JobBoard:
 
     async def _adopt(self, row: JobRecord) -> None:
         """Solve a claimed job here, as if it had been posted here."""
+        if row.id in self._jobs:
+            return  # Ours already (its lease had lapsed): the claim renewed it, nothing to redo.
         waited_s = (datetime.now(UTC) - row.created_at).total_seconds()
         job = Job(row.id, row.kind, row.deadline_s, created_at=row.created_at,  # type: ignore[arg-type]
                   accepted=time.monotonic() - max(0.0, waited_s),
