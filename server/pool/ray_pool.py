@@ -42,6 +42,9 @@ RAY_MISSING = (
 )
 ATTEMPTS = 2
 """A task whose actor dies is run once more on the restarted actor, then fails."""
+START_TIMEOUT_S = 300.0
+"""An actor's start: placed on a node, Ray and the planner imported, the solvers built
+(40-60 s on 2 busy cores here, 3 minutes seen when they were very busy)."""
 BOARD_TIMEOUT_S = 2.0
 """How long the pool waits for the board of builds when a task's kill time comes."""
 
@@ -76,7 +79,7 @@ class RayPool(ProcessPool):
         size: int,
         queue_limit: int,
         kill_grace_s: float = 3.0,
-        start_timeout_s: float = 180.0,
+        start_timeout_s: float = START_TIMEOUT_S,
         on_restart: Callable[[str], None] | None = None,
         address: str | None = None,
     ):

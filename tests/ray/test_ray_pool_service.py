@@ -20,16 +20,14 @@ import time
 import httpx
 import pytest
 from cluster import actor_pids
-from service_harness import API_KEY, REPO, Server, small_request
+from service_harness import API_KEY, REPO, Server
 
 HEADERS = {"X-API-Key": API_KEY}
-# A shape no other request uses: its build and solve keep an actor busy for seconds.
-HEAVY = {
-    "payload": {"mass_kg": 0.85, "release": {"model": "bucket"}},
-    "nodes": {"approach": 190, "release": 20, "recovery": 190},
-    "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}},
-    "risk": {"samples": 0},
-}
+# The default node counts: built by every actor's warm-up, so a restarted actor plans it at once.
+LIGHT = {"payload": {"mass_kg": 0.85}, "risk": {"samples": 0}}
+# The same plan and a Monte Carlo of 5000 samples after it: seconds of one actor's time
+# with nothing to build (a build would move the kill time on), about 1.5 s unloaded.
+SLOW = LIGHT | {"risk": {"samples": 5000}}
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +41,6 @@ def ray_server(ray_cluster, tmp_path_factory):
             "FIREDROP_QUEUE_LIMIT": "0",
             "FIREDROP_API_KEYS": API_KEY,
             "FIREDROP_KILL_GRACE_S": "0",
-            "FIREDROP_MAX_NODES_TOTAL": "600",
             "FIREDROP_MAX_DEADLINE_S": "60",
         },
         log_name="ray.log",
@@ -61,6 +58,15 @@ def _post(server: Server, body: dict, **params) -> httpx.Response:
     )
 
 
+def _answer(server: Server, response: httpx.Response, timeout_s: float = 600.0) -> httpx.Response:
+    """The final answer: a 202 (the wait ended while Ray restarted the actor) is polled."""
+    give_up = time.monotonic() + timeout_s
+    while response.status_code == 202 and time.monotonic() < give_up:
+        time.sleep(0.2)
+        response = httpx.get(server.url + response.headers["location"], timeout=30)
+    return response
+
+
 def _solving_actor(other_than: int | None = None, timeout_s: float = 120.0) -> int:
     """The pid of an actor running ``solve`` now (not ``other_than``)."""
     give_up = time.monotonic() + timeout_s
@@ -68,7 +74,7 @@ def _solving_actor(other_than: int | None = None, timeout_s: float = 120.0) -> i
         pids = [pid for pid in actor_pids("solve") if pid != other_than]
         if pids:
             return pids[0]
-        time.sleep(0.02)
+        time.sleep(0.005)
     raise AssertionError("no actor took the request")
 
 
@@ -90,7 +96,7 @@ def _restarts(server: Server, reason: str) -> float:
 
 
 def test_a_plan_round_trip_through_ray_actors(ray_server):
-    answer = _post(ray_server, small_request(risk={"samples": 0}), deadline_s=30)
+    answer = _post(ray_server, LIGHT, deadline_s=30)
     assert answer.status_code == 201, answer.text
     plan = answer.json()
     assert plan["status"] == "optimal"
@@ -106,13 +112,14 @@ def test_a_plan_round_trip_through_ray_actors(ray_server):
 def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server):
     before = _restarts(ray_server, "crashed")
     with concurrent.futures.ThreadPoolExecutor(1) as threads:
-        heavy = threads.submit(_post, ray_server, HEAVY, deadline_s=60)
+        heavy = threads.submit(_post, ray_server, SLOW, deadline_s=60)
         victim = _solving_actor()
         os.kill(victim, signal.SIGKILL)
-        answer = heavy.result(600)
+        answer = _answer(ray_server, heavy.result(600))
 
     assert answer.status_code == 201, answer.text
-    assert answer.json()["status"] in ("optimal", "infeasible")
+    assert answer.json()["status"] == "optimal"
+    assert answer.json()["risk"]["samples"] == 5000
     assert victim not in actor_pids()
     assert _restarts(ray_server, "crashed") == before + 1
     assert "(attempt 1 of 2)" in ray_server.log()
@@ -120,14 +127,13 @@ def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server)
 
 def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
     _wait_workers(ray_server, 1)
-    request = HEAVY | {"nodes": {"approach": 185, "release": 20, "recovery": 190}}
     with concurrent.futures.ThreadPoolExecutor(1) as threads:
-        heavy = threads.submit(_post, ray_server, request, deadline_s=60)
+        heavy = threads.submit(_post, ray_server, SLOW, deadline_s=60)
         first = _solving_actor()
         os.kill(first, signal.SIGKILL)
         second = _solving_actor(other_than=first, timeout_s=400)
         os.kill(second, signal.SIGKILL)
-        answer = heavy.result(600)
+        answer = _answer(ray_server, heavy.result(600))
 
     assert answer.status_code == 500, answer.text
     assert answer.headers["content-type"] == "application/problem+json"
@@ -137,14 +143,13 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
     assert "Traceback" not in answer.text
     # Ray restarts the actor once more; the next plan is served.
     _wait_workers(ray_server, 1, timeout_s=240)
-    assert _post(ray_server, small_request(risk={"samples": 0})).status_code == 201
+    assert _post(ray_server, LIGHT).status_code == 201
 
 
 def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     before = _restarts(ray_server, "deadline")
-    # Grace is 0 on this server: 0.5 s is far less than a solve of 390 nodes takes.
-    request = HEAVY | {"nodes": {"approach": 180, "release": 20, "recovery": 190}}
-    answer = _post(ray_server, request, deadline_s=0.5)
+    # Grace is 0 on this server: 0.5 s is less than the plan and its 5000 flights take.
+    answer = _answer(ray_server, _post(ray_server, SLOW, deadline_s=0.5))
     assert answer.status_code == 504, answer.text
     problem = answer.json()
     assert problem["title"] == "Deadline exceeded"
@@ -152,13 +157,12 @@ def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     assert _restarts(ray_server, "deadline") == before + 1
     readiness = _wait_workers(ray_server, 1, timeout_s=240)
     assert sum(w["restarts"] for w in readiness["workers"]) >= 1
-    assert _post(ray_server, small_request(risk={"samples": 0})).status_code == 201
+    assert _post(ray_server, LIGHT).status_code == 201
 
 
 def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
     _wait_workers(ray_server, 1, timeout_s=240)
-    request = HEAVY | {"nodes": {"approach": 170, "release": 20, "recovery": 190}}
-    assert _post(ray_server, request, wait="false", deadline_s=60).status_code == 202
+    assert _post(ray_server, SLOW, wait="false", deadline_s=60).status_code == 202
     give_up = time.monotonic() + 60
     while time.monotonic() < give_up:
         states = [w["state"] for w in ray_server.readiness()["workers"]]
@@ -166,7 +170,7 @@ def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
             break
         time.sleep(0.05)
     assert states == ["busy"], states
-    refused = _post(ray_server, small_request(risk={"samples": 0}))
+    refused = _post(ray_server, LIGHT)
     assert refused.status_code == 503, refused.text
     assert int(refused.headers["retry-after"]) >= 1
     assert refused.json()["title"] == "Planner busy"
