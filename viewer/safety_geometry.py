@@ -61,7 +61,7 @@ class FailsafeBranch:
     color : teal when it survives, crimson when it crashes, grey unverified.
     lowest_m : the branch's lowest point above the terrain, where the label hangs.
     lowest_clearance_m : its height above the terrain there.
-    label : e.g. ``stuck payload: survives, 3.0 m clear``.
+    label : e.g. ``stuck payload: survives, re-flown 2.7 m clear``.
     """
 
     points_m: FloatArray
@@ -83,11 +83,6 @@ def branch_samples(plan: schemas.Plan) -> list[schemas.TrajectorySample]:
     return samples[max(first - 1, 0) :]
 
 
-def failsafe_verdict(plan: schemas.Plan) -> bool | None:
-    """Whether the branch survives, by the independent re-flight (None: not verified)."""
-    return None if plan.verification is None else plan.verification.survives_release_failure
-
-
 def failsafe_branch(plan: schemas.Plan) -> FailsafeBranch | None:
     """The branch of a plan with ``failsafe_trajectory``; None for a plain plan."""
     samples = branch_samples(plan)
@@ -99,11 +94,15 @@ def failsafe_branch(plan: schemas.Plan) -> FailsafeBranch | None:
     beads = np.stack([np.interp(bead_times, times, points[:, k]) for k in range(3)], axis=1)
     clearance = points[:, 2] - terrain.height(scene.plan_gradient(plan), points[:, :2])
     k = int(np.argmin(clearance))
-    survives = failsafe_verdict(plan)
-    if survives is None:
+    v = plan.verification
+    survives = None if v is None else v.survives_release_failure
+    if v is None:
         color, verdict = FAILSAFE_UNVERIFIED_COLOR, "not verified"
-    elif survives:
-        color, verdict = FAILSAFE_SURVIVES_COLOR, f"survives, {clearance[k]:.1f} m clear"
+    elif v.survives_release_failure:
+        # The re-flight's clearance, as the summary gives it: the verdict is the re-flight's
+        # (the planned branch's own least clearance is the OCP's h_min, 3.0 m by design).
+        refly = v.release_failure.min_clearance_m
+        color, verdict = FAILSAFE_SURVIVES_COLOR, f"survives, re-flown {refly:.1f} m clear"
     else:
         color, verdict = FAILSAFE_CRASH_COLOR, "⚠ crashes in the re-flight"
     return FailsafeBranch(points, beads, survives, color, points[k], float(clearance[k]),

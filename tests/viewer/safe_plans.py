@@ -83,7 +83,15 @@ def with_safety(
         }
     )
     assert plan.verification is not None
-    verification = plan.verification.model_copy(update={"survives_release_failure": survives})
+    failure = plan.verification.release_failure
+    if survives:  # the re-flight of the branch keeps off the terrain
+        failure = failure.model_copy(
+            update={"hits_terrain": False, "impact_m": None, "impact_time_s": None,
+                    "impact_speed_mps": None, "min_clearance_m": 2.7}
+        )  # fmt: skip
+    verification = plan.verification.model_copy(
+        update={"survives_release_failure": survives, "release_failure": failure}
+    )
     return plan.model_copy(
         update={
             "request": request,

@@ -41,7 +41,8 @@ def test_the_branch_is_teal_and_labelled_with_its_least_clearance_when_it_surviv
     assert branch.survives is True and branch.color == sg.FAILSAFE_SURVIVES_COLOR
     assert np.allclose(branch.lowest_m, points[k])
     assert math.isclose(branch.lowest_clearance_m, clearance[k])
-    assert branch.label == f"stuck payload: survives, {clearance[k]:.1f} m clear"
+    refly = safe.verification.release_failure.min_clearance_m  # the verdict's figure
+    assert branch.label == f"stuck payload: survives, re-flown {refly:.1f} m clear"
 
 
 def test_the_branch_is_crimson_and_says_crash_when_the_re_flight_crashes(plan):
