@@ -129,6 +129,8 @@ def start_service(args, data_dir: Path, log_path: Path) -> tuple[subprocess.Pope
         "FIREDROP_DEFAULT_DEADLINE_S": str(args.max_deadline_s),
         "FIREDROP_MAX_NODES_TOTAL": str(args.max_nodes),
         "FIREDROP_LOG_LEVEL": "info",  # one access line per request, its status counted
+        # Compiling 16 libraries took 3 min each on the shared 2 cores: off unless asked.
+        "FIREDROP_BACKGROUND_COMPILE": "true" if args.compile else "false",
     }
     log = open(log_path, "wb")  # noqa: SIM115 - the service writes to it until it stops
     process = subprocess.Popen(
@@ -141,15 +143,19 @@ def start_service(args, data_dir: Path, log_path: Path) -> tuple[subprocess.Pope
     )
     url = f"http://127.0.0.1:{port}"
     give_up = time.monotonic() + 600
-    while time.monotonic() < give_up:
-        if process.poll() is not None:
-            raise SystemExit(f"the service exited; its log is {log_path}")
-        with contextlib.suppress(httpx.HTTPError):
-            if httpx.get(url + "/readyz", timeout=2).status_code == 200:
-                return process, url
-        time.sleep(0.5)
-    os.killpg(process.pid, signal.SIGTERM)
-    raise SystemExit("the service did not become ready within 600 s")
+    try:
+        while time.monotonic() < give_up:
+            if process.poll() is not None:
+                raise SystemExit(f"the service exited; its log is {log_path}")
+            with contextlib.suppress(httpx.HTTPError):
+                if httpx.get(url + "/readyz", timeout=2).status_code == 200:
+                    return process, url
+            time.sleep(0.5)
+        raise SystemExit("the service did not become ready within 600 s")
+    except BaseException:  # Ctrl-C or SIGTERM too: the service does not outlive the run
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        raise
 
 
 COMPILE_SETTLED = (
@@ -315,17 +321,25 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="risk.samples 0 in the valid plan bodies (a lighter run)",
     )
+    parser.add_argument(
+        "--compile",
+        action="store_true",
+        help="let the service compile its missing solver libraries first, and wait for it",
+    )
     parser.add_argument("--seed", type=int, default=23)
     parser.add_argument("--log", type=Path, help="keep the service's log here")
     args = parser.parse_args(argv)
+    # SIGTERM (timeout(1), a CI runner) unwinds like Ctrl-C, so the service is stopped.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 
     with tempfile.TemporaryDirectory(prefix="firedrop-fuzz-") as tmp:
         log_path = args.log or Path(tmp) / "service.log"
         process, url = start_service(args, Path(tmp) / "data", log_path)
-        waited = wait_for_compile(log_path)
-        print(f"background compile settled after {waited:.0f} s", file=sys.stderr, flush=True)
-        tally, started = Tally(), time.perf_counter()
         try:
+            if args.compile:
+                waited = wait_for_compile(log_path)
+                print(f"background compile settled in {waited:.0f} s", file=sys.stderr, flush=True)
+            tally, started = Tally(), time.perf_counter()
             rounds = fuzz(url, args, tally)
         finally:
             os.killpg(process.pid, signal.SIGTERM)
