@@ -13,6 +13,8 @@ import httpx
 import pytest
 from service_harness import API_KEY, OTHER_KEY, Server
 
+from server.store import PlanStore, SqlitePlanStore
+
 
 @pytest.fixture(scope="session")
 def pg_cluster():
@@ -34,6 +36,19 @@ def pg_cluster():
 def pg_url(pg_cluster) -> str:
     """The URL of a fresh, empty database on the session's PostgreSQL server."""
     return pg_cluster.create_database()
+
+
+@pytest.fixture(params=["sqlite", "postgres"])
+def store(request, tmp_path):
+    """A fresh, empty store of each kind (PostgreSQL: a new database on the test server)."""
+    if request.param == "sqlite":
+        opened: PlanStore = SqlitePlanStore(tmp_path / "plans.sqlite3")
+    else:
+        from server.store.postgres import PostgresPlanStore
+
+        opened = PostgresPlanStore(request.getfixturevalue("pg_url"))
+    yield opened
+    opened.close()
 
 
 @pytest.fixture

@@ -1,7 +1,8 @@
 """The plan store's contract, run against both stores: SQLite and a real PostgreSQL server.
 
-Every test here takes the ``store`` fixture, once per implementation; what
-only one of them does (WAL files, quotas, connection loss) has its own file.
+Every test here takes the ``store`` fixture (tests/server/conftest.py), once
+per implementation; what only one of them does (WAL files, quotas, connection
+loss) has its own file.
 """
 
 from __future__ import annotations
@@ -9,11 +10,10 @@ from __future__ import annotations
 import json
 from datetime import UTC, datetime, timedelta
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from server.store import PlanRecord, PlanStore, SqlitePlanStore
+from server.store import PlanRecord
 from server.store.base import JobRecord
 
 T0 = datetime(2026, 1, 1, tzinfo=UTC)
@@ -36,19 +36,6 @@ def job(job_id: str, created: datetime = T0) -> JobRecord:
         deadline_s=5.0,
         created_at=created,
     )
-
-
-@pytest.fixture(params=["sqlite", "postgres"])
-def store(request, tmp_path):
-    """A fresh, empty store of each kind (PostgreSQL: a new database on the test server)."""
-    if request.param == "sqlite":
-        opened: PlanStore = SqlitePlanStore(tmp_path / "plans.sqlite3")
-    else:
-        from server.store.postgres import PostgresPlanStore
-
-        opened = PostgresPlanStore(request.getfixturevalue("pg_url"))
-    yield opened
-    opened.close()
 
 
 def test_round_trip_order_and_filters(store):
