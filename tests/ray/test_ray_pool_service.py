@@ -117,7 +117,8 @@ def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server)
         os.kill(victim, signal.SIGKILL)
         answer = _answer(ray_server, heavy.result(600))
 
-    assert answer.status_code == 201, answer.text
+    # 201, or 200 from the poll when the wait ended while Ray restarted the actor.
+    assert answer.status_code in (200, 201), answer.text[:2000]
     assert answer.json()["status"] == "optimal"
     assert answer.json()["risk"]["samples"] == 5000
     assert victim not in actor_pids()
@@ -135,7 +136,7 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
         os.kill(second, signal.SIGKILL)
         answer = _answer(ray_server, heavy.result(600))
 
-    assert answer.status_code == 500, answer.text
+    assert answer.status_code == 500, answer.text[:2000]
     assert answer.headers["content-type"] == "application/problem+json"
     problem = answer.json()
     assert problem["title"] == "Solver worker died"
@@ -150,7 +151,7 @@ def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     before = _restarts(ray_server, "deadline")
     # Grace is 0 on this server: 0.5 s is less than the plan and its 5000 flights take.
     answer = _answer(ray_server, _post(ray_server, SLOW, deadline_s=0.5))
-    assert answer.status_code == 504, answer.text
+    assert answer.status_code == 504, answer.text[:2000]
     problem = answer.json()
     assert problem["title"] == "Deadline exceeded"
     assert "deadline_s" in problem["detail"]
@@ -171,7 +172,7 @@ def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
         time.sleep(0.05)
     assert states == ["busy"], states
     refused = _post(ray_server, LIGHT)
-    assert refused.status_code == 503, refused.text
+    assert refused.status_code == 503, refused.text[:2000]
     assert int(refused.headers["retry-after"]) >= 1
     assert refused.json()["title"] == "Planner busy"
 
