@@ -32,6 +32,7 @@ from planner.search.heading import sweep_vertex, window
 from planner.search.helper import SolveHelper
 from planner.search.problems import ProblemCache
 from planner.search.resample import resample
+from planner.search.sweep import past_slack
 from planner.search.values import fixed_durations, scenario_values
 
 
@@ -41,6 +42,7 @@ class BasinRefinement:
     def __init__(self, problems: ProblemCache, helper: SolveHelper | None) -> None:
         self._problems = problems
         self._helper = helper
+        self.build_mark = 0.0  # problems.build_s when the plan began (HeadingSearch sets it)
 
     def refine(
         self,
@@ -72,7 +74,13 @@ class BasinRefinement:
         guess = resample(best.parts, sweep_problem.shape, free, heading)
         raw = first_success(free, refine_values, [guess], figures, tau)
         other = self._helper.result() if handed and self._helper is not None else None
-        if other is None and (time.perf_counter() < deadline or raw.return_status not in ACCEPTED):
+        # Past the deadline and its slack, no fallback solve: each may take IPOPT's 2 s,
+        # and this refinement's fallbacks alone took 10 s (bench/fuzz_service: a pump drop
+        # with the stuck-payload failsafe at deadline_s 2, killed and 504).
+        late = past_slack(self._problems, self.build_mark, deadline)
+        if other is None and not late and (
+            time.perf_counter() < deadline or raw.return_status not in ACCEPTED
+        ):
             other = free.solve(refine_values, from_envelope, fixed_tau=tau, variant="opinion")
         if other is not None:
             figures.count(other)
@@ -86,7 +94,7 @@ class BasinRefinement:
             assert minimum is not None
             other = self._from_vertex(scenario, minimum, vertex, figures)
             raw = raw if other is None else better(raw, other)
-        if raw.return_status in ACCEPTED:
+        if raw.return_status in ACCEPTED or late:
             return Attempt(raw, None)
         return solve_fixed(self._problems, scenario, heading, figures, start=best)
 

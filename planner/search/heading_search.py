@@ -21,7 +21,7 @@ from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
 from planner.search.problems import ProblemCache
-from planner.search.sweep import UNSOLVED_SLACK_S, HeadingSweep
+from planner.search.sweep import HeadingSweep, past_slack
 
 SECOND_BASIN_MARGIN = 0.05
 """A second basin is refined only if its sweep cost is within this share (of |J|, at
@@ -47,13 +47,15 @@ class HeadingSearch:
             figures.headings_tried_deg.append(c.heading_deg)
             return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
+        # Problems built from here on do not count against the deadline's slack.
+        self.sweep.build_mark = self._basins.build_mark = self._problems.build_s
         circular = sector is None
         headings = sweep_candidates(scenario, sector)
         sweep, source = self.sweep.run(scenario, headings, circular, figures, deadline)
         costs = [raw.cost if raw else None for raw in sweep]
         candidates = local_minima(headings, costs, circular=circular)
         if not candidates:
-            if time.perf_counter() > deadline + UNSOLVED_SLACK_S:
+            if past_slack(self._problems, self.sweep.build_mark, deadline):
                 # Nothing solved and no time left: the requested mesh's fallback (up to
                 # three solves of 2 s each) would overrun the service's kill.
                 figures.return_status = OUT_OF_TIME

@@ -30,12 +30,21 @@ one took 10.9 s at deadline_s 0.89 (a pump drop with the stuck-payload failsafe,
 bench/fuzz_service), past the service's kill at the deadline plus its grace."""
 
 
+def past_slack(problems: ProblemCache, build_mark: float, deadline: float) -> bool:
+    """Whether ``deadline`` and :data:`UNSOLVED_SLACK_S` have passed on the clock of solving:
+    the problems built since ``build_mark`` (``problems.build_s`` when the plan began) do
+    not count, as the service moves its kill on for each build."""
+    solving = time.perf_counter() - (problems.build_s - build_mark)
+    return solving > deadline + UNSOLVED_SLACK_S
+
+
 class HeadingSweep:
     """Solves the sweep headings of one scenario; see the module docstring."""
 
     def __init__(self, problems: ProblemCache, helper: SolveHelper | None) -> None:
         self._problems = problems
         self._helper = helper
+        self.build_mark = 0.0  # problems.build_s when the plan began (HeadingSearch sets it)
 
     def run(
         self,
@@ -120,8 +129,9 @@ class HeadingSweep:
         solved = dict(solved)
         sources: Sources = {}
         for i, j in walk:
-            now = time.perf_counter()
-            if now > deadline and (any(solved.values()) or now > deadline + UNSOLVED_SLACK_S):
+            if time.perf_counter() > deadline and (
+                any(solved.values()) or past_slack(self._problems, self.build_mark, deadline)
+            ):
                 break
             values = scenario_values(scenario, heading_xy=unit_vector(headings[i]))
             raw, sources[i] = None, None

@@ -195,7 +195,7 @@ def test_a_walk_that_solves_nothing_stops_at_the_deadline_and_its_slack(solve_s,
         patch.setattr(sweep_module, "envelope_guess", lambda *_a: None)
         patch.setattr(sweep_module, "scenario_values", lambda *_a, **_k: None)
         patch.setattr(sweep_module, "fixed_durations", lambda _s: None)
-        problems = SimpleNamespace(get=lambda *_a, **_k: None)
+        problems = SimpleNamespace(get=lambda *_a, **_k: None, build_s=0.0)
         walk = [(i, None) for i in range(headings)]
         deadline = 1.0
         sweep = sweep_module.HeadingSweep(problems, None)
@@ -226,7 +226,9 @@ def test_a_search_out_of_time_tries_no_fallback_and_says_so(late, monkeypatch):
     monkeypatch.setattr(
         heading_search, "solve_fixed", lambda *a, **k: fallbacks.append(clock.now) or "tried"
     )
-    search = heading_search.HeadingSearch(problems=None, helper=None)
+    from types import SimpleNamespace
+
+    search = heading_search.HeadingSearch(problems=SimpleNamespace(build_s=0.0), helper=None)
     figures = SolverFigures()
     scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
     attempts = search.search(scenario, figures, deadline=1.0)
@@ -268,3 +270,22 @@ def test_a_failsafe_search_out_of_time_is_not_blamed_on_the_payload(warm: Planne
     result = warm.plan(HEADWIND, max_wall_s=5.0)
     assert result.status == "solver_failed"
     assert "deadline_s" in result.reason and "stuck payload" not in result.reason
+
+
+def test_building_a_problem_does_not_count_against_the_slack():
+    """The service moves its kill on for each build, so the walk's slack does too."""
+    from types import SimpleNamespace
+
+    from planner.search.sweep import UNSOLVED_SLACK_S, past_slack
+
+    clock = FakeClock(0.0)
+    problems = SimpleNamespace(build_s=0.0)
+    with pytest.MonkeyPatch.context() as patch:
+        from planner.search import sweep as sweep_module
+
+        patch.setattr(sweep_module.time, "perf_counter", clock)
+        clock.now = 1.0 + UNSOLVED_SLACK_S + 0.1
+        assert past_slack(problems, 0.0, deadline=1.0)
+        problems.build_s = 3.0  # three seconds of it were a build
+        assert not past_slack(problems, 0.0, deadline=1.0)
+        assert past_slack(problems, 3.0, deadline=1.0)  # built before the plan began
