@@ -21,6 +21,9 @@ x-planner: &planner
     FIREDROP_POOL: ray
     FIREDROP_RAY_ADDRESS: ray-head:6379
     FIREDROP_JOB_LEASE_S: "30"
+    # Ray actors (one CPU each) this replica keeps on the cluster; both replicas' sum
+    # must fit the Ray nodes' CPUs.
+    FIREDROP_WORKERS: "2"
   healthcheck:
     test: ["CMD", "python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4)"]
     interval: 30s
