@@ -280,7 +280,8 @@ def report(tally: Tally, logged: collections.Counter, rounds: int, seconds: floa
     fives = sum(n for code, n in tally.by_status.items() if code >= 500)
     logged_fives = {code: n for code, n in sorted(logged.items()) if code >= 500}
     print(
-        f"firedrop fuzz: {tally.requests} requests in {rounds} rounds, {seconds / 60:.1f} min; "
+        f"firedrop fuzz: {tally.requests} requests in "
+        f"{f'{rounds} rounds' if rounds >= 0 else 'a run stopped early'}, {seconds / 60:.1f} min; "
         f"{args.workers} worker(s), deadline_s <= {args.max_deadline_s:g}, nodes <= "
         f"{args.max_nodes}, risk {'off' if args.risk_off else 'as generated'}, seed {args.seed}"
     )
@@ -340,7 +341,9 @@ def main(argv: list[str] | None = None) -> int:
                 waited = wait_for_compile(log_path)
                 print(f"background compile settled in {waited:.0f} s", file=sys.stderr, flush=True)
             tally, started = Tally(), time.perf_counter()
-            rounds = fuzz(url, args, tally)
+            rounds = -1  # stopped before its first round ended
+            with contextlib.suppress(KeyboardInterrupt, SystemExit):  # report what was sent
+                rounds = fuzz(url, args, tally)
         finally:
             os.killpg(process.pid, signal.SIGTERM)
             process.wait(60)
