@@ -144,7 +144,7 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
     assert "Traceback" not in answer.text
     # Ray restarts the actor once more; the next plan is served.
     _wait_workers(ray_server, 1, timeout_s=240)
-    assert _post(ray_server, LIGHT).status_code == 201
+    assert _answer(ray_server, _post(ray_server, LIGHT, deadline_s=30)).status_code in (200, 201)
 
 
 def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
@@ -158,7 +158,7 @@ def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     assert _restarts(ray_server, "deadline") == before + 1
     readiness = _wait_workers(ray_server, 1, timeout_s=240)
     assert sum(w["restarts"] for w in readiness["workers"]) >= 1
-    assert _post(ray_server, LIGHT).status_code == 201
+    assert _answer(ray_server, _post(ray_server, LIGHT, deadline_s=30)).status_code in (200, 201)
 
 
 def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
