@@ -384,7 +384,7 @@ class JobBoard:
         except StoreError as exc:
             log.error("plan %s computed but not stored: %s", job.id, exc)
             self._metrics.failures.labels("store").inc()
-            await self._settle(job, store_problem(exc))
+            await self._settle(job, store_problem(exc), store_failed=True)
         except ServiceError as exc:
             self._metrics.failures.labels("invalid_plan").inc()
             await self._settle(job, exc)
@@ -409,7 +409,9 @@ class JobBoard:
         finally:
             job.done.set()
 
-    async def _settle(self, job: Job, error: ServiceError, release: bool = False) -> None:
+    async def _settle(
+        self, job: Job, error: ServiceError, release: bool = False, store_failed: bool = False
+    ) -> None:
         """A job that produced no plan: failed here and in the store, or given back."""
         if job.remote:
             return  # Handed over: the replica that holds it answers for it.
@@ -422,9 +424,19 @@ class JobBoard:
                     self._store.fail_job, job.id, self.replica, problem_json(error),
                     self._retention_s,
                 )  # fmt: skip
+            return
         except StoreError as exc:
-            # Its row stays claimed: when the lease ends it is run again, by some replica.
             log.warning("job %s: its failure could not be stored: %s", job.id, exc)
+        if store_failed:
+            # Its client was told nothing was stored (507/503): then nothing may be, later.
+            # Deleting frees room where updating needs it (a full disk).
+            try:
+                await run_in_threadpool(self._store.delete_job, job.id)
+                return
+            except StoreError:
+                pass
+        # Its row stays claimed: when the lease ends it is run again, by some replica.
+        log.warning("job %s stays in the queue and will be run again", job.id)
 
     def _record(
         self, job: Job, plan: dict[str, Any], queue_ms: float, solve_ms: float

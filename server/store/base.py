@@ -124,9 +124,7 @@ class PlanStore(Protocol):
 
     def get_job(self, job_id: str) -> JobRecord | None: ...
 
-    def claim_jobs(
-        self, replica: str, lease_s: float, limit: int
-    ) -> builtins.list[JobRecord]:
+    def claim_jobs(self, replica: str, lease_s: float, limit: int) -> builtins.list[JobRecord]:
         """Claim up to ``limit`` unfinished jobs nobody holds (never claimed, released, or
         their lease expired), oldest first; none is given to two replicas."""
         ...

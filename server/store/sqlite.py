@@ -381,17 +381,22 @@ class SqlitePlanStore(SqliteJobQueue):
         return [_record(row) for row in rows]
 
     def delete(self, plan_id: str) -> bool:
+        return self._delete_row("plans", plan_id)
+
+    def _delete_row(self, table: str, row_id: str) -> bool:
+        """Delete one plan or job by id, on a full disk too (``table`` is ours, never input)."""
+        sql = f"DELETE FROM {table} WHERE id = ?"
         with self._lock:
             self._require_writable()
             try:
-                cursor = self._db.execute("DELETE FROM plans WHERE id = ?", (plan_id,))
+                cursor = self._db.execute(sql, (row_id,))
             except sqlite3.Error as exc:
                 error = _classify(exc, self.path)
                 # A delete writes to the WAL first: on a full disk the reserve makes room.
                 if not (isinstance(error, StoreFull) and self._release_reserve()):
                     raise error from None
                 try:
-                    cursor = self._db.execute("DELETE FROM plans WHERE id = ?", (plan_id,))
+                    cursor = self._db.execute(sql, (row_id,))
                 except sqlite3.Error as again:
                     raise _classify(again, self.path) from None
             # Deleting frees pages, so a full store may take plans again.

@@ -70,6 +70,10 @@ class SqliteJobQueue:
         """One statement inside ``_transaction``'s body: the rows it changed."""
         raise NotImplementedError
 
+    def _delete_row(self, table: str, row_id: str) -> bool:
+        """Delete by id, with the reserve's room on a full disk."""
+        raise NotImplementedError
+
     def add_job(self, job: JobRecord, replica: str, lease_s: float) -> None:
         self._write(
             "INSERT INTO jobs (id, kind, payload_json, deadline_s, created_us, replanned_from, "
@@ -144,7 +148,7 @@ class SqliteJobQueue:
         return changed > 0
 
     def delete_job(self, job_id: str) -> bool:
-        return self._write("DELETE FROM jobs WHERE id = ?", (job_id,))[0] > 0
+        return self._delete_row("jobs", job_id)
 
 
 def _to_us(moment: datetime) -> int:

@@ -21,7 +21,7 @@ from server.core.problems import ServiceError
 from server.jobs import JobBoard
 from server.pool import PoolClosed, SolveTask, TaskCancelled, WorkerCrashed
 from server.pool.base import PoolStatus, SolveOutcome, WorkerInfo
-from server.store import StoreUnavailable
+from server.store import StoreFull, StoreUnavailable
 
 OUTCOME = SolveOutcome(plan={}, solve_ms=1.0, queue_ms=1.0, worker_pid=None)
 
@@ -149,5 +149,24 @@ def test_a_lapsed_lease_is_taken_over_and_the_old_holder_stores_nothing(store):
         new_pool.finish(0)
         await settle(new)
         assert store.get(job.id) is not None and store.get_job(job.id) is None
+
+    asyncio.run(scenario())
+
+
+def test_a_plan_the_store_could_not_keep_is_not_run_again_later(store, monkeypatch):
+    """507 says nothing was stored: the job must not come back and store it after all."""
+
+    def full(*_: object) -> None:
+        raise StoreFull("the plan store is full; nothing was stored")
+
+    async def scenario() -> None:
+        board, pool = board_on(store)
+        job = await board.submit("plan", {"request": {}}, 5.0)
+        monkeypatch.setattr(store, "finish_job", full)
+        monkeypatch.setattr(store, "fail_job", full)  # not even the failure fits
+        pool.finish(0)
+        assert await board.wait(job, 5.0)
+        assert job.error is not None and job.error.status == 507
+        assert store.get_job(job.id) is None  # deleted: no replica will run it again
 
     asyncio.run(scenario())
