@@ -106,8 +106,9 @@ def service_url(tmp_path_factory) -> Iterator[str]:
     url = f"http://127.0.0.1:{port}"
     try:
         # Ready once its solver workers have built their problems (the conventional
-        # drop's too): 106-120 s on a loaded 2-core machine, 2026-12-17.
-        wait_for(f"{url}/readyz", process, log, 300.0, "firedrop serve")
+        # drop's too): 100-120 s on a loaded 2-core machine, 2026-12-17, and 283 s when a
+        # worker missed the pool's 180 s build limit and was started again.
+        wait_for(f"{url}/readyz", process, log, 480.0, "firedrop serve")
         yield url
     finally:
         stop(process)
@@ -554,7 +555,7 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     if plan.exposure_ratio is not None:
         assert rows["Exposure ratio"].startswith(f"{plan.exposure_ratio:.2f} (conventional")
 
-    # The branch in its own colour, marked by the verdict; its label in words.
+    # The branch in its own colour, marked by the verdict.
     page.get_by_role("button", name="Pause").click()
     dismiss_notifications(page)
     time.sleep(1.0)
@@ -562,9 +563,8 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
              else safety_geometry.FAILSAFE_CRASH_COLOR)  # fmt: skip
     with_ghost = canvas_pixels(page, "viewer-failsafe-canvas")
     near = np.linalg.norm(with_ghost - np.array(color), axis=-1) < 30.0
+    # (Its label is drawn in WebGL, not in the page's text: test_viewer_safety_view reads it.)
     assert near.sum() > 20, "the failsafe branch in its verdict's colour"
-    verdict = "survives" if survives else "⚠ crashes"
-    page.get_by_text(f"stuck payload: {verdict}").first.wait_for(timeout=20_000)
     screenshot(page, "viewer-failsafe")
 
     # The conventional ghost is in the scene: hiding it changes the picture, showing it back
