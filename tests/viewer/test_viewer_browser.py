@@ -555,8 +555,12 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     if plan.exposure_ratio is not None:
         assert rows["Exposure ratio"].startswith(f"{plan.exposure_ratio:.2f} (conventional")
 
-    # The branch in its own colour, marked by the verdict.
+    # The branch in its own colour, marked by the verdict. Paused first, so that only the
+    # ghost differs between the two pictures below: the summary shows before the player
+    # loads the plan (and plays it), so wait for the player's Play to come back after Pause.
+    time.sleep(2.0)
     page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Play", exact=True).wait_for(timeout=20_000)
     dismiss_notifications(page)
     time.sleep(1.0)
     color = (safety_geometry.FAILSAFE_SURVIVES_COLOR if survives
@@ -575,6 +579,7 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     without_ghost = canvas_pixels(page, "viewer-failsafe-no-ghost")
     changed = (np.abs(with_ghost - without_ghost).sum(axis=-1) > 30).sum()
     assert changed > 50, "the conventional drop's ghost was on screen"
+    assert page.get_by_role("button", name="Play", exact=True).is_visible(), "still paused"
     tick(page, "Show conventional drop", True)
     tick(page, "Stuck-payload failsafe", False)
     tick(page, "Zone radius from footprint", True)
