@@ -277,6 +277,10 @@ def _add_view(sub: Any) -> None:
         "reaches the port plans with its API key; only behind your own access control",
     )  # fmt: skip
     view.add_argument(
+        "--no-banner", action="store_true",
+        help="no start-up line with the URL (firedrop demo prints both URLs once both are up)",
+    )  # fmt: skip
+    view.add_argument(
         "--replan-quiet-s",
         type=_quiet_seconds,
         help="seconds the controls must rest before a background re-plan (default 0.6); "
@@ -517,7 +521,9 @@ def _run_view(args: argparse.Namespace) -> int:
     if args.api_key:
         os.environ["FIREDROP_API_KEY"] = args.api_key  # the viewer's client reads it
     quiet = {} if args.replan_quiet_s is None else {"replan_quiet_s": args.replan_quiet_s}
-    return run(server_url=args.server, host=args.host, port=args.port, **quiet)
+    return run(
+        server_url=args.server, host=args.host, port=args.port, banner=not args.no_banner, **quiet
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -67,7 +67,9 @@ def run(args: argparse.Namespace) -> int:
     viewer_url = f"http://127.0.0.1:{args.viewer_port}"
     procs = [
         subprocess.Popen([*exe, "serve", "--host", "127.0.0.1", "--port", str(args.port)]),
-        subprocess.Popen([*exe, "view", "--server", service_url, "--port", str(args.viewer_port)]),
+        subprocess.Popen(
+            [*exe, "view", "--server", service_url, "--port", str(args.viewer_port), "--no-banner"]
+        ),
     ]
     try:
         why = wait_until_up(procs, [service_url + "/readyz", viewer_url], READY_TIMEOUT_S)

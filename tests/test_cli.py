@@ -206,6 +206,8 @@ def test_demo_prints_its_banner_once_when_both_are_up_and_stops_on_ctrl_c(tmp_pa
     assert up_at_banner == [200, 200]
     assert output.count(banner) == 1
     assert output.count(f"firedrop viewer:  http://127.0.0.1:{viewer}") == 1
+    # The viewer's URL once in all: not in viser's box, nor in the viewer's own line.
+    assert output.count(f"127.0.0.1:{viewer}") == 1, output
     assert "Traceback" not in output
 
 

@@ -21,6 +21,8 @@ Scene tree (site frame, ENU, z up):
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import os
 import signal
@@ -247,8 +249,11 @@ def run(
     host: str = "127.0.0.1",
     port: int = 8080,
     replan_quiet_s: float = REPLAN_QUIET_S,
+    banner: bool = True,
 ) -> int:
     """Serve the viewer until Ctrl-C (or SIGTERM); return 0.
+
+    ``banner``: print the viewer's URL once it listens (``firedrop demo`` prints its own).
 
     ``FIREDROP_API_KEY``, when set, is sent to the service with every call.
     ``replan_quiet_s``: how long the controls must rest before a background
@@ -257,14 +262,19 @@ def run(
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
     # One line per service call would drown the viewer's own messages.
     logging.getLogger("httpx").setLevel(logging.WARNING)
-    server = viser.ViserServer(host=host, port=port, label="firedrop", verbose=False)
+    # Nor do its websocket server's "listening on" and "closing" lines say anything ours do not.
+    logging.getLogger("websockets.server").setLevel(logging.WARNING)
+    # Viser prints its own URL box whatever ``verbose`` says; ours below is the one line.
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host=host, port=port, label="firedrop", verbose=False)
     client = FiredropClient(server_url, api_key=os.environ.get("FIREDROP_API_KEY"), timeout=60.0)
     app = ViewerApp(server, client, replan_quiet_s)
     # Viser moves to the next free port when the asked one is taken: say which.
-    print(
-        f"firedrop viewer: http://{host}:{server.get_port()} (planning service {server_url})",
-        flush=True,
-    )
+    if banner:
+        print(
+            f"firedrop viewer: http://{host}:{server.get_port()} (planning service {server_url})",
+            flush=True,
+        )
 
     def _stop(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
