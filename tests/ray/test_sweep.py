@@ -58,9 +58,9 @@ def test_a_grid_planned_on_ray_comes_back_as_a_table_and_a_csv(ray_cluster, base
 
 
 def test_a_point_the_service_would_refuse_is_named_before_anything_is_solved(base_file):
-    done = _sweep(str(base_file), "--payload", "0.85,40", "--pool", "processes", timeout_s=120)
+    done = _sweep(str(base_file), "--payload", "0.85,600", "--pool", "processes", timeout_s=120)
     assert done.returncode == 2
-    assert "payload 40 kg" in done.stderr and "payload.mass_kg" in done.stderr
+    assert "payload 600 kg" in done.stderr and "payload.mass_kg" in done.stderr
     assert "Traceback" not in done.stderr
 
 
