@@ -31,7 +31,8 @@ def _request_without_risk(rng: random.Random) -> dict:
 
 
 def _measure_pool(pool: str, args: argparse.Namespace, tmp: Path) -> list[Run]:
-    env = {"FIREDROP_POOL": pool}
+    # No background compile: its minutes of gcc would land in one pool's rows only.
+    env = {"FIREDROP_POOL": pool, "FIREDROP_BACKGROUND_COMPILE": "false"}
     if pool == "ray" and args.ray_address:
         env["FIREDROP_RAY_ADDRESS"] = args.ray_address
     process, url = start(args.workers, tmp / pool, env)
