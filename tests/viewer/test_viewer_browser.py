@@ -378,6 +378,15 @@ def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: float = 30.0
     return int((np.linalg.norm(pixels - np.array(rgb), axis=-1) < tolerance).sum())
 
 
+def show_plume(page: Page, shown: bool) -> None:
+    """Tick *Show fire plume* in the Safety folder (opening it if it is collapsed)."""
+    box = page.get_by_role("checkbox", name="Show fire plume")
+    if not box.is_visible():
+        page.get_by_text("Safety", exact=True).first.click()
+        box.wait_for(state="visible")
+    box.check() if shown else box.uncheck()
+
+
 def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, client):
     from viewer.risk_geometry import SAMPLE_FLIGHTS
     from viewer.risk_summary import worst_contact
@@ -409,6 +418,9 @@ def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, 
     assert f"CEP50 {closed.cep50_m:.2f} m, CEP90 {closed.cep90_m:.2f} m" in box.inner_text()
 
     page.get_by_role("button", name="Pause").click()
+    # The fire plume stands over the target, translucent: seen through it the ellipses'
+    # colours are blended, so it is hidden for the colour count.
+    show_plume(page, False)
     dismiss_notifications(page)
     time.sleep(1.0)
     canvas = scene_canvas(page).screenshot(path=str(SCREENSHOTS / "viewer-risk-canvas.png"))
@@ -418,6 +430,7 @@ def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, 
 
     type_value(page, "Warn above P(contact)", 1.0)  # nothing passes 1: no warning
     page.locator(".firedrop-risk[data-warn='false']").wait_for(timeout=20_000)
+    show_plume(page, True)
     page.get_by_role("button", name="Play").click()
 
 
