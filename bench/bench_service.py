@@ -105,8 +105,10 @@ def start(
 ) -> tuple[subprocess.Popen, str]:
     """A ``firedrop serve`` on a free port, once ready: (its process, its URL)."""
     port = _free_port()
+    # No background compile: its gcc would take a core from the plans measured.
     env = {**os.environ, "FIREDROP_DATA_DIR": str(data_dir), "FIREDROP_API_KEYS": KEY,
-           "FIREDROP_LOG_LEVEL": "warning", **(extra_env or {})}  # fmt: skip
+           "FIREDROP_LOG_LEVEL": "warning", "FIREDROP_BACKGROUND_COMPILE": "false",
+           **(extra_env or {})}  # fmt: skip
     if workers:
         env["FIREDROP_WORKERS"] = str(workers)
     process = subprocess.Popen(

@@ -32,13 +32,12 @@ from pathlib import Path
 
 import httpx
 
+from schemas import CROSS_FIELD_RULES  # what the schema cannot state field by field
+
 REPO = Path(__file__).resolve().parents[1]
 KEY = "fuzz-key"
 PHYSICS = "urn:firedrop:problem:scenario-rejected"
-CROSS_FIELD_RULES = {"nodes", "constraints", "payload.release", "cursor", "stored_after"}
-"""What the schema cannot bound field by field (the same list as the suite's
-tests/server/test_service_schemathesis.py): the node total, one heading rule, a bucket's
-hole smaller than its base, a cursor this service gave out, stored_after with a cursor."""
+
 SOLVING = {"POST /v1/plans", "POST /v1/plans/{plan_id}/replan"}
 SOLVING_SHARE = 0.5
 """The solving operations get this share of another operation's cases: each valid one

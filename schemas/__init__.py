@@ -8,7 +8,7 @@ with ``Plan.model_validate(result.to_dict())``.
 """
 
 from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
-from schemas._errors import field_errors, json_safe
+from schemas._errors import CROSS_FIELD_RULES, field_errors, json_safe
 from schemas._exposure import (
     DEFAULT_PLUME_HEIGHT_M,
     FIRE_MARGIN_M,
@@ -150,5 +150,6 @@ __all__ = [
     "Wind",
     "WorkerStatus",
     "field_errors",
+    "CROSS_FIELD_RULES",
     "json_safe",
 ]

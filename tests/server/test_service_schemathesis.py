@@ -17,16 +17,13 @@ from schemathesis.checks import CHECKS, load_all_checks
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 from service_harness import API_KEY
 
+from schemas import CROSS_FIELD_RULES  # the rules the schema cannot state field by field
+
 load_all_checks()
 # `schemathesis run --checks all`: every check schemathesis has, on every answer.
 ALL_CHECKS = list(CHECKS.get_all())
 MODE_CHECKS = {"positive_data_acceptance": "positive", "negative_data_rejection": "negative"}
 PHYSICS = "urn:firedrop:problem:scenario-rejected"
-CROSS_FIELD_RULES = {"nodes", "constraints", "payload.release", "cursor", "stored_after"}
-"""What the schema cannot bound field by field: the node total, one heading rule
-(heading_deg or heading_sector_deg), a bucket's hole smaller than its base, and a
-cursor, which is valid only as this service gave it out (the schema says "string"),
-and stored_after, which does not combine with a cursor."""
 
 
 def _physics_refusal(response) -> bool:
