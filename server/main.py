@@ -123,7 +123,15 @@ def create_app(
         app.include_router(module.router)
     _document_limits(app, settings)
 
-    # Outermost last: metrics see every answer, the body cap runs before parsing.
+    _add_middleware(app, settings, metrics, bind_host)
+    return app
+
+
+def _add_middleware(
+    app: FastAPI, settings: Settings, metrics: Metrics, bind_host: str | None
+) -> None:
+    """The middleware, outermost last: metrics see every answer, the body cap runs
+    before parsing."""
     app.add_middleware(
         BodyLimit, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s
     )
@@ -140,7 +148,6 @@ def create_app(
         app.add_middleware(AllowedHosts, hosts=hosts)
     app.add_middleware(RequestMetrics, metrics=metrics)
     app.add_middleware(AccessLog)  # outermost: one line per request, whatever answered it
-    return app
 
 
 async def _announce_ready(app: FastAPI, pool: SolverPool, workers: int) -> None:
