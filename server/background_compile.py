@@ -78,15 +78,25 @@ async def compile_in_background(nodes: Nodes | None = None) -> int | None:
 
 
 async def _stop(child: asyncio.subprocess.Process) -> None:
-    if child.returncode is not None:
-        return
-    child.send_signal(signal.SIGINT)
-    try:
-        await asyncio.wait_for(child.wait(), STOP_GRACE_S)
-    except TimeoutError:
-        child.kill()
-        await child.wait()
+    """Ctrl-C to the child's whole process group: gcc's own cc1 and as would outlive a
+    signal to the child alone (they are gcc's children, not Python's)."""
+    if child.returncode is None:
+        _signal_group(child.pid, signal.SIGINT)
+        try:
+            await asyncio.wait_for(child.wait(), STOP_GRACE_S)
+        except TimeoutError:
+            child.kill()
+            await child.wait()
+    _signal_group(child.pid, signal.SIGKILL)  # whatever of the compile is still there
     log.info("background compile stopped with the service; it resumes at the next start")
+
+
+def _signal_group(pgid: int, sig: signal.Signals) -> None:
+    # The child leads its own session, so its process group has its pid.
+    try:
+        os.killpg(pgid, sig)
+    except ProcessLookupError:
+        pass
 
 
 def _words(nodes: Nodes) -> str:

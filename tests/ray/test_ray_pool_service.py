@@ -28,6 +28,13 @@ LIGHT = {"payload": {"mass_kg": 0.85}, "risk": {"samples": 0}}
 # The same plan and a Monte Carlo of 5000 samples after it: seconds of one actor's time
 # with nothing to build (a build would move the kill time on), about 1.5 s unloaded.
 SLOW = LIGHT | {"risk": {"samples": 5000}}
+# A shape no warm-up built, whose solve alone takes seconds.
+HEAVY = {
+    "payload": {"mass_kg": 0.85, "release": {"model": "bucket"}},
+    "nodes": {"approach": 190, "release": 20, "recovery": 190},
+    "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}},
+    "risk": {"samples": 0},
+}
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +49,7 @@ def ray_server(ray_cluster, tmp_path_factory):
             "FIREDROP_API_KEYS": API_KEY,
             "FIREDROP_KILL_GRACE_S": "0",
             "FIREDROP_MAX_DEADLINE_S": "60",
+            "FIREDROP_MAX_NODES_TOTAL": "600",
         },
         log_name="ray.log",
     ).start()
@@ -149,8 +157,10 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
 
 def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     before = _restarts(ray_server, "deadline")
-    # Grace is 0 on this server: 0.5 s is less than the plan and its 5000 flights take.
-    answer = _answer(ray_server, _post(ray_server, SLOW, deadline_s=0.5))
+    # Grace is 0 on this server: the shortest deadline (0.5 s) is far less than the solve
+    # of 400 nodes takes, its build not counted (as in tests/server/test_service_faults).
+    # Not a Monte Carlo: a plan leaves out what its deadline cannot hold, so it is 201.
+    answer = _answer(ray_server, _post(ray_server, HEAVY, deadline_s=0.5))
     assert answer.status_code == 504, answer.text[:2000]
     problem = answer.json()
     assert problem["title"] == "Deadline exceeded"

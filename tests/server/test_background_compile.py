@@ -3,6 +3,7 @@ stops it when the service stops; with every library cached it starts none."""
 
 import asyncio
 import logging
+import time
 from pathlib import Path
 
 import pytest
@@ -60,6 +61,13 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
             if "compiled 1 of" in caplog.text:
                 break
         assert _children_with(tmp_path), "no compile child is running"
+        # Stop it while gcc runs (the child, gcc and its cc1): the case a signal to the
+        # child alone left cc1 compiling on.
+        for _ in range(2400):
+            if len(_children_with(tmp_path)) >= 3:
+                break
+            await asyncio.sleep(0.05)
+        assert len(_children_with(tmp_path)) >= 3, "gcc never ran under the compile child"
         task.cancel()
         with pytest.raises(asyncio.CancelledError):
             await task
@@ -69,6 +77,11 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
     assert f"background compile: compiled 1 of {expected}: drop_" in caplog.text
     assert "background compile stopped with the service" in caplog.text
     assert "Traceback" not in caplog.text
+    # Nothing of the compile is left: not the child, nor gcc's cc1 and as under it
+    # (killed ones may take a moment to leave /proc).
+    give_up = time.monotonic() + 5.0
+    while _children_with(tmp_path) and time.monotonic() < give_up:
+        time.sleep(0.05)
     assert _children_with(tmp_path) == []
     assert list(tmp_path.glob("*.so")), "the library compiled before the stop is kept"
     assert not list(tmp_path.glob("*.part")), "no half-written library is left"
