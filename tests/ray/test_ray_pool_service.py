@@ -158,8 +158,11 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
 def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     before = _restarts(ray_server, "deadline")
     # Grace is 0 on this server: the shortest deadline (0.5 s) is far less than the solve
-    # of 400 nodes takes, its build not counted (as in tests/server/test_service_faults).
-    # Not a Monte Carlo: a plan leaves out what its deadline cannot hold, so it is 201.
+    # of 400 nodes takes. Its shape is built first, with time to spare, so the short plan
+    # has no build to be allowed for. Not a Monte Carlo: a plan leaves out what its
+    # deadline cannot hold (the 5000-sample plan is 201 at 0.5 s on a quiet machine).
+    built = _answer(ray_server, _post(ray_server, HEAVY, deadline_s=60))
+    assert built.status_code in (200, 201), built.text[:2000]
     answer = _answer(ray_server, _post(ray_server, HEAVY, deadline_s=0.5))
     assert answer.status_code == 504, answer.text[:2000]
     problem = answer.json()
