@@ -13,6 +13,7 @@ the libraries; the test suite has no use for minutes of gcc).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import os
 import signal
@@ -93,10 +94,8 @@ async def _stop(child: asyncio.subprocess.Process) -> None:
 
 def _signal_group(pgid: int, sig: signal.Signals) -> None:
     # The child leads its own session, so its process group has its pid.
-    try:
+    with contextlib.suppress(ProcessLookupError):  # the group has gone already
         os.killpg(pgid, sig)
-    except ProcessLookupError:
-        pass
 
 
 def _words(nodes: Nodes) -> str:
