@@ -48,6 +48,7 @@ from viewer.results import ResultPanel
 from viewer.risk_view import RiskView
 from viewer.safety_view import SafetyView
 from viewer.scenario import ScenarioPanel
+from viewer.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
 from viewer.site_view import SITE_FIELDS, SiteView, site_gradient, target_point
 from viewer.target_pick import TargetPicker
 from viewer.terrain import FloatArray
@@ -91,14 +92,14 @@ class ViewerApp:
 
         # The left panel, top to bottom, then the right one.
         self.plan_panel = PlanPanel(gui)
-        self.player = Player(gui, pose=self._pose)
+        self.player = Player(gui, pose=self._pose, follow=self._follow_time)
         self.controls = ControlPanel(gui)
         with self.controls.scenario_folder:
             self.scenario = ScenarioPanel(gui, self.controls, self._scenario_loaded,
                                           self.plan_panel.set_status)  # fmt: skip
         self.plan_list = PlanList(gui, self.history, self.set_visible, self.inspect)
         with self.plan_list.folder:
-            self.compare = ComparePanel(gui, self.history, self._show_only)
+            self.compare = ComparePanel(server, self.history, self._show_only)
         for choice in (self.compare.a, self.compare.b):
             choice.on_update(lambda _: self._compare_changed())
         self.exports = ExportPanel(gui, client, self.plan_panel.set_status)
@@ -124,6 +125,10 @@ class ViewerApp:
         self.plan_panel.frame_button.on_click(lambda _: self.frame())
         self.plan_panel.frame_release_button.on_click(lambda _: self.frame(release_zone=True))
         self.controls.on_change(self.on_control_change)
+        # Looked up when pressed (not bound now), so the methods are the app's at that time.
+        self.shortcuts = add_shortcuts(gui, {PLAY_PAUSE: lambda: self.player.toggle(),
+                                             FRAME: lambda: self.frame(),
+                                             PLAN: self._plan_key})  # fmt: skip
         self.envelope.request(self.controls)
         self._draw_site(self.controls.values())
         self.player.start()
@@ -133,6 +138,11 @@ class ViewerApp:
     def request_plan(self, trigger: Trigger) -> None:
         """Queue a plan of the current controls: at once for the button, debounced otherwise."""
         self.planning.request(trigger)
+
+    def _plan_key(self) -> None:
+        """P plans as the button would: not while the button is disabled (a plan under way)."""
+        if not self.plan_panel.plan_button.disabled:
+            self.request_plan("button")
 
     def on_control_change(self, field: str) -> None:
         """After the operator changed ``field``: redraw the site, re-plan in the background."""
@@ -232,6 +242,10 @@ class ViewerApp:
 
     def _pose(self, t_s: float) -> None:
         self.vehicle.pose(t_s)
+
+    def _follow_time(self, t_s: float) -> None:
+        """The plots' now line follows the animation (the player throttles it)."""
+        self.results.show_time(t_s)
 
     @property
     def requests_sent(self) -> int:

@@ -16,14 +16,18 @@ class PlanPanel:
 
     def __init__(self, gui: viser.GuiApi) -> None:
         with gui.add_folder("Plan"):
-            self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROCKET)
+            self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROCKET,
+                                              hint="Plan the drop (P)")  # fmt: skip
             self.auto_replan = gui.add_checkbox(
                 "Re-plan on change",
                 True,
                 hint="After a plan, moving a control re-plans in the background",
             )
             self.frame_button = gui.add_button(
-                "Frame plan", icon=viser.Icon.FOCUS_CENTERED, disabled=True
+                "Frame plan",
+                icon=viser.Icon.FOCUS_CENTERED,
+                disabled=True,
+                hint="The inspected plan from the side (F)",
             )
             self.frame_release_button = gui.add_button(
                 "Frame release zone",

@@ -2,7 +2,8 @@
 
 A background thread advances :class:`viewer.animation.Playback` at about
 30 frames a second and asks for the vehicle's pose at each tick; the time
-slider follows a few times a second (each update re-renders the whole panel).
+slider and the plots' now line follow a few times a second (each slider update
+re-renders the whole panel, each now line resends five charts' data).
 """
 
 from __future__ import annotations
@@ -21,21 +22,33 @@ from viewer.trajectory import Trajectory
 log = logging.getLogger(__name__)
 
 FRAME_PERIOD_S = 1.0 / 30.0
-SLIDER_PERIOD_S = 0.25
+FOLLOW_PERIOD_S = 0.25
+"""How often the slider and the plots' now line follow the clock: 4 Hz reads as motion."""
 PLAYBACK_SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x")
 
 
 class Player:
-    """Plays the inspected plan: ``pose(t_s)`` is called for every frame and every scrub."""
+    """Plays the inspected plan: ``pose(t_s)`` is called for every frame and every scrub;
+    ``follow(t_s)`` at most every :data:`FOLLOW_PERIOD_S`, once the time has moved
+    (playing or scrubbed), and once more where it stops."""
 
-    def __init__(self, gui: viser.GuiApi, pose: Callable[[float], None]) -> None:
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        pose: Callable[[float], None],
+        follow: Callable[[float], None] = lambda t_s: None,
+    ) -> None:
         self.playback = animation.Playback()
         self._pose = pose
+        self._follow = follow
         self._loaded = False
         self._closed = threading.Event()
-        self._slider_sent_at = 0.0
+        self._followed_at = 0.0
+        self._followed_s: float | None = None
         with gui.add_folder("Playback"):
-            self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
+            self.play_button = gui.add_button(
+                "Play", icon=viser.Icon.PLAYER_PLAY, hint="Play or pause the animation (Space)"
+            )
             self.play_button.on_click(lambda _: self.toggle())
             self.time_slider = gui.add_slider(
                 "Time (s)", min=0.0, max=1.0, step=0.02, initial_value=0.0, disabled=True
@@ -57,6 +70,7 @@ class Player:
         self.time_slider.max = round(float(trajectory.t_s[-1]), 2)
         self.time_slider.disabled = False
         self._loaded = True
+        self._followed_s = None  # A new plan's charts need the line even at the same time.
         self._show_playing(True)
         return self.playback.time_s
 
@@ -84,18 +98,27 @@ class Player:
         while not self._closed.wait(FRAME_PERIOD_S):
             now = time.monotonic()
             dt, last = now - last, now
-            if not self.playback.playing or not self._loaded:
+            if not self._loaded:
                 continue
-            t = self.playback.advance(dt)
             try:
-                self._pose(t)
-                # The slider re-renders the whole panel: a few times a second will do.
-                if now - self._slider_sent_at > SLIDER_PERIOD_S:
-                    self._slider_sent_at = now
-                    set_value(self.time_slider, round(t, 1))
+                if self.playback.playing:
+                    self._pose(self.playback.advance(dt))
+                self._follow_clock(now)
             except Exception:
                 # The scene may be torn down under us at shutdown.
                 log.debug("animation frame skipped", exc_info=True)
+
+    def _follow_clock(self, now: float) -> None:
+        """The slider and ``follow`` catch up with the clock, a few times a second: the
+        slider re-renders the whole panel, and a browser on a software renderer falls
+        behind a 30 Hz stream of chart data."""
+        t = self.playback.time_s
+        if t == self._followed_s or now - self._followed_at < FOLLOW_PERIOD_S:
+            return
+        self._followed_at, self._followed_s = now, t
+        if self.playback.playing:  # A scrub has put the slider there already.
+            set_value(self.time_slider, round(t, 1))
+        self._follow(t)
 
     def close(self) -> None:
         self._closed.set()

@@ -3,7 +3,8 @@
 Each chart is a :class:`Chart`: a title, the data columns (time first) and one
 uPlot series per column, ready for ``server.gui.add_uplot``. Reference lines
 are constant series, dashed, as in the paper: v_nd and v_max on the speed
-chart (magenta), the usable thrust on the thrust chart (red).
+chart (magenta), the usable thrust on the thrust chart (red). The animation's
+time is a vertical "now" line (:func:`with_now_line`).
 """
 
 from __future__ import annotations
@@ -180,18 +181,60 @@ CHART_SCALES: dict[str, uplot.Scale] = {
 }
 
 
-def plan_charts(plan: schemas.Plan) -> list[Chart]:
-    """The five charts of one plan, in the order the GUI shows them, with stage bands."""
-    trajectory = Trajectory.from_plan(plan)
-    release_s = None if plan.release is None else plan.release.time_s
-    charts = [
+def quantity_charts(plan: schemas.Plan, trajectory: Trajectory) -> list[Chart]:
+    """The five charts of one plan, in the order the GUI shows them, without marks."""
+    return [
         speed_chart(plan, trajectory),
         height_chart(plan, trajectory),
         pitch_chart(trajectory),
         thrust_chart(plan, trajectory),
         mass_chart(trajectory),
     ]
-    return [with_stages(chart, trajectory, release_s) for chart in charts]
+
+
+def plan_charts(plan: schemas.Plan) -> list[Chart]:
+    """The five charts of one plan, in the order the GUI shows them, with stage bands."""
+    trajectory = Trajectory.from_plan(plan)
+    release_s = None if plan.release is None else plan.release.time_s
+    return [with_stages(c, trajectory, release_s) for c in quantity_charts(plan, trajectory)]
+
+
+NOW_LABEL = "now"
+NOW_COLOR = "#e6007e"
+"""A strong pink, unlike every curve and band: where the animation is."""
+
+
+def now_series() -> uplot.Series:
+    """The "now" line's series: on the stage scale, no points (it has two samples)."""
+    return uplot.Series(label=NOW_LABEL, scale=STAGE_SCALE, stroke=NOW_COLOR, width=2,
+                        points={"show": False})  # fmt: skip
+
+
+def with_now_line(chart: Chart, t_s: float) -> Chart:
+    """``chart`` with a vertical line at the animation's time ``t_s`` (clamped to the chart).
+
+    uPlot has one y per x and no markers: two samples are inserted at ``t_s``, every other
+    column interpolated there (so each curve is drawn as before), and the "now" column is
+    0 then 1 at them and NaN elsewhere. The canvas skips a non-finite point, so only the
+    vertical stroke from the bottom to the top of the stage scale shows.
+    """
+    t = chart.data[0]
+    now_s = float(np.clip(t_s, t[0], t[-1]))
+    k = int(np.searchsorted(t, now_s, side="right"))
+    columns = [np.insert(c, k, np.full(2, np.interp(now_s, t, c))) for c in chart.data]
+    now = np.full(len(t) + 2, np.nan)
+    now[k : k + 2] = (0.0, 1.0)
+    return Chart(chart.key, chart.title, (*columns, now), (*chart.series, now_series()),
+                 chart.y_label)  # fmt: skip
+
+
+def now_time(chart: Chart) -> float | None:
+    """Where ``chart``'s now line stands, if it has one (what the browser draws)."""
+    labels = [s.get("label") for s in chart.series]
+    if NOW_LABEL not in labels:
+        return None
+    now = chart.data[labels.index(NOW_LABEL)]
+    return float(chart.data[0][np.isfinite(now)][0])
 
 
 def chart_title(chart: Chart, plan: schemas.Plan) -> str:

@@ -12,12 +12,13 @@ import viser
 
 import schemas
 from viewer import plots, safety_geometry, scene, summary, terrain, wind
+from viewer.chart_view import ChartStack
 from viewer.compare import ComparePanel
 
 STALE_NOTE = "The current inputs did not plan (see the message); this is the last plan."
 PLOTS_NOTE = (
     "Dashed: v_nd and v_max (eqs. 4-5), h_min, theta_ref, usable thrust. Green band and "
-    "line: the release; grey band: the recovery. "
+    "line: the release; grey band: the recovery; pink line: now in the animation. "
     "Drag to zoom, double-click to reset."
 )
 LEGEND = (
@@ -75,7 +76,6 @@ class ResultPanel:
     def __init__(self, server: viser.ViserServer, compare: ComparePanel) -> None:
         self._server = server
         gui = self._gui = server.gui
-        self._charts: dict[str, viser.GuiUplotHandle] = {}
         gui.main_panel.dock_left()
         panel = gui.add_panel()
         with panel.add_tab("Summary", viser.Icon.LIST_DETAILS):
@@ -86,6 +86,7 @@ class ResultPanel:
         with panel.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots_note = gui.add_markdown("The plots appear with the first plan.")
             self.plots_folder = gui.add_folder(None)
+        self.charts = ChartStack(server, self.plots_folder, plots.CURSOR_SYNC_KEY, now_line=True)
         with panel.add_tab("Compare", viser.Icon.ARROWS_LEFT_RIGHT):
             compare.add_table()
         panel.dock_right()
@@ -105,21 +106,13 @@ class ResultPanel:
         """Say that ``plan``, on screen, is not for the inputs that just failed."""
         self.summary.content = f"**{STALE_NOTE}**\n\n" + summary.summary_markdown(plan)
 
+    def show_time(self, t_s: float) -> None:
+        """Move the plots' now line to the animation's time ``t_s``."""
+        self.charts.move_now(t_s)
+
     def _show_charts(self, plan: schemas.Plan) -> None:
         self.plots_note.content = PLOTS_NOTE
-        with self._server.atomic():
-            for order, chart in enumerate(plots.plan_charts(plan)):
-                handle = self._charts.get(chart.key)
-                if handle is not None:
-                    handle.remove()
-                with self.plots_folder:
-                    self._charts[chart.key] = self._gui.add_uplot(
-                        data=chart.data,
-                        series=chart.series,
-                        title=plots.chart_title(chart, plan),
-                        cursor={"sync": {"key": plots.CURSOR_SYNC_KEY}},
-                        scales=plots.CHART_SCALES,
-                        axes=plots.chart_axes(chart),
-                        aspect=1.6,
-                        order=order,
-                    )
+        charts = plots.plan_charts(plan)
+        start_s = float(charts[0].data[0][0])
+        self.charts.show(charts, [plots.chart_title(c, plan) for c in charts],
+                         [plots.chart_axes(c) for c in charts], now_s=start_s)  # fmt: skip
