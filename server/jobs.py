@@ -46,6 +46,7 @@ from server.pool import (
     TaskCancelled,
     WorkerCrashed,
 )
+from server.request_key import reuse_key
 from server.store import (
     JobRecord,
     PlanRecord,
@@ -474,7 +475,12 @@ class JobBoard:
             total_ms=total_ms,
             replanned_from=job.replanned_from,
             plan_json=json.dumps(model.model_dump(mode="json"), separators=(",", ":")),
-        )
+            # A fresh plan (not a re-plan: that depends on the vehicle's state) answers
+            # identical requests again if it is safe to (server/request_key.py).
+            request_key=reuse_key(job.payload["request"], model.status, model.omitted,
+                                  model.solver.wall_ms, job.deadline_s)
+            if job.kind == "plan" else None,
+        )  # fmt: skip
 
     def _prune(self) -> None:
         now = time.monotonic()

@@ -50,6 +50,12 @@ class Metrics:
             ["status"],
             registry=self.registry,
         )
+        self.reused = Counter(
+            "firedrop_plans_reused",
+            "Plan requests answered from the store with the solve of an identical request "
+            "(no worker ran them)",
+            registry=self.registry,
+        )
         self.failures = Counter(
             "firedrop_plan_failures",
             "Plan requests that produced no plan, by reason",

@@ -29,6 +29,10 @@ class PlanRecord:
     plan_json: str
     seq: int | None = None
     """The store's sequence number: plans are numbered as they are stored, never reused."""
+    request_key: str | None = None
+    """``server.request_key`` of a plan that may answer an identical request again, else None."""
+    reused_from: str | None = None
+    """For a plan answered from the store: the id of the plan whose solve it carries."""
 
     def summary(self) -> dict[str, Any]:
         """The fields of ``schemas.PlanSummary``."""
@@ -104,6 +108,10 @@ class PlanStore(Protocol):
         With ``stored_after``: the plans stored after the one with that ``seq``, in
         the order they were stored (``seq`` ascending): what a poller syncs from.
         """
+        ...
+
+    def find_reusable(self, request_key: str) -> PlanRecord | None:
+        """The newest stored plan with this ``request_key`` (plan JSON included), or None."""
         ...
 
     def delete(self, plan_id: str) -> bool: ...

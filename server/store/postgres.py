@@ -31,9 +31,9 @@ from server.store.base import (
     StoreUnavailable,
 )
 from server.store.postgres_jobs import PostgresJobQueue
+from server.store.postgres_rows import FULL_PLAN_COLUMNS, insert_plan
 from server.store.postgres_rows import PLAN_COLUMNS as _COLUMNS
 from server.store.postgres_rows import aware as _aware
-from server.store.postgres_rows import insert_plan
 from server.store.postgres_rows import plan_record as _record
 from server.store.postgres_schema import migrate
 
@@ -174,7 +174,16 @@ class PostgresPlanStore(PostgresJobQueue):
     def get(self, plan_id: str) -> PlanRecord | None:
         with self._connection() as db:
             row = db.execute(
-                f"SELECT {_COLUMNS}, plan_json, seq FROM plans WHERE id = %s", (plan_id,)
+                f"SELECT {FULL_PLAN_COLUMNS} FROM plans WHERE id = %s", (plan_id,)
+            ).fetchone()
+        return _record(row) if row else None
+
+    def find_reusable(self, request_key: str) -> PlanRecord | None:
+        with self._connection() as db:
+            row = db.execute(
+                f"SELECT {FULL_PLAN_COLUMNS} FROM plans WHERE request_key = %s "
+                "ORDER BY seq DESC LIMIT 1",
+                (request_key,),
             ).fetchone()
         return _record(row) if row else None
 

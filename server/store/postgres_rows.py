@@ -13,6 +13,8 @@ PLAN_COLUMNS = (
     "id, created_at, status, reason, heading_deg, miss_distance_m, release_model, "
     "wall_ms, queue_ms, solve_ms, total_ms, replanned_from"
 )
+FULL_PLAN_COLUMNS = f"{PLAN_COLUMNS}, plan_json, seq, request_key, reused_from"
+"""A whole plan row, as ``plan_record`` reads it."""
 JOB_COLUMNS = (
     "id, kind, payload_json, deadline_s, created_at, replanned_from, state, claimed_by, "
     "problem_json"
@@ -29,13 +31,13 @@ def insert_plan(db: psycopg.Connection[Any], record: PlanRecord) -> None:
     seq = row.fetchone()
     assert seq is not None, "store_sequence has its one row from migration 1"
     db.execute(
-        f"INSERT INTO plans ({PLAN_COLUMNS}, plan_json, seq) VALUES "
-        "(%s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s)",
+        f"INSERT INTO plans ({PLAN_COLUMNS}, plan_json, seq, request_key, reused_from) VALUES "
+        "(%s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s)",
         (
             record.id, aware(record.created_at), record.status, record.reason,
             record.heading_deg, record.miss_distance_m, record.release_model, record.wall_ms,
             record.queue_ms, record.solve_ms, record.total_ms, record.replanned_from,
-            record.plan_json, seq[0],
+            record.plan_json, seq[0], record.request_key, record.reused_from,
         ),
     )  # fmt: skip
 
@@ -61,6 +63,8 @@ def plan_record(row: tuple[Any, ...]) -> PlanRecord:
         replanned_from=row[11],
         plan_json=row[12],
         seq=row[13],
+        request_key=row[14] if len(row) > 14 else None,
+        reused_from=row[15] if len(row) > 15 else None,
     )
 
 

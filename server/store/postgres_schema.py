@@ -58,6 +58,13 @@ MIGRATIONS: tuple[str, ...] = (
     );
     CREATE INDEX jobs_waiting ON jobs (created_at) WHERE state <> 'failed';
     """,
+    # 3: the key a plan answers identical requests under (server.request_key; NULL: never
+    # again, as for every plan stored before) and the solve a plan answered again carries.
+    # The partial index holds keyed plans only: a look-up is one index probe.
+    """
+    ALTER TABLE plans ADD COLUMN request_key text, ADD COLUMN reused_from text;
+    CREATE INDEX plans_request_key ON plans (request_key, seq) WHERE request_key IS NOT NULL;
+    """,
 )
 
 SCHEMA_VERSION = len(MIGRATIONS)

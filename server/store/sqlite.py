@@ -31,9 +31,10 @@ from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
 
 log = logging.getLogger("firedrop.store")
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from);
-3: the accepted jobs (``sqlite_jobs``)."""
+3: the accepted jobs (``sqlite_jobs``); 4: ``request_key`` and ``reused_from``, plans
+answered again from the store (``server.request_key``)."""
 
 RESERVE_BYTES = 512 * 1024
 """A file of this size kept beside the store and given up when the disk is full, so that
@@ -71,14 +72,23 @@ CREATE TABLE store_sequence (last_seq INTEGER NOT NULL);
 INSERT INTO store_sequence SELECT coalesce(max(seq), 0) FROM plans;
 """
 
+# Version 3 -> 4: the key a plan answers identical requests under (NULL: never again; every
+# plan stored before had no key, so none of them is reused) and the solve an answer reused.
+# The index holds keyed plans only, newest last: a look-up is one index probe.
+_MIGRATE_4 = """
+ALTER TABLE plans ADD COLUMN request_key TEXT;
+ALTER TABLE plans ADD COLUMN reused_from TEXT;
+CREATE INDEX plans_request_key ON plans (request_key, seq) WHERE request_key IS NOT NULL;
+"""
+
 _COLUMNS = (
     "id, created_us, status, reason, heading_deg, miss_distance_m, release_model, "
     "wall_ms, queue_ms, solve_ms, total_ms, replanned_from"
 )
 # Listings read the sequence as rowid in a version-1 store that could not be migrated
 # (read-only or full): nothing is stored there, so rowid order is store order.
-_SEQ = {1: "rowid", 2: "seq", 3: "seq"}
-_MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA}
+_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq"}
+_MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA, 4: _MIGRATE_4}
 
 
 def _to_us(moment: datetime) -> int:
@@ -285,9 +295,9 @@ class SqlitePlanStore(SqliteJobQueue):
             "UPDATE store_sequence SET last_seq = last_seq + 1 RETURNING last_seq"
         ).fetchone()[0]
         self._db.execute(
-            f"INSERT INTO plans ({_COLUMNS}, plan_json, seq) VALUES "
-            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (*row, seq),
+            f"INSERT INTO plans ({_COLUMNS}, plan_json, seq, request_key, reused_from) VALUES "
+            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (*row, seq, record.request_key, record.reused_from),
         )
 
     def _transaction(self, body: Callable[[], T]) -> T:
@@ -331,12 +341,26 @@ class SqlitePlanStore(SqliteJobQueue):
         with self._lock:
             try:
                 row = self._db.execute(
-                    f"SELECT {_COLUMNS}, plan_json, {_SEQ[self._version]} FROM plans WHERE id = ?",
-                    (plan_id,),
+                    f"SELECT {self._full_columns()} FROM plans WHERE id = ?", (plan_id,)
                 ).fetchone()
             except sqlite3.Error as exc:
                 raise _classify(exc, self.path) from None
         return _record(row) if row else None
+
+    def _full_columns(self) -> str:
+        """A whole row's columns; a read-only store not yet at version 4 has no keys."""
+        keys = "request_key, reused_from" if self._version >= 4 else "NULL, NULL"
+        return f"{_COLUMNS}, plan_json, {_SEQ[self._version]}, {keys}"
+
+    def find_reusable(self, request_key: str) -> PlanRecord | None:
+        if self._version < 4:
+            return None  # Read-only from before version 4: no plan has a key.
+        rows = self._read(
+            f"SELECT {self._full_columns()} FROM plans WHERE request_key = ? "
+            "ORDER BY seq DESC LIMIT 1",
+            (request_key,),
+        )
+        return _record(rows[0]) if rows else None
 
     def list(
         self,
@@ -480,4 +504,6 @@ def _record(row: tuple) -> PlanRecord:
         replanned_from=row[11],
         plan_json=row[12],
         seq=row[13],
+        request_key=row[14] if len(row) > 14 else None,
+        reused_from=row[15] if len(row) > 15 else None,
     )

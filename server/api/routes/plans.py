@@ -25,12 +25,14 @@ from schemas import (
     ReplanRequest,
 )
 from server.api.admission import check_scenario, require_writable, resolve_deadline
-from server.api.deps import JobsDep, SettingsDep, StoreDep, Writer
+from server.api.deps import JobsDep, MetricsDep, SettingsDep, StoreDep, Writer
 from server.api.json_body import StrictJsonRoute
 from server.api.lookup import load_record
+from server.api.plan_reuse import REUSED_FROM_DESCRIPTION, REUSED_FROM_HEADER, answer_from_store
 from server.core.config import Settings
 from server.core.problems import ServiceError, responses, validation_problem
 from server.jobs import Job, JobBoard, store_problem
+from server.request_key import request_key
 from server.store import PlanRecord, StoreError
 
 router = APIRouter(prefix="/v1/plans", tags=["plans"], route_class=StrictJsonRoute)
@@ -56,6 +58,17 @@ Deadline = Annotated[
         description=f"Solver wall-time budget in seconds, at least {MIN_DEADLINE_S:g} (default "
         "FIREDROP_DEFAULT_DEADLINE_S, at most FIREDROP_MAX_DEADLINE_S)",
         examples=[5.0],
+    ),
+]
+
+Reuse = Annotated[
+    bool,
+    Query(
+        description="With wait=true: answer an identical request's stored plan without "
+        f"solving again (201, header {REUSED_FROM_HEADER}); false: always solve afresh. Only "
+        "optimal plans that left nothing out and finished inside their deadline are answered "
+        "again. wait=false always queues a job",
+        examples=[True],
     ),
 ]
 
@@ -89,11 +102,25 @@ async def _answer(job: Job, jobs: JobBoard, wait: bool, settings: Settings) -> R
     return _job_answer(job)
 
 
+_CREATE_ANSWERS = {
+    **_PLAN_ANSWERS,
+    201: {
+        **_PLAN_ANSWERS[201],
+        "headers": {
+            REUSED_FROM_HEADER: {
+                "description": REUSED_FROM_DESCRIPTION,
+                "schema": {"type": "string"},
+            }
+        },
+    },
+}
+
+
 @router.post(
     "",
     status_code=201,
     response_model=Plan,
-    responses=_PLAN_ANSWERS,
+    responses=_CREATE_ANSWERS,
     dependencies=[Writer],
     summary="Plan a drop",
 )
@@ -102,18 +129,27 @@ async def create_plan(
     store: StoreDep,
     jobs: JobsDep,
     settings: SettingsDep,
+    metrics: MetricsDep,
     wait: Wait = True,
     deadline_s: Deadline = None,
+    reuse: Reuse = True,
 ) -> Response:
     """Plan the dive-release-recover drop of ``request``.
 
     ``infeasible`` and ``solver_failed`` plans are answers too (201), with
-    their reason: the request was fine, the sky is not.
+    their reason: the request was fine, the sky is not. With ``wait=true`` an
+    identical request planned before is answered from the store at once, unless
+    ``reuse=false``; ``wait=false`` always queues a job (its 202 is the contract).
     """
     deadline = resolve_deadline(deadline_s, settings)
     require_writable(store)
     await check_scenario(request, settings)
-    job = await jobs.submit("plan", {"request": request.model_dump(mode="json")}, deadline)
+    dumped = request.model_dump(mode="json")
+    if reuse and wait:
+        answered = await answer_from_store(store, metrics, dumped, request_key(dumped))
+        if answered is not None:
+            return answered
+    job = await jobs.submit("plan", {"request": dumped}, deadline)
     return await _answer(job, jobs, wait, settings)
 
 

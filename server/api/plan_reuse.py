@@ -1,0 +1,121 @@
+"""Answering a plan request from the store: the solve of an identical request, no worker.
+
+A hit is a new plan of its own (its own id, ``created_at``, the operator's
+request with their ``name``, timings of the answer: no queue, no solve) that
+carries the stored plan's solution, so one operator's DELETE or listing never
+touches another's plan. ``REUSED_FROM_HEADER`` names the plan that was solved.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+import uuid
+from datetime import UTC, datetime
+from typing import Any
+
+from fastapi import Response
+from pydantic import TypeAdapter
+from starlette.concurrency import run_in_threadpool
+
+from server.core.metrics import Metrics
+from server.jobs import store_problem
+from server.store import PlanRecord, PlanStore, StoreError
+
+log = logging.getLogger("firedrop.server")
+
+REUSED_FROM_HEADER = "Firedrop-Reused-From"
+"""Response header of a plan answered from the store: the id of the plan that was solved."""
+
+REUSED_FROM_DESCRIPTION = (
+    "Set when the plan was answered from the store, without a solve: the id of the stored "
+    "plan of an identical request whose solution this plan carries (docs/service.md, "
+    '"Identical requests"). Absent when a worker solved it. Ask with reuse=false for a fresh solve'
+)
+
+_TIME = TypeAdapter(datetime)
+
+
+def copied_plan(
+    source: PlanRecord, request: dict[str, Any], plan_id: str, created_at: datetime
+) -> dict[str, Any]:
+    """The source's plan as a new plan: this id, time and request, answered in no time."""
+    plan = json.loads(source.plan_json)
+    plan.update(
+        id=plan_id,
+        # The same JSON form the job board's validated plans have.
+        created_at=_TIME.dump_python(created_at, mode="json"),
+        request=request,
+        replanned_from=None,
+        timings={"queue_ms": 0.0, "solve_ms": 0.0, "total_ms": 0.0},
+    )
+    return plan
+
+
+def _copy(source: PlanRecord, request: dict[str, Any], key: str, started: float) -> PlanRecord:
+    plan_id, created_at = uuid.uuid4().hex, datetime.now(UTC)
+    plan = copied_plan(source, request, plan_id, created_at)
+    total_ms = (time.monotonic() - started) * 1e3
+    plan["timings"]["total_ms"] = total_ms
+    return PlanRecord(
+        id=plan_id,
+        created_at=created_at,
+        status=source.status,
+        reason=source.reason,
+        heading_deg=source.heading_deg,
+        miss_distance_m=source.miss_distance_m,
+        release_model=source.release_model,
+        wall_ms=source.wall_ms,
+        queue_ms=0.0,
+        solve_ms=0.0,
+        total_ms=total_ms,
+        replanned_from=None,
+        plan_json=json.dumps(plan, separators=(",", ":")),
+        # The copy answers repeats too: deleting the solved plan leaves the solve reusable.
+        request_key=key,
+        reused_from=source.reused_from or source.id,
+    )
+
+
+def _find_and_store(
+    store: PlanStore, request: dict[str, Any], key: str, started: float
+) -> PlanRecord | None:
+    """In one thread-pool call: the look-up, the copy and its durable write."""
+    source = store.find_reusable(key)
+    if source is None:
+        return None
+    record = _copy(source, request, key, started)
+    store.put(record)
+    return record
+
+
+async def answer_from_store(
+    store: PlanStore, metrics: Metrics, request: dict[str, Any], key: str
+) -> Response | None:
+    """201 with a new plan carrying a stored solve of ``key``, or None on a miss.
+
+    A store that fails here is the request's answer (503/507), as it would be
+    for a solved plan that could not be stored.
+    """
+    started = time.monotonic()
+    try:
+        record = await run_in_threadpool(_find_and_store, store, request, key, started)
+    except StoreError as exc:
+        raise store_problem(exc) from None
+    if record is None:
+        return None
+    metrics.reused.inc()
+    metrics.plans.labels(record.status).inc()
+    log.info(
+        "plan %s answered from the store with the solve of plan %s",
+        record.id,
+        record.reused_from,
+        extra={"fields": {"plan_id": record.id, "reused_from": record.reused_from}},
+    )
+    return Response(
+        record.plan_json,
+        status_code=201,
+        media_type="application/json",
+        headers={"Location": f"/v1/plans/{record.id}", REUSED_FROM_HEADER: str(record.reused_from)},
+    )

@@ -1,0 +1,127 @@
+"""Plans answered again from the store: the request key column, its look-up, its migration.
+
+The look-up runs against both stores (the ``store`` fixture); the migrations
+upgrade a database written by the schema before the key (SQLite version 3,
+PostgreSQL version 2) with plans in it, and every plan must survive.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sqlite3
+from datetime import timedelta
+
+import psycopg
+from test_store import T0, job, plan
+
+from server.store import PlanRecord, SqlitePlanStore
+from server.store import sqlite as sqlite_store
+from server.store.postgres import PostgresPlanStore
+from server.store.postgres_schema import MIGRATIONS, SCHEMA_VERSION
+
+
+def keyed(plan_id: str, key: str | None, offset_s: int = 0, **fields) -> PlanRecord:
+    return dataclasses.replace(
+        plan(plan_id, T0 + timedelta(seconds=offset_s)), request_key=key, **fields
+    )
+
+
+def test_the_newest_plan_with_the_key_is_found_with_its_plan(store):
+    store.put(keyed("old", "k1", 0))
+    store.put(keyed("other", "k2", 1))
+    store.put(keyed("unkeyed", None, 2))
+    store.put(keyed("copy", "k1", 3, reused_from="old"))
+    found = store.find_reusable("k1")
+    assert found is not None and found.id == "copy" and found.reused_from == "old"
+    assert found.request_key == "k1" and json.loads(found.plan_json)["id"] == "copy"
+    assert store.get("copy").reused_from == "old" and store.get("old").reused_from is None
+    assert store.find_reusable("k2").id == "other"
+    assert store.find_reusable("k3") is None
+    # Deleting the newest leaves the older one to answer; deleting both, nothing.
+    assert store.delete("copy") and store.find_reusable("k1").id == "old"
+    assert store.delete("old") and store.find_reusable("k1") is None
+
+
+def test_a_job_finished_into_a_keyed_plan_is_found(store):
+    store.add_job(job("j1"), "replica-a", lease_s=30.0)
+    assert store.find_reusable("kj") is None
+    assert store.finish_job("j1", "replica-a", keyed("j1", "kj"))
+    assert store.find_reusable("kj").id == "j1"
+
+
+def _version_3_file(path) -> None:
+    """A plan store as firedrop wrote it before the key (schema 3), with two plans."""
+    db = sqlite3.connect(path, isolation_level=None)
+    steps = "".join(sqlite_store._MIGRATIONS[v] for v in (1, 2, 3))
+    db.executescript(f"BEGIN; {steps} PRAGMA user_version = 3; COMMIT;")
+    for seq, record in enumerate([plan("v3-a", T0), plan("v3-b", T0 + timedelta(seconds=1))], 1):
+        db.execute(
+            f"INSERT INTO plans ({sqlite_store._COLUMNS}, plan_json, seq) VALUES "
+            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (record.id, sqlite_store._to_us(record.created_at), record.status, record.reason,
+             record.heading_deg, record.miss_distance_m, record.release_model, record.wall_ms,
+             record.queue_ms, record.solve_ms, record.total_ms, record.replanned_from,
+             record.plan_json, seq),
+        )  # fmt: skip
+    db.execute("UPDATE store_sequence SET last_seq = 2")
+    db.close()
+
+
+def test_sqlite_version_3_upgrades_and_keeps_every_plan(tmp_path):
+    path = tmp_path / "plans.sqlite3"
+    _version_3_file(path)
+    store = SqlitePlanStore(path)
+    try:
+        assert {r.id for r in store.list(limit=10)} == {"v3-a", "v3-b"}
+        old = store.get("v3-b")
+        assert old.seq == 2 and json.loads(old.plan_json)["id"] == "v3-b"
+        assert old.request_key is None and old.reused_from is None
+        store.put(keyed("v4", "k"))
+        assert store.find_reusable("k").id == "v4" and store.get("v4").seq == 3
+        assert store.integrity() == "ok"
+    finally:
+        store.close()
+    db = sqlite3.connect(path)
+    assert db.execute("PRAGMA user_version").fetchone()[0] == sqlite_store.SCHEMA_VERSION == 4
+    indexes = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'index'")}
+    assert "plans_request_key" in indexes
+    # The look-up is an index probe, not a scan of every plan.
+    query_plan = db.execute(
+        "EXPLAIN QUERY PLAN SELECT * FROM plans WHERE request_key = ? ORDER BY seq DESC LIMIT 1",
+        ("k",),
+    ).fetchall()
+    assert any("plans_request_key" in str(row) for row in query_plan), query_plan
+    db.close()
+
+
+def test_postgres_version_2_upgrades_and_keeps_every_plan(pg_url):
+    with psycopg.connect(pg_url, autocommit=True) as db:
+        db.execute(
+            "CREATE TABLE firedrop_migrations (version integer PRIMARY KEY, "
+            "applied_at timestamptz NOT NULL DEFAULT now())"
+        )
+        for version, step in enumerate(MIGRATIONS[:2], 1):
+            db.execute(step.encode())
+            db.execute("INSERT INTO firedrop_migrations (version) VALUES (%s)", (version,))
+        for seq, plan_id in enumerate(["v2-a", "v2-b"], 1):
+            db.execute(
+                "INSERT INTO plans (id, created_at, status, release_model, wall_ms, queue_ms, "
+                "solve_ms, total_ms, plan_json, seq) VALUES "
+                "(%s, %s, 'optimal', 'immediate', 1, 0, 1, 1, %s, %s)",
+                (plan_id, T0, json.dumps({"id": plan_id}), seq),
+            )
+        db.execute("UPDATE store_sequence SET last_seq = 2")
+    store = PostgresPlanStore(pg_url)
+    try:
+        assert {r.id for r in store.list(limit=10)} == {"v2-a", "v2-b"}
+        assert store.get("v2-a").request_key is None and store.find_reusable("k") is None
+        store.put(keyed("v3", "k"))
+        assert store.find_reusable("k").id == "v3" and store.get("v3").seq == 3
+    finally:
+        store.close()
+    with psycopg.connect(pg_url) as db:
+        versions = [r[0] for r in db.execute("SELECT version FROM firedrop_migrations ORDER BY 1")]
+        assert versions == list(range(1, SCHEMA_VERSION + 1)) and SCHEMA_VERSION == 3
+        index = db.execute("SELECT indexdef FROM pg_indexes WHERE indexname = 'plans_request_key'")
+        assert "WHERE (request_key IS NOT NULL)" in index.fetchone()[0]
