@@ -25,6 +25,7 @@ import shutil
 import subprocess
 import tempfile
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -61,8 +62,20 @@ COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
 def cache_dir() -> Path:
-    default = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "firedrop"
-    return Path(os.environ.get("FIREDROP_SOLVER_CACHE", default))
+    """The solver cache directory (``FIREDROP_SOLVER_CACHE``, else the XDG cache)."""
+    environ = os.environ
+    return _cache_dir(
+        environ.get("FIREDROP_SOLVER_CACHE"), environ.get("XDG_CACHE_HOME"), environ.get("HOME")
+    )
+
+
+@lru_cache(maxsize=16)
+def _cache_dir(explicit: str | None, xdg: str | None, home: str | None) -> Path:
+    # Keyed by the variables it reads: every problem lookup asks (LibraryWatch), and
+    # building the path (Path.home) took a few per cent of a warm re-plan.
+    if explicit is not None:
+        return Path(explicit)
+    return Path(xdg if xdg is not None else Path.home() / ".cache") / "firedrop"
 
 
 def _hash(modules: tuple[str, ...]) -> str:

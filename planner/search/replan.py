@@ -9,8 +9,11 @@ heading is kept.
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections.abc import Mapping
 from dataclasses import replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -19,7 +22,7 @@ from planner.compiled.solvers import CompiledProblem
 from planner.model.errors import ScenarioError
 from planner.model.release import release_intervals
 from planner.model.scenario import Scenario
-from planner.ocp.layout import ProblemShape, layout_of, pack_parameters
+from planner.ocp.layout import Layout, ProblemShape, layout_of, pack_parameters
 from planner.report.manoeuvre import Manoeuvre
 
 
@@ -56,7 +59,7 @@ def previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")
-    layout = layout_of(shape)
+    layout = _layout(shape)
     w = np.asarray(solution["w"], dtype=float)[: layout.size]
     psi = np.radians(float(previous["heading_deg"]))
     return Manoeuvre.from_parts(
@@ -74,19 +77,17 @@ def multipliers(
     squeezed: a thrust the guess holds at full came with the multiplier of an
     earlier interval's lower bound, and IPOPT's first step crashed into the bound.
     """
-    lam_w = np.asarray(solution["lam_w"], dtype=float)[: problem.layout.size]
-    lam_g = np.asarray(solution["lam_g"], dtype=float)[: problem.n_constraints]
+    lam_w = np.array(solution["lam_w"], dtype=float)[: problem.layout.size]
+    lam_g = np.array(solution["lam_g"], dtype=float)[: problem.n_constraints]
     if lam_w.size != problem.layout.size or lam_g.size != problem.n_constraints:
         return None, None
-    grid = _ApproachGrid(old, t_now)
+    grid = _grid(old, t_now)
     n = grid.n
-    z = problem.layout.unpack(lam_w.copy())
+    z_x, z_u = _block(lam_w, problem.shape, "X"), _block(lam_w, problem.shape, "U")
     # Bound multipliers of the controls: those of the old intervals the new ones span.
-    z["U"][:n] = z["U"][grid.spanned].mean(axis=1)
+    z_u[:n] = z_u[grid.spanned].mean(axis=1)
     # Of the states (pitch limits): the old node at the same time.
-    z["X"][1 : n + 1] = grid.at_nodes(z["X"][: n + 1])[1:]
-    lam_w = problem.layout.pack(z)
-    lam_g = lam_g.copy()
+    z_x[1 : n + 1] = grid.at_nodes(z_x[: n + 1])[1:]
     # Costates of the approach's dynamics rows (the first 5 n: interval k ends at
     # node k + 1), and the clearance multipliers of its nodes (a measure: they
     # scale with the step).
@@ -115,17 +116,18 @@ def time_along(
     """Time of the planned approach sample nearest to the current position."""
     e, n = plan.heading_xy
     t_rel = plan.release_time
-    approach = [s for s in samples if s["t_s"] < t_rel]
-    if current[0] >= plan.states[plan.release_node, 0] or not approach:
+    # The samples are in time order: those of the approach come first.
+    count = bisect.bisect_left([s["t_s"] for s in samples], t_rel)
+    if current[0] >= plan.states[plan.release_node, 0] or count == 0:
         raise ScenarioError(
             "state.position_m",
             f"the vehicle is at or past the release point ({plan.states[plan.release_node, 0]:.1f}"
             f" m along the run); the recovery is the tracker's to fly, not a re-plan's",
         )
-    along = np.array([s["position_m"][0] * e + s["position_m"][1] * n for s in approach])
-    up = np.array([s["position_m"][2] for s in approach])
-    i = int(np.argmin(np.hypot(along - current[0], up - current[2])))
-    return float(approach[i]["t_s"])
+    position = np.array([s["position_m"] for s in samples[:count]], dtype=float)
+    along = position[:, 0] * e + position[:, 1] * n
+    i = int(np.argmin(np.hypot(along - current[0], position[:, 2] - current[2])))
+    return float(samples[i]["t_s"])
 
 
 CONTROL_SAMPLES = 8
@@ -159,34 +161,30 @@ def shifted_guess(
 ) -> np.ndarray:
     """The previous solution from ``t_now`` on: the approach squeezed into what is left,
     its controls flown again from the current state (so the guess meets eq. 16)."""
-    parts = {
-        name: value.copy()
-        for name, value in problem.layout.unpack(
-            np.concatenate(
-                [
-                    old.states.ravel(),
-                    old.controls.ravel(),
-                    _taus(old),
-                    [old.fall_time],
-                    *old.release_variables.values(),
-                    *_branch_parts(old),
-                ]
-            )
-        ).items()
-    }
-    grid = _ApproachGrid(old, t_now)
+    w = np.concatenate(
+        [
+            old.states.ravel(),
+            old.controls.ravel(),
+            _taus(old),
+            [old.fall_time],
+            *old.release_variables.values(),
+            *_branch_parts(old),
+        ]
+    )
+    grid = _grid(old, t_now)
     n, t_rel = grid.n, grid.t_rel
+    controls = _block(w, problem.shape, "U")
     # Each new interval flies the mean of the old controls over the time it spans
     # (8 samples inside it): the re-flown approach then keeps to the old one within
     # centimetres, where flying each interval's control at its new start time drifted
     # 0.4-2 m by the release, and IPOPT took 8 iterations instead of 5.
-    parts["U"][:n] = old.controls[grid.spanned].mean(axis=1)
-    parts["tau"][0] = t_rel - t_now
+    controls[:n] = old.controls[grid.spanned].mean(axis=1)
+    _block(w, problem.shape, "tau")[0] = t_rel - t_now
     assert problem.approach_rollout is not None, "a re-plan's heading is fixed"
     p = pack_parameters(values, problem.shape)
-    (flown,) = problem.approach_rollout(np.asarray(current), parts["U"][:n].T, t_rel - t_now, p)
-    parts["X"][: n + 1] = flown.T
-    return problem.layout.pack(parts)
+    (flown,) = problem.approach_rollout(np.asarray(current), controls[:n].T, t_rel - t_now, p)
+    _block(w, problem.shape, "X")[: n + 1] = flown.T
+    return w
 
 
 def _branch_parts(plan: Manoeuvre) -> list[np.ndarray]:
@@ -197,6 +195,41 @@ def _branch_parts(plan: Manoeuvre) -> list[np.ndarray]:
     k = plan.release_node
     tau_f = branch.final_time - plan.release_time
     return [branch.states[k + 1 :].ravel(), branch.controls[k:].ravel(), np.array([tau_f])]
+
+
+@lru_cache(maxsize=64)
+def _layout(shape: ProblemShape) -> Layout:
+    """The layout of ``shape``, built once (do not modify it)."""
+    return layout_of(shape)
+
+
+@lru_cache(maxsize=64)
+def _slices(shape: ProblemShape) -> dict[str, tuple[slice, tuple[int, ...]]]:
+    """Each block's slice of the flat vector and its shape: ``Layout.slice`` recomputes
+    the size on every call, a tenth of a re-plan's Python before this."""
+    return {
+        name: (slice(start, start + math.prod(dims)), dims)
+        for name, (start, dims) in _layout(shape).blocks.items()
+    }
+
+
+def _block(w: np.ndarray, shape: ProblemShape, name: str) -> np.ndarray:
+    """The block ``name`` of the flat vector ``w`` as a view (writes go into ``w``)."""
+    where, dims = _slices(shape)[name]
+    return w[where].reshape(dims)
+
+
+_LAST_GRID: list[tuple[Manoeuvre, float, _ApproachGrid]] = []
+
+
+def _grid(old: Manoeuvre, t_now: float) -> _ApproachGrid:
+    """The approach grid of ``old`` at ``t_now``, built once for the guess and the
+    multipliers of one re-plan (a manoeuvre is frozen: the same object, the same grid)."""
+    if _LAST_GRID and _LAST_GRID[0][0] is old and _LAST_GRID[0][1] == t_now:
+        return _LAST_GRID[0][2]
+    grid = _ApproachGrid(old, t_now)
+    _LAST_GRID[:] = [(old, t_now, grid)]
+    return grid
 
 
 def _taus(plan: Manoeuvre) -> list[float]:
