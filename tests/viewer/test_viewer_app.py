@@ -179,3 +179,44 @@ def test_editing_the_vehicle_makes_it_custom(app):
     operator_sets(app, max_thrust_n=60.0)
     assert app.controls.preset.value == "Custom"
     assert app.controls.request().vehicle.max_thrust_n == 60.0
+
+
+def test_the_plots_now_line_follows_the_player_and_compare_overlays_a_and_b(app, service):
+    import time
+
+    from viewer import plots
+
+    press_plan(app)
+    press_plan(app)
+    first, second = list(app.history)
+    # Paused at a time of the operator's: the charts' now line catches up with it.
+    app.player.toggle()
+    assert not app.player.playback.playing
+    now_s = app.player.playback.scrub(1.23)
+    give_up = time.monotonic() + 5.0
+    while time.monotonic() < give_up:
+        drawn = app.results.charts.drawn()
+        if drawn and all(plots.now_time(c) == now_s for c in drawn):
+            break
+        time.sleep(0.05)
+    assert len(drawn) == 5 and [plots.now_time(c) for c in drawn] == [now_s] * 5
+
+    # A and B (the two plans) overlaid in Compare, each chart with both plans' series.
+    overlaid = app.compare.overlay.drawn()
+    assert len(overlaid) == 5
+    for chart in overlaid:
+        tags = {s["label"][:2] for s in chart.series[1:]}
+        assert tags == {"A ", "B "}
+        assert plots.now_time(chart) is None, "the overlay has its own time axis, no now line"
+    # One plan chosen twice: no overlay, as no table.
+    app.compare.offer(app.history.labels(), a=first.label, b=first.label)
+    assert app.compare.overlay.drawn() == [] and not app.compare.overlay_note.visible
+    app.compare.offer(app.history.labels(), a=first.label, b=second.label)
+    assert len(app.compare.overlay.drawn()) == 5
+
+
+def test_the_keys_are_commands_with_hotkeys(app):
+    keys = {handle.hotkey: handle.label for handle in app.shortcuts}
+    assert keys == {"space": "Play / pause", "F": "Frame plan", "P": "Plan"}
+    assert "(P)" in (app.plan_panel.plan_button.hint or "")
+    assert "(Space)" in (app.player.play_button.hint or "")

@@ -598,3 +598,102 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     tick(page, "Zone radius from footprint", True)
     page.get_by_role("button", name="Play").click()
     page.get_by_role("checkbox", name="Re-plan on change").check()
+
+
+# Issue 20: the plots follow the animation, the keys, the A/B overlay. No solver is needed to
+# see where the charts' lines are drawn: the viewer runs in this process against the fake
+# service (made-up plans), so this test does not wait for the real service's workers.
+
+UPLOTS_JS = """() => Object.values(window.__viserTestpoints?.uplots ?? {}).map(({chart}) => {
+    const labels = chart.series.map((s) => s.label);
+    const now = labels.indexOf("now");
+    const finite = chart.data.map((column) => Array.from(column).filter(Number.isFinite).length);
+    let nowAt = null;
+    if (now >= 0) {
+        const k = Array.from(chart.data[now]).findIndex(Number.isFinite);
+        nowAt = chart.data[0][k];
+    }
+    return {title: chart.root.querySelector(".u-title")?.textContent ?? "", labels, finite, nowAt};
+})"""
+"""What each mounted uPlot chart draws, read from viser's test hook (``__viserTestpoints``)."""
+
+
+@pytest.fixture
+def made_up_viewer() -> Iterator[tuple[object, str]]:
+    import viser
+    from fake_service import FakeService
+    from fake_service import free_port as free_viser_port
+
+    from viewer.app import ViewerApp
+
+    server = viser.ViserServer(host="127.0.0.1", port=free_viser_port(), verbose=False)
+    app = ViewerApp(server, FakeService())
+    try:
+        yield app, f"http://127.0.0.1:{server.get_port()}"
+    finally:
+        app.close()
+        server.stop()
+
+
+def wait_until(condition, what: str, timeout_s: float = 20.0) -> None:
+    give_up = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > give_up:
+            pytest.fail(f"{what} after {timeout_s:.0f} s")
+        time.sleep(0.1)
+
+
+def plan_charts_now(page: Page) -> list[float]:
+    """Where the Plots tab's now lines stand, one per chart."""
+    return [c["nowAt"] for c in page.evaluate(UPLOTS_JS) if c["nowAt"] is not None]
+
+
+def test_the_plots_follow_the_animation_keys_act_and_compare_overlays_a_and_b(
+    browser, made_up_viewer
+):
+    app, url = made_up_viewer
+    page = browser.new_page(viewport=VIEWPORT)
+    page.goto(url)
+    plan_button(page).wait_for(timeout=60_000)
+    page.keyboard.press("p")  # P plans, as the button does
+    wait_until(lambda: len(app.history) == 1, "no plan from the P key")
+    plan_button(page).click()
+    wait_until(lambda: len(app.history) == 2, "no second plan")
+
+    # While it plays, every chart's now line moves with the animation.
+    page.get_by_role("tab", name="Plots").click()
+    wait_until(lambda: len(plan_charts_now(page)) == 5, "the five charts have no now line")
+    before = plan_charts_now(page)
+    time.sleep(1.0)
+    after = plan_charts_now(page)
+    assert len(set(after)) == 1, "all charts show one time"
+    assert after != before, "the now line did not move while the plan played"
+    screenshot(page, "viewer-plots-now-line")
+
+    # Space pauses (typing focus out of the way first: keys typed into inputs are the inputs').
+    page.evaluate("document.activeElement?.blur()")
+    page.keyboard.press("Space")
+    wait_until(lambda: not app.player.playback.playing, "Space did not pause")
+    page.get_by_role("button", name="Play", exact=True).wait_for(timeout=10_000)
+    time.sleep(0.6)  # Past the player's follow period: the line has caught up and stays.
+    paused = plan_charts_now(page)
+    time.sleep(0.6)
+    assert plan_charts_now(page) == paused
+    assert paused[0] == pytest.approx(app.player.playback.time_s, abs=0.06)
+    framed: list[bool] = []
+    app.frame = lambda release_zone=False: framed.append(release_zone)
+    page.keyboard.press("f")
+    wait_until(lambda: framed == [False], "F did not frame the plan")
+
+    # Compare: A and B's charts overlaid, two plans' series in each, labelled by plan.
+    page.get_by_role("tab", name="Compare").click()
+    wait_until(lambda: len([c for c in page.evaluate(UPLOTS_JS) if "A and B" in c["title"]]) == 5,
+               "no A/B overlay")  # fmt: skip
+    for chart in (c for c in page.evaluate(UPLOTS_JS) if "A and B" in c["title"]):
+        a = [k for k, label in enumerate(chart["labels"]) if label.startswith("A ")]
+        b = [k for k, label in enumerate(chart["labels"]) if label.startswith("B ")]
+        assert a and len(a) == len(b), chart["labels"]
+        assert all(chart["finite"][k] > 10 for k in a + b), "each plan's curve is drawn"
+    dismiss_notifications(page)
+    screenshot(page, "viewer-compare-overlay")
+    page.close()

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from viewer import plots
 
@@ -88,3 +89,34 @@ def test_every_axis_is_labelled_with_its_unit(plan):
     for chart in plots.plan_charts(plan):
         x, y, stage = plots.chart_axes(chart)
         assert x["label"] == "t (s)" and "(" in y["label"] and stage["show"] is False
+
+
+def test_the_now_line_stands_at_the_given_time_and_leaves_the_curves_as_they_were(plan):
+    chart = plots.plan_charts(plan)[1]
+    t = chart.data[0]
+    now_s = float(0.37 * t[0] + 0.63 * t[-1])
+    drawn = plots.with_now_line(chart, now_s)
+    assert plots.now_time(drawn) == pytest.approx(now_s)
+    assert plots.now_time(chart) is None
+    columns = by_label(drawn)
+    now = columns["now"]
+    k = int(np.flatnonzero(np.isfinite(now))[0])
+    # Two samples at now_s carry the vertical stroke over the whole stage scale, 0 to 1.
+    np.testing.assert_array_equal(np.flatnonzero(np.isfinite(now)), [k, k + 1])
+    np.testing.assert_array_equal(now[k : k + 2], [0.0, 1.0])
+    np.testing.assert_array_equal(drawn.data[0][k : k + 2], [now_s, now_s])
+    now_series = drawn.series[-1]
+    assert now_series["scale"] == plots.STAGE_SCALE and now_series["stroke"] == plots.NOW_COLOR
+    # Each curve gets the point of its own polyline at now_s: drawn as before.
+    for label, column in by_label(chart).items():
+        np.testing.assert_array_equal(np.delete(columns[label], [k, k + 1]), column)
+        expected = np.interp(now_s, t, column)
+        np.testing.assert_allclose(columns[label][k : k + 2], expected)
+    assert np.all(np.diff(drawn.data[0]) >= 0), "time still ascends"
+
+
+def test_the_now_line_stays_on_the_chart_outside_the_plan(plan):
+    chart = plots.plan_charts(plan)[0]
+    t = chart.data[0]
+    assert plots.now_time(plots.with_now_line(chart, t[-1] + 5.0)) == t[-1]
+    assert plots.now_time(plots.with_now_line(chart, t[0] - 5.0)) == t[0]
