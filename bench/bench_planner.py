@@ -14,6 +14,12 @@ One run on this machine prints one table:
 - solved: of the feasible scenarios (a plan exists: ours, or any heading of a
   dense 10-degree fixed-heading sweep), those planned with a cost within 1 %
   of the sweep's best. Every failure is listed with its cause.
+- library: the cold plan with the library of solved dives (the default) against
+  today's full search (``Planner(library=False)``), interleaved per scenario in
+  the same process: the library's hit rate (searches answered without the
+  sweep, the conventional drop's included), NLP solves per plan (the plan's own
+  search), cold p50 of both and the share of plans whose cost is within 0.1 %
+  of the full search's (or better).
 
     .venv/bin/python -m bench.bench_planner [--per-model 70] [--naive-every 3] [--seed 1]
 """
@@ -60,6 +66,13 @@ class ClassFigures:
     rejected: int = 0
     infeasible: int = 0
     failures: list[str] = field(default_factory=list)
+    full_ms: list[float] = field(default_factory=list)  # today's planner, the library off
+    solves: list[int] = field(default_factory=list)
+    full_solves: list[int] = field(default_factory=list)
+    agree: int = 0  # costs within 0.1 % of the full search's, or better
+    compared: int = 0
+    queries: int = 0  # the library's searches and hits over the class
+    hits: int = 0
 
 
 def _sweep_best(planner: Planner, request: dict) -> float | None:
@@ -94,6 +107,20 @@ def _state_after(plan: dict, seconds: float) -> dict:
     }
 
 
+def _against_full_search(full: Planner, request: dict, result, figures: ClassFigures) -> None:
+    """Today's planner (the library off) on the same request: its time, solves and cost."""
+    started = time.perf_counter()
+    today = full.plan(request, max_wall_s=10.0)
+    figures.full_ms.append((time.perf_counter() - started) * 1e3)
+    figures.full_solves.append(today.solver.solves)
+    figures.solves.append(result.solver.solves)
+    if today.status == "optimal" and today.raw is not None:
+        figures.compared += 1
+        cost = result.raw.cost if result.status == "optimal" else float("inf")
+        if cost <= today.raw.cost + 1e-3 * abs(today.raw.cost):
+            figures.agree += 1
+
+
 def run_class(
     planner: Planner,
     one_core: Planner,
@@ -102,8 +129,11 @@ def run_class(
     naive_every: int,
     sweep: bool,
     rng: np.random.Generator,
+    full: Planner | None = None,
 ) -> ClassFigures:
     figures = ClassFigures(name)
+    library = planner.library
+    before = (library.figures.queries, library.figures.hits) if library else (0, 0)
     for i, asked in enumerate(requests):
         # The solver's speed, comparable with the figures before issue 17: no Monte Carlo
         # (bench.bench_risk measures that).
@@ -117,6 +147,8 @@ def run_class(
             continue
         cold_ms = (time.perf_counter() - started) * 1e3
         plan = result.to_dict()
+        if full is not None:
+            _against_full_search(full, request, result, figures)
         if naive_every and i % naive_every == 0:
             naive = solve_naive(request)
             figures.naive_ms.append(naive.wall_s * 1e3)
@@ -172,6 +204,9 @@ def run_class(
                     column.append((time.perf_counter() - started) * 1e3)
                 else:
                     figures.failures.append(f"  replan #{i}: {again.status}: {again.reason}")
+    if library is not None:
+        figures.queries = library.figures.queries - before[0]
+        figures.hits = library.figures.hits - before[1]
     return figures
 
 
@@ -279,6 +314,7 @@ def _report(planner: Planner, classes: list, solver_figures: str | None, start: 
                 f"{np.percentile(alone, 95):.1f} ms, {ratio:.1f}x the naive baseline "
                 f"(n={len(alone)})"
             )
+    _library_report(planner, classes)
     print()
     immediate = next(c for c in classes if c.name == "random immediate")
     bucket = next(c for c in classes if c.name == "random bucket")
@@ -294,6 +330,35 @@ def _report(planner: Planner, classes: list, solver_figures: str | None, start: 
         )
         for line in c.failures:
             print(line)
+
+
+def _library_report(planner: Planner, classes: list[ClassFigures]) -> None:
+    """The library's table: hit rate, solves per plan and cold p50, against the full search."""
+    print()
+    if planner.library is None:
+        print("library: off (FIREDROP_LIBRARY=off or no data file): no comparison")
+        return
+    print("The library of solved dives against today's full search (library off), same run:")
+    header = (
+        "| scenario class     |  n  | library hits % | solves per plan, library / full "
+        "| cold p50 ms, library / full | speed-up | cost within 0.1 % |"
+    )
+    print(header)
+    print("|" + "|".join("-" * (len(c)) for c in header.split("|")[1:-1]) + "|")
+    for c in classes:
+        if not c.full_ms:
+            continue
+        hits = f"{100.0 * c.hits / c.queries:6.1f}" if c.queries else "     -"
+        ours = np.median(c.cold_ms) if c.cold_ms else float("nan")
+        full = np.median(c.full_ms)
+        agree = f"{c.agree} of {c.compared}"
+        print(
+            f"| {c.name:18s} | {len(c.full_ms):3d} |     {hits}     |"
+            f"          {np.mean(c.solves):5.2f} / {np.mean(c.full_solves):5.2f}          |"
+            f"       {ours:7.1f} / {full:7.1f}      |  {full / ours:5.2f}x | {agree:>17s} |"
+        )
+    misses = planner.library.figures.fallbacks or {}
+    print(f"library fallbacks to the sweep, by reason: {dict(misses) or 'none'}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -317,6 +382,9 @@ def main(argv: list[str] | None = None) -> int:
     # The same planner without its helper process: what one core does.
     one_core = Planner(helper=False)
     one_core.warm_up()
+    # Today's planner: the full heading search, the library off (the same helper process).
+    full = Planner(library=False)
+    full.warm_up()
     rng = np.random.default_rng(args.seed)
     classes = [
         run_class(
@@ -327,6 +395,7 @@ def main(argv: list[str] | None = None) -> int:
             args.naive_every,
             sweep=False,
             rng=rng,
+            full=full,
         )
     ]
     for model in RELEASE_MODELS:
@@ -340,6 +409,7 @@ def main(argv: list[str] | None = None) -> int:
                 args.naive_every,
                 sweep=not args.no_sweep,
                 rng=rng,
+                full=full,
             )
         )
 

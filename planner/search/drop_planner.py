@@ -35,6 +35,8 @@ from planner.search.guess import envelope_guess
 from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
+from planner.search.library import library_from_env
+from planner.search.library_start import LibrarySearch
 from planner.search.outcome import plan_result, plan_risk, scenario_request
 from planner.search.problems import ProblemCache
 from planner.search.replan import (
@@ -67,15 +69,29 @@ class Planner:
         Hand one of the sweep's two walks and each basin's refinement from the
         envelope guess to a second process (:mod:`planner.search.helper`), so a plan
         uses two cores. The plans are the same either way.
+    library
+        Start a free heading's search from the library of solved dives
+        (:mod:`planner.search.library`): False never, True always (when the file is
+        there), None (the default) unless ``FIREDROP_LIBRARY=off``.
     """
 
-    def __init__(self, ipopt: dict[str, Any] | None = None, helper: bool = True) -> None:
+    def __init__(
+        self,
+        ipopt: dict[str, Any] | None = None,
+        helper: bool = True,
+        library: bool | None = None,
+    ) -> None:
         self._ipopt = ipopt or {}
         self.problems = ProblemCache(self._ipopt)
         self._flights = Flights()
         self._helper = SolveHelper(self._ipopt) if helper else None
-        self._search = HeadingSearch(self.problems, self._helper)
+        self._search = HeadingSearch(self.problems, self._helper, library_from_env(library))
         self._risk_cost = RiskCost()  # measured by each Monte Carlo, for the next budget
+
+    @property
+    def library(self) -> LibrarySearch | None:
+        """The search from the library of solved dives and its figures (None: off)."""
+        return self._search.library
 
     def close(self) -> None:
         """Stop the helper process (a plan after this starts a new one)."""

@@ -3,7 +3,10 @@
 A fixed heading (or a sector of zero width) is one solve on the requested
 mesh. Otherwise the sweep ranks the allowed headings on a coarse mesh, and
 each local minimum within a margin of the best is refined with the heading
-free (:mod:`planner.search.basin`), best first, while time is left.
+free (:mod:`planner.search.basin`), best first, while time is left. With a
+library of solved dives (:mod:`planner.search.library_start`), a free heading
+around the whole circle first refines the basins its near neighbours name, and
+sweeps only when the library has no answer.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from planner.search.budget import OUT_OF_TIME
 from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
+from planner.search.library import DiveLibrary
+from planner.search.library_start import LibrarySearch
 from planner.search.problems import ProblemCache
 from planner.search.sweep import HeadingSweep, past_slack
 
@@ -31,10 +36,16 @@ least 0.5) of the best one's: far worse basins do not turn into the best on refi
 class HeadingSearch:
     """Finds the candidate plans of one scenario; see the module docstring."""
 
-    def __init__(self, problems: ProblemCache, helper: SolveHelper | None) -> None:
+    def __init__(
+        self,
+        problems: ProblemCache,
+        helper: SolveHelper | None,
+        library: DiveLibrary | None = None,
+    ) -> None:
         self._problems = problems
         self.sweep = HeadingSweep(problems, helper)
         self._basins = BasinRefinement(problems, helper)
+        self.library = LibrarySearch(problems, library, helper) if library is not None else None
 
     def search(self, scenario: Scenario, figures: SolverFigures, deadline: float) -> list[Attempt]:
         """The refined basins (or the one fixed-heading solve), best sweep cost first."""
@@ -50,6 +61,10 @@ class HeadingSearch:
         # Problems built from here on do not count against the deadline's slack.
         self.sweep.build_mark = self._basins.build_mark = self._problems.build_s
         circular = sector is None
+        if circular and self.library is not None:
+            found = self.library.search(scenario, figures, deadline)
+            if found:
+                return found
         headings = sweep_candidates(scenario, sector)
         sweep, source = self.sweep.run(scenario, headings, circular, figures, deadline)
         costs = [raw.cost if raw else None for raw in sweep]

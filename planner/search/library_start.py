@@ -1,0 +1,204 @@
+"""A cold plan from the library of solved dives: one to three refinements instead of a sweep.
+
+The nearest library scenarios (:mod:`planner.search.library`) name the heading
+basins to refine and give each one its initial guess: the neighbour's own
+solution on the requested mesh, its start moved onto the query's. Each basin
+is refined as the sweep's basins are (:mod:`planner.search.basin`): the heading
+free inside a window around the basin's heading. The answer stands only if it
+is IPOPT's success (or its acceptable level) and its heading stayed inside its
+window; otherwise, or when no library scenario is near, the search sweeps.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, replace
+from functools import partial
+
+import numpy as np
+
+from planner.compiled.solvers import CompiledProblem
+from planner.model.environment import bearing_deg, unit_vector
+from planner.model.feasibility import heading_problem
+from planner.model.scenario import Scenario
+from planner.ocp.layout import RawSolution
+from planner.report.result import SolverFigures
+from planner.search.attempts import ACCEPTED, Attempt
+from planner.search.guess import envelope_guess
+from planner.search.heading import WINDOW_HALF_WIDTH_DEG, window
+from planner.search.helper import SolveHelper
+from planner.search.library import DiveLibrary, Frame, SubLibrary, scenario_features
+from planner.search.problems import ProblemCache
+from planner.search.values import fixed_durations, scenario_values
+
+NEIGHBOURS = 4
+"""Library scenarios consulted per query."""
+
+NEAR_DISTANCE = 1.0
+"""A library scenario farther than this (normalised features) from the query is no
+neighbour; with none nearer the search sweeps. Inside the library's ranges a query's
+nearest neighbour is at most about 0.85 away with 60 scenarios per model (bench/README.md);
+a neighbour that far still names the right basin, its guess being a dive of the same kind."""
+
+CLOSE_BASIN_SHARE = 0.02
+"""A neighbour's other basin is refined too when its cost is within this share of |J| of
+the neighbour's best: near the edge of a basin's region the two trade places."""
+
+SAME_BASIN_DEG = 10.0
+"""Candidate headings closer than this are one basin (the window is +-50 degrees)."""
+
+MAX_CANDIDATES = 3
+
+EDGE_MARGIN_DEG = 3.0
+"""A refinement whose heading ends this close to its window's edge found no minimum
+inside the window: the library's basin was wrong, so the search sweeps."""
+
+FLYABLE_SHIFT_DEG = 15
+"""How far a candidate heading the start cannot fly from is moved to a flyable one."""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A basin to refine: its heading, the guess's blocks and the neighbour's distance."""
+
+    heading_deg: float
+    guess: np.ndarray
+    distance: float
+
+
+@dataclass
+class LibraryFigures:
+    """What the library did over a planner's plans (bench/)."""
+
+    queries: int = 0
+    hits: int = 0
+    fallbacks: Counter[str] | None = None
+
+    def miss(self, reason: str) -> None:
+        if self.fallbacks is None:
+            self.fallbacks = Counter()
+        self.fallbacks[reason] += 1
+
+
+def candidates(sub: SubLibrary, features: np.ndarray, frame: Frame) -> list[Candidate]:
+    """The basins the near neighbours refined, nearest neighbour first: its basins, then
+    the others' best ones and those within :data:`CLOSE_BASIN_SHARE` of their best."""
+    out: list[Candidate] = []
+    for neighbour in sub.nearest(features, NEIGHBOURS):
+        if neighbour.distance > NEAR_DISTANCE or not neighbour.basins:
+            continue
+        best = neighbour.basins[0].cost
+        for rank, basin in enumerate(neighbour.basins):
+            close = basin.cost - best <= CLOSE_BASIN_SHARE * abs(best)
+            if rank > 0 and out and not close:
+                continue
+            heading = frame.absolute(basin.uphill_rel_deg, basin.wind_rel_deg)
+            if any(_apart(heading, c.heading_deg) < SAME_BASIN_DEG for c in out):
+                continue
+            out.append(Candidate(heading, basin.guess, neighbour.distance))
+    return out[:MAX_CANDIDATES]
+
+
+def _apart(a_deg: float, b_deg: float) -> float:
+    return abs((a_deg - b_deg + 180.0) % 360.0 - 180.0)
+
+
+def _flyable(scenario: Scenario, candidate: Candidate) -> Candidate | None:
+    """``candidate`` at its heading, or at the nearest heading within
+    :data:`FLYABLE_SHIFT_DEG` the start can fly (above the terrain, the crosswind within
+    the thrust); None when there is none."""
+    for shift in range(FLYABLE_SHIFT_DEG + 1):
+        for signed in (shift, -shift) if shift else (0,):
+            heading = (candidate.heading_deg + signed) % 360.0
+            if heading_problem(scenario, heading) is None:
+                return replace(candidate, heading_deg=heading)
+    return None
+
+
+class LibrarySearch:
+    """The heading search from the library; see the module docstring."""
+
+    def __init__(
+        self, problems: ProblemCache, library: DiveLibrary, helper: SolveHelper | None = None
+    ) -> None:
+        self._problems = problems
+        self._helper = helper
+        self.library = library
+        self.figures = LibraryFigures()
+
+    def search(
+        self, scenario: Scenario, figures: SolverFigures, deadline: float
+    ) -> list[Attempt] | None:
+        """The refined basins the library names, or None (then the search sweeps)."""
+        self.figures.queries += 1
+        sub = self.library.part(scenario)
+        why = "no library for this release model" if sub is None else sub.mismatch(scenario)
+        if sub is None or why is not None:
+            self.figures.miss(why.split(" ")[0] if why else "none")
+            return None
+        features, frame = scenario_features(scenario)
+        starts = [c for c in map(partial(_flyable, scenario), candidates(sub, features, frame))
+                  if c is not None]
+        if not starts:
+            self.figures.miss("no neighbour near")
+            return None
+        attempts = self._refine_all(scenario, starts, figures, deadline)
+        if not attempts:
+            self.figures.miss("refinement not accepted")
+            return None
+        self.figures.hits += 1
+        return attempts
+
+    def _refine_all(
+        self, scenario: Scenario, starts: list[Candidate], figures: SolverFigures, deadline: float
+    ) -> list[Attempt]:
+        """Each candidate refined from its neighbour's solution, and the first one's window
+        from the envelope guess too (on the helper meanwhile, as
+        :mod:`planner.search.basin` does): a neighbour can carry a poorer family of dives."""
+        free = self._problems.requested(scenario, True)
+        tau = fixed_durations(scenario)
+        first = scenario_values(scenario, window_deg=window(starts[0].heading_deg, None))
+        envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))
+        handed = self._helper is not None and self._helper.submit(
+            "solve", free.shape, False, first, envelope, fixed_tau=tau, variant="opinion"
+        )
+        raws: list[tuple[RawSolution, float]] = []
+        for start in starts:
+            if raws and time.perf_counter() > deadline:
+                break
+            values = scenario_values(scenario, window_deg=window(start.heading_deg, None))
+            heading = unit_vector(start.heading_deg)
+            guess = self.guess(free, start.guess, values, heading)
+            raws.append((free.solve(values, guess, fixed_tau=tau), start.heading_deg))
+            figures.headings_tried_deg.append(start.heading_deg)
+        opinion = self._helper.result() if handed and self._helper is not None else None
+        if opinion is None:
+            opinion = free.solve(first, envelope, fixed_tau=tau, variant="opinion")
+        raws.append((opinion, starts[0].heading_deg))
+        attempts = []
+        for raw, center in raws:
+            figures.count(raw)
+            if raw.return_status not in ACCEPTED:
+                continue
+            found = bearing_deg(*raw.parts["heading"])
+            if _apart(found, center) <= WINDOW_HALF_WIDTH_DEG - EDGE_MARGIN_DEG:
+                attempts.append(Attempt(raw, None))
+        return attempts
+
+    @staticmethod
+    def guess(
+        problem: CompiledProblem,
+        blocks: np.ndarray,
+        values: dict[str, float],
+        heading: tuple[float, float],
+    ) -> np.ndarray:
+        """The free-heading vector of a neighbour's blocks, its approach moved so that it
+        starts at the query's start (the shift fades out by the release node)."""
+        parts = problem.layout.unpack(np.concatenate([np.asarray(blocks, dtype=float), heading]))
+        X = parts["X"].copy()
+        fade = np.clip(1.0 - np.arange(len(X)) / problem.shape.approach, 0.0, 1.0)
+        X[:, 0] += fade * (values["px0"] - X[0, 0])
+        X[:, 2] += fade * (values["pz0"] - X[0, 2])
+        parts["X"] = X
+        return problem.layout.pack(parts)

@@ -1,0 +1,190 @@
+"""The library of solved dives: its features, its lookup, and its plans against the full search."""
+
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner import Planner
+from planner.model.scenario import Scenario
+from planner.search.library import (
+    LIBRARY_VARIABLE,
+    DiveLibrary,
+    library_from_env,
+    packaged_path,
+    scenario_features,
+)
+from planner.search.library_start import NEAR_DISTANCE, candidates
+
+sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
+from bench.scenarios import random_scenarios  # noqa: E402
+
+UNSEEN_SEED = 7
+"""bench/scenarios.random_scenarios' seed for scenarios the library never saw (the library
+is built from its own Sobol sequence; the bench runs seed 1)."""
+
+QUALITY_SHARE = 0.001
+"""The issue's gate: a library plan's cost within 0.1 % of the full search's (or better)."""
+
+
+@pytest.fixture(scope="module")
+def library() -> DiveLibrary:
+    assert packaged_path().is_file(), f"the library {packaged_path()} is not shipped"
+    return DiveLibrary.load(packaged_path())
+
+
+def _scenario(wind_mps, wind_deg, grade, uphill_deg, payload_kg=0.85, **start) -> Scenario:
+    return Scenario.from_dict(
+        {
+            "payload": {"mass_kg": payload_kg},
+            "environment": {
+                "wind": {"speed_mps": wind_mps, "from_bearing_deg": wind_deg},
+                "terrain": {"grade_percent": grade, "uphill_bearing_deg": uphill_deg},
+            },
+            "start": start or {"distance_m": 40.0, "altitude_m": 25.0},
+        }
+    )
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    wind=st.floats(0.0, 8.0),
+    against=st.floats(0.0, 360.0),
+    grade=st.floats(0.0, 60.0),
+    uphill=st.floats(0.0, 360.0),
+    turn=st.floats(0.0, 360.0),
+)
+def test_features_ignore_a_turn_and_a_mirror_image(wind, against, grade, uphill, turn):
+    """The whole scenario turned about the target, or mirrored about the uphill axis, has
+    the same features, and a heading kept relative to its frame comes back turned with it."""
+    original = _scenario(wind, uphill + against, grade, uphill)
+    turned = _scenario(wind, uphill + against + turn, grade, uphill + turn)
+    mirrored = _scenario(wind, uphill - against, grade, uphill)
+    f0, frame0 = scenario_features(original)
+    f1, frame1 = scenario_features(turned)
+    f2, frame2 = scenario_features(mirrored)
+    np.testing.assert_allclose(f0, f1, atol=1e-9)
+    np.testing.assert_allclose(f0, f2, atol=1e-6)
+    heading = (uphill + 37.0) % 360.0
+    kept = frame0.relative(heading)
+    assert _arc(frame1.absolute(*kept), heading + turn) < 1e-6
+    # In the mirror image the heading is reflected about the uphill axis.
+    if 1e-3 < against % 360.0 < 360.0 - 1e-3 and abs(against % 360.0 - 180.0) > 1e-3:
+        assert _arc(frame2.absolute(*kept), uphill - 37.0) < 1e-6
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    wind=st.floats(0.0, 8.0),
+    wind_deg=st.floats(0.0, 360.0),
+    grade=st.floats(0.0, 60.0),
+    uphill=st.floats(0.0, 360.0),
+    share=st.floats(0.10, 0.40),
+    distance=st.floats(25.0, 80.0),
+    altitude=st.floats(15.0, 40.0),
+)
+def test_lookup_inside_the_space_names_near_basins(
+    library, wind, wind_deg, grade, uphill, share, distance, altitude
+):
+    """Inside the library's space the lookup gives one to three candidate basins, each
+    from a neighbour within the near distance and with a guess of the problem's size."""
+    payload = 3.02 * share / (1.0 - share)
+    scenario = _scenario(wind, wind_deg, grade, uphill, payload, distance_m=distance,
+                         altitude_m=altitude)
+    part = library.part(scenario)
+    assert part is not None
+    features, frame = scenario_features(scenario)
+    found = candidates(part, features, frame)
+    assert len(found) <= 3
+    assert all(c.distance <= NEAR_DISTANCE and 0.0 <= c.heading_deg < 360.0 for c in found)
+    assert len({c.guess.shape for c in found}) <= 1
+
+
+def test_lookup_far_away_or_other_settings_has_no_answer(library):
+    """A scenario outside the space (wind 15 m/s, a 1 km start) has no near neighbour, and
+    one with settings the library was not built for (drag, node counts) is not looked up."""
+    far = _scenario(15.0, 10.0, 5.0, 0.0, distance_m=1000.0, altitude_m=25.0)
+    part = library.part(far)
+    assert part is not None
+    assert candidates(part, *scenario_features(far)) == []
+    usual = _scenario(3.0, 10.0, 20.0, 0.0)
+    assert part.mismatch(usual) is None
+    drag = replace(usual, vehicle=replace(usual.vehicle, drag_k_kg_per_m=0.3))
+    assert "k_drag" in (part.mismatch(drag) or "")
+    nodes = replace(usual, nodes=replace(usual.nodes, approach=30))
+    assert part.mismatch(nodes) is not None
+
+
+def test_library_setting(monkeypatch):
+    """``library=False`` and ``FIREDROP_LIBRARY=off`` turn it off; the default loads it."""
+    assert library_from_env(False) is None
+    monkeypatch.setenv(LIBRARY_VARIABLE, "off")
+    assert library_from_env(None) is None
+    assert library_from_env(True) is not None
+    monkeypatch.delenv(LIBRARY_VARIABLE)
+    assert library_from_env(None) is not None
+
+
+@pytest.fixture(scope="module")
+def planners():
+    """The planner with the library and today's (the full sweep), one core each."""
+    with_library, full_search = Planner(helper=False, library=True), Planner(
+        helper=False, library=False
+    )
+    yield with_library, full_search
+    with_library.close()
+    full_search.close()
+
+
+def _arc(a, b):
+    d = abs(a - b) % 360.0
+    return min(d, 360.0 - d)
+
+
+@pytest.mark.slow
+def test_unseen_scenarios_cost_what_the_full_search_costs(planners):
+    """The issue's gate on scenarios the library never saw: the cost within 0.1 % of the full
+    search's (or better) in at least 99 % of them, with fewer solves."""
+    with_library, full_search = planners
+    worse, compared, solves = [], 0, []
+    for model in ("immediate", "pump", "bucket"):
+        for i, request in enumerate(random_scenarios(15, model, UNSEEN_SEED)):
+            request = {**request, "risk": {"samples": 0}, "conventional": {"enabled": False}}
+            ours = with_library.plan(request, max_wall_s=30.0)
+            today = full_search.plan(request, max_wall_s=30.0)
+            if today.status != "optimal":
+                continue
+            compared += 1
+            solves.append(ours.solver.solves)
+            ours_cost = ours.raw.cost if ours.status == "optimal" else math.inf
+            if ours_cost > today.raw.cost + QUALITY_SHARE * abs(today.raw.cost):
+                worse.append(f"{model} #{i}: {ours_cost:.4f} against {today.raw.cost:.4f}")
+    assert compared >= 40
+    assert len(worse) <= 0.01 * compared, worse
+    assert np.mean(solves) <= 3.0
+
+
+def test_far_scenario_takes_the_full_sweep(planners):
+    """With no neighbour near (a start 250 m out, the library's reach 85 m) the plan is the
+    full search's: the same solves and cost as the planner without the library."""
+    with_library, full_search = planners
+    request = {
+        "payload": {"mass_kg": 0.85},
+        "environment": {"wind": {"speed_mps": 2.0, "from_bearing_deg": 30.0}},
+        "start": {"distance_m": 250.0, "altitude_m": 60.0},
+        "risk": {"samples": 0},
+        "conventional": {"enabled": False},
+    }
+    library = with_library.library
+    assert library is not None and full_search.library is None
+    misses = library.figures.queries - library.figures.hits
+    ours, today = with_library.plan(request), full_search.plan(request)
+    assert library.figures.queries - library.figures.hits == misses + 1
+    assert ours.status == today.status == "optimal"
+    assert ours.solver.solves == today.solver.solves > 3
+    assert ours.raw.cost == pytest.approx(today.raw.cost, rel=1e-9)
