@@ -8,6 +8,7 @@ turns IPOPT's answer into a :class:`planner.ocp.layout.RawSolution`.
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Any
 
@@ -16,10 +17,24 @@ import numpy as np
 
 from planner.compiled import codegen
 from planner.compiled.buffered import BufferedFunction, BufferedSolver
+from planner.compiled.newton import NewtonSolver
 from planner.compiled.solver_options import DEFAULT_IPOPT, WARM_IPOPT
 from planner.ocp import blocks
 from planner.ocp.layout import Layout, ProblemShape, RawSolution, pack_parameters
 from planner.ocp.problem import DropProblem
+
+REPLAN_SOLVERS = ("ipopt", "newton")
+"""How the warm solver solves a re-plan: IPOPT (the default), or the active-set Newton
+steps of :mod:`planner.compiled.newton` with IPOPT as the fallback (not faster here:
+bench/README.md, "Warm re-plans")."""
+
+
+def replan_solver_from_env() -> str:
+    """``FIREDROP_REPLAN_SOLVER`` (one of :data:`REPLAN_SOLVERS`), "ipopt" when unset."""
+    name = os.environ.get("FIREDROP_REPLAN_SOLVER", "ipopt").strip().lower() or "ipopt"
+    if name not in REPLAN_SOLVERS:
+        raise ValueError(f"FIREDROP_REPLAN_SOLVER={name!r}: use one of {', '.join(REPLAN_SOLVERS)}")
+    return name
 
 
 class CompiledProblem:
@@ -35,6 +50,14 @@ class CompiledProblem:
         Further solvers of the same NLP by name, each with its options on top of
         ``ipopt`` (built on first use). ``"warm"`` (:data:`WARM_IPOPT` and these
         options) is the warm-start solver of re-plans and continuation.
+
+    Attributes
+    ----------
+    replan_solver
+        One of :data:`REPLAN_SOLVERS`: with "newton", a warm solve on IPOPT's re-plan
+        options (``variants`` without its own "warm", so not the sweep's continuation)
+        first tries the Newton steps and solves with IPOPT only when they do not
+        converge. ``newton_tries`` and ``newton_converged`` count them.
     """
 
     def __init__(
@@ -49,6 +72,11 @@ class CompiledProblem:
         if not shape.heading_free:
             self.approach_rollout = BufferedFunction(self.ocp.approach_rollout())
         self._ipopt = {**DEFAULT_IPOPT, **(ipopt or {})}
+        # The warm solver is the re-plan's when the caller leaves its options alone.
+        self._newton_serves_warm = "warm" not in (variants or {})
+        self.replan_solver = replan_solver_from_env()
+        self._newton: NewtonSolver | None = None
+        self.newton_tries = self.newton_converged = 0
         variants = dict(variants or {})
         variants["warm"] = {**WARM_IPOPT, **variants.get("warm", {})}
         self._variant_options = {k: {**self._ipopt, **v} for k, v in variants.items()}
@@ -105,6 +133,7 @@ class CompiledProblem:
         replacements = blocks.blocked_functions(self.ocp, vm)
         self.library = codegen.compile_library(vm, self.key, replacements)
         self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
+        self._newton = None
 
     def adopt_library(self) -> bool:
         """Solve on the compiled library from now on if it was cached since this problem
@@ -116,6 +145,7 @@ class CompiledProblem:
         if library is None:
             return False
         self.library = library
+        self._newton = None
         variants = [name for name in self._solvers if name is not None]
         self._solvers = {None: BufferedSolver(self._nlpsol(self._ipopt))}
         for name in variants:
@@ -170,10 +200,15 @@ class CompiledProblem:
         if key not in self._bounds:
             self._bounds = {key: self.ocp.bounds(values, fixed_tau)}  # the last one only
         lbx, ubx = self._bounds[key]
+        x0 = np.clip(guess, lbx, ubx)
+        if variant == "warm" and self._newton_serves_warm and self.replan_solver == "newton":
+            newton = self._newton_solve(p, x0, lbx, ubx, lam_w, lam_g)
+            if newton is not None:
+                return newton
         solver = self._buffered_solver(variant)
         started = time.perf_counter()
         out, stats = solver(
-            x0=np.clip(guess, lbx, ubx),
+            x0=x0,
             p=p,
             lbx=lbx,
             ubx=ubx,
@@ -196,4 +231,31 @@ class CompiledProblem:
             lam_g=out["lam_g"],
             parts=self.layout.unpack(w),
             violations=self.ocp.violations(w, out["g"], lbx, ubx),
+        )
+
+    def _newton_solve(self, p, x0, lbx, ubx, lam_w, lam_g) -> RawSolution | None:
+        """The Newton steps of :mod:`planner.compiled.newton` from a warm start, as a
+        solution IPOPT's way ("Solve_Succeeded"), or None when they do not converge."""
+        if lam_w is None or lam_g is None:
+            return None
+        if self._newton is None:
+            self._newton = NewtonSolver(self.solver, self.ocp.lbg, self.ocp.ubg)
+        self.newton_tries += 1
+        started = time.perf_counter()
+        found = self._newton.solve(x0, p, lbx, ubx, lam_w, lam_g)
+        if found is None:
+            return None
+        self.newton_converged += 1
+        return RawSolution(
+            shape=self.shape,
+            success=True,
+            return_status="Solve_Succeeded",
+            iterations=found.steps,
+            wall_s=time.perf_counter() - started,
+            cost=found.cost,
+            w=found.w,
+            lam_w=found.lam_w,
+            lam_g=found.lam_g,
+            parts=self.layout.unpack(found.w),
+            violations=self.ocp.violations(found.w, found.g, lbx, ubx),
         )
