@@ -3,7 +3,9 @@
 Drives the page in headless Chromium (Debian's ``/usr/bin/chromium``, through
 playwright, a test dependency) to a scene (by default the paper's Fig. 7:
 terrain of 50 % rising to the north, wind from 135°), then plans, stops the animation just
-after the release so the payload is in the air, and saves the page.
+after the release so the payload is in the air, and saves the page. ``--tab Plots`` shows
+the charts with their now line; ``--compare`` plans again in a stronger wind and shows
+the Compare tab scrolled to the A/B overlay.
 
 Example::
 
@@ -40,6 +42,30 @@ def _type(page, label: str, value: float) -> None:
     box.press("Enter")
 
 
+def _plan(page) -> float:
+    """Press Plan, wait for the new plan's summary; return its release time (s)."""
+    summary = page.locator("table", has_text="Figure")
+    before = summary.first.inner_text() if summary.count() else ""
+    page.get_by_role("button", name="Plan", exact=True).click()
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        table = page.locator("table", has_text="Release time")
+        if table.count() and table.first.inner_text() != before:
+            break
+        time.sleep(0.3)
+    rows = dict(
+        line.split("\t", 1) for line in summary.first.inner_text().splitlines() if "\t" in line
+    )
+    return float(rows["Release time"].split()[0])
+
+
+def _pause_after(page, release_s: float) -> None:
+    """Paused, then scrubbed: the payload just left, on its arc. (Pause first: a playing
+    clock rewrites the time box while it is being typed in.)"""
+    page.get_by_role("button", name="Pause").click()
+    _type(page, "Time (s)", round(release_s + 0.35, 1))
+
+
 def take(
     viewer_url: str,
     out: Path,
@@ -47,6 +73,8 @@ def take(
     release_model: str = "immediate",
     width: int = 1600,
     height: int = 1000,
+    tab: str = "Summary",
+    compare: bool = False,
 ) -> None:
     from playwright.sync_api import sync_playwright
 
@@ -54,35 +82,22 @@ def take(
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         page = browser.new_page(viewport={"width": width, "height": height})
         page.goto(viewer_url)
-        plan = page.get_by_role("button", name="Plan", exact=True)
-        plan.wait_for(timeout=60_000)
+        page.get_by_role("button", name="Plan", exact=True).wait_for(timeout=60_000)
+        page.get_by_role("checkbox", name="Re-plan on change").uncheck()
         for label, value in scene.items():
             _type(page, label, value)
         if release_model != "immediate":
             page.get_by_label("Release model").click()
             page.get_by_role("option", name=release_model).click()
-        before = (
-            page.locator("table", has_text="Figure").inner_text()
-            if page.locator("table", has_text="Figure").count()
-            else ""
-        )
-        plan.click()
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            table = page.locator("table", has_text="Release time")
-            if table.count() and table.first.inner_text() != before:
-                break
-            time.sleep(0.3)
-        rows = dict(
-            line.split("\t", 1)
-            for line in page.locator("table", has_text="Figure").first.inner_text().splitlines()
-            if "\t" in line
-        )
-        release_s = float(rows["Release time"].split()[0])
-        # Paused, then scrubbed: the payload just left, on its arc. (Pause first:
-        # a playing clock rewrites the time box while it is being typed in.)
-        page.get_by_role("button", name="Pause").click()
-        _type(page, "Time (s)", round(release_s + 0.35, 1))
+        release_s = _plan(page)
+        if compare:
+            _type(page, "Wind speed", scene.get("Wind speed", 0.0) + 3.0)
+            release_s = _plan(page)
+            tab = "Compare"
+        _pause_after(page, release_s)
+        page.get_by_role("tab", name=tab).click()
+        if compare:
+            page.locator(".u-title", has_text="A and B").first.scroll_into_view_if_needed()
         for button in page.locator(".mantine-Notification-root button").all():
             if button.is_visible():
                 button.click()
@@ -101,6 +116,9 @@ def main() -> None:
     parser.add_argument("--wind", type=float, default=3.0, help="wind speed, m/s")
     parser.add_argument("--wind-from", type=float, default=135.0, help="wind from, degrees")
     parser.add_argument("--release", default="immediate", choices=("immediate", "pump", "bucket"))
+    parser.add_argument("--tab", default="Summary", choices=("Summary", "Plots", "Compare"))
+    parser.add_argument("--compare", action="store_true",
+                        help="plan again 3 m/s windier and show the A/B overlay")  # fmt: skip
     args = parser.parse_args()
     scene = {
         "Terrain grade": args.grade,
@@ -108,7 +126,7 @@ def main() -> None:
         "Wind from": args.wind_from,
         "Wind speed": args.wind,
     }
-    take(args.viewer, args.out, scene, args.release)
+    take(args.viewer, args.out, scene, args.release, tab=args.tab, compare=args.compare)
     print(f"saved {args.out}")
 
 
