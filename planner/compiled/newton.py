@@ -232,6 +232,14 @@ class NewtonSolver:
 
     def solve(self, w, p, lbx, ubx, lam_w, lam_g) -> NewtonResult | None:
         """Newton steps from (w, lam_w, lam_g); None unless they converge (module docstring)."""
+        try:
+            return self._steps(w, p, lbx, ubx, lam_w, lam_g)
+        except RuntimeError:
+            # A step out of the functions' domain (NaN in the bucket's outflow root):
+            # not converged, IPOPT solves it.
+            return None
+
+    def _steps(self, w, p, lbx, ubx, lam_w, lam_g) -> NewtonResult | None:
         n, m = self.n, self.m
         w, lam_x, lam_g = (np.array(v, dtype=float) for v in (w, lam_w, lam_g))
         previous = None
@@ -245,7 +253,7 @@ class NewtonSolver:
                 w, g, gradient, jacobian, lam_g, lam_x, lbx, ubx
             ):
                 return NewtonResult(w, lam_x, lam_g, g, float(cost[0]), step)
-            if step == MAX_STEPS:
+            if step == MAX_STEPS or not np.all(np.isfinite(jacobian)):
                 return None
             (hessian,) = self._hess(w, p, 1.0, lam_g)
             rhs = np.concatenate([-gradient, held_g * (target_g - g), held_x * (target_x - w)])

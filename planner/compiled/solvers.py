@@ -8,6 +8,7 @@ turns IPOPT's answer into a :class:`planner.ocp.layout.RawSolution`.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from typing import Any
@@ -81,6 +82,13 @@ class CompiledProblem:
         variants["warm"] = {**WARM_IPOPT, **variants.get("warm", {})}
         self._variant_options = {k: {**self._ipopt, **v} for k, v in variants.items()}
         self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        # Each block's slice and shape, for unpacking a solution: Layout.unpack sizes
+        # every block again on each call (numpy's prod), a few per cent of a re-plan's
+        # Python.
+        self._blocks = [
+            (name, slice(start, start + math.prod(dims)), dims)
+            for name, (start, dims) in self.layout.blocks.items()
+        ]
         self.library = codegen.cached_library(self.key)
         # The solvers as called, by variant (None: the cold one), each with its buffers.
         self._solvers: dict[str | None, BufferedSolver] = {
@@ -229,9 +237,13 @@ class CompiledProblem:
             w=w,
             lam_w=out["lam_x"],
             lam_g=out["lam_g"],
-            parts=self.layout.unpack(w),
+            parts=self._unpack(w),
             violations=self.ocp.violations(w, out["g"], lbx, ubx),
         )
+
+    def _unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
+        """``w`` by block, as :meth:`Layout.unpack` (views into ``w``)."""
+        return {name: w[where].reshape(dims) for name, where, dims in self._blocks}
 
     def _newton_solve(self, p, x0, lbx, ubx, lam_w, lam_g) -> RawSolution | None:
         """The Newton steps of :mod:`planner.compiled.newton` from a warm start, as a
@@ -256,6 +268,6 @@ class CompiledProblem:
             w=found.w,
             lam_w=found.lam_w,
             lam_g=found.lam_g,
-            parts=self.layout.unpack(found.w),
+            parts=self._unpack(found.w),
             violations=self.ocp.violations(found.w, found.g, lbx, ubx),
         )
