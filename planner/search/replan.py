@@ -63,7 +63,7 @@ def previous_manoeuvre(previous: Mapping[str, Any]) -> Manoeuvre:
     w = np.asarray(solution["w"], dtype=float)[: layout.size]
     psi = np.radians(float(previous["heading_deg"]))
     return Manoeuvre.from_parts(
-        scenario, shape, layout.unpack(w), (float(np.sin(psi)), float(np.cos(psi)))
+        scenario, shape, _unpack(w, shape), (float(np.sin(psi)), float(np.cos(psi)))
     )
 
 
@@ -217,6 +217,11 @@ def _block(w: np.ndarray, shape: ProblemShape, name: str) -> np.ndarray:
     """The block ``name`` of the flat vector ``w`` as a view (writes go into ``w``)."""
     where, dims = _slices(shape)[name]
     return w[where].reshape(dims)
+
+
+def _unpack(w: np.ndarray, shape: ProblemShape) -> dict[str, np.ndarray]:
+    """``w`` by block, as :meth:`Layout.unpack` does (views into ``w``)."""
+    return {name: w[where].reshape(dims) for name, (where, dims) in _slices(shape).items()}
 
 
 _LAST_GRID: list[tuple[Manoeuvre, float, _ApproachGrid]] = []
