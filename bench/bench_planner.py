@@ -357,7 +357,7 @@ def _library_report(planner: Planner, classes: list[ClassFigures]) -> None:
             f"          {np.mean(c.solves):5.2f} / {np.mean(c.full_solves):5.2f}          |"
             f"       {ours:7.1f} / {full:7.1f}      |  {full / ours:5.2f}x | {agree:>17s} |"
         )
-    misses = planner.library.figures.fallbacks or {}
+    misses = planner.library.figures.fallbacks
     print(f"library fallbacks to the sweep, by reason: {dict(misses) or 'none'}")
 
 

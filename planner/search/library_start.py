@@ -1,4 +1,4 @@
-"""A cold plan from the library of solved dives: one to three refinements instead of a sweep.
+"""A cold plan from the library of solved dives: a few refinements instead of a sweep.
 
 The nearest library scenarios (:mod:`planner.search.library`) name the heading
 basins to refine and give each one its initial guess: the neighbour's own
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
@@ -45,10 +45,13 @@ CLOSE_BASIN_SHARE = 0.02
 """A neighbour's other basin is refined too when its cost is within this share of |J| of
 the neighbour's best: near the edge of a basin's region the two trade places."""
 
-SAME_BASIN_DEG = 10.0
-"""Candidate headings closer than this are one basin (the window is +-50 degrees)."""
-
 MAX_CANDIDATES = 3
+"""Basins refined from neighbours' solutions per plan; with the envelope guess's second
+opinion (on the helper process) a plan is at most four solves. Two left 2 of 90 unseen
+scenarios 0.2 % worse than the full search, three 1 of 90 (bench/README.md)."""
+
+ENVELOPE_OPINION = True
+"""Refine the first basin's window from the envelope guess too (bench/README.md)."""
 
 EDGE_MARGIN_DEG = 3.0
 """A refinement whose heading ends this close to its window's edge found no minimum
@@ -73,29 +76,26 @@ class LibraryFigures:
 
     queries: int = 0
     hits: int = 0
-    fallbacks: Counter[str] | None = None
+    fallbacks: Counter[str] = field(default_factory=Counter)  # by reason
 
     def miss(self, reason: str) -> None:
-        if self.fallbacks is None:
-            self.fallbacks = Counter()
         self.fallbacks[reason] += 1
 
 
 def candidates(sub: SubLibrary, features: np.ndarray, frame: Frame) -> list[Candidate]:
-    """The basins the near neighbours refined, nearest neighbour first: its basins, then
-    the others' best ones and those within :data:`CLOSE_BASIN_SHARE` of their best."""
+    """The basins the near neighbours refined, nearest neighbour first: each one's best and
+    those within :data:`CLOSE_BASIN_SHARE` of its best. A second neighbour's best basin is
+    kept even at the first one's heading: its solution can be another family of dives
+    (measured: a neighbour's family 0.2-0.6 % worse than the sweep's, bench/README.md)."""
     out: list[Candidate] = []
     for neighbour in sub.nearest(features, NEIGHBOURS):
         if neighbour.distance > NEAR_DISTANCE or not neighbour.basins:
             continue
         best = neighbour.basins[0].cost
-        for rank, basin in enumerate(neighbour.basins):
-            close = basin.cost - best <= CLOSE_BASIN_SHARE * abs(best)
-            if rank > 0 and out and not close:
-                continue
+        for basin in neighbour.basins:
+            if basin.cost - best > CLOSE_BASIN_SHARE * abs(best):
+                break  # the basins are best first
             heading = frame.absolute(basin.uphill_rel_deg, basin.wind_rel_deg)
-            if any(_apart(heading, c.heading_deg) < SAME_BASIN_DEG for c in out):
-                continue
             out.append(Candidate(heading, basin.guess, neighbour.distance))
     return out[:MAX_CANDIDATES]
 
@@ -160,7 +160,7 @@ class LibrarySearch:
         tau = fixed_durations(scenario)
         first = scenario_values(scenario, window_deg=window(starts[0].heading_deg, None))
         envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))
-        handed = self._helper is not None and self._helper.submit(
+        handed = ENVELOPE_OPINION and self._helper is not None and self._helper.submit(
             "solve", free.shape, False, first, envelope, fixed_tau=tau, variant="opinion"
         )
         raws: list[tuple[RawSolution, float]] = []
@@ -173,9 +173,10 @@ class LibrarySearch:
             raws.append((free.solve(values, guess, fixed_tau=tau), start.heading_deg))
             figures.headings_tried_deg.append(start.heading_deg)
         opinion = self._helper.result() if handed and self._helper is not None else None
-        if opinion is None:
+        if opinion is None and ENVELOPE_OPINION:
             opinion = free.solve(first, envelope, fixed_tau=tau, variant="opinion")
-        raws.append((opinion, starts[0].heading_deg))
+        if opinion is not None:
+            raws.append((opinion, starts[0].heading_deg))
         attempts = []
         for raw, center in raws:
             figures.count(raw)

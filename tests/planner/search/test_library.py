@@ -19,7 +19,7 @@ from planner.search.library import (
     packaged_path,
     scenario_features,
 )
-from planner.search.library_start import NEAR_DISTANCE, candidates
+from planner.search.library_start import MAX_CANDIDATES, NEAR_DISTANCE, candidates
 
 sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
 from bench.scenarios import random_scenarios  # noqa: E402
@@ -100,7 +100,7 @@ def test_lookup_inside_the_space_names_near_basins(
     assert part is not None
     features, frame = scenario_features(scenario)
     found = candidates(part, features, frame)
-    assert len(found) <= 3
+    assert 1 <= len(found) <= MAX_CANDIDATES
     assert all(c.distance <= NEAR_DISTANCE and 0.0 <= c.heading_deg < 360.0 for c in found)
     assert len({c.guess.shape for c in found}) <= 1
 
@@ -149,7 +149,8 @@ def _arc(a, b):
 @pytest.mark.slow
 def test_unseen_scenarios_cost_what_the_full_search_costs(planners):
     """The issue's gate on scenarios the library never saw: the cost within 0.1 % of the full
-    search's (or better) in at least 99 % of them, with fewer solves."""
+    search's (or better) in at least 99 % of them, with fewer solves: at most three from
+    neighbours and the envelope guess's second opinion."""
     with_library, full_search = planners
     worse, compared, solves = [], 0, []
     for model in ("immediate", "pump", "bucket"):
@@ -166,7 +167,7 @@ def test_unseen_scenarios_cost_what_the_full_search_costs(planners):
                 worse.append(f"{model} #{i}: {ours_cost:.4f} against {today.raw.cost:.4f}")
     assert compared >= 40
     assert len(worse) <= 0.01 * compared, worse
-    assert np.mean(solves) <= 3.0
+    assert np.mean(solves) <= 4.0
 
 
 def test_far_scenario_takes_the_full_sweep(planners):
