@@ -84,6 +84,9 @@ def take(
         page.goto(viewer_url)
         page.get_by_role("button", name="Plan", exact=True).wait_for(timeout=60_000)
         page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+        # The service's longest deadline: a loaded machine misses the default 10 s.
+        page.get_by_text("Solver", exact=True).first.click()
+        _type(page, "Deadline (s)", 30.0)
         for label, value in scene.items():
             _type(page, label, value)
         if release_model != "immediate":
@@ -97,7 +100,11 @@ def take(
         _pause_after(page, release_s)
         page.get_by_role("tab", name=tab).click()
         if compare:
-            page.locator(".u-title", has_text="A and B").first.scroll_into_view_if_needed()
+            # The overlay is drawn anew when a plan arrives: take the chart that stays.
+            time.sleep(2.0)
+            overlay = page.locator(".u-title", has_text="A and B").first
+            overlay.wait_for(timeout=30_000)
+            overlay.scroll_into_view_if_needed()
         for button in page.locator(".mantine-Notification-root button").all():
             if button.is_visible():
                 button.click()
