@@ -40,20 +40,27 @@ class ChartStack:
     def show(self, charts: Sequence[Chart], titles: Sequence[str],
              axes: Sequence[tuple[uplot.Axis, ...]], now_s: float = 0.0) -> None:  # fmt: skip
         """Replace the charts; with a now line, it starts at ``now_s``."""
-        gui = self._server.gui
         with self._lock, self._server.atomic():
             self._remove()
             self.now_s = now_s if self._now_line else None
-            for order, (chart, title, chart_axes) in enumerate(zip(charts, titles, axes,
-                                                                   strict=True)):  # fmt: skip
-                drawn = self._drawn(chart)
-                with self._folder:
-                    self._handles.append(gui.add_uplot(
-                        data=drawn.data, series=drawn.series, title=title,
-                        cursor={"sync": {"key": self._sync_key}},
-                        scales=plots.CHART_SCALES, axes=chart_axes, aspect=1.6, order=order,
-                    ))  # fmt: skip
+            for order, chart in enumerate(charts):
+                self._handles.append(self._add(chart, titles[order], axes[order], order))
                 self._charts.append(chart)
+
+    def _add(self, chart: Chart, title: str, axes: tuple[uplot.Axis, ...],
+             order: int) -> viser.GuiUplotHandle:  # fmt: skip
+        drawn = self._drawn(chart)
+        with self._folder:
+            return self._server.gui.add_uplot(
+                data=drawn.data,
+                series=drawn.series,
+                title=title,
+                cursor={"sync": {"key": self._sync_key}},
+                scales=plots.CHART_SCALES,
+                axes=axes,
+                aspect=1.6,
+                order=order,
+            )
 
     def clear(self) -> None:
         with self._lock:
