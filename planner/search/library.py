@@ -242,15 +242,20 @@ def packaged_path() -> Path:
     return Path(str(resources.files("planner") / "data" / LIBRARY_FILE))
 
 
+OFF_WORDS = frozenset({"off", "0", "false", "no"})
+ON_WORDS = frozenset({"", "on", "1", "true", "yes"})
+
+
 def library_from_env(enabled: bool | None = None) -> DiveLibrary | None:
     """The library a planner uses: none when ``enabled`` is False, or when it is None and
     ``FIREDROP_LIBRARY`` says off; the file that variable names, or the shipped one
     (none when it is missing)."""
     setting = os.environ.get(LIBRARY_VARIABLE, "").strip()
-    if enabled is False or (enabled is None and setting.lower() in {"off", "0", "false", "no"}):
+    word = setting.lower()
+    if enabled is False or (enabled is None and word in OFF_WORDS):
         return None
-    path = Path(setting) if setting and setting.lower() not in {"on", "1", "true", "yes"} \
-        else packaged_path()
+    named = word not in ON_WORDS | OFF_WORDS
+    path = Path(setting) if named else packaged_path()
     if not path.is_file():
         return None
     return DiveLibrary.load(path)

@@ -62,9 +62,9 @@ def _scenario(wind_mps, wind_deg, grade, uphill_deg, payload_kg=0.85, **start) -
 def test_features_ignore_a_turn_and_a_mirror_image(wind, against, grade, uphill, turn):
     """The whole scenario turned about the target, or mirrored about the uphill axis, has
     the same features, and a heading kept relative to its frame comes back turned with it."""
-    original = _scenario(wind, uphill + against, grade, uphill)
-    turned = _scenario(wind, uphill + against + turn, grade, uphill + turn)
-    mirrored = _scenario(wind, uphill - against, grade, uphill)
+    original = _scenario(wind, (uphill + against) % 360.0, grade, uphill)
+    turned = _scenario(wind, (uphill + against + turn) % 360.0, grade, (uphill + turn) % 360.0)
+    mirrored = _scenario(wind, (uphill - against) % 360.0, grade, uphill)
     f0, frame0 = scenario_features(original)
     f1, frame1 = scenario_features(turned)
     f2, frame2 = scenario_features(mirrored)
@@ -171,20 +171,21 @@ def test_unseen_scenarios_cost_what_the_full_search_costs(planners):
 
 
 def test_far_scenario_takes_the_full_sweep(planners):
-    """With no neighbour near (a start 250 m out, the library's reach 85 m) the plan is the
+    """With no neighbour near (usable thrust-to-weight 3, the library's reach 1.55) the plan is the
     full search's: the same solves and cost as the planner without the library."""
     with_library, full_search = planners
     request = {
+        "vehicle": {"max_thrust_n": 3.0 * 3.87 * 9.80665 / 0.8},
         "payload": {"mass_kg": 0.85},
         "environment": {"wind": {"speed_mps": 2.0, "from_bearing_deg": 30.0}},
-        "start": {"distance_m": 250.0, "altitude_m": 60.0},
         "risk": {"samples": 0},
         "conventional": {"enabled": False},
     }
     library = with_library.library
     assert library is not None and full_search.library is None
     misses = library.figures.queries - library.figures.hits
-    ours, today = with_library.plan(request), full_search.plan(request)
+    ours = with_library.plan(request, max_wall_s=30.0)
+    today = full_search.plan(request, max_wall_s=30.0)
     assert library.figures.queries - library.figures.hits == misses + 1
     assert ours.status == today.status == "optimal"
     assert ours.solver.solves == today.solver.solves > 3
