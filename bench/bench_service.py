@@ -14,7 +14,7 @@ none repeats. The second is a ground station's mix with repeats
 repeats, so the two rows compare on the same machine at the same hour.
 
     .venv/bin/python -m bench.bench_service [--seconds 20] [--workers N]
-        [--repeat-share 0.75]
+        [--repeat-share 0.75] [--no-unique]
 """
 
 from __future__ import annotations
@@ -235,7 +235,7 @@ def _measure_all(url: str, args: argparse.Namespace, workers: int):
     """The unchanged mix's rows, then the repeat mix with reuse off and on."""
     # Build the solvers of this request's shape in every worker before timing.
     measure(url, workers, 3.0)
-    unique = [measure(url, clients, args.seconds) for clients in args.clients]
+    unique = [] if args.no_unique else [measure(url, c, args.seconds) for c in args.clients]
     mixes: dict[str, RepeatMix] = {}
     rows: dict[str, list[Run]] = {"off": [], "on": []}
     for label, params, seed_base in (("off", {"reuse": "false"}, 100), ("on", {}, 500)):
@@ -253,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
     parser.add_argument("--repeat-share", type=float, default=0.75,
                         help="the second table's share of repeated requests")  # fmt: skip
+    parser.add_argument("--no-unique", action="store_true",
+                        help="leave out the first table (every request a new wind)")  # fmt: skip
     args = parser.parse_args(argv)
 
     with tempfile.TemporaryDirectory(prefix="firedrop-bench-") as tmp:
@@ -271,10 +273,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"firedrop service: {len(workers)} workers, {os.cpu_count()} CPUs, "
           f"paper scenario (40/10/40 nodes, free heading), {args.seconds:g} s per row")  # fmt: skip
     print()
-    print("Every request a new wind (none repeats; risk estimate on, its default):")
-    print()
-    _print_unique(unique)
-    print()
+    if unique:
+        print("Every request a new wind (none repeats; risk estimate on, its default):")
+        print()
+        _print_unique(unique)
+        print()
     print(f"A ground station's mix, risk off: {args.repeat_share:.0%} of requests repeat one of "
           "the 8 latest new ones (another operator's name); reuse off = ?reuse=false:")  # fmt: skip
     print()
