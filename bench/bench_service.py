@@ -14,7 +14,7 @@ none repeats. The second is a ground station's mix with repeats
 repeats, so the two rows compare on the same machine at the same hour.
 
     .venv/bin/python -m bench.bench_service [--seconds 20] [--workers N]
-        [--repeat-share 0.75] [--no-unique]
+        [--repeat-share 0.75] [--no-unique] [--store-ceiling]
 """
 
 from __future__ import annotations
@@ -187,7 +187,8 @@ def start(
     give_up = time.monotonic() + 300
     while time.monotonic() < give_up:
         if process.poll() is not None:
-            raise SystemExit(f"the service exited: {process.stderr.read().decode()}")
+            said = process.stderr.read().decode() if process.stderr else ""
+            raise SystemExit(f"the service exited: {said}")
         with contextlib.suppress(httpx.HTTPError):
             if httpx.get(url + "/readyz", timeout=2).status_code == 200:
                 return process, url
@@ -246,6 +247,21 @@ def _measure_all(url: str, args: argparse.Namespace, workers: int):
     return unique, rows["off"], rows["on"], mixes
 
 
+def store_ceiling(url: str, clients: list[int], seconds: float) -> list[Run]:
+    """Rows where every request repeats one plan stored first: the store path alone.
+
+    The plan is solved once with the longest deadline the service takes, so that a
+    loaded machine still finishes it inside its deadline (only such plans are reused).
+    """
+    body = {**_request(random.Random(7)), "risk": {"samples": 0}}
+    first = httpx.post(url + "/v1/plans", json=body, params={"deadline_s": 30},
+                       headers={"X-API-Key": KEY}, timeout=300)  # fmt: skip
+    if first.status_code != 201:
+        raise SystemExit(f"the plan to repeat was not made: {first.status_code} {first.text[:300]}")
+    return [measure(url, c, seconds, lambda rng: {**body, "name": rng.choice(OPERATORS)})
+            for c in clients]  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="per concurrency level")
@@ -253,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
     parser.add_argument("--repeat-share", type=float, default=0.75,
                         help="the second table's share of repeated requests")  # fmt: skip
+    parser.add_argument("--store-ceiling", action="store_true",
+                        help="only rows where every request repeats one stored plan")  # fmt: skip
     parser.add_argument("--no-unique", action="store_true",
                         help="leave out the first table (every request a new wind)")  # fmt: skip
     args = parser.parse_args(argv)
@@ -261,7 +279,10 @@ def main(argv: list[str] | None = None) -> int:
         process, url = start(args.workers, Path(tmp) / "data")
         try:
             workers = httpx.get(url + "/readyz").json()["workers"]
-            unique, off, on, mixes = _measure_all(url, args, len(workers))
+            if args.store_ceiling:
+                ceiling = store_ceiling(url, args.clients, args.seconds)
+            else:
+                unique, off, on, mixes = _measure_all(url, args, len(workers))
         finally:
             os.killpg(process.pid, signal.SIGTERM)
             try:
@@ -273,6 +294,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"firedrop service: {len(workers)} workers, {os.cpu_count()} CPUs, "
           f"paper scenario (40/10/40 nodes, free heading), {args.seconds:g} s per row")  # fmt: skip
     print()
+    if args.store_ceiling:
+        print("Every request a repeat of one stored plan (risk off), answered from the store:")
+        print()
+        _print_unique(ceiling)
+        return 1 if any(run.failed for run in ceiling) else 0
     if unique:
         print("Every request a new wind (none repeats; risk estimate on, its default):")
         print()
