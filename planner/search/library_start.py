@@ -165,7 +165,8 @@ class LibrarySearch:
         )
         raws: list[tuple[RawSolution, float]] = []
         for start in starts:
-            if raws and time.perf_counter() > deadline:
+            # Past the deadline the next start waits only while nothing is accepted yet.
+            if time.perf_counter() > deadline and any(r.return_status in ACCEPTED for r, _ in raws):
                 break
             values = scenario_values(scenario, window_deg=window(start.heading_deg, None))
             heading = unit_vector(start.heading_deg)
