@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import re
+import time
 from collections.abc import Iterator
 
 import httpx
@@ -30,10 +31,15 @@ def reuse_server(request, tmp_path_factory) -> Iterator[Server]:
         server.wait_ready()
         # Build the small shape's problems first: a plan that builds them may run out of
         # its deadline (then it is rightly never answered again, and the tests would not
-        # see a repeat).
-        warm = httpx.post(server.url + "/v1/plans", params={**DEADLINE, "reuse": "false"},
-                          json=fresh(), headers={"X-API-Key": API_KEY}, timeout=120)  # fmt: skip
-        assert warm.status_code == 201, warm.text
+        # see a repeat). Polled, so a loaded machine's slow first plan is waited for.
+        with httpx.Client(base_url=server.url, headers={"X-API-Key": API_KEY}, timeout=120) as c:
+            job = c.post("/v1/plans", params={**DEADLINE, "wait": "false"}, json=fresh())
+            assert job.status_code == 202, job.text
+            give_up = time.monotonic() + 300
+            while (warm := c.get(job.headers["location"])).status_code == 202:
+                assert time.monotonic() < give_up, "the warm-up plan took over 300 s"
+                time.sleep(0.5)
+            assert warm.status_code == 200, warm.text
         yield server
     finally:
         server.cleanup()
