@@ -377,10 +377,10 @@ def main(argv: list[str] | None = None) -> int:
 
     solver_figures = None if args.no_compile else compiled_solver_figures()
     total, build = first_plan_in_new_process()
-    planner = Planner()
+    planner = Planner(library=True)
     warm_up = planner.warm_up()
     # The same planner without its helper process: what one core does.
-    one_core = Planner(helper=False)
+    one_core = Planner(helper=False, library=True)
     one_core.warm_up()
     # Today's planner: the full heading search, the library off (the same helper process).
     full = Planner(library=False)

@@ -40,7 +40,8 @@ from planner.search.values import scenario_values, shape_for
 LIBRARY_VERSION = 1
 LIBRARY_FILE = f"dive_library_v{LIBRARY_VERSION}.npz"
 LIBRARY_VARIABLE = "FIREDROP_LIBRARY"
-"""``off`` (or ``0``, ``false``, ``no``) turns the library off; a path loads that file."""
+"""``on`` (or ``1``, ``true``, ``yes``) turns the library on, a path loads that file;
+unset or ``off`` leaves it off."""
 
 FEATURE_NAMES = (
     "wind",
@@ -242,14 +243,16 @@ def packaged_path() -> Path:
     return Path(str(resources.files("planner") / "data" / LIBRARY_FILE))
 
 
-OFF_WORDS = frozenset({"off", "0", "false", "no"})
-ON_WORDS = frozenset({"", "on", "1", "true", "yes"})
+OFF_WORDS = frozenset({"", "off", "0", "false", "no"})
+"""Unset is off: the library halves the solves of a cold plan but not yet its wall time
+(bench/README.md, "Library of solved dives"), so it is not worth a second search path."""
+ON_WORDS = frozenset({"on", "1", "true", "yes"})
 
 
 def library_from_env(enabled: bool | None = None) -> DiveLibrary | None:
     """The library a planner uses: none when ``enabled`` is False, or when it is None and
-    ``FIREDROP_LIBRARY`` says off; the file that variable names, or the shipped one
-    (none when it is missing)."""
+    ``FIREDROP_LIBRARY`` is unset or says off; the file that variable names, or the
+    shipped one (none when it is missing)."""
     setting = os.environ.get(LIBRARY_VARIABLE, "").strip()
     word = setting.lower()
     if enabled is False or (enabled is None and word in OFF_WORDS):

@@ -121,13 +121,16 @@ def test_lookup_far_away_or_other_settings_has_no_answer(library):
 
 
 def test_library_setting(monkeypatch):
-    """``library=False`` and ``FIREDROP_LIBRARY=off`` turn it off; the default loads it."""
+    """``library=False`` and ``FIREDROP_LIBRARY=off`` turn it off, ``on`` or True loads it;
+    unset, it is off (no wall-time gain yet)."""
     assert library_from_env(False) is None
     monkeypatch.setenv(LIBRARY_VARIABLE, "off")
     assert library_from_env(None) is None
     assert library_from_env(True) is not None
-    monkeypatch.delenv(LIBRARY_VARIABLE)
+    monkeypatch.setenv(LIBRARY_VARIABLE, "on")
     assert library_from_env(None) is not None
+    monkeypatch.delenv(LIBRARY_VARIABLE)
+    assert library_from_env(None) is None
 
 
 @pytest.fixture(scope="module")
