@@ -18,6 +18,7 @@ import numpy as np
 
 from planner.compiled import codegen
 from planner.compiled.buffered import BufferedFunction, BufferedSolver
+from planner.compiled.deadline import StopAtDeadline
 from planner.compiled.newton import NewtonSolver
 from planner.compiled.solver_options import DEFAULT_IPOPT, WARM_IPOPT
 from planner.ocp import blocks
@@ -90,6 +91,7 @@ class CompiledProblem:
             for name, (start, dims) in self.layout.blocks.items()
         ]
         self.library = codegen.cached_library(self.key)
+        self._deadline_callback: StopAtDeadline | None = None
         # The solvers as called, by variant (None: the cold one), each with its buffers.
         self._solvers: dict[str | None, BufferedSolver] = {
             None: BufferedSolver(self._nlpsol(self._ipopt))
@@ -125,11 +127,22 @@ class CompiledProblem:
             "print_time": False,
             "error_on_fail": False,
             "calc_lam_p": False,
+            "iteration_callback": self._stop_at_deadline(),
         }
         name = f"drop_{self.shape.release_model}"
         if self.library is not None:
             return ca.nlpsol(name, "ipopt", str(self.library), options)
         return ca.nlpsol(name, "ipopt", self.ocp.nlp, options)
+
+    def _stop_at_deadline(self) -> StopAtDeadline:
+        """The iteration callback that stops a solve at the plan's deadline, made once
+        per problem (CasADi holds it by reference only)."""
+        if self._deadline_callback is None:
+            nlp = self.ocp.nlp
+            self._deadline_callback = StopAtDeadline(
+                f"stop_{self.key}", nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel()
+            )
+        return self._deadline_callback
 
     def compile(self) -> None:
         """Compile this problem's NLP to C, cache it, and use it from now on.

@@ -143,6 +143,9 @@ def heading_problem(scenario: Scenario, heading_deg: float):
     return None
 
 
+STOPPED_AT_DEADLINE = "User_Requested_Stop"
+"""IPOPT's status of a solve stopped at the plan's deadline (:mod:`planner.compiled.deadline`)."""
+
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
 
 
@@ -155,6 +158,11 @@ def explain_failure(
     failed attempt. The physical diagnoses come first; the violated group is
     the fallback.
     """
+    if return_status == STOPPED_AT_DEADLINE:
+        return "solver_failed", (
+            "the solves were stopped at the deadline before one converged: give a longer "
+            "deadline_s (or fewer nodes); this says nothing about whether the drop can be flown"
+        )
     status_words = return_status.replace("_", " ").lower()
     worst = max(violations, key=lambda name: violations[name]) if violations else "unknown"
     if return_status not in INFEASIBLE_STATUSES and violations.get(worst, 1.0) <= 1e-2:

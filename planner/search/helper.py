@@ -31,6 +31,7 @@ import sys
 from pathlib import Path
 from typing import IO, Any
 
+from planner.compiled.deadline import current_stop
 from planner.model.release.base import MODULES_VARIABLE, registering_modules
 from planner.ocp.layout import ProblemShape
 
@@ -101,7 +102,8 @@ class SolveHelper:
         ``problem(shape, sweep).solve(values, guess, ...)``. ``"walk"``: the arguments of
         :meth:`planner.Planner.walk`.
         """
-        return self._warmed() and self._send((task, args, kwargs))
+        # The helper's solves stop where this process's do (planner.compiled.deadline).
+        return self._warmed() and self._send((task, args, kwargs, current_stop()))
 
     def result(self) -> Any:
         """The submitted task's result; None if the helper failed (it is dropped)."""

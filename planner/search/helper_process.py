@@ -7,11 +7,13 @@ answers each on its original stdout.
 
 from __future__ import annotations
 
+import math
 import os
 import pickle
 import sys
 from typing import Any
 
+from planner.compiled.deadline import solving_until
 from planner.model.release.base import import_registering_modules
 from planner.search.drop_planner import Planner
 from planner.search.helper import WARMED, die_with_parent
@@ -19,7 +21,8 @@ from planner.search.helper import WARMED, die_with_parent
 
 def serve() -> int:
     """The helper's loop: the planner's IPOPT options, then one task in, one answer out
-    (a warm-up's is :data:`WARMED`), until the pipe closes."""
+    (a warm-up's is :data:`WARMED`), each under the stop its planner sent
+    (:mod:`planner.compiled.deadline`), until the pipe closes."""
     die_with_parent()  # mid-solve too: a killed worker takes its helper along
     import_registering_modules()  # the parent's release models from outside the planner
     # The protocol owns the original stdout; anything printed (CasADi, IPOPT) goes to stderr.
@@ -35,20 +38,11 @@ def serve() -> int:
             message = pickle.load(tasks)
         except EOFError:
             return 0
-        task, args, kwargs = message
+        task, args, kwargs, *stop = message
         answer: Any
         try:
-            if task == "warm_up":
-                for shape, sweep, variant in args[0]:
-                    problem = planner.problem(shape, sweep)
-                    if variant:
-                        problem.variant(variant)
-                answer = WARMED
-            elif task == "solve":
-                shape, sweep, *rest = args
-                answer = planner.problem(shape, sweep).solve(*rest, **kwargs)
-            else:
-                answer = planner.walk(*args, **kwargs)
+            with solving_until(stop[0] if stop else math.inf):
+                answer = _answer(planner, task, args, kwargs)
         except Exception as exc:  # noqa: BLE001 - sent back; the planner solves it itself
             answer = RuntimeError(f"{type(exc).__name__}: {exc}")
         try:
@@ -56,6 +50,21 @@ def serve() -> int:
             answers.flush()
         except OSError:
             return 0  # the planner is gone
+
+
+def _answer(planner: Planner, task: str, args: tuple, kwargs: dict) -> Any:
+    """The answer to one task (a warm-up's is :data:`WARMED`)."""
+    if task == "warm_up":
+        for shape, sweep, variant in args[0]:
+            problem = planner.problem(shape, sweep)
+            if variant:
+                problem.variant(variant)
+        return WARMED
+    if task == "solve":
+        shape, sweep, *rest = args
+        return planner.problem(shape, sweep).solve(*rest, **kwargs)
+    return planner.walk(*args, **kwargs)
+
 
 if __name__ == "__main__":
     raise SystemExit(serve())

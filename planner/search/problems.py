@@ -18,6 +18,7 @@ from dataclasses import replace
 from typing import Any
 
 from planner.compiled import codegen
+from planner.compiled.deadline import extend_stop
 from planner.compiled.solver_options import FULL_VARIANTS, SWEEP_IPOPT, SWEEP_VARIANTS
 from planner.compiled.solvers import CompiledProblem
 from planner.model.scenario import Nodes, Scenario
@@ -130,6 +131,7 @@ class ProblemCache:
         options = {**self._ipopt, **(SWEEP_IPOPT if sweep else {})}
         variants = SWEEP_VARIANTS if sweep else FULL_VARIANTS
         problem = CompiledProblem(shape, options, variants)
+        extend_stop(problem.build_s)
         if self.on_build is not None:
             self.on_build(shape, sweep, problem.build_s)
         self._problems[key] = problem

@@ -27,17 +27,25 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
+SOLVE_STOP_SLACK_S = 0.5
+"""Every solve of a task stops this long past its deadline (planner.compiled.deadline):
+the search's own slack for a walk that solved nothing (UNSOLVED_SLACK_S), so the plan is
+answered before the pool's kill at the deadline plus its grace (3 s by default)."""
+
 
 def _solve(planner: Any, kind: str, payload: dict, max_wall_s: float) -> Any:
-    if kind == "plan":
-        return planner.plan(payload["request"], max_wall_s=max_wall_s)
-    return planner.replan(
-        payload["previous_plan"],
-        payload["state"],
-        wind=payload.get("wind"),
-        max_wall_s=max_wall_s,
-        risk=payload.get("risk"),
-    )
+    from planner.compiled.deadline import solving_until  # after limit_threads (numpy)
+
+    with solving_until(time.perf_counter() + max_wall_s + SOLVE_STOP_SLACK_S):
+        if kind == "plan":
+            return planner.plan(payload["request"], max_wall_s=max_wall_s)
+        return planner.replan(
+            payload["previous_plan"],
+            payload["state"],
+            wind=payload.get("wind"),
+            max_wall_s=max_wall_s,
+            risk=payload.get("risk"),
+        )
 
 
 def limit_threads() -> None:
