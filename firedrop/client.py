@@ -346,9 +346,16 @@ class _ServiceCalls:
         return plan_id
 
     @_Endpoint
-    def plan(self, request: PlanRequest | dict[str, Any], deadline_s: float = 5.0) -> Flow[Plan]:
-        """Plan a drop and wait for it. Infeasible plans are returned, not raised."""
-        params = {"deadline_s": deadline_s}
+    def plan(
+        self, request: PlanRequest | dict[str, Any], deadline_s: float = 5.0, reuse: bool = True
+    ) -> Flow[Plan]:
+        """Plan a drop and wait for it. Infeasible plans are returned, not raised.
+
+        ``reuse=False`` solves afresh where the service would answer an identical
+        earlier request from its store (docs/service.md, "Identical requests")."""
+        params: dict[str, Any] = {"deadline_s": deadline_s}
+        if not reuse:
+            params["reuse"] = "false"
         response = yield from _exchange(
             _Request("POST", "/v1/plans", params, _dump(request), ok=(201, 202))
         )

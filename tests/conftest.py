@@ -30,3 +30,13 @@ try:
     settings.load_profile("ci" if IN_CI else "dev")
 except ImportError:  # pragma: no cover - hypothesis is a test dependency
     pass
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``-n``), a module's tests stay on one worker (their module
+    fixtures: browsers, services) and every Ray test shares one worker, because
+    ``ray stop --force`` ends every Ray process on the machine."""
+    for item in items:
+        module = item.nodeid.split("::", 1)[0]
+        group = "ray" if module.startswith("tests/ray/") else module
+        item.add_marker(pytest.mark.xdist_group(group))

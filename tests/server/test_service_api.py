@@ -18,7 +18,8 @@ PROBLEM = "application/problem+json"
 
 def test_plan_round_trip(client, http):
     request = PlanRequest.model_validate(small_request())
-    plan = client.plan(request, deadline_s=4)
+    # Solved, not answered from the store: other tests plan the same request.
+    plan = client.plan(request, deadline_s=4, reuse=False)
     assert plan.status == "optimal", plan.reason
     assert plan.id and plan.created_at is not None
     assert plan.request == request
