@@ -9,6 +9,9 @@ IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 # Every service the suite starts would otherwise spend minutes of gcc on the
 # solver libraries (server/background_compile.py); its own tests turn it on.
 os.environ["FIREDROP_BACKGROUND_COMPILE"] = "false"
+# Nor do they answer repeats from the store: most tests need the pool to solve what they
+# send (a kill mid-solve, a busy worker's 503); the reuse tests turn it on.
+os.environ["FIREDROP_PLAN_REUSE"] = "false"
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -302,6 +302,6 @@ def test_the_methods_show_their_calls_signature() -> None:
     with FiredropClient("http://firedrop.test") as sync:
         methods = [sync.plan, AsyncFiredropClient("http://firedrop.test").plan]
     for method in methods:
-        assert list(inspect.signature(method).parameters) == ["request", "deadline_s"]
+        assert list(inspect.signature(method).parameters) == ["request", "deadline_s", "reuse"]
         assert method.__doc__ and "Plan a drop" in method.__doc__
     assert inspect.iscoroutinefunction(methods[1])

@@ -101,6 +101,12 @@ class Settings(BaseSettings):
         None, ge=64 * 1024, description="Cap on the SQLite file; full -> 507 (None = disk)"
     )
     log_level: str = "info"
+    plan_reuse: bool = Field(
+        True,
+        description="Answer a plan request identical to an earlier optimal one from the "
+        "store instead of solving it again (docs/service.md, Identical requests); a "
+        "request's reuse=false asks for a fresh solve either way",
+    )
     background_compile: bool = Field(
         True,
         description="Compile missing solver libraries in a background process at start-up "

@@ -23,7 +23,11 @@ DEADLINE = {"deadline_s": 8}
 
 @pytest.fixture(scope="module", params=["sqlite", "postgres"])
 def reuse_server(request, tmp_path_factory) -> Iterator[Server]:
-    env = {"FIREDROP_API_KEYS": API_KEY, "FIREDROP_MAX_DEADLINE_S": "10"}
+    env = {
+        "FIREDROP_API_KEYS": API_KEY,
+        "FIREDROP_MAX_DEADLINE_S": "10",
+        "FIREDROP_PLAN_REUSE": "true",  # the suite turns it off (tests/conftest.py)
+    }
     if request.param == "postgres":
         env["FIREDROP_DATABASE_URL"] = request.getfixturevalue("pg_cluster").create_database()
     server = Server(tmp_path_factory.mktemp(f"reuse-{request.param}") / "data", env=env).start()

@@ -145,7 +145,7 @@ async def create_plan(
     require_writable(store)
     await check_scenario(request, settings)
     dumped = request.model_dump(mode="json")
-    if reuse and wait:
+    if reuse and wait and settings.plan_reuse:
         answered = await answer_from_store(store, metrics, dumped, request_key(dumped))
         if answered is not None:
             return answered

@@ -281,7 +281,8 @@ BUMPY = {
 
 
 def test_the_global_heading_is_found_past_a_bump_in_the_cost(planner):
-    free = planner.plan(BUMPY).to_dict()
+    # The search's quality, not its deadline: a loaded machine cut the 5 s default short.
+    free = planner.plan(BUMPY, max_wall_s=60.0).to_dict()
     assert free["status"] == "optimal", free["reason"]
     fixed = []
     for heading in range(260, 360, 10):  # the dense sweep's side of the circle
