@@ -60,7 +60,7 @@ postgres:
 	fi
 
 test: install browser geoid postgres
-	$(PY) -m pytest -n 2 --dist loadgroup
+	$(PY) -m pytest
 
 bench: install
 	$(VENV)/bin/firedrop compile-solvers   # once per machine (minutes); cached after

@@ -35,11 +35,21 @@ except ImportError:  # pragma: no cover - hypothesis is a test dependency
     pass
 
 
+SPLIT_MODULES = {"tests/viewer/test_viewer_browser.py": 2}
+"""Modules whose tests are dealt out to this many xdist groups: the browser tests take a
+minute each, and on one worker they were the suite's critical path (each group starts
+its own module fixtures: a service, a viewer and a browser)."""
+
+
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist (``-n``), a module's tests stay on one worker (their module
-    fixtures: browsers, services) and every Ray test shares one worker, because
-    ``ray stop --force`` ends every Ray process on the machine."""
+    fixtures: browsers, services), but for :data:`SPLIT_MODULES`, and every Ray test
+    shares one worker, because ``ray stop --force`` ends every Ray process on the machine."""
+    dealt: dict[str, int] = {}
     for item in items:
         module = item.nodeid.split("::", 1)[0]
         group = "ray" if module.startswith("tests/ray/") else module
+        if module in SPLIT_MODULES:
+            dealt[module] = dealt.get(module, -1) + 1
+            group = f"{module}#{dealt[module] % SPLIT_MODULES[module]}"
         item.add_marker(pytest.mark.xdist_group(group))

@@ -19,6 +19,8 @@ SCENARIO = {
     },
     "nodes": {"approach": 16, "release": 4, "recovery": 16},
 }
+WALL_S = 60.0
+"""Which plan, not how fast: under load the 5 s default cut one search short (12.7 s)."""
 
 
 def _figures(result):
@@ -29,13 +31,13 @@ def _figures(result):
 @pytest.fixture(scope="module")
 def alone():
     planner = Planner(helper=False)
-    return planner.plan(SCENARIO)
+    return planner.plan(SCENARIO, max_wall_s=WALL_S)
 
 
 def test_the_helper_gives_the_plan_the_planner_finds_alone(alone):
     helped = Planner(helper=True)
     try:
-        result = helped.plan(SCENARIO)
+        result = helped.plan(SCENARIO, max_wall_s=WALL_S)
         assert result.status == alone.status == "optimal"
         assert _figures(result) == _figures(alone)
         # The helper's solve is counted like the planner's own.
@@ -58,12 +60,12 @@ def test_a_helper_that_dies_mid_plan_is_replaced_and_the_plan_stands(alone, monk
     monkeypatch.setattr(SolveHelper, "submit", submit_then_die)
     try:
         with caplog.at_level(logging.WARNING, logger="firedrop.planner"):
-            result = helped.plan(SCENARIO)
+            result = helped.plan(SCENARIO, max_wall_s=WALL_S)
         assert _figures(result) == _figures(alone)
         assert any("solver helper died" in r.getMessage() for r in caplog.records)
         assert helper._process is None  # dropped; the next plan starts a fresh one
         monkeypatch.setattr(SolveHelper, "submit", submit)
-        assert _figures(helped.plan(SCENARIO)) == _figures(alone)
+        assert _figures(helped.plan(SCENARIO, max_wall_s=WALL_S)) == _figures(alone)
         assert helper._process is not None and helper._process.poll() is None
     finally:
         helped.close()
@@ -93,7 +95,7 @@ def test_a_solve_that_raises_in_the_helper_is_reported_and_the_helper_goes_on(ca
 
 def test_close_stops_the_helper_process():
     helped = Planner(helper=True)
-    helped.plan(SCENARIO)
+    helped.plan(SCENARIO, max_wall_s=WALL_S)
     process = helped._helper._process
     assert process is not None and process.poll() is None
     helped.close()
