@@ -266,7 +266,9 @@ def fuzz(url: str, args, tally: Tally) -> int:
 def logged_statuses(log_path: Path) -> collections.Counter:
     """The statuses of the service's own access lines (requests the checks sent too)."""
     counts: collections.Counter = collections.Counter()
-    pattern = re.compile(r"logger=firedrop\.access .*?\bstatus=(\d{3})\b")
+    # The field, not a listing's ``?status=`` filter inside the logged path (a fuzzed
+    # ``status=698`` was counted as a 698 answer).
+    pattern = re.compile(r"logger=firedrop\.access .*? status=(\d{3})\b")
     for line in log_path.read_text(errors="replace").splitlines():
         match = pattern.search(line)
         if match:
