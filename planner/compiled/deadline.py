@@ -82,4 +82,4 @@ class StopAtDeadline(ca.Callback):
         return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)], 1)
 
     def eval(self, arg: Sequence[ca.DM]) -> list[int]:
-        return [1 if time.perf_counter() > _stop_at else 0]
+        return [1 if past_stop() else 0]
