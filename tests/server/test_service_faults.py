@@ -135,11 +135,17 @@ def test_an_async_job_whose_worker_dies_reports_it_when_polled(fault_server):
 
 
 def test_a_worker_past_its_deadline_is_stopped_and_replaced(fault_server):
-    # Grace is 0 on this server: the shortest deadline (0.5 s) is far less than the
-    # solve of 390 nodes takes, even with the build of its shape not counted.
+    # Grace is 0 on this server. Every solve stops itself at the deadline plus 0.5 s,
+    # and a plan whose builds dominate can finish inside 0.5 s of solving; but a
+    # risk-bounded round runs at least 1 s (MIN_ROUND_BUDGET_S), past the shortest
+    # deadline (0.5 s) and its kill, whatever its builds took.
     accepted = _post(
         fault_server,
-        HEAVY | {"nodes": {"approach": 180, "release": 20, "recovery": 190}},
+        HEAVY
+        | {
+            "nodes": {"approach": 180, "release": 20, "recovery": 190},
+            "safety": {"max_ground_contact_probability": 0.01},
+        },
         deadline_s=0.5,
         wait="false",
     )
