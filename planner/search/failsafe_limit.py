@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 from planner.model.scenario import Scenario
 
 LIMIT_PLANS = 6
-"""At most this many plans in the bisection (the first at the lightest load)."""
+"""At most this many plans in the bisection (the last at the lightest load, if need be)."""
 LIMIT_BUDGET_S = 30.0
 """And at most this many seconds for all of them."""
 LIGHTEST_SHARE = 0.1
@@ -62,23 +62,32 @@ def largest_payload(
     budget_s: float = LIMIT_BUDGET_S,
 ) -> PayloadLimit:
     """Bisect the payload mass for the largest one whose failsafe plan ``survives``
-    (``survives(scenario, deadline)``: a plan was found), starting from the light end."""
+    (``survives(scenario, deadline)``: a plan was found), between the light end and
+    the requested mass; the light end is tried last, only when nothing between planned.
+
+    Why not from the light end: a light payload gives the nominal pull-out little mass
+    to lose, so its plan can be the hardest solve of all (0.095 kg into 8 m/s of headwind:
+    231 IPOPT iterations on the VM, none found in 1446 compiled, where 0.3-0.5 kg take 90).
+    """
     deadline = time.perf_counter() + budget_s
-    failed = scenario.payload.mass_kg
-    light = LIGHTEST_SHARE * failed
+    light = LIGHTEST_SHARE * scenario.payload.mass_kg
+    largest: float | None = None
+    failed, plans = scenario.payload.mass_kg, 0
 
     def plans_at(mass: float) -> bool:
+        nonlocal plans
+        plans += 1
         lighter = replace(scenario, payload=replace(scenario.payload, mass_kg=mass))
         return survives(lighter, deadline)
 
-    if not plans_at(light):
-        return PayloadLimit(None, light, 1, time.perf_counter() >= deadline)
-    largest, plans = light, 1
-    while plans < LIMIT_PLANS and time.perf_counter() < deadline:
-        middle = 0.5 * (largest + failed)
-        plans += 1
+    while plans < LIMIT_PLANS - 1 and time.perf_counter() < deadline:
+        middle = 0.5 * ((largest or light) + failed)
         if plans_at(middle):
             largest = middle
         else:
             failed = middle
+    if largest is None:
+        if time.perf_counter() >= deadline or not plans_at(light):
+            return PayloadLimit(None, light, max(plans, 1), time.perf_counter() >= deadline)
+        largest = light
     return PayloadLimit(largest, failed, plans)
