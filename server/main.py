@@ -19,6 +19,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi_offline import FastAPIOffline
 from pydantic import ValidationError
 
+from server.api.plan_reuse import SolvesInFlight
 from server.api.routes import envelope, health, plans, trajectory
 from server.background_compile import compile_in_background
 from server.core import problems
@@ -118,6 +119,8 @@ def create_app(
     app.state.metrics = metrics
     # Exports are CPU-bound and large: this many at once, so others' plans are not starved.
     app.state.exports = asyncio.Semaphore(settings.max_exports)
+    # Repeats of a request being solved wait for it (server.api.plan_reuse).
+    app.state.in_flight = SolvesInFlight()
     problems.install(app)
     for module in (plans, trajectory, envelope, health):
         app.include_router(module.router)

@@ -1,4 +1,5 @@
-"""The routes' dependencies as ``Annotated`` aliases: settings, store, jobs, pool, API key."""
+"""The routes' dependencies as ``Annotated`` aliases: settings, store, jobs, pool, API key,
+the solves in flight."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from typing import Annotated
 from fastapi import Depends, Request, Security
 from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
 
+from server.api.plan_reuse import SolvesInFlight
 from server.core.config import Settings
 from server.core.metrics import Metrics
 from server.core.problems import ServiceError
@@ -37,11 +39,16 @@ def _metrics(request: Request) -> Metrics:
     return request.app.state.metrics
 
 
+def _in_flight(request: Request) -> SolvesInFlight:
+    return request.app.state.in_flight
+
+
 SettingsDep = Annotated[Settings, Depends(_settings)]
 StoreDep = Annotated[PlanStore, Depends(_store)]
 JobsDep = Annotated[JobBoard, Depends(_jobs)]
 PoolDep = Annotated[SolverPool, Depends(_pool)]
 MetricsDep = Annotated[Metrics, Depends(_metrics)]
+InFlightDep = Annotated[SolvesInFlight, Depends(_in_flight)]
 
 _api_key_header = APIKeyHeader(
     name="X-API-Key", auto_error=False, description="One of FIREDROP_API_KEYS"

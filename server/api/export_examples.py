@@ -59,7 +59,6 @@ def export_content(media_types: dict[str, str]) -> dict[str, Any]:
     return content
 
 
-
 def export_description(media_types: dict[str, str]) -> str:
     """The 200's description: which formats answer in which media type."""
     groups: dict[str, list[str]] = {}

@@ -4,14 +4,21 @@ A hit is a new plan of its own (its own id, ``created_at``, the operator's
 request with their ``name``, timings of the answer: no queue, no solve) that
 carries the stored plan's solution, so one operator's DELETE or listing never
 touches another's plan. ``REUSED_FROM_HEADER`` names the plan that was solved.
+
+A request identical to one being solved now in this process waits for that solve
+(:class:`SolvesInFlight`) and is answered from the store: a burst of repeats takes one
+worker, not one each.
 """
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import json
 import logging
 import time
 import uuid
+from collections.abc import Iterator
 from datetime import UTC, datetime
 from typing import Any
 
@@ -119,3 +126,51 @@ async def answer_from_store(
         media_type="application/json",
         headers={"Location": f"/v1/plans/{record.id}", REUSED_FROM_HEADER: str(record.reused_from)},
     )
+
+
+class SolvesInFlight:
+    """The request keys this process is solving now, each with the event its solve's end
+    sets: the answer of an identical request that arrives meanwhile is that solve."""
+
+    def __init__(self) -> None:
+        self._ends: dict[str, asyncio.Event] = {}
+
+    def __len__(self) -> int:
+        return len(self._ends)
+
+    @contextlib.contextmanager
+    def solving(self, key: str) -> Iterator[None]:
+        """Mark ``key`` as being solved for the block's duration (the leader's answer)."""
+        end = asyncio.Event()
+        self._ends[key] = end
+        try:
+            yield
+        finally:
+            end.set()
+            if self._ends.get(key) is end:
+                del self._ends[key]
+
+    async def wait(self, key: str) -> bool:
+        """Wait for the solve of ``key`` in flight, if any; whether there was one.
+
+        Bounded by the leader's own answer, which the pool's kill bounds."""
+        end = self._ends.get(key)
+        if end is None:
+            return False
+        await end.wait()
+        return True
+
+
+async def answer_repeat(
+    store: PlanStore,
+    metrics: Metrics,
+    in_flight: SolvesInFlight,
+    request: dict[str, Any],
+    key: str,
+) -> Response | None:
+    """:func:`answer_from_store`, after the identical solve in flight if there is one;
+    None: this request is to be solved (a plan that is not reusable is solved again)."""
+    answered = await answer_from_store(store, metrics, request, key)
+    if answered is None and await in_flight.wait(key):
+        answered = await answer_from_store(store, metrics, request, key)
+    return answered

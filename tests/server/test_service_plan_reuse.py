@@ -8,6 +8,7 @@ moves only when a worker ran a plan.
 
 from __future__ import annotations
 
+import concurrent.futures
 import copy
 import re
 import time
@@ -119,6 +120,27 @@ def test_a_repeat_of_a_repeat_names_the_plan_that_was_solved(http):
     before = solves(http)
     third = plan(http, body)
     assert third.headers[REUSED] == solved and solves(http) == before
+
+
+def test_repeats_sent_while_the_first_is_solved_wait_for_its_solve(http, reuse_server):
+    body = fresh(environment={"wind": {"speed_mps": 2.25, "from_bearing_deg": 300.0}})
+    before, hits = solves(http), metric(http, "firedrop_plans_reused_total")
+    repeats = 4
+
+    def send(_: int) -> httpx.Response:
+        with httpx.Client(base_url=reuse_server.url, headers=http.headers, timeout=120) as c:
+            return c.post("/v1/plans", params=DEADLINE, json=body)
+
+    # All in flight together: one worker, so without the wait each would queue and solve.
+    with concurrent.futures.ThreadPoolExecutor(repeats) as threads:
+        answers = list(threads.map(send, range(repeats)))
+    assert [a.status_code for a in answers] == [201] * repeats, [a.text for a in answers]
+    solved = [a for a in answers if REUSED not in a.headers]
+    assert len(solved) == 1, "the repeats in flight were solved again"
+    assert {a.headers[REUSED] for a in answers if a not in solved} == {solved[0].json()["id"]}
+    assert solves(http) == before + 1
+    assert metric(http, "firedrop_plans_reused_total") == hits + repeats - 1
+    assert len({a.json()["id"] for a in answers}) == repeats
 
 
 def test_reuse_false_solves_again(http):

@@ -25,10 +25,10 @@ from schemas import (
     ReplanRequest,
 )
 from server.api.admission import check_scenario, require_writable, resolve_deadline
-from server.api.deps import JobsDep, MetricsDep, SettingsDep, StoreDep, Writer
+from server.api.deps import InFlightDep, JobsDep, MetricsDep, SettingsDep, StoreDep, Writer
 from server.api.json_body import StrictJsonRoute
 from server.api.lookup import load_record
-from server.api.plan_reuse import REUSED_FROM_DESCRIPTION, REUSED_FROM_HEADER, answer_from_store
+from server.api.plan_reuse import REUSED_FROM_DESCRIPTION, REUSED_FROM_HEADER, answer_repeat
 from server.core.config import Settings
 from server.core.problems import ServiceError, responses, validation_problem
 from server.jobs import Job, JobBoard, store_problem
@@ -130,6 +130,7 @@ async def create_plan(
     jobs: JobsDep,
     settings: SettingsDep,
     metrics: MetricsDep,
+    in_flight: InFlightDep,
     wait: Wait = True,
     deadline_s: Deadline = None,
     reuse: Reuse = True,
@@ -138,19 +139,25 @@ async def create_plan(
 
     ``infeasible`` and ``solver_failed`` plans are answers too (201), with
     their reason: the request was fine, the sky is not. With ``wait=true`` an
-    identical request planned before is answered from the store at once, unless
-    ``reuse=false``; ``wait=false`` always queues a job (its 202 is the contract).
+    identical request planned before is answered from the store at once (one being
+    planned now: once it is planned), unless ``reuse=false``; ``wait=false`` always
+    queues a job (its 202 is the contract).
     """
     deadline = resolve_deadline(deadline_s, settings)
     require_writable(store)
     await check_scenario(request, settings)
     dumped = request.model_dump(mode="json")
-    if reuse and wait and settings.plan_reuse:
-        answered = await answer_from_store(store, metrics, dumped, request_key(dumped))
-        if answered is not None:
-            return answered
-    job = await jobs.submit("plan", {"request": dumped}, deadline)
-    return await _answer(job, jobs, wait, settings)
+    if not (reuse and wait and settings.plan_reuse):
+        job = await jobs.submit("plan", {"request": dumped}, deadline)
+        return await _answer(job, jobs, wait, settings)
+    key = request_key(dumped)
+    answered = await answer_repeat(store, metrics, in_flight, dumped, key)
+    if answered is not None:
+        return answered
+    # No await between the look-up above and this mark: a repeat arriving now waits.
+    with in_flight.solving(key):
+        job = await jobs.submit("plan", {"request": dumped}, deadline)
+        return await _answer(job, jobs, wait, settings)
 
 
 UnixSeconds = Annotated[float, Field(ge=0.0, le=253402300799.0)]
