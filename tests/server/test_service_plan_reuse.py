@@ -103,7 +103,9 @@ def test_the_second_identical_request_is_answered_from_the_store(http):
     for field in ("status", "heading_deg", "trajectory", "solution", "solver", "verification"):
         assert answer[field] == solved[field], field
     # The answer is a plan of its own in the store: read back, listed, deleted on its own.
-    assert http.get(again.headers["location"]).json() == answer
+    read_back = http.get(again.headers["location"])
+    assert read_back.json() == answer and read_back.headers[REUSED] == solved["id"]
+    assert REUSED not in http.get(first.headers["location"]).headers
     listed = {p["id"] for p in http.get("/v1/plans", params={"limit": 10}).json()["items"]}
     assert {solved["id"], answer["id"]} <= listed
     assert http.delete(f"/v1/plans/{answer['id']}").status_code == 204

@@ -269,6 +269,15 @@ async def list_plans(
     "/{plan_id}",
     response_model=Plan,
     responses={
+        200: {
+            "description": "The plan",
+            "headers": {
+                REUSED_FROM_HEADER: {
+                    "description": REUSED_FROM_DESCRIPTION,
+                    "schema": {"type": "string"},
+                }
+            },
+        },
         202: {"model": PlanJob, "description": "Still being computed: poll again"},
         **responses(404, 422, 500, 503, 504, 507),
     },
@@ -283,7 +292,8 @@ async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
     if job is not None and job.state in ("queued", "running"):
         return _job_answer(job)
     record = await load_record(store, plan_id)
-    return Response(record.plan_json, media_type="application/json")
+    reused = {REUSED_FROM_HEADER: record.reused_from} if record.reused_from else None
+    return Response(record.plan_json, media_type="application/json", headers=reused)
 
 
 @router.delete(
