@@ -18,7 +18,7 @@ import numpy as np
 
 from planner.compiled import codegen
 from planner.compiled.buffered import BufferedFunction, BufferedSolver
-from planner.compiled.deadline import StopAtDeadline
+from planner.compiled.deadline import StopAtDeadline, extend_stop
 from planner.compiled.newton import NewtonSolver
 from planner.compiled.solver_options import DEFAULT_IPOPT, WARM_IPOPT
 from planner.ocp import blocks
@@ -188,7 +188,9 @@ class CompiledProblem:
             started = time.perf_counter()
             function = self._nlpsol(self._variant_options[variant])
             self._solvers[variant] = BufferedSolver(function)
-            self.build_s += time.perf_counter() - started
+            built_s = time.perf_counter() - started
+            self.build_s += built_s
+            extend_stop(built_s)  # building a solver is not solving, as for the problem
         return self._solvers[variant]
 
     @property

@@ -152,7 +152,7 @@ class Planner:
         ScenarioError
             When the request is malformed or the physics rules it out before solving.
         """
-        started = time.perf_counter()
+        started, built = time.perf_counter(), self.problems.build_s
         if isinstance(request, Scenario):
             scenario, target = request, None
         else:
@@ -162,7 +162,8 @@ class Planner:
         else:
             result = self._plan(scenario, target, started, max_wall_s)
         if result.status == "optimal" and scenario.conventional.enabled:
-            budget = Budget.starting(started, max_wall_s)
+            # The plan's builds (seconds, once per shape) are not its time, as in _plan.
+            budget = Budget.starting(started + (self.problems.build_s - built), max_wall_s)
             skipped = conventional_skip_reason(budget)
             if skipped is None:
                 result.conventional = self._conventional(scenario, target, budget)

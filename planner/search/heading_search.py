@@ -43,9 +43,18 @@ class HeadingSearch:
         library: DiveLibrary | None = None,
     ) -> None:
         self._problems = problems
+        self._helper = helper
         self.sweep = HeadingSweep(problems, helper)
         self._basins = BasinRefinement(problems, helper)
         self.library = LibrarySearch(problems, library, helper) if library is not None else None
+
+    def _prepare(self, scenario: Scenario) -> float:
+        """Build the search's solvers here and, meanwhile, in the helper; the seconds the
+        builds here took: building (once per shape) is not searching."""
+        solvers = self._problems.search_solvers(scenario)
+        if self._helper is not None:
+            self._helper.prepare(list(solvers))
+        return self._problems.prepare(solvers)
 
     def search(self, scenario: Scenario, figures: SolverFigures, deadline: float) -> list[Attempt]:
         """The refined basins (or the one fixed-heading solve), best sweep cost first."""
@@ -58,13 +67,15 @@ class HeadingSearch:
             figures.headings_tried_deg.append(c.heading_deg)
             return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
-        # Problems built from here on do not count against the deadline's slack.
-        self.sweep.build_mark = self._basins.build_mark = self._problems.build_s
         circular = sector is None
         if circular and self.library is not None:
+            # Not prepared: the library's starts build what they use as they go.
             found = self.library.search(scenario, figures, deadline)
             if found:
                 return found
+        deadline += self._prepare(scenario)
+        # Problems built from here on do not count against the deadline's slack.
+        self.sweep.build_mark = self._basins.build_mark = self._problems.build_s
         headings = sweep_candidates(scenario, sector)
         sweep, source = self.sweep.run(scenario, headings, circular, figures, deadline)
         costs = [raw.cost if raw else None for raw in sweep]

@@ -59,6 +59,7 @@ class SolveHelper:
         self._process: subprocess.Popen | None = None
         self._pending = False
         self._warming = 0  # warm-ups sent and not yet done
+        self._sent: set[tuple[ProblemShape, bool, str | None]] = set()  # this process's
 
     def _start(self) -> None:
         # The planner package's parent on the path: the helper imports what we run.
@@ -94,6 +95,14 @@ class SolveHelper:
         """
         if self._send(("warm_up", (solvers,), {}), answered=False):
             self._warming += 1
+            self._sent.update(solvers)
+
+    def prepare(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> None:
+        """:meth:`warm_up` for those of ``solvers`` this helper was never sent: a plan's own
+        before its search, so a cold planner's helper builds them while the planner does."""
+        new = [solver for solver in solvers if solver not in self._sent]
+        if new:
+            self.warm_up(new)
 
     def submit(self, task: str, *args: Any, **kwargs: Any) -> bool:
         """Hand the helper a task; False if it could not take it (then do it yourself).
@@ -132,6 +141,7 @@ class SolveHelper:
         try:
             if self._process is None or self._process.poll() is not None:
                 self._warming = 0  # a new process: the old one's warm-ups are gone
+                self._sent.clear()
                 self._start()
             tasks, _ = self._pipes()
             pickle.dump(message, tasks, protocol=pickle.HIGHEST_PROTOCOL)

@@ -12,6 +12,7 @@ import ctypes
 import ctypes.util
 import gc
 import os
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from dataclasses import replace
@@ -157,6 +158,26 @@ class ProblemCache:
     def sweep(self, scenario: Scenario) -> CompiledProblem:
         """The fixed-heading problem on the heading sweep's coarser mesh."""
         return self.get(shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True)
+
+    def search_solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str]]:
+        """The (shape, sweep, variant) solvers a heading search of ``scenario`` uses: the
+        sweep's warm continuation and the requested heading-free second opinion."""
+        return [
+            (shape_for(scenario, sweep_nodes(scenario.nodes), False), True, "warm"),
+            (shape_for(scenario, scenario.nodes, True), False, "opinion"),
+        ]
+
+    def prepare(self, solvers: list[tuple[ProblemShape, bool, str]]) -> float:
+        """Build these solvers now (their problems too); the seconds it took, which a search
+        adds to its deadline.
+
+        Built as the search went, a cold planner's first plan (a CLI's) spent its deadline
+        on them: it swept 5 of 8 headings and planned 275 deg into a cost of -0.23, where
+        the downwind 315 deg costs -0.83 (2026-12-18)."""
+        began = time.perf_counter()
+        for shape, sweep, variant in solvers:
+            self.get(shape, sweep).variant(variant)
+        return time.perf_counter() - began
 
     def for_nodes(self, nodes: Nodes) -> list[CompiledProblem]:
         """Every problem requests with these node counts use (built now if need be)."""

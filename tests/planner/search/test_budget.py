@@ -228,7 +228,8 @@ def test_a_search_out_of_time_tries_no_fallback_and_says_so(late, monkeypatch):
     )
     from types import SimpleNamespace
 
-    search = heading_search.HeadingSearch(problems=SimpleNamespace(build_s=0.0), helper=None)
+    problems = SimpleNamespace(build_s=0.0, search_solvers=lambda _s: [], prepare=lambda _s: 0.0)
+    search = heading_search.HeadingSearch(problems=problems, helper=None)
     figures = SolverFigures()
     scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
     attempts = search.search(scenario, figures, deadline=1.0)

@@ -20,10 +20,18 @@ from planner.search.heading import (
 HIGH_START = {"distance_m": 40.0, "altitude_m": 40.0}
 WIND_135 = {"speed_mps": 3.0, "from_bearing_deg": 135.0}
 SLOPE_NORTH = {"grade_percent": 50.0, "uphill_bearing_deg": 0.0}
+HEADING_ONLY = {"risk": {"samples": 0}, "conventional": {"enabled": False}}
+"""These tests read the heading and the cost: no Monte Carlo, no conventional drop (each
+would be most of a plan's time, and the dense sweeps plan 10-36 times)."""
 
 
 def _plan(planner, environment, **sections):
-    request = {"payload": {"mass_kg": 0.85}, "environment": environment, "start": HIGH_START}
+    request = {
+        "payload": {"mass_kg": 0.85},
+        "environment": environment,
+        "start": HIGH_START,
+        **HEADING_ONLY,
+    }
     request.update(sections)
     plan = planner.plan(request).to_dict()
     assert plan["status"] == "optimal", plan["reason"]
@@ -84,6 +92,7 @@ def test_global_heading_beats_a_dense_sweep(planner, environment):
                 "environment": environment,
                 "start": HIGH_START,
                 "constraints": {"heading_deg": float(heading)},
+                **HEADING_ONLY,
             }
         ).to_dict()
         if fixed["status"] == "optimal":
@@ -282,13 +291,36 @@ BUMPY = {
 
 def test_the_global_heading_is_found_past_a_bump_in_the_cost(planner):
     # The search's quality, not its deadline: a loaded machine cut the 5 s default short.
-    free = planner.plan(BUMPY, max_wall_s=60.0).to_dict()
+    free = planner.plan({**BUMPY, **HEADING_ONLY}, max_wall_s=60.0).to_dict()
     assert free["status"] == "optimal", free["reason"]
     fixed = []
     for heading in range(260, 360, 10):  # the dense sweep's side of the circle
         constraints = {**BUMPY["constraints"], "heading_deg": float(heading)}
-        plan = planner.plan({**BUMPY, "constraints": constraints}).to_dict()
+        plan = planner.plan({**BUMPY, **HEADING_ONLY, "constraints": constraints}).to_dict()
         if plan["status"] == "optimal":
             fixed.append(plan["cost"]["total"])
     best = min(fixed)
     assert free["cost"]["total"] <= best + 0.01 * abs(best)
+
+
+def test_a_cold_planners_first_plan_is_the_plan_it_gives_once_warm():
+    # Its first plan builds every solver it uses (seconds on CasADi's VM): the builds are
+    # not the search's time. Counted, the 5 s default swept 5 of 8 headings and planned
+    # 275 deg at a cost of -0.23 instead of the downwind 315 deg at -0.83.
+    from planner import Planner
+
+    cold = Planner()
+    request = {
+        "payload": {"mass_kg": 0.85},
+        "environment": {"wind": WIND_135},
+        "start": HIGH_START,
+        **HEADING_ONLY,
+    }
+    try:
+        first, again = cold.plan(request).to_dict(), cold.plan(request).to_dict()
+    finally:
+        cold.close()
+    assert first["status"] == again["status"] == "optimal", first["reason"]
+    assert first["heading_deg"] == pytest.approx(again["heading_deg"], abs=0.5)
+    assert first["cost"]["total"] == pytest.approx(again["cost"]["total"], rel=1e-3)
+    assert len(first["solver"]["headings_tried_deg"]) == len(again["solver"]["headings_tried_deg"])

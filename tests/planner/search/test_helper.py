@@ -1,6 +1,7 @@
 """The solver helper process: it changes when a plan is ready, never which plan."""
 
 import logging
+import time
 
 import pytest
 
@@ -34,10 +35,20 @@ def alone():
     return planner.plan(SCENARIO, max_wall_s=WALL_S)
 
 
-def test_the_helper_gives_the_plan_the_planner_finds_alone(alone):
+def test_the_helper_gives_the_plan_the_planner_finds_alone(alone, monkeypatch):
     helped = Planner(helper=True)
+    taken: list[bool] = []
+    submit = SolveHelper.submit
+
+    def counted_submit(self, *args, **kwargs):
+        taken.append(submit(self, *args, **kwargs))
+        return taken[-1]
+
+    monkeypatch.setattr(SolveHelper, "submit", counted_submit)
     try:
+        _warmed_helper(helped)
         result = helped.plan(SCENARIO, max_wall_s=WALL_S)
+        assert any(taken), "the helper was handed nothing"
         assert result.status == alone.status == "optimal"
         assert _figures(result) == _figures(alone)
         # The helper's solve is counted like the planner's own.
@@ -47,14 +58,31 @@ def test_the_helper_gives_the_plan_the_planner_finds_alone(alone):
         helped.close()
 
 
+def _warmed_helper(planner: Planner) -> SolveHelper:
+    """The planner's helper once it has built the scenario's search solvers (until then
+    a plan hands it nothing)."""
+    helper = planner._helper
+    assert helper is not None
+    helper.prepare(planner.problems.search_solvers(Scenario.from_dict(SCENARIO)))
+    give_up = time.monotonic() + 300
+    while not helper._warmed():
+        assert time.monotonic() < give_up, "the helper did not warm up in 300 s"
+        time.sleep(0.1)
+    return helper
+
+
 def test_a_helper_that_dies_mid_plan_is_replaced_and_the_plan_stands(alone, monkeypatch, caplog):
     helped = Planner(helper=True)
-    helper = helped._helper
+    helper = _warmed_helper(helped)
     submit = SolveHelper.submit
+
+    killed = []
 
     def submit_then_die(self, *args, **kwargs):
         taken = submit(self, *args, **kwargs)
-        self._process.kill()
+        if taken:  # dies holding the task
+            self._process.kill()
+            killed.append(self._process)
         return taken
 
     monkeypatch.setattr(SolveHelper, "submit", submit_then_die)
@@ -63,7 +91,9 @@ def test_a_helper_that_dies_mid_plan_is_replaced_and_the_plan_stands(alone, monk
             result = helped.plan(SCENARIO, max_wall_s=WALL_S)
         assert _figures(result) == _figures(alone)
         assert any("solver helper died" in r.getMessage() for r in caplog.records)
-        assert helper._process is None  # dropped; the next plan starts a fresh one
+        assert killed, "the helper was handed nothing"
+        # Dropped; a new one comes when the plan's next part (its conventional drop) asks.
+        assert helper._process is None or helper._process not in killed
         monkeypatch.setattr(SolveHelper, "submit", submit)
         assert _figures(helped.plan(SCENARIO, max_wall_s=WALL_S)) == _figures(alone)
         assert helper._process is not None and helper._process.poll() is None
