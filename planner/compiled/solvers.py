@@ -178,6 +178,10 @@ class CompiledProblem:
         """The cold solver (IPOPT with this problem's options)."""
         return self._solvers[None].function
 
+    def has_variant(self, name: str) -> bool:
+        """Whether the solver ``name`` of ``variants`` is built already."""
+        return name in self._solvers
+
     def variant(self, name: str) -> ca.Function:
         """The solver ``name`` of ``variants`` (same NLP, other options), built on first use."""
         return self._buffered_solver(name).function

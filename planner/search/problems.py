@@ -176,7 +176,16 @@ class ProblemCache:
         the downwind 315 deg costs -0.83 (2026-12-18)."""
         began = time.perf_counter()
         for shape, sweep, variant in solvers:
-            self.get(shape, sweep).variant(variant)
+            problem = self.get(shape, sweep)
+            if problem.has_variant(variant):
+                continue
+            # Announced as a problem's build is: a service moves its kill on for it too.
+            if self.on_build is not None:
+                self.on_build(shape, sweep, None)
+            before = problem.build_s
+            problem.variant(variant)
+            if self.on_build is not None:
+                self.on_build(shape, sweep, problem.build_s - before)
         return time.perf_counter() - began
 
     def for_nodes(self, nodes: Nodes) -> list[CompiledProblem]:

@@ -51,9 +51,10 @@ SHAPE_BUILD_ALLOWANCE_S = 30.0
 more for the largest node counts); once built, only the time it took stays added. A
 build is not the plan's solve budget."""
 
-MAX_BUILDS_ALLOWED = 3
-"""Builds one task may announce: a plan needs at most three problems; announcements
-past that extend nothing."""
+MAX_BUILDS_ALLOWED = 6
+"""Builds one task may announce: a plan needs at most three problems and the heading
+search's two solver variants (planner.search.problems.ProblemCache.prepare), built once
+each; announcements past that extend nothing."""
 
 IDLE_CHECK_S = 0.5
 """How often an idle slot checks that its worker still lives."""

@@ -52,3 +52,28 @@ def test_the_bound_comes_from_the_environment(monkeypatch):
     monkeypatch.setenv(MAX_SHAPES_VARIABLE, "2")
     with pytest.raises(ValueError, match="at least 3"):
         max_shapes_from_env()
+
+
+def test_a_search_is_prepared_once_with_every_build_announced():
+    from planner.model.scenario import Scenario
+
+    scenario = Scenario.from_dict(
+        {"payload": {"mass_kg": 0.85}, "nodes": {"approach": 8, "release": 4, "recovery": 8}}
+    )
+    announced: list[tuple] = []
+    cache = ProblemCache({}, on_build=lambda shape, sweep, s: announced.append((shape, sweep, s)))
+    solvers = cache.search_solvers(scenario)
+    assert [solver[1:] for solver in solvers] == [(True, "warm"), (False, "opinion")]
+    took = cache.prepare(solvers)
+    # Each problem and each variant: announced before (None) and after (its seconds).
+    assert len(announced) == 2 * 2 * len(solvers)
+    starts, ends = announced[0::2], announced[1::2]
+    assert all(s is None for *_, s in starts) and all(s > 0 for *_, s in ends)
+    assert [a[:2] for a in starts] == [a[:2] for a in ends]
+    assert sum(s for *_, s in ends) == pytest.approx(cache.build_s, rel=1e-6)
+    assert took >= cache.build_s
+    for shape, sweep, variant in solvers:
+        assert cache.get(shape, sweep).has_variant(variant)
+    # Prepared: a second search builds nothing.
+    announced.clear()
+    assert cache.prepare(solvers) < 0.1 and announced == []
