@@ -69,6 +69,8 @@ class ClassFigures:
     full_ms: list[float] = field(default_factory=list)  # today's planner, the library off
     solves: list[int] = field(default_factory=list)
     full_solves: list[int] = field(default_factory=list)
+    iterations: list[int] = field(default_factory=list)  # IPOPT's, the plan's own search
+    full_iterations: list[int] = field(default_factory=list)
     agree: int = 0  # costs within 0.1 % of the full search's, or better
     compared: int = 0
     queries: int = 0  # the library's searches and hits over the class
@@ -114,6 +116,8 @@ def _against_full_search(full: Planner, request: dict, result, figures: ClassFig
     figures.full_ms.append((time.perf_counter() - started) * 1e3)
     figures.full_solves.append(today.solver.solves)
     figures.solves.append(result.solver.solves)
+    figures.full_iterations.append(today.solver.iterations)
+    figures.iterations.append(result.solver.iterations)
     if today.status == "optimal" and today.raw is not None:
         figures.compared += 1
         cost = result.raw.cost if result.status == "optimal" else float("inf")
@@ -341,6 +345,7 @@ def _library_report(planner: Planner, classes: list[ClassFigures]) -> None:
     print("The library of solved dives against today's full search (library off), same run:")
     header = (
         "| scenario class     |  n  | library hits % | solves per plan, library / full "
+        "| iterations per plan, library / full "
         "| cold p50 ms, library / full | speed-up | cost within 0.1 % |"
     )
     print(header)
@@ -355,6 +360,8 @@ def _library_report(planner: Planner, classes: list[ClassFigures]) -> None:
         print(
             f"| {c.name:18s} | {len(c.full_ms):3d} |     {hits}     |"
             f"          {np.mean(c.solves):5.2f} / {np.mean(c.full_solves):5.2f}          |"
+            f"       {np.mean(c.iterations):6.1f} / {np.mean(c.full_iterations):6.1f}      "
+            "          |"
             f"       {ours:7.1f} / {full:7.1f}      |  {full / ours:5.2f}x | {agree:>17s} |"
         )
     misses = planner.library.figures.fallbacks

@@ -57,6 +57,10 @@ EDGE_MARGIN_DEG = 3.0
 """A refinement whose heading ends this close to its window's edge found no minimum
 inside the window: the library's basin was wrong, so the search sweeps."""
 
+START_VARIANT = "library"
+"""The solver of the starts from neighbours' solutions: a monotone barrier started small
+(:data:`planner.compiled.solver_options.LIBRARY_IPOPT`)."""
+
 FLYABLE_SHIFT_DEG = 15
 """How far a candidate heading the start cannot fly from is moved to a flyable one."""
 
@@ -68,6 +72,16 @@ class Candidate:
     heading_deg: float
     guess: np.ndarray
     distance: float
+
+
+@dataclass(frozen=True)
+class Job:
+    """One refinement to solve: its values (the window), guess, solver and window centre."""
+
+    values: dict[str, float]
+    guess: np.ndarray
+    variant: str
+    center_deg: float
 
 
 @dataclass
@@ -138,8 +152,11 @@ class LibrarySearch:
             self.figures.miss(why.split(" ")[0] if why else "none")
             return None
         features, frame = scenario_features(scenario)
-        starts = [c for c in map(partial(_flyable, scenario), candidates(sub, features, frame))
-                  if c is not None]
+        starts = [
+            c
+            for c in map(partial(_flyable, scenario), candidates(sub, features, frame))
+            if c is not None
+        ]
         if not starts:
             self.figures.miss("no neighbour near")
             return None
@@ -154,39 +171,83 @@ class LibrarySearch:
         self, scenario: Scenario, starts: list[Candidate], figures: SolverFigures, deadline: float
     ) -> list[Attempt]:
         """Each candidate refined from its neighbour's solution, and the first one's window
-        from the envelope guess too (on the helper meanwhile, as
-        :mod:`planner.search.basin` does): a neighbour can carry a poorer family of dives."""
+        from the envelope guess too (:meth:`_solve_jobs`): a neighbour can carry a poorer
+        family of dives."""
         free = self._problems.requested(scenario, True)
-        tau = fixed_durations(scenario)
-        first = scenario_values(scenario, window_deg=window(starts[0].heading_deg, None))
-        envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))
-        handed = ENVELOPE_OPINION and self._helper is not None and self._helper.submit(
-            "solve", free.shape, False, first, envelope, fixed_tau=tau, variant="opinion"
-        )
-        raws: list[tuple[RawSolution, float]] = []
+        jobs = []
         for start in starts:
-            # Past the deadline the next start waits only while nothing is accepted yet.
-            if time.perf_counter() > deadline and any(r.return_status in ACCEPTED for r, _ in raws):
-                break
             values = scenario_values(scenario, window_deg=window(start.heading_deg, None))
-            heading = unit_vector(start.heading_deg)
-            guess = self.guess(free, start.guess, values, heading)
-            raws.append((free.solve(values, guess, fixed_tau=tau), start.heading_deg))
-            figures.headings_tried_deg.append(start.heading_deg)
-        opinion = self._helper.result() if handed and self._helper is not None else None
-        if opinion is None and ENVELOPE_OPINION:
-            opinion = free.solve(first, envelope, fixed_tau=tau, variant="opinion")
-        if opinion is not None:
-            raws.append((opinion, starts[0].heading_deg))
+            guess = self.guess(free, start.guess, values, unit_vector(start.heading_deg))
+            jobs.append(Job(values, guess, START_VARIANT, start.heading_deg))
+        if ENVELOPE_OPINION:
+            first = jobs[0].values
+            envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))
+            jobs.append(Job(first, envelope, "opinion", starts[0].heading_deg))
+        raws = self._solve_jobs(free, jobs, fixed_durations(scenario), deadline)
         attempts = []
-        for raw, center in raws:
+        for job, raw in zip(jobs, raws, strict=True):
+            if raw is None:
+                continue
             figures.count(raw)
+            if job.variant != "opinion":
+                figures.headings_tried_deg.append(job.center_deg)
             if raw.return_status not in ACCEPTED:
                 continue
             found = bearing_deg(*raw.parts["heading"])
-            if _apart(found, center) <= WINDOW_HALF_WIDTH_DEG - EDGE_MARGIN_DEG:
+            if _apart(found, job.center_deg) <= WINDOW_HALF_WIDTH_DEG - EDGE_MARGIN_DEG:
                 attempts.append(Attempt(raw, None))
         return attempts
+
+    def _solve_jobs(
+        self,
+        free: CompiledProblem,
+        jobs: list[Job],
+        tau: dict[str, float] | None,
+        deadline: float,
+    ) -> list[RawSolution | None]:
+        """Each job's solution in their order (None: not solved, past the deadline).
+
+        This process solves from the front, the helper from the back, one job at a time:
+        the last (the envelope guess's opinion) at once, and the one before it when that
+        answer is in and two jobs are left, so that three starts and the opinion take two
+        solves' time on two cores, not three."""
+        raws: list[RawSolution | None] = [None] * len(jobs)
+        front, back = 0, len(jobs)
+        pending = back - 1 if self._hand(free, jobs[back - 1], tau) else None
+        back -= pending is not None
+        while front < back:
+            # Past the deadline the next job waits only while nothing is accepted yet.
+            if time.perf_counter() > deadline and any(
+                r is not None and r.return_status in ACCEPTED for r in raws
+            ):
+                break
+            job = jobs[front]
+            raws[front] = free.solve(job.values, job.guess, fixed_tau=tau, variant=job.variant)
+            front += 1
+            if pending is not None and front < back - 1:
+                raws[pending], helped = self._collect(free, jobs[pending], tau)
+                # A helper that failed is dropped: a new one would build its problems first.
+                pending = back - 1 if helped and self._hand(free, jobs[back - 1], tau) else None
+                back -= pending is not None
+        if pending is not None:
+            raws[pending], _ = self._collect(free, jobs[pending], tau)
+        return raws
+
+    def _hand(self, free: CompiledProblem, job: Job, tau: dict[str, float] | None) -> bool:
+        """Whether the helper took ``job``."""
+        return self._helper is not None and self._helper.submit(
+            "solve", free.shape, False, job.values, job.guess, fixed_tau=tau, variant=job.variant
+        )
+
+    def _collect(
+        self, free: CompiledProblem, job: Job, tau: dict[str, float] | None
+    ) -> tuple[RawSolution, bool]:
+        """The helper's answer to ``job`` (True), or the job solved here when the helper
+        failed (False)."""
+        raw = self._helper.result() if self._helper is not None else None
+        if raw is not None:
+            return raw, True
+        return free.solve(job.values, job.guess, fixed_tau=tau, variant=job.variant), False
 
     @staticmethod
     def guess(

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from planner import Planner
 from planner.model.scenario import Scenario
+from planner.search.helper import SolveHelper
 from planner.search.library import (
     LIBRARY_VARIABLE,
     DiveLibrary,
@@ -19,7 +20,7 @@ from planner.search.library import (
     packaged_path,
     scenario_features,
 )
-from planner.search.library_start import MAX_CANDIDATES, NEAR_DISTANCE, candidates
+from planner.search.library_start import MAX_CANDIDATES, NEAR_DISTANCE, START_VARIANT, candidates
 
 sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
 from bench.scenarios import random_scenarios  # noqa: E402
@@ -94,8 +95,9 @@ def test_lookup_inside_the_space_names_near_basins(
     """Inside the library's space the lookup gives one to three candidate basins, each
     from a neighbour within the near distance and with a guess of the problem's size."""
     payload = 3.02 * share / (1.0 - share)
-    scenario = _scenario(wind, wind_deg, grade, uphill, payload, distance_m=distance,
-                         altitude_m=altitude)
+    scenario = _scenario(
+        wind, wind_deg, grade, uphill, payload, distance_m=distance, altitude_m=altitude
+    )
     part = library.part(scenario)
     assert part is not None
     features, frame = scenario_features(scenario)
@@ -136,8 +138,9 @@ def test_library_setting(monkeypatch):
 @pytest.fixture(scope="module")
 def planners():
     """The planner with the library and today's (the full sweep), one core each."""
-    with_library, full_search = Planner(helper=False, library=True), Planner(
-        helper=False, library=False
+    with_library, full_search = (
+        Planner(helper=False, library=True),
+        Planner(helper=False, library=False),
     )
     yield with_library, full_search
     with_library.close()
@@ -193,3 +196,62 @@ def test_far_scenario_takes_the_full_sweep(planners):
     assert ours.status == today.status == "optimal"
     assert ours.solver.solves == today.solver.solves > 3
     assert ours.raw.cost == pytest.approx(today.raw.cost, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_library_starts_take_fewer_iterations_than_the_cold_solver():
+    """The library's starts are solved with their own variant (a monotone barrier started
+    small) and take fewer IPOPT iterations than the cold solver from the same neighbours'
+    guesses, at the same costs but for a rare other local minimum."""
+    planner = Planner(helper=False, library=True)
+    planner.warm_up()
+    starts = []
+    for (shape, _), problem in planner.problems.items():
+        if shape.heading_free:
+            original = problem.solve
+
+            def capture(values, guess, *, _solve=original, _problem=problem, **options):
+                raw = _solve(values, guess, **options)
+                if options.get("variant") == START_VARIANT:
+                    starts.append((_problem, values, guess, options["fixed_tau"], raw))
+                return raw
+
+            problem.solve = capture
+    for model in ("immediate", "pump", "bucket"):
+        for request in random_scenarios(4, model, UNSEEN_SEED):
+            planner.plan({**request, "risk": {"samples": 0}, "conventional": {"enabled": False}})
+    assert len(starts) >= 24
+    ours = cold = same = 0
+    for problem, values, guess, tau, raw in starts:
+        other = problem.solve(values, guess, fixed_tau=tau)
+        ours, cold = ours + raw.iterations, cold + other.iterations
+        same += raw.cost <= other.cost + QUALITY_SHARE * abs(other.cost)
+    assert ours < 0.95 * cold
+    assert same >= 0.9 * len(starts)
+    planner.close()
+
+
+@pytest.mark.slow
+def test_the_helper_takes_the_opinion_and_a_start_and_changes_no_plan(monkeypatch):
+    """With three starts the helper process solves the envelope guess's opinion and the last
+    start (two solves' time on two cores), and the plan is the one-core planner's."""
+    handed = []
+    submit = SolveHelper.submit
+
+    def counting(self, task, *args, **kwargs):
+        taken = submit(self, task, *args, **kwargs)
+        handed.append((kwargs.get("variant"), taken))
+        return taken
+
+    monkeypatch.setattr(SolveHelper, "submit", counting)
+    request = {**random_scenarios(1, "immediate", UNSEEN_SEED)[0], "risk": {"samples": 0}}
+    request["conventional"] = {"enabled": False}
+    two_cores, one_core = Planner(library=True), Planner(helper=False, library=True)
+    try:
+        ours, alone = two_cores.plan(request, max_wall_s=30.0), one_core.plan(request, 30.0)
+    finally:
+        two_cores.close()
+    assert alone.solver.solves == MAX_CANDIDATES + 1, "three starts and the opinion"
+    assert handed == [("opinion", True), (START_VARIANT, True)]
+    assert ours.solver.solves == alone.solver.solves
+    assert ours.raw.cost == pytest.approx(alone.raw.cost, rel=1e-9)
