@@ -201,13 +201,16 @@ def test_far_scenario_takes_the_full_sweep(planners):
 @pytest.mark.slow
 def test_library_starts_take_fewer_iterations_than_the_cold_solver():
     """The library's starts are solved with their own variant (a monotone barrier started
-    small) and take fewer IPOPT iterations than the cold solver from the same neighbours'
-    guesses, at the same costs but for a rare other local minimum."""
+    small, built by the warm-up) and take fewer IPOPT iterations than the cold solver from
+    the same neighbours' guesses, at the same costs but for a rare other local minimum."""
     planner = Planner(helper=False, library=True)
     planner.warm_up()
     starts = []
     for (shape, _), problem in planner.problems.items():
         if shape.heading_free:
+            built = problem.build_s
+            problem.variant(START_VARIANT)
+            assert problem.build_s == built, "the warm-up builds the library's solver"
             original = problem.solve
 
             def capture(values, guess, *, _solve=original, _problem=problem, **options):
