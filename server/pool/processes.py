@@ -51,10 +51,11 @@ SHAPE_BUILD_ALLOWANCE_S = 30.0
 more for the largest node counts); once built, only the time it took stays added. A
 build is not the plan's solve budget."""
 
-MAX_BUILDS_ALLOWED = 6
-"""Builds one task may announce: a plan needs at most three problems and the heading
-search's two solver variants (planner.search.problems.ProblemCache.prepare), built once
-each; announcements past that extend nothing."""
+MAX_BUILDS_ALLOWED = 12
+"""Builds one task may announce: a plan and its conventional drop each need up to three
+problems and the heading search's two solver variants
+(planner.search.problems.ProblemCache.prepare), built once each: 10 (a cold 58-node plan
+announced 8, 2026-12-18); announcements past 12 extend nothing."""
 
 IDLE_CHECK_S = 0.5
 """How often an idle slot checks that its worker still lives."""
