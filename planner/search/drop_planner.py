@@ -155,7 +155,7 @@ class Planner:
         ScenarioError
             When the request is malformed or the physics rules it out before solving.
         """
-        started, built = time.perf_counter(), self.problems.build_s
+        started = time.perf_counter()
         if isinstance(request, Scenario):
             scenario, target = request, None
         else:
@@ -165,8 +165,9 @@ class Planner:
         else:
             result = self._plan(scenario, target, started, max_wall_s)
         if result.status == "optimal" and scenario.conventional.enabled:
-            # The plan's builds (seconds, once per shape) are not its time, as in _plan.
-            budget = Budget.starting(started + (self.problems.build_s - built), max_wall_s)
+            # The plan's builds count here: the service waits deadline_s + grace + 1 s for a
+            # plan's answer, and a conventional drop of new shapes builds four more solvers.
+            budget = Budget.starting(started, max_wall_s)
             skipped = conventional_skip_reason(budget)
             if skipped is None:
                 result.conventional = self._conventional(scenario, target, budget)
