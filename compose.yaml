@@ -1,6 +1,7 @@
 # firedrop beyond one box (docs/deployment.md): PostgreSQL, two planning-service
 # replicas sharing it, a Ray head and a Ray worker that solve the plans, the viewer.
-#   FIREDROP_API_KEY=change-me FIREDROP_DB_PASSWORD=change-me-too docker compose up --build
+#   FIREDROP_API_KEY=change-me FIREDROP_DB_PASSWORD=change-me-too \
+#   RAY_AUTH_TOKEN=$(openssl rand -hex 32) docker compose up --build
 # then http://127.0.0.1:8000/docs (replica a), http://127.0.0.1:8001/docs (replica b)
 # and the viewer on http://127.0.0.1:8080, on this machine.
 # Every port is published on the host's loopback only: the viewer has no login of
@@ -20,6 +21,8 @@ x-planner: &planner
     FIREDROP_DATABASE_URL: postgresql://firedrop:${FIREDROP_DB_PASSWORD:?set FIREDROP_DB_PASSWORD}@postgres:5432/firedrop
     FIREDROP_POOL: ray
     FIREDROP_RAY_ADDRESS: ray-head:6379
+    # Ray's token authentication: the replicas join the cluster with the nodes' token.
+    RAY_AUTH_TOKEN: &ray-token ${RAY_AUTH_TOKEN:?set RAY_AUTH_TOKEN (the Ray cluster's token, e.g. openssl rand -hex 32)}
     FIREDROP_JOB_LEASE_S: "30"
     # Ray actors (one CPU each) this replica keeps on the cluster; both replicas' sum
     # must fit the Ray nodes' CPUs.
@@ -43,6 +46,8 @@ x-ray: &ray
   image: firedrop:latest
   environment:
     FIREDROP_SOLVER_CACHE: /opt/firedrop/solvers
+    # Every node and every client of the cluster holds the same token (Ray refuses others).
+    RAY_AUTH_TOKEN: *ray-token
   # Ray keeps its object store in /dev/shm: Docker's 64 MB default is too small.
   shm_size: 1gb
   restart: unless-stopped

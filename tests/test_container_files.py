@@ -97,6 +97,7 @@ def test_the_images_and_compose_run_commands_the_cli_takes():
 
 COMPOSE = yaml.safe_load((REPO / "compose.yaml").read_text())["services"]
 REPLICAS = ("planner-a", "planner-b")
+RAY_NODES = ("ray-head", "ray-worker")
 
 
 def test_compose_publishes_every_port_on_loopback_only():
@@ -133,7 +134,8 @@ def test_the_replicas_share_one_database_and_one_ray_cluster():
     assert environments[0] == environments[1]
     env = environments[0]
     for name in env:  # every variable is a setting the service reads (no typo goes unread)
-        assert name.removeprefix("FIREDROP_").lower() in Settings.model_fields, name
+        if name != "RAY_AUTH_TOKEN":  # Ray's own, read by ray.init
+            assert name.removeprefix("FIREDROP_").lower() in Settings.model_fields, name
     url = env["FIREDROP_DATABASE_URL"]
     assert url.startswith("postgresql://firedrop:") and url.endswith("@postgres:5432/firedrop")
     # The password is the one variable both sides read, never written into the file.
@@ -142,6 +144,15 @@ def test_the_replicas_share_one_database_and_one_ray_cluster():
     assert env["FIREDROP_POOL"] == "ray" and env["FIREDROP_RAY_ADDRESS"] == "ray-head:6379"
     assert "FIREDROP_API_KEYS" in env
     assert COMPOSE["postgres"]["image"].startswith("postgres:15")
+
+
+def test_every_ray_node_and_replica_holds_the_one_cluster_token():
+    # Ray's token authentication: a node or client with another token (or none) is refused.
+    tokens = {COMPOSE[name]["environment"]["RAY_AUTH_TOKEN"] for name in (*REPLICAS, *RAY_NODES)}
+    assert len(tokens) == 1, tokens
+    (token,) = tokens
+    # Asked of whoever runs compose, never written into the file.
+    assert token.startswith("${RAY_AUTH_TOKEN:?"), token
 
 
 def test_the_ray_nodes_run_the_firedrop_image():

@@ -3,11 +3,17 @@
 Started with the ``ray`` command of the interpreter running the tests (so its
 workers import this checkout), stopped with ``ray stop``. Two nodes, so a task
 really can land on another node than the head, as it would across machines.
+
+Token authentication is on, as Ray 2.61 (installed here) requires by default and as
+compose.yaml deploys it: the cluster's token is in ``RAY_AUTH_TOKEN`` of this
+process, so the ``ray`` commands, the in-process drivers and every service the
+tests start join with it (older Rays ignore the variable).
 """
 
 from __future__ import annotations
 
 import os
+import secrets
 import socket
 import subprocess
 import sys
@@ -48,6 +54,7 @@ class RayCluster:
         self.cpus_per_node = cpus_per_node
 
     def start(self) -> RayCluster:
+        os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
         common = ["--num-cpus", str(self.cpus_per_node), "--node-ip-address", "127.0.0.1",
                   "--disable-usage-stats"]  # fmt: skip
         _ray("start", "--head", "--port", str(self.port), "--include-dashboard=false", *common)

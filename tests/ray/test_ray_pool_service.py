@@ -204,3 +204,32 @@ def test_the_ray_pool_without_ray_installed_says_what_to_install(tmp_path):
     assert done.returncode == 2, done.stderr
     assert "pip install 'firedrop[ray]'" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_a_service_without_the_clusters_token_says_it_cannot_join(ray_cluster, tmp_path):
+    # The cluster runs with token authentication; this service holds another token.
+    server = Server(
+        tmp_path / "data",
+        env={
+            "FIREDROP_POOL": "ray",
+            "FIREDROP_RAY_ADDRESS": ray_cluster.address,
+            "RAY_AUTH_TOKEN": "0" * 64,
+        },
+        log_name="no-token.log",
+    ).start()
+    try:
+        server.wait_healthy()
+        give_up, readiness = time.monotonic() + 120, server.readiness()
+        while "cannot join" not in readiness["detail"] and time.monotonic() < give_up:
+            time.sleep(0.5)
+            readiness = server.readiness()
+        assert readiness["workers_ready"] == 0, readiness
+        assert f"cannot join the Ray cluster at FIREDROP_RAY_ADDRESS={ray_cluster.address}" in (
+            readiness["detail"]
+        ), readiness
+        assert "token" in readiness["detail"].lower()
+        refused = _post(server, LIGHT)
+        assert refused.status_code == 503, refused.text
+        assert "Traceback" not in refused.text and "Traceback" not in server.log()
+    finally:
+        server.cleanup()
