@@ -28,13 +28,14 @@ RUN apt-get update \
     && apt-get install -y --no-install-recommends proj-data \
     && rm -rf /var/lib/apt/lists/*
 
-# The runtime dependencies, read from pyproject.toml: no source yet, so a code
-# change reuses this layer. The import check fails the build if pymavlink
-# (firedrop stream) did not install.
+# The runtime dependencies, read from pyproject.toml at the versions of
+# constraints.txt (those CI tested): no source yet, so a code change reuses this
+# layer. The import check fails the build if pymavlink (firedrop stream) did not
+# install.
 FROM base AS deps
-COPY pyproject.toml ./
+COPY pyproject.toml constraints.txt ./
 RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/requirements.txt \
-    && pip install -r /tmp/requirements.txt \
+    && pip install -c constraints.txt -r /tmp/requirements.txt \
     && python -c "from pymavlink.dialects.v20 import common"
 
 # The solvers compiled to C (faster solves, instant worker start), from the planner
@@ -54,7 +55,7 @@ RUN python -m firedrop compile-solvers
 # (the Ray nodes of compose.yaml run this image too).
 FROM deps AS service
 RUN python -c "import tomllib; extras = tomllib.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']; print('\n'.join(extras['postgres'] + extras['ray']))" > /tmp/scale.txt \
-    && pip install -r /tmp/scale.txt \
+    && pip install -c constraints.txt -r /tmp/scale.txt \
     && python -c "import psycopg, psycopg_pool, ray"
 COPY --from=solvers /opt/firedrop/solvers /opt/firedrop/solvers
 # The image ships the libraries and no compiler: nothing to compile at start-up.
@@ -83,7 +84,7 @@ CMD ["firedrop", "serve", "--host", "0.0.0.0", "--port", "8000"]
 # authenticating proxy in front.
 FROM deps AS viewer
 RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']['viewer']))" > /tmp/viewer.txt \
-    && pip install -r /tmp/viewer.txt
+    && pip install -c constraints.txt -r /tmp/viewer.txt
 COPY pyproject.toml README.md ./
 COPY firedrop ./firedrop
 COPY schemas ./schemas

@@ -9,18 +9,18 @@ PY     := $(VENV)/bin/python
 RUNTIME_STAMP := $(VENV)/.firedrop-runtime
 TEST_STAMP    := $(VENV)/.firedrop-test
 
-.PHONY: install install-runtime demo test bench browser geoid postgres lint clean
+.PHONY: install install-runtime demo test bench browser geoid postgres lint clean constraints
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
-$(RUNTIME_STAMP): pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[viewer]'
+$(RUNTIME_STAMP): pyproject.toml constraints.txt | $(PY)
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[viewer]'
 	touch $@
 
-$(TEST_STAMP): pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[test,viewer,postgres,ray]'
+$(TEST_STAMP): pyproject.toml constraints.txt | $(PY)
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,viewer,postgres,ray]'
 	touch $@ $(RUNTIME_STAMP)
 
 install-runtime: $(RUNTIME_STAMP)
@@ -69,6 +69,14 @@ bench: install
 lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
+
+# The versions pinned in constraints.txt, from a fresh venv with every extra at the newest release.
+constraints:
+	rm -rf .venv-constraints && $(PYTHON) -m venv .venv-constraints
+	.venv-constraints/bin/python -m pip install --quiet --upgrade pip
+	.venv-constraints/bin/python -m pip install --quiet -e '.[test,viewer,postgres,ray]'
+	{ sed -n '/^#/p' constraints.txt; .venv-constraints/bin/python -m pip freeze --exclude-editable; } > constraints.new
+	mv constraints.new constraints.txt && rm -rf .venv-constraints
 
 clean:
 	rm -rf $(VENV) var .pytest_cache .hypothesis

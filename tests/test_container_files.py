@@ -49,7 +49,7 @@ def test_dependencies_come_before_the_source_and_the_solvers_have_their_own_stag
     found = stages()
     assert list(found)[:3] == ["base", "deps", "solvers"]
     deps = " ".join(found["deps"])
-    assert "COPY pyproject.toml ./" in deps and "COPY firedrop" not in deps
+    assert "COPY pyproject.toml constraints.txt ./" in deps and "COPY firedrop" not in deps
     solvers = found["solvers"]
     assert solvers[-1] == "RUN python -m firedrop compile-solvers"
     copied = {line.split()[1] for line in solvers if line.startswith("COPY")}
@@ -79,6 +79,30 @@ def test_the_runtime_requirements_leave_viser_to_the_viewer():
     assert any(r.startswith("fastapi-offline") for r in runtime)
     assert not any(r.startswith("viser") for r in runtime)
     assert [r for r in viewer if r] == ["viser>=1.0.10"]
+
+
+def _pinned() -> dict[str, str]:
+    """constraints.txt as {normalised name: version}."""
+    lines = (REPO / "constraints.txt").read_text().splitlines()
+    pins = [ln.split("==") for ln in lines if ln and not ln.startswith("#")]
+    return {re.sub(r"[-_.]+", "-", name).lower(): version for name, version in pins}
+
+
+def test_every_dependency_and_extra_is_pinned_where_make_and_the_image_install_it():
+    import tomllib
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    named = project["dependencies"] + sum(project["optional-dependencies"].values(), [])
+    pins = _pinned()
+    for requirement in named:
+        name = re.split(r"[<>=!~\[; ]", requirement, maxsplit=1)[0]
+        assert re.sub(r"[-_.]+", "-", name).lower() in pins, f"{name} not in constraints.txt"
+    # Every pip install of a dependency list goes through the pins.
+    makefile = (REPO / "Makefile").read_text()
+    installs = [ln for ln in makefile.splitlines() if "pip install" in ln and "-e '." in ln]
+    assert installs and all("-c constraints.txt" in ln for ln in installs if "venv-constr" not in ln)
+    docker = [ln for ln in DOCKERFILE.splitlines() if "pip install -" in ln and "--no-deps" not in ln]
+    assert len(docker) == 3 and all("-c constraints.txt" in ln for ln in docker), docker
 
 
 def _cmd(stage: str) -> list[str]:
