@@ -8,6 +8,9 @@ PYTHON ?= python3
 PY     := $(VENV)/bin/python
 RUNTIME_STAMP := $(VENV)/.firedrop-runtime
 TEST_STAMP    := $(VENV)/.firedrop-test
+# setuptools 84 warns on every editable install that a folder named like the package
+# may shadow it; the clone's planner/, server/... are those folders by design, so it is silenced.
+PIP_INSTALL   := PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -c constraints.txt
 
 .PHONY: install install-runtime demo test bench browser geoid postgres lint clean constraints
 
@@ -16,11 +19,11 @@ $(PY):
 	$(PY) -m pip install --quiet --upgrade pip
 
 $(RUNTIME_STAMP): pyproject.toml constraints.txt | $(PY)
-	$(PY) -m pip install --quiet -c constraints.txt -e '.[viewer]'
+	$(PIP_INSTALL) -e '.[viewer]'
 	touch $@
 
 $(TEST_STAMP): pyproject.toml constraints.txt | $(PY)
-	$(PY) -m pip install --quiet -c constraints.txt -e '.[test,viewer,postgres,ray]'
+	$(PIP_INSTALL) -e '.[test,viewer,postgres,ray]'
 	touch $@ $(RUNTIME_STAMP)
 
 install-runtime: $(RUNTIME_STAMP)

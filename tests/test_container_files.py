@@ -98,9 +98,11 @@ def test_every_dependency_and_extra_is_pinned_where_make_and_the_image_install_i
         name = re.split(r"[<>=!~\[; ]", requirement, maxsplit=1)[0]
         assert re.sub(r"[-_.]+", "-", name).lower() in pins, f"{name} not in constraints.txt"
     # Every pip install of a dependency list goes through the pins.
-    makefile = (REPO / "Makefile").read_text()
-    installs = [ln for ln in makefile.splitlines() if "pip install" in ln and "-e '." in ln]
-    assert installs and all("-c constraints.txt" in ln for ln in installs if "venv-constr" not in ln)
+    makefile = (REPO / "Makefile").read_text().splitlines()
+    (pip_install,) = [ln for ln in makefile if ln.startswith("PIP_INSTALL ")]
+    assert "pip install" in pip_install and "-c constraints.txt" in pip_install
+    installs = [ln for ln in makefile if "-e '." in ln and "venv-constraints" not in ln]
+    assert len(installs) == 2 and all("$(PIP_INSTALL)" in ln for ln in installs), installs
     docker = [ln for ln in DOCKERFILE.splitlines() if "pip install -" in ln and "--no-deps" not in ln]
     assert len(docker) == 3 and all("-c constraints.txt" in ln for ln in docker), docker
 
