@@ -103,7 +103,8 @@ def test_every_dependency_and_extra_is_pinned_where_make_and_the_image_install_i
     assert "pip install" in pip_install and "-c constraints.txt" in pip_install
     installs = [ln for ln in makefile if "-e '." in ln and "venv-constraints" not in ln]
     assert len(installs) == 2 and all("$(PIP_INSTALL)" in ln for ln in installs), installs
-    docker = [ln for ln in DOCKERFILE.splitlines() if "pip install -" in ln and "--no-deps" not in ln]
+    lines = DOCKERFILE.splitlines()
+    docker = [ln for ln in lines if "pip install -" in ln and "--no-deps" not in ln]
     assert len(docker) == 3 and all("-c constraints.txt" in ln for ln in docker), docker
 
 

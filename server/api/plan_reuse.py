@@ -22,6 +22,7 @@ from collections.abc import Iterator
 from datetime import UTC, datetime
 from typing import Any
 
+import pydantic_core
 from fastapi import Response
 from pydantic import TypeAdapter
 from starlette.concurrency import run_in_threadpool
@@ -44,11 +45,29 @@ REUSED_FROM_DESCRIPTION = (
 _TIME = TypeAdapter(datetime)
 
 
+# pydantic-core's JSON: a stored plan is about 200 kB, and json.loads plus json.dumps of
+# it were half of a hit's time (bench/README.md, the store ceiling). The standard library
+# takes what pydantic-core refuses: an escaped lone surrogate, which no request passes
+# now (server/api/json_body.py) but a plan stored by an older version may hold.
+def _loads(text: str) -> dict[str, Any]:
+    try:
+        return pydantic_core.from_json(text)
+    except ValueError:
+        return json.loads(text)
+
+
+def _dumps(plan: dict[str, Any]) -> str:
+    try:
+        return pydantic_core.to_json(plan).decode()
+    except pydantic_core.PydanticSerializationError:
+        return json.dumps(plan, separators=(",", ":"))
+
+
 def copied_plan(
     source: PlanRecord, request: dict[str, Any], plan_id: str, created_at: datetime
 ) -> dict[str, Any]:
     """The source's plan as a new plan: this id, time and request, answered in no time."""
-    plan = json.loads(source.plan_json)
+    plan = _loads(source.plan_json)
     plan.update(
         id=plan_id,
         # The same JSON form the job board's validated plans have.
@@ -78,7 +97,7 @@ def _copy(source: PlanRecord, request: dict[str, Any], key: str, started: float)
         solve_ms=0.0,
         total_ms=total_ms,
         replanned_from=None,
-        plan_json=json.dumps(plan, separators=(",", ":")),
+        plan_json=_dumps(plan),
         # The copy answers repeats too: deleting the solved plan leaves the solve reusable.
         request_key=key,
         reused_from=source.reused_from or source.id,

@@ -12,9 +12,12 @@ import json
 import sqlite3
 from datetime import timedelta
 
+import hypothesis
+import hypothesis.strategies as st
 import psycopg
 from test_store import T0, job, plan
 
+from server.api.plan_reuse import _dumps, copied_plan
 from server.store import PlanRecord, SqlitePlanStore
 from server.store import sqlite as sqlite_store
 from server.store.postgres import PostgresPlanStore
@@ -125,3 +128,37 @@ def test_postgres_version_2_upgrades_and_keeps_every_plan(pg_url):
         assert versions == list(range(1, SCHEMA_VERSION + 1)) and SCHEMA_VERSION == 3
         index = db.execute("SELECT indexdef FROM pg_indexes WHERE indexname = 'plans_request_key'")
         assert "WHERE (request_key IS NOT NULL)" in index.fetchone()[0]
+
+
+@hypothesis.settings(max_examples=60, deadline=None)
+@hypothesis.example(body={"name": "lone \ud800 surrogate", "n": [1e-05, 2**53]})
+@hypothesis.given(
+    body=st.dictionaries(
+        st.text(min_size=1, max_size=8),
+        st.recursive(
+            st.none()
+            | st.booleans()
+            | st.integers(-(2**53), 2**53)
+            | st.text(max_size=12)
+            | st.floats(allow_nan=False, allow_infinity=False),
+            lambda inner: (
+                st.lists(inner, max_size=4)
+                | st.dictionaries(st.text(max_size=4), inner, max_size=4)
+            ),
+            max_leaves=20,
+        ),
+        max_size=6,
+    )
+)
+def test_a_copy_carries_the_stored_plan_value_for_value_with_its_own_id_request_and_timings(body):
+    # Any JSON the store holds, including an escaped lone surrogate, which pydantic-core's
+    # parser refuses and an older version's plan may carry.
+    source_plan = {**body, "id": "source", "created_at": "then", "replanned_from": "r",
+                   "request": {"name": "x"}, "timings": {"solve_ms": 9.0}}  # fmt: skip
+    source = dataclasses.replace(plan("source", T0), plan_json=json.dumps(source_plan))
+    copy = copied_plan(source, {"name": "ops"}, "copy", T0 + timedelta(seconds=1))
+    expected = {**source_plan, "id": "copy", "created_at": "2026-01-01T00:00:01Z",
+                "replanned_from": None, "request": {"name": "ops"},
+                "timings": {"queue_ms": 0.0, "solve_ms": 0.0, "total_ms": 0.0}}  # fmt: skip
+    assert copy == expected
+    assert json.loads(_dumps(copy)) == expected
