@@ -75,8 +75,13 @@ class RepeatMix:
     measurement of real ground stations: the command line sets it.
     """
 
-    def __init__(self, repeat_share: float, recent: int = 8):
+    def __init__(self, repeat_share: float, recent: int = 8, conventional: bool = True):
         self.repeat_share = repeat_share
+        # A new drop's own fields: risk off, and the conventional drop (2-3x a plan's
+        # solves) as --no-conventional says.
+        self.new_fields: dict = {"risk": {"samples": 0}}
+        if not conventional:
+            self.new_fields["conventional"] = {"enabled": False}
         self.recent = recent
         self.asked: list[dict] = []
         self.repeats = 0
@@ -88,7 +93,7 @@ class RepeatMix:
                 body = dict(rng.choice(self.asked[-self.recent :]))
                 self.repeats += 1
             else:
-                body = {**_request(rng), "risk": {"samples": 0}}
+                body = {**_request(rng), **self.new_fields}
                 self.asked.append(body)
         return {**body, "name": rng.choice(OPERATORS)}
 
@@ -242,7 +247,8 @@ def _measure_all(url: str, args: argparse.Namespace, workers: int):
     for label, params, seed_base in (("off", {"reuse": "false"}, 100), ("on", {}, 500)):
         for clients in args.clients:
             # Each row its own new drops (another seed): no row answers another's repeats.
-            mix = mixes[f"{label}{clients}"] = RepeatMix(args.repeat_share)
+            mix = RepeatMix(args.repeat_share, conventional=not args.no_conventional)
+            mixes[f"{label}{clients}"] = mix
             rows[label].append(measure(url, clients, args.seconds, mix, params, seed_base))
     return unique, rows["off"], rows["on"], mixes
 
@@ -271,6 +277,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="the second table's share of repeated requests")  # fmt: skip
     parser.add_argument("--store-ceiling", action="store_true",
                         help="only rows where every request repeats one stored plan")  # fmt: skip
+    parser.add_argument("--no-conventional", action="store_true",
+                        help="the repeat mix's new drops with no conventional drop")  # fmt: skip
     parser.add_argument("--no-unique", action="store_true",
                         help="leave out the first table (every request a new wind)")  # fmt: skip
     args = parser.parse_args(argv)
@@ -304,8 +312,10 @@ def main(argv: list[str] | None = None) -> int:
         print()
         _print_unique(unique)
         print()
-    print(f"A ground station's mix, risk off: {args.repeat_share:.0%} of requests repeat one of "
-          "the 8 latest new ones (another operator's name); reuse off = ?reuse=false:")  # fmt: skip
+    conventional = "conventional drop off" if args.no_conventional else "conventional drop on"
+    print(f"A ground station's mix, risk off, {conventional}: {args.repeat_share:.0%} of "
+          "requests repeat one of the 8 latest new ones (another operator's name); "
+          "reuse off = ?reuse=false:")  # fmt: skip
     print()
     _print_repeats(off, on, mixes)
     runs = [*unique, *off, *on]
