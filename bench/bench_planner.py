@@ -50,6 +50,10 @@ SWEEP_STEP_DEG = 10
 
 NO_RISK = {"samples": 0}
 """The risk settings of every benchmarked plan: off."""
+NO_CONVENTIONAL = {"enabled": False}
+"""The conventional drop of a benchmarked plan unless ``--conventional``: off, as the naive
+baseline plans the dive alone (the conventional drop is a second heading search inside
+the envelope, 2-3x a plan's time)."""
 
 
 @dataclass
@@ -134,6 +138,7 @@ def run_class(
     sweep: bool,
     rng: np.random.Generator,
     full: Planner | None = None,
+    conventional: bool = False,
 ) -> ClassFigures:
     figures = ClassFigures(name)
     library = planner.library
@@ -142,6 +147,8 @@ def run_class(
         # The solver's speed, comparable with the figures before issue 17: no Monte Carlo
         # (bench.bench_risk measures that).
         request = {**asked, "risk": NO_RISK}
+        if not conventional:
+            request["conventional"] = NO_CONVENTIONAL
         started = time.perf_counter()
         try:
             result = planner.plan(request, max_wall_s=10.0)
@@ -380,6 +387,8 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="skip the compiled-solver figures (compiling takes ~30 s)",
     )
+    parser.add_argument("--conventional", action="store_true",
+                        help="plan the conventional drop too (a request's default)")  # fmt: skip
     args = parser.parse_args(argv)
 
     solver_figures = None if args.no_compile else compiled_solver_figures()
@@ -403,6 +412,7 @@ def main(argv: list[str] | None = None) -> int:
             sweep=False,
             rng=rng,
             full=full,
+            conventional=args.conventional,
         )
     ]
     for model in RELEASE_MODELS:
@@ -417,9 +427,11 @@ def main(argv: list[str] | None = None) -> int:
                 sweep=not args.no_sweep,
                 rng=rng,
                 full=full,
+                conventional=args.conventional,
             )
         )
 
+    print(f"every plan: risk off, conventional drop {'on' if args.conventional else 'off'}")
     _report(planner, classes, solver_figures, (total, build, warm_up))
     return 0
 
