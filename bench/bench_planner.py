@@ -129,6 +129,31 @@ def _against_full_search(full: Planner, request: dict, result, figures: ClassFig
             figures.agree += 1
 
 
+def _warm_replans(
+    planner: Planner, plan: dict, request: dict, rng: np.random.Generator,
+    figures: ClassFigures, i: int,
+) -> None:  # fmt: skip
+    """Warm re-plans along the plan, and with the wind 0.5 m/s stronger."""
+    t_rel = plan["release"]["time_s"]
+    shift = float(rng.uniform(0.1, 0.5))
+    if shift >= 0.8 * t_rel:
+        return
+    state = _state_after(plan, shift)
+    wind = request["environment"]["wind"]
+    stronger = {**wind, "speed_mps": wind["speed_mps"] + 0.5}
+    for column, new_wind in ((figures.warm_ms, None), (figures.wind_ms, stronger)):
+        started = time.perf_counter()
+        try:
+            again = planner.replan(plan, state, wind=new_wind)
+        except ScenarioError as exc:
+            figures.failures.append(f"  replan rejected #{i}: {exc}")
+            continue
+        if again.status == "optimal":
+            column.append((time.perf_counter() - started) * 1e3)
+        else:
+            figures.failures.append(f"  replan #{i}: {again.status}: {again.reason}")
+
+
 def run_class(
     planner: Planner,
     one_core: Planner,
@@ -190,31 +215,7 @@ def run_class(
                 f"  WRONG HEADING #{i}: J = {cost:.3f} at {plan['heading_deg']:.0f} deg, "
                 f"the sweep reaches {best:.3f}"
             )
-        # Warm re-plans along the plan, and with the wind 0.5 m/s stronger.
-        t_rel = plan["release"]["time_s"]
-        shift = float(rng.uniform(0.1, 0.5))
-        if shift < 0.8 * t_rel:
-            state = _state_after(plan, shift)
-            for column, wind in (
-                (figures.warm_ms, None),
-                (
-                    figures.wind_ms,
-                    {
-                        **request["environment"]["wind"],
-                        "speed_mps": request["environment"]["wind"]["speed_mps"] + 0.5,
-                    },
-                ),
-            ):
-                started = time.perf_counter()
-                try:
-                    again = planner.replan(plan, state, wind=wind)
-                except ScenarioError as exc:
-                    figures.failures.append(f"  replan rejected #{i}: {exc}")
-                    continue
-                if again.status == "optimal":
-                    column.append((time.perf_counter() - started) * 1e3)
-                else:
-                    figures.failures.append(f"  replan #{i}: {again.status}: {again.reason}")
+        _warm_replans(planner, plan, request, rng, figures, i)
     if library is not None:
         figures.queries = library.figures.queries - before[0]
         figures.hits = library.figures.hits - before[1]

@@ -83,7 +83,9 @@ def test_a_plan_asking_for_it_carries_it_and_a_short_deadline_says_why_not(plann
     # Once a second until the trigger arms (t_rel ~3.9 s, armed ~0.5 s before): 3 each,
     # a 4th where a re-plan moved the release later.
     assert 3 * 3 <= block["replans"] + block["failed_replans"] <= 3 * 4
-    rushed = planner.plan({**PAPER_REQUEST, "risk": risk}, max_wall_s=1.5).to_dict()
+    # 9 re-plans and 3 samples are estimated at 1.35 s (REPLAN_COST_S, SAMPLE_COST_S): a
+    # 1.5 s deadline held them on a quiet machine once the plan took under 0.15 s.
+    rushed = planner.plan({**PAPER_REQUEST, "risk": risk}, max_wall_s=1.0).to_dict()
     parts = {o["part"]: o["reason"] for o in rushed["omitted"]}
     assert "closed_loop_replanning" not in (rushed.get("risk") or {})
     # Either it did not fit, or the plain Monte Carlo it belongs to did not: said either way.
