@@ -26,7 +26,7 @@ from planner.ocp.layout import RawSolution
 from planner.report.result import SolverFigures
 from planner.search.attempts import ACCEPTED, Attempt
 from planner.search.guess import envelope_guess
-from planner.search.heading import WINDOW_HALF_WIDTH_DEG, window
+from planner.search.heading import window
 from planner.search.helper import SolveHelper
 from planner.search.library import DiveLibrary, Frame, SubLibrary, scenario_features
 from planner.search.problems import ProblemCache
@@ -52,6 +52,14 @@ scenarios 0.2 % worse than the full search, three 1 of 90 (bench/README.md)."""
 
 ENVELOPE_OPINION = True
 """Refine the first basin's window from the envelope guess too (bench/README.md)."""
+
+WINDOW_DEG = 35.0
+"""Half the width of a library start's heading window, narrower than the sweep's
+(WINDOW_HALF_WIDTH_DEG, 50): each neighbour's basin is refined in its own window. In 50
+every start of the BUMPY heading test (seed-1 pump #7 of bench/scenarios.py), the one
+from 280 deg included, slid to the local optimum at 331 deg, 2.2 % above the best near
+285; in 35 the start from 280 stays there. Seeds 1, 7, 9, 11, 13, 15, 17 and 19 of
+bench/library_gate.py: 3 of 360 worse than 0.1 %, against 4 of 360 in 50."""
 
 EDGE_MARGIN_DEG = 3.0
 """A refinement whose heading ends this close to its window's edge found no minimum
@@ -176,7 +184,8 @@ class LibrarySearch:
         free = self._problems.requested(scenario, True)
         jobs = []
         for start in starts:
-            values = scenario_values(scenario, window_deg=window(start.heading_deg, None))
+            own_window = window(start.heading_deg, None, WINDOW_DEG)
+            values = scenario_values(scenario, window_deg=own_window)
             guess = self.guess(free, start.guess, values, unit_vector(start.heading_deg))
             jobs.append(Job(values, guess, START_VARIANT, start.heading_deg))
         if ENVELOPE_OPINION:
@@ -194,7 +203,7 @@ class LibrarySearch:
             if raw.return_status not in ACCEPTED:
                 continue
             found = bearing_deg(*raw.parts["heading"])
-            if _apart(found, job.center_deg) <= WINDOW_HALF_WIDTH_DEG - EDGE_MARGIN_DEG:
+            if _apart(found, job.center_deg) <= WINDOW_DEG - EDGE_MARGIN_DEG:
                 attempts.append(Attempt(raw, None))
         return attempts
 

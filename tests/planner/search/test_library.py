@@ -152,6 +152,22 @@ def _arc(a, b):
     return min(d, 360.0 - d)
 
 
+def test_each_neighbours_basin_stays_in_its_own_window_past_a_bump(planners):
+    # BUMPY (seed-1 pump #7): its third neighbour names the best basin, near 285 deg, but
+    # in the sweep's 50-degree window that start slid to the local optimum at 331 like the
+    # others, 2.2 % worse; in the library's own window it stays.
+    from test_heading import BUMPY, HEADING_ONLY
+
+    with_library, full_search = planners
+    request = {**BUMPY, **HEADING_ONLY}
+    ours = with_library.plan(request, max_wall_s=60.0)
+    today = full_search.plan(request, max_wall_s=60.0)
+    assert ours.status == today.status == "optimal", (ours.reason, today.reason)
+    assert ours.solver.solves <= MAX_CANDIDATES + 1  # the library's plan, not the sweep's
+    assert ours.raw.cost <= today.raw.cost + 0.001 * abs(today.raw.cost)
+    assert _arc(ours.manoeuvre.heading_deg, today.manoeuvre.heading_deg) < 2.0
+
+
 @pytest.mark.slow
 def test_unseen_scenarios_cost_what_the_full_search_costs(planners):
     """The issue's gate on scenarios the library never saw: the cost within 0.1 % of the full
