@@ -157,13 +157,16 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
 
 def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     before = _restarts(ray_server, "deadline")
-    # Grace is 0 on this server: the shortest deadline (0.5 s) is far less than the solve
-    # of 400 nodes takes. Its shape is built first, with time to spare, so the short plan
-    # has no build to be allowed for. Not a Monte Carlo: a plan leaves out what its
-    # deadline cannot hold (the 5000-sample plan is 201 at 0.5 s on a quiet machine).
+    # Grace is 0 on this server. Its shape is built first, with time to spare, so the
+    # short plan has no build to be allowed for. A plain plan cannot be made to overrun:
+    # every solve stops at the deadline plus 0.5 s, and on a quiet machine the 400-node
+    # plan was 201 in 0.42 s; nor a Monte Carlo, which a plan leaves out when its deadline
+    # cannot hold it. A risk-bounded round solves at least 1 s (MIN_ROUND_BUDGET_S), past
+    # the shortest deadline (0.5 s) and its kill, as in tests/server/test_service_faults.py.
     built = _answer(ray_server, _post(ray_server, HEAVY, deadline_s=60))
     assert built.status_code in (200, 201), built.text[:2000]
-    answer = _answer(ray_server, _post(ray_server, HEAVY, deadline_s=0.5))
+    bounded = HEAVY | {"safety": {"max_ground_contact_probability": 0.01}}
+    answer = _answer(ray_server, _post(ray_server, bounded, deadline_s=0.5))
     assert answer.status_code == 504, answer.text[:2000]
     problem = answer.json()
     assert problem["title"] == "Deadline exceeded"
