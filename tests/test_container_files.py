@@ -81,11 +81,16 @@ def test_the_runtime_requirements_leave_viser_to_the_viewer():
     assert [r for r in viewer if r] == ["viser>=1.0.10"]
 
 
+def _normal(name: str) -> str:
+    """A distribution's name as PyPI compares it (PEP 503)."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
 def _pinned() -> dict[str, str]:
     """constraints.txt as {normalised name: version}."""
     lines = (REPO / "constraints.txt").read_text().splitlines()
     pins = [ln.split("==") for ln in lines if ln and not ln.startswith("#")]
-    return {re.sub(r"[-_.]+", "-", name).lower(): version for name, version in pins}
+    return {_normal(name): version for name, version in pins}
 
 
 def test_every_dependency_and_extra_is_pinned_where_make_and_the_image_install_it():
@@ -96,7 +101,7 @@ def test_every_dependency_and_extra_is_pinned_where_make_and_the_image_install_i
     pins = _pinned()
     for requirement in named:
         name = re.split(r"[<>=!~\[; ]", requirement, maxsplit=1)[0]
-        assert re.sub(r"[-_.]+", "-", name).lower() in pins, f"{name} not in constraints.txt"
+        assert _normal(name) in pins, f"{name} not in constraints.txt"
     # Every pip install of a dependency list goes through the pins.
     makefile = (REPO / "Makefile").read_text().splitlines()
     (pip_install,) = [ln for ln in makefile if ln.startswith("PIP_INSTALL ")]

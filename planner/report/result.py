@@ -6,8 +6,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from planner.model.ballistics import landing_point
 from planner.model.envelope import Envelope
 from planner.model.environment import terrain_gradient
@@ -276,25 +274,12 @@ def _verification_dict(plan: Manoeuvre, v: Verification) -> dict[str, Any]:
 
 def _finite(value: Any) -> Any:
     """Plain floats throughout; NaN or inf would break JSON and the contract."""
-    # A plan holds about 185,000 values, most of them finite plain floats, which are
-    # kept without a call (x - x is 0.0 for them, NaN for NaN and inf): the walk was 60 %
-    # of to_dict.
-    kind = type(value)
-    if kind is dict:
-        return {k: v if type(v) is float and v - v == 0.0 else _finite(v) for k, v in value.items()}
-    if kind is list or kind is tuple:
-        return [v if type(v) is float and v - v == 0.0 else _finite(v) for v in value]
-    if kind is str or kind is int or kind is bool or value is None:
-        return value
-    if kind is np.float64:
-        number = float(value)
-        if number - number == 0.0:
-            return number
-        raise ValueError(f"non-finite number in the plan: {number}")
+    # A plan holds about 185,000 values, most of them finite plain floats, kept without a
+    # call (x - x is 0.0 for them, NaN for NaN and inf): the walk was 60 % of to_dict.
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: v if type(v) is float and v - v == 0.0 else _finite(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
+        return [v if type(v) is float and v - v == 0.0 else _finite(v) for v in value]
     if isinstance(value, float) or hasattr(value, "item"):
         number = float(value)
         if not math.isfinite(number):

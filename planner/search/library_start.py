@@ -55,11 +55,9 @@ ENVELOPE_OPINION = True
 
 WINDOW_DEG = 35.0
 """Half the width of a library start's heading window, narrower than the sweep's
-(WINDOW_HALF_WIDTH_DEG, 50): each neighbour's basin is refined in its own window. In 50
-every start of the BUMPY heading test (seed-1 pump #7 of bench/scenarios.py), the one
-from 280 deg included, slid to the local optimum at 331 deg, 2.2 % above the best near
-285; in 35 the start from 280 stays there. Seeds 1, 7, 9, 11, 13, 15, 17 and 19 of
-bench/library_gate.py: 3 of 360 worse than 0.1 %, against 4 of 360 in 50."""
+(WINDOW_HALF_WIDTH_DEG, 50), so that each neighbour's basin is refined in its own window:
+in 50 a start from the best basin can slide into a neighbouring local optimum (bench/README.md,
+"Each basin in its own window")."""
 
 EDGE_MARGIN_DEG = 3.0
 """A refinement whose heading ends this close to its window's edge found no minimum
