@@ -16,6 +16,7 @@ from dataclasses import replace
 
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
+from planner.ocp.layout import ProblemShape
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
 from planner.search.basin import BasinRefinement
@@ -48,10 +49,10 @@ class HeadingSearch:
         self._basins = BasinRefinement(problems, helper)
         self.library = LibrarySearch(problems, library, helper) if library is not None else None
 
-    def _prepare(self, scenario: Scenario) -> float:
-        """Build the search's solvers here and, meanwhile, in the helper; the seconds the
-        builds here took: building (once per shape) is not searching."""
-        solvers = self._problems.search_solvers(scenario)
+    def _prepare(self, solvers: list[tuple[ProblemShape, bool, str]]) -> float:
+        """Build these solvers here and, meanwhile, in the helper; the seconds the builds
+        here took, which the search adds to its deadline: building (once per shape) is not
+        searching."""
         if self._helper is not None:
             self._helper.prepare(list(solvers))
         return self._problems.prepare(solvers)
@@ -69,11 +70,11 @@ class HeadingSearch:
 
         circular = sector is None
         if circular and self.library is not None:
-            # Not prepared: the library's starts build what they use as they go.
+            deadline += self._prepare(self.library.solvers(scenario))
             found = self.library.search(scenario, figures, deadline)
             if found:
                 return found
-        deadline += self._prepare(scenario)
+        deadline += self._prepare(self._problems.search_solvers(scenario))
         # Problems built from here on do not count against the deadline's slack.
         self.sweep.build_mark = self._basins.build_mark = self._problems.build_s
         headings = sweep_candidates(scenario, sector)

@@ -22,7 +22,7 @@ from planner.compiled.solvers import CompiledProblem
 from planner.model.environment import bearing_deg, unit_vector
 from planner.model.feasibility import heading_problem
 from planner.model.scenario import Scenario
-from planner.ocp.layout import RawSolution
+from planner.ocp.layout import ProblemShape, RawSolution
 from planner.report.result import SolverFigures
 from planner.search.attempts import ACCEPTED, Attempt
 from planner.search.guess import envelope_guess
@@ -30,7 +30,7 @@ from planner.search.heading import window
 from planner.search.helper import SolveHelper
 from planner.search.library import DiveLibrary, Frame, SubLibrary, scenario_features
 from planner.search.problems import ProblemCache
-from planner.search.values import fixed_durations, scenario_values
+from planner.search.values import fixed_durations, scenario_values, shape_for
 
 NEIGHBOURS = 4
 """Library scenarios consulted per query."""
@@ -146,6 +146,16 @@ class LibrarySearch:
         self._helper = helper
         self.library = library
         self.figures = LibraryFigures()
+
+    def solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str]]:
+        """The (shape, sweep, variant) solvers the starts of ``scenario`` use: the requested
+        heading-free problem's starts from neighbours and its envelope guess's opinion;
+        none when the library does not describe ``scenario``."""
+        sub = self.library.part(scenario)
+        if sub is None or sub.mismatch(scenario) is not None:
+            return []
+        free = shape_for(scenario, scenario.nodes, True)
+        return [(free, False, START_VARIANT), (free, False, "opinion")]
 
     def search(
         self, scenario: Scenario, figures: SolverFigures, deadline: float

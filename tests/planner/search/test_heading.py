@@ -303,13 +303,18 @@ def test_the_global_heading_is_found_past_a_bump_in_the_cost(planner):
     assert free["cost"]["total"] <= best + 0.01 * abs(best)
 
 
-def test_a_cold_planners_first_plan_is_the_plan_it_gives_once_warm():
+@pytest.mark.parametrize(
+    ("library", "max_wall_s"), [(False, 5.0), (True, 1.5)], ids=["sweep", "library"]
+)
+def test_a_cold_planners_first_plan_is_the_plan_it_gives_once_warm(library, max_wall_s):
     # Its first plan builds every solver it uses (seconds on CasADi's VM): the builds are
     # not the search's time. Counted, the 5 s default swept 5 of 8 headings and planned
-    # 275 deg at a cost of -0.23 instead of the downwind 315 deg at -0.83.
+    # 275 deg at a cost of -0.23 instead of the downwind 315 deg at -0.83. The library's
+    # starts (under 0.3 s once built) stop past the deadline at the first one accepted:
+    # counting their builds, a cold planner refined 2 of 3 basins within up to 2 s.
     from planner import Planner
 
-    cold = Planner()
+    cold = Planner(library=library)
     request = {
         "payload": {"mass_kg": 0.85},
         "environment": {"wind": WIND_135},
@@ -317,7 +322,7 @@ def test_a_cold_planners_first_plan_is_the_plan_it_gives_once_warm():
         **HEADING_ONLY,
     }
     try:
-        first, again = cold.plan(request).to_dict(), cold.plan(request).to_dict()
+        first, again = (cold.plan(request, max_wall_s).to_dict() for _ in range(2))
     finally:
         cold.close()
     assert first["status"] == again["status"] == "optimal", first["reason"]
