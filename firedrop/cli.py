@@ -350,7 +350,11 @@ def _run_plan(args: argparse.Namespace) -> int:
     else:
         from planner import Planner, ScenarioError
 
-        planner = Planner()
+        try:
+            planner = Planner()
+        except ValueError as exc:  # a FIREDROP_* setting the planner reads
+            print(f"firedrop: {exc}", file=sys.stderr)
+            return 2
         outputs = []
         for path, request in requests:
             try:

@@ -56,6 +56,18 @@ def test_plan_of_an_invalid_request_names_the_field(tmp_path):
     assert "Traceback" not in result.stderr
 
 
+def test_plan_with_a_library_file_that_is_not_there_says_what_to_give(tmp_path):
+    import os
+
+    request = tmp_path / "drop.json"
+    request.write_text('{"payload": {"mass_kg": 0.85}}')
+    env = {**os.environ, "FIREDROP_LIBRARY": str(tmp_path / "dives.npz")}
+    result = _firedrop("plan", str(request), env=env)
+    assert result.returncode == 2
+    assert f"FIREDROP_LIBRARY={tmp_path / 'dives.npz'}: no such library file" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
 def test_plan_writes_one_plan_per_file(tmp_path):
     import json
 

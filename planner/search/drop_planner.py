@@ -72,7 +72,7 @@ class Planner:
     library
         Start a free heading's search from the library of solved dives
         (:mod:`planner.search.library`): False never, True always (when the file is
-        there), None (the default) as ``FIREDROP_LIBRARY`` says (off when unset).
+        there), None (the default) as ``FIREDROP_LIBRARY`` says (on when unset).
     """
 
     def __init__(

@@ -243,21 +243,43 @@ def packaged_path() -> Path:
     return Path(str(resources.files("planner") / "data" / LIBRARY_FILE))
 
 
-OFF_WORDS = frozenset({"", "off", "0", "false", "no"})
-"""Unset is off: the library halves the solves of a cold plan but not yet its wall time
-(bench/README.md, "Library of solved dives"), so it is not worth a second search path."""
-ON_WORDS = frozenset({"on", "1", "true", "yes"})
+OFF_WORDS = frozenset({"off", "0", "false", "no"})
+ON_WORDS = frozenset({"", "on", "1", "true", "yes"})
+"""Unset is on: a cold plan in about 4 solves instead of the sweep's 11, 1.2-1.5x faster,
+and within 0.1 % of the sweep's cost in 357 of 360 unseen scenarios (bench/README.md,
+"Library of solved dives")."""
+
+
+def setting_problem(setting: str) -> str | None:
+    """What is wrong with ``FIREDROP_LIBRARY=setting`` (None: nothing): a word that is
+    neither on nor off names a library file, which must be there."""
+    word = setting.strip().lower()
+    if word in ON_WORDS | OFF_WORDS or Path(setting.strip()).is_file():
+        return None
+    return (
+        "no such library file; give on (the shipped library), off (the heading sweep "
+        "alone) or the path of a library file"
+    )
 
 
 def library_from_env(enabled: bool | None = None) -> DiveLibrary | None:
     """The library a planner uses: none when ``enabled`` is False, or when it is None and
-    ``FIREDROP_LIBRARY`` is unset or says off; the file that variable names, or the
-    shipped one (none when it is missing)."""
+    ``FIREDROP_LIBRARY`` says off; the file that variable names, or the shipped one (none
+    when it is missing: an install without planner/data/ sweeps).
+
+    Raises
+    ------
+    ValueError
+        When the variable names a file that is not there, or one of another version.
+    """
     setting = os.environ.get(LIBRARY_VARIABLE, "").strip()
     word = setting.lower()
     if enabled is False or (enabled is None and word in OFF_WORDS):
         return None
     named = word not in ON_WORDS | OFF_WORDS
+    problem = setting_problem(setting) if named else None
+    if problem is not None:
+        raise ValueError(f"{LIBRARY_VARIABLE}={setting}: {problem}")
     path = Path(setting) if named else packaged_path()
     if not path.is_file():
         return None

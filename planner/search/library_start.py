@@ -229,22 +229,25 @@ class LibrarySearch:
         answer is in and two jobs are left, so that three starts and the opinion take two
         solves' time on two cores, not three."""
         raws: list[RawSolution | None] = [None] * len(jobs)
+
+        def spent() -> bool:
+            # Past the deadline the next job waits only while nothing is accepted yet.
+            return time.perf_counter() > deadline and any(
+                r is not None and r.return_status in ACCEPTED for r in raws
+            )
+
         front, back = 0, len(jobs)
         pending = back - 1 if self._hand(free, jobs[back - 1], tau) else None
         back -= pending is not None
-        while front < back:
-            # Past the deadline the next job waits only while nothing is accepted yet.
-            if time.perf_counter() > deadline and any(
-                r is not None and r.return_status in ACCEPTED for r in raws
-            ):
-                break
+        while front < back and not spent():
             job = jobs[front]
             raws[front] = free.solve(job.values, job.guess, fixed_tau=tau, variant=job.variant)
             front += 1
             if pending is not None and front < back - 1:
                 raws[pending], helped = self._collect(free, jobs[pending], tau)
                 # A helper that failed is dropped: a new one would build its problems first.
-                pending = back - 1 if helped and self._hand(free, jobs[back - 1], tau) else None
+                handed = helped and not spent() and self._hand(free, jobs[back - 1], tau)
+                pending = back - 1 if handed else None
                 back -= pending is not None
         if pending is not None:
             raws[pending], _ = self._collect(free, jobs[pending], tau)

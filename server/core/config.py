@@ -15,6 +15,7 @@ from typing import Annotated, Literal
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
+from planner.search.library import setting_problem
 from planner.search.problems import MIN_MAX_SHAPES
 from schemas import MIN_DEADLINE_S
 
@@ -107,6 +108,12 @@ class Settings(BaseSettings):
         "store instead of solving it again (docs/service.md, Identical requests); a "
         "request's reuse=false asks for a fresh solve either way",
     )
+    library: str = Field(
+        "on",
+        description="Start a cold plan from the library of solved dives (on), sweep the "
+        "headings alone (off), or load the library file at this path (the workers read "
+        "FIREDROP_LIBRARY)",
+    )
     background_compile: bool = Field(
         True,
         description="Compile missing solver libraries in a background process at start-up "
@@ -130,6 +137,14 @@ class Settings(BaseSettings):
     @classmethod
     def _comma_separated(cls, value: object) -> object:
         return _split_commas(value)
+
+    @field_validator("library")
+    @classmethod
+    def _library_setting(cls, value: str) -> str:
+        problem = setting_problem(value)
+        if problem is not None:
+            raise ValueError(problem)
+        return value
 
     @property
     def database_path(self) -> Path:

@@ -69,6 +69,15 @@ def test_bad_setting_names_the_variable(tmp_path):
     assert "Traceback" not in result.stderr
 
 
+def test_a_library_file_that_is_not_there_is_a_clear_error(tmp_path):
+    missing = tmp_path / "dives.npz"
+    result = _serve(["--port", str(free_port())], _env(tmp_path, FIREDROP_LIBRARY=str(missing)))
+    assert result.returncode == 2
+    assert "FIREDROP_LIBRARY" in result.stderr and "no such library file" in result.stderr
+    assert "give on (the shipped library), off" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
 def test_unusable_data_dir_is_a_clear_error(tmp_path):
     result = _serve(
         ["--port", str(free_port())],

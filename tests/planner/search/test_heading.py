@@ -219,9 +219,12 @@ def test_sweep_walk_starts_across_the_wind_or_with_it_not_into_it():
     assert 0.0 <= tailwind <= 5.0 * 0.75  # across the wind, or nearly: never into it
 
 
-def test_a_spent_deadline_cuts_the_search_short_but_still_plans(planner):
+@pytest.mark.parametrize("search", ["sweep_planner", "planner"], ids=["sweep", "library"])
+def test_a_spent_deadline_cuts_the_search_short_but_still_plans(search, request):
     # With no time left the sweep stops after its first solved heading and the
-    # refinement runs once, without the envelope guess's second opinion.
+    # refinement runs once, without the envelope guess's second opinion; the library's
+    # starts stop at the first one accepted (its opinion runs beside it on the helper).
+    planner = request.getfixturevalue(search)
     environment = {"wind": WIND_135, "terrain": SLOPE_NORTH}
     full = _plan(planner, environment)
     hurried = planner.plan(

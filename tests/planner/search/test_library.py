@@ -2,6 +2,7 @@
 
 import math
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -124,15 +125,18 @@ def test_lookup_far_away_or_other_settings_has_no_answer(library):
 
 def test_library_setting(monkeypatch):
     """``library=False`` and ``FIREDROP_LIBRARY=off`` turn it off, ``on`` or True loads it;
-    unset, it is off (no wall-time gain yet)."""
+    unset, it is on."""
     assert library_from_env(False) is None
     monkeypatch.setenv(LIBRARY_VARIABLE, "off")
     assert library_from_env(None) is None
     assert library_from_env(True) is not None
     monkeypatch.setenv(LIBRARY_VARIABLE, "on")
     assert library_from_env(None) is not None
+    monkeypatch.setenv(LIBRARY_VARIABLE, "/nowhere/dives.npz")
+    with pytest.raises(ValueError, match="/nowhere/dives.npz: no such library file; give on"):
+        library_from_env(None)
     monkeypatch.delenv(LIBRARY_VARIABLE)
-    assert library_from_env(None) is None
+    assert library_from_env(None) is not None
 
 
 @pytest.fixture(scope="module")
@@ -262,11 +266,17 @@ def test_the_helper_takes_the_opinion_and_a_start_and_changes_no_plan(monkeypatc
         handed.append((kwargs.get("variant"), taken))
         return taken
 
-    monkeypatch.setattr(SolveHelper, "submit", counting)
     request = {**random_scenarios(1, "immediate", UNSEEN_SEED)[0], "risk": {"samples": 0}}
     request["conventional"] = {"enabled": False}
     two_cores, one_core = Planner(library=True), Planner(helper=False, library=True)
     try:
+        # A cold planner's helper builds beside it and takes nothing until it has built.
+        two_cores.plan(request, max_wall_s=30.0)
+        give_up = time.monotonic() + 300
+        while not two_cores._helper._warmed():
+            assert time.monotonic() < give_up, "the helper did not warm up in 300 s"
+            time.sleep(0.1)
+        monkeypatch.setattr(SolveHelper, "submit", counting)
         ours, alone = two_cores.plan(request, max_wall_s=30.0), one_core.plan(request, 30.0)
     finally:
         two_cores.close()

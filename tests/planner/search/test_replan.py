@@ -136,8 +136,9 @@ def test_the_moved_multipliers_belong_to_the_guess(planner, plan, seconds):
     lam_w, lam_g = multipliers(plan["solution"], problem, old, t_now)
     z = problem.layout.unpack(lam_w)
     n = old.shape.approach
-    at_full = guess["U"][:n, 1] >= 1.0 - 1e-9
-    at_zero = guess["U"][:n, 1] <= 1e-9
+    # At a bound to IPOPT's tolerance: an interior point ends within about 1e-7 of it.
+    at_full = guess["U"][:n, 1] >= 1.0 - 1e-6
+    at_zero = guess["U"][:n, 1] <= 1e-6
     assert at_full.any() or at_zero.any()  # the plan does use its thrust limits
     assert np.all(z["U"][:n, 1][at_full] >= -1e-9)
     assert np.all(z["U"][:n, 1][at_zero] <= 1e-9)
