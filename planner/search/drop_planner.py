@@ -36,7 +36,7 @@ from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.library import library_from_env
-from planner.search.library_start import START_VARIANT, LibrarySearch
+from planner.search.library_start import LibrarySearch
 from planner.search.outcome import plan_result, plan_risk, scenario_request
 from planner.search.problems import ProblemCache
 from planner.search.replan import (
@@ -119,11 +119,8 @@ class Planner:
         # What the helper solves: the refinements and the sweep's walks.
         handed: list[tuple[ProblemShape, bool, str | None]] = []
         for (shape, sweep), problem in self.problems.items():
-            if shape.heading_free:
+            if shape.heading_free:  # the library's starts are its cold solves
                 handed.append((shape, sweep, "opinion"))
-                if self.library is not None:  # its starts are solved on both processes
-                    handed.append((shape, sweep, START_VARIANT))
-                    problem.variant(START_VARIANT)
                 continue
             if sweep:
                 handed.append((shape, sweep, "warm"))

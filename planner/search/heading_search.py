@@ -49,7 +49,7 @@ class HeadingSearch:
         self._basins = BasinRefinement(problems, helper)
         self.library = LibrarySearch(problems, library, helper) if library is not None else None
 
-    def _prepare(self, solvers: list[tuple[ProblemShape, bool, str]]) -> float:
+    def _prepare(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> float:
         """Build these solvers here and, meanwhile, in the helper; the seconds the builds
         here took, which the search adds to its deadline: building (once per shape) is not
         searching."""

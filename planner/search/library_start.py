@@ -63,9 +63,11 @@ EDGE_MARGIN_DEG = 3.0
 """A refinement whose heading ends this close to its window's edge found no minimum
 inside the window: the library's basin was wrong, so the search sweeps."""
 
-START_VARIANT = "library"
-"""The solver of the starts from neighbours' solutions: a monotone barrier started small
-(:data:`planner.compiled.solver_options.LIBRARY_IPOPT`)."""
+START_VARIANT: str | None = None
+"""The solver of the starts from neighbours' solutions: the cold one (an adaptive barrier).
+A monotone barrier from mu 1e-2 took as many iterations, each a little cheaper, but led
+IPOPT from a neighbour's dive to a nearby poorer local optimum more often: 8 of 600
+unseen scenarios worse than 0.1 % against 3 (bench/README.md, "Cold starts")."""
 
 FLYABLE_SHIFT_DEG = 15
 """How far a candidate heading the start cannot fly from is moved to a flyable one."""
@@ -86,7 +88,7 @@ class Job:
 
     values: dict[str, float]
     guess: np.ndarray
-    variant: str
+    variant: str | None
     center_deg: float
 
 
@@ -147,7 +149,7 @@ class LibrarySearch:
         self.library = library
         self.figures = LibraryFigures()
 
-    def solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str]]:
+    def solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str | None]]:
         """The (shape, sweep, variant) solvers the starts of ``scenario`` use: the requested
         heading-free problem's starts from neighbours and its envelope guess's opinion;
         none when the library does not describe ``scenario``."""

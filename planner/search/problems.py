@@ -159,7 +159,7 @@ class ProblemCache:
         """The fixed-heading problem on the heading sweep's coarser mesh."""
         return self.get(shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True)
 
-    def search_solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str]]:
+    def search_solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str | None]]:
         """The (shape, sweep, variant) solvers a heading search of ``scenario`` uses: the
         sweep's warm continuation and the requested heading-free second opinion."""
         return [
@@ -167,7 +167,7 @@ class ProblemCache:
             (shape_for(scenario, scenario.nodes, True), False, "opinion"),
         ]
 
-    def prepare(self, solvers: list[tuple[ProblemShape, bool, str]]) -> float:
+    def prepare(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> float:
         """Build these solvers now (their problems too); the seconds it took, which a search
         adds to its deadline.
 
@@ -177,8 +177,8 @@ class ProblemCache:
         began = time.perf_counter()
         for shape, sweep, variant in solvers:
             problem = self.get(shape, sweep)
-            if problem.has_variant(variant):
-                continue
+            if variant is None or problem.has_variant(variant):
+                continue  # the cold solver is built with its problem
             # Announced as a problem's build is: a service moves its kill on for it too.
             if self.on_build is not None:
                 self.on_build(shape, sweep, None)

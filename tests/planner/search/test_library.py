@@ -218,40 +218,20 @@ def test_far_scenario_takes_the_full_sweep(planners):
     assert ours.raw.cost == pytest.approx(today.raw.cost, rel=1e-9)
 
 
-@pytest.mark.slow
-def test_library_starts_take_fewer_iterations_than_the_cold_solver():
-    """The library's starts are solved with their own variant (a monotone barrier started
-    small, built by the warm-up) and take fewer IPOPT iterations than the cold solver from
-    the same neighbours' guesses, at the same costs but for a rare other local minimum."""
-    planner = Planner(helper=False, library=True)
-    planner.warm_up()
-    starts = []
-    for (shape, _), problem in planner.problems.items():
-        if shape.heading_free:
-            built = problem.build_s
-            problem.variant(START_VARIANT)
-            assert problem.build_s == built, "the warm-up builds the library's solver"
-            original = problem.solve
-
-            def capture(values, guess, *, _solve=original, _problem=problem, **options):
-                raw = _solve(values, guess, **options)
-                if options.get("variant") == START_VARIANT:
-                    starts.append((_problem, values, guess, options["fixed_tau"], raw))
-                return raw
-
-            problem.solve = capture
-    for model in ("immediate", "pump", "bucket"):
-        for request in random_scenarios(4, model, UNSEEN_SEED):
-            planner.plan({**request, "risk": {"samples": 0}, "conventional": {"enabled": False}})
-    assert len(starts) >= 24
-    ours = cold = same = 0
-    for problem, values, guess, tau, raw in starts:
-        other = problem.solve(values, guess, fixed_tau=tau)
-        ours, cold = ours + raw.iterations, cold + other.iterations
-        same += raw.cost <= other.cost + QUALITY_SHARE * abs(other.cost)
-    assert ours < 0.95 * cold
-    assert same >= 0.9 * len(starts)
-    planner.close()
+@pytest.mark.parametrize(("model", "seed", "index"), [("immediate", 17, 3), ("bucket", 23, 19)])
+def test_a_start_from_a_neighbours_dive_keeps_to_the_full_searchs_family(
+    planners, model, seed, index
+):
+    # The starts are the cold solver's. With a monotone barrier from mu 1e-2 these two
+    # unseen scenarios ended in the neighbour's basin at a poorer local optimum, 0.55 and
+    # 0.43 % dearer than the full search (the same heading within 3 deg).
+    with_library, full_search = planners
+    asked = random_scenarios(index + 1, model, seed)[index]
+    request = {**asked, "risk": {"samples": 0}, "conventional": {"enabled": False}}
+    ours, today = with_library.plan(request, 60.0), full_search.plan(request, 60.0)
+    assert ours.status == today.status == "optimal"
+    assert ours.solver.solves < today.solver.solves, "planned from the library"
+    assert ours.raw.cost <= today.raw.cost + QUALITY_SHARE * abs(today.raw.cost)
 
 
 @pytest.mark.slow
