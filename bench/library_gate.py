@@ -17,13 +17,8 @@ import time
 
 import numpy as np
 
-from bench.scenarios import random_scenarios
-from planner import Planner, ScenarioError
-from planner.model.feasibility import check_scenario
-from planner.model.scenario import Scenario
-from planner.report.verify import RELEASE_MODELS
-
-QUALITY_SHARE = 0.001
+from bench.library_variants import QUALITY_SHARE, unseen
+from planner import Planner
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,31 +33,24 @@ def main(argv: list[str] | None = None) -> int:
     figures: dict[str, dict[str, list[float]]] = {
         name: {"solves": [], "iterations": [], "wall_s": []} for name in planners
     }
-    worse, compared, rejected = [], 0, 0
-    for model in RELEASE_MODELS:
-        for i, asked in enumerate(random_scenarios(args.per_model, model, args.seed)):
-            request = {**asked, "risk": {"samples": 0}, "conventional": {"enabled": False}}
-            try:
-                check_scenario(Scenario.from_dict(request))
-            except ScenarioError:
-                rejected += 1  # the physics rules it out before either search
-                continue
-            results = {}
-            for name, planner in planners.items():
-                started = time.perf_counter()
-                results[name] = planner.plan(request, max_wall_s=60.0)
-                figures[name]["wall_s"].append(time.perf_counter() - started)
-                figures[name]["solves"].append(results[name].solver.solves)
-                figures[name]["iterations"].append(results[name].solver.iterations)
-            ours, today = results["library"], results["full"]
-            if today.status != "optimal" or today.raw is None:
-                continue
-            compared += 1
-            cost = ours.raw.cost if ours.status == "optimal" and ours.raw else math.inf
-            if cost > today.raw.cost + QUALITY_SHARE * abs(today.raw.cost):
-                worse.append(f"{model} #{i}: {cost:.4f} against {today.raw.cost:.4f}")
+    worse, compared = [], 0
+    for scenario, request in unseen([args.seed], args.per_model):
+        results = {}
+        for name, planner in planners.items():
+            started = time.perf_counter()
+            results[name] = planner.plan(request, max_wall_s=60.0)
+            figures[name]["wall_s"].append(time.perf_counter() - started)
+            figures[name]["solves"].append(results[name].solver.solves)
+            figures[name]["iterations"].append(results[name].solver.iterations)
+        ours, today = results["library"], results["full"]
+        if today.status != "optimal" or today.raw is None:
+            continue
+        compared += 1
+        cost = ours.raw.cost if ours.status == "optimal" and ours.raw else math.inf
+        if cost > today.raw.cost + QUALITY_SHARE * abs(today.raw.cost):
+            worse.append(f"{scenario}: {cost:.4f} against {today.raw.cost:.4f}")
     print(f"seed {args.seed}: {len(worse)} of {compared} worse than 0.1 % {worse}"
-          f" ({rejected} rejected before solving)")
+          " (scenarios the physics rules out before solving left out)")
     for name, columns in figures.items():
         print(
             f"  {name}: solves per plan {np.mean(columns['solves']):.2f}, iterations per plan "
