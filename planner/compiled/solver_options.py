@@ -58,7 +58,15 @@ SWEEP_VARIANTS = {"warm": {**SWEEP_IPOPT, "max_iter": 25, "mu_strategy": "adapti
 iterations a 45-degree step); a step that needs more than 25 iterations falls back to
 the envelope guess. Adaptive: a monotone barrier took more iterations here."""
 
-FULL_VARIANTS = {"opinion": {"max_iter": 40, "mu_strategy": "monotone"}}
+LIBRARY_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-2}
+"""The immediate release's library starts (:mod:`planner.search.library_start`): a
+neighbour's solution is a dive of the same kind, and a barrier started small reaches it
+without first walking back to the bounds' centre as the adaptive one does."""
+
+FULL_VARIANTS = {
+    "opinion": {"max_iter": 40, "mu_strategy": "monotone"},
+    "library": LIBRARY_IPOPT,
+}
 """The requested mesh's other solver: the envelope guess as a second opinion on the
 refinement, given up after 40 iterations (the refinement from the sweep stands). A
 monotone barrier: fewer iterations, each cheaper, at the same costs."""

@@ -63,11 +63,18 @@ EDGE_MARGIN_DEG = 3.0
 """A refinement whose heading ends this close to its window's edge found no minimum
 inside the window: the library's basin was wrong, so the search sweeps."""
 
-START_VARIANT: str | None = None
-"""The solver of the starts from neighbours' solutions: the cold one (an adaptive barrier).
-A monotone barrier from mu 1e-2 took as many iterations, each a little cheaper, but led
-IPOPT from a neighbour's dive to a nearby poorer local optimum more often: 8 of 600
-unseen scenarios worse than 0.1 % against 3 (bench/README.md, "Cold starts")."""
+START_VARIANTS: dict[str, str | None] = {"immediate": "library", "pump": None, "bucket": None}
+"""The solver of the starts from neighbours' solutions, by release model: a monotone
+barrier from mu 1e-2 (:data:`planner.compiled.solver_options.LIBRARY_IPOPT`), or the cold
+solver (None, an adaptive barrier). On 200 unseen scenarios per model, the monotone one
+left 1 immediate, 3 pump and 4 bucket plans worse than 0.1 % of the full search, the
+cold one 1, 1 and 1; the cold one's iterations cost about 1.4x, so the immediate release
+keeps the monotone barrier (bench/README.md, "Cold starts")."""
+
+
+def start_variant(scenario: Scenario) -> str | None:
+    """The solver of ``scenario``'s starts from neighbours (:data:`START_VARIANTS`)."""
+    return START_VARIANTS.get(scenario.payload.release.model)
 
 FLYABLE_SHIFT_DEG = 15
 """How far a candidate heading the start cannot fly from is moved to a flyable one."""
@@ -157,7 +164,7 @@ class LibrarySearch:
         if sub is None or sub.mismatch(scenario) is not None:
             return []
         free = shape_for(scenario, scenario.nodes, True)
-        return [(free, False, START_VARIANT), (free, False, "opinion")]
+        return [(free, False, start_variant(scenario)), (free, False, "opinion")]
 
     def search(
         self, scenario: Scenario, figures: SolverFigures, deadline: float
@@ -197,7 +204,7 @@ class LibrarySearch:
             own_window = window(start.heading_deg, None, WINDOW_DEG)
             values = scenario_values(scenario, window_deg=own_window)
             guess = self.guess(free, start.guess, values, unit_vector(start.heading_deg))
-            jobs.append(Job(values, guess, START_VARIANT, start.heading_deg))
+            jobs.append(Job(values, guess, start_variant(scenario), start.heading_deg))
         if ENVELOPE_OPINION:
             first = jobs[0].values
             envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))

@@ -21,7 +21,12 @@ from planner.search.library import (
     packaged_path,
     scenario_features,
 )
-from planner.search.library_start import MAX_CANDIDATES, NEAR_DISTANCE, START_VARIANT, candidates
+from planner.search.library_start import (
+    MAX_CANDIDATES,
+    NEAR_DISTANCE,
+    START_VARIANTS,
+    candidates,
+)
 
 sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
 from bench.scenarios import random_scenarios  # noqa: E402
@@ -218,13 +223,14 @@ def test_far_scenario_takes_the_full_sweep(planners):
     assert ours.raw.cost == pytest.approx(today.raw.cost, rel=1e-9)
 
 
-@pytest.mark.parametrize(("model", "seed", "index"), [("immediate", 17, 3), ("bucket", 23, 19)])
+@pytest.mark.parametrize(("model", "seed", "index"), [("pump", 23, 17), ("bucket", 23, 19)])
 def test_a_start_from_a_neighbours_dive_keeps_to_the_full_searchs_family(
     planners, model, seed, index
 ):
-    # The starts are the cold solver's. With a monotone barrier from mu 1e-2 these two
-    # unseen scenarios ended in the neighbour's basin at a poorer local optimum, 0.55 and
-    # 0.43 % dearer than the full search (the same heading within 3 deg).
+    # The pump's and the bucket's starts are the cold solver's. With a monotone barrier
+    # from mu 1e-2 these two unseen scenarios ended in the neighbour's basin at a poorer
+    # local optimum, 0.14 and 0.43 % dearer than the full search (the same heading
+    # within 2 deg).
     with_library, full_search = planners
     asked = random_scenarios(index + 1, model, seed)[index]
     request = {**asked, "risk": {"samples": 0}, "conventional": {"enabled": False}}
@@ -261,6 +267,6 @@ def test_the_helper_takes_the_opinion_and_a_start_and_changes_no_plan(monkeypatc
     finally:
         two_cores.close()
     assert alone.solver.solves == MAX_CANDIDATES + 1, "three starts and the opinion"
-    assert handed == [("opinion", True), (START_VARIANT, True)]
+    assert handed == [("opinion", True), (START_VARIANTS["immediate"], True)]
     assert ours.solver.solves == alone.solver.solves
     assert ours.raw.cost == pytest.approx(alone.raw.cost, rel=1e-9)
