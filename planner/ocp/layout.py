@@ -147,6 +147,10 @@ class ProblemShape:
         return self.approach
 
 
+SolverKey = tuple[ProblemShape, bool, str | None]
+"""One IPOPT solver of a planner's problems: (shape, sweep mesh, variant; None: the cold one)."""
+
+
 @dataclass
 class Layout:
     """Where each block of decision variables sits in the flat vector."""

@@ -18,7 +18,7 @@ from typing import Any
 from planner.compiled.solvers import CompiledProblem
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, Scenario, replan_inputs
-from planner.ocp.layout import ProblemShape, RawSolution
+from planner.ocp.layout import ProblemShape, RawSolution, SolverKey
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import FAILURE_STEPS, Flights
 from planner.search.attempts import ACCEPTED, Attempt, first_success
@@ -117,7 +117,7 @@ class Planner:
         started = time.perf_counter()
         self.problems_for(nodes or Nodes())
         # What the helper solves: the refinements and the sweep's walks.
-        handed: list[tuple[ProblemShape, bool, str | None]] = []
+        handed: list[SolverKey] = []
         for (shape, sweep), problem in self.problems.items():
             if shape.heading_free:
                 handed.append((shape, sweep, "opinion"))

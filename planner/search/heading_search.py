@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
-from planner.ocp.layout import ProblemShape
+from planner.ocp.layout import SolverKey
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
 from planner.search.basin import BasinRefinement
@@ -49,7 +49,7 @@ class HeadingSearch:
         self._basins = BasinRefinement(problems, helper)
         self.library = LibrarySearch(problems, library, helper) if library is not None else None
 
-    def _prepare(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> float:
+    def _prepare(self, solvers: list[SolverKey]) -> float:
         """Build these solvers here and, meanwhile, in the helper; the seconds the builds
         here took, which the search adds to its deadline: building (once per shape) is not
         searching."""

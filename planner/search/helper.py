@@ -33,7 +33,7 @@ from typing import IO, Any
 
 from planner.compiled.deadline import current_stop
 from planner.model.release.base import MODULES_VARIABLE, registering_modules
-from planner.ocp.layout import ProblemShape
+from planner.ocp.layout import SolverKey
 
 log = logging.getLogger("firedrop.planner")
 
@@ -59,7 +59,7 @@ class SolveHelper:
         self._process: subprocess.Popen | None = None
         self._pending = False
         self._warming = 0  # warm-ups sent and not yet done
-        self._sent: set[tuple[ProblemShape, bool, str | None]] = set()  # this process's
+        self._sent: set[SolverKey] = set()  # this process's
 
     def _start(self) -> None:
         # The planner package's parent on the path: the helper imports what we run.
@@ -87,7 +87,7 @@ class SolveHelper:
         assert stdin is not None and stdout is not None
         return stdin, stdout
 
-    def warm_up(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> None:
+    def warm_up(self, solvers: list[SolverKey]) -> None:
         """Start the helper and have it build these (shape, sweep, variant) solvers now.
 
         Until it has, :meth:`submit` declines: a plan does not wait for the
@@ -97,7 +97,7 @@ class SolveHelper:
             self._warming += 1
             self._sent.update(solvers)
 
-    def prepare(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> None:
+    def prepare(self, solvers: list[SolverKey]) -> None:
         """:meth:`warm_up` for those of ``solvers`` this helper was never sent: a plan's own
         before its search, so a cold planner's helper builds them while the planner does."""
         new = [solver for solver in solvers if solver not in self._sent]

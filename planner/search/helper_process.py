@@ -30,7 +30,8 @@ def serve() -> int:
     os.dup2(2, 1)
     tasks = sys.stdin.buffer
     try:
-        planner = Planner(ipopt=pickle.load(tasks), helper=False)
+        # It solves and walks what it is handed; it never searches, so no library.
+        planner = Planner(ipopt=pickle.load(tasks), helper=False, library=False)
     except EOFError:
         return 0
     while True:

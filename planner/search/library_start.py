@@ -22,7 +22,7 @@ from planner.compiled.solvers import CompiledProblem
 from planner.model.environment import bearing_deg, unit_vector
 from planner.model.feasibility import heading_problem
 from planner.model.scenario import Scenario
-from planner.ocp.layout import ProblemShape, RawSolution
+from planner.ocp.layout import RawSolution, SolverKey
 from planner.report.result import SolverFigures
 from planner.search.attempts import ACCEPTED, Attempt
 from planner.search.guess import envelope_guess
@@ -156,7 +156,7 @@ class LibrarySearch:
         self.library = library
         self.figures = LibraryFigures()
 
-    def solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str | None]]:
+    def solvers(self, scenario: Scenario) -> list[SolverKey]:
         """The (shape, sweep, variant) solvers the starts of ``scenario`` use: the requested
         heading-free problem's starts from neighbours and its envelope guess's opinion;
         none when the library does not describe ``scenario``."""

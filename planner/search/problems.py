@@ -23,7 +23,7 @@ from planner.compiled.deadline import extend_stop
 from planner.compiled.solver_options import FULL_VARIANTS, SWEEP_IPOPT, SWEEP_VARIANTS
 from planner.compiled.solvers import CompiledProblem
 from planner.model.scenario import Nodes, Scenario
-from planner.ocp.layout import ProblemShape
+from planner.ocp.layout import ProblemShape, SolverKey
 from planner.report.verify import RELEASE_MODELS
 from planner.search.values import shape_for, sweep_nodes
 
@@ -159,7 +159,7 @@ class ProblemCache:
         """The fixed-heading problem on the heading sweep's coarser mesh."""
         return self.get(shape_for(scenario, sweep_nodes(scenario.nodes), False), sweep=True)
 
-    def search_solvers(self, scenario: Scenario) -> list[tuple[ProblemShape, bool, str | None]]:
+    def search_solvers(self, scenario: Scenario) -> list[SolverKey]:
         """The (shape, sweep, variant) solvers a heading search of ``scenario`` uses: the
         sweep's warm continuation and the requested heading-free second opinion."""
         return [
@@ -167,7 +167,7 @@ class ProblemCache:
             (shape_for(scenario, scenario.nodes, True), False, "opinion"),
         ]
 
-    def prepare(self, solvers: list[tuple[ProblemShape, bool, str | None]]) -> float:
+    def prepare(self, solvers: list[SolverKey]) -> float:
         """Build these solvers now (their problems too); the seconds it took, which a search
         adds to its deadline.
 
