@@ -36,7 +36,7 @@ from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.library import library_from_env
-from planner.search.library_start import START_VARIANTS, LibrarySearch
+from planner.search.library_start import LibrarySearch, start_variant
 from planner.search.outcome import plan_result, plan_risk, scenario_request
 from planner.search.problems import ProblemCache
 from planner.search.replan import (
@@ -121,7 +121,7 @@ class Planner:
         for (shape, sweep), problem in self.problems.items():
             if shape.heading_free:
                 handed.append((shape, sweep, "opinion"))
-                variant = START_VARIANTS.get(shape.release_model)
+                variant = start_variant(shape.release_model)
                 if self.library is not None and variant is not None:
                     handed.append((shape, sweep, variant))  # solved on both processes
                     problem.variant(variant)

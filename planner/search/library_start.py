@@ -72,9 +72,9 @@ cold one 1, 1 and 1; the cold one's iterations cost about 1.4x, so the immediate
 keeps the monotone barrier (bench/README.md, "Cold starts")."""
 
 
-def start_variant(scenario: Scenario) -> str | None:
-    """The solver of ``scenario``'s starts from neighbours (:data:`START_VARIANTS`)."""
-    return START_VARIANTS.get(scenario.payload.release.model)
+def start_variant(release_model: str) -> str | None:
+    """The solver of a release model's starts from neighbours (:data:`START_VARIANTS`)."""
+    return START_VARIANTS.get(release_model)
 
 FLYABLE_SHIFT_DEG = 15
 """How far a candidate heading the start cannot fly from is moved to a flyable one."""
@@ -164,7 +164,7 @@ class LibrarySearch:
         if sub is None or sub.mismatch(scenario) is not None:
             return []
         free = shape_for(scenario, scenario.nodes, True)
-        return [(free, False, start_variant(scenario)), (free, False, "opinion")]
+        return [(free, False, start_variant(free.release_model)), (free, False, "opinion")]
 
     def search(
         self, scenario: Scenario, figures: SolverFigures, deadline: float
@@ -204,7 +204,8 @@ class LibrarySearch:
             own_window = window(start.heading_deg, None, WINDOW_DEG)
             values = scenario_values(scenario, window_deg=own_window)
             guess = self.guess(free, start.guess, values, unit_vector(start.heading_deg))
-            jobs.append(Job(values, guess, start_variant(scenario), start.heading_deg))
+            variant = start_variant(free.shape.release_model)
+            jobs.append(Job(values, guess, variant, start.heading_deg))
         if ENVELOPE_OPINION:
             first = jobs[0].values
             envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))
