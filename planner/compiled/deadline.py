@@ -19,8 +19,13 @@ import casadi as ca
 
 from planner.model.feasibility import STOPPED_AT_DEADLINE
 
-__all__ = ["STOPPED_AT_DEADLINE", "StopAtDeadline", "current_stop", "extend_stop",
-           "past_stop", "solving_until"]
+__all__ = ["CHECK_EVERY", "STOPPED_AT_DEADLINE", "StopAtDeadline", "current_stop",
+           "extend_stop", "past_stop", "solving_until"]
+
+CHECK_EVERY = 5
+"""IPOPT iterations between two looks at the clock (``iteration_callback_step``): a call
+into Python costs about 45 us, 3 % of a warm re-plan's 3-4 iterations when made at every
+one; five iterations late is a few milliseconds quiet, a tenth of a second loaded."""
 
 _stop_at = math.inf
 """perf_counter() past which every solve stops; one planner per process, one thread."""

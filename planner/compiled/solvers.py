@@ -18,7 +18,7 @@ import numpy as np
 
 from planner.compiled import codegen
 from planner.compiled.buffered import BufferedFunction, BufferedSolver
-from planner.compiled.deadline import StopAtDeadline, extend_stop
+from planner.compiled.deadline import CHECK_EVERY, StopAtDeadline, extend_stop
 from planner.compiled.newton import NewtonSolver
 from planner.compiled.solver_options import DEFAULT_IPOPT, WARM_IPOPT
 from planner.ocp import blocks
@@ -128,6 +128,7 @@ class CompiledProblem:
             "error_on_fail": False,
             "calc_lam_p": False,
             "iteration_callback": self._stop_at_deadline(),
+            "iteration_callback_step": CHECK_EVERY,  # iteration 0, then every CHECK_EVERY
         }
         name = f"drop_{self.shape.release_model}"
         if self.library is not None:

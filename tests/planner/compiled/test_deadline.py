@@ -43,6 +43,17 @@ def test_a_solve_past_its_stop_ends_at_once_and_without_a_stop_it_converges(plan
     assert _one_solve(planner).return_status == free.return_status  # the stop is gone
 
 
+def test_the_clock_is_read_at_the_first_iteration_and_then_every_few(planner, monkeypatch):
+    looks = []
+    original = deadline.StopAtDeadline.eval
+    monkeypatch.setattr(
+        deadline.StopAtDeadline, "eval", lambda self, arg: looks.append(1) or original(self, arg)
+    )
+    solved = _one_solve(planner)
+    assert solved.iterations > 2 * deadline.CHECK_EVERY
+    assert len(looks) == solved.iterations // deadline.CHECK_EVERY + 1
+
+
 def test_a_plan_whose_solves_are_stopped_asks_for_a_longer_deadline_not_infeasible(planner):
     assert planner.plan(FREE).status == "optimal"
     for request in (SMALL, FREE):  # fixed heading, and the sweep with the helper's walks
