@@ -290,10 +290,12 @@ class Planner:
         state, wind, settings = replan_inputs(state, wind, risk)  # as schemas.ReplanRequest
         old = previous_manoeuvre(previous)
         request = dict(previous["request"])
+        asked = old.scenario  # the previous request's, parsed once
         if wind is not None:
             request["environment"] = {**request.get("environment", {}), "wind": dict(wind)}
+            asked = Scenario.from_dict(request)
         heading_deg = float(previous["heading_deg"])
-        scenario = replace(_along(Scenario.from_dict(request), heading_deg), risk=settings)
+        scenario = replace(_along(asked, heading_deg), risk=settings)
         check_scenario(scenario)
         current = state_in_plane(state, old.heading_xy)
         t_now = time_along(old, current, previous["trajectory"])

@@ -117,7 +117,7 @@ def time_along(
     e, n = plan.heading_xy
     t_rel = plan.release_time
     # The samples are in time order: those of the approach come first.
-    count = bisect.bisect_left([s["t_s"] for s in samples], t_rel)
+    count = bisect.bisect_left(samples, t_rel, key=lambda s: s["t_s"])
     if current[0] >= plan.states[plan.release_node, 0] or count == 0:
         raise ScenarioError(
             "state.position_m",
