@@ -5,7 +5,8 @@ loaded machine let a plan at ``deadline_s`` 2 run 4-5 s in its last solves, past
 service's kill at the deadline plus its grace (issue 23). Each solver carries a
 :class:`StopAtDeadline` iteration callback that asks IPOPT to stop (status
 :data:`STOPPED_AT_DEADLINE`) once the clock passes the stop set by
-:func:`solving_until`; outside that context nothing stops.
+:func:`solving_until`, looking at the first iteration and every :data:`CHECK_EVERY`-th
+after it; outside that context nothing stops.
 """
 
 from __future__ import annotations
