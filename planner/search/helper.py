@@ -57,6 +57,7 @@ class SolveHelper:
     def __init__(self, ipopt: dict[str, Any]) -> None:
         self._ipopt = ipopt
         self._process: subprocess.Popen | None = None
+        self._answers: _UnbufferedAnswers | None = None
         self._pending = False
         self._warming = 0  # warm-ups sent and not yet done
         self._sent: set[SolverKey] = set()  # this process's
@@ -78,14 +79,16 @@ class SolveHelper:
                 MODULES_VARIABLE: ",".join(name for name, _ in modules),
             },
         )
+        assert self._process.stdout is not None
+        self._answers = _UnbufferedAnswers(self._process.stdout)
         pickle.dump(self._ipopt, self._pipes()[0])
 
-    def _pipes(self) -> tuple[IO[bytes], IO[bytes]]:
-        """The running helper's stdin and stdout (both pipes, by :meth:`_start`)."""
-        assert self._process is not None
-        stdin, stdout = self._process.stdin, self._process.stdout
-        assert stdin is not None and stdout is not None
-        return stdin, stdout
+    def _pipes(self) -> tuple[IO[bytes], _UnbufferedAnswers]:
+        """The running helper's stdin and its answers (both pipes, by :meth:`_start`)."""
+        assert self._process is not None and self._answers is not None
+        stdin = self._process.stdin
+        assert stdin is not None
+        return stdin, self._answers
 
     def warm_up(self, solvers: list[SolverKey]) -> None:
         """Start the helper and have it build these (shape, sweep, variant) solvers now.
@@ -178,6 +181,7 @@ class SolveHelper:
     def close(self) -> None:
         """Stop the helper (it exits when its pipe closes)."""
         process, self._process, self._pending, self._warming = self._process, None, False, 0
+        self._answers = None
         if process is None:
             return
         for stream in (process.stdin, process.stdout):
@@ -191,6 +195,50 @@ class SolveHelper:
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
+
+
+class _UnbufferedAnswers:
+    """The helper's stdout read past Python's buffer, so that ``select`` sees every answer
+    not yet read. Through the buffered reader, one read took two warm-up answers that had
+    arrived together: the second sat in the buffer, select never reported it, and the
+    planner waited for a warm-up that was done, solving alone for its whole life."""
+
+    def __init__(self, stdout: IO[bytes]) -> None:
+        self._raw: Any = getattr(stdout, "raw", stdout)  # Popen's pipe is a BufferedReader
+
+    def fileno(self) -> int:
+        return self._raw.fileno()
+
+    def read(self, size: int = -1) -> bytes:
+        """``size`` bytes (fewer only at the end of the stream), as pickle expects."""
+        if size < 0:
+            return self._raw.read()
+        out = bytearray()
+        while len(out) < size:
+            chunk = self._raw.read(size - len(out))
+            if not chunk:
+                break
+            out += chunk
+        return bytes(out)
+
+    def readinto(self, buffer: Any) -> int:
+        view = memoryview(buffer).cast("B")
+        done = 0
+        while done < len(view):
+            count = self._raw.readinto(view[done:])
+            if not count:
+                break
+            done += count
+        return done
+
+    def readline(self) -> bytes:
+        out = bytearray()
+        while not out.endswith(b"\n"):
+            chunk = self._raw.read(1)
+            if not chunk:
+                break
+            out += chunk
+        return bytes(out)
 
 
 def die_with_parent() -> None:

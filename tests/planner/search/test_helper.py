@@ -192,3 +192,24 @@ def test_a_helper_still_warming_up_is_not_waited_for():
         assert raw.cost == pytest.approx(planner.problem(shape).solve(values, guess).cost, abs=1e-9)
     finally:
         helper.close()
+
+
+def test_warm_ups_answered_together_are_all_counted():
+    # Two warm-ups answered before the planner looks (a plan's prepare() while the first
+    # was still building): one buffered read used to take both answers, select() never
+    # saw the second, and the helper was never used again.
+    import select
+
+    helper = SolveHelper({})
+    try:
+        helper.warm_up([])
+        helper.warm_up([])
+        _, answers = helper._pipes()
+        assert select.select([answers], [], [], 60.0)[0], "the helper never answered"
+        time.sleep(1.0)  # the second answer is in the pipe beside the first
+        deadline = time.monotonic() + 10.0
+        while not helper._warmed():
+            assert time.monotonic() < deadline, f"{helper._warming} warm-up(s) never counted"
+            time.sleep(0.05)
+    finally:
+        helper.close()
