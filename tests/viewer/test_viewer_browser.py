@@ -24,7 +24,7 @@ import httpx
 import numpy as np
 import pytest
 from PIL import Image
-from playwright.sync_api import Browser, Page, sync_playwright
+from playwright.sync_api import Browser, Page, expect, sync_playwright
 
 import schemas
 from firedrop.client import FiredropClient, PlanningError
@@ -356,7 +356,7 @@ def test_clicking_the_terrain_places_the_target(page):
 def test_an_impossible_payload_shows_the_services_message(page, client):
     # Far more than 40.8 N of usable thrust can hold: thrust-to-weight below 1.
     heavy = 5.0
-    page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+    tick(page, "Re-plan on change", False)
     set_small_problem(page, payload_kg=heavy)
     type_value(page, "Wind speed", 0.0)
     plan_button(page).click()
@@ -369,7 +369,7 @@ def test_an_impossible_payload_shows_the_services_message(page, client):
     assert normalise(alert.inner_text()) == normalise(str(refused.value))
     dismiss_notifications(page)
     screenshot(page, "viewer-impossible-payload")
-    page.get_by_role("checkbox", name="Re-plan on change").check()
+    tick(page, "Re-plan on change", True)
 
 
 def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: float = 30.0) -> int:
@@ -384,7 +384,7 @@ def show_plume(page: Page, shown: bool) -> None:
     if not box.is_visible():
         page.get_by_text("Safety", exact=True).first.click()
         box.wait_for(state="visible")
-    box.check() if shown else box.uncheck()
+    tick(page, "Show fire plume", shown)
 
 
 def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, client):
@@ -479,7 +479,7 @@ def test_a_plan_downloads_as_an_export_and_as_json(page, client, tmp_path):
 
 def test_a_saved_scenario_loads_back_to_the_same_request(page, client, tmp_path):
     set_small_problem(page, payload_kg=0.85)
-    page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+    tick(page, "Re-plan on change", False)
     open_folder_of(page, "Scenario", "Save scenario")
     name = page.locator("div.mantine-Flex-root", has=page.locator("label", has_text="Plan name"))
     name.last.locator("input").first.fill("ridge east")
@@ -505,11 +505,11 @@ def test_a_saved_scenario_loads_back_to_the_same_request(page, client, tmp_path)
     assert planned == expected
     assert float(input_box(page, "Wind speed").input_value()) == 6.0
     page.get_by_text("ridge east, 6 m/s from 0 deg").first.wait_for(timeout=20_000)
-    page.get_by_role("checkbox", name="Re-plan on change").check()
+    tick(page, "Re-plan on change", True)
 
 
 def test_the_comparison_uses_short_labels_and_highlights_what_differs(page, client):
-    page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+    tick(page, "Re-plan on change", False)
     set_small_problem(page, payload_kg=0.85)
     type_value(page, "Wind speed", 0.0)
     press_plan(page)
@@ -525,15 +525,20 @@ def test_the_comparison_uses_short_labels_and_highlights_what_differs(page, clie
     dismiss_notifications(page)
     screenshot(page, "viewer-compare")
     page.get_by_role("tab", name="Summary").click()
-    page.get_by_role("checkbox", name="Re-plan on change").check()
+    tick(page, "Re-plan on change", True)
 
 
 # Issue 18: the safety modes, the stuck-payload branch, the plume, the conventional ghost.
 
 
 def tick(page: Page, label: str, checked: bool) -> None:
+    """Set a checkbox and wait for the viewer to show it set: viser's checkboxes take their
+    state from the server, and under load Playwright's check() looked before the echo came
+    back ("Clicking the checkbox did not change its state")."""
     box = page.get_by_role("checkbox", name=label)
-    box.check() if checked else box.uncheck()
+    if box.is_checked() != checked:
+        box.click()
+    expect(box).to_be_checked(checked=checked, timeout=15_000)
 
 
 def canvas_pixels(page: Page, name: str) -> np.ndarray:
@@ -544,7 +549,7 @@ def canvas_pixels(page: Page, name: str) -> np.ndarray:
 def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_drawn(page, client):
     from viewer import safety_geometry
 
-    page.get_by_role("checkbox", name="Re-plan on change").uncheck()
+    tick(page, "Re-plan on change", False)
     set_small_problem(page, payload_kg=0.85)
     type_value(page, "Wind speed", 0.0)
     failsafe = page.get_by_role("checkbox", name="Stuck-payload failsafe")
@@ -597,7 +602,7 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     tick(page, "Stuck-payload failsafe", False)
     tick(page, "Zone radius from footprint", True)
     page.get_by_role("button", name="Play").click()
-    page.get_by_role("checkbox", name="Re-plan on change").check()
+    tick(page, "Re-plan on change", True)
 
 
 # Issue 20: the plots follow the animation, the keys, the A/B overlay. No solver is needed to
