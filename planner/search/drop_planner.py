@@ -121,10 +121,13 @@ class Planner:
         for (shape, sweep), problem in self.problems.items():
             if shape.heading_free:
                 handed.append((shape, sweep, "opinion"))
-                variant = start_variant(shape.release_model)
-                if self.library is not None and variant is not None:
-                    handed.append((shape, sweep, variant))  # solved on both processes
-                    problem.variant(variant)
+                if self.library is not None:
+                    # The library's starts, solved on both processes; handed even when they
+                    # are the cold solver, or a plan's prepare() sends the helper them again.
+                    variant = start_variant(shape.release_model)
+                    handed.append((shape, sweep, variant))
+                    if variant is not None:
+                        problem.variant(variant)
                 continue
             if sweep:
                 handed.append((shape, sweep, "warm"))
