@@ -33,6 +33,7 @@ from planner.ocp.shooting import (
     failsafe_interval_following,
     failsafe_interval_variables,
     interval_following,
+    interval_step,
     interval_variables,
     stage_variables,
 )
@@ -99,6 +100,7 @@ class DropProblem:
             self.heading = (self.par["heading_e"], self.par["heading_n"])
         self.vehicle = PlaneVehicle(self.par, self.heading, self.release)
         self.step_of_stage: dict[str, Any] = {}
+        self._steps: dict[tuple[str, int], ca.Function] = {}
         self.intervals: list[ShootingInterval] = []
         self._interval_groups: list[str] = []  # the group whose rows each interval closes
 
@@ -118,6 +120,25 @@ class DropProblem:
         self.nlp = {"x": self.w, "p": self.p, "f": self.cost(), "g": g}
 
     # -- the equations -----------------------------------------------------
+
+    def step(self, stage: str, count: int, j: int, z: list) -> list:
+        """F of eq. 16 over interval ``j`` of ``stage`` (``count`` intervals) from its
+        variables ``z`` (:func:`interval_variables`' order): X[k+1] and the release
+        model's node variables at j + 1.
+
+        Each stage's F is one CasADi function of (z, j, p), called per interval: CasADi
+        expands the call in C++, where stepping the symbols in Python for every interval
+        took half of a problem's build on the VM (bench/README.md, "Building a problem").
+        """
+        key = (stage, count)
+        if key not in self._steps:
+            z_sym = ca.SX.sym("z", len(z))
+            j_sym = ca.SX.sym("j")
+            p_sym = ca.SX.sym("p", self.p.numel())
+            rows = interval_step(self.shape, stage, count, z_sym, j_sym, p_sym)
+            self._steps[key] = ca.Function(f"F_{stage}", [z_sym, j_sym, p_sym], [ca.vertcat(*rows)])
+        out = self._steps[key](ca.vertcat(*z), j, self.p)
+        return [out[i] for i in range(out.numel())]
 
     def start_rows(self) -> list:
         """X[0] is the given state; theta may instead be the trim for the start
@@ -153,8 +174,8 @@ class DropProblem:
             extra = stage_variables(shape, name)  # the release model's node variables
             for j in range(count):
                 k = node + j
-                at_j = [self.blocks[v][j] for v in extra]
-                nxt = self.vehicle.step(name, self.X[k], self.U[k], dt, j, at_j)
+                variables = interval_variables(self.layout, index, k, j, extra)
+                nxt = self.step(name, count, j, [self.w[i] for i in variables])
                 closes = list(range(len(rows), len(rows) + len(nxt)))
                 rows += [self.blocks[v][j + 1] - nxt[N_STATES + i] for i, v in enumerate(extra)]
                 # g has the node variables at j + 1 first, F returns them last.
@@ -165,7 +186,7 @@ class DropProblem:
                         name,
                         count,
                         j,
-                        interval_variables(self.layout, index, k, j, extra),
+                        variables,
                         tuple(closes),
                         interval_following(self.layout, k, j, extra),
                     )
@@ -191,15 +212,14 @@ class DropProblem:
             return [], []
         n = shape.failsafe_intervals
         XF = ca.reshape(self.blocks["XF"], N_STATES, n)
-        UF = ca.reshape(self.blocks["UF"], N_CONTROLS, n)
         nodes = [self.X[shape.release_node]]
         nodes += [[XF[i, j] for i in range(N_STATES)] for j in range(n)]
         dt = self.blocks["tau_F"][0] / n
         self.step_of_stage[FAILSAFE_STAGE] = dt
         dynamics: list = []
         for j in range(n):
-            u = [UF[i, j] for i in range(N_CONTROLS)]
-            nxt = self.vehicle.step(FAILSAFE_STAGE, nodes[j], u, dt, j)
+            variables = failsafe_interval_variables(self.layout, shape, j)
+            nxt = self.step(FAILSAFE_STAGE, n, j, [self.w[i] for i in variables])
             closes = tuple(range(len(dynamics), len(dynamics) + N_STATES))
             dynamics += [a - b for a, b in zip(nodes[j + 1], nxt, strict=True)]
             self.intervals.append(
@@ -207,7 +227,7 @@ class DropProblem:
                     FAILSAFE_STAGE,
                     n,
                     j,
-                    failsafe_interval_variables(self.layout, shape, j),
+                    variables,
                     closes,
                     failsafe_interval_following(self.layout, j),
                 )
@@ -419,8 +439,7 @@ class DropProblem:
         x = [x0[i] for i in range(N_STATES)]
         states = [ca.vertcat(*x)]
         for j in range(n):
-            u = [controls[0, j], controls[1, j]]
-            x = self.vehicle.step("approach", x, u, tau / n, j)
+            x = self.step("approach", n, j, [*x, controls[0, j], controls[1, j], tau])
             states.append(ca.vertcat(*x))
         return ca.Function("approach_rollout", [x0, controls, tau, self.p], [ca.horzcat(*states)])
 

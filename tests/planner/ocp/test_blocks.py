@@ -1,6 +1,7 @@
 """The blocked constraints, Jacobian and Hessian are CasADi's, for every release model,
 heading mode and with or without the stuck-payload branch, the conventional drop's
-envelope rows and the fire zone's keep-out rows."""
+envelope rows and the fire zone's keep-out rows; and the shooting rows both start from
+are F of eq. 16 flown in plain floats."""
 
 import functools
 
@@ -14,6 +15,7 @@ from planner.model.release import RELEASE_MODELS, release_model_class
 from planner.ocp.blocks import blocked_constraints, blocked_hessian
 from planner.ocp.layout import ProblemShape
 from planner.ocp.problem import DropProblem
+from planner.ocp.shooting import interval_step
 
 SHAPES = [
     ProblemShape(model, 4, release_model_class(model).stage_intervals(3), 5, free, failsafe)
@@ -84,14 +86,16 @@ def _nonzeros(outputs) -> np.ndarray:
     return np.concatenate([np.array(out.nonzeros()) for out in outputs])
 
 
-@pytest.mark.parametrize(
-    "shape",
-    SHAPES,
-    ids=lambda s: f"{s.release_model}-{s.heading_free}"
-    + ("-failsafe" if s.failsafe else "")
-    + ("-envelope" if s.envelope else "")
-    + ("-keepout" if s.keep_out else ""),
-)
+def _shape_id(s: ProblemShape) -> str:
+    return (
+        f"{s.release_model}-{s.heading_free}"
+        + ("-failsafe" if s.failsafe else "")
+        + ("-envelope" if s.envelope else "")
+        + ("-keepout" if s.keep_out else "")
+    )
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=_shape_id)
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), sigma=st.floats(0.0, 10.0))
 def test_blocked_functions_equal_casadis(shape, seed, sigma):
@@ -122,6 +126,33 @@ def test_blocked_functions_equal_casadis(shape, seed, sigma):
             lam[rows.start + 1] += 1.0
             # (exactly: far from the keep-out's step its curvature is e^-16 small)
             assert not np.array_equal(_nonzeros(blocked(x, p, sigma, lam)), before), group
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=_shape_id)
+def test_each_shooting_row_is_the_next_node_less_f_flown_in_floats(shape):
+    # The problem steps each interval through one CasADi function per stage; the same
+    # F, called on plain floats, steps nothing symbolic, so the wiring of each interval
+    # (its variables, rows and following node) is checked against the model itself.
+    problem, pairs = _functions(shape)
+    reference, _ = pairs["nlp_g"]
+    x, p, _ = _point(problem, np.random.default_rng(7))
+    g = np.array(reference(x, p)).ravel()
+    for interval in problem.intervals:
+        z = [float(x[i]) for i in interval.variables]
+        flown = interval_step(shape, interval.stage, interval.count, z, interval.j, list(p))
+        np.testing.assert_allclose(
+            g[list(interval.rows)], x[list(interval.following)] - np.array(flown),
+            rtol=1e-12, atol=1e-12,
+        )
+    if not shape.heading_free:  # the re-plans' roll-out flies the approach's F too
+        parts = problem.layout.unpack(x)
+        rolled = np.array(problem.approach_rollout()(parts["X"][0], parts["U"][: shape.approach].T,
+                                                      parts["tau"][0], p))
+        node = [float(v) for v in parts["X"][0]]
+        for j in range(shape.approach):
+            z = [*node, *parts["U"][j], parts["tau"][0]]
+            node = interval_step(shape, "approach", shape.approach, z, j, list(p))
+            np.testing.assert_allclose(rolled[:, j + 1], node, rtol=1e-12, atol=1e-12)
 
 
 def test_entries_outside_casadis_sparsity_are_refused():
