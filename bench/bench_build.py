@@ -1,7 +1,7 @@
 """Building the problems: ``DropProblem`` of today's tree against a git revision's, in one run.
 
-Not part of ``make bench``: the measurement behind bench/README.md's "Building the
-problems". Every problem a default request meets (3 release models x fixed heading,
+Not part of ``make bench``: the measurement behind bench/README.md's "Building a
+problem". Every problem a default request meets (3 release models x fixed heading,
 free heading and the sweep's mesh: what ``Planner.warm_up`` builds) is built by
 planner/ocp/problem.py of ``--baseline-rev`` loaded beside today's, the two taking
 turns ``--repeats`` times. It prints each problem's median build time in both and
@@ -14,16 +14,13 @@ the two NLPs give the same f, g and constraint Jacobian at a random point.
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import subprocess
-import tempfile
 import time
-from pathlib import Path
 from types import ModuleType
 
 import casadi as ca
 import numpy as np
 
+from bench.revision import load_revision
 from planner.model.scenario import Nodes
 from planner.ocp import problem as today
 from planner.ocp.layout import ProblemShape
@@ -31,21 +28,6 @@ from planner.search.problems import request_shapes
 
 BASELINE_REV = "82149a2"
 """The tree before each stage's F became one CasADi function (stop 30)."""
-
-
-def load_revision(rev: str) -> ModuleType:
-    """planner/ocp/problem.py as it was at ``rev``, imported beside today's."""
-    source = subprocess.run(
-        ["git", "show", f"{rev}:planner/ocp/problem.py"], capture_output=True, text=True,
-        check=True,
-    ).stdout
-    path = Path(tempfile.mkdtemp()) / "problem_baseline.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("problem_baseline", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def built_s(module: ModuleType, shape: ProblemShape) -> tuple[float, object]:
@@ -72,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--baseline-rev", default=BASELINE_REV)
     args = parser.parse_args(argv)
-    baseline = load_revision(args.baseline_rev)
+    baseline = load_revision(args.baseline_rev, "planner/ocp/problem.py")
     rng = np.random.default_rng(1)
     print(f"| problem | {args.baseline_rev} ms | today ms | ratio | IPOPT on the VM ms | "
           "same f, g, Jacobian |")

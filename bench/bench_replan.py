@@ -25,17 +25,14 @@ re-plan by re-plan, and the largest deviation of the answer from the baseline's
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import subprocess
-import tempfile
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 
 from bench.bench_planner import NO_RISK, _state_after
+from bench.revision import load_revision
 from bench.scenarios import paper_experiment, random_scenarios
 from planner import Planner, ScenarioError
 from planner.compiled.codegen import cache_dir
@@ -68,23 +65,6 @@ class ArmFigures:
     ms: dict[int, list[float]] = field(default_factory=dict)  # case -> times
     answers: dict[int, tuple[float, np.ndarray, float]] = field(default_factory=dict)
     failed: int = 0
-
-
-def load_revision(rev: str) -> ModuleType:
-    """planner/search/replan.py as it was at ``rev``, imported beside today's."""
-    source = subprocess.run(
-        ["git", "show", f"{rev}:planner/search/replan.py"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    path = Path(tempfile.mkdtemp()) / "replan_baseline.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("replan_baseline", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def cases(planner: Planner, per_model: int, seed: int, paper: int) -> list[Case]:
@@ -192,7 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(args.arms) - {"baseline", "ipopt", "newton"}
     if unknown:
         parser.error(f"unknown arms {sorted(unknown)}: use baseline, ipopt, newton")
-    modules = {"today": replan, "baseline": load_revision(args.baseline_rev)}
+    baseline = load_revision(args.baseline_rev, "planner/search/replan.py")
+    modules = {"today": replan, "baseline": baseline}
     planner = Planner(helper=False)
     try:
         all_cases = cases(planner, args.per_model, args.seed, args.paper_repeats)
