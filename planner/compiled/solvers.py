@@ -25,6 +25,9 @@ from planner.ocp import blocks
 from planner.ocp.layout import Layout, ProblemShape, RawSolution, pack_parameters
 from planner.ocp.problem import DropProblem
 
+VM_DERIVATIVES = {"grad_f": "nlp_grad_f", "jac_g": "nlp_jac_g", "hess_lag": "nlp_hess_l"}
+"""nlpsol's options for the derivative functions, and the names the solver gives its own."""
+
 REPLAN_SOLVERS = ("ipopt", "newton")
 """How the warm solver solves a re-plan: IPOPT (the default), or the active-set Newton
 steps of :mod:`planner.compiled.newton` with IPOPT as the fallback (not faster here:
@@ -92,6 +95,7 @@ class CompiledProblem:
         ]
         self.library = codegen.cached_library(self.key)
         self._deadline_callback: StopAtDeadline | None = None
+        self._vm_derivatives: dict[str, ca.Function] = {}
         # The solvers as called, by variant (None: the cold one), each with its buffers.
         self._solvers: dict[str | None, BufferedSolver] = {
             None: BufferedSolver(self._nlpsol(self._ipopt))
@@ -133,7 +137,14 @@ class CompiledProblem:
         name = f"drop_{self.shape.release_model}"
         if self.library is not None:
             return ca.nlpsol(name, "ipopt", str(self.library), options)
-        return ca.nlpsol(name, "ipopt", self.ocp.nlp, options)
+        # On the VM, every solver of this NLP takes the first one's derivative functions:
+        # CasADi would build the Jacobian and the Hessian again for each (0.2-0.9 s).
+        solver = ca.nlpsol(name, "ipopt", self.ocp.nlp, {**options, **self._vm_derivatives})
+        if not self._vm_derivatives:
+            self._vm_derivatives = {
+                option: solver.get_function(made) for option, made in VM_DERIVATIVES.items()
+            }
+        return solver
 
     def _stop_at_deadline(self) -> StopAtDeadline:
         """The iteration callback that stops a solve at the plan's deadline, made once

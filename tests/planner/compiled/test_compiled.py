@@ -135,3 +135,34 @@ def test_re_flight_steps_compiled_later_are_swapped_in(tmp_path, monkeypatch):
     expected, got = on_vm.function(z0, q), on_library.function(z0, q)
     for a, b in zip(expected, got, strict=True):
         assert np.allclose(np.array(a), np.array(b), atol=1e-9)
+
+
+def test_on_the_vm_a_problems_solvers_share_the_first_ones_derivatives(tmp_path, monkeypatch):
+    # CasADi would build the Jacobian and the Hessian again for every option variant;
+    # handed the cold solver's, a variant solves exactly as a solver built on its own.
+    from planner.compiled.solver_options import FULL_VARIANTS
+    from planner.compiled.solvers import VM_DERIVATIVES, CompiledProblem
+    from planner.model.environment import unit_vector
+    from planner.search.guess import envelope_guess
+    from planner.search.heading import window
+    from planner.search.values import scenario_values
+
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))  # empty: CasADi's VM
+    free = {key: value for key, value in SMALL.items() if key != "constraints"}
+    scenario = Scenario.from_dict(free)
+    shape = shape_for(scenario, scenario.nodes, True)
+    problem = CompiledProblem(shape, variants=FULL_VARIANTS)
+    assert problem.library is None
+    for made in VM_DERIVATIVES.values():
+        shared = problem.variant("opinion").get_function(made)
+        assert hash(shared) == hash(problem.solver.get_function(made)), made
+    alone = CompiledProblem(shape, ipopt=FULL_VARIANTS["opinion"])  # its cold solver: built alone
+    assert hash(alone.solver.get_function("nlp_hess_l")) != hash(
+        problem.solver.get_function("nlp_hess_l")
+    )
+    values = scenario_values(scenario, window_deg=window(20.0, None, 50.0))
+    guess = envelope_guess(problem, values, unit_vector(20.0))
+    variant, own = problem.solve(values, guess, variant="opinion"), alone.solve(values, guess)
+    assert variant.return_status == own.return_status == "Solve_Succeeded"
+    assert variant.iterations == own.iterations
+    np.testing.assert_array_equal(variant.w, own.w)
