@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 from types import ModuleType
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -62,15 +63,16 @@ def main(argv: list[str] | None = None) -> int:
     totals = [0.0, 0.0, 0.0]
     for shape, _ in request_shapes(Nodes()):
         times: dict[str, list[float]] = {"baseline": [], "today": []}
+        built: dict[str, Any] = {}  # the last of each, for the checks below
         for _ in range(args.repeats):
             for name, module in (("baseline", baseline), ("today", today)):
-                seconds, built = built_s(module, shape)
+                seconds, built[name] = built_s(module, shape)
                 times[name].append(seconds)
         old, new = np.median(times["baseline"]) * 1e3, np.median(times["today"]) * 1e3
         began = time.perf_counter()
-        ca.nlpsol("vm", "ipopt", built.nlp, {"print_time": False})  # type: ignore[attr-defined]
+        ca.nlpsol("vm", "ipopt", built["today"].nlp, {"print_time": False})
         ipopt_ms = (time.perf_counter() - began) * 1e3
-        same = same_nlp(baseline.DropProblem(shape), built, rng)
+        same = same_nlp(built["baseline"], built["today"], rng)
         totals = [totals[0] + old, totals[1] + new, totals[2] + ipopt_ms]
         print(f"| {shape.key} | {old:.0f} | {new:.0f} | {new / old:.2f} | {ipopt_ms:.0f} | "
               f"{'yes' if same else 'NO'} |")

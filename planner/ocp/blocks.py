@@ -37,7 +37,7 @@ import casadi as ca
 import numpy as np
 
 from planner.ocp.problem import DropProblem
-from planner.ocp.shooting import ShootingInterval, interval_step
+from planner.ocp.shooting import ShootingInterval, interval_symbols
 
 
 class _Scatter:
@@ -86,11 +86,10 @@ def _positions(intervals: list[ShootingInterval]) -> ca.DM:
     return ca.DM([[interval.j for interval in intervals]])
 
 
-def _interval_symbols(problem: DropProblem, stage: str, count: int, interval: ShootingInterval):
-    z = ca.SX.sym("z", len(interval.variables))
-    j = ca.SX.sym("j")
-    p = ca.SX.sym("p", len(problem.parameter_names))
-    return z, j, p, ca.vertcat(*interval_step(problem.shape, stage, count, z, j, p))
+def _symbols(problem: DropProblem, stage: str, count: int, interval: ShootingInterval):
+    """:func:`interval_symbols` of one of ``problem``'s intervals."""
+    size, parameters = len(interval.variables), len(problem.parameter_names)
+    return interval_symbols(problem.shape, stage, count, size, parameters)
 
 
 def _triplets(matrix: ca.SX) -> list[tuple[int, int]]:
@@ -112,7 +111,7 @@ def blocked_constraints(problem: DropProblem, reference: ca.Function, jacobian: 
     g = _Scatter(reference.sparsity_out(0), "constraint")
     jac = _Scatter(reference.sparsity_out(1), "Jacobian") if jacobian else None
     for (stage, count), intervals in _stages(problem).items():
-        z, j, p_sym, step = _interval_symbols(problem, stage, count, intervals[0])
+        z, j, p_sym, step = _symbols(problem, stage, count, intervals[0])
         d_step = ca.jacobian(-step, z)
         outputs = [-step, ca.vertcat(*d_step.nonzeros())] if jacobian else [-step]
         block = ca.Function(f"{stage}_interval_g", [z, j, p_sym], outputs)
@@ -161,7 +160,7 @@ def blocked_hessian(problem: DropProblem, reference: ca.Function) -> ca.Function
         return [tuple(sorted((variables[a], variables[b]))) for a, b in entries]
 
     for (stage, count), intervals in _stages(problem).items():
-        z, j, p_sym, step = _interval_symbols(problem, stage, count, intervals[0])
+        z, j, p_sym, step = _symbols(problem, stage, count, intervals[0])
         lam_sym = ca.SX.sym("lam", step.numel())
         block = ca.triu(ca.hessian(-ca.dot(lam_sym, step), z)[0])
         function = ca.Function(

@@ -33,7 +33,7 @@ from planner.ocp.shooting import (
     failsafe_interval_following,
     failsafe_interval_variables,
     interval_following,
-    interval_step,
+    interval_symbols,
     interval_variables,
     stage_variables,
 )
@@ -132,11 +132,8 @@ class DropProblem:
         """
         key = (stage, count)
         if key not in self._steps:
-            z_sym = ca.SX.sym("z", len(z))
-            j_sym = ca.SX.sym("j")
-            p_sym = ca.SX.sym("p", self.p.numel())
-            rows = interval_step(self.shape, stage, count, z_sym, j_sym, p_sym)
-            self._steps[key] = ca.Function(f"F_{stage}", [z_sym, j_sym, p_sym], [ca.vertcat(*rows)])
+            symbols = interval_symbols(self.shape, stage, count, len(z), self.p.numel())
+            self._steps[key] = ca.Function(f"F_{stage}", list(symbols[:3]), [symbols[3]])
         out = self._steps[key](ca.vertcat(*z), j, self.p)
         return [out[i] for i in range(out.numel())]
 

@@ -13,6 +13,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import casadi as ca
+
 from planner.model.dynamics import felt_gravity, rk4_step, state_derivative
 from planner.model.environment import in_plane, in_plane_thrust_limit
 from planner.model.release import ReleaseModel
@@ -155,3 +157,13 @@ def interval_step(shape: ProblemShape, stage: str, count: int, z, j, p) -> list:
     return vehicle.step(stage, x, u, z[7] / count, j, variables)
 
 
+
+
+def interval_symbols(shape: ProblemShape, stage: str, count: int, size: int, parameters: int):
+    """F of eq. 16 for one interval of ``stage`` on fresh symbols: (z, j, p, F's rows as one
+    column), z of ``size`` in :func:`interval_variables`' order and p of ``parameters``;
+    the problem calls it per interval, its blocked derivatives differentiate it."""
+    z = ca.SX.sym("z", size)
+    j = ca.SX.sym("j")
+    p = ca.SX.sym("p", parameters)
+    return z, j, p, ca.vertcat(*interval_step(shape, stage, count, z, j, p))
