@@ -10,16 +10,23 @@ each stage first (structure detection "auto"). Immediate release, no wind,
 level ground, 40 approach and 40 recovery intervals, cost t_f + p_z - v_x at
 release.
 
+Then the re-plan's case: each solver starts again from its own solution (primal and
+multipliers) with the vehicle's start moved 0.5 m on, IPOPT with the planner's warm
+options (:data:`~planner.compiled.solver_options.WARM_IPOPT`), fatrop with a small
+barrier and bound push (CasADi's fatrop takes no ``warm_start_init_point``).
+
     .venv/bin/python -m bench.probe_fatrop
 """
 
 from __future__ import annotations
 
 import math
+import statistics
 import time
 
 import casadi as ca
 
+from planner.compiled.solver_options import WARM_IPOPT
 from planner.model.constants import GRAVITY_MPS2
 from planner.model.dynamics import rk4_step, state_derivative
 
@@ -85,23 +92,35 @@ def lifted_problem():
     return nlp, args, equality
 
 
+SOLVERS = {
+    "ipopt": ("ipopt", {"ipopt": {"print_level": 0, "sb": "yes", "mu_strategy": "adaptive"}}),
+    "fatrop": ("fatrop", {"structure_detection": "auto", "fatrop": {"print_level": 0}}),
+}
+WARM = {
+    "ipopt": {"ipopt": {"print_level": 0, "sb": "yes", **WARM_IPOPT}},
+    "fatrop": {"fatrop": {"print_level": 0, "mu_init": 1e-6, "bound_push": 1e-6}},
+}
+
+
+def timed(solver: ca.Function, args: dict, repeats: int = 7) -> tuple[dict, float]:
+    """The solver's answer and its median wall time in ms (after one untimed call)."""
+    out = solver(**args)
+    walls = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        out = solver(**args)
+        walls.append((time.perf_counter() - started) * 1e3)
+    return out, statistics.median(walls)
+
+
 def main() -> int:
     nlp, args, equality = lifted_problem()
-    solvers = {
-        "ipopt": {"ipopt": {"print_level": 0, "sb": "yes", "mu_strategy": "adaptive"}},
-        "fatrop": {
-            "structure_detection": "auto",
-            "equality": equality,
-            "fatrop": {"print_level": 0},
-        },
-    }
-    for name, options in solvers.items():
-        solver = ca.nlpsol(name, name, nlp, {"print_time": False, **options})
-        solver(**args)
-        started = time.perf_counter()
-        for _ in range(5):
-            out = solver(**args)
-        wall_ms = (time.perf_counter() - started) / 5 * 1e3
+    moved = {**args, "lbx": list(args["lbx"]), "ubx": list(args["ubx"])}
+    moved["lbx"][0] = moved["ubx"][0] = args["lbx"][0] + 0.5  # the vehicle flew on
+    for name, (plugin, options) in SOLVERS.items():
+        extra = {"equality": equality} if plugin == "fatrop" else {}
+        solver = ca.nlpsol(name, plugin, nlp, {"print_time": False, **options, **extra})
+        out, wall_ms = timed(solver, args)
         stats = solver.stats()
         evaluations = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp")) * 1e3
         iterations = stats.get("iter_count", 0)
@@ -110,6 +129,12 @@ def main() -> int:
             f"  function evaluations {evaluations:.1f} ms"
             f"  solver's own work {(wall_ms - evaluations) / max(iterations, 1):.2f} ms/iteration"
         )
+        warm = ca.nlpsol(f"{name}_warm", plugin, nlp,
+                         {"print_time": False, **options, **WARM[name], **extra})
+        start = {**moved, "x0": out["x"], "lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}
+        again, warm_ms = timed(warm, start)
+        print(f"{name:6s} warm, the start 0.5 m on: J {float(again['f']):.6f}  iterations "
+              f"{warm.stats().get('iter_count', 0)}  solve {warm_ms:.1f} ms")
     return 0
 
 
