@@ -55,17 +55,8 @@ def envelope(vehicle: schemas.Vehicle, payload_kg: float) -> schemas.EnvelopeRes
     )
 
 
-def make_plan(
-    heading_deg: float = 30.0,
-    grade_percent: float = 20.0,
-    uphill_bearing_deg: float = 120.0,
-    release_model: str = "immediate",
-    fall_time_s: float = 1.2,
-    release_velocity_t: tuple[float, float] = (12.0, -3.0),
-    stuck_hits_terrain: bool = True,
-    plan_id: str = "p-test-1",
-) -> schemas.Plan:
-    """A plausible plan in the plane T of ``heading_deg`` over the given terrain."""
+def _plane(heading_deg: float, grade_percent: float, uphill_bearing_deg: float):
+    """x_T, the terrain's gradient vector r and the rise per metre along x_T."""
     x_t = np.array([math.sin(math.radians(heading_deg)), math.cos(math.radians(heading_deg))])
     r = (
         grade_percent
@@ -74,23 +65,20 @@ def make_plan(
             [math.sin(math.radians(uphill_bearing_deg)), math.cos(math.radians(uphill_bearing_deg))]
         )
     )
-    rise = float(x_t @ r)  # terrain rise per metre along the heading
+    return x_t, r, float(x_t @ r)
 
-    def enu(x, z):
-        return [float(x * x_t[0]), float(x * x_t[1]), float(z)]
 
-    # The release (first parcel) hits the target: p + v t_ff = 0 and z + v_z t - g t^2/2 = 0.
+def _stages(release_model, fall_time_s, release_velocity_t, rise, t_app, t_rec, dt, entry):
+    """Each stage's (name, times, x, v_x, z, v_z) in the plane, the release point (first
+    parcel on the target: p + v t_ff = 0 and z + v_z t - g t^2/2 = 0), the release stage's
+    length and the recovery's start time."""
     vx, vz = release_velocity_t
     x_rel = -vx * fall_time_s
     z_rel = -vz * fall_time_s + 0.5 * G * fall_time_s**2
-    t_app, t_rel_len, t_rec = 3.5, (0.0 if release_model == "immediate" else 0.4), 3.0
-    dt = 0.05
-    entry_x, entry_z = -40.0, 25.0
-
-    samples = []
+    t_rel_len = 0.0 if release_model == "immediate" else 0.4
     t_grid_app = np.arange(0.0, t_app, dt)
-    px, pvx = hermite(entry_x, 0.0, x_rel, vx, t_app, t_grid_app)
-    pz, pvz = hermite(entry_z, 0.0, z_rel, vz, t_app, t_grid_app)
+    px, pvx = hermite(entry[0], 0.0, x_rel, vx, t_app, t_grid_app)
+    pz, pvz = hermite(entry[1], 0.0, z_rel, vz, t_app, t_grid_app)
     stages = [("approach", t_grid_app, px, pvx, pz, pvz)]
     t0 = t_app
     if t_rel_len > 0:
@@ -109,11 +97,13 @@ def make_plan(
     rx, rvx = hermite(x_end, vx, x_end + 20.0, 4.0, t_rec, t_grid)
     rz, rvz = hermite(z_end, vz, z_end + 6.0 + rise * 20.0, 1.0, t_rec, t_grid)
     stages.append(("recovery", t0 + t_grid, rx, rvx, rz, rvz))
+    return stages, (x_rel, z_rel), t_rel_len, t0
 
-    vehicle = schemas.Vehicle()
-    payload_kg = 0.85
+
+def _samples(stages, enu, vehicle, payload_kg, t_rel, t_end) -> list[schemas.TrajectorySample]:
+    """The trajectory's samples: the payload aboard until the release, then poured out."""
     m_full = vehicle.mass_kg + payload_kg
-    t_rel, t_end = t_app, t_app + t_rel_len
+    samples = []
     for name, ts, xs, vxs, zs, vzs in stages:
         for t, x, v_x, z, v_z in zip(ts, xs, vxs, zs, vzs, strict=True):
             if t < t_rel:
@@ -130,44 +120,97 @@ def make_plan(
                     thrust_n=40.8, mass_kg=float(mass),
                 )
             )  # fmt: skip
+    return samples
 
-    # The stuck path: keep diving straight along the release velocity until the terrain.
-    rel_p = np.array(enu(x_rel, z_rel))
-    rel_v = np.array(enu(vx, vz))
-    if stuck_hits_terrain:
+
+def _stuck_path(rel_p, rel_v, r, t_rel, hits_terrain, enu, release_xz, vx):
+    """The stuck path: diving straight along the release velocity until the terrain, or
+    (``hits_terrain`` false) a climb that clears it."""
+    if hits_terrain:
         # Height above terrain h(s) = z + v_z s - r.(p_xy + v_xy s) reaches 0 at:
         s_hit = -(rel_p[2] - r @ rel_p[:2]) / (rel_v[2] - r @ rel_v[:2])
         impact = rel_p + rel_v * s_hit
         # Sampled at 0.05 s; the last sample lies past the ground, as a real integrator's may.
         path = [list(rel_p + rel_v * s) for s in np.arange(0.0, s_hit + 0.05, 0.05)]
-        failure = schemas.ReleaseFailure(
+        return schemas.ReleaseFailure(
             hits_terrain=True, impact_m=list(impact), impact_time_s=float(t_rel + s_hit),
             impact_speed_mps=float(np.linalg.norm(rel_v)), min_clearance_m=0.0, path_m=path,
         )  # fmt: skip
-    else:
-        path = [enu(x_rel + vx * s, z_rel + 2.0 * s) for s in np.arange(0.0, 2.0, 0.05)]
-        failure = schemas.ReleaseFailure(
-            hits_terrain=False, impact_m=None, impact_time_s=None, impact_speed_mps=None,
-            min_clearance_m=4.2, path_m=path,
-        )  # fmt: skip
+    x_rel, z_rel = release_xz
+    path = [enu(x_rel + vx * s, z_rel + 2.0 * s) for s in np.arange(0.0, 2.0, 0.05)]
+    return schemas.ReleaseFailure(
+        hits_terrain=False, impact_m=None, impact_time_s=None, impact_speed_mps=None,
+        min_clearance_m=4.2, path_m=path,
+    )  # fmt: skip
 
+
+def _release_and_footprint(release_model, payload_kg, t_rel_len, x_t, r):
+    """The request's release model and, for a gradual one, a footprint of six parcels."""
+    if release_model == "immediate":
+        return schemas.ImmediateRelease(), None
+    release = schemas.PumpRelease(flow_kg_per_s=payload_kg / t_rel_len)
+    parcels = [[0.4 * i * x_t[0], 0.4 * i * x_t[1], 0.0] for i in range(6)]
+    for p in parcels:
+        p[2] = float(np.array(p[:2]) @ r)
+    centroid = np.mean(parcels, axis=0)
+    footprint = schemas.Footprint(
+        aim="first", first_m=parcels[0], last_m=parcels[-1], centroid_m=list(centroid),
+        spread_m=0.7, length_m=2.0, parcels_m=parcels,
+    )  # fmt: skip
+    return release, footprint
+
+
+def _verification(samples, r, peak, failure) -> schemas.Verification:
+    """A re-flight's figures: a small miss, the samples' least clearance above the terrain."""
     positions = np.array([s.position_m for s in samples])
     clearance = positions[:, 2] - positions[:, :2] @ r
     k = int(np.argmin(clearance))
+    return schemas.Verification(
+        integrator="made-up",
+        impact_m=[0.05, -0.02, 0.0],
+        miss_distance_m=0.054,
+        centroid_miss_m=0.054,
+        min_clearance_m=float(clearance[k]),
+        min_clearance_position_m=list(positions[k]),
+        min_clearance_time_s=float(samples[k].t_s),
+        peak_speed_mps=peak,
+        max_state_error_m=0.01,
+        survives_release_failure=not failure.hits_terrain,
+        release_failure=failure,
+    )
 
-    if release_model == "immediate":
-        release = schemas.ImmediateRelease()
-        footprint = None
-    else:
-        release = schemas.PumpRelease(flow_kg_per_s=payload_kg / t_rel_len)
-        parcels = [[0.4 * i * x_t[0], 0.4 * i * x_t[1], 0.0] for i in range(6)]
-        for p in parcels:
-            p[2] = float(np.array(p[:2]) @ r)
-        centroid = np.mean(parcels, axis=0)
-        footprint = schemas.Footprint(
-            aim="first", first_m=parcels[0], last_m=parcels[-1], centroid_m=list(centroid),
-            spread_m=0.7, length_m=2.0, parcels_m=parcels,
-        )  # fmt: skip
+
+def make_plan(
+    heading_deg: float = 30.0,
+    grade_percent: float = 20.0,
+    uphill_bearing_deg: float = 120.0,
+    release_model: str = "immediate",
+    fall_time_s: float = 1.2,
+    release_velocity_t: tuple[float, float] = (12.0, -3.0),
+    stuck_hits_terrain: bool = True,
+    plan_id: str = "p-test-1",
+) -> schemas.Plan:
+    """A plausible plan in the plane T of ``heading_deg`` over the given terrain."""
+    x_t, r, rise = _plane(heading_deg, grade_percent, uphill_bearing_deg)
+
+    def enu(x, z):
+        return [float(x * x_t[0]), float(x * x_t[1]), float(z)]
+
+    vx, vz = release_velocity_t
+    t_app, t_rec, dt = 3.5, 3.0, 0.05
+    entry_x, entry_z = -40.0, 25.0
+    stages, (x_rel, z_rel), t_rel_len, t0 = _stages(
+        release_model, fall_time_s, release_velocity_t, rise, t_app, t_rec, dt, (entry_x, entry_z)
+    )
+    vehicle = schemas.Vehicle()
+    payload_kg = 0.85
+    t_rel, t_end = t_app, t_app + t_rel_len
+    samples = _samples(stages, enu, vehicle, payload_kg, t_rel, t_end)
+    rel_p = np.array(enu(x_rel, z_rel))
+    rel_v = np.array(enu(vx, vz))
+    failure = _stuck_path(rel_p, rel_v, r, t_rel, stuck_hits_terrain, enu, (x_rel, z_rel), vx)
+
+    release, footprint = _release_and_footprint(release_model, payload_kg, t_rel_len, x_t, r)
 
     request = schemas.PlanRequest(
         payload=schemas.Payload(mass_kg=payload_kg, release=release),
@@ -207,19 +250,7 @@ def make_plan(
         peak_horizontal_speed_mps=peak,
         speed_gain=peak / env.loaded.v_nd_mps,
         footprint=footprint,
-        verification=schemas.Verification(
-            integrator="made-up",
-            impact_m=[0.05, -0.02, 0.0],
-            miss_distance_m=0.054,
-            centroid_miss_m=0.054,
-            min_clearance_m=float(clearance[k]),
-            min_clearance_position_m=list(positions[k]),
-            min_clearance_time_s=float(samples[k].t_s),
-            peak_speed_mps=peak,
-            max_state_error_m=0.01,
-            survives_release_failure=not stuck_hits_terrain,
-            release_failure=failure,
-        ),  # fmt: skip
+        verification=_verification(samples, r, peak, failure),
         solver=schemas.SolverFigures(
             iterations=42, wall_ms=123.0, solves=3, return_status="Solve_Succeeded"
         ),
