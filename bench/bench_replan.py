@@ -67,14 +67,17 @@ class ArmFigures:
     failed: int = 0
 
 
-def cases(planner: Planner, per_model: int, seed: int, paper: int) -> list[Case]:
+def cases(
+    planner: Planner,
+    per_model: int,
+    seed: int,
+    paper: int,
+    models: tuple[str, ...] = ("immediate", "pump", "bucket"),
+) -> list[Case]:
     """The plans and the states to re-plan from (two re-plans each)."""
     rng = np.random.default_rng(seed)
     classes = [("paper experiment", [paper_experiment()] * paper)]
-    classes += [
-        (f"random {m}", random_scenarios(per_model, m, seed))
-        for m in ("immediate", "pump", "bucket")
-    ]
+    classes += [(f"random {m}", random_scenarios(per_model, m, seed)) for m in models]
     out = []
     for name, requests in classes:
         for asked in requests:

@@ -34,8 +34,9 @@ import casadi as ca
 import numpy as np
 
 from bench.probe_start_options import Start, captured_starts, solve_once
-from planner.ocp.layout import pack_parameters
+from planner.ocp.layout import N_CONTROLS, N_STATES, pack_parameters
 from planner.ocp.problem import DropProblem
+from planner.ocp.shooting import ShootingInterval
 
 
 @dataclass
@@ -50,23 +51,20 @@ class Lifted:
     bound_at: list[int]  # old w index -> the lifted position that carries its bounds
 
 
-def _stage_of_variables(ocp: DropProblem) -> tuple[dict[int, int], set[int]]:
-    """Each node variable's node (X, U and the node variables an interval closes), and
-    the set of closed variables (they are states)."""
+def _node_of(interval: ShootingInterval) -> int:
+    """The node k an interval starts from: its z starts with X[k], and X starts w."""
+    return interval.variables[0] // N_STATES
+
+
+def _stage_of_variables(ocp: DropProblem) -> dict[int, int]:
+    """Each node variable's node: X, U and the node variables an interval closes."""
     lay, n = ocp.layout, sum(count for _, count in ocp.shape.stages)
-    node: dict[int, int] = {}
     x, u = lay.slice("X").start, lay.slice("U").start
-    for k in range(n + 1):
-        node.update({x + 5 * k + i: k for i in range(5)})
-    for k in range(n):
-        node.update({u + 2 * k + i: k for i in range(2)})
-    closed: set[int] = set()
+    node = {x + N_STATES * k + i: k for k in range(n + 1) for i in range(N_STATES)}
+    node.update({u + N_CONTROLS * k + i: k for k in range(n) for i in range(N_CONTROLS)})
     for interval in ocp.intervals:
-        k = interval.variables[0] // 5  # z starts with X[k], and X starts w
-        for v in interval.following:
-            closed.add(v)
-            node[v] = k + 1
-    return node, closed
+        node.update({v: _node_of(interval) + 1 for v in interval.following})
+    return node
 
 
 def _rows_by_stage(
@@ -84,7 +82,7 @@ def _rows_by_stage(
     gap_rows: dict[int, list[int]] = {k: [] for k in range(n)}
     shooting: set[int] = set()
     for interval in ocp.intervals:
-        k = interval.variables[0] // 5
+        k = _node_of(interval)
         by_following = dict(zip(interval.following, interval.rows, strict=True))
         gap_rows[k] = [by_following[i] for i in states[k + 1]]
         shooting.update(interval.rows)
@@ -105,10 +103,9 @@ def lift(ocp: DropProblem) -> Lifted:
         raise SystemExit("the stuck-payload branch is not lifted by this probe")
     n = sum(count for _, count in ocp.shape.stages)
     w, g = ocp.nlp["x"], ocp.nlp["g"]
-    node, closed = _stage_of_variables(ocp)
+    node = _stage_of_variables(ocp)
     size = w.numel()
-    is_control = {i for i in range(size) if i in node and i not in closed and node[i] < n
-                  and ocp.layout.slice("U").start <= i < ocp.layout.slice("U").stop}
+    is_control = set(range(ocp.layout.slice("U").start, ocp.layout.slice("U").stop))
     states = {k: [i for i in sorted(node) if node[i] == k and i not in is_control]
               for k in range(n + 1)}
     controls = {k: [i for i in sorted(is_control) if node[i] == k] for k in range(n + 1)}
@@ -124,19 +121,24 @@ def lift(ocp: DropProblem) -> Lifted:
     def copies(k: int) -> dict[int, ca.SX]:
         return {i: new_x[k][len(states[k]) + j] for j, i in enumerate(globals_)}
 
-    def substituted(expr, k: int):
+    def substituted(expressions: list, k: int) -> list:
+        """The expressions in stage k's symbols (the globals as its copies), at once."""
+        if not expressions:
+            return []
         table = {**sym_of, **copies(k)}
-        return ca.substitute(expr, w, ca.vertcat(*[table[i] for i in range(size)]))
+        out = ca.substitute(ca.vertcat(*expressions), w,
+                            ca.vertcat(*[table[i] for i in range(size)]))
+        return [out[i] for i in range(out.numel())]
 
     gap_rows, path_rows = _rows_by_stage(ocp, node, states)
     rows, lbg, ubg, ng = [], [], [], []
     for k in range(n + 1):
         if k < n:
-            rows += [substituted(g[r], k) for r in gap_rows[k]]
+            rows += substituted([g[r] for r in gap_rows[k]], k)
             rows += [copies(k + 1)[i] - copies(k)[i] for i in globals_]
             lbg += [0.0] * (len(gap_rows[k]) + len(globals_))
             ubg += [0.0] * (len(gap_rows[k]) + len(globals_))
-        rows += [substituted(g[r], k) for r in path_rows[k]]
+        rows += substituted([g[r] for r in path_rows[k]], k)
         lbg += [float(ocp.lbg[r]) for r in path_rows[k]]
         ubg += [float(ocp.ubg[r]) for r in path_rows[k]]
         ng.append(len(path_rows[k]))
@@ -158,7 +160,7 @@ def lift(ocp: DropProblem) -> Lifted:
         offset += new_u[k].numel()
         variables += [new_x[k], new_u[k]]
     nlp = {"x": ca.vertcat(*variables), "p": ocp.nlp["p"], "g": ca.vertcat(*rows),
-           "f": substituted(ocp.nlp["f"], n)}
+           "f": substituted([ocp.nlp["f"]], n)[0]}
     structure = {"N": n, "nx": [new_x[k].numel() for k in range(n + 1)],
                  "nu": [new_u[k].numel() for k in range(n + 1)], "ng": ng}
     return Lifted(nlp, structure, np.array(lbg), np.array(ubg), positions, bound_at)

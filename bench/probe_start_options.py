@@ -97,8 +97,7 @@ def captured_replans(model: str, plans: int) -> list[Start]:
         return solve(self, values, guess, **options)
 
     planner = Planner(helper=False, library=True)
-    everyone = cases(planner, plans, 1, 0)
-    chosen = [case for case in everyone if case.name == f"random {model}"]
+    chosen = cases(planner, plans, 1, 0, models=(model,))
     CompiledProblem.solve = keep  # type: ignore[method-assign]
     try:
         for case in chosen:
