@@ -71,6 +71,7 @@ bench: install
 
 lint: install
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
 # The versions pinned in constraints.txt, from a fresh venv with every extra at the newest release.

@@ -57,8 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     baseline = load_revision(args.baseline_rev, "planner/ocp/problem.py")
     rng = np.random.default_rng(1)
-    print(f"| problem | {args.baseline_rev} ms | today ms | ratio | IPOPT on the VM ms | "
-          "same f, g, Jacobian |")
+    print(
+        f"| problem | {args.baseline_rev} ms | today ms | ratio | IPOPT on the VM ms | "
+        "same f, g, Jacobian |"
+    )
     print("|---|---:|---:|---:|---:|:---:|")
     totals = [0.0, 0.0, 0.0]
     for shape, _ in request_shapes(Nodes()):
@@ -74,10 +76,14 @@ def main(argv: list[str] | None = None) -> int:
         ipopt_ms = (time.perf_counter() - began) * 1e3
         same = same_nlp(built["baseline"], built["today"], rng)
         totals = [totals[0] + old, totals[1] + new, totals[2] + ipopt_ms]
-        print(f"| {shape.key} | {old:.0f} | {new:.0f} | {new / old:.2f} | {ipopt_ms:.0f} | "
-              f"{'yes' if same else 'NO'} |")
-    print(f"| all {len(request_shapes(Nodes()))} | {totals[0]:.0f} | {totals[1]:.0f} | "
-          f"{totals[1] / totals[0]:.2f} | {totals[2]:.0f} | |")
+        print(
+            f"| {shape.key} | {old:.0f} | {new:.0f} | {new / old:.2f} | {ipopt_ms:.0f} | "
+            f"{'yes' if same else 'NO'} |"
+        )
+    print(
+        f"| all {len(request_shapes(Nodes()))} | {totals[0]:.0f} | {totals[1]:.0f} | "
+        f"{totals[1] / totals[0]:.2f} | {totals[2]:.0f} | |"
+    )
     return 0
 
 

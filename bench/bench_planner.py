@@ -130,9 +130,13 @@ def _against_full_search(full: Planner, request: dict, result, figures: ClassFig
 
 
 def _warm_replans(
-    planner: Planner, plan: dict, request: dict, rng: np.random.Generator,
-    figures: ClassFigures, i: int,
-) -> None:  # fmt: skip
+    planner: Planner,
+    plan: dict,
+    request: dict,
+    rng: np.random.Generator,
+    figures: ClassFigures,
+    i: int,
+) -> None:
     """Warm re-plans along the plan, and with the wind 0.5 m/s stronger."""
     t_rel = plan["release"]["time_s"]
     shift = float(rng.uniform(0.1, 0.5))
@@ -388,8 +392,11 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="skip the compiled-solver figures (compiling takes ~30 s)",
     )
-    parser.add_argument("--conventional", action="store_true",
-                        help="plan the conventional drop too (a request's default)")  # fmt: skip
+    parser.add_argument(
+        "--conventional",
+        action="store_true",
+        help="plan the conventional drop too (a request's default)",
+    )
     args = parser.parse_args(argv)
 
     solver_figures = None if args.no_compile else compiled_solver_figures()

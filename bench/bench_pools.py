@@ -55,8 +55,10 @@ def _figures(run: Run) -> tuple[float, float, float]:
 
 
 def _print(runs: dict[str, list[Run]], args: argparse.Namespace) -> None:
-    print(f"firedrop pools: {args.workers} workers, {os.cpu_count()} CPUs, bench_service's mix "
-          f"with risk off, {args.seconds:g} s per row")  # fmt: skip
+    print(
+        f"firedrop pools: {args.workers} workers, {os.cpu_count()} CPUs, bench_service's mix "
+        f"with risk off, {args.seconds:g} s per row"
+    )
     print()
     print("| clients | pool | plans | plans/s | p50 ms | p99 ms | 503 answers | failed |")
     print("|--------:|------|------:|--------:|-------:|-------:|------------:|-------:|")
@@ -64,8 +66,10 @@ def _print(runs: dict[str, list[Run]], args: argparse.Namespace) -> None:
         for pool in ("processes", "ray"):
             run = runs[pool][index]
             rate, p50, p99 = _figures(run)
-            print(f"| {clients:7d} | {pool} | {len(run.latencies_s):5d} | {rate:7.2f} | "
-                  f"{p50:6.0f} | {p99:6.0f} | {run.rejected:11d} | {run.failed:6d} |")  # fmt: skip
+            print(
+                f"| {clients:7d} | {pool} | {len(run.latencies_s):5d} | {rate:7.2f} | "
+                f"{p50:6.0f} | {p99:6.0f} | {run.rejected:11d} | {run.failed:6d} |"
+            )
     print()
     print("| clients | plans/s Ray / processes | p50 Ray / processes | p99 Ray / processes |")
     print("|--------:|------------------------:|--------------------:|--------------------:|")

@@ -123,9 +123,14 @@ def _post(http: httpx.Client, body: dict, params: dict, run: Run, lock: threadin
 
 
 def _client(
-    url: str, seconds: float, run: Run, lock: threading.Lock, seed: int, request: Any = _request,
+    url: str,
+    seconds: float,
+    run: Run,
+    lock: threading.Lock,
+    seed: int,
+    request: Any = _request,
     params: dict | None = None,
-) -> None:  # fmt: skip
+) -> None:
     rng = random.Random(seed)
     stop = time.monotonic() + seconds
     with httpx.Client(base_url=url, headers={"X-API-Key": KEY}, timeout=120) as http:
@@ -149,9 +154,13 @@ def solve_count(url: str) -> int:
 
 
 def measure(
-    url: str, clients: int, seconds: float, request: Any = _request,
-    params: dict | None = None, seed_base: int = 0,
-) -> Run:  # fmt: skip
+    url: str,
+    clients: int,
+    seconds: float,
+    request: Any = _request,
+    params: dict | None = None,
+    seed_base: int = 0,
+) -> Run:
     """``clients`` threads planning ``request(rng)`` bodies for ``seconds``."""
     run, lock = Run(clients), threading.Lock()
     threads = [
@@ -178,16 +187,24 @@ def start(
     """A ``firedrop serve`` on a free port, once ready: (its process, its URL)."""
     port = _free_port()
     # No background compile: its gcc would take a core from the plans measured.
-    env = {**os.environ, "FIREDROP_DATA_DIR": str(data_dir), "FIREDROP_API_KEYS": KEY,
-           "FIREDROP_LOG_LEVEL": "warning", "FIREDROP_BACKGROUND_COMPILE": "false",
-           **(extra_env or {})}  # fmt: skip
+    env = {
+        **os.environ,
+        "FIREDROP_DATA_DIR": str(data_dir),
+        "FIREDROP_API_KEYS": KEY,
+        "FIREDROP_LOG_LEVEL": "warning",
+        "FIREDROP_BACKGROUND_COMPILE": "false",
+        **(extra_env or {}),
+    }
     if workers:
         env["FIREDROP_WORKERS"] = str(workers)
     process = subprocess.Popen(
         [sys.executable, "-m", "firedrop", "serve", "--port", str(port)],
-        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
         start_new_session=True,
-    )  # fmt: skip
+    )
     url = f"http://127.0.0.1:{port}"
     give_up = time.monotonic() + 300
     while time.monotonic() < give_up:
@@ -213,28 +230,39 @@ def _print_unique(runs: list[Run]) -> None:
     print("|--------:|------:|--------:|-------:|-------:|------------:|-------:|")
     for run in runs:
         rate, p50, p99 = _figures(run)
-        print(f"| {run.clients:7d} | {len(run.latencies_s):5d} | {rate:7.2f} | "
-              f"{p50:6.0f} | {p99:6.0f} | {run.rejected:11d} | {run.failed:6d} |")  # fmt: skip
+        print(
+            f"| {run.clients:7d} | {len(run.latencies_s):5d} | {rate:7.2f} | "
+            f"{p50:6.0f} | {p99:6.0f} | {run.rejected:11d} | {run.failed:6d} |"
+        )
 
 
 def _print_repeats(off: list[Run], on: list[Run], mixes: dict[str, RepeatMix]) -> None:
-    print("| reuse | clients | plans | repeats | from store | solved | plans/s | p50 ms "
-          "| p99 ms | 503 | failed |")  # fmt: skip
-    print("|:------|--------:|------:|--------:|-----------:|-------:|--------:|-------:"
-          "|-------:|----:|-------:|")  # fmt: skip
+    print(
+        "| reuse | clients | plans | repeats | from store | solved | plans/s | p50 ms "
+        "| p99 ms | 503 | failed |"
+    )
+    print(
+        "|:------|--------:|------:|--------:|-----------:|-------:|--------:|-------:"
+        "|-------:|----:|-------:|"
+    )
     for label, runs in (("off", off), ("on", on)):
         for run in runs:
             rate, p50, p99 = _figures(run)
             repeats = mixes[f"{label}{run.clients}"].repeats
-            print(f"| {label:5s} | {run.clients:7d} | {len(run.latencies_s):5d} | {repeats:7d} | "
-                  f"{run.reused:10d} | {run.solved:6d} | {rate:7.2f} | {p50:6.0f} | {p99:6.0f} "
-                  f"| {run.rejected:3d} | {run.failed:6d} |")  # fmt: skip
+            print(
+                f"| {label:5s} | {run.clients:7d} | {len(run.latencies_s):5d} | {repeats:7d} | "
+                f"{run.reused:10d} | {run.solved:6d} | {rate:7.2f} | {p50:6.0f} | {p99:6.0f} "
+                f"| {run.rejected:3d} | {run.failed:6d} |"
+            )
     print()
-    print("on / off, same run: " + "; ".join(
-        f"{a.clients} clients {_figures(b)[0] / max(_figures(a)[0], 1e-9):.2f}x plans/s, "
-        f"p99 {_figures(b)[2] / max(_figures(a)[2], 1e-9):.2f}x"
-        for a, b in zip(off, on, strict=True)
-    ))  # fmt: skip
+    print(
+        "on / off, same run: "
+        + "; ".join(
+            f"{a.clients} clients {_figures(b)[0] / max(_figures(a)[0], 1e-9):.2f}x plans/s, "
+            f"p99 {_figures(b)[2] / max(_figures(a)[2], 1e-9):.2f}x"
+            for a, b in zip(off, on, strict=True)
+        )
+    )
 
 
 def _measure_all(url: str, args: argparse.Namespace, workers: int):
@@ -260,12 +288,19 @@ def store_ceiling(url: str, clients: list[int], seconds: float) -> list[Run]:
     loaded machine still finishes it inside its deadline (only such plans are reused).
     """
     body = {**_request(random.Random(7)), "risk": {"samples": 0}}
-    first = httpx.post(url + "/v1/plans", json=body, params={"deadline_s": 30},
-                       headers={"X-API-Key": KEY}, timeout=300)  # fmt: skip
+    first = httpx.post(
+        url + "/v1/plans",
+        json=body,
+        params={"deadline_s": 30},
+        headers={"X-API-Key": KEY},
+        timeout=300,
+    )
     if first.status_code != 201:
         raise SystemExit(f"the plan to repeat was not made: {first.status_code} {first.text[:300]}")
-    return [measure(url, c, seconds, lambda rng: {**body, "name": rng.choice(OPERATORS)})
-            for c in clients]  # fmt: skip
+    return [
+        measure(url, c, seconds, lambda rng: {**body, "name": rng.choice(OPERATORS)})
+        for c in clients
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -273,14 +308,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=20.0, help="per concurrency level")
     parser.add_argument("--workers", type=int, help="FIREDROP_WORKERS (default: the machine's)")
     parser.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
-    parser.add_argument("--repeat-share", type=float, default=0.75,
-                        help="the second table's share of repeated requests")  # fmt: skip
-    parser.add_argument("--store-ceiling", action="store_true",
-                        help="only rows where every request repeats one stored plan")  # fmt: skip
-    parser.add_argument("--no-conventional", action="store_true",
-                        help="the repeat mix's new drops with no conventional drop")  # fmt: skip
-    parser.add_argument("--no-unique", action="store_true",
-                        help="leave out the first table (every request a new wind)")  # fmt: skip
+    parser.add_argument(
+        "--repeat-share",
+        type=float,
+        default=0.75,
+        help="the second table's share of repeated requests",
+    )
+    parser.add_argument(
+        "--store-ceiling",
+        action="store_true",
+        help="only rows where every request repeats one stored plan",
+    )
+    parser.add_argument(
+        "--no-conventional",
+        action="store_true",
+        help="the repeat mix's new drops with no conventional drop",
+    )
+    parser.add_argument(
+        "--no-unique",
+        action="store_true",
+        help="leave out the first table (every request a new wind)",
+    )
     args = parser.parse_args(argv)
 
     with tempfile.TemporaryDirectory(prefix="firedrop-bench-") as tmp:
@@ -299,8 +347,10 @@ def main(argv: list[str] | None = None) -> int:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait(10)
 
-    print(f"firedrop service: {len(workers)} workers, {os.cpu_count()} CPUs, "
-          f"paper scenario (40/10/40 nodes, free heading), {args.seconds:g} s per row")  # fmt: skip
+    print(
+        f"firedrop service: {len(workers)} workers, {os.cpu_count()} CPUs, "
+        f"paper scenario (40/10/40 nodes, free heading), {args.seconds:g} s per row"
+    )
     print()
     if args.store_ceiling:
         print("Every request a repeat of one stored plan (risk off), answered from the store:")
@@ -313,9 +363,11 @@ def main(argv: list[str] | None = None) -> int:
         _print_unique(unique)
         print()
     conventional = "conventional drop off" if args.no_conventional else "conventional drop on"
-    print(f"A ground station's mix, risk off, {conventional}: {args.repeat_share:.0%} of "
-          "requests repeat one of the 8 latest new ones (another operator's name); "
-          "reuse off = ?reuse=false:")  # fmt: skip
+    print(
+        f"A ground station's mix, risk off, {conventional}: {args.repeat_share:.0%} of "
+        "requests repeat one of the 8 latest new ones (another operator's name); "
+        "reuse off = ?reuse=false:"
+    )
     print()
     _print_repeats(off, on, mixes)
     runs = [*unique, *off, *on]

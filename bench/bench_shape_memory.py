@@ -31,14 +31,20 @@ def measure(shapes: int, max_shapes: int) -> None:
     planner = Planner(helper=False)
     planner.problems.max_shapes = max_shapes
     planner.warm_up()
-    print(f"max_shapes {max_shapes}: after warm-up {len(planner.problems)} problems, "
-          f"{_rss_mb():.0f} MB", flush=True)  # fmt: skip
+    print(
+        f"max_shapes {max_shapes}: after warm-up {len(planner.problems)} problems, "
+        f"{_rss_mb():.0f} MB",
+        flush=True,
+    )
     for i in range(shapes):
         n = 30 + 6 * i
         request = {"payload": {"mass_kg": 0.85}, "nodes": {"approach": n, "recovery": n}}
         planner.plan(request, max_wall_s=5.0)
-        print(f"  nodes {n}+{n}: {len(planner.problems)} problems, {_rss_mb():.0f} MB, "
-              f"{planner.problems.evictions} dropped", flush=True)  # fmt: skip
+        print(
+            f"  nodes {n}+{n}: {len(planner.problems)} problems, {_rss_mb():.0f} MB, "
+            f"{planner.problems.evictions} dropped",
+            flush=True,
+        )
 
 
 def main() -> None:
@@ -51,8 +57,15 @@ def main() -> None:
         measure(args.shapes, args.child)
         return
     for bound in (10_000, args.max_shapes):
-        command = [sys.executable, "-m", "bench.bench_shape_memory", "--shapes",
-                   str(args.shapes), "--child", str(bound)]  # fmt: skip
+        command = [
+            sys.executable,
+            "-m",
+            "bench.bench_shape_memory",
+            "--shapes",
+            str(args.shapes),
+            "--child",
+            str(bound),
+        ]
         subprocess.run(command, check=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
 
 

@@ -70,8 +70,10 @@ def diff(before: str, after: str) -> int:
     for key in differing:
         print(f"{key}: {a[key]} -> {b[key]}")
     same = len(a) - len(differing)
-    print(f"{same} of {len(a)} plans the same (cost within {COST_TOL:g} relative, "
-          f"heading within {HEADING_TOL_DEG:g} deg)")
+    print(
+        f"{same} of {len(a)} plans the same (cost within {COST_TOL:g} relative, "
+        f"heading within {HEADING_TOL_DEG:g} deg)"
+    )
     return 1 if differing else 0
 
 

@@ -49,8 +49,10 @@ def main(argv: list[str] | None = None) -> int:
         cost = ours.raw.cost if ours.status == "optimal" and ours.raw else math.inf
         if cost > today.raw.cost + QUALITY_SHARE * abs(today.raw.cost):
             worse.append(f"{scenario}: {cost:.4f} against {today.raw.cost:.4f}")
-    print(f"seed {args.seed}: {len(worse)} of {compared} worse than 0.1 % {worse}"
-          " (scenarios the physics rules out before solving left out)")
+    print(
+        f"seed {args.seed}: {len(worse)} of {compared} worse than 0.1 % {worse}"
+        " (scenarios the physics rules out before solving left out)"
+    )
     for name, columns in figures.items():
         print(
             f"  {name}: solves per plan {np.mean(columns['solves']):.2f}, iterations per plan "

@@ -93,9 +93,11 @@ def main(argv: list[str] | None = None) -> int:
         cost = result.raw.cost if result.status == "optimal" and result.raw else math.inf
         if cost > best + QUALITY_SHARE * abs(best):
             worse.append(f"{name} {100 * (cost - best) / abs(best):.2f} %")
-    print(f"{settings or 'as shipped'}: {len(worse)} of {compared} worse than 0.1 %; solves "
-          f"per plan {solves / compared:.2f}, iterations {iterations / compared:.1f}, wall "
-          f"{wall:.1f} s; {worse}")
+    print(
+        f"{settings or 'as shipped'}: {len(worse)} of {compared} worse than 0.1 %; solves "
+        f"per plan {solves / compared:.2f}, iterations {iterations / compared:.1f}, wall "
+        f"{wall:.1f} s; {worse}"
+    )
     return 0
 
 

@@ -116,8 +116,18 @@ def build_shim() -> Path:
     if not library.exists() or source.read_text() != SHIM_C:
         source.write_text(SHIM_C)
         subprocess.run(
-            ["gcc", "-O2", "-shared", "-fPIC", "-Wl,-Bsymbolic", f'-DMKL_RT="{runtime}"',
-             "-o", str(library), str(source), "-ldl"],
+            [
+                "gcc",
+                "-O2",
+                "-shared",
+                "-fPIC",
+                "-Wl,-Bsymbolic",
+                f'-DMKL_RT="{runtime}"',
+                "-o",
+                str(library),
+                str(source),
+                "-ldl",
+            ],
             check=True,
         )
     return library

@@ -129,12 +129,15 @@ def main() -> int:
             f"  function evaluations {evaluations:.1f} ms"
             f"  solver's own work {(wall_ms - evaluations) / max(iterations, 1):.2f} ms/iteration"
         )
-        warm = ca.nlpsol(f"{name}_warm", plugin, nlp,
-                         {"print_time": False, **options, **WARM[name], **extra})
+        warm = ca.nlpsol(
+            f"{name}_warm", plugin, nlp, {"print_time": False, **options, **WARM[name], **extra}
+        )
         start = {**moved, "x0": out["x"], "lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}
         again, warm_ms = timed(warm, start)
-        print(f"{name:6s} warm, the start 0.5 m on: J {float(again['f']):.6f}  iterations "
-              f"{warm.stats().get('iter_count', 0)}  solve {warm_ms:.1f} ms")
+        print(
+            f"{name:6s} warm, the start 0.5 m on: J {float(again['f']):.6f}  iterations "
+            f"{warm.stats().get('iter_count', 0)}  solve {warm_ms:.1f} ms"
+        )
     return 0
 
 

@@ -106,8 +106,9 @@ def lift(ocp: DropProblem) -> Lifted:
     node = _stage_of_variables(ocp)
     size = w.numel()
     is_control = set(range(ocp.layout.slice("U").start, ocp.layout.slice("U").stop))
-    states = {k: [i for i in sorted(node) if node[i] == k and i not in is_control]
-              for k in range(n + 1)}
+    states = {
+        k: [i for i in sorted(node) if node[i] == k and i not in is_control] for k in range(n + 1)
+    }
     controls = {k: [i for i in sorted(is_control) if node[i] == k] for k in range(n + 1)}
     globals_ = [i for i in range(size) if i not in node]
     # New symbols: x_k = (states, copies of the globals), u_k = controls.
@@ -126,8 +127,9 @@ def lift(ocp: DropProblem) -> Lifted:
         if not expressions:
             return []
         table = {**sym_of, **copies(k)}
-        out = ca.substitute(ca.vertcat(*expressions), w,
-                            ca.vertcat(*[table[i] for i in range(size)]))
+        out = ca.substitute(
+            ca.vertcat(*expressions), w, ca.vertcat(*[table[i] for i in range(size)])
+        )
         return [out[i] for i in range(out.numel())]
 
     gap_rows, path_rows = _rows_by_stage(ocp, node, states)
@@ -159,10 +161,18 @@ def lift(ocp: DropProblem) -> Lifted:
             bound_at[i] = offset + j
         offset += new_u[k].numel()
         variables += [new_x[k], new_u[k]]
-    nlp = {"x": ca.vertcat(*variables), "p": ocp.nlp["p"], "g": ca.vertcat(*rows),
-           "f": substituted([ocp.nlp["f"]], n)[0]}
-    structure = {"N": n, "nx": [new_x[k].numel() for k in range(n + 1)],
-                 "nu": [new_u[k].numel() for k in range(n + 1)], "ng": ng}
+    nlp = {
+        "x": ca.vertcat(*variables),
+        "p": ocp.nlp["p"],
+        "g": ca.vertcat(*rows),
+        "f": substituted([ocp.nlp["f"]], n)[0],
+    }
+    structure = {
+        "N": n,
+        "nx": [new_x[k].numel() for k in range(n + 1)],
+        "nu": [new_u[k].numel() for k in range(n + 1)],
+        "ng": ng,
+    }
     return Lifted(nlp, structure, np.array(lbg), np.array(ubg), positions, bound_at)
 
 
@@ -175,8 +185,14 @@ def lifted_start(lifted: Lifted, start: Start) -> dict:
     for i, where in enumerate(lifted.positions):
         x0[where] = guess[i]
         lo[lifted.bound_at[i]], hi[lifted.bound_at[i]] = lbx[i], ubx[i]
-    return {"x0": x0, "lbx": lo, "ubx": hi, "lbg": lifted.lbg, "ubg": lifted.ubg,
-            "p": pack_parameters(start.values, start.problem.shape)}
+    return {
+        "x0": x0,
+        "lbx": lo,
+        "ubx": hi,
+        "lbg": lifted.lbg,
+        "ubg": lifted.ubg,
+        "p": pack_parameters(start.values, start.problem.shape),
+    }
 
 
 def fatrop_solver(lifted: Lifted, jit: bool) -> ca.Function:
@@ -189,8 +205,9 @@ def fatrop_solver(lifted: Lifted, jit: bool) -> ca.Function:
         "fatrop": {"print_level": 0, "tol": 1e-6, "max_iter": 400},
     }
     if jit:
-        options.update({"jit": True, "compiler": "shell",
-                        "jit_options": {"flags": ["-O1"], "verbose": False}})
+        options.update(
+            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
+        )
     return ca.nlpsol("lifted", "fatrop", lifted.nlp, options)
 
 
@@ -207,8 +224,10 @@ def main(argv: list[str] | None = None) -> int:
     lifted = lift(problem.ocp)
     built = time.perf_counter()
     fatrop = fatrop_solver(lifted, not args.no_jit)
-    print(f"fatrop built in {time.perf_counter() - built:.1f} s; stages {lifted.structure['N']},"
-          f" nx {max(lifted.structure['nx'])}, {len(starts)} starts of {args.model}")
+    print(
+        f"fatrop built in {time.perf_counter() - built:.1f} s; stages {lifted.structure['N']},"
+        f" nx {max(lifted.structure['nx'])}, {len(starts)} starts of {args.model}"
+    )
     shipped = problem.variant(starts[0].variant) if starts[0].variant else problem.solver
     rows: dict[str, list[tuple[float, int, float]]] = {"ipopt": [], "fatrop": []}
     for _ in range(args.repeats):
@@ -221,11 +240,15 @@ def main(argv: list[str] | None = None) -> int:
     for name, found in rows.items():
         ms = np.array([r[0] for r in found])
         iterations = np.array([r[1] for r in found])
-        change = [abs(r[2] - b[2]) / max(abs(b[2]), 1e-9) for r, b in zip(found, rows["ipopt"],
-                                                                         strict=True)]
-        print(f"{name:>7}: p50 {np.median(ms):6.1f} ms, {iterations.mean():5.1f} iterations, "
-              f"{ms.sum() / iterations.sum():.3f} ms each; cost off IPOPT's by "
-              f"{np.median(change):.1e} median, {max(change):.1e} at most")
+        change = [
+            abs(r[2] - b[2]) / max(abs(b[2]), 1e-9)
+            for r, b in zip(found, rows["ipopt"], strict=True)
+        ]
+        print(
+            f"{name:>7}: p50 {np.median(ms):6.1f} ms, {iterations.mean():5.1f} iterations, "
+            f"{ms.sum() / iterations.sum():.3f} ms each; cost off IPOPT's by "
+            f"{np.median(change):.1e} median, {max(change):.1e} at most"
+        )
     return 0
 
 

@@ -91,8 +91,15 @@ def captured_replans(model: str, plans: int) -> list[Start]:
     def keep(self, values, guess, **options):
         if options.get("variant") == "warm":
             replans.append(
-                Start(self, "warm", values, np.array(guess), options.get("fixed_tau"),
-                      options.get("lam_w"), options.get("lam_g"))
+                Start(
+                    self,
+                    "warm",
+                    values,
+                    np.array(guess),
+                    options.get("fixed_tau"),
+                    options.get("lam_w"),
+                    options.get("lam_g"),
+                )
             )
         return solve(self, values, guess, **options)
 
@@ -142,8 +149,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--model", default="bucket", choices=("immediate", "pump", "bucket"))
     parser.add_argument("--plans", type=int, default=12)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--replans", action="store_true",
-                        help="the warm re-plans' solves instead of the library's starts")
+    parser.add_argument(
+        "--replans",
+        action="store_true",
+        help="the warm re-plans' solves instead of the library's starts",
+    )
     parser.add_argument("--arm", action="append", default=[], metavar="NAME=JSON")
     args = parser.parse_args(argv)
     arms: dict[str, dict[str, Any]] = {"shipped": {}}
@@ -165,8 +175,12 @@ def main(argv: list[str] | None = None) -> int:
             f"arm{i}",
             "ipopt",
             str(problem.library),
-            {"ipopt": {**shipped, **extra}, "print_time": False, "calc_lam_p": False,
-             "error_on_fail": False},
+            {
+                "ipopt": {**shipped, **extra},
+                "print_time": False,
+                "calc_lam_p": False,
+                "error_on_fail": False,
+            },
         )
         for i, (name, extra) in enumerate(arms.items())
     }
@@ -185,10 +199,12 @@ def main(argv: list[str] | None = None) -> int:
         pairs = zip(found, base, strict=True)
         change = max(abs(r[2] - b[2]) / max(abs(b[2]), 1e-9) for r, b in pairs)
         fixed, each = fixed_and_per_iteration(found)
-        print(f"{name:>14}: p50 {np.median(ms):6.1f} ms, {iterations.mean():5.1f} iterations, "
-              f"{ms.sum() / iterations.sum():.3f} ms each, ratio {ratio:.3f}, "
-              f"cost changed by {change:.1e} at most; fit {fixed:.2f} ms + {each:.2f} ms "
-              f"an iteration")
+        print(
+            f"{name:>14}: p50 {np.median(ms):6.1f} ms, {iterations.mean():5.1f} iterations, "
+            f"{ms.sum() / iterations.sum():.3f} ms each, ratio {ratio:.3f}, "
+            f"cost changed by {change:.1e} at most; fit {fixed:.2f} ms + {each:.2f} ms "
+            f"an iteration"
+        )
     return 0
 
 

@@ -44,8 +44,18 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"firedrop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_plan, _add_export, _add_list, _add_envelope, _add_compile, _add_stream,
-                _add_sweep, _add_serve, _add_view, _add_demo):  # fmt: skip
+    for add in (
+        _add_plan,
+        _add_export,
+        _add_list,
+        _add_envelope,
+        _add_compile,
+        _add_stream,
+        _add_sweep,
+        _add_serve,
+        _add_view,
+        _add_demo,
+    ):
         add(sub)
     return parser
 
@@ -93,18 +103,23 @@ def _run_demo(args: argparse.Namespace) -> int:
 
 def _add_plan(sub: Any) -> None:
     plan = _command(
-        sub, "plan", "plan the drop of one or more scenario files (JSON, as the REST request)",
+        sub,
+        "plan",
+        "plan the drop of one or more scenario files (JSON, as the REST request)",
         "  firedrop plan scenario.json --out-dir plans/\n"
         "  firedrop plan a.json b.json --server http://127.0.0.1:8000 --deadline 5\n",
         _run_plan,
-    )  # fmt: skip
+    )
     plan.add_argument("files", nargs="+", type=Path, metavar="FILE")
     plan.add_argument(
         "--out-dir", type=Path, help="write one plan per input here (else the JSON to stdout)"
     )
     plan.add_argument("--server", help="plan on a firedrop service at this URL instead")
-    plan.add_argument("--api-key", default=os.environ.get("FIREDROP_API_KEY"),
-                      help="the service's API key (default: FIREDROP_API_KEY)")  # fmt: skip
+    plan.add_argument(
+        "--api-key",
+        default=os.environ.get("FIREDROP_API_KEY"),
+        help="the service's API key (default: FIREDROP_API_KEY)",
+    )
     plan.add_argument("--deadline", type=float, default=10.0, help="seconds per plan")
     plan.add_argument(
         "--details", action="store_true", help="with --out-dir: each plan's full summary too"
@@ -113,18 +128,21 @@ def _add_plan(sub: Any) -> None:
 
 def _add_export(sub: Any) -> None:
     export = _command(
-        sub, "export", "export a plan's trajectory for a flight stack or a ground station",
+        sub,
+        "export",
+        "export a plan's trajectory for a flight stack or a ground station",
         "  firedrop export plans/scenario.json --format mrs --out drop.csv\n"
         "  firedrop export 3f2c9a6e1b7d4e0f8a5c2b9d6e1f4a7c --format qgc --server http://gs:8000\n",
         _run_export,
-    )  # fmt: skip
+    )
     export.add_argument("plan", metavar="PLAN_ID_OR_FILE", help="a plan JSON file or a plan id")
     export.add_argument(
-        "--format", required=True, help="json, csv, mrs, px4, qgc, px4_setpoints, "
+        "--format",
+        required=True,
+        help="json, csv, mrs, px4, qgc, px4_setpoints, "
         "ardupilot_guided, px4_params, ardupilot_params or mrs_meta (docs/service.md)",
-    )  # fmt: skip
-    export.add_argument("--dt", help="sample interval, s (default: 0.2 for mrs, "
-                        "0.02 otherwise)")  # fmt: skip
+    )
+    export.add_argument("--dt", help="sample interval, s (default: 0.2 for mrs, 0.02 otherwise)")
     export.add_argument("--vehicle", help="qgc only: the MAV_TYPE name (default hexarotor)")
     export.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
     export.add_argument("--out", type=Path, help="write here instead of stdout")
@@ -132,46 +150,64 @@ def _add_export(sub: Any) -> None:
 
 def _add_list(sub: Any) -> None:
     listing = _command(
-        sub, "list", "list the service's stored plans, newest first",
+        sub,
+        "list",
+        "list the service's stored plans, newest first",
         "  firedrop list\n  firedrop list --limit 5 --status optimal --server http://gs:8000\n",
         _run_list,
-    )  # fmt: skip
+    )
     listing.add_argument("--server", default=DEFAULT_SERVER, help="the service's URL")
     listing.add_argument("--limit", type=int, default=20, help="how many plans (1-500)")
-    listing.add_argument("--status", choices=("optimal", "infeasible", "solver_failed"),
-                         help="only plans of this status")  # fmt: skip
+    listing.add_argument(
+        "--status",
+        choices=("optimal", "infeasible", "solver_failed"),
+        help="only plans of this status",
+    )
 
 
 def _add_envelope(sub: Any) -> None:
     envelope = _command(
-        sub, "envelope", "print the envelope figures of a scenario (eqs. 3-5)",
-        "  firedrop envelope scenario.json\n", _run_envelope,
-    )  # fmt: skip
+        sub,
+        "envelope",
+        "print the envelope figures of a scenario (eqs. 3-5)",
+        "  firedrop envelope scenario.json\n",
+        _run_envelope,
+    )
     envelope.add_argument("file", type=Path, metavar="FILE")
 
 
 def _add_compile(sub: Any) -> None:
     compile_ = _command(
-        sub, "compile-solvers",
+        sub,
+        "compile-solvers",
         "compile the solvers to C and cache them (FIREDROP_SOLVER_CACHE); takes minutes",
-        "  firedrop compile-solvers\n  firedrop compile-solvers --nodes 20 6 20\n", _run_compile,
-    )  # fmt: skip
+        "  firedrop compile-solvers\n  firedrop compile-solvers --nodes 20 6 20\n",
+        _run_compile,
+    )
     compile_.add_argument(
-        "--nodes", type=int, nargs=3, metavar=("APPROACH", "RELEASE", "RECOVERY"),
-        default=(40, 10, 40), help="node counts to compile for",
-    )  # fmt: skip
+        "--nodes",
+        type=int,
+        nargs=3,
+        metavar=("APPROACH", "RELEASE", "RECOVERY"),
+        default=(40, 10, 40),
+        help="node counts to compile for",
+    )
     compile_.add_argument(
-        "--conventional", action=argparse.BooleanOptionalAction, default=True,
+        "--conventional",
+        action=argparse.BooleanOptionalAction,
+        default=True,
         help="also the conventional drop's problems (inside the envelope; plans compare to it)",
-    )  # fmt: skip
+    )
 
 
 def _add_stream(sub: Any) -> None:
     stream = _command(
-        sub, "stream", "stream a plan's setpoints over MAVLink UDP (server/flight_stacks)",
+        sub,
+        "stream",
+        "stream a plan's setpoints over MAVLink UDP (server/flight_stacks)",
         "  firedrop stream plans/scenario.json --to udp:127.0.0.1:14550 --dry-run\n",
         _run_stream,
-    )  # fmt: skip
+    )
     stream.add_argument("plan", metavar="PLAN_ID_OR_FILE", help="a plan JSON file or a plan id")
     stream.add_argument("--to", required=True, help="udp:HOST:PORT")
     stream.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
@@ -181,29 +217,51 @@ def _add_stream(sub: Any) -> None:
 
 def _add_sweep(sub: Any) -> None:
     sweep = _command(
-        sub, "sweep",
+        sub,
+        "sweep",
         "plan a grid of wind, slope and payload about one scenario, on Ray or local workers",
         "  firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85\n"
         "  firedrop sweep scenario.json --wind 0,3 --pool processes --csv sweep.csv\n"
         "  firedrop sweep --ray-address 10.0.0.5:6379 --workers 32 --wind 0,1,2,3,4,5,6\n",
         _run_sweep,
-    )  # fmt: skip
-    sweep.add_argument("file", nargs="?", type=Path, metavar="FILE",
-        help="base scenario (JSON, as the REST request); none: the defaults")  # fmt: skip
-    sweep.add_argument("--wind", type=_values("m/s"), default=[0.0, 2.0, 4.0],
-                       help="mean wind speeds, m/s (the base's bearing)")  # fmt: skip
-    sweep.add_argument("--slope", type=_values("%"), default=[0.0, 10.0, 20.0],
-                       help="terrain grades, percent (the base's uphill bearing)")  # fmt: skip
-    sweep.add_argument("--payload", type=_values("kg"), default=[0.5, 0.85],
-                       help="payload masses, kg")  # fmt: skip
-    sweep.add_argument("--pool", choices=("ray", "processes"), default="ray",
-                       help="where the plans are solved")  # fmt: skip
-    sweep.add_argument("--ray-address", default=os.environ.get("FIREDROP_RAY_ADDRESS"),
-                       help="the Ray cluster's head, host:port (default FIREDROP_RAY_ADDRESS; "
-                       "none: a local Ray)")  # fmt: skip
-    sweep.add_argument("--workers", type=int, default=None,
-                       help="solver workers (Ray actors: at most the cluster's CPUs); "
-                       "default: this machine's CPUs")  # fmt: skip
+    )
+    sweep.add_argument(
+        "file",
+        nargs="?",
+        type=Path,
+        metavar="FILE",
+        help="base scenario (JSON, as the REST request); none: the defaults",
+    )
+    sweep.add_argument(
+        "--wind",
+        type=_values("m/s"),
+        default=[0.0, 2.0, 4.0],
+        help="mean wind speeds, m/s (the base's bearing)",
+    )
+    sweep.add_argument(
+        "--slope",
+        type=_values("%"),
+        default=[0.0, 10.0, 20.0],
+        help="terrain grades, percent (the base's uphill bearing)",
+    )
+    sweep.add_argument(
+        "--payload", type=_values("kg"), default=[0.5, 0.85], help="payload masses, kg"
+    )
+    sweep.add_argument(
+        "--pool", choices=("ray", "processes"), default="ray", help="where the plans are solved"
+    )
+    sweep.add_argument(
+        "--ray-address",
+        default=os.environ.get("FIREDROP_RAY_ADDRESS"),
+        help="the Ray cluster's head, host:port (default FIREDROP_RAY_ADDRESS; none: a local Ray)",
+    )
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="solver workers (Ray actors: at most the cluster's CPUs); "
+        "default: this machine's CPUs",
+    )
     sweep.add_argument("--deadline", type=float, default=10.0, help="seconds per plan")
     sweep.add_argument("--csv", type=Path, help="also write the rows to this CSV file")
 
@@ -252,34 +310,42 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
 def _add_serve(sub: Any) -> None:
     serve = _command(
-        sub, "serve", "run the planning service (REST; OpenAPI docs at /docs)",
-        "  firedrop serve\n  FIREDROP_API_KEYS=k1,k2 firedrop serve --host 0.0.0.0\n", _run_serve,
-    )  # fmt: skip
+        sub,
+        "serve",
+        "run the planning service (REST; OpenAPI docs at /docs)",
+        "  firedrop serve\n  FIREDROP_API_KEYS=k1,k2 firedrop serve --host 0.0.0.0\n",
+        _run_serve,
+    )
     serve.add_argument("--host", default="127.0.0.1", help="address to bind")
     serve.add_argument("--port", type=int, default=8000, help="port to bind")
 
 
 def _add_view(sub: Any) -> None:
     view = _command(
-        sub, "view", "run the operator viewer (browser), a client of the service",
+        sub,
+        "view",
+        "run the operator viewer (browser), a client of the service",
         "  firedrop view --server http://127.0.0.1:8000\n"
         "  ssh -L 8080:127.0.0.1:8080 field-laptop   # reach a remote viewer safely\n",
         _run_view,
-    )  # fmt: skip
+    )
     view.add_argument("--server", default=DEFAULT_SERVER, help="the planning service")
-    view.add_argument("--host", default="127.0.0.1", help="address to bind (loopback only "
-                      "unless --allow-remote)")  # fmt: skip
+    view.add_argument(
+        "--host", default="127.0.0.1", help="address to bind (loopback only unless --allow-remote)"
+    )
     view.add_argument("--port", type=int, default=8080, help="port to bind")
     view.add_argument("--api-key", help="the service's API key (default: FIREDROP_API_KEY)")
     view.add_argument(
-        "--allow-remote", action="store_true",
+        "--allow-remote",
+        action="store_true",
         help="bind a non-loopback address: the viewer has no login of its own, so anyone who "
         "reaches the port plans with its API key; only behind your own access control",
-    )  # fmt: skip
+    )
     view.add_argument(
-        "--no-banner", action="store_true",
+        "--no-banner",
+        action="store_true",
         help="no start-up line with the URL (firedrop demo prints both URLs once both are up)",
-    )  # fmt: skip
+    )
     view.add_argument(
         "--replan-quiet-s",
         type=_quiet_seconds,
@@ -290,9 +356,12 @@ def _add_view(sub: Any) -> None:
 
 def _add_demo(sub: Any) -> None:
     command = _command(
-        sub, "demo", "run the service and the viewer together on loopback; Ctrl-C stops both",
-        "  firedrop demo\n  firedrop demo --port 9000 --viewer-port 9080\n", _run_demo,
-    )  # fmt: skip
+        sub,
+        "demo",
+        "run the service and the viewer together on loopback; Ctrl-C stops both",
+        "  firedrop demo\n  firedrop demo --port 9000 --viewer-port 9080\n",
+        _run_demo,
+    )
     command.add_argument("--port", type=int, default=8000, help="service port")
     command.add_argument("--viewer-port", type=int, default=8080, help="viewer port")
 

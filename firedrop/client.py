@@ -58,9 +58,17 @@ __all__ = [
 ]
 
 TrajectoryFormat = Literal[
-    "json", "csv", "mrs", "px4", "qgc",
-    "px4_setpoints", "ardupilot_guided", "px4_params", "ardupilot_params", "mrs_meta",
-]  # fmt: skip
+    "json",
+    "csv",
+    "mrs",
+    "px4",
+    "qgc",
+    "px4_setpoints",
+    "ardupilot_guided",
+    "px4_params",
+    "ardupilot_params",
+    "mrs_meta",
+]
 
 _POLL_FLOOR_S = 0.05
 _POLL_CEILING_S = 2.0
@@ -396,9 +404,7 @@ class _ServiceCalls:
         """
         give_up = time.monotonic() + wait_s
         while True:
-            response = yield from _exchange(
-                _Request("GET", f"/v1/plans/{plan_id}", ok=(200, 202))
-            )
+            response = yield from _exchange(_Request("GET", f"/v1/plans/{plan_id}", ok=(200, 202)))
             if response.status_code == 200:
                 return Plan.model_validate(response.json())
             job = PlanJob.model_validate(response.json())
@@ -457,9 +463,7 @@ class _ServiceCalls:
             params["dt"] = dt
         if vehicle is not None:
             params["vehicle"] = vehicle
-        response = yield from _exchange(
-            _Request("GET", f"/v1/plans/{plan_id}/trajectory", params)
-        )
+        response = yield from _exchange(_Request("GET", f"/v1/plans/{plan_id}/trajectory", params))
         return response.text
 
     # Figures and health.

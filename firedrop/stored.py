@@ -76,8 +76,9 @@ def run_export(args: argparse.Namespace) -> int:
             return 1
     if args.out:
         args.out.write_text(text)
-        print(f"firedrop export: wrote {args.out} ({args.format}, {len(text)} bytes)",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"firedrop export: wrote {args.out} ({args.format}, {len(text)} bytes)", file=sys.stderr
+        )
     else:
         sys.stdout.write(text)
     return 0
@@ -102,8 +103,10 @@ def run_list(args: argparse.Namespace) -> int:
     except PlanningError as exc:
         print(f"firedrop list: {exc}", file=sys.stderr)
         return 1
-    print(f"{'id':32s}  {'created (UTC)':19s}  {'status':13s} {'release':9s} "
-          f"{'heading':>7s} {'miss m':>7s} {'solve s':>7s}")  # fmt: skip
+    print(
+        f"{'id':32s}  {'created (UTC)':19s}  {'status':13s} {'release':9s} "
+        f"{'heading':>7s} {'miss m':>7s} {'solve s':>7s}"
+    )
     for item in page.items:
         print(_row(item))
     if page.next_cursor:

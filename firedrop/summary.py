@@ -32,8 +32,10 @@ def plan_line(name: str, plan: Mapping[str, Any]) -> str:
         f"release at {release['time_s']:.2f} s {release['height_above_terrain_m']:.1f} m up",
     ]
     if check:
-        parts += [f"miss {check['miss_distance_m']:.2f} m",
-                  f"clearance {check['min_clearance_m']:.2f} m"]  # fmt: skip
+        parts += [
+            f"miss {check['miss_distance_m']:.2f} m",
+            f"clearance {check['min_clearance_m']:.2f} m",
+        ]
     return ", ".join(parts + ([took] if took else []))
 
 

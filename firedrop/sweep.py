@@ -147,8 +147,21 @@ def row_of(point: Point, plan: dict[str, Any], solve_s: float) -> Row:
 
 def _failed(point: Point, status: str, reason: str, solve_s: float = math.nan) -> Row:
     nan = math.nan
-    return Row(point.wind_mps, point.slope_percent, point.payload_kg, status,
-               nan, nan, nan, nan, nan, nan, nan, solve_s, reason)  # fmt: skip
+    return Row(
+        point.wind_mps,
+        point.slope_percent,
+        point.payload_kg,
+        status,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        solve_s,
+        reason,
+    )
 
 
 def table(rows: list[Row]) -> str:

@@ -310,5 +310,3 @@ class PlanSummary(Output):
         description="Store sequence: plans are numbered in the order they were stored, "
         "never reused; pass the largest seen as ?stored_after= to sync",
     )
-
-

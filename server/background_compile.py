@@ -49,14 +49,20 @@ async def compile_in_background(nodes: Nodes | None = None) -> int | None:
     )
     started = time.monotonic()
     child = await asyncio.create_subprocess_exec(
-        sys.executable, "-m", "firedrop", "compile-solvers",
-        "--nodes", str(nodes.approach), str(nodes.release), str(nodes.recovery),
+        sys.executable,
+        "-m",
+        "firedrop",
+        "compile-solvers",
+        "--nodes",
+        str(nodes.approach),
+        str(nodes.release),
+        str(nodes.recovery),
         stdout=asyncio.subprocess.PIPE,
         stderr=asyncio.subprocess.STDOUT,
         preexec_fn=_lower_priority,
         # Its own session: a Ctrl-C in the terminal reaches the service, which stops it.
         start_new_session=True,
-    )  # fmt: skip
+    )
     try:
         assert child.stdout is not None
         async for line in child.stdout:

@@ -39,8 +39,19 @@ from server.plan_samples import (
     target_of,
 )
 
-FORMATS = ("json", "csv", "mrs", "px4", "qgc", "px4_setpoints", "ardupilot_guided",
-           "px4_params", "ardupilot_params", "mrs_meta", "ardupilot_waypoints")  # fmt: skip
+FORMATS = (
+    "json",
+    "csv",
+    "mrs",
+    "px4",
+    "qgc",
+    "px4_setpoints",
+    "ardupilot_guided",
+    "px4_params",
+    "ardupilot_params",
+    "mrs_meta",
+    "ardupilot_waypoints",
+)
 
 
 def trajectory_json(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 200_000) -> str:
@@ -84,21 +95,35 @@ def trajectory_csv(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 20
     samples = with_events(plan, resample(plan, dt, max_samples))
     lla = geodetic_points(plan, samples.position_m)
     header = [
-        "t_s", "stage", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps",
-        "pitch_rad", "pitch_ref_rad", "thrust_n", "mass_kg", "event",
-    ]  # fmt: skip
+        "t_s",
+        "stage",
+        "x_m",
+        "y_m",
+        "z_m",
+        "vx_mps",
+        "vy_mps",
+        "vz_mps",
+        "pitch_rad",
+        "pitch_ref_rad",
+        "thrust_n",
+        "mass_kg",
+        "event",
+    ]
     if lla is not None:
         header += lla.columns
     rows = []
     for i in range(len(samples)):
         row = [
-            rounded(samples.t_s[i]), samples.stage[i],
+            rounded(samples.t_s[i]),
+            samples.stage[i],
             *(rounded(v) for v in samples.position_m[i]),
             *(rounded(v) for v in samples.velocity_mps[i]),
-            rounded(samples.pitch_rad[i]), rounded(samples.pitch_ref_rad[i]),
-            rounded(samples.thrust_n[i]), rounded(samples.mass_kg[i]),
+            rounded(samples.pitch_rad[i]),
+            rounded(samples.pitch_ref_rad[i]),
+            rounded(samples.thrust_n[i]),
+            rounded(samples.mass_kg[i]),
             event_name(samples, i),
-        ]  # fmt: skip
+        ]
         if lla is not None:
             row += lla.row(i)
         rows.append(row)
@@ -126,8 +151,18 @@ def px4_csv(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 200_000) 
     samples = with_events(plan, resample(plan, dt, max_samples))
     yaw = rounded(px4_yaw_rad(plan_heading(plan)))
     lla = geodetic_points(plan, samples.position_m)
-    header = ["t_s", "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "yaw_rad", "thrust_n",
-              "event"]  # fmt: skip
+    header = [
+        "t_s",
+        "n_m",
+        "e_m",
+        "d_m",
+        "vn_mps",
+        "ve_mps",
+        "vd_mps",
+        "yaw_rad",
+        "thrust_n",
+        "event",
+    ]
     if lla is not None:
         header += lla.columns
     rows = []
@@ -135,10 +170,17 @@ def px4_csv(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 200_000) 
         x, y, z = samples.position_m[i]
         vx, vy, vz = samples.velocity_mps[i]
         row = [
-            rounded(samples.t_s[i]), rounded(y), rounded(x), rounded(-z),
-            rounded(vy), rounded(vx), rounded(-vz), yaw,
-            rounded(samples.thrust_n[i]), event_name(samples, i),
-        ]  # fmt: skip
+            rounded(samples.t_s[i]),
+            rounded(y),
+            rounded(x),
+            rounded(-z),
+            rounded(vy),
+            rounded(vx),
+            rounded(-vz),
+            yaw,
+            rounded(samples.thrust_n[i]),
+            event_name(samples, i),
+        ]
         if lla is not None:
             row += lla.row(i)
         rows.append(row)

@@ -160,8 +160,14 @@ def replica_id() -> str:
 
 def _remote_job(row: JobRecord) -> Job:
     """The view of a job from the store, as any replica reports it."""
-    job = Job(row.id, row.kind, row.deadline_s, created_at=row.created_at,  # type: ignore[arg-type]
-              replanned_from=row.replanned_from, remote=True)  # fmt: skip
+    job = Job(
+        row.id,
+        row.kind,
+        row.deadline_s,
+        created_at=row.created_at,  # type: ignore[arg-type]
+        replanned_from=row.replanned_from,
+        remote=True,
+    )
     job.state = row.state if row.state in ("queued", "running", "failed") else "queued"  # type: ignore[assignment]
     if row.state == "failed" and row.problem_json:
         job.error = problem_from_json(row.problem_json)
@@ -207,8 +213,9 @@ class JobBoard:
         job = Job(uuid.uuid4().hex, kind, deadline_s, replanned_from=replanned_from)
         job.payload = payload
         self._hand_to_pool(job)
-        row = JobRecord(job.id, kind, json.dumps(payload), deadline_s, job.created_at,
-                        replanned_from)  # fmt: skip
+        row = JobRecord(
+            job.id, kind, json.dumps(payload), deadline_s, job.created_at, replanned_from
+        )
         try:
             await run_in_threadpool(self._store.add_job, row, self.replica, self._lease_s)
         except StoreError as exc:
@@ -351,9 +358,14 @@ class JobBoard:
         if row.id in self._jobs:
             return  # Ours already (its lease had lapsed): the claim renewed it, nothing to redo.
         waited_s = (datetime.now(UTC) - row.created_at).total_seconds()
-        job = Job(row.id, row.kind, row.deadline_s, created_at=row.created_at,  # type: ignore[arg-type]
-                  accepted=time.monotonic() - max(0.0, waited_s),
-                  replanned_from=row.replanned_from)  # fmt: skip
+        job = Job(
+            row.id,
+            row.kind,
+            row.deadline_s,
+            created_at=row.created_at,  # type: ignore[arg-type]
+            accepted=time.monotonic() - max(0.0, waited_s),
+            replanned_from=row.replanned_from,
+        )
         job.payload = json.loads(row.payload_json)
         try:
             self._hand_to_pool(job)
@@ -422,9 +434,12 @@ class JobBoard:
                 await run_in_threadpool(self._store.release_job, job.id, self.replica)
             else:
                 await run_in_threadpool(
-                    self._store.fail_job, job.id, self.replica, problem_json(error),
+                    self._store.fail_job,
+                    job.id,
+                    self.replica,
+                    problem_json(error),
                     self._retention_s,
-                )  # fmt: skip
+                )
             return
         except StoreError as exc:
             log.warning("job %s: its failure could not be stored: %s", job.id, exc)
@@ -477,10 +492,16 @@ class JobBoard:
             plan_json=model.model_dump_json(),  # pydantic-core's writer: 9x json.dumps's speed
             # A fresh plan (not a re-plan: that depends on the vehicle's state) answers
             # identical requests again if it is safe to (server/request_key.py).
-            request_key=reuse_key(job.payload["request"], model.status, model.omitted,
-                                  model.solver.wall_ms, job.deadline_s)
-            if job.kind == "plan" else None,
-        )  # fmt: skip
+            request_key=reuse_key(
+                job.payload["request"],
+                model.status,
+                model.omitted,
+                model.solver.wall_ms,
+                job.deadline_s,
+            )
+            if job.kind == "plan"
+            else None,
+        )
 
     def _prune(self) -> None:
         now = time.monotonic()

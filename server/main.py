@@ -92,9 +92,12 @@ def create_app(
             stored = f"unknown: {exc}"
         log.info(
             "plan store %s (%s plans, %s); %d solver workers, queue limit %d",
-            describe_store(settings), stored, plan_store.health(),
-            settings.worker_count, settings.queue_capacity,
-        )  # fmt: skip
+            describe_store(settings),
+            stored,
+            plan_store.health(),
+            settings.worker_count,
+            settings.queue_capacity,
+        )
         try:
             yield
         finally:
@@ -159,9 +162,10 @@ async def _announce_ready(app: FastAPI, pool: SolverPool, workers: int) -> None:
         await asyncio.sleep(0.2)
     url = getattr(app.state, "public_url", None)
     log.info(
-        "firedrop service ready%s", f": {url}/docs" if url else "",
+        "firedrop service ready%s",
+        f": {url}/docs" if url else "",
         extra={"fields": {"url": url, "workers": workers}},
-    )  # fmt: skip
+    )
 
 
 def _document_limits(app: FastAPI, settings: Settings) -> None:

@@ -186,10 +186,21 @@ def test_demo_prints_its_banner_once_when_both_are_up_and_stops_on_ctrl_c(tmp_pa
     service, viewer = _free_port(), _free_port()
     env = {**os.environ, "FIREDROP_DATA_DIR": str(tmp_path / "var"), "FIREDROP_WORKERS": "1"}
     demo = subprocess.Popen(
-        [sys.executable, "-m", "firedrop", "demo", "--port", str(service),
-         "--viewer-port", str(viewer)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "firedrop",
+            "demo",
+            "--port",
+            str(service),
+            "--viewer-port",
+            str(viewer),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+    )
     lines: list[str] = []
     up_at_banner: list[int] = []
     banner = f"firedrop service: http://127.0.0.1:{service}/docs"
@@ -234,8 +245,12 @@ def test_help_shows_the_defaults_and_examples_and_never_the_api_key():
     import os
 
     env = {**os.environ, "FIREDROP_API_KEY": "secret-key-1234"}
-    for command, default in (("plan", "(default: 10.0)"), ("serve", "(default: 8000)"),
-                             ("list", "(default: 20)"), ("view", "(default: 8080)")):  # fmt: skip
+    for command, default in (
+        ("plan", "(default: 10.0)"),
+        ("serve", "(default: 8000)"),
+        ("list", "(default: 20)"),
+        ("view", "(default: 8080)"),
+    ):
         result = _firedrop(command, "--help", env=env)
         assert result.returncode == 0
         assert default in result.stdout, command
@@ -263,10 +278,22 @@ def test_view_with_allow_remote_serves_and_warns(tmp_path):
     log = tmp_path / "view.log"
     with open(log, "w") as out:
         view = subprocess.Popen(
-            [sys.executable, "-m", "firedrop", "view", "--host", "0.0.0.0", "--port", str(port),
-             "--allow-remote", "--server", "http://127.0.0.1:9"],
-            stdout=out, stderr=subprocess.STDOUT,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "firedrop",
+                "view",
+                "--host",
+                "0.0.0.0",
+                "--port",
+                str(port),
+                "--allow-remote",
+                "--server",
+                "http://127.0.0.1:9",
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
         try:
             give_up, up = time.monotonic() + 60, False
             while not up and time.monotonic() < give_up and view.poll() is None:
@@ -344,15 +371,25 @@ def test_export_of_a_file_and_of_its_id_are_the_services_text(service, stored_pl
     plan, path = stored_plan
     for fmt, dt in (("csv", "0.1"), ("mrs", None), ("px4", "0.05")):
         query = {"format": fmt, **({"dt": dt} if dt else {})}
-        wanted = httpx.get(f"{service.url}/v1/plans/{plan['id']}/trajectory", params=query,
-                           timeout=30).text  # fmt: skip
+        wanted = httpx.get(
+            f"{service.url}/v1/plans/{plan['id']}/trajectory", params=query, timeout=30
+        ).text
         dt_args = ["--dt", dt] if dt else []
         local = _firedrop("export", str(path), "--format", fmt, *dt_args)
         assert local.returncode == 0, local.stderr
         assert local.stdout == wanted, fmt
         out = tmp_path / f"drop.{fmt}"
-        remote = _firedrop("export", plan["id"], "--format", fmt, *dt_args,
-                           "--server", service.url, "--out", str(out))  # fmt: skip
+        remote = _firedrop(
+            "export",
+            plan["id"],
+            "--format",
+            fmt,
+            *dt_args,
+            "--server",
+            service.url,
+            "--out",
+            str(out),
+        )
         assert remote.returncode == 0, remote.stderr
         assert out.read_text() == wanted and str(out) in remote.stderr
 
@@ -363,8 +400,7 @@ def test_the_cli_words_each_mistake_as_the_service_does(service, stored_plan, tm
     import httpx
 
     plan, path = stored_plan
-    bad = {"payload": {"mass_kg": -1, "colour": "red"}, "nodez": 3,
-           "start": {"distance_m": "40"}}  # fmt: skip
+    bad = {"payload": {"mass_kg": -1, "colour": "red"}, "nodez": 3, "start": {"distance_m": "40"}}
     scenario = tmp_path / "bad.json"
     scenario.write_text(json.dumps(bad))
     problem = httpx.post(service.url + "/v1/plans", json=bad, timeout=10).json()
@@ -375,12 +411,14 @@ def test_the_cli_words_each_mistake_as_the_service_does(service, stored_plan, tm
         assert set(result.stderr.splitlines()[1:]) == said
 
     query = {"format": "bogus", "dt": "0"}
-    problem = httpx.get(f"{service.url}/v1/plans/{plan['id']}/trajectory", params=query,
-                        timeout=10).json()  # fmt: skip
+    problem = httpx.get(
+        f"{service.url}/v1/plans/{plan['id']}/trajectory", params=query, timeout=10
+    ).json()
     said = {f"  {e['loc']}: {e['message']}" for e in problem["errors"]}
     for target in (str(path), plan["id"]):
-        result = _firedrop("export", target, "--format", "bogus", "--dt", "0",
-                           "--server", service.url)  # fmt: skip
+        result = _firedrop(
+            "export", target, "--format", "bogus", "--dt", "0", "--server", service.url
+        )
         assert result.returncode == 2
         assert set(result.stderr.splitlines()[1:]) == said
 

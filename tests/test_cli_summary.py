@@ -59,10 +59,20 @@ def test_firedrop_plan_prints_the_summary_next_to_the_files(tmp_path):
     written = json.loads((out / "ball.json").read_text())
     assert done.stdout.strip() == f"{plan_line(str(scenario), written)} -> {out / 'ball.json'}"
     detailed = subprocess.run(
-        [sys.executable, "-m", "firedrop", "plan", str(scenario), "--out-dir", str(out),
-         "--details"],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "firedrop",
+            "plan",
+            str(scenario),
+            "--out-dir",
+            str(out),
+            "--details",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     again = json.loads((out / "ball.json").read_text())
     assert plan_summary(str(scenario), again) in detailed.stdout
 

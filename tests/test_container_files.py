@@ -68,8 +68,9 @@ def _requirements(key: str) -> list[str]:
     line = next(ln for ln in DOCKERFILE.splitlines() if key in ln and "tomllib" in ln)
     # sh passes the double-quoted text as it is (a backslash-n stays two characters).
     code = re.search(r'python -c "(.*)" >', line).group(1)
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO,
-                          capture_output=True, text=True, check=True)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True
+    )
     return done.stdout.split("\n")
 
 
@@ -192,15 +193,19 @@ def test_the_ray_nodes_run_the_firedrop_image():
     assert COMPOSE["ray-head"]["image"] == COMPOSE["ray-worker"]["image"] == image
     assert COMPOSE["ray-head"]["command"] == ["ray", "start", "--head", "--port=6379", "--block"]
     assert COMPOSE["ray-worker"]["command"] == [
-        "ray", "start", "--address=ray-head:6379", "--block"
-    ]  # fmt: skip
+        "ray",
+        "start",
+        "--address=ray-head:6379",
+        "--block",
+    ]
 
 
 def test_the_service_image_installs_the_scale_out_extras():
     service = stages()["service"]
     line = next(ln for ln in service if "optional-dependencies" in ln)
     code = re.search(r'python -c "(.*?)" >', line).group(1)
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO,
-                          capture_output=True, text=True, check=True)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True
+    )
     names = {re.split(r"[\[<>=]", r)[0] for r in done.stdout.split("\n") if r}
     assert names == {"psycopg", "psycopg-pool", "ray"}

@@ -245,8 +245,10 @@ PLANNER = Planner(helper=False)
 def test_the_two_disagreements_are_gone():
     base = {"payload": {"mass_kg": 0.85}}
     aim = {"payload": {"mass_kg": 0.85, "release": {"model": "immediate", "aim": "first"}}}
-    both = {**base, "constraints": {"heading_deg": 1.0, "heading_sector_deg": {"min_deg": 0.0,
-            "max_deg": 9.0}}}  # fmt: skip
+    both = {
+        **base,
+        "constraints": {"heading_deg": 1.0, "heading_sector_deg": {"min_deg": 0.0, "max_deg": 9.0}},
+    }
     assert (
         _planner_errors(aim)
         == _schema_errors(aim)

@@ -60,14 +60,20 @@ def _box(center: npt.ArrayLike, size: npt.ArrayLike, yaw_rad: float = 0.0) -> tu
     # Corner index = 4 ix + 2 iy + iz; each face is two triangles, outward.
     faces = np.array(
         [
-            [0, 1, 3], [0, 3, 2],  # x-
-            [4, 6, 7], [4, 7, 5],  # x+
-            [0, 4, 5], [0, 5, 1],  # y-
-            [2, 3, 7], [2, 7, 6],  # y+
-            [0, 2, 6], [0, 6, 4],  # z-
-            [1, 5, 7], [1, 7, 3],  # z+
+            [0, 1, 3],
+            [0, 3, 2],  # x-
+            [4, 6, 7],
+            [4, 7, 5],  # x+
+            [0, 4, 5],
+            [0, 5, 1],  # y-
+            [2, 3, 7],
+            [2, 7, 6],  # y+
+            [0, 2, 6],
+            [0, 6, 4],  # z-
+            [1, 5, 7],
+            [1, 7, 3],  # z+
         ]
-    )  # fmt: skip
+    )
     return vertices, faces
 
 

@@ -95,8 +95,9 @@ class ViewerApp:
         self.player = Player(gui, pose=self._pose, follow=self._follow_time)
         self.controls = ControlPanel(gui)
         with self.controls.scenario_folder:
-            self.scenario = ScenarioPanel(gui, self.controls, self._scenario_loaded,
-                                          self.plan_panel.set_status)  # fmt: skip
+            self.scenario = ScenarioPanel(
+                gui, self.controls, self._scenario_loaded, self.plan_panel.set_status
+            )
         self.plan_list = PlanList(gui, self.history, self.set_visible, self.inspect)
         with self.plan_list.folder:
             self.compare = ComparePanel(server, self.history, self._show_only)
@@ -115,20 +116,32 @@ class ViewerApp:
         self.vehicle = VehicleView(server, self._lock)
         self.plans = PlanView(server)
         self.site = SiteView(server, on_target_moved=self._follow_target)
-        self.picker = TargetPicker(server, self.controls, self.plan_panel.set_status,
-                                   self.on_control_change)  # fmt: skip
+        self.picker = TargetPicker(
+            server, self.controls, self.plan_panel.set_status, self.on_control_change
+        )
 
-        self.planning = Planning(client, self.history, self.controls, self.plan_panel,
-                                 self._show_new_plan, self._mark_summary_stale,
-                                 replan_quiet_s)  # fmt: skip
+        self.planning = Planning(
+            client,
+            self.history,
+            self.controls,
+            self.plan_panel,
+            self._show_new_plan,
+            self._mark_summary_stale,
+            replan_quiet_s,
+        )
         self.plan_panel.plan_button.on_click(lambda _: self.request_plan("button"))
         self.plan_panel.frame_button.on_click(lambda _: self.frame())
         self.plan_panel.frame_release_button.on_click(lambda _: self.frame(release_zone=True))
         self.controls.on_change(self.on_control_change)
         # Looked up when pressed (not bound now), so the methods are the app's at that time.
-        self.shortcuts = add_shortcuts(gui, {PLAY_PAUSE: lambda: self.player.toggle(),
-                                             FRAME: lambda: self.frame(),
-                                             PLAN: self._plan_key})  # fmt: skip
+        self.shortcuts = add_shortcuts(
+            gui,
+            {
+                PLAY_PAUSE: lambda: self.player.toggle(),
+                FRAME: lambda: self.frame(),
+                PLAN: self._plan_key,
+            },
+        )
         self.envelope.request(self.controls)
         self._draw_site(self.controls.values())
         self.player.start()
@@ -176,8 +189,9 @@ class ViewerApp:
         pair = self.compare.chosen()
         tags = {} if pair is None else {pair[0].key: "A", pair[1].key: "B"}
         for other in self.history:
-            self.plans.draw(other, emphasised=other is self.active, target=target,
-                            tag=tags.get(other.key))  # fmt: skip
+            self.plans.draw(
+                other, emphasised=other is self.active, target=target, tag=tags.get(other.key)
+            )
         self.results.show_plans(
             [(plan_color(k), k.label, tags.get(k.key), k is self.active) for k in self.history]
         )
@@ -195,8 +209,13 @@ class ViewerApp:
         (``release_zone``: at its release zone, close)."""
         if self.active is not None:
             values = self.controls.values()
-            camera.frame_plan(self.server, self.active.plan, target_point(values),
-                              site_gradient(values), release_zone)  # fmt: skip
+            camera.frame_plan(
+                self.server,
+                self.active.plan,
+                target_point(values),
+                site_gradient(values),
+                release_zone,
+            )
 
     # The parts' callbacks.
 
@@ -207,8 +226,9 @@ class ViewerApp:
                 self.plans.remove(old)
             self.plan_list.add(kept, evicted)
             labels = self.history.labels()
-            self.compare.offer(labels, a=labels[-2] if len(labels) > 1 else labels[-1],
-                               b=kept.label)  # fmt: skip
+            self.compare.offer(
+                labels, a=labels[-2] if len(labels) > 1 else labels[-1], b=kept.label
+            )
             self.inspect(kept)
             self.compare.refresh()
             if frame:

@@ -27,8 +27,13 @@ def release_zone_points(geometry: scene.PlanGeometry, target: FloatArray) -> Flo
     footprint, minimum clearance and the target; the approach is left out, so they fill
     the view."""
     parts = [np.zeros((1, 3))]
-    for marker in (geometry.release, geometry.impact, geometry.min_clearance,
-                   geometry.footprint_centroid, geometry.failure_impact):  # fmt: skip
+    for marker in (
+        geometry.release,
+        geometry.impact,
+        geometry.min_clearance,
+        geometry.footprint_centroid,
+        geometry.failure_impact,
+    ):
         if marker is not None:
             parts.append(np.asarray(marker.position_m, dtype=np.float64)[None])
     for extra in (geometry.payload_arc, geometry.footprint_points):

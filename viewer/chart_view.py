@@ -25,8 +25,13 @@ class ChartStack:
     :meth:`move_now` moves it; only the data is sent then, not the chart.
     """
 
-    def __init__(self, server: viser.ViserServer, folder: viser.GuiFolderHandle,
-                 sync_key: str, now_line: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        folder: viser.GuiFolderHandle,
+        sync_key: str,
+        now_line: bool = False,
+    ) -> None:
         self._server = server
         self._folder = folder
         self._sync_key = sync_key
@@ -37,8 +42,13 @@ class ChartStack:
         self._handles: list[viser.GuiUplotHandle] = []
         self.now_s: float | None = None
 
-    def show(self, charts: Sequence[Chart], titles: Sequence[str],
-             axes: Sequence[tuple[uplot.Axis, ...]], now_s: float = 0.0) -> None:  # fmt: skip
+    def show(
+        self,
+        charts: Sequence[Chart],
+        titles: Sequence[str],
+        axes: Sequence[tuple[uplot.Axis, ...]],
+        now_s: float = 0.0,
+    ) -> None:
         """Replace the charts; with a now line, it starts at ``now_s``."""
         with self._lock, self._server.atomic():
             self._remove()
@@ -47,8 +57,9 @@ class ChartStack:
                 self._handles.append(self._add(chart, titles[order], axes[order], order))
                 self._charts.append(chart)
 
-    def _add(self, chart: Chart, title: str, axes: tuple[uplot.Axis, ...],
-             order: int) -> viser.GuiUplotHandle:  # fmt: skip
+    def _add(
+        self, chart: Chart, title: str, axes: tuple[uplot.Axis, ...], order: int
+    ) -> viser.GuiUplotHandle:
         drawn = self._drawn(chart)
         with self._folder:
             return self._server.gui.add_uplot(

@@ -89,8 +89,9 @@ class ComparePanel:
             return
         charts = overlay_plots.overlay_charts(pair[0].plan, pair[1].plan)
         self.overlay_note.content = OVERLAY_NOTE
-        self.overlay.show(charts, [c.title for c in charts],
-                          [overlay_plots.overlay_axes(c) for c in charts])  # fmt: skip
+        self.overlay.show(
+            charts, [c.title for c in charts], [overlay_plots.overlay_axes(c) for c in charts]
+        )
 
     def chosen(self) -> tuple[KeptPlan, KeptPlan] | None:
         """The two different plans chosen as A and B, if there are two."""

@@ -190,9 +190,13 @@ def target_geodetic(values: ControlValues) -> schemas.GeodeticPoint | None:
 def site_offset(values: ControlValues, lat_deg: float, lon_deg: float) -> tuple[float, float]:
     """East and north (m) of a typed WGS84 position from the site origin."""
     east, north, _ = pymap3d.geodetic2enu(
-        lat_deg, lon_deg, values.site_alt_m, values.site_lat_deg, values.site_lon_deg,
+        lat_deg,
+        lon_deg,
         values.site_alt_m,
-    )  # fmt: skip
+        values.site_lat_deg,
+        values.site_lon_deg,
+        values.site_alt_m,
+    )
     return float(east), float(north)
 
 
@@ -307,8 +311,12 @@ class ControlPanel:
             self._number("nodes_release", "Nodes release", v.nodes_release, 1)
             self._number("nodes_recovery", "Nodes recovery", v.nodes_recovery, 1)
             deadline = deadline_bounds(max_deadline_s)
-            self._register("deadline_s", gui.add_number("Deadline (s)", v.deadline_s,
-                           min=deadline.lower, max=deadline.upper, step=0.5))  # fmt: skip
+            self._register(
+                "deadline_s",
+                gui.add_number(
+                    "Deadline (s)", v.deadline_s, min=deadline.lower, max=deadline.upper, step=0.5
+                ),
+            )
 
         self._wire_dependent_inputs()
         self._refresh_visibility()
@@ -339,8 +347,9 @@ class ControlPanel:
             self._number("pump_flow_kg_per_s", "Pump flow (kg/s)", v.pump_flow_kg_per_s, 0.1)
             self._number("hole_area_m2", "Hole area (m²)", v.hole_area_m2, 1e-4)
             self._number("base_area_m2", "Bucket base (m²)", v.base_area_m2, 1e-3)
-            self._number("fluid_density_kg_per_m3", "Fluid density (kg/m³)",
-                         v.fluid_density_kg_per_m3, 10)  # fmt: skip
+            self._number(
+                "fluid_density_kg_per_m3", "Fluid density (kg/m³)", v.fluid_density_kg_per_m3, 10
+            )
             self._dropdown("aim", "Aim parcel", ("first", "centroid"), v.aim)
 
     def _build_vehicle(self, v: ControlValues) -> None:
@@ -353,8 +362,9 @@ class ControlPanel:
             )
             self._number("vehicle_mass_kg", "Mass m_UAV (kg)", v.vehicle_mass_kg, 0.01)
             self._number("max_thrust_n", "Max thrust (N)", v.max_thrust_n, 0.1)
-            self._number("usable_thrust_fraction", "Usable fraction",
-                         v.usable_thrust_fraction, 0.01)  # fmt: skip
+            self._number(
+                "usable_thrust_fraction", "Usable fraction", v.usable_thrust_fraction, 0.01
+            )
             self._number("drag_k_kg_per_m", "Drag k (kg/m)", v.drag_k_kg_per_m, 0.01)
             self._number("pitch_gain_per_s", "K_theta (1/s)", v.pitch_gain_per_s, 0.1)
 
@@ -378,8 +388,12 @@ class ControlPanel:
         with self.safety_folder:
             self._checkbox("failsafe", "Stuck-payload failsafe", v.failsafe)
             self._checkbox("risk_bounded", "Bound ground contact", v.risk_bounded)
-            self._number("max_ground_contact_probability", "Max P(ground contact)",
-                         v.max_ground_contact_probability, 1e-4)  # fmt: skip
+            self._number(
+                "max_ground_contact_probability",
+                "Max P(ground contact)",
+                v.max_ground_contact_probability,
+                1e-4,
+            )
             self._number("risk_confidence", "Bound confidence", v.risk_confidence, 0.01)
             self._checkbox("fire_radius_auto", "Zone radius from footprint", v.fire_radius_auto)
             self._number("fire_radius_m", "Fire zone radius (m)", v.fire_radius_m, 0.5)
@@ -434,11 +448,24 @@ class ControlPanel:
         """What follows an operator's change of ``field``: preset, visibility, listeners."""
         if field in vehicle_values(PAPER_VEHICLE):
             set_value(self.preset, CUSTOM_PRESET)
-        if field in ("release_model", "heading_rule", "geodetic", "risk_bounded",
-                     "fire_radius_auto"):  # fmt: skip
+        if field in (
+            "release_model",
+            "heading_rule",
+            "geodetic",
+            "risk_bounded",
+            "fire_radius_auto",
+        ):
             self._refresh_visibility()
-        if field in ("target_east_m", "target_north_m", "geodetic", "site_lat_deg",
-                     "site_lon_deg", "site_alt_m", "grade_percent", "uphill_deg"):  # fmt: skip
+        if field in (
+            "target_east_m",
+            "target_north_m",
+            "geodetic",
+            "site_lat_deg",
+            "site_lon_deg",
+            "site_alt_m",
+            "grade_percent",
+            "uphill_deg",
+        ):
             self._refresh_target_geodetic()
         for listener in self._listeners:
             listener(field)

@@ -78,10 +78,12 @@ class ExportPanel:
         self._plan: schemas.Plan | None = None
         with gui.add_folder("Export", expand_by_default=False):
             self.format = gui.add_dropdown("Export format", EXPORT_FORMATS, initial_value="csv")
-            self.download = gui.add_button("Download export", icon=viser.Icon.DOWNLOAD,
-                                           disabled=True)  # fmt: skip
-            self.download_plan = gui.add_button("Download plan JSON", icon=viser.Icon.FILE_CODE,
-                                                disabled=True)  # fmt: skip
+            self.download = gui.add_button(
+                "Download export", icon=viser.Icon.DOWNLOAD, disabled=True
+            )
+            self.download_plan = gui.add_button(
+                "Download plan JSON", icon=viser.Icon.FILE_CODE, disabled=True
+            )
             self.url = gui.add_html("")
         self.download.on_click(self._download_export)
         self.download_plan.on_click(self._download_plan)

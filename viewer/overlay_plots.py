@@ -25,8 +25,11 @@ SECOND_CURVE_DASH = (2.0, 3.0)
 
 def curves(chart: Chart) -> list[tuple[uplot.Series, npt.NDArray[np.float64]]]:
     """The chart's own quantities: its series after time that are not dashed references."""
-    return [(s, column) for s, column in zip(chart.series[1:], chart.data[1:], strict=True)
-            if "dash" not in s]  # fmt: skip
+    return [
+        (s, column)
+        for s, column in zip(chart.series[1:], chart.data[1:], strict=True)
+        if "dash" not in s
+    ]
 
 
 def resampled(
@@ -48,8 +51,9 @@ def overlay_chart(a: Chart, b: Chart) -> Chart:
     series = [uplot.Series(label="t since start (s)")]
     for tag, chart, t_s in (("A", a, t_a), ("B", b, t_b)):
         for k, (curve, column) in enumerate(curves(chart)):
-            line = uplot.Series(label=f"{tag} {curve['label']}", stroke=OVERLAY_COLORS[tag],
-                                width=2.0)  # fmt: skip
+            line = uplot.Series(
+                label=f"{tag} {curve['label']}", stroke=OVERLAY_COLORS[tag], width=2.0
+            )
             if k > 0:
                 line["dash"] = SECOND_CURVE_DASH
             data.append(resampled(t_s, column, grid))

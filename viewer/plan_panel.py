@@ -16,8 +16,9 @@ class PlanPanel:
 
     def __init__(self, gui: viser.GuiApi) -> None:
         with gui.add_folder("Plan"):
-            self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROCKET,
-                                              hint="Plan the drop (P)")  # fmt: skip
+            self.plan_button = gui.add_button(
+                "Plan", icon=viser.Icon.ROCKET, hint="Plan the drop (P)"
+            )
             self.auto_replan = gui.add_checkbox(
                 "Re-plan on change",
                 True,

@@ -82,9 +82,13 @@ class PlanView:
             self._scene.add_frame(root, show_axes=False, position=target, visible=kept.visible)
             self._draw_path(root, geometry, emphasised, plan_color(kept))
             if tag is not None:
-                self._scene.add_label(f"{root}/tag", f"{tag}: #{kept.number}",
-                                      position=geometry.entry.position_m + [0.0, 0.0, 2.5],
-                                      anchor="bottom-center", font_screen_scale=1.3)  # fmt: skip
+                self._scene.add_label(
+                    f"{root}/tag",
+                    f"{tag}: #{kept.number}",
+                    position=geometry.entry.position_m + [0.0, 0.0, 2.5],
+                    anchor="bottom-center",
+                    font_screen_scale=1.3,
+                )
             self._draw_markers(root, geometry, emphasised)
             if emphasised and geometry.min_clearance is not None:
                 self._draw_clearance(root, kept, geometry.min_clearance)

@@ -148,22 +148,35 @@ def stage_overlay(
         inside = (trajectory.stage == STAGES.index(stage)).astype(np.float64)
         if inside.any():
             data.append(inside)
-            series.append(uplot.Series(label=f"{stage} stage", scale=STAGE_SCALE, fill=fill,
-                                       stroke="rgba(0,0,0,0)", width=0))  # fmt: skip
+            series.append(
+                uplot.Series(
+                    label=f"{stage} stage",
+                    scale=STAGE_SCALE,
+                    fill=fill,
+                    stroke="rgba(0,0,0,0)",
+                    width=0,
+                )
+            )
     if release_time_s is not None and math.isfinite(release_time_s):
         line = np.zeros_like(trajectory.t_s)
         line[int(np.argmin(np.abs(trajectory.t_s - release_time_s)))] = 1.0
         data.append(line)
-        series.append(uplot.Series(label="release", scale=STAGE_SCALE,
-                                   stroke=RELEASE_LINE_COLOR, width=2))  # fmt: skip
+        series.append(
+            uplot.Series(label="release", scale=STAGE_SCALE, stroke=RELEASE_LINE_COLOR, width=2)
+        )
     return data, series
 
 
 def with_stages(chart: Chart, trajectory: Trajectory, release_time_s: float | None) -> Chart:
     """``chart`` with the stage bands and the release line behind its curves."""
     data, series = stage_overlay(trajectory, release_time_s)
-    return Chart(chart.key, chart.title, chart.data + tuple(data),
-                 chart.series + tuple(series), chart.y_label)  # fmt: skip
+    return Chart(
+        chart.key,
+        chart.title,
+        chart.data + tuple(data),
+        chart.series + tuple(series),
+        chart.y_label,
+    )
 
 
 def chart_axes(chart: Chart) -> tuple[uplot.Axis, ...]:
@@ -206,8 +219,9 @@ NOW_COLOR = "#e6007e"
 
 def now_series() -> uplot.Series:
     """The "now" line's series: on the stage scale, no points (it has two samples)."""
-    return uplot.Series(label=NOW_LABEL, scale=STAGE_SCALE, stroke=NOW_COLOR, width=2,
-                        points={"show": False})  # fmt: skip
+    return uplot.Series(
+        label=NOW_LABEL, scale=STAGE_SCALE, stroke=NOW_COLOR, width=2, points={"show": False}
+    )
 
 
 def with_now_line(chart: Chart, t_s: float) -> Chart:
@@ -224,8 +238,9 @@ def with_now_line(chart: Chart, t_s: float) -> Chart:
     columns = [np.insert(c, k, np.full(2, np.interp(now_s, t, c))) for c in chart.data]
     now = np.full(len(t) + 2, np.nan)
     now[k : k + 2] = (0.0, 1.0)
-    return Chart(chart.key, chart.title, (*columns, now), (*chart.series, now_series()),
-                 chart.y_label)  # fmt: skip
+    return Chart(
+        chart.key, chart.title, (*columns, now), (*chart.series, now_series()), chart.y_label
+    )
 
 
 def now_time(chart: Chart) -> float | None:

@@ -114,5 +114,9 @@ class ResultPanel:
         self.plots_note.content = PLOTS_NOTE
         charts = plots.plan_charts(plan)
         start_s = float(charts[0].data[0][0])
-        self.charts.show(charts, [plots.chart_title(c, plan) for c in charts],
-                         [plots.chart_axes(c) for c in charts], now_s=start_s)  # fmt: skip
+        self.charts.show(
+            charts,
+            [plots.chart_title(c, plan) for c in charts],
+            [plots.chart_axes(c) for c in charts],
+            now_s=start_s,
+        )

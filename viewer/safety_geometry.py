@@ -105,8 +105,9 @@ def failsafe_branch(plan: schemas.Plan) -> FailsafeBranch | None:
         color, verdict = FAILSAFE_SURVIVES_COLOR, f"survives, re-flown {refly:.1f} m clear"
     else:
         color, verdict = FAILSAFE_CRASH_COLOR, "⚠ crashes in the re-flight"
-    return FailsafeBranch(points, beads, survives, color, points[k], float(clearance[k]),
-                          f"stuck payload: {verdict}")  # fmt: skip
+    return FailsafeBranch(
+        points, beads, survives, color, points[k], float(clearance[k]), f"stuck payload: {verdict}"
+    )
 
 
 def plume_mesh(
@@ -130,8 +131,9 @@ def plume_mesh(
     vertices = np.concatenate([foot, top, centre])
     i = np.arange(segments)
     j = (i + 1) % segments
-    wall = np.concatenate([np.stack([i, j, segments + i], axis=1),
-                           np.stack([j, segments + j, segments + i], axis=1)])  # fmt: skip
+    wall = np.concatenate(
+        [np.stack([i, j, segments + i], axis=1), np.stack([j, segments + j, segments + i], axis=1)]
+    )
     lid = np.stack([segments + i, segments + j, np.full(segments, 2 * segments)], axis=1)
     return (vertices, np.concatenate([wall, lid]).astype(np.uint32)), radius, plume
 
@@ -160,13 +162,21 @@ def ribbon_cross(points_m: npt.ArrayLike, half_width_m: float = GHOST_HALF_WIDTH
     side = np.concatenate([-along[:, 1:2], along[:, 0:1], np.zeros((len(p), 1))], axis=1)
     up = np.array([0.0, 0.0, 1.0])
     n = len(p)
-    vertices = np.concatenate([p + half_width_m * up, p - half_width_m * up,
-                               p + half_width_m * side, p - half_width_m * side])  # fmt: skip
+    vertices = np.concatenate(
+        [
+            p + half_width_m * up,
+            p - half_width_m * up,
+            p + half_width_m * side,
+            p - half_width_m * side,
+        ]
+    )
     i = np.arange(n - 1)
     faces = []
     for a, b in ((0, n), (2 * n, 3 * n)):  # each band joins two offset copies of the path
-        faces += [np.stack([a + i, a + i + 1, b + i], axis=1),
-                  np.stack([a + i + 1, b + i + 1, b + i], axis=1)]  # fmt: skip
+        faces += [
+            np.stack([a + i, a + i + 1, b + i], axis=1),
+            np.stack([a + i + 1, b + i + 1, b + i], axis=1),
+        ]
     return vertices, np.concatenate(faces).astype(np.uint32)
 
 

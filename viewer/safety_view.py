@@ -32,13 +32,15 @@ class SafetyView:
         self._scene = server.scene
         gui = server.gui
         self.show_conventional = gui.add_checkbox(
-            "Show conventional drop", initial_value=True,
+            "Show conventional drop",
+            initial_value=True,
             hint="The drop inside the safe envelope (v <= v_nd) as a ghost beside the plan",
-        )  # fmt: skip
+        )
         self.show_plume = gui.add_checkbox(
-            "Show fire plume", initial_value=True,
+            "Show fire plume",
+            initial_value=True,
             hint="The fire zone's cylinder up to the plume height, as the plan's exposure used it",
-        )  # fmt: skip
+        )
         self.show_conventional.on_update(lambda _: self._set_visible("conventional"))
         self.show_plume.on_update(lambda _: self._set_visible("zone"))
 
@@ -73,8 +75,13 @@ class SafetyView:
             point_size=0.35,
             point_shape="circle",
         )
-        self._scene.add_icosphere(f"{ROOT}/failsafe_lowest", radius=0.45, color=branch.color,
-                                  position=branch.lowest_m, subdivisions=2)  # fmt: skip
+        self._scene.add_icosphere(
+            f"{ROOT}/failsafe_lowest",
+            radius=0.45,
+            color=branch.color,
+            position=branch.lowest_m,
+            subdivisions=2,
+        )
         self._scene.add_label(
             f"{ROOT}/failsafe_label",
             branch.label,
@@ -87,8 +94,7 @@ class SafetyView:
         if plume is None:
             return
         (vertices, faces), radius, height = plume
-        self._scene.add_frame(f"{ROOT}/zone", show_axes=False,
-                              visible=bool(self.show_plume.value))  # fmt: skip
+        self._scene.add_frame(f"{ROOT}/zone", show_axes=False, visible=bool(self.show_plume.value))
         self._scene.add_mesh_simple(
             f"{ROOT}/zone/plume",
             vertices,
@@ -113,8 +119,9 @@ class SafetyView:
         path = safety_geometry.conventional_path(plan)
         if path is None:
             return
-        self._scene.add_frame(f"{ROOT}/conventional", show_axes=False,
-                              visible=bool(self.show_conventional.value))  # fmt: skip
+        self._scene.add_frame(
+            f"{ROOT}/conventional", show_axes=False, visible=bool(self.show_conventional.value)
+        )
         vertices, faces = safety_geometry.ribbon_cross(path)
         self._scene.add_mesh_simple(
             f"{ROOT}/conventional/ghost",
@@ -128,9 +135,14 @@ class SafetyView:
         )
         release = safety_geometry.conventional_release(plan)
         if release is not None:
-            self._scene.add_icosphere(f"{ROOT}/conventional/release", radius=0.3,
-                                      color=CONVENTIONAL_COLOR, position=release,
-                                      opacity=GHOST_OPACITY + 0.2, subdivisions=2)  # fmt: skip
+            self._scene.add_icosphere(
+                f"{ROOT}/conventional/release",
+                radius=0.3,
+                color=CONVENTIONAL_COLOR,
+                position=release,
+                opacity=GHOST_OPACITY + 0.2,
+                subdivisions=2,
+            )
             self._scene.add_label(
                 f"{ROOT}/conventional/label",
                 "conventional drop",

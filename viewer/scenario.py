@@ -55,15 +55,21 @@ def _heading_values(constraints: schemas.Constraints) -> dict[str, Any]:
         return {"heading_rule": "fixed", "heading_deg": constraints.heading_deg}
     sector = constraints.heading_sector_deg
     if sector is not None:
-        return {"heading_rule": "sector", "sector_min_deg": sector.min_deg,
-                "sector_max_deg": sector.max_deg}  # fmt: skip
+        return {
+            "heading_rule": "sector",
+            "sector_min_deg": sector.min_deg,
+            "sector_max_deg": sector.max_deg,
+        }
     return {"heading_rule": "free"}
 
 
 def _release_values(release: schemas.Release) -> dict[str, Any]:
     if isinstance(release, schemas.PumpRelease):
-        return {"release_model": "pump", "pump_flow_kg_per_s": release.flow_kg_per_s,
-                "aim": release.aim}  # fmt: skip
+        return {
+            "release_model": "pump",
+            "pump_flow_kg_per_s": release.flow_kg_per_s,
+            "aim": release.aim,
+        }
     if isinstance(release, schemas.BucketRelease):
         return {
             "release_model": "bucket",
@@ -162,12 +168,17 @@ class ScenarioPanel:
         self._controls = controls
         self._on_loaded = on_loaded
         self._report = report
-        self.save_button = gui.add_button("Save scenario", icon=viser.Icon.DEVICE_FLOPPY,
-                                          hint="Download the request as a JSON file")  # fmt: skip
+        self.save_button = gui.add_button(
+            "Save scenario",
+            icon=viser.Icon.DEVICE_FLOPPY,
+            hint="Download the request as a JSON file",
+        )
         self.load_button = gui.add_upload_button(
-            "Load scenario", icon=viser.Icon.UPLOAD, mime_type="application/json",
+            "Load scenario",
+            icon=viser.Icon.UPLOAD,
+            mime_type="application/json",
             hint="A saved scenario, or any PlanRequest JSON; it is planned at once",
-        )  # fmt: skip
+        )
         self.save_button.on_click(self._save)
         self.load_button.on_upload(self._load)
 
@@ -175,8 +186,11 @@ class ScenarioPanel:
         try:
             request = self._controls.request()
         except pydantic.ValidationError as exc:
-            self._report(f"Cannot save: the inputs are not a valid request ({exc.error_count()} "
-                         "errors); press Plan to see them.", "error")  # fmt: skip
+            self._report(
+                f"Cannot save: the inputs are not a valid request ({exc.error_count()} "
+                "errors); press Plan to see them.",
+                "error",
+            )
             return
         if event.client is not None:
             event.client.send_file_download(

@@ -124,8 +124,9 @@ def main() -> None:
     parser.add_argument("--wind-from", type=float, default=135.0, help="wind from, degrees")
     parser.add_argument("--release", default="immediate", choices=("immediate", "pump", "bucket"))
     parser.add_argument("--tab", default="Summary", choices=("Summary", "Plots", "Compare"))
-    parser.add_argument("--compare", action="store_true",
-                        help="plan again 3 m/s windier and show the A/B overlay")  # fmt: skip
+    parser.add_argument(
+        "--compare", action="store_true", help="plan again 3 m/s windier and show the A/B overlay"
+    )
     args = parser.parse_args()
     scene = {
         "Terrain grade": args.grade,

@@ -29,10 +29,15 @@ class Shortcut:
     icon: viser.IconName
 
 
-PLAY_PAUSE = Shortcut("space", "Play / pause", "Play or pause the animation",
-                      viser.Icon.PLAYER_PLAY)  # fmt: skip
-FRAME = Shortcut("F", "Frame plan", "Turn the camera to the inspected plan from the side",
-                 viser.Icon.FOCUS_CENTERED)  # fmt: skip
+PLAY_PAUSE = Shortcut(
+    "space", "Play / pause", "Play or pause the animation", viser.Icon.PLAYER_PLAY
+)
+FRAME = Shortcut(
+    "F",
+    "Frame plan",
+    "Turn the camera to the inspected plan from the side",
+    viser.Icon.FOCUS_CENTERED,
+)
 PLAN = Shortcut("P", "Plan", "Plan the drop with the current controls", viser.Icon.ROCKET)
 SHORTCUTS = (PLAY_PAUSE, FRAME, PLAN)
 
@@ -42,13 +47,18 @@ def key_name(shortcut: Shortcut) -> str:
     return shortcut.key.capitalize()
 
 
-def add_shortcuts(gui: viser.GuiApi, actions: dict[Shortcut, Callable[[], None]]) -> list[
-        viser.CommandHandle]:  # fmt: skip
+def add_shortcuts(
+    gui: viser.GuiApi, actions: dict[Shortcut, Callable[[], None]]
+) -> list[viser.CommandHandle]:
     """Register each shortcut's command for every browser; return the handles."""
     handles = []
     for shortcut, action in actions.items():
-        handle = gui.add_command(shortcut.label, description=shortcut.description,
-                                 hotkey=shortcut.key, icon=shortcut.icon)  # fmt: skip
+        handle = gui.add_command(
+            shortcut.label,
+            description=shortcut.description,
+            hotkey=shortcut.key,
+            icon=shortcut.icon,
+        )
         handle.on_trigger(_ignoring_event(action))
         handles.append(handle)
     return handles

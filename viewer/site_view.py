@@ -71,11 +71,21 @@ class SiteView:
         center = np.round(target_xy / 10.0) * 10.0
         parts: dict[str, tuple[object, ...]] = {
             "ground": (v.grade_percent, v.uphill_deg, tuple(center), half, tuple(target_xy)),
-            "target": (v.grade_percent, v.uphill_deg, tuple(target_xy), v.fire_radius_m,
-                       v.fire_radius_auto),
-            "wind": (v.wind_speed_mps, v.wind_from_deg, v.grade_percent, v.uphill_deg,
-                     tuple(target_xy)),
-        }  # fmt: skip
+            "target": (
+                v.grade_percent,
+                v.uphill_deg,
+                tuple(target_xy),
+                v.fire_radius_m,
+                v.fire_radius_auto,
+            ),
+            "wind": (
+                v.wind_speed_mps,
+                v.wind_from_deg,
+                v.grade_percent,
+                v.uphill_deg,
+                tuple(target_xy),
+            ),
+        }
         with self._server.atomic():
             changed = {k for k, key in parts.items() if self._drawn.get(k) != key}
             if "ground" in changed:
@@ -131,8 +141,13 @@ class SiteView:
         scene_api = self._server.scene
         scene_api.remove_by_name("/site/grid_labels")
         for k, (text, position) in enumerate(terrain.grid_labels(center, half, r)):
-            scene_api.add_label(f"/site/grid_labels/{k}", text, position=position,
-                                anchor="bottom-center", font_screen_scale=0.8)  # fmt: skip
+            scene_api.add_label(
+                f"/site/grid_labels/{k}",
+                text,
+                position=position,
+                anchor="bottom-center",
+                font_screen_scale=0.8,
+            )
 
     def _draw_contours(
         self, v: ControlValues, r: FloatArray, center: FloatArray, half: float
@@ -147,13 +162,18 @@ class SiteView:
         if not lines:
             return
         segments = np.array([ends for _, ends in lines])
-        scene_api.add_line_segments("/site/contours/lines", segments, CONTOUR_COLOR,
-                                    thickness=1.5, thickness_units="screen")  # fmt: skip
+        scene_api.add_line_segments(
+            "/site/contours/lines", segments, CONTOUR_COLOR, thickness=1.5, thickness_units="screen"
+        )
         labelled = lines[:: max(1, len(lines) // 4)]
         for k, (z, ends) in enumerate(labelled):
-            scene_api.add_label(f"/site/contours/label{k}", f"{z:+g} m",
-                                position=ends[0] * 0.75 + ends[1] * 0.25, anchor="center-center",
-                                font_screen_scale=0.8)  # fmt: skip
+            scene_api.add_label(
+                f"/site/contours/label{k}",
+                f"{z:+g} m",
+                position=ends[0] * 0.75 + ends[1] * 0.25,
+                anchor="center-center",
+                font_screen_scale=0.8,
+            )
 
     def _draw_uphill(self, v: ControlValues, r: FloatArray, target_xy: FloatArray) -> None:
         """The arrow up the slope, beside the target; none on level ground."""

@@ -189,11 +189,13 @@ def grid_labels(
     (``E 20``), northings along the west edge (``N -40``), in site-frame metres."""
     cx, cy = np.asarray(center_xy, dtype=np.float64)
     labels = []
-    for s in np.arange(math.ceil((cx - half_size_m) / spacing_m) * spacing_m,
-                       cx + half_size_m + 1e-9, spacing_m):  # fmt: skip
+    for s in np.arange(
+        math.ceil((cx - half_size_m) / spacing_m) * spacing_m, cx + half_size_m + 1e-9, spacing_m
+    ):
         labels.append((f"E {s:.0f}", on_terrain(r, (s, cy - half_size_m + 2.0), lift_m)))
-    for s in np.arange(math.ceil((cy - half_size_m) / spacing_m) * spacing_m,
-                       cy + half_size_m + 1e-9, spacing_m):  # fmt: skip
+    for s in np.arange(
+        math.ceil((cy - half_size_m) / spacing_m) * spacing_m, cy + half_size_m + 1e-9, spacing_m
+    ):
         labels.append((f"N {s:.0f}", on_terrain(r, (cx - half_size_m + 2.0, s), lift_m)))
     return labels
 
@@ -216,9 +218,12 @@ def contour_interval(grade_percent: float) -> float | None:
 
 
 def contour_lines(
-    r: FloatArray, center_xy: npt.ArrayLike, half_size_m: float, interval_m: float,
+    r: FloatArray,
+    center_xy: npt.ArrayLike,
+    half_size_m: float,
+    interval_m: float,
     lift_m: float = 0.08,
-) -> list[tuple[float, FloatArray]]:  # fmt: skip
+) -> list[tuple[float, FloatArray]]:
     """Lines of equal height ``z = k * interval_m`` across the square patch, each as its
     height and its two (3,) end points on the terrain: the plane's contours are straight,
     square to the gradient r."""

@@ -20,8 +20,15 @@ import casadi as ca
 
 from planner.model.feasibility import STOPPED_AT_DEADLINE
 
-__all__ = ["CHECK_EVERY", "STOPPED_AT_DEADLINE", "StopAtDeadline", "current_stop",
-           "extend_stop", "past_stop", "solving_until"]
+__all__ = [
+    "CHECK_EVERY",
+    "STOPPED_AT_DEADLINE",
+    "StopAtDeadline",
+    "current_stop",
+    "extend_stop",
+    "past_stop",
+    "solving_until",
+]
 
 CHECK_EVERY = 5
 """IPOPT iterations between two looks at the clock (``iteration_callback_step``): a call

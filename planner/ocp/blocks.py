@@ -164,7 +164,9 @@ def blocked_hessian(problem: DropProblem, reference: ca.Function) -> ca.Function
         lam_sym = ca.SX.sym("lam", step.numel())
         block = ca.triu(ca.hessian(-ca.dot(lam_sym, step), z)[0])
         function = ca.Function(
-            f"{stage}_interval_hessian", [z, lam_sym, j, p_sym], [ca.vertcat(*block.nonzeros())]  # type: ignore[call-overload]
+            f"{stage}_interval_hessian",
+            [z, lam_sym, j, p_sym],
+            [ca.vertcat(*block.nonzeros())],  # type: ignore[call-overload]
         )
         variables, rows = _indices(intervals, "variables"), _indices(intervals, "rows")
         mapped = function.map(len(intervals), "serial")(
@@ -183,7 +185,9 @@ def blocked_hessian(problem: DropProblem, reference: ca.Function) -> ca.Function
     lagrangian = sigma_sym * nlp["f"] + ca.dot(lam_sym[rest], nlp["g"][rest])
     block = ca.triu(ca.hessian(lagrangian, w)[0])  # type: ignore[assignment]
     function = ca.Function(
-        "rest_hessian", [w, nlp["p"], sigma_sym, lam_sym], [ca.vertcat(*block.nonzeros())]  # type: ignore[call-overload]
+        "rest_hessian",
+        [w, nlp["p"], sigma_sym, lam_sym],
+        [ca.vertcat(*block.nonzeros())],  # type: ignore[call-overload]
     )
     hessian.add(function(x, p, sigma, lam), _triplets(block))
     return ca.Function(

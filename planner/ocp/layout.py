@@ -214,5 +214,3 @@ class RawSolution:
     lam_g: np.ndarray
     parts: dict[str, np.ndarray]
     violations: dict[str, float]
-
-

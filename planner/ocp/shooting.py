@@ -157,8 +157,6 @@ def interval_step(shape: ProblemShape, stage: str, count: int, z, j, p) -> list:
     return vehicle.step(stage, x, u, z[7] / count, j, variables)
 
 
-
-
 def interval_symbols(shape: ProblemShape, stage: str, count: int, size: int, parameters: int):
     """F of eq. 16 for one interval of ``stage`` on fresh symbols: (z, j, p, F's rows as one
     column), z of ``size`` in :func:`interval_variables`' order and p of ``parameters``;

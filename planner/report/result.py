@@ -261,9 +261,7 @@ def _verification_dict(plan: Manoeuvre, v: Verification) -> dict[str, Any]:
         "survives_release_failure": not v.failure_hits_terrain,
         "release_failure": {
             "hits_terrain": v.failure_hits_terrain,
-            "impact_m": (
-                plan.to_enu(*v.failure_impact_px_pz) if v.failure_impact_px_pz else None
-            ),
+            "impact_m": (plan.to_enu(*v.failure_impact_px_pz) if v.failure_impact_px_pz else None),
             "impact_time_s": v.failure_impact_time_s,
             "impact_speed_mps": v.failure_impact_speed_mps,
             "min_clearance_m": v.failure_min_clearance_m,

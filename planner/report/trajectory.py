@@ -114,9 +114,7 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
     if t_f - times[-1] > 1e-9:
         times = np.append(times, t_f)
     states, mass = dense(plan).at(times)
-    k = np.clip(
-        np.searchsorted(plan.node_times, times, side="right") - 1, 0, plan.intervals - 1
-    )
+    k = np.clip(np.searchsorted(plan.node_times, times, side="right") - 1, 0, plan.intervals - 1)
     e, n = plan.heading_xy
     thrust = [plan.thrust_n(float(u)) for u in plan.controls[:, 1]]
     out = []

@@ -103,9 +103,7 @@ def risk_dict(result: MonteCarlo) -> dict[str, Any]:
         "seed": result.seed,
         "uncertainty": result.uncertainty.to_dict(),
         "open_loop": outcome_figures(result.open_loop, result.min_clearance_m, result.gradual),
-        "closed_loop": outcome_figures(
-            result.closed_loop, result.min_clearance_m, result.gradual
-        ),
+        "closed_loop": outcome_figures(result.closed_loop, result.min_clearance_m, result.gradual),
         "closed_loop_time_trigger": outcome_figures(
             result.closed_loop_time_trigger, result.min_clearance_m, result.gradual
         ),

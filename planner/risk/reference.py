@@ -79,9 +79,15 @@ def reference_tracking(
     n = sub.steps
     air = Air(np.full(n, p.wind_along), np.full(n, p.wind_across), np.full(n, p.wind_vertical))
     gains = tracker_gains(
-        nominal[:-1].T, u, sub.dt, mass, vehicle.drag_k_kg_per_m, vehicle.pitch_gain_per_s,
-        air, weights,
-    )  # fmt: skip
+        nominal[:-1].T,
+        u,
+        sub.dt,
+        mass,
+        vehicle.drag_k_kg_per_m,
+        vehicle.pitch_gain_per_s,
+        air,
+        weights,
+    )
     px, vx, pz, vz, _ = plan.states[plan.release_node]
     aim = float(landing_along_plane(float(px), float(vx), float(pz), float(vz), float(p.rise)))
     limit = grid.usable_thrust if weights.thrust_limit_n is None else weights.thrust_limit_n

@@ -66,8 +66,13 @@ class BasinRefinement:
             self._helper is not None
             and time.perf_counter() < deadline
             and self._helper.submit(
-                "solve", free.shape, False, refine_values, from_envelope,
-                fixed_tau=tau, variant="opinion",
+                "solve",
+                free.shape,
+                False,
+                refine_values,
+                from_envelope,
+                fixed_tau=tau,
+                variant="opinion",
             )
         )
         best = self._second_opinions(scenario, headings, sweep, source, i, figures)
@@ -78,8 +83,10 @@ class BasinRefinement:
         # and this refinement's fallbacks alone took 10 s (bench/fuzz_service: a pump drop
         # with the stuck-payload failsafe at deadline_s 2, killed and 504).
         late = past_slack(self._problems, self.build_mark, deadline)
-        if other is None and not late and (
-            time.perf_counter() < deadline or raw.return_status not in ACCEPTED
+        if (
+            other is None
+            and not late
+            and (time.perf_counter() < deadline or raw.return_status not in ACCEPTED)
         ):
             other = free.solve(refine_values, from_envelope, fixed_tau=tau, variant="opinion")
         if other is not None:
@@ -87,8 +94,10 @@ class BasinRefinement:
             raw = better(raw, other)
         costs = [r.cost if r is not None else None for r in sweep]
         vertex = sweep_vertex(headings, costs, i, sector is None)
-        if vertex is not None and time.perf_counter() < deadline and not towards(
-            raw, headings[i], vertex
+        if (
+            vertex is not None
+            and time.perf_counter() < deadline
+            and not towards(raw, headings[i], vertex)
         ):
             minimum = sweep[i]
             assert minimum is not None

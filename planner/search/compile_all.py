@@ -66,9 +66,11 @@ def compile_missing(
         problems = missing_problems(nodes, conventional)
         flights = Flights()
         total = len(problems) + (0 if flights.compiled else 1)
-        say(f"compiling {total} solver libraries for nodes {nodes.approach}/{nodes.release}/"
+        say(
+            f"compiling {total} solver libraries for nodes {nodes.approach}/{nodes.release}/"
             f"{nodes.recovery} into "
-            f"{codegen.cache_dir()}")  # fmt: skip
+            f"{codegen.cache_dir()}"
+        )
         started = time.perf_counter()
         cache = ProblemCache({}, max_shapes=3)  # one at a time: each is dropped once compiled
         for done, (shape, sweep) in enumerate(problems, start=1):
@@ -78,7 +80,9 @@ def compile_missing(
         if not flights.compiled:
             begun = time.perf_counter()
             flights.compile()
-            say(f"compiled {total} of {total}: re-flight steps in "
-                f"{time.perf_counter() - begun:.1f} s")  # fmt: skip
+            say(
+                f"compiled {total} of {total}: re-flight steps in "
+                f"{time.perf_counter() - begun:.1f} s"
+            )
         say(f"compiled solvers ready: {total} libraries in {time.perf_counter() - started:.1f} s")
         return total

@@ -87,8 +87,9 @@ class HeadingSearch:
                 # three solves of 2 s each) would overrun the service's kill.
                 figures.return_status = OUT_OF_TIME
                 return []
-            return [solve_fixed(self._problems, scenario, unit_vector(h), figures)
-                    for h in headings[:1]]
+            return [
+                solve_fixed(self._problems, scenario, unit_vector(h), figures) for h in headings[:1]
+            ]
         attempts: list[Attempt] = []
         best_cost = costs[candidates[0]]
         assert best_cost is not None

@@ -194,9 +194,7 @@ class SubLibrary:
             return []
         distance = np.linalg.norm(self.features - features, axis=1)
         rows = np.argsort(distance, kind="stable")[:count]
-        return [
-            Neighbour(float(distance[r]), self.features[r], self._basins(int(r))) for r in rows
-        ]
+        return [Neighbour(float(distance[r]), self.features[r], self._basins(int(r))) for r in rows]
 
     def _basins(self, row: int) -> list[Basin]:
         return [
@@ -223,8 +221,10 @@ class DiveLibrary:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             if meta.get("version") != LIBRARY_VERSION:
-                raise ValueError(f"{path}: library version {meta.get('version')}, "
-                                 f"this planner reads {LIBRARY_VERSION}")
+                raise ValueError(
+                    f"{path}: library version {meta.get('version')}, "
+                    f"this planner reads {LIBRARY_VERSION}"
+                )
             parts = {}
             for key, sub_meta in meta["parts"].items():
                 arrays = {name: data[f"{key}/{name}"] for name in ARRAY_NAMES}

@@ -140,9 +140,15 @@ def solve_request(request: dict[str, Any]) -> list[dict[str, Any]]:
         basins = _basins(planner, scenario, attempts)
         if basins:
             features, _ = scenario_features(scenario)
-            rows.append({"key": library_key(scenario), "features": features, "basins": basins,
-                         "shape": shape_for(scenario, scenario.nodes, True).key,
-                         "fixed": fixed_values(scenario)})
+            rows.append(
+                {
+                    "key": library_key(scenario),
+                    "features": features,
+                    "basins": basins,
+                    "shape": shape_for(scenario, scenario.nodes, True).key,
+                    "fixed": fixed_values(scenario),
+                }
+            )
     return rows
 
 
@@ -210,10 +216,18 @@ def build(per_model: int, workers: int, seed: int, out: Path) -> dict[str, Any]:
         for done, request_rows in enumerate(pool.imap(solve_request, requests, chunksize=3), 1):
             rows.extend(request_rows)
             if done % CHECKPOINT == 0 or done == len(requests):
-                meta = write(out, rows, seed=seed, planned=done, of=len(requests),
-                             build_s=round(time.perf_counter() - started, 1))
-                print(f"{done} of {len(requests)} planned, {time.perf_counter() - started:.0f} s",
-                      flush=True)
+                meta = write(
+                    out,
+                    rows,
+                    seed=seed,
+                    planned=done,
+                    of=len(requests),
+                    build_s=round(time.perf_counter() - started, 1),
+                )
+                print(
+                    f"{done} of {len(requests)} planned, {time.perf_counter() - started:.0f} s",
+                    flush=True,
+                )
     return meta
 
 

@@ -76,6 +76,7 @@ def start_variant(release_model: str) -> str | None:
     """The solver of a release model's starts from neighbours (:data:`START_VARIANTS`)."""
     return START_VARIANTS.get(release_model)
 
+
 FLYABLE_SHIFT_DEG = 15
 """How far a candidate heading the start cannot fly from is moved to a flyable one."""
 

@@ -175,9 +175,10 @@ def _replan(planner: Replanner, flown: _Flown, k: int, weights: TrackerWeights) 
     t0 = float(run.grid.times[k])
     try:
         result = planner.replan(
-            flown.previous, enu_state(measured, float(run.z[4, 0]), flown.plan.heading_xy),
+            flown.previous,
+            enu_state(measured, float(run.z[4, 0]), flown.plan.heading_xy),
             max_wall_s=REPLAN_WALL_S,
-        )  # fmt: skip
+        )
     except ScenarioError:  # e.g. the estimate is past the release point
         flown.failed += 1
         return

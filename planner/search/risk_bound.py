@@ -174,4 +174,3 @@ def _answer(
         "minimum clearance or a longer deadline_s would help"
     )
     return chosen
-

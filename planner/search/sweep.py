@@ -77,8 +77,16 @@ class HeadingSweep:
             for i, raw in solved.items():
                 sweep[i], source[i] = raw, sources[i]
             figures.absorb(spent)
-        self._fill_gaps(scenario, headings, circular, [(start, None), *ahead, *back],
-                        sweep, source, figures, deadline)
+        self._fill_gaps(
+            scenario,
+            headings,
+            circular,
+            [(start, None), *ahead, *back],
+            sweep,
+            source,
+            figures,
+            deadline,
+        )
         return sweep, source
 
     def _fill_gaps(

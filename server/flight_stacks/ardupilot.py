@@ -29,9 +29,23 @@ GRIPPER_ACTION_RELEASE = 0
 TYPE_MASK_ALL_FIELDS = 0
 
 HEADER = [
-    "time_boot_ms", "stage", "event", "coordinate_frame", "type_mask", "x", "y", "z",
-    "vx", "vy", "vz", "afx", "afy", "afz", "yaw", "yaw_rate",
-]  # fmt: skip
+    "time_boot_ms",
+    "stage",
+    "event",
+    "coordinate_frame",
+    "type_mask",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "afx",
+    "afy",
+    "afz",
+    "yaw",
+    "yaw_rate",
+]
 
 
 def guided_csv(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 200_000) -> str:
@@ -52,6 +66,6 @@ def guided_csv(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 200_00
                 *(rounded(v) for v in sp.acceleration_ned_mps2[i]),
                 rounded(sp.yaw_rad),
                 rounded(sp.yaw_rate_radps),
-            ]  # fmt: skip
+            ]
         )
     return csv_text(HEADER, rows)

@@ -8,9 +8,13 @@ from typing import Any
 from server.flight_stacks.mission import MissionOptions
 
 FORMATS = (
-    "px4_setpoints", "ardupilot_guided", "px4_params", "ardupilot_params", "mrs_meta",
+    "px4_setpoints",
+    "ardupilot_guided",
+    "px4_params",
+    "ardupilot_params",
+    "mrs_meta",
     "ardupilot_waypoints",
-)  # fmt: skip
+)
 
 
 def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:

@@ -73,7 +73,7 @@ PX4_PARAMETERS = (
         15.0,
         False,
         "position mode only: does not cap offboard setpoints",
-    ),  # fmt: skip
+    ),
     Parameter(
         "MPC_JERK_MAX",
         "jerk_mps3",
@@ -84,7 +84,7 @@ PX4_PARAMETERS = (
         500.0,
         False,
         "position mode only: does not cap offboard setpoints",
-    ),  # fmt: skip
+    ),
 )
 
 ARDUPILOT_PARAMETERS = (
@@ -171,19 +171,35 @@ def _ardupilot_extras(figures: dict[str, float]) -> list[dict[str, Any]]:
     """PSC_ANGLE_MAX (0 = ANGLE_MAX; at most 45 deg) and the gripper, which GUIDED needs too."""
     return [
         {
-            "name": "PSC_ANGLE_MAX", "quantity": "tilt_deg", "unit": "deg", "needed": 0.0,
-            "default": 0.0, "default_suffices": True, "recommended": 0.0,
-            "range_min": 0.0, "range_max": 45.0, "within_range": True, "caps_setpoints": True,
+            "name": "PSC_ANGLE_MAX",
+            "quantity": "tilt_deg",
+            "unit": "deg",
+            "needed": 0.0,
+            "default": 0.0,
+            "default_suffices": True,
+            "recommended": 0.0,
+            "range_min": 0.0,
+            "range_max": 45.0,
+            "within_range": True,
+            "caps_setpoints": True,
             "note": f"keep 0 (use ANGLE_MAX): its range stops at 45 deg, the plan tilts "
             f"{figures['tilt_deg']:.1f} deg",
         },
         {
-            "name": "GRIP_ENABLE", "quantity": "release", "unit": "", "needed": 1.0,
-            "default": 0.0, "default_suffices": False, "recommended": 1.0,
-            "range_min": 0.0, "range_max": 1.0, "within_range": True, "caps_setpoints": True,
+            "name": "GRIP_ENABLE",
+            "quantity": "release",
+            "unit": "",
+            "needed": 1.0,
+            "default": 0.0,
+            "default_suffices": False,
+            "recommended": 1.0,
+            "range_min": 0.0,
+            "range_max": 1.0,
+            "within_range": True,
+            "caps_setpoints": True,
             "note": "MAV_CMD_DO_GRIPPER fails unless the gripper is enabled; set GRIP_TYPE too",
         },
-    ]  # fmt: skip
+    ]
 
 
 def flight_stack_limits(plan: dict[str, Any]) -> dict[str, Any] | None:

@@ -39,15 +39,34 @@ def schedule(plan: dict[str, Any], dt: float) -> list[tuple[float, str, dict[str
         vn, ve, vd = (float(v) for v in sp.velocity_ned_mps[i])
         an, ae, ad = (float(v) for v in sp.acceleration_ned_mps2[i])
         fields = {
-            "time_boot_ms": int(round(at * 1e3)), "coordinate_frame": MAV_FRAME_LOCAL_NED,
-            "type_mask": TYPE_MASK_ALL_FIELDS, "x": n, "y": e, "z": d, "vx": vn, "vy": ve,
-            "vz": vd, "afx": an, "afy": ae, "afz": ad, "yaw": sp.yaw_rad,
+            "time_boot_ms": int(round(at * 1e3)),
+            "coordinate_frame": MAV_FRAME_LOCAL_NED,
+            "type_mask": TYPE_MASK_ALL_FIELDS,
+            "x": n,
+            "y": e,
+            "z": d,
+            "vx": vn,
+            "vy": ve,
+            "vz": vd,
+            "afx": an,
+            "afy": ae,
+            "afz": ad,
+            "yaw": sp.yaw_rad,
             "yaw_rate": sp.yaw_rate_radps,
-        }  # fmt: skip
+        }
         out.append((at, "SET_POSITION_TARGET_LOCAL_NED", fields))
         if sp.event[i] == "release":
-            out.append((at, "COMMAND_LONG", {"command": MAV_CMD_DO_GRIPPER, "param1": 1.0,
-                                             "param2": float(GRIPPER_ACTION_RELEASE)}))  # fmt: skip
+            out.append(
+                (
+                    at,
+                    "COMMAND_LONG",
+                    {
+                        "command": MAV_CMD_DO_GRIPPER,
+                        "param1": 1.0,
+                        "param2": float(GRIPPER_ACTION_RELEASE),
+                    },
+                )
+            )
     return out
 
 
@@ -56,14 +75,38 @@ def _sender(connection: Any, target_system: int, target_component: int) -> Calla
 
     def send(name: str, f: dict[str, Any]) -> None:
         if name == "COMMAND_LONG":
-            mav.command_long_send(target_system, target_component, f["command"], 0,
-                                  f["param1"], f["param2"], 0, 0, 0, 0, 0)  # fmt: skip
+            mav.command_long_send(
+                target_system,
+                target_component,
+                f["command"],
+                0,
+                f["param1"],
+                f["param2"],
+                0,
+                0,
+                0,
+                0,
+                0,
+            )
             return
         mav.set_position_target_local_ned_send(
-            f["time_boot_ms"], target_system, target_component, f["coordinate_frame"],
-            f["type_mask"], f["x"], f["y"], f["z"], f["vx"], f["vy"], f["vz"],
-            f["afx"], f["afy"], f["afz"], f["yaw"], f["yaw_rate"],
-        )  # fmt: skip
+            f["time_boot_ms"],
+            target_system,
+            target_component,
+            f["coordinate_frame"],
+            f["type_mask"],
+            f["x"],
+            f["y"],
+            f["z"],
+            f["vx"],
+            f["vy"],
+            f["vz"],
+            f["afx"],
+            f["afy"],
+            f["afz"],
+            f["yaw"],
+            f["yaw_rate"],
+        )
 
     return send
 

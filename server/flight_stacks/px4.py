@@ -28,9 +28,22 @@ TYPE_MASK_ALL_FIELDS = 0
 """SET_POSITION_TARGET_LOCAL_NED.type_mask with no POSITION_TARGET_TYPEMASK bit set."""
 
 HEADER = [
-    "t_s", "stage", "event", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps",
-    "ax_mps2", "ay_mps2", "az_mps2", "yaw_rad", "yawspeed_radps", "type_mask",
-]  # fmt: skip
+    "t_s",
+    "stage",
+    "event",
+    "x_m",
+    "y_m",
+    "z_m",
+    "vx_mps",
+    "vy_mps",
+    "vz_mps",
+    "ax_mps2",
+    "ay_mps2",
+    "az_mps2",
+    "yaw_rad",
+    "yawspeed_radps",
+    "type_mask",
+]
 
 
 def rows(sp: Setpoints) -> list[list[Any]]:
@@ -48,7 +61,7 @@ def rows(sp: Setpoints) -> list[list[Any]]:
                 rounded(sp.yaw_rad),
                 rounded(sp.yaw_rate_radps),
                 TYPE_MASK_ALL_FIELDS,
-            ]  # fmt: skip
+            ]
         )
     return out
 

@@ -40,11 +40,21 @@ from server.flight_stacks.mission import (
 from server.plan_samples import ExportError
 
 __all__ = [
-    "GRIPPER_ACTION_RELEASE", "MAV_CMD_DO_CHANGE_SPEED", "MAV_CMD_DO_GRIPPER", "MAV_CMD_NAV_LAND",
-    "MAV_CMD_NAV_TAKEOFF", "MAV_CMD_NAV_WAYPOINT", "MAV_FRAME_GLOBAL",
-    "MAV_FRAME_GLOBAL_RELATIVE_ALT", "MAV_FRAME_MISSION", "SPEED_TYPE_GROUNDSPEED",
-    "VEHICLE_TYPES", "file_name", "mav_type", "qgc_plan",
-]  # fmt: skip
+    "GRIPPER_ACTION_RELEASE",
+    "MAV_CMD_DO_CHANGE_SPEED",
+    "MAV_CMD_DO_GRIPPER",
+    "MAV_CMD_NAV_LAND",
+    "MAV_CMD_NAV_TAKEOFF",
+    "MAV_CMD_NAV_WAYPOINT",
+    "MAV_FRAME_GLOBAL",
+    "MAV_FRAME_GLOBAL_RELATIVE_ALT",
+    "MAV_FRAME_MISSION",
+    "SPEED_TYPE_GROUNDSPEED",
+    "VEHICLE_TYPES",
+    "file_name",
+    "mav_type",
+    "qgc_plan",
+]
 
 MAV_AUTOPILOT_PX4 = 12
 QGC_ALTITUDE_MODE_RELATIVE = 1

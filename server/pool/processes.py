@@ -370,8 +370,11 @@ class ProcessPool:
         process = slot.process
         if process is None or wait([process.sentinel], 0) == []:
             return False
-        log.warning("solver worker %d %s while idle; starting a new one", slot.index,
-                    _describe_exit(process.exitcode))  # fmt: skip
+        log.warning(
+            "solver worker %d %s while idle; starting a new one",
+            slot.index,
+            _describe_exit(process.exitcode),
+        )
         slot.state, slot.task_id = "starting", None
         slot.restarts += 1
         self._on_restart("crashed")

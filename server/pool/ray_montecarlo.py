@@ -110,6 +110,7 @@ def assess_on_ray(
     chunk_samples: int = CHUNK_SAMPLES,
 ) -> dict[str, Any]:
     """The risk figures of :func:`planner.risk.assess.assess` (no sample flights), on Ray."""
-    result = monte_carlo_on_ray(plan, uncertainty or Uncertainty(), samples, seed, None,
-                                chunk_samples)  # fmt: skip
+    result = monte_carlo_on_ray(
+        plan, uncertainty or Uncertainty(), samples, seed, None, chunk_samples
+    )
     return risk_dict(result)

@@ -224,28 +224,46 @@ class RayPool(ProcessPool):
                 self._deliver(slot, pending, outcome, queue_ms)
                 return
             if outcome == "closing" or self._closing.is_set():
-                self._fail(slot, pending, PoolClosed(
-                    "the service shut down while this plan was being computed; submit it again"
-                ))  # fmt: skip
+                self._fail(
+                    slot,
+                    pending,
+                    PoolClosed(
+                        "the service shut down while this plan was being computed; submit it again"
+                    ),
+                )
                 return
             if outcome == "deadline":
                 self._restart(slot, "deadline")
-                self._fail(slot, pending, DeadlineExceeded(
-                    f"the plan did not finish within its deadline of {pending.task.max_wall_s:g}"
-                    f" s (+{self._kill_grace_s:g} s grace); its worker was stopped and replaced. "
-                    "Give a longer deadline_s or fewer nodes"
-                ))  # fmt: skip
+                self._fail(
+                    slot,
+                    pending,
+                    DeadlineExceeded(
+                        "the plan did not finish within its deadline of "
+                        f"{pending.task.max_wall_s:g} s (+{self._kill_grace_s:g} s grace); its "
+                        "worker was stopped and replaced. Give a longer deadline_s or fewer nodes"
+                    ),
+                )
                 return
-            log.warning("solver actor %d (pid %s) died planning task %s (attempt %d of %d)",
-                        slot.index, slot.pid or "?", pending.id, attempt, ATTEMPTS)  # fmt: skip
+            log.warning(
+                "solver actor %d (pid %s) died planning task %s (attempt %d of %d)",
+                slot.index,
+                slot.pid or "?",
+                pending.id,
+                attempt,
+                ATTEMPTS,
+            )
             slot.restarts += 1
             slot.pid = None  # Ray restarts it; the next ping learns the new pid.
             self._on_restart("crashed")
-        self._fail(slot, pending, WorkerCrashed(
-            f"the solver worker died while planning this request, and again when it was retried "
-            f"on its restarted actor ({ATTEMPTS} attempts); it has been restarted. Submit the "
-            "request again, or try other values if it keeps failing"
-        ))  # fmt: skip
+        self._fail(
+            slot,
+            pending,
+            WorkerCrashed(
+                "the solver worker died while planning this request, and again when it was "
+                f"retried on its restarted actor ({ATTEMPTS} attempts); it has been restarted. "
+                "Submit the request again, or try other values if it keeps failing"
+            ),
+        )
 
     def _attempt(self, slot: _Slot, pending: _Pending) -> tuple | str:
         """The actor's answer, or "died", "deadline" or "closing"."""

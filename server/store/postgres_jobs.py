@@ -35,9 +35,17 @@ class PostgresJobQueue:
                 "INSERT INTO jobs (id, kind, payload_json, deadline_s, created_at, "
                 f"replanned_from, state, claimed_by, lease_until) VALUES "
                 f"(%s, %s, %s, %s, %s, %s, 'queued', %s, {_LEASE})",
-                (job.id, job.kind, job.payload_json, job.deadline_s, job.created_at,
-                 job.replanned_from, replica, lease_s),
-            )  # fmt: skip
+                (
+                    job.id,
+                    job.kind,
+                    job.payload_json,
+                    job.deadline_s,
+                    job.created_at,
+                    job.replanned_from,
+                    replica,
+                    lease_s,
+                ),
+            )
 
     def get_job(self, job_id: str) -> JobRecord | None:
         with self._connection() as db:

@@ -34,12 +34,24 @@ def insert_plan(db: psycopg.Connection[Any], record: PlanRecord) -> None:
         f"INSERT INTO plans ({PLAN_COLUMNS}, plan_json, seq, request_key, reused_from) VALUES "
         "(%s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s, %s)",
         (
-            record.id, aware(record.created_at), record.status, record.reason,
-            record.heading_deg, record.miss_distance_m, record.release_model, record.wall_ms,
-            record.queue_ms, record.solve_ms, record.total_ms, record.replanned_from,
-            record.plan_json, seq[0], record.request_key, record.reused_from,
+            record.id,
+            aware(record.created_at),
+            record.status,
+            record.reason,
+            record.heading_deg,
+            record.miss_distance_m,
+            record.release_model,
+            record.wall_ms,
+            record.queue_ms,
+            record.solve_ms,
+            record.total_ms,
+            record.replanned_from,
+            record.plan_json,
+            seq[0],
+            record.request_key,
+            record.reused_from,
         ),
-    )  # fmt: skip
+    )
 
 
 def aware(moment: datetime) -> datetime:

@@ -266,8 +266,9 @@ class SqlitePlanStore(SqliteJobQueue):
             self._reserve.unlink()
         except OSError:
             return False
-        log.warning("plan store %s: disk full, reserve of %d bytes given up", self.path,
-                    RESERVE_BYTES)  # fmt: skip
+        log.warning(
+            "plan store %s: disk full, reserve of %d bytes given up", self.path, RESERVE_BYTES
+        )
         return True
 
     # PlanStore.

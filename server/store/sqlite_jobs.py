@@ -78,9 +78,17 @@ class SqliteJobQueue:
         self._write(
             "INSERT INTO jobs (id, kind, payload_json, deadline_s, created_us, replanned_from, "
             "state, claimed_by, lease_until_us) VALUES (?, ?, ?, ?, ?, ?, 'queued', ?, ?)",
-            (job.id, job.kind, job.payload_json, job.deadline_s, _to_us(job.created_at),
-             job.replanned_from, replica, _now_us(lease_s)),
-        )  # fmt: skip
+            (
+                job.id,
+                job.kind,
+                job.payload_json,
+                job.deadline_s,
+                _to_us(job.created_at),
+                job.replanned_from,
+                replica,
+                _now_us(lease_s),
+            ),
+        )
 
     def get_job(self, job_id: str) -> JobRecord | None:
         if self._version < 3:

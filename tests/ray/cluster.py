@@ -55,8 +55,13 @@ class RayCluster:
 
     def start(self) -> RayCluster:
         os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
-        common = ["--num-cpus", str(self.cpus_per_node), "--node-ip-address", "127.0.0.1",
-                  "--disable-usage-stats"]  # fmt: skip
+        common = [
+            "--num-cpus",
+            str(self.cpus_per_node),
+            "--node-ip-address",
+            "127.0.0.1",
+            "--disable-usage-stats",
+        ]
         _ray("start", "--head", "--port", str(self.port), "--include-dashboard=false", *common)
         _ray("start", "--address", self.address, *common)
         self._wait_nodes(2)

@@ -227,8 +227,9 @@ def test_a_service_without_the_clusters_token_says_it_cannot_join(ray_cluster, t
             time.sleep(0.5)
             readiness = server.readiness()
         assert readiness["workers_ready"] == 0, readiness
-        assert f"cannot join the Ray cluster at FIREDROP_RAY_ADDRESS={ray_cluster.address}" in (
-            readiness["detail"]
+        assert (
+            f"cannot join the Ray cluster at FIREDROP_RAY_ADDRESS={ray_cluster.address}"
+            in (readiness["detail"])
         ), readiness
         assert "token" in readiness["detail"].lower()
         refused = _post(server, LIGHT)

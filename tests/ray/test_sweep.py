@@ -34,14 +34,46 @@ def base_file(tmp_path_factory):
 
 def test_a_grid_planned_on_ray_comes_back_as_a_table_and_a_csv(ray_cluster, base_file, tmp_path):
     out = tmp_path / "sweep.csv"
-    done = _sweep(str(base_file), "--wind", "0,3", "--slope", "0,10", "--payload", "0.85",
-                  "--ray-address", ray_cluster.address, "--workers", "2", "--deadline", "30",
-                  "--csv", str(out))  # fmt: skip
+    done = _sweep(
+        str(base_file),
+        "--wind",
+        "0,3",
+        "--slope",
+        "0,10",
+        "--payload",
+        "0.85",
+        "--ray-address",
+        ray_cluster.address,
+        "--workers",
+        "2",
+        "--deadline",
+        "30",
+        "--csv",
+        str(out),
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     lines = done.stdout.strip().splitlines()
-    assert lines[0].split() == ["wind", "m/s", "slope", "%", "payload", "kg", "status",
-                                "heading", "deg", "release", "E,N,U", "m", "miss", "m",
-                                "clearance", "m", "cost", "solve", "s"]  # fmt: skip
+    assert lines[0].split() == [
+        "wind",
+        "m/s",
+        "slope",
+        "%",
+        "payload",
+        "kg",
+        "status",
+        "heading",
+        "deg",
+        "release",
+        "E,N,U",
+        "m",
+        "miss",
+        "m",
+        "clearance",
+        "m",
+        "cost",
+        "solve",
+        "s",
+    ]
     assert len(lines) == 5
     rows = list(csv.DictReader(out.open()))
     # Grid order: wind outermost, then slope, then payload.

@@ -70,8 +70,16 @@ class Server:
 
     def start(self) -> Server:
         self._log = open(self.log_path, "ab")
-        serve = self.argv or [sys.executable, "-m", "firedrop", "serve",
-                              "--host", self.host, "--port", str(self.port)]  # fmt: skip
+        serve = self.argv or [
+            sys.executable,
+            "-m",
+            "firedrop",
+            "serve",
+            "--host",
+            self.host,
+            "--port",
+            str(self.port),
+        ]
         command = [*self.prefix, *serve]
         self.process = subprocess.Popen(
             command,

@@ -30,9 +30,7 @@ def _children_with(cache: Path) -> list[int]:
     return found
 
 
-def test_missing_libraries_are_listed_once_each_with_the_conventional_drop(
-    tmp_path, monkeypatch
-):
+def test_missing_libraries_are_listed_once_each_with_the_conventional_drop(tmp_path, monkeypatch):
     monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
     plain = missing_problems(Nodes(), conventional=False)
     both = missing_problems(Nodes(), conventional=True)

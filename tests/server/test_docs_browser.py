@@ -79,10 +79,12 @@ def test_swagger_ui_renders_every_operation_offline(docs_server, browser):
     page.goto(docs_server.url + "/docs")
     page.wait_for_selector(".opblock", timeout=30_000)
     rendered = {
-        (block.locator(".opblock-summary-method").inner_text().strip(),
-         block.locator(".opblock-summary-path").get_attribute("data-path"))
+        (
+            block.locator(".opblock-summary-method").inner_text().strip(),
+            block.locator(".opblock-summary-path").get_attribute("data-path"),
+        )
         for block in page.locator(".opblock").all()
-    }  # fmt: skip
+    }
     assert rendered == operations(docs_server.url)
     assert blocked == []
     page.close()

@@ -101,8 +101,10 @@ def test_qgc_takeoff_and_land(tmp_path):
     document = json.loads(export(plan, "qgc", mission=MissionOptions(takeoff=True, land=True)))
     items = document["mission"]["items"]
     assert [i["command"] for i in items] == [
-        MAV.MAV_CMD_NAV_TAKEOFF, *(i["command"] for i in plain), MAV.MAV_CMD_NAV_LAND,
-    ]  # fmt: skip
+        MAV.MAV_CMD_NAV_TAKEOFF,
+        *(i["command"] for i in plain),
+        MAV.MAV_CMD_NAV_LAND,
+    ]
     assert [i["doJumpId"] for i in items] == list(range(1, len(items) + 1))
     takeoff, entry, land = items[0], items[1], items[-1]
     home = document["mission"]["plannedHomePosition"]
@@ -135,8 +137,10 @@ def test_ardupilot_waypoints_read_back(tmp_path):
     assert speed.param1 == MAV.SPEED_TYPE_GROUNDSPEED
     assert horizontal > 2.0 and speed.param2 == pytest.approx(horizontal, abs=0.01)
     # AMSL heights (frame 0): back to ENU with the grid file's N.
-    for item, enu in ((items[3], plan["release"]["position_m"]),
-                      (items[5], plan["trajectory"][-1]["position_m"])):  # fmt: skip
+    for item, enu in (
+        (items[3], plan["release"]["position_m"]),
+        (items[5], plan["trajectory"][-1]["position_m"]),
+    ):
         assert item.frame == MAV.MAV_FRAME_GLOBAL
         h = item.z + undulation_m(item.x, item.y)
         assert math.dist(pymap3d.geodetic2enu(item.x, item.y, h, 5.0, 78.0, 30.0), enu) < 0.01

@@ -39,10 +39,20 @@ def test_stream_sends_every_setpoint_on_time_and_the_gripper_at_release(tmp_path
     thread.start()
     try:
         subprocess.run(
-            [sys.executable, "-m", "firedrop", "stream", str(path), "--to",
-             f"udp:127.0.0.1:{port}", "--dt", "0.05"],
-            check=True, timeout=30,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "firedrop",
+                "stream",
+                str(path),
+                "--to",
+                f"udp:127.0.0.1:{port}",
+                "--dt",
+                "0.05",
+            ],
+            check=True,
+            timeout=30,
+        )
         time.sleep(0.3)
     finally:
         stop.set()

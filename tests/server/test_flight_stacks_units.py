@@ -43,14 +43,26 @@ def test_setpoints_integrate_to_themselves_and_release_is_exact(dt, release):
     assert np.all(np.diff(t) > 0)
     # Acceleration integrates to the velocity, velocity to the position (trapezoids).
     v_int = sp.velocity_ned_mps[0] + np.concatenate(
-        [[np.zeros(3)], np.cumsum((sp.acceleration_ned_mps2[1:] + sp.acceleration_ned_mps2[:-1])
-                                  / 2 * np.diff(t)[:, None], axis=0)]
-    )  # fmt: skip
+        [
+            [np.zeros(3)],
+            np.cumsum(
+                (sp.acceleration_ned_mps2[1:] + sp.acceleration_ned_mps2[:-1])
+                / 2
+                * np.diff(t)[:, None],
+                axis=0,
+            ),
+        ]
+    )
     assert np.max(np.abs(v_int - sp.velocity_ned_mps)) < 0.05 + 0.5 * dt**2 * 10
     p_int = sp.position_ned_m[0] + np.concatenate(
-        [[np.zeros(3)], np.cumsum((sp.velocity_ned_mps[1:] + sp.velocity_ned_mps[:-1])
-                                  / 2 * np.diff(t)[:, None], axis=0)]
-    )  # fmt: skip
+        [
+            [np.zeros(3)],
+            np.cumsum(
+                (sp.velocity_ned_mps[1:] + sp.velocity_ned_mps[:-1]) / 2 * np.diff(t)[:, None],
+                axis=0,
+            ),
+        ]
+    )
     assert np.max(np.abs(p_int - sp.position_ned_m)) < 0.05 + dt**2 * 10
     rows = [i for i, e in enumerate(sp.event) if e == "release"]
     assert len(rows) == 1 and abs(t[rows[0]] - release) < 1e-9
@@ -112,9 +124,10 @@ def test_params_files():
     assert all(len(b) == 5 and b[4] == "9" for b in body)
     assert any("WARNING MPC_Z_VEL_MAX_DN" in line for line in lines)
     parm = dict(
-        line.split(",") for line in export(plan, "ardupilot_params", 0.1, 1000).splitlines()
+        line.split(",")
+        for line in export(plan, "ardupilot_params", 0.1, 1000).splitlines()
         if not line.startswith("#")
-    )  # fmt: skip
+    )
     assert parm["ANGLE_MAX"] == "8000" and parm["GRIP_ENABLE"] == "1"
 
 

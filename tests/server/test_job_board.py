@@ -141,8 +141,9 @@ def test_a_lapsed_lease_is_taken_over_and_the_old_holder_stores_nothing(store):
                 break
             await asyncio.sleep(0.05)
         await new.stop_claiming()
-        assert new_pool.submitted == [SolveTask("plan", {"request": {"payload": {"mass_kg": 0.9}}},
-                                                5.0)]  # fmt: skip
+        assert new_pool.submitted == [
+            SolveTask("plan", {"request": {"payload": {"mass_kg": 0.9}}}, 5.0)
+        ]
         old_pool.finish(0)  # the old holder finishes first, but holds nothing now
         assert await old.wait(job, 5.0) and job.plan_json is None and job.remote
         assert store.get(job.id) is None

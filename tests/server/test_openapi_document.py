@@ -36,8 +36,11 @@ def pydantic_title(name: str) -> str:
 
 
 def test_every_property_has_a_description(document):
-    missing = [f"{model}.{name}" for model, name, prop in properties(document)
-               if not prop.get("description")]  # fmt: skip
+    missing = [
+        f"{model}.{name}"
+        for model, name, prop in properties(document)
+        if not prop.get("description")
+    ]
     assert missing == [], f"{len(missing)} properties without a description: {missing}"
 
 
@@ -82,8 +85,12 @@ def has_example(op: dict[str, Any], document: dict[str, Any]) -> bool:
 
 
 def test_every_parameter_has_a_description(document):
-    missing = [f"{name} {p['name']}" for name, op in operations(document)
-               for p in op.get("parameters", []) if not p.get("description")]  # fmt: skip
+    missing = [
+        f"{name} {p['name']}"
+        for name, op in operations(document)
+        for p in op.get("parameters", [])
+        if not p.get("description")
+    ]
     assert missing == []
 
 

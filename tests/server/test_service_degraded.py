@@ -119,8 +119,12 @@ def test_full_disk_deletes_restarts_and_reads(make_server, namespaces, tmp_path)
 
     # No reserve left and not a byte free: it still starts, serves every plan, and says
     # what to do about the rest.
-    disk.run("sh", "-c", f'rm -f "{data}/plans.sqlite3-reserve"; '
-             f'cat /dev/zero > "{data}/ballast2" 2>/dev/null || true')  # fmt: skip
+    disk.run(
+        "sh",
+        "-c",
+        f'rm -f "{data}/plans.sqlite3-reserve"; '
+        f'cat /dev/zero > "{data}/ballast2" 2>/dev/null || true',
+    )
     assert "plans.sqlite3-reserve" not in disk.run("ls", str(data))
     last = make_server("disk", env=env, prefix=disk.prefix, log_name="last.log").start()
     last.wait_healthy()

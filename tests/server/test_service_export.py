@@ -117,9 +117,13 @@ def test_geodetic_columns_agree_with_pymap3d(plan):
     rows = list(csv.DictReader(io.StringIO(trajectory_csv(plan, 0.2))))
     for row in rows:
         e, n, u = pymap3d.geodetic2enu(
-            float(row["lat_deg"]), float(row["lon_deg"]), float(row["alt_ellipsoid_m"]),
-            TARGET["lat_deg"], TARGET["lon_deg"], TARGET["alt_m"],
-        )  # fmt: skip
+            float(row["lat_deg"]),
+            float(row["lon_deg"]),
+            float(row["alt_ellipsoid_m"]),
+            TARGET["lat_deg"],
+            TARGET["lon_deg"],
+            TARGET["alt_m"],
+        )
         assert (
             math.dist((e, n, u), (float(row["x_m"]), float(row["y_m"]), float(row["z_m"]))) < 1e-3
         )

@@ -8,9 +8,7 @@ from schemas import Plan
 
 
 def test_post_with_the_failsafe_returns_the_branch_and_survives(http):
-    request = small_request(
-        safety={"failsafe": "stuck_payload"}, constraints={"heading_deg": 0.0}
-    )
+    request = small_request(safety={"failsafe": "stuck_payload"}, constraints={"heading_deg": 0.0})
     response = http.post("/v1/plans", params={"deadline_s": 10}, json=request)
     assert response.status_code == 201, response.text
     body = response.json()

@@ -45,8 +45,12 @@ def replica_b(shared_db, tmp_path_factory):
 def _post_async(url: str, count: int) -> list[str]:
     ids = []
     for _ in range(count):
-        answer = httpx.post(url + "/v1/plans", params={"wait": "false", **DEADLINE},
-                            json=small_request(), timeout=30)  # fmt: skip
+        answer = httpx.post(
+            url + "/v1/plans",
+            params={"wait": "false", **DEADLINE},
+            json=small_request(),
+            timeout=30,
+        )
         assert answer.status_code == 202, answer.text
         ids.append(answer.json()["id"])
     return ids
@@ -83,8 +87,9 @@ def _kill_9(server: Server) -> None:
 def test_a_plan_posted_to_one_replica_is_read_from_the_other(replica_b, shared_db, make_server):
     replica_a = make_server("replica-a", env={**LEASE_ENV, "FIREDROP_DATABASE_URL": shared_db})
     replica_a.start().wait_healthy()
-    made = httpx.post(replica_b.url + "/v1/plans", params=DEADLINE, json=small_request(),
-                      timeout=120)  # fmt: skip
+    made = httpx.post(
+        replica_b.url + "/v1/plans", params=DEADLINE, json=small_request(), timeout=120
+    )
     assert made.status_code in (201, 202), made.text
     plan = made.json()
     if made.status_code == 202:  # Still solving when the wait ended: it finishes anyway.

@@ -96,14 +96,23 @@ def _seed_store(directory: Path, plans: list[dict]) -> Path:
     store = SqlitePlanStore(directory / "plans.sqlite3")
     for plan in plans:
         timings = plan["timings"]
-        store.put(PlanRecord(
-            id=plan["id"], created_at=datetime.fromisoformat(plan["created_at"]),
-            status=plan["status"], reason=plan["reason"], heading_deg=plan["heading_deg"],
-            miss_distance_m=plan["verification"]["miss_distance_m"], release_model="immediate",
-            wall_ms=plan["solver"]["wall_ms"], queue_ms=timings["queue_ms"],
-            solve_ms=timings["solve_ms"], total_ms=timings["total_ms"], replanned_from=None,
-            plan_json=json.dumps(plan),
-        ))  # fmt: skip
+        store.put(
+            PlanRecord(
+                id=plan["id"],
+                created_at=datetime.fromisoformat(plan["created_at"]),
+                status=plan["status"],
+                reason=plan["reason"],
+                heading_deg=plan["heading_deg"],
+                miss_distance_m=plan["verification"]["miss_distance_m"],
+                release_model="immediate",
+                wall_ms=plan["solver"]["wall_ms"],
+                queue_ms=timings["queue_ms"],
+                solve_ms=timings["solve_ms"],
+                total_ms=timings["total_ms"],
+                replanned_from=None,
+                plan_json=json.dumps(plan),
+            )
+        )
     store.close()
     return directory / "plans.sqlite3"
 

@@ -62,11 +62,20 @@ def test_loopback_hosts(host, loopback):
 
 def _record(plan_id: str, created: datetime, status: str = "optimal") -> PlanRecord:
     return PlanRecord(
-        id=plan_id, created_at=created, status=status, reason=None, heading_deg=12.0,
-        miss_distance_m=0.1, release_model="immediate", wall_ms=100.0, queue_ms=1.0,
-        solve_ms=99.0, total_ms=101.0, replanned_from=None,
+        id=plan_id,
+        created_at=created,
+        status=status,
+        reason=None,
+        heading_deg=12.0,
+        miss_distance_m=0.1,
+        release_model="immediate",
+        wall_ms=100.0,
+        queue_ms=1.0,
+        solve_ms=99.0,
+        total_ms=101.0,
+        replanned_from=None,
         plan_json=json.dumps({"id": plan_id, "padding": "x" * 2000}),
-    )  # fmt: skip
+    )
 
 
 def test_store_is_wal_and_survives_reopening(tmp_path):

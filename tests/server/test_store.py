@@ -21,11 +21,20 @@ T0 = datetime(2026, 1, 1, tzinfo=UTC)
 
 def plan(plan_id: str, created: datetime, status: str = "optimal") -> PlanRecord:
     return PlanRecord(
-        id=plan_id, created_at=created, status=status, reason=None, heading_deg=12.0,
-        miss_distance_m=0.1, release_model="immediate", wall_ms=100.0, queue_ms=1.0,
-        solve_ms=99.0, total_ms=101.0, replanned_from=None,
+        id=plan_id,
+        created_at=created,
+        status=status,
+        reason=None,
+        heading_deg=12.0,
+        miss_distance_m=0.1,
+        release_model="immediate",
+        wall_ms=100.0,
+        queue_ms=1.0,
+        solve_ms=99.0,
+        total_ms=101.0,
+        replanned_from=None,
         plan_json=json.dumps({"id": plan_id, "padding": "x" * 2000}),
-    )  # fmt: skip
+    )
 
 
 def job(job_id: str, created: datetime = T0) -> JobRecord:
@@ -72,8 +81,10 @@ def test_seq_numbers_in_store_order_and_is_never_reused(store):
     assert store.get("s3").seq > seqs["s2"]
     # Filters combine with the sync position.
     assert [r.id for r in store.list(limit=10, stored_after=0, status="optimal")] == [
-        "s0", "s1", "s3"
-    ]  # fmt: skip
+        "s0",
+        "s1",
+        "s3",
+    ]
 
 
 @settings(

@@ -62,11 +62,23 @@ def _version_3_file(path) -> None:
         db.execute(
             f"INSERT INTO plans ({sqlite_store._COLUMNS}, plan_json, seq) VALUES "
             "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (record.id, sqlite_store._to_us(record.created_at), record.status, record.reason,
-             record.heading_deg, record.miss_distance_m, record.release_model, record.wall_ms,
-             record.queue_ms, record.solve_ms, record.total_ms, record.replanned_from,
-             record.plan_json, seq),
-        )  # fmt: skip
+            (
+                record.id,
+                sqlite_store._to_us(record.created_at),
+                record.status,
+                record.reason,
+                record.heading_deg,
+                record.miss_distance_m,
+                record.release_model,
+                record.wall_ms,
+                record.queue_ms,
+                record.solve_ms,
+                record.total_ms,
+                record.replanned_from,
+                record.plan_json,
+                seq,
+            ),
+        )
     db.execute("UPDATE store_sequence SET last_seq = 2")
     db.close()
 
@@ -153,12 +165,23 @@ def test_postgres_version_2_upgrades_and_keeps_every_plan(pg_url):
 def test_a_copy_carries_the_stored_plan_value_for_value_with_its_own_id_request_and_timings(body):
     # Any JSON the store holds, including an escaped lone surrogate, which pydantic-core's
     # parser refuses and an older version's plan may carry.
-    source_plan = {**body, "id": "source", "created_at": "then", "replanned_from": "r",
-                   "request": {"name": "x"}, "timings": {"solve_ms": 9.0}}  # fmt: skip
+    source_plan = {
+        **body,
+        "id": "source",
+        "created_at": "then",
+        "replanned_from": "r",
+        "request": {"name": "x"},
+        "timings": {"solve_ms": 9.0},
+    }
     source = dataclasses.replace(plan("source", T0), plan_json=json.dumps(source_plan))
     copy = copied_plan(source, {"name": "ops"}, "copy", T0 + timedelta(seconds=1))
-    expected = {**source_plan, "id": "copy", "created_at": "2026-01-01T00:00:01Z",
-                "replanned_from": None, "request": {"name": "ops"},
-                "timings": {"queue_ms": 0.0, "solve_ms": 0.0, "total_ms": 0.0}}  # fmt: skip
+    expected = {
+        **source_plan,
+        "id": "copy",
+        "created_at": "2026-01-01T00:00:01Z",
+        "replanned_from": None,
+        "request": {"name": "ops"},
+        "timings": {"queue_ms": 0.0, "solve_ms": 0.0, "total_ms": 0.0},
+    }
     assert copy == expected
     assert json.loads(_dumps(copy)) == expected

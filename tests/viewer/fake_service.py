@@ -35,9 +35,13 @@ class FakeService:
         plan = plan.model_copy(update={"request": request, "replanned_from": replanned_from})
         if self.infeasible:
             plan = plan.model_copy(
-                update={"status": "infeasible", "reason": "no path clears the terrain",
-                        "trajectory": [], "heading_deg": None}
-            )  # fmt: skip
+                update={
+                    "status": "infeasible",
+                    "reason": "no path clears the terrain",
+                    "trajectory": [],
+                    "heading_deg": None,
+                }
+            )
         return plan
 
     def plan(self, request, deadline_s=5.0):

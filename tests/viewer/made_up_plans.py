@@ -84,9 +84,15 @@ def _stages(release_model, fall_time_s, release_velocity_t, rise, t_app, t_rec, 
     if t_rel_len > 0:
         t_grid = np.arange(0.0, t_rel_len, dt)
         stages.append(
-            ("release", t0 + t_grid, x_rel + vx * t_grid, np.full_like(t_grid, vx),
-             z_rel + vz * t_grid, np.full_like(t_grid, vz))
-        )  # fmt: skip
+            (
+                "release",
+                t0 + t_grid,
+                x_rel + vx * t_grid,
+                np.full_like(t_grid, vx),
+                z_rel + vz * t_grid,
+                np.full_like(t_grid, vz),
+            )
+        )
         t0 += t_rel_len
         x_end, z_end = x_rel + vx * t_rel_len, z_rel + vz * t_rel_len
     else:
@@ -115,11 +121,16 @@ def _samples(stages, enu, vehicle, payload_kg, t_rel, t_end) -> list[schemas.Tra
             pitch = 0.6 * math.tanh((t_rel - t) / 1.5)
             samples.append(
                 schemas.TrajectorySample(
-                    t_s=float(t), stage=name, position_m=enu(x, z),
-                    velocity_mps=enu(v_x, v_z), pitch_rad=pitch, pitch_ref_rad=pitch * 1.1,
-                    thrust_n=40.8, mass_kg=float(mass),
+                    t_s=float(t),
+                    stage=name,
+                    position_m=enu(x, z),
+                    velocity_mps=enu(v_x, v_z),
+                    pitch_rad=pitch,
+                    pitch_ref_rad=pitch * 1.1,
+                    thrust_n=40.8,
+                    mass_kg=float(mass),
                 )
-            )  # fmt: skip
+            )
     return samples
 
 
@@ -133,15 +144,23 @@ def _stuck_path(rel_p, rel_v, r, t_rel, hits_terrain, enu, release_xz, vx):
         # Sampled at 0.05 s; the last sample lies past the ground, as a real integrator's may.
         path = [list(rel_p + rel_v * s) for s in np.arange(0.0, s_hit + 0.05, 0.05)]
         return schemas.ReleaseFailure(
-            hits_terrain=True, impact_m=list(impact), impact_time_s=float(t_rel + s_hit),
-            impact_speed_mps=float(np.linalg.norm(rel_v)), min_clearance_m=0.0, path_m=path,
-        )  # fmt: skip
+            hits_terrain=True,
+            impact_m=list(impact),
+            impact_time_s=float(t_rel + s_hit),
+            impact_speed_mps=float(np.linalg.norm(rel_v)),
+            min_clearance_m=0.0,
+            path_m=path,
+        )
     x_rel, z_rel = release_xz
     path = [enu(x_rel + vx * s, z_rel + 2.0 * s) for s in np.arange(0.0, 2.0, 0.05)]
     return schemas.ReleaseFailure(
-        hits_terrain=False, impact_m=None, impact_time_s=None, impact_speed_mps=None,
-        min_clearance_m=4.2, path_m=path,
-    )  # fmt: skip
+        hits_terrain=False,
+        impact_m=None,
+        impact_time_s=None,
+        impact_speed_mps=None,
+        min_clearance_m=4.2,
+        path_m=path,
+    )
 
 
 def _release_and_footprint(release_model, payload_kg, t_rel_len, x_t, r):
@@ -154,9 +173,14 @@ def _release_and_footprint(release_model, payload_kg, t_rel_len, x_t, r):
         p[2] = float(np.array(p[:2]) @ r)
     centroid = np.mean(parcels, axis=0)
     footprint = schemas.Footprint(
-        aim="first", first_m=parcels[0], last_m=parcels[-1], centroid_m=list(centroid),
-        spread_m=0.7, length_m=2.0, parcels_m=parcels,
-    )  # fmt: skip
+        aim="first",
+        first_m=parcels[0],
+        last_m=parcels[-1],
+        centroid_m=list(centroid),
+        spread_m=0.7,
+        length_m=2.0,
+        parcels_m=parcels,
+    )
     return release, footprint
 
 
@@ -238,7 +262,7 @@ def make_plan(
             horizontal_distance_m=float(abs(x_rel)),
             fall_time_s=fall_time_s,
             end_time_s=t_end,
-        ),  # fmt: skip
+        ),
         stages=[
             schemas.StageTimes(name="approach", start_s=0.0, end_s=t_app, intervals=40),
             schemas.StageTimes(name="release", start_s=t_app, end_s=t_end, intervals=10),

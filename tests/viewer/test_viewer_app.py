@@ -160,9 +160,13 @@ def test_the_envelope_of_the_payload_shows_before_any_plan(app, service):
 
 def test_release_model_and_heading_rule_reach_the_request_and_the_gui(app, service):
     operator_sets(
-        app, release_model="bucket", hole_area_m2=2e-3, heading_rule="sector",
-        sector_min_deg=300.0, sector_max_deg=40.0,
-    )  # fmt: skip
+        app,
+        release_model="bucket",
+        hole_area_m2=2e-3,
+        heading_rule="sector",
+        sector_min_deg=300.0,
+        sector_max_deg=40.0,
+    )
     press_plan(app)
     request = planning_calls(service)[-1][1]
     assert request.payload.release == schemas.BucketRelease(hole_area_m2=2e-3)

@@ -581,8 +581,11 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     page.get_by_role("button", name="Play", exact=True).wait_for(timeout=20_000)
     dismiss_notifications(page)
     time.sleep(1.0)
-    color = (safety_geometry.FAILSAFE_SURVIVES_COLOR if survives
-             else safety_geometry.FAILSAFE_CRASH_COLOR)  # fmt: skip
+    color = (
+        safety_geometry.FAILSAFE_SURVIVES_COLOR
+        if survives
+        else safety_geometry.FAILSAFE_CRASH_COLOR
+    )
     with_ghost = canvas_pixels(page, "viewer-failsafe-canvas")
     near = np.linalg.norm(with_ghost - np.array(color), axis=-1) < 30.0
     # (Its label is drawn in WebGL, not in the page's text: test_viewer_safety_view reads it.)
@@ -692,8 +695,10 @@ def test_the_plots_follow_the_animation_keys_act_and_compare_overlays_a_and_b(
 
     # Compare: A and B's charts overlaid, two plans' series in each, labelled by plan.
     page.get_by_role("tab", name="Compare").click()
-    wait_until(lambda: len([c for c in page.evaluate(UPLOTS_JS) if "A and B" in c["title"]]) == 5,
-               "no A/B overlay")  # fmt: skip
+    wait_until(
+        lambda: len([c for c in page.evaluate(UPLOTS_JS) if "A and B" in c["title"]]) == 5,
+        "no A/B overlay",
+    )
     for chart in (c for c in page.evaluate(UPLOTS_JS) if "A and B" in c["title"]):
         a = [k for k, label in enumerate(chart["labels"]) if label.startswith("A ")]
         b = [k for k, label in enumerate(chart["labels"]) if label.startswith("B ")]

@@ -22,12 +22,24 @@ def test_the_defaults_are_the_papers_experiment():
 
 def test_environment_start_vehicle_and_nodes_map_one_to_one():
     values = ControlValues(
-        wind_speed_mps=3.0, wind_from_deg=135.0, grade_percent=50.0, uphill_deg=0.0,
-        payload_kg=1.1, start_distance_m=55.0, start_altitude_m=30.0, start_speed_mps=2.0,
-        min_clearance_m=4.5, vehicle_mass_kg=3.5, max_thrust_n=60.0,
-        usable_thrust_fraction=0.75, drag_k_kg_per_m=0.2, pitch_gain_per_s=5.0,
-        nodes_approach=12, nodes_release=4, nodes_recovery=14,
-    )  # fmt: skip
+        wind_speed_mps=3.0,
+        wind_from_deg=135.0,
+        grade_percent=50.0,
+        uphill_deg=0.0,
+        payload_kg=1.1,
+        start_distance_m=55.0,
+        start_altitude_m=30.0,
+        start_speed_mps=2.0,
+        min_clearance_m=4.5,
+        vehicle_mass_kg=3.5,
+        max_thrust_n=60.0,
+        usable_thrust_fraction=0.75,
+        drag_k_kg_per_m=0.2,
+        pitch_gain_per_s=5.0,
+        nodes_approach=12,
+        nodes_release=4,
+        nodes_recovery=14,
+    )
     request = plan_request(values)
     assert request.environment.wind == schemas.Wind(speed_mps=3.0, from_bearing_deg=135.0)
     assert request.environment.terrain == schemas.Terrain(
@@ -37,9 +49,12 @@ def test_environment_start_vehicle_and_nodes_map_one_to_one():
     assert request.start == schemas.Start(distance_m=55.0, altitude_m=30.0, speed_mps=2.0)
     assert request.constraints.min_clearance_m == 4.5
     assert request.vehicle == schemas.Vehicle(
-        mass_kg=3.5, max_thrust_n=60.0, usable_thrust_fraction=0.75, drag_k_kg_per_m=0.2,
+        mass_kg=3.5,
+        max_thrust_n=60.0,
+        usable_thrust_fraction=0.75,
+        drag_k_kg_per_m=0.2,
         pitch_gain_per_s=5.0,
-    )  # fmt: skip
+    )
     assert request.nodes == schemas.Nodes(approach=12, release=4, recovery=14)
 
 
@@ -62,8 +77,11 @@ def test_heading_free_fixed_and_sector():
 
 
 def test_a_full_turn_on_a_slider_is_north():
-    request = plan_request(ControlValues(heading_rule="fixed", heading_deg=360.0,
-                                         wind_from_deg=360.0, wind_speed_mps=1.0))  # fmt: skip
+    request = plan_request(
+        ControlValues(
+            heading_rule="fixed", heading_deg=360.0, wind_from_deg=360.0, wind_speed_mps=1.0
+        )
+    )
     assert request.constraints.heading_deg == 0.0
     assert request.environment.wind.from_bearing_deg == 0.0
 
@@ -72,9 +90,13 @@ def test_release_models_and_their_parameters():
     pump = plan_request(ControlValues(release_model="pump", pump_flow_kg_per_s=1.5, aim="centroid"))
     assert pump.payload.release == schemas.PumpRelease(flow_kg_per_s=1.5, aim="centroid")
     bucket = plan_request(
-        ControlValues(release_model="bucket", hole_area_m2=2e-3, base_area_m2=0.02,
-                      fluid_density_kg_per_m3=998.0)
-    )  # fmt: skip
+        ControlValues(
+            release_model="bucket",
+            hole_area_m2=2e-3,
+            base_area_m2=0.02,
+            fluid_density_kg_per_m3=998.0,
+        )
+    )
     assert bucket.payload.release == schemas.BucketRelease(
         hole_area_m2=2e-3, base_area_m2=0.02, fluid_density_kg_per_m3=998.0
     )
@@ -115,13 +137,24 @@ def test_the_safety_modes_map_to_the_request():
     assert plain.safety.max_ground_contact_probability is None
     assert plain.fire_zone.radius_m is None  # the service's default radius, from the footprint
     # An unticked bound sends no bound, whatever value its box holds.
-    assert plan_request(ControlValues(max_ground_contact_probability=0.2)).safety \
-        .max_ground_contact_probability is None  # fmt: skip
-    safe = plan_request(ControlValues(
-        failsafe=True, risk_bounded=True, max_ground_contact_probability=2e-3,
-        risk_confidence=0.9, fire_radius_auto=False, fire_radius_m=8.0, plume_height_m=20.0,
-        keep_out=True,
-    ))  # fmt: skip
+    assert (
+        plan_request(
+            ControlValues(max_ground_contact_probability=0.2)
+        ).safety.max_ground_contact_probability
+        is None
+    )
+    safe = plan_request(
+        ControlValues(
+            failsafe=True,
+            risk_bounded=True,
+            max_ground_contact_probability=2e-3,
+            risk_confidence=0.9,
+            fire_radius_auto=False,
+            fire_radius_m=8.0,
+            plume_height_m=20.0,
+            keep_out=True,
+        )
+    )
     assert safe.safety == schemas.Safety(
         failsafe="stuck_payload", max_ground_contact_probability=2e-3, confidence=0.9
     )

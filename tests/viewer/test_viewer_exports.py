@@ -51,8 +51,9 @@ def test_download_sends_the_services_export_to_the_browser(viser_server, plan):
     event = Event()
     panel._download_export(event)
     assert service.calls == [("trajectory", (plan.id, "px4_setpoints"))]
-    assert event.files == [(export_filename(plan, "px4_setpoints"),
-                            f"export of {plan.id} as px4_setpoints\n".encode())]  # fmt: skip
+    assert event.files == [
+        (export_filename(plan, "px4_setpoints"), f"export of {plan.id} as px4_setpoints\n".encode())
+    ]
     panel._download_plan(event)
     assert event.files[-1][1].decode().startswith("{")
 

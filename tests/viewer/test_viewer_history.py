@@ -25,9 +25,12 @@ def test_labels_are_short_the_release_and_the_wind_and_find_the_plan():
     a, _ = history.add(make_plan(plan_id="a", heading_deg=30.0), make_plan().request)
     pump = make_plan(plan_id="b", heading_deg=200.0, release_model="pump")
     windy = pump.request.model_copy(
-        update={"environment": schemas.Environment(wind=schemas.Wind(speed_mps=6.0,
-                                                                     from_bearing_deg=270.0))}
-    )  # fmt: skip
+        update={
+            "environment": schemas.Environment(
+                wind=schemas.Wind(speed_mps=6.0, from_bearing_deg=270.0)
+            )
+        }
+    )
     b, _ = history.add(pump.model_copy(update={"request": windy}), windy)
     wind = a.plan.request.environment.wind
     assert a.label == f"#1 immediate, {wind.speed_mps:.0f} m/s from {wind.from_bearing_deg:.0f} deg"

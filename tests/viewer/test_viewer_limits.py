@@ -19,8 +19,13 @@ def test_bounds_are_the_schemas_ge_and_le():
     assert deadline_bounds(30.0).lower == schemas.MIN_DEADLINE_S
 
 
-WRAPPED_BEARINGS = {"wind_from_deg", "uphill_deg", "heading_deg", "sector_min_deg",
-                    "sector_max_deg"}  # fmt: skip
+WRAPPED_BEARINGS = {
+    "wind_from_deg",
+    "uphill_deg",
+    "heading_deg",
+    "sector_min_deg",
+    "sector_max_deg",
+}
 
 
 @pytest.mark.parametrize("field", sorted(FIELD_MODELS))

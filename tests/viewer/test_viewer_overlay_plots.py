@@ -38,8 +38,12 @@ def test_one_overlay_per_quantity_of_the_plots_tab_with_a_and_b_labelled(pair):
         assert len(chart.series) == len(chart.data)
         assert {len(column) for column in chart.data} == {len(chart.data[0])}
     speed = charts[0]
-    assert [s["label"] for s in speed.series[1:]] == ["A v_x (m/s)", "A v_z (m/s)",
-                                                       "B v_x (m/s)", "B v_z (m/s)"]  # fmt: skip
+    assert [s["label"] for s in speed.series[1:]] == [
+        "A v_x (m/s)",
+        "A v_z (m/s)",
+        "B v_x (m/s)",
+        "B v_z (m/s)",
+    ]
 
 
 def test_each_plans_series_are_its_own_curves_on_the_time_since_its_start(pair):
@@ -47,8 +51,9 @@ def test_each_plans_series_are_its_own_curves_on_the_time_since_its_start(pair):
     for tag, plan in (("A", a), ("B", b)):
         t_own = np.array([s.t_s for s in plan.trajectory])
         t_own = t_own - t_own[0]
-        for chart, (key, curves) in zip(overlay_plots.overlay_charts(a, b),
-                                        own_curves(plan).items(), strict=True):  # fmt: skip
+        for chart, (key, curves) in zip(
+            overlay_plots.overlay_charts(a, b), own_curves(plan).items(), strict=True
+        ):
             assert chart.key == f"ab-{key}"
             grid = chart.data[0]
             assert grid[0] == 0.0 and np.all(np.diff(grid) > 0)

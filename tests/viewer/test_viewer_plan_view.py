@@ -31,9 +31,19 @@ def test_the_inspected_plan_has_every_marker_and_label(viser_server, plan):
     kept = keep(plan)
     PlanView(viser_server).draw(kept, emphasised=True, target=np.zeros(3))
     root = f"/plans/{kept.key}"
-    for name in ("path", "heading", "entry", "release", "impact", "min_clearance",
-                 "clearance_line", "payload_arc", "release_failure", "entry_label",
-                 "release_label"):  # fmt: skip
+    for name in (
+        "path",
+        "heading",
+        "entry",
+        "release",
+        "impact",
+        "min_clearance",
+        "clearance_line",
+        "payload_arc",
+        "release_failure",
+        "entry_label",
+        "release_label",
+    ):
         assert node(viser_server, f"{root}/{name}") is not None, name
 
 

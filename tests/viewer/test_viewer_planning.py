@@ -27,9 +27,14 @@ class Rig:
         self.shown: list[tuple[str, bool]] = []
         self.failures = 0
         self.planning = Planning(
-            self.service, self.history, self.controls, self.panel,
-            self._show, self._fail, quiet_s=0.2,
-        )  # fmt: skip
+            self.service,
+            self.history,
+            self.controls,
+            self.panel,
+            self._show,
+            self._fail,
+            quiet_s=0.2,
+        )
 
     def _show(self, kept, evicted, frame) -> None:
         self.shown.append((kept.plan.id, frame))

@@ -25,8 +25,10 @@ def test_speed_chart_has_v_nd_and_v_max_lines(plan):
     np.testing.assert_allclose(speed["v_max"], plan.envelope.loaded.v_max_mps)
     # v_x is the velocity along the heading's x_T.
     psi = math.radians(plan.heading_deg)
-    expected = [s.velocity_mps[0] * math.sin(psi) + s.velocity_mps[1] * math.cos(psi)
-                for s in plan.trajectory]  # fmt: skip
+    expected = [
+        s.velocity_mps[0] * math.sin(psi) + s.velocity_mps[1] * math.cos(psi)
+        for s in plan.trajectory
+    ]
     np.testing.assert_allclose(speed["v_x (m/s)"], expected)
     np.testing.assert_allclose(speed["v_z (m/s)"], [s.velocity_mps[2] for s in plan.trajectory])
 
@@ -34,8 +36,11 @@ def test_speed_chart_has_v_nd_and_v_max_lines(plan):
 def test_a_vehicle_that_cannot_hover_has_no_v_nd_line(plan):
     loaded = plan.envelope.loaded.model_copy(update={"v_nd_mps": None, "theta_nd_rad": None})
     envelope = plan.envelope.model_copy(update={"loaded": loaded})
-    speed = by_label(plots.speed_chart(plan.model_copy(update={"envelope": envelope}),
-                                       plots.Trajectory.from_plan(plan)))  # fmt: skip
+    speed = by_label(
+        plots.speed_chart(
+            plan.model_copy(update={"envelope": envelope}), plots.Trajectory.from_plan(plan)
+        )
+    )
     assert "v_nd" not in speed and "v_max" in speed
 
 
@@ -60,10 +65,16 @@ def test_reference_lines_are_dashed_and_titles_carry_the_release_time(plan):
 def test_height_above_terrain_is_z_minus_the_slope_with_h_min(pump_plan):
     charts = {c.key: by_label(c) for c in plots.plan_charts(pump_plan)}
     terrain = pump_plan.request.environment.terrain
-    r = terrain.grade_percent / 100 * np.array(
-        [math.sin(math.radians(terrain.uphill_bearing_deg)),
-         math.cos(math.radians(terrain.uphill_bearing_deg))]
-    )  # fmt: skip
+    r = (
+        terrain.grade_percent
+        / 100
+        * np.array(
+            [
+                math.sin(math.radians(terrain.uphill_bearing_deg)),
+                math.cos(math.radians(terrain.uphill_bearing_deg)),
+            ]
+        )
+    )
     expected = [s.position_m[2] - r @ s.position_m[:2] for s in pump_plan.trajectory]
     np.testing.assert_allclose(charts["height"]["h (m)"], expected)
     np.testing.assert_allclose(

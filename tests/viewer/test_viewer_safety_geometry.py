@@ -26,8 +26,10 @@ def test_the_branch_starts_at_the_release_and_follows_the_failsafe_samples(plan)
     branch = sg.failsafe_branch(safe)
     failsafe = [s.position_m for s in safe.failsafe_trajectory if s.stage == "failsafe"]
     # The first point is the release state the branch leaves from; then every branch sample.
-    assert np.allclose(branch.points_m[0], [s.position_m for s in safe.trajectory
-                                            if s.t_s <= safe.release.time_s][-1])  # fmt: skip
+    assert np.allclose(
+        branch.points_m[0],
+        [s.position_m for s in safe.trajectory if s.t_s <= safe.release.time_s][-1],
+    )
     assert np.allclose(branch.points_m[1:], failsafe)
     assert len(branch.beads_m) >= 2
 

@@ -38,9 +38,12 @@ def test_without_a_conventional_drop_the_ratio_says_why(plan):
 def test_a_conventional_drop_left_out_by_the_deadline_says_so(plan):
     reason = "no time left for the conventional drop; raise deadline_s"
     safe = with_safety(plan).model_copy(
-        update={"conventional": None, "exposure_ratio": None,
-                "omitted": [schemas.Omission(part="conventional", reason=reason)]}
-    )  # fmt: skip
+        update={
+            "conventional": None,
+            "exposure_ratio": None,
+            "omitted": [schemas.Omission(part="conventional", reason=reason)],
+        }
+    )
     assert dict(safety_rows(safe))["Conventional drop"] == f"left out: {reason}"
 
 
@@ -54,8 +57,9 @@ def test_the_failsafe_row_gives_the_re_flights_verdict(plan):
     assert survives.startswith("branch planned; survives")
     crashes = dict(safety_rows(with_safety(plan, survives=False)))["Stuck-payload failsafe"]
     assert "crashes" in crashes
-    assert dict(safety_rows(with_safety(plan, failsafe=False)))["Stuck-payload failsafe"] \
-        .startswith("off")  # fmt: skip
+    assert dict(safety_rows(with_safety(plan, failsafe=False)))[
+        "Stuck-payload failsafe"
+    ].startswith("off")
 
 
 def test_the_risk_bound_row_reports_the_rounds(plan):
@@ -64,10 +68,16 @@ def test_the_risk_bound_row_reports_the_rounds(plan):
         update={"safety": schemas.Safety(max_ground_contact_probability=1e-3)}
     )
     rounds = [
-        schemas.SafetyRound(clearance_backoff_m=b, thrust_reserve=t, cost=1.0,
-                            ground_contacts=c, samples=500, ground_contact_upper=u)
+        schemas.SafetyRound(
+            clearance_backoff_m=b,
+            thrust_reserve=t,
+            cost=1.0,
+            ground_contacts=c,
+            samples=500,
+            ground_contact_upper=u,
+        )
         for b, t, c, u in ((0.0, 0.0, 5, 0.02), (1.5, 0.05, 0, 0.0006))
-    ]  # fmt: skip
+    ]
     report = schemas.SafetyReport(
         max_ground_contact_probability=1e-3,
         confidence=0.95,

@@ -15,9 +15,18 @@ def node(server, name):
 def test_a_failsafe_plan_draws_its_branch_plume_and_ghost(viser_server, plan):
     view = SafetyView(viser_server)
     view.show(with_safety(plan, survives=True), np.array([5.0, 6.0, 0.0]))
-    for name in ("failsafe", "failsafe_beads", "failsafe_lowest", "failsafe_label",
-                 "zone/plume", "zone/rim_foot", "zone/rim_top", "conventional/ghost",
-                 "conventional/release", "conventional/label"):  # fmt: skip
+    for name in (
+        "failsafe",
+        "failsafe_beads",
+        "failsafe_lowest",
+        "failsafe_label",
+        "zone/plume",
+        "zone/rim_foot",
+        "zone/rim_top",
+        "conventional/ghost",
+        "conventional/release",
+        "conventional/label",
+    ):
         assert node(viser_server, f"{ROOT}/{name}") is not None, name
     assert tuple(node(viser_server, ROOT).position) == (5.0, 6.0, 0.0)
     label = node(viser_server, f"{ROOT}/failsafe_label")

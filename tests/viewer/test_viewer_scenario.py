@@ -27,7 +27,7 @@ SCENARIOS = [
         aim="centroid",
         heading_rule="fixed",
         heading_deg=123.0,
-    ),  # fmt: skip
+    ),
     ControlValues(
         release_model="bucket",
         heading_rule="sector",
@@ -38,7 +38,7 @@ SCENARIOS = [
         target_north_m=-4.0,
         start_distance_m=80.0,
         nodes_recovery=30,
-    ),  # fmt: skip
+    ),
     ControlValues(
         failsafe=True,
         risk_bounded=True,
@@ -48,7 +48,7 @@ SCENARIOS = [
         fire_radius_m=12.5,
         plume_height_m=22.0,
         keep_out=True,
-    ),  # fmt: skip
+    ),
 ]
 
 

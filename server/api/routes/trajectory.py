@@ -27,15 +27,29 @@ from server.plan_samples import MIN_DT_S, ExportError
 router = APIRouter(prefix="/v1/plans", tags=["plans"])
 
 Format = Literal[
-    "json", "csv", "mrs", "px4", "qgc",
+    "json",
+    "csv",
+    "mrs",
+    "px4",
+    "qgc",
     # server/flight_stacks: PX4/ArduPilot setpoints, parameter files, the MRS sidecar.
-    "px4_setpoints", "ardupilot_guided", "px4_params", "ardupilot_params", "mrs_meta",
+    "px4_setpoints",
+    "ardupilot_guided",
+    "px4_params",
+    "ardupilot_params",
+    "mrs_meta",
     "ardupilot_waypoints",
-]  # fmt: skip
+]
 Vehicle = Literal[
-    "quadrotor", "coaxial", "hexarotor", "octorotor", "tricopter", "dodecarotor", "decarotor",
+    "quadrotor",
+    "coaxial",
+    "hexarotor",
+    "octorotor",
+    "tricopter",
+    "dodecarotor",
+    "decarotor",
     "generic_multirotor",
-]  # fmt: skip
+]
 """server/flight_stacks/qgc.VEHICLE_TYPES' names (a test keeps the two equal)."""
 DEFAULT_DT_S = {"mrs": 0.2, "mrs_meta": 0.2}
 """The MRS loader's (and planner/export.mrs_csv's) 0.2 s; every other format 0.02 s."""

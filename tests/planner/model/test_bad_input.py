@@ -162,15 +162,24 @@ def test_start_under_the_slope_at_a_fixed_heading():
 @pytest.mark.parametrize(
     "state,wind,loc",
     [
-        ({"position_m": [0, 1], "velocity_mps": [0, 0, 0], "pitch_rad": 0}, None,
-         "state.position_m"),
-        ({"position_m": [0, 1, 2], "velocity_mps": [0, 0, 0], "pitch_rad": 3.0}, None,
-         "state.pitch_rad"),
+        (
+            {"position_m": [0, 1], "velocity_mps": [0, 0, 0], "pitch_rad": 0},
+            None,
+            "state.position_m",
+        ),
+        (
+            {"position_m": [0, 1, 2], "velocity_mps": [0, 0, 0], "pitch_rad": 3.0},
+            None,
+            "state.pitch_rad",
+        ),
         ({"position_m": [0, 1, 2], "velocity_mps": [0, 0, 0]}, None, "state.pitch_rad"),
-        ({"position_m": [0, 1, 2], "velocity_mps": [0, 0, 0], "pitch_rad": 0}, {"speed_mps": -1},
-         "wind.speed_mps"),
+        (
+            {"position_m": [0, 1, 2], "velocity_mps": [0, 0, 0], "pitch_rad": 0},
+            {"speed_mps": -1},
+            "wind.speed_mps",
+        ),
     ],
-)  # fmt: skip
+)
 def test_a_replan_validates_the_state_and_wind_as_the_schema(state, wind, loc):
     # Refused before the previous plan is even read: as schemas.ReplanRequest refuses it.
     planner = Planner(helper=False)

@@ -25,8 +25,9 @@ SHAPES = [
 ] + [
     # The conventional drop's envelope rows and the fire zone's keep-out rows: not shooting
     # rows, so the blocks leave them (and their derivatives) to CasADi.
-    ProblemShape(model, 4, release_model_class(model).stage_intervals(3), 5, free, False,
-                 envelope, keep_out)
+    ProblemShape(
+        model, 4, release_model_class(model).stage_intervals(3), 5, free, False, envelope, keep_out
+    )
     for model in RELEASE_MODELS
     for free, envelope, keep_out in ((False, True, False), (True, False, True), (False, True, True))
 ]
@@ -141,13 +142,18 @@ def test_each_shooting_row_is_the_next_node_less_f_flown_in_floats(shape):
         z = [float(x[i]) for i in interval.variables]
         flown = interval_step(shape, interval.stage, interval.count, z, interval.j, list(p))
         np.testing.assert_allclose(
-            g[list(interval.rows)], x[list(interval.following)] - np.array(flown),
-            rtol=1e-12, atol=1e-12,
+            g[list(interval.rows)],
+            x[list(interval.following)] - np.array(flown),
+            rtol=1e-12,
+            atol=1e-12,
         )
     if not shape.heading_free:  # the re-plans' roll-out flies the approach's F too
         parts = problem.layout.unpack(x)
-        rolled = np.array(problem.approach_rollout()(parts["X"][0], parts["U"][: shape.approach].T,
-                                                      parts["tau"][0], p))
+        rolled = np.array(
+            problem.approach_rollout()(
+                parts["X"][0], parts["U"][: shape.approach].T, parts["tau"][0], p
+            )
+        )
         node = [float(v) for v in parts["X"][0]]
         for j in range(shape.approach):
             z = [*node, *parts["U"][j], parts["tau"][0]]

@@ -12,11 +12,14 @@ import pytest
 from planner.report.result import _finite
 
 LEAVES = (
-    st.none() | st.booleans() | st.integers() | st.text(max_size=5)
+    st.none()
+    | st.booleans()
+    | st.integers()
+    | st.text(max_size=5)
     | st.floats(allow_nan=False, allow_infinity=False)
     | st.floats(allow_nan=False, allow_infinity=False).map(np.float64)
     | st.floats(width=32, allow_nan=False, allow_infinity=False).map(np.float32)
-)  # fmt: skip
+)
 PLANS = st.recursive(
     LEAVES,
     lambda inner: (
@@ -50,8 +53,11 @@ def test_finite_values_come_back_equal_and_plain(value):
         )
 
 
-@hypothesis.given(PLANS, st.sampled_from([math.nan, math.inf, -math.inf]),
-                  st.sampled_from([float, np.float64, np.float32]))  # fmt: skip
+@hypothesis.given(
+    PLANS,
+    st.sampled_from([math.nan, math.inf, -math.inf]),
+    st.sampled_from([float, np.float64, np.float32]),
+)
 def test_a_non_finite_number_anywhere_is_refused(value, bad, kind):
     for nested in ([value, kind(bad)], {"a": value, "b": {"c": [kind(bad)]}}, (kind(bad),)):
         with pytest.raises(ValueError, match="non-finite number in the plan"):

@@ -48,8 +48,15 @@ def _reflown(plan, per_interval: int = 9) -> tuple[np.ndarray, np.ndarray]:
 
         def rhs(_t, z, theta_ref=theta_ref, u=u, mass=mass):
             return state_derivative(
-                list(z), theta_ref, u * plan.thrust_limit, mass, v.drag_k_kg_per_m,
-                v.pitch_gain_per_s, plan.plane.wind_along, plan.plane.wind_vertical, ops=np,
+                list(z),
+                theta_ref,
+                u * plan.thrust_limit,
+                mass,
+                v.drag_k_kg_per_m,
+                v.pitch_gain_per_s,
+                plan.plane.wind_along,
+                plan.plane.wind_vertical,
+                ops=np,
             )
 
         t0, t1 = plan.node_times[k], plan.node_times[k + 1]

@@ -45,8 +45,15 @@ def _reflown_branch(plan) -> tuple[np.ndarray, np.ndarray]:
 
         def rhs(_t, z, theta_ref=theta_ref, u=u):
             return state_derivative(
-                list(z), theta_ref, u * branch.thrust_limit, mass, v.drag_k_kg_per_m,
-                v.pitch_gain_per_s, branch.plane.wind_along, branch.plane.wind_vertical, ops=np,
+                list(z),
+                theta_ref,
+                u * branch.thrust_limit,
+                mass,
+                v.drag_k_kg_per_m,
+                v.pitch_gain_per_s,
+                branch.plane.wind_along,
+                branch.plane.wind_vertical,
+                ops=np,
             )
 
         t0, t1 = branch.node_times[k], branch.node_times[k + 1]

@@ -23,6 +23,7 @@ def _shape(approach: int, heading_free: bool = False):
 
 def test_the_cache_keeps_the_most_recently_used_problems():
     built: list[tuple] = []
+
     def note(shape, sweep, seconds):
         if seconds is None:
             built.append(shape)

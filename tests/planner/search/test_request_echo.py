@@ -45,8 +45,10 @@ def requests(draw):
     return {
         "payload": {"mass_kg": draw(st.floats(0.4, 1.0)), "release": release},
         "environment": {
-            "wind": {"speed_mps": draw(st.floats(0.0, 5.0)),
-                     "from_bearing_deg": draw(st.floats(0.0, 359.0))},  # fmt: skip
+            "wind": {
+                "speed_mps": draw(st.floats(0.0, 5.0)),
+                "from_bearing_deg": draw(st.floats(0.0, 359.0)),
+            },
             "terrain": {"grade_percent": draw(st.floats(0.0, 30.0))},
         },
         "constraints": {"heading_sector_deg": sector},

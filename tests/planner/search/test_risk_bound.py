@@ -45,9 +45,9 @@ def test_a_backoff_tightens_only_the_clearance_and_the_thrust():
     tightened = Backoff(clearance_m=1.5, thrust_reserve=0.1).applied(scenario)
     assert tightened.constraints.min_clearance_m == pytest.approx(4.5)
     assert tightened.vehicle.usable_thrust_fraction == pytest.approx(0.72)
-    assert replace(
-        tightened, constraints=scenario.constraints, vehicle=scenario.vehicle
-    ) == scenario
+    assert (
+        replace(tightened, constraints=scenario.constraints, vehicle=scenario.vehicle) == scenario
+    )
 
 
 def test_a_risk_bounded_plan_meets_its_bound_in_an_independent_monte_carlo(planner):
