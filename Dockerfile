@@ -22,7 +22,7 @@ RUN useradd --create-home --uid 10001 firedrop \
     && mkdir -p /data /opt/firedrop/solvers \
     && chown firedrop:firedrop /data
 WORKDIR /app
-# The EGM96 geoid grid behind AMSL heights (server/geoid.py): Debian's proj-data,
+# The EGM96 geoid grid behind AMSL heights (flight/geoid.py): Debian's proj-data,
 # read by the PROJ that pyproj's wheel bundles; nothing is downloaded at run time.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends proj-data \
@@ -64,6 +64,7 @@ COPY pyproject.toml README.md ./
 COPY firedrop ./firedrop
 COPY schemas ./schemas
 COPY planner ./planner
+COPY flight ./flight
 COPY server ./server
 # The geoid check fails the build if PROJ does not use the EGM96 grid.
 RUN pip install --no-deps . && firedrop --version \
@@ -89,6 +90,7 @@ COPY pyproject.toml README.md ./
 COPY firedrop ./firedrop
 COPY schemas ./schemas
 COPY planner ./planner
+COPY flight ./flight
 COPY server ./server
 COPY viewer ./viewer
 RUN pip install --no-deps . && firedrop --version

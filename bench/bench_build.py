@@ -22,10 +22,10 @@ import casadi as ca
 import numpy as np
 
 from bench.revision import load_revision
+from planner.compiled.problems import request_shapes
 from planner.model.scenario import Nodes
 from planner.ocp import problem as today
 from planner.ocp.layout import ProblemShape
-from planner.search.problems import request_shapes
 
 BASELINE_REV = "82149a2"
 """The tree before each stage's F became one CasADi function (stop 30)."""

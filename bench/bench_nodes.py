@@ -18,7 +18,7 @@ import numpy as np
 
 from bench.scenarios import paper_experiment, random_scenarios
 from planner import Planner, ScenarioError
-from planner.report.verify import RELEASE_MODELS
+from planner.model.release import RELEASE_MODELS
 
 MESHES = [(10, 3, 10), (16, 4, 16), (20, 5, 20), (30, 8, 30), (40, 10, 40), (60, 15, 60)]
 

@@ -40,9 +40,9 @@ from planner import Planner, ScenarioError
 from planner.compiled.codegen import cache_dir
 from planner.model.environment import unit_vector
 from planner.model.feasibility import heading_problem
+from planner.model.release import RELEASE_MODELS
 from planner.model.scenario import Scenario
 from planner.report.result import SolverFigures
-from planner.report.verify import RELEASE_MODELS
 from planner.search.attempts import ACCEPTED
 from planner.search.fixed_heading import solve_fixed
 
@@ -148,7 +148,7 @@ def _warm_replans(
     for column, new_wind in ((figures.warm_ms, None), (figures.wind_ms, stronger)):
         started = time.perf_counter()
         try:
-            again = planner.replan(plan, state, wind=new_wind)
+            again = planner.replan(plan, {"state": state, "wind": new_wind})
         except ScenarioError as exc:
             figures.failures.append(f"  replan rejected #{i}: {exc}")
             continue
@@ -246,8 +246,8 @@ def compiled_solver_figures() -> str:
     import tempfile
 
     from planner.compiled.solvers import CompiledProblem
+    from planner.ocp.values import scenario_values, shape_for
     from planner.search.guess import envelope_guess
-    from planner.search.values import scenario_values, shape_for
 
     scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
     shape = shape_for(scenario, scenario.nodes, False)

@@ -6,11 +6,9 @@ stronger. Scenarios: the paper's experiment and ``--per-model`` seeded random on
 per release model (:mod:`bench.scenarios`). The arms take turns on every re-plan
 (the order rotates), so that the machine's noise hits all of them alike:
 
-- ``baseline``: today's re-plan, the re-plan module (:mod:`planner.search.replan`)
-  of git revision ``--baseline-rev`` loaded beside the working tree's, IPOPT's warm
-  solve;
-- ``ipopt``: the working tree's re-plan module, IPOPT's warm solve;
-- ``newton``: the working tree's, with the active-set Newton steps of
+- ``ipopt``: the warm re-plan (:mod:`planner.replan.warm`) with IPOPT's warm solve,
+  the baseline;
+- ``newton``: the same, with the active-set Newton steps of
   :mod:`planner.compiled.newton` first and IPOPT where they do not converge.
 
 Printed per scenario class and arm: p50 / p95 ms (the median over ``--repeats`` of
@@ -19,7 +17,7 @@ re-plan by re-plan, and the largest deviation of the answer from the baseline's
 (cost, release position, release time).
 
     .venv/bin/python -m bench.bench_replan [--per-model 10] [--seed 1] [--repeats 3]
-        [--arms baseline ipopt newton] [--baseline-rev 1e747bb~1]
+        [--arms ipopt newton]
 """
 
 from __future__ import annotations
@@ -27,27 +25,13 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import dataclass, field
-from types import ModuleType
 
 import numpy as np
 
 from bench.bench_planner import NO_RISK, _state_after
-from bench.revision import load_revision
 from bench.scenarios import paper_experiment, random_scenarios
 from planner import Planner, ScenarioError
 from planner.compiled.codegen import cache_dir
-from planner.search import drop_planner, replan
-
-REPLAN_NAMES = (
-    "multipliers",
-    "previous_manoeuvre",
-    "shifted_guess",
-    "state_in_plane",
-    "time_along",
-)
-"""What :mod:`planner.search.drop_planner` takes from the re-plan module."""
-BASELINE_REV = "1e747bb~1"
-"""The last commit before this re-plan work (issue 22)."""
 
 
 @dataclass
@@ -99,24 +83,26 @@ def cases(
     return out
 
 
-def use_arm(planner: Planner, arm: str, modules: dict[str, ModuleType]) -> None:
-    """Point the planner's re-plan at ``arm``'s module and solver."""
-    module = modules["baseline" if arm == "baseline" else "today"]
-    for name in REPLAN_NAMES:
-        setattr(drop_planner, name, getattr(module, name))
+def replan_request(case: Case) -> dict:
+    """The re-plan request of ``case`` (``schemas.ReplanRequest`` as JSON)."""
+    return {"state": case.state, "wind": case.wind}
+
+
+def use_arm(planner: Planner, arm: str) -> None:
+    """Point the planner's warm re-plans at ``arm``'s solver."""
     for _, problem in planner.problems.items():
         problem.replan_solver = "newton" if arm == "newton" else "ipopt"
 
 
-def run(planner: Planner, all_cases: list[Case], arms: list[str], repeats: int, modules):
+def run(planner: Planner, all_cases: list[Case], arms: list[str], repeats: int):
     figures = {arm: ArmFigures() for arm in arms}
     for i, case in enumerate(all_cases):
         for r in range(repeats):
             k = (i + r) % len(arms)
             for arm in arms[k:] + arms[:k]:
-                use_arm(planner, arm, modules)
+                use_arm(planner, arm)
                 started = time.perf_counter()
-                result = planner.replan(case.plan, case.state, wind=case.wind)
+                result = planner.replan(case.plan, replan_request(case))
                 elapsed = (time.perf_counter() - started) * 1e3
                 if result.status != "optimal":
                     figures[arm].failed += 1
@@ -133,7 +119,7 @@ def run(planner: Planner, all_cases: list[Case], arms: list[str], repeats: int, 
 
 
 def report(all_cases: list[Case], figures: dict[str, ArmFigures], planner: Planner) -> None:
-    base = figures.get("baseline") or next(iter(figures.values()))
+    base = figures.get("ipopt") or next(iter(figures.values()))
     print(
         "| scenario class | arm | n | p50 / p95 ms | ratio to baseline (median) "
         "| max |dJ| | max release dx m | max release dt s | failed |"
@@ -169,14 +155,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paper-repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--arms", nargs="+", default=["baseline", "ipopt", "newton"])
-    parser.add_argument("--baseline-rev", default=BASELINE_REV)
+    parser.add_argument("--arms", nargs="+", default=["ipopt", "newton"])
     args = parser.parse_args(argv)
-    unknown = set(args.arms) - {"baseline", "ipopt", "newton"}
+    unknown = set(args.arms) - {"ipopt", "newton"}
     if unknown:
-        parser.error(f"unknown arms {sorted(unknown)}: use baseline, ipopt, newton")
-    baseline = load_revision(args.baseline_rev, "planner/search/replan.py")
-    modules = {"today": replan, "baseline": baseline}
+        parser.error(f"unknown arms {sorted(unknown)}: use ipopt, newton")
     planner = Planner(helper=False)
     try:
         all_cases = cases(planner, args.per_model, args.seed, args.paper_repeats)
@@ -185,14 +168,14 @@ def main(argv: list[str] | None = None) -> int:
         first = {c.name: c for c in reversed(all_cases)}.values()
         for case in first:
             for arm in args.arms:
-                use_arm(planner, arm, modules)
-                planner.replan(case.plan, case.state, wind=case.wind)
+                use_arm(planner, arm)
+                planner.replan(case.plan, replan_request(case))
         for _, problem in planner.problems.items():
             problem.newton_tries = problem.newton_converged = 0
-        figures = run(planner, all_cases, args.arms, args.repeats, modules)
+        figures = run(planner, all_cases, args.arms, args.repeats)
         report(all_cases, figures, planner)
     finally:
-        use_arm(planner, "ipopt", modules)
+        use_arm(planner, "ipopt")
         planner.close()
     return 0
 

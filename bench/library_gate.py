@@ -1,6 +1,6 @@
 """The library's quality gate on unseen scenarios, one seed: costs, solves, iterations, wall.
 
-The loop of tests/planner/search/test_library.py's gate for any seed of
+The loop of tests/planner/library/test_library.py's gate for any seed of
 ``bench.scenarios.random_scenarios``: each scenario planned with the library and with
 today's full search (the library off), one core each (no helper), both warmed up and
 interleaved so that machine noise hits both; a library plan is worse when its cost is

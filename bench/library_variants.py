@@ -9,7 +9,7 @@ compare their wall times in a pair (bench/README.md, "Cold starts").
     .venv/bin/python -m bench.library_variants [--seeds 1 7 9] [--per-model 20]
         [--set MAX_CANDIDATES=4] [--set START_VARIANT=null]
 
-``--set NAME=JSON`` sets a constant of :mod:`planner.search.library_start` first.
+``--set NAME=JSON`` sets a constant of :mod:`planner.library.start` first.
 """
 
 from __future__ import annotations
@@ -22,12 +22,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import planner.search.library_start as library_start
+import planner.library.start as library_start
 from bench.scenarios import random_scenarios
 from planner import Planner, ScenarioError
 from planner.model.feasibility import check_scenario
+from planner.model.release import RELEASE_MODELS
 from planner.model.scenario import Scenario
-from planner.report.verify import RELEASE_MODELS
 
 QUALITY_SHARE = 0.001
 SEEDS = (1, 7, 9, 11, 13, 15, 17, 19, 21, 23)
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     for item in args.set:
         name, _, value = item.partition("=")
         if not hasattr(library_start, name):
-            parser.error(f"--set {item}: planner.search.library_start has no {name}")
+            parser.error(f"--set {item}: planner.library.start has no {name}")
         settings[name] = json.loads(value)
         setattr(library_start, name, settings[name])
     requests = list(unseen(args.seeds, args.per_model))

@@ -28,9 +28,8 @@ from planner.compiled.solvers import CompiledProblem
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp import blocks
-from planner.ocp.layout import pack_parameters
+from planner.ocp.values import scenario_values, shape_for, sweep_nodes
 from planner.search.guess import envelope_guess
-from planner.search.values import scenario_values, shape_for, sweep_nodes
 
 FUNCTIONS = ("nlp_g", "nlp_jac_g", "nlp_hess_l")
 
@@ -65,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     lbx, ubx = problem.bounds(values)
     inputs = {
         "x0": np.clip(envelope_guess(problem, values, unit_vector(heading)), lbx, ubx),
-        "p": pack_parameters(values, problem.shape),
+        "p": values.pack(problem.shape),
         "lbx": lbx,
         "ubx": ubx,
         "lbg": problem.lbg,

@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from bench.probe_start_options import Start, captured_starts, solve_once
-from planner.ocp.layout import N_CONTROLS, N_STATES, pack_parameters
+from planner.ocp.layout import N_CONTROLS, N_STATES
 from planner.ocp.problem import DropProblem
 from planner.ocp.shooting import ShootingInterval
 
@@ -191,7 +191,7 @@ def lifted_start(lifted: Lifted, start: Start) -> dict:
         "ubx": hi,
         "lbg": lifted.lbg,
         "ubg": lifted.ubg,
-        "p": pack_parameters(start.values, start.problem.shape),
+        "p": start.values.pack(start.problem.shape),
     }
 
 

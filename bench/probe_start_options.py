@@ -37,9 +37,8 @@ from bench.bench_replan import cases
 from bench.scenarios import random_scenarios
 from planner import Planner, ScenarioError
 from planner.compiled.solvers import CompiledProblem
-from planner.ocp.layout import pack_parameters
-from planner.search import library_start
-from planner.search.library_start import LibrarySearch
+from planner.library import start as library_start
+from planner.library.start import LibrarySearch
 
 PLAN_REQUEST = {"risk": {"samples": 0}, "conventional": {"enabled": False}}
 
@@ -109,7 +108,7 @@ def captured_replans(model: str, plans: int) -> list[Start]:
     try:
         for case in chosen:
             try:
-                planner.replan(case.plan, case.state, wind=case.wind)
+                planner.replan(case.plan, {"state": case.state, "wind": case.wind})
             except ScenarioError:
                 continue
     finally:
@@ -125,7 +124,7 @@ def solve_once(solver: ca.Function, start: Start) -> tuple[float, int, float]:
     began = time.perf_counter()
     out = solver(
         x0=np.clip(start.guess, lbx, ubx),
-        p=pack_parameters(start.values, problem.shape),
+        p=start.values.pack(problem.shape),
         lbx=lbx,
         ubx=ubx,
         lbg=problem.ocp.lbg,

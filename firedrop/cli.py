@@ -204,7 +204,7 @@ def _add_stream(sub: Any) -> None:
     stream = _command(
         sub,
         "stream",
-        "stream a plan's setpoints over MAVLink UDP (server/flight_stacks)",
+        "stream a plan's setpoints over MAVLink UDP (flight/mavlink)",
         "  firedrop stream plans/scenario.json --to udp:127.0.0.1:14550 --dry-run\n",
         _run_stream,
     )
@@ -417,6 +417,7 @@ def _run_plan(args: argparse.Namespace) -> int:
                     return 1
             outputs = [(path, plan.model_dump(mode="json")) for path, plan in plans]
     else:
+        from flight.finish import finish
         from planner import Planner, ScenarioError
 
         try:
@@ -427,13 +428,11 @@ def _run_plan(args: argparse.Namespace) -> int:
         outputs = []
         for path, request in requests:
             try:
-                result = planner.plan(request.model_dump(mode="json"), max_wall_s=args.deadline)
+                result = planner.plan(request, max_wall_s=args.deadline)
             except ScenarioError as exc:
                 print(f"firedrop: {path}: {exc}", file=sys.stderr)
                 return 2
-            from server.flight_stacks.limits import with_flight_stack_limits
-
-            outputs.append((path, with_flight_stack_limits(result.to_dict())))
+            outputs.append((path, finish(result.to_dict())))
 
     return _report(outputs, args.out_dir, args.details)
 
@@ -487,8 +486,8 @@ def _run_envelope(args: argparse.Namespace) -> int:
 
 
 def _run_compile(args: argparse.Namespace) -> int:
+    from planner.compiled.compile_all import compile_missing
     from planner.model.scenario import Nodes
-    from planner.search.compile_all import compile_missing
 
     try:
         compile_missing(Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional)
@@ -500,7 +499,7 @@ def _run_compile(args: argparse.Namespace) -> int:
 
 
 def _run_stream(args: argparse.Namespace) -> int:
-    from server.flight_stacks.mavlink_stream import stream
+    from flight.mavlink.stream import stream
 
     if not args.dry_run and importlib.util.find_spec("pymavlink") is None:
         # A dependency of firedrop; only an install with --no-deps lacks it.

@@ -1,7 +1,7 @@
 """``firedrop export`` and ``firedrop list``: plans read from a file or from the service.
 
 A plan file is exported on this machine with the service's own code
-(``server.exports``), so the text is the same as ``GET
+(``flight.exports``), so the text is the same as ``GET
 /v1/plans/{id}/trajectory`` gives; a plan id is asked of the service. A bad
 ``--format`` or ``--dt`` is refused with the service's words
 (``schemas.field_errors``) before anything is computed or sent.
@@ -23,9 +23,9 @@ MAX_DT_S = 10.0
 
 def _export_query(fmt: str, dt: str | None) -> Any:
     """``--format`` and ``--dt`` checked as the trajectory route checks them, or None."""
+    from flight.exports import FORMATS
+    from flight.samples import MIN_DT_S
     from schemas import field_errors
-    from server.exports import FORMATS
-    from server.plan_samples import MIN_DT_S
 
     # Not strict: the command line, like a query string, gives text.
     class ExportQuery(BaseModel):
@@ -43,9 +43,9 @@ def _export_query(fmt: str, dt: str | None) -> Any:
 
 
 def _local_export(path: Path, fmt: str, dt: float | None, vehicle: str | None) -> str:
+    from flight.exports import export
+    from flight.samples import ExportError
     from server.core.config import Settings
-    from server.exports import export
-    from server.plan_samples import ExportError
 
     try:
         plan = json.loads(path.read_text())

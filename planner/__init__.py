@@ -1,27 +1,43 @@
 """firedrop's planner: the paper's multi-stage drop OCP, solved, searched and verified.
 
 No web code here. Requests are validated by ``schemas`` (the contract, the
-only validator) and arrive as its models or as plain mappings validated on the
-way in (:meth:`Scenario.from_dict`); plans go out as plain dicts (valid
-``schemas.Plan``), so the planner crosses process boundaries and is testable alone.
+only validator) and arrive as its models (``schemas.PlanRequest``,
+``schemas.ReplanRequest``) or as the planner's own :class:`Scenario` and
+:class:`ReplanInputs`; a plain mapping is validated on the way in. Plans go
+out as :class:`PlanResult`, whose :meth:`~PlanResult.to_dict` is a valid
+``schemas.Plan`` for the process and HTTP edges. Importable and testable alone.
+
+The rooms, bottom up: ``model`` (the vehicle and its world), ``ocp`` (the
+problem, its typed parameters, its transcription), ``compiled`` (solvers, the
+problem cache, code generation, the clock), ``report`` (manoeuvre, trajectory,
+verification, the plan), ``sim`` (the vehicle as flown), ``risk`` (the Monte
+Carlo), ``search`` (the heading search), ``library`` (solved dives as starts),
+``replan`` and ``safety`` (re-plans and the alternative plans), and the facade
+:mod:`planner.planner` on top.
 """
 
 from collections.abc import Mapping
 from typing import Any
 
 import schemas
+from planner.compiled.problems import MIN_MAX_SHAPES
+from planner.library.dives import setting_problem as library_setting_problem
 from planner.model.envelope import Envelope, EnvelopeFigures, envelope_figures, vehicle_envelope
 from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
-from planner.model.scenario import Scenario, validated, vehicle_of
+from planner.model.scenario import ReplanInputs, Scenario, VehicleState, validated, vehicle_of
 from planner.model.vehicle import Vehicle
+from planner.planner import Planner
 from planner.report.result import PlanResult
-from planner.search.drop_planner import Planner
 
 
 def check_request(request: Mapping[str, Any] | schemas.PlanRequest) -> None:
-    """Validate and physics-check a request without solving; raises :class:`ScenarioError`."""
-    check_scenario(Scenario.from_dict(request))
+    """Validate (a mapping) and physics-check a request without solving; raises
+    :class:`ScenarioError`."""
+    if isinstance(request, schemas.PlanRequest):
+        check_scenario(Scenario.from_request(request))
+    else:
+        check_scenario(Scenario.from_dict(request))
 
 
 def envelope_dict(
@@ -35,16 +51,20 @@ def envelope_dict(
 
 
 __all__ = [
+    "MIN_MAX_SHAPES",
     "Envelope",
     "EnvelopeFigures",
     "PlanResult",
     "Planner",
+    "ReplanInputs",
     "Scenario",
     "ScenarioError",
     "Vehicle",
+    "VehicleState",
     "check_request",
     "check_scenario",
     "envelope_dict",
     "envelope_figures",
+    "library_setting_problem",
     "vehicle_envelope",
 ]

@@ -35,7 +35,7 @@ class StackLimits(Output):
 
 
 class FlightStackLimits(Output):
-    """Computed from the plan's trajectory (server/flight_stacks/limits.py)."""
+    """Computed from the plan's trajectory (flight/stacks/limits.py)."""
 
     needed: dict[str, float] = Field(
         description="What the plan needs, by quantity (speeds m/s, angles deg, accelerations m/s^2)"

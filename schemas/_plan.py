@@ -163,7 +163,7 @@ class PlanTimings(Output):
 
 
 class SafetyRound(Output):
-    """One round of constraint back-off (planner/search/risk_bound.py)."""
+    """One round of constraint back-off (planner/safety/risk_bound.py)."""
 
     clearance_backoff_m: float = Field(description="Added to min_clearance_m for this plan")
     thrust_reserve: float = Field(description="Share of the usable thrust the plan left unused")

@@ -1,7 +1,7 @@
 """Compiled solvers without asking: the service compiles what is missing in the background.
 
 At start-up the service looks for the libraries of the default requests
-(:func:`planner.search.compile_all.missing_count`, a few file checks). When
+(:func:`planner.compiled.compile_all.missing_count`, a few file checks). When
 some are missing it runs ``firedrop compile-solvers`` as a child process at a
 lower CPU priority, and logs its "n of N" lines; the workers keep solving on
 CasADi's VM (the same plans, slower) and swap each library in as it lands.
@@ -20,8 +20,8 @@ import signal
 import sys
 import time
 
+from planner.compiled.compile_all import missing_count
 from planner.model.scenario import Nodes
-from planner.search.compile_all import missing_count
 
 log = logging.getLogger("firedrop.server")
 

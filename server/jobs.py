@@ -28,10 +28,10 @@ from typing import Any, Literal
 from pydantic import ValidationError
 from starlette.concurrency import run_in_threadpool
 
+from flight.finish import finish
 from schemas import Plan
 from server.core.metrics import Metrics
 from server.core.problems import ServiceError, scenario_problem
-from server.flight_stacks.limits import with_flight_stack_limits
 from server.job_problems import problem_from_json, problem_json
 from server.pool import (
     DeadlineExceeded,
@@ -162,9 +162,9 @@ def _remote_job(row: JobRecord) -> Job:
     """The view of a job from the store, as any replica reports it."""
     job = Job(
         row.id,
-        row.kind,
+        row.kind,  # type: ignore[arg-type]
         row.deadline_s,
-        created_at=row.created_at,  # type: ignore[arg-type]
+        created_at=row.created_at,
         replanned_from=row.replanned_from,
         remote=True,
     )
@@ -360,9 +360,9 @@ class JobBoard:
         waited_s = (datetime.now(UTC) - row.created_at).total_seconds()
         job = Job(
             row.id,
-            row.kind,
+            row.kind,  # type: ignore[arg-type]
             row.deadline_s,
-            created_at=row.created_at,  # type: ignore[arg-type]
+            created_at=row.created_at,
             accepted=time.monotonic() - max(0.0, waited_s),
             replanned_from=row.replanned_from,
         )
@@ -459,7 +459,7 @@ class JobBoard:
     ) -> PlanRecord:
         total_ms = (time.monotonic() - job.accepted) * 1e3
         plan = {
-            **with_flight_stack_limits(plan),
+            **finish(plan),
             "id": job.id,
             "created_at": job.created_at.isoformat(),
             "replanned_from": job.replanned_from,

@@ -23,7 +23,7 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 
-CODE_PACKAGES = ("planner", "schemas", "server/flight_stacks", "server/pool")
+CODE_PACKAGES = ("planner", "schemas", "flight", "server/pool")
 """What a plan is made by: the planner (with any data file it ships, such as a library of
 solved dives), the contract it is validated against, the worker that runs it and the
 limits added after it. ``server/request_key.py`` too."""

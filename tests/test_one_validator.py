@@ -187,8 +187,6 @@ def _planner_errors(request: Any) -> list[tuple[str, str]] | None:
 def _same_values(scenario: Scenario, request: PlanRequest) -> None:
     """The scenario carries the request's every value (the planner's defaults are not used)."""
     wanted = request.model_dump()
-    wanted.pop("target")  # the plan's request carries these; the maths does not read them
-    wanted.pop("name")
     sector = wanted["constraints"]["heading_sector_deg"]
     if sector is not None:
         wanted["constraints"]["heading_sector_deg"] = (sector["min_deg"], sector["max_deg"])
@@ -230,12 +228,12 @@ def test_a_replan_validates_its_state_and_wind_as_the_schema(asked):
     # Refused ones are refused before the (empty) previous plan is read; valid ones reach it.
     schema = _schema_errors(asked, ReplanRequest)
     with pytest.raises(ScenarioError) as caught:
-        PLANNER.replan({}, asked.get("state"), wind=asked.get("wind"), risk=asked.get("risk"))
+        PLANNER.replan({}, asked)
     got = [(e.loc, e.message) for e in caught.value.errors]
     if schema is None:
         assert got[0][0] == "plan"  # past validation: the empty previous plan is refused
-    else:  # the re-plan's own arguments have no other keys than state, wind and risk
-        assert got == [e for e in schema if e[0].split(".")[0] in ("state", "wind", "risk")]
+    else:
+        assert got == schema
 
 
 PLANNER = Planner(helper=False)

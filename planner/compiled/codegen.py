@@ -48,7 +48,7 @@ MATHS_MODULES = (
 """What the NLP is made of, under planner/ (with CasADi's version and the compiler flags,
 the cache key)."""
 FLIGHT_MODULES = (
-    "report/verify.py",
+    "compiled/flights.py",
     "model/dynamics.py",
     "model/release/__init__.py",
     "model/release/base.py",

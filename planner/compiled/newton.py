@@ -1,7 +1,7 @@
 """A warm re-plan by active-set Newton steps on the KKT conditions, with a banded solve.
 
 A re-plan starts next to its optimum (the shifted guess and the moved multipliers of
-:mod:`planner.search.replan`), where the active set is known: the multipliers name
+:mod:`planner.replan.warm`), where the active set is known: the multipliers name
 the bounds and the clearance rows (eq. 18) that hold. Newton's method on the
 first-order conditions of the NLP of eqs. 12-18, with each inequality either held
 at its bound or released (the primal-dual active-set rule), converges there in two

@@ -59,7 +59,7 @@ iterations a 45-degree step); a step that needs more than 25 iterations falls ba
 the envelope guess. Adaptive: a monotone barrier took more iterations here."""
 
 LIBRARY_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-2}
-"""The immediate release's library starts (:mod:`planner.search.library_start`): a
+"""The immediate release's library starts (:mod:`planner.library.start`): a
 neighbour's solution is a dive of the same kind, and a barrier started small reaches it
 without first walking back to the bounds' centre as the adaptive one does."""
 

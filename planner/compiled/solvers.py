@@ -22,7 +22,8 @@ from planner.compiled.deadline import CHECK_EVERY, StopAtDeadline, extend_stop
 from planner.compiled.newton import NewtonSolver
 from planner.compiled.solver_options import DEFAULT_IPOPT, WARM_IPOPT
 from planner.ocp import blocks
-from planner.ocp.layout import Layout, ProblemShape, RawSolution, pack_parameters
+from planner.ocp.layout import Layout, ProblemShape, RawSolution
+from planner.ocp.parameters import OcpParameters
 from planner.ocp.problem import DropProblem
 
 VM_DERIVATIVES = {"grad_f": "nlp_grad_f", "jac_g": "nlp_jac_g", "hess_lag": "nlp_hess_l"}
@@ -214,13 +215,13 @@ class CompiledProblem:
         """The same NLP with IPOPT's warm-start options, built on first use."""
         return self.variant("warm")
 
-    def bounds(self, values: dict[str, float], fixed_tau: dict[str, float] | None = None):
+    def bounds(self, values: OcpParameters[float], fixed_tau: dict[str, float] | None = None):
         """Numeric variable bounds (lbx, ubx) for one scenario (see :meth:`DropProblem.bounds`)."""
         return self.ocp.bounds(values, fixed_tau)
 
     def solve(
         self,
-        values: dict[str, float],
+        values: OcpParameters[float],
         guess: np.ndarray,
         *,
         fixed_tau: dict[str, float] | None = None,
@@ -233,9 +234,9 @@ class CompiledProblem:
         ``variant`` names a solver of ``variants`` instead of the cold one:
         ``"warm"`` trusts the guess and the multipliers.
         """
-        p = pack_parameters(values, self.shape)
+        p = values.pack(self.shape)
         # The bounds depend on the scenario only through the payload and fixed durations.
-        key = (values["m_pyld"], tuple(sorted((fixed_tau or {}).items())))
+        key = (values.m_pyld, tuple(sorted((fixed_tau or {}).items())))
         if key not in self._bounds:
             self._bounds = {key: self.ocp.bounds(values, fixed_tau)}  # the last one only
         lbx, ubx = self._bounds[key]

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import schemas
 from planner.model.envelope import vehicle_envelope
+from planner.model.release import PayloadValues
 from planner.model.scenario import Scenario
 
 
@@ -38,7 +39,7 @@ def release_duration_s(scenario: Scenario) -> float:
     fixed = release.fixed_duration_s(scenario.payload.mass_kg)
     if fixed is not None:
         return float(fixed)
-    values = {"m_pyld": scenario.payload.mass_kg, **release.parameter_values()}
+    values = PayloadValues(scenario.payload.mass_kg, release.parameter_values())
     return float(type(release).guess_duration_s(values))
 
 

@@ -9,8 +9,9 @@ does the crosswind eat the thrust?) live in :mod:`planner.model.feasibility`.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
@@ -110,7 +111,7 @@ class RiskSettings:
     samples: int = schemas.DEFAULT_RISK_SAMPLES
     seed: int = 1
     sample_flights: int = 0
-    replan_hz: float = 0.0  # the re-planning closed loop (planner.search.replan_loop); 0: off
+    replan_hz: float = 0.0  # the re-planning closed loop (planner.replan.closed_loop); 0: off
     replan_samples: int = schemas.DEFAULT_REPLAN_SAMPLES
 
 
@@ -134,6 +135,17 @@ class ConventionalSettings:
 
 
 @dataclass(frozen=True)
+class Target:
+    """The target's geodetic position (``schemas.GeodeticPoint``): WGS84 latitude and
+    longitude, and its ground's height ``alt_m`` above the ``alt_datum``."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float = 0.0
+    alt_datum: str = "ellipsoid"
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One drop to plan; ``uncertainty`` holds the request's uncertainty fields by name
     (``planner.risk.Uncertainty.from_dict`` reads them; empty: the defaults)."""
@@ -150,9 +162,12 @@ class Scenario:
     risk: RiskSettings = field(default_factory=RiskSettings)
     fire_zone: FireZone = field(default_factory=FireZone)
     conventional: ConventionalSettings = field(default_factory=ConventionalSettings)
+    target: Target | None = None
+    name: str | None = None
+    """The operator's name for the plan, carried through."""
     within_envelope: bool = False
     """The conventional drop's OCP (``ProblemShape.envelope``): the planner's own flag,
-    not a request field (:func:`planner.search.outcome.scenario_request` leaves it out)."""
+    not a request field (:meth:`to_request` leaves it out)."""
 
     @property
     def loaded_mass_kg(self) -> float:
@@ -188,7 +203,19 @@ class Scenario:
             risk=_plain(RiskSettings, request.risk),
             fire_zone=_plain(FireZone, request.fire_zone),
             conventional=_plain(ConventionalSettings, request.conventional),
+            target=None if request.target is None else _plain(Target, request.target),
+            name=request.name,
         )
+
+    def to_request(self) -> dict[str, Any]:
+        """The request of this scenario with every default filled in, as JSON
+        (``schemas.PlanRequest`` dumped): what a plan carries."""
+        out = _as_dict(self)
+        out.pop("within_envelope")  # the planner's own flag (the conventional drop's OCP)
+        sector = out["constraints"]["heading_sector_deg"]
+        if sector is not None:
+            out["constraints"]["heading_sector_deg"] = {"min_deg": sector[0], "max_deg": sector[1]}
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | schemas.PlanRequest) -> Scenario:
@@ -215,17 +242,38 @@ def validated(model: type[Model], data: Any) -> Model:
         raise ScenarioError(first.loc, first.message, first.value, first.limit, errors) from None
 
 
-def replan_inputs(
-    state: Mapping[str, Any], wind: Mapping[str, Any] | None, risk: Mapping[str, Any] | None = None
-) -> tuple[dict[str, Any], dict[str, Any] | None, RiskSettings]:
-    """A re-plan's vehicle state, new wind and risk settings (off unless asked), validated
-    as ``schemas.ReplanRequest``."""
-    body: dict[str, Any] = {"state": state, "wind": wind}
-    if risk is not None:
-        body["risk"] = risk
-    asked = validated(schemas.ReplanRequest, body)
-    new_wind = None if asked.wind is None else asked.wind.model_dump()
-    return asked.state.model_dump(), new_wind, _plain(RiskSettings, asked.risk)
+@dataclass(frozen=True)
+class VehicleState:
+    """The vehicle's measured state, ENU about the target (``schemas.VehicleState``)."""
+
+    position_m: tuple[float, float, float]
+    velocity_mps: tuple[float, float, float]
+    pitch_rad: float
+
+
+@dataclass(frozen=True)
+class ReplanInputs:
+    """What a re-plan is asked (``schemas.ReplanRequest``): the vehicle's state, the wind
+    now (None: the previous plan's) and the new plan's risk settings (none unless asked:
+    a re-plan must be fast)."""
+
+    state: VehicleState
+    wind: Wind | None = None
+    risk: RiskSettings = field(default_factory=lambda: RiskSettings(samples=0))
+
+    @classmethod
+    def from_request(cls, request: schemas.ReplanRequest) -> ReplanInputs:
+        """The inputs of a request the schema has validated (no checks here: it made them)."""
+        state = request.state
+        return cls(
+            VehicleState(
+                tuple(state.position_m),  # type: ignore[arg-type]
+                tuple(state.velocity_mps),  # type: ignore[arg-type]
+                state.pitch_rad,
+            ),
+            None if request.wind is None else _plain(Wind, request.wind),
+            _plain(RiskSettings, request.risk),
+        )
 
 
 def vehicle_of(vehicle: schemas.Vehicle) -> Vehicle:
@@ -241,3 +289,31 @@ def _plain(cls: type, section: BaseModel) -> Any:
 def _release(release: schemas.ImmediateRelease | schemas.PumpRelease | schemas.BucketRelease):
     """The planner's release model of a validated release section (from the registry)."""
     return release_from_fields(release.model, release.model_dump())
+
+
+_SCALARS = frozenset({str, int, float, bool, type(None)})
+
+
+def _as_dict(value: Any) -> Any:
+    """``dataclasses.asdict`` of a scenario, the scalars shared instead of deep-copied:
+    asdict costs a visible share of a warm re-plan, and a scenario's leaves are all
+    immutable."""
+    kind = type(value)
+    if kind in _SCALARS:
+        return value
+    if hasattr(kind, "__dataclass_fields__"):
+        return {name: _as_dict(getattr(value, name)) for name in _field_names(kind)}
+    if kind is dict:
+        return {k: _as_dict(v) for k, v in value.items()}
+    if kind is list or kind is tuple:
+        return kind(_as_dict(v) for v in value)
+    return copy.deepcopy(value)
+
+
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _field_names(kind: type) -> tuple[str, ...]:
+    if kind not in _FIELD_NAMES:
+        _FIELD_NAMES[kind] = tuple(f.name for f in fields(kind))
+    return _FIELD_NAMES[kind]

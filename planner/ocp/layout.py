@@ -28,8 +28,7 @@ release on outside the fire zone's plume cylinder, ``zone_radius`` and
 Every scenario value (vehicle, payload, wind, terrain, start, weights,
 clearance, heading, the release model's own) is a parameter: a problem is
 built once per :class:`ProblemShape` and then serves any scenario of that
-shape. The parameter vector is :data:`BASE_PARAMETERS` followed by the release
-model's :attr:`~planner.model.release.ReleaseModel.parameters`.
+shape. The parameter vector p is declared in :mod:`planner.ocp.parameters`.
 """
 
 from __future__ import annotations
@@ -44,53 +43,6 @@ from planner.model.release import ReleaseModel, release_model_class
 N_STATES = 5
 N_CONTROLS = 2
 PITCH_LIMIT_RAD = math.pi / 2
-
-BASE_PARAMETERS = (
-    "m_uav",
-    "m_pyld",
-    "f_usable",
-    "k_drag",
-    "k_theta",
-    "wind_e",
-    "wind_n",
-    "grad_e",
-    "grad_n",
-    "px0",
-    "vx0",
-    "pz0",
-    "vz0",
-    "theta0",
-    "theta0_is_equilibrium",
-    "h_min",
-    "w_t",
-    "w_pz",
-    "w_vx",
-    "aim_centroid",
-    "heading_e",
-    "heading_n",
-    "window_a_e",
-    "window_a_n",
-    "window_b_e",
-    "window_b_n",
-    "zone_radius",
-    "plume_height",
-)
-"""Names of the parameters every problem has, in order (see :func:`parameter_names`)."""
-
-
-def parameter_names(shape: ProblemShape) -> tuple[str, ...]:
-    """Names of the parameter vector p of a problem of ``shape``, in order: the base
-    ones, then the release model's own."""
-    return BASE_PARAMETERS + shape.release_class.parameters
-
-
-def pack_parameters(values: dict[str, float], shape: ProblemShape) -> np.ndarray:
-    """Parameter vector of ``shape`` from a name -> value mapping; unknown names are an error."""
-    names = parameter_names(shape)
-    unknown = set(values) - set(names)
-    if unknown:
-        raise KeyError(f"unknown OCP parameters {sorted(unknown)}")
-    return np.array([float(values.get(name, 0.0)) for name in names])
 
 
 @dataclass(frozen=True)

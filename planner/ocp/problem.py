@@ -24,8 +24,8 @@ from planner.ocp.layout import (
     PITCH_LIMIT_RAD,
     ProblemShape,
     layout_of,
-    parameter_names,
 )
+from planner.ocp.parameters import OcpParameters
 from planner.ocp.shooting import (
     FAILSAFE_STAGE,
     PlaneVehicle,
@@ -84,10 +84,10 @@ class DropProblem:
         self.shape = shape
         self.layout = lay = layout_of(shape)
         self.release = shape.release_class
-        self.parameter_names = parameter_names(shape)
+        self.parameter_names = OcpParameters.names(shape)
         self.w = ca.SX.sym("w", lay.size)
         self.p = ca.SX.sym("p", len(self.parameter_names))
-        self.par = {name: self.p[i] for i, name in enumerate(self.parameter_names)}
+        self.par = OcpParameters.symbols(self.p, shape)
         self.blocks = {name: self.w[lay.slice(name)] for name in lay.blocks}
         n = shape.intervals
         X = ca.reshape(self.blocks["X"], N_STATES, n + 1)  # column k is X[k]
@@ -97,7 +97,7 @@ class DropProblem:
         if shape.heading_free:
             self.heading = (self.blocks["heading"][0], self.blocks["heading"][1])
         else:
-            self.heading = (self.par["heading_e"], self.par["heading_n"])
+            self.heading = (self.par.heading_e, self.par.heading_n)
         self.vehicle = PlaneVehicle(self.par, self.heading, self.release)
         self.step_of_stage: dict[str, Any] = {}
         self._steps: dict[tuple[str, int], ca.Function] = {}
@@ -142,17 +142,16 @@ class DropProblem:
         velocity in this wind, which depends on the (free) heading."""
         par, plane, x0 = self.par, self.vehicle.plane, self.X[0]
         trim = ca.atan2(
-            drag(par["k_drag"], par["vx0"], plane.wind_along),
-            self.vehicle.m_loaded * GRAVITY_MPS2
-            + drag(par["k_drag"], par["vz0"], plane.wind_vertical),
+            drag(par.k_drag, par.vx0, plane.wind_along),
+            self.vehicle.m_loaded * GRAVITY_MPS2 + drag(par.k_drag, par.vz0, plane.wind_vertical),
         )
-        is_trim = par["theta0_is_equilibrium"]
-        theta0 = is_trim * trim + (1 - is_trim) * par["theta0"]
+        is_trim = par.theta0_is_equilibrium
+        theta0 = is_trim * trim + (1 - is_trim) * par.theta0
         return [
-            x0[0] - par["px0"],
-            x0[1] - par["vx0"],
-            x0[2] - par["pz0"],
-            x0[3] - par["vz0"],
+            x0[0] - par.px0,
+            x0[1] - par.vx0,
+            x0[2] - par.pz0,
+            x0[3] - par.vz0,
             x0[4] - theta0,
         ]
 
@@ -230,7 +229,7 @@ class DropProblem:
                 )
             )
             self._interval_groups.append("failsafe_dynamics")
-        rise, h_min = self.vehicle.plane.rise, self.par["h_min"]
+        rise, h_min = self.vehicle.plane.rise, self.par.h_min
         clearance = [x[2] - x[0] * rise - h_min for x in nodes[1:]]
         _, vx, _, vz, theta = nodes[-1]
         weight = self.vehicle.m_loaded * GRAVITY_MPS2
@@ -245,7 +244,7 @@ class DropProblem:
         if self.shape.release == 0:  # a mass step (eq. 8): the one parcel is the first
             aimed_x = first_x
         else:
-            aim = par["aim_centroid"]
+            aim = par.aim_centroid
             aimed_x = (1 - aim) * first_x + aim * self.centroid()
         return [aimed_x, pz + vz * t_ff - 0.5 * GRAVITY_MPS2 * t_ff * t_ff]
 
@@ -257,7 +256,7 @@ class DropProblem:
         how much is left at each node.
         """
         shape, par, rise = self.shape, self.par, self.vehicle.plane.rise
-        start, m_p = shape.release_node, par["m_pyld"]
+        start, m_p = shape.release_node, par.m_pyld
         variables = {name: self.blocks[name] for name in self.release.node_variables}
 
         def remaining(j):
@@ -275,7 +274,7 @@ class DropProblem:
 
     def clearance_rows(self) -> list:
         """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0."""
-        rise, h_min = self.vehicle.plane.rise, self.par["h_min"]
+        rise, h_min = self.vehicle.plane.rise, self.par.h_min
         return [x[2] - x[0] * rise - h_min for x in self.X]
 
     def envelope_rows(self) -> list:
@@ -287,7 +286,7 @@ class DropProblem:
         (:meth:`bounds`). Empty without ``ProblemShape.envelope``."""
         if not self.shape.envelope:
             return []
-        f, k = self.par["f_usable"], self.par["k_drag"]
+        f, k = self.par.f_usable, self.par.k_drag
         cos_nd = self.vehicle.m_loaded * GRAVITY_MPS2 / f
         v_nd_squared = f * ca.sqrt(ca.fmax(1.0 - cos_nd * cos_nd, 1e-9)) / k
         return [1.0 - (x[1] * x[1] + x[3] * x[3]) / v_nd_squared for x in self.X]
@@ -306,7 +305,7 @@ class DropProblem:
         centred 1.25 m outside the radius). Empty without ``ProblemShape.keep_out``."""
         if not self.shape.keep_out:
             return []
-        radius, height = self.par["zone_radius"], self.par["plume_height"]
+        radius, height = self.par.zone_radius, self.par.plume_height
         rise, s = self.vehicle.plane.rise, KEEP_OUT_EDGE_M
         rows = []
         for x in self.X[self.shape.release_node :]:
@@ -322,8 +321,8 @@ class DropProblem:
         par, (he, hn) = self.par, self.heading
         return [
             he * he + hn * hn - 1.0,
-            par["window_a_e"] * he + par["window_a_n"] * hn,
-            par["window_b_e"] * he + par["window_b_n"] * hn,
+            par.window_a_e * he + par.window_a_n * hn,
+            par.window_b_e * he + par.window_b_n * hn,
         ]
 
     def cost(self) -> Any:
@@ -331,7 +330,7 @@ class DropProblem:
         par = self.par
         _, vx, pz, _, _ = self.X[self.shape.release_node]
         t_f = ca.sum1(self.blocks["tau"])
-        cost = par["w_t"] * t_f + par["w_pz"] * pz - par["w_vx"] * vx
+        cost = par.w_t * t_f + par.w_pz * pz - par.w_vx * vx
         if self.shape.failsafe:
             # Eq. 15 leaves the branch's duration free; a tiny price makes it unique.
             cost = cost + FAILSAFE_DURATION_WEIGHT * self.blocks["tau_F"][0]
@@ -376,7 +375,7 @@ class DropProblem:
         self.n_constraints = g.numel()
         return g
 
-    def bounds(self, values: dict[str, float], fixed_tau: dict[str, float] | None = None):
+    def bounds(self, values: OcpParameters[float], fixed_tau: dict[str, float] | None = None):
         """Numeric variable bounds (lbx, ubx) for one scenario."""
         lay, shape = self.layout, self.shape
         lo = {name: np.full(s, -np.inf) for name, (_, s) in lay.blocks.items()}
@@ -446,8 +445,8 @@ class DropProblem:
         return self.shape.key
 
 
-def envelope_pitch_rad(values: dict[str, float]) -> float:
+def envelope_pitch_rad(values: OcpParameters[float]) -> float:
     """theta_nd = arccos(m g / f) of eq. 3 at the loaded mass, from the parameter values
     (0 when the usable thrust cannot hold the loaded weight)."""
-    weight = (values["m_uav"] + values["m_pyld"]) * GRAVITY_MPS2
-    return float(np.arccos(min(1.0, weight / values["f_usable"])))
+    weight = (values.m_uav + values.m_pyld) * GRAVITY_MPS2
+    return float(np.arccos(min(1.0, weight / values.f_usable)))

@@ -18,7 +18,8 @@ import casadi as ca
 from planner.model.dynamics import felt_gravity, rk4_step, state_derivative
 from planner.model.environment import in_plane, in_plane_thrust_limit
 from planner.model.release import ReleaseModel
-from planner.ocp.layout import N_CONTROLS, N_STATES, Layout, ProblemShape, parameter_names
+from planner.ocp.layout import N_CONTROLS, N_STATES, Layout, ProblemShape
+from planner.ocp.parameters import OcpParameters
 
 FAILSAFE_STAGE = "failsafe"
 """The stage name of the stuck-payload branch's intervals."""
@@ -27,23 +28,19 @@ FAILSAFE_STAGE = "failsafe"
 class PlaneVehicle:
     """Eq. 13 in the plane T of one heading, on CasADi symbols, and its F of eq. 16.
 
-    ``par`` maps parameter names to symbols; ``heading`` is x_T, the decision
+    ``par`` holds the problem's parameter symbols; ``heading`` is x_T, the decision
     variables of a free heading or the parameters of a fixed one; ``release``
     the release model, whose class steps the release stage.
     """
 
     def __init__(
-        self, par: dict[str, Any], heading: tuple[Any, Any], release: type[ReleaseModel]
+        self, par: OcpParameters[Any], heading: tuple[Any, Any], release: type[ReleaseModel]
     ) -> None:
         self.par = par
         self.release = release
-        self.plane = in_plane(
-            (par["wind_e"], par["wind_n"]), (par["grad_e"], par["grad_n"]), heading
-        )
-        self.thrust_max = in_plane_thrust_limit(
-            par["f_usable"], par["k_drag"], self.plane.wind_across
-        )
-        self.m_loaded = par["m_uav"] + par["m_pyld"]
+        self.plane = in_plane((par.wind_e, par.wind_n), (par.grad_e, par.grad_n), heading)
+        self.thrust_max = in_plane_thrust_limit(par.f_usable, par.k_drag, self.plane.wind_across)
+        self.m_loaded = par.m_uav + par.m_pyld
 
     def rhs(self, z: list, mass: Any, u: list) -> list:
         par, plane = self.par, self.plane
@@ -52,8 +49,8 @@ class PlaneVehicle:
             u[0],
             u[1] * self.thrust_max,
             mass,
-            par["k_drag"],
-            par["k_theta"],
+            par.k_drag,
+            par.k_theta,
             plane.wind_along,
             plane.wind_vertical,
         )
@@ -62,7 +59,7 @@ class PlaneVehicle:
         """g + dv_z/dt at state ``z[:5]`` under control ``u`` (eq. 11's felt gravity)."""
         par = self.par
         return felt_gravity(
-            z[:5], u[1] * self.thrust_max, mass, par["k_drag"], self.plane.wind_vertical
+            z[:5], u[1] * self.thrust_max, mass, par.k_drag, self.plane.wind_vertical
         )
 
     def step(self, stage: str, x: list, u: list, dt: Any, j: Any, variables: Sequence = ()):
@@ -77,7 +74,7 @@ class PlaneVehicle:
         if stage in ("approach", FAILSAFE_STAGE):
             return rk4_step(lambda z: self.rhs(z, self.m_loaded, u), x, dt)
         if stage == "recovery":
-            return rk4_step(lambda z: self.rhs(z, par["m_uav"], u), x, dt)
+            return rk4_step(lambda z: self.rhs(z, par.m_uav, u), x, dt)
         return self.release.stage_step(self, x, u, dt, j, variables)
 
 
@@ -148,8 +145,8 @@ def failsafe_interval_following(layout: Layout, j: int) -> tuple[int, ...]:
 def interval_step(shape: ProblemShape, stage: str, count: int, z, j, p) -> list:
     """F of eq. 16 for one interval of ``stage`` from its own variables ``z``
     (:func:`interval_variables`), the interval's index ``j`` and the parameters ``p``."""
-    par = {name: p[i] for i, name in enumerate(parameter_names(shape))}
-    heading = (z[-2], z[-1]) if shape.heading_free else (par["heading_e"], par["heading_n"])
+    par = OcpParameters.symbols(p, shape)
+    heading = (z[-2], z[-1]) if shape.heading_free else (par.heading_e, par.heading_n)
     x, u = [z[i] for i in range(N_STATES)], [z[5], z[6]]
     first = N_STATES + N_CONTROLS + 1  # the node variables follow X[k], U[k] and tau
     variables = [z[first + i] for i in range(len(stage_variables(shape, stage)))]

@@ -62,9 +62,9 @@ class PlanResult:
     risk: dict[str, Any] | None = None
     """The Monte Carlo figures of :func:`planner.risk.assess` (``schemas.Risk``), when asked."""
     safety: dict[str, Any] | None = None
-    """The rounds of a risk-bounded plan (:mod:`planner.search.risk_bound`), when asked."""
+    """The rounds of a risk-bounded plan (:mod:`planner.safety.risk_bound`), when asked."""
     conventional: PlanResult | None = None
-    """The conventional drop of the same scenario (:mod:`planner.search.conventional`)."""
+    """The conventional drop of the same scenario (:mod:`planner.safety.conventional`)."""
     omitted: list[dict[str, str]] = field(default_factory=list)
     """What the request asked and the plan left out, each ``{"part", "reason"}``
     (``schemas.Omission``): work the deadline left no time for, or that failed."""
@@ -108,28 +108,6 @@ class PlanResult:
             out["risk"] = self.risk
         out.update(self._exposure_dict(out["trajectory"], dt_s))
         return _finite(out)
-
-    def replan_basis(self) -> dict[str, Any]:
-        """What :meth:`planner.Planner.replan` reads of a previous plan, without the rest of
-        :meth:`to_dict` (the re-planning Monte Carlo re-plans hundreds of times): status,
-        request, heading, solution, and the approach's nodes as its trajectory samples."""
-        plan = self.manoeuvre
-        if plan is None or self.raw is None:
-            return {"status": self.status, "request": self.request, "solution": None}
-        e, n = plan.heading_xy
-        approach = [
-            {"t_s": float(t), "position_m": [float(x[0] * e), float(x[0] * n), float(x[2])]}
-            for t, x in zip(plan.node_times, plan.states, strict=True)
-            if t < plan.release_time
-        ]
-        return {
-            "id": None,
-            "status": self.status,
-            "request": self.request,
-            "heading_deg": plan.heading_deg,
-            "solution": _solution_dict(self.raw),
-            "trajectory": approach,
-        }
 
     def _omitted(self) -> list[dict[str, str]]:
         """This plan's omissions, then its conventional drop's (``conventional.<part>``)."""

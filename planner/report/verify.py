@@ -24,183 +24,16 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
-from planner.compiled import codegen
-from planner.compiled.buffered import BufferedFunction
+from planner.compiled.flights import SAMPLES_PER_INTERVAL, Flights, flight_inputs
 from planner.model.ballistics import landing_along_plane
-from planner.model.dynamics import rk4_step, state_derivative
-from planner.model.release import RELEASE_MODELS, ReleaseModel, release_model_class
 from planner.report.manoeuvre import Manoeuvre
 
-TOLERANCE = 1e-10
-SAMPLES_PER_INTERVAL = 4
-FINE_STEPS = 4
-"""RK4 steps between two samples: 16 per shooting interval, against the plan's one."""
-INTEGRATORS: dict[str, tuple[str, dict[str, Any]]] = {
-    # The reference the tests hold "rk" to: variable order and step, tight tolerances.
-    "cvodes": (
-        "cvodes",
-        {
-            "abstol": TOLERANCE,
-            "reltol": TOLERANCE,
-            "linear_multistep_method": "adams",
-            "nonlinear_solver_iteration": "functional",
-            "max_num_steps": 20000,
-        },
-    ),
-}
-DESCRIPTIONS = {
-    "rk": f"RK4, {FINE_STEPS * SAMPLES_PER_INTERVAL} steps per shooting interval",
-    "cvodes": f"SUNDIALS CVODES, Adams, abstol = reltol = {TOLERANCE:g}",
-}
 FAILURE_STEP_S = 0.5
 FAILURE_STEPS = 30
 """After the plan, the stuck vehicle flies level at full thrust for up to 15 s."""
 PATH_STEP_S = 0.05
-
-# Per-interval inputs of every flight function, in order; the release model's
-# own parameters follow (:func:`_inputs`).
-_BASE_INPUTS = (
-    "theta_ref",
-    "thrust",
-    "dt",
-    "releasing",
-    "drop",
-    "m_uav",
-    "k_drag",
-    "k_theta",
-    "wind_along",
-    "wind_vertical",
-)
-
-
-def _inputs(release: type[ReleaseModel]) -> tuple[str, ...]:
-    """The inputs q of the flight function of ``release``, in order."""
-    return _BASE_INPUTS + release.parameters
-
-
-def _flight_ode(release: type[ReleaseModel]) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """(z, q, dz/ds): the flight over one interval in time normalised to it, s in [0, 1]."""
-    inputs = _inputs(release)
-    z = ca.SX.sym("z", 6)
-    q = ca.SX.sym("q", len(inputs))
-    par = {name: q[i] for i, name in enumerate(inputs)}
-    x = [z[i] for i in range(5)]
-    payload = ca.fmax(z[5], 0.0)
-    mass = par["m_uav"] + payload
-    dx = state_derivative(
-        x,
-        par["theta_ref"],
-        par["thrust"],
-        mass,
-        par["k_drag"],
-        par["k_theta"],
-        par["wind_along"],
-        par["wind_vertical"],
-    )
-    rate = release.flight_rate(par, x, par["thrust"], mass, payload)
-    dm = -ca.if_else(z[5] > 1e-12, par["releasing"] * rate, 0.0)
-    return z, q, ca.vertcat(*dx, dm) * par["dt"]
-
-
-def _flight_step(release_model: str, method: str) -> ca.Function:
-    """One interval: (z, q) -> (z at its end, z at the samples); z = (X, payload mass)."""
-    release = release_model_class(release_model)
-    z, q, ode = _flight_ode(release)
-    # A mass step (eq. 8) drops a share of the payload at the start of its interval.
-    drop = q[_BASE_INPUTS.index("drop")]
-    if method == "rk":
-        # Plain SX RK4 steps rather than CasADi's "rk" integrator: the same
-        # arithmetic, and it can be generated as C (planner.compiled.codegen).
-        rhs = ca.Function("rhs", [z, q], [ode])
-        state = [*(z[i] for i in range(5)), z[5] * (1.0 - drop)]
-        h = 1.0 / (SAMPLES_PER_INTERVAL * FINE_STEPS)
-        samples = []
-        for _ in range(SAMPLES_PER_INTERVAL):
-            for _ in range(FINE_STEPS):
-                state = rk4_step(lambda v: ca.vertsplit(rhs(ca.vertcat(*v), q)), state, h)
-            samples.append(ca.vertcat(*state))
-        out = ca.horzcat(*samples)
-        return ca.Function(_key(release_model), [z, q], [out[:, -1], out])
-    grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
-    plugin, options = INTEGRATORS[method]
-    integrator = ca.integrator(
-        f"flight_{release_model}", plugin, {"x": z, "p": q, "ode": ode}, 0.0, grid, options
-    )
-    Z = ca.MX.sym("z", 6)
-    Q = ca.MX.sym("q", len(_inputs(release)))
-    dropped = ca.vertcat(Z[:5], Z[5] * (1.0 - Q[_BASE_INPUTS.index("drop")]))
-    flown = integrator(x0=dropped, p=Q)["xf"]
-    return ca.Function("flight_step", [Z, Q], [flown[:, -1], flown])
-
-
-class Flights:
-    """Re-flight functions, one per (release model, intervals); build once.
-
-    ``method`` is ``"rk"`` (fixed fine RK4 steps, cheap and deterministic: the
-    default) or a key of :data:`INTEGRATORS`. The ``"rk"`` step runs as C when
-    :meth:`compile` has cached it (about ten times faster than CasADi's VM).
-    """
-
-    def __init__(self, method: str = "rk") -> None:
-        self.method = method
-        self.description = DESCRIPTIONS[method]
-        self._steps: dict[str, ca.Function] = {}
-        self._chains: dict[tuple[str, int], BufferedFunction] = {}
-        self._on_vm: set[str] = set()  # release models whose step runs on CasADi's VM
-        self._watch = codegen.LibraryWatch()
-
-    def step(self, release_model: str) -> ca.Function:
-        if release_model not in self._steps:
-            library = codegen.cached_library(_key(release_model)) if self.method == "rk" else None
-            if library is not None:
-                step = ca.external(_key(release_model), str(library))
-            else:
-                step = _flight_step(release_model, self.method)
-                self._on_vm.add(release_model)
-            self._steps[release_model] = step
-        return self._steps[release_model]
-
-    def chain(self, release_model: str, intervals: int) -> BufferedFunction:
-        """(z0, q (inputs x intervals)) -> (z at each interval's end, z at every sample)."""
-        if self._watch.changed():
-            self._adopt_compiled()
-        key = (release_model, intervals)
-        if key not in self._chains:
-            chain = self.step(release_model).mapaccum("flight", intervals)
-            self._chains[key] = BufferedFunction(chain)
-        return self._chains[key]
-
-    def _adopt_compiled(self) -> None:
-        """Drop the VM steps (and their chains) whose C has been cached since: a background
-        compile; they are rebuilt on the library at their next use."""
-        if self.method != "rk":
-            return
-        for model in [m for m in self._on_vm if codegen.cached_library(_key(m)) is not None]:
-            self._on_vm.discard(model)
-            del self._steps[model]
-            for key in [k for k in self._chains if k[0] == model]:
-                del self._chains[key]
-
-    @property
-    def compiled(self) -> bool:
-        """Whether every built-in release model's step is cached as C."""
-        return all(codegen.cached_library(_key(m)) is not None for m in RELEASE_MODELS)
-
-    def compile(self) -> None:
-        """Generate the ``"rk"`` steps as C, compile and cache them, and use them."""
-        for model in RELEASE_MODELS:
-            codegen.compile_function(_flight_step(model, "rk"), _key(model))
-        self._steps.clear()
-        self._chains.clear()
-        self._on_vm.clear()
-
-
-def _key(release_model: str) -> str:
-    """The cache key of a release model's compiled flight step (its function's name)."""
-    return f"flight_{release_model}"
 
 
 @dataclass
@@ -240,7 +73,7 @@ def fly(plan: Manoeuvre, flights: Flights, payload_stuck: bool) -> Flight:
     release = payload.release
     n = plan.intervals
     steps = np.diff(plan.node_times)
-    inputs = _inputs(type(release))
+    inputs = flight_inputs(type(release))
     q = np.zeros((len(inputs), n + (FAILURE_STEPS if payload_stuck else 0)))
     row = {name: i for i, name in enumerate(inputs)}
     q[row["theta_ref"], :n] = plan.controls[:, 0]

@@ -33,8 +33,8 @@ from planner.risk.figures import (
 )
 from planner.risk.montecarlo import MonteCarlo, Outcomes, monte_carlo
 from planner.risk.sampled import sampled_flights
-from planner.risk.tracker import TrackerWeights
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.tracker import TrackerWeights
 
 BELOW_TOLERANCE_M = 1e-3
 """A flight is below the minimum clearance when more than 1 mm under it: the nominal

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from planner.risk.draws import Draws
-from planner.risk.grid import StepGrid
-from planner.risk.plane import Air, Airframe
+from planner.sim.grid import StepGrid
+from planner.sim.plane import Air, Airframe
 
 TIME, IMPACT, STUCK = 0, 1, 2
 """Release triggers of a column: the clock, the predicted impact, never (stuck payload)."""

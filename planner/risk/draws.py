@@ -25,9 +25,9 @@ import numpy as np
 
 from planner.model.environment import terrain_gradient, wind_velocity
 from planner.report.manoeuvre import Manoeuvre
-from planner.risk.dryden import KNOT_STEP_S, gust_knots
-from planner.risk.grid import RECOVERY_LIMIT_S, StepGrid
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.dryden import KNOT_STEP_S, gust_knots
+from planner.sim.grid import RECOVERY_LIMIT_S, StepGrid
 
 NAVIGATION_CHANNELS = ("p_x", "v_x", "p_z", "v_z", "p_y", "v_y")
 

@@ -3,10 +3,10 @@
 One call draws the samples (:mod:`planner.risk.draws`), flies them open loop
 (the planned controls, the clock trigger; :data:`OPEN_LOOP_STEPS` RK4 steps
 per shooting interval, the plan's own F) and closed loop (the tracker of
-:mod:`planner.risk.tracker` at :data:`CLOSED_LOOP_STEPS` steps per interval,
+:mod:`planner.sim.tracker` at :data:`CLOSED_LOOP_STEPS` steps per interval,
 about 30 Hz on the paper's drop, with the clock and the predicted-impact
 trigger), each with its stuck-payload columns, and lands the payloads
-(:mod:`planner.risk.payload_flight`). Open and closed loop fly the same
+(:mod:`planner.sim.payload_flight`). Open and closed loop fly the same
 samples: the same vehicles, winds and gusts.
 """
 
@@ -19,13 +19,13 @@ import numpy as np
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import IMPACT, STUCK, TIME
 from planner.risk.draws import Draws, draw
-from planner.risk.grid import StepGrid, step_grid
-from planner.risk.mass import release_law
-from planner.risk.payload_flight import drag_landing, ideal_landing
 from planner.risk.reference import reference_tracking
 from planner.risk.simulate import Flights, Tracking, fly
-from planner.risk.tracker import TrackerWeights
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.grid import StepGrid, step_grid
+from planner.sim.mass import release_law
+from planner.sim.payload_flight import drag_landing, ideal_landing
+from planner.sim.tracker import TrackerWeights
 
 OPEN_LOOP_STEPS = 1
 CLOSED_LOOP_STEPS = 2
@@ -162,8 +162,7 @@ class _Landing:
 
     def outcomes(self, trigger: str, flights: Flights, grid: StepGrid, cols: slice) -> Outcomes:
         """The outcomes of columns ``cols`` (their stuck twins are the last columns)."""
-        release = flights.release
-        part = type(release)(*(getattr(release, f)[cols] for f in release.__dataclass_fields__))
+        part = flights.take(cols).release
         rise, side = float(grid.plane.rise), grid.side_slope
         ideal = ideal_landing(part, rise, side)
         along, across = ideal.along, ideal.across

@@ -5,7 +5,7 @@ and it hit the terrain. As in :func:`planner.report.verify.fly` with
 ``payload_stuck=True``, the stuck flight follows the plan's controls (or the
 tracker) to t_f and then the best a tracker could do, level attitude and
 full usable thrust, until it climbs (v_z >= 0) or touches the terrain; after
-:data:`planner.risk.grid.RECOVERY_LIMIT_S` still falling but above it counts
+:data:`planner.sim.grid.RECOVERY_LIMIT_S` still falling but above it counts
 as no crash. Columns leave the loop as they resolve, so it costs what the
 open ones need.
 """
@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from planner.risk.columns import STUCK, Columns
-from planner.risk.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
-from planner.risk.plane import Airframe, Command, step
+from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
+from planner.sim.plane import Airframe, Command, step
 
 
 def stuck_recovery(

@@ -1,6 +1,6 @@
 """A re-planned reference on the flight's own step grid: what the closed loop tracks next.
 
-When the closed loop re-plans (:mod:`planner.search.replan_loop`), the new plan
+When the closed loop re-plans (:mod:`planner.replan.closed_loop`), the new plan
 starts at the state measured at time t0 and has nodes of its own. The flight
 keeps its step grid (its gusts and navigation noise are drawn on it), so
 the new plan is laid on that grid from the step of t0: each step flies the
@@ -20,12 +20,12 @@ from planner.model.ballistics import landing_along_plane
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import TIME
 from planner.risk.draws import draw
-from planner.risk.grid import StepGrid
-from planner.risk.mass import ReleaseLaw, release_law
-from planner.risk.plane import Air
 from planner.risk.simulate import Tracking, fly
-from planner.risk.tracker import TrackerWeights, tracker_gains
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.grid import StepGrid
+from planner.sim.mass import ReleaseLaw, release_law
+from planner.sim.plane import Air
+from planner.sim.tracker import TrackerWeights, tracker_gains
 
 
 def reference_grid(grid: StepGrid, plan: Manoeuvre, t0: float) -> StepGrid:

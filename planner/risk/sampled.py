@@ -16,8 +16,6 @@ import numpy as np
 from planner.model.environment import terrain_gradient
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import IMPACT
-from planner.risk.grid import step_grid
-from planner.risk.mass import release_law
 from planner.risk.montecarlo import (
     CLOSED_LOOP_STEPS,
     draw_samples,
@@ -25,8 +23,10 @@ from planner.risk.montecarlo import (
     nominal_tracking,
 )
 from planner.risk.simulate import fly
-from planner.risk.tracker import TrackerWeights
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.grid import step_grid
+from planner.sim.mass import release_law
+from planner.sim.tracker import TrackerWeights
 
 POINTS_PER_FLIGHT = 60
 """At most this many positions per path: enough for a smooth line, small in JSON."""

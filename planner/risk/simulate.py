@@ -4,13 +4,13 @@ Columns (:mod:`planner.risk.columns`) are flights: a sample of the draws with a
 release trigger (the clock, the predicted impact, or never: the stuck
 payload). The loop runs over time steps only; every operation inside acts on
 all columns (numpy, no loop over samples). Until the trigger is armed
-(:data:`planner.risk.trigger.ARM_S` before the planned release; the clock
+(:data:`planner.sim.trigger.ARM_S` before the planned release; the clock
 never fires earlier) the columns of one sample fly the same flight, so that
 part is flown once per sample and the columns split from it.
 
 Per step: the air (planned wind + mean-wind error + Dryden gusts), the
 command (the plan's, or the tracker's from the noisy estimate), the mean 1/m
-of the release law, one RK4 step of :mod:`planner.risk.plane`, then the
+of the release law, one RK4 step of :mod:`planner.sim.plane`, then the
 payload: caught at its release time (the vehicle's state interpolated
 there), and for a gradual release each step's outflow landed as a parcel
 (ideal ballistics from the step's mean state) for the centroid. Clearance is
@@ -21,19 +21,20 @@ eq. 18 with the terrain extended across the track, h = p_z - (x_T . r) p_x -
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
 from planner.risk.columns import IMPACT, MEASURED_ROWS, STUCK, TIME, Columns
 from planner.risk.draws import Draws
-from planner.risk.grid import StepGrid
-from planner.risk.mass import ReleaseLaw
-from planner.risk.payload_flight import Release, ideal_landing
-from planner.risk.plane import Command, step
 from planner.risk.recovery import stuck_recovery
-from planner.risk.tracker import Gains
-from planner.risk.trigger import ARM_S, WINDOW_S, crossing_time, predicted_impact
+from planner.sim.grid import StepGrid
+from planner.sim.mass import ReleaseLaw
+from planner.sim.payload_flight import Release, ideal_landing
+from planner.sim.plane import Command, step
+from planner.sim.tracker import Gains
+from planner.sim.trigger import ARM_S, WINDOW_S, crossing_time, predicted_impact
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,36 @@ class Flights:
     clearance: np.ndarray
     path: np.ndarray | None = None
 
+    @classmethod
+    def concatenate(cls, parts: list[Flights]) -> Flights:
+        """The columns of ``parts`` side by side, in order, as one flight's."""
+        return _joined(parts)
+
+    def take(self, columns: np.ndarray | slice) -> Flights:
+        """These columns only, in this order."""
+        return _taken(self, columns)
+
+
+def _joined(parts: list) -> Any:
+    """Dataclasses of per-column arrays (columns last) joined along their columns."""
+    first = parts[0]
+    if first is None:
+        return None
+    if isinstance(first, np.ndarray):
+        return np.concatenate(parts, axis=-1)
+    names = [f.name for f in fields(first)]
+    return type(first)(**{n: _joined([getattr(p, n) for p in parts]) for n in names})
+
+
+def _taken(value: Any, columns: np.ndarray | slice) -> Any:
+    """A dataclass of per-column arrays (columns last) cut to ``columns``."""
+    if value is None:
+        return None
+    if isinstance(value, np.ndarray):
+        return value[..., columns]
+    names = [f.name for f in fields(value)]
+    return type(value)(**{n: _taken(getattr(value, n), columns) for n in names})
+
 
 def fly(
     grid: StepGrid,
@@ -107,7 +138,7 @@ def fly(
 
 def fly_steps(run: Run, steps: range, tracking: Tracking | None, gusts: np.ndarray) -> None:
     """Steps ``steps`` of ``run``'s grid (a segment of a flight that re-plans between
-    segments: :mod:`planner.search.replan_loop`)."""
+    segments: :mod:`planner.replan.closed_loop`)."""
     _fly_steps(run, steps, tracking, None, gusts)
 
 

@@ -13,11 +13,12 @@ import numpy as np
 
 from planner.compiled.solvers import CompiledProblem
 from planner.ocp.layout import RawSolution
+from planner.ocp.parameters import OcpParameters
 from planner.report.result import SolverFigures
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
-Values = dict[str, float]
+Values = OcpParameters[float]
 FixedTau = dict[str, float] | None
 
 

@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import time
 
+from planner.compiled.problems import ProblemCache
 from planner.model.environment import bearing_deg, unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution
+from planner.ocp.values import fixed_durations, scenario_values
 from planner.report.result import SolverFigures
 from planner.search.attempts import (
     ACCEPTED,
@@ -30,10 +32,8 @@ from planner.search.fixed_heading import solve_fixed
 from planner.search.guess import envelope_guess
 from planner.search.heading import sweep_vertex, window
 from planner.search.helper import SolveHelper
-from planner.search.problems import ProblemCache
 from planner.search.resample import resample
 from planner.search.sweep import past_slack
-from planner.search.values import fixed_durations, scenario_values
 
 
 class BasinRefinement:

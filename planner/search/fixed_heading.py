@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
+from planner.compiled.problems import ProblemCache
 from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution
+from planner.ocp.values import fixed_durations, scenario_values
 from planner.report.result import SolverFigures
 from planner.search.attempts import ACCEPTED, Attempt, first_success
 from planner.search.guess import envelope_guess
-from planner.search.problems import ProblemCache
 from planner.search.resample import resample
-from planner.search.values import fixed_durations, scenario_values
 
 
 def solve_fixed(

@@ -18,10 +18,11 @@ from planner.model.ballistics import fall_time_to_level
 from planner.model.constants import GRAVITY_MPS2
 from planner.model.dynamics import rk4_step, state_derivative
 from planner.model.environment import in_plane, in_plane_thrust_limit
+from planner.ocp.parameters import OcpParameters
 
 
 def envelope_guess(
-    problem: CompiledProblem, values: dict[str, float], heading: tuple[float, float]
+    problem: CompiledProblem, values: OcpParameters[float], heading: tuple[float, float]
 ) -> np.ndarray:
     """A dive-release-recover guess for ``problem`` with parameters ``values``.
 
@@ -29,15 +30,15 @@ def envelope_guess(
     the heading is free).
     """
     shape = problem.shape
-    m_loaded = values["m_uav"] + values["m_pyld"]
-    thrust = values["f_usable"]
-    rise = values["grad_e"] * heading[0] + values["grad_n"] * heading[1]
-    h_min = values["h_min"]
-    px0, vx0, pz0 = values["px0"], values["vx0"], values["pz0"]
+    m_loaded = values.m_uav + values.m_pyld
+    thrust = values.f_usable
+    rise = values.grad_e * heading[0] + values.grad_n * heading[1]
+    h_min = values.h_min
+    px0, vx0, pz0 = values.px0, values.vx0, values.pz0
     x_rel, z_rel, vx_rel, vz_rel, t_ff = _release_point(values, heading)
 
     tau_app = max(2.0 * (x_rel - px0) / max(vx0 + vx_rel, 1.0), 0.5)
-    unloaded_excess = max(thrust / (values["m_uav"] * GRAVITY_MPS2) - 1.0, 0.05)
+    unloaded_excess = max(thrust / (values.m_uav * GRAVITY_MPS2) - 1.0, 0.05)
     tau_rec = max(1.0, 1.5 * abs(vz_rel) / (unloaded_excess * GRAVITY_MPS2))
     tau_rel = shape.release_class.guess_duration_s(values)  # the pump's is fixed (eq. 9)
     taus = {"approach": tau_app, "release": tau_rel, "recovery": tau_rec}
@@ -93,15 +94,15 @@ def envelope_guess(
 
 
 def _release_point(
-    values: dict[str, float], heading: tuple[float, float]
+    values: OcpParameters[float], heading: tuple[float, float]
 ) -> tuple[float, float, float, float, float]:
     """(p_x, p_z, v_x, v_z, t_ff) of the guess's release: fast (a good share of v_max in
     the air), descending, and high enough above the terrain; the fall time follows from G."""
-    thrust, k = values["f_usable"], values["k_drag"]
-    wind_along = values["wind_e"] * heading[0] + values["wind_n"] * heading[1]
-    rise = values["grad_e"] * heading[0] + values["grad_n"] * heading[1]
-    h_min = values["h_min"]
-    px0, pz0 = values["px0"], values["pz0"]
+    thrust, k = values.f_usable, values.k_drag
+    wind_along = values.wind_e * heading[0] + values.wind_n * heading[1]
+    rise = values.grad_e * heading[0] + values.grad_n * heading[1]
+    h_min = values.h_min
+    px0, pz0 = values.px0, values.pz0
     v_max = math.sqrt(thrust / k)
     vx_rel = max(0.7 * v_max + wind_along, 2.0)
     vz_rel = -0.15 * v_max
@@ -124,17 +125,15 @@ def _release_point(
 
 
 def level_off(
-    values: dict[str, float], heading: tuple[float, float], release_state, intervals: int
+    values: OcpParameters[float], heading: tuple[float, float], release_state, intervals: int
 ) -> dict[str, np.ndarray]:
     """The stuck-payload branch's guess (XF, UF, tau_F): from the release state the loaded
     vehicle levels off at full thrust (theta_ref = 0) over ``intervals`` intervals, flown
     by eq. 13 and RK4 (eq. 16); nodes below the clearance are lifted onto it."""
-    m_loaded = values["m_uav"] + values["m_pyld"]
-    k, k_theta = values["k_drag"], values["k_theta"]
-    plane = in_plane(
-        (values["wind_e"], values["wind_n"]), (values["grad_e"], values["grad_n"]), heading
-    )
-    thrust = float(in_plane_thrust_limit(values["f_usable"], k, plane.wind_across))
+    m_loaded = values.m_uav + values.m_pyld
+    k, k_theta = values.k_drag, values.k_theta
+    plane = in_plane((values.wind_e, values.wind_n), (values.grad_e, values.grad_n), heading)
+    thrust = float(in_plane_thrust_limit(values.f_usable, k, plane.wind_across))
     excess = max(thrust / (m_loaded * GRAVITY_MPS2) - 1.0, 0.02)
     tau = max(1.0, 1.5 * max(-release_state[3], 0.0) / (excess * GRAVITY_MPS2))
     tau = min(tau, 0.9 * intervals)  # inside the bound of 1 s per step
@@ -151,7 +150,7 @@ def level_off(
         x = [float(v) for v in rk4_step(derivative, x, dt)]
         nodes.append(x)
     XF = np.array(nodes)
-    floor = XF[:, 0] * float(plane.rise) + values["h_min"] + 0.5
+    floor = XF[:, 0] * float(plane.rise) + values.h_min + 0.5
     XF[:, 2] = np.maximum(XF[:, 2], floor)
     XF[-1, 3] = max(XF[-1, 3], 0.0)
     UF = np.column_stack([np.zeros(intervals), np.ones(intervals)])

@@ -201,14 +201,6 @@ def window(
     return lo % 360.0, hi % 360.0
 
 
-def window_parameters(lo_deg: float, hi_deg: float) -> dict[str, float]:
-    """Normals n_a, n_b with n . x_T >= 0 for x_T clockwise of lo and anticlockwise of hi."""
-    ae, an = unit_vector(lo_deg)
-    be, bn = unit_vector(hi_deg)
-    # Rotating lo by +90 degrees (clockwise on the compass) and hi by -90 degrees.
-    return {"window_a_e": an, "window_a_n": -ae, "window_b_e": -bn, "window_b_n": be}
-
-
 def in_sector(
     heading_deg: float, sector: tuple[float, float] | None, slack_deg: float = 1e-6
 ) -> bool:

@@ -4,7 +4,7 @@ A fixed heading (or a sector of zero width) is one solve on the requested
 mesh. Otherwise the sweep ranks the allowed headings on a coarse mesh, and
 each local minimum within a margin of the best is refined with the heading
 free (:mod:`planner.search.basin`), best first, while time is left. With a
-library of solved dives (:mod:`planner.search.library_start`), a free heading
+library of solved dives (:mod:`planner.library.start`), a free heading
 around the whole circle first refines the basins its near neighbours name, and
 sweeps only when the library has no answer.
 """
@@ -13,20 +13,19 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Protocol
 
+from planner.compiled.budget import OUT_OF_TIME
+from planner.compiled.problems import ProblemCache
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp.layout import SolverKey
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
 from planner.search.basin import BasinRefinement
-from planner.search.budget import OUT_OF_TIME
 from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
-from planner.search.library import DiveLibrary
-from planner.search.library_start import LibrarySearch
-from planner.search.problems import ProblemCache
 from planner.search.sweep import HeadingSweep, past_slack
 
 SECOND_BASIN_MARGIN = 0.05
@@ -34,20 +33,39 @@ SECOND_BASIN_MARGIN = 0.05
 least 0.5) of the best one's: far worse basins do not turn into the best on refinement."""
 
 
+class ColdStart(Protocol):
+    """Where a free heading's search may start instead of the sweep: the library of solved
+    dives (:class:`planner.library.start.LibrarySearch`) is one."""
+
+    def solvers(self, scenario: Scenario) -> list[SolverKey]:
+        """The solvers :meth:`search` uses for ``scenario`` (built before it runs)."""
+        ...
+
+    def search(
+        self, scenario: Scenario, figures: SolverFigures, deadline: float
+    ) -> list[Attempt] | None:
+        """The refined basins it found (best first), or None: then the sweep runs."""
+        ...
+
+
 class HeadingSearch:
-    """Finds the candidate plans of one scenario; see the module docstring."""
+    """Finds the candidate plans of one scenario; see the module docstring.
+
+    ``start`` (the library of solved dives, or None) is tried first for a free heading
+    around the whole circle; the sweep runs when it finds nothing.
+    """
 
     def __init__(
         self,
         problems: ProblemCache,
         helper: SolveHelper | None,
-        library: DiveLibrary | None = None,
+        start: ColdStart | None = None,
     ) -> None:
         self._problems = problems
         self._helper = helper
         self.sweep = HeadingSweep(problems, helper)
         self._basins = BasinRefinement(problems, helper)
-        self.library = LibrarySearch(problems, library, helper) if library is not None else None
+        self.start = start
 
     def _prepare(self, solvers: list[SolverKey]) -> float:
         """Build these solvers here and, meanwhile, in the helper; the seconds the builds
@@ -69,9 +87,9 @@ class HeadingSearch:
             return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
         circular = sector is None
-        if circular and self.library is not None:
-            deadline += self._prepare(self.library.solvers(scenario))
-            found = self.library.search(scenario, figures, deadline)
+        if circular and self.start is not None:
+            deadline += self._prepare(self.start.solvers(scenario))
+            found = self.start.search(scenario, figures, deadline)
             if found:
                 return found
         deadline += self._prepare(self._problems.search_solvers(scenario))

@@ -14,9 +14,10 @@ import sys
 from typing import Any
 
 from planner.compiled.deadline import solving_until
+from planner.compiled.problems import ProblemCache
 from planner.model.release.base import import_registering_modules
-from planner.search.drop_planner import Planner
 from planner.search.helper import WARMED, die_with_parent
+from planner.search.sweep import HeadingSweep
 
 
 def serve() -> int:
@@ -30,10 +31,11 @@ def serve() -> int:
     os.dup2(2, 1)
     tasks = sys.stdin.buffer
     try:
-        # It solves and walks what it is handed; it never searches, so no library.
-        planner = Planner(ipopt=pickle.load(tasks), helper=False, library=False)
+        # It solves and walks what it is handed, on problems built as the planner's own.
+        problems = ProblemCache(pickle.load(tasks))
     except EOFError:
         return 0
+    sweep = HeadingSweep(problems, helper=None)
     while True:
         try:
             message = pickle.load(tasks)
@@ -43,7 +45,7 @@ def serve() -> int:
         answer: Any
         try:
             with solving_until(stop[0] if stop else math.inf):
-                answer = _answer(planner, task, args, kwargs)
+                answer = _answer(problems, sweep, task, args, kwargs)
         except Exception as exc:  # noqa: BLE001 - sent back; the planner solves it itself
             answer = RuntimeError(f"{type(exc).__name__}: {exc}")
         try:
@@ -53,18 +55,20 @@ def serve() -> int:
             return 0  # the planner is gone
 
 
-def _answer(planner: Planner, task: str, args: tuple, kwargs: dict) -> Any:
+def _answer(
+    problems: ProblemCache, sweep: HeadingSweep, task: str, args: tuple, kwargs: dict
+) -> Any:
     """The answer to one task (a warm-up's is :data:`WARMED`)."""
     if task == "warm_up":
-        for shape, sweep, variant in args[0]:
-            problem = planner.problem(shape, sweep)
+        for shape, on_sweep_mesh, variant in args[0]:
+            problem = problems.get(shape, on_sweep_mesh)
             if variant:
                 problem.variant(variant)
         return WARMED
     if task == "solve":
-        shape, sweep, *rest = args
-        return planner.problem(shape, sweep).solve(*rest, **kwargs)
-    return planner.walk(*args, **kwargs)
+        shape, on_sweep_mesh, *rest = args
+        return problems.get(shape, on_sweep_mesh).solve(*rest, **kwargs)
+    return sweep.walk(*args, **kwargs)
 
 
 if __name__ == "__main__":

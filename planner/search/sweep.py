@@ -9,16 +9,16 @@ from __future__ import annotations
 
 import time
 
+from planner.compiled.problems import ProblemCache
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp.layout import ProblemShape, RawSolution
+from planner.ocp.values import fixed_durations, scenario_values
 from planner.report.result import SolverFigures
 from planner.search.attempts import accepted, continue_from, first_success, neighbours
 from planner.search.guess import envelope_guess
 from planner.search.heading import Walk, sweep_walk
 from planner.search.helper import SolveHelper
-from planner.search.problems import ProblemCache
-from planner.search.values import fixed_durations, scenario_values
 
 Solved = dict[int, RawSolution | None]
 Sources = dict[int, int | None]

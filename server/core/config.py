@@ -15,8 +15,7 @@ from typing import Annotated, Literal
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-from planner.search.library import setting_problem
-from planner.search.problems import MIN_MAX_SHAPES
+from planner import MIN_MAX_SHAPES, library_setting_problem
 from schemas import MIN_DEADLINE_S
 
 # A worker holds CasADi, IPOPT and every compiled solver: budget this much
@@ -141,7 +140,7 @@ class Settings(BaseSettings):
     @field_validator("library")
     @classmethod
     def _library_setting(cls, value: str) -> str:
-        problem = setting_problem(value)
+        problem = library_setting_problem(value)
         if problem is not None:
             raise ValueError(problem)
         return value

@@ -54,7 +54,7 @@ build is not the plan's solve budget."""
 MAX_BUILDS_ALLOWED = 12
 """Builds one task may announce: a plan and its conventional drop each need up to three
 problems and the heading search's two solver variants
-(planner.search.problems.ProblemCache.prepare), built once each: 10 (a cold 58-node plan
+(planner.compiled.problems.ProblemCache.prepare), built once each: 10 (a cold 58-node plan
 announced 8, 2026-12-18); announcements past 12 extend nothing."""
 
 IDLE_CHECK_S = 0.5

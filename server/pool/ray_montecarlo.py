@@ -18,7 +18,6 @@ import numpy as np
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.assess import risk_dict
 from planner.risk.draws import Draws
-from planner.risk.mass import release_law
 from planner.risk.montecarlo import (
     MonteCarlo,
     Outcomes,
@@ -27,8 +26,9 @@ from planner.risk.montecarlo import (
     nominal_tracking,
     open_loop_outcomes,
 )
-from planner.risk.tracker import TrackerWeights
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.mass import release_law
+from planner.sim.tracker import TrackerWeights
 from server.pool.ray_pool import import_ray
 
 CHUNK_SAMPLES = 250

@@ -39,13 +39,9 @@ def _solve(planner: Any, kind: str, payload: dict, max_wall_s: float) -> Any:
     with solving_until(time.perf_counter() + max_wall_s + SOLVE_STOP_SLACK_S):
         if kind == "plan":
             return planner.plan(payload["request"], max_wall_s=max_wall_s)
-        return planner.replan(
-            payload["previous_plan"],
-            payload["state"],
-            wind=payload.get("wind"),
-            max_wall_s=max_wall_s,
-            risk=payload.get("risk"),
-        )
+        # The stored plan and the re-plan request as JSON: validated here, at the process edge.
+        asked = {key: payload[key] for key in ("state", "wind", "risk") if payload.get(key)}
+        return planner.replan(payload["previous_plan"], asked, max_wall_s=max_wall_s)
 
 
 def limit_threads() -> None:

@@ -1,8 +1,11 @@
-"""Shared planner fixtures: one compiled planner per test session."""
+"""Shared planner fixtures: one compiled planner per test session, the paper's plan."""
 
 import pytest
 
 from planner import Planner
+from planner.report.manoeuvre import Manoeuvre
+
+PAPER_REQUEST = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
 
 
 @pytest.fixture(scope="session")
@@ -21,3 +24,16 @@ def request(**sections) -> dict:
     base = {"payload": {"mass_kg": 0.85}}
     base.update(sections)
     return base
+
+
+@pytest.fixture(scope="session")
+def paper_result(planner: Planner):
+    """The paper's experiment planned once per session (the Monte Carlo tests' plan)."""
+    result = planner.plan(PAPER_REQUEST)
+    assert result.status == "optimal", result.reason
+    return result
+
+
+@pytest.fixture(scope="session")
+def paper_plan(paper_result) -> Manoeuvre:
+    return paper_result.manoeuvre

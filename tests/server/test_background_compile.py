@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from planner.compiled import codegen
+from planner.compiled.compile_all import missing_count, missing_problems
 from planner.model.scenario import Nodes
-from planner.search.compile_all import missing_count, missing_problems
 from server.background_compile import compile_in_background
 
 NODES = Nodes(8, 2, 8)

@@ -16,9 +16,9 @@ import httpx
 import pytest
 from service_harness import API_KEY, small_request
 
-from server.exports import export
-from server.flight_stacks.limits import flight_stack_limits
-from server.plan_samples import resample
+from flight.exports import export
+from flight.samples import resample
+from flight.stacks.limits import flight_stack_limits
 
 TARGET = {"lat_deg": 49.2, "lon_deg": 16.6, "alt_m": 310.0}
 

@@ -19,9 +19,8 @@ from egm96_grid import undulation_m
 from pymavlink import mavutil, mavwp
 from service_harness import SMALL_NODES
 
-from planner import Planner
-from schemas import Plan, PlanRequest
-from server.exports import (
+from flight.events import with_events
+from flight.exports import (
     export,
     mrs_csv,
     px4_csv,
@@ -29,8 +28,9 @@ from server.exports import (
     trajectory_csv,
     trajectory_json,
 )
-from server.flight_stacks.events import with_events
-from server.plan_samples import ExportError, resample
+from flight.samples import ExportError, resample
+from planner import Planner
+from schemas import Plan, PlanRequest
 
 TARGET = {"lat_deg": 49.2, "lon_deg": 16.6, "alt_m": 310.0}
 
@@ -76,7 +76,7 @@ def test_csv_has_a_header_and_one_row_per_dt(plan):
     text = trajectory_csv(plan, 0.1)
     rows = list(csv.DictReader(io.StringIO(text)))
     duration = plan["trajectory"][-1]["t_s"] - plan["trajectory"][0]["t_s"]
-    # One row per dt, plus the release as its own row at t_rel (server/flight_stacks/events).
+    # One row per dt, plus the release as its own row at t_rel (flight/events).
     on_grid = [r for r in rows if abs(float(r["t_s"]) / 0.1 - round(float(r["t_s"]) / 0.1)) < 1e-6]
     assert len(on_grid) == math.floor(duration / 0.1 + 1e-9) + 1
     assert len(rows) - len(on_grid) <= 1  # 0 when t_rel falls on the grid.

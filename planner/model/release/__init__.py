@@ -12,6 +12,8 @@ under its name; a further model is a class of its own, registered with
 from planner.model.release.base import (
     Actuator,
     Aim,
+    PayloadParameters,
+    PayloadValues,
     PlaneDynamics,
     ReleaseDefaults,
     ReleaseModel,
@@ -42,6 +44,8 @@ __all__ = [
     "Aim",
     "BucketRelease",
     "ImmediateRelease",
+    "PayloadParameters",
+    "PayloadValues",
     "PlaneDynamics",
     "PumpRelease",
     "Release",

@@ -21,6 +21,7 @@ import importlib
 import os
 import sys
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol, TypeVar
 
@@ -37,6 +38,36 @@ LOC = "payload.release"
 """Where a request holds the release section (the prefix of its errors)."""
 
 
+class PayloadParameters(Protocol):
+    """The OCP parameters a release model's guesses, bounds and mass laws read (numbers or
+    symbols); :class:`planner.ocp.parameters.OcpParameters` is one."""
+
+    @property
+    def m_pyld(self) -> Any:
+        """The payload at the start, kg."""
+        ...
+
+    @property
+    def release(self) -> Mapping[str, Any]:
+        """The model's own :attr:`ReleaseModel.parameters` by name."""
+        ...
+
+
+@dataclass(frozen=True)
+class PayloadValues:
+    """:class:`PayloadParameters` as plain numbers, for code that has no OCP parameters."""
+
+    m_pyld: float
+    release: Mapping[str, float]
+
+
+class VehicleParameters(PayloadParameters, Protocol):
+    """What a release stage's OCP step reads besides the payload: the vehicle's mass."""
+
+    @property
+    def m_uav(self) -> Any: ...
+
+
 class PlaneDynamics(Protocol):
     """The vehicle in plane T as a release stage's OCP step sees it (eq. 13 on symbols).
 
@@ -44,8 +75,8 @@ class PlaneDynamics(Protocol):
     """
 
     @property
-    def par(self) -> Mapping[str, Any]:
-        """The NLP's parameters by name: the base ones and the release model's own."""
+    def par(self) -> VehicleParameters:
+        """The NLP's parameters: the base ones and the release model's own."""
         ...
 
     @property
@@ -121,7 +152,7 @@ class ReleaseModel(Protocol):
 
     @classmethod
     def variable_bounds(
-        cls, values: Mapping[str, float], intervals: int
+        cls, values: PayloadParameters, intervals: int
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """(lower, upper) bounds of each of :attr:`node_variables` (N_rel + 1 values each)."""
         ...
@@ -136,7 +167,7 @@ class ReleaseModel(Protocol):
 
     @classmethod
     def payload_left(
-        cls, par: Mapping[str, Any], dt: Any, variables: Mapping[str, Any], j: int
+        cls, par: PayloadParameters, dt: Any, variables: Mapping[str, Any], j: int
     ) -> Any:
         """The payload aboard at release node ``j`` (symbols; ``variables`` by name, whole
         blocks), from which the parcels of the centroid aim follow (eq. 14)."""
@@ -147,12 +178,12 @@ class ReleaseModel(Protocol):
         ...
 
     @classmethod
-    def guess_duration_s(cls, values: Mapping[str, float]) -> float:
+    def guess_duration_s(cls, values: PayloadParameters) -> float:
         """tau_rel of the initial guess, from the OCP parameter values."""
         ...
 
     @classmethod
-    def guess_variables(cls, values: Mapping[str, float], intervals: int) -> dict[str, np.ndarray]:
+    def guess_variables(cls, values: PayloadParameters, intervals: int) -> dict[str, np.ndarray]:
         """The initial guess of :attr:`node_variables`, by name."""
         ...
 
@@ -232,13 +263,13 @@ class ReleaseDefaults:
 
     @classmethod
     def variable_bounds(
-        cls, values: Mapping[str, float], intervals: int
+        cls, values: PayloadParameters, intervals: int
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         return {}
 
     @classmethod
     def payload_left(
-        cls, par: Mapping[str, Any], dt: Any, variables: Mapping[str, Any], j: int
+        cls, par: PayloadParameters, dt: Any, variables: Mapping[str, Any], j: int
     ) -> Any:
         raise NotImplementedError(f"{cls.__name__} has no release stage")
 
@@ -246,11 +277,11 @@ class ReleaseDefaults:
         return None
 
     @classmethod
-    def guess_duration_s(cls, values: Mapping[str, float]) -> float:
+    def guess_duration_s(cls, values: PayloadParameters) -> float:
         return 0.5
 
     @classmethod
-    def guess_variables(cls, values: Mapping[str, float], intervals: int) -> dict[str, np.ndarray]:
+    def guess_variables(cls, values: PayloadParameters, intervals: int) -> dict[str, np.ndarray]:
         return {}
 
     @classmethod

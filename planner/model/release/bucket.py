@@ -26,6 +26,7 @@ from planner.model.release.base import (
     LOC,
     Actuator,
     Aim,
+    PayloadParameters,
     PlaneDynamics,
     ReleaseDefaults,
     register_release_model,
@@ -64,9 +65,9 @@ class BucketRelease(ReleaseDefaults):
 
     @classmethod
     def variable_bounds(
-        cls, values: Mapping[str, float], intervals: int
+        cls, values: PayloadParameters, intervals: int
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        full = math.sqrt(values["m_pyld"])
+        full = math.sqrt(values.m_pyld)
         lo, hi = np.zeros(intervals + 1), np.full(intervals + 1, full)
         lo[0] = full  # full at t_rel, empty at the stage's end
         hi[-1] = 0.0
@@ -79,22 +80,23 @@ class BucketRelease(ReleaseDefaults):
         par = vehicle.par
 
         def bucket_rhs(z):
-            mass = par["m_uav"] + z[5] * z[5]
+            mass = par.m_uav + z[5] * z[5]
             g_f = vehicle.felt_gravity(z, u, mass)
-            rate = bucket_sqrt_rate(par["hole_area"], par["base_area"], par["rho_f"], g_f)
+            own = par.release
+            rate = bucket_sqrt_rate(own["hole_area"], own["base_area"], own["rho_f"], g_f)
             return vehicle.rhs(z[:5], mass, u) + [-rate]
 
         return rk4_step(bucket_rhs, [*x, variables[0]], dt)
 
     @classmethod
     def payload_left(
-        cls, par: Mapping[str, Any], dt: Any, variables: Mapping[str, Any], j: int
+        cls, par: PayloadParameters, dt: Any, variables: Mapping[str, Any], j: int
     ) -> Any:
         return variables["s"][j] * variables["s"][j]
 
     @classmethod
-    def guess_variables(cls, values: Mapping[str, float], intervals: int) -> dict[str, np.ndarray]:
-        return {"s": np.sqrt(values["m_pyld"]) * np.linspace(1.0, 0.0, intervals + 1)}
+    def guess_variables(cls, values: PayloadParameters, intervals: int) -> dict[str, np.ndarray]:
+        return {"s": np.sqrt(values.m_pyld) * np.linspace(1.0, 0.0, intervals + 1)}
 
     @classmethod
     def flight_rate(

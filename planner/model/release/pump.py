@@ -14,6 +14,7 @@ from planner.model.release.base import (
     LOC,
     Actuator,
     Aim,
+    PayloadParameters,
     PlaneDynamics,
     ReleaseDefaults,
     register_release_model,
@@ -53,24 +54,24 @@ class PumpRelease(ReleaseDefaults):
     ) -> list:
         par = vehicle.par
         # Augmented with the mass, dm/dt = -flow (eq. 9); RK4 is exact for it.
-        mass0 = vehicle.m_loaded - par["flow"] * dt * j
+        mass0 = vehicle.m_loaded - par.release["flow"] * dt * j
         augmented = rk4_step(
-            lambda z: vehicle.rhs(z[:5], z[5], u) + [-par["flow"]], [*x, mass0], dt
+            lambda z: vehicle.rhs(z[:5], z[5], u) + [-par.release["flow"]], [*x, mass0], dt
         )
         return augmented[:5]
 
     @classmethod
     def payload_left(
-        cls, par: Mapping[str, Any], dt: Any, variables: Mapping[str, Any], j: int
+        cls, par: PayloadParameters, dt: Any, variables: Mapping[str, Any], j: int
     ) -> Any:
-        return par["m_pyld"] - par["flow"] * dt * j
+        return par.m_pyld - par.release["flow"] * dt * j
 
     def fixed_duration_s(self, payload_kg: float) -> float | None:
         return pump_duration_s(payload_kg, self)
 
     @classmethod
-    def guess_duration_s(cls, values: Mapping[str, float]) -> float:
-        return values["m_pyld"] / values["flow"]
+    def guess_duration_s(cls, values: PayloadParameters) -> float:
+        return values.m_pyld / values.release["flow"]
 
     @classmethod
     def flight_rate(

@@ -11,18 +11,18 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from flight.exports import export
+from flight.missions.mission import MissionOptions, resolved_heights
+from flight.missions.qgc import DEFAULT_VEHICLE, VEHICLE_TYPES
+from flight.missions.qgc import FILE_NAME as QGC_FILE_NAME
+from flight.missions.waypoints import FILE_NAME as WAYPOINTS_FILE_NAME
+from flight.missions.waypoints import HEIGHTS_IN_NAME
+from flight.samples import MIN_DT_S, ExportError
 from schemas import FieldError
 from server.api.deps import JobsDep, SettingsDep, StoreDep
 from server.api.export_examples import export_content, export_description
 from server.api.lookup import load_record
 from server.core.problems import ServiceError, responses, validation_problem
-from server.exports import export
-from server.flight_stacks.mission import MissionOptions, resolved_heights
-from server.flight_stacks.qgc import DEFAULT_VEHICLE, VEHICLE_TYPES
-from server.flight_stacks.qgc import FILE_NAME as QGC_FILE_NAME
-from server.flight_stacks.waypoints import FILE_NAME as WAYPOINTS_FILE_NAME
-from server.flight_stacks.waypoints import HEIGHTS_IN_NAME
-from server.plan_samples import MIN_DT_S, ExportError
 
 router = APIRouter(prefix="/v1/plans", tags=["plans"])
 
@@ -32,7 +32,7 @@ Format = Literal[
     "mrs",
     "px4",
     "qgc",
-    # server/flight_stacks: PX4/ArduPilot setpoints, parameter files, the MRS sidecar.
+    # flight/stacks, flight/missions: PX4/ArduPilot setpoints, parameter files, the MRS sidecar.
     "px4_setpoints",
     "ardupilot_guided",
     "px4_params",
@@ -50,7 +50,7 @@ Vehicle = Literal[
     "decarotor",
     "generic_multirotor",
 ]
-"""server/flight_stacks/qgc.VEHICLE_TYPES' names (a test keeps the two equal)."""
+"""flight/missions/qgc.VEHICLE_TYPES' names (a test keeps the two equal)."""
 DEFAULT_DT_S = {"mrs": 0.2, "mrs_meta": 0.2}
 """The MRS loader's (and planner/export.mrs_csv's) 0.2 s; every other format 0.02 s."""
 

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from planner import Planner
+from planner.compiled.flights import Flights
 from planner.model.scenario import Scenario
-from planner.report.verify import Flights, verify
-from planner.search.values import shape_for
+from planner.ocp.values import shape_for
+from planner.report.verify import verify
 
 SMALL = {
     "payload": {"mass_kg": 0.85},
@@ -143,9 +144,9 @@ def test_on_the_vm_a_problems_solvers_share_the_first_ones_derivatives(tmp_path,
     from planner.compiled.solver_options import FULL_VARIANTS
     from planner.compiled.solvers import VM_DERIVATIVES, CompiledProblem
     from planner.model.environment import unit_vector
+    from planner.ocp.values import scenario_values
     from planner.search.guess import envelope_guess
     from planner.search.heading import window
-    from planner.search.values import scenario_values
 
     monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))  # empty: CasADi's VM
     free = {key: value for key, value in SMALL.items() if key != "constraints"}

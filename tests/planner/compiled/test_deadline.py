@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from planner.compiled import deadline
 from planner.compiled.deadline import STOPPED_AT_DEADLINE, solving_until
 from planner.model.scenario import Scenario
+from planner.ocp.values import scenario_values, shape_for
 from planner.search.guess import envelope_guess
-from planner.search.values import scenario_values, shape_for
 
 SMALL = {
     "payload": {"mass_kg": 0.85},

@@ -184,7 +184,7 @@ def test_a_replan_validates_the_state_and_wind_as_the_schema(state, wind, loc):
     # Refused before the previous plan is even read: as schemas.ReplanRequest refuses it.
     planner = Planner(helper=False)
     with pytest.raises(ScenarioError) as caught:
-        planner.replan({}, state, wind=wind)
+        planner.replan({}, {"state": state, "wind": wind})
     assert caught.value.loc == loc
 
 

@@ -23,6 +23,7 @@ from planner.model.release import (
     Aim,
     BucketRelease,
     ImmediateRelease,
+    PayloadParameters,
     PlaneDynamics,
     PumpRelease,
     ReleaseDefaults,
@@ -32,7 +33,8 @@ from planner.model.release import (
     release_model_class,
 )
 from planner.model.scenario import Constraints, Nodes, Payload, Scenario
-from planner.ocp.layout import BASE_PARAMETERS, ProblemShape, parameter_names
+from planner.ocp.layout import ProblemShape
+from planner.ocp.parameters import BASE_PARAMETERS, OcpParameters
 from planner.report.trajectory import sample
 
 PAYLOAD_KG = 0.85
@@ -67,21 +69,21 @@ class TwoStepRelease(ReleaseDefaults):
         cls, vehicle: PlaneDynamics, x: list, u: list, dt: Any, j: Any, variables: Sequence
     ) -> list:
         par = vehicle.par
-        mass = par["m_uav"] + (1.0 - par["first_share"]) * par["m_pyld"]
+        mass = par.m_uav + (1.0 - par.release["first_share"]) * par.m_pyld
         return rk4_step(lambda z: vehicle.rhs(z, mass, u), x, dt)
 
     @classmethod
     def payload_left(
-        cls, par: Mapping[str, Any], dt: Any, variables: Mapping[str, Any], j: int
+        cls, par: PayloadParameters, dt: Any, variables: Mapping[str, Any], j: int
     ) -> Any:
-        return par["m_pyld"] if j == 0 else (1.0 - par["first_share"]) * par["m_pyld"]
+        return par.m_pyld if j == 0 else (1.0 - par.release["first_share"]) * par.m_pyld
 
     def fixed_duration_s(self, payload_kg: float) -> float | None:
         return self.delay_s
 
     @classmethod
-    def guess_duration_s(cls, values: Mapping[str, float]) -> float:
-        return values["step_delay"]
+    def guess_duration_s(cls, values: PayloadParameters) -> float:
+        return values.release["step_delay"]
 
     def flight_drops(self, intervals: int) -> tuple[tuple[int, float], ...]:
         return ((0, self.first_share), (intervals, 1.0))
@@ -167,7 +169,7 @@ def test_the_parameter_vector_is_the_base_and_the_models_own():
     for model in RELEASE_MODELS:
         cls = release_model_class(model)
         shape = ProblemShape(model, 4, cls.stage_intervals(3), 4, False)
-        assert parameter_names(shape) == BASE_PARAMETERS + cls.parameters
+        assert OcpParameters.names(shape) == BASE_PARAMETERS + cls.parameters
     assert PumpRelease.parameters == ("flow",)
     assert BucketRelease.parameters == ("hole_area", "base_area", "rho_f")
     assert ImmediateRelease.parameters == ()

@@ -131,10 +131,12 @@ def _state(plan: dict, index: int) -> dict:
 
 def test_a_replan_has_no_risk_unless_it_asks(planner, paper_result):
     plan = paper_result.to_dict()
-    quiet = planner.replan(plan, _state(plan, 10)).to_dict()
+    quiet = planner.replan(plan, {"state": _state(plan, 10)}).to_dict()
     assert quiet["status"] == "optimal" and "risk" not in quiet
     assert quiet["request"]["risk"]["samples"] == 0
-    asked = planner.replan(plan, _state(plan, 10), risk={"samples": 30, "seed": 3}).to_dict()
+    asked = planner.replan(
+        plan, {"state": _state(plan, 10), "risk": {"samples": 30, "seed": 3}}
+    ).to_dict()
     assert (asked["risk"]["samples"], asked["risk"]["seed"]) == (30, 3)
     # The stored plan's uncertainty, not the defaults.
     assert asked["risk"]["uncertainty"] == plan["request"]["uncertainty"]

@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
-from planner.report.verify import Flights, verify
+from planner.compiled.flights import Flights
+from planner.report.verify import verify
 from planner.risk import Uncertainty, assess, monte_carlo
 from planner.risk.columns import STUCK, TIME
 from planner.risk.draws import draw
-from planner.risk.grid import step_grid
-from planner.risk.mass import release_law
 from planner.risk.simulate import fly
+from planner.sim.grid import step_grid
+from planner.sim.mass import release_law
 
 
 @pytest.fixture(scope="module")

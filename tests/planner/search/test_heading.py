@@ -5,13 +5,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.model.environment import unit_vector
+from planner.ocp.values import window_normals
 from planner.search.heading import (
     VERTEX_MIN_OFFSET_DEG,
     WINDOW_HALF_WIDTH_DEG,
     in_sector,
     sweep_vertex,
     window,
-    window_parameters,
 )
 
 # Start 40 m above the target: on a 50 % slope the start then clears the terrain
@@ -135,7 +135,7 @@ def test_sector_through_north(planner):
 
 
 def test_window_normals_admit_the_inside_only():
-    params = window_parameters(350.0, 40.0)
+    ae, an, be, bn = window_normals(350.0, 40.0)
     for heading, inside in [
         (0.0, True),
         (20.0, True),
@@ -144,8 +144,8 @@ def test_window_normals_admit_the_inside_only():
         (300.0, False),
     ]:
         e, n = unit_vector(heading)
-        a = params["window_a_e"] * e + params["window_a_n"] * n
-        b = params["window_b_e"] * e + params["window_b_n"] * n
+        a = ae * e + an * n
+        b = be * e + bn * n
         assert (a >= 0 and b >= 0) == inside
 
 

@@ -7,9 +7,9 @@ import pytest
 
 from planner import Planner
 from planner.model.scenario import Scenario
+from planner.ocp.values import scenario_values, shape_for
 from planner.search.guess import envelope_guess
 from planner.search.helper import SolveHelper
-from planner.search.values import scenario_values, shape_for
 
 # Global heading (the search hands a solve to the helper), on a small mesh for speed.
 SCENARIO = {

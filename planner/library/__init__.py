@@ -1,0 +1,1 @@
+"""The library of solved dives: the nearest solved neighbours give a cold plan's start."""

@@ -1,0 +1,153 @@
+"""The plan a re-plan starts from: its manoeuvre at a fixed heading, its multipliers, its approach.
+
+A re-plan keeps the previous plan's heading and starts from its solution.
+That plan arrives in one of two forms: as a stored plan (``schemas.Plan``
+as JSON, read at a process edge: its request is validated once here), or
+as the :class:`~planner.report.result.PlanResult` this process just made
+(the re-planning closed loop re-plans hundreds of times: nothing is
+converted or validated again).
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from planner.model.errors import ScenarioError
+from planner.model.release import release_intervals
+from planner.model.scenario import Scenario, VehicleState
+from planner.ocp.layout import ProblemShape
+from planner.replan.warm import unpacked
+from planner.report.manoeuvre import Manoeuvre
+from planner.report.result import PlanResult
+
+
+@dataclass(frozen=True)
+class Previous:
+    """What a re-plan reads of the previous plan.
+
+    ``manoeuvre`` is the plan on the fixed-heading problem of its heading; ``lam_w``
+    and ``lam_g`` its multipliers; ``approach_times`` and ``approach_enu`` the times
+    (s) and ENU positions (m) of its approach samples, where the vehicle is placed in
+    time; ``heading_deg`` the heading the re-plan keeps.
+    """
+
+    manoeuvre: Manoeuvre
+    lam_w: np.ndarray
+    lam_g: np.ndarray
+    approach_times: np.ndarray
+    approach_enu: np.ndarray
+    heading_deg: float
+    plan_id: str | None = None
+
+    @classmethod
+    def of_plan(cls, plan: Mapping[str, Any]) -> Previous:
+        """A stored plan (``schemas.Plan`` as JSON): its request validated, its manoeuvre
+        rebuilt from its solution."""
+        solution = _optimal_solution(plan.get("status"), plan.get("solution"))
+        scenario = Scenario.from_dict(plan["request"])
+        shape = _fixed_shape(solution, scenario)
+        w = np.asarray(solution["w"], dtype=float)
+        manoeuvre = _manoeuvre(scenario, shape, w, float(plan["heading_deg"]))
+        samples = plan["trajectory"]
+        # The samples are in time order: those of the approach come first.
+        count = bisect.bisect_left(samples, manoeuvre.release_time, key=lambda s: s["t_s"])
+        return cls(
+            manoeuvre,
+            np.asarray(solution["lam_w"], dtype=float),
+            np.asarray(solution["lam_g"], dtype=float),
+            np.array([s["t_s"] for s in samples[:count]], dtype=float),
+            np.array([s["position_m"] for s in samples[:count]], dtype=float).reshape(-1, 3),
+            float(plan["heading_deg"]),
+            plan.get("id"),
+        )
+
+    @classmethod
+    def of_result(cls, result: PlanResult) -> Previous:
+        """A plan of this process, as it is: the approach's nodes are its samples."""
+        raw, plan = result.raw, result.manoeuvre
+        if result.status != "optimal" or raw is None or plan is None:
+            _optimal_solution(result.status, None)
+        assert raw is not None and plan is not None
+        shape = replace(plan.shape, heading_free=False)
+        manoeuvre = _manoeuvre(result.scenario, shape, raw.w, plan.heading_deg)
+        e, n = manoeuvre.heading_xy
+        before = plan.node_times < plan.release_time
+        states = plan.states[before]
+        enu = np.column_stack([states[:, 0] * e, states[:, 0] * n, states[:, 2]])
+        return cls(manoeuvre, raw.lam_w, raw.lam_g, plan.node_times[before], enu, plan.heading_deg)
+
+
+def _optimal_solution(status: Any, solution: Any) -> Any:
+    """The solution of an optimal plan; a :class:`ScenarioError` for any other plan."""
+    if status != "optimal" or not solution:
+        raise ScenarioError(
+            "plan",
+            f"only an optimal plan with its solution can be re-planned; this one is "
+            f"{status!r}: plan it afresh",
+        )
+    return solution
+
+
+def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShape:
+    """The fixed-heading shape of a stored solution, checked against its request."""
+    free = ProblemShape(
+        solution["release_model"],
+        solution["approach"],
+        solution["release"],
+        solution["recovery"],
+        bool(solution["heading_free"]),
+        bool(solution.get("failsafe", False)),
+        keep_out=bool(solution.get("keep_out", False)),
+    )
+    shape = replace(free, heading_free=False)
+    release, nodes = scenario.payload.release, scenario.nodes
+    expected = ProblemShape(
+        release.model,
+        nodes.approach,
+        release_intervals(release, nodes.release),
+        nodes.recovery,
+        False,
+        scenario.safety.stuck_payload,
+        keep_out=scenario.fire_zone.keep_out,
+    )
+    if shape != expected:
+        raise ScenarioError("plan.solution", "the stored solution does not match its request")
+    return shape
+
+
+def _manoeuvre(scenario: Scenario, shape: ProblemShape, w: np.ndarray, heading_deg: float):
+    """The manoeuvre of solution ``w`` on the fixed-heading ``shape`` (a free heading's
+    x_T, stored last, is cut off)."""
+    psi = np.radians(heading_deg)
+    parts = unpacked(np.asarray(w, dtype=float), shape)
+    return Manoeuvre.from_parts(scenario, shape, parts, (float(np.sin(psi)), float(np.cos(psi))))
+
+
+def state_in_plane(state: VehicleState, heading_xy) -> tuple[float, ...]:
+    """(p_x, v_x, p_z, v_z, theta) of an ENU vehicle state in the plane of ``heading_xy``."""
+    e, n = heading_xy
+    x, y, z = (float(v) for v in state.position_m)
+    ve, vn, vz = (float(v) for v in state.velocity_mps)
+    return (x * e + y * n, ve * e + vn * n, z, vz, float(state.pitch_rad))
+
+
+def time_along(previous: Previous, current: tuple[float, ...]) -> float:
+    """Time of the previous plan's approach sample nearest to the current position."""
+    plan = previous.manoeuvre
+    e, n = plan.heading_xy
+    release_x = plan.states[plan.release_node, 0]
+    if current[0] >= release_x or previous.approach_times.size == 0:
+        raise ScenarioError(
+            "state.position_m",
+            f"the vehicle is at or past the release point ({release_x:.1f} m along the run); "
+            "the recovery is the tracker's to fly, not a re-plan's",
+        )
+    position = previous.approach_enu
+    along = position[:, 0] * e + position[:, 1] * n
+    i = int(np.argmin(np.hypot(along - current[0], position[:, 2] - current[2])))
+    return float(previous.approach_times[i])

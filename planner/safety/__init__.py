@@ -1,0 +1,1 @@
+"""The alternative plans: the conventional drop, the failsafe's payload limit, the risk bound."""

@@ -1,0 +1,1 @@
+"""The vehicle as flown: airframe, tracker, release trigger and law, the payload's fall."""
