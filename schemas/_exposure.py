@@ -1,4 +1,4 @@
-"""The fire zone of a request and what a plan reports about it (issue 18).
+"""The fire zone of a request and what a plan reports about it.
 
 The zone is a vertical cylinder about the target: ``radius_m`` horizontally,
 from the terrain up to ``plume_height_m`` above it (the hot plume). Every

@@ -195,7 +195,7 @@ class Nodes(Strict):
 
 
 class Safety(Strict):
-    """How the plan guards against what can go wrong (issue 18); more guards may follow."""
+    """How the plan guards against what can go wrong; more guards may follow."""
 
     failsafe: Literal["none", "stuck_payload"] = Field(
         "none",

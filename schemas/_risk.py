@@ -1,5 +1,5 @@
 """How far a plan can be trusted: the uncertainty model and the risk settings of a request,
-and the Monte Carlo figures of a plan (issue 17; docs/risk.md says how to read them).
+and the Monte Carlo figures of a plan (docs/risk.md says how to read them).
 
 The uncertainty fields mirror ``planner.risk.Uncertainty`` one for one (names
 and defaults; tests/schemas hold them to it). Every spread is one sigma.
@@ -13,8 +13,8 @@ from pydantic_core import PydanticCustomError
 from schemas._base import Output, Strict, Vec3
 
 DEFAULT_RISK_SAMPLES = 500
-"""Monte Carlo samples of a plan by default: the issue's figure; about 0.15 s for the
-paper's drop on the reference machine (bench/README.md, Risk), within the 0.3 s budget."""
+"""Monte Carlo samples of a plan by default: enough for the figures' precision
+(docs/risk.md), and fast enough to be on by default (bench/README.md, Risk)."""
 MAX_RISK_SAMPLES = 5000
 """Upper bound: about 1.5 s of the worker's time, the most a plan should spend on its risk."""
 MAX_SAMPLE_FLIGHTS = 32
@@ -216,7 +216,7 @@ class LandingFigures(Output):
 
 
 class LoopFigures(LandingFigures):
-    """F of issue 17: one loop (open, closed) with one release trigger."""
+    """The figures of one loop (open, closed) with one release trigger."""
 
     release_trigger: Literal["time", "predicted_impact"] = Field(
         description="What fires the release: the clock or the predicted impact"

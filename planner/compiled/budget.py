@@ -15,8 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 RISK_S_PER_SAMPLE = 0.0006
-"""The Monte Carlo's cost per sample before one is measured: twice the reference
-machine's (500 samples in 139-151 ms, bench/README.md), as a loaded machine is slower."""
+"""The Monte Carlo's cost per sample before one is measured: about twice a quiet
+machine's (bench/README.md, Risk), as a loaded machine is slower."""
 RISK_FIXED_S = 0.02
 """And its cost whatever the samples (the tracker's gains, the figures)."""
 OUT_OF_TIME = "not run: deadline passed"

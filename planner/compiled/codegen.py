@@ -32,6 +32,7 @@ import casadi as ca
 
 MATHS_MODULES = (
     "ocp/layout.py",
+    "ocp/parameters.py",
     "ocp/shooting.py",
     "ocp/problem.py",
     "ocp/blocks.py",

@@ -1,8 +1,8 @@
 """A hard stop on the clock for every IPOPT solve of a plan or re-plan.
 
-IPOPT's own ``max_wall_time`` bounds one solve (2 s), not the plan's deadline: a
-loaded machine let a plan at ``deadline_s`` 2 run 4-5 s in its last solves, past the
-service's kill at the deadline plus its grace (issue 23). Each solver carries a
+IPOPT's own ``max_wall_time`` bounds one solve (2 s), not the plan's deadline: on a
+loaded machine a plan's last solves could run past the service's kill at the deadline
+plus its grace. Each solver carries a
 :class:`StopAtDeadline` iteration callback that asks IPOPT to stop (status
 :data:`STOPPED_AT_DEADLINE`) once the clock passes the stop set by
 :func:`solving_until`, looking at the first iteration and every :data:`CHECK_EVERY`-th

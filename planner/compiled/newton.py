@@ -6,8 +6,8 @@ the bounds and the clearance rows (eq. 18) that hold. Newton's method on the
 first-order conditions of the NLP of eqs. 12-18, with each inequality either held
 at its bound or released (the primal-dual active-set rule), converges there in two
 or three steps to the exact optimum. IPOPT takes as many iterations, each one a
-new MUMPS factorisation and its bookkeeping (bench/HISTORY.md: 0.57 ms an
-iteration, 1.4 ms to set up and start); here a step is one evaluation of the
+new MUMPS factorisation and its bookkeeping (bench/HISTORY.md has the costs);
+here a step is one evaluation of the
 Jacobian and the Hessian and one banded LU (LAPACK ``dgbsv``), since multiple
 shooting (eq. 16) couples each interval only to its neighbours: the stage
 durations and the fall time, which every interval sees, form a small border

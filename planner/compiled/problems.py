@@ -171,9 +171,8 @@ class ProblemCache:
         """Build these solvers now (their problems too); the seconds it took, which a search
         adds to its deadline.
 
-        Built as the search went, a cold planner's first plan (a CLI's) spent its deadline
-        on them: it swept 5 of 8 headings and planned 275 deg into a cost of -0.23, where
-        the downwind 315 deg costs -0.83 (2026-12-18)."""
+        Built as the search went, a cold planner's first plan (a CLI's) would spend its
+        deadline on them, sweep only some headings and miss the best one."""
         began = time.perf_counter()
         for shape, sweep, variant in solvers:
             problem = self.get(shape, sweep)

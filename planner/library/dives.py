@@ -245,9 +245,8 @@ def packaged_path() -> Path:
 
 OFF_WORDS = frozenset({"off", "0", "false", "no"})
 ON_WORDS = frozenset({"", "on", "1", "true", "yes"})
-"""Unset is on: a cold plan in about 4 solves instead of the sweep's 11, 1.1-1.5x faster,
-and within 0.1 % of the sweep's cost in 597 of 600 unseen scenarios (bench/README.md,
-"Cold starts")."""
+"""Unset is on: a cold plan in a few solves instead of the sweep's many, and within the
+library's quality gate of the sweep's cost (bench/README.md, "Cold starts")."""
 
 
 def setting_problem(setting: str) -> str | None:

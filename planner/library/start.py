@@ -38,9 +38,9 @@ NEIGHBOURS = 4
 
 NEAR_DISTANCE = 1.0
 """A library scenario farther than this (normalised features) from the query is no
-neighbour; with none nearer the search sweeps. Inside the library's ranges a query's
-nearest neighbour is at most about 0.85 away with 60 scenarios per model (bench/README.md);
-a neighbour that far still names the right basin, its guess being a dive of the same kind."""
+neighbour; with none nearer the search sweeps. Inside the library's ranges every query
+has a neighbour nearer than this (bench/README.md); a neighbour that far still names the
+right basin, its guess being a dive of the same kind."""
 
 CLOSE_BASIN_SHARE = 0.02
 """A neighbour's other basin is refined too when its cost is within this share of |J| of
@@ -48,8 +48,8 @@ the neighbour's best: near the edge of a basin's region the two trade places."""
 
 MAX_CANDIDATES = 3
 """Basins refined from neighbours' solutions per plan; with the envelope guess's second
-opinion (on the helper process) a plan is at most four solves. Two left 2 of 90 unseen
-scenarios 0.2 % worse than the full search, three 1 of 90 (bench/README.md)."""
+opinion (on the helper process) a plan is at most four solves; fewer candidates left
+more unseen scenarios worse than the full search (bench/README.md, "Cold starts")."""
 
 ENVELOPE_OPINION = True
 """Refine the first basin's window from the envelope guess too (bench/README.md)."""
@@ -67,10 +67,9 @@ inside the window: the library's basin was wrong, so the search sweeps."""
 START_VARIANTS: dict[str, str | None] = {"immediate": "library", "pump": None, "bucket": None}
 """The solver of the starts from neighbours' solutions, by release model: a monotone
 barrier from mu 1e-2 (:data:`planner.compiled.solver_options.LIBRARY_IPOPT`), or the cold
-solver (None, an adaptive barrier). On 200 unseen scenarios per model, the monotone one
-left 1 immediate, 3 pump and 4 bucket plans worse than 0.1 % of the full search, the
-cold one 1, 1 and 1; the cold one's iterations cost about 1.4x, so the immediate release
-keeps the monotone barrier (bench/README.md, "Cold starts")."""
+solver (None, an adaptive barrier). The monotone one is faster and as good for the
+immediate release; for the gradual ones it left more unseen plans short of the full
+search (bench/README.md, "Cold starts")."""
 
 
 def start_variant(release_model: str) -> str | None:

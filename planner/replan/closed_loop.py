@@ -54,7 +54,8 @@ REPLAN_WALL_S = 0.5
 REPLAN_COST_S = 0.1
 SAMPLE_COST_S = 0.15
 """What one re-plan (solve, outcome, new tracker) and one sample's flight cost, for the
-deadline (bench/README.md: 30-80 ms and 60 ms on a quiet machine, 3-4x that loaded)."""
+deadline: a few times what a quiet machine takes (bench/README.md), as a loaded one is
+slower."""
 
 
 class Replanner(Protocol):

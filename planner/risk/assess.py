@@ -1,7 +1,7 @@
 """The risk of one plan as a JSON-ready dict: :func:`assess`.
 
 ``assess(plan, uncertainty, samples, seed)`` flies :func:`planner.risk.montecarlo.monte_carlo`
-and reports, per loop and trigger, the figures F of issue 17::
+and reports, per loop and trigger, these figures (docs/risk.md)::
 
     {"release_trigger": "time" | "predicted_impact",
      "landing_along_m": {"mean", "std"}, "landing_cross_m": {"mean", "std"},

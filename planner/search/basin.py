@@ -80,8 +80,7 @@ class BasinRefinement:
         raw = first_success(free, refine_values, [guess], figures, tau)
         other = self._helper.result() if handed and self._helper is not None else None
         # Past the deadline and its slack, no fallback solve: each may take IPOPT's 2 s,
-        # and this refinement's fallbacks alone took 10 s (bench/fuzz_service: a pump drop
-        # with the stuck-payload failsafe at deadline_s 2, killed and 504).
+        # and the fallbacks together would outlast the service's kill.
         late = past_slack(self._problems, self.build_mark, deadline)
         if (
             other is None

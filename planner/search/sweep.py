@@ -26,8 +26,7 @@ Sources = dict[int, int | None]
 UNSOLVED_SLACK_S = 0.5
 """A walk with nothing solved yet goes on past the deadline (a plan a little late beats
 none), but at most this long: an infeasible scenario solves no heading, and walking every
-one took 10.9 s at deadline_s 0.89 (a pump drop with the stuck-payload failsafe, found by
-bench/fuzz_service), past the service's kill at the deadline plus its grace."""
+one would run past the service's kill at the deadline plus its grace."""
 
 
 def past_slack(problems: ProblemCache, build_mark: float, deadline: float) -> bool:
