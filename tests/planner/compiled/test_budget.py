@@ -246,16 +246,15 @@ def test_a_search_out_of_time_is_a_solver_failure_not_an_infeasible_drop():
     from planner.compiled.budget import OUT_OF_TIME
     from planner.compiled.flights import Flights
     from planner.model.scenario import Scenario
-    from planner.outcome import plan_result, scenario_request
+    from planner.outcome import plan_result
     from planner.report.result import SolverFigures
 
     scenario = Scenario.from_dict({"payload": {"mass_kg": 0.85}})
     figures = SolverFigures(return_status=OUT_OF_TIME)
-    request = scenario_request(scenario)
-    result = plan_result(scenario, request, [], figures, time_module.perf_counter(), Flights())
+    result = plan_result(scenario, [], figures, time_module.perf_counter(), Flights())
     assert result.status == "solver_failed"
     assert "deadline_s" in result.reason
-    lost = plan_result(scenario, request, [], SolverFigures(), 0.0, Flights())
+    lost = plan_result(scenario, [], SolverFigures(), 0.0, Flights())
     assert lost.status == "infeasible"
 
 

@@ -51,7 +51,13 @@ def test_the_tracker_alone_flies_the_very_draws_of_the_plain_monte_carlo(planner
 def test_the_estimate_goes_to_enu_and_back_to_the_plane(measured, pitch, bearing):
     heading = (np.sin(bearing), np.cos(bearing))  # east, north
     state = enu_state(np.array(measured), pitch, heading).state
-    schemas.VehicleState.model_validate(dataclasses.asdict(state))
+    schemas.VehicleState.model_validate(
+        {
+            **dataclasses.asdict(state),
+            "position_m": list(state.position_m),
+            "velocity_mps": list(state.velocity_mps),
+        }
+    )
     px, vx, pz, vz, _, _ = measured
     assert state_in_plane(state, heading) == pytest.approx((px, vx, pz, vz, pitch), abs=1e-9)
 

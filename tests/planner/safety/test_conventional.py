@@ -122,7 +122,7 @@ def test_the_keep_out_is_respected_by_the_reflown_recovery(keep_out_plan):
 
 def test_no_conventional_drop_says_why(planner: Planner):
     fast = Scenario.from_dict({**PAPER, "start": {"speed_mps": 12.0}})
-    result = plan_conventional(fast, None, lambda s: pytest.fail("must not plan"))
+    result = plan_conventional(fast, lambda s: pytest.fail("must not plan"))
     assert result.status == "infeasible" and "above v_nd" in (result.reason or "")
     out = result.to_dict()
     assert out["status"] == "infeasible"

@@ -2,6 +2,7 @@
 
 import logging
 import time
+from dataclasses import replace
 
 import pytest
 
@@ -111,7 +112,8 @@ def test_a_solve_that_raises_in_the_helper_is_reported_and_the_helper_goes_on(ca
     helper = SolveHelper({})
     try:
         with caplog.at_level(logging.WARNING, logger="firedrop.planner"):
-            assert helper.submit("solve", shape, False, {"no_such_parameter": 1.0}, guess)
+            wrong = replace(values, release={"no_such_parameter": 1.0})
+            assert helper.submit("solve", shape, False, wrong, guess)
             assert helper.result() is None
         assert any("no_such_parameter" in r.getMessage() for r in caplog.records)
         assert helper.submit("solve", shape, False, values, guess)
