@@ -11,8 +11,10 @@ converted or validated again).
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -20,8 +22,7 @@ import numpy as np
 from planner.model.errors import ScenarioError
 from planner.model.release import release_intervals
 from planner.model.scenario import Scenario, VehicleState
-from planner.ocp.layout import ProblemShape
-from planner.replan.warm import unpacked
+from planner.ocp.layout import Layout, ProblemShape, layout_of
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult
 
@@ -151,3 +152,31 @@ def time_along(previous: Previous, current: tuple[float, ...]) -> float:
     along = position[:, 0] * e + position[:, 1] * n
     i = int(np.argmin(np.hypot(along - current[0], position[:, 2] - current[2])))
     return float(previous.approach_times[i])
+
+
+@lru_cache(maxsize=64)
+def _layout(shape: ProblemShape) -> Layout:
+    """The layout of ``shape``, built once (do not modify it)."""
+    return layout_of(shape)
+
+
+@lru_cache(maxsize=64)
+def _slices(shape: ProblemShape) -> dict[str, tuple[slice, tuple[int, ...]]]:
+    """Each block's slice of the flat vector and its shape: ``Layout.slice`` recomputes
+    the size on every call, a tenth of a re-plan's Python before this."""
+    return {
+        name: (slice(start, start + math.prod(dims)), dims)
+        for name, (start, dims) in _layout(shape).blocks.items()
+    }
+
+
+def block(w: np.ndarray, shape: ProblemShape, name: str) -> np.ndarray:
+    """The block ``name`` of the flat vector ``w`` as a view (writes go into ``w``)."""
+    where, dims = _slices(shape)[name]
+    return w[where].reshape(dims)
+
+
+def unpacked(w: np.ndarray, shape: ProblemShape) -> dict[str, np.ndarray]:
+    """``w`` (at least ``shape``'s size; the rest is cut off) by block, as
+    :meth:`Layout.unpack` does (views into ``w``)."""
+    return {name: w[where].reshape(dims) for name, (where, dims) in _slices(shape).items()}

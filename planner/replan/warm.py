@@ -9,23 +9,18 @@ heading is kept.
 
 from __future__ import annotations
 
-import math
 import time
-from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner.compiled.solvers import CompiledProblem
-from planner.ocp.layout import Layout, ProblemShape, RawSolution, layout_of
+from planner.ocp.layout import RawSolution
 from planner.ocp.parameters import OcpParameters
+from planner.replan.previous import Previous, block
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import SolverFigures
 from planner.search.attempts import ACCEPTED, first_success
 from planner.search.guess import envelope_guess
-
-if TYPE_CHECKING:
-    from planner.replan.previous import Previous
 
 
 def multipliers(
@@ -44,7 +39,7 @@ def multipliers(
         return None, None
     grid = _grid(old, t_now)
     n = grid.n
-    z_x, z_u = _block(lam_w, problem.shape, "X"), _block(lam_w, problem.shape, "U")
+    z_x, z_u = block(lam_w, problem.shape, "X"), block(lam_w, problem.shape, "U")
     # Bound multipliers of the controls: those of the old intervals the new ones span.
     z_u[:n] = z_u[grid.spanned].mean(axis=1)
     # Of the states (pitch limits): the old node at the same time.
@@ -106,17 +101,17 @@ def shifted_guess(
     )
     grid = _grid(old, t_now)
     n, t_rel = grid.n, grid.t_rel
-    controls = _block(w, problem.shape, "U")
+    controls = block(w, problem.shape, "U")
     # Each new interval flies the mean of the old controls over the time it spans
     # (8 samples inside it): the re-flown approach then keeps to the old one within
     # centimetres, where flying each interval's control at its new start time drifted
     # 0.4-2 m by the release, and IPOPT took 8 iterations instead of 5.
     controls[:n] = old.controls[grid.spanned].mean(axis=1)
-    _block(w, problem.shape, "tau")[0] = t_rel - t_now
+    block(w, problem.shape, "tau")[0] = t_rel - t_now
     assert problem.approach_rollout is not None, "a re-plan's heading is fixed"
     p = values.pack(problem.shape)
     (flown,) = problem.approach_rollout(np.asarray(current), controls[:n].T, t_rel - t_now, p)
-    _block(w, problem.shape, "X")[: n + 1] = flown.T
+    block(w, problem.shape, "X")[: n + 1] = flown.T
     return w
 
 
@@ -128,34 +123,6 @@ def _branch_parts(plan: Manoeuvre) -> list[np.ndarray]:
     k = plan.release_node
     tau_f = branch.final_time - plan.release_time
     return [branch.states[k + 1 :].ravel(), branch.controls[k:].ravel(), np.array([tau_f])]
-
-
-@lru_cache(maxsize=64)
-def _layout(shape: ProblemShape) -> Layout:
-    """The layout of ``shape``, built once (do not modify it)."""
-    return layout_of(shape)
-
-
-@lru_cache(maxsize=64)
-def _slices(shape: ProblemShape) -> dict[str, tuple[slice, tuple[int, ...]]]:
-    """Each block's slice of the flat vector and its shape: ``Layout.slice`` recomputes
-    the size on every call, a tenth of a re-plan's Python before this."""
-    return {
-        name: (slice(start, start + math.prod(dims)), dims)
-        for name, (start, dims) in _layout(shape).blocks.items()
-    }
-
-
-def _block(w: np.ndarray, shape: ProblemShape, name: str) -> np.ndarray:
-    """The block ``name`` of the flat vector ``w`` as a view (writes go into ``w``)."""
-    where, dims = _slices(shape)[name]
-    return w[where].reshape(dims)
-
-
-def unpacked(w: np.ndarray, shape: ProblemShape) -> dict[str, np.ndarray]:
-    """``w`` (at least ``shape``'s size; the rest is cut off) by block, as
-    :meth:`Layout.unpack` does (views into ``w``)."""
-    return {name: w[where].reshape(dims) for name, (where, dims) in _slices(shape).items()}
 
 
 _LAST_GRID: list[tuple[Manoeuvre, float, _ApproachGrid]] = []
