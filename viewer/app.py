@@ -9,14 +9,14 @@ order the GUI shows them and routes the operator's changes between them.
 Scene tree (site frame, ENU, z up):
 
 * ``/site/...`` terrain, grid, compass, uphill arrow, target, fire ring, wind
-  (:mod:`viewer.site_view`).
-* ``/plans/planN/...`` each kept plan, in a frame at the target (:mod:`viewer.plan_view`).
+  (:mod:`viewer.views.site`).
+* ``/plans/planN/...`` each kept plan, in a frame at the target (:mod:`viewer.views.plans`).
 * ``/anim/...`` the multicopter and the falling payload, in a frame at the target
-  (:mod:`viewer.vehicle_view`).
+  (:mod:`viewer.views.vehicle`).
 * ``/risk/...`` the inspected plan's landing ellipses, clearance band and sampled
-  flights, in a frame at the target (:mod:`viewer.risk_view`).
+  flights, in a frame at the target (:mod:`viewer.views.risk`).
 * ``/safety/...`` the inspected plan's stuck-payload branch, fire plume and conventional
-  ghost, in a frame at the target (:mod:`viewer.safety_view`).
+  ghost, in a frame at the target (:mod:`viewer.views.safety`).
 """
 
 from __future__ import annotations
@@ -32,27 +32,27 @@ import time
 import viser
 
 from firedrop.client import FiredropClient
-from viewer import camera
-from viewer.compare import ComparePanel
-from viewer.controls import ControlPanel, ControlValues
-from viewer.envelope_note import ENVELOPE_FIELDS, EnvelopeNote
-from viewer.exports import ExportPanel
-from viewer.history import KeptPlan, PlanHistory
-from viewer.map_overlay import MapOverlay
-from viewer.plan_list import PlanList
-from viewer.plan_panel import PlanPanel
-from viewer.plan_view import PlanView, plan_color
-from viewer.planning import REPLAN_QUIET_S, Planning, PlanningService, Trigger
-from viewer.player import Player
-from viewer.results import ResultPanel
-from viewer.risk_view import RiskView
-from viewer.safety_view import SafetyView
-from viewer.scenario import ScenarioPanel
-from viewer.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
-from viewer.site_view import SITE_FIELDS, SiteView, site_gradient, target_point
-from viewer.target_pick import TargetPicker
-from viewer.terrain import FloatArray
-from viewer.vehicle_view import VehicleView
+from viewer.geometry.terrain import FloatArray
+from viewer.panels.compare import ComparePanel
+from viewer.panels.controls import ControlPanel, ControlValues
+from viewer.panels.envelope_note import ENVELOPE_FIELDS, EnvelopeNote
+from viewer.panels.exports import ExportPanel
+from viewer.panels.plan import PlanPanel
+from viewer.panels.plan_list import PlanList
+from viewer.panels.planning import REPLAN_QUIET_S, Planning, PlanningService, Trigger
+from viewer.panels.player import Player
+from viewer.panels.results import ResultPanel
+from viewer.panels.scenario import ScenarioPanel
+from viewer.panels.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
+from viewer.session.history import KeptPlan, PlanHistory
+from viewer.views import camera
+from viewer.views.map_overlay import MapOverlay
+from viewer.views.plans import PlanView, plan_color
+from viewer.views.risk import RiskView
+from viewer.views.safety import SafetyView
+from viewer.views.site import SITE_FIELDS, SiteView, site_gradient, target_point
+from viewer.views.target_pick import TargetPicker
+from viewer.views.vehicle import VehicleView
 
 LOCAL_TARGET_FIELDS = frozenset({"target_east_m", "target_north_m"})
 """A plan is relative to the target: on a local site, moving it needs no new plan."""

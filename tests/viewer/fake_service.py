@@ -1,7 +1,7 @@
 """A fake planning service for the viewer's tests, and a viser server on a free port.
 
 ``FakeService`` has the interface the viewer uses of
-firedrop.client.FiredropClient (``viewer.planning.PlanningService``): it records
+firedrop.client.FiredropClient (``viewer.panels.planning.PlanningService``): it records
 its calls and answers with made-up plans or a given problem.
 """
 

@@ -13,7 +13,7 @@ from made_up_plans import make_plan
 
 import schemas
 from viewer.app import ViewerApp
-from viewer.results import STALE_NOTE
+from viewer.panels.results import STALE_NOTE
 
 
 @pytest.fixture
@@ -188,7 +188,7 @@ def test_editing_the_vehicle_makes_it_custom(app):
 def test_the_plots_now_line_follows_the_player_and_compare_overlays_a_and_b(app, service):
     import time
 
-    from viewer import plots
+    from viewer.plots import charts
 
     press_plan(app)
     press_plan(app)
@@ -200,10 +200,10 @@ def test_the_plots_now_line_follows_the_player_and_compare_overlays_a_and_b(app,
     give_up = time.monotonic() + 5.0
     while time.monotonic() < give_up:
         drawn = app.results.charts.drawn()
-        if drawn and all(plots.now_time(c) == now_s for c in drawn):
+        if drawn and all(charts.now_time(c) == now_s for c in drawn):
             break
         time.sleep(0.05)
-    assert len(drawn) == 5 and [plots.now_time(c) for c in drawn] == [now_s] * 5
+    assert len(drawn) == 5 and [charts.now_time(c) for c in drawn] == [now_s] * 5
 
     # A and B (the two plans) overlaid in Compare, each chart with both plans' series.
     overlaid = app.compare.overlay.drawn()
@@ -211,7 +211,7 @@ def test_the_plots_now_line_follows_the_player_and_compare_overlays_a_and_b(app,
     for chart in overlaid:
         tags = {s["label"][:2] for s in chart.series[1:]}
         assert tags == {"A ", "B "}
-        assert plots.now_time(chart) is None, "the overlay has its own time axis, no now line"
+        assert charts.now_time(chart) is None, "the overlay has its own time axis, no now line"
     # One plan chosen twice: no overlay, as no table.
     app.compare.offer(app.history.labels(), a=first.label, b=first.label)
     assert app.compare.overlay.drawn() == [] and not app.compare.overlay_note.visible

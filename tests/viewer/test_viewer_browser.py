@@ -388,9 +388,9 @@ def show_plume(page: Page, shown: bool) -> None:
 
 
 def test_the_risk_shows_the_landing_ellipse_and_warns_above_the_threshold(page, client):
-    from viewer.risk_geometry import SAMPLE_FLIGHTS
-    from viewer.risk_summary import worst_contact
-    from viewer.risk_view import ELLIPSE_COLORS
+    from viewer.geometry.risk import SAMPLE_FLIGHTS
+    from viewer.text.risk import worst_contact
+    from viewer.views.risk import ELLIPSE_COLORS
 
     set_small_problem(page, payload_kg=0.85)
     type_value(page, "Wind speed", 0.0)
@@ -547,7 +547,7 @@ def canvas_pixels(page: Page, name: str) -> np.ndarray:
 
 
 def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_drawn(page, client):
-    from viewer import safety_geometry
+    from viewer.geometry import safety
 
     tick(page, "Re-plan on change", False)
     set_small_problem(page, payload_kg=0.85)
@@ -581,11 +581,7 @@ def test_the_failsafe_mode_reaches_the_request_and_its_branch_and_ghost_are_draw
     page.get_by_role("button", name="Play", exact=True).wait_for(timeout=20_000)
     dismiss_notifications(page)
     time.sleep(1.0)
-    color = (
-        safety_geometry.FAILSAFE_SURVIVES_COLOR
-        if survives
-        else safety_geometry.FAILSAFE_CRASH_COLOR
-    )
+    color = safety.FAILSAFE_SURVIVES_COLOR if survives else safety.FAILSAFE_CRASH_COLOR
     with_ghost = canvas_pixels(page, "viewer-failsafe-canvas")
     near = np.linalg.norm(with_ghost - np.array(color), axis=-1) < 30.0
     # (Its label is drawn in WebGL, not in the page's text: test_viewer_safety_view reads it.)

@@ -1,0 +1,1 @@
+"""Pure geometry and numbers, no GUI: terrain, wind, fall, trajectory, manoeuvre, risk, safety."""
