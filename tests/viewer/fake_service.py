@@ -1,13 +1,17 @@
-"""A fake planning service for the viewer's tests, and a viser server on a free port.
+"""A fake planning service for the viewer's tests, and a free port.
 
 ``FakeService`` has the interface the viewer uses of
 firedrop.client.FiredropClient (``viewer.panels.planning.PlanningService``): it records
-its calls and answers with made-up plans or a given problem.
+its calls and answers with made-up plans or a given problem. ``EnvelopeHttpService``
+is the one route a viewer asks at start-up, over real HTTP, for a viewer run as a
+process (``python -m viewer``).
 """
 
 from __future__ import annotations
 
 import socket
+import threading
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 from made_up_plans import make_plan
 
@@ -77,3 +81,50 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+class EnvelopeHttpService:
+    """The envelope route of the service over real HTTP, on a free port, for a viewer
+    started as a process: ``POST /v1/envelope`` answers the made-up plan's envelope, and
+    each call's ``X-API-Key`` is recorded; any other route is a 404 problem."""
+
+    def __init__(self) -> None:
+        self.api_keys: list[str | None] = []
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self._server = ThreadingHTTPServer(("127.0.0.1", self.port), self._handler())
+        self._thread = threading.Thread(target=self._server.serve_forever, daemon=True)
+
+    def _handler(self) -> type[BaseHTTPRequestHandler]:
+        service = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def do_POST(self) -> None:
+                self.rfile.read(int(self.headers.get("Content-Length", 0)))
+                if self.path != "/v1/envelope":
+                    problem = schemas.Problem(title="Not Found", status=404, detail=self.path)
+                    self._send(404, "application/problem+json", problem.model_dump_json())
+                    return
+                service.api_keys.append(self.headers.get("X-API-Key"))
+                self._send(200, "application/json", make_plan().envelope.model_dump_json())
+
+            def _send(self, status: int, content_type: str, body: str) -> None:
+                data = body.encode()
+                self.send_response(status)
+                self.send_header("Content-Type", content_type)
+                self.send_header("Content-Length", str(len(data)))
+                self.end_headers()
+                self.wfile.write(data)
+
+            def log_message(self, format: str, *args: object) -> None:
+                pass  # The test reads the viewer's log, not this one.
+
+        return Handler
+
+    def __enter__(self) -> EnvelopeHttpService:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._server.shutdown()
+        self._server.server_close()
