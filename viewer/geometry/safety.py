@@ -1,6 +1,6 @@
 """A plan's safety as geometry: the stuck-payload branch, the fire plume, the conventional ghost.
 
-Pure functions of a ``schemas.Plan`` (issue 18; docs/design.md), in the plan's
+Pure functions of a ``schemas.Plan`` (docs/design.md), in the plan's
 frame (ENU, origin at the target on the terrain), so :mod:`viewer.views.safety`
 only puts them on screen.
 

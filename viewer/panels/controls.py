@@ -48,7 +48,9 @@ _NODES = schemas.Nodes.model_validate({})
 _SAFETY = schemas.Safety.model_validate({})
 _FIRE_ZONE = schemas.FireZone.model_validate({})
 DEFAULT_CONTACT_BOUND = 1e-3
-"""The risk bound the control offers when ticked: the issue's example, 1e-3."""
+"""The risk bound the control offers when ticked: the risk box's default warning threshold
+(:data:`viewer.text.risk.CONTACT_THRESHOLD`), so the bound asked for and the level warned
+about agree."""
 DEFAULT_FIRE_RADIUS_M = 5.0
 """The radius the control offers when the operator sets one (the default zone of an
 immediate release: half of no footprint plus the 5 m margin)."""
@@ -100,7 +102,7 @@ class ControlValues:
     nodes_release: int = _NODES.release
     nodes_recovery: int = _NODES.recovery
     deadline_s: float = 10.0
-    # Safety (issue 18): the stuck-payload branch, the risk bound, the fire zone.
+    # Safety: the stuck-payload branch, the risk bound, the fire zone.
     failsafe: bool = False
     risk_bounded: bool = False
     max_ground_contact_probability: float = DEFAULT_CONTACT_BOUND
@@ -382,7 +384,7 @@ class ControlPanel:
             self._number("min_clearance_m", "Min clearance (m)", v.min_clearance_m, 0.5)
 
     def _build_safety(self, v: ControlValues) -> None:
-        """Issue 18's modes: the stuck-payload branch, the risk bound, the fire zone."""
+        """The safety modes: the stuck-payload branch, the risk bound, the fire zone."""
         gui = self._gui
         self.safety_folder = gui.add_folder("Safety", expand_by_default=False)
         with self.safety_folder:

@@ -12,7 +12,8 @@ import html
 import schemas
 
 CONTACT_THRESHOLD = 1e-3
-"""Ground-contact probability above which the risk box warns (the issue's default)."""
+"""Ground-contact probability above which the risk box warns, until the operator sets
+another; the risk bound the Safety folder offers is the same number."""
 WARNING_COLOR = "#c0392b"
 CALM_COLOR = "#2e7d32"
 LOOPS = (

@@ -1,5 +1,5 @@
 """A plan's safety in words: the fire zone, the exposure against the conventional drop,
-the stuck-payload branch and the risk bound (issue 18).
+the stuck-payload branch and the risk bound.
 
 Rows of (label, value), as :mod:`viewer.text.summary` lays out the rest, so the
 browser test can read them back against the plan the API returns. The
@@ -116,7 +116,7 @@ def risk_bound_text(plan: schemas.Plan) -> str:
 
 
 def safety_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
-    """The summary's rows of issue 18, in reading order."""
+    """The summary's safety rows, in reading order."""
     return [
         ("Fire zone", fire_zone_text(plan)),
         ("Exposure", exposure_text(plan.exposure)),
