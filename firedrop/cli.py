@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import logging
 import os
 import sys
 from pathlib import Path
@@ -560,42 +559,23 @@ def _quiet_seconds(text: str) -> float:
 
 
 def _run_view(args: argparse.Namespace) -> int:
-    from server.core.config import is_loopback
-
-    if not is_loopback(args.host) and not args.allow_remote:
-        print(
-            f"firedrop view: refusing to serve the viewer on {args.host}: it has no login of its "
-            "own (viser has none), and anyone who reaches it plans and deletes with its API key. "
-            "Bind 127.0.0.1 and reach it through an SSH tunnel, or put it behind your own "
-            "authenticating proxy and pass --allow-remote",
-            file=sys.stderr,
-        )
-        return 2
-    if importlib.util.find_spec("viser") is None:
-        print(
-            "firedrop view: the viewer needs viser, which this install lacks: "
-            "pip install 'firedrop[viewer]' (the service image has no viewer: use the viewer "
-            "image, `docker build --target viewer`)",
-            file=sys.stderr,
-        )
-        return 2
-    from server.core.logs import configure as configure_logs
-
-    configure_logs("info")
-    if args.allow_remote and not is_loopback(args.host):
-        logging.getLogger("firedrop.viewer").warning(
-            "viewer on %s WITHOUT access control of its own (--allow-remote): anyone who reaches "
-            "it can plan with its API key; keep it behind an authenticating proxy",
-            args.host,
-        )
-    from viewer.app import run
-
+    """Become ``python -m viewer`` with this command's options (it makes the checks): the
+    command line starts the viewer through its entry point and never imports it."""
+    command = [sys.executable, "-m", "viewer", "--server", args.server]
+    command += ["--host", args.host, "--port", str(args.port)]
+    if args.allow_remote:
+        command.append("--allow-remote")
+    if args.no_banner:
+        command.append("--no-banner")
+    if args.replan_quiet_s is not None:
+        command += ["--replan-quiet-s", repr(args.replan_quiet_s)]
+    env = dict(os.environ)
     if args.api_key:
-        os.environ["FIREDROP_API_KEY"] = args.api_key  # the viewer's client reads it
-    quiet = {} if args.replan_quiet_s is None else {"replan_quiet_s": args.replan_quiet_s}
-    return run(
-        server_url=args.server, host=args.host, port=args.port, banner=not args.no_banner, **quiet
-    )
+        env["FIREDROP_API_KEY"] = args.api_key  # not in argv, where ps would show it
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execve(sys.executable, command, env)
+    return 0  # not reached: execve replaces this process
 
 
 def main(argv: list[str] | None = None) -> int:

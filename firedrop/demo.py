@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     procs = [
         subprocess.Popen([*exe, "serve", "--host", "127.0.0.1", "--port", str(args.port)]),
         subprocess.Popen(
-            [*exe, "view", "--server", service_url, "--port", str(args.viewer_port), "--no-banner"]
+            [sys.executable, "-m", "viewer", "--server", service_url]
+            + ["--port", str(args.viewer_port), "--no-banner"]
         ),
     ]
     try:

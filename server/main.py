@@ -19,6 +19,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi_offline import FastAPIOffline
 from pydantic import ValidationError
 
+from schemas.logs import configure as configure_logging
 from server.api.plan_reuse import SolvesInFlight
 from server.api.routes import envelope, health, plans, trajectory
 from server.background_compile import compile_in_background
@@ -26,7 +27,6 @@ from server.core import problems
 from server.core.access_log import AccessLog
 from server.core.config import Settings, is_loopback
 from server.core.http_protocol import protocol_with
-from server.core.logs import configure as configure_logging
 from server.core.metrics import Metrics
 from server.core.middleware import AllowedHosts, BodyLimit, RequestMetrics
 from server.jobs import JobBoard
@@ -237,7 +237,7 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
         host=host,
         port=port,
         log_level=settings.log_level.lower(),
-        # Uvicorn's loggers go through server.core.logs; its access lines are AccessLog's.
+        # Uvicorn's loggers go through schemas.logs; its access lines are AccessLog's.
         log_config=None,
         access_log=False,
         timeout_graceful_shutdown=15,

@@ -1,6 +1,5 @@
 """``python -m viewer`` as a user runs it: a real process, its checks, its logs (viewer.cli)."""
 
-import logging
 import os
 import signal
 import subprocess
@@ -12,7 +11,6 @@ import httpx
 import pytest
 from fake_service import EnvelopeHttpService, free_port
 
-from viewer import logs
 from viewer.cli import is_loopback
 
 REPO = Path(__file__).resolve().parents[2]
@@ -169,19 +167,3 @@ def test_allow_remote_serves_says_where_and_warns_in_key_value_lines(tmp_path):
     text = log.read_text()
     assert code == 0, text
     assert "level=warning logger=firedrop.viewer" in text and "WITHOUT access control" in text
-
-
-def test_the_viewers_log_lines_are_the_services():
-    from server.core import logs as service_logs
-
-    try:
-        raise ValueError("a reason, with spaces")
-    except ValueError:
-        exc_info = sys.exc_info()
-    record = logging.LogRecord(
-        "firedrop.viewer", logging.WARNING, __file__, 1, "a %s", ("msg",), exc_info
-    )
-    record.fields = {"plan_id": "p-1", "solve_ms": 412.34567, "ok": True, "quote": 'say "x"'}
-    ours = logs.KeyValueFormatter().format(record)
-    assert ours == service_logs.KeyValueFormatter().format(record)
-    assert ours.startswith("ts=") and " level=warning logger=firedrop.viewer msg=" in ours

@@ -1,11 +1,12 @@
-"""One log format for firedrop, uvicorn and viser: ``key=value`` lines (logfmt).
+"""One log format for every firedrop process, uvicorn and viser: ``key=value`` lines (logfmt).
 
 Every line starts ``ts=... level=... logger=... msg=...``; a record's extra
 fields follow (``logger.info("...", extra={"fields": {"plan_id": ...}})``).
 Values with spaces, quotes or ``=`` are JSON-quoted, so a line splits back
-into its fields with ``parse_line``. ``configure`` (``firedrop serve`` and
-``view``) sends every logger through one stderr handler: firedrop's own,
-uvicorn's (started with ``log_config=None``) and viser's.
+into its fields with ``parse_line``. ``configure`` (``firedrop serve``, the
+viewer, the executor) sends every logger through one stderr handler: firedrop's
+own, uvicorn's (started with ``log_config=None``) and viser's. It lives with the
+contract because every process writes it and every reader parses it.
 """
 
 from __future__ import annotations
