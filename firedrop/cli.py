@@ -16,10 +16,6 @@ from typing import Any
 
 from firedrop import __version__
 
-MAX_QUIET_S = 10.0
-"""Longest rest ``firedrop view --replan-quiet-s`` accepts: beyond it a drag looks dead."""
-
-
 EPILOG = """\
 examples:
   firedrop plan scenario.json --out-dir plans/            plan locally, one JSON per file
@@ -320,37 +316,14 @@ def _add_serve(sub: Any) -> None:
 
 
 def _add_view(sub: Any) -> None:
-    view = _command(
-        sub,
+    view = sub.add_parser(
         "view",
-        "run the operator viewer (browser), a client of the service",
-        "  firedrop view --server http://127.0.0.1:8000\n"
-        "  ssh -L 8080:127.0.0.1:8080 field-laptop   # reach a remote viewer safely\n",
-        _run_view,
+        help="run the operator viewer (browser), a client of the service",
+        add_help=False,  # --help is the viewer's own: its options are defined there
+        prefix_chars="\0",  # every argument, options and --help among them, goes through
     )
-    view.add_argument("--server", default=DEFAULT_SERVER, help="the planning service")
-    view.add_argument(
-        "--host", default="127.0.0.1", help="address to bind (loopback only unless --allow-remote)"
-    )
-    view.add_argument("--port", type=int, default=8080, help="port to bind")
-    view.add_argument("--api-key", help="the service's API key (default: FIREDROP_API_KEY)")
-    view.add_argument(
-        "--allow-remote",
-        action="store_true",
-        help="bind a non-loopback address: the viewer has no login of its own, so anyone who "
-        "reaches the port plans with its API key; only behind your own access control",
-    )
-    view.add_argument(
-        "--no-banner",
-        action="store_true",
-        help="no start-up line with the URL (firedrop demo prints both URLs once both are up)",
-    )
-    view.add_argument(
-        "--replan-quiet-s",
-        type=_quiet_seconds,
-        help="seconds the controls must rest before a background re-plan (default 0.6); "
-        "longer on a slow link",
-    )
+    view.add_argument("viewer_args", nargs=argparse.REMAINDER)
+    view.set_defaults(run=_run_view)
 
 
 def _add_demo(sub: Any) -> None:
@@ -545,36 +518,13 @@ def _run_serve(args: argparse.Namespace) -> int:
     return run(host=args.host, port=args.port)
 
 
-def _quiet_seconds(text: str) -> float:
-    try:
-        seconds = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if not 0.0 <= seconds <= MAX_QUIET_S:
-        raise argparse.ArgumentTypeError(
-            f"{seconds:g} s is outside 0-{MAX_QUIET_S:g} s: give a rest of at most "
-            f"{MAX_QUIET_S:g} s (0 re-plans on every change)"
-        )
-    return seconds
-
-
 def _run_view(args: argparse.Namespace) -> int:
-    """Become ``python -m viewer`` with this command's options (it makes the checks): the
-    command line starts the viewer through its entry point and never imports it."""
-    command = [sys.executable, "-m", "viewer", "--server", args.server]
-    command += ["--host", args.host, "--port", str(args.port)]
-    if args.allow_remote:
-        command.append("--allow-remote")
-    if args.no_banner:
-        command.append("--no-banner")
-    if args.replan_quiet_s is not None:
-        command += ["--replan-quiet-s", repr(args.replan_quiet_s)]
-    env = dict(os.environ)
-    if args.api_key:
-        env["FIREDROP_API_KEY"] = args.api_key  # not in argv, where ps would show it
+    """Become ``python -m viewer`` with this command's arguments: the viewer defines its
+    options and makes its checks, and the command line never imports it."""
+    env = {**os.environ, "FIREDROP_VIEWER_PROG": "firedrop view"}
     sys.stdout.flush()
     sys.stderr.flush()
-    os.execve(sys.executable, command, env)
+    os.execve(sys.executable, [sys.executable, "-m", "viewer", *args.viewer_args], env)
     return 0  # not reached: execve replaces this process
 
 

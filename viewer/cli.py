@@ -15,13 +15,14 @@ import logging
 import os
 import sys
 
-PROG = "python -m viewer"
+PROG_VARIABLE = "FIREDROP_VIEWER_PROG"
+"""The name the help gives the command: ``firedrop view`` sets it when it hands over."""
 MAX_QUIET_S = 10.0
 """Longest rest ``--replan-quiet-s`` accepts: beyond it a drag looks dead."""
 
 EXAMPLES = """\
 examples:
-  python -m viewer --server http://127.0.0.1:8000
+  {prog} --server http://127.0.0.1:8000
   ssh -L 8080:127.0.0.1:8080 field-laptop   # reach a remote viewer safely
 """
 REFUSAL = (
@@ -72,11 +73,12 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescrip
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The options of ``firedrop view``, by the same names, defaults and checks."""
+    """The viewer's options (``firedrop view`` hands its arguments to them unchanged)."""
+    prog = os.environ.get(PROG_VARIABLE) or "python -m viewer"
     parser = argparse.ArgumentParser(
-        prog=PROG,
+        prog=prog,
         description="Run the operator viewer (browser), a client of the service.",
-        epilog=EXAMPLES,
+        epilog=EXAMPLES.format(prog=prog),
         formatter_class=_HelpFormatter,
     )
     parser.add_argument(
