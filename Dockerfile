@@ -22,7 +22,7 @@ RUN useradd --create-home --uid 10001 firedrop \
     && mkdir -p /data /opt/firedrop/solvers \
     && chown firedrop:firedrop /data
 WORKDIR /app
-# The EGM96 geoid grid behind AMSL heights (flight/geoid.py): Debian's proj-data,
+# The EGM96 geoid grid behind AMSL heights (planner/terrain/geoid.py): Debian's proj-data,
 # read by the PROJ that pyproj's wheel bundles; nothing is downloaded at run time.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends proj-data \
@@ -68,7 +68,7 @@ COPY flight ./flight
 COPY server ./server
 # The geoid check fails the build if PROJ does not use the EGM96 grid.
 RUN pip install --no-deps . && firedrop --version \
-    && python -c "from server import geoid; assert geoid.available(), 'no EGM96 grid'"
+    && python -c "from planner.terrain import geoid; assert geoid.available(), 'no EGM96 grid'"
 USER firedrop
 VOLUME ["/data"]
 EXPOSE 8000

@@ -42,7 +42,7 @@ browser:
 		echo "warning: /usr/bin/chromium is missing; install Debian's chromium (root) or the browser tests fail"; \
 	fi
 
-# The EGM96 grid behind AMSL heights (flight/geoid.py); without it exports keep relative heights.
+# The EGM96 grid behind AMSL heights (planner/terrain/geoid.py); without it exports keep relative heights.
 geoid:
 	@if [ -f /usr/share/proj/egm96_15.gtx ]; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \

@@ -7,7 +7,7 @@ viewer alike:
 - :mod:`flight.finish`: the plan finished for flying (the flight stacks' limits added);
 - :mod:`flight.exports`: the export formats, dispatched by name (:func:`export`);
 - :mod:`flight.samples`: the plan on a fixed time grid; :mod:`flight.events` the release
-  and the end of flow as exact samples; :mod:`flight.geoid` heights above mean sea level;
+  and the end of flow as exact samples; :mod:`planner.terrain.geoid` heights above mean sea level;
 - :mod:`flight.stacks`: PX4 and ArduPilot limits, setpoints and parameter files;
 - :mod:`flight.missions`: the waypoint fallback as QGC and ArduPilot missions;
 - :mod:`flight.mavlink`: the setpoints sent over MAVLink.

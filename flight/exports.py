@@ -14,7 +14,7 @@ Samples are interpolated linearly from the plan's own trajectory (sampled
 at ``plan["dt_s"]``) onto the requested dt. Geodetic positions come from
 pymap3d on the WGS84 ellipsoid, about ``plan["request"]["target"]``; each
 height names its datum (``alt_ellipsoid_m``, ``alt_amsl_m`` above the EGM96
-geoid when ``flight.geoid`` has its grid, see ``plan_samples.GeodeticPoints``).
+geoid when ``planner.terrain.geoid`` has its grid, see ``plan_samples.GeodeticPoints``).
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from typing import Any
 
 from flight import dispatch
 from flight.events import event_name, with_events
-from flight.geoid import GEOID_MODEL
 from flight.missions.mission import MissionOptions
 from flight.missions.qgc import qgc_plan as qgc_plan_file
 from flight.samples import (
@@ -58,6 +57,10 @@ def trajectory_json(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 2
     """The trajectory as JSON samples at ``dt``, with WGS84 positions when there is a target."""
     samples = with_events(plan, resample(plan, dt, max_samples))
     lla = geodetic_points(plan, samples.position_m)
+    # Imported here: the geoid lives with the planner's terrain, and a plan without a
+    # target should not pay for importing the planner.
+    from planner.terrain.geoid import GEOID_MODEL
+
     rows = []
     for i in range(len(samples)):
         row: dict[str, Any] = {

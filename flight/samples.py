@@ -3,7 +3,7 @@
 :func:`resample` interpolates a plan's own trajectory (``schemas.Plan`` dumped)
 onto the requested dt; the helpers convert headings to PX4's and MRS's yaw,
 positions to WGS84 (pymap3d, about the request's target; heights above
-the ellipsoid and, with :mod:`flight.geoid`, above mean sea level), and rows to CSV.
+the ellipsoid and, with :mod:`planner.terrain.geoid`, above mean sea level), and rows to CSV.
 The exports (:mod:`flight.exports`) and the flight stacks
 (:mod:`flight.stacks`, :mod:`flight.missions`) build on this module and nothing here imports them.
 """
@@ -138,7 +138,7 @@ class GeodeticPoints:
     """WGS84 positions with their heights in every datum this server can give.
 
     ``alt_ellipsoid_m`` is the WGS84 ellipsoidal height, ``alt_amsl_m`` the
-    height above the EGM96 geoid (:mod:`flight.geoid`). Both are there when
+    height above the EGM96 geoid (:mod:`planner.terrain.geoid`). Both are there when
     the geoid grid is installed; without it only the request's own datum is.
     """
 
@@ -199,7 +199,7 @@ def geodetic_points(plan: dict[str, Any], enu_m: np.ndarray) -> GeodeticPoints |
         return None
     import pymap3d
 
-    from flight import geoid
+    from planner.terrain import geoid
 
     datum = target_datum(target)
     lat0, lon0 = float(target["lat_deg"]), float(target["lon_deg"])

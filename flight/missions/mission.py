@@ -8,7 +8,7 @@ optional takeoff climbs there to the entry height and the optional land
 comes down there.
 
 Heights are either above mean sea level (MAV_FRAME_GLOBAL, 0: the EGM96
-geoid of :mod:`flight.geoid`, or the request's own AMSL target) or above
+geoid of :mod:`planner.terrain.geoid`, or the request's own AMSL target) or above
 the home (MAV_FRAME_GLOBAL_RELATIVE_ALT, 3: right whatever the geoid is,
 provided the vehicle arms at that home). ``heights="amsl"`` needs an AMSL
 height; the default takes it when there is one and falls back to relative.
@@ -110,7 +110,7 @@ def _heights(options: MissionOptions, has_amsl: bool) -> str:
 
 def resolved_heights(plan: dict[str, Any], options: MissionOptions | None = None) -> str:
     """The heights a mission of this plan holds: "amsl" or "relative" (for its file name)."""
-    from flight import geoid
+    from planner.terrain import geoid
 
     target = target_of(plan) or {}
     has_amsl = geoid.available() or target.get("alt_datum") == "amsl"

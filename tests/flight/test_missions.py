@@ -16,7 +16,7 @@ from egm96_grid import undulation_m
 from flight_stack_plans import dive_plan
 from pymavlink import mavutil, mavwp
 
-from flight import geoid
+from planner.terrain import geoid
 from flight.exports import export
 from flight.missions.mission import MissionOptions
 from flight.samples import ExportError, geodetic_points
@@ -54,7 +54,7 @@ def test_undulation_is_the_grid_files(lat, lon):
 
 
 def test_without_the_grid_there_is_no_amsl(monkeypatch):
-    monkeypatch.setattr(geoid._local, "transformer", None, raising=False)
+    monkeypatch.setattr(geoid._local, "transformers", {geoid.EGM96: None}, raising=False)
     assert not geoid.available()
     with pytest.raises(geoid.GeoidUnavailable, match="proj-data"):
         geoid.undulation_m(0.0, 0.0)
@@ -79,7 +79,7 @@ def test_an_amsl_target_is_raised_by_the_undulation():
 
 
 def test_an_amsl_target_without_the_grid_stays_amsl(monkeypatch):
-    monkeypatch.setattr(geoid._local, "transformer", None, raising=False)
+    monkeypatch.setattr(geoid._local, "transformers", {geoid.EGM96: None}, raising=False)
     plan = _plan({**TARGET, "alt_datum": "amsl"})
     points = geodetic_points(plan, [[0.0, 0.0, 5.0]])
     assert points is not None and points.alt_ellipsoid_m is None

@@ -1,0 +1,13 @@
+"""Real sites: DEMs, their datums and local grids, obstacles, and a wind that changes with height.
+
+Reading a GeoTIFF DEM and naming its heights' datum (``dem``), the geoid
+(``geoid``), a local ENU grid about the target (``grid``) and the raw raster
+at full resolution in ENU (``surface``), the solver's interpolants as CasADi
+functions with parametric coefficients (``spline``), the planner's plane
+checked against a DEM (``plane``), WGS84 points and ENU (``coordinates``), a
+request's geodetic target and start as today's ENU fields (``request``),
+obstacles and keep-out zones from GeoJSON (``obstacles``) and their signed
+distances (``clearance``), and the wind profile (``wind_profile``).
+
+The room stands on ``planner.model`` and ``schemas`` and nothing above them.
+"""
