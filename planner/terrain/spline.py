@@ -110,12 +110,12 @@ def surface_function(nx: int, ny: int) -> ca.Function:
     )
 
 
-def _numeric(value: Any, like: Any) -> Any:
-    """A CasADi result as a float or an array shaped like the numeric input."""
-    if isinstance(value, ca.DM):
-        out = np.asarray(value, dtype=float).reshape(np.shape(like))
-        return float(out) if out.ndim == 0 else out
-    return value
+def _numeric(value: np.ndarray) -> Any:
+    return float(value) if value.ndim == 0 else value
+
+
+def _symbolic(*values: Any) -> bool:
+    return any(isinstance(v, ca.SX | ca.MX) for v in values)
 
 
 @dataclass(frozen=True)
@@ -149,12 +149,15 @@ class ProfileParameters(Generic[T]):
 
     def height_m(self, px: Any) -> Any:
         """The ground's height at ``p_x`` (a number, an array, or a CasADi symbol)."""
-        fn = profile_function(self.samples)
-        if isinstance(px, ca.SX | ca.MX):
+        if _symbolic(px, self.origin_m, self.coefficients):
+            fn = profile_function(self.samples)
             return fn(px, self.origin_m, self.step_m, self.coefficients)
-        flat = np.ravel(np.asarray(px, dtype=float))
-        many = fn.map(len(flat))(flat, self.origin_m, self.step_m, self.coefficients)
-        return _numeric(many, px)
+        # Numbers take scipy's evaluation of the same spline: CasADi's parametric B-spline
+        # costs O(coefficients) a point, fine in a solver's graph, slow for many points.
+        from scipy.interpolate import BSpline
+
+        u = np.clip((np.asarray(px, float) - self.origin_m) / self.step_m, 0, self.samples - 1)
+        return _numeric(BSpline(knots(self.samples), self.coefficients, DEGREE)(u))
 
 
 @dataclass(frozen=True)
@@ -184,13 +187,18 @@ class SurfaceParameters(Generic[T]):
 
     def height_m(self, east: Any, north: Any) -> Any:
         """The ground's height at (east, north): numbers, arrays or CasADi symbols."""
-        fn = surface_function(*self.shape)
         args = (self.east0_m, self.north0_m, self.step_m, self.coefficients)
-        if isinstance(east, ca.SX | ca.MX) or isinstance(north, ca.SX | ca.MX):
-            return fn(east, north, *args)
-        e, n = np.broadcast_arrays(np.asarray(east, float), np.asarray(north, float))
-        many = fn.map(e.size)(e.ravel(), n.ravel(), *args)
-        return _numeric(many, e)
+        if _symbolic(east, north, *args):
+            return surface_function(*self.shape)(east, north, *args)
+        from scipy.interpolate import NdBSpline  # numbers: as in ProfileParameters.height_m
+
+        nx, ny = self.shape
+        u = np.clip((np.asarray(east, float) - self.east0_m) / self.step_m, 0, nx - 1)
+        v = np.clip((np.asarray(north, float) - self.north0_m) / self.step_m, 0, ny - 1)
+        u, v = np.broadcast_arrays(u, v)
+        c = np.reshape(self.coefficients, (nx, ny), order="F")
+        spline = NdBSpline((np.array(knots(nx)), np.array(knots(ny))), c, DEGREE)
+        return _numeric(spline(np.stack((u, v), axis=-1)))
 
 
 def profile_along(
