@@ -12,6 +12,7 @@ from pydantic import ConfigDict, Field, model_validator
 from schemas._base import Strict, Vec3
 from schemas._exposure import ConventionalSettings, FireZone
 from schemas._risk import NO_RISK, RiskSettings, Uncertainty
+from schemas._site import GeodeticStart, Obstacles, WindProfile, wind_profile_problem
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
 
@@ -96,13 +97,32 @@ class Payload(Strict):
     )
 
 
-class Wind(Strict):
+class UniformWind(Strict):
     """Uniform wind parallel to the terrain; bearing is where it blows FROM."""
 
     speed_mps: float = Field(
         0.0, ge=0.0, le=40.0, description="Wind speed, m/s, uniform and parallel to the terrain"
     )
     from_bearing_deg: Bearing = 0.0
+
+
+class Wind(UniformWind):
+    """The wind over the site: uniform, or changing with height above the ground (``profile``;
+    speed_mps then holds at the profile's reference height)."""
+
+    profile: WindProfile | None = Field(
+        None,
+        description="How the wind changes with height: power_law, log_law or measured layers "
+        "(the `model` field); null: uniform",
+    )
+
+    @model_validator(mode="after")
+    def _profile_fits(self) -> "Wind":
+        speed_given = bool({"speed_mps", "from_bearing_deg"} & self.model_fields_set)
+        problem = wind_profile_problem(self.profile, speed_given)
+        if problem is not None:
+            raise ValueError(problem)
+        return self
 
 
 class Terrain(Strict):
@@ -119,14 +139,42 @@ class Environment(Strict):
     terrain: Terrain = Field(
         default_factory=Terrain, description="The terrain plane through the target"
     )
+    obstacles: Obstacles | None = Field(
+        None,
+        description="Obstacles and keep-out zones as a GeoJSON FeatureCollection (WGS84; "
+        "needs the request's target)",
+    )
 
 
 class Start(Strict):
-    """Where the manoeuvre begins: d behind the target along the heading, h above it."""
+    """Where the manoeuvre begins: d behind the target along the heading, h above it; or as
+    a WGS84 point, or as the bearing at which it lies from the target (either fixes the
+    heading: the vehicle flies from the start towards the target)."""
 
     distance_m: float = Field(40.0, ge=1.0, le=1000.0, description="d, horizontal")
     altitude_m: float = Field(25.0, ge=0.5, le=500.0, description="h, above the target")
     speed_mps: float = Field(0.0, ge=0.0, le=60.0, description="Ground speed along the heading")
+    bearing_from_target_deg: Bearing | None = Field(
+        None,
+        description="Where the start lies seen from the target, distance_m away: fixes the "
+        "heading to the opposite bearing",
+    )
+    position: GeodeticStart | None = Field(
+        None,
+        description="The start as a WGS84 point (needs the request's target): distance_m "
+        "and the heading follow from it, altitude_m too when it gives alt_m",
+    )
+
+    @model_validator(mode="after")
+    def _one_start_rule(self) -> "Start":
+        if self.position is not None and self.bearing_from_target_deg is not None:
+            raise ValueError("give position or bearing_from_target_deg, not both")
+        if self.position is not None and "distance_m" in self.model_fields_set:
+            raise ValueError("give position or distance_m, not both: the distance follows")
+        if self.position is not None and self.position.alt_m is not None:
+            if "altitude_m" in self.model_fields_set:
+                raise ValueError("give position.alt_m or altitude_m, not both")
+        return self
 
 
 class HeadingSector(Strict):
@@ -240,8 +288,11 @@ class GeodeticPoint(Strict):
     lon_deg: float = Field(
         ge=-180.0, le=180.0, description="WGS84 longitude of the target, degrees east"
     )
-    alt_m: float = Field(
-        0.0, ge=-500.0, le=9000.0, description="Height of the target's ground, in alt_datum"
+    alt_m: float | None = Field(
+        0.0,
+        ge=-500.0,
+        le=9000.0,
+        description="Height of the target's ground, in alt_datum; null: from the site's DEM",
     )
     alt_datum: Literal["ellipsoid", "amsl"] = Field(
         "ellipsoid",
@@ -355,7 +406,7 @@ class ReplanRequest(Strict):
     )
 
     state: VehicleState = Field(description="The vehicle's state now, from which to re-plan")
-    wind: Wind | None = Field(
+    wind: UniformWind | None = Field(
         None, description="The wind measured now; null keeps the stored plan's wind"
     )
     risk: RiskSettings = Field(

@@ -101,6 +101,9 @@ def _leaves(model: type[BaseModel], path: tuple = ()) -> list[tuple[tuple, dict,
     """(path, tags to send along the path, field) of every leaf field of ``model``."""
     leaves = []
     for name, field in model.model_fields.items():
+        if get_origin(field.annotation) is list:  # a list (of models too) is one leaf
+            leaves.append(((*path, name), {}, field))
+            continue
         arms = [a for a in get_args(field.annotation) if a is not type(None)] or [field.annotation]
         models = [a for a in arms if isinstance(a, type) and issubclass(a, BaseModel)]
         if not models:
@@ -218,7 +221,8 @@ def test_the_planner_refuses_what_the_schema_refuses_naming_the_same_fields(draw
     request, broken_loc = drawn
     schema = _schema_errors(request)
     assert schema is not None, f"the schema accepted {broken_loc} = a refused value"
-    assert broken_loc in [loc for loc, _ in schema]
+    # A list's refusal may name its items (``features.0``) rather than the list.
+    assert any(loc == broken_loc or loc.startswith(broken_loc + ".") for loc, _ in schema)
     assert _planner_errors(request) == schema
 
 

@@ -18,6 +18,7 @@ from planner.model.scenario import Scenario
 
 def check_scenario(scenario: Scenario) -> None:
     """Raise :class:`ScenarioError` if no heading allowed can be flown at all."""
+    _check_site_fields(scenario)
     vehicle = scenario.vehicle
     thrust = vehicle.usable_thrust_n
     weight = scenario.loaded_mass_kg * GRAVITY_MPS2
@@ -55,6 +56,52 @@ def check_scenario(scenario: Scenario) -> None:
     if not fixed:
         message = "no allowed heading can be flown: " + message
     raise ScenarioError(loc, message, value, limit)
+
+
+UNFLOWN_SITE_FIELDS = (
+    (
+        "environment.wind.profile",
+        "a wind that changes with height",
+        "remove it to plan with the uniform wind speed_mps",
+    ),
+    (
+        "environment.obstacles",
+        "obstacles and keep-out zones",
+        "remove them, and keep clear of them by the heading and the start",
+    ),
+    (
+        "start.position",
+        "a start given as a WGS84 point",
+        "give start.distance_m and constraints.heading_deg (planner.terrain.request "
+        "converts a point)",
+    ),
+    (
+        "start.bearing_from_target_deg",
+        "a start given as a bearing from the target",
+        "give constraints.heading_deg, the opposite bearing",
+    ),
+    (
+        "target.alt_m",
+        "a target height taken from a DEM (alt_m null)",
+        "give the height of the target's ground",
+    ),
+)
+"""Request fields the schema takes and the planner does not fly yet: a plan that ignored
+them would be a plan for another site, so it is refused instead."""
+
+
+def _check_site_fields(scenario: Scenario) -> None:
+    env, start, target = scenario.environment, scenario.start, scenario.target
+    given = {
+        "environment.wind.profile": env.wind.profile is not None,
+        "environment.obstacles": bool(env.obstacles and env.obstacles.get("features")),
+        "start.position": start.position is not None,
+        "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
+        "target.alt_m": target is not None and target.alt_m is None,
+    }
+    for loc, what, hint in UNFLOWN_SITE_FIELDS:
+        if given[loc]:
+            raise ScenarioError(loc, f"{what} is not planned yet: {hint}", None, None)
 
 
 def _check_time_budget(scenario: Scenario) -> None:

@@ -32,10 +32,14 @@ class Payload:
 
 @dataclass(frozen=True)
 class Wind:
-    """Uniform wind parallel to the terrain; the bearing is where it blows FROM."""
+    """Uniform wind parallel to the terrain; the bearing is where it blows FROM.
+
+    ``profile`` is the request's ``schemas.WindProfile`` as JSON (None: uniform);
+    :mod:`planner.terrain.wind_profile` reads it."""
 
     speed_mps: float = 0.0
     from_bearing_deg: float = 0.0
+    profile: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -48,17 +52,25 @@ class Terrain:
 
 @dataclass(frozen=True)
 class Environment:
+    """Wind and terrain; ``obstacles`` is the request's GeoJSON FeatureCollection as JSON
+    (``schemas.Obstacles``; :mod:`planner.terrain.obstacles` reads it)."""
+
     wind: Wind = field(default_factory=Wind)
     terrain: Terrain = field(default_factory=Terrain)
+    obstacles: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True)
 class Start:
-    """Start point: d behind the target along the heading, h above it, speed along it."""
+    """Start point: d behind the target along the heading, h above it, speed along it; or
+    the bearing at which it lies from the target, or a WGS84 point (``schemas.GeodeticStart``
+    as JSON), which :mod:`planner.terrain.request` turns into the ENU fields."""
 
     distance_m: float = 40.0
     altitude_m: float = 25.0
     speed_mps: float = 0.0
+    bearing_from_target_deg: float | None = None
+    position: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -141,7 +153,8 @@ class Target:
 
     lat_deg: float
     lon_deg: float
-    alt_m: float = 0.0
+    alt_m: float | None = 0.0
+    """None: the site's DEM gives it (:mod:`planner.terrain.request`)."""
     alt_datum: str = "ellipsoid"
 
 
@@ -189,7 +202,11 @@ class Scenario:
         return cls(
             payload=Payload(request.payload.mass_kg, _release(request.payload.release)),
             vehicle=vehicle_of(request.vehicle),
-            environment=Environment(_plain(Wind, env.wind), _plain(Terrain, env.terrain)),
+            environment=Environment(
+                _plain(Wind, env.wind),
+                _plain(Terrain, env.terrain),
+                None if env.obstacles is None else env.obstacles.model_dump(),
+            ),
             start=_plain(Start, request.start),
             constraints=Constraints(
                 rules.min_clearance_m,

@@ -90,5 +90,6 @@ def in_datum(
 
 def horizontal_enu(origin: Origin, lat_deg: Any, lon_deg: Any) -> tuple[np.ndarray, np.ndarray]:
     """East and north (m) of WGS84 points, taken at the origin's height."""
-    east, north, _ = enu_of(origin, lat_deg, lon_deg, np.full_like(np.asarray(lat_deg, float), origin.h_ellipsoid_m))
+    h = np.full_like(np.asarray(lat_deg, dtype=float), origin.h_ellipsoid_m)
+    east, north, _ = enu_of(origin, lat_deg, lon_deg, h)
     return np.asarray(east, dtype=float), np.asarray(north, dtype=float)

@@ -120,7 +120,9 @@ def _refuse_gaps(surface: Surface, east: np.ndarray, north: np.ndarray, heights)
     on = _on_raster(surface, east, north)
     if (gaps & ~on).any():
         short = _shortfalls(east, north, on)
-        parts = [f"{need:.0f} m {d} of the target (it reaches {got:.0f} m)" for d, need, got in short]
+        parts = [
+            f"{need:.0f} m {d} of the target (it reaches {got:.0f} m)" for d, need, got in short
+        ]
         raise CoverageError(
             "dem",
             "does not cover the manoeuvre: it must reach " + ", ".join(parts) + "; give a DEM "

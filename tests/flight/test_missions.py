@@ -16,10 +16,10 @@ from egm96_grid import undulation_m
 from flight_stack_plans import dive_plan
 from pymavlink import mavutil, mavwp
 
-from planner.terrain import geoid
 from flight.exports import export
 from flight.missions.mission import MissionOptions
 from flight.samples import ExportError, geodetic_points
+from planner.terrain import geoid
 from schemas import GeodeticPoint
 
 TARGET = {"lat_deg": 5.0, "lon_deg": 78.0, "alt_m": 30.0}  # South of India: N = -104.7 m.

@@ -40,7 +40,9 @@ def test_a_compound_crs_says_its_datum_and_wins_over_none():
 
 
 def test_a_datum_the_file_contradicts_is_refused():
-    error = _refusal(tiff_bytes(np.zeros((8, 8)), SMALL, "EPSG:32633+5773"), vertical_datum="egm2008")
+    error = _refusal(
+        tiff_bytes(np.zeros((8, 8)), SMALL, "EPSG:32633+5773"), vertical_datum="egm2008"
+    )
     assert error.loc == "vertical_datum" and "egm96" in error.message
 
 

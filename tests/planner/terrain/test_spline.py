@@ -144,7 +144,9 @@ def test_the_plane_flies_into_a_ridge_the_dem_has():
     # 12 exp(-((n + 22) / 10)^2) >= 3 between n = -22 -+ 10 sqrt(ln 4) = -33.8 .. -10.2.
     assert strike.px_from_m == pytest.approx(-33.8, abs=0.6)
     assert strike.px_to_m == pytest.approx(-10.2, abs=0.6)
-    assert strike.depth_m == pytest.approx(9.0, abs=0.2) and strike.worst_px_m == pytest.approx(-22.0, abs=0.6)
+    assert strike.depth_m == pytest.approx(9.0, abs=0.2) and strike.worst_px_m == pytest.approx(
+        -22.0, abs=0.6
+    )
     assert "would hit the DEM" in check.describe() and "before the target" in check.describe()
     # Along the ridge (east) the plane is clear.
     assert plane_against_dem(surface, Terrain(0.0, 0.0), 90.0, 3.0, -60.0, 60.0).clear
