@@ -61,7 +61,8 @@ class Dem:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.heights_m.shape  # type: ignore[return-value]
+        rows, cols = self.heights_m.shape
+        return (rows, cols)
 
     @property
     def pixel_size(self) -> tuple[float, float]:

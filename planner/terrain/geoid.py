@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import threading
+import warnings
 from typing import Any
 
 import numpy as np
@@ -86,7 +87,10 @@ def _transformer(model: str = EGM96) -> Any | None:
             _setup()
             from pyproj.transformer import TransformerGroup
 
-            group = TransformerGroup(SOURCE_CRS, TARGET_CRSS[model], always_xy=True)
+            with warnings.catch_warnings():
+                # A missing grid is what best_available says; pyproj's warning repeats it.
+                warnings.simplefilter("ignore", UserWarning)
+                group = TransformerGroup(SOURCE_CRS, TARGET_CRSS[model], always_xy=True)
             best = group.transformers[0] if group.best_available and group.transformers else None
             if best is not None and "ballpark" in best.description.lower():
                 best = None  # Only the N = 0 fallback: no grid.

@@ -125,6 +125,7 @@ def _polygon(feature: schemas.ObstacleFeature, origin: Origin, where: str) -> An
     import shapely
     from shapely.validation import explain_validity
 
+    assert isinstance(feature.geometry, schemas.PolygonGeometry)
     rings = [_enu_ring(ring, origin) for ring in feature.geometry.coordinates]
     polygon = shapely.Polygon(rings[0], rings[1:])
     if not polygon.is_valid:
@@ -185,6 +186,7 @@ def _highest_ground(polygon: Any, ground: Ground) -> float:
 def _wire(feature, origin: Origin, ground: Ground, name: str, where: str) -> Wire:
     import shapely
 
+    assert isinstance(feature.geometry, schemas.LineStringGeometry)
     plane = _enu_ring(feature.geometry.coordinates, origin)
     line = shapely.LineString(plane)
     radius = float(feature.properties.radius_m)

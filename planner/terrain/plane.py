@@ -92,11 +92,11 @@ def plane_against_dem(
     re, rn = terrain_gradient(terrain)
     px = np.arange(px_from_m, px_to_m + step_m / 2, step_m)
     plane = px * (sx * re + sy * rn)
-    ground = np.asarray(ground.height_m(px * sx, px * sy), dtype=float)
-    if not np.isfinite(ground).all():
+    heights = np.asarray(ground.height_m(px * sx, px * sy), dtype=float)
+    if not np.isfinite(heights).all():
         raise ValueError("the ground has no height somewhere along the heading")
-    excess = ground - (plane + clearance_m)
-    return PlaneCheck(heading_deg, clearance_m, px, plane, ground, _strikes(px, excess))
+    excess = heights - (plane + clearance_m)
+    return PlaneCheck(heading_deg, clearance_m, px, plane, heights, _strikes(px, excess))
 
 
 def _strikes(px: np.ndarray, excess: np.ndarray) -> tuple[Strike, ...]:

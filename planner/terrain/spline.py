@@ -141,7 +141,8 @@ class ProfileParameters(Generic[T]):
         return cls(p[0], p[1], p[2 : 2 + samples])
 
     def pack(self) -> np.ndarray:
-        return np.concatenate(([self.origin_m, self.step_m], self.coefficients)).astype(float)
+        head = np.array([self.origin_m, self.step_m], dtype=float)
+        return np.concatenate((head, np.asarray(self.coefficients, dtype=float)))
 
     @property
     def samples(self) -> int:
@@ -149,9 +150,9 @@ class ProfileParameters(Generic[T]):
 
     def height_m(self, px: Any) -> Any:
         """The ground's height at ``p_x`` (a number, an array, or a CasADi symbol)."""
-        if _symbolic(px, self.origin_m, self.coefficients):
-            fn = profile_function(self.samples)
-            return fn(px, self.origin_m, self.step_m, self.coefficients)
+        args: tuple[Any, ...] = (self.origin_m, self.step_m, self.coefficients)
+        if _symbolic(px, *args):
+            return profile_function(self.samples)(px, *args)
         # Numbers take scipy's evaluation of the same spline: CasADi's parametric B-spline
         # costs O(coefficients) a point, fine in a solver's graph, slow for many points.
         from scipy.interpolate import BSpline
@@ -182,12 +183,12 @@ class SurfaceParameters(Generic[T]):
         return cls(p[0], p[1], p[2], p[3 : 3 + shape[0] * shape[1]], shape)
 
     def pack(self) -> np.ndarray:
-        head = [self.east0_m, self.north0_m, self.step_m]
-        return np.concatenate((head, np.ravel(self.coefficients))).astype(float)
+        head = np.array([self.east0_m, self.north0_m, self.step_m], dtype=float)
+        return np.concatenate((head, np.ravel(np.asarray(self.coefficients, dtype=float))))
 
     def height_m(self, east: Any, north: Any) -> Any:
         """The ground's height at (east, north): numbers, arrays or CasADi symbols."""
-        args = (self.east0_m, self.north0_m, self.step_m, self.coefficients)
+        args: tuple[Any, ...] = (self.east0_m, self.north0_m, self.step_m, self.coefficients)
         if _symbolic(east, north, *args):
             return surface_function(*self.shape)(east, north, *args)
         from scipy.interpolate import NdBSpline  # numbers: as in ProfileParameters.height_m

@@ -36,7 +36,9 @@ def test_the_targets_height_is_the_four_pixels_bilinear(surface):
     lat, lon = TARGET
     with rasterio.open(SAMPLE) as dataset:
         heights = dataset.read(1).astype(float)
-        col, row = ~dataset.transform * (lon, lat)
+        inverse = ~dataset.transform
+        col = inverse.a * lon + inverse.b * lat + inverse.c
+        row = inverse.d * lon + inverse.e * lat + inverse.f
     r, c = row - 0.5, col - 0.5
     i, j = int(np.floor(r)), int(np.floor(c))
     fr, fc = r - i, c - j
