@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.terrain.coordinates import AbsoluteHeight, Origin, bearing_distance
+from planner.terrain.coordinates import AbsoluteHeight, Origin, bearing_distance, geodetic_of
 from planner.terrain.dem import bilinear_pixels
 from planner.terrain.errors import CoverageError
 from planner.terrain.surface import Surface
@@ -145,8 +145,6 @@ def _refuse_gaps(surface: Surface, east: np.ndarray, north: np.ndarray, heights)
 def _on_raster(surface: Surface, east: np.ndarray, north: np.ndarray) -> np.ndarray:
     """Whether each ENU point lies within the raster's pixel centres (data or not)."""
     import pyproj
-
-    from planner.terrain.coordinates import geodetic_of
 
     lat, lon, _ = geodetic_of(surface.origin, east, north, np.zeros_like(east))
     to_dem = pyproj.Transformer.from_crs("EPSG:4326", surface.dem.crs, always_xy=True)

@@ -21,7 +21,7 @@ payload must reach the target's ground, so no obstacle may stand within
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -67,7 +67,8 @@ class SiteObstacles:
     prisms: tuple[Prism, ...] = ()
     wires: tuple[Wire, ...] = ()
     no_fly: tuple[NoFly, ...] = ()
-    names: tuple[str, ...] = field(default=())
+    names: tuple[str, ...] = ()
+    """Every feature's name, in the collection's order (a plan names those that bind)."""
 
     def __len__(self) -> int:
         return len(self.prisms) + len(self.wires) + len(self.no_fly)

@@ -17,11 +17,12 @@ parameters. The coefficients are fitted here, in numbers, as the
 not-a-knot cubic interpolant of the samples (scipy's ``make_interp_spline``,
 axis by axis for the surface): the spline passes through every sample.
 ``casadi.interpolant(..., "bspline", ...)`` with its values as a parameter
-was measured and set aside: it refits the spline inside every call (0.6 s a
-call for a 120 x 120 grid). The functions are ``never_inline`` so that the
-planner's SX graphs embed them as call nodes (an MX B-spline cannot be
-expanded to SX); jacobians and hessians of the position work through them,
-derivatives with respect to the coefficients do not (they are parameters).
+was set aside: it refits the spline from the values inside every call, a
+linear solve over the whole grid per evaluation (docs/sites.md). The
+functions are ``never_inline`` so that the planner's SX graphs embed them
+as call nodes (an MX B-spline cannot be expanded to SX); jacobians and
+hessians with respect to the position work through them, derivatives with
+respect to the coefficients do not (they are parameters).
 
 Outside the samples the position is clamped: the ground keeps the edge's
 height (:func:`~planner.terrain.grid.manoeuvre_extent` makes the grid
