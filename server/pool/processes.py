@@ -47,15 +47,16 @@ log = logging.getLogger("firedrop.pool")
 _RESTART_BACKOFF_MAX_S = 30.0
 
 SHAPE_BUILD_ALLOWANCE_S = 30.0
-"""Added to a task's kill time while its worker builds a problem (a build takes 0.2-3 s,
-more for the largest node counts); once built, only the time it took stays added. A
-build is not the plan's solve budget."""
+"""Added to a task's kill time while its worker builds a problem, far above any build, so
+that no build is mistaken for a stuck solve; once built, only the time it took stays
+added. A build is not the plan's solve budget."""
 
 MAX_BUILDS_ALLOWED = 12
 """Builds one task may announce: a plan and its conventional drop each need up to three
 problems and the heading search's two solver variants
-(planner.search.problems.ProblemCache.prepare), built once each: 10 (a cold 58-node plan
-announced 8, 2026-12-18); announcements past 12 extend nothing."""
+(planner.search.problems.ProblemCache.prepare), built once each, 10 at most. The cap
+sits above that so an honest cold plan gets every allowance, and bounds what a worker
+can add to its kill time: announcements past 12 extend nothing."""
 
 IDLE_CHECK_S = 0.5
 """How often an idle slot checks that its worker still lives."""

@@ -43,8 +43,9 @@ RAY_MISSING = (
 ATTEMPTS = 2
 """A task whose actor dies is run once more on the restarted actor, then fails."""
 START_TIMEOUT_S = 300.0
-"""An actor's start: placed on a node, Ray and the planner imported, the solvers built
-(40-60 s on 2 busy cores here, 3 minutes seen when they were very busy)."""
+"""An actor's start: placed on a node, Ray and the planner imported, the solvers built.
+Minutes, not seconds: on a loaded machine an actor shares its cores with Ray's daemons
+and the other actors' warm-ups, and an actor that runs out of this time is killed."""
 BOARD_TIMEOUT_S = 2.0
 """How long the pool waits for the board of builds when a task's kill time comes."""
 

@@ -85,8 +85,9 @@ def run_task(
     """Solve one task: ``(task_id, "ok" | "scenario" | "error", body, solve_ms)``.
 
     ``announce`` is called with None before each problem the plan builds and with
-    its seconds once built, so the pool does not count a build (0.2-3 s, once per
-    shape) against the plan's deadline. Never raises for the planner's sake.
+    its seconds once built, so the pool does not count a build (once per shape, as
+    long as the machine makes it) against the plan's deadline. Never raises for the
+    planner's sake.
     """
     from planner import ScenarioError
 

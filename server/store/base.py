@@ -86,6 +86,15 @@ class StoreUnavailable(StoreError):
     pass
 
 
+def health_of(error: StoreError) -> StoreHealth:
+    """The health a store reports once a call failed with ``error``."""
+    if isinstance(error, StoreReadOnly):
+        return "read_only"
+    if isinstance(error, StoreFull):
+        return "full"
+    return "unavailable"
+
+
 class PlanStore(Protocol):
     def put(self, record: PlanRecord) -> None:
         """Store a plan durably (committed before it returns), or raise ``StoreError``."""

@@ -29,13 +29,11 @@ from server.store.base import (
     StoreHealth,
     StoreReadOnly,
     StoreUnavailable,
+    health_of,
 )
 from server.store.postgres_jobs import PostgresJobQueue
-from server.store.postgres_rows import FULL_PLAN_COLUMNS, insert_plan
-from server.store.postgres_rows import PLAN_COLUMNS as _COLUMNS
-from server.store.postgres_rows import aware as _aware
-from server.store.postgres_rows import plan_record as _record
 from server.store.postgres_schema import migrate
+from server.store.rows import POSTGRES, insert_plan, listing, plan_columns, plan_record
 
 log = logging.getLogger("firedrop.store")
 
@@ -87,14 +85,6 @@ def classify(exc: psycopg.Error, where: str) -> StoreError:
         "the PostgreSQL plan store failed (the service log says how); try again, and check "
         "the database if it repeats"
     )
-
-
-def health_of(error: StoreError) -> StoreHealth:
-    if isinstance(error, StoreReadOnly):
-        return "read_only"
-    if isinstance(error, StoreFull):
-        return "full"
-    return "unavailable"
 
 
 class PostgresPlanStore(PostgresJobQueue):
@@ -169,23 +159,24 @@ class PostgresPlanStore(PostgresJobQueue):
 
     def put(self, record: PlanRecord) -> None:
         with self._connection(write=True) as db, db.transaction():
-            insert_plan(db, record)
+            insert_plan(db.execute, POSTGRES, record)
+
+    def _read(self, sql: str, args: tuple[Any, ...]) -> list[tuple[Any, ...]]:
+        """The rows of one query on a pooled connection."""
+        with self._connection() as db:
+            return db.execute(sql.encode(), args).fetchall()
 
     def get(self, plan_id: str) -> PlanRecord | None:
-        with self._connection() as db:
-            row = db.execute(
-                f"SELECT {FULL_PLAN_COLUMNS} FROM plans WHERE id = %s", (plan_id,)
-            ).fetchone()
-        return _record(row) if row else None
+        rows = self._read(f"SELECT {plan_columns(POSTGRES)} FROM plans WHERE id = %s", (plan_id,))
+        return plan_record(POSTGRES, rows[0]) if rows else None
 
     def find_reusable(self, request_key: str) -> PlanRecord | None:
-        with self._connection() as db:
-            row = db.execute(
-                f"SELECT {FULL_PLAN_COLUMNS} FROM plans WHERE request_key = %s "
-                "ORDER BY seq DESC LIMIT 1",
-                (request_key,),
-            ).fetchone()
-        return _record(row) if row else None
+        rows = self._read(
+            f"SELECT {plan_columns(POSTGRES)} FROM plans WHERE request_key = %s "
+            "ORDER BY seq DESC LIMIT 1",
+            (request_key,),
+        )
+        return plan_record(POSTGRES, rows[0]) if rows else None
 
     def list(
         self,
@@ -197,32 +188,17 @@ class PostgresPlanStore(PostgresJobQueue):
         status: str | None = None,
         stored_after: int | None = None,
     ) -> list[PlanRecord]:
-        where: list[str] = []
-        args: list[Any] = []
-        if stored_after is not None:
-            where.append("seq > %s")
-            args.append(stored_after)
-        if before is not None:
-            where.append("(created_at, id) < (%s, %s)")
-            args += [_aware(before[0]), before[1]]
-        if since is not None:
-            where.append("created_at >= %s")
-            args.append(_aware(since))
-        if until is not None:
-            where.append("created_at < %s")
-            args.append(_aware(until))
-        if status is not None:
-            where.append("status = %s")
-            args.append(status)
-        sql = f"SELECT {_COLUMNS}, '', seq FROM plans"
-        if where:
-            sql += " WHERE " + " AND ".join(where)
-        order = "seq ASC" if stored_after is not None else "created_at DESC, id DESC"
-        sql += f" ORDER BY {order} LIMIT %s"
-        args.append(limit)
-        with self._connection() as db:
-            rows = db.execute(sql.encode(), args).fetchall()
-        return [_record(row) for row in rows]
+        sql, args = listing(
+            POSTGRES,
+            seq="seq",
+            limit=limit,
+            before=before,
+            since=since,
+            until=until,
+            status=status,
+            stored_after=stored_after,
+        )
+        return [plan_record(POSTGRES, row) for row in self._read(sql, args)]
 
     def delete(self, plan_id: str) -> bool:
         with self._connection(write=True) as db:
@@ -230,9 +206,7 @@ class PostgresPlanStore(PostgresJobQueue):
         return cursor.rowcount > 0
 
     def count(self) -> int:
-        with self._connection() as db:
-            row = db.execute("SELECT count(*) FROM plans").fetchone()
-        return int(row[0]) if row else 0
+        return int(self._read("SELECT count(*) FROM plans", ())[0][0])
 
     def health(self) -> StoreHealth:
         return self._health

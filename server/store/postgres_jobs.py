@@ -16,11 +16,17 @@ from typing import Any
 import psycopg
 
 from server.store.base import JobRecord, PlanRecord
-from server.store.postgres_rows import JOB_COLUMNS as _JOB_COLUMNS
-from server.store.postgres_rows import insert_plan
-from server.store.postgres_rows import job_record as _job
+from server.store.rows import (
+    JOB_FIELDS,
+    NEW_JOB_FIELDS,
+    POSTGRES,
+    insert_plan,
+    job_record,
+    new_job_values,
+)
 
 _LEASE = "now() + make_interval(secs => %s)"
+_JOB_COLUMNS = POSTGRES.columns(JOB_FIELDS)
 
 
 class PostgresJobQueue:
@@ -32,19 +38,10 @@ class PostgresJobQueue:
     def add_job(self, job: JobRecord, replica: str, lease_s: float) -> None:
         with self._connection(write=True) as db:
             db.execute(
-                "INSERT INTO jobs (id, kind, payload_json, deadline_s, created_at, "
-                f"replanned_from, state, claimed_by, lease_until) VALUES "
-                f"(%s, %s, %s, %s, %s, %s, 'queued', %s, {_LEASE})",
-                (
-                    job.id,
-                    job.kind,
-                    job.payload_json,
-                    job.deadline_s,
-                    job.created_at,
-                    job.replanned_from,
-                    replica,
-                    lease_s,
-                ),
+                f"INSERT INTO jobs ({POSTGRES.columns(NEW_JOB_FIELDS)}, state, claimed_by, "
+                f"lease_until) VALUES ({POSTGRES.marks(len(NEW_JOB_FIELDS))}, 'queued', %s, "
+                f"{_LEASE})",
+                (*new_job_values(POSTGRES, job), replica, lease_s),
             )
 
     def get_job(self, job_id: str) -> JobRecord | None:
@@ -54,7 +51,7 @@ class PostgresJobQueue:
                 "AND (state <> 'failed' OR expires_at > now())",
                 (job_id,),
             ).fetchone()
-        return _job(row) if row else None
+        return job_record(POSTGRES, row) if row else None
 
     def claim_jobs(self, replica: str, lease_s: float, limit: int) -> list[JobRecord]:
         if limit <= 0:
@@ -70,7 +67,7 @@ class PostgresJobQueue:
                 f"RETURNING {_JOB_COLUMNS}",
                 (replica, lease_s, limit),
             ).fetchall()
-        return sorted((_job(row) for row in rows), key=lambda j: j.created_at)
+        return sorted((job_record(POSTGRES, row) for row in rows), key=lambda j: j.created_at)
 
     def renew_leases(self, replica: str, states: dict[str, str], lease_s: float) -> set[str]:
         if not states:
@@ -102,7 +99,7 @@ class PostgresJobQueue:
             ).fetchone()
             if held is None:
                 return False
-            insert_plan(db, record)
+            insert_plan(db.execute, POSTGRES, record)
         return True
 
     def fail_job(self, job_id: str, replica: str, problem_json: str, keep_s: float) -> bool:

@@ -15,7 +15,7 @@ import os
 import sqlite3
 import threading
 from collections.abc import Callable
-from datetime import UTC, datetime
+from datetime import datetime
 from pathlib import Path
 from urllib.parse import quote
 
@@ -26,7 +26,9 @@ from server.store.base import (
     StoreHealth,
     StoreReadOnly,
     StoreUnavailable,
+    health_of,
 )
+from server.store.rows import SQLITE, insert_plan, listing, plan_columns, plan_record
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
 
 log = logging.getLogger("firedrop.store")
@@ -61,7 +63,8 @@ CREATE INDEX IF NOT EXISTS plans_status ON plans (status, created_us DESC);
 """
 
 FULL_BELOW_BYTES = 64 * 1024
-"""Free space on the store's disk below which it reports itself full (a plan is 10-60 kB)."""
+"""Free space on the store's disk below which it reports itself full before a write has
+failed: with so few pages left the next plan cannot fit."""
 
 # Version 1 -> 2: each plan numbered in the order it was stored; the counter never goes back.
 _MIGRATE_2 = """
@@ -81,24 +84,10 @@ ALTER TABLE plans ADD COLUMN reused_from TEXT;
 CREATE INDEX plans_request_key ON plans (request_key, seq) WHERE request_key IS NOT NULL;
 """
 
-_COLUMNS = (
-    "id, created_us, status, reason, heading_deg, miss_distance_m, release_model, "
-    "wall_ms, queue_ms, solve_ms, total_ms, replanned_from"
-)
 # Listings read the sequence as rowid in a version-1 store that could not be migrated
 # (read-only or full): nothing is stored there, so rowid order is store order.
 _SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq"}
 _MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA, 4: _MIGRATE_4}
-
-
-def _to_us(moment: datetime) -> int:
-    if moment.tzinfo is None:
-        moment = moment.replace(tzinfo=UTC)
-    return int(round(moment.timestamp() * 1e6))
-
-
-def _from_us(us: int) -> datetime:
-    return datetime.fromtimestamp(us / 1e6, tz=UTC)
 
 
 def _classify(exc: sqlite3.Error, path: Path) -> StoreError:
@@ -274,32 +263,7 @@ class SqlitePlanStore(SqliteJobQueue):
     # PlanStore.
 
     def put(self, record: PlanRecord) -> None:
-        self._transaction(lambda: self._insert_plan(record))
-
-    def _insert_plan(self, record: PlanRecord) -> None:
-        row = (
-            record.id,
-            _to_us(record.created_at),
-            record.status,
-            record.reason,
-            record.heading_deg,
-            record.miss_distance_m,
-            record.release_model,
-            record.wall_ms,
-            record.queue_ms,
-            record.solve_ms,
-            record.total_ms,
-            record.replanned_from,
-            record.plan_json,
-        )
-        seq = self._db.execute(
-            "UPDATE store_sequence SET last_seq = last_seq + 1 RETURNING last_seq"
-        ).fetchone()[0]
-        self._db.execute(
-            f"INSERT INTO plans ({_COLUMNS}, plan_json, seq, request_key, reused_from) VALUES "
-            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (*row, seq, record.request_key, record.reused_from),
-        )
+        self._transaction(lambda: insert_plan(self._db.execute, SQLITE, record))
 
     def _transaction(self, body: Callable[[], T]) -> T:
         with self._lock:
@@ -311,13 +275,10 @@ class SqlitePlanStore(SqliteJobQueue):
             except sqlite3.Error as exc:
                 self._rollback()
                 error = _classify(exc, self.path)
-                self._health = _health_of(error)
+                self._health = health_of(error)
                 raise error from None
             self._recovered()
             return result
-
-    def _execute(self, sql: str, args: tuple) -> int:
-        return self._db.execute(sql, args).rowcount
 
     def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
         with self._lock:
@@ -327,7 +288,7 @@ class SqlitePlanStore(SqliteJobQueue):
                 rows = cursor.fetchall()
             except sqlite3.Error as exc:
                 error = _classify(exc, self.path)
-                self._health = _health_of(error)
+                self._health = health_of(error)
                 raise error from None
             return cursor.rowcount, rows
 
@@ -339,19 +300,12 @@ class SqlitePlanStore(SqliteJobQueue):
                 raise _classify(exc, self.path) from None
 
     def get(self, plan_id: str) -> PlanRecord | None:
-        with self._lock:
-            try:
-                row = self._db.execute(
-                    f"SELECT {self._full_columns()} FROM plans WHERE id = ?", (plan_id,)
-                ).fetchone()
-            except sqlite3.Error as exc:
-                raise _classify(exc, self.path) from None
-        return _record(row) if row else None
+        rows = self._read(f"SELECT {self._full_columns()} FROM plans WHERE id = ?", (plan_id,))
+        return plan_record(SQLITE, rows[0]) if rows else None
 
     def _full_columns(self) -> str:
         """A whole row's columns; a read-only store not yet at version 4 has no keys."""
-        keys = "request_key, reused_from" if self._version >= 4 else "NULL, NULL"
-        return f"{_COLUMNS}, plan_json, {_SEQ[self._version]}, {keys}"
+        return plan_columns(SQLITE, seq=_SEQ[self._version], keyed=self._version >= 4)
 
     def find_reusable(self, request_key: str) -> PlanRecord | None:
         if self._version < 4:
@@ -361,7 +315,7 @@ class SqlitePlanStore(SqliteJobQueue):
             "ORDER BY seq DESC LIMIT 1",
             (request_key,),
         )
-        return _record(rows[0]) if rows else None
+        return plan_record(SQLITE, rows[0]) if rows else None
 
     def list(
         self,
@@ -373,37 +327,17 @@ class SqlitePlanStore(SqliteJobQueue):
         status: str | None = None,
         stored_after: int | None = None,
     ) -> list[PlanRecord]:
-        seq = _SEQ[self._version]
-        where: list[str] = []
-        args: list = []
-        if stored_after is not None:
-            where.append(f"{seq} > ?")
-            args.append(stored_after)
-        if before is not None:
-            where.append("(created_us < ? OR (created_us = ? AND id < ?))")
-            us = _to_us(before[0])
-            args += [us, us, before[1]]
-        if since is not None:
-            where.append("created_us >= ?")
-            args.append(_to_us(since))
-        if until is not None:
-            where.append("created_us < ?")
-            args.append(_to_us(until))
-        if status is not None:
-            where.append("status = ?")
-            args.append(status)
-        sql = f"SELECT {_COLUMNS}, '', {seq} FROM plans"
-        if where:
-            sql += " WHERE " + " AND ".join(where)
-        order = f"{seq} ASC" if stored_after is not None else "created_us DESC, id DESC"
-        sql += f" ORDER BY {order} LIMIT ?"
-        args.append(limit)
-        with self._lock:
-            try:
-                rows = self._db.execute(sql, args).fetchall()
-            except sqlite3.Error as exc:
-                raise _classify(exc, self.path) from None
-        return [_record(row) for row in rows]
+        sql, args = listing(
+            SQLITE,
+            seq=_SEQ[self._version],
+            limit=limit,
+            before=before,
+            since=since,
+            until=until,
+            status=status,
+            stored_after=stored_after,
+        )
+        return [plan_record(SQLITE, row) for row in self._read(sql, args)]
 
     def delete(self, plan_id: str) -> bool:
         return self._delete_row("plans", plan_id)
@@ -442,11 +376,7 @@ class SqlitePlanStore(SqliteJobQueue):
             self._make_reserve()
 
     def count(self) -> int:
-        with self._lock:
-            try:
-                return self._db.execute("SELECT count(*) FROM plans").fetchone()[0]
-            except sqlite3.Error as exc:
-                raise _classify(exc, self.path) from None
+        return self._read("SELECT count(*) FROM plans", ())[0][0]
 
     def health(self) -> StoreHealth:
         """The store's state; "full" also when its disk has less than a page or two free."""
@@ -479,32 +409,3 @@ class SqlitePlanStore(SqliteJobQueue):
             self._db.execute("ROLLBACK")
         except sqlite3.Error:
             pass  # No transaction open: SQLite already rolled it back.
-
-
-def _health_of(error: StoreError) -> StoreHealth:
-    if isinstance(error, StoreReadOnly):
-        return "read_only"
-    if isinstance(error, StoreFull):
-        return "full"
-    return "unavailable"
-
-
-def _record(row: tuple) -> PlanRecord:
-    return PlanRecord(
-        id=row[0],
-        created_at=_from_us(row[1]),
-        status=row[2],
-        reason=row[3],
-        heading_deg=row[4],
-        miss_distance_m=row[5],
-        release_model=row[6],
-        wall_ms=row[7],
-        queue_ms=row[8],
-        solve_ms=row[9],
-        total_ms=row[10],
-        replanned_from=row[11],
-        plan_json=row[12],
-        seq=row[13],
-        request_key=row[14] if len(row) > 14 else None,
-        reused_from=row[15] if len(row) > 15 else None,
-    )

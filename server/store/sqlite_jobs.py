@@ -8,12 +8,20 @@ are the machine's clock in microseconds, as the plans' are.
 
 from __future__ import annotations
 
+import sqlite3
 import time
 from collections.abc import Callable
-from datetime import UTC, datetime
 from typing import TypeVar
 
 from server.store.base import JobRecord, PlanRecord
+from server.store.rows import (
+    JOB_FIELDS,
+    NEW_JOB_FIELDS,
+    SQLITE,
+    insert_plan,
+    job_record,
+    new_job_values,
+)
 
 T = TypeVar("T")
 
@@ -34,10 +42,7 @@ CREATE TABLE jobs (
 """
 """Version 3 of the SQLite schema: the jobs, until their plan is stored."""
 
-_JOB_COLUMNS = (
-    "id, kind, payload_json, deadline_s, created_us, replanned_from, state, claimed_by, "
-    "problem_json"
-)
+_JOB_COLUMNS = SQLITE.columns(JOB_FIELDS)
 
 
 def _now_us(after_s: float = 0.0) -> int:
@@ -47,7 +52,9 @@ def _now_us(after_s: float = 0.0) -> int:
 class SqliteJobQueue:
     """The ``PlanStore`` job methods on SQLite; mixed into ``SqlitePlanStore``."""
 
-    # SqlitePlanStore provides these: each under its lock, SQLite's errors classified.
+    # SqlitePlanStore provides these: the methods each under its lock, SQLite's errors
+    # classified; the connection is used bare only inside a ``_transaction`` body.
+    _db: sqlite3.Connection
     _version: int
     _writable: bool
 
@@ -62,32 +69,15 @@ class SqliteJobQueue:
         """``body`` inside BEGIN IMMEDIATE ... COMMIT, rolled back if it raises."""
         raise NotImplementedError
 
-    def _insert_plan(self, record: PlanRecord) -> None:
-        """Number and insert a plan, inside the caller's transaction."""
-        raise NotImplementedError
-
-    def _execute(self, sql: str, args: tuple) -> int:
-        """One statement inside ``_transaction``'s body: the rows it changed."""
-        raise NotImplementedError
-
     def _delete_row(self, table: str, row_id: str) -> bool:
         """Delete by id, with the reserve's room on a full disk."""
         raise NotImplementedError
 
     def add_job(self, job: JobRecord, replica: str, lease_s: float) -> None:
         self._write(
-            "INSERT INTO jobs (id, kind, payload_json, deadline_s, created_us, replanned_from, "
-            "state, claimed_by, lease_until_us) VALUES (?, ?, ?, ?, ?, ?, 'queued', ?, ?)",
-            (
-                job.id,
-                job.kind,
-                job.payload_json,
-                job.deadline_s,
-                _to_us(job.created_at),
-                job.replanned_from,
-                replica,
-                _now_us(lease_s),
-            ),
+            f"INSERT INTO jobs ({SQLITE.columns(NEW_JOB_FIELDS)}, state, claimed_by, "
+            f"lease_until_us) VALUES ({SQLITE.marks(len(NEW_JOB_FIELDS))}, 'queued', ?, ?)",
+            (*new_job_values(SQLITE, job), replica, _now_us(lease_s)),
         )
 
     def get_job(self, job_id: str) -> JobRecord | None:
@@ -98,7 +88,7 @@ class SqliteJobQueue:
             "AND (state <> 'failed' OR expires_us > ?)",
             (job_id, _now_us()),
         )
-        return _job(rows[0]) if rows else None
+        return job_record(SQLITE, rows[0]) if rows else None
 
     def claim_jobs(self, replica: str, lease_s: float, limit: int) -> list[JobRecord]:
         if limit <= 0 or self._version < 3 or not self._writable:
@@ -112,7 +102,7 @@ class SqliteJobQueue:
             f"ORDER BY created_us LIMIT ?) RETURNING {_JOB_COLUMNS}",
             (replica, _now_us(lease_s), replica, now, limit),
         )
-        return sorted((_job(row) for row in rows), key=lambda j: j.created_at)
+        return sorted((job_record(SQLITE, row) for row in rows), key=lambda j: j.created_at)
 
     def renew_leases(self, replica: str, states: dict[str, str], lease_s: float) -> set[str]:
         held: set[str] = set()
@@ -136,12 +126,12 @@ class SqliteJobQueue:
 
     def finish_job(self, job_id: str, replica: str, record: PlanRecord) -> bool:
         def body() -> bool:
-            held = self._execute(
+            held = self._db.execute(
                 "DELETE FROM jobs WHERE id = ? AND claimed_by = ? AND state <> 'failed'",
                 (job_id, replica),
-            )
+            ).rowcount
             if held:
-                self._insert_plan(record)
+                insert_plan(self._db.execute, SQLITE, record)
             return held > 0
 
         return self._transaction(body)
@@ -157,23 +147,3 @@ class SqliteJobQueue:
 
     def delete_job(self, job_id: str) -> bool:
         return self._delete_row("jobs", job_id)
-
-
-def _to_us(moment: datetime) -> int:
-    if moment.tzinfo is None:
-        moment = moment.replace(tzinfo=UTC)
-    return int(round(moment.timestamp() * 1e6))
-
-
-def _job(row: tuple) -> JobRecord:
-    return JobRecord(
-        id=row[0],
-        kind=row[1],
-        payload_json=row[2],
-        deadline_s=row[3],
-        created_at=datetime.fromtimestamp(row[4] / 1e6, tz=UTC),
-        replanned_from=row[5],
-        state=row[6],
-        claimed_by=row[7],
-        problem_json=row[8],
-    )

@@ -22,6 +22,7 @@ from server.store import PlanRecord, SqlitePlanStore
 from server.store import sqlite as sqlite_store
 from server.store.postgres import PostgresPlanStore
 from server.store.postgres_schema import MIGRATIONS, SCHEMA_VERSION
+from server.store.rows import LISTED_FIELDS, SQLITE, to_us
 
 
 def keyed(plan_id: str, key: str | None, offset_s: int = 0, **fields) -> PlanRecord:
@@ -60,11 +61,11 @@ def _version_3_file(path) -> None:
     db.executescript(f"BEGIN; {steps} PRAGMA user_version = 3; COMMIT;")
     for seq, record in enumerate([plan("v3-a", T0), plan("v3-b", T0 + timedelta(seconds=1))], 1):
         db.execute(
-            f"INSERT INTO plans ({sqlite_store._COLUMNS}, plan_json, seq) VALUES "
+            f"INSERT INTO plans ({SQLITE.columns(LISTED_FIELDS)}, plan_json, seq) VALUES "
             "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             (
                 record.id,
-                sqlite_store._to_us(record.created_at),
+                to_us(record.created_at),
                 record.status,
                 record.reason,
                 record.heading_deg,
