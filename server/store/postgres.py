@@ -15,7 +15,6 @@ import logging
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
-from datetime import datetime
 from typing import Any
 
 import psycopg
@@ -33,7 +32,8 @@ from server.store.base import (
 )
 from server.store.postgres_jobs import PostgresJobQueue
 from server.store.postgres_schema import migrate
-from server.store.rows import POSTGRES, insert_plan, listing, plan_columns, plan_record
+from server.store.reads import PlanReads
+from server.store.rows import POSTGRES, insert_plan
 
 log = logging.getLogger("firedrop.store")
 
@@ -87,12 +87,14 @@ def classify(exc: psycopg.Error, where: str) -> StoreError:
     )
 
 
-class PostgresPlanStore(PostgresJobQueue):
+class PostgresPlanStore(PostgresJobQueue, PlanReads):
     """Implements ``PlanStore`` on PostgreSQL. Thread-safe: each call takes a pooled connection.
 
     Raises ``StoreUnavailable`` at once if the database cannot be reached or
     migrated, with the sentence an operator needs.
     """
+
+    _dialect = POSTGRES
 
     def __init__(self, url: str, pool_size: int = POOL_SIZE):
         self.where = where_of(url)
@@ -155,7 +157,7 @@ class PostgresPlanStore(PostgresJobQueue):
             except StoreError:
                 pass  # _connection set the health.
 
-    # PlanStore.
+    # PlanStore; its reads of plans are PlanReads'.
 
     def put(self, record: PlanRecord) -> None:
         with self._connection(write=True) as db, db.transaction():
@@ -166,47 +168,10 @@ class PostgresPlanStore(PostgresJobQueue):
         with self._connection() as db:
             return db.execute(sql.encode(), args).fetchall()
 
-    def get(self, plan_id: str) -> PlanRecord | None:
-        rows = self._read(f"SELECT {plan_columns(POSTGRES)} FROM plans WHERE id = %s", (plan_id,))
-        return plan_record(POSTGRES, rows[0]) if rows else None
-
-    def find_reusable(self, request_key: str) -> PlanRecord | None:
-        rows = self._read(
-            f"SELECT {plan_columns(POSTGRES)} FROM plans WHERE request_key = %s "
-            "ORDER BY seq DESC LIMIT 1",
-            (request_key,),
-        )
-        return plan_record(POSTGRES, rows[0]) if rows else None
-
-    def list(
-        self,
-        *,
-        limit: int,
-        before: tuple[datetime, str] | None = None,
-        since: datetime | None = None,
-        until: datetime | None = None,
-        status: str | None = None,
-        stored_after: int | None = None,
-    ) -> list[PlanRecord]:
-        sql, args = listing(
-            POSTGRES,
-            seq="seq",
-            limit=limit,
-            before=before,
-            since=since,
-            until=until,
-            status=status,
-            stored_after=stored_after,
-        )
-        return [plan_record(POSTGRES, row) for row in self._read(sql, args)]
-
     def delete(self, plan_id: str) -> bool:
         with self._connection(write=True) as db:
             cursor = db.execute("DELETE FROM plans WHERE id = %s", (plan_id,))
         return cursor.rowcount > 0
-
-    def count(self) -> int:
-        return int(self._read("SELECT count(*) FROM plans", ())[0][0])
 
     def health(self) -> StoreHealth:
         return self._health

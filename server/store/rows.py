@@ -1,4 +1,4 @@
-"""The rows both stores keep: their columns, record <-> row, and the listing's filters.
+"""The rows both stores keep: their columns, record <-> row, and the numbered insert.
 
 A plan or a job is the same row in SQLite and in PostgreSQL but for two
 things, which a :class:`Dialect` says: the driver's placeholder, and how a
@@ -79,7 +79,8 @@ def plan_columns(dialect: Dialect, seq: str = "seq", keyed: bool = True) -> str:
 def plan_insert(dialect: Dialect, record: PlanRecord, seq: int) -> tuple[str, tuple[Any, ...]]:
     """The INSERT of one plan numbered ``seq`` (from :data:`NEXT_SEQ`), and its values."""
     values = {name: getattr(record, name) for name in PLAN_FIELDS}
-    values |= {"created_at": dialect.to_db(record.created_at), "seq": seq}
+    values["created_at"] = dialect.to_db(record.created_at)
+    values["seq"] = seq
     sql = (
         f"INSERT INTO plans ({dialect.columns(PLAN_FIELDS)}) "
         f"VALUES ({dialect.marks(len(PLAN_FIELDS))})"
@@ -102,51 +103,11 @@ def plan_record(dialect: Dialect, row: tuple[Any, ...]) -> PlanRecord:
     return PlanRecord(**named)
 
 
-def listing(
-    dialect: Dialect,
-    *,
-    seq: str,
-    limit: int,
-    before: tuple[datetime, str] | None,
-    since: datetime | None,
-    until: datetime | None,
-    status: str | None,
-    stored_after: int | None,
-) -> tuple[str, tuple[Any, ...]]:
-    """The SELECT of ``PlanStore.list`` and its values: newest first, paged by
-    ``(created_at, id)``, or with ``stored_after`` in the order plans were stored."""
-    created, mark = dialect.created, dialect.mark
-    where: list[str] = []
-    args: list[Any] = []
-    if stored_after is not None:
-        where.append(f"{seq} > {mark}")
-        args.append(stored_after)
-    if before is not None:
-        where.append(f"({created}, id) < ({mark}, {mark})")
-        args += [dialect.to_db(before[0]), before[1]]
-    if since is not None:
-        where.append(f"{created} >= {mark}")
-        args.append(dialect.to_db(since))
-    if until is not None:
-        where.append(f"{created} < {mark}")
-        args.append(dialect.to_db(until))
-    if status is not None:
-        where.append(f"status = {mark}")
-        args.append(status)
-    sql = f"SELECT {dialect.columns(LISTED_FIELDS)}, '', {seq} FROM plans"
-    if where:
-        sql += " WHERE " + " AND ".join(where)
-    order = f"{seq} ASC" if stored_after is not None else f"{created} DESC, id DESC"
-    sql += f" ORDER BY {order} LIMIT {mark}"
-    return sql, (*args, limit)
-
-
 def new_job_values(dialect: Dialect, job: JobRecord) -> tuple[Any, ...]:
     """The values of :data:`NEW_JOB_FIELDS` for a job being accepted."""
-    return tuple(
-        dialect.to_db(job.created_at) if name == "created_at" else getattr(job, name)
-        for name in NEW_JOB_FIELDS
-    )
+    values = {name: getattr(job, name) for name in NEW_JOB_FIELDS}
+    values["created_at"] = dialect.to_db(job.created_at)
+    return tuple(values.values())
 
 
 def job_record(dialect: Dialect, row: tuple[Any, ...]) -> JobRecord:

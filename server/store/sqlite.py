@@ -15,7 +15,6 @@ import os
 import sqlite3
 import threading
 from collections.abc import Callable
-from datetime import datetime
 from pathlib import Path
 from urllib.parse import quote
 
@@ -28,7 +27,8 @@ from server.store.base import (
     StoreUnavailable,
     health_of,
 )
-from server.store.rows import SQLITE, insert_plan, listing, plan_columns, plan_record
+from server.store.reads import PlanReads
+from server.store.rows import SQLITE, insert_plan
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
 
 log = logging.getLogger("firedrop.store")
@@ -128,7 +128,7 @@ def _read_only_mount(directory: Path) -> bool:
     return not os.access(directory, os.W_OK)
 
 
-class SqlitePlanStore(SqliteJobQueue):
+class SqlitePlanStore(SqliteJobQueue, PlanReads):
     """Implements ``PlanStore`` on SQLite. Thread-safe: one connection behind a lock.
 
     Degraded states keep every stored plan readable: a read-only file or mount
@@ -136,6 +136,8 @@ class SqlitePlanStore(SqliteJobQueue):
     file (:data:`RESERVE_BYTES`) so that deletes and a restart still work, and
     opens read-only if even that is not enough (health ``full``).
     """
+
+    _dialect = SQLITE
 
     def __init__(self, path: Path, max_bytes: int | None = None):
         self.path = Path(path)
@@ -260,7 +262,7 @@ class SqlitePlanStore(SqliteJobQueue):
         )
         return True
 
-    # PlanStore.
+    # PlanStore; its reads of plans are PlanReads'.
 
     def put(self, record: PlanRecord) -> None:
         self._transaction(lambda: insert_plan(self._db.execute, SQLITE, record))
@@ -299,45 +301,11 @@ class SqlitePlanStore(SqliteJobQueue):
             except sqlite3.Error as exc:
                 raise _classify(exc, self.path) from None
 
-    def get(self, plan_id: str) -> PlanRecord | None:
-        rows = self._read(f"SELECT {self._full_columns()} FROM plans WHERE id = ?", (plan_id,))
-        return plan_record(SQLITE, rows[0]) if rows else None
+    def _seq_column(self) -> str:
+        return _SEQ[self._version]
 
-    def _full_columns(self) -> str:
-        """A whole row's columns; a read-only store not yet at version 4 has no keys."""
-        return plan_columns(SQLITE, seq=_SEQ[self._version], keyed=self._version >= 4)
-
-    def find_reusable(self, request_key: str) -> PlanRecord | None:
-        if self._version < 4:
-            return None  # Read-only from before version 4: no plan has a key.
-        rows = self._read(
-            f"SELECT {self._full_columns()} FROM plans WHERE request_key = ? "
-            "ORDER BY seq DESC LIMIT 1",
-            (request_key,),
-        )
-        return plan_record(SQLITE, rows[0]) if rows else None
-
-    def list(
-        self,
-        *,
-        limit: int,
-        before: tuple[datetime, str] | None = None,
-        since: datetime | None = None,
-        until: datetime | None = None,
-        status: str | None = None,
-        stored_after: int | None = None,
-    ) -> list[PlanRecord]:
-        sql, args = listing(
-            SQLITE,
-            seq=_SEQ[self._version],
-            limit=limit,
-            before=before,
-            since=since,
-            until=until,
-            status=status,
-            stored_after=stored_after,
-        )
-        return [plan_record(SQLITE, row) for row in self._read(sql, args)]
+    def _keyed(self) -> bool:
+        return self._version >= 4  # A read-only store from before version 4 has no keys.
 
     def delete(self, plan_id: str) -> bool:
         return self._delete_row("plans", plan_id)
@@ -374,9 +342,6 @@ class SqlitePlanStore(SqliteJobQueue):
         if self._health != "ok":
             self._health = "ok"
             self._make_reserve()
-
-    def count(self) -> int:
-        return self._read("SELECT count(*) FROM plans", ())[0][0]
 
     def health(self) -> StoreHealth:
         """The store's state; "full" also when its disk has less than a page or two free."""
