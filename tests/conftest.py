@@ -1,8 +1,17 @@
-"""Suite-wide rules: a skipped test fails under CI=true; services start no background compile."""
+"""Suite-wide rules and the service fixtures every test folder shares.
+
+Rules: a skipped test fails under CI=true; services start no background compile.
+Fixtures on tests/service_harness.py: ``service``, one real server shared by the
+whole session (two workers, API keys on), with ``client`` and ``http`` on it;
+``make_server``, extra servers for tests that break one on purpose.
+"""
 
 import os
+from collections.abc import Iterator
 
+import httpx
 import pytest
+from service_harness import API_KEY, OTHER_KEY, Server, serving
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 
@@ -53,3 +62,49 @@ def pytest_collection_modifyitems(config, items):
             dealt[module] = dealt.get(module, -1) + 1
             group = f"{module}#{dealt[module] % SPLIT_MODULES[module]}"
         item.add_marker(pytest.mark.xdist_group(group))
+
+
+@pytest.fixture
+def make_server(tmp_path) -> Iterator:
+    """Factory of extra servers for one test; all of them are cleaned up after it."""
+    started: list[Server] = []
+
+    def make(name: str = "data", **kwargs) -> Server:
+        server = Server(tmp_path / name, **kwargs)
+        started.append(server)
+        return server
+
+    yield make
+    for server in started:
+        server.cleanup()
+
+
+@pytest.fixture(scope="session")
+def service(tmp_path_factory) -> Iterator[Server]:
+    """The shared server: two workers, API keys, short deadlines for quick tests."""
+    env = {
+        "FIREDROP_WORKERS": "2",
+        "FIREDROP_API_KEYS": f"{API_KEY},{OTHER_KEY}",
+        "FIREDROP_QUEUE_LIMIT": "6",
+        "FIREDROP_MAX_DEADLINE_S": "10",
+        "FIREDROP_KILL_GRACE_S": "3",
+        "FIREDROP_MAX_NODES_TOTAL": "120",
+        "FIREDROP_LOG_LEVEL": "warning",
+    }
+    with serving(tmp_path_factory.mktemp("service") / "data", env=env) as server:
+        yield server
+
+
+@pytest.fixture
+def client(service) -> Iterator:
+    from firedrop.client import FiredropClient
+
+    with FiredropClient(service.url, api_key=API_KEY, timeout=60) as c:
+        yield c
+
+
+@pytest.fixture
+def http(service) -> Iterator[httpx.Client]:
+    """Raw HTTP to the shared server, with a valid key."""
+    with httpx.Client(base_url=service.url, headers={"X-API-Key": API_KEY}, timeout=60) as c:
+        yield c

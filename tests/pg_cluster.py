@@ -11,12 +11,12 @@ from __future__ import annotations
 import itertools
 import os
 import shutil
-import socket
 import subprocess
 import tempfile
 from pathlib import Path
 
 import psycopg
+from service_harness import free_port
 
 BIN_GLOB = "/usr/lib/postgresql/*/bin"
 
@@ -40,12 +40,6 @@ def find_bin() -> Path:
     return found[-1].parent
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
 class PgCluster:
     """One PostgreSQL server in a temporary directory, on a free loopback port."""
 
@@ -53,7 +47,7 @@ class PgCluster:
         self.bin = find_bin()
         self.root = Path(tempfile.mkdtemp(prefix="firedrop-pg-"))
         self.data = self.root / "data"
-        self.port = _free_port()
+        self.port = free_port()
         self._names = itertools.count(1)
         # Root may not run initdb: the postgres user owns the directory and runs the server.
         self._as = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []

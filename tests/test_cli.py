@@ -323,18 +323,10 @@ SMALL = {"payload": {"mass_kg": 0.85}, "nodes": {"approach": 12, "release": 4, "
 
 @pytest.fixture(scope="module")
 def service(tmp_path_factory):
-    from pathlib import Path
+    from service_harness import serving
 
-    sys.path.insert(0, str(Path(__file__).parent / "server"))
-    from service_harness import Server
-
-    server = Server(tmp_path_factory.mktemp("cli") / "data", env={"FIREDROP_WORKERS": "1"})
-    server.start()
-    try:
-        server.wait_ready()
+    with serving(tmp_path_factory.mktemp("cli") / "data", env={"FIREDROP_WORKERS": "1"}) as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """``firedrop.client``: the sync and the async client give the same answers and errors.
 
 Both clients run the same calls against one real ``firedrop serve`` on a free
-port (tests/server/service_harness.py); what the service answers, and every
+port (tests/service_harness.py); what the service answers, and every
 refusal, must come back the same from either. A scripted transport checks
 what no live service does on demand: polling a 202, an HTML error page, a
 service that never gets ready.
@@ -11,20 +11,15 @@ from __future__ import annotations
 
 import asyncio
 import inspect
-import sys
 from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
+from service_harness import API_KEY, Server, free_port, serving, small_request
 
 from firedrop.client import AsyncFiredropClient, FiredropClient, PlanningError, PlanPending
 from schemas import EnvelopeRequest, Plan, PlanRequest, ReplanRequest, VehicleState
-
-# The harness lives with the service's tests; tests/server is no package.
-sys.path.insert(0, str(Path(__file__).parent / "server"))
-from service_harness import API_KEY, Server, free_port, small_request  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
@@ -35,21 +30,14 @@ Use = Callable[[Any], Any]
 @pytest.fixture(scope="module")
 def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     """One worker and one API key: enough to refuse, plan and re-plan."""
-    data = tmp_path_factory.mktemp("client") / "data"
-    server = Server(
-        data,
-        env={
-            "FIREDROP_WORKERS": "1",
-            "FIREDROP_API_KEYS": API_KEY,
-            "FIREDROP_MAX_DEADLINE_S": "10",
-            "FIREDROP_LOG_LEVEL": "warning",
-        },
-    ).start()
-    try:
-        server.wait_ready()
+    env = {
+        "FIREDROP_WORKERS": "1",
+        "FIREDROP_API_KEYS": API_KEY,
+        "FIREDROP_MAX_DEADLINE_S": "10",
+        "FIREDROP_LOG_LEVEL": "warning",
+    }
+    with serving(tmp_path_factory.mktemp("client") / "data", env=env) as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 def outcome(value: Any) -> Any:

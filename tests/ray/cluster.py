@@ -14,20 +14,15 @@ from __future__ import annotations
 
 import os
 import secrets
-import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from service_harness import free_port
+
 RAY = Path(sys.executable).with_name("ray")
 START_TIMEOUT_S = 120.0
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def _ray(*args: str, timeout_s: float = START_TIMEOUT_S) -> str:
@@ -49,7 +44,7 @@ class RayCluster:
     def __init__(self, cpus_per_node: int = 1) -> None:
         if not RAY.exists():
             raise RuntimeError(f"{RAY} is missing: install the ray extra (pip install -e '.[ray]')")
-        self.port = _free_port()
+        self.port = free_port()
         self.address = f"127.0.0.1:{self.port}"
         self.cpus_per_node = cpus_per_node
 

@@ -20,9 +20,8 @@ import time
 import httpx
 import pytest
 from cluster import actor_pids
-from service_harness import API_KEY, REPO, Server
+from service_harness import API_KEY, REPO, Server, serving
 
-HEADERS = {"X-API-Key": API_KEY}
 # The default node counts: built by every actor's warm-up, so a restarted actor plans it at once.
 LIGHT = {"payload": {"mass_kg": 0.85}, "risk": {"samples": 0}}
 # The same plan and a Monte Carlo of 5000 samples after it: seconds of one actor's time
@@ -39,40 +38,27 @@ HEAVY = {
 
 @pytest.fixture(scope="module")
 def ray_server(ray_cluster, tmp_path_factory):
-    server = Server(
-        tmp_path_factory.mktemp("ray") / "data",
-        env={
-            "FIREDROP_POOL": "ray",
-            "FIREDROP_RAY_ADDRESS": ray_cluster.address,
-            "FIREDROP_WORKERS": "1",
-            "FIREDROP_QUEUE_LIMIT": "0",
-            "FIREDROP_API_KEYS": API_KEY,
-            "FIREDROP_KILL_GRACE_S": "0",
-            "FIREDROP_MAX_DEADLINE_S": "60",
-            "FIREDROP_MAX_NODES_TOTAL": "600",
-        },
-        log_name="ray.log",
-    ).start()
-    try:
-        server.wait_ready()
+    env = {
+        "FIREDROP_POOL": "ray",
+        "FIREDROP_RAY_ADDRESS": ray_cluster.address,
+        "FIREDROP_WORKERS": "1",
+        "FIREDROP_QUEUE_LIMIT": "0",
+        "FIREDROP_API_KEYS": API_KEY,
+        "FIREDROP_KILL_GRACE_S": "0",
+        "FIREDROP_MAX_DEADLINE_S": "60",
+        "FIREDROP_MAX_NODES_TOTAL": "600",
+    }
+    with serving(tmp_path_factory.mktemp("ray") / "data", env=env, log_name="ray.log") as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 def _post(server: Server, body: dict, **params) -> httpx.Response:
-    return httpx.post(
-        f"{server.url}/v1/plans", json=body, params=params, headers=HEADERS, timeout=600
-    )
+    return server.post_plan(body, timeout_s=600, **params)
 
 
-def _answer(server: Server, response: httpx.Response, timeout_s: float = 600.0) -> httpx.Response:
+def _answer(server: Server, response: httpx.Response) -> httpx.Response:
     """The final answer: a 202 (the wait ended while Ray restarted the actor) is polled."""
-    give_up = time.monotonic() + timeout_s
-    while response.status_code == 202 and time.monotonic() < give_up:
-        time.sleep(0.2)
-        response = httpx.get(server.url + response.headers["location"], timeout=30)
-    return response
+    return server.answer(response, timeout_s=600)
 
 
 def _solving_actor(other_than: int | None = None, timeout_s: float = 120.0) -> int:
@@ -84,16 +70,6 @@ def _solving_actor(other_than: int | None = None, timeout_s: float = 120.0) -> i
             return pids[0]
         time.sleep(0.005)
     raise AssertionError("no actor took the request")
-
-
-def _wait_workers(server: Server, count: int, timeout_s: float = 300.0) -> dict:
-    give_up = time.monotonic() + timeout_s
-    while time.monotonic() < give_up:
-        readiness = server.readiness()
-        if readiness["workers_ready"] == count:
-            return readiness
-        time.sleep(0.2)
-    raise AssertionError(f"actors did not come back: {server.readiness()}\n{server.log()}")
 
 
 def _restarts(server: Server, reason: str) -> float:
@@ -135,7 +111,7 @@ def test_an_actor_killed_mid_solve_is_restarted_and_the_plan_retried(ray_server)
 
 
 def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
-    _wait_workers(ray_server, 1)
+    ray_server.wait_workers(1, timeout_s=300)
     with concurrent.futures.ThreadPoolExecutor(1) as threads:
         heavy = threads.submit(_post, ray_server, SLOW, deadline_s=60)
         first = _solving_actor()
@@ -151,7 +127,7 @@ def test_an_actor_killed_on_the_retry_too_is_a_clear_500(ray_server):
     assert "retried" in problem["detail"] and "again" in problem["detail"]
     assert "Traceback" not in answer.text
     # Ray restarts the actor once more; the next plan is served.
-    _wait_workers(ray_server, 1, timeout_s=240)
+    ray_server.wait_workers(1)
     assert _answer(ray_server, _post(ray_server, LIGHT, deadline_s=30)).status_code in (200, 201)
 
 
@@ -172,13 +148,13 @@ def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     assert problem["title"] == "Deadline exceeded"
     assert "deadline_s" in problem["detail"]
     assert _restarts(ray_server, "deadline") == before + 1
-    readiness = _wait_workers(ray_server, 1, timeout_s=240)
+    readiness = ray_server.wait_workers(1)
     assert sum(w["restarts"] for w in readiness["workers"]) >= 1
     assert _answer(ray_server, _post(ray_server, LIGHT, deadline_s=30)).status_code in (200, 201)
 
 
 def test_every_actor_busy_and_no_queue_is_503_with_retry_after(ray_server):
-    _wait_workers(ray_server, 1, timeout_s=240)
+    ray_server.wait_workers(1)
     assert _post(ray_server, SLOW, wait="false", deadline_s=60).status_code == 202
     give_up = time.monotonic() + 60
     while time.monotonic() < give_up:
@@ -209,31 +185,25 @@ def test_the_ray_pool_without_ray_installed_says_what_to_install(tmp_path):
     assert "Traceback" not in done.stderr
 
 
-def test_a_service_without_the_clusters_token_says_it_cannot_join(ray_cluster, tmp_path):
+def test_a_service_without_the_clusters_token_says_it_cannot_join(ray_cluster, make_server):
     # The cluster runs with token authentication; this service holds another token.
-    server = Server(
-        tmp_path / "data",
-        env={
-            "FIREDROP_POOL": "ray",
-            "FIREDROP_RAY_ADDRESS": ray_cluster.address,
-            "RAY_AUTH_TOKEN": "0" * 64,
-        },
-        log_name="no-token.log",
-    ).start()
-    try:
-        server.wait_healthy()
-        give_up, readiness = time.monotonic() + 120, server.readiness()
-        while "cannot join" not in readiness["detail"] and time.monotonic() < give_up:
-            time.sleep(0.5)
-            readiness = server.readiness()
-        assert readiness["workers_ready"] == 0, readiness
-        assert (
-            f"cannot join the Ray cluster at FIREDROP_RAY_ADDRESS={ray_cluster.address}"
-            in (readiness["detail"])
-        ), readiness
-        assert "token" in readiness["detail"].lower()
-        refused = _post(server, LIGHT)
-        assert refused.status_code == 503, refused.text
-        assert "Traceback" not in refused.text and "Traceback" not in server.log()
-    finally:
-        server.cleanup()
+    env = {
+        "FIREDROP_POOL": "ray",
+        "FIREDROP_RAY_ADDRESS": ray_cluster.address,
+        "RAY_AUTH_TOKEN": "0" * 64,
+    }
+    server = make_server(env=env, log_name="no-token.log").start()
+    server.wait_healthy()
+    give_up, readiness = time.monotonic() + 120, server.readiness()
+    while "cannot join" not in readiness["detail"] and time.monotonic() < give_up:
+        time.sleep(0.5)
+        readiness = server.readiness()
+    assert readiness["workers_ready"] == 0, readiness
+    assert (
+        f"cannot join the Ray cluster at FIREDROP_RAY_ADDRESS={ray_cluster.address}"
+        in (readiness["detail"])
+    ), readiness
+    assert "token" in readiness["detail"].lower()
+    refused = _post(server, LIGHT)
+    assert refused.status_code == 503, refused.text
+    assert "Traceback" not in refused.text and "Traceback" not in server.log()

@@ -16,7 +16,7 @@ import time
 
 import httpx
 import pytest
-from service_harness import API_KEY, Server, small_request
+from service_harness import API_KEY, Server, serving, small_request
 
 # A shape no other request uses: its solver is built on first use, which
 # together with the solve keeps the worker busy for seconds.
@@ -25,7 +25,6 @@ HEAVY = {
     "nodes": {"approach": 190, "release": 20, "recovery": 190},
     "environment": {"wind": {"speed_mps": 3.0, "from_bearing_deg": 135.0}},
 }
-HEADERS = {"X-API-Key": API_KEY}
 
 
 @pytest.fixture(scope="module")
@@ -35,22 +34,15 @@ def data_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def fault_server(data_dir):
-    server = Server(
-        data_dir,
-        env={
-            "FIREDROP_WORKERS": "2",
-            "FIREDROP_API_KEYS": API_KEY,
-            "FIREDROP_KILL_GRACE_S": "0",
-            "FIREDROP_MAX_NODES_TOTAL": "600",
-            "FIREDROP_MAX_DEADLINE_S": "60",
-        },
-        log_name="fault.log",
-    ).start()
-    try:
-        server.wait_ready()
+    env = {
+        "FIREDROP_WORKERS": "2",
+        "FIREDROP_API_KEYS": API_KEY,
+        "FIREDROP_KILL_GRACE_S": "0",
+        "FIREDROP_MAX_NODES_TOTAL": "600",
+        "FIREDROP_MAX_DEADLINE_S": "60",
+    }
+    with serving(data_dir, env=env, log_name="fault.log") as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 def _busy_worker(server: Server, timeout_s: float = 30.0) -> int:
@@ -63,37 +55,11 @@ def _busy_worker(server: Server, timeout_s: float = 30.0) -> int:
     raise AssertionError("no worker took the request")
 
 
-def _wait_workers(server: Server, count: int, timeout_s: float = 240.0) -> dict:
-    give_up = time.monotonic() + timeout_s
-    while time.monotonic() < give_up:
-        readiness = server.readiness()
-        if readiness["workers_ready"] == count:
-            return readiness
-        time.sleep(0.2)
-    raise AssertionError(f"workers did not come back: {server.readiness()}\n{server.log()}")
-
-
-def _poll(server: Server, location: str, timeout_s: float = 120.0) -> httpx.Response:
-    give_up = time.monotonic() + timeout_s
-    while time.monotonic() < give_up:
-        poll = httpx.get(server.url + location, timeout=30)
-        if poll.status_code != 202:
-            return poll
-        time.sleep(0.1)
-    raise AssertionError(f"{location} still 202 after {timeout_s} s")
-
-
-def _post(server: Server, body: dict, **params) -> httpx.Response:
-    return httpx.post(
-        f"{server.url}/v1/plans", json=body, params=params, headers=HEADERS, timeout=120
-    )
-
-
 def test_a_worker_killed_mid_solve_fails_only_its_request(fault_server):
     with concurrent.futures.ThreadPoolExecutor(2) as threads:
-        heavy = threads.submit(_post, fault_server, HEAVY, deadline_s=60)
+        heavy = threads.submit(fault_server.post_plan, HEAVY, deadline_s=60)
         victim = _busy_worker(fault_server)
-        light = threads.submit(_post, fault_server, small_request(), deadline_s=30)
+        light = threads.submit(fault_server.post_plan, small_request(), deadline_s=30)
         time.sleep(0.3)  # Let the light request reach the other worker.
         os.kill(victim, signal.SIGKILL)
         heavy_answer, light_answer = heavy.result(120), light.result(120)
@@ -107,31 +73,25 @@ def test_a_worker_killed_mid_solve_fails_only_its_request(fault_server):
     # The other request did not notice.
     assert light_answer.status_code == 201, light_answer.text
 
-    readiness = _wait_workers(fault_server, 2)
+    readiness = fault_server.wait_workers(2)
     assert victim not in fault_server.worker_pids()
     assert "pid" not in json.dumps(readiness)
     assert sum(w["restarts"] for w in readiness["workers"]) == 1
     metrics = httpx.get(fault_server.url + "/metrics").text
     assert 'firedrop_worker_restarts_total{reason="crashed"} 1.0' in metrics
     # And the next request is served.
-    assert _post(fault_server, small_request()).status_code == 201
+    assert fault_server.post_plan(small_request()).status_code == 201
 
 
 def test_an_async_job_whose_worker_dies_reports_it_when_polled(fault_server):
-    accepted = _post(fault_server, HEAVY, wait="false", deadline_s=60)
+    accepted = fault_server.post_plan(HEAVY, wait="false", deadline_s=60)
     assert accepted.status_code == 202
-    location = accepted.headers["location"]
     victim = _busy_worker(fault_server)
     os.kill(victim, signal.SIGKILL)
-    give_up = time.monotonic() + 60
-    while time.monotonic() < give_up:
-        poll = httpx.get(fault_server.url + location, timeout=30)
-        if poll.status_code != 202:
-            break
-        time.sleep(0.1)
+    poll = fault_server.answer(accepted, timeout_s=60)
     assert poll.status_code == 500
     assert poll.json()["title"] == "Solver worker died"
-    _wait_workers(fault_server, 2)
+    fault_server.wait_workers(2)
 
 
 def test_a_worker_past_its_deadline_is_stopped_and_replaced(fault_server):
@@ -139,8 +99,7 @@ def test_a_worker_past_its_deadline_is_stopped_and_replaced(fault_server):
     # and a plan whose builds dominate can finish inside 0.5 s of solving; but a
     # risk-bounded round runs at least 1 s (MIN_ROUND_BUDGET_S), past the shortest
     # deadline (0.5 s) and its kill, whatever its builds took.
-    accepted = _post(
-        fault_server,
+    accepted = fault_server.post_plan(
         HEAVY
         | {
             "nodes": {"approach": 180, "release": 20, "recovery": 190},
@@ -150,15 +109,15 @@ def test_a_worker_past_its_deadline_is_stopped_and_replaced(fault_server):
         wait="false",
     )
     assert accepted.status_code == 202
-    answer = _poll(fault_server, accepted.headers["location"])
+    answer = fault_server.answer(accepted)
     assert answer.status_code == 504, answer.text
     problem = answer.json()
     assert problem["title"] == "Deadline exceeded"
     assert "deadline_s" in problem["detail"]
-    _wait_workers(fault_server, 2)
+    fault_server.wait_workers(2)
     metrics = httpx.get(fault_server.url + "/metrics").text
     assert 'firedrop_worker_restarts_total{reason="deadline"} 1.0' in metrics
-    assert _post(fault_server, small_request()).status_code == 201
+    assert fault_server.post_plan(small_request()).status_code == 201
 
 
 def _all_plans(url: str) -> dict[str, dict]:
@@ -175,7 +134,7 @@ def _all_plans(url: str) -> dict[str, dict]:
 
 def test_killed_and_restarted_server_keeps_every_plan(fault_server, data_dir):
     for _ in range(3):
-        assert _post(fault_server, small_request()).status_code == 201
+        assert fault_server.post_plan(small_request()).status_code == 201
     before = _all_plans(fault_server.url)
     assert len(before) >= 5
     workers = fault_server.children()

@@ -10,27 +10,21 @@ from __future__ import annotations
 
 import httpx
 import pytest
-from service_harness import API_KEY, Server, small_request
+from service_harness import API_KEY, serving, small_request
 
 HEADERS = {"X-API-Key": API_KEY}
 
 
 @pytest.fixture(scope="module")
 def strict_server(tmp_path_factory):
-    server = Server(
-        tmp_path_factory.mktemp("budget") / "data",
-        env={
-            "FIREDROP_API_KEYS": API_KEY,
-            "FIREDROP_WORKERS": "1",
-            "FIREDROP_KILL_GRACE_S": "1",
-            "FIREDROP_MAX_NODES_TOTAL": "120",
-        },
-    ).start()
-    try:
-        server.wait_ready()
+    env = {
+        "FIREDROP_API_KEYS": API_KEY,
+        "FIREDROP_WORKERS": "1",
+        "FIREDROP_KILL_GRACE_S": "1",
+        "FIREDROP_MAX_NODES_TOTAL": "120",
+    }
+    with serving(tmp_path_factory.mktemp("budget") / "data", env=env) as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 def _plan(server, request: dict, deadline_s: float) -> httpx.Response:

@@ -11,12 +11,11 @@ from __future__ import annotations
 import concurrent.futures
 import copy
 import re
-import time
 from collections.abc import Iterator
 
 import httpx
 import pytest
-from service_harness import API_KEY, Server, small_request
+from service_harness import API_KEY, Server, serving, small_request
 
 REUSED = "firedrop-reused-from"
 DEADLINE = {"deadline_s": 8}
@@ -31,23 +30,15 @@ def reuse_server(request, tmp_path_factory) -> Iterator[Server]:
     }
     if request.param == "postgres":
         env["FIREDROP_DATABASE_URL"] = request.getfixturevalue("pg_cluster").create_database()
-    server = Server(tmp_path_factory.mktemp(f"reuse-{request.param}") / "data", env=env).start()
-    try:
-        server.wait_ready()
+    with serving(tmp_path_factory.mktemp(f"reuse-{request.param}") / "data", env=env) as server:
         # Build the small shape's problems first: a plan that builds them may run out of
         # its deadline (then it is rightly never answered again, and the tests would not
         # see a repeat). Polled, so a loaded machine's slow first plan is waited for.
-        with httpx.Client(base_url=server.url, headers={"X-API-Key": API_KEY}, timeout=120) as c:
-            job = c.post("/v1/plans", params={**DEADLINE, "wait": "false"}, json=fresh())
-            assert job.status_code == 202, job.text
-            give_up = time.monotonic() + 300
-            while (warm := c.get(job.headers["location"])).status_code == 202:
-                assert time.monotonic() < give_up, "the warm-up plan took over 300 s"
-                time.sleep(0.5)
-            assert warm.status_code == 200, warm.text
+        job = server.post_plan(fresh(), wait="false", **DEADLINE)
+        assert job.status_code == 202, job.text
+        warm = server.answer(job, timeout_s=300)
+        assert warm.status_code == 200, warm.text
         yield server
-    finally:
-        server.cleanup()
 
 
 @pytest.fixture

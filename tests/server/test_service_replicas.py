@@ -17,7 +17,7 @@ import time
 import httpx
 import psycopg
 import pytest
-from service_harness import Server, small_request
+from service_harness import Server, serving, small_request
 
 LEASE_ENV = {"FIREDROP_JOB_LEASE_S": "2", "FIREDROP_LOG_LEVEL": "info"}
 # A generous deadline: on a loaded machine a small plan can take many seconds.
@@ -31,15 +31,9 @@ def shared_db(pg_cluster) -> str:
 
 @pytest.fixture(scope="module")
 def replica_b(shared_db, tmp_path_factory):
-    server = Server(
-        tmp_path_factory.mktemp("replica-b") / "data",
-        env={**LEASE_ENV, "FIREDROP_DATABASE_URL": shared_db},
-    ).start()
-    try:
-        server.wait_ready()
+    env = {**LEASE_ENV, "FIREDROP_DATABASE_URL": shared_db}
+    with serving(tmp_path_factory.mktemp("replica-b") / "data", env=env) as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 def _post_async(url: str, count: int) -> list[str]:
@@ -158,9 +152,9 @@ def test_a_graceful_stop_gives_the_unstarted_jobs_back_at_once(make_server):
 
 
 def test_an_unreachable_database_at_start_is_one_sentence_and_exit_1(make_server):
-    from pg_cluster import _free_port
+    from service_harness import free_port
 
-    url = f"postgresql://firedrop:hunter2-pw@127.0.0.1:{_free_port()}/firedrop"
+    url = f"postgresql://firedrop:hunter2-pw@127.0.0.1:{free_port()}/firedrop"
     server = make_server("nodb", env={"FIREDROP_DATABASE_URL": url}).start()
     assert server.process is not None
     assert server.process.wait(60) == 1

@@ -11,7 +11,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import psycopg
 import pytest
-from pg_cluster import PgCluster, _free_port
+from pg_cluster import PgCluster
+from service_harness import free_port
 from test_store import T0, job, plan
 
 from server.core.config import Settings
@@ -84,7 +85,7 @@ def test_replicas_starting_at_once_migrate_once(pg_url):
 
 
 def test_an_unreachable_database_is_a_sentence_without_the_password():
-    url = f"postgresql://firedrop:s3cret-pw@127.0.0.1:{_free_port()}/plans"
+    url = f"postgresql://firedrop:s3cret-pw@127.0.0.1:{free_port()}/plans"
     with pytest.raises(StoreUnavailable) as error:
         PostgresPlanStore(url)
     message = str(error.value)

@@ -2,6 +2,8 @@
 
 Every server here is the real thing: the CLI in a subprocess, uvicorn, the
 worker pool with the real planner, a SQLite file in a temporary directory.
+The suite's fixtures on it (``service``, ``make_server``, ``client``, ``http``)
+are in tests/conftest.py; a test module's own server is ``with serving(...)``.
 """
 
 from __future__ import annotations
@@ -13,11 +15,13 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import httpx
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 API_KEY = "test-key-1"
 OTHER_KEY = "test-key-2"
 READY_TIMEOUT_S = 240.0
@@ -121,6 +125,36 @@ class Server:
         body = httpx.get(self.url + "/readyz", timeout=5).json()
         return body if "workers" in body else body["readiness"]
 
+    def wait_workers(self, count: int, timeout_s: float = 240.0) -> dict:
+        """The readiness once ``count`` workers are ready again (after a kill, a restart)."""
+        give_up = time.monotonic() + timeout_s
+        while time.monotonic() < give_up:
+            readiness = self.readiness()
+            if readiness["workers_ready"] == count:
+                return readiness
+            time.sleep(0.2)
+        raise AssertionError(f"workers did not come back: {self.readiness()}\n{self.log()}")
+
+    def post_plan(self, body: dict, timeout_s: float = 120.0, **params: Any) -> httpx.Response:
+        """POST /v1/plans with :data:`API_KEY`; ``params`` are the query (``deadline_s``...)."""
+        return httpx.post(
+            f"{self.url}/v1/plans",
+            json=body,
+            params=params,
+            headers={"X-API-Key": API_KEY},
+            timeout=timeout_s,
+        )
+
+    def answer(self, response: httpx.Response, timeout_s: float = 120.0) -> httpx.Response:
+        """The final answer to a POST: a 202 is polled at its Location until it is not."""
+        give_up = time.monotonic() + timeout_s
+        while response.status_code == 202:
+            if time.monotonic() > give_up:
+                raise AssertionError(f"{response.url} still 202 after {timeout_s} s")
+            time.sleep(0.1)
+            response = httpx.get(self.url + response.headers["location"], timeout=30)
+        return response
+
     def stop(self, sig: int = signal.SIGTERM, timeout_s: float = 30.0) -> int:
         assert self.process is not None
         if self.process.poll() is None:
@@ -190,3 +224,14 @@ class Server:
             self.process.wait(10)
         with contextlib.suppress(Exception):
             self._log.close()
+
+
+@contextlib.contextmanager
+def serving(data_dir: Path, **kwargs: Any) -> Iterator[Server]:
+    """A ``Server`` (``kwargs`` as for it) started and ready; cleaned up on leaving."""
+    server = Server(data_dir, **kwargs).start()
+    try:
+        server.wait_ready()
+        yield server
+    finally:
+        server.cleanup()
