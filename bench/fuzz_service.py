@@ -1,6 +1,6 @@
 """Schemathesis at volume against a real service: every check and operation, every answer counted.
 
-The long run of issue 23 (the suite's ``tests/server/test_service_schemathesis.py``
+The long run of issue 23 (the suite's ``tests/server/api/test_service_schemathesis.py``
 is the short one): starts a real ``firedrop serve`` (one worker by default, a short
 ``FIREDROP_MAX_DEADLINE_S`` so each generated ``deadline_s`` is short), then sends
 schema-generated cases, valid and invalid, operation by operation and round by round

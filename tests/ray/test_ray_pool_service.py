@@ -138,7 +138,7 @@ def test_a_plan_past_its_deadline_is_504_and_its_actor_replaced(ray_server):
     # every solve stops at the deadline plus 0.5 s, and on a quiet machine the 400-node
     # plan was 201 in 0.42 s; nor a Monte Carlo, which a plan leaves out when its deadline
     # cannot hold it. A risk-bounded round solves at least 1 s (MIN_ROUND_BUDGET_S), past
-    # the shortest deadline (0.5 s) and its kill, as in tests/server/test_service_faults.py.
+    # the shortest deadline (0.5 s) and its kill, as in tests/server/pool/test_service_faults.py.
     built = _answer(ray_server, _post(ray_server, HEAVY, deadline_s=60))
     assert built.status_code in (200, 201), built.text[:2000]
     bounded = HEAVY | {"safety": {"max_ground_contact_probability": 0.01}}

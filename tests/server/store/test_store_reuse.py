@@ -15,7 +15,7 @@ from datetime import timedelta
 import hypothesis
 import hypothesis.strategies as st
 import psycopg
-from test_store import T0, job, plan
+from made_up_records import T0, job, plan
 
 from server.api.plan_reuse import _dumps, copied_plan
 from server.store import PlanRecord, SqlitePlanStore

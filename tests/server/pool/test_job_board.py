@@ -4,7 +4,7 @@ The pool here is a stand-in whose results the test sets (no solver runs), so
 each path is reached for certain: the row written before ``submit`` returns,
 a shutdown giving jobs back, a failure any replica reports, a job taken over
 after its lease, a completion refused to the replica that lost the claim.
-The plan itself is ``test_store.plan``: what is stored is the board's business
+The plan itself is ``made_up_records.plan``: what is stored is the board's business
 here, not the planner's.
 """
 
@@ -14,7 +14,7 @@ import asyncio
 from typing import Any
 
 import pytest
-from test_store import plan
+from made_up_records import plan
 
 from server.core.metrics import Metrics
 from server.core.problems import ServiceError

@@ -11,9 +11,9 @@ from concurrent.futures import ThreadPoolExecutor
 
 import psycopg
 import pytest
+from made_up_records import T0, job, plan
 from pg_cluster import PgCluster
 from service_harness import free_port
-from test_store import T0, job, plan
 
 from server.core.config import Settings
 from server.store import StoreUnavailable
