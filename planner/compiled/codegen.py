@@ -32,6 +32,7 @@ import casadi as ca
 
 MATHS_MODULES = (
     "ocp/layout.py",
+    "ocp/parameters.py",
     "ocp/shooting.py",
     "ocp/problem.py",
     "ocp/blocks.py",
@@ -48,7 +49,7 @@ MATHS_MODULES = (
 """What the NLP is made of, under planner/ (with CasADi's version and the compiler flags,
 the cache key)."""
 FLIGHT_MODULES = (
-    "report/verify.py",
+    "compiled/flights.py",
     "model/dynamics.py",
     "model/release/__init__.py",
     "model/release/base.py",

@@ -1,7 +1,7 @@
 """The risk of one plan as a JSON-ready dict: :func:`assess`.
 
 ``assess(plan, uncertainty, samples, seed)`` flies :func:`planner.risk.montecarlo.monte_carlo`
-and reports, per loop and trigger, the figures F of issue 17::
+and reports, per loop and trigger, these figures (docs/risk.md)::
 
     {"release_trigger": "time" | "predicted_impact",
      "landing_along_m": {"mean", "std"}, "landing_cross_m": {"mean", "std"},
@@ -33,8 +33,8 @@ from planner.risk.figures import (
 )
 from planner.risk.montecarlo import MonteCarlo, Outcomes, monte_carlo
 from planner.risk.sampled import sampled_flights
-from planner.risk.tracker import TrackerWeights
 from planner.risk.uncertainty import Uncertainty
+from planner.sim.tracker import TrackerWeights
 
 BELOW_TOLERANCE_M = 1e-3
 """A flight is below the minimum clearance when more than 1 mm under it: the nominal

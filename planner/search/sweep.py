@@ -9,16 +9,16 @@ from __future__ import annotations
 
 import time
 
+from planner.compiled.problems import ProblemCache
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp.layout import ProblemShape, RawSolution
+from planner.ocp.values import fixed_durations, scenario_values
 from planner.report.result import SolverFigures
 from planner.search.attempts import accepted, continue_from, first_success, neighbours
 from planner.search.guess import envelope_guess
 from planner.search.heading import Walk, sweep_walk
 from planner.search.helper import SolveHelper
-from planner.search.problems import ProblemCache
-from planner.search.values import fixed_durations, scenario_values
 
 Solved = dict[int, RawSolution | None]
 Sources = dict[int, int | None]
@@ -26,8 +26,7 @@ Sources = dict[int, int | None]
 UNSOLVED_SLACK_S = 0.5
 """A walk with nothing solved yet goes on past the deadline (a plan a little late beats
 none), but at most this long: an infeasible scenario solves no heading, and walking every
-one took 10.9 s at deadline_s 0.89 (a pump drop with the stuck-payload failsafe, found by
-bench/fuzz_service), past the service's kill at the deadline plus its grace."""
+one would run past the service's kill at the deadline plus its grace."""
 
 
 def past_slack(problems: ProblemCache, build_mark: float, deadline: float) -> bool:

@@ -54,7 +54,7 @@ added. A build is not the plan's solve budget."""
 MAX_BUILDS_ALLOWED = 12
 """Builds one task may announce: a plan and its conventional drop each need up to three
 problems and the heading search's two solver variants
-(planner.search.problems.ProblemCache.prepare), built once each, 10 at most. The cap
+(planner.compiled.problems.ProblemCache.prepare), built once each, 10 at most. The cap
 sits above that so an honest cold plan gets every allowance, and bounds what a worker
 can add to its kill time: announcements past 12 extend nothing."""
 

@@ -2,14 +2,15 @@
 
 import logging
 import time
+from dataclasses import replace
 
 import pytest
 
 from planner import Planner
 from planner.model.scenario import Scenario
+from planner.ocp.values import scenario_values, shape_for
 from planner.search.guess import envelope_guess
 from planner.search.helper import SolveHelper
-from planner.search.values import scenario_values, shape_for
 
 # Global heading (the search hands a solve to the helper), on a small mesh for speed.
 SCENARIO = {
@@ -111,7 +112,8 @@ def test_a_solve_that_raises_in_the_helper_is_reported_and_the_helper_goes_on(ca
     helper = SolveHelper({})
     try:
         with caplog.at_level(logging.WARNING, logger="firedrop.planner"):
-            assert helper.submit("solve", shape, False, {"no_such_parameter": 1.0}, guess)
+            wrong = replace(values, release={"no_such_parameter": 1.0})
+            assert helper.submit("solve", shape, False, wrong, guess)
             assert helper.result() is None
         assert any("no_such_parameter" in r.getMessage() for r in caplog.records)
         assert helper.submit("solve", shape, False, values, guess)
