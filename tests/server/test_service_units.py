@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import sqlite3
 from datetime import UTC, datetime
 
 import pytest
+from made_up_records import plan
 
 from schemas import PlanRequest
 from server.core.config import Settings, default_worker_count, is_loopback
 from server.core.problems import field_errors
-from server.store import PlanRecord, SqlitePlanStore, StoreFull
+from server.store import SqlitePlanStore, StoreFull
 
 
 def test_settings_read_firedrop_variables(monkeypatch, tmp_path):
@@ -60,28 +60,10 @@ def test_loopback_hosts(host, loopback):
     assert is_loopback(host) is loopback
 
 
-def _record(plan_id: str, created: datetime, status: str = "optimal") -> PlanRecord:
-    return PlanRecord(
-        id=plan_id,
-        created_at=created,
-        status=status,
-        reason=None,
-        heading_deg=12.0,
-        miss_distance_m=0.1,
-        release_model="immediate",
-        wall_ms=100.0,
-        queue_ms=1.0,
-        solve_ms=99.0,
-        total_ms=101.0,
-        replanned_from=None,
-        plan_json=json.dumps({"id": plan_id, "padding": "x" * 2000}),
-    )
-
-
 def test_store_is_wal_and_survives_reopening(tmp_path):
     path = tmp_path / "plans.sqlite3"
     store = SqlitePlanStore(path)
-    store.put(_record("kept", datetime.now(UTC)))
+    store.put(plan("kept", datetime.now(UTC)))
     # No close: as if the process died. A second opener sees the committed plan.
     with sqlite3.connect(path) as db:
         assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
@@ -96,7 +78,7 @@ def test_store_quota_full_is_store_full_and_keeps_what_it_had(tmp_path):
     kept = []
     with pytest.raises(StoreFull) as err:
         for i in range(1000):
-            store.put(_record(f"p{i:04d}", datetime.now(UTC)))
+            store.put(plan(f"p{i:04d}", datetime.now(UTC)))
             kept.append(f"p{i:04d}")
     assert "full" in str(err.value) and kept
     assert store.health() == "full"
@@ -105,7 +87,7 @@ def test_store_quota_full_is_store_full_and_keeps_what_it_had(tmp_path):
     # Deleting frees pages: the store takes plans again.
     for plan_id in kept[:10]:
         store.delete(plan_id)
-    store.put(_record("after", datetime.now(UTC)))
+    store.put(plan("after", datetime.now(UTC)))
     assert store.health() == "ok"
     store.close()
 
