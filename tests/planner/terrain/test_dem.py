@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pyproj
 import pytest
+from dem_files import LAT0, LON0, UTM, flat, ridge, site_tiff, tiff_bytes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rasterio.transform import from_origin
-from synthetic_dems import LAT0, LON0, UTM, flat, ridge, site_tiff, tiff_bytes
 
 from planner.terrain.dem import MAX_HEIGHT_M, bilinear_pixels, read_dem
 from planner.terrain.errors import DemError

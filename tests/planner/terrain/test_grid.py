@@ -1,7 +1,7 @@
 """The local ENU grid: one surface in UTM and in WGS84 gives one grid; coverage is refused by name.
 
 The rasters sample analytic sites through PROJ's topocentric conversion
-(``synthetic_dems``); the planner goes back through pymap3d, so agreement
+(``tests/dem_files.py``); the planner goes back through pymap3d, so agreement
 with the analytic heights checks the whole chain independently.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from synthetic_dems import (
+from dem_files import (
     LAT0,
     LON0,
     UTM,
@@ -92,7 +92,7 @@ def test_a_void_under_the_manoeuvre_says_where():
 
 
 def _raster_with_a_void():
-    from synthetic_dems import raster_of
+    from dem_files import raster_of
 
     heights, transform = raster_of(ridge, UTM, 150.0, 5.0)
     heights[20:24, 30:34] = -9999.0  # about 40 m north-west of the target

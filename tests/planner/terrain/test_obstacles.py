@@ -6,9 +6,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from dem_files import LAT0, LON0, UTM, ridge, site_tiff
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from synthetic_dems import LAT0, LON0, UTM, ridge, site_tiff
 
 import schemas
 from planner import ScenarioError, check_request

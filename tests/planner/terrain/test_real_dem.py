@@ -3,11 +3,10 @@ about a target in the canyon country, and checked against independent arithmetic
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 import rasterio
+from dem_files import SRTM_ZION
 
 from planner.model.scenario import Terrain
 from planner.terrain.dem import read_dem
@@ -16,7 +15,7 @@ from planner.terrain.plane import fitted_plane, plane_against_dem
 from planner.terrain.spline import profile_along, surface_of
 from planner.terrain.surface import surface_about
 
-SAMPLE = Path(__file__).parents[2] / "data" / "dem" / "srtm_zion.tif"
+SAMPLE = SRTM_ZION
 TARGET = (37.30, -113.05)
 
 

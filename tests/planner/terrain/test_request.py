@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 
 import pytest
+from dem_files import LAT0, LON0, UTM, ridge, site_tiff, topocentric
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from synthetic_dems import LAT0, LON0, UTM, ridge, site_tiff, topocentric
 
 import schemas
 from planner import ScenarioError, check_request

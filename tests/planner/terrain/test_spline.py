@@ -6,9 +6,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from dem_files import LAT0, LON0, UTM, cliff, ridge, site_tiff, slope, valley
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from synthetic_dems import LAT0, LON0, UTM, cliff, ridge, site_tiff, slope, valley
 
 from planner.model.scenario import Terrain
 from planner.terrain.dem import read_dem

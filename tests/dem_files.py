@@ -1,4 +1,7 @@
-"""Synthetic GeoTIFF DEMs written with rasterio: analytic sites about a target, in any CRS.
+"""GeoTIFF DEMs for the tests: synthetic sites written with rasterio, and the real sample.
+
+Shared by the planner's terrain tests and the service's (tests/planner/terrain,
+tests/server/api/test_terrains.py); the tests' root is on sys.path.
 
 A site is a height function of ENU metres about the target (``east, north ->
 metres above the target's ground``) on top of a base height. :func:`site_tiff`
@@ -12,12 +15,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pyproj
 import rasterio
 from rasterio.io import MemoryFile
 from rasterio.transform import from_origin
+
+SRTM_ZION = Path(__file__).parent / "data" / "dem" / "srtm_zion.tif"
+"""A real SRTM sample (tests/data/dem/README.md): EPSG:4326, heights above EGM96 (undeclared)."""
 
 LAT0, LON0 = 49.2, 16.6  # Brno: UTM zone 33N.
 UTM = "EPSG:32633"
