@@ -13,7 +13,8 @@ problem cache, code generation, the clock), ``report`` (manoeuvre, trajectory,
 verification, the plan), ``sim`` (the vehicle as flown), ``risk`` (the Monte
 Carlo), ``search`` (the heading search), ``library`` (solved dives as starts),
 ``replan`` and ``safety`` (re-plans and the alternative plans), and the facade
-:mod:`planner.planner` on top.
+:mod:`planner.planner` on top; ``terrain`` (real sites) stands on ``model``. A DEM is
+read here (``read_dem``, ``describe_dem``) and handed to ``Planner.plan`` by its id.
 """
 
 from collections.abc import Mapping
@@ -29,6 +30,10 @@ from planner.model.scenario import ReplanInputs, Scenario, VehicleState, validat
 from planner.model.vehicle import Vehicle
 from planner.planner import Planner
 from planner.report.result import PlanResult
+from planner.terrain.dem import MAX_BYTES as MAX_DEM_BYTES
+from planner.terrain.dem import MAX_PIXELS as MAX_DEM_PIXELS
+from planner.terrain.dem import VERTICAL_DATUMS, Dem, VerticalDatum, describe_dem, read_dem
+from planner.terrain.errors import DemError
 
 
 def check_request(request: Mapping[str, Any] | schemas.PlanRequest) -> None:
@@ -51,7 +56,15 @@ def envelope_dict(
 
 
 __all__ = [
+    "MAX_DEM_BYTES",
+    "MAX_DEM_PIXELS",
     "MIN_MAX_SHAPES",
+    "VERTICAL_DATUMS",
+    "Dem",
+    "DemError",
+    "VerticalDatum",
+    "describe_dem",
+    "read_dem",
     "Envelope",
     "EnvelopeFigures",
     "PlanResult",

@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import schemas
 from planner.compiled.budget import (
@@ -37,6 +37,7 @@ from planner.compiled.problems import ProblemCache
 from planner.compiled.solvers import CompiledProblem
 from planner.library.dives import library_from_env
 from planner.library.start import LibrarySearch, start_variant
+from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, ReplanInputs, Scenario, validated
 from planner.ocp.layout import ProblemShape, SolverKey
@@ -57,6 +58,9 @@ from planner.search.helper import SolveHelper
 from planner.search.sweep import Solved, Sources
 
 __all__ = ["ACCEPTED", "Planner"]
+
+if TYPE_CHECKING:
+    from planner.terrain.dem import Dem
 
 PlanInput = schemas.PlanRequest | Scenario | Mapping[str, Any]
 ReplanInput = schemas.ReplanRequest | ReplanInputs | Mapping[str, Any]
@@ -157,9 +161,18 @@ class Planner:
         """One walk of the heading sweep (what the helper process is handed)."""
         return self._search.sweep.walk(scenario, sweep_shape, headings, walk, solved, deadline)
 
-    def plan(self, request: PlanInput, max_wall_s: float = 5.0) -> PlanResult:
+    def plan(
+        self,
+        request: PlanInput,
+        max_wall_s: float = 5.0,
+        dems: Mapping[str, Dem] | None = None,
+    ) -> PlanResult:
         """Plan the drop of ``request``: a ``schemas.PlanRequest``, the planner's own
         :class:`Scenario`, or a mapping validated as ``schemas.PlanRequest``.
+
+        ``dems`` holds the DEM that ``environment.terrain.dem_id`` names, by that id, read
+        with :func:`planner.terrain.dem.read_dem` (the service's worker reads the stored
+        file it is handed; a caller its own file). The planner never looks a DEM up itself.
 
         Raises
         ------
@@ -168,6 +181,7 @@ class Planner:
         """
         started = time.perf_counter()
         scenario = _scenario(request)
+        _require_dem(scenario, dems or {})
         if scenario.safety.max_ground_contact_probability is not None:
             result = self._risk_bounded(scenario, started, max_wall_s)
         else:
@@ -314,6 +328,18 @@ def _scenario(request: PlanInput) -> Scenario:
     if isinstance(request, schemas.PlanRequest):
         return Scenario.from_request(request)
     return Scenario.from_dict(request)
+
+
+def _require_dem(scenario: Scenario, dems: Mapping[str, Dem]) -> None:
+    """Refuse a request naming a DEM the caller did not hand over."""
+    dem_id = scenario.environment.terrain.dem_id
+    if dem_id is not None and dem_id not in dems:
+        raise ScenarioError(
+            "environment.terrain.dem_id",
+            f"names the DEM {dem_id}, which the planner was not given: read its file "
+            "(planner.terrain.dem.read_dem) and pass it in dems under that id",
+            dem_id,
+        )
 
 
 def _replan_inputs(request: ReplanInput) -> ReplanInputs:

@@ -95,6 +95,7 @@ from schemas._site import (
     WindLayer,
     WindProfile,
 )
+from schemas._terrain import DemSummary, TerrainInfo, TerrainPage
 
 __all__ = [
     "DEFAULT_PLUME_HEIGHT_M",
@@ -168,6 +169,9 @@ __all__ = [
     "StageTimes",
     "Start",
     "Terrain",
+    "DemSummary",
+    "TerrainInfo",
+    "TerrainPage",
     "TrajectorySample",
     "Vehicle",
     "VehicleState",

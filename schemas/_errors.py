@@ -24,6 +24,10 @@ CROSS_FIELD_RULES = frozenset(
         "start",
         "environment.wind",
         "environment.obstacles",
+        "environment.terrain",
+        "environment.terrain.dem_id",
+        "dem",
+        "vertical_datum",
     }
 )
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
@@ -32,7 +36,10 @@ heading_sector_deg), a bucket's hole smaller than its base, risk.sample_flights 
 risk.samples, a cursor (valid only as this service gave it out) and stored_after with a
 cursor; one start rule (a position, a bearing or a distance), a wind profile that fits
 (layers rising, given as layers or as a speed, a log law's reference above its roughness),
-and obstacles whose geometry fits their kind (closed rings, [lon, lat] in degrees). A
+obstacles whose geometry fits their kind (closed rings, [lon, lat] in degrees), and a
+DEM in place of a graded plane (dem_id with grade_percent 0); a DEM's id (valid only as
+this service gave it out, and while it keeps the DEM) and an uploaded DEM's content (a
+GeoTIFF the service reads: ``dem``, and ``vertical_datum`` when the file does not say). A
 client generating requests from the OpenAPI document can meet these refusals;
 the service's fuzzer and its schemathesis test accept them and no others."""
 

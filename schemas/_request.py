@@ -125,19 +125,47 @@ class Wind(UniformWind):
         return self
 
 
+DEM_ID_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
+"""What a stored DEM's id looks like (``POST /v1/terrains`` gives out 32 hex digits)."""
+
+
 class Terrain(Strict):
-    """The plane through the target: grade (100 % = 45 degrees) and uphill bearing."""
+    """The ground: the plane through the target (grade, 100 % = 45 degrees, and uphill
+    bearing; the default, level), or a DEM stored with ``POST /v1/terrains`` (``dem_id``),
+    which replaces the plane.
+
+    One section with an optional ``dem_id`` rather than a tagged union: every request
+    written before DEMs (no tag) means the same, and a plan's request, which carries every
+    field with its default, validates again as it is."""
 
     grade_percent: float = Field(
         0.0, ge=0.0, le=100.0, description="Slope of the terrain plane, percent (100 % = 45 deg)"
     )
     uphill_bearing_deg: Bearing = 0.0
+    dem_id: str | None = Field(
+        None,
+        pattern=DEM_ID_PATTERN,
+        description="The id POST /v1/terrains gave a stored DEM: the ground is that DEM, "
+        "not the plane (grade_percent must then be 0); null: the plane",
+        examples=["5b1e0c6f2d9a4c3e8f7a6b5c4d3e2f1a"],
+    )
+
+    @model_validator(mode="after")
+    def _dem_or_plane(self) -> "Terrain":
+        if self.dem_id is not None and self.grade_percent != 0.0:
+            raise ValueError(
+                "give dem_id or a graded plane, not both: a DEM replaces the plane "
+                "(leave out grade_percent, or give 0)"
+            )
+        return self
 
 
 class Environment(Strict):
     wind: Wind = Field(default_factory=Wind, description="The wind over the site")
     terrain: Terrain = Field(
-        default_factory=Terrain, description="The terrain plane through the target"
+        default_factory=Terrain,
+        description="The ground: the plane through the target (default level), or a stored "
+        "DEM (dem_id)",
     )
     obstacles: Obstacles | None = Field(
         None,

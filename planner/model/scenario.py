@@ -44,10 +44,13 @@ class Wind:
 
 @dataclass(frozen=True)
 class Terrain:
-    """The plane through the target: grade (100 % = 45 degrees) and uphill bearing."""
+    """The plane through the target: grade (100 % = 45 degrees) and uphill bearing; or the
+    stored DEM ``dem_id`` names (``schemas.Terrain``), which the caller reads and hands to
+    ``Planner.plan`` as ``dems``."""
 
     grade_percent: float = 0.0
     uphill_bearing_deg: float = 0.0
+    dem_id: str | None = None
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Reading a DEM: a one-band GeoTIFF in any CRS PROJ knows, checked, with its heights' datum.
 
-:func:`read_dem` takes a path or the file's bytes and returns a :class:`Dem`:
+:func:`read_dem` takes a path or the file's bytes and returns a :class:`Dem`
+(:func:`describe_dem` says what it is, as the service lists it):
 the heights as float64 (NaN where the file has no data), the affine map from
 pixel to CRS coordinates, the CRS as WKT and the vertical datum of the
 heights. Copernicus GLO-30 tiles carry EPSG:4326 and heights above the
@@ -138,6 +139,47 @@ def read_dem(
     dem = Dem(heights, transform, crs_wkt, datum, name)
     _check_heights(dem)
     return dem
+
+
+def describe_dem(dem: Dem) -> dict[str, Any]:
+    """What ``dem`` is, valid as ``schemas.DemSummary``: its CRS, its bounds in that CRS and
+    on WGS84 (the box of its densified edges), pixel size, size, vertical datum, the range
+    of its heights and how many pixels have no data."""
+    import pyproj
+
+    crs = dem.crs
+    rows, cols = dem.shape
+    t = dem.transform
+    xs = (float(t.c), float(t.c + t.a * cols))
+    ys = (float(t.f), float(t.f + t.e * rows))
+    left, right, bottom, top = min(xs), max(xs), min(ys), max(ys)
+    to_wgs84 = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+    west, south, east, north = to_wgs84.transform_bounds(left, bottom, right, top, densify_pts=21)
+    width, height = dem.pixel_size
+    voids = int(np.count_nonzero(~np.isfinite(dem.heights_m)))
+    return {
+        "crs": {
+            "name": crs.name,
+            "epsg": crs.to_epsg(),
+            "unit": crs.axis_info[0].unit_name if crs.axis_info else "unknown",
+            "wkt": dem.crs_wkt,
+        },
+        "bounds": {"left": left, "bottom": bottom, "right": right, "top": top},
+        "bounds_wgs84": {
+            "west_deg": west,
+            "south_deg": south,
+            "east_deg": east,
+            "north_deg": north,
+        },
+        "resolution": {"x": width, "y": height},
+        "size": {"width": cols, "height": rows},
+        "vertical_datum": dem.vertical_datum,
+        "height_range": {
+            "min_m": float(np.nanmin(dem.heights_m)),
+            "max_m": float(np.nanmax(dem.heights_m)),
+        },
+        "voids": voids,
+    }
 
 
 def _check_bytes(data: bytes, max_bytes: int) -> None:

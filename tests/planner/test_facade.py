@@ -75,3 +75,19 @@ def test_a_mapping_is_validated_once_on_the_way_in(planner: Planner):
     with pytest.raises(ScenarioError) as caught:
         planner.replan({}, {"state": {"position_m": [0, 0, 0]}})
     assert caught.value.loc.startswith("state.")
+
+
+def test_a_request_on_a_dem_needs_the_dem_handed_over_and_is_not_planned_yet(planner: Planner):
+    from dem_files import ridge, site_tiff
+
+    from planner import read_dem
+
+    asked = {"payload": {"mass_kg": 0.85}, "environment": {"terrain": {"dem_id": "ridge"}}}
+    with pytest.raises(ScenarioError) as caught:
+        planner.plan(asked)
+    assert caught.value.loc == "environment.terrain.dem_id" and "not given" in caught.value.message
+    dem = read_dem(site_tiff(ridge), vertical_datum="egm96")
+    with pytest.raises(ScenarioError) as caught:
+        planner.plan(asked, dems={"ridge": dem})
+    assert caught.value.loc == "environment.terrain.dem_id"
+    assert "is not planned yet" in caught.value.message
