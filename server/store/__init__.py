@@ -1,6 +1,7 @@
 """The plan store: every plan with its request and timings, behind a small interface.
 
-``PlanStore`` is what the service needs, plans and accepted jobs;
+``PlanStore`` is what the service needs, plans and accepted jobs; ``TerrainStore`` the
+uploaded DEMs, which both stores keep beside the plans (``server.store.terrains``);
 ``SqlitePlanStore`` is the default implementation (one WAL-mode file under
 the data directory), ``server.store.postgres.PostgresPlanStore`` the one that
 replicas share (``FIREDROP_DATABASE_URL``; psycopg is an optional extra, so it
@@ -18,6 +19,7 @@ from server.store.base import (
     StoreUnavailable,
 )
 from server.store.sqlite import SqlitePlanStore
+from server.store.terrains import TerrainRecord, TerrainStore
 
 __all__ = [
     "JobRecord",
@@ -29,4 +31,6 @@ __all__ = [
     "StoreHealth",
     "StoreReadOnly",
     "StoreUnavailable",
+    "TerrainRecord",
+    "TerrainStore",
 ]

@@ -34,6 +34,7 @@ from server.store.postgres_jobs import PostgresJobQueue
 from server.store.postgres_schema import migrate
 from server.store.reads import PlanReads
 from server.store.rows import POSTGRES, insert_plan
+from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 
 log = logging.getLogger("firedrop.store")
 
@@ -87,7 +88,7 @@ def classify(exc: psycopg.Error, where: str) -> StoreError:
     )
 
 
-class PostgresPlanStore(PostgresJobQueue, PlanReads):
+class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads):
     """Implements ``PlanStore`` on PostgreSQL. Thread-safe: each call takes a pooled connection.
 
     Raises ``StoreUnavailable`` at once if the database cannot be reached or
@@ -171,6 +172,18 @@ class PostgresPlanStore(PostgresJobQueue, PlanReads):
     def delete(self, plan_id: str) -> bool:
         with self._connection(write=True) as db:
             cursor = db.execute("DELETE FROM plans WHERE id = %s", (plan_id,))
+        return cursor.rowcount > 0
+
+    # TerrainStore; its reads are TerrainReads'.
+
+    def put_terrain(self, record: TerrainRecord) -> None:
+        sql, values = terrain_insert(POSTGRES, record)
+        with self._connection(write=True) as db:
+            db.execute(sql.encode(), values)
+
+    def delete_terrain(self, terrain_id: str) -> bool:
+        with self._connection(write=True) as db:
+            cursor = db.execute("DELETE FROM terrains WHERE id = %s", (terrain_id,))
         return cursor.rowcount > 0
 
     def health(self) -> StoreHealth:

@@ -65,6 +65,16 @@ MIGRATIONS: tuple[str, ...] = (
     ALTER TABLE plans ADD COLUMN request_key text, ADD COLUMN reused_from text;
     CREATE INDEX plans_request_key ON plans (request_key, seq) WHERE request_key IS NOT NULL;
     """,
+    # 4: the DEMs uploaded to POST /v1/terrains (server.store.terrains), the file as bytea.
+    """
+    CREATE TABLE terrains (
+        id            text PRIMARY KEY,
+        created_at    timestamptz NOT NULL,
+        metadata_json text NOT NULL,
+        tiff          bytea NOT NULL
+    );
+    CREATE INDEX terrains_newest ON terrains (created_at DESC, id DESC);
+    """,
 )
 
 SCHEMA_VERSION = len(MIGRATIONS)

@@ -13,7 +13,7 @@ from datetime import datetime
 from typing import Any, ClassVar
 
 from server.store.base import PlanRecord
-from server.store.rows import LISTED_FIELDS, Dialect, plan_columns, plan_record
+from server.store.rows import LISTED_FIELDS, Dialect, older_than, plan_columns, plan_record
 
 
 class PlanReads:
@@ -71,8 +71,9 @@ class PlanReads:
             where.append(f"{seq} > {mark}")
             args.append(stored_after)
         if before is not None:
-            where.append(f"({created}, id) < ({mark}, {mark})")
-            args += [dialect.to_db(before[0]), before[1]]
+            clause, values = older_than(dialect, before)
+            where.append(clause)
+            args += values
         if since is not None:
             where.append(f"{created} >= {mark}")
             args.append(dialect.to_db(since))

@@ -69,6 +69,13 @@ class Dialect:
         return ", ".join([self.mark] * count)
 
 
+def older_than(dialect: Dialect, before: tuple[datetime, str]) -> tuple[str, list[Any]]:
+    """The WHERE clause of a newest-first page after the item ``before`` (its created_at,
+    id), and its values: keyset paging, so a row stored meanwhile never shifts a page."""
+    created, mark = dialect.created, dialect.mark
+    return f"({created}, id) < ({mark}, {mark})", [dialect.to_db(before[0]), before[1]]
+
+
 def plan_columns(dialect: Dialect, seq: str = "seq", keyed: bool = True) -> str:
     """A whole plan row's columns. ``seq``: the column that numbers plans; ``keyed=False``
     reads NULL for ``request_key`` and ``reused_from`` (a store from before they existed)."""

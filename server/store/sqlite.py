@@ -30,13 +30,15 @@ from server.store.base import (
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
+from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 
 log = logging.getLogger("firedrop.store")
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 """1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from);
 3: the accepted jobs (``sqlite_jobs``); 4: ``request_key`` and ``reused_from``, plans
-answered again from the store (``server.request_key``)."""
+answered again from the store (``server.request_key``); 5: the stored DEMs
+(``server.store.terrains``)."""
 
 RESERVE_BYTES = 512 * 1024
 """A file of this size kept beside the store and given up when the disk is full, so that
@@ -84,10 +86,22 @@ ALTER TABLE plans ADD COLUMN reused_from TEXT;
 CREATE INDEX plans_request_key ON plans (request_key, seq) WHERE request_key IS NOT NULL;
 """
 
+# Version 4 -> 5: the DEMs uploaded to POST /v1/terrains, the file last in the row (its
+# pages are read only when the file is asked for).
+_MIGRATE_5 = """
+CREATE TABLE terrains (
+    id            TEXT PRIMARY KEY,
+    created_us    INTEGER NOT NULL,
+    metadata_json TEXT NOT NULL,
+    tiff          BLOB NOT NULL
+);
+CREATE INDEX terrains_newest ON terrains (created_us DESC, id DESC);
+"""
+
 # Listings read the sequence as rowid in a version-1 store that could not be migrated
 # (read-only or full): nothing is stored there, so rowid order is store order.
-_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq"}
-_MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA, 4: _MIGRATE_4}
+_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq", 5: "seq"}
+_MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA, 4: _MIGRATE_4, 5: _MIGRATE_5}
 
 
 def _classify(exc: sqlite3.Error, path: Path) -> StoreError:
@@ -128,7 +142,7 @@ def _read_only_mount(directory: Path) -> bool:
     return not os.access(directory, os.W_OK)
 
 
-class SqlitePlanStore(SqliteJobQueue, PlanReads):
+class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads):
     """Implements ``PlanStore`` on SQLite. Thread-safe: one connection behind a lock.
 
     Degraded states keep every stored plan readable: a read-only file or mount
@@ -309,6 +323,17 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
 
     def delete(self, plan_id: str) -> bool:
         return self._delete_row("plans", plan_id)
+
+    # TerrainStore; its reads are TerrainReads'.
+
+    def put_terrain(self, record: TerrainRecord) -> None:
+        self._transaction(lambda: self._db.execute(*terrain_insert(SQLITE, record)))
+
+    def delete_terrain(self, terrain_id: str) -> bool:
+        return self._delete_row("terrains", terrain_id)
+
+    def _has_terrains(self) -> bool:
+        return self._version >= 5  # A read-only store from before version 5 has none.
 
     def _delete_row(self, table: str, row_id: str) -> bool:
         """Delete one plan or job by id, on a full disk too (``table`` is ours, never input)."""

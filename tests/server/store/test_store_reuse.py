@@ -99,7 +99,7 @@ def test_sqlite_version_3_upgrades_and_keeps_every_plan(tmp_path):
     finally:
         store.close()
     db = sqlite3.connect(path)
-    assert db.execute("PRAGMA user_version").fetchone()[0] == sqlite_store.SCHEMA_VERSION == 4
+    assert db.execute("PRAGMA user_version").fetchone()[0] == sqlite_store.SCHEMA_VERSION
     indexes = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'index'")}
     assert "plans_request_key" in indexes
     # The look-up is an index probe, not a scan of every plan.
@@ -138,7 +138,7 @@ def test_postgres_version_2_upgrades_and_keeps_every_plan(pg_url):
         store.close()
     with psycopg.connect(pg_url) as db:
         versions = [r[0] for r in db.execute("SELECT version FROM firedrop_migrations ORDER BY 1")]
-        assert versions == list(range(1, SCHEMA_VERSION + 1)) and SCHEMA_VERSION == 3
+        assert versions == list(range(1, SCHEMA_VERSION + 1))
         index = db.execute("SELECT indexdef FROM pg_indexes WHERE indexname = 'plans_request_key'")
         assert "WHERE (request_key IS NOT NULL)" in index.fetchone()[0]
 
