@@ -23,7 +23,7 @@ import time
 import uuid
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 from pydantic import ValidationError
 from starlette.concurrency import run_in_threadpool
@@ -33,6 +33,7 @@ from schemas import Plan
 from server.core.metrics import Metrics
 from server.core.problems import ServiceError, scenario_problem
 from server.job_problems import problem_from_json, problem_json
+from server.job_terrains import UnknownDem, dem_ids, terrain_files
 from server.pool import (
     DeadlineExceeded,
     PlannerFailed,
@@ -44,6 +45,7 @@ from server.pool import (
     SolverPool,
     SolveTask,
     TaskCancelled,
+    TerrainFile,
     WorkerCrashed,
 )
 from server.request_key import reuse_key
@@ -54,6 +56,7 @@ from server.store import (
     StoreError,
     StoreFull,
     StoreReadOnly,
+    TerrainStore,
 )
 
 log = logging.getLogger("firedrop.server")
@@ -212,7 +215,7 @@ class JobBoard:
         self._prune()
         job = Job(uuid.uuid4().hex, kind, deadline_s, replanned_from=replanned_from)
         job.payload = payload
-        self._hand_to_pool(job)
+        self._hand_to_pool(job, await self._terrains(payload))
         row = JobRecord(
             job.id, kind, json.dumps(payload), deadline_s, job.created_at, replanned_from
         )
@@ -228,9 +231,22 @@ class JobBoard:
         self._start_completion(job)
         return job
 
-    def _hand_to_pool(self, job: Job) -> None:
+    async def _terrains(self, payload: dict[str, Any]) -> dict[str, TerrainFile]:
+        """The files of the DEMs a job names (most name none: no store read); raises
+        ``UnknownDem`` (422) for one not kept, a 503 or 507 when the store fails."""
+        if not dem_ids(payload):
+            return {}
+        # Both stores keep DEMs beside the plans (server.store.terrains).
+        terrains = cast(TerrainStore, self._store)
         try:
-            job.task_id = self._pool.submit(SolveTask(job.kind, job.payload, job.deadline_s))
+            return await run_in_threadpool(terrain_files, terrains, payload)
+        except StoreError as exc:
+            raise store_problem(exc) from None
+
+    def _hand_to_pool(self, job: Job, terrains: dict[str, TerrainFile]) -> None:
+        task = SolveTask(job.kind, job.payload, job.deadline_s, terrains)
+        try:
+            job.task_id = self._pool.submit(task)
         except PoolError as exc:
             if isinstance(exc, PoolFull):
                 self._metrics.rejected.inc()
@@ -368,7 +384,13 @@ class JobBoard:
         )
         job.payload = json.loads(row.payload_json)
         try:
-            self._hand_to_pool(job)
+            self._hand_to_pool(job, await self._terrains(job.payload))
+        except UnknownDem as exc:
+            # Its DEM was deleted after the job was accepted: it fails by name, once.
+            self._jobs[job.id] = job
+            await self._settle(job, exc)
+            job.done.set()
+            return
         except ServiceError:
             await run_in_threadpool(self._store.release_job, row.id, self.replica)
             return

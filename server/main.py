@@ -21,7 +21,7 @@ from pydantic import ValidationError
 
 from schemas.logs import configure as configure_logging
 from server.api.plan_reuse import SolvesInFlight
-from server.api.routes import envelope, health, plans, trajectory
+from server.api.routes import envelope, health, plans, terrains, trajectory
 from server.background_compile import compile_in_background
 from server.core import problems
 from server.core.access_log import AccessLog
@@ -125,7 +125,7 @@ def create_app(
     # Repeats of a request being solved wait for it (server.api.plan_reuse).
     app.state.in_flight = SolvesInFlight()
     problems.install(app)
-    for module in (plans, trajectory, envelope, health):
+    for module in (plans, trajectory, terrains, envelope, health):
         app.include_router(module.router)
     _document_limits(app, settings)
 
@@ -139,7 +139,10 @@ def _add_middleware(
     """The middleware, outermost last: metrics see every answer, the body cap runs
     before parsing."""
     app.add_middleware(
-        BodyLimit, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s
+        BodyLimit,
+        max_bytes=settings.max_body_bytes,
+        timeout_s=settings.body_timeout_s,
+        caps=terrains.upload_cap(settings),
     )
     if settings.cors_origins:
         app.add_middleware(

@@ -1,4 +1,4 @@
-"""What a plan request must pass before it may take a worker: deadline, nodes, physics.
+"""What a plan request must pass before it may take a worker: deadline, nodes, its DEM, physics.
 
 These checks are cheap and run in the service process, so a request the
 planner would refuse never waits in the queue or ties up a solver.
@@ -12,18 +12,19 @@ from planner import ScenarioError, check_request
 from schemas import FieldError, PlanRequest
 from server.core.config import Settings
 from server.core.problems import scenario_problem, validation_problem
+from server.job_terrains import UnknownDem
 from server.jobs import store_problem
-from server.store import PlanStore, StoreReadOnly
+from server.store import PlanStore, StoreError, StoreReadOnly, TerrainStore
 
 
-def require_writable(store: PlanStore) -> None:
-    """Refuse at once a plan that could not be stored: no solve for nothing."""
+def require_writable(store: PlanStore | TerrainStore) -> None:
+    """Refuse at once a plan (or a DEM) that could not be stored: no work for nothing."""
     if store.health() == "read_only":
         raise store_problem(
             StoreReadOnly(
-                "the plan store is read-only, so no new plan can be kept; make the data "
+                "the plan store is read-only, so no new plan or DEM can be kept; make the data "
                 "directory writable (FIREDROP_DATA_DIR) and restart the service. Stored "
-                "plans can still be read"
+                "plans and DEMs can still be read"
             )
         )
 
@@ -52,6 +53,19 @@ def _node_count(request: PlanRequest) -> tuple[int, str]:
     total = nodes.approach + nodes.recovery + (nodes.release if gradual else 0)
     terms = "approach + release + recovery" if gradual else "approach + recovery"
     return total, terms
+
+
+async def check_dem(request: PlanRequest, store: TerrainStore) -> None:
+    """Refuse (422 at ``environment.terrain.dem_id``) a request naming a DEM not kept."""
+    dem_id = request.environment.terrain.dem_id
+    if dem_id is None:
+        return
+    try:
+        record = await run_in_threadpool(store.get_terrain, dem_id)
+    except StoreError as exc:
+        raise store_problem(exc) from None
+    if record is None:
+        raise UnknownDem(dem_id)
 
 
 async def check_scenario(request: PlanRequest, settings: Settings) -> None:

@@ -1,5 +1,5 @@
-"""The routes' dependencies as ``Annotated`` aliases: settings, store, jobs, pool, API key,
-the solves in flight."""
+"""The routes' dependencies as ``Annotated`` aliases: settings, store (its plans and its
+DEMs), jobs, pool, API key, the solves in flight."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from server.core.metrics import Metrics
 from server.core.problems import ServiceError
 from server.jobs import JobBoard
 from server.pool import SolverPool
-from server.store import PlanStore
+from server.store import PlanStore, TerrainStore
 
 
 def _settings(request: Request) -> Settings:
@@ -25,6 +25,10 @@ def _settings(request: Request) -> Settings:
 
 def _store(request: Request) -> PlanStore:
     return request.app.state.store
+
+
+def _terrains(request: Request) -> TerrainStore:
+    return request.app.state.store  # The same store: DEMs live beside the plans.
 
 
 def _jobs(request: Request) -> JobBoard:
@@ -45,6 +49,7 @@ def _in_flight(request: Request) -> SolvesInFlight:
 
 SettingsDep = Annotated[Settings, Depends(_settings)]
 StoreDep = Annotated[PlanStore, Depends(_store)]
+TerrainStoreDep = Annotated[TerrainStore, Depends(_terrains)]
 JobsDep = Annotated[JobBoard, Depends(_jobs)]
 PoolDep = Annotated[SolverPool, Depends(_pool)]
 MetricsDep = Annotated[Metrics, Depends(_metrics)]

@@ -15,7 +15,7 @@ from typing import Annotated, Literal
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-from planner import MIN_MAX_SHAPES, library_setting_problem
+from planner import MAX_DEM_BYTES, MAX_DEM_PIXELS, MIN_MAX_SHAPES, library_setting_problem
 from schemas import MIN_DEADLINE_S
 
 # A worker holds CasADi, IPOPT and every compiled solver: budget this much
@@ -60,6 +60,26 @@ class Settings(BaseSettings):
         300, ge=10, le=600, description="Approach + release + recovery nodes of one request"
     )
     max_body_bytes: int = Field(256 * 1024, ge=1024, le=64 * 1024 * 1024)
+    max_terrain_bytes: int = Field(
+        32 * 2**20,
+        ge=64 * 1024,
+        le=MAX_DEM_BYTES,
+        description="Largest DEM (GeoTIFF) body POST /v1/terrains takes; a larger one is 413 "
+        "before it is read whole (other bodies keep FIREDROP_MAX_BODY_BYTES)",
+    )
+    max_terrain_pixels: int = Field(
+        4_000_000,
+        ge=10_000,
+        le=MAX_DEM_PIXELS,
+        description="Most pixels an uploaded DEM may have: it is read as float64, several "
+        "copies of 8 bytes a pixel in the service's memory while it is checked",
+    )
+    terrain_body_timeout_s: float = Field(
+        120.0,
+        gt=0.0,
+        le=3600.0,
+        description="A DEM upload's body must arrive by then (else 408): a field link is slow",
+    )
     max_export_samples: int = Field(
         50_000, ge=100, le=1_000_000, description="Samples one export may have (about 280 B each)"
     )

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -20,35 +22,57 @@ KNOWN_METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPT
 """Methods counted by name in the metrics; any other is counted as "other"."""
 
 
+@dataclass(frozen=True)
+class BodyCap:
+    """How large a body may be and how long it may take, and the words of each refusal."""
+
+    max_bytes: int
+    timeout_s: float
+    bytes_setting: str = "FIREDROP_MAX_BODY_BYTES"
+    timeout_setting: str = "FIREDROP_BODY_TIMEOUT_S"
+    too_large: str = "A plan request is a few kB: check what is being sent"
+    too_slow: str = "send it at once, a plan request is a few kB"
+
+
 class BodyLimit:
     """Refuse bodies above ``max_bytes`` with 413, whether or not they say their length.
 
     Bodies are small (a plan request is a few kB), so reading the whole body
     here and replaying it to the app costs nothing and closes chunked uploads
-    that would otherwise stream without bound.
+    that would otherwise stream without bound. A path in ``caps`` (a DEM upload)
+    has its own :class:`BodyCap`, checked the same way before the body is read whole.
     """
 
-    def __init__(self, app: ASGIApp, max_bytes: int, timeout_s: float = 15.0):
+    def __init__(
+        self,
+        app: ASGIApp,
+        max_bytes: int,
+        timeout_s: float = 15.0,
+        caps: Mapping[str, BodyCap] | None = None,
+    ):
         self.app = app
         self.max_bytes = max_bytes
         self.timeout_s = timeout_s
+        self.caps = dict(caps or {})
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or scope["method"] not in _WITH_BODY:
             await self.app(scope, receive, send)
             return
+        path = str(scope.get("path", "")).rstrip("/")
+        cap = self.caps.get(path) or BodyCap(self.max_bytes, self.timeout_s)
         declared = dict(scope["headers"]).get(b"content-length")
-        if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
-            await self._refuse(scope, receive, send, int(declared))
+        if declared is not None and declared.isdigit() and int(declared) > cap.max_bytes:
+            await self._refuse(scope, receive, send, int(declared), cap)
             return
         try:
-            async with asyncio.timeout(self.timeout_s):
-                body = await self._read(receive)
+            async with asyncio.timeout(cap.timeout_s):
+                body = await self._read(receive, cap.max_bytes)
         except TimeoutError:
             error = ServiceError(
                 408,
-                f"the request body did not arrive within {self.timeout_s:g} s "
-                "(FIREDROP_BODY_TIMEOUT_S); send it at once, a plan request is a few kB",
+                f"the request body did not arrive within {cap.timeout_s:g} s "
+                f"({cap.timeout_setting}); {cap.too_slow}",
                 title="Request timeout",
                 slug="body-timeout",
                 headers={"Connection": "close"},
@@ -57,8 +81,8 @@ class BodyLimit:
             return
         if body is None:
             return  # The client went away before sending it all: nobody to answer.
-        if len(body) > self.max_bytes:
-            await self._refuse(scope, receive, send, len(body))
+        if len(body) > cap.max_bytes:
+            await self._refuse(scope, receive, send, len(body), cap)
             return
         replayed = False
 
@@ -71,7 +95,7 @@ class BodyLimit:
 
         await self.app(scope, replay, send)
 
-    async def _read(self, receive: Receive) -> bytes | None:
+    async def _read(self, receive: Receive, max_bytes: int) -> bytes | None:
         """The whole body; None if the client left; more than ``max_bytes`` stops early."""
         chunks, size = [], 0
         while True:
@@ -81,15 +105,16 @@ class BodyLimit:
             chunk = message.get("body", b"")
             size += len(chunk)
             chunks.append(chunk)
-            if size > self.max_bytes or not message.get("more_body", False):
+            if size > max_bytes or not message.get("more_body", False):
                 return b"".join(chunks)
 
-    async def _refuse(self, scope: Scope, receive: Receive, send: Send, size: int) -> None:
+    async def _refuse(
+        self, scope: Scope, receive: Receive, send: Send, size: int, cap: BodyCap
+    ) -> None:
         error = ServiceError(
             413,
             f"the request body has {size} bytes or more; this service takes at most "
-            f"{self.max_bytes} (FIREDROP_MAX_BODY_BYTES). A plan request is a few kB: "
-            "check what is being sent",
+            f"{cap.max_bytes} ({cap.bytes_setting}). {cap.too_large}",
             slug="body-too-large",
         )
         await problem_response(error, scope.get("path"))(scope, receive, send)

@@ -19,6 +19,7 @@ from server.pool.base import (
     SolverPool,
     SolveTask,
     TaskCancelled,
+    TerrainFile,
     WorkerCrashed,
     WorkerInfo,
 )
@@ -37,6 +38,7 @@ __all__ = [
     "SolveTask",
     "SolverPool",
     "TaskCancelled",
+    "TerrainFile",
     "WorkerCrashed",
     "WorkerInfo",
 ]

@@ -2,10 +2,20 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 TaskKind = Literal["plan", "replan"]
+
+
+@dataclass(frozen=True)
+class TerrainFile:
+    """A stored DEM as a worker reads it (``planner.read_dem``): the GeoTIFF as uploaded and
+    the vertical datum its upload declared or its CRS said."""
+
+    tiff: bytes
+    vertical_datum: str
 
 
 @dataclass(frozen=True)
@@ -16,11 +26,16 @@ class SolveTask:
     ``{"previous_plan": ..., "state": ..., "wind": ...}`` for a re-plan.
     ``max_wall_s`` is the solver's own wall-time limit (IPOPT); the pool
     stops the worker hard if it has not answered ``kill_grace_s`` later.
+    ``terrains`` holds the files of the DEMs the request names
+    (``environment.terrain.dem_id``), by id: the job board reads them from the store
+    when it hands the job over, on whichever replica runs it, so a job's stored payload
+    stays the request alone, and the planner never reads a store.
     """
 
     kind: TaskKind
     payload: dict[str, Any]
     max_wall_s: float
+    terrains: Mapping[str, TerrainFile] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -407,7 +407,7 @@ class ProcessPool:
         message: Any = None
         ready: list = []
         try:
-            conn.send((pending.id, task.kind, task.payload, task.max_wall_s))
+            conn.send((pending.id, task.kind, task.payload, task.max_wall_s, dict(task.terrains)))
             message, ready = self._answer(conn, process, task)
         except (EOFError, OSError):
             message, ready = None, [process.sentinel]

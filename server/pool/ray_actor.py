@@ -11,8 +11,10 @@ from __future__ import annotations
 import os
 import socket
 import time
+from collections.abc import Mapping
 from typing import Any
 
+from server.pool.base import TerrainFile
 from server.pool.worker import run_task, start_planner
 
 
@@ -54,7 +56,14 @@ class SolverActor:
         """``(pid, host, warm_up_ms)``: answered once the solvers are built."""
         return self._identity
 
-    def solve(self, task_id: str, kind: str, payload: dict, max_wall_s: float) -> tuple:
+    def solve(
+        self,
+        task_id: str,
+        kind: str,
+        payload: dict,
+        max_wall_s: float,
+        terrains: Mapping[str, TerrainFile] | None = None,
+    ) -> tuple:
         """``server.pool.worker.run_task``'s answer; builds go to the board as they happen."""
         announced = False
 
@@ -63,7 +72,7 @@ class SolverActor:
             announced = True
             self._board_handle().announce.remote(task_id, seconds)
 
-        answer = run_task(self._planner, task_id, kind, payload, max_wall_s, announce)
+        answer = run_task(self._planner, task_id, kind, payload, max_wall_s, announce, terrains)
         if announced:
             self._board_handle().forget.remote(task_id)
         return answer

@@ -277,7 +277,9 @@ class RayPool(ProcessPool):
             slot.restarts += 1
             self._on_restart("crashed")
         actor = slot.process
-        answer = actor.solve.remote(pending.id, task.kind, task.payload, task.max_wall_s)
+        answer = actor.solve.remote(
+            pending.id, task.kind, task.payload, task.max_wall_s, dict(task.terrains)
+        )
         kill_at = first_kill_at = time.monotonic() + task.max_wall_s + self._kill_grace_s
         announced: list[float | None] = []
         while True:

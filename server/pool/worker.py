@@ -4,7 +4,8 @@ The parent talks to it over a ``multiprocessing`` pipe:
 
 - it sends ``("ready", pid, warm_up_ms)`` once its solvers are built, or
   ``("failed", text)`` and exits;
-- then, for each ``(task_id, kind, payload, max_wall_s)`` it receives, it
+- then, for each ``(task_id, kind, payload, max_wall_s, terrains)`` it receives (the
+  files of the DEMs the request names, ``server.pool.base.TerrainFile`` by id), it
   may send ``(task_id, "building", None, 0.0)`` before each problem it builds and
   ``(task_id, "building", seconds, 0.0)`` once built, and answers
   ``(task_id, "ok", plan_dict, solve_ms)``,
@@ -23,7 +24,7 @@ import os
 import signal
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -33,15 +34,42 @@ the search's own slack for a walk that solved nothing (UNSOLVED_SLACK_S), so the
 answered before the pool's kill at the deadline plus its grace (3 s by default)."""
 
 
-def _solve(planner: Any, kind: str, payload: dict, max_wall_s: float) -> Any:
+def _solve(
+    planner: Any, kind: str, payload: dict, max_wall_s: float, terrains: Mapping[str, Any]
+) -> Any:
     from planner.compiled.deadline import solving_until  # after limit_threads (numpy)
 
     with solving_until(time.perf_counter() + max_wall_s + SOLVE_STOP_SLACK_S):
         if kind == "plan":
-            return planner.plan(payload["request"], max_wall_s=max_wall_s)
+            dems = _read_dems(terrains)
+            return planner.plan(payload["request"], max_wall_s=max_wall_s, dems=dems)
         # The stored plan and the re-plan request as JSON: validated here, at the process edge.
         asked = {key: payload[key] for key in ("state", "wind", "risk") if payload.get(key)}
         return planner.replan(payload["previous_plan"], asked, max_wall_s=max_wall_s)
+
+
+def _read_dems(terrains: Mapping[str, Any]) -> dict[str, Any]:
+    """The DEMs handed with a task (``TerrainFile`` by id), read as the planner takes them.
+
+    Read here, in the worker, from the file the upload stored: the one reader the upload
+    was checked with, so what was accepted then reads the same now.
+    """
+    if not terrains:
+        return {}
+    from planner import DemError, ScenarioError, read_dem
+
+    dems = {}
+    for dem_id, file in terrains.items():
+        try:
+            dems[dem_id] = read_dem(file.tiff, vertical_datum=file.vertical_datum)
+        except DemError as exc:  # Stored by a firedrop that checked less: say so by name.
+            raise ScenarioError(
+                "environment.terrain.dem_id",
+                f"the stored DEM {dem_id} no longer reads ({exc.loc}: {exc.message}); "
+                "upload it again",
+                dem_id,
+            ) from None
+    return dems
 
 
 def limit_threads() -> None:
@@ -77,8 +105,11 @@ def run_task(
     payload: dict,
     max_wall_s: float,
     announce: Callable[[float | None], None],
+    terrains: Mapping[str, Any] | None = None,
 ) -> tuple:
     """Solve one task: ``(task_id, "ok" | "scenario" | "error", body, solve_ms)``.
+
+    ``terrains``: the files of the DEMs the request names (``TerrainFile`` by id).
 
     ``announce`` is called with None before each problem the plan builds and with
     its seconds once built, so the pool does not count a build (once per shape, as
@@ -90,7 +121,7 @@ def run_task(
     planner.problems.on_build = lambda shape, sweep, seconds: announce(seconds)
     t0 = time.perf_counter()
     try:
-        result = _solve(planner, kind, payload, max_wall_s)
+        result = _solve(planner, kind, payload, max_wall_s, terrains or {})
         answer: tuple = (task_id, "ok", result.to_dict())
     except ScenarioError as exc:
         details = {"loc": exc.loc, "message": exc.message, "value": exc.value, "limit": exc.limit}
@@ -119,12 +150,12 @@ def worker_main(conn: Connection) -> None:
             return
         if message is None:
             return
-        task_id, kind, payload, max_wall_s = message
+        task_id, kind, payload, max_wall_s, terrains = message
 
         def announce(seconds: float | None, task: str = task_id) -> None:
             conn.send((task, "building", seconds, 0.0))
 
-        answer = run_task(planner, task_id, kind, payload, max_wall_s, announce)
+        answer = run_task(planner, task_id, kind, payload, max_wall_s, announce, terrains)
         try:
             conn.send(answer)
         except (OSError, ValueError, TypeError) as exc:

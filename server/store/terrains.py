@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any, ClassVar, Protocol
 
+from server.store.base import StoreHealth
 from server.store.rows import Dialect, older_than
 
 TERRAIN_FIELDS = ("id", "created_at", "metadata_json")
@@ -58,6 +59,10 @@ class TerrainStore(Protocol):
     def delete_terrain(self, terrain_id: str) -> bool: ...
 
     def count_terrains(self) -> int: ...
+
+    def health(self) -> StoreHealth:
+        """The store's state, as ``PlanStore.health``: the DEMs live in the same database."""
+        ...
 
 
 def terrain_insert(dialect: Dialect, record: TerrainRecord) -> tuple[str, tuple[Any, ...]]:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import base64
-import binascii
 import json
 from datetime import UTC, datetime
 from typing import Annotated
@@ -24,16 +22,25 @@ from schemas import (
     PlanSummary,
     ReplanRequest,
 )
-from server.api.admission import check_scenario, require_writable, resolve_deadline
-from server.api.deps import InFlightDep, JobsDep, MetricsDep, SettingsDep, StoreDep, Writer
+from server.api.admission import check_dem, check_scenario, require_writable, resolve_deadline
+from server.api.deps import (
+    InFlightDep,
+    JobsDep,
+    MetricsDep,
+    SettingsDep,
+    StoreDep,
+    TerrainStoreDep,
+    Writer,
+)
 from server.api.json_body import StrictJsonRoute
 from server.api.lookup import load_record
+from server.api.pages import decode_cursor, encode_cursor
 from server.api.plan_reuse import REUSED_FROM_DESCRIPTION, REUSED_FROM_HEADER, answer_repeat
 from server.core.config import Settings
 from server.core.problems import ServiceError, responses, validation_problem
 from server.jobs import Job, JobBoard, store_problem
 from server.request_key import request_key
-from server.store import PlanRecord, StoreError
+from server.store import StoreError
 
 router = APIRouter(prefix="/v1/plans", tags=["plans"], route_class=StrictJsonRoute)
 
@@ -127,6 +134,7 @@ _CREATE_ANSWERS = {
 async def create_plan(
     request: PlanRequest,
     store: StoreDep,
+    terrains: TerrainStoreDep,
     jobs: JobsDep,
     settings: SettingsDep,
     metrics: MetricsDep,
@@ -145,6 +153,7 @@ async def create_plan(
     """
     deadline = resolve_deadline(deadline_s, settings)
     require_writable(store)
+    await check_dem(request, terrains)
     await check_scenario(request, settings)
     dumped = request.model_dump(mode="json")
     if not (reuse and wait and settings.plan_reuse):
@@ -247,7 +256,7 @@ async def list_plans(
         )
     # pydantic reads "217" as a datetime in Unix seconds: the schema says so too.
     since, until = _as_datetime(since), _as_datetime(until)
-    before = _decode_cursor(cursor) if cursor else None  # An empty cursor is none.
+    before = decode_cursor(cursor) if cursor else None  # An empty cursor is none.
     records = await run_in_threadpool(
         lambda: store.list(
             limit=limit + 1,
@@ -261,7 +270,8 @@ async def list_plans(
     items = [PlanSummary.model_validate(r.summary()) for r in records[:limit]]
     next_cursor = None
     if len(records) > limit and stored_after is None:
-        next_cursor = _encode_cursor(records[limit - 1])
+        last = records[limit - 1]
+        next_cursor = encode_cursor(last.created_at, last.id)
     return PlanPage(items=items, next_cursor=next_cursor)
 
 
@@ -363,26 +373,3 @@ async def replan(
     }
     job = await jobs.submit("replan", payload, deadline, replanned_from=plan_id)
     return await _answer(job, jobs, wait, settings)
-
-
-def _encode_cursor(record: PlanRecord) -> str:
-    raw = f"{record.created_at.isoformat()}|{record.id}".encode()
-    return base64.urlsafe_b64encode(raw).decode().rstrip("=")
-
-
-def _decode_cursor(cursor: str) -> tuple[datetime, str]:
-    try:
-        raw = base64.urlsafe_b64decode(cursor + "=" * (-len(cursor) % 4)).decode()
-        moment, plan_id = raw.split("|", 1)
-        return datetime.fromisoformat(moment), plan_id
-    except (ValueError, binascii.Error, UnicodeDecodeError):
-        raise validation_problem(
-            [
-                FieldError(
-                    loc="cursor",
-                    message="is not a cursor this service gave out; "
-                    "pass next_cursor from the previous page unchanged",
-                    value=cursor,
-                )
-            ]
-        ) from None

@@ -11,17 +11,19 @@ here, not the planner's.
 from __future__ import annotations
 
 import asyncio
+import json
 from typing import Any
 
 import pytest
-from made_up_records import plan
+from made_up_records import T0, plan
 
 from server.core.metrics import Metrics
 from server.core.problems import ServiceError
+from server.job_terrains import UnknownDem
 from server.jobs import JobBoard
-from server.pool import PoolClosed, SolveTask, TaskCancelled, WorkerCrashed
+from server.pool import PoolClosed, SolveTask, TaskCancelled, TerrainFile, WorkerCrashed
 from server.pool.base import PoolStatus, SolveOutcome, WorkerInfo
-from server.store import StoreFull, StoreUnavailable
+from server.store import StoreFull, StoreUnavailable, TerrainRecord
 
 OUTCOME = SolveOutcome(plan={}, solve_ms=1.0, queue_ms=1.0, worker_pid=None)
 
@@ -169,5 +171,43 @@ def test_a_plan_the_store_could_not_keep_is_not_run_again_later(store, monkeypat
         assert await board.wait(job, 5.0)
         assert job.error is not None and job.error.status == 507
         assert store.get_job(job.id) is None  # deleted: no replica will run it again
+
+    asyncio.run(scenario())
+
+
+def test_the_dem_a_job_names_goes_with_its_task_and_a_deleted_one_fails_it_by_name(store):
+    tiff = b"II*\x00 a made-up GeoTIFF"
+    store.put_terrain(TerrainRecord("dem1", T0, json.dumps({"vertical_datum": "egm96"}), tiff))
+    named = {"request": {"environment": {"terrain": {"dem_id": "dem1"}}}}
+
+    async def scenario() -> None:
+        board, pool = board_on(store)
+        job = await board.submit("plan", named, 5.0)
+        assert pool.submitted[0].terrains == {"dem1": TerrainFile(tiff, "egm96")}
+        assert json.loads(store.get_job(job.id).payload_json) == named  # no file in the queue
+        with pytest.raises(UnknownDem) as refused:
+            await board.submit(
+                "plan", {"request": {"environment": {"terrain": {"dem_id": "x"}}}}, 5.0
+            )
+        assert refused.value.status == 422 and refused.value.errors[0].value == "x"
+        assert len(pool.submitted) == 1 and list(board._jobs) == [job.id]  # nothing taken
+        # A job accepted by a replica that died, whose DEM was deleted since: whoever claims
+        # it fails it by name instead of planning without it, and gives it back no more.
+        gone, _ = board_on(store, lease_s=0.5)
+        lost = await gone.submit("plan", named, 5.0)
+        assert store.delete_terrain("dem1")
+        await asyncio.sleep(0.6)
+        heir, heir_pool = board_on(store)
+        heir.start()
+        for _ in range(100):
+            row = store.get_job(lost.id)
+            if row is not None and row.state == "failed":
+                break
+            await asyncio.sleep(0.05)
+        await heir.stop_claiming()
+        assert row is not None and row.state == "failed" and heir_pool.submitted == []
+        problem = json.loads(row.problem_json)
+        assert problem["status"] == 422
+        assert problem["errors"][0]["loc"] == "environment.terrain.dem_id"
 
     asyncio.run(scenario())
