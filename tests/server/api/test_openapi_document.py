@@ -68,15 +68,20 @@ def operations(document: dict[str, Any]) -> Iterator[tuple[str, dict[str, Any]]]
 
 
 def has_example(op: dict[str, Any], document: dict[str, Any]) -> bool:
-    """An example of the request body, or of every required parameter when it has none."""
+    """An example of the request body, or of every required parameter when it has none.
+
+    A file body (a DEM's GeoTIFF) has no example to give: it must say what file to send,
+    and its parameters give examples."""
     body = op.get("requestBody")
-    if body is not None:
-        media = body["content"]["application/json"]
+    media = (body or {}).get("content", {}).get("application/json")
+    if media is not None:
         if media.get("examples") or media.get("example"):
             return True
         ref = media["schema"].get("$ref", "")
         schema = document["components"]["schemas"].get(ref.rsplit("/", 1)[-1], {})
         return bool(schema.get("examples") or schema.get("example"))
+    if body is not None and not body.get("description"):
+        return False
     params = op.get("parameters", [])
     return all(
         p.get("example") is not None or p.get("examples") or p["schema"].get("examples")
@@ -104,10 +109,9 @@ def test_request_examples_are_valid_requests(document):
     import schemas
 
     for _name, op in operations(document):
-        body = op.get("requestBody")
-        if body is None:
+        media = (op.get("requestBody") or {}).get("content", {}).get("application/json")
+        if media is None:  # no body, or a file
             continue
-        media = body["content"]["application/json"]
         model = getattr(schemas, media["schema"]["$ref"].rsplit("/", 1)[-1])
         for example in (media.get("examples") or {}).values():
             model.model_validate(example["value"])
