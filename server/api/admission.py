@@ -10,11 +10,12 @@ from starlette.concurrency import run_in_threadpool
 
 from planner import ScenarioError, check_request
 from schemas import FieldError, PlanRequest
+from server.api.lookup import store_call
 from server.core.config import Settings
 from server.core.problems import scenario_problem, validation_problem
 from server.job_terrains import UnknownDem
 from server.jobs import store_problem
-from server.store import PlanStore, StoreError, StoreReadOnly, TerrainStore
+from server.store import PlanStore, StoreReadOnly, TerrainStore
 
 
 def require_writable(store: PlanStore | TerrainStore) -> None:
@@ -60,11 +61,7 @@ async def check_dem(request: PlanRequest, store: TerrainStore) -> None:
     dem_id = request.environment.terrain.dem_id
     if dem_id is None:
         return
-    try:
-        record = await run_in_threadpool(store.get_terrain, dem_id)
-    except StoreError as exc:
-        raise store_problem(exc) from None
-    if record is None:
+    if await store_call(store.get_terrain, dem_id) is None:
         raise UnknownDem(dem_id)
 
 

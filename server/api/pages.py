@@ -10,9 +10,21 @@ from __future__ import annotations
 import base64
 import binascii
 from datetime import datetime
+from typing import Annotated
+
+from fastapi import Query
 
 from schemas import FieldError
 from server.core.problems import validation_problem
+
+Cursor = Annotated[
+    str | None,
+    Query(
+        description="next_cursor of the previous page",
+        examples=["MjAyNi0xMi0xNlQwODowMDowMFp8M2YyYzlhNmU"],
+    ),
+]
+"""The ``cursor`` query of a listing."""
 
 
 def encode_cursor(created_at: datetime, item_id: str) -> str:

@@ -1,4 +1,5 @@
-"""Made-up plan and job records for the tests of the stores and of the job board.
+"""Made-up plan and job records for the tests of the stores and of the job board, and an
+empty SQLite store as an older firedrop left it, for the migrations' tests.
 
 What a record holds does not matter there, only that it is stored and read back whole:
 a plan's JSON is padding, a job's payload the smallest request.
@@ -7,9 +8,12 @@ a plan's JSON is padding, a job's payload the smallest request.
 from __future__ import annotations
 
 import json
+import sqlite3
 from datetime import UTC, datetime
+from pathlib import Path
 
 from server.store import PlanRecord
+from server.store import sqlite as sqlite_store
 from server.store.base import JobRecord
 
 T0 = datetime(2026, 1, 1, tzinfo=UTC)
@@ -41,3 +45,11 @@ def job(job_id: str, created: datetime = T0) -> JobRecord:
         deadline_s=5.0,
         created_at=created,
     )
+
+
+def sqlite_at_version(path: Path, version: int) -> sqlite3.Connection:
+    """An open SQLite store of schema ``version`` (its migrations 1 to ``version``), empty."""
+    db = sqlite3.connect(path, isolation_level=None)
+    steps = "".join(sqlite_store._MIGRATIONS[v] for v in range(1, version + 1))
+    db.executescript(f"BEGIN; {steps} PRAGMA user_version = {version}; COMMIT;")
+    return db

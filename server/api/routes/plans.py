@@ -33,14 +33,13 @@ from server.api.deps import (
     Writer,
 )
 from server.api.json_body import StrictJsonRoute
-from server.api.lookup import load_record
-from server.api.pages import decode_cursor, encode_cursor
+from server.api.lookup import load_record, store_call
+from server.api.pages import Cursor, decode_cursor, encode_cursor
 from server.api.plan_reuse import REUSED_FROM_DESCRIPTION, REUSED_FROM_HEADER, answer_repeat
 from server.core.config import Settings
 from server.core.problems import ServiceError, responses, validation_problem
-from server.jobs import Job, JobBoard, store_problem
+from server.jobs import Job, JobBoard
 from server.request_key import request_key
-from server.store import StoreError
 
 router = APIRouter(prefix="/v1/plans", tags=["plans"], route_class=StrictJsonRoute)
 
@@ -205,13 +204,7 @@ async def list_plans(
     limit: Annotated[
         int, Query(ge=1, le=500, description="Plans per page, 1-500", examples=[20])
     ] = 50,
-    cursor: Annotated[
-        str | None,
-        Query(
-            description="next_cursor of the previous page",
-            examples=["MjAyNi0xMi0xNlQwODowMDowMFp8M2YyYzlhNmU"],
-        ),
-    ] = None,
+    cursor: Cursor = None,
     since: Annotated[
         IsoTime | UnixSeconds | None,
         Query(
@@ -323,11 +316,7 @@ async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Respon
                 slug="plan-running",
             )
         return Response(status_code=204)
-    try:
-        deleted = await run_in_threadpool(store.delete, plan_id)
-    except StoreError as exc:
-        raise store_problem(exc) from None
-    if not deleted:
+    if not await store_call(store.delete, plan_id):
         raise ServiceError(404, f"there is no plan {plan_id}", slug="plan-not-found")
     return Response(status_code=204)
 

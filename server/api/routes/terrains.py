@@ -22,13 +22,12 @@ from schemas import FieldError, TerrainInfo, TerrainPage
 from server.api.admission import require_writable
 from server.api.deps import SettingsDep, TerrainStoreDep, Writer
 from server.api.json_body import StrictJsonRoute
-from server.api.lookup import load_terrain, terrain_not_found
-from server.api.pages import decode_cursor, encode_cursor
+from server.api.lookup import load_terrain, store_call, terrain_not_found
+from server.api.pages import Cursor, decode_cursor, encode_cursor
 from server.core.config import Settings
 from server.core.middleware import BodyCap
 from server.core.problems import ServiceError, responses
-from server.jobs import store_problem
-from server.store import StoreError, TerrainRecord
+from server.store import TerrainRecord
 
 PREFIX = "/v1/terrains"
 TIFF = "image/tiff"
@@ -150,10 +149,7 @@ async def upload_terrain(
     upload = {"id": terrain_id, "created_at": created_at, "name": name, "file_bytes": len(body)}
     info = TerrainInfo.model_validate({**summary, **upload})
     record = TerrainRecord(terrain_id, created_at, info.model_dump_json(), body)
-    try:
-        await run_in_threadpool(store.put_terrain, record)
-    except StoreError as exc:
-        raise store_problem(exc) from None
+    await store_call(store.put_terrain, record)
     return Response(
         record.metadata_json,
         status_code=201,
@@ -197,10 +193,7 @@ async def get_terrain(
     record = await load_terrain(store, terrain_id)
     if not _wants_file(format, request.headers.get("accept")):
         return Response(record.metadata_json, media_type="application/json")
-    try:
-        tiff = await run_in_threadpool(store.terrain_file, terrain_id)
-    except StoreError as exc:
-        raise store_problem(exc) from None
+    tiff = await store_call(store.terrain_file, terrain_id)
     if tiff is None:  # Deleted between the two reads.
         raise terrain_not_found(terrain_id)
     disposition = f'attachment; filename="terrain-{terrain_id}.tif"'
@@ -218,21 +211,10 @@ async def list_terrains(
     limit: Annotated[
         int, Query(ge=1, le=500, description="DEMs per page, 1-500", examples=[20])
     ] = 50,
-    cursor: Annotated[
-        str | None,
-        Query(
-            description="next_cursor of the previous page",
-            examples=["MjAyNi0xMi0xNlQwODowMDowMFp8M2YyYzlhNmU"],
-        ),
-    ] = None,
+    cursor: Cursor = None,
 ) -> TerrainPage:
     before = decode_cursor(cursor) if cursor else None
-    try:
-        records = await run_in_threadpool(
-            lambda: store.list_terrains(limit=limit + 1, before=before)
-        )
-    except StoreError as exc:
-        raise store_problem(exc) from None
+    records = await store_call(store.list_terrains, limit=limit + 1, before=before)
     items = [TerrainInfo.model_validate_json(r.metadata_json) for r in records[:limit]]
     next_cursor = None
     if len(records) > limit:
@@ -251,10 +233,6 @@ async def list_terrains(
 async def delete_terrain(terrain_id: TerrainId, store: TerrainStoreDep) -> Response:
     """Delete a DEM. A plan job still waiting for a worker that names it then fails (422 at
     ``environment.terrain.dem_id``) instead of planning over another ground."""
-    try:
-        deleted = await run_in_threadpool(store.delete_terrain, terrain_id)
-    except StoreError as exc:
-        raise store_problem(exc) from None
-    if not deleted:
+    if not await store_call(store.delete_terrain, terrain_id):
         raise terrain_not_found(terrain_id)
     return Response(status_code=204)

@@ -15,7 +15,7 @@ from datetime import timedelta
 import hypothesis
 import hypothesis.strategies as st
 import psycopg
-from made_up_records import T0, job, plan
+from made_up_records import T0, job, plan, sqlite_at_version
 
 from server.api.plan_reuse import _dumps, copied_plan
 from server.store import PlanRecord, SqlitePlanStore
@@ -56,9 +56,7 @@ def test_a_job_finished_into_a_keyed_plan_is_found(store):
 
 def _version_3_file(path) -> None:
     """A plan store as firedrop wrote it before the key (schema 3), with two plans."""
-    db = sqlite3.connect(path, isolation_level=None)
-    steps = "".join(sqlite_store._MIGRATIONS[v] for v in (1, 2, 3))
-    db.executescript(f"BEGIN; {steps} PRAGMA user_version = 3; COMMIT;")
+    db = sqlite_at_version(path, 3)
     for seq, record in enumerate([plan("v3-a", T0), plan("v3-b", T0 + timedelta(seconds=1))], 1):
         db.execute(
             f"INSERT INTO plans ({SQLITE.columns(LISTED_FIELDS)}, plan_json, seq) VALUES "

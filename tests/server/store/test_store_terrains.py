@@ -12,7 +12,7 @@ import sqlite3
 from datetime import timedelta
 
 import psycopg
-from made_up_records import T0, plan
+from made_up_records import T0, plan, sqlite_at_version
 
 from server.store import SqlitePlanStore, TerrainRecord
 from server.store import sqlite as sqlite_store
@@ -54,9 +54,7 @@ def test_a_large_file_round_trips_byte_for_byte(store):
 
 def _version_4_file(path) -> None:
     """A plan store as firedrop wrote it before DEMs (schema 4), with one plan."""
-    db = sqlite3.connect(path, isolation_level=None)
-    steps = "".join(sqlite_store._MIGRATIONS[v] for v in (1, 2, 3, 4))
-    db.executescript(f"BEGIN; {steps} PRAGMA user_version = 4; COMMIT;")
+    db = sqlite_at_version(path, 4)
     db.execute(*plan_insert(SQLITE, plan("v4", T0), 1))
     db.execute("UPDATE store_sequence SET last_seq = 1")
     db.close()
