@@ -44,6 +44,8 @@ def _solve(
             dems = _read_dems(terrains)
             return planner.plan(payload["request"], max_wall_s=max_wall_s, dems=dems)
         # The stored plan and the re-plan request as JSON: validated here, at the process edge.
+        # A re-plan's terrains are its previous plan's DEM: re-planning over one comes with
+        # the planner's flight over DEMs, so none is read here yet.
         asked = {key: payload[key] for key in ("state", "wind", "risk") if payload.get(key)}
         return planner.replan(payload["previous_plan"], asked, max_wall_s=max_wall_s)
 

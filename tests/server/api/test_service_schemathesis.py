@@ -20,6 +20,9 @@ from service_harness import API_KEY
 from schemas import CROSS_FIELD_RULES  # the rules the schema cannot state field by field
 
 load_all_checks()
+# A DEM upload's body is a GeoTIFF's bytes (POST /v1/terrains): sent as raw bytes, as any
+# binary body is. Drawn bytes are no GeoTIFF: their 422 names ``dem`` (CROSS_FIELD_RULES).
+schemathesis.serializer.alias("image/tiff", "application/octet-stream")
 # `schemathesis run --checks all`: every check schemathesis has, on every answer.
 ALL_CHECKS = list(CHECKS.get_all())
 MODE_CHECKS = {"positive_data_acceptance": "positive", "negative_data_rejection": "negative"}
