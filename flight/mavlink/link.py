@@ -1,0 +1,114 @@
+"""The executor's side of the link: its heartbeat, what it hears, what it sends, the tlog.
+
+One object over a pymavlink connection: :meth:`pump` reads everything that has
+arrived into the :class:`VehicleState` (and COMMAND_ACKs into the command
+tracker), sends the executor's HEARTBEAT when due (``heartbeat_hz``, MAV_TYPE
+ONBOARD_CONTROLLER or GCS, MAV_AUTOPILOT_INVALID, MAVLink 2), and writes both
+directions to the tlog. Nothing here blocks.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+from flight.mavlink.connection import connect
+from flight.mavlink.options import ROLES, FlyOptions
+from flight.mavlink.reference import Setpoint
+from flight.mavlink.tlog import Tlog
+from flight.mavlink.vehicle_state import VehicleState
+
+MAV_AUTOPILOT_INVALID = 8
+MAV_STATE_ACTIVE = 4
+MAV_FRAME_LOCAL_NED = 1
+VEHICLE_COMPONENT = 1
+"""MAV_COMP_ID_AUTOPILOT1: the component an autopilot's heartbeat comes from."""
+
+
+class Link:
+    """The executor's MAVLink connection to one vehicle."""
+
+    def __init__(
+        self, url: str, options: FlyOptions, clock: Callable[[], float] = time.monotonic
+    ) -> None:
+        self.system_id, self.component_id = options.ids(None)
+        self.connection = connect(url, self.system_id, self.component_id)
+        self.mav_type = ROLES[options.role][0]
+        self.heartbeat_interval = 1.0 / options.heartbeat_hz
+        self.clock = clock
+        self.state = VehicleState()
+        self.tlog = Tlog(options.tlog) if options.tlog else None
+        if self.tlog is not None:
+            self.tlog.attach(self.connection)
+        self.on_ack: Callable[[Any, float], None] | None = None
+        self.heartbeats_sent: list[float] = []
+        self.setpoints_sent = 0
+        self.last_sent: Setpoint | None = None
+        self.started = clock()
+
+    @property
+    def target(self) -> tuple[int, int]:
+        return self.state.system_id or 1, self.state.component_id or VEHICLE_COMPONENT
+
+    def pump(self) -> None:
+        """Read what has arrived, send the heartbeat when due."""
+        now = self.clock()
+        if not self.heartbeats_sent or now - self.heartbeats_sent[-1] >= self.heartbeat_interval:
+            self.connection.mav.heartbeat_send(
+                self.mav_type, MAV_AUTOPILOT_INVALID, 0, 0, MAV_STATE_ACTIVE
+            )
+            self.heartbeats_sent.append(now)
+        while True:
+            msg = self.connection.recv_msg()
+            if msg is None:
+                return
+            kind = msg.get_type()
+            if kind == "BAD_DATA":
+                continue
+            if self.tlog is not None:
+                self.tlog.write(msg)
+            self._adopt(msg, kind)
+            self.state.update(msg, now)
+            if kind == "COMMAND_ACK" and self.on_ack is not None and self._from_vehicle(msg):
+                self.on_ack(msg, now)
+
+    def _adopt(self, msg: Any, kind: str) -> None:
+        """The first autopilot heartbeat names the vehicle (its system and component)."""
+        if kind != "HEARTBEAT" or self.state.system_id is not None:
+            return
+        if msg.autopilot == MAV_AUTOPILOT_INVALID or msg.type in (6, 18):
+            return
+        self.state.system_id, self.state.component_id = msg.get_srcSystem(), msg.get_srcComponent()
+        self.state.autopilot = int(msg.autopilot)
+
+    def _from_vehicle(self, msg: Any) -> bool:
+        return msg.get_srcSystem() == self.state.system_id
+
+    def send_setpoint(self, sp: Setpoint) -> None:
+        """One SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED)."""
+        boot_ms = int((self.clock() - self.started) * 1e3) & 0xFFFFFFFF
+        self.connection.mav.set_position_target_local_ned_send(
+            boot_ms, *self.target, MAV_FRAME_LOCAL_NED, sp.type_mask, *sp.fields()
+        )
+        self.setpoints_sent += 1
+        self.last_sent = sp
+
+    def request_message(self, message_id: int) -> None:
+        """MAV_CMD_REQUEST_MESSAGE (512), unacknowledged here: the message itself answers."""
+        self.connection.mav.command_long_send(*self.target, 512, 0, message_id, 0, 0, 0, 0, 0, 0)
+
+    def set_interval(self, message_id: int, hz: float) -> None:
+        """MAV_CMD_SET_MESSAGE_INTERVAL (511): the vehicle streams ``message_id`` at ``hz``."""
+        interval_us = 1e6 / hz
+        self.connection.mav.command_long_send(
+            *self.target, 511, 0, message_id, interval_us, 0, 0, 0, 0, 0
+        )
+
+    def request_param(self, name: str) -> None:
+        self.connection.mav.param_request_read_send(*self.target, name.encode(), -1)
+
+    def close(self) -> None:
+        if self.tlog is not None:
+            self.tlog.close()
+        self.connection.close()

@@ -1,0 +1,96 @@
+"""The post-flight report: planned against flown, the release, the predicted landing, each re-plan
+and abort, the mode found and handed back, and the link's own figures. JSON."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FLOWN, ABORTED, REFUSED = "flown", "aborted", "refused"
+
+
+@dataclass
+class ReleaseRecord:
+    """When and where the release command went out, how it was answered, where it lands."""
+
+    plan_time_s: float | None = None
+    flight_time_s: float | None = None
+    trigger: str = ""
+    latency_led_s: float = 0.0
+    position_m: list[float] | None = None
+    velocity_mps: list[float] | None = None
+    predicted_landing_m: list[float] | None = None
+    predicted_miss_m: float | None = None
+    command: dict[str, Any] | None = None
+    confirmed: bool = False
+    payload: str | None = None
+    mass_estimates_kg: list[float] = field(default_factory=list)
+
+
+@dataclass
+class FlightReport:
+    """Everything one run of the executor did; :meth:`write` puts it in a file."""
+
+    plan_id: str | None
+    stack: str
+    url: str
+    outcome: str = REFUSED
+    reasons: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    checks_passed: list[str] = field(default_factory=list)
+    ids: dict[str, int] = field(default_factory=dict)
+    origin: dict[str, Any] | None = None
+    target_ned_m: list[float] | None = None
+    mode_found: str | None = None
+    mode_flown: str | None = None
+    mode_handed_back: str | None = None
+    mode_command: dict[str, Any] | None = None
+    prestream_s: float = 0.0
+    closed_loop: bool = True
+    release: ReleaseRecord = field(default_factory=ReleaseRecord)
+    failsafe: str | None = None
+    replans: list[dict[str, Any]] = field(default_factory=list)
+    aborts: list[dict[str, Any]] = field(default_factory=list)
+    track: list[list[float]] = field(default_factory=list)
+    tracking_error_max_m: float | None = None
+    tracking_error_rms_m: float | None = None
+    heartbeat_hz: float | None = None
+    heartbeats_sent: int = 0
+    setpoints_sent: int = 0
+    setpoint_hz: float | None = None
+    tlog: str | None = None
+
+    def abort(self, flight_s: float, reason: str) -> None:
+        self.aborts.append({"at_s": round(flight_s, 4), "reason": reason})
+        self.reasons.append(reason)
+        self.outcome = ABORTED
+
+    def tracking(self) -> None:
+        """The error figures of :attr:`track` (rows t, planned NED, flown NED)."""
+        if not self.track:
+            return
+        rows = np.array(self.track, dtype=float)
+        error = np.linalg.norm(rows[:, 4:7] - rows[:, 1:4], axis=1)
+        self.tracking_error_max_m = round(float(error.max()), 4)
+        self.tracking_error_rms_m = round(float(np.sqrt(np.mean(error**2))), 4)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["format"] = "firedrop-flight-report/1"
+        out["track_columns"] = [
+            "flight_s",
+            "planned_n",
+            "planned_e",
+            "planned_d",
+            "flown_n",
+            "flown_e",
+            "flown_d",
+        ]
+        return out
+
+    def write(self, path: Path | str) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
