@@ -1,4 +1,4 @@
-"""The ``firedrop`` command: plan, envelope, serve, view, demo.
+"""The ``firedrop`` command: plan, export, envelope, fly, stream, serve, view, demo.
 
 Each subcommand imports its package only when it runs, so ``firedrop --help``
 is instant and ``firedrop plan`` does not load the web stack.
@@ -29,6 +29,7 @@ examples:
   firedrop export PLAN_ID --format mrs > drop.csv          a stored plan for the MRS loader
   firedrop export plans/scenario.json --format px4 --out drop.px4.csv
   firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85   a grid of plans on Ray
+  firedrop fly plans/scenario.json --connect udpout:127.0.0.1:14540 --stack px4 --report f.json
   firedrop demo                                           service and viewer on this machine
 """
 DEFAULT_SERVER = os.environ.get("FIREDROP_SERVER", "http://127.0.0.1:8000")
@@ -50,6 +51,7 @@ def _build_parser() -> argparse.ArgumentParser:
         _add_list,
         _add_envelope,
         _add_compile,
+        _add_fly,
         _add_stream,
         _add_sweep,
         _add_serve,
@@ -139,8 +141,8 @@ def _add_export(sub: Any) -> None:
     export.add_argument(
         "--format",
         required=True,
-        help="json, csv, mrs, px4, qgc, px4_setpoints, "
-        "ardupilot_guided, px4_params, ardupilot_params or mrs_meta (docs/service.md)",
+        help="json, csv, mrs, px4, qgc, px4_setpoints, ardupilot_guided, px4_params, "
+        "ardupilot_params, mrs_meta or ardupilot_waypoints (docs/service.md)",
     )
     export.add_argument("--dt", help="sample interval, s (default: 0.2 for mrs, 0.02 otherwise)")
     export.add_argument("--vehicle", help="qgc only: the MAV_TYPE name (default hexarotor)")
@@ -200,19 +202,74 @@ def _add_compile(sub: Any) -> None:
     )
 
 
+def _add_fly(sub: Any) -> None:
+    fly = _command(
+        sub,
+        "fly",
+        "fly a plan over MAVLink, closed loop: PX4 OFFBOARD or ArduPilot GUIDED (docs/flying.md)",
+        "  firedrop fly plans/scenario.json --connect udpout:127.0.0.1:14540 --stack px4\n"
+        "  firedrop fly PLAN_ID --server http://gs:8000 --connect /dev/ttyUSB0,921600 "
+        "--stack ardupilot --report flight.json --tlog flight.tlog\n"
+        "  firedrop fly plans/scenario.json --connect udpin:0.0.0.0:14540 --stack px4 --dry-run\n",
+        _run_fly,
+    )
+    fly.add_argument("plan", metavar="PLAN", help="a plan JSON file, or a stored plan's id")
+    fly.add_argument(
+        "--connect", required=True, help="pymavlink URL: udpout:HOST:PORT, udpin:, tcp:, /dev/..."
+    )
+    fly.add_argument("--stack", required=True, choices=("px4", "ardupilot"), help="the autopilot")
+    _add_fly_options(fly)
+
+
+def _add_fly_options(fly: argparse.ArgumentParser) -> None:
+    fly.add_argument("--report", type=Path, help="write the post-flight report (JSON) here")
+    fly.add_argument("--tlog", type=Path, help="write a telemetry log of both directions here")
+    fly.add_argument("--dry-run", action="store_true", help="check and print the plan, fly nothing")
+    fly.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
+    fly.add_argument("--role", choices=("onboard", "gcs"), default="onboard", help="heartbeat as")
+    fly.add_argument("--system-id", type=int, help="default 1 (onboard) or 255 (gcs)")
+    fly.add_argument("--component-id", type=int, help="default 191 (onboard) or 190 (gcs)")
+    fly.add_argument("--rate-hz", type=float, default=50.0, help="setpoints per second (20-50)")
+    fly.add_argument(
+        "--replan-hz", type=float, default=5.0, help="most re-plans a second (0: none)"
+    )
+    fly.add_argument(
+        "--replan-error-m", type=float, default=2.0, help="re-plan when this far off the plan"
+    )
+    fly.add_argument("--open-loop", action="store_true", help="no re-plans; release on the clock")
+    fly.add_argument("--start-tolerance-m", type=float, default=3.0, help="from the plan's start")
+    fly.add_argument("--max-tracking-error-m", type=float, default=8.0, help="abort beyond this")
+    fly.add_argument(
+        "--link-timeout-s", type=float, default=0.3, help="silence that is a lost link"
+    )
+    fly.add_argument("--connect-timeout-s", type=float, default=10.0, help="wait for the vehicle")
+    fly.add_argument("--hold-s", type=float, default=2.0, help="the hold that ends a flight")
+
+
+def _run_fly(args: argparse.Namespace) -> int:
+    from firedrop.fly import run_fly
+
+    return run_fly(args)
+
+
 def _add_stream(sub: Any) -> None:
     stream = _command(
         sub,
         "stream",
-        "stream a plan's setpoints over MAVLink UDP (flight/mavlink)",
+        "fly a plan open loop over MAVLink: `fly --open-loop` with the same housekeeping",
+        "  firedrop stream plans/scenario.json --to udp:127.0.0.1:14540 --stack px4\n"
         "  firedrop stream plans/scenario.json --to udp:127.0.0.1:14550 --dry-run\n",
         _run_stream,
     )
     stream.add_argument("plan", metavar="PLAN_ID_OR_FILE", help="a plan JSON file or a plan id")
-    stream.add_argument("--to", required=True, help="udp:HOST:PORT")
+    stream.add_argument("--to", required=True, help="udp:HOST:PORT (sent to), or any pymavlink URL")
+    stream.add_argument(
+        "--stack", choices=("px4", "ardupilot"), default="px4", help="the autopilot"
+    )
     stream.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
-    stream.add_argument("--dt", type=float, default=0.05, help="setpoint interval, s")
-    stream.add_argument("--dry-run", action="store_true", help="print, send nothing")
+    stream.add_argument("--dt", type=float, default=0.05, help="setpoint interval, s (0.02-0.05)")
+    stream.add_argument("--report", type=Path, help="write the post-flight report (JSON) here")
+    stream.add_argument("--dry-run", action="store_true", help="print the schedule, send nothing")
 
 
 def _add_sweep(sub: Any) -> None:
@@ -499,8 +556,8 @@ def _run_compile(args: argparse.Namespace) -> int:
 
 
 def _run_stream(args: argparse.Namespace) -> int:
-    from flight.mavlink.stream import stream
-
+    """``fly --open-loop``: the executor's housekeeping (MAVLink 2, heartbeat, pre-stream,
+    mode switch on ACK, hold, hand-back) without re-plans, the release on the plan's clock."""
     if not args.dry_run and importlib.util.find_spec("pymavlink") is None:
         # A dependency of firedrop; only an install with --no-deps lacks it.
         print(
@@ -509,26 +566,25 @@ def _run_stream(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
+    from firedrop.fly import load_plan, run_fly
 
-    path = Path(args.plan)
-    if path.exists():
-        plan = _read_json(path)
-    else:
-        from firedrop.client import FiredropClient
+    if args.dry_run:
+        from flight.mavlink.stream import schedule
 
-        with FiredropClient(args.server) as client:
-            plan = client.get_plan(args.plan).model_dump(mode="json")
-    try:
-        sent = stream(plan, args.to, dt=args.dt, dry_run=args.dry_run)
-    except (ValueError, KeyError) as exc:
-        print(f"firedrop: cannot stream {args.plan}: {exc}", file=sys.stderr)
-        return 2
-    for at, name, fields in sent if args.dry_run else []:
-        print(f"{at:8.3f} {name} {json.dumps(fields)}")
-    print(
-        f"firedrop: {len(sent)} messages {'planned' if args.dry_run else 'sent'}", file=sys.stderr
-    )
-    return 0
+        try:
+            sent = schedule(load_plan(args.plan, args.server), args.dt)
+        except (ValueError, KeyError) as exc:
+            print(f"firedrop: cannot stream {args.plan}: {exc}", file=sys.stderr)
+            return 2
+        for at, name, fields in sent:
+            print(f"{at:8.3f} {name} {json.dumps(fields)}")
+        print(f"firedrop: {len(sent)} messages planned", file=sys.stderr)
+        return 0
+    to = "udpout:" + args.to[4:] if args.to.startswith("udp:") else args.to
+    fly = _build_parser().parse_args(["fly", args.plan, "--connect", to, "--stack", args.stack])
+    fly.open_loop, fly.server, fly.report = True, args.server, args.report
+    fly.rate_hz = min(max(1.0 / args.dt, 20.0), 50.0)
+    return run_fly(fly)
 
 
 def _run_serve(args: argparse.Namespace) -> int:

@@ -26,7 +26,14 @@ import numpy as np
 
 from flight.mavlink.commands import MAV_RESULT_ACCEPTED, MAV_RESULT_IN_PROGRESS, CommandTracker
 from flight.mavlink.commands import MAV_RESULT_TEMPORARILY_REJECTED as TEMPORARILY_REJECTED
-from flight.mavlink.frames import LocalFrame, Plane, enu_to_ned, ned_to_enu, target_ned_m
+from flight.mavlink.frames import (
+    LocalFrame,
+    PlacementError,
+    Plane,
+    enu_to_ned,
+    ned_to_enu,
+    target_ned_m,
+)
 from flight.mavlink.link import Link
 from flight.mavlink.modes import stack_modes
 from flight.mavlink.operator import OperatorAbort
@@ -46,6 +53,7 @@ from flight.mavlink.report import ABORTED, FLOWN, FlightReport
 
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_DO_GRIPPER = 211
+HEARTBEAT = 0
 STREAMS = {32: "LOCAL_POSITION_NED", 30: "ATTITUDE", 74: "VFR_HUD"}
 SLOW_STREAMS = {245: 1.0, 230: 2.0, 193: 2.0}
 ORIGIN_MESSAGES = (49, 242)
@@ -204,7 +212,10 @@ class Executor:
         assert state.origin is not None
         origin = state.origin
         self.report.origin = {**origin.__dict__, "source": state.origin_source}
-        self.frame = LocalFrame(target_ned_m(self.plan["request"]["target"], origin))
+        try:
+            self.frame = LocalFrame(target_ned_m(self.plan["request"]["target"], origin))
+        except PlacementError as exc:
+            raise Refused([str(exc)]) from None
         self.report.target_ned_m = [round(float(v), 4) for v in self.frame.target_ned]
         start = self.frame.to_local(self.reference.position[0])
         checks = check_vehicle(state, self.modes, start, self.options.start_tolerance_m)
@@ -228,8 +239,13 @@ class Executor:
         cmd = self.commands.send(self.clock(), MAV_CMD_DO_SET_MODE, params, 1.0, 2)
         wanted = self.modes.custom_mode(mode)
 
+        asked = [False]
+
         def switched(now: float) -> bool:
             self._send(start)
+            if cmd.result == MAV_RESULT_ACCEPTED and not asked[0]:
+                asked[0] = True
+                self.link.request_message(HEARTBEAT)  # the new mode now, not in up to 1 s
             return cmd.done and (
                 cmd.result != MAV_RESULT_ACCEPTED or self.link.state.custom_mode == wanted
             )
@@ -307,6 +323,8 @@ class Executor:
             self.failsafe = _failsafe_reference(new_plan)
             self.trigger.aim = aim_along(new_plan, self.plane)
             self.ref_t0 = measured_at
+            adopted = [round(now - self.t_start, 4), round(measured_at - self.t_start, 4)]
+            self.report.adopted.append(adopted)
         sample, sent = self.link.state.sample, self.link.last_sent
         if sample is None or sent is None or self.release_cmd is not None:
             return
@@ -486,7 +504,6 @@ class Executor:
         report.tracking()
         if self.replanner is not None:
             report.replans = [r.to_dict() for r in self.replanner.history]
-            self.replanner.close()
         link.close()
 
 

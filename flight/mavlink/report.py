@@ -54,6 +54,8 @@ class FlightReport:
     release: ReleaseRecord = field(default_factory=ReleaseRecord)
     failsafe: str | None = None
     replans: list[dict[str, Any]] = field(default_factory=list)
+    adopted: list[list[float]] = field(default_factory=list)
+    """Each re-plan flown: [flight time it took over, flight time of the state it is from]."""
     aborts: list[dict[str, Any]] = field(default_factory=list)
     track: list[list[float]] = field(default_factory=list)
     tracking_error_max_m: float | None = None
