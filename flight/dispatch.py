@@ -27,7 +27,7 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
     from flight.events import event_times
     from flight.samples import resample
 
-    samples = resample(plan, dt, max_samples)
+    samples = resample(plan, dt, max_samples, tail="extrapolate")
     t0 = float(samples.t_s[0])
     events = [
         {"event": name, "time_s": round(t, 6), "sample": round((t - t0) / dt, 6)}

@@ -3,7 +3,10 @@
 A ground station that triggers the release from an export must see the
 event at its own time. ``with_events`` inserts a row at each event time into
 a resampled trajectory (or marks the grid sample that already sits there),
-interpolated from the plan's own trajectory like the grid itself.
+interpolated from the plan's own trajectory like the grid itself; the release
+row then takes the plan's own release state (``plan["release"]``: the solver's
+node, not a line between two samples either side of it) and the mass aboard as
+the payload goes (the loaded mass: an immediate release's step comes after it).
 """
 
 from __future__ import annotations
@@ -61,6 +64,26 @@ def _insert(samples: Samples, at: int, t: float, plan: dict[str, Any]) -> Sample
     )
 
 
+def mass_at_release(plan: dict[str, Any]) -> float:
+    """The mass aboard at t_rel, before the release changes it: the plan's sample at
+    t_rel (the first of equal times) or the last before it."""
+    t_rel = float(plan["release"]["time_s"])
+    before = [s for s in plan["trajectory"] if s["t_s"] <= t_rel + EVENT_TOLERANCE_S]
+    at = [s for s in before if abs(s["t_s"] - t_rel) <= EVENT_TOLERANCE_S]
+    return float((at[0] if at else before[-1])["mass_kg"])
+
+
+def _exact_release(plan: dict[str, Any], samples: Samples, i: int) -> Samples:
+    """Row ``i`` with the plan's own release state and mass."""
+    release = plan["release"]
+    position, velocity = samples.position_m.copy(), samples.velocity_mps.copy()
+    mass = samples.mass_kg.copy()
+    if "position_m" in release and "velocity_mps" in release:
+        position[i], velocity[i] = release["position_m"], release["velocity_mps"]
+    mass[i] = mass_at_release(plan)
+    return replace(samples, position_m=position, velocity_mps=velocity, mass_kg=mass)
+
+
 def with_events(plan: dict[str, Any], samples: Samples) -> Samples:
     """``samples`` with a row at each event time; ``release_index``/``end_of_flow_index`` set.
 
@@ -84,6 +107,8 @@ def with_events(plan: dict[str, Any], samples: Samples) -> Samples:
         samples = _insert(samples, at, t_event, plan)
         indices = {k: (i + 1 if i >= at else i) for k, i in indices.items()}
         indices[name] = at
+    if "release" in indices:
+        samples = _exact_release(plan, samples, indices["release"])
     return replace(
         samples,
         release_index=indices.get("release"),

@@ -134,9 +134,11 @@ def mrs_csv(plan: dict[str, Any], dt: float = 0.2, max_samples: int = 200_000) -
     """MRS UAV system trajectory: one ``x,y,z,heading`` line per ``dt``, no header.
 
     Positions are ENU about the target; heading is the ENU yaw (counter-clockwise
-    from east, radians). The loader's ``dt`` parameter must equal this ``dt``.
+    from east, radians). The loader's ``dt`` parameter must equal this ``dt``; a
+    duration it does not divide ends one line past the plan, its last state moved on
+    at its velocity, so the plan's end is not dropped.
     """
-    samples = resample(plan, dt, max_samples)
+    samples = resample(plan, dt, max_samples, tail="extrapolate")
     heading = rounded(mrs_heading_rad(plan_heading(plan)))
     rows = [[*(rounded(v) for v in samples.position_m[i]), heading] for i in range(len(samples))]
     return csv_text([], rows, with_header=False)

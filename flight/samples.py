@@ -50,12 +50,21 @@ class Samples:
         return len(self.t_s)
 
 
-def resample(plan: dict[str, Any], dt: float, max_samples: int = 200_000) -> Samples:
+TAILS = ("exact", "extrapolate")
+
+
+def resample(
+    plan: dict[str, Any], dt: float, max_samples: int = 200_000, tail: str = "exact"
+) -> Samples:
     """Interpolate the plan's trajectory onto ``t0, t0 + dt, ...`` up to its end.
 
     Where two source samples share a time (a stage boundary, the mass step of
     an immediate release), the later one wins, so the grid sees the state
-    after the event.
+    after the event. When ``dt`` does not divide the plan's duration the grid
+    stops short of its end; ``tail`` keeps the plan's last state: ``exact`` adds
+    a row at the plan's own end (for formats with a time column), ``extrapolate``
+    one more grid row past it, the last state moved on at its velocity (for
+    fixed-dt formats such as the MRS loader's).
     """
     source = plan.get("trajectory") or []
     if not source:
@@ -82,13 +91,22 @@ def resample(plan: dict[str, Any], dt: float, max_samples: int = 200_000) -> Sam
         )
     count = math.floor(steps) + 1
     t = t0 + dt * np.arange(count)
+    short = t[-1] < t_end - 1e-9
+    if short and tail == "exact":
+        t = np.append(t, t_end)
+    elif short and tail == "extrapolate":
+        t = np.append(t, t0 + dt * count)
 
     def column(key: str) -> np.ndarray:
         return np.interp(t, t_src, np.array([s[key] for s in src], dtype=float))
 
     def vector(key: str) -> np.ndarray:
         values = np.array([s[key] for s in src], dtype=float)
-        return np.column_stack([np.interp(t, t_src, values[:, i]) for i in range(3)])
+        out = np.column_stack([np.interp(t, t_src, values[:, i]) for i in range(3)])
+        if key == "position_m":
+            beyond = np.clip(t - t_end, 0.0, None)[:, None]
+            out = out + beyond * np.asarray(src[-1]["velocity_mps"], dtype=float)
+        return out
 
     index = np.clip(np.searchsorted(t_src, t + 1e-12, side="right") - 1, 0, len(src) - 1)
     release = plan.get("release") or {}

@@ -22,6 +22,10 @@ class StackParameter(Output):
     within_range: bool = Field(description="False: even the range's end caps the plan")
     caps_setpoints: bool = Field(description="Whether it limits the setpoints in this mode")
     note: str = Field("", description="What to know when setting it")
+    floor: bool = Field(
+        False,
+        description="A lower bound (PX4's MPC_THR_MIN): it suffices at or below the plan's need",
+    )
 
 
 class StackLimits(Output):

@@ -1,10 +1,13 @@
 """An ArduPilot mission file: Mission Planner's and QGC's ``QGC WPL 110`` ``.waypoints``.
 
-The items are :mod:`flight.missions.mission`'s (entry, DO_CHANGE_SPEED,
-release waypoint, DO_GRIPPER, recovery; takeoff and land if asked), after the
-home as item 0 (MAV_FRAME_GLOBAL, its altitude AMSL when known), one
+The items are :mod:`flight.missions.mission`'s (takeoff, entry, DO_CHANGE_SPEED,
+release waypoint, DO_GRIPPER, recovery; land if asked), after the home as item 0
+(MAV_FRAME_GLOBAL, its altitude AMSL when known), one
 tab-separated line each: ``seq current frame command p1 p2 p3 p4 lat lon alt
-autocontinue``. ArduPilot overwrites item 0 with the home where it arms.
+autocontinue``. ArduPilot overwrites item 0 with the home where it arms. The
+takeoff is always there: Copter will not start AUTO on the ground without a
+NAV_TAKEOFF first (``ArduCopter/mode_auto.cpp`` ``ModeAuto::init``: armed, landed and
+no takeoff first is "Auto: Missing Takeoff Cmd"); in the air that check does not apply.
 
 Copter runs DO_GRIPPER in ``AP_Mission::start_command_do_gripper``: it ignores
 param1 (one gripper) and releases on param2 = GRIPPER_ACTION_RELEASE (0);
@@ -16,6 +19,7 @@ that; this file is the fallback.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from flight.missions.mission import MAV_FRAME_GLOBAL, MissionOptions, build_mission
@@ -40,7 +44,7 @@ def file_name(plan_id: str, heights: str) -> str:
 
 def waypoints_file(plan: dict[str, Any], options: MissionOptions | None = None) -> str:
     """The ``.waypoints`` text: header, home (item 0), then the mission's items."""
-    mission = build_mission(plan, options)
+    mission = build_mission(plan, replace(options or MissionOptions(), takeoff=True))
     lat, lon, alt = mission.home_lla
     lines = [HEADER, _line(0, MAV_FRAME_GLOBAL, 16, [0, 0, 0, 0, lat, lon, alt], current=1)]
     for seq, item in enumerate(mission.items, start=1):

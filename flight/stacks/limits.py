@@ -37,6 +37,8 @@ from typing import Any
 import numpy as np
 
 MARGIN = 1.2
+DEFAULT_MAX_THRUST_N = 51.0
+"""All motors' thrust of the paper's vehicle (``schemas.Vehicle``'s default)."""
 """Recommended setting = needed x MARGIN (rounded up), never below the default."""
 
 PX4_RELEASE = "PX4 v1.15"
@@ -56,6 +58,8 @@ class Parameter:
     range_max: float | None
     caps_setpoints: bool
     note: str = ""
+    floor: bool = False
+    """A lower bound: it suffices at or below the plan's need (the thrust floor)."""
 
 
 PX4_PARAMETERS = (
@@ -85,6 +89,19 @@ PX4_PARAMETERS = (
         False,
         "position mode only: does not cap offboard setpoints",
     ),
+    Parameter(
+        "MPC_THR_MIN",
+        "thrust_min_fraction",
+        "norm",
+        1.0,
+        0.12,
+        0.05,
+        0.5,
+        True,
+        "the collective thrust's floor in every position-controlled mode: below the plan's "
+        "least thrust the vehicle flies those moments with more thrust than planned",
+        floor=True,
+    ),
 )
 
 ARDUPILOT_PARAMETERS = (
@@ -99,7 +116,7 @@ ARDUPILOT_PARAMETERS = (
         "WPNAV_ACCEL_Z", "vertical_acceleration_mps2", "cm/s/s", 100.0, 100.0, 50.0, 500.0, True
     ),
     Parameter("PSC_JERK_XY", "jerk_mps3", "m/s^3", 1.0, 5.0, 1.0, 20.0, True),
-    Parameter("PSC_JERK_Z", "jerk_mps3", "m/s^3", 1.0, 5.0, None, None, True),
+    Parameter("PSC_JERK_Z", "jerk_mps3", "m/s^3", 1.0, 5.0, 5.0, 50.0, True),
 )
 
 
@@ -120,6 +137,9 @@ def needed(plan: dict[str, Any]) -> dict[str, float] | None:
     pitch = np.array([s["pitch_rad"] for s in source], dtype=float)[keep]
     a = np.gradient(v, t, axis=0)
     jerk = np.linalg.norm(np.gradient(a, t, axis=0), axis=1)
+    thrust = np.array([s["thrust_n"] for s in source], dtype=float)[keep]
+    vehicle = (plan.get("request") or {}).get("vehicle") or {}
+    full = float(vehicle.get("max_thrust_n", DEFAULT_MAX_THRUST_N))
     release = plan.get("release") or {}
     step = 2.0 * float(plan.get("dt_s") or 0.02) + 1e-9
     for key in ("time_s", "end_time_s"):
@@ -133,11 +153,37 @@ def needed(plan: dict[str, Any]) -> dict[str, float] | None:
         "horizontal_acceleration_mps2": float(np.max(np.linalg.norm(a[:, :2], axis=1))),
         "vertical_acceleration_mps2": float(np.max(np.abs(a[:, 2]))),
         "jerk_mps3": float(np.max(jerk)),
+        "thrust_min_fraction": float(np.min(thrust)) / full,
+    }
+
+
+def _floor_row(p: Parameter, value: float) -> dict[str, Any]:
+    """A lower bound: the default suffices at or below the plan's need; recommended is the
+    need (rounded down), at most the default, at least the range's start."""
+    recommended = min(p.default, math.floor(value * 100) / 100)
+    if p.range_min is not None:
+        recommended = max(recommended, p.range_min)
+    return {
+        "name": p.name,
+        "quantity": p.quantity,
+        "unit": p.unit,
+        "needed": round(value, 3),
+        "default": p.default,
+        "default_suffices": p.default <= value,
+        "recommended": round(recommended, 3),
+        "range_min": p.range_min,
+        "range_max": p.range_max,
+        "within_range": p.range_min is None or value >= p.range_min,
+        "caps_setpoints": p.caps_setpoints,
+        "note": p.note,
+        "floor": True,
     }
 
 
 def _row(p: Parameter, value_si: float) -> dict[str, Any]:
     value = value_si * p.scale
+    if p.floor:
+        return _floor_row(p, value)
     recommended = max(p.default, math.ceil(value * MARGIN * 10) / 10)
     if p.range_max is not None:
         recommended = min(recommended, p.range_max)
@@ -154,6 +200,7 @@ def _row(p: Parameter, value_si: float) -> dict[str, Any]:
         "within_range": p.range_max is None or value <= p.range_max,
         "caps_setpoints": p.caps_setpoints,
         "note": p.note,
+        "floor": False,
     }
 
 
@@ -184,22 +231,32 @@ def _ardupilot_extras(figures: dict[str, float]) -> list[dict[str, Any]]:
             "caps_setpoints": True,
             "note": f"keep 0 (use ANGLE_MAX): its range stops at 45 deg, the plan tilts "
             f"{figures['tilt_deg']:.1f} deg",
+            "floor": False,
         },
-        {
-            "name": "GRIP_ENABLE",
-            "quantity": "release",
-            "unit": "",
-            "needed": 1.0,
-            "default": 0.0,
-            "default_suffices": False,
-            "recommended": 1.0,
-            "range_min": 0.0,
-            "range_max": 1.0,
-            "within_range": True,
-            "caps_setpoints": True,
-            "note": "MAV_CMD_DO_GRIPPER fails unless the gripper is enabled; set GRIP_TYPE too",
-        },
+        _gripper_row(
+            "GRIP_ENABLE",
+            "MAV_CMD_DO_GRIPPER fails unless the gripper is enabled; set GRIP_TYPE too",
+        ),
     ]
+
+
+def _gripper_row(name: str, note: str) -> dict[str, Any]:
+    """An enable switch the release needs: needed 1, off by default."""
+    return {
+        "name": name,
+        "quantity": "release",
+        "unit": "",
+        "needed": 1.0,
+        "default": 0.0,
+        "default_suffices": False,
+        "recommended": 1.0,
+        "range_min": 0.0,
+        "range_max": 1.0,
+        "within_range": True,
+        "caps_setpoints": True,
+        "note": note,
+        "floor": False,
+    }
 
 
 def flight_stack_limits(plan: dict[str, Any]) -> dict[str, Any] | None:
@@ -208,6 +265,13 @@ def flight_stack_limits(plan: dict[str, Any]) -> dict[str, Any] | None:
     if figures is None:
         return None
     px4 = [_row(p, figures[p.quantity]) for p in PX4_PARAMETERS]
+    px4.append(
+        _gripper_row(
+            "PD_GRIPPER_EN",
+            "payload_deliverer answers MAV_CMD_DO_GRIPPER with FAILED unless the gripper is "
+            "enabled; set PD_GRIPPER_TYPE too",
+        )
+    )
     ardupilot = [_row(p, figures[p.quantity]) for p in ARDUPILOT_PARAMETERS]
     ardupilot += _ardupilot_extras(figures)
     return {

@@ -17,7 +17,7 @@ from flight.stacks.limits import flight_stack_limits
 
 MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9
-INTEGER_PARAMETERS = {"ANGLE_MAX", "GRIP_ENABLE"}
+INTEGER_PARAMETERS = {"ANGLE_MAX", "GRIP_ENABLE", "PD_GRIPPER_EN"}
 
 
 def _changes(plan: dict[str, Any], stack: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -35,7 +35,12 @@ def _comments(plan: dict[str, Any], section: dict[str, Any], rows: list[dict]) -
         f"# firedrop plan {plan.get('id')}: parameters for {section['release']}, {section['mode']}",
     ]
     for r in rows:
-        if not r["within_range"]:
+        if not r["within_range"] and r.get("floor"):
+            lines.append(
+                f"# WARNING {r['name']}: the plan needs {r['needed']:g} {r['unit']}, below "
+                f"its range ({r['range_min']:g}): the thrust will be held up to it"
+            )
+        elif not r["within_range"]:
             lines.append(
                 f"# WARNING {r['name']}: the plan needs {r['needed']:g} {r['unit']}, above "
                 f"its range ({r['range_max']:g}): the setpoints will be capped"

@@ -3,8 +3,13 @@
 Columns, local NED about the target (offset them by the target's position
 in the EKF's local frame):
 
-``t_s, stage, event, x_m, y_m, z_m, vx_mps, vy_mps, vz_mps, ax_mps2, ay_mps2,
-az_mps2, yaw_rad, yawspeed_radps, type_mask``
+``timestamp_us, stage, event, x_m, y_m, z_m, vx_mps, vy_mps, vz_mps, ax_mps2,
+ay_mps2, az_mps2, jerk_x_mps3, jerk_y_mps3, jerk_z_mps3, yaw_rad, yawspeed_radps,
+type_mask``
+
+``timestamp_us`` is TrajectorySetpoint's ``timestamp`` (uint64, microseconds),
+counted from the plan's first sample; the jerk is ``jerk[3]``, NaN: PX4 takes a
+NaN field as not set.
 
 ``x, y, z`` are north, east, down as TrajectorySetpoint's ``position[3]``
 (and SET_POSITION_TARGET_LOCAL_NED's ``x, y, z``); ``v*`` and ``a*`` are its
@@ -19,16 +24,19 @@ FORCE_SET bit (512) is clear. The release row is at t_rel exactly (event
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from flight.samples import csv_text, rounded
 from flight.stacks.setpoints import Setpoints, setpoints
 
 TYPE_MASK_ALL_FIELDS = 0
+UNSET_JERK = (math.nan, math.nan, math.nan)
+"""TrajectorySetpoint.jerk: NaN, not set (the plan has no jerk of its own to give)."""
 """SET_POSITION_TARGET_LOCAL_NED.type_mask with no POSITION_TARGET_TYPEMASK bit set."""
 
 HEADER = [
-    "t_s",
+    "timestamp_us",
     "stage",
     "event",
     "x_m",
@@ -40,6 +48,9 @@ HEADER = [
     "ax_mps2",
     "ay_mps2",
     "az_mps2",
+    "jerk_x_mps3",
+    "jerk_y_mps3",
+    "jerk_z_mps3",
     "yaw_rad",
     "yawspeed_radps",
     "type_mask",
@@ -49,15 +60,17 @@ HEADER = [
 def rows(sp: Setpoints) -> list[list[Any]]:
     """One row per setpoint, in ``HEADER`` order."""
     out = []
+    t0 = float(sp.t_s[0])
     for i in range(len(sp)):
         out.append(
             [
-                rounded(sp.t_s[i]),
+                int(round((float(sp.t_s[i]) - t0) * 1e6)),
                 sp.stage[i],
                 sp.event[i],
                 *(rounded(v) for v in sp.position_ned_m[i]),
                 *(rounded(v) for v in sp.velocity_ned_mps[i]),
                 *(rounded(v) for v in sp.acceleration_ned_mps2[i]),
+                *UNSET_JERK,
                 rounded(sp.yaw_rad),
                 rounded(sp.yaw_rate_radps),
                 TYPE_MASK_ALL_FIELDS,

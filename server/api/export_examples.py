@@ -21,9 +21,9 @@ EXAMPLES = {
     "0.0,-0.0,-40.0,-25.0,0.0,0.0,0.0,1.570796,17.514545,\n",
     "qgc": '{"fileType": "Plan", "groundStation": "firedrop", "version": 1, '
     '"mission": {"items": [], "firmwareType": 12, "vehicleType": 13}}',
-    "px4_setpoints": "t_s,stage,event,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,ax_mps2,ay_mps2,az_mps2,"
-    "yaw_rad,yawspeed_radps,type_mask\n"
-    "0.0,approach,,-0.0,-40.0,-25.0,0.0,0.0,0.0,0.0,0.276589,5.291987,1.570796,0.0,0\n",
+    "px4_setpoints": "timestamp_us,stage,event,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,ax_mps2,ay_mps2,"
+    "az_mps2,jerk_x_mps3,jerk_y_mps3,jerk_z_mps3,yaw_rad,yawspeed_radps,type_mask\n"
+    "0,approach,,-0.0,-40.0,-25.0,0.0,0.0,0.0,0.0,0.276589,5.291987,nan,nan,nan,1.570796,0.0,0\n",
     "ardupilot_guided": "time_boot_ms,stage,event,coordinate_frame,type_mask,x,y,z,vx,vy,vz,"
     "afx,afy,afz,yaw,yaw_rate\n"
     "0.0,approach,,1,0,-0.0,-40.0,-25.0,0.0,0.0,0.0,0.0,0.276589,5.291987,1.570796,0.0\n",
@@ -36,7 +36,7 @@ EXAMPLES = {
     '"sample": 11.55}]}',
     "ardupilot_waypoints": "QGC WPL 110\n"
     "0\t1\t0\t16\t0\t0\t0\t0\t49.999999999\t13.999442113\t254.219\t1\n"
-    "1\t0\t3\t16\t0\t1\t0\t90\t49.999999999\t13.999442115\t25\t1\n",
+    "1\t0\t3\t22\t0\t0\t0\t90\t49.999999999\t13.999442113\t25\t1\n",
 }
 """The first lines of each format's export (``format=<key>``)."""
 

@@ -20,20 +20,26 @@ def dive_plan(
     """A plan dict with the fields the exports read: heading, release, trajectory."""
     psi = math.radians(heading_deg)
     n = int(round(duration_s / dt_s)) + 1
-    samples = []
-    for k in range(n):
-        t = k * dt_s
+
+    def state(t: float) -> tuple[list[float], list[float]]:
         speed = 4.0 + 2.0 * t  # along x_T, accelerating at 2 m/s^2
         s_along = -40.0 + 4.0 * t + t * t
         vz = -descent_mps * math.sin(math.pi * t / duration_s)
         z = 25.0 - descent_mps * duration_s / math.pi * (1 - math.cos(math.pi * t / duration_s))
+        position = [s_along * math.sin(psi), s_along * math.cos(psi), z]
+        return position, [speed * math.sin(psi), speed * math.cos(psi), vz]
+
+    samples = []
+    for k in range(n):
+        t = k * dt_s
         stage = "approach" if t < release_s else "recovery"
+        position, velocity = state(t)
         samples.append(
             {
                 "t_s": round(t, 9),
                 "stage": stage,
-                "position_m": [s_along * math.sin(psi), s_along * math.cos(psi), z],
-                "velocity_mps": [speed * math.sin(psi), speed * math.cos(psi), vz],
+                "position_m": position,
+                "velocity_mps": velocity,
                 "pitch_rad": 1.43 * math.sin(math.pi * t / duration_s),
                 "pitch_ref_rad": 1.43 * math.sin(math.pi * t / duration_s),
                 "thrust_n": 38.0,
@@ -41,6 +47,7 @@ def dive_plan(
             }
         )
     end = release_s if end_of_flow_s is None else end_of_flow_s
+    release_position, release_velocity = state(release_s)
     return {
         "id": "f" * 32,
         "status": "optimal",
@@ -49,8 +56,8 @@ def dive_plan(
         "release": {
             "time_s": release_s,
             "end_time_s": end,
-            "position_m": [0, 0, 0],
-            "velocity_mps": [0, 0, 0],
+            "position_m": release_position,
+            "velocity_mps": release_velocity,
         },
         "request": {},
         "trajectory": samples,

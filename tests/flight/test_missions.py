@@ -124,28 +124,30 @@ def test_ardupilot_waypoints_read_back(tmp_path):
     commands = [w.command for w in items]
     assert commands == [
         MAV.MAV_CMD_NAV_WAYPOINT,  # Home.
+        MAV.MAV_CMD_NAV_TAKEOFF,  # Always: Copter's AUTO needs it from the ground.
         MAV.MAV_CMD_NAV_WAYPOINT,
         MAV.MAV_CMD_DO_CHANGE_SPEED,
         MAV.MAV_CMD_NAV_WAYPOINT,
         MAV.MAV_CMD_DO_GRIPPER,
         MAV.MAV_CMD_NAV_WAYPOINT,
     ]
-    assert items[0].current == 1 and [w.seq for w in items] == list(range(6))
-    gripper, speed = items[4], items[2]
+    assert items[0].current == 1 and [w.seq for w in items] == list(range(7))
+    gripper, speed = items[5], items[3]
     assert gripper.param2 == MAV.GRIPPER_ACTION_RELEASE == 0
     horizontal = math.hypot(*plan["release"]["velocity_mps"][:2])
     assert speed.param1 == MAV.SPEED_TYPE_GROUNDSPEED
     assert horizontal > 2.0 and speed.param2 == pytest.approx(horizontal, abs=0.01)
     # AMSL heights (frame 0): back to ENU with the grid file's N.
     for item, enu in (
-        (items[3], plan["release"]["position_m"]),
-        (items[5], plan["trajectory"][-1]["position_m"]),
+        (items[4], plan["release"]["position_m"]),
+        (items[6], plan["trajectory"][-1]["position_m"]),
     ):
         assert item.frame == MAV.MAV_FRAME_GLOBAL
         h = item.z + undulation_m(item.x, item.y)
         assert math.dist(pymap3d.geodetic2enu(item.x, item.y, h, 5.0, 78.0, 30.0), enu) < 0.01
-    # The QGC plan holds the same items.
-    qgc_items = json.loads(export(plan, "qgc"))["mission"]["items"]
+    # The QGC plan with its takeoff holds the same items.
+    takeoff = MissionOptions(takeoff=True)
+    qgc_items = json.loads(export(plan, "qgc", mission=takeoff))["mission"]["items"]
     assert [i["command"] for i in qgc_items] == commands[1:]
     for item, w in zip(qgc_items, items[1:], strict=True):
         read = [w.param1, w.param2, w.param3, w.param4, w.x, w.y, w.z]

@@ -120,8 +120,9 @@ def test_params_files():
     plan = dive_plan()
     lines = export(plan, "px4_params", 0.1, 1000).splitlines()
     body = [line.split("\t") for line in lines if not line.startswith("#")]
-    assert {b[2] for b in body} == {"MPC_TILTMAX_AIR", "MPC_Z_VEL_MAX_DN"}
-    assert all(len(b) == 5 and b[4] == "9" for b in body)
+    assert {b[2] for b in body} == {"MPC_TILTMAX_AIR", "MPC_Z_VEL_MAX_DN", "PD_GRIPPER_EN"}
+    # REAL32 (9), but the gripper switch: INT32 (6).
+    assert all(len(b) == 5 and b[4] == ("6" if b[2] == "PD_GRIPPER_EN" else "9") for b in body)
     assert any("WARNING MPC_Z_VEL_MAX_DN" in line for line in lines)
     parm = dict(
         line.split(",")

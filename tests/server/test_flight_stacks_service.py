@@ -67,7 +67,9 @@ def test_setpoints_over_http_read_back(http, stored):
     release = stored["release"]["time_s"]
     px4 = list(csv.DictReader(io.StringIO(_get(http, stored, format="px4_setpoints").text)))
     events = [r for r in px4 if r["event"] == "release"]
-    assert len(events) == 1 and float(events[0]["t_s"]) == pytest.approx(release, abs=1e-6)
+    first_us = int(px4[0]["timestamp_us"])  # TrajectorySetpoint.timestamp: microseconds
+    at = (int(events[0]["timestamp_us"]) - first_us) * 1e-6 + stored["trajectory"][0]["t_s"]
+    assert len(events) == 1 and at == pytest.approx(release, abs=1e-6)
     assert float(px4[0]["z_m"]) < 0  # NED: above the target is negative down.
     guided = list(csv.DictReader(io.StringIO(_get(http, stored, format="ardupilot_guided").text)))
     assert {r["coordinate_frame"] for r in guided} == {"1"}  # MAV_FRAME_LOCAL_NED.
