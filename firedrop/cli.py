@@ -267,7 +267,7 @@ def _add_stream(sub: Any) -> None:
         "--stack", choices=("px4", "ardupilot"), default="px4", help="the autopilot"
     )
     stream.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
-    stream.add_argument("--dt", type=float, default=0.05, help="setpoint interval, s (0.02-0.05)")
+    stream.add_argument("--dt", type=float, default=0.02, help="setpoint interval, s (0.02-0.05)")
     stream.add_argument("--report", type=Path, help="write the post-flight report (JSON) here")
     stream.add_argument("--dry-run", action="store_true", help="print the schedule, send nothing")
 

@@ -55,7 +55,9 @@ class FlyOptions:
         """(system, component) this executor sends as: an onboard computer shares the
         vehicle's system id, a ground station is 255."""
         default_system = (vehicle_system or 1) if self.role == "onboard" else 255
-        return self.system_id or default_system, self.component_id or ROLES[self.role][1]
+        system = default_system if self.system_id is None else self.system_id
+        component = ROLES[self.role][1] if self.component_id is None else self.component_id
+        return system, component
 
     def check(self) -> None:
         if not MIN_RATE_HZ <= self.rate_hz <= MAX_RATE_HZ:
