@@ -10,7 +10,10 @@ viewer alike:
   and the end of flow as exact samples; :mod:`flight.geoid` heights above mean sea level;
 - :mod:`flight.stacks`: PX4 and ArduPilot limits, setpoints and parameter files;
 - :mod:`flight.missions`: the waypoint fallback as QGC and ArduPilot missions;
-- :mod:`flight.mavlink`: the setpoints sent over MAVLink.
+- :mod:`flight.mavlink`: the closed-loop executor (``firedrop fly``) and a simulated
+  vehicle to fly it against (:mod:`flight.mavlink.sim`).
 
-It reads plans as JSON and never imports the planner.
+The exports read plans as JSON and never import the planner; the executor re-plans
+with it, and the simulated vehicle flies its model. Nothing here imports the service
+or the viewer.
 """

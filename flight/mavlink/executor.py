@@ -129,6 +129,7 @@ class Executor:
         self.commands: CommandTracker | None = None
         self.frame: LocalFrame | None = None
         self.engaged = False
+        self.tracked_at: float | None = None
         self.ref_t0 = 0.0
         self.t_start = 0.0
         self.release_cmd: Any = None
@@ -357,8 +358,10 @@ class Executor:
         }
 
     def _track(self, flight_s: float, sp: Setpoint) -> None:
+        """Planned against flown, for each new LOCAL_POSITION_NED (a stale one is no figure)."""
         sample = self.link.state.sample
-        if sample is not None:
+        if sample is not None and sample.at != self.tracked_at:
+            self.tracked_at = sample.at
             row = [flight_s, *sp.position, *sample.position]
             self.report.track.append([round(float(v), 4) for v in row])
 

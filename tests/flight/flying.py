@@ -1,18 +1,13 @@
-"""A simulated vehicle in its own process for the executor's tests, and what its log says.
+"""A simulated vehicle at a plan's start for the executor's tests, and what its log says.
 
-:class:`SimVehicle` starts ``python -m flight.mavlink.sim`` on a free loopback UDP
-port (it listens, ``udpin``; the executor sends to it, ``udpout``), waits for it
-to say it is ready, and on :meth:`stop` ends it and reads its log (the
-simulator's own clock and ground truth: what it received, when, and where the
+:class:`SimVehicle` is :class:`flight.mavlink.sim.process.SimProcess` (its own
+process on a free loopback port) at ``for_plan``'s place, with readers of its log:
+the simulator's own clock and ground truth (what it received, when, and where the
 payload landed).
 """
 
 from __future__ import annotations
 
-import json
-import socket
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -20,18 +15,11 @@ import numpy as np
 
 from flight.mavlink.reference import VELOCITY_ONLY
 from flight.mavlink.sim.config import Faults, SimConfig, for_plan
-
-READY_TIMEOUT_S = 60.0
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+from flight.mavlink.sim.process import SimProcess
 
 
-class SimVehicle:
-    """One simulated vehicle at ``plan``'s start; a context manager."""
+class SimVehicle(SimProcess):
+    """One simulated vehicle at ``plan``'s start, its log read by the helpers below."""
 
     def __init__(
         self,
@@ -43,41 +31,12 @@ class SimVehicle:
         listen: bool = True,
         **overrides: Any,
     ) -> None:
-        self.port = free_udp_port()
-        url = f"udpin:127.0.0.1:{self.port}" if listen else f"udpout:127.0.0.1:{self.port}"
-        self.config: SimConfig = for_plan(plan, stack, url, ready=ready)
-        self.config.faults = faults or Faults()
+        config: SimConfig = for_plan(plan, stack, "", ready=ready)
+        config.faults = faults or Faults()
+        config.max_run_s = 300.0
         for name, value in overrides.items():
-            setattr(self.config, name, value)
-        self.config.log_path = str(tmp_path / f"sim-{stack}-{self.port}.json")
-        self.config.max_run_s = 300.0
-        self.path = tmp_path / f"sim-{stack}-{self.port}.config.json"
-        self.config.dump(self.path)
-        self.url = f"udpout:127.0.0.1:{self.port}"
-        self.process: subprocess.Popen | None = None
-        self.log: dict[str, Any] = {}
-
-    def __enter__(self) -> SimVehicle:
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "flight.mavlink.sim", str(self.path)],
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        assert self.process.stdout is not None
-        line = self.process.stdout.readline()
-        assert "simulator ready" in line, f"the simulator did not start: {line!r}"
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.stop()
-
-    def stop(self) -> dict[str, Any]:
-        if self.process is not None and self.process.poll() is None:
-            self.process.terminate()
-            self.process.wait(20)
-        if not self.log and Path(self.config.log_path).exists():
-            self.log = json.loads(Path(self.config.log_path).read_text())
-        return self.log
+            setattr(config, name, value)
+        super().__init__(config, listen=listen, workdir=tmp_path)
 
     # --- what the log says ------------------------------------------------------------
 
