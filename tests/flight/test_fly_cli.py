@@ -31,6 +31,7 @@ def test_fly_flies_exits_zero_and_writes_its_report(paper_plan, tmp_path):
     with SimVehicle(paper_plan, "ardupilot", tmp_path) as vehicle:
         command = [sys.executable, "-m", "firedrop", "fly", plan, "--connect", vehicle.url]
         command += ["--stack", "ardupilot", "--report", str(tmp_path / "r.json"), "--hold-s", "0.5"]
+        command += ["--replan-hz", "0"]  # the re-planning worker: test_replans_... below
         done = subprocess.run(command, capture_output=True, text=True, timeout=180)
         vehicle.stop()
     assert done.returncode == 0, done.stderr
