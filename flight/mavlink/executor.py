@@ -403,7 +403,7 @@ class Executor:
         landing = landing_enu(self.plane, p, v)
         r = self.report.release
         r.plan_time_s, r.flight_time_s = round(plan_t, 4), round(now - self.t_start, 4)
-        r.trigger, r.latency_led_s = why if not self.options.open_loop else why, round(lead, 4)
+        r.trigger, r.latency_led_s = why, round(lead, 4)
         r.position_m, r.velocity_mps = _rounded(p), _rounded(v)
         r.predicted_landing_m = _rounded(landing)
         r.predicted_miss_m = round(float(np.linalg.norm(landing[:2])), 4)

@@ -26,6 +26,10 @@ from typing import Any
 
 import numpy as np
 
+STOP_BEFORE_RELEASE_S = 0.6
+"""No re-plan this close to the release: the predicted-impact trigger has it (armed 0.5 s
+before) and a plan moved now would move the aim under it."""
+
 
 @dataclass
 class Replan:
@@ -51,7 +55,7 @@ class Replanner:
     planner: Any
     rate_hz: float
     max_wall_s: float = 0.2
-    stop_before_release_s: float = 0.6
+    stop_before_release_s: float = STOP_BEFORE_RELEASE_S
     last_at: float = -np.inf
     history: list[Replan] = field(default_factory=list)
     stopped: str | None = None
@@ -141,7 +145,7 @@ class ReplanWorker:
     def due(self, flight_s: float, plan_t: float, release_time: float) -> bool:
         if self.rate_hz <= 0 or self.stopped is not None or self.busy_since is not None:
             return False
-        if plan_t >= release_time - 0.6:
+        if plan_t >= release_time - STOP_BEFORE_RELEASE_S:
             self.stopped = "release near"
             return False
         return flight_s - self.last_at >= 1.0 / self.rate_hz
