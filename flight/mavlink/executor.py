@@ -18,6 +18,7 @@ Nothing blocks the loop but the re-plans (milliseconds, warm).
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -142,9 +143,10 @@ class Executor:
     def run(self) -> FlightReport:
         try:
             if self.replanner is not None:
-                self.replanner.warm(self.plan)
+                self.replanner.begin_warm(self.plan)
             self._connect()
             self._preflight()
+            self._warm_replanner()
             if self._engage():
                 self._fly()
             self._end()
@@ -153,6 +155,28 @@ class Executor:
         finally:
             self._close()
         return self.report
+
+    def _warm_replanner(self) -> None:
+        """The re-planner warm before the mode switch; the link kept alive meanwhile."""
+        if self.replanner is None:
+            return
+        done: list[bool] = []
+        failed: list[str] = []
+
+        def wait() -> None:
+            try:
+                self.replanner.end_warm()  # type: ignore[union-attr]
+            except RuntimeError as exc:
+                failed.append(str(exc))
+            finally:
+                done.append(True)
+
+        waiter = threading.Thread(target=wait, daemon=True)
+        waiter.start()
+        self._loop(lambda now: bool(done), math.inf)
+        waiter.join()
+        if failed:
+            raise Refused(failed)
 
     def _loop(self, step: Callable[[float], bool], until: float) -> bool:
         """Tick ``step(now)`` at the stream rate until it returns True (then True) or the

@@ -62,6 +62,14 @@ class Replanner:
     previous: Any = None
     _ready: tuple[dict[str, Any], float] | None = None
 
+    def begin_warm(self, plan: dict[str, Any]) -> None:
+        """:meth:`warm`, here and now (the child process's :class:`ReplanWorker` does it
+        meanwhile)."""
+        self.warm(plan)
+
+    def end_warm(self) -> None:
+        """Nothing to wait for: :meth:`begin_warm` has done it."""
+
     def warm(self, plan: dict[str, Any]) -> None:
         """Build what re-plans need (``warm_up``, then one re-plan from the plan's start)."""
         self.planner.warm_up()
@@ -133,14 +141,22 @@ class ReplanWorker:
         self._process.start()
         self._pending: dict[float, float] = {}
 
-    def warm(self, plan: dict[str, Any]) -> None:
+    def begin_warm(self, plan: dict[str, Any]) -> None:
+        """Ask the child to warm up; it does while the executor hears the vehicle."""
+        self._pipe.send(("warm", plan))
+
+    def end_warm(self) -> None:
+        """Wait until the child is warm (before the flight, never in it)."""
         try:
-            self._pipe.send(("warm", plan))
             kind, detail = self._pipe.recv()
         except (EOFError, OSError) as exc:
             kind, detail = "error", f"it stopped ({exc})"
         if kind != "ready":
             raise RuntimeError(f"the re-planning process failed to warm up: {detail}")
+
+    def warm(self, plan: dict[str, Any]) -> None:
+        self.begin_warm(plan)
+        self.end_warm()
 
     def due(self, flight_s: float, plan_t: float, release_time: float) -> bool:
         if self.rate_hz <= 0 or self.stopped is not None or self.busy_since is not None:

@@ -94,8 +94,8 @@ def test_parameter_files_over_http_set_what_the_limits_say(http, stored):
 
 def test_mrs_defaults_to_the_loaders_dt_over_http(http, stored):
     lines = _get(http, stored, format="mrs").text.splitlines()
-    assert len(lines) == len(resample(stored, 0.2))
-    assert len(lines) != len(resample(stored, 0.02))
+    assert len(lines) == len(resample(stored, 0.2, tail="extrapolate"))
+    assert len(lines) != len(resample(stored, 0.02, tail="extrapolate"))
     meta = json.loads(_get(http, stored, format="mrs_meta").text)
     assert meta["dt_s"] == 0.2 and meta["samples"] == len(lines)
     assert meta["events"][0]["event"] == "release"

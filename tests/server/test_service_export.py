@@ -62,9 +62,10 @@ def _source(plan: dict, key: str) -> tuple[np.ndarray, np.ndarray]:
 def test_resample_keeps_a_fixed_dt_and_interpolates_the_plan(plan):
     samples = resample(plan, 0.05)
     steps = np.diff(samples.t_s)
-    assert np.allclose(steps, 0.05)
     t, position = _source(plan, "position_m")
-    assert samples.t_s[-1] <= t[-1] + 1e-9 and t[-1] - samples.t_s[-1] < 0.05
+    # A fixed dt, and the plan's own end as the last row when dt does not divide it.
+    assert np.allclose(steps[:-1], 0.05) and 0.0 < steps[-1] <= 0.05 + 1e-9
+    assert samples.t_s[-1] == pytest.approx(t[-1], abs=1e-9)
     for axis in range(3):
         # Away from events the plan is smooth, so the two interpolations agree.
         assert np.allclose(
@@ -76,10 +77,12 @@ def test_csv_has_a_header_and_one_row_per_dt(plan):
     text = trajectory_csv(plan, 0.1)
     rows = list(csv.DictReader(io.StringIO(text)))
     duration = plan["trajectory"][-1]["t_s"] - plan["trajectory"][0]["t_s"]
-    # One row per dt, plus the release as its own row at t_rel (flight/events).
+    # One row per dt, plus the release as its own row at t_rel (flight/events) and the
+    # plan's last sample when dt does not divide the duration (flight/samples).
     on_grid = [r for r in rows if abs(float(r["t_s"]) / 0.1 - round(float(r["t_s"]) / 0.1)) < 1e-6]
     assert len(on_grid) == math.floor(duration / 0.1 + 1e-9) + 1
-    assert len(rows) - len(on_grid) <= 1  # 0 when t_rel falls on the grid.
+    assert len(rows) - len(on_grid) <= 2  # 0 when t_rel and the end fall on the grid.
+    assert float(rows[-1]["t_s"]) == pytest.approx(plan["trajectory"][-1]["t_s"], abs=1e-6)
     assert list(rows[0]) == [
         "t_s",
         "stage",
@@ -100,7 +103,7 @@ def test_csv_has_a_header_and_one_row_per_dt(plan):
         "alt_amsl_m",
     ]
     times = [float(r["t_s"]) for r in rows if not r["event"]]  # Events: their own rows.
-    assert np.allclose(np.diff(times), 0.1, atol=2e-6)
+    assert np.allclose(np.diff(times)[:-1], 0.1, atol=2e-6)  # the last: to the plan's end
     assert {r["stage"] for r in rows} <= {"approach", "release", "recovery"}
     assert rows[0]["stage"] == "approach" and rows[-1]["stage"] == "recovery"
     releases = [r for r in rows if r["event"] == "release"]
@@ -164,10 +167,12 @@ def test_mrs_is_x_y_z_heading_with_enu_yaw(plan):
     lines = list(csv.reader(io.StringIO(mrs_csv(plan, 0.2))))
     assert all(len(line) == 4 for line in lines)
     values = np.array(lines, dtype=float)  # No header: every line is numbers.
-    assert len(values) == len(resample(plan, 0.2))
+    # A fixed dt (the loader's), one line past the plan's end when 0.2 s does not divide it.
+    grid = resample(plan, 0.2, tail="extrapolate")
+    assert len(values) == len(grid)
     # Heading 60 deg (compass, clockwise from north) is 30 deg counter-clockwise from east.
     assert np.allclose(values[:, 3], math.radians(30.0), atol=1e-6)
-    assert np.allclose(values[:, :3], resample(plan, 0.2).position_m, atol=1e-5)
+    assert np.allclose(values[:, :3], grid.position_m, atol=1e-5)
     # The vehicle flies along its heading: the track's direction is the yaw.
     track = values[-1, :2] - values[0, :2]
     assert math.atan2(track[1], track[0]) == pytest.approx(math.radians(30.0), abs=1e-3)
