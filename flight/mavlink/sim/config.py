@@ -137,7 +137,7 @@ class SimConfig:
 def dive_ready(plan: dict[str, Any], stack: str, margin: float = 1.2) -> dict[str, float]:
     """Parameters with which ``stack`` flies ``plan`` uncapped: each limit the plan's need
     times ``margin`` (at least the default; within the documented range where that holds
-    the need), the gripper enabled; the thrust floor stays the default."""
+    the need), the gripper enabled; the thrust floor as low as the plan needs and its range allows."""
     limits = plan["flight_stack_limits"][stack]
     out: dict[str, float] = {}
     for row in limits["parameters"]:
@@ -145,7 +145,7 @@ def dive_ready(plan: dict[str, Any], stack: str, margin: float = 1.2) -> dict[st
         if name in ("GRIP_ENABLE", "PD_GRIPPER_EN"):
             out[name] = 1
         elif row.get("floor"):
-            continue  # A thrust floor stays the stack's: none goes to zero thrust.
+            out[name] = row["recommended"]  # as low as the plan needs, the range allows
         elif row["caps_setpoints"] and name != "PSC_ANGLE_MAX":
             value = row["needed"] * margin
             top = row.get("range_max")
