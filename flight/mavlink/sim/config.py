@@ -137,7 +137,8 @@ class SimConfig:
 def dive_ready(plan: dict[str, Any], stack: str, margin: float = 1.2) -> dict[str, float]:
     """Parameters with which ``stack`` flies ``plan`` uncapped: each limit the plan's need
     times ``margin`` (at least the default; within the documented range where that holds
-    the need), the gripper enabled; the thrust floor as low as the plan needs and its range allows."""
+    the need), the gripper enabled; the thrust floor as low as the plan needs and its
+    range allows."""
     limits = plan["flight_stack_limits"][stack]
     out: dict[str, float] = {}
     for row in limits["parameters"]:
