@@ -236,6 +236,11 @@ def _add_fly_options(fly: argparse.ArgumentParser) -> None:
     fly.add_argument(
         "--replan-error-m", type=float, default=2.0, help="re-plan when this far off the plan"
     )
+    fly.add_argument(
+        "--replan-in-process",
+        action="store_true",
+        help="solve re-plans between setpoints, not in a child process (a loaded machine stalls)",
+    )
     fly.add_argument("--open-loop", action="store_true", help="no re-plans; release on the clock")
     fly.add_argument("--start-tolerance-m", type=float, default=3.0, help="from the plan's start")
     fly.add_argument("--max-tracking-error-m", type=float, default=8.0, help="abort beyond this")

@@ -43,6 +43,7 @@ def options_of(args: argparse.Namespace) -> Any:
         rate_hz=args.rate_hz,
         replan_hz=0.0 if args.open_loop else args.replan_hz,
         replan_error_m=args.replan_error_m,
+        replan_in_process=args.replan_in_process,
         start_tolerance_m=args.start_tolerance_m,
         max_tracking_error_m=args.max_tracking_error_m,
         link_timeout_s=args.link_timeout_s,
@@ -85,8 +86,12 @@ def run_fly(args: argparse.Namespace) -> int:
 def _replanner(options: Any) -> Any:
     if options.open_loop or options.replan_hz <= 0:
         return None
-    from flight.mavlink.replanning import ReplanWorker
+    from flight.mavlink.replanning import Replanner, ReplanWorker
 
+    if options.replan_in_process:
+        from planner import Planner
+
+        return Replanner(Planner(helper=False), options.replan_hz)
     return ReplanWorker(options.replan_hz)
 
 

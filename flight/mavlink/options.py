@@ -31,6 +31,8 @@ class FlyOptions:
     its origin, position and parameters. prestream_s: setpoints before the mode switch.
     hold_s: the hold that ends every flight. climb_mps: the abort's climb rate.
     open_loop: fly the plan as it is (no re-plans, the release on the plan's clock).
+    replan_in_process: solve the re-plans in this process, between two setpoints (else in
+    a child process, :class:`flight.mavlink.replanning.ReplanWorker`).
     """
 
     stack: str = "px4"
@@ -40,6 +42,7 @@ class FlyOptions:
     rate_hz: float = 50.0
     replan_hz: float = 5.0
     replan_error_m: float = 2.0
+    replan_in_process: bool = False
     heartbeat_hz: float = 2.0
     start_tolerance_m: float = 3.0
     max_tracking_error_m: float = 8.0

@@ -71,7 +71,9 @@ class Replanner:
         """Nothing to wait for: :meth:`begin_warm` has done it."""
 
     def warm(self, plan: dict[str, Any]) -> None:
-        """Build what re-plans need (``warm_up``, then one re-plan from the plan's start)."""
+        """Build what re-plans need (``warm_up``, then one re-plan from the plan's start);
+        a new flight's history starts empty."""
+        self.history, self.stopped, self.last_at, self._ready = [], None, -np.inf, None
         self.planner.warm_up()
         first = plan["trajectory"][0]
         state = {k: first[k] for k in ("position_m", "velocity_mps", "pitch_rad")}
@@ -142,17 +144,24 @@ class ReplanWorker:
         self._pending: dict[float, float] = {}
 
     def begin_warm(self, plan: dict[str, Any]) -> None:
-        """Ask the child to warm up; it does while the executor hears the vehicle."""
+        """Ask the child to warm up for a new flight; it does while the executor hears the
+        vehicle. The last flight's history and any answer still on its way are dropped."""
+        self.history, self.stopped, self.last_at = [], None, -np.inf
+        self.busy_since, self._pending = None, {}
         self._pipe.send(("warm", plan))
 
     def end_warm(self) -> None:
         """Wait until the child is warm (before the flight, never in it)."""
-        try:
-            kind, detail = self._pipe.recv()
-        except (EOFError, OSError) as exc:
-            kind, detail = "error", f"it stopped ({exc})"
-        if kind != "ready":
-            raise RuntimeError(f"the re-planning process failed to warm up: {detail}")
+        while True:
+            try:
+                message = self._pipe.recv()
+            except (EOFError, OSError) as exc:
+                message = ("error", f"it stopped ({exc})")
+            if message[0] == "ready":
+                return
+            if message[0] == "error":
+                raise RuntimeError(f"the re-planning process failed to warm up: {message[1]}")
+            # A re-plan the last flight asked for and did not wait for: dropped.
 
     def warm(self, plan: dict[str, Any]) -> None:
         self.begin_warm(plan)
@@ -174,7 +183,10 @@ class ReplanWorker:
     def poll(self) -> tuple[dict[str, Any], float] | None:
         if not self._pipe.poll():
             return None
-        _, flight_s, record, plan, stopped = self._pipe.recv()
+        message = self._pipe.recv()
+        if message[0] != "plan" or message[1] not in self._pending:
+            return None
+        _, flight_s, record, plan, stopped = message
         self.busy_since = None
         self.history.append(Replan(**record))
         self.stopped = self.stopped or stopped

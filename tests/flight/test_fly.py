@@ -16,7 +16,7 @@ from flying import SimVehicle
 
 from flight.mavlink.executor import Executor
 from flight.mavlink.options import MAV_COMP_ID_ONBOARD_COMPUTER, FlyOptions
-from flight.mavlink.reference import PVA
+from flight.mavlink.reference import ACCELERATION_ONLY, PVA
 from flight.mavlink.sim.config import Faults
 
 MAV_CMD_DO_SET_MODE = 176
@@ -155,3 +155,24 @@ def test_a_stock_vehicle_is_refused_with_the_parameters_to_set(paper_plan, tmp_p
     words = " ".join(report.reasons)
     assert "MPC_Z_VEL_MAX_DN is 1.5" in words and "PD_GRIPPER_EN is 0" in words
     assert vehicle.log["setpoints"] == []  # nothing was sent before the refusal
+
+
+def test_a_stuck_payload_without_a_failsafe_branch_levels_at_full_thrust(paper_plan, tmp_path):
+    faults = Faults(stuck_gripper=True)
+    with SimVehicle(paper_plan, "ardupilot", tmp_path, faults=faults) as vehicle:
+        report = fly(paper_plan, vehicle, tmp_path)
+    assert report.release.payload == "stuck"
+    assert "no failsafe branch; level at full thrust" in (report.failsafe or "")
+    opened = vehicle.log["payload"]["opened_at"]
+    after = vehicle.setpoints()[vehicle.setpoints()[:, 0] > opened]
+    level = after[after[:, 1] == ACCELERATION_ONLY]
+    assert len(level) > 3 and np.all(level[:, 8:10] == 0.0) and np.all(level[:, 10] < 0.0)
+
+
+def test_a_tracking_error_beyond_its_bound_aborts(paper_plan, tmp_path):
+    with SimVehicle(paper_plan, "px4", tmp_path) as vehicle:
+        report = fly(paper_plan, vehicle, tmp_path, max_tracking_error_m=0.3)
+    assert report.outcome == "aborted"
+    assert report.reasons[0].startswith("tracking error") and "beyond 0.3 m" in report.reasons[0]
+    assert report.mode_handed_back == "AUTO_LOITER"
+    assert vehicle.log["payload"]["opened_at"] is None  # aborted before the release
