@@ -8,7 +8,7 @@ switch. Every figure is the simulator's own (its clock and ground truth):
 where the payload landed, the executor's heartbeat rate as the vehicle
 received it, and from the loss to the first brake setpoint it received.
 
-    .venv/bin/python -m bench.bench_fly [--flights 3] [--replan-hz 5]
+    .venv/bin/python -m bench.bench_fly [--flights 3] [--replan-hz 5] [--replan-error-m 2]
 """
 
 from __future__ import annotations
@@ -32,12 +32,15 @@ from planner import Planner
 REQUEST = {"payload": {"mass_kg": 0.85}, "target": {"lat_deg": 47.0, "lon_deg": 8.0}}
 
 
-def fly_once(plan: dict[str, Any], stack: str, faults: Faults, worker: Any, folder: Path) -> dict:
+def fly_once(
+    plan: dict[str, Any], stack: str, faults: Faults, worker: Any, folder: Path, off_m: float
+) -> dict:
     """One flight; the simulator's figures and the report's outcome."""
     config = for_plan(plan, stack, "")
     config.faults = faults
     with SimProcess(config, workdir=folder) as vehicle:
-        options = FlyOptions(stack=stack, hold_s=0.5, replan_hz=5.0 if worker else 0.0)
+        replan_hz = worker.rate_hz if worker else 0.0
+        options = FlyOptions(stack=stack, hold_s=0.5, replan_hz=replan_hz, replan_error_m=off_m)
         report = Executor(plan, vehicle.url, options, replanner=worker).run()
         log = vehicle.stop()
     beats = [r[0] for r in log["heartbeats"] if r[2] == MAV_COMP_ID_ONBOARD_COMPUTER]
@@ -66,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--flights", type=int, default=3)
     parser.add_argument("--replan-hz", type=float, default=5.0)
+    parser.add_argument("--replan-error-m", type=float, default=FlyOptions.replan_error_m)
     args = parser.parse_args(argv)
     planner = Planner()
     plan = finish(planner.plan(REQUEST, max_wall_s=60.0).to_dict())
@@ -82,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                 ("link loss", Faults(downlink_loss_s=2.0))
             ]
             for name, faults in runs:
-                r = fly_once(plan, stack, faults, worker, folder)
+                r = fly_once(plan, stack, faults, worker, folder, args.replan_error_m)
                 print(
                     f"{stack:10s} {name:10s} {r['outcome']:8s} {_f(r['miss_m'])} "
                     f"{_f(r['predicted_miss_m'], 11)} {_f(r['heartbeat_hz'], 12)} "

@@ -52,6 +52,8 @@ IGNORE_ACCELERATION = 0b111 << 6
 IGNORE_YAW = 1024
 OFFBOARD_MIN_RATE_HZ = 2.0
 MAX_TILT_DEG = 89.0
+XY_MARGIN = 0.3
+"""ArduPilot's share of thrust kept for the horizontal: PX4's MPC_THR_XY_MARG default."""
 
 
 def setpoint_of(type_mask: int, fields: tuple[float, ...]) -> Setpoint:
@@ -156,6 +158,7 @@ class Autopilot:
                 float(p["MPC_XY_VEL_MAX"]),
                 float(p["MPC_Z_VEL_MAX_UP"]),
                 float(p["MPC_Z_VEL_MAX_DN"]),
+                xy_margin_n=float(p["MPC_THR_XY_MARG"]) * thrust,
             )
         angle = float(p["PSC_ANGLE_MAX"]) or float(p["ANGLE_MAX"]) / 100.0
         return Limits(
@@ -167,4 +170,5 @@ class Autopilot:
             float(p["WPNAV_SPEED_DN"]) / 100.0,
             float(p["WPNAV_ACCEL"]) / 100.0,
             float(p["WPNAV_ACCEL_Z"]) / 100.0,
+            xy_margin_n=XY_MARGIN * thrust,
         )

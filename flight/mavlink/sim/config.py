@@ -25,11 +25,13 @@ PX4_DEFAULTS: dict[str, float] = {
     "MPC_JERK_MAX": 8.0,
     "MPC_THR_MIN": 0.12,
     "MPC_THR_MAX": 1.0,
+    "MPC_THR_XY_MARG": 0.3,
     "PD_GRIPPER_EN": 0,
     "PD_GRIPPER_TO": 3.0,
     "COM_OF_LOSS_T": 1.0,
 }
 """PX4 v1.15 defaults (``multicopter_position_control_limits_params.yaml``,
+``multicopter_position_control_params.yaml`` MPC_THR_XY_MARG,
 ``payload_deliverer/module.yaml``, ``commander/commander_params.yaml``)."""
 
 ARDUPILOT_DEFAULTS: dict[str, float] = {
@@ -137,8 +139,8 @@ class SimConfig:
 def dive_ready(plan: dict[str, Any], stack: str, margin: float = 1.2) -> dict[str, float]:
     """Parameters with which ``stack`` flies ``plan`` uncapped: each limit the plan's need
     times ``margin`` (at least the default; within the documented range where that holds
-    the need), the gripper enabled; the thrust floor as low as the plan needs and its
-    range allows."""
+    the need), the gripper enabled; the thrust floor as low as the plan needs (with
+    airmode)."""
     limits = plan["flight_stack_limits"][stack]
     out: dict[str, float] = {}
     for row in limits["parameters"]:
@@ -146,7 +148,9 @@ def dive_ready(plan: dict[str, Any], stack: str, margin: float = 1.2) -> dict[st
         if name in ("GRIP_ENABLE", "PD_GRIPPER_EN"):
             out[name] = 1
         elif row.get("floor"):
-            out[name] = row["recommended"]  # as low as the plan needs, the range allows
+            # As low as the plan needs: MPC_THR_MIN's own description allows 0 with airmode
+            # (MC_AIRMODE keeps the torque authority), below its documented 0.05.
+            out[name] = min(row["default"], row["needed"])
         elif row["caps_setpoints"] and name != "PSC_ANGLE_MAX":
             value = row["needed"] * margin
             top = row.get("range_max")

@@ -9,7 +9,9 @@ by the hover thrust (``mc_hover_thrust_estimator``: an estimate of the mass that
 converges in about half a second, here a first-order filter on the true mass),
 the tilt limited keeping the vertical thrust (``ControlMath::limitTilt``), the
 collective thrust clamped between its floor and ceiling with the vertical part
-first (``PositionControl::_accelerationControl``). Gains are PX4's defaults
+first but for a horizontal margin (``PositionControl::_velocityControl``,
+``MPC_THR_XY_MARG`` 0.3 of full; ArduPilot's own thrust mix is approximated by the
+same margin). Gains are PX4's defaults
 (``MPC_XY_P`` 0.95, ``MPC_Z_P`` 1.0, ``MPC_XY_VEL_P_ACC`` 1.8, ``MPC_Z_VEL_P_ACC``
 4.0, ``MPC_XY_VEL_I_ACC`` 0.4, ``MPC_Z_VEL_I_ACC`` 2.0). Unlike either stack, the
 drag of the vehicle's own airspeed (still air) is fed forward with its k: their
@@ -53,6 +55,8 @@ class Limits:
     speed_down_mps: float
     accel_xy_mps2: float = math.inf
     accel_z_mps2: float = math.inf
+    xy_margin_n: float = 0.0
+    """Thrust kept for horizontal control when the vertical saturates (PX4 MPC_THR_XY_MARG)."""
 
 
 @dataclass(frozen=True)
@@ -79,18 +83,27 @@ class PositionController:
     def command(
         self, sp: Setpoint, x: np.ndarray, limits: Limits, mass_kg: float, dt: float
     ) -> Command:
-        """Thrust and tilt reference for the setpoint ``sp`` from the state ``x``."""
+        """Thrust and tilt reference for the setpoint ``sp`` from the state ``x``.
+
+        Below the thrust floor the feedback's few newtons would point a thrust vector of
+        almost nothing anywhere (the paper's dive pitches over with no thrust): the
+        floor's thrust then goes along the feed-forward's direction alone, the plan's.
+        """
         self.mass_estimate_kg += (mass_kg - self.mass_estimate_kg) * min(
             1.0, dt / self.gains.hover_time_constant_s
         )
-        acc = self._acceleration(sp, x, limits, dt)
-        force = self.mass_estimate_kg * (acc - GRAVITY_NED) + drag_force(
-            x[3:6], np.zeros(3), self.airframe
-        )
-        command = _limited(force, limits)
-        if float(np.linalg.norm(force)) < VANISHING * self.airframe.max_thrust_n:
-            # A thrust vector of (nearly) nothing has no direction: the attitude holds.
-            command = Command(command.thrust_n, self.last_tilt.copy())
+        drag = drag_force(x[3:6], np.zeros(3), self.airframe)
+        force = self.mass_estimate_kg * (self._acceleration(sp, x, limits, dt) - GRAVITY_NED) + drag
+        floor = max(limits.thrust_min_n, VANISHING * self.airframe.max_thrust_n)
+        if float(np.linalg.norm(force)) < floor:
+            ff = np.zeros(3) if sp.acceleration is None else np.asarray(sp.acceleration, float)
+            planned = self.mass_estimate_kg * (ff - GRAVITY_NED) + drag
+            if float(np.linalg.norm(planned)) < VANISHING * self.airframe.max_thrust_n:
+                command = Command(limits.thrust_min_n, self.last_tilt.copy())
+            else:
+                command = _limited(planned / np.linalg.norm(planned) * floor, limits)
+        else:
+            command = _limited(force, limits)
         self.last_tilt = command.tilt_ref
         return command
 
@@ -129,7 +142,9 @@ def _clamp_velocity(v: np.ndarray, limits: Limits) -> np.ndarray:
 
 def _limited(force: np.ndarray, limits: Limits) -> Command:
     """The thrust vector within the tilt limit (vertical kept) and the thrust's floor and
-    ceiling (vertical first); the tilt reference of its direction."""
+    ceiling: the vertical first, but for a horizontal margin (PX4's
+    ``PositionControl::_velocityControl``: "Prioritize vertical control while keeping a
+    horizontal margin"); the tilt reference of its direction."""
     up = max(-float(force[2]), 1e-6)
     horizontal = force[:2].copy()
     h = float(np.linalg.norm(horizontal))
@@ -137,7 +152,8 @@ def _limited(force: np.ndarray, limits: Limits) -> Command:
     if h > max_h:
         horizontal *= max_h / h
         h = max_h
-    up = min(up, limits.thrust_max_n)
+    kept = min(h, limits.xy_margin_n)
+    up = min(up, math.sqrt(max(limits.thrust_max_n**2 - kept**2, 0.0)))
     room = math.sqrt(max(limits.thrust_max_n**2 - up**2, 0.0))
     if h > room:
         horizontal *= room / h
