@@ -98,8 +98,9 @@ PX4_PARAMETERS = (
         0.05,
         0.5,
         True,
-        "the collective thrust's floor in every position-controlled mode: below the plan's "
-        "least thrust the vehicle flies those moments with more thrust than planned",
+        "the collective thrust's floor in every position-controlled mode: above the plan's "
+        "least thrust the vehicle flies those moments with more thrust than planned; its "
+        "description allows 0 with airmode (MC_AIRMODE), below the range's 0.05",
         floor=True,
     ),
 )
