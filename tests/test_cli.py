@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-SUBCOMMANDS = ("plan", "envelope", "serve", "view", "demo")
+SUBCOMMANDS = ("plan", "envelope", "fly", "stream", "serve", "view", "demo")
 
 
 def _firedrop(*args: str, **kwargs) -> subprocess.CompletedProcess:
@@ -250,6 +250,7 @@ def test_help_shows_the_defaults_and_examples_and_never_the_api_key():
         ("serve", "(default: 8000)"),
         ("list", "(default: 20)"),
         ("view", "(default: 8080)"),
+        ("fly", "(default: 50.0)"),
     ):
         result = _firedrop(command, "--help", env=env)
         assert result.returncode == 0
