@@ -2,7 +2,7 @@
 
 Plans the paper's drop once (0.85 kg, target 47 N 8 E), then flies it
 ``--flights`` times per stack (PX4, ArduPilot) against
-``flight.mavlink.sim`` with its EKF origin about 100 m from the target,
+``flight.simulator`` with its EKF origin about 100 m from the target,
 closed loop, and once per stack with the downlink lost 2 s after the mode
 switch. Every figure is the simulator's own (its clock and ground truth):
 where the payload landed, the executor's heartbeat rate as the vehicle
@@ -20,13 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from flight.executor.executor import Executor
+from flight.executor.replanning import ReplanWorker
 from flight.finish import finish
-from flight.mavlink.executor import Executor
 from flight.mavlink.options import MAV_COMP_ID_ONBOARD_COMPUTER, FlyOptions
 from flight.mavlink.reference import VELOCITY_ONLY
-from flight.mavlink.replanning import ReplanWorker
-from flight.mavlink.sim.config import Faults, for_plan
-from flight.mavlink.sim.process import SimProcess
+from flight.simulator.config import Faults, for_plan
+from flight.simulator.process import SimProcess
 from planner import Planner
 
 REQUEST = {"payload": {"mass_kg": 0.85}, "target": {"lat_deg": 47.0, "lon_deg": 8.0}}

@@ -546,7 +546,7 @@ def _run_stream(args: argparse.Namespace) -> int:
     from firedrop.fly import load_plan, run_fly
 
     if args.dry_run:
-        from flight.mavlink.stream import schedule
+        from flight.executor.stream import schedule
 
         try:
             sent = schedule(load_plan(args.plan, args.server), args.dt)

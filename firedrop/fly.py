@@ -55,8 +55,8 @@ def options_of(args: argparse.Namespace) -> Any:
 
 
 def run_fly(args: argparse.Namespace) -> int:
+    from flight.executor.executor import Executor, Refused
     from flight.mavlink.connection import LinkError, check_url
-    from flight.mavlink.executor import Executor, Refused
 
     plan = load_plan(args.plan, args.server)
     options = options_of(args)
@@ -86,7 +86,7 @@ def run_fly(args: argparse.Namespace) -> int:
 def _replanner(options: Any) -> Any:
     if options.open_loop or options.replan_hz <= 0:
         return None
-    from flight.mavlink.replanning import Replanner, ReplanWorker
+    from flight.executor.replanning import Replanner, ReplanWorker
 
     if options.replan_in_process:
         from planner import Planner
@@ -121,9 +121,9 @@ def summary(report: Any, path: Path | None) -> str:
 
 def dry_run(plan: dict[str, Any], options: Any) -> int:
     """What would be flown, about the target (the vehicle's frame needs its origin)."""
-    from flight.mavlink.executor import plan_problems
+    from flight.executor.executor import plan_problems
+    from flight.executor.release import latency_of
     from flight.mavlink.reference import PlanReference
-    from flight.mavlink.release import latency_of
     from flight.stacks.limits import flight_stack_limits
 
     problems = plan_problems(plan)

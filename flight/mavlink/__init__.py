@@ -1,14 +1,11 @@
-"""A plan flown over MAVLink: the closed-loop executor and a simulated vehicle to fly it against.
+"""MAVLink with a vehicle: the link, its heartbeat and log, the vehicle's state, modes, commands.
 
-- :mod:`.executor`: the flight, phase by phase (``firedrop fly``); :mod:`.stream` the
-  open loop's dry-run schedule (``firedrop stream``);
 - :mod:`.connection`, :mod:`.link`, :mod:`.tlog`: MAVLink 2, the heartbeat, both
   directions logged; :mod:`.vehicle_state`: what the vehicle says of itself;
-- :mod:`.modes`: PX4's and ArduPilot's modes; :mod:`.frames`: the plan in the
-  vehicle's frame; :mod:`.reference`: the plan as setpoints;
-- :mod:`.preflight`, :mod:`.commands`, :mod:`.release`, :mod:`.payload_check`,
-  :mod:`.replanning`, :mod:`.operator`: the checks, the command protocol, the
-  predicted-impact release, the stuck payload, the re-plans, the operator's abort;
-- :mod:`.options`, :mod:`.report`: how a flight is flown and what it wrote;
-- :mod:`.sim`: the simulated vehicle (PX4 and ArduPilot conventions, faults).
+- :mod:`.modes`: PX4's and ArduPilot's modes; :mod:`.commands`: commands with their
+  acknowledgement; :mod:`.frames`: the plan in the vehicle's frame;
+- :mod:`.reference`: the plan as setpoints; :mod:`.options`: how a flight is flown.
+
+The executor that flies a drop over this link is :mod:`flight.executor`; the
+vehicle to fly it against in tests and the demo is :mod:`flight.simulator`.
 """

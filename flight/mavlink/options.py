@@ -32,7 +32,7 @@ class FlyOptions:
     hold_s: the hold that ends every flight. climb_mps: the abort's climb rate.
     open_loop: fly the plan as it is (no re-plans, the release on the plan's clock).
     replan_in_process: solve the re-plans in this process, between two setpoints (else in
-    a child process, :class:`flight.mavlink.replanning.ReplanWorker`).
+    a child process, :class:`flight.executor.replanning.ReplanWorker`).
     """
 
     stack: str = "px4"

@@ -1,6 +1,6 @@
 """A simulated vehicle at a plan's start for the executor's tests, and what its log says.
 
-:class:`SimVehicle` is :class:`flight.mavlink.sim.process.SimProcess` (its own
+:class:`SimVehicle` is :class:`flight.simulator.process.SimProcess` (its own
 process on a free loopback port) at ``for_plan``'s place, with readers of its log:
 the simulator's own clock and ground truth (what it received, when, and where the
 payload landed).
@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from flight.mavlink.reference import VELOCITY_ONLY
-from flight.mavlink.sim.config import Faults, SimConfig, for_plan
-from flight.mavlink.sim.process import SimProcess
+from flight.simulator.config import Faults, SimConfig, for_plan
+from flight.simulator.process import SimProcess
 
 
 class SimVehicle(SimProcess):

@@ -9,6 +9,8 @@ import numpy as np
 import pymap3d
 import pytest
 
+from flight.executor.payload_check import StuckDetector
+from flight.executor.release import ReleaseTrigger
 from flight.mavlink.commands import CommandTracker
 from flight.mavlink.frames import (
     LocalFrame,
@@ -21,8 +23,6 @@ from flight.mavlink.frames import (
     target_ned_m,
 )
 from flight.mavlink.modes import stack_modes
-from flight.mavlink.payload_check import StuckDetector
-from flight.mavlink.release import ReleaseTrigger
 from flight.mavlink.vehicle_state import Sample
 from planner.model.constants import GRAVITY_MPS2
 from planner.terrain import geoid

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from flying import SimVehicle
 
-from flight.mavlink.executor import Executor
+from flight.executor.executor import Executor
 from flight.mavlink.options import MAV_COMP_ID_ONBOARD_COMPUTER, FlyOptions
 from flight.mavlink.reference import ACCELERATION_ONLY, PVA
-from flight.mavlink.sim.config import Faults
+from flight.simulator.config import Faults
 
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_DO_GRIPPER = 211

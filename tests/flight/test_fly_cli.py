@@ -14,10 +14,10 @@ import pytest
 from flying import SimVehicle
 
 from firedrop.cli import main
-from flight.mavlink.executor import Executor
-from flight.mavlink.operator import OperatorAbort
+from flight.executor.executor import Executor
+from flight.executor.operator import OperatorAbort
+from flight.executor.replanning import ReplanWorker
 from flight.mavlink.options import FlyOptions
-from flight.mavlink.replanning import ReplanWorker
 
 
 def _file(tmp_path, plan) -> str:

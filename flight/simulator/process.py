@@ -1,7 +1,7 @@
 """A simulated vehicle in its own process on a free loopback port, and its log when it stops.
 
 For the tests, the benchmarks and the demo: ``with SimProcess(config) as vehicle``
-starts ``python -m flight.mavlink.sim`` (the vehicle listens, ``udpin``; an
+starts ``python -m flight.simulator`` (the vehicle listens, ``udpin``; an
 executor sends to :attr:`url`, ``udpout``), waits until it says it is ready,
 and :meth:`stop` ends it (SIGTERM) and reads the log it writes.
 """
@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from flight.mavlink.sim.config import SimConfig
+from flight.simulator.config import SimConfig
 
 
 def free_udp_port() -> int:
@@ -43,7 +43,7 @@ class SimProcess:
 
     def __enter__(self) -> SimProcess:
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "flight.mavlink.sim", str(self.path)],
+            [sys.executable, "-m", "flight.simulator", str(self.path)],
             stdout=subprocess.PIPE,
             text=True,
         )

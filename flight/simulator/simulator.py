@@ -23,8 +23,8 @@ import numpy as np
 
 from flight.mavlink.connection import mavutil
 from flight.mavlink.modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, PX4
-from flight.mavlink.sim import telemetry as tm
-from flight.mavlink.sim.autopilot import (
+from flight.simulator import telemetry as tm
+from flight.simulator.autopilot import (
     MAV_RESULT_ACCEPTED,
     MAV_RESULT_FAILED,
     MAV_RESULT_IN_PROGRESS,
@@ -33,10 +33,10 @@ from flight.mavlink.sim.autopilot import (
     Autopilot,
     setpoint_of,
 )
-from flight.mavlink.sim.config import INTEGER_PARAMETERS, SimConfig
-from flight.mavlink.sim.controller import PositionController
-from flight.mavlink.sim.dynamics import Airframe, VehicleModel, euler_angles, step
-from flight.mavlink.sim.payload import GRIPPER_ACTION_RELEASE, Payload
+from flight.simulator.config import INTEGER_PARAMETERS, SimConfig
+from flight.simulator.controller import PositionController
+from flight.simulator.dynamics import Airframe, VehicleModel, euler_angles, step
+from flight.simulator.payload import GRIPPER_ACTION_RELEASE, Payload
 
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_DO_GRIPPER = 211

@@ -1,7 +1,7 @@
 """The open-loop schedule of a plan: what ``firedrop stream`` sends, about the target.
 
 ``firedrop stream`` is the executor's open loop (``firedrop fly --open-loop``,
-:mod:`flight.mavlink.executor`): the same housekeeping (MAVLink 2, a heartbeat
+:mod:`flight.executor.executor`): the same housekeeping (MAVLink 2, a heartbeat
 as an onboard computer at 2 Hz, the vehicle heard and its EKF origin placed,
 the checks, setpoints pre-streamed before DO_SET_MODE and its COMMAND_ACK, a
 hold at the end and the mode handed back), without re-plans, and the release
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from flight.executor.release import latency_of
 from flight.mavlink.reference import PVA
-from flight.mavlink.release import latency_of
 from flight.stacks.ardupilot import GRIPPER_ACTION_RELEASE, MAV_CMD_DO_GRIPPER, MAV_FRAME_LOCAL_NED
 from flight.stacks.setpoints import setpoints
 

@@ -25,6 +25,12 @@ from typing import Any
 
 import numpy as np
 
+from flight.executor.operator import OperatorAbort
+from flight.executor.payload_check import StuckDetector
+from flight.executor.preflight import check_parameters, check_vehicle, needed_parameters
+from flight.executor.release import ReleaseTrigger, aim_along, landing_enu, latency_of
+from flight.executor.replanning import Replanner, ReplanWorker
+from flight.executor.report import ABORTED, FLOWN, FlightReport
 from flight.mavlink.commands import MAV_RESULT_ACCEPTED, MAV_RESULT_IN_PROGRESS, CommandTracker
 from flight.mavlink.commands import MAV_RESULT_TEMPORARILY_REJECTED as TEMPORARILY_REJECTED
 from flight.mavlink.frames import (
@@ -37,10 +43,7 @@ from flight.mavlink.frames import (
 )
 from flight.mavlink.link import Link
 from flight.mavlink.modes import stack_modes
-from flight.mavlink.operator import OperatorAbort
 from flight.mavlink.options import FlyOptions
-from flight.mavlink.payload_check import StuckDetector
-from flight.mavlink.preflight import check_parameters, check_vehicle, needed_parameters
 from flight.mavlink.reference import (
     PlanReference,
     Setpoint,
@@ -48,9 +51,6 @@ from flight.mavlink.reference import (
     hold_setpoint,
     level_full_climb,
 )
-from flight.mavlink.release import ReleaseTrigger, aim_along, landing_enu, latency_of
-from flight.mavlink.replanning import Replanner, ReplanWorker
-from flight.mavlink.report import ABORTED, FLOWN, FlightReport
 
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_DO_GRIPPER = 211

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flight.mavlink.sim.dynamics import Airframe, Command, drag_force
+from flight.simulator.dynamics import Airframe, Command, drag_force
 from planner.model.constants import GRAVITY_MPS2
 
 GRAVITY_NED = np.array([0.0, 0.0, GRAVITY_MPS2])

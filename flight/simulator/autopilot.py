@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flight.mavlink.modes import PX4, StackModes, stack_modes
-from flight.mavlink.sim.config import SimConfig
-from flight.mavlink.sim.controller import Limits, Setpoint
+from flight.simulator.config import SimConfig
+from flight.simulator.controller import Limits, Setpoint
 
 MAV_RESULT_ACCEPTED = 0
 MAV_RESULT_TEMPORARILY_REJECTED = 1

@@ -1,7 +1,7 @@
 """Run one simulated vehicle until SIGTERM or Ctrl-C.
 
-    python -m flight.mavlink.sim CONFIG.json
-    python -m flight.mavlink.sim --plan plans/scenario.json --stack px4 \\
+    python -m flight.simulator CONFIG.json
+    python -m flight.simulator --plan plans/scenario.json --stack px4 \\
         [--url udpin:127.0.0.1:14540] [--stock] [--log sim.json]
 
 ``--plan`` puts the vehicle at that plan's start, its EKF origin about 100 m from
@@ -18,12 +18,12 @@ import signal
 import sys
 from pathlib import Path
 
-from flight.mavlink.sim.config import SimConfig, for_plan
-from flight.mavlink.sim.simulator import Simulator
+from flight.simulator.config import SimConfig, for_plan
+from flight.simulator.simulator import Simulator
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m flight.mavlink.sim", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m flight.simulator", description=__doc__)
     parser.add_argument("config", nargs="?", type=Path, help="a SimConfig JSON file")
     parser.add_argument("--plan", type=Path, help="a plan file: the vehicle at its start")
     parser.add_argument("--stack", choices=("px4", "ardupilot"), default="px4")

@@ -1,7 +1,7 @@
 """A MAVLink vehicle to fly against: PX4's or ArduPilot's conventions behind pymavlink on a socket.
 
 For the executor's tests and the demo, not for flight. One process is one
-vehicle (``python -m flight.mavlink.sim CONFIG.json``): it speaks MAVLink 2 on a
+vehicle (``python -m flight.simulator CONFIG.json``): it speaks MAVLink 2 on a
 pymavlink URL, flies the planner's vehicle model under a simple position and
 velocity controller, and writes a log of what it saw and did (sim clock)
 when it stops.
