@@ -119,12 +119,22 @@ def _cmd(stage: str) -> list[str]:
     return json.loads(line[4:])
 
 
+def _parsed(command: list[str]):
+    """The options of a ``firedrop`` command line as the command takes them: ``firedrop view``
+    hands its arguments to the viewer's own parser (exits 2 on an unknown option)."""
+    assert command[0] == "firedrop"
+    if command[1] == "view":
+        from viewer.cli import build_parser
+
+        return build_parser().parse_args(command[2:])
+    return _build_parser().parse_args(command[1:])
+
+
 def test_the_images_and_compose_run_commands_the_cli_takes():
     commands = [_cmd("service"), _cmd("viewer"), COMPOSE["viewer"]["command"]]
     for command in commands:
-        assert command[0] == "firedrop"
-        _build_parser().parse_args(command[1:])  # exits 2 on an unknown option
-    view = _build_parser().parse_args(_cmd("viewer")[1:])
+        _parsed(command)
+    view = _parsed(_cmd("viewer"))
     assert view.host == "0.0.0.0" and view.allow_remote  # a container binds all to be reached
 
 
@@ -155,7 +165,7 @@ def test_every_compose_service_has_a_healthcheck_and_waits_for_what_it_needs():
         assert needs["postgres"]["condition"] == needs["ray-head"]["condition"] == "service_healthy"
     assert COMPOSE["ray-worker"]["depends_on"]["ray-head"]["condition"] == "service_healthy"
     # The viewer talks to a replica that is defined, once it is healthy.
-    viewer = _build_parser().parse_args(COMPOSE["viewer"]["command"][1:])
+    viewer = _parsed(COMPOSE["viewer"]["command"])
     target = viewer.server.split("//")[1].split(":")[0]
     assert COMPOSE["viewer"]["depends_on"][target]["condition"] == "service_healthy"
 
