@@ -14,12 +14,20 @@ from typing import Any
 from schemas._problem import FieldError
 
 CROSS_FIELD_RULES = frozenset(
-    {"nodes", "constraints", "payload.release", "risk.sample_flights", "cursor", "stored_after"}
+    {
+        "nodes",
+        "constraints",
+        "payload.release",
+        "risk.sample_flights",
+        "vehicle.min_thrust_fraction",
+        "cursor",
+        "stored_after",
+    }
 )
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
 field: the node total (against the service's own cap), one heading rule (heading_deg or
 heading_sector_deg), a bucket's hole smaller than its base, risk.sample_flights at most
-risk.samples, a cursor (valid only as this service gave it out) and stored_after with a
+risk.samples, vehicle.min_thrust_fraction below usable_thrust_fraction, a cursor (valid only as this service gave it out) and stored_after with a
 cursor. A client generating requests from the OpenAPI document can meet these refusals;
 the service's fuzzer and its schemathesis test accept them and no others."""
 

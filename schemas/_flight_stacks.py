@@ -1,5 +1,7 @@
 """What a plan asks of PX4 and ArduPilot: each parameter needed against its default."""
 
+from typing import Literal
+
 from pydantic import Field
 
 from schemas._base import Output
@@ -9,7 +11,9 @@ class StackParameter(Output):
     name: str = Field(description="The autopilot's parameter name")
     quantity: str = Field(description="What it caps: a key of FlightStackLimits.needed")
     unit: str = Field(description="The parameter's own unit (cdeg, cm/s, m/s, ...)")
-    needed: float = Field(description="The plan's peak, in the parameter's unit")
+    needed: float = Field(
+        description="The plan's peak (a cap) or least value (a floor), in the parameter's unit"
+    )
     default: float = Field(description="The stack's default in the release named")
     default_suffices: bool = Field(description="Whether the default value lets the plan fly")
     recommended: float = Field(description="needed x margin, at least the default, in range")
@@ -22,6 +26,11 @@ class StackParameter(Output):
     within_range: bool = Field(description="False: even the range's end caps the plan")
     caps_setpoints: bool = Field(description="Whether it limits the setpoints in this mode")
     note: str = Field("", description="What to know when setting it")
+    bound: Literal["cap", "floor"] = Field(
+        "cap",
+        description="cap: the plan's value must be at most the parameter (needed is the "
+        "plan's peak); floor: at least it (needed is the plan's least, e.g. MPC_THR_MIN)",
+    )
 
 
 class StackLimits(Output):

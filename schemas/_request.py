@@ -7,13 +7,22 @@ bearings are compass degrees clockwise from north.
 
 from typing import Annotated, Literal
 
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from schemas._base import Strict, Vec3
 from schemas._exposure import ConventionalSettings, FireZone
 from schemas._risk import NO_RISK, RiskSettings, Uncertainty
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
+
+DEFAULT_MIN_THRUST_FRACTION = 0.12
+"""PX4's MPC_THR_MIN default (src/modules/mc_pos_control/
+multicopter_position_control_limits_params.yaml): the least collective thrust, normalised
+to the motors' maximum, below which "roll/pitch/yaw torque control authority" is lost."""
+DEFAULT_MAX_PITCH_RATE_DEG_PER_S = 220.0
+"""PX4's MC_PITCHRATE_MAX default (src/modules/mc_att_control/mc_att_control_params.c):
+the attitude controller's pitch-rate limit in every mode but acro."""
 
 MAX_NODES_PER_STAGE = 200
 """Upper bound on nodes per stage: keeps any one solve short (see server limits)."""
@@ -33,6 +42,38 @@ class Vehicle(Strict):
     pitch_gain_per_s: float = Field(
         4.0, ge=0.1, le=100.0, description="K_theta of the pitch loop, eq. 6"
     )
+    min_thrust_fraction: float = Field(
+        DEFAULT_MIN_THRUST_FRACTION,
+        ge=0.0,
+        le=0.5,
+        description=(
+            "Least collective thrust as a share of max_thrust_n, at every node of every "
+            "stage: below it the rotors lose their attitude torque. Default PX4's "
+            "MPC_THR_MIN (0.12; PX4 allows 0.05-0.5); 0 turns the floor off. Must be below "
+            "usable_thrust_fraction"
+        ),
+    )
+    max_pitch_rate_deg_per_s: float = Field(
+        DEFAULT_MAX_PITCH_RATE_DEG_PER_S,
+        ge=1.0,
+        le=1800.0,
+        description=(
+            "Largest pitch rate K_theta (theta_ref - theta) of eq. 6 the plan may ask, deg/s. "
+            "Default PX4's MC_PITCHRATE_MAX (220 deg/s; PX4 allows 0-1800)"
+        ),
+    )
+
+    @field_validator("min_thrust_fraction")
+    @classmethod
+    def _floor_below_usable(cls, share: float, info: ValidationInfo) -> float:
+        # The floor must leave the plan room to command thrust: it is a share of the same
+        # max_thrust_n as usable_thrust_fraction.
+        usable = info.data.get("usable_thrust_fraction")
+        if usable is not None and share >= usable:
+            raise PydanticCustomError(
+                "less_than", "less than usable_thrust_fraction", {"lt": usable}
+            )
+        return share
 
 
 def _model_required(schema: dict) -> None:

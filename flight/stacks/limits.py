@@ -26,6 +26,22 @@ Defaults and ranges, checked in the stacks' sources:
   (PSC_ANGLE_MAX 0 = use ANGLE_MAX, PSC_JERK_XY and PSC_JERK_Z 5 m/s^3).
   ``ModeGuided::pva_control_start`` sets GUIDED's position controller
   limits from the WPNAV speeds and accelerations.
+
+The thrust floor and the pitch rate (the planner's ``vehicle.min_thrust_fraction`` and
+``vehicle.max_pitch_rate_deg_per_s``):
+
+- PX4: ``MPC_THR_MIN`` (``multicopter_position_control_limits_params.yaml``: 0.12, range
+  0.05-0.5, normalised to full thrust) is the least collective thrust the position
+  controller commands in every climb-rate controlled mode, Offboard included: a floor,
+  so the plan's least thrust share must be at least it. ``MC_PITCHRATE_MAX``
+  (``src/modules/mc_att_control/mc_att_control_params.c``: 220 deg/s, range 0-1800)
+  caps the attitude controller's pitch-rate setpoint in every mode but acro.
+- ArduPilot: ``ATC_RATE_P_MAX`` (``AC_AttitudeControl.cpp``: 0 deg/s = no limit, range
+  0-1080) caps the pitch rate. There is no collective floor parameter; instead the
+  mixer (``AP_MotorsMatrix::output_armed_stabilizing``) raises the collective, while the
+  attitude loop needs room, up to the point ``ATC_THR_MIX_MAX`` (0.5, range 0.5-0.9) of
+  the way from the commanded throttle to the hover throttle ``MOT_THST_HOVER``: a plan
+  below that share may be flown with more thrust than it planned during its pitch-over.
 """
 
 from __future__ import annotations
@@ -56,6 +72,8 @@ class Parameter:
     range_max: float | None
     caps_setpoints: bool
     note: str = ""
+    bound: str = "cap"
+    """"cap": the plan's value must be at most the parameter; "floor": at least it."""
 
 
 PX4_PARAMETERS = (
@@ -85,6 +103,19 @@ PX4_PARAMETERS = (
         False,
         "position mode only: does not cap offboard setpoints",
     ),
+    Parameter(
+        "MPC_THR_MIN",
+        "min_thrust_share",
+        "norm",
+        1.0,
+        0.12,
+        0.05,
+        0.5,
+        True,
+        "a floor: the least collective thrust the position controller commands",
+        bound="floor",
+    ),
+    Parameter("MC_PITCHRATE_MAX", "pitch_rate_deg_s", "deg/s", 1.0, 220.0, 0.0, 1800.0, True),
 )
 
 ARDUPILOT_PARAMETERS = (
@@ -125,7 +156,10 @@ def needed(plan: dict[str, Any]) -> dict[str, float] | None:
     for key in ("time_s", "end_time_s"):
         if release.get(key) is not None:
             jerk[np.abs(t - float(release[key])) <= step] = 0.0
+    thrust = np.array([s["thrust_n"] for s in source], dtype=float)[keep]
+    max_thrust = float(((plan.get("request") or {}).get("vehicle") or {}).get("max_thrust_n", 0.0))
     return {
+        **_attitude_needs(t, pitch, thrust, max_thrust),
         "tilt_deg": math.degrees(float(np.max(np.abs(pitch)))),
         "horizontal_speed_mps": float(np.max(np.linalg.norm(v[:, :2], axis=1))),
         "climb_speed_mps": max(0.0, float(np.max(v[:, 2]))),
@@ -136,7 +170,19 @@ def needed(plan: dict[str, Any]) -> dict[str, float] | None:
     }
 
 
+def _attitude_needs(
+    t: np.ndarray, pitch: np.ndarray, thrust: np.ndarray, max_thrust_n: float
+) -> dict[str, float]:
+    """The peak pitch rate (deg/s, the samples' finite differences) and the least thrust as
+    a share of the motors' full thrust (1 without it: no floor is asked)."""
+    rate = np.abs(np.gradient(pitch, t))
+    share = float(np.min(thrust)) / max_thrust_n if max_thrust_n > 0.0 else 1.0
+    return {"pitch_rate_deg_s": math.degrees(float(np.max(rate))), "min_thrust_share": share}
+
+
 def _row(p: Parameter, value_si: float) -> dict[str, Any]:
+    if p.bound == "floor":
+        return _floor_row(p, value_si)
     value = value_si * p.scale
     recommended = max(p.default, math.ceil(value * MARGIN * 10) / 10)
     if p.range_max is not None:
@@ -154,6 +200,34 @@ def _row(p: Parameter, value_si: float) -> dict[str, Any]:
         "within_range": p.range_max is None or value <= p.range_max,
         "caps_setpoints": p.caps_setpoints,
         "note": p.note,
+    }
+
+
+FLOOR_TOLERANCE = 1e-4
+"""A plan planned on a floor sits on it to the solver's tolerance: that is on it."""
+
+
+def _floor_row(p: Parameter, value_si: float) -> dict[str, Any]:
+    """A floor's row: the plan's least value must be at least the parameter, so the
+    recommendation is the default or, below it, the plan's value rounded down."""
+    value = value_si * p.scale
+    recommended = min(p.default, math.floor(value * 100 + FLOOR_TOLERANCE) / 100)
+    if p.range_min is not None:
+        recommended = max(recommended, p.range_min)
+    return {
+        "name": p.name,
+        "quantity": p.quantity,
+        "unit": p.unit,
+        "needed": round(value, 3),
+        "default": p.default,
+        "default_suffices": value >= p.default - FLOOR_TOLERANCE,
+        "recommended": round(recommended, 3),
+        "range_min": p.range_min,
+        "range_max": p.range_max,
+        "within_range": p.range_min is None or value >= p.range_min - FLOOR_TOLERANCE,
+        "caps_setpoints": p.caps_setpoints,
+        "note": p.note,
+        "bound": "floor",
     }
 
 
@@ -202,6 +276,64 @@ def _ardupilot_extras(figures: dict[str, float]) -> list[dict[str, Any]]:
     ]
 
 
+ARDUPILOT_THR_MIX_MAX = 0.5
+"""ATC_THR_MIX_MAX's default (range 0.5-0.9): how far the mixer may raise the collective
+towards the hover throttle while the attitude loop needs room."""
+ARDUPILOT_HOVER_RANGE = (0.125, 0.6875)
+"""MOT_THST_HOVER's range: the hover throttle it learns is clipped to it."""
+
+
+def _ardupilot_attitude_rows(figures: dict[str, float], plan: dict[str, Any]) -> list[dict]:
+    """ATC_RATE_P_MAX (0 = no limit) and the mixer's raised collective (ATC_THR_MIX_MAX
+    of the way to MOT_THST_HOVER, the loaded hover share of the motors' full thrust)."""
+    vehicle = (plan.get("request") or {}).get("vehicle") or {}
+    payload = ((plan.get("request") or {}).get("payload") or {}).get("mass_kg", 0.0)
+    weight = (float(vehicle.get("mass_kg", 0.0)) + float(payload)) * 9.80665
+    low, high = ARDUPILOT_HOVER_RANGE
+    hover = min(max(weight / float(vehicle.get("max_thrust_n", 1.0)), low), high)
+    raised = ARDUPILOT_THR_MIX_MAX * hover
+    rate, least = figures["pitch_rate_deg_s"], figures["min_thrust_share"]
+    above = least >= raised - FLOOR_TOLERANCE
+    mixer = (
+        f"while the attitude loop needs room the mixer raises the collective to {raised:.2f} "
+        f"of full thrust (ATC_THR_MIX_MAX x a hover share of {hover:.2f}); the plan's least "
+        f"is {least:.2f}"
+    )
+    mixer += "" if above else ", so the pitch-over may fly more thrust than planned"
+    return [
+        {
+            "name": "ATC_RATE_P_MAX",
+            "quantity": "pitch_rate_deg_s",
+            "unit": "deg/s",
+            "needed": round(rate, 3),
+            "default": 0.0,
+            "default_suffices": True,
+            "recommended": 0.0,
+            "range_min": 0.0,
+            "range_max": 1080.0,
+            "within_range": rate <= 1080.0,
+            "caps_setpoints": True,
+            "note": f"0 (the default) sets no limit; a limit must be at least "
+            f"{math.ceil(rate * MARGIN)} deg/s",
+        },
+        {
+            "name": "ATC_THR_MIX_MAX",
+            "quantity": "min_thrust_share",
+            "unit": "",
+            "needed": round(least, 3),
+            "default": ARDUPILOT_THR_MIX_MAX,
+            "default_suffices": above,
+            "recommended": ARDUPILOT_THR_MIX_MAX,
+            "range_min": 0.5,
+            "range_max": 0.9,
+            "within_range": above,
+            "caps_setpoints": True,
+            "note": mixer,
+            "bound": "floor",
+        },
+    ]
+
+
 def flight_stack_limits(plan: dict[str, Any]) -> dict[str, Any] | None:
     """``{"needed", "margin", "px4", "ardupilot"}`` for a plan with a trajectory, else None."""
     figures = needed(plan)
@@ -210,6 +342,7 @@ def flight_stack_limits(plan: dict[str, Any]) -> dict[str, Any] | None:
     px4 = [_row(p, figures[p.quantity]) for p in PX4_PARAMETERS]
     ardupilot = [_row(p, figures[p.quantity]) for p in ARDUPILOT_PARAMETERS]
     ardupilot += _ardupilot_extras(figures)
+    ardupilot += _ardupilot_attitude_rows(figures, plan)
     return {
         "needed": {k: round(v, 3) for k, v in figures.items()},
         "margin": MARGIN,

@@ -180,6 +180,11 @@ def explain_failure(
             "ballistic": "no release point was found from which the payload falls onto the "
             "target; start further away or higher",
             "heading": "no heading inside the allowed sector works; widen the sector",
+            "thrust_floor": "the dive needs less thrust than the flight stack's floor "
+            "(vehicle.min_thrust_fraction) allows; start lower or further out, or lower "
+            "the floor if the flight stack's MPC_THR_MIN is set lower",
+            "pitch_rate": "the dive needs a faster pitch than the attitude controller's "
+            "limit (vehicle.max_pitch_rate_deg_per_s); start further out",
         }.get(
             worst,
             "no dive-release-recover manoeuvre meets every constraint: the vehicle "

@@ -73,6 +73,10 @@ class OcpParameters(Generic[T]):
     zone_radius: T
     plume_height: T
     """m: the fire zone's cylinder (the keep-out's)."""
+    f_min: T
+    """N: the least total thrust (the flight stack's floor, a share of the motors' maximum)."""
+    pitch_rate_max: T
+    """rad/s: the largest |K_theta (theta_ref - theta)| of eq. 6 the attitude loop allows."""
     release: Mapping[str, T] = field(default_factory=dict)
     """The release model's own parameters by name, in its ``parameters`` order."""
 

@@ -40,6 +40,8 @@ from planner.ocp.shooting import (
 
 EQUALITY = "equality"
 INEQUALITY = "inequality"
+UNIT_BOX = "unit_box"
+"""Rows within [-1, 1]: a rate scaled by its limit."""
 CONSTRAINT_GROUPS = (
     "start",
     "dynamics",
@@ -49,10 +51,13 @@ CONSTRAINT_GROUPS = (
     "failsafe_clearance",
     "envelope",
     "keep_out",
+    "thrust_floor",
+    "pitch_rate",
     "heading",
 )
 """The rows of g, in order (the failsafe, envelope and keep-out groups are empty without
-their flags, so the NLP without them is the one before them)."""
+their flags; the flight stack's two come last before the heading's, so a fixed heading's
+rows are still the start of a free heading's)."""
 FAILSAFE_DURATION_WEIGHT = 1e-3
 """s^-1: the tiny cost of the branch's duration tau_F, which eq. 15 leaves free."""
 KEEP_OUT_EDGE_M = 0.25
@@ -115,6 +120,9 @@ class DropProblem:
         groups["failsafe_clearance"] = (INEQUALITY, branch_clearance)
         groups["envelope"] = (INEQUALITY, self.envelope_rows())
         groups["keep_out"] = (INEQUALITY, self.keep_out_rows())
+        thrust_floor, pitch_rate = self.flight_stack_rows()
+        groups["thrust_floor"] = (INEQUALITY, thrust_floor)
+        groups["pitch_rate"] = (UNIT_BOX, pitch_rate)
         groups["heading"] = (None, self.heading_rows())
         g = self._assemble(groups)
         self.nlp = {"x": self.w, "p": self.p, "f": self.cost(), "g": g}
@@ -207,9 +215,7 @@ class DropProblem:
         if not shape.failsafe:
             return [], []
         n = shape.failsafe_intervals
-        XF = ca.reshape(self.blocks["XF"], N_STATES, n)
-        nodes = [self.X[shape.release_node]]
-        nodes += [[XF[i, j] for i in range(N_STATES)] for j in range(n)]
+        nodes, _ = self.branch_nodes()
         dt = self.blocks["tau_F"][0] / n
         self.step_of_stage[FAILSAFE_STAGE] = dt
         dynamics: list = []
@@ -235,6 +241,39 @@ class DropProblem:
         weight = self.vehicle.m_loaded * GRAVITY_MPS2
         terminal = [vz - vx * rise, self.vehicle.thrust_max * ca.cos(theta) - weight]
         return dynamics, clearance + terminal
+
+    def branch_nodes(self) -> tuple[list[list], list[list]]:
+        """The stuck-payload branch's nodes (X[k_rel], then XF) and controls UF, as lists of
+        symbols (empty without the branch)."""
+        shape = self.shape
+        if not shape.failsafe:
+            return [], []
+        n = shape.failsafe_intervals
+        XF = ca.reshape(self.blocks["XF"], N_STATES, n)
+        UF = ca.reshape(self.blocks["UF"], N_CONTROLS, n)
+        nodes = [self.X[shape.release_node]]
+        nodes += [[XF[i, j] for i in range(N_STATES)] for j in range(n)]
+        return nodes, [[UF[i, j] for i in range(N_CONTROLS)] for j in range(n)]
+
+    def flight_stack_rows(self) -> tuple[list, list]:
+        """The flight stack's limits at the start node of every interval, the plan's and the
+        stuck-payload branch's: (thrust floor rows, pitch-rate rows).
+
+        - Thrust floor: the total thrust sqrt((u c)^2 + D^2) of eq. 7 at least f_min, as
+          ``u - u_floor(X) >= 0`` (:meth:`PlaneVehicle.thrust_floor_share`); the share u is
+          held over the interval, so the row holds all of it.
+        - Pitch rate: |K_theta (theta_ref - theta)| of eq. 6 at most the limit, as
+          ``K_theta (theta_ref - theta) / rate_max`` in [-1, 1]. With theta_ref held,
+          theta moves towards it and the rate only shrinks over the interval: its start
+          is its largest.
+        """
+        pairs = list(zip(self.X[:-1], self.U, strict=True))
+        branch_nodes, branch_controls = self.branch_nodes()
+        pairs += list(zip(branch_nodes[:-1], branch_controls, strict=True))
+        par, vehicle = self.par, self.vehicle
+        floor = [u[1] - vehicle.thrust_floor_share(x) for x, u in pairs]
+        rate = [par.k_theta * (u[0] - x[4]) / par.pitch_rate_max for x, u in pairs]
+        return floor, rate
 
     def ballistic_rows(self) -> list:
         """G: the aimed parcel, released at k_rel, reaches the target after t_ff (eq. 14)."""
@@ -348,11 +387,13 @@ class DropProblem:
             start = len(rows)
             rows += exprs
             self.g_slices[name] = slice(start, len(rows))
-            lbg += [0.0] * len(exprs)
+            lbg += [-1.0 if kind == UNIT_BOX else 0.0] * len(exprs)
             if kind == INEQUALITY:
                 ubg += [np.inf] * len(exprs)
             elif kind is None and exprs:  # the heading: |x_T| = 1, inside both half-planes
                 ubg += [0.0, np.inf, np.inf]
+            elif kind == UNIT_BOX:
+                ubg += [1.0] * len(exprs)
             else:
                 ubg += [0.0] * len(exprs)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)

@@ -16,13 +16,18 @@ from typing import Any
 import casadi as ca
 
 from planner.model.dynamics import felt_gravity, rk4_step, state_derivative
-from planner.model.environment import in_plane, in_plane_thrust_limit
+from planner.model.environment import crosswind_drag, in_plane, in_plane_thrust_limit
 from planner.model.release import ReleaseModel
 from planner.ocp.layout import N_CONTROLS, N_STATES, Layout, ProblemShape
 from planner.ocp.parameters import OcpParameters
 
 FAILSAFE_STAGE = "failsafe"
 """The stage name of the stuck-payload branch's intervals."""
+FLOOR_SMOOTHING_N2 = 1e-3
+FLOOR_OFFSET_N2 = 1e-6
+"""N^2: the smooth positive part of f_min^2 - D^2, and what is added under its root so that
+the root's slope stays finite where the crosswind alone holds the floor (the plan's least
+thrust then lies at most 0.03 N above the floor, never below it)."""
 
 
 class PlaneVehicle:
@@ -54,6 +59,20 @@ class PlaneVehicle:
             plane.wind_along,
             plane.wind_vertical,
         )
+
+    def crosswind_drag(self, z: list) -> Any:
+        """D = ||f_D(w_perp)||, the crosswind drag the roll holds (eq. 7) at state ``z``."""
+        return crosswind_drag(self.par.k_drag, self.plane.wind_across)
+
+    def thrust_floor_share(self, z: list) -> Any:
+        """The least u at state ``z``: the in-plane share that keeps the total thrust
+        sqrt((u c)^2 + D^2) of eq. 7 at the floor f_min, sqrt(max(f_min^2 - D^2, 0)) / c
+        with c the in-plane limit (a smooth max: a crosswind drag above the floor needs
+        no in-plane thrust to keep it)."""
+        excess = self.par.f_min * self.par.f_min - self.crosswind_drag(z) ** 2
+        smooth = FLOOR_SMOOTHING_N2 * FLOOR_SMOOTHING_N2
+        positive = 0.5 * (excess + ca.sqrt(excess * excess + smooth))
+        return ca.sqrt(positive + FLOOR_OFFSET_N2) / self.thrust_max
 
     def felt_gravity(self, z: list, u: list, mass: Any) -> Any:
         """g + dv_z/dt at state ``z[:5]`` under control ``u`` (eq. 11's felt gravity)."""

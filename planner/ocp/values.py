@@ -82,6 +82,8 @@ def scenario_values(
         window_b_n=window[3],
         zone_radius=zone.radius_m,
         plume_height=zone.plume_height_m,
+        f_min=v.min_thrust_n,
+        pitch_rate_max=v.max_pitch_rate_rad_s,
         release=p.release.parameter_values(),
     )
     return values if start_state is None else values.with_start(start_state)

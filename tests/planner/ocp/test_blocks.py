@@ -55,8 +55,11 @@ RANGES = {
     "f_usable": (30.0, 60.0),
     "k_drag": (0.05, 0.5),
     "k_theta": (2.0, 8.0),
-    "wind_e": (-8.0, 8.0),
-    "wind_n": (-8.0, 8.0),
+    # Moderate winds, so that the crosswind drag k w_perp^2 stays below the usable thrust at
+    # the points drawn: beyond it eq. 7 leaves no in-plane thrust, and the symbolic limit's
+    # floor (sqrt(1e-9)) differs from the float one (0), a regime no plan flies.
+    "wind_e": (-4.0, 4.0),
+    "wind_n": (-4.0, 4.0),
     "grad_e": (-0.4, 0.4),
     "grad_n": (-0.4, 0.4),
     "flow": (0.2, 1.0),
@@ -65,6 +68,8 @@ RANGES = {
     "rho_f": (800.0, 1200.0),
     "zone_radius": (2.0, 8.0),
     "plume_height": (5.0, 20.0),
+    "f_min": (0.0, 10.0),
+    "pitch_rate_max": (2.0, 6.0),
 }
 """Parameters that shape the dynamics, over plausible values (the others anywhere in [-1, 1])."""
 
