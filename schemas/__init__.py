@@ -71,6 +71,7 @@ from schemas._risk import (
     Risk,
     RiskSettings,
     SampledFlight,
+    TruthModel,
     Uncertainty,
 )
 from schemas._service import (
@@ -102,6 +103,7 @@ __all__ = [
     "Risk",
     "RiskSettings",
     "SampledFlight",
+    "TruthModel",
     "Uncertainty",
     "BucketRelease",
     "Constraints",

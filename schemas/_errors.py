@@ -27,9 +27,10 @@ CROSS_FIELD_RULES = frozenset(
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
 field: the node total (against the service's own cap), one heading rule (heading_deg or
 heading_sector_deg), a bucket's hole smaller than its base, risk.sample_flights at most
-risk.samples, vehicle.min_thrust_fraction below usable_thrust_fraction, a cursor (valid only as this service gave it out) and stored_after with a
-cursor. A client generating requests from the OpenAPI document can meet these refusals;
-the service's fuzzer and its schemathesis test accept them and no others."""
+risk.samples, vehicle.min_thrust_fraction below usable_thrust_fraction, a cursor (valid
+only as this service gave it out) and stored_after with a cursor. A client generating
+requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
+schemathesis test accept them and no others."""
 
 _BOUND_WORDS = {"gt": "greater than", "ge": "at least", "lt": "less than", "le": "at most"}
 _BOUND_KINDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")

@@ -12,7 +12,7 @@ from pydantic_core import PydanticCustomError
 
 from schemas._base import Strict, Vec3
 from schemas._exposure import ConventionalSettings, FireZone
-from schemas._risk import NO_RISK, RiskSettings, Uncertainty
+from schemas._risk import NO_RISK, RiskSettings, TruthModel, Uncertainty
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
 
@@ -23,6 +23,10 @@ to the motors' maximum, below which "roll/pitch/yaw torque control authority" is
 DEFAULT_MAX_PITCH_RATE_DEG_PER_S = 220.0
 """PX4's MC_PITCHRATE_MAX default (src/modules/mc_att_control/mc_att_control_params.c):
 the attitude controller's pitch-rate limit in every mode but acro."""
+
+DEFAULT_DRAG_MODEL: Literal["per_axis", "vector"] = "per_axis"
+"""The planning model's drag (bench/README.md, "Planning with eq. 2": which flies best in
+the truth model)."""
 
 MAX_NODES_PER_STAGE = 200
 """Upper bound on nodes per stage: keeps any one solve short (see server limits)."""
@@ -60,6 +64,15 @@ class Vehicle(Strict):
         description=(
             "Largest pitch rate K_theta (theta_ref - theta) of eq. 6 the plan may ask, deg/s. "
             "Default PX4's MC_PITCHRATE_MAX (220 deg/s; PX4 allows 0-1800)"
+        ),
+    )
+
+    drag_model: Literal["per_axis", "vector"] = Field(
+        DEFAULT_DRAG_MODEL,
+        description=(
+            "The drag the plan is made with: per_axis, eq. 13's k (v_i - w_i)|v_i - w_i| on "
+            "each axis (the paper's planning model), or vector, eq. 2's k |v - w| (v - w) "
+            "(the paper's physics, as the truth model flies it)"
         ),
     )
 
@@ -352,6 +365,11 @@ class PlanRequest(Strict):
     )
     risk: RiskSettings = Field(
         default_factory=RiskSettings, description="The plan's Monte Carlo (samples 0: off)"
+    )
+    truth_model: TruthModel = Field(
+        default_factory=TruthModel,
+        description="The vehicle the verification and the Monte Carlo fly: eq. 2's drag, "
+        "the motors' lag, the attitude authority and the pitch-rate limit, each switchable",
     )
     fire_zone: FireZone = Field(
         default_factory=FireZone,

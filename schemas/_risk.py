@@ -54,6 +54,13 @@ class Uncertainty(Strict):
     pump_start_jitter_s: float = Field(
         0.05, ge=0.0, le=1.0, description="Spread of the pump's delay (s)"
     )
+    stuck_detection_time_s: float = Field(
+        0.2,
+        ge=0.0,
+        le=5.0,
+        description="Time to know the payload is stuck once the release mechanism's latency "
+        "has passed (s): a failsafe plan's stuck flights fly its branch from then",
+    )
     wind_speed_error_sigma_mps: float = Field(
         0.8,
         ge=0.0,
@@ -96,6 +103,38 @@ class Uncertainty(Strict):
     )
     air_density_kg_per_m3: float = Field(
         1.225, ge=0.3, le=1.5, description="rho of the payload's drag (kg/m^3; ISA sea level)"
+    )
+
+
+class TruthModel(Strict):
+    """What the re-flight (verification) and the Monte Carlo fly: the vehicle as it flies,
+    beside the planning model of eqs. 6 and 13. Every part is switchable; its defaults and
+    sources: docs/risk.md, "The truth model"."""
+
+    drag: Literal["vector", "per_axis"] = Field(
+        "vector",
+        description="vector: eq. 2, k |v - w| (v - w), the paper's own physics; per_axis: "
+        "eq. 13, the paper's planning model",
+    )
+    motor_time_constant_s: float = Field(
+        0.025,
+        ge=0.0,
+        le=0.5,
+        description="First-order lag of the thrust behind its command, s (PX4's Gazebo x500 "
+        "rotor model: 0.025 s spinning down); 0: the thrust at once, as eq. 13",
+    )
+    authority_thrust_fraction: float = Field(
+        0.12,
+        ge=0.0,
+        le=0.5,
+        description="Share of max_thrust_n below which the attitude torque fades linearly to "
+        "none at zero thrust (PX4's MPC_THR_MIN: below it torque authority is lost); 0: "
+        "full authority at any thrust, as eq. 6",
+    )
+    pitch_rate_limit: bool = Field(
+        True,
+        description="Saturate eq. 6's pitch rate at vehicle.max_pitch_rate_deg_per_s (the "
+        "attitude controller's MC_PITCHRATE_MAX); false: eq. 6 as printed",
     )
 
 
@@ -267,6 +306,32 @@ class ReplanningFigures(Output):
     )
 
 
+class ModelFormFlight(Output):
+    """The plan's nominal controls flown without uncertainty in the truth model."""
+
+    release_trigger: Literal["time", "predicted_impact"] = Field(
+        description="What fired the release: the clock (open loop) or the predicted impact"
+    )
+    miss_m: float = Field(
+        description="The aimed parcel's landing from the target along the heading, m "
+        "(positive: long)"
+    )
+    min_clearance_m: float = Field(
+        description="Least height above the terrain over the flight and its pull-out, m"
+    )
+
+
+class ModelFormGap(Output):
+    """How far the planning model is from the truth model for this plan: its nominal
+    controls flown in the truth model, open loop and with the tracker (docs/risk.md)."""
+
+    truth_model: TruthModel = Field(description="The truth model flown, every setting")
+    open_loop: ModelFormFlight = Field(description="The planned controls, on the clock")
+    closed_loop: ModelFormFlight = Field(
+        description="The tracker flying the plan, predicted-impact release"
+    )
+
+
 class Risk(Output):
     """The plan's Monte Carlo under ``uncertainty``: open loop, closed loop, both triggers."""
 
@@ -287,3 +352,6 @@ class Risk(Output):
         None, description="With risk.sample_flights > 0 in the request"
     )
     wall_ms: float | None = Field(None, description="Time the assessment took")
+    model_form: ModelFormGap | None = Field(
+        None, description="The plan flown in the truth model without uncertainty: the gap"
+    )

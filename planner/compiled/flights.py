@@ -2,7 +2,9 @@
 
 The verifier (:mod:`planner.report.verify`) flies every plan again with an
 integrator independent of the OCP's one step per interval: 16 RK4 steps per
-shooting interval, with the release model integrated as the ODE it is. One
+shooting interval, with the release model integrated as the ODE it is, in the truth
+model of :mod:`planner.model.airframe` (its switches are inputs, so one function flies
+the truth model and the planning model alike). One
 CasADi function per release model steps one interval; it is generated as C and
 cached like the problems' (:mod:`planner.compiled.codegen`), and chained over
 a plan's intervals with ``mapaccum``.
@@ -10,6 +12,7 @@ a plan's intervals with ``mapaccum``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -17,7 +20,13 @@ import numpy as np
 
 from planner.compiled import codegen
 from planner.compiled.buffered import BufferedFunction
-from planner.model.dynamics import rk4_step, state_derivative
+from planner.model.airframe import (
+    FlownVehicle,
+    planar_derivative,
+    thrust_response,
+    timed_rk4_step,
+)
+from planner.model.dynamics import drag_forces, plane_air, vertical_drag
 from planner.model.release import RELEASE_MODELS, ReleaseModel, release_model_class
 
 TOLERANCE = 1e-10
@@ -43,7 +52,8 @@ DESCRIPTIONS = {
 }
 
 # Per-interval inputs of every flight function, in order; the release model's
-# own parameters follow (:func:`_inputs`).
+# own parameters follow (:func:`_inputs`). ``thrust`` is the total thrust commanded (N);
+# the last five are the truth model's (:class:`planner.model.airframe.FlownVehicle`).
 _BASE_INPUTS = (
     "theta_ref",
     "thrust",
@@ -55,7 +65,14 @@ _BASE_INPUTS = (
     "k_theta",
     "wind_along",
     "wind_vertical",
+    "wind_across",
+    "drag_vector",
+    "motor_time_constant_s",
+    "authority_thrust_n",
+    "pitch_rate_max",
 )
+STATE_ROWS = 7
+"""z = (X, payload aboard, the motors' actual thrust)."""
 
 
 def flight_inputs(release: type[ReleaseModel]) -> tuple[str, ...]:
@@ -63,58 +80,82 @@ def flight_inputs(release: type[ReleaseModel]) -> tuple[str, ...]:
     return _BASE_INPUTS + release.parameters
 
 
-def _flight_ode(release: type[ReleaseModel]) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """(z, q, dz/ds): the flight over one interval in time normalised to it, s in [0, 1]."""
-    inputs = flight_inputs(release)
-    z = ca.SX.sym("z", 6)
-    q = ca.SX.sym("q", len(inputs))
-    par = {name: q[i] for i, name in enumerate(inputs)}
-    x = [z[i] for i in range(5)]
-    payload = ca.fmax(z[5], 0.0)
-    mass = par["m_uav"] + payload
-    dx = state_derivative(
-        x,
-        par["theta_ref"],
-        par["thrust"],
-        mass,
-        par["k_drag"],
-        par["k_theta"],
-        par["wind_along"],
-        par["wind_vertical"],
+def _flight_rhs(release: type[ReleaseModel], q: ca.SX) -> Callable[[list, Any], list]:
+    """(z without the thrust, the thrust) -> dz/ds: the truth model's flight over one
+    interval in time normalised to it (s in [0, 1]), the release model as its ODE."""
+    par = {name: q[i] for i, name in enumerate(flight_inputs(release))}
+    flown = FlownVehicle(
+        par["drag_vector"],
+        par["motor_time_constant_s"],
+        par["authority_thrust_n"],
+        par["pitch_rate_max"],
     )
-    rate = release.flight_rate(par, x, par["thrust"], mass, payload)
-    dm = -ca.if_else(z[5] > 1e-12, par["releasing"] * rate, 0.0)
-    return z, q, ca.vertcat(*dx, dm) * par["dt"]
+    wind = (par["wind_along"], par["wind_across"], par["wind_vertical"])
+
+    def rhs(z: list, thrust: Any) -> list:
+        x = z[:5]
+        payload = ca.fmax(z[5], 0.0)
+        mass = par["m_uav"] + payload
+        k, k_theta = par["k_drag"], par["k_theta"]
+        dx = planar_derivative(x, par["theta_ref"], thrust, mass, k, k_theta, wind, flown)
+        # Eq. 11's felt gravity: the in-plane thrust of the truth model and its drag.
+        drag_y = drag_forces(k, plane_air(x[1], x[3], *wind), flown.drag_vector)[1]
+        in_plane = ca.sqrt(ca.fmax(thrust * thrust - drag_y * drag_y, 0.0))
+        drag_z = vertical_drag(k, x, *wind, flown.drag_vector)
+        rate = release.flight_rate({**par, "drag_vertical": drag_z}, x, in_plane, mass, payload)
+        dm = -ca.if_else(z[5] > 1e-12, par["releasing"] * rate, 0.0)
+        return [d * par["dt"] for d in [*dx, dm]]
+
+    return rhs
+
+
+def _interval_start(z: ca.SX, q: ca.SX) -> list:
+    """z at the interval's start: a mass step (eq. 8) drops its share of the payload, and
+    with no motor lag the thrust is the command at once."""
+    command, tau = q[_BASE_INPUTS.index("thrust")], q[_BASE_INPUTS.index("motor_time_constant_s")]
+    drop = q[_BASE_INPUTS.index("drop")]
+    thrust = ca.if_else(tau > 0.0, z[6], command)
+    return [*(z[i] for i in range(5)), z[5] * (1.0 - drop), thrust]
 
 
 def _flight_step(release_model: str, method: str) -> ca.Function:
-    """One interval: (z, q) -> (z at its end, z at the samples); z = (X, payload mass)."""
+    """One interval: (z, q) -> (z at its end, z at the samples)."""
     release = release_model_class(release_model)
-    z, q, ode = _flight_ode(release)
-    # A mass step (eq. 8) drops a share of the payload at the start of its interval.
-    drop = q[_BASE_INPUTS.index("drop")]
+    z = ca.SX.sym("z", STATE_ROWS)
+    q = ca.SX.sym("q", len(flight_inputs(release)))
+    rhs = _flight_rhs(release, q)
+    command = q[_BASE_INPUTS.index("thrust")]
+    tau, dt = q[_BASE_INPUTS.index("motor_time_constant_s")], q[_BASE_INPUTS.index("dt")]
     if method == "rk":
-        # Plain SX RK4 steps rather than CasADi's "rk" integrator: the same
-        # arithmetic, and it can be generated as C (planner.compiled.codegen).
-        rhs = ca.Function("rhs", [z, q], [ode])
-        state = [*(z[i] for i in range(5)), z[5] * (1.0 - drop)]
+        # Plain SX RK4 steps rather than CasADi's "rk" integrator: the same arithmetic,
+        # and it can be generated as C (planner.compiled.codegen). The motor's thrust is
+        # its lag's exact solution over each step, so a step longer than tau stays exact.
+        state = _interval_start(z, q)
         h = 1.0 / (SAMPLES_PER_INTERVAL * FINE_STEPS)
         samples = []
         for _ in range(SAMPLES_PER_INTERVAL):
             for _ in range(FINE_STEPS):
-                state = rk4_step(lambda v: ca.vertsplit(rhs(ca.vertcat(*v), q)), state, h)
+                start = state[6]
+
+                def timed(v, s, start=start):
+                    return rhs(v, thrust_response(start, command, s * dt, tau))
+
+                state = [*timed_rk4_step(timed, state[:6], h), state[6]]
+                state[6] = thrust_response(start, command, h * dt, tau)
             samples.append(ca.vertcat(*state))
         out = ca.horzcat(*samples)
         return ca.Function(flight_key(release_model), [z, q], [out[:, -1], out])
     grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
     plugin, options = INTEGRATORS[method]
+    lag = ca.if_else(tau > 0.0, (command - z[6]) / ca.fmax(tau, 1e-12), 0.0) * dt
+    ode = ca.vertcat(*rhs([z[i] for i in range(6)], z[6]), lag)
     integrator = ca.integrator(
         f"flight_{release_model}", plugin, {"x": z, "p": q, "ode": ode}, 0.0, grid, options
     )
-    Z = ca.MX.sym("z", 6)
+    Z = ca.MX.sym("z", STATE_ROWS)
     Q = ca.MX.sym("q", len(flight_inputs(release)))
-    dropped = ca.vertcat(Z[:5], Z[5] * (1.0 - Q[_BASE_INPUTS.index("drop")]))
-    flown = integrator(x0=dropped, p=Q)["xf"]
+    start = ca.Function("start", [z, q], [ca.vertcat(*_interval_start(z, q))])
+    flown = integrator(x0=start(Z, Q), p=Q)["xf"]
     return ca.Function("flight_step", [Z, Q], [flown[:, -1], flown])
 
 

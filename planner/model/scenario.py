@@ -17,6 +17,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 import schemas
+from planner.model.airframe import TruthModel
 from planner.model.errors import FieldError, ScenarioError
 from planner.model.release import ImmediateRelease, Release, release_from_fields
 from planner.model.vehicle import Vehicle
@@ -159,6 +160,8 @@ class Scenario:
     nodes: Nodes = field(default_factory=Nodes)
     safety: Safety = field(default_factory=Safety)
     uncertainty: Mapping[str, Any] = field(default_factory=dict)
+    truth_model: TruthModel = field(default_factory=TruthModel)
+    """What the re-flight and the Monte Carlo fly (:mod:`planner.model.airframe`)."""
     risk: RiskSettings = field(default_factory=RiskSettings)
     fire_zone: FireZone = field(default_factory=FireZone)
     conventional: ConventionalSettings = field(default_factory=ConventionalSettings)
@@ -200,6 +203,7 @@ class Scenario:
             nodes=_plain(Nodes, request.nodes),
             safety=_plain(Safety, request.safety),
             uncertainty=request.uncertainty.model_dump(),
+            truth_model=_plain(TruthModel, request.truth_model),
             risk=_plain(RiskSettings, request.risk),
             fire_zone=_plain(FireZone, request.fire_zone),
             conventional=_plain(ConventionalSettings, request.conventional),

@@ -22,6 +22,8 @@ class Vehicle:
         MPC_THR_MIN, 0.12): below it the rotors lose their attitude torque.
     max_pitch_rate_deg_per_s : the largest pitch rate K_theta (theta_ref - theta) of eq. 6
         the attitude controller allows (PX4's MC_PITCHRATE_MAX, 220 deg/s).
+    drag_model : the drag the plan is made with: ``"per_axis"`` (eq. 13, the paper's
+        planning model) or ``"vector"`` (eq. 2, the paper's physics).
     """
 
     mass_kg: float = 3.02
@@ -31,6 +33,7 @@ class Vehicle:
     pitch_gain_per_s: float = 4.0
     min_thrust_fraction: float = 0.12
     max_pitch_rate_deg_per_s: float = 220.0
+    drag_model: str = "per_axis"
 
     @property
     def usable_thrust_n(self) -> float:

@@ -77,6 +77,8 @@ class OcpParameters(Generic[T]):
     """N: the least total thrust (the flight stack's floor, a share of the motors' maximum)."""
     pitch_rate_max: T
     """rad/s: the largest |K_theta (theta_ref - theta)| of eq. 6 the attitude loop allows."""
+    drag_vector: T
+    """The drag model: 0 eq. 13 per axis, 1 eq. 2's vector form k |v - w| (v - w)."""
     release: Mapping[str, T] = field(default_factory=dict)
     """The release model's own parameters by name, in its ``parameters`` order."""
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from planner.model.ballistics import landing_along_plane
 from planner.model.constants import GRAVITY_MPS2, MAX_STEP_S, MIN_STEP_S
-from planner.model.dynamics import drag
+from planner.model.dynamics import drag_forces, plane_air
 from planner.ocp.layout import (
     N_CONTROLS,
     N_STATES,
@@ -149,10 +149,9 @@ class DropProblem:
         """X[0] is the given state; theta may instead be the trim for the start
         velocity in this wind, which depends on the (free) heading."""
         par, plane, x0 = self.par, self.vehicle.plane, self.X[0]
-        trim = ca.atan2(
-            drag(par.k_drag, par.vx0, plane.wind_along),
-            self.vehicle.m_loaded * GRAVITY_MPS2 + drag(par.k_drag, par.vz0, plane.wind_vertical),
-        )
+        air = plane_air(par.vx0, par.vz0, plane.wind_along, plane.wind_across, plane.wind_vertical)
+        drag_x, _, drag_z = drag_forces(par.k_drag, air, par.drag_vector)
+        trim = ca.atan2(drag_x, self.vehicle.m_loaded * GRAVITY_MPS2 + drag_z)
         is_trim = par.theta0_is_equilibrium
         theta0 = is_trim * trim + (1 - is_trim) * par.theta0
         return [
@@ -239,7 +238,7 @@ class DropProblem:
         clearance = [x[2] - x[0] * rise - h_min for x in nodes[1:]]
         _, vx, _, vz, theta = nodes[-1]
         weight = self.vehicle.m_loaded * GRAVITY_MPS2
-        terminal = [vz - vx * rise, self.vehicle.thrust_max * ca.cos(theta) - weight]
+        terminal = [vz - vx * rise, self.vehicle.thrust_max(nodes[-1]) * ca.cos(theta) - weight]
         return dynamics, clearance + terminal
 
     def branch_nodes(self) -> tuple[list[list], list[list]]:

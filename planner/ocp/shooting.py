@@ -4,7 +4,7 @@ The NLP (:mod:`planner.ocp.problem`), its blocked derivatives
 (:mod:`planner.ocp.blocks`) and the approach roll-out of re-plans all step
 with the same :class:`PlaneVehicle`, so they are one expression.
 u in [0, 1] scales the thrust left in the plane after the crosswind (eq. 7),
-so the thrust bound stays a plain box whatever the heading.
+so the thrust bound stays a plain box whatever the heading and drag model.
 """
 
 from __future__ import annotations
@@ -15,8 +15,14 @@ from typing import Any
 
 import casadi as ca
 
-from planner.model.dynamics import felt_gravity, rk4_step, state_derivative
-from planner.model.environment import crosswind_drag, in_plane, in_plane_thrust_limit
+from planner.model.dynamics import (
+    crosswind_drag_force,
+    felt_gravity,
+    rk4_step,
+    state_derivative,
+    vertical_drag,
+)
+from planner.model.environment import in_plane
 from planner.model.release import ReleaseModel
 from planner.ocp.layout import N_CONTROLS, N_STATES, Layout, ProblemShape
 from planner.ocp.parameters import OcpParameters
@@ -31,11 +37,15 @@ thrust then lies at most 0.03 N above the floor, never below it)."""
 
 
 class PlaneVehicle:
-    """Eq. 13 in the plane T of one heading, on CasADi symbols, and its F of eq. 16.
+    """Eq. 13 (or eq. 2) in the plane T of one heading, on CasADi symbols, and its F of
+    eq. 16.
 
     ``par`` holds the problem's parameter symbols; ``heading`` is x_T, the decision
     variables of a free heading or the parameters of a fixed one; ``release``
-    the release model, whose class steps the release stage.
+    the release model, whose class steps the release stage. The drag is eq. 13's per
+    axis or eq. 2's vector form as ``par.drag_vector`` says; with eq. 2 the crosswind drag
+    the roll holds grows with the airspeed, so the in-plane thrust limit of eq. 7 is a
+    function of the state.
     """
 
     def __init__(
@@ -44,25 +54,36 @@ class PlaneVehicle:
         self.par = par
         self.release = release
         self.plane = in_plane((par.wind_e, par.wind_n), (par.grad_e, par.grad_n), heading)
-        self.thrust_max = in_plane_thrust_limit(par.f_usable, par.k_drag, self.plane.wind_across)
         self.m_loaded = par.m_uav + par.m_pyld
+
+    def _drag_args(self) -> tuple:
+        plane = self.plane
+        return (plane.wind_along, plane.wind_across, plane.wind_vertical, self.par.drag_vector)
+
+    def crosswind_drag(self, z: list) -> Any:
+        """D = ||f_D across||, the crosswind drag the roll holds (eq. 7) at state ``z``."""
+        return crosswind_drag_force(self.par.k_drag, z[1], z[3], *self._drag_args())
+
+    def thrust_max(self, z: list) -> Any:
+        """c = sqrt(f^2 - D^2), the in-plane thrust limit of eq. 7 at state ``z``."""
+        drag = self.crosswind_drag(z)
+        usable = self.par.f_usable
+        return ca.sqrt(ca.fmax(usable * usable - drag * drag, 1e-9))
 
     def rhs(self, z: list, mass: Any, u: list) -> list:
         par, plane = self.par, self.plane
         return state_derivative(
             z,
             u[0],
-            u[1] * self.thrust_max,
+            u[1] * self.thrust_max(z),
             mass,
             par.k_drag,
             par.k_theta,
             plane.wind_along,
             plane.wind_vertical,
+            wind_across=plane.wind_across,
+            vector=par.drag_vector,
         )
-
-    def crosswind_drag(self, z: list) -> Any:
-        """D = ||f_D(w_perp)||, the crosswind drag the roll holds (eq. 7) at state ``z``."""
-        return crosswind_drag(self.par.k_drag, self.plane.wind_across)
 
     def thrust_floor_share(self, z: list) -> Any:
         """The least u at state ``z``: the in-plane share that keeps the total thrust
@@ -72,14 +93,13 @@ class PlaneVehicle:
         excess = self.par.f_min * self.par.f_min - self.crosswind_drag(z) ** 2
         smooth = FLOOR_SMOOTHING_N2 * FLOOR_SMOOTHING_N2
         positive = 0.5 * (excess + ca.sqrt(excess * excess + smooth))
-        return ca.sqrt(positive + FLOOR_OFFSET_N2) / self.thrust_max
+        return ca.sqrt(positive + FLOOR_OFFSET_N2) / self.thrust_max(z)
 
     def felt_gravity(self, z: list, u: list, mass: Any) -> Any:
         """g + dv_z/dt at state ``z[:5]`` under control ``u`` (eq. 11's felt gravity)."""
-        par = self.par
-        return felt_gravity(
-            z[:5], u[1] * self.thrust_max, mass, par.k_drag, self.plane.wind_vertical
-        )
+        x = z[:5]
+        drag_z = vertical_drag(self.par.k_drag, x, *self._drag_args())
+        return felt_gravity(x, u[1] * self.thrust_max(x), mass, drag_z)
 
     def step(self, stage: str, x: list, u: list, dt: Any, j: Any, variables: Sequence = ()):
         """X[k+1] = F(X[k], U[k]) over interval ``j`` of ``stage`` (eq. 16, masses of eq. 17).

@@ -84,6 +84,7 @@ def scenario_values(
         plume_height=zone.plume_height_m,
         f_min=v.min_thrust_n,
         pitch_rate_max=v.max_pitch_rate_rad_s,
+        drag_vector=1.0 if v.drag_model == "vector" else 0.0,
         release=p.release.parameter_values(),
     )
     return values if start_state is None else values.with_start(start_state)

@@ -42,7 +42,7 @@ from planner.risk.montecarlo import (
     nominal_tracking,
 )
 from planner.risk.reference import first_step, reference_grid, reference_tracking
-from planner.risk.simulate import Flights, Run, Tracking, fly_steps
+from planner.risk.simulate import Flights, Run, Tracking, fly_steps, start_state
 from planner.risk.uncertainty import Uncertainty
 from planner.sim.grid import StepGrid, step_grid
 from planner.sim.mass import release_law
@@ -117,12 +117,15 @@ def replanning_monte_carlo(
     ]
     flights = by_trigger([f.run.flights() for f in flown])
     landing = landing_of(m, draws, uncertainty)
-    tracker_impact, _ = closed_loop_outcomes(m, draws, uncertainty, tracking)
+    tracker_impact, _ = closed_loop_outcomes(m, draws, uncertainty, tracking, w)
+    stuck = flights.stuck_crash[-samples:]
     return ReplanningRun(
         rate_hz=rate_hz,
         samples=samples,
-        replanning=landing.outcomes("predicted_impact", flights, grid, slice(samples, 2 * samples)),
-        replanning_time_trigger=landing.outcomes("time", flights, grid, slice(0, samples)),
+        replanning=landing.outcomes(
+            "predicted_impact", flights, grid, slice(samples, 2 * samples), stuck
+        ),
+        replanning_time_trigger=landing.outcomes("time", flights, grid, slice(0, samples), stuck),
         tracker_only=tracker_impact,
         replans=sum(f.replans for f in flown),
         failed_replans=sum(f.failed for f in flown),
@@ -145,9 +148,7 @@ def _fly_sample(
     """Sample ``s``: one column re-planning until the trigger arms, then its clock,
     predicted-impact and stuck-payload columns to the end."""
     cols = Columns(draws, np.array([s]), np.array([STUCK]))
-    z = np.zeros((8, 1))
-    z[:5] = plan.states[0][:, None]
-    z[7] = draws.thrust_scale[s] * grid.crosswind_force
+    z = start_state(grid, plan.states[0], draws.thrust_scale[s : s + 1])
     flown = _Flown(Run(grid, release_law(plan), cols, z), previous, plan, tracking)
     k, t_next = 0, 1.0 / rate_hz
     while True:

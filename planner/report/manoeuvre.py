@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from planner.model.dynamics import crosswind_drag_force
 from planner.model.environment import (
     InPlane,
     bearing_deg,
@@ -40,7 +41,8 @@ class Manoeuvre:
     interval_mass : (N,) total mass at the start of each interval (kg).
     release_variables : the release model's node variables at the release nodes
         (the bucket's s), by name.
-    thrust_limit : in-plane thrust limit of eq. 7 for this heading (N).
+    thrust_limit : in-plane thrust limit of eq. 7 for this heading (N), with eq. 13's
+        crosswind drag (with eq. 2's it depends on the airspeed: :meth:`in_plane_limit`).
     fall_time : t_ff of the aimed parcel (s).
     failsafe : the stuck-payload branch as a manoeuvre of its own (the approach, then
         from the release node the branch's nodes and controls, full mass throughout),
@@ -172,6 +174,45 @@ class Manoeuvre:
         v = self.scenario.vehicle
         across = v.drag_k_kg_per_m * self.plane.wind_across**2
         return math.hypot(u * self.thrust_limit, across)
+
+    @property
+    def drag_vector(self) -> float:
+        """1 when the plan is made with eq. 2's vector drag, 0 with eq. 13's per axis."""
+        return 1.0 if self.scenario.vehicle.drag_model == "vector" else 0.0
+
+    def crosswind_drag_n(self, states: np.ndarray) -> np.ndarray:
+        """D, the crosswind drag the roll holds (eq. 7), at ``states`` (n, 5): constant with
+        eq. 13, growing with the airspeed with eq. 2."""
+        p, v = self.plane, self.scenario.vehicle
+        return np.broadcast_to(
+            crosswind_drag_force(
+                v.drag_k_kg_per_m,
+                states[:, 1],
+                states[:, 3],
+                p.wind_along,
+                p.wind_across,
+                p.wind_vertical,
+                self.drag_vector,
+                ops=np,
+            ),
+            (len(states),),
+        )
+
+    def in_plane_limit(self, states: np.ndarray) -> np.ndarray:
+        """c = sqrt(f^2 - D^2), the in-plane thrust limit of eq. 7 at ``states`` (n, 5)
+        (:attr:`thrust_limit` with eq. 13)."""
+        if not self.drag_vector:
+            return np.full(len(states), self.thrust_limit)
+        f = self.scenario.vehicle.usable_thrust_n
+        drag = self.crosswind_drag_n(states)
+        return np.sqrt(np.maximum(f * f - drag * drag, 1e-9))
+
+    def interval_thrust(self) -> tuple[np.ndarray, np.ndarray]:
+        """(in-plane, total) thrust of each interval at its start node (N, N): u c and
+        sqrt((u c)^2 + D^2) of eq. 7."""
+        states = self.states[:-1]
+        in_plane = self.controls[:, 1] * self.in_plane_limit(states)
+        return in_plane, np.hypot(in_plane, self.crosswind_drag_n(states))
 
     def to_enu(self, px: float, pz: float) -> list[float]:
         e, n = self.heading_xy

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.dynamics import state_derivative
+from planner.model.dynamics import state_derivative, vertical_drag
 from planner.report.manoeuvre import Manoeuvre
 
 DEFAULT_DT_S = 0.02
@@ -56,9 +56,9 @@ def dense(plan: Manoeuvre) -> Dense:
     v = scenario.vehicle
     release = scenario.payload.release
     n = plan.intervals
-    theta_ref = plan.controls[:, 0]
-    thrust = plan.controls[:, 1] * plan.thrust_limit
-    wa, wv = plan.plane.wind_along, plan.plane.wind_vertical
+    theta_ref, share = plan.controls[:, 0], plan.controls[:, 1]
+    wa, wc, wv = plan.plane.wind_along, plan.plane.wind_across, plan.plane.wind_vertical
+    vector = plan.drag_vector
     in_release = np.array([name == "release" for name in plan.stage_names], dtype=bool)
 
     # Augmented state a: the mass, except in the release stage, where it is the release
@@ -73,12 +73,16 @@ def dense(plan: Manoeuvre) -> Dense:
 
     def rhs(x, a):
         m = mass_of(a)
+        # With eq. 2 the crosswind drag, and so the in-plane limit, follows the airspeed.
+        thrust = share * plan.in_plane_limit(x)
+        k = v.drag_k_kg_per_m
         dx = state_derivative(
-            list(x.T), theta_ref, thrust, m, v.drag_k_kg_per_m, v.pitch_gain_per_s, wa, wv, ops=np
+            list(x.T), theta_ref, thrust, m, k, v.pitch_gain_per_s, wa, wv, np, wc, vector
         )
         da = np.zeros(n)
+        drag_z = vertical_drag(k, list(x[in_release].T), wa, wc, wv, vector, ops=np)
         da[in_release] = release.dense_rate(
-            x[in_release], thrust[in_release], m[in_release], v.drag_k_kg_per_m, wv
+            x[in_release], thrust[in_release], m[in_release], drag_z
         )
         return np.column_stack([np.broadcast_to(d, (n,)) for d in dx]), da
 
@@ -116,7 +120,9 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
     states, mass = dense(plan).at(times)
     k = np.clip(np.searchsorted(plan.node_times, times, side="right") - 1, 0, plan.intervals - 1)
     e, n = plan.heading_xy
-    thrust = [plan.thrust_n(float(u)) for u in plan.controls[:, 1]]
+    # The total thrust of eq. 7 at each sample: sqrt((u c)^2 + D^2), c and D at its state.
+    in_plane = plan.controls[k, 1] * plan.in_plane_limit(states)
+    thrust = np.hypot(in_plane, plan.crosswind_drag_n(states))
     out = []
     for i, t in enumerate(times):
         px, vx, pz, vz, theta = (float(v) for v in states[i])
@@ -129,7 +135,7 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
                 "velocity_mps": [vx * e, vx * n, vz],
                 "pitch_rad": theta,
                 "pitch_ref_rad": float(plan.controls[kk, 0]),
-                "thrust_n": thrust[kk],
+                "thrust_n": float(thrust[i]),
                 "mass_kg": float(mass[i]),
             }
         )

@@ -1,8 +1,10 @@
-"""Every plan re-flown before anyone flies it.
+"""Every plan re-flown before anyone flies it, in the truth model.
 
 The planned controls (held over each interval, as planned) are flown again by
-an independent fine-step integrator with the release model integrated as the
-ODE it is (its :meth:`~planner.model.release.ReleaseModel.flight_rate` and
+an independent fine-step integrator, in the truth model of
+:mod:`planner.model.airframe` (eq. 2's drag, the motors' lag, the attitude authority and
+the pitch-rate limit; the request's ``truth_model`` switches each), with the release
+model integrated as the ODE it is (its :meth:`~planner.model.release.ReleaseModel.flight_rate` and
 :meth:`~planner.model.release.ReleaseModel.flight_drops`): the mass step of
 eq. 8, the constant flow of eq. 9, and eq. 11 in the mass itself (not the sqrt
 substitution of the compiled problem). From that
@@ -21,18 +23,21 @@ aboard, then level at full thrust.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from planner.compiled.flights import SAMPLES_PER_INTERVAL, Flights, flight_inputs
+from planner.model.airframe import FlownVehicle, TruthModel
 from planner.model.ballistics import landing_along_plane
+from planner.model.constants import GRAVITY_MPS2
+from planner.model.scenario import Scenario
 from planner.report.manoeuvre import Manoeuvre
 
 FAILURE_STEP_S = 0.5
 FAILURE_STEPS = 30
-"""After the plan, the stuck vehicle flies level at full thrust for up to 15 s."""
+"""After the plan, the vehicle flies level at full thrust for up to 15 s."""
 PATH_STEP_S = 0.05
 
 
@@ -66,39 +71,51 @@ class Verification:
     failure_path: np.ndarray  # (n, 2): p_x, p_z
 
 
-def fly(plan: Manoeuvre, flights: Flights, payload_stuck: bool) -> Flight:
-    """Fly the planned controls from the planned start with the real release model."""
+def fly(
+    plan: Manoeuvre, flights: Flights, payload_stuck: bool, model: TruthModel | None = None
+) -> Flight:
+    """Fly the planned controls from the planned start with the real release model, in the
+    truth model ``model`` (default: the scenario's, ``truth_model`` of the request).
+
+    Each interval commands the plan's total thrust at its start node (eq. 7) and its pitch
+    reference; after the plan the vehicle levels off (:func:`levelling_thrust_n`) for
+    :data:`FAILURE_STEPS` steps of :data:`FAILURE_STEP_S` (:func:`safe_from` says from
+    when it no longer needed to).
+    """
     scenario = plan.scenario
     vehicle, payload = scenario.vehicle, scenario.payload
     release = payload.release
+    flown = FlownVehicle.of(model or scenario.truth_model, vehicle)
     n = plan.intervals
     steps = np.diff(plan.node_times)
     inputs = flight_inputs(type(release))
-    q = np.zeros((len(inputs), n + (FAILURE_STEPS if payload_stuck else 0)))
+    q = np.zeros((len(inputs), n + FAILURE_STEPS))
     row = {name: i for i, name in enumerate(inputs)}
     q[row["theta_ref"], :n] = plan.controls[:, 0]
-    q[row["thrust"], :n] = plan.controls[:, 1] * plan.thrust_limit
+    q[row["thrust"], :n] = plan.interval_thrust()[1]
     q[row["dt"], :n] = steps
     if not payload_stuck:
         # The release starts at t_rel and outflow goes on while fluid is left.
-        q[row["releasing"], plan.release_node : n] = 1.0
+        q[row["releasing"], plan.release_node :] = 1.0
         for offset, share in release.flight_drops(plan.shape.release):
             q[row["drop"], plan.release_node + offset] = share
-    if payload_stuck:
-        # The tracker's best effort after the plan: level attitude, full thrust.
-        q[row["theta_ref"], n:] = 0.0
-        q[row["thrust"], n:] = plan.thrust_limit
-        q[row["dt"], n:] = FAILURE_STEP_S
+    # The tracker's best effort after the plan: level attitude, full thrust.
+    q[row["theta_ref"], n:] = 0.0
+    q[row["thrust"], n:] = levelling_thrust_n(scenario)
+    q[row["dt"], n:] = FAILURE_STEP_S
     q[row["m_uav"]] = vehicle.mass_kg
     q[row["k_drag"]] = vehicle.drag_k_kg_per_m
     q[row["k_theta"]] = vehicle.pitch_gain_per_s
     q[row["wind_along"]] = plan.plane.wind_along
     q[row["wind_vertical"]] = plan.plane.wind_vertical
+    q[row["wind_across"]] = plan.plane.wind_across
+    for name, value in asdict(flown).items():
+        q[row[name]] = value
     for name, value in release.parameter_values().items():
         q[row[name]] = value
 
     chain = flights.chain(release.model, q.shape[1])
-    z0 = np.array([*plan.states[0], payload.mass_kg])
+    z0 = np.array([*plan.states[0], payload.mass_kg, q[row["thrust"], 0]])
     _, grid = chain(z0, q)
     fractions = np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:]
     starts = np.concatenate([[0.0], np.cumsum(q[row["dt"]])[:-1]])
@@ -110,12 +127,43 @@ def fly(plan: Manoeuvre, flights: Flights, payload_stuck: bool) -> Flight:
     )
 
 
-def verify(plan: Manoeuvre, flights: Flights) -> Verification:
-    """Re-fly ``plan`` and report the figures of :class:`Verification`."""
+def _until(flight: Flight, samples: int) -> Flight:
+    """The first ``samples`` samples of ``flight`` (the plan's part, without the tail)."""
+    return Flight(flight.times[:samples], flight.states[:samples], flight.payload[:samples])
+
+
+def levelling_thrust_n(scenario: Scenario) -> float:
+    """The total thrust a vehicle levels off with after the plan: the vehicle's whole usable
+    thrust f_th bar of the request, not a risk-bounded plan's reduced limit (its reserve is
+    kept for exactly this), the same rule in the re-flight and in the Monte Carlo."""
+    return scenario.vehicle.usable_thrust_n
+
+
+def safe_from(flight: Flight, plan: Manoeuvre) -> int:
+    """The sample after t_f from which ``flight`` is safe (the Monte Carlo's rule,
+    :mod:`planner.risk.recovery`): climbing, its clearance not shrinking, above the
+    terrain, and at a pitch at which the levelling thrust holds its weight; the last
+    sample if it never is."""
+    x, rise = flight.states, plan.plane.rise
+    mass = plan.scenario.vehicle.mass_kg + flight.payload
+    held = levelling_thrust_n(plan.scenario) * np.cos(x[:, 4]) >= mass * GRAVITY_MPS2
+    climbing = (x[:, 3] >= 0.0) & (x[:, 3] - x[:, 1] * rise >= 0.0) & held
+    above = x[:, 2] - x[:, 0] * rise > 0.0
+    after = flight.times >= plan.final_time - 1e-9
+    found = np.nonzero(after & climbing & above)[0]
+    return int(found[0]) if found.size else len(flight.times) - 1
+
+
+def verify(plan: Manoeuvre, flights: Flights, model: TruthModel | None = None) -> Verification:
+    """Re-fly ``plan`` in the truth model ``model`` (default: the scenario's) and report the
+    figures of :class:`Verification`; the clearance includes the pull-out after t_f until
+    the vehicle is safe (:func:`safe_from`)."""
     rise = plan.plane.rise
-    flight = fly(plan, flights, payload_stuck=False)
-    clearance = flight.states[:, 2] - flight.states[:, 0] * rise
+    whole = fly(plan, flights, payload_stuck=False, model=model)
+    end = safe_from(whole, plan) + 1
+    clearance = whole.states[:end, 2] - whole.states[:end, 0] * rise
     i_min = int(np.argmin(clearance))
+    flight = _until(whole, SAMPLES_PER_INTERVAL * plan.intervals + 1)
     speed = np.hypot(flight.states[:, 1], flight.states[:, 3])
 
     # Plan against re-flight at the nodes (every SAMPLES_PER_INTERVAL-th sample).
@@ -129,15 +177,15 @@ def verify(plan: Manoeuvre, flights: Flights) -> Verification:
     if plan.shape.release == 0:
         centroid = first
     else:
-        lost = -np.diff(flight.payload)
-        mid = 0.5 * (flight.states[1:] + flight.states[:-1])
+        lost = -np.diff(whole.payload)
+        mid = 0.5 * (whole.states[1:] + whole.states[:-1])
         lands = np.array([landing_along_plane(m[0], m[1], m[2], m[3], rise) for m in mid[lost > 0]])
         centroid = float(np.dot(lost[lost > 0], lands) / lost[lost > 0].sum())
     aimed = centroid if plan.scenario.payload.release.aim == "centroid" else first
     stretch = math.sqrt(1.0 + rise * rise)  # distances along the terrain plane
 
     # A failsafe plan's stuck payload flies the branch planned for it.
-    failure = _release_failure(plan.failsafe or plan, flights)
+    failure = _release_failure(plan.failsafe or plan, flights, model)
     return Verification(
         integrator=flights.description,
         impact_px=aimed,
@@ -145,8 +193,8 @@ def verify(plan: Manoeuvre, flights: Flights) -> Verification:
         centroid_px=centroid,
         centroid_miss_m=abs(centroid) * stretch,
         min_clearance_m=float(clearance[i_min]),
-        min_clearance_px_pz=(float(flight.states[i_min, 0]), float(flight.states[i_min, 2])),
-        min_clearance_time_s=float(flight.times[i_min]),
+        min_clearance_px_pz=(float(whole.states[i_min, 0]), float(whole.states[i_min, 2])),
+        min_clearance_time_s=float(whole.times[i_min]),
         peak_speed_mps=float(speed.max()),
         peak_horizontal_speed_mps=float(np.abs(flight.states[:, 1]).max()),
         max_state_error_m=float(gaps.max()),
@@ -154,18 +202,16 @@ def verify(plan: Manoeuvre, flights: Flights) -> Verification:
     )
 
 
-def _release_failure(stuck_plan: Manoeuvre, flights: Flights) -> dict[str, Any]:
+def _release_failure(
+    stuck_plan: Manoeuvre, flights: Flights, model: TruthModel | None
+) -> dict[str, Any]:
     """The ``failure_*`` figures of :class:`Verification`: ``stuck_plan``'s controls flown
     with the payload aboard to the end, then level at full thrust until the fall stops
     (climbing above the terrain after the plan) or the vehicle hits the terrain."""
     rise = stuck_plan.plane.rise
-    stuck = fly(stuck_plan, flights, payload_stuck=True)
+    stuck = fly(stuck_plan, flights, payload_stuck=True, model=model)
     s_clear = stuck.states[:, 2] - stuck.states[:, 0] * rise
-    end = len(stuck.times)
-    after_plan = stuck.times >= stuck_plan.final_time - 1e-9
-    recovered = np.nonzero(after_plan & (stuck.states[:, 3] >= 0.0) & (s_clear > 0.0))[0]
-    if recovered.size:
-        end = int(recovered[0]) + 1
+    end = safe_from(stuck, stuck_plan) + 1
     below = np.nonzero(s_clear[:end] < 0.0)[0]
     impact = impact_time = impact_speed = None
     if below.size:

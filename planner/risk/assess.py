@@ -66,6 +66,7 @@ def assess(
     u = uncertainty or Uncertainty()
     result = monte_carlo(manoeuvre, u, samples, seed, weights)
     out = risk_dict(result)
+    out["model_form"] = model_form(manoeuvre, weights)
     if sample_flights > 0:
         out["sample_flights"] = sampled_flights(
             manoeuvre, u, samples, seed, sample_flights, weights
@@ -94,6 +95,34 @@ def assess_scenario(plan: Any) -> dict[str, Any] | None:
     )
     out["wall_ms"] = (time.perf_counter() - started) * 1e3
     return out
+
+
+def model_form(plan: Manoeuvre, weights: TrackerWeights | None = None) -> dict[str, Any]:
+    """The model-form gap of ``plan``: its nominal controls flown without uncertainty in the
+    truth model (the scenario's ``truth_model``), open loop on the clock and closed loop
+    (the tracker, predicted-impact trigger), the pull-out's tail included::
+
+        {"truth_model": {...its settings...},
+         "open_loop": {"release_trigger", "miss_m", "min_clearance_m"},
+         "closed_loop": {"release_trigger", "miss_m", "min_clearance_m"}}
+
+    ``miss_m`` is the aimed parcel's landing along the heading from the target (positive
+    long), ``min_clearance_m`` the least height above the terrain (eq. 18).
+    """
+    nominal = monte_carlo(plan, Uncertainty.none(), 1, 0, weights)
+
+    def gap(outcomes: Outcomes) -> dict[str, Any]:
+        return {
+            "release_trigger": outcomes.trigger,
+            "miss_m": float(outcomes.along[0]),
+            "min_clearance_m": float(outcomes.min_clearance[0]),
+        }
+
+    return {
+        "truth_model": plan.scenario.truth_model.to_dict(),
+        "open_loop": gap(nominal.open_loop),
+        "closed_loop": gap(nominal.closed_loop),
+    }
 
 
 def risk_dict(result: MonteCarlo) -> dict[str, Any]:

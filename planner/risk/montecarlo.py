@@ -22,7 +22,7 @@ from planner.risk.draws import Draws, draw
 from planner.risk.reference import reference_tracking
 from planner.risk.simulate import Flights, Tracking, fly
 from planner.risk.uncertainty import Uncertainty
-from planner.sim.grid import StepGrid, step_grid
+from planner.sim.grid import StepGrid, step_grid, stuck_grid
 from planner.sim.mass import release_law
 from planner.sim.payload_flight import drag_landing, ideal_landing
 from planner.sim.tracker import TrackerWeights
@@ -85,7 +85,7 @@ def monte_carlo(
     time_trigger = impact = open_loop
     if closed_loop:
         tracking = nominal_tracking(plan, weights or TrackerWeights())
-        impact, time_trigger = closed_loop_outcomes(plan, draws, uncertainty, tracking)
+        impact, time_trigger = closed_loop_outcomes(plan, draws, uncertainty, tracking, weights)
     return MonteCarlo(
         uncertainty=uncertainty,
         samples=samples,
@@ -111,30 +111,77 @@ def draw_samples(
 
 
 def open_loop_outcomes(plan: Manoeuvre, draws: Draws, uncertainty: Uncertainty) -> Outcomes:
-    """The planned controls flown by every sample, released on the clock."""
+    """The planned controls flown by every sample, released on the clock; the stuck
+    payload's flights fly a failsafe plan's branch (:func:`branch_stuck_crash`)."""
     samples = draws.samples
     s = np.arange(samples)
     grid = step_grid(plan, OPEN_LOOP_STEPS)
-    flights = fly(
-        grid, release_law(plan), plan.states[0], draws, np.r_[s, s], _triggers(samples, TIME)
+    branch = plan.failsafe is not None
+    columns, triggers = (
+        (s, np.full(samples, TIME)) if branch else (np.r_[s, s], _triggers(samples, TIME))
     )
-    return landing_of(plan, draws, uncertainty).outcomes("time", flights, grid, slice(0, samples))
+    flights = fly(grid, release_law(plan), plan.states[0], draws, columns, triggers)
+    stuck = (
+        branch_stuck_crash(plan, draws, uncertainty, OPEN_LOOP_STEPS)
+        if branch
+        else flights.stuck_crash[-samples:]
+    )
+    landing = landing_of(plan, draws, uncertainty)
+    return landing.outcomes("time", flights, grid, slice(0, samples), stuck)
 
 
 def closed_loop_outcomes(
-    plan: Manoeuvre, draws: Draws, uncertainty: Uncertainty, tracking: Tracking
+    plan: Manoeuvre,
+    draws: Draws,
+    uncertainty: Uncertainty,
+    tracking: Tracking,
+    weights: TrackerWeights | None = None,
 ) -> tuple[Outcomes, Outcomes]:
-    """The tracker flown by every sample: (predicted-impact trigger, clock trigger)."""
+    """The tracker flown by every sample: (predicted-impact trigger, clock trigger); a
+    failsafe plan's stuck flights track its branch (``weights``: that tracker's)."""
     samples = draws.samples
     s = np.arange(samples)
     grid = step_grid(plan, CLOSED_LOOP_STEPS)
-    triggers = np.r_[np.full(samples, TIME), _triggers(samples, IMPACT)]
-    flights = fly(
-        grid, release_law(plan), plan.states[0], draws, np.r_[s, s, s], triggers, tracking
+    branch = plan.failsafe is not None
+    released = np.r_[np.full(samples, TIME), np.full(samples, IMPACT)]
+    triggers = released if branch else np.r_[released, np.full(samples, STUCK)]
+    columns = np.r_[s, s] if branch else np.r_[s, s, s]
+    flights = fly(grid, release_law(plan), plan.states[0], draws, columns, triggers, tracking)
+    stuck = (
+        branch_stuck_crash(plan, draws, uncertainty, CLOSED_LOOP_STEPS, weights or TrackerWeights())
+        if branch
+        else flights.stuck_crash[-samples:]
     )
     landing = landing_of(plan, draws, uncertainty)
-    impact = landing.outcomes("predicted_impact", flights, grid, slice(samples, 2 * samples))
-    return impact, landing.outcomes("time", flights, grid, slice(0, samples))
+    impact = landing.outcomes("predicted_impact", flights, grid, slice(samples, 2 * samples), stuck)
+    return impact, landing.outcomes("time", flights, grid, slice(0, samples), stuck)
+
+
+def branch_stuck_crash(
+    plan: Manoeuvre,
+    draws: Draws,
+    uncertainty: Uncertainty,
+    steps_per_interval: int,
+    weights: TrackerWeights | None = None,
+) -> np.ndarray:
+    """(S,) whether each sample, its payload stuck, touches the terrain: flying the plan
+    until the failure is known (:meth:`Uncertainty.stuck_detection_delay_s` after t_rel),
+    then the stuck-payload branch (:func:`planner.sim.grid.stuck_grid`), open loop or
+    (``weights``) tracked, then levelling off (:mod:`planner.risk.recovery`)."""
+    samples = draws.samples
+    actuator = plan.scenario.payload.release.actuator
+    grid = stuck_grid(plan, steps_per_interval, uncertainty.stuck_detection_delay_s(actuator))
+    tracking = None if weights is None else reference_tracking(plan, grid, weights, stuck=True)
+    flights = fly(
+        grid,
+        release_law(plan),
+        plan.states[0],
+        draws,
+        np.arange(samples),
+        np.full(samples, STUCK),
+        tracking,
+    )
+    return flights.stuck_crash
 
 
 def landing_of(plan: Manoeuvre, draws: Draws, uncertainty: Uncertainty) -> _Landing:
@@ -160,8 +207,11 @@ class _Landing:
     uncertainty: Uncertainty
     aims_centroid: bool
 
-    def outcomes(self, trigger: str, flights: Flights, grid: StepGrid, cols: slice) -> Outcomes:
-        """The outcomes of columns ``cols`` (their stuck twins are the last columns)."""
+    def outcomes(
+        self, trigger: str, flights: Flights, grid: StepGrid, cols: slice, stuck: np.ndarray
+    ) -> Outcomes:
+        """The outcomes of columns ``cols``, with ``stuck`` (S,) the same samples' stuck
+        payload's crashes."""
         part = flights.take(cols).release
         rise, side = float(grid.plane.rise), grid.side_slope
         ideal = ideal_landing(part, rise, side)
@@ -177,9 +227,11 @@ class _Landing:
         # The centroid's parcels flew ideal; the first parcel's drag offset moves them alike.
         centroid_along = flights.centroid_along[cols] + (along - ideal.along)
         centroid_across = flights.centroid_across[cols] + (across - ideal.across)
-        samples = cols.stop - cols.start
-        # The band at the plan's nodes: the boundaries where the shooting interval changes.
+        # The band at the plan's nodes (the boundaries where the shooting interval changes),
+        # then along the pull-out's tail after t_f.
         nodes = np.r_[0, np.flatnonzero(np.diff(grid.interval)) + 1, grid.steps]
+        tail = np.arange(grid.steps + 1, len(flights.clearance))
+        tail_times = flights.tail_times if flights.tail_times is not None else np.zeros(0)
         return Outcomes(
             trigger=trigger,
             along=centroid_along if self.aims_centroid else along,
@@ -187,7 +239,7 @@ class _Landing:
             centroid_along=centroid_along,
             centroid_across=centroid_across,
             min_clearance=flights.min_clearance[cols],
-            stuck_crash=flights.stuck_crash[-samples:],
-            clearance_times=grid.times[nodes],
-            clearance=flights.clearance[nodes][:, cols],
+            stuck_crash=stuck,
+            clearance_times=np.r_[grid.times[nodes], tail_times],
+            clearance=flights.clearance[np.r_[nodes, tail]][:, cols],
         )

@@ -18,11 +18,11 @@ import numpy as np
 
 from planner.model.ballistics import landing_along_plane
 from planner.report.manoeuvre import Manoeuvre
-from planner.risk.columns import TIME
+from planner.risk.columns import STUCK, TIME
 from planner.risk.draws import draw
 from planner.risk.simulate import Tracking, fly
 from planner.risk.uncertainty import Uncertainty
-from planner.sim.grid import StepGrid
+from planner.sim.grid import StepGrid, planning_model
 from planner.sim.mass import ReleaseLaw, release_law
 from planner.sim.plane import Air
 from planner.sim.tracker import TrackerWeights, tracker_gains
@@ -37,10 +37,18 @@ def reference_grid(grid: StepGrid, plan: Manoeuvre, t0: float) -> StepGrid:
         np.searchsorted(plan.node_times, middle, side="right") - 1, 0, len(plan.controls) - 1
     )
     theta_ref, thrust = grid.theta_ref.copy(), grid.thrust_in_plane.copy()
+    lateral = grid.lateral_force.copy()
+    in_plane, _ = plan.interval_thrust()
+    holding = -np.sign(plan.plane.wind_across) * plan.crosswind_drag_n(plan.states[:-1])
     theta_ref[k0:] = plan.controls[j, 0]
-    thrust[k0:] = plan.controls[j, 1] * plan.thrust_limit
+    thrust[k0:] = in_plane[j]
+    lateral[k0:] = holding[j]
     return replace(
-        grid, theta_ref=theta_ref, thrust_in_plane=thrust, release_time=t0 + plan.release_time
+        grid,
+        theta_ref=theta_ref,
+        thrust_in_plane=thrust,
+        lateral_force=lateral,
+        release_time=t0 + plan.release_time,
     )
 
 
@@ -55,22 +63,28 @@ def reference_tracking(
     weights: TrackerWeights,
     t0: float = 0.0,
     before: Tracking | None = None,
+    stuck: bool = False,
 ) -> Tracking:
     """The tracker about ``plan`` flown on ``grid`` (a :func:`reference_grid`) from ``t0``:
-    its nominal flight without uncertainty from the plan's first state, and the LQR gains
-    along it; the steps before t0 keep those of ``before``."""
+    its nominal flight in the planning model without uncertainty from the plan's first
+    state, and the LQR gains along it; the steps before t0 keep those of ``before``.
+    ``stuck``: the payload never leaves (the reference of a stuck payload's flight)."""
     k0 = first_step(grid, t0)
-    sub = _steps_from(grid, k0)
-    law = release_law(plan)
-    nominal = _nominal_flight(plan, sub, law) if t0 == 0.0 else interpolated(plan, sub.times - t0)
     vehicle, payload = plan.scenario.vehicle, plan.scenario.payload
+    # The tracker tracks the plan: its nominal flight is the planning model's, not the
+    # truth model's (whose drift from the plan is what the tracker is there to correct).
+    sub = replace(_steps_from(grid, k0), flown=planning_model(vehicle))
+    law = release_law(plan)
+    release_time = np.inf if stuck else sub.release_time
+    if t0 == 0.0:
+        nominal = _nominal_flight(plan, sub, law, STUCK if stuck else TIME)
+    else:
+        nominal = interpolated(plan, sub.times - t0)
     one = np.ones(1)
     mass = np.array(
         [
             1.0
-            / law.inverse_mass(
-                t, h, sub.release_time * one, payload.mass_kg * one, vehicle.mass_kg
-            )[0]
+            / law.inverse_mass(t, h, release_time * one, payload.mass_kg * one, vehicle.mass_kg)[0]
             for t, h in zip(sub.times[:-1], sub.dt, strict=True)
         ]
     )
@@ -87,6 +101,7 @@ def reference_tracking(
         vehicle.pitch_gain_per_s,
         air,
         weights,
+        plan.drag_vector,
     )
     px, vx, pz, vz, _ = plan.states[plan.release_node]
     aim = float(landing_along_plane(float(px), float(vx), float(pz), float(vz), float(p.rise)))
@@ -103,12 +118,13 @@ def reference_tracking(
     )
 
 
-def _nominal_flight(plan: Manoeuvre, grid: StepGrid, law: ReleaseLaw) -> np.ndarray:
+def _nominal_flight(plan: Manoeuvre, grid: StepGrid, law: ReleaseLaw, trigger: int) -> np.ndarray:
     """(M+1, 5): the plan's controls flown on ``grid`` without uncertainty (the plan's own
-    grid: its sub-steps of the shooting intervals, exactly as the Monte Carlo flies)."""
+    grid: its sub-steps of the shooting intervals, exactly as the Monte Carlo flies),
+    released on the clock or (``trigger`` STUCK) never."""
     nominal_draws = draw(plan, grid, Uncertainty.none(), 1, np.random.default_rng(0))
     flown = fly(
-        grid, law, plan.states[0], nominal_draws, np.zeros(1, int), np.full(1, TIME), record=True
+        grid, law, plan.states[0], nominal_draws, np.zeros(1, int), np.full(1, trigger), record=True
     )
     assert flown.path is not None
     return flown.path[:, :5, 0]

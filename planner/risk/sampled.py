@@ -61,7 +61,7 @@ def sampled_flights(
     )
     assert flights.path is not None
     landed = landing_of(plan, draws, uncertainty).outcomes(
-        "predicted_impact", flights, grid, slice(0, count)
+        "predicted_impact", flights, grid, slice(0, count), np.zeros(count, dtype=bool)
     )
     keep = _thinned(len(flights.path))
     release = flights.release

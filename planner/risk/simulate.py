@@ -28,13 +28,14 @@ import numpy as np
 
 from planner.risk.columns import IMPACT, MEASURED_ROWS, STUCK, TIME, Columns
 from planner.risk.draws import Draws
-from planner.risk.recovery import stuck_recovery
+from planner.risk.recovery import grid_clearance, level_off
 from planner.sim.grid import StepGrid
 from planner.sim.mass import ReleaseLaw
 from planner.sim.payload_flight import Release, ideal_landing
-from planner.sim.plane import Command, step
+from planner.sim.plane import Command
 from planner.sim.tracker import Gains
 from planner.sim.trigger import ARM_S, WINDOW_S, crossing_time, predicted_impact
+from planner.sim.truth import initial_state, step
 
 
 @dataclass(frozen=True)
@@ -60,9 +61,11 @@ class Flights:
     release : the payload's release state; release_time : (C,) s;
     min_clearance : (C,) over [0, t_f] (m); centroid_along, centroid_across :
     (C,) the mass-weighted landing of a gradual release (nan otherwise);
-    stuck_crash : (C,) a stuck column hit the terrain before it climbed;
-    clearance : (M+1, C) eq. 18 at every step boundary (the per-time band's input);
-    path : (M+1, 8, C) the states at the step boundaries, when recorded.
+    stuck_crash : (C,) a stuck column hit the terrain before it was safe;
+    clearance : (M+1+T, C) eq. 18 at every step boundary, then at the T steps of the
+        pull-out's tail after t_f (the per-time band's input);
+    path : (M+1, 9, C) the states at the step boundaries, when recorded;
+    tail_times : (T,) the tail's step times after t_f (s).
     """
 
     release: Release
@@ -73,6 +76,7 @@ class Flights:
     stuck_crash: np.ndarray
     clearance: np.ndarray
     path: np.ndarray | None = None
+    tail_times: np.ndarray | None = None
 
     @classmethod
     def concatenate(cls, parts: list[Flights]) -> Flights:
@@ -118,9 +122,7 @@ def fly(
     """Fly the columns (``sample`` index into ``draws``, ``trigger`` per column) from the
     planned ``start`` (5,); ``tracking`` None is the open loop (the planned controls)."""
     shared = Columns(draws, np.arange(draws.samples), np.full(draws.samples, STUCK))
-    z = np.zeros((8, draws.samples))
-    z[:5] = start[:, None]
-    z[7] = draws.thrust_scale * grid.crosswind_force  # the roll holds the planned crosswind
+    z = start_state(grid, start, draws.thrust_scale)
     run = Run(grid, law, shared, z)
     path = [z] if record else None
     gusts = shared.air_at_steps(grid)
@@ -134,6 +136,15 @@ def fly(
     _fly_steps(run, range(split, grid.steps), tracking, path, gusts)
     run.finish()
     return run.flights(path)
+
+
+def start_state(grid: StepGrid, start: np.ndarray, thrust_scale: np.ndarray) -> np.ndarray:
+    """The flights' state at the start (:func:`planner.sim.truth.initial_state`): the roll
+    holds the planned crosswind, the motors give the plan's first total thrust."""
+    first = float(math.hypot(grid.thrust_in_plane[0], grid.lateral_force[0]))
+    return initial_state(
+        start, thrust_scale * grid.crosswind_force, thrust_scale * first, len(thrust_scale)
+    )
 
 
 def fly_steps(run: Run, steps: range, tracking: Tracking | None, gusts: np.ndarray) -> None:
@@ -159,7 +170,7 @@ def _fly_steps(
         inverse_mass = run.law.inverse_mass(
             t0, h, run.release_time, cols.payload_mass, cols.vehicle_mass
         )
-        z_next = step(run.z, h, command, cols.airframe, inverse_mass, air)
+        z_next = step(run.z, h, command, cols.airframe, inverse_mass, air, grid.flown)
         run.advance(k, z_next)
         if path is not None:
             path.append(z_next)
@@ -193,8 +204,7 @@ class Run:
         return run
 
     def clearance(self, z: np.ndarray) -> np.ndarray:
-        g = self.grid
-        return z[2] - g.plane.rise * z[0] - g.side_slope * z[5]
+        return grid_clearance(self.grid, z)
 
     def trigger(self, k: int, aim: float, measured: np.ndarray) -> None:
         """The predicted-impact columns: fire at the crossing, the deadline at the latest."""
@@ -253,17 +263,22 @@ class Run:
         self.release_time[late & (self.release_time > self.grid.final_time)] = self.grid.final_time
 
     def flights(self, path: list | None = None) -> Flights:
-        """What became of each column, once :meth:`finish` has run (``path``: the recorded
+        """What became of each column, once :meth:`finish` has run, the pull-out's tail
+        after t_f included (:func:`planner.risk.recovery.level_off`; ``path``: the recorded
         states, if any)."""
+        g = self.grid
+        aboard = self.law.aboard(g.final_time, self.release_time, self.cols.payload_mass)
+        tail = level_off(g, self.cols, self.z, aboard, self.min_clearance)
         return Flights(
             release=Release(*self.caught),
             release_time=self.release_time,
-            min_clearance=self.min_clearance,
+            min_clearance=tail.min_clearance,
             centroid_along=self.centroid(1),
             centroid_across=self.centroid(2),
-            stuck_crash=stuck_recovery(self.grid, self.cols, self.z, self.min_clearance),
-            clearance=np.stack(self.clearances),
+            stuck_crash=(self.cols.trigger == STUCK) & tail.touched,
+            clearance=np.concatenate([np.stack(self.clearances), tail.clearance]),
             path=None if path is None else np.stack(path),
+            tail_times=tail.times,
         )
 
     def centroid(self, row: int) -> np.ndarray:
@@ -275,7 +290,7 @@ class Run:
 
 def _planned(grid: StepGrid, k: int, count: int) -> Command:
     """The open loop: the plan's control of the step, the roll on the planned crosswind."""
-    f_y = grid.crosswind_force
+    f_y = float(grid.lateral_force[k])
     total = math.hypot(float(grid.thrust_in_plane[k]), f_y)
     return Command(np.full(count, grid.theta_ref[k]), np.full(count, total), np.full(count, f_y))
 
@@ -283,7 +298,8 @@ def _planned(grid: StepGrid, k: int, count: int) -> Command:
 def _tracked(
     grid: StepGrid, tracking: Tracking, k: int, measured: np.ndarray, pitch: np.ndarray
 ) -> Command:
-    """The tracker's command, clipped to the limits: |theta_ref| <= pi/2, 0 <= f <= usable."""
+    """The tracker's command, clipped to the limits: |theta_ref| <= pi/2 and the total
+    thrust within the flight stack's floor and the usable thrust."""
     error = np.vstack([measured[:4], pitch]) - tracking.nominal[k][:, None]
     u = tracking.nominal_u[:, k : k + 1] - tracking.gains.in_plane[k] @ error
     theta_ref = np.clip(u[0], -0.5 * math.pi, 0.5 * math.pi)
@@ -291,6 +307,6 @@ def _tracked(
     in_plane = np.clip(u[1], 0.0, usable)
     g = tracking.gains
     across = tracking.nominal_mass[k] * (g.lateral_kp * measured[4] + g.lateral_kd * measured[5])
-    f_y = np.clip(grid.crosswind_force - across, -usable, usable)
-    total = np.minimum(np.hypot(in_plane, f_y), usable)
+    f_y = np.clip(grid.lateral_force[k] - across, -usable, usable)
+    total = np.clip(np.hypot(in_plane, f_y), min(grid.min_thrust, usable), usable)
     return Command(theta_ref, total, f_y)

@@ -29,6 +29,9 @@ class Uncertainty:
         gripper_latency_s, gripper_jitter_s : mean delay of the release after its
             command and its spread (immediate release; also the bucket's valve).
         pump_start_latency_s, pump_start_jitter_s : the same for the pump (eq. 9).
+        stuck_detection_time_s : how long after the release mechanism should have let go
+            the vehicle knows that the payload is stuck (the failsafe branch is flown
+            from then: :meth:`stuck_detection_delay_s`).
     Wind (eqs. 7 and 13)
         wind_speed_error_sigma_mps : error of the planned mean-wind speed.
         wind_bearing_error_sigma_deg : error of its bearing; for a calm plan
@@ -56,6 +59,7 @@ class Uncertainty:
     gripper_jitter_s: float = 0.01
     pump_start_latency_s: float = 0.15
     pump_start_jitter_s: float = 0.05
+    stuck_detection_time_s: float = 0.2
     wind_speed_error_sigma_mps: float = 0.8
     wind_bearing_error_sigma_deg: float = 20.0
     turbulence_wind_20ft_mps: float | None = None
@@ -82,6 +86,13 @@ class Uncertainty:
             )
         return cls(**dict(values))
 
+    def stuck_detection_delay_s(self, actuator: str) -> float:
+        """From the planned release to the flight of the stuck-payload branch: the release
+        mechanism's latency (``actuator`` "pump": the pump's start, else the gripper's),
+        by when the payload should have left, plus the time to see that it did not."""
+        latency = self.pump_start_latency_s if actuator == "pump" else self.gripper_latency_s
+        return latency + self.stuck_detection_time_s
+
     @classmethod
     def none(cls) -> Uncertainty:
         """No uncertainty at all: every flight is the nominal plan."""
@@ -107,6 +118,7 @@ FACTORS: dict[str, tuple[str, ...]] = {
         "gripper_jitter_s",
         "pump_start_latency_s",
         "pump_start_jitter_s",
+        "stuck_detection_time_s",
     ),
     "wind_error": ("wind_speed_error_sigma_mps", "wind_bearing_error_sigma_deg"),
     "turbulence": ("turbulence_wind_20ft_mps", "calm_wind_20ft_mps"),

@@ -5,23 +5,26 @@ eq. 16); the simulation takes ``steps_per_interval`` RK4 steps per interval,
 so with one step and no uncertainty it repeats the plan's own F exactly. The
 closed loop updates its control once per step.
 
-After the plan, a stuck payload's flight goes on in steps of
-:data:`RECOVERY_STEP_S` (the tracker's best effort: level attitude, full
-thrust) until it climbs or hits the terrain, as in :mod:`planner.report.verify`.
+After the plan, every flight goes on in steps of :data:`RECOVERY_STEP_S` (the
+tracker's best effort: level attitude, full thrust) until it is safe or hits the
+terrain (:mod:`planner.risk.recovery`), as in :mod:`planner.report.verify`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from planner.model.airframe import FlownVehicle, TruthModel
 from planner.model.environment import InPlane, terrain_gradient
+from planner.model.vehicle import Vehicle
 from planner.report.manoeuvre import Manoeuvre
+from planner.report.verify import levelling_thrust_n
 
 RECOVERY_STEP_S = 0.1
 RECOVERY_LIMIT_S = 3.0
-"""How long after t_f a stuck vehicle is followed, in steps of RECOVERY_STEP_S
+"""How long after t_f a flight is followed, in steps of RECOVERY_STEP_S
 (K_theta dt = 0.4, well inside RK4's stable and accurate range)."""
 
 
@@ -35,10 +38,16 @@ class StepGrid:
     dt : step lengths (s).
     interval : the shooting interval of each step.
     theta_ref : planned pitch reference per step (rad), eq. 6.
-    thrust_in_plane : planned in-plane thrust f_th c_th per step (N), eq. 7.
-    crosswind_force : the roll's planned force across (N): it holds the planned
-        crosswind drag, k w_perp |w_perp| (eq. 7), against it.
+    thrust_in_plane : planned in-plane thrust f_th c_th per step (N), eq. 7, at the start
+        node of the step's interval.
+    lateral_force : the roll's planned force across per step (N): it holds the planned
+        crosswind drag against it, -k w_perp |w_perp| with eq. 13 (constant), eq. 2's
+        -k |v - w| w_perp at the interval's start node.
     usable_thrust : f_th bar (N), the limit of the total thrust.
+    min_thrust : the flight stack's floor of the total thrust (N).
+    levelling_thrust : the total thrust a flight levels off with after t_f (N; the
+        re-flight's rule, :func:`planner.report.verify.levelling_thrust_n`).
+    flown : the truth model the flights fly (:class:`FlownVehicle`).
     plane : wind and terrain along the plan's plane T.
     side_slope : y_T . r, the terrain's rise per metre across the track.
     release_time : the planned t_rel (s).
@@ -49,11 +58,14 @@ class StepGrid:
     interval: np.ndarray
     theta_ref: np.ndarray
     thrust_in_plane: np.ndarray
-    crosswind_force: float
+    lateral_force: np.ndarray
     usable_thrust: float
+    min_thrust: float
+    levelling_thrust: float
     plane: InPlane
     side_slope: float
     release_time: float
+    flown: FlownVehicle
 
     @property
     def steps(self) -> int:
@@ -63,9 +75,17 @@ class StepGrid:
     def final_time(self) -> float:
         return float(self.times[-1])
 
+    @property
+    def crosswind_force(self) -> float:
+        """The roll's planned force across at the start (N)."""
+        return float(self.lateral_force[0])
 
-def step_grid(plan: Manoeuvre, steps_per_interval: int) -> StepGrid:
-    """The grid of ``plan`` with ``steps_per_interval`` equal steps per interval."""
+
+def step_grid(
+    plan: Manoeuvre, steps_per_interval: int, model: TruthModel | None = None
+) -> StepGrid:
+    """The grid of ``plan`` with ``steps_per_interval`` equal steps per interval, flown in
+    the truth model ``model`` (default: the scenario's)."""
     if steps_per_interval < 1:
         raise ValueError(f"steps_per_interval must be at least 1, not {steps_per_interval}")
     n = steps_per_interval
@@ -75,19 +95,65 @@ def step_grid(plan: Manoeuvre, steps_per_interval: int) -> StepGrid:
     # The last boundary is the plan's t_f exactly, not a sum of rounded steps.
     times[n::n] = plan.node_times[1:]
     vehicle = plan.scenario.vehicle
-    k = vehicle.drag_k_kg_per_m
-    across = float(plan.plane.wind_across)
     gradient = terrain_gradient(plan.scenario.environment.terrain)
     east, north = plan.heading_xy
+    in_plane, _ = plan.interval_thrust()
+    # The roll holds the drag of the crosswind, opposite to w_perp.
+    holding = -np.sign(plan.plane.wind_across) * plan.crosswind_drag_n(plan.states[:-1])
     return StepGrid(
         times=times,
         dt=np.diff(times),
         interval=interval,
         theta_ref=plan.controls[interval, 0].copy(),
-        thrust_in_plane=plan.controls[interval, 1] * plan.thrust_limit,
-        crosswind_force=-k * across * abs(across),
+        thrust_in_plane=in_plane[interval],
+        lateral_force=holding[interval],
         usable_thrust=vehicle.usable_thrust_n,
+        min_thrust=vehicle.min_thrust_n,
+        levelling_thrust=levelling_thrust_n(plan.scenario),
         plane=plan.plane,
         side_slope=-gradient[0] * north + gradient[1] * east,
         release_time=plan.release_time,
+        flown=FlownVehicle.of(model or plan.scenario.truth_model, vehicle),
+    )
+
+
+def planning_model(vehicle: Vehicle) -> FlownVehicle:
+    """The truth model with every part off: the plan's own eq. 13 (or eq. 2) and eq. 6."""
+    return FlownVehicle.of(TruthModel.planning(vehicle), vehicle)
+
+
+def stuck_grid(
+    plan: Manoeuvre, steps_per_interval: int, detection_s: float, model: TruthModel | None = None
+) -> StepGrid:
+    """The grid a stuck payload flies: ``plan``'s steps until the failure is known, at
+    t_rel + ``detection_s``, then its stuck-payload branch's steps (the branch's controls
+    at their planned times: the vehicle is ``detection_s`` late on it). Without a branch,
+    or detected after the branch's end, the plan's own grid."""
+    nominal = step_grid(plan, steps_per_interval, model)
+    if plan.failsafe is None:
+        return nominal
+    branch = step_grid(plan.failsafe, steps_per_interval, model)
+    detected = plan.release_time + detection_s
+    if detected >= min(branch.final_time, nominal.final_time) - 1e-9:
+        return nominal
+    # The nominal steps that start before detection (the last cut there), the branch's
+    # from the one detection falls in (its first cut there).
+    before = np.flatnonzero(nominal.times[:-1] < detected - 1e-9)
+    after = np.flatnonzero(branch.times[1:] > detected + 1e-9)
+    times = np.concatenate([nominal.times[before], [detected], branch.times[after + 1]])
+    interval = np.concatenate(
+        [nominal.interval[before], branch.interval[after] + plan.shape.intervals]
+    )
+
+    def joined(field: str) -> np.ndarray:
+        return np.concatenate([getattr(nominal, field)[before], getattr(branch, field)[after]])
+
+    return replace(
+        nominal,
+        times=times,
+        dt=np.diff(times),
+        interval=interval,
+        theta_ref=joined("theta_ref"),
+        thrust_in_plane=joined("thrust_in_plane"),
+        lateral_force=joined("lateral_force"),
     )

@@ -1,19 +1,11 @@
-"""The sampled vehicle: eq. 13 in plane T with the pitch loop (eq. 6), and a lateral channel.
+"""The sampled vehicle's parts, and the planning model's step that the tracker linearises.
 
 One column per sampled flight; every array has the samples as its last axis
-and no function loops over them. The in-plane rows are
-:func:`planner.model.dynamics.state_derivative` itself (with ``ops=numpy``),
-so a sampled flight without uncertainty is the plan's own model.
-
-The plan is planar: the roll holds the planned crosswind (eq. 7) and the
-vehicle stays on the track. A real flight is pushed across by the wind the
-plan did not know, so this model adds the across-track state (p_y, v_y) and
-the lateral thrust f_y, which a roll loop of the same first order as eq. 6
-(gain K_theta) brings to its reference. The thrust vector of magnitude F then
-leaves ``sqrt(F^2 - f_y^2)`` in the plane: eq. 7 with the roll's actual force
-in place of the planned crosswind drag.
-
-State z = (p_x, v_x, p_z, v_z, theta, p_y, v_y, f_y), shape (8, columns).
+and no function loops over them. The flights themselves are flown by the truth model
+(:mod:`planner.sim.truth`); this module holds what it reads (the air, the airframe,
+the command) and :func:`in_plane_step`, eq. 13 (or eq. 2) with eq. 6 in the plane: the
+planning model, which the tracker of :mod:`planner.sim.tracker` linearises and which
+the truth model is with every part switched off.
 """
 
 from __future__ import annotations
@@ -22,9 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.dynamics import drag, state_derivative
+from planner.model.dynamics import state_derivative
 
-STATE_ROWS = 8
 IN_PLANE = slice(0, 5)
 
 
@@ -45,6 +36,10 @@ class Airframe:
     pitch_gain: np.ndarray
     thrust_scale: np.ndarray
 
+    def take(self, columns: np.ndarray) -> Airframe:
+        """These columns only."""
+        return Airframe(self.drag_k[columns], self.pitch_gain[columns], self.thrust_scale[columns])
+
 
 @dataclass(frozen=True)
 class Command:
@@ -53,38 +48,6 @@ class Command:
     theta_ref: np.ndarray
     thrust: np.ndarray
     lateral_force: np.ndarray
-
-
-@dataclass(frozen=True)
-class _Held:
-    """What is constant over one step: the actual thrust, the roll's target, the mass."""
-
-    theta_ref: np.ndarray
-    thrust: np.ndarray
-    lateral_target: np.ndarray
-    mass: np.ndarray
-    inverse_mass: np.ndarray
-
-
-def derivative(z: np.ndarray, held: _Held, airframe: Airframe, air: Air) -> np.ndarray:
-    """dz/dt: eq. 13 with eq. 6 in the plane, and the lateral channel (8, columns)."""
-    f_y = z[7]
-    in_plane = np.sqrt(np.maximum(held.thrust * held.thrust - f_y * f_y, 0.0))
-    rows = state_derivative(
-        list(z[IN_PLANE]),
-        held.theta_ref,
-        in_plane,
-        held.mass,
-        airframe.drag_k,
-        airframe.pitch_gain,
-        air.along,
-        air.vertical,
-        ops=np,
-    )
-    v_y = z[6]
-    a_y = (f_y - drag(airframe.drag_k, v_y, air.across, ops=np)) * held.inverse_mass
-    roll = airframe.pitch_gain * (held.lateral_target - f_y)
-    return np.array([*rows, v_y, a_y, roll])
 
 
 def rk4(z: np.ndarray, dt: float, rhs) -> np.ndarray:
@@ -96,27 +59,11 @@ def rk4(z: np.ndarray, dt: float, rhs) -> np.ndarray:
     return z + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
 
-def step(
-    z: np.ndarray, dt: float, command: Command, airframe: Airframe, inverse_mass, air: Air
-) -> np.ndarray:
-    """The sampled flights one step on, the command and the air held over it.
-
-    The motors give ``thrust_scale`` times the commanded thrust, in whichever
-    direction the attitude points it (so the roll's force scales alike).
-    """
-    scale = airframe.thrust_scale
-    held = _Held(
-        command.theta_ref,
-        scale * command.thrust,
-        scale * command.lateral_force,
-        1.0 / inverse_mass,
-        inverse_mass,
-    )
-    return rk4(z, dt, lambda s: derivative(s, held, airframe, air))
-
-
-def in_plane_step(x: np.ndarray, u: np.ndarray, dt, mass, drag_k, pitch_gain, air: Air):
-    """F of eq. 16 for the plane alone: x (5, n), u = (theta_ref, in-plane thrust) (2, n).
+def in_plane_step(
+    x: np.ndarray, u: np.ndarray, dt, mass, drag_k, pitch_gain, air: Air, vector: float = 0.0
+):
+    """F of eq. 16 for the plane alone: x (5, n), u = (theta_ref, in-plane thrust) (2, n),
+    with the plan's drag (``vector`` 1: eq. 2, else eq. 13).
 
     The tracker linearises this; ``dt`` and the parameters may be per column.
     """
@@ -124,7 +71,17 @@ def in_plane_step(x: np.ndarray, u: np.ndarray, dt, mass, drag_k, pitch_gain, ai
     def rhs(s):
         return np.array(
             state_derivative(
-                list(s), u[0], u[1], mass, drag_k, pitch_gain, air.along, air.vertical, ops=np
+                list(s),
+                u[0],
+                u[1],
+                mass,
+                drag_k,
+                pitch_gain,
+                air.along,
+                air.vertical,
+                np,
+                air.across,
+                vector,
             )
         )
 

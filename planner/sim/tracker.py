@@ -61,9 +61,17 @@ class Gains:
 
 
 def linearise(
-    x: np.ndarray, u: np.ndarray, dt: np.ndarray, mass: np.ndarray, drag_k, pitch_gain, air: Air
+    x: np.ndarray,
+    u: np.ndarray,
+    dt: np.ndarray,
+    mass: np.ndarray,
+    drag_k,
+    pitch_gain,
+    air: Air,
+    vector: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """A (M, 5, 5), B (M, 5, 2) of F at the nominal x (5, M), u (2, M)."""
+    """A (M, 5, 5), B (M, 5, 2) of F at the nominal x (5, M), u (2, M), with the plan's drag
+    (``vector`` 1: eq. 2)."""
     m = x.shape[1]
     z = np.vstack([x, u])
     plus = np.repeat(z[:, None, :], 7, axis=1) + np.eye(7)[:, :, None] * _STEPS[:, None, None]
@@ -78,6 +86,7 @@ def linearise(
         drag_k,
         pitch_gain,
         Air(tile(air.along, 14), tile(air.across, 14), tile(air.vertical, 14)),
+        vector,
     ).reshape(5, 2, 7, m)
     jac = (moved[:, 0] - moved[:, 1]) / (2.0 * _STEPS[None, :, None])
     jac = jac.transpose(2, 0, 1)  # (M, 5, 7)
@@ -124,8 +133,10 @@ def tracker_gains(
     pitch_gain: float,
     air: Air,
     weights: TrackerWeights,
+    vector: float = 0.0,
 ) -> Gains:
-    """The tracker about the nominal flight x (5, M), u (2, M) with nominal masses (M,)."""
-    a, b = linearise(x, u, dt, mass, drag_k, pitch_gain, air)
+    """The tracker about the nominal flight x (5, M), u (2, M) with nominal masses (M,)
+    and the plan's drag (``vector`` 1: eq. 2)."""
+    a, b = linearise(x, u, dt, mass, drag_k, pitch_gain, air, vector)
     kp, kd = lateral_gains(weights, float(np.mean(mass)))
     return Gains(riccati(a, b, dt, weights), kp, kd)

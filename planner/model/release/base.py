@@ -192,7 +192,8 @@ class ReleaseModel(Protocol):
         cls, par: Mapping[str, Any], x: list, thrust: Any, mass: Any, payload: Any
     ) -> Any:
         """-dm/dt >= 0 that the verifier integrates while releasing (CasADi symbols;
-        ``par``: the re-flight's inputs by name, :attr:`parameters` among them)."""
+        ``par``: the re-flight's inputs by name, :attr:`parameters` among them, and
+        ``drag_vertical``, the vertical drag in N of the drag model flown)."""
         ...
 
     def flight_drops(self, intervals: int) -> tuple[tuple[int, float], ...]:
@@ -225,14 +226,10 @@ class ReleaseModel(Protocol):
         ...
 
     def dense_rate(
-        self,
-        states: np.ndarray,
-        thrust: np.ndarray,
-        mass: np.ndarray,
-        drag_k: float,
-        wind_vertical: float,
+        self, states: np.ndarray, thrust: np.ndarray, mass: np.ndarray, drag_vertical: np.ndarray
     ) -> np.ndarray:
-        """d a / dt of the dense mass variable over the release intervals (states (m, 5))."""
+        """d a / dt of the dense mass variable over the release intervals (states (m, 5);
+        ``drag_vertical`` (m,) N, of the plan's drag model)."""
         ...
 
     def check_duration(
@@ -305,12 +302,7 @@ class ReleaseDefaults:
         return a
 
     def dense_rate(
-        self,
-        states: np.ndarray,
-        thrust: np.ndarray,
-        mass: np.ndarray,
-        drag_k: float,
-        wind_vertical: float,
+        self, states: np.ndarray, thrust: np.ndarray, mass: np.ndarray, drag_vertical: np.ndarray
     ) -> np.ndarray:
         return np.zeros(len(mass))
 

@@ -102,7 +102,7 @@ class BucketRelease(ReleaseDefaults):
     def flight_rate(
         cls, par: Mapping[str, Any], x: list, thrust: Any, mass: Any, payload: Any
     ) -> Any:
-        g_f = ca.fmax(felt_gravity(x, thrust, mass, par["k_drag"], par["wind_vertical"]), 0.0)
+        g_f = ca.fmax(felt_gravity(x, thrust, mass, par["drag_vertical"]), 0.0)
         return par["hole_area"] * ca.sqrt(2.0 * g_f * par["rho_f"] * payload / par["base_area"])
 
     def outflow_time_scale(self, payload_kg: np.ndarray, planned_kg: float) -> np.ndarray:
@@ -125,14 +125,9 @@ class BucketRelease(ReleaseDefaults):
         return vehicle_mass_kg + a * a
 
     def dense_rate(
-        self,
-        states: np.ndarray,
-        thrust: np.ndarray,
-        mass: np.ndarray,
-        drag_k: float,
-        wind_vertical: float,
+        self, states: np.ndarray, thrust: np.ndarray, mass: np.ndarray, drag_vertical: np.ndarray
     ) -> np.ndarray:
-        g_f = felt_gravity(list(states.T), thrust, mass, drag_k, wind_vertical, ops=np)
+        g_f = felt_gravity(list(states.T), thrust, mass, drag_vertical, ops=np)
         rate = bucket_sqrt_rate(
             self.hole_area_m2, self.base_area_m2, self.fluid_density_kg_per_m3, g_f, ops=np
         )

@@ -89,12 +89,7 @@ class PumpRelease(ReleaseDefaults):
         return left, left
 
     def dense_rate(
-        self,
-        states: np.ndarray,
-        thrust: np.ndarray,
-        mass: np.ndarray,
-        drag_k: float,
-        wind_vertical: float,
+        self, states: np.ndarray, thrust: np.ndarray, mass: np.ndarray, drag_vertical: np.ndarray
     ) -> np.ndarray:
         return np.full(len(mass), -self.flow_kg_per_s)
 
