@@ -50,6 +50,7 @@ MATHS_MODULES = (
 the cache key)."""
 FLIGHT_MODULES = (
     "compiled/flights.py",
+    "model/airframe.py",
     "model/dynamics.py",
     "model/release/__init__.py",
     "model/release/base.py",

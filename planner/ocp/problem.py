@@ -311,9 +311,13 @@ class DropProblem:
         return total / m_p
 
     def clearance_rows(self) -> list:
-        """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0."""
+        """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0; and at t_f the
+        clearance not shrinking, h' = v_z - v_x (x_T . r) >= 0, so that levelling off
+        after the plan does not fly into rising terrain (climbing, v_z >= 0, is not
+        enough on a slope; on level ground it is the same)."""
         rise, h_min = self.vehicle.plane.rise, self.par.h_min
-        return [x[2] - x[0] * rise - h_min for x in self.X]
+        _, vx, _, vz, _ = self.X[-1]
+        return [x[2] - x[0] * rise - h_min for x in self.X] + [vz - vx * rise]
 
     def envelope_rows(self) -> list:
         """The conventional drop's speed bound at every node: v_x^2 + v_z^2 <= v_nd^2, as
