@@ -1,15 +1,18 @@
 """A plan on one screen: what ``firedrop plan`` prints for a crew (the JSON is the record).
 
-Status and heading, the release, the verification and, when the plan has
-them, the risk figures (docs/risk.md): per loop and trigger the landing's mean
-and spread along and across the heading, CEP50 and CEP90, the clearance's 5th
-percentile and the ground-contact probability with its 95 % interval.
+The go/no-go verdict first (``plan.verdict``, one line per check), then status and
+heading, the release, the verification and, when the plan has them, the risk figures
+(docs/risk.md): per loop and trigger the landing's mean and spread along and across the
+heading, CEP50 and CEP90, the clearance's 5th percentile and the ground-contact
+probability with its 95 % interval.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import Any
+
+from flight.verdict import verdict
 
 LOOPS = (
     ("open_loop", "open loop, clock"),
@@ -19,15 +22,23 @@ LOOPS = (
 """The risk's loops in print order, with their labels."""
 
 
+def go_word(plan: Mapping[str, Any]) -> str:
+    """GO or NO-GO: the plan's verdict (worked out from the plan when it has none)."""
+    decided = plan.get("verdict") or verdict(plan)
+    return "GO" if decided["go"] else "NO-GO"
+
+
 def plan_line(name: str, plan: Mapping[str, Any]) -> str:
-    """One line per plan: status, heading, release, miss, clearance and solve time."""
+    """One line per plan: verdict, status, heading, release, miss, clearance and solve time."""
     solver = plan.get("solver") or {}
     took = f"solved in {solver['wall_ms'] / 1e3:.2f} s" if "wall_ms" in solver else ""
+    word = go_word(plan)
     if plan["status"] != "optimal":
-        return f"{name}: {plan['status']} ({plan.get('reason')})" + (f", {took}" if took else "")
+        failed = f"{name}: {word}, {plan['status']} ({plan.get('reason')})"
+        return failed + (f", {took}" if took else "")
     release, check = plan["release"], plan.get("verification") or {}
     parts = [
-        f"{name}: optimal",
+        f"{name}: {word}, optimal",
         f"heading {plan['heading_deg']:.1f} deg",
         f"release at {release['time_s']:.2f} s {release['height_above_terrain_m']:.1f} m up",
     ]
@@ -41,10 +52,12 @@ def plan_line(name: str, plan: Mapping[str, Any]) -> str:
 
 def plan_summary(name: str, plan: Mapping[str, Any]) -> str:
     """The summary of ``plan`` (a ``schemas.Plan`` as a dict), headed by ``name``."""
-    lines = [f"{name}: {plan['status']}" + _headline(plan)]
+    lines = [f"{name}: {go_word(plan)}, {plan['status']}" + _headline(plan)]
     if plan["status"] != "optimal":
         lines.append(f"  {plan.get('reason')}")
         return "\n".join(lines)
+    reasons = (plan.get("verdict") or verdict(plan))["reasons"]
+    lines += [f"  {'verdict' if i == 0 else '':11} {r}" for i, r in enumerate(reasons)]
     lines += _release_lines(plan)
     risk = plan.get("risk")
     lines += risk_lines(risk) if risk else [f"  risk        {_no_risk(plan)}"]

@@ -22,10 +22,12 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
 
     The MRS trajectory loader reads ``x,y,z,heading`` at one fixed dt; an
     extra row at t_rel would shift every later sample, so the release time
-    (and its fractional sample index) travel here.
+    (and its fractional sample index) travel here, and so does the plan's verdict (the
+    ROS 1 loader refuses a comment line).
     """
     from flight.events import event_times
     from flight.samples import resample
+    from flight.verdict import of_plan
 
     samples = resample(plan, dt, max_samples)
     t0 = float(samples.t_s[0])
@@ -37,6 +39,7 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
         {
             "format": "firedrop-mrs-meta/1",
             "plan_id": plan.get("id"),
+            "verdict": of_plan(plan),
             "dt_s": dt,
             "samples": len(samples),
             "start_time_s": t0,

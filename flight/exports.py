@@ -38,6 +38,7 @@ from flight.samples import (
     rounded,
     target_of,
 )
+from flight.verdict import comment_line, of_plan
 
 FORMATS = (
     "json",
@@ -77,6 +78,7 @@ def trajectory_json(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 2
     document = {
         "format": "firedrop-trajectory/1",
         "plan_id": plan.get("id"),
+        "verdict": of_plan(plan),
         "status": plan.get("status"),
         "frame": "ENU metres about the target on the ground: x east, y north, z up",
         "geodetic": lla.describe() if lla is not None else None,
@@ -194,6 +196,19 @@ def qgc_plan(
     return qgc_plan_file(plan, vehicle, mission)
 
 
+COMMENTED_FORMATS = (
+    "csv",
+    "px4",
+    "px4_setpoints",
+    "ardupilot_guided",
+    "px4_params",
+    "ardupilot_params",
+)
+"""Formats whose readers take ``#`` lines as comments: the verdict is their first line.
+JSON formats carry it as a field (json, mrs_meta; qgc in its ``firedrop`` object); the
+MRS loader's lines and the ``.waypoints`` file take no comment (docs/service.md)."""
+
+
 def export(
     plan: dict[str, Any],
     fmt: str,
@@ -205,8 +220,21 @@ def export(
     """Dispatch on the format name (one of ``FORMATS``).
 
     ``vehicle`` is the qgc MAV_TYPE name; ``mission`` (heights, takeoff, land)
-    shapes the qgc and ardupilot_waypoints missions.
+    shapes the qgc and ardupilot_waypoints missions. The plan's go/no-go verdict heads
+    every format that can carry it (:data:`COMMENTED_FORMATS`, and the JSON ones' field).
     """
+    text = _export(plan, fmt, dt, max_samples, vehicle, mission)
+    return comment_line(plan) + text if fmt in COMMENTED_FORMATS else text
+
+
+def _export(
+    plan: dict[str, Any],
+    fmt: str,
+    dt: float,
+    max_samples: int,
+    vehicle: str | None,
+    mission: MissionOptions | None,
+) -> str:
     if fmt == "json":
         return trajectory_json(plan, dt, max_samples)
     if fmt == "csv":

@@ -46,7 +46,7 @@ from planner.replan.closed_loop import assess_replanning
 from planner.replan.previous import Previous, state_in_plane, time_along
 from planner.replan.warm import resolve
 from planner.report.result import PlanResult, SolverFigures
-from planner.report.verify import FAILURE_STEPS
+from planner.report.verify import FAILURE_STEPS, verify
 from planner.safety.conventional import plan_conventional
 from planner.safety.failsafe_limit import LIMIT_BUDGET_S, largest_payload
 from planner.safety.risk_bound import risk_bounded
@@ -224,8 +224,10 @@ class Planner:
 
         result = risk_bounded(quiet, plan_once, deadline)
         if result.manoeuvre is not None:
-            # Reported as the real vehicle flies it: the request's clearance and thrust.
-            result.manoeuvre = replace(result.manoeuvre, scenario=scenario)
+            # Reported as the real vehicle flies it: the request's clearance and thrust (so
+            # the re-flight levels off on the whole usable thrust, as the Monte Carlo does).
+            result.manoeuvre = result.manoeuvre.with_scenario(scenario)
+            result.verification = verify(result.manoeuvre, self._flights)
             plan_risk(result, Budget(deadline), self._risk_cost)
             assess_replanning(self, result, Budget(deadline))
         # The request as asked: the backed-off clearance and thrust are the plan's own.

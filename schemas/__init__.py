@@ -82,9 +82,11 @@ from schemas._service import (
     Readiness,
     WorkerStatus,
 )
+from schemas._verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, Verdict, VerdictSettings
 
 __all__ = [
     "DEFAULT_PLUME_HEIGHT_M",
+    "DEFAULT_MAX_GROUND_CONTACT_PROBABILITY",
     "FIRE_MARGIN_M",
     "ConventionalPlan",
     "ConventionalSettings",
@@ -147,6 +149,8 @@ __all__ = [
     "TrajectorySample",
     "Vehicle",
     "VehicleState",
+    "Verdict",
+    "VerdictSettings",
     "Verification",
     "Weights",
     "Wind",

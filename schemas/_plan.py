@@ -12,6 +12,7 @@ from schemas._flight_stacks import FlightStackLimits
 from schemas._request import PlanRequest
 from schemas._risk import Risk
 from schemas._trajectory import StageName, TrajectorySample
+from schemas._verdict import Verdict
 
 PlanStatus = Literal["optimal", "infeasible", "solver_failed"]
 
@@ -173,6 +174,11 @@ class SafetyRound(Output):
     ground_contact_upper: float = Field(
         description="One-sided Wilson upper bound of the ground-contact share at `confidence`"
     )
+    stuck_payload_survives: bool | None = Field(
+        None,
+        description="With safety.failsafe = stuck_payload as well: whether this round's "
+        "stuck-payload branch, re-flown in the truth model, keeps off the terrain",
+    )
 
 
 class SafetyReport(Output):
@@ -220,6 +226,11 @@ class Plan(Output):
         description="optimal, infeasible or solver_failed (then `reason` says why)"
     )
     reason: str | None = Field(None, description="Why it is not optimal, in words")
+    verdict: Verdict | None = Field(
+        None,
+        description="Go or no-go under request.verdict's thresholds, with a reason per check "
+        "(set where the plan is finished: every stored or written plan has one)",
+    )
     request: PlanRequest = Field(description="The request as validated, every default filled in")
     heading_deg: float | None = Field(
         None, description="Heading of the approach, compass degrees clockwise from north"

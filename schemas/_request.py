@@ -13,6 +13,7 @@ from pydantic_core import PydanticCustomError
 from schemas._base import Strict, Vec3
 from schemas._exposure import ConventionalSettings, FireZone
 from schemas._risk import NO_RISK, RiskSettings, TruthModel, Uncertainty
+from schemas._verdict import VerdictSettings
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
 
@@ -24,7 +25,7 @@ DEFAULT_MAX_PITCH_RATE_DEG_PER_S = 220.0
 """PX4's MC_PITCHRATE_MAX default (src/modules/mc_att_control/mc_att_control_params.c):
 the attitude controller's pitch-rate limit in every mode but acro."""
 
-DEFAULT_DRAG_MODEL: Literal["per_axis", "vector"] = "per_axis"
+DEFAULT_DRAG_MODEL: Literal["per_axis", "vector"] = "vector"
 """The planning model's drag (bench/README.md, "Planning with eq. 2": which flies best in
 the truth model)."""
 
@@ -370,6 +371,10 @@ class PlanRequest(Strict):
         default_factory=TruthModel,
         description="The vehicle the verification and the Monte Carlo fly: eq. 2's drag, "
         "the motors' lag, the attitude authority and the pitch-rate limit, each switchable",
+    )
+    verdict: VerdictSettings = Field(
+        default_factory=VerdictSettings,
+        description="The thresholds of the plan's go/no-go verdict (plan.verdict)",
     )
     fire_zone: FireZone = Field(
         default_factory=FireZone,

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from firedrop.summary import LOOPS, plan_line, plan_summary
+from flight.finish import finish
 from planner import Planner
 
 REQUEST = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
@@ -16,7 +17,7 @@ REQUEST = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
 def plan() -> dict:
     result = Planner(helper=False).plan({**REQUEST, "risk": {"samples": 80, "seed": 4}})
     assert result.status == "optimal"
-    return result.to_dict()
+    return finish(result.to_dict())
 
 
 def _row(text: str, label: str) -> str:
@@ -25,7 +26,14 @@ def _row(text: str, label: str) -> str:
 
 def test_the_summary_shows_each_loops_dispersion_cep_and_contact_probability(plan):
     text = plan_summary("ball.json", plan)
-    assert text.startswith("ball.json: optimal, heading 0.0 deg")
+    word = "GO" if plan["verdict"]["go"] else "NO-GO"
+    assert text.startswith(f"ball.json: {word}, optimal, heading 0.0 deg")
+    # The verdict first: one line per check, before the release.
+    lines = text.splitlines()
+    assert lines[1].split()[0] == "verdict"
+    assert lines.index(next(x for x in lines if "release" in x.split()[:1])) > len(
+        plan["verdict"]["reasons"]
+    )
     assert "80 samples, seed 4" in text
     for key, label in LOOPS:
         f = plan["risk"][key]
@@ -42,7 +50,7 @@ def test_a_plan_without_risk_says_so_and_a_failed_one_says_why(plan):
     quiet = {k: v for k, v in plan.items() if k != "risk"}
     assert "not assessed" in plan_summary("x", quiet)
     failed = {"status": "infeasible", "reason": "cannot hover", "heading_deg": None}
-    assert plan_summary("x", failed) == "x: infeasible\n  cannot hover"
+    assert plan_summary("x", failed) == "x: NO-GO, infeasible\n  cannot hover"
 
 
 def test_firedrop_plan_prints_the_summary_next_to_the_files(tmp_path):

@@ -38,6 +38,7 @@ from flight.missions.mission import (
     build_mission,
 )
 from flight.samples import ExportError
+from flight.verdict import of_plan
 
 __all__ = [
     "GRIPPER_ACTION_RELEASE",
@@ -172,6 +173,7 @@ def qgc_plan(
         "rallyPoints": {"points": [], "version": 2},
         "firedrop": {
             "plan_id": plan.get("id"),
+            "verdict": of_plan(plan),
             "release_time_s": release.get("time_s"),
             "heights": mission.heights,
             "home": "ground below the entry point",

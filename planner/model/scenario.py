@@ -136,6 +136,17 @@ class ConventionalSettings:
 
 
 @dataclass(frozen=True)
+class VerdictSettings:
+    """The go/no-go verdict's thresholds (``schemas.VerdictSettings``): carried to the plan,
+    where ``flight.finish`` reads them; the planner itself does not."""
+
+    max_ground_contact_probability: float = schemas.DEFAULT_MAX_GROUND_CONTACT_PROBABILITY
+    require_stuck_payload_survival: bool | None = None
+    require_flight_stack: str | None = None
+    max_cep90_m: float | None = None
+
+
+@dataclass(frozen=True)
 class Target:
     """The target's geodetic position (``schemas.GeodeticPoint``): WGS84 latitude and
     longitude, and its ground's height ``alt_m`` above the ``alt_datum``."""
@@ -165,6 +176,7 @@ class Scenario:
     risk: RiskSettings = field(default_factory=RiskSettings)
     fire_zone: FireZone = field(default_factory=FireZone)
     conventional: ConventionalSettings = field(default_factory=ConventionalSettings)
+    verdict: VerdictSettings = field(default_factory=VerdictSettings)
     target: Target | None = None
     name: str | None = None
     """The operator's name for the plan, carried through."""
@@ -207,6 +219,7 @@ class Scenario:
             risk=_plain(RiskSettings, request.risk),
             fire_zone=_plain(FireZone, request.fire_zone),
             conventional=_plain(ConventionalSettings, request.conventional),
+            verdict=_plain(VerdictSettings, request.verdict),
             target=None if request.target is None else _plain(Target, request.target),
             name=request.name,
         )

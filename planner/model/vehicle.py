@@ -33,7 +33,7 @@ class Vehicle:
     pitch_gain_per_s: float = 4.0
     min_thrust_fraction: float = 0.12
     max_pitch_rate_deg_per_s: float = 220.0
-    drag_model: str = "per_axis"
+    drag_model: str = "vector"
 
     @property
     def usable_thrust_n(self) -> float:

@@ -64,6 +64,9 @@ class Manoeuvre:
     fall_time: float
     cost: float
     failsafe: Manoeuvre | None = None
+    usable_thrust: float = float("nan")
+    """f_th bar as the plan was solved with (N): a risk-bounded round's reduced one stays
+    the plan's when the manoeuvre is reported with the request's scenario."""
 
     @classmethod
     def from_solution(
@@ -130,8 +133,15 @@ class Manoeuvre:
             thrust_limit=float(thrust_limit),
             fall_time=float(parts["t_ff"][0]),
             cost=cost,
+            usable_thrust=v.usable_thrust_n,
         )
         return replace(nominal, failsafe=_branch(nominal, parts)) if shape.failsafe else nominal
+
+    def with_scenario(self, scenario: Scenario) -> Manoeuvre:
+        """This plan, and its branch, reported with ``scenario`` (a risk-bounded round's
+        plan with the request's own clearance and thrust; the solve's limits stay)."""
+        branch = None if self.failsafe is None else replace(self.failsafe, scenario=scenario)
+        return replace(self, scenario=scenario, failsafe=branch)
 
     @property
     def intervals(self) -> int:
@@ -203,7 +213,7 @@ class Manoeuvre:
         (:attr:`thrust_limit` with eq. 13)."""
         if not self.drag_vector:
             return np.full(len(states), self.thrust_limit)
-        f = self.scenario.vehicle.usable_thrust_n
+        f = self.usable_thrust
         drag = self.crosswind_drag_n(states)
         return np.sqrt(np.maximum(f * f - drag * drag, 1e-9))
 

@@ -105,8 +105,14 @@ def draw_samples(
     rng: np.random.Generator,
     navigation: bool = True,
 ) -> Draws:
-    """The draws both loops fly (the closed loop's grid sets the estimate's noise)."""
+    """The draws both loops fly (the closed loop's grid sets the estimate's noise and the
+    gusts' span: a failsafe plan's stuck flights may fly the longer grid of its branch)."""
     grid = step_grid(plan, CLOSED_LOOP_STEPS)
+    if plan.failsafe is not None:
+        actuator = plan.scenario.payload.release.actuator
+        delay = uncertainty.stuck_detection_delay_s(actuator)
+        stuck = stuck_grid(plan, CLOSED_LOOP_STEPS, delay)
+        grid = max(grid, stuck, key=lambda g: (g.steps, g.final_time))
     return draw(plan, grid, uncertainty, samples, rng, navigation=navigation)
 
 

@@ -106,15 +106,16 @@ def risk_bounded(
         if result.status != "optimal" or result.manoeuvre is None:
             break
         # Flown as the real vehicle: the true clearance limit and the tracker's full thrust.
-        flown = replace(result.manoeuvre, scenario=scenario)
+        flown = result.manoeuvre.with_scenario(scenario)
         outcomes = monte_carlo(flown, uncertainty, samples, scenario.risk.seed + index)
         clearance = outcomes.closed_loop.min_clearance
         contacts = int((clearance < 0.0).sum())
         upper = upper_bound(contacts, samples, confidence)
-        rounds.append(_round(backoff, result, contacts, samples, upper))
-        if best is None or upper < best[0]:
+        survives = branch_survives(scenario, result)
+        rounds.append(_round(backoff, result, contacts, samples, upper, survives))
+        if survives is not False and (best is None or upper < best[0]):
             best = (upper, result)
-        if upper <= bound or time.perf_counter() + ROUND_S > deadline:
+        if (upper <= bound and survives is not False) or time.perf_counter() + ROUND_S > deadline:
             break
         shortfall = max(0.0, -float(np.quantile(clearance, bound)))
         backoff = Backoff(
@@ -124,8 +125,23 @@ def risk_bounded(
     return _answer(scenario, result, best, rounds, bound, confidence, samples)
 
 
+def branch_survives(scenario: Scenario, result: PlanResult) -> bool | None:
+    """With both guards (``safety.failsafe = "stuck_payload"`` too): whether the round's
+    stuck-payload branch, re-flown in the truth model, keeps off the terrain; None without
+    the failsafe. The re-flight levels off on the round's reduced thrust: if the branch
+    survives that, it survives the vehicle's whole usable thrust."""
+    if not scenario.safety.stuck_payload:
+        return None
+    return result.verification is not None and not result.verification.failure_hits_terrain
+
+
 def _round(
-    backoff: Backoff, result: PlanResult, contacts: int, samples: int, upper: float
+    backoff: Backoff,
+    result: PlanResult,
+    contacts: int,
+    samples: int,
+    upper: float,
+    survives: bool | None,
 ) -> dict[str, Any]:
     """One round's record: the tightening, the plan's cost and the risk it reached."""
     manoeuvre = result.manoeuvre
@@ -137,6 +153,7 @@ def _round(
         "ground_contacts": contacts,
         "samples": samples,
         "ground_contact_upper": upper,
+        "stuck_payload_survives": survives,
     }
 
 
@@ -163,14 +180,39 @@ def _answer(
     chosen.safety = report
     if met:
         return chosen
-    reached = "no plan" if best is None else f"at best {best[0]:.2g} (upper bound)"
     chosen.status = "infeasible"
     chosen.manoeuvre = chosen.verification = chosen.footprint = chosen.raw = None
     chosen.risk = None
-    chosen.reason = (
-        f"no plan keeps the ground-contact probability at or below {bound:g} at "
-        f"{confidence:.0%} confidence: {reached} after {len(rounds)} round(s) of clearance "
-        "back-off and thrust reserve; a lighter payload, a higher start, a lower "
-        "minimum clearance or a longer deadline_s would help"
-    )
+    chosen.reason = _missed(scenario, last, best, rounds, bound, confidence)
     return chosen
+
+
+def _missed(
+    scenario: Scenario,
+    last: PlanResult,
+    best: tuple[float, PlanResult] | None,
+    rounds: list[dict[str, Any]],
+    bound: float,
+    confidence: float,
+) -> str:
+    """Why no round met the guards, the best reached and what would help, in words."""
+    both = scenario.safety.stuck_payload
+    if not rounds:
+        what = "no round planned"
+        if last.reason:
+            what += f" ({last.reason})"
+    else:
+        lowest = min(r["ground_contact_upper"] for r in rounds)
+        what = f"at best {lowest:.2g} (upper bound) after {len(rounds)} round(s)"
+        if both and not any(r["stuck_payload_survives"] for r in rounds):
+            what += "; and no round's stuck-payload branch kept off the terrain"
+        elif both and best is not None:
+            what = f"at best {best[0]:.2g} (upper bound) with a branch that survives"
+    guards = "and survives a stuck payload " if both else ""
+    return (
+        f"no plan keeps the ground-contact probability at or below {bound:g} at "
+        f"{confidence:.0%} confidence {guards}after clearance back-off and thrust reserve: "
+        f"{what}; a lighter payload, a higher start, a looser bound (a larger "
+        "safety.max_ground_contact_probability), a lower minimum clearance or a longer "
+        "deadline_s would help"
+    )

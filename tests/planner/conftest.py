@@ -1,6 +1,7 @@
 """Shared planner fixtures: one compiled planner per test session, the paper's plan."""
 
 import pytest
+from planning_model import in_planning_model
 
 from planner import Planner
 from planner.report.manoeuvre import Manoeuvre
@@ -37,3 +38,9 @@ def paper_result(planner: Planner):
 @pytest.fixture(scope="session")
 def paper_plan(paper_result) -> Manoeuvre:
     return paper_result.manoeuvre
+
+
+@pytest.fixture(scope="session")
+def paper_planning_plan(paper_plan) -> Manoeuvre:
+    """The paper's plan flown in its planning model."""
+    return in_planning_model(paper_plan)

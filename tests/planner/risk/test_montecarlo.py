@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from planning_model import in_planning_model
 
 from planner.compiled.flights import Flights
 from planner.report.verify import verify
@@ -14,12 +15,12 @@ from planner.sim.mass import release_law
 
 
 @pytest.fixture(scope="module")
-def verification(paper_plan):
-    return verify(paper_plan, Flights())
+def verification(paper_planning_plan):
+    return verify(paper_planning_plan, Flights())
 
 
-def test_no_uncertainty_flies_the_nominal_plan(paper_plan, verification):
-    result = monte_carlo(paper_plan, Uncertainty.none(), samples=4, seed=1)
+def test_no_uncertainty_flies_the_nominal_plan(paper_planning_plan, verification):
+    result = monte_carlo(paper_planning_plan, Uncertainty.none(), samples=4, seed=1)
     for outcomes in (result.open_loop, result.closed_loop, result.closed_loop_time_trigger):
         # The plan lands its payload on the target (verify: about 1 mm).
         assert np.abs(outcomes.along).max() < 0.03
@@ -29,19 +30,31 @@ def test_no_uncertainty_flies_the_nominal_plan(paper_plan, verification):
         assert (outcomes.stuck_crash == verification.failure_hits_terrain).all()
 
 
-def test_open_loop_flight_without_uncertainty_passes_through_the_plans_nodes(paper_plan):
-    grid = step_grid(paper_plan, 1)
-    draws = draw(paper_plan, grid, Uncertainty.none(), 1, np.random.default_rng(0))
+def test_the_truth_models_re_flight_and_monte_carlo_agree(paper_plan):
+    # Both fly the truth model (eq. 2, the motors' lag, the authority and the rate limit):
+    # the open loop without uncertainty lands where verify's fine re-flight lands.
+    checked = verify(paper_plan, Flights())
+    result = monte_carlo(paper_plan, Uncertainty.none(), samples=2, seed=1, closed_loop=False)
+    assert np.abs(result.open_loop.along - checked.impact_px).max() < 0.1
+    assert np.abs(result.open_loop.min_clearance - checked.min_clearance_m).max() < 0.1
+
+
+def test_open_loop_flight_without_uncertainty_passes_through_the_plans_nodes(
+    paper_planning_plan,
+):
+    plan = paper_planning_plan
+    grid = step_grid(plan, 1)
+    draws = draw(plan, grid, Uncertainty.none(), 1, np.random.default_rng(0))
     flown = fly(
         grid,
-        release_law(paper_plan),
-        paper_plan.states[0],
+        release_law(plan),
+        plan.states[0],
         draws,
         np.zeros(1, int),
         np.full(1, TIME),
         record=True,
     )
-    assert np.abs(flown.path[:, :5, 0] - paper_plan.states).max() < 1e-5
+    assert np.abs(flown.path[:, :5, 0] - plan.states).max() < 1e-5
 
 
 def test_same_seed_same_figures_different_seed_different(paper_plan):
@@ -62,7 +75,9 @@ def test_the_tracker_shrinks_the_dispersion_of_the_same_samples(paper_plan):
     )
     result = monte_carlo(paper_plan, u, samples=120, seed=2)
     open_std = result.open_loop.along.std()
-    assert result.closed_loop_time_trigger.along.std() < 0.9 * open_std
+    # In the truth model: the motors' lag, which the tracker's model leaves out, costs it a
+    # part of its gain on the clock (0.85 of the open loop's spread in the planning model).
+    assert result.closed_loop_time_trigger.along.std() < 0.95 * open_std
     assert result.closed_loop.along.std() < 0.5 * open_std
     assert (
         np.hypot(result.closed_loop.along, result.closed_loop.across).mean()
@@ -134,8 +149,9 @@ def test_gradual_release_without_uncertainty_lands_where_verify_lands(planner, m
         }
     )
     assert result.status == "optimal", result.reason
-    checked = verify(result.manoeuvre, Flights())
-    mc = monte_carlo(result.manoeuvre, Uncertainty.none(), samples=2, seed=1)
+    plan = in_planning_model(result.manoeuvre)
+    checked = verify(plan, Flights())
+    mc = monte_carlo(plan, Uncertainty.none(), samples=2, seed=1)
     for outcomes in (mc.open_loop, mc.closed_loop, mc.closed_loop_time_trigger):
         assert np.abs(outcomes.along - checked.impact_px).max() < 0.03
         assert np.abs(outcomes.centroid_along - checked.centroid_px).max() < 0.03
@@ -149,15 +165,19 @@ def test_gradual_release_without_uncertainty_lands_where_verify_lands(planner, m
     }
 
 
-def test_without_uncertainty_the_clearance_band_is_the_plans_own_clearance(paper_plan):
-    result = monte_carlo(paper_plan, Uncertainty.none(), samples=3, seed=1)
-    rise = float(paper_plan.plane.rise)
-    nominal = paper_plan.states[:, 2] - rise * paper_plan.states[:, 0]  # eq. 18 on the track
+def test_without_uncertainty_the_clearance_band_is_the_plans_own_clearance(paper_planning_plan):
+    plan = paper_planning_plan
+    result = monte_carlo(plan, Uncertainty.none(), samples=3, seed=1)
+    rise = float(plan.plane.rise)
+    nominal = plan.states[:, 2] - rise * plan.states[:, 0]  # eq. 18 on the track
+    nodes = len(plan.node_times)
     for outcomes in (result.open_loop, result.closed_loop, result.closed_loop_time_trigger):
         band = assess_band(outcomes)
-        assert np.allclose(band["time_s"], paper_plan.node_times, atol=1e-4)
-        assert np.abs(np.array(band["p05_m"]) - nominal).max() < 0.02
-        assert np.abs(np.array(band["p50_m"]) - nominal).max() < 0.02
+        # The plan's nodes, then the pull-out's tail after t_f while a flight is not safe.
+        assert np.allclose(band["time_s"][:nodes], plan.node_times, atol=1e-4)
+        assert (np.array(band["time_s"][nodes:]) > plan.final_time).all()
+        assert np.abs(np.array(band["p05_m"][:nodes]) - nominal).max() < 0.02
+        assert np.abs(np.array(band["p50_m"][:nodes]) - nominal).max() < 0.02
 
 
 def test_the_band_sits_above_the_least_clearance_quantile_and_in_order(paper_plan):
