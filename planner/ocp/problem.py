@@ -65,6 +65,8 @@ KEEP_OUT_EDGE_M = 0.25
 KEEP_OUT_OFFSET = 5.0
 """The step's centre lies this many widths outside the radius: at the radius itself it
 asks for 99.3 % of the plume height (the step is conservative by 1.25 m outward)."""
+TERMINAL_RISE_EPS = 1e-3
+"""The smooth max(x_T . r, 0) of the terminal row's terrain rise."""
 KEEP_OUT_ABS_EPS_M2 = 1e-4
 """m^2: |p_x| is taken as sqrt(p_x^2 + eps), smooth through the target's vertical."""
 
@@ -311,13 +313,19 @@ class DropProblem:
         return total / m_p
 
     def clearance_rows(self) -> list:
-        """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0; and at t_f the
-        clearance not shrinking, h' = v_z - v_x (x_T . r) >= 0, so that levelling off
-        after the plan does not fly into rising terrain (climbing, v_z >= 0, is not
-        enough on a slope; on level ground it is the same)."""
+        """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0; and at t_f
+        climbing with the clearance not shrinking, v_z >= 0 and h' = v_z - v_x (x_T . r) >=
+        0, so that levelling off after the plan does not fly into rising terrain.
+
+        As one row, ``v_z - v_x max(x_T . r, 0) >= 0``: with v_x >= 0 at t_f (a bound) the
+        two are the same (uphill h' >= 0 gives v_z >= 0, downhill v_z >= 0 gives h' >= 0),
+        and two rows that coincide on level ground would make the active set degenerate
+        (the re-plan's Newton steps could not solve it). The max is smooth (within 5e-4 of
+        x_T . r where the heading runs along the contour)."""
         rise, h_min = self.vehicle.plane.rise, self.par.h_min
         _, vx, _, vz, _ = self.X[-1]
-        return [x[2] - x[0] * rise - h_min for x in self.X] + [vz - vx * rise]
+        uphill = 0.5 * (rise + ca.sqrt(rise * rise + TERMINAL_RISE_EPS**2))
+        return [x[2] - x[0] * rise - h_min for x in self.X] + [vz - vx * uphill]
 
     def envelope_rows(self) -> list:
         """The conventional drop's speed bound at every node: v_x^2 + v_z^2 <= v_nd^2, as
@@ -425,10 +433,9 @@ class DropProblem:
         lo = {name: np.full(s, -np.inf) for name, (_, s) in lay.blocks.items()}
         hi = {name: np.full(s, np.inf) for name, (_, s) in lay.blocks.items()}
         lo["X"][:, 4], hi["X"][:, 4] = -PITCH_LIMIT_RAD, PITCH_LIMIT_RAD
-        # Terminal box: past the target, moving forward, climbing.
+        # Terminal box: past the target, moving forward (climbing: a clearance row).
         lo["X"][-1, 0] = 0.0
         lo["X"][-1, 1] = 0.0
-        lo["X"][-1, 3] = 0.0
         lo["U"][:, 0], hi["U"][:, 0] = -PITCH_LIMIT_RAD, PITCH_LIMIT_RAD
         lo["U"][:, 1], hi["U"][:, 1] = 0.0, 1.0
         for index, (name, count) in enumerate(shape.stages):

@@ -55,6 +55,14 @@ def multipliers(
     lam_g[clear.start : clear.start + n + 1] = grid.at_nodes(
         lam_g[clear.start : clear.start + n + 1, None]
     )[:, 0] * ((grid.t_rel - t_now) / grid.t_rel)
+    # The flight stack's rows of the approach's intervals (one per interval, at its start
+    # node): those of the old intervals the new ones span, as the controls' bounds.
+    for group in ("thrust_floor", "pitch_rate"):
+        rows = problem.g_slices[group]
+        if rows.stop - rows.start >= n:
+            lam_g[rows.start : rows.start + n] = lam_g[rows.start : rows.start + n][
+                grid.spanned
+            ].mean(axis=1)
     return lam_w, lam_g
 
 

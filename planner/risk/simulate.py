@@ -21,7 +21,7 @@ eq. 18 with the terrain extended across the track, h = p_z - (x_T . r) p_x -
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -80,12 +80,26 @@ class Flights:
 
     @classmethod
     def concatenate(cls, parts: list[Flights]) -> Flights:
-        """The columns of ``parts`` side by side, in order, as one flight's."""
-        return _joined(parts)
+        """The columns of ``parts`` side by side, in order, as one flight's (of one grid;
+        a shorter tail after t_f is held at its last clearance, as a safe flight's is)."""
+        tails = [p.tail_times if p.tail_times is not None else np.zeros(0) for p in parts]
+        longest = max(tails, key=len)
+        held = [
+            replace(p, clearance=_held(p.clearance, len(longest) - len(t)), tail_times=None)
+            for p, t in zip(parts, tails, strict=True)
+        ]
+        return replace(_joined(held), tail_times=longest)
 
     def take(self, columns: np.ndarray | slice) -> Flights:
         """These columns only, in this order."""
-        return _taken(self, columns)
+        return replace(_taken(replace(self, tail_times=None), columns), tail_times=self.tail_times)
+
+
+def _held(clearance: np.ndarray, rows: int) -> np.ndarray:
+    """``clearance`` (K, C) with its last row repeated ``rows`` more times."""
+    if rows <= 0:
+        return clearance
+    return np.concatenate([clearance, np.repeat(clearance[-1:], rows, axis=0)])
 
 
 def _joined(parts: list) -> Any:

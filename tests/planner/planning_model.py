@@ -15,3 +15,17 @@ def in_planning_model(plan: Manoeuvre) -> Manoeuvre:
     if branch is not None:
         branch = replace(branch, scenario=replace(branch.scenario, truth_model=planning))
     return replace(plan, scenario=replace(scenario, truth_model=planning), failsafe=branch)
+
+
+PLANNING_TRUTH = {
+    "drag": "vector",
+    "motor_time_constant_s": 0.0,
+    "authority_thrust_fraction": 0.0,
+    "pitch_rate_limit": False,
+}
+"""A request's truth_model that is the default plan's own model (eq. 2's drag, every
+other part off): its verification then checks the plan itself."""
+PAPER_TRUTH = {**PLANNING_TRUTH, "drag": "per_axis"}
+"""The same for a plan made with the paper's eq. 13."""
+PAPER_VEHICLE = {"drag_model": "per_axis"}
+"""The vehicle section of a plan in the paper's own planning model (eq. 13's drag)."""

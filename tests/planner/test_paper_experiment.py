@@ -3,16 +3,26 @@
 import math
 
 import pytest
+from planning_model import PAPER_TRUTH, PAPER_VEHICLE
 
 from planner import envelope_figures
 from schemas import Plan
 
 G = 9.80665
 EXPERIMENT = {
-    "vehicle": {"mass_kg": 3.02, "max_thrust_n": 51.0, "usable_thrust_fraction": 0.8},
+    "vehicle": {
+        "mass_kg": 3.02,
+        "max_thrust_n": 51.0,
+        "usable_thrust_fraction": 0.8,
+        **PAPER_VEHICLE,
+    },
     "payload": {"mass_kg": 0.85, "release": {"model": "immediate"}},
     "constraints": {"heading_deg": 0.0, "min_clearance_m": 3.0},
+    "truth_model": PAPER_TRUTH,
 }
+"""The paper's experiment in the paper's own planning model (eq. 13), re-flown in it: the
+paper's figures are its model's (with eq. 2, and flown in the truth model, see
+bench/README.md)."""
 
 
 @pytest.fixture(scope="module")

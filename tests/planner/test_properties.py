@@ -1,4 +1,5 @@
-"""Property tests over random feasible scenarios: every plan hits, clears and obeys eq. 13."""
+"""Property tests over random feasible scenarios: every plan hits, clears, obeys its drag
+model (eq. 2 by default) and the flight stack's limits."""
 
 import math
 
@@ -46,7 +47,18 @@ def scenarios(draw):
             "altitude_m": draw(st.floats(25.0, 40.0)),
         },
         "nodes": {"approach": 30, "release": 8, "recovery": 30},
+        # Re-flown in the planning model itself: these are the plan's own properties.
+        "truth_model": PLANNING_TRUTH,
     }
+
+
+PLANNING_TRUTH = {
+    "drag": "vector",
+    "motor_time_constant_s": 0.0,
+    "authority_thrust_fraction": 0.0,
+    "pitch_rate_limit": False,
+}
+"""The truth model with every part off but eq. 2's drag: the default plan's own model."""
 
 
 def _feasible(request) -> bool:
@@ -108,13 +120,13 @@ def _samples_obey_eq13(plan):
         # Position: dp/dt = v.
         assert np.allclose((pos[i + 1] - pos[i - 1]) / dt, vel[i], atol=0.002)
         m, theta = here["mass_kg"], here["pitch_rad"]
-        thrust = math.sqrt(max(here["thrust_n"] ** 2 - (K_DRAG * w_across**2) ** 2, 0.0))
-        ax = (
-            thrust * math.sin(theta) - K_DRAG * (along[i] - w_along) * abs(along[i] - w_along)
-        ) / m
-        az = (
-            thrust * math.cos(theta) - K_DRAG * (vel[i, 2] - w_up) * abs(vel[i, 2] - w_up)
-        ) / m - G
+        # Eq. 2: the drag k |v - w| (v - w) over the whole airspeed, the crosswind's too
+        # (the roll holds it: what is left of the thrust is in the plane, eq. 7).
+        air = np.array([along[i] - w_along, -w_across, vel[i, 2] - w_up])
+        speed = float(np.linalg.norm(air))
+        thrust = math.sqrt(max(here["thrust_n"] ** 2 - (K_DRAG * speed * air[1]) ** 2, 0.0))
+        ax = (thrust * math.sin(theta) - K_DRAG * speed * air[0]) / m
+        az = (thrust * math.cos(theta) - K_DRAG * speed * air[2]) / m - G
         where = f"t = {here['t_s']:.3f} s, {here['stage']}"
         assert (along[i + 1] - along[i - 1]) / dt == pytest.approx(ax, abs=0.02), where
         assert (vel[i + 1, 2] - vel[i - 1, 2]) / dt == pytest.approx(az, abs=0.02), where
@@ -122,3 +134,48 @@ def _samples_obey_eq13(plan):
         assert dtheta == pytest.approx(k_theta * (here["pitch_ref_rad"] - theta), abs=0.01), where
         checked += 1
     assert checked > len(s) // 3
+
+
+@st.composite
+def limited_scenarios(draw):
+    """Random scenarios on a small mesh, with or without the stuck-payload branch, and the
+    conventional drop planned too: every trajectory a plan carries."""
+    base = draw(scenarios())
+    base["nodes"] = {"approach": 14, "release": 4, "recovery": 14}
+    base["safety"] = {"failsafe": draw(st.sampled_from(["none", "stuck_payload"]))}
+    base["vehicle"] = {
+        "min_thrust_fraction": draw(st.floats(0.05, 0.3)),
+        "max_pitch_rate_deg_per_s": draw(st.floats(60.0, 300.0)),
+    }
+    base["risk"] = {"samples": 0}
+    return base
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(limited_scenarios())
+def test_no_sample_breaks_the_flight_stacks_thrust_floor_or_pitch_rate(planner, request_data):
+    assume(_feasible(request_data))
+    plan = planner.plan(request_data, max_wall_s=20.0).to_dict()
+    assume(plan["status"] == "optimal")
+    vehicle = plan["request"]["vehicle"]
+    floor = vehicle["min_thrust_fraction"] * vehicle["max_thrust_n"]
+    rate_max = math.radians(vehicle["max_pitch_rate_deg_per_s"])
+    k_theta = vehicle["pitch_gain_per_s"]
+    trajectories = [("plan", plan["trajectory"])]
+    if plan["failsafe_trajectory"] is not None:
+        trajectories.append(("branch", plan["failsafe_trajectory"]))
+    conventional = plan.get("conventional") or {}
+    if conventional.get("trajectory"):
+        trajectories.append(("conventional", conventional["trajectory"]))
+    for name, samples in trajectories:
+        thrust = np.array([p["thrust_n"] for p in samples])
+        pitch = np.array([p["pitch_rad"] for p in samples])
+        reference = np.array([p["pitch_ref_rad"] for p in samples])
+        t = np.array([p["t_s"] for p in samples])
+        # The solver's tolerance: 10 mN of thrust, 0.1 % of the rate.
+        assert thrust.min() >= floor - 0.01, (name, thrust.min(), floor)
+        # Eq. 6's rate at every sample, and the samples' own finite differences.
+        assert np.abs(k_theta * (reference - pitch)).max() <= rate_max * 1.001, name
+        fine = np.diff(t) > 1e-9
+        slope = np.abs(np.diff(pitch)[fine] / np.diff(t)[fine])
+        assert slope.max() <= rate_max * 1.001, name

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from planning_model import PAPER_VEHICLE
 
 import schemas
 from planner import Planner, outcome
@@ -32,6 +33,7 @@ HEADWIND = {
     "environment": {"wind": {"speed_mps": 8.0, "from_bearing_deg": 0.0}},
     "constraints": {"heading_deg": 0.0},
     "safety": {"failsafe": "stuck_payload"},
+    "vehicle": PAPER_VEHICLE,
 }
 """No stuck-payload-survivable plan exists (tests/planner/safety/test_failsafe.py)."""
 

@@ -131,7 +131,7 @@ def test_re_flight_steps_compiled_later_are_swapped_in(tmp_path, monkeypatch):
     on_library = flights.chain("pump", 4)
     assert on_library is not on_vm
     # Any inputs will do: the two must agree on them (a hover-ish state, mild inputs).
-    z0 = np.array([0.0, 30.0, 8.0, -2.0, 0.3, 1.0])
+    z0 = np.array([0.0, 30.0, 8.0, -2.0, 0.3, 1.0, 30.0])  # X, payload, the motors' thrust
     q = np.full(on_vm.function.size_in(1), 0.2)
     expected, got = on_vm.function(z0, q), on_library.function(z0, q)
     for a, b in zip(expected, got, strict=True):

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from planning_model import PLANNING_TRUTH
 
 from planner.model.release import BucketRelease, bucket_drain_time_s, bucket_outflow_kg_per_s
 from planner.report.trajectory import dense
@@ -14,7 +15,11 @@ HEADING_NORTH = {"heading_deg": 0.0}
 
 def _release_samples(planner, release):
     result = planner.plan(
-        {"payload": {"mass_kg": 0.85, "release": release}, "constraints": HEADING_NORTH}
+        {
+            "payload": {"mass_kg": 0.85, "release": release},
+            "constraints": HEADING_NORTH,
+            "truth_model": PLANNING_TRUTH,  # re-flown in the plan's own model
+        }
     )
     plan = result.to_dict()
     plan["_manoeuvre"] = result.manoeuvre

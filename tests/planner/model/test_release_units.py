@@ -14,6 +14,7 @@ import pytest
 
 import planner
 import schemas
+from planner.model.airframe import TruthModel
 from planner.model.dynamics import rk4_step
 from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
@@ -33,6 +34,7 @@ from planner.model.release import (
     release_model_class,
 )
 from planner.model.scenario import Constraints, Nodes, Payload, Scenario
+from planner.model.vehicle import Vehicle
 from planner.ocp.layout import ProblemShape
 from planner.ocp.parameters import BASE_PARAMETERS, OcpParameters
 from planner.report.trajectory import sample
@@ -117,6 +119,8 @@ def _scenario(release: ReleaseModel, nodes: Nodes | None = None) -> Scenario:
         payload=Payload(PAYLOAD_KG, release),
         constraints=Constraints(heading_deg=0.0),
         nodes=nodes or Nodes(),
+        # Re-flown in the plan's own model: the verification checks the model's maths.
+        truth_model=TruthModel.planning(Vehicle()),
     )
 
 

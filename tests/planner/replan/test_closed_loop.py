@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from planning_model import PLANNING_TRUTH
 
 import schemas
 from planner.replan.closed_loop import by_trigger, enu_state, replanning_monte_carlo
@@ -18,12 +19,15 @@ from planner.sim.payload_flight import Release
 PAPER_REQUEST = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
 
 
-def test_without_uncertainty_every_re_plan_keeps_the_drop_on_target(planner, paper_result):
+def test_without_uncertainty_every_re_plan_keeps_the_drop_on_target(planner):
+    # Flown in the plan's own model (no truth-model gap): re-planned from the exact state,
+    # every flight is the plan's.
+    result = planner.plan({**PAPER_REQUEST, "truth_model": PLANNING_TRUTH, "risk": {"samples": 0}})
     run = replanning_monte_carlo(
-        planner, paper_result, Uncertainty.none(), samples=2, seed=1, rate_hz=1.0
+        planner, result, Uncertainty.none(), samples=2, seed=1, rate_hz=1.0
     )
-    assert run.replans >= 2 * 2 and run.failed_replans == 0  # t_rel ~3.9 s: 3 re-plans each
-    verification = paper_result.verification
+    assert run.replans >= 2 * 2 and run.failed_replans == 0  # t_rel ~3.8 s: 3 re-plans each
+    verification = result.verification
     for outcomes in (run.replanning, run.replanning_time_trigger):
         assert np.abs(outcomes.along).max() < 0.05
         assert np.abs(outcomes.across).max() < 1e-6

@@ -12,6 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from planning_model import PAPER_TRUTH, PAPER_VEHICLE
 from scipy.integrate import solve_ivp
 
 import schemas
@@ -23,7 +24,14 @@ from planner.ocp.layout import ProblemShape
 from planner.ocp.problem import DropProblem
 from planner.safety.conventional import plan_conventional
 
-PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}, "risk": {"samples": 0}}
+PAPER = {
+    "payload": {"mass_kg": 0.85},
+    "constraints": {"heading_deg": 0.0},
+    "risk": {"samples": 0},
+    # The paper's planning model (eq. 13), re-flown in it: SciPy re-flies eq. 13 here.
+    "vehicle": PAPER_VEHICLE,
+    "truth_model": PAPER_TRUTH,
+}
 KEEP_OUT = {**PAPER, "fire_zone": {"keep_out": True}}
 
 

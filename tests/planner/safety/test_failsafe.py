@@ -10,6 +10,7 @@ import re
 
 import numpy as np
 import pytest
+from planning_model import PAPER_TRUTH, PAPER_VEHICLE
 from scipy.integrate import solve_ivp
 
 import schemas
@@ -19,11 +20,15 @@ from planner.ocp.layout import ProblemShape
 from planner.ocp.problem import DropProblem
 
 FAILSAFE = {"failsafe": "stuck_payload"}
-PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
+PAPER_MODEL = {"vehicle": PAPER_VEHICLE, "truth_model": PAPER_TRUTH}
+"""The paper's planning model (eq. 13), re-flown in it: these tests check the branch's maths
+against SciPy's eq. 13, and the paper's 7th flight crashes in it."""
+PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}, **PAPER_MODEL}
 HEADWIND = {
     "payload": {"mass_kg": 0.95},
     "environment": {"wind": {"speed_mps": 8.0, "from_bearing_deg": 0.0}},
     "constraints": {"heading_deg": 0.0},
+    **PAPER_MODEL,
 }
 """Into 8 m/s of headwind the loaded vehicle can barely fly level: its approach must
 sink, and with 0.95 kg no sink it can still arrest was found (the paper's dive is)."""

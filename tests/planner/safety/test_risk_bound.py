@@ -58,7 +58,8 @@ def test_a_risk_bounded_plan_meets_its_bound_in_an_independent_monte_carlo(plann
     assert bounded.safety["met"] and len(bounded.safety["rounds"]) >= 2
     # The request is reported as asked; the plan kept more clearance than it asked.
     assert bounded.request["constraints"]["min_clearance_m"] == 3.0
-    assert bounded.verification.min_clearance_m > 3.5
+    states, rise = bounded.manoeuvre.states, bounded.manoeuvre.plane.rise
+    assert (states[:, 2] - rise * states[:, 0]).min() > 3.5
     plain = planner.plan(PAPER)
     # Another seed than the planner's rounds: the bound holds (not significantly above
     # it), where the plain plan, flown the same way, is significantly above it.

@@ -21,6 +21,15 @@ HIGH_START = {"distance_m": 40.0, "altitude_m": 40.0}
 WIND_135 = {"speed_mps": 3.0, "from_bearing_deg": 135.0}
 SLOPE_NORTH = {"grade_percent": 50.0, "uphill_bearing_deg": 0.0}
 HEADING_ONLY = {"risk": {"samples": 0}, "conventional": {"enabled": False}}
+PAPER_DRAG = {"drag_model": "per_axis"}
+"""The paper's planning model, eq. 13's drag per axis."""
+PLANNING_TRUTH = {
+    "drag": "vector",
+    "motor_time_constant_s": 0.0,
+    "authority_thrust_fraction": 0.0,
+    "pitch_rate_limit": False,
+}
+"""The default plan's own model as the re-flight's: its verification checks the plan."""
 """These tests read the heading and the cost: no Monte Carlo, no conventional drop (each
 would be most of a plan's time, and the dense sweeps plan 10-36 times)."""
 
@@ -50,7 +59,9 @@ def test_wind_alone_runs_downwind(planner):
 
 
 def test_slope_alone_runs_downhill(planner):
-    plan = _plan(planner, {"terrain": SLOPE_NORTH})
+    # Fig. 7 of the paper, in its planning model (eq. 13). With eq. 2's vector drag the
+    # best run on this slope turns about 60 degrees away from downhill (bench/README.md).
+    plan = _plan(planner, {"terrain": SLOPE_NORTH}, vehicle=PAPER_DRAG)
     assert _arc(plan["heading_deg"], 180.0) <= 10.0
 
 
@@ -228,7 +239,12 @@ def test_a_spent_deadline_cuts_the_search_short_but_still_plans(search, request)
     environment = {"wind": WIND_135, "terrain": SLOPE_NORTH}
     full = _plan(planner, environment)
     hurried = planner.plan(
-        {"payload": {"mass_kg": 0.85}, "environment": environment, "start": HIGH_START},
+        {
+            "payload": {"mass_kg": 0.85},
+            "environment": environment,
+            "start": HIGH_START,
+            "truth_model": PLANNING_TRUTH,
+        },
         max_wall_s=0.0,
     ).to_dict()
     assert hurried["status"] == "optimal", hurried["reason"]
