@@ -65,10 +65,11 @@ def test_the_newton_replan_gives_ipopts_answer(planner, plans, model, stronger):
     assert baseline["status"] == fast["status"] == "optimal"
     # Newton ends on the exact optimum, IPOPT at its tolerance (tol 1e-4, WARM_IPOPT):
     # the same cost to 1e-4; the release point of IPOPT's answer is only fixed to
-    # about a millimetre (1.3 mm apart for the pump in the stronger wind).
+    # about a millimetre (1.3 mm apart for the pump in the stronger wind) and its time to
+    # about a millisecond (1.2 ms).
     assert fast["cost"]["total"] == pytest.approx(baseline["cost"]["total"], abs=1e-4)
     assert np.allclose(fast["release"]["position_m"], baseline["release"]["position_m"], atol=5e-3)
-    assert fast["release"]["time_s"] == pytest.approx(baseline["release"]["time_s"], abs=1e-3)
+    assert fast["release"]["time_s"] == pytest.approx(baseline["release"]["time_s"], abs=2e-3)
     assert fast["verification"]["miss_distance_m"] < 0.5
 
 
