@@ -196,17 +196,12 @@ def qgc_plan(
     return qgc_plan_file(plan, vehicle, mission)
 
 
-COMMENTED_FORMATS = (
-    "csv",
-    "px4",
-    "px4_setpoints",
-    "ardupilot_guided",
-    "px4_params",
-    "ardupilot_params",
-)
-"""Formats whose readers take ``#`` lines as comments: the verdict is their first line.
-JSON formats carry it as a field (json, mrs_meta; qgc in its ``firedrop`` object); the
-MRS loader's lines and the ``.waypoints`` file take no comment (docs/service.md)."""
+COMMENTED_FORMATS = ("px4_params", "ardupilot_params")
+"""Formats whose readers take ``#`` lines as comments (QGroundControl's ``.params``, Mission
+Planner's and MAVProxy's ``.parm``): the verdict is their first line. The JSON formats
+carry it as a field (json, mrs_meta; qgc in its ``firedrop`` object). CSV has no comments
+(a CSV reader takes a ``#`` line for the header), nor do the MRS loader's lines or the
+``.waypoints`` file: they carry none (docs/service.md, "Exports")."""
 
 
 def export(

@@ -139,10 +139,10 @@ def test_every_export_that_can_carry_the_verdict_leads_with_it():
     for fmt in COMMENTED_FORMATS:
         first = export(plan, fmt, 0.1, 1000).splitlines()[0]
         assert first.startswith("# firedrop verdict: NO-GO | PX4: MPC_Z_VEL_MAX_DN"), fmt
-    # A CSV reader that skips the comment reads the columns as before.
-    text = export(plan, "csv", 0.1, 1000)
-    rows = list(csv.DictReader(line for line in io.StringIO(text) if not line.startswith("#")))
-    assert rows[0]["t_s"] == "0.0"
+    # CSV has no comments: its first line stays the header.
+    for fmt in ("csv", "px4", "px4_setpoints", "ardupilot_guided"):
+        rows = list(csv.DictReader(io.StringIO(export(plan, fmt, 0.1, 1000))))
+        assert "verdict" not in "".join(rows[0]), fmt
     assert json.loads(export(plan, "json", 0.1, 1000))["verdict"] == plan["verdict"]
     assert json.loads(export(plan, "mrs_meta", 0.2, 1000))["verdict"] == plan["verdict"]
     assert json.loads(export(plan, "qgc", 0.1, 1000))["firedrop"]["verdict"] == plan["verdict"]
@@ -155,4 +155,4 @@ def test_every_export_that_can_carry_the_verdict_leads_with_it():
 def test_a_plan_finished_before_verdicts_gets_one_in_its_exports():
     plan = _plan()
     del plan["verdict"]
-    assert export(plan, "csv", 0.1, 1000).startswith("# firedrop verdict: GO")
+    assert export(plan, "px4_params", 0.1, 1000).startswith("# firedrop verdict: GO")
