@@ -196,6 +196,34 @@ def _impact(plane, est):
     return px + vx * t
 
 
+def _draws(plane, n, rng):
+    """The flights' draws (docs/risk.md, "Uncertainty model": the defaults)."""
+    scale = np.clip(1.0 + 0.02 * rng.standard_normal(n), 0.5, 1.5)
+    k = plane.k * np.maximum(1.0 + 0.08 * rng.standard_normal(n), 0.2)
+    k_theta = plane.k_theta * np.maximum(1.0 + 0.125 * rng.standard_normal(n), 0.25)
+    m_uav = plane.m_uav + 0.02 * rng.standard_normal(n)
+    m_pyld = np.maximum(plane.m_pyld + 0.005 * rng.standard_normal(n), 0.0)
+    latency = np.maximum(0.02 + 0.01 * rng.standard_normal(n), 0.0)
+    # A calm plan's unknown wind: |N(0, 0.8)| from any bearing.
+    error = np.abs(0.8 * rng.standard_normal(n))
+    bearing = rng.uniform(0.0, 2 * math.pi, n)
+    wind_error = np.array([error * np.cos(bearing), error * np.sin(bearing), np.zeros(n)])
+    bias = np.array([0.75 * rng.standard_normal(n), 0.1 * rng.standard_normal(n)])
+    return scale, k, k_theta, m_uav, m_pyld, latency, wind_error, bias
+
+
+def _gust_step(plane, g, height_m, h, airspeed, rng):
+    """Dryden low altitude, first order here: sigma_w = 0.1 W20 and its lengths at height h."""
+    ft = np.maximum(height_m / 0.3048, 10.0)
+    sigma_w = 0.1 * plane.calm_w20
+    sigma_u = sigma_w / (0.177 + 0.000823 * ft) ** 0.4
+    lengths = np.array([ft / (0.177 + 0.000823 * ft) ** 1.2] * 2 + [ft]) * 0.3048
+    sigmas = np.array([sigma_u, sigma_u, np.full_like(ft, sigma_w)])
+    decay = np.exp(-airspeed * h / lengths)
+    noise = rng.standard_normal(g.shape)
+    return g * decay + sigmas * np.sqrt(1.0 - decay * decay) * noise
+
+
 def _independent_monte_carlo(plan, flights, rng):
     plane = _Plane(plan)
     samples = plan["trajectory"]
@@ -212,33 +240,10 @@ def _independent_monte_carlo(plan, flights, rng):
     mass_nom = np.array([s["mass_kg"] for s in samples])
     gains = _gains(plane, nominal, ref, in_plane, mass_nom[:-1], dt)
 
-    # Draws (docs/risk.md, "Uncertainty model": the defaults).
     n = flights
-    scale = np.clip(1.0 + 0.02 * rng.standard_normal(n), 0.5, 1.5)
-    k = plane.k * np.maximum(1.0 + 0.08 * rng.standard_normal(n), 0.2)
-    k_theta = plane.k_theta * np.maximum(1.0 + 0.125 * rng.standard_normal(n), 0.25)
-    m_uav = plane.m_uav + 0.02 * rng.standard_normal(n)
-    m_pyld = np.maximum(plane.m_pyld + 0.005 * rng.standard_normal(n), 0.0)
-    latency = np.maximum(0.02 + 0.01 * rng.standard_normal(n), 0.0)
-    # A calm plan's unknown wind: |N(0, 0.8)| from any bearing.
-    error = np.abs(0.8 * rng.standard_normal(n))
-    bearing = rng.uniform(0.0, 2 * math.pi, n)
-    wind_error = np.array([error * np.cos(bearing), error * np.sin(bearing), np.zeros(n)])
-    bias = np.array([0.75 * rng.standard_normal(n), 0.1 * rng.standard_normal(n)])
-
-    # Dryden low altitude, first order here: sigma_w = 0.1 W20 and its lengths at height h.
+    scale, k, k_theta, m_uav, m_pyld, latency, wind_error, bias = _draws(plane, n, rng)
     gust = np.zeros((3, n))
     airspeed = max(float(np.mean(np.hypot(nominal[:, 1], nominal[:, 3]))), 1.0)
-
-    def gust_step(g, height_m, h):
-        ft = np.maximum(height_m / 0.3048, 10.0)
-        sigma_w = 0.1 * plane.calm_w20
-        sigma_u = sigma_w / (0.177 + 0.000823 * ft) ** 0.4
-        lengths = np.array([ft / (0.177 + 0.000823 * ft) ** 1.2] * 2 + [ft]) * 0.3048
-        sigmas = np.array([sigma_u, sigma_u, np.full_like(ft, sigma_w)])
-        decay = np.exp(-airspeed * h / lengths)
-        noise = rng.standard_normal(g.shape)
-        return g * decay + sigmas * np.sqrt(1.0 - decay * decay) * noise
 
     x = np.repeat(nominal[0][:, None], n, axis=1)
     thrust = scale * total[0]
@@ -248,7 +253,7 @@ def _independent_monte_carlo(plan, flights, rng):
     for j in range(len(dt)):
         h = dt[j]
         height = x[2] - plane.rise * x[0]
-        gust = gust_step(gust, height, h)
+        gust = _gust_step(plane, gust, height, h, airspeed, rng)
         wind = plane.wind[:, None] + wind_error + gust
         est = np.array(
             [
