@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from planning_model import PAPER_VEHICLE
 
 import schemas
 from planner import Planner, outcome
@@ -30,10 +29,9 @@ from planner.compiled.budget import (
 PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
 HEADWIND = {
     "payload": {"mass_kg": 0.95},
-    "environment": {"wind": {"speed_mps": 8.0, "from_bearing_deg": 0.0}},
+    "environment": {"wind": {"speed_mps": 8.2, "from_bearing_deg": 0.0}},
     "constraints": {"heading_deg": 0.0},
     "safety": {"failsafe": "stuck_payload"},
-    "vehicle": PAPER_VEHICLE,
 }
 """No stuck-payload-survivable plan exists (tests/planner/safety/test_failsafe.py)."""
 

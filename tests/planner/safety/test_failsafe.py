@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 import pytest
-from planning_model import PAPER_TRUTH, PAPER_VEHICLE
+from planning_model import PAPER_TRUTH, PAPER_VEHICLE, PLANNING_TRUTH
 from scipy.integrate import solve_ivp
 
 import schemas
@@ -26,12 +26,12 @@ against SciPy's eq. 13, and the paper's 7th flight crashes in it."""
 PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}, **PAPER_MODEL}
 HEADWIND = {
     "payload": {"mass_kg": 0.95},
-    "environment": {"wind": {"speed_mps": 8.0, "from_bearing_deg": 0.0}},
+    "environment": {"wind": {"speed_mps": 8.2, "from_bearing_deg": 0.0}},
     "constraints": {"heading_deg": 0.0},
-    **PAPER_MODEL,
+    "truth_model": PLANNING_TRUTH,
 }
-"""Into 8 m/s of headwind the loaded vehicle can barely fly level: its approach must
-sink, and with 0.95 kg no sink it can still arrest was found (the paper's dive is)."""
+"""Into 8.2 m/s of headwind the loaded vehicle can barely fly level (eq. 2): its approach
+must sink, and with 0.95 kg no sink it can still arrest was found."""
 
 
 @pytest.fixture(scope="module")
