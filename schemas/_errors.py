@@ -22,13 +22,19 @@ CROSS_FIELD_RULES = frozenset(
         "vehicle.min_thrust_fraction",
         "cursor",
         "stored_after",
+        "start",
+        "environment.wind",
+        "environment.obstacles",
     }
 )
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
 field: the node total (against the service's own cap), one heading rule (heading_deg or
 heading_sector_deg), a bucket's hole smaller than its base, risk.sample_flights at most
 risk.samples, vehicle.min_thrust_fraction below usable_thrust_fraction, a cursor (valid
-only as this service gave it out) and stored_after with a cursor. A client generating
+only as this service gave it out) and stored_after with a cursor; one start rule (a
+position, a bearing or a distance), a wind profile that fits (layers rising, given as
+layers or as a speed, a log law's reference above its roughness), and obstacles whose
+geometry fits their kind (closed rings, [lon, lat] in degrees). A client generating
 requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
 schemathesis test accept them and no others."""
 

@@ -15,7 +15,6 @@ import logging
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
-from datetime import datetime
 from typing import Any
 
 import psycopg
@@ -29,13 +28,12 @@ from server.store.base import (
     StoreHealth,
     StoreReadOnly,
     StoreUnavailable,
+    health_of,
 )
 from server.store.postgres_jobs import PostgresJobQueue
-from server.store.postgres_rows import FULL_PLAN_COLUMNS, insert_plan
-from server.store.postgres_rows import PLAN_COLUMNS as _COLUMNS
-from server.store.postgres_rows import aware as _aware
-from server.store.postgres_rows import plan_record as _record
 from server.store.postgres_schema import migrate
+from server.store.reads import PlanReads
+from server.store.rows import POSTGRES, insert_plan
 
 log = logging.getLogger("firedrop.store")
 
@@ -89,20 +87,14 @@ def classify(exc: psycopg.Error, where: str) -> StoreError:
     )
 
 
-def health_of(error: StoreError) -> StoreHealth:
-    if isinstance(error, StoreReadOnly):
-        return "read_only"
-    if isinstance(error, StoreFull):
-        return "full"
-    return "unavailable"
-
-
-class PostgresPlanStore(PostgresJobQueue):
+class PostgresPlanStore(PostgresJobQueue, PlanReads):
     """Implements ``PlanStore`` on PostgreSQL. Thread-safe: each call takes a pooled connection.
 
     Raises ``StoreUnavailable`` at once if the database cannot be reached or
     migrated, with the sentence an operator needs.
     """
+
+    _dialect = POSTGRES
 
     def __init__(self, url: str, pool_size: int = POOL_SIZE):
         self.where = where_of(url)
@@ -165,74 +157,21 @@ class PostgresPlanStore(PostgresJobQueue):
             except StoreError:
                 pass  # _connection set the health.
 
-    # PlanStore.
+    # PlanStore; its reads of plans are PlanReads'.
 
     def put(self, record: PlanRecord) -> None:
         with self._connection(write=True) as db, db.transaction():
-            insert_plan(db, record)
+            insert_plan(db.execute, POSTGRES, record)
 
-    def get(self, plan_id: str) -> PlanRecord | None:
+    def _read(self, sql: str, args: tuple[Any, ...]) -> list[tuple[Any, ...]]:
+        """The rows of one query on a pooled connection."""
         with self._connection() as db:
-            row = db.execute(
-                f"SELECT {FULL_PLAN_COLUMNS} FROM plans WHERE id = %s", (plan_id,)
-            ).fetchone()
-        return _record(row) if row else None
-
-    def find_reusable(self, request_key: str) -> PlanRecord | None:
-        with self._connection() as db:
-            row = db.execute(
-                f"SELECT {FULL_PLAN_COLUMNS} FROM plans WHERE request_key = %s "
-                "ORDER BY seq DESC LIMIT 1",
-                (request_key,),
-            ).fetchone()
-        return _record(row) if row else None
-
-    def list(
-        self,
-        *,
-        limit: int,
-        before: tuple[datetime, str] | None = None,
-        since: datetime | None = None,
-        until: datetime | None = None,
-        status: str | None = None,
-        stored_after: int | None = None,
-    ) -> list[PlanRecord]:
-        where: list[str] = []
-        args: list[Any] = []
-        if stored_after is not None:
-            where.append("seq > %s")
-            args.append(stored_after)
-        if before is not None:
-            where.append("(created_at, id) < (%s, %s)")
-            args += [_aware(before[0]), before[1]]
-        if since is not None:
-            where.append("created_at >= %s")
-            args.append(_aware(since))
-        if until is not None:
-            where.append("created_at < %s")
-            args.append(_aware(until))
-        if status is not None:
-            where.append("status = %s")
-            args.append(status)
-        sql = f"SELECT {_COLUMNS}, '', seq FROM plans"
-        if where:
-            sql += " WHERE " + " AND ".join(where)
-        order = "seq ASC" if stored_after is not None else "created_at DESC, id DESC"
-        sql += f" ORDER BY {order} LIMIT %s"
-        args.append(limit)
-        with self._connection() as db:
-            rows = db.execute(sql.encode(), args).fetchall()
-        return [_record(row) for row in rows]
+            return db.execute(sql.encode(), args).fetchall()
 
     def delete(self, plan_id: str) -> bool:
         with self._connection(write=True) as db:
             cursor = db.execute("DELETE FROM plans WHERE id = %s", (plan_id,))
         return cursor.rowcount > 0
-
-    def count(self) -> int:
-        with self._connection() as db:
-            row = db.execute("SELECT count(*) FROM plans").fetchone()
-        return int(row[0]) if row else 0
 
     def health(self) -> StoreHealth:
         return self._health
