@@ -68,7 +68,7 @@ VARYING_VALUES = frozenset(
     # key compares; its radius follows the payload's footprint.
     | {"zone_radius", "plume_height"}
     # The thrust floor is a share of the motors' maximum, as f_usable is: the features
-    # describe it through the thrust-to-weight, and its share of f_usable is compared.
+    # describe it through the thrust-to-weight, and the share itself is compared.
     | {"f_min"}
 )
 """The OCP parameters the features describe (or the shape leaves out); every other one
@@ -139,7 +139,7 @@ def fixed_values(scenario: Scenario) -> dict[str, float]:
     """The OCP parameters the features do not describe (they must match the library's)."""
     values = scenario_values(scenario).named()
     fixed = {k: v for k, v in values.items() if k not in VARYING_VALUES}
-    fixed["f_min_share"] = values["f_min"] / values["f_usable"]
+    fixed["min_thrust_fraction"] = scenario.vehicle.min_thrust_fraction
     return fixed
 
 

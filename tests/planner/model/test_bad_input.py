@@ -78,6 +78,18 @@ SCHEMA_REFUSES = [
     ("start.distance_m", "far", "start.distance_m", "must be a number"),
     ("start.distance_m", 2000.0, "start.distance_m", "at most 1000"),
     ("target", {"lat_deg": 91.0, "lon_deg": 0.0}, "target.lat_deg", "at most 90"),
+    # The flight stack's limits: the floor below the usable share, the rate positive.
+    (
+        "vehicle",
+        {"min_thrust_fraction": 0.5, "usable_thrust_fraction": 0.4},
+        "vehicle.min_thrust_fraction",
+        "less than 0.4",
+    ),
+    ("vehicle.min_thrust_fraction", 0.6, "vehicle.min_thrust_fraction", "at most 0.5"),
+    ("vehicle.max_pitch_rate_deg_per_s", 0.0, "vehicle.max_pitch_rate_deg_per_s", "at least 1"),
+    ("vehicle.drag_model", "quadratic", "vehicle.drag_model", "'per_axis' or 'vector'"),
+    ("truth_model.motor_time_constant_s", -0.1, "truth_model.motor_time_constant_s", "at least 0"),
+    ("verdict.require_flight_stack", "betaflight", "verdict.require_flight_stack", "'px4'"),
 ]
 
 
