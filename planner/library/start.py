@@ -134,6 +134,14 @@ def _apart(a_deg: float, b_deg: float) -> float:
     return abs((a_deg - b_deg + 180.0) % 360.0 - 180.0)
 
 
+def _in_window(job: Job, raw: RawSolution | None) -> bool:
+    """Whether ``raw`` is an accepted solve that ended inside ``job``'s own window."""
+    if raw is None or raw.return_status not in ACCEPTED:
+        return False
+    found = bearing_deg(*raw.parts["heading"])
+    return _apart(found, job.center_deg) <= WINDOW_DEG - EDGE_MARGIN_DEG
+
+
 def _flyable(scenario: Scenario, candidate: Candidate) -> Candidate | None:
     """``candidate`` at its heading, or at the nearest heading within
     :data:`FLYABLE_SHIFT_DEG` the start can fly (above the terrain, the crosswind within
@@ -219,10 +227,7 @@ class LibrarySearch:
             figures.count(raw)
             if job.variant != "opinion":
                 figures.headings_tried_deg.append(job.center_deg)
-            if raw.return_status not in ACCEPTED:
-                continue
-            found = bearing_deg(*raw.parts["heading"])
-            if _apart(found, job.center_deg) <= WINDOW_DEG - EDGE_MARGIN_DEG:
+            if _in_window(job, raw):
                 attempts.append(Attempt(raw, None))
         return attempts
 
@@ -242,9 +247,10 @@ class LibrarySearch:
         raws: list[RawSolution | None] = [None] * len(jobs)
 
         def spent() -> bool:
-            # Past the deadline the next job waits only while nothing is accepted yet.
+            # Past the deadline the next job waits only while nothing is accepted yet (in
+            # its own window: an answer at a window's edge is another basin's).
             return time.perf_counter() > deadline and any(
-                r is not None and r.return_status in ACCEPTED for r in raws
+                _in_window(job, raw) for job, raw in zip(jobs, raws, strict=True)
             )
 
         front, back = 0, len(jobs)
