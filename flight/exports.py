@@ -37,6 +37,7 @@ from flight.samples import (
     rounded,
     target_of,
 )
+from flight.verdict import comment_line, of_plan
 
 FORMATS = (
     "json",
@@ -80,6 +81,7 @@ def trajectory_json(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 2
     document = {
         "format": "firedrop-trajectory/1",
         "plan_id": plan.get("id"),
+        "verdict": of_plan(plan),
         "status": plan.get("status"),
         "frame": "ENU metres about the target on the ground: x east, y north, z up",
         "geodetic": lla.describe() if lla is not None else None,
@@ -199,6 +201,14 @@ def qgc_plan(
     return qgc_plan_file(plan, vehicle, mission)
 
 
+COMMENTED_FORMATS = ("px4_params", "ardupilot_params")
+"""Formats whose readers take ``#`` lines as comments (QGroundControl's ``.params``, Mission
+Planner's and MAVProxy's ``.parm``): the verdict is their first line. The JSON formats
+carry it as a field (json, mrs_meta; qgc in its ``firedrop`` object). CSV has no comments
+(a CSV reader takes a ``#`` line for the header), nor do the MRS loader's lines or the
+``.waypoints`` file: they carry none (docs/service.md, "Exports")."""
+
+
 def export(
     plan: dict[str, Any],
     fmt: str,
@@ -210,8 +220,21 @@ def export(
     """Dispatch on the format name (one of ``FORMATS``).
 
     ``vehicle`` is the qgc MAV_TYPE name; ``mission`` (heights, takeoff, land)
-    shapes the qgc and ardupilot_waypoints missions.
+    shapes the qgc and ardupilot_waypoints missions. The plan's go/no-go verdict heads
+    every format that can carry it (:data:`COMMENTED_FORMATS`, and the JSON ones' field).
     """
+    text = _export(plan, fmt, dt, max_samples, vehicle, mission)
+    return comment_line(plan) + text if fmt in COMMENTED_FORMATS else text
+
+
+def _export(
+    plan: dict[str, Any],
+    fmt: str,
+    dt: float,
+    max_samples: int,
+    vehicle: str | None,
+    mission: MissionOptions | None,
+) -> str:
     if fmt == "json":
         return trajectory_json(plan, dt, max_samples)
     if fmt == "csv":

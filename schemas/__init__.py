@@ -72,6 +72,7 @@ from schemas._risk import (
     Risk,
     RiskSettings,
     SampledFlight,
+    TruthModel,
     Uncertainty,
 )
 from schemas._service import (
@@ -96,9 +97,11 @@ from schemas._site import (
     WindProfile,
 )
 from schemas._terrain import DemSummary, TerrainInfo, TerrainPage
+from schemas._verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, Verdict, VerdictSettings
 
 __all__ = [
     "DEFAULT_PLUME_HEIGHT_M",
+    "DEFAULT_MAX_GROUND_CONTACT_PROBABILITY",
     "FIRE_MARGIN_M",
     "ConventionalPlan",
     "ConventionalSettings",
@@ -117,6 +120,7 @@ __all__ = [
     "Risk",
     "RiskSettings",
     "SampledFlight",
+    "TruthModel",
     "Uncertainty",
     "BucketRelease",
     "Constraints",
@@ -175,6 +179,8 @@ __all__ = [
     "TrajectorySample",
     "Vehicle",
     "VehicleState",
+    "Verdict",
+    "VerdictSettings",
     "Verification",
     "Weights",
     "Wind",

@@ -19,6 +19,7 @@ CROSS_FIELD_RULES = frozenset(
         "constraints",
         "payload.release",
         "risk.sample_flights",
+        "vehicle.min_thrust_fraction",
         "cursor",
         "stored_after",
         "start",
@@ -33,15 +34,16 @@ CROSS_FIELD_RULES = frozenset(
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
 field: the node total (against the service's own cap), one heading rule (heading_deg or
 heading_sector_deg), a bucket's hole smaller than its base, risk.sample_flights at most
-risk.samples, a cursor (valid only as this service gave it out) and stored_after with a
-cursor; one start rule (a position, a bearing or a distance), a wind profile that fits
-(layers rising, given as layers or as a speed, a log law's reference above its roughness),
-obstacles whose geometry fits their kind (closed rings, [lon, lat] in degrees), and a
-DEM in place of a graded plane (dem_id with grade_percent 0); a DEM's id (valid only as
-this service gave it out, and while it keeps the DEM) and an uploaded DEM's content (a
-GeoTIFF the service reads: ``dem``, and ``vertical_datum`` when the file does not say). A
-client generating requests from the OpenAPI document can meet these refusals;
-the service's fuzzer and its schemathesis test accept them and no others."""
+risk.samples, vehicle.min_thrust_fraction below usable_thrust_fraction, a cursor (valid
+only as this service gave it out) and stored_after with a cursor; one start rule (a
+position, a bearing or a distance), a wind profile that fits (layers rising, given as
+layers or as a speed, a log law's reference above its roughness), obstacles whose
+geometry fits their kind (closed rings, [lon, lat] in degrees), and a DEM in place of a
+graded plane (dem_id with grade_percent 0); a DEM's id (valid only as this service gave it
+out, and while it keeps the DEM) and an uploaded DEM's content (a GeoTIFF the service
+reads: ``dem``, and ``vertical_datum`` when the file does not say). A client generating
+requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
+schemathesis test accept them and no others."""
 
 _BOUND_WORDS = {"gt": "greater than", "ge": "at least", "lt": "less than", "le": "at most"}
 _BOUND_KINDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")

@@ -67,6 +67,9 @@ VARYING_VALUES = frozenset(
     # The plume's cylinder is in the NLP only with the keep-out flag, which the shape
     # key compares; its radius follows the payload's footprint.
     | {"zone_radius", "plume_height"}
+    # The thrust floor is a share of the motors' maximum, as f_usable is: the features
+    # describe it through the thrust-to-weight, and the share itself is compared.
+    | {"f_min"}
 )
 """The OCP parameters the features describe (or the shape leaves out); every other one
 must be the library's own."""
@@ -135,7 +138,9 @@ def library_key(scenario: Scenario) -> str:
 def fixed_values(scenario: Scenario) -> dict[str, float]:
     """The OCP parameters the features do not describe (they must match the library's)."""
     values = scenario_values(scenario).named()
-    return {k: v for k, v in values.items() if k not in VARYING_VALUES}
+    fixed = {k: v for k, v in values.items() if k not in VARYING_VALUES}
+    fixed["min_thrust_fraction"] = scenario.vehicle.min_thrust_fraction
+    return fixed
 
 
 @dataclass(frozen=True)

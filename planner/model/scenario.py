@@ -17,6 +17,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 import schemas
+from planner.model.airframe import TruthModel
 from planner.model.errors import FieldError, ScenarioError
 from planner.model.release import ImmediateRelease, Release, release_from_fields
 from planner.model.vehicle import Vehicle
@@ -150,6 +151,17 @@ class ConventionalSettings:
 
 
 @dataclass(frozen=True)
+class VerdictSettings:
+    """The go/no-go verdict's thresholds (``schemas.VerdictSettings``): carried to the plan,
+    where ``flight.finish`` reads them; the planner itself does not."""
+
+    max_ground_contact_probability: float = schemas.DEFAULT_MAX_GROUND_CONTACT_PROBABILITY
+    require_stuck_payload_survival: bool | None = None
+    require_flight_stack: str | None = None
+    max_cep90_m: float | None = None
+
+
+@dataclass(frozen=True)
 class Target:
     """The target's geodetic position (``schemas.GeodeticPoint``): WGS84 latitude and
     longitude, and its ground's height ``alt_m`` above the ``alt_datum``."""
@@ -175,9 +187,12 @@ class Scenario:
     nodes: Nodes = field(default_factory=Nodes)
     safety: Safety = field(default_factory=Safety)
     uncertainty: Mapping[str, Any] = field(default_factory=dict)
+    truth_model: TruthModel = field(default_factory=TruthModel)
+    """What the re-flight and the Monte Carlo fly (:mod:`planner.model.airframe`)."""
     risk: RiskSettings = field(default_factory=RiskSettings)
     fire_zone: FireZone = field(default_factory=FireZone)
     conventional: ConventionalSettings = field(default_factory=ConventionalSettings)
+    verdict: VerdictSettings = field(default_factory=VerdictSettings)
     target: Target | None = None
     name: str | None = None
     """The operator's name for the plan, carried through."""
@@ -220,9 +235,11 @@ class Scenario:
             nodes=_plain(Nodes, request.nodes),
             safety=_plain(Safety, request.safety),
             uncertainty=request.uncertainty.model_dump(),
+            truth_model=_plain(TruthModel, request.truth_model),
             risk=_plain(RiskSettings, request.risk),
             fire_zone=_plain(FireZone, request.fire_zone),
             conventional=_plain(ConventionalSettings, request.conventional),
+            verdict=_plain(VerdictSettings, request.verdict),
             target=None if request.target is None else _plain(Target, request.target),
             name=request.name,
         )

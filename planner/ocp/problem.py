@@ -17,7 +17,7 @@ import numpy as np
 
 from planner.model.ballistics import landing_along_plane
 from planner.model.constants import GRAVITY_MPS2, MAX_STEP_S, MIN_STEP_S
-from planner.model.dynamics import drag
+from planner.model.dynamics import drag_forces, plane_air
 from planner.ocp.layout import (
     N_CONTROLS,
     N_STATES,
@@ -40,6 +40,8 @@ from planner.ocp.shooting import (
 
 EQUALITY = "equality"
 INEQUALITY = "inequality"
+UNIT_BOX = "unit_box"
+"""Rows within [-1, 1]: a rate scaled by its limit."""
 CONSTRAINT_GROUPS = (
     "start",
     "dynamics",
@@ -49,10 +51,13 @@ CONSTRAINT_GROUPS = (
     "failsafe_clearance",
     "envelope",
     "keep_out",
+    "thrust_floor",
+    "pitch_rate",
     "heading",
 )
 """The rows of g, in order (the failsafe, envelope and keep-out groups are empty without
-their flags, so the NLP without them is the one before them)."""
+their flags; the flight stack's two come last before the heading's, so a fixed heading's
+rows are still the start of a free heading's)."""
 FAILSAFE_DURATION_WEIGHT = 1e-3
 """s^-1: the tiny cost of the branch's duration tau_F, which eq. 15 leaves free."""
 KEEP_OUT_EDGE_M = 0.25
@@ -60,6 +65,8 @@ KEEP_OUT_EDGE_M = 0.25
 KEEP_OUT_OFFSET = 5.0
 """The step's centre lies this many widths outside the radius: at the radius itself it
 asks for 99.3 % of the plume height (the step is conservative by 1.25 m outward)."""
+TERMINAL_RISE_EPS = 1e-3
+"""The smooth max(x_T . r, 0) of the terminal row's terrain rise."""
 KEEP_OUT_ABS_EPS_M2 = 1e-4
 """m^2: |p_x| is taken as sqrt(p_x^2 + eps), smooth through the target's vertical."""
 
@@ -115,6 +122,9 @@ class DropProblem:
         groups["failsafe_clearance"] = (INEQUALITY, branch_clearance)
         groups["envelope"] = (INEQUALITY, self.envelope_rows())
         groups["keep_out"] = (INEQUALITY, self.keep_out_rows())
+        thrust_floor, pitch_rate = self.flight_stack_rows()
+        groups["thrust_floor"] = (INEQUALITY, thrust_floor)
+        groups["pitch_rate"] = (UNIT_BOX, pitch_rate)
         groups["heading"] = (None, self.heading_rows())
         g = self._assemble(groups)
         self.nlp = {"x": self.w, "p": self.p, "f": self.cost(), "g": g}
@@ -141,10 +151,9 @@ class DropProblem:
         """X[0] is the given state; theta may instead be the trim for the start
         velocity in this wind, which depends on the (free) heading."""
         par, plane, x0 = self.par, self.vehicle.plane, self.X[0]
-        trim = ca.atan2(
-            drag(par.k_drag, par.vx0, plane.wind_along),
-            self.vehicle.m_loaded * GRAVITY_MPS2 + drag(par.k_drag, par.vz0, plane.wind_vertical),
-        )
+        air = plane_air(par.vx0, par.vz0, plane.wind_along, plane.wind_across, plane.wind_vertical)
+        drag_x, _, drag_z = drag_forces(par.k_drag, air, par.drag_vector)
+        trim = ca.atan2(drag_x, self.vehicle.m_loaded * GRAVITY_MPS2 + drag_z)
         is_trim = par.theta0_is_equilibrium
         theta0 = is_trim * trim + (1 - is_trim) * par.theta0
         return [
@@ -207,9 +216,7 @@ class DropProblem:
         if not shape.failsafe:
             return [], []
         n = shape.failsafe_intervals
-        XF = ca.reshape(self.blocks["XF"], N_STATES, n)
-        nodes = [self.X[shape.release_node]]
-        nodes += [[XF[i, j] for i in range(N_STATES)] for j in range(n)]
+        nodes, _ = self.branch_nodes()
         dt = self.blocks["tau_F"][0] / n
         self.step_of_stage[FAILSAFE_STAGE] = dt
         dynamics: list = []
@@ -233,8 +240,41 @@ class DropProblem:
         clearance = [x[2] - x[0] * rise - h_min for x in nodes[1:]]
         _, vx, _, vz, theta = nodes[-1]
         weight = self.vehicle.m_loaded * GRAVITY_MPS2
-        terminal = [vz - vx * rise, self.vehicle.thrust_max * ca.cos(theta) - weight]
+        terminal = [vz - vx * rise, self.vehicle.thrust_max(nodes[-1]) * ca.cos(theta) - weight]
         return dynamics, clearance + terminal
+
+    def branch_nodes(self) -> tuple[list[list], list[list]]:
+        """The stuck-payload branch's nodes (X[k_rel], then XF) and controls UF, as lists of
+        symbols (empty without the branch)."""
+        shape = self.shape
+        if not shape.failsafe:
+            return [], []
+        n = shape.failsafe_intervals
+        XF = ca.reshape(self.blocks["XF"], N_STATES, n)
+        UF = ca.reshape(self.blocks["UF"], N_CONTROLS, n)
+        nodes = [self.X[shape.release_node]]
+        nodes += [[XF[i, j] for i in range(N_STATES)] for j in range(n)]
+        return nodes, [[UF[i, j] for i in range(N_CONTROLS)] for j in range(n)]
+
+    def flight_stack_rows(self) -> tuple[list, list]:
+        """The flight stack's limits at the start node of every interval, the plan's and the
+        stuck-payload branch's: (thrust floor rows, pitch-rate rows).
+
+        - Thrust floor: the total thrust sqrt((u c)^2 + D^2) of eq. 7 at least f_min, as
+          ``u - u_floor(X) >= 0`` (:meth:`PlaneVehicle.thrust_floor_share`); the share u is
+          held over the interval, so the row holds all of it.
+        - Pitch rate: |K_theta (theta_ref - theta)| of eq. 6 at most the limit, as
+          ``K_theta (theta_ref - theta) / rate_max`` in [-1, 1]. With theta_ref held,
+          theta moves towards it and the rate only shrinks over the interval: its start
+          is its largest.
+        """
+        pairs = list(zip(self.X[:-1], self.U, strict=True))
+        branch_nodes, branch_controls = self.branch_nodes()
+        pairs += list(zip(branch_nodes[:-1], branch_controls, strict=True))
+        par, vehicle = self.par, self.vehicle
+        floor = [u[1] - vehicle.thrust_floor_share(x) for x, u in pairs]
+        rate = [par.k_theta * (u[0] - x[4]) / par.pitch_rate_max for x, u in pairs]
+        return floor, rate
 
     def ballistic_rows(self) -> list:
         """G: the aimed parcel, released at k_rel, reaches the target after t_ff (eq. 14)."""
@@ -273,9 +313,19 @@ class DropProblem:
         return total / m_p
 
     def clearance_rows(self) -> list:
-        """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0."""
+        """H (eq. 18) at every node: h = p_z - p_x (x_T . r) - h_min >= 0; and at t_f
+        climbing with the clearance not shrinking, v_z >= 0 and h' = v_z - v_x (x_T . r) >=
+        0, so that levelling off after the plan does not fly into rising terrain.
+
+        As one row, ``v_z - v_x max(x_T . r, 0) >= 0``: with v_x >= 0 at t_f (a bound) the
+        two are the same (uphill h' >= 0 gives v_z >= 0, downhill v_z >= 0 gives h' >= 0),
+        and two rows that coincide on level ground would make the active set degenerate
+        (the re-plan's Newton steps could not solve it). The max is smooth (within 5e-4 of
+        x_T . r where the heading runs along the contour)."""
         rise, h_min = self.vehicle.plane.rise, self.par.h_min
-        return [x[2] - x[0] * rise - h_min for x in self.X]
+        _, vx, _, vz, _ = self.X[-1]
+        uphill = 0.5 * (rise + ca.sqrt(rise * rise + TERMINAL_RISE_EPS**2))
+        return [x[2] - x[0] * rise - h_min for x in self.X] + [vz - vx * uphill]
 
     def envelope_rows(self) -> list:
         """The conventional drop's speed bound at every node: v_x^2 + v_z^2 <= v_nd^2, as
@@ -348,11 +398,13 @@ class DropProblem:
             start = len(rows)
             rows += exprs
             self.g_slices[name] = slice(start, len(rows))
-            lbg += [0.0] * len(exprs)
+            lbg += [-1.0 if kind == UNIT_BOX else 0.0] * len(exprs)
             if kind == INEQUALITY:
                 ubg += [np.inf] * len(exprs)
             elif kind is None and exprs:  # the heading: |x_T| = 1, inside both half-planes
                 ubg += [0.0, np.inf, np.inf]
+            elif kind == UNIT_BOX:
+                ubg += [1.0] * len(exprs)
             else:
                 ubg += [0.0] * len(exprs)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
@@ -381,10 +433,9 @@ class DropProblem:
         lo = {name: np.full(s, -np.inf) for name, (_, s) in lay.blocks.items()}
         hi = {name: np.full(s, np.inf) for name, (_, s) in lay.blocks.items()}
         lo["X"][:, 4], hi["X"][:, 4] = -PITCH_LIMIT_RAD, PITCH_LIMIT_RAD
-        # Terminal box: past the target, moving forward, climbing.
+        # Terminal box: past the target, moving forward (climbing: a clearance row).
         lo["X"][-1, 0] = 0.0
         lo["X"][-1, 1] = 0.0
-        lo["X"][-1, 3] = 0.0
         lo["U"][:, 0], hi["U"][:, 0] = -PITCH_LIMIT_RAD, PITCH_LIMIT_RAD
         lo["U"][:, 1], hi["U"][:, 1] = 0.0, 1.0
         for index, (name, count) in enumerate(shape.stages):

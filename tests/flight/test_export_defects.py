@@ -93,7 +93,7 @@ def test_px4_limits_name_the_gripper_and_the_thrust_floor():
     gripper = rows["PD_GRIPPER_EN"]
     assert gripper["needed"] == 1 and gripper["default"] == 0 and not gripper["default_suffices"]
     floor = rows["MPC_THR_MIN"]
-    assert floor["floor"] and floor["default"] == 0.12
+    assert floor["bound"] == "floor" and floor["default"] == 0.12
     assert floor["needed"] == pytest.approx(38.0 / 51.0, abs=1e-3)  # the least thrust, of full
     assert floor["default_suffices"] and floor["within_range"]
 

@@ -29,7 +29,7 @@ from planner.compiled.budget import (
 PAPER = {"payload": {"mass_kg": 0.85}, "constraints": {"heading_deg": 0.0}}
 HEADWIND = {
     "payload": {"mass_kg": 0.95},
-    "environment": {"wind": {"speed_mps": 8.0, "from_bearing_deg": 0.0}},
+    "environment": {"wind": {"speed_mps": 8.2, "from_bearing_deg": 0.0}},
     "constraints": {"heading_deg": 0.0},
     "safety": {"failsafe": "stuck_payload"},
 }
