@@ -7,6 +7,7 @@ words a refusal with ``field_errors``, as the service does. A plan validates
 with ``Plan.model_validate(result.to_dict())``.
 """
 
+from schemas._decision import AbortGate, Verdict, VerdictReason
 from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
 from schemas._errors import CROSS_FIELD_RULES, field_errors, json_safe
 from schemas._exposure import (
@@ -35,6 +36,7 @@ from schemas._plan import (
     StageTimes,
     TrajectorySample,
     Verification,
+    release_speed_mps,
 )
 from schemas._problem import FieldError, Problem
 from schemas._request import (
@@ -83,6 +85,10 @@ from schemas._service import (
 )
 
 __all__ = [
+    "AbortGate",
+    "Verdict",
+    "VerdictReason",
+    "release_speed_mps",
     "DEFAULT_PLUME_HEIGHT_M",
     "FIRE_MARGIN_M",
     "ConventionalPlan",

@@ -1,11 +1,14 @@
 """The plan: the optimised manoeuvre, its verification and the solver's figures."""
 
+import math
+from collections.abc import Sequence
 from datetime import datetime
 from typing import Literal
 
 from pydantic import Field
 
 from schemas._base import Output, Vec3
+from schemas._decision import AbortGate, Verdict
 from schemas._envelope import EnvelopeResponse
 from schemas._exposure import ConventionalPlan, Exposure
 from schemas._flight_stacks import FlightStackLimits
@@ -26,6 +29,13 @@ class Entry(Output):
     )
 
 
+def release_speed_mps(velocity_mps: Sequence[float]) -> float:
+    """The release speed: the speed over the ground at the release, |v| of the ENU velocity
+    (m/s), its horizontal and vertical parts together. The one definition every summary uses
+    (the conventional drop's ``release.speed_mps`` too)."""
+    return math.hypot(*velocity_mps)
+
+
 class ReleaseEvent(Output):
     """When and where the release mechanism fires (the first parcel for gradual release)."""
 
@@ -38,6 +48,16 @@ class ReleaseEvent(Output):
     horizontal_distance_m: float = Field(description="From the release point to the target")
     fall_time_s: float = Field(description="t_ff of the aimed parcel")
     end_time_s: float = Field(description="When the payload is gone (= time_s if immediate)")
+
+    @property
+    def speed_mps(self) -> float:
+        """The release speed, |v| over the ground (:func:`release_speed_mps`)."""
+        return release_speed_mps(self.velocity_mps)
+
+    @property
+    def horizontal_speed_mps(self) -> float:
+        """The horizontal part of the release speed, m/s."""
+        return math.hypot(self.velocity_mps[0], self.velocity_mps[1])
 
 
 class StageTimes(Output):
@@ -227,6 +247,17 @@ class Plan(Output):
     cost: CostTerms | None = Field(None, description="The terms of the cost J (eq. 15)")
     entry: Entry | None = Field(None, description="Where the manoeuvre starts")
     release: ReleaseEvent | None = Field(None, description="When and where the payload is released")
+    abort_gate: AbortGate | None = Field(
+        None,
+        description=(
+            "The last point of the approach from which the drop can still be called off "
+            "and flown around (the loaded pull-out keeps the clearance); null when not even "
+            "the start can be, or when there is no plan"
+        ),
+    )
+    verdict: Verdict | None = Field(
+        None, description="Go or no-go, with the reasons in words (set when a plan is finished)"
+    )
     stages: list[StageTimes] = Field(
         default_factory=list, description="The stages with their times"
     )

@@ -12,6 +12,7 @@ from planner.model.environment import terrain_gradient
 from planner.model.fire_zone import zone_of
 from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution
+from planner.report.abort_gate import abort_gate_dict
 from planner.report.conventional import conventional_dict, exposure_ratio
 from planner.report.exposure import exposure
 from planner.report.footprint import Footprint, on_terrain
@@ -166,6 +167,7 @@ def _manoeuvre_dict(
             "pitch_rad": float(plan.states[0, 4]),
         },
         "release": _release_dict(plan, scenario),
+        "abort_gate": abort_gate_dict(plan),
         "stages": [
             {"name": name, "start_s": t0, "end_s": t1, "intervals": count}
             for name, t0, t1, count in plan.stage_bounds()

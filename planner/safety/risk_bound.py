@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.model.errors import ScenarioError
 from planner.model.scenario import Scenario
 from planner.report.result import PlanResult
 from planner.risk.figures import wilson_interval
@@ -99,11 +100,23 @@ def risk_bounded(
     uncertainty = Uncertainty.from_dict(scenario.uncertainty)
     backoff, rounds = Backoff(), []
     best: tuple[float, PlanResult] | None = None
+    target = Target(bound, confidence, samples)
     result = plan(scenario)
+    if result.status != "optimal" or result.manoeuvre is None:
+        # No plan as asked: the bound is not what refused it, and its reason stays.
+        result.safety = _report(target, False, [], None)
+        return result
+    stopped = None
     for index in range(MAX_ROUNDS):
         if index:
-            result = plan(backoff.applied(scenario))
+            try:
+                result = plan(backoff.applied(scenario))
+            except ScenarioError as exc:
+                # The back-off, not the request, made the scenario unflyable.
+                stopped = _refused_round(index, backoff, exc)
+                break
         if result.status != "optimal" or result.manoeuvre is None:
+            stopped = f"round {index + 1}'s plan found none ({result.reason})"
             break
         # Flown as the real vehicle: the true clearance limit and the tracker's full thrust.
         flown = replace(result.manoeuvre, scenario=scenario)
@@ -121,7 +134,28 @@ def risk_bounded(
             backoff.clearance_m + shortfall + CLEARANCE_STEP_M,
             min(MAX_RESERVE, backoff.thrust_reserve + RESERVE_STEP),
         )
-    return _answer(scenario, result, best, rounds, bound, confidence, samples)
+    return _answer(result, best, rounds, target, stopped)
+
+
+def _refused_round(index: int, backoff: Backoff, exc: ScenarioError) -> str:
+    """Why round ``index`` (from 0) was not planned, in words: its own tightening made the
+    scenario unflyable (a thrust reserve the vehicle cannot spare in this wind, say)."""
+    # The refusal's own advice (after its ";") is for the request, which flew: left out.
+    what = exc.message.split("; ")[0]
+    return (
+        f"round {index + 1} was not planned: its clearance back-off of "
+        f"{backoff.clearance_m:.1f} m and thrust reserve of {backoff.thrust_reserve:.0%} "
+        f"leave no flyable scenario ({what})"
+    )
+
+
+@dataclass(frozen=True)
+class Target:
+    """What the rounds aim at: the bound p at its confidence, with so many flights a round."""
+
+    bound: float
+    confidence: float
+    samples: int
 
 
 def _round(
@@ -140,37 +174,47 @@ def _round(
     }
 
 
+def _report(
+    target: Target, met: bool, rounds: list[dict[str, Any]], reached: float | None
+) -> dict[str, Any]:
+    """The plan's ``safety`` (``schemas.SafetyReport``): the bound, the rounds, the best."""
+    return {
+        "max_ground_contact_probability": target.bound,
+        "confidence": target.confidence,
+        "samples": target.samples,
+        "met": met,
+        "rounds": rounds,
+        "reached": reached,
+    }
+
+
 def _answer(
-    scenario: Scenario,
     last: PlanResult,
     best: tuple[float, PlanResult] | None,
     rounds: list[dict[str, Any]],
-    bound: float,
-    confidence: float,
-    samples: int,
+    target: Target,
+    stopped: str | None,
 ) -> PlanResult:
-    """The plan that met the bound, or the last answer turned ``infeasible`` with why."""
+    """The plan that met the bound, or the last answer turned ``infeasible`` with why:
+    the risk bound, named, what it reached, why the rounds stopped and what would help."""
+    bound, confidence = target.bound, target.confidence
     met = best is not None and best[0] <= bound
     chosen = best[1] if best is not None and met else last
-    report = {
-        "max_ground_contact_probability": bound,
-        "confidence": confidence,
-        "samples": samples,
-        "met": met,
-        "rounds": rounds,
-        "reached": None if best is None else best[0],
-    }
-    chosen.safety = report
+    chosen.safety = _report(target, met, rounds, None if best is None else best[0])
     if met:
         return chosen
     reached = "no plan" if best is None else f"at best {best[0]:.2g} (upper bound)"
+    larger = "A larger bound" if best is None else f"A bound of {best[0]:.2g} or more"
     chosen.status = "infeasible"
     chosen.manoeuvre = chosen.verification = chosen.footprint = chosen.raw = None
     chosen.risk = None
+    why = "" if stopped is None else f"; {stopped}"
     chosen.reason = (
-        f"no plan keeps the ground-contact probability at or below {bound:g} at "
-        f"{confidence:.0%} confidence: {reached} after {len(rounds)} round(s) of clearance "
-        "back-off and thrust reserve; a lighter payload, a higher start, a lower "
-        "minimum clearance or a longer deadline_s would help"
+        f"the risk bound (safety.max_ground_contact_probability = {bound:g} at "
+        f"{confidence:.0%} confidence) cannot be met: no plan keeps the ground-contact "
+        f"probability at or below it, {reached} after {len(rounds)} round(s) of clearance "
+        f"back-off and thrust reserve{why}. {larger}, a lighter payload, a higher "
+        "start, a lower minimum clearance or a longer deadline_s would help; without the "
+        "bound the drop plans"
     )
     return chosen

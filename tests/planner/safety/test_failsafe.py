@@ -127,6 +127,8 @@ def test_no_survivable_plan_is_infeasible_with_the_largest_payload(planner: Plan
     result = planner.plan({**HEADWIND, "safety": FAILSAFE}, max_wall_s=40.0)
     assert result.status == "infeasible"
     assert "stuck payload" in result.reason
+    # The option that made it infeasible is named, as the request spells it.
+    assert "safety.failsafe" in result.reason
     found = re.search(r"largest payload for which one exists is ([0-9.]+) kg", result.reason)
     assert found, result.reason
     limit = float(found.group(1))

@@ -1,0 +1,42 @@
+"""What a crew decides on: the go / no-go verdict and the abort gate of a plan."""
+
+from pydantic import Field
+
+from schemas._base import Output, Vec3
+
+VerdictFigure = bool | float | str | None
+"""A figure of a verdict's reason, as the plan states it: a number, a flag or a word."""
+
+
+class VerdictReason(Output):
+    """One reason of a verdict: which figure, its value, the threshold it met or broke."""
+
+    figure: str = Field(description="The figure judged, e.g. the ground-contact probability")
+    value: VerdictFigure = Field(None, description="The plan's value of the figure")
+    threshold: VerdictFigure = Field(None, description="The limit the figure is judged against")
+    words: str = Field(description="The reason in the crew's words")
+
+
+class Verdict(Output):
+    """Whether to fly the plan: go or no-go, with the reasons in words."""
+
+    go: bool = Field(description="True: fly it; false: do not, for the reasons given")
+    reasons: list[VerdictReason] = Field(
+        default_factory=list, description="Why: the figures that decided it, in words"
+    )
+
+
+class AbortGate(Output):
+    """The last point of the approach from which the drop can still be called off: the
+    loaded vehicle's pull-out (level, at the usable thrust, payload aboard, eq. 13) from
+    there keeps the minimum clearance; after it the drop is committed."""
+
+    time_s: float = Field(description="When the gate is passed, seconds from the start")
+    height_m: float = Field(description="Height above the terrain at the gate, m")
+    position_m: Vec3 = Field(
+        description="Where the gate is, ENU metres from the target on the ground"
+    )
+    pull_out_min_clearance_m: float = Field(
+        description="Least height above the terrain of the pull-out begun at the gate, m "
+        "(at least request.constraints.min_clearance_m)"
+    )
