@@ -17,14 +17,18 @@ from typing import Any
 from firedrop import __version__
 
 EPILOG = """\
-examples:
-  firedrop plan scenario.json --out-dir plans/            plan locally, one JSON per file
-  firedrop plan scenario.json --server http://127.0.0.1:8000
+examples (the scenario files ship in examples/; run from the repository's root):
+  firedrop plan examples/scenario.json --out-dir plans/   plan locally, one JSON per file
+  firedrop plan examples/scenario.json --server http://127.0.0.1:8000
   firedrop list --limit 10                                the service's newest plans
   firedrop export PLAN_ID --format mrs > drop.csv          a stored plan for the MRS loader
   firedrop export plans/scenario.json --format px4 --out drop.px4.csv
-  firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85   a grid of plans on Ray
+  firedrop plan examples/geodetic.json --out-dir plans/   a target on WGS84, then
+  firedrop export plans/geodetic.json --format qgc --out drop.plan   its fallback mission
+  firedrop stream plans/scenario.json --to udp:127.0.0.1:14550 --dry-run
+  firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85   a grid (Ray, or local)
   firedrop demo                                           service and viewer on this machine
+symbols (v_nd, theta_nd, T/W, CEP50, h_min, ...): docs/glossary.md
 """
 DEFAULT_SERVER = os.environ.get("FIREDROP_SERVER", "http://127.0.0.1:8000")
 """The service the commands talk to unless given ``--server`` (``FIREDROP_SERVER``)."""
@@ -101,8 +105,10 @@ def _add_plan(sub: Any) -> None:
         sub,
         "plan",
         "plan the drop of one or more scenario files (JSON, as the REST request)",
-        "  firedrop plan scenario.json --out-dir plans/\n"
-        "  firedrop plan a.json b.json --server http://127.0.0.1:8000 --deadline 5\n",
+        "  firedrop plan examples/scenario.json --out-dir plans/\n"
+        "  firedrop plan examples/scenario.json examples/pump-slope.json --details "
+        "--out-dir plans/\n"
+        "  firedrop plan examples/failsafe.json --server http://127.0.0.1:8000 --deadline 20\n",
         _run_plan,
     )
     plan.add_argument("files", nargs="+", type=Path, metavar="FILE")
@@ -127,15 +133,19 @@ def _add_export(sub: Any) -> None:
         "export",
         "export a plan's trajectory for a flight stack or a ground station",
         "  firedrop export plans/scenario.json --format mrs --out drop.csv\n"
-        "  firedrop export 3f2c9a6e1b7d4e0f8a5c2b9d6e1f4a7c --format qgc --server http://gs:8000\n",
+        "  firedrop export plans/geodetic.json --format qgc --out drop.plan   "
+        "(qgc and ardupilot_waypoints need the request's target)\n"
+        "  firedrop export 3f2c9a6e1b7d4e0f8a5c2b9d6e1f4a7c --format px4_setpoints "
+        "--server http://gs:8000\n",
         _run_export,
     )
     export.add_argument("plan", metavar="PLAN_ID_OR_FILE", help="a plan JSON file or a plan id")
     export.add_argument(
         "--format",
         required=True,
-        help="json, csv, mrs, px4, qgc, px4_setpoints, "
-        "ardupilot_guided, px4_params, ardupilot_params or mrs_meta (docs/service.md)",
+        help="json, csv, mrs, px4, qgc, px4_setpoints, ardupilot_guided, px4_params, "
+        "ardupilot_params, mrs_meta or ardupilot_waypoints (docs/service.md); qgc and "
+        "ardupilot_waypoints are waypoint fallbacks that cannot fly the dive",
     )
     export.add_argument("--dt", help="sample interval, s (default: 0.2 for mrs, 0.02 otherwise)")
     export.add_argument("--vehicle", help="qgc only: the MAV_TYPE name (default hexarotor)")
@@ -165,7 +175,7 @@ def _add_envelope(sub: Any) -> None:
         sub,
         "envelope",
         "print the envelope figures of a scenario (eqs. 3-5)",
-        "  firedrop envelope scenario.json\n",
+        "  firedrop envelope examples/scenario.json\n",
         _run_envelope,
     )
     envelope.add_argument("file", type=Path, metavar="FILE")
@@ -200,6 +210,7 @@ def _add_stream(sub: Any) -> None:
         sub,
         "stream",
         "stream a plan's setpoints over MAVLink UDP (flight/mavlink)",
+        "  firedrop plan examples/scenario.json --out-dir plans/\n"
         "  firedrop stream plans/scenario.json --to udp:127.0.0.1:14550 --dry-run\n",
         _run_stream,
     )
@@ -216,7 +227,7 @@ def _add_sweep(sub: Any) -> None:
         "sweep",
         "plan a grid of wind, slope and payload about one scenario, on Ray or local workers",
         "  firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85\n"
-        "  firedrop sweep scenario.json --wind 0,3 --pool processes --csv sweep.csv\n"
+        "  firedrop sweep examples/scenario.json --wind 0,3 --pool processes --csv sweep.csv\n"
         "  firedrop sweep --ray-address 10.0.0.5:6379 --workers 32 --wind 0,1,2,3,4,5,6\n",
         _run_sweep,
     )
@@ -243,7 +254,11 @@ def _add_sweep(sub: Any) -> None:
         "--payload", type=_values("kg"), default=[0.5, 0.85], help="payload masses, kg"
     )
     sweep.add_argument(
-        "--pool", choices=("ray", "processes"), default="ray", help="where the plans are solved"
+        "--pool",
+        choices=("auto", "ray", "processes"),
+        default="auto",
+        help="where the plans are solved: ray, local worker processes, or auto (Ray when "
+        "it is installed or --ray-address is given, else local processes)",
     )
     sweep.add_argument(
         "--ray-address",
@@ -281,18 +296,21 @@ def _values(unit: str) -> Any:
 def _run_sweep(args: argparse.Namespace) -> int:
     import asyncio
 
-    from firedrop.sweep import SweepError, sweep, sweep_requests, table, write_csv
+    from firedrop.sweep import SweepError, choose_pool, sweep, sweep_requests, table, write_csv
     from server.core.config import default_worker_count
 
     if args.workers is not None and not 1 <= args.workers <= 1024:
         print(f"firedrop sweep: --workers must be 1-1024 (got {args.workers})", file=sys.stderr)
         return 2
     try:
+        pool, note = choose_pool(args.pool, args.ray_address)
+        if note:
+            print(f"firedrop sweep: {note}", file=sys.stderr)
         requests = sweep_requests(
             _read_json(args.file) if args.file else {}, args.wind, args.slope, args.payload
         )
         workers = min(args.workers or default_worker_count(), len(requests))
-        rows = asyncio.run(sweep(requests, args.pool, workers, args.ray_address, args.deadline))
+        rows = asyncio.run(sweep(requests, pool, workers, args.ray_address, args.deadline))
     except SweepError as exc:
         print(f"firedrop sweep: {exc}", file=sys.stderr)
         return 2

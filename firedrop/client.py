@@ -68,6 +68,7 @@ TrajectoryFormat = Literal[
     "px4_params",
     "ardupilot_params",
     "mrs_meta",
+    "ardupilot_waypoints",
 ]
 
 _POLL_FLOOR_S = 0.05
@@ -91,10 +92,15 @@ class PlanningError(Exception):
         super().__init__(self._text())
 
     def _text(self) -> str:
+        """The title, the detail, then each field's refusal the detail does not already say
+        (a scenario's problem puts its one field's words in the detail too: said once)."""
         head = f"{self.problem.title} (HTTP {self.status})" if self.status else self.problem.title
-        lines = [f"{head}: {self.problem.detail}" if self.problem.detail else head]
+        detail = self.problem.detail or ""
+        lines = [f"{head}: {detail}" if detail else head]
         for err in self.problem.errors:
-            lines.append(f"  {err.loc}: {err.message}")
+            line = f"{err.loc}: {err.message}"
+            if line not in detail:
+                lines.append(f"  {line}")
         return "\n".join(lines)
 
 

@@ -55,7 +55,8 @@ def _local_export(path: Path, fmt: str, dt: float | None, vehicle: str | None) -
     try:
         return export(plan, fmt, step, Settings().max_export_samples, vehicle=vehicle)
     except ExportError as exc:
-        raise SystemExit(f"firedrop export: {path}: {exc.loc}: {exc}") from None
+        # The error's text is "<loc>: <message>" already.
+        raise SystemExit(f"firedrop export: {path}: {exc}") from None
 
 
 def run_export(args: argparse.Namespace) -> int:

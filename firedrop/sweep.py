@@ -211,6 +211,36 @@ async def wait_for_a_worker(pool: SolverPool, timeout_s: float) -> None:
         await asyncio.sleep(0.2)
 
 
+RAY_NOT_INSTALLED = (
+    "--pool ray needs Ray, which this install lacks (make demo installs the service and "
+    "the viewer only): pip install 'firedrop[ray]' (make install has it), or plan on "
+    "local worker processes with --pool processes"
+)
+
+
+def ray_installed() -> bool:
+    """Whether ``import ray`` would work, without importing it (a second or more)."""
+    import importlib.util
+
+    return importlib.util.find_spec("ray") is not None
+
+
+def choose_pool(kind: str, ray_address: str | None) -> tuple[str, str | None]:
+    """The pool to plan on for ``--pool kind`` and a note for the operator, or
+    ``SweepError`` saying what to install: ``auto`` is Ray when it is installed (or a
+    cluster is named), else local worker processes."""
+    if kind == "processes":
+        return kind, None
+    if ray_installed():
+        return "ray", None
+    if kind == "ray" or ray_address:
+        raise SweepError(RAY_NOT_INSTALLED)
+    return "processes", (
+        "planning on local worker processes: Ray is not installed "
+        "(pip install 'firedrop[ray]' to plan on Ray, or on a cluster with --ray-address)"
+    )
+
+
 def make_pool(kind: str, workers: int, queue_limit: int, ray_address: str | None) -> SolverPool:
     """The pool a sweep plans on: Ray actors (``kind`` "ray") or local worker processes."""
     if kind == "ray":

@@ -22,16 +22,19 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
 
     The MRS trajectory loader reads ``x,y,z,heading`` at one fixed dt; an
     extra row at t_rel would shift every later sample, so the release time
-    (and its fractional sample index) travel here.
+    (and its fractional sample index) travel here, with the abort gate: the last
+    time the drop can be called off (``abort_gate`` in the events and in full).
     """
     from flight.events import event_times
     from flight.samples import resample
 
     samples = resample(plan, dt, max_samples)
     t0 = float(samples.t_s[0])
+    gate = plan.get("abort_gate")
+    times = [*event_times(plan), *([("abort_gate", float(gate["time_s"]))] if gate else [])]
     events = [
         {"event": name, "time_s": round(t, 6), "sample": round((t - t0) / dt, 6)}
-        for name, t in event_times(plan)
+        for name, t in sorted(times, key=lambda event: event[1])
     ]
     return json.dumps(
         {
@@ -41,6 +44,7 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
             "samples": len(samples),
             "start_time_s": t0,
             "events": events,
+            "abort_gate": gate,
             "frame": "ENU metres about the target; heading = ENU yaw, radians",
         }
     )

@@ -10,6 +10,11 @@ and returns text:
 - ``qgc_plan``: a QGroundControl ``.plan`` mission, a fallback only
   (:mod:`flight.missions.qgc`: relative heights, change speed, gripper).
 
+The plan's abort gate (the last point from which the drop can be called off) travels
+where a format can carry it: the ``json`` document's ``abort_gate``, the ``mrs_meta``
+sidecar's events, the ``qgc`` file's ``firedrop`` block and the parameter files'
+comments. The CSV formats keep their columns (their readers take no comments).
+
 Samples are interpolated linearly from the plan's own trajectory (sampled
 at ``plan["dt_s"]``) onto the requested dt. Geodetic positions come from
 pymap3d on the WGS84 ellipsoid, about ``plan["request"]["target"]``; each
@@ -85,6 +90,7 @@ def trajectory_json(plan: dict[str, Any], dt: float = 0.02, max_samples: int = 2
         "heading_deg": plan.get("heading_deg"),
         "dt_s": dt,
         "release_time_s": (plan.get("release") or {}).get("time_s"),
+        "abort_gate": plan.get("abort_gate"),
         "samples": rows,
     }
     return json.dumps(document, separators=(",", ":"))

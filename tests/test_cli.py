@@ -97,7 +97,8 @@ def test_plan_writes_one_plan_per_file(tmp_path):
         assert plan["request"]["payload"]["release"]["model"] == model
         assert plan["verification"]["miss_distance_m"] < 0.5
         check, release = plan["verification"], plan["release"]
-        assert line.startswith(f"{scenarios / name}: optimal, heading 0.0 deg, ")
+        # No verdict yet: the planner of this branch judges none, and says so first.
+        assert line.startswith(f"{scenarios / name}: no verdict, optimal, heading 0.0 deg, ")
         assert f"release at {release['time_s']:.2f} s" in line
         assert f"miss {check['miss_distance_m']:.2f} m" in line
         assert f"clearance {check['min_clearance_m']:.2f} m" in line
@@ -429,3 +430,82 @@ def test_list_and_export_say_what_the_service_refused(service):
     missing = _firedrop("export", "no-such-plan", "--format", "csv", "--server", service.url)
     assert missing.returncode == 1 and "there is no plan no-such-plan" in missing.stderr
     assert "Traceback" not in listing.stderr + missing.stderr
+
+
+def test_an_export_the_plan_cannot_make_names_its_field_once(service, stored_plan):
+    plan, path = stored_plan  # planned without a target: no mission can be placed
+    for source in (str(path), plan["id"]):
+        result = _firedrop("export", source, "--format", "qgc", "--server", service.url)
+        assert result.returncode != 0
+        assert result.stderr.count("request.target") == 1, result.stderr
+        assert "Traceback" not in result.stderr
+
+
+# The examples the README and --help give run as written.
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _named_examples(text: str) -> set[str]:
+    import re
+
+    return set(re.findall(r"examples/[\w.-]+\.json", text))
+
+
+def test_every_example_file_the_readme_and_help_name_ships_and_validates():
+    import json
+
+    import schemas
+
+    helps = [_firedrop("--help").stdout] + [
+        _firedrop(name, "--help").stdout
+        for name in ("plan", "export", "envelope", "stream", "sweep")
+    ]
+    readme = (REPO / "README.md").read_text()
+    named = _named_examples(readme) | _named_examples("".join(helps))
+    assert {"examples/scenario.json", "examples/geodetic.json"} <= named
+    for name in sorted(named):
+        path = REPO / name
+        assert path.is_file(), f"{name} is named but not shipped"
+        schemas.PlanRequest.model_validate(json.loads(path.read_text()))
+
+
+def test_the_readmes_offline_chain_runs_as_written(tmp_path):
+    import json
+
+    plans = tmp_path / "plans"
+    planned = _firedrop(
+        "plan", "examples/geodetic.json", "--out-dir", str(plans), "--deadline", "20", cwd=REPO
+    )
+    assert planned.returncode == 0, planned.stderr
+    plan = json.loads((plans / "geodetic.json").read_text())
+    assert plan["abort_gate"] is not None
+    mission = _firedrop(
+        "export", str(plans / "geodetic.json"), "--format", "qgc", "--out", str(tmp_path / "d")
+    )
+    assert mission.returncode == 0, mission.stderr
+    note = json.loads((tmp_path / "d").read_text())["firedrop"]["note"]
+    assert "will not reach the target as planned" in note
+
+
+def test_sweep_without_ray_plans_locally_or_says_what_to_install(monkeypatch, capsys):
+    from firedrop import cli, sweep
+
+    monkeypatch.setattr(sweep, "ray_installed", lambda: False)
+    pool, note = sweep.choose_pool("auto", None)
+    assert pool == "processes" and "Ray is not installed" in note
+    assert "pip install 'firedrop[ray]'" in note
+    for asked in (("ray", None), ("auto", "10.0.0.5:6379")):
+        with pytest.raises(sweep.SweepError, match=r"pip install 'firedrop\[ray\]'"):
+            sweep.choose_pool(*asked)
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError("the refusal comes before any pool starts")
+
+    monkeypatch.setattr(sweep, "make_pool", no_pool)
+    assert cli.main(["sweep", "--pool", "ray", "--wind", "0"]) == 2
+    said = capsys.readouterr().err
+    assert "make demo installs the service and the viewer only" in said
+    assert "--pool processes" in said and "FIREDROP_POOL" not in said
+    monkeypatch.setattr(sweep, "ray_installed", lambda: True)
+    assert sweep.choose_pool("auto", None) == ("ray", None)

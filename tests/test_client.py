@@ -305,3 +305,29 @@ def test_the_methods_show_their_calls_signature() -> None:
         assert list(inspect.signature(method).parameters) == ["request", "deadline_s", "reuse"]
         assert method.__doc__ and "Plan a drop" in method.__doc__
     assert inspect.iscoroutinefunction(methods[1])
+
+
+def test_a_problem_says_each_refused_field_once():
+    from schemas import FieldError, Problem
+
+    scenario = PlanningError(
+        422,
+        Problem(
+            title="Scenario not flyable",
+            status=422,
+            detail="the planner cannot fly this scenario: payload.mass_kg: cannot hover",
+            errors=[FieldError(loc="payload.mass_kg", message="cannot hover", value=5.0)],
+        ),
+    )
+    assert str(scenario).count("payload.mass_kg: cannot hover") == 1
+    assert str(scenario).startswith("Scenario not flyable (HTTP 422): the planner cannot fly")
+    invalid = PlanningError(
+        422,
+        Problem(
+            title="Invalid request",
+            status=422,
+            detail="2 field(s) need attention: a, b",
+            errors=[FieldError(loc="a", message="too big"), FieldError(loc="b", message="bad")],
+        ),
+    )
+    assert str(invalid).splitlines()[1:] == ["  a: too big", "  b: bad"]

@@ -172,3 +172,30 @@ def build_mission(plan: dict[str, Any], options: MissionOptions | None = None) -
         home_alt_datum=home_datum,
         items=items,
     )
+
+
+def dive_gap(plan: dict[str, Any], mission: Mission) -> dict[str, Any]:
+    """What the mission cannot fly of the planned dive, as figures: its one speed between
+    its few waypoints against the dive's peak and release speeds (the reason a mission is
+    only a fallback), with the same in words under ``note``."""
+    release = plan.get("release") or {}
+    velocity = [float(v) for v in release.get("velocity_mps") or (0.0, 0.0, 0.0)]
+    release_speed = math.hypot(*velocity)
+    peak = plan.get("peak_horizontal_speed_mps")
+    waypoints = sum(1 for item in mission.items if item.command == MAV_CMD_NAV_WAYPOINT)
+    peak_words = "" if peak is None else f" peaks at {peak:.1f} m/s horizontal and"
+    note = (
+        f"This mission flies {mission.speed_mps:.1f} m/s (DO_CHANGE_SPEED) along "
+        f"{waypoints} waypoints; the planned dive{peak_words} releases at "
+        f"{release_speed:.1f} m/s over the ground, "
+        f"{float(release.get('height_above_terrain_m', float('nan'))):.1f} m above the terrain, "
+        "on a path between them that no waypoint holds: the payload will not reach the "
+        "target as planned. "
+    )
+    return {
+        "mission_speed_mps": mission.speed_mps,
+        "waypoints": waypoints,
+        "planned_peak_horizontal_speed_mps": peak,
+        "planned_release_speed_mps": rounded(release_speed, 3),
+        "note": note,
+    }

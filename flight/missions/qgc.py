@@ -36,6 +36,7 @@ from flight.missions.mission import (
     MissionItem,
     MissionOptions,
     build_mission,
+    dive_gap,
 )
 from flight.samples import ExportError
 
@@ -154,6 +155,7 @@ def qgc_plan(
     vehicle_type = mav_type(vehicle)
     mission = build_mission(plan, options)
     release = plan.get("release") or {}
+    gap = dive_gap(plan, mission)
     document = {
         "fileType": "Plan",
         "version": 1,
@@ -173,11 +175,13 @@ def qgc_plan(
         "firedrop": {
             "plan_id": plan.get("id"),
             "release_time_s": release.get("time_s"),
+            "abort_gate": plan.get("abort_gate"),
+            "cannot_fly_the_dive": {k: v for k, v in gap.items() if k != "note"},
             "heights": mission.heights,
             "home": "ground below the entry point",
             "home_altitude": HOME_ALTITUDES[mission.home_alt_datum],
             "home_enu_m": mission.home_enu_m,
-            "note": FALLBACK_NOTE + HEIGHTS_NOTES[mission.heights],
+            "note": FALLBACK_NOTE + gap["note"] + HEIGHTS_NOTES[mission.heights],
         },
     }
     return json.dumps(document, indent=2)

@@ -34,6 +34,12 @@ def _comments(plan: dict[str, Any], section: dict[str, Any], rows: list[dict]) -
     lines = [
         f"# firedrop plan {plan.get('id')}: parameters for {section['release']}, {section['mode']}",
     ]
+    gate = plan.get("abort_gate")
+    if gate is not None:
+        lines.append(
+            f"# abort gate: the drop can be called off until t = {gate['time_s']:.2f} s, "
+            f"{gate['height_m']:.1f} m above the terrain; after it the drop is committed"
+        )
     for r in rows:
         if not r["within_range"]:
             lines.append(
