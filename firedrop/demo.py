@@ -1,8 +1,13 @@
 """``firedrop demo``: the service and the viewer as two processes, one banner when both are up.
 
 The banner (the two URLs README promises) is printed once, after the
-service's workers have built their solvers (``/readyz`` answers 200) and the
-viewer answers; Ctrl-C (or SIGTERM) stops both.
+service's workers have built their solvers (``/readyz`` answers 200), the viewer
+answers, and each worker has planned the viewer's default request once
+(:func:`warm_up`): a worker's first plan builds what its start-up does not (the
+conventional drop's free-heading problem, the solvers' variants), seconds the
+operator's first plan should not wait. The first of those plans is the viewer's
+default request itself, so pressing Plan with every control at its default is
+answered from the store. Ctrl-C (or SIGTERM) stops both.
 """
 
 from __future__ import annotations
@@ -12,11 +17,58 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 
 READY_TIMEOUT_S = 300.0
 """How long the demo waits for both before it says which one is not up (cold solvers: ~1 min)."""
+
+
+WARM_UP_REQUEST = {
+    "name": "demo warm-up",
+    "payload": {"mass_kg": 0.85},
+    "risk": {"sample_flights": 8},
+}
+"""The viewer's default request: what its Plan button sends with every control at its
+default (the schema's defaults, and the eight sampled flights the viewer draws)."""
+WARM_UP_DEADLINE_S = 10.0
+"""The viewer's default deadline."""
+WARM_UP_TIMEOUT_S = 120.0
+
+
+def warm_up_request(k: int) -> dict:
+    """The ``k``-th worker's warm-up: the viewer's default request, in a wind of ``k`` x
+    0.5 m/s (so no two are the same request, and each takes a worker of its own)."""
+    if k == 0:
+        return dict(WARM_UP_REQUEST)
+    wind = {"speed_mps": 0.5 * k, "from_bearing_deg": 0.0}
+    return {**WARM_UP_REQUEST, "environment": {"wind": wind}}
+
+
+def warm_up(service_url: str) -> str | None:
+    """Plan the viewer's default request once per solver worker, all at once; None when
+    every one answered, else why not (the demo goes on: the plans only warm the workers)."""
+    try:
+        workers = len(httpx.get(f"{service_url}/readyz", timeout=5).json()["workers"])
+    except (httpx.HTTPError, ValueError, KeyError) as exc:
+        return f"no worker count from /readyz: {exc}"
+
+    def plan(k: int) -> int:
+        response = httpx.post(
+            f"{service_url}/v1/plans",
+            params={"deadline_s": WARM_UP_DEADLINE_S},
+            json=warm_up_request(k),
+            timeout=WARM_UP_TIMEOUT_S,
+        )
+        return response.status_code
+
+    try:
+        with ThreadPoolExecutor(max(workers, 1)) as pool:
+            codes = list(pool.map(plan, range(max(workers, 1))))
+    except httpx.HTTPError as exc:
+        return f"a warm-up plan failed: {exc}"
+    return None if all(code == 201 for code in codes) else f"warm-up answers {codes}"
 
 
 def _up(url: str) -> bool:
@@ -74,6 +126,15 @@ def run(args: argparse.Namespace) -> int:
     ]
     try:
         why = wait_until_up(procs, [service_url + "/readyz", viewer_url], READY_TIMEOUT_S)
+        if not why:
+            print(
+                "firedrop demo: warming the solver workers with the viewer's default request",
+                file=sys.stderr,
+                flush=True,
+            )
+            cold = warm_up(service_url)
+            if cold:
+                print(f"firedrop demo: {cold}; the first plans may be slower", file=sys.stderr)
         if why:
             print(f"firedrop demo: {why}", file=sys.stderr, flush=True)
         else:

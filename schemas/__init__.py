@@ -81,6 +81,7 @@ from schemas._service import (
     PlanJob,
     PlanPage,
     Readiness,
+    SolverProgress,
     WorkerStatus,
 )
 
@@ -136,6 +137,7 @@ __all__ = [
     "Problem",
     "PumpRelease",
     "Readiness",
+    "SolverProgress",
     "Release",
     "ReleaseEvent",
     "ReleaseFailure",

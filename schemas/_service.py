@@ -54,6 +54,29 @@ class WorkerStatus(Output):
     restarts: int = Field(description="Times this slot's worker was replaced")
 
 
+SolverState = Literal["off", "checking", "cached", "compiling", "done", "failed"]
+
+
+class SolverProgress(Output):
+    """The service's compiled solvers: how many of the libraries its requests meet are
+    cached, the default request's counted apart (they are compiled first)."""
+
+    state: SolverState = Field(
+        description=(
+            "off (FIREDROP_BACKGROUND_COMPILE=false), checking (at start), cached (nothing "
+            "to compile), compiling (a background compile runs), done or failed"
+        )
+    )
+    compiled: int = Field(description="Libraries cached, of total")
+    total: int = Field(description="Libraries a request of the default node counts meets")
+    first_compiled: int = Field(description="The default request's libraries cached")
+    first_total: int = Field(
+        description="The default request's libraries (compiled first: plans of the "
+        "viewer's default request run on them)"
+    )
+    detail: str = Field("", description="What the compile is doing, or why it failed")
+
+
 class Readiness(Output):
     """Whether the service can plan now: solvers built, store writable."""
 
@@ -66,3 +89,10 @@ class Readiness(Output):
         description="The plan store: ok, read_only, full or unavailable"
     )
     detail: str = Field(description="What is not ready, in words")
+    solvers: SolverProgress | None = Field(
+        None,
+        description=(
+            "The compiled solvers (they do not gate readiness: until its libraries land a "
+            "plan is solved on CasADi's VM, slower)"
+        ),
+    )

@@ -22,7 +22,7 @@ from pydantic import ValidationError
 from schemas.logs import configure as configure_logging
 from server.api.plan_reuse import SolvesInFlight
 from server.api.routes import envelope, health, plans, trajectory
-from server.background_compile import compile_in_background
+from server.background_compile import CompileProgress, compile_in_background
 from server.core import problems
 from server.core.access_log import AccessLog
 from server.core.config import Settings, is_loopback
@@ -77,9 +77,12 @@ def create_app(
         metrics.watch(pool.queue_depth, pool.workers_ready)
         await pool.start()
         announcer = asyncio.create_task(_announce_ready(app, pool, settings.worker_count))
-        compiler = (
-            asyncio.create_task(compile_in_background()) if settings.background_compile else None
-        )
+        app.state.solvers = CompileProgress()
+        if settings.background_compile:
+            compiler = asyncio.create_task(compile_in_background(progress=app.state.solvers))
+        else:
+            compiler = None
+            app.state.solvers.state = "off"
         app.state.store = plan_store
         app.state.pool = pool
         app.state.jobs = JobBoard(

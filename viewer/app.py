@@ -10,13 +10,21 @@ Scene tree (site frame, ENU, z up):
 
 * ``/site/...`` terrain, grid, compass, uphill arrow, target, fire ring, wind
   (:mod:`viewer.views.site`).
-* ``/plans/planN/...`` each kept plan, in a frame at the target (:mod:`viewer.views.plans`).
+* ``/plans/planN/...`` the plans chosen (inspected, A and B), in a frame at the target
+  (:mod:`viewer.views.plans`).
 * ``/anim/...`` the multicopter and the falling payload, in a frame at the target
   (:mod:`viewer.views.vehicle`).
 * ``/risk/...`` the inspected plan's landing ellipses, clearance band and sampled
   flights, in a frame at the target (:mod:`viewer.views.risk`).
 * ``/safety/...`` the inspected plan's stuck-payload branch, fire plume and conventional
   ghost, in a frame at the target (:mod:`viewer.views.safety`).
+
+Every label goes through one :class:`viewer.views.labels.LabelBoard`, which lays them out
+without overlap for the camera and keeps the vehicle a visible size.
+
+State that cannot lie: whether the plan on screen is for the current inputs is worked
+out from the two (:meth:`ViewerApp.stale_reason`) after every change, plan and refusal;
+a plan that is not is greyed, says so, and cannot be exported until they match again.
 """
 
 from __future__ import annotations
@@ -44,8 +52,13 @@ from viewer.panels.player import Player
 from viewer.panels.results import ResultPanel
 from viewer.panels.scenario import ScenarioPanel
 from viewer.panels.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
+from viewer.session.fields import change_words, changed_paths, controls_of
 from viewer.session.history import KeptPlan, PlanHistory
+from viewer.session.replanning import change_kind
+from viewer.session.solvers import SolverWatch
+from viewer.text.status import Tone
 from viewer.views import camera
+from viewer.views.labels import LabelBoard
 from viewer.views.map_overlay import MapOverlay
 from viewer.views.plans import PlanView, plan_color
 from viewer.views.risk import RiskView
@@ -91,16 +104,16 @@ class ViewerApp:
         gui = server.gui
 
         # The left panel, top to bottom, then the right one.
-        self.plan_panel = PlanPanel(gui)
+        self.plan_panel = PlanPanel(gui, server)
         self.player = Player(gui, pose=self._pose, follow=self._follow_time)
         self.controls = ControlPanel(gui)
         with self.controls.scenario_folder:
             self.scenario = ScenarioPanel(
                 gui, self.controls, self._scenario_loaded, self.plan_panel.set_status
             )
-        self.plan_list = PlanList(gui, self.history, self.set_visible, self.inspect)
+        self.plan_list = PlanList(gui, self.history, self.inspect)
         with self.plan_list.folder:
-            self.compare = ComparePanel(server, self.history, self._show_only)
+            self.compare = ComparePanel(server, self.history)
         for choice in (self.compare.a, self.compare.b):
             choice.on_update(lambda _: self._compare_changed())
         self.exports = ExportPanel(gui, client, self.plan_panel.set_status)
@@ -108,14 +121,18 @@ class ViewerApp:
         self.risk = RiskView(server, self.results.risk_box)
         with self.controls.payload_folder:
             self.envelope = EnvelopeNote(gui, client)
+        self.labels = LabelBoard(server)
         with self.controls.safety_folder:
-            self.safety = SafetyView(server)
+            self.safety = SafetyView(server, self.labels)
 
         # The scene.
         self.map_overlay = MapOverlay(server)
         self.vehicle = VehicleView(server, self._lock)
-        self.plans = PlanView(server)
-        self.site = SiteView(server, on_target_moved=self._follow_target)
+        self.labels.follow(self.vehicle.fit_to)
+        self.plans = PlanView(server, self.labels)
+        self.site = SiteView(server, on_target_moved=self._follow_target, board=self.labels)
+        self.stale: str | None = None
+        """Why the plan on screen is not for the current inputs (None: it is)."""
         self.picker = TargetPicker(
             server, self.controls, self.plan_panel.set_status, self.on_control_change
         )
@@ -126,9 +143,11 @@ class ViewerApp:
             self.controls,
             self.plan_panel,
             self._show_new_plan,
-            self._mark_summary_stale,
+            self._refused,
             replan_quiet_s,
+            on_current=self._current,
         )
+        self.planning.shown = lambda: self.active or self.history.latest
         self.plan_panel.plan_button.on_click(lambda _: self.request_plan("button"))
         self.plan_panel.frame_button.on_click(lambda _: self.frame())
         self.plan_panel.frame_release_button.on_click(lambda _: self.frame(release_zone=True))
@@ -145,6 +164,7 @@ class ViewerApp:
         self.envelope.request(self.controls)
         self._draw_site(self.controls.values())
         self.player.start()
+        self.solvers = SolverWatch(client, self.plan_panel.set_solvers)
 
     # What the operator does.
 
@@ -164,45 +184,115 @@ class ViewerApp:
             self.envelope.request(self.controls)
         if field in SITE_FIELDS:
             self._draw_site(values)
-        if field in LOCAL_TARGET_FIELDS and not values.geodetic:
-            return
-        if self.history.latest is not None and self.plan_panel.auto_replan.value:
-            self.request_plan("change")
+        if not (field in LOCAL_TARGET_FIELDS and not values.geodetic):
+            if self.history.latest is not None and self.plan_panel.auto_replan.value:
+                self.request_plan("change")
+        self.refresh_staleness()
 
     def inspect(self, kept: KeptPlan) -> None:
         """Make ``kept`` the plan the summary, plots and animation show."""
         with self._lock:
             self.active = kept
+            self.stale = self.stale_reason()
             target = target_point(self.controls.values())
             self._draw_plans(target)
-            self.results.show(kept.plan)
-            self.exports.show(kept.plan)
+            self.results.show(kept.plan, self.stale)
+            self.exports.show(kept.plan, stale=self.stale is not None)
             self.risk.show(kept.plan, target)
             self.safety.show(kept.plan, target)
             start_s = self.player.load(self.vehicle.show(kept.plan))
             self.plan_panel.frame_button.disabled = False
             self.plan_panel.frame_release_button.disabled = False
             self._pose(start_s)
+        self.labels.relayout()
+
+    def shown_plans(self) -> list[KeptPlan]:
+        """The plans the scene draws: the inspected one, then Compare's A and B."""
+        pair = self.compare.chosen()
+        chosen = [self.active, *(pair or ())]
+        return list({k.key: k for k in chosen if k is not None}.values())
 
     def _draw_plans(self, target: FloatArray) -> None:
-        """Every kept plan, the inspected one bold, A and B tagged; and their legend."""
+        """The chosen plans, the inspected one bold (grey when stale), A and B tagged; the
+        rest only listed; and their legend."""
         pair = self.compare.chosen()
         tags = {} if pair is None else {pair[0].key: "A", pair[1].key: "B"}
-        for other in self.history:
+        shown = self.shown_plans()
+        self.plans.keep_only(shown)
+        for kept in shown:
+            inspected = kept is self.active
             self.plans.draw(
-                other, emphasised=other is self.active, target=target, tag=tags.get(other.key)
+                kept,
+                emphasised=inspected,
+                target=target,
+                tag=tags.get(kept.key),
+                stale=inspected and self.stale is not None,
             )
+        drawn = {k.key for k in shown}
+        self.plan_list.show(drawn, None if self.active is None else self.active.key)
         self.results.show_plans(
-            [(plan_color(k), k.label, tags.get(k.key), k is self.active) for k in self.history]
+            [(plan_color(k), k.label, tags.get(k.key), k is self.active) for k in shown]
         )
 
     def _compare_changed(self) -> None:
         with self._lock:
             if self.active is not None:
                 self._draw_plans(target_point(self.controls.values()))
+        self.labels.relayout()
 
-    def set_visible(self, kept: KeptPlan, visible: bool) -> None:
-        self.plans.set_visible(kept, visible)
+    # Whether the plan on screen is for the current inputs.
+
+    def stale_reason(self) -> str | None:
+        """Why the inspected plan is not for the current inputs, or None when it is."""
+        if self.active is None:
+            return None
+        try:
+            current = self.controls.request()
+        except ValueError:  # pydantic's ValidationError: the status says which field
+            return "the inputs make no valid request (the status says which field)"
+        if change_kind(self.active.sent, current) == "none":
+            return None
+        return f"changed since it was planned: {change_words(self.active.sent, current)}"
+
+    def refresh_staleness(self) -> None:
+        """Mark the plan on screen stale or current, as the inputs and it now stand: the
+        summary greyed with why, the export off, the path grey and labelled."""
+        with self._lock:
+            if self.active is None:
+                return
+            stale = self.stale_reason()
+            if stale == self.stale:
+                return
+            redraw = (stale is None) != (self.stale is None)
+            self.stale = stale
+            self.results.mark(self.active.plan, stale)
+            self.exports.set_stale(stale is not None)
+            if redraw:
+                self._draw_plans(target_point(self.controls.values()))
+        if redraw:
+            self.labels.relayout()
+
+    def _refused(self, message: str, paths: list[str]) -> None:
+        """The inputs did not plan: say so where the operator looks (a notification), mark
+        the controls the refusal names (else those changed since the plan on screen), and
+        grey the plan on screen."""
+        fields = controls_of(paths)
+        if not fields and self.active is not None:
+            try:
+                changed = changed_paths(self.active.sent, self.controls.request())
+            except ValueError:
+                changed = []
+            fields = controls_of(changed)
+        self.controls.highlight(fields, message)
+        tone: Tone = "warning" if message.startswith("No drop planned") else "error"
+        self.plan_panel.notify(message, tone)
+        self.refresh_staleness()
+
+    def _current(self) -> None:
+        """The inputs are those of the plan on screen again: nothing is refused any more."""
+        self.controls.clear_highlight()
+        self.plan_panel.clear_notice()
+        self.refresh_staleness()
 
     def frame(self, release_zone: bool = False) -> None:
         """Point every camera at the inspected plan from the side, as in the paper's Fig. 3
@@ -221,10 +311,12 @@ class ViewerApp:
 
     def _show_new_plan(self, kept: KeptPlan, evicted: list[KeptPlan], frame: bool) -> None:
         """On the planning worker: a new plan joins the list, the comparison and the scene."""
+        self.controls.clear_highlight()
+        self.plan_panel.clear_notice()
         with self._lock:
             for old in evicted:
                 self.plans.remove(old)
-            self.plan_list.add(kept, evicted)
+            self.plan_list.add(kept)
             labels = self.history.labels()
             self.compare.offer(
                 labels, a=labels[-2] if len(labels) > 1 else labels[-1], b=kept.label
@@ -240,19 +332,10 @@ class ViewerApp:
         self.envelope.request(self.controls)
         self.request_plan("button")
 
-    def _show_only(self, labels: set[str]) -> None:
-        for kept in self.history:
-            self.plan_list.tick(kept, kept.label in labels)
-            self.set_visible(kept, kept.label in labels)
-
-    def _mark_summary_stale(self) -> None:
-        """Say that the plan on screen is not for the inputs that just failed."""
-        if self.active is not None:
-            self.results.mark_stale(self.active.plan)
-
     def _draw_site(self, values: ControlValues) -> None:
         with self._lock:
             self.site.draw(values)
+        self.labels.relayout()
 
     def _follow_target(self, target: FloatArray) -> None:
         self.plans.move_to(self.history, target)
@@ -273,6 +356,7 @@ class ViewerApp:
         return self.planning.requests_sent
 
     def close(self) -> None:
+        self.solvers.close()
         self.player.close()
         self.planning.close()
         self.envelope.close()

@@ -5,6 +5,11 @@ missing (``FIREDROP_BACKGROUND_COMPILE``); the workers solve on CasADi's VM
 meanwhile and swap each library in as it lands (:class:`planner.compiled.codegen.LibraryWatch`).
 A lock in the cache directory keeps two compiles (two replicas, a user's
 ``compile-solvers``) from doing the same work at once.
+
+The order serves the first plans: the re-flight steps (seconds; every plan's
+verification flies them), then the problems of the default request (the immediate
+release, as the viewer and a bare request ask: the free heading of its plan and of its
+conventional drop, then their sweeps', then their fixed headings'), then the rest.
 """
 
 from __future__ import annotations
@@ -20,18 +25,53 @@ from planner.compiled.problems import ProblemCache, request_shapes
 from planner.model.scenario import Nodes
 from planner.ocp.layout import ProblemShape
 
+FIRST_MODEL = "immediate"
+"""The default request's release model: its problems are compiled first."""
 
-def missing_problems(nodes: Nodes, conventional: bool = True) -> list[tuple[ProblemShape, bool]]:
-    """The (shape, sweep) of the problems whose library is not cached, one per library.
+
+def first_rank(shape: ProblemShape, sweep: bool) -> tuple[int, int]:
+    """Where a problem comes in the compile: the default request's first, in the order a
+    plan of it needs them (the free-heading problems its library start solves, its own and
+    its conventional drop's; then the sweep's, which a search beyond the library solves;
+    then the fixed heading's, a re-plan's); the rest after, as listed."""
+    if shape.release_model != FIRST_MODEL:
+        return (1, 0)
+    use = 0 if shape.heading_free else (1 if sweep else 2)
+    return (0, 2 * use + int(shape.envelope))
+
+
+def library_keys(nodes: Nodes, conventional: bool = True) -> list[tuple[ProblemShape, bool]]:
+    """The (shape, sweep) of every problem library of these node counts, one per library,
+    in compile order (:func:`first_rank`).
 
     At tiny node counts the sweep's problem has the fixed one's shape: one library
     serves both.
     """
-    missing: dict[str, tuple[ProblemShape, bool]] = {}
+    keys: dict[str, tuple[ProblemShape, bool]] = {}
     for shape, sweep in request_shapes(nodes, conventional):
-        if codegen.cached_library(shape.key) is None:
-            missing.setdefault(shape.key, (shape, sweep))
-    return list(missing.values())
+        keys.setdefault(shape.key, (shape, sweep))
+    return sorted(keys.values(), key=lambda key: first_rank(*key))
+
+
+def missing_problems(nodes: Nodes, conventional: bool = True) -> list[tuple[ProblemShape, bool]]:
+    """The (shape, sweep) of the problems whose library is not cached, in compile order."""
+    return [
+        (shape, sweep)
+        for shape, sweep in library_keys(nodes, conventional)
+        if codegen.cached_library(shape.key) is None
+    ]
+
+
+def library_counts(nodes: Nodes, conventional: bool = True) -> tuple[int, int, int, int]:
+    """(cached, total, first cached, first total) of the libraries of these node counts:
+    every problem's and the re-flight steps (one library set), the default request's
+    counted apart (its problems and the re-flight steps)."""
+    keys = library_keys(nodes, conventional)
+    first = [shape for shape, sweep in keys if first_rank(shape, sweep)[0] == 0]
+    flights = 1 if Flights().compiled else 0
+    cached = sum(codegen.cached_library(shape.key) is not None for shape, _ in keys)
+    first_cached = sum(codegen.cached_library(shape.key) is not None for shape in first)
+    return cached + flights, len(keys) + 1, first_cached + flights, len(first) + 1
 
 
 def missing_count(nodes: Nodes, conventional: bool = True) -> int:
@@ -66,23 +106,25 @@ def compile_missing(
         problems = missing_problems(nodes, conventional)
         flights = Flights()
         total = len(problems) + (0 if flights.compiled else 1)
+        first = sum(first_rank(*key)[0] == 0 for key in problems) + (0 if flights.compiled else 1)
         say(
             f"compiling {total} solver libraries for nodes {nodes.approach}/{nodes.release}/"
-            f"{nodes.recovery} into "
-            f"{codegen.cache_dir()}"
+            f"{nodes.recovery} into {codegen.cache_dir()}, the default request's {first} first"
         )
         started = time.perf_counter()
+        first_done = 0 if flights.compiled else _compile_flights(flights, total, say)
         cache = ProblemCache({}, max_shapes=3)  # one at a time: each is dropped once compiled
-        for done, (shape, sweep) in enumerate(problems, start=1):
+        for done, (shape, sweep) in enumerate(problems, start=first_done + 1):
             begun = time.perf_counter()
             cache.get(shape, sweep).compile()
             say(f"compiled {done} of {total}: {shape.key} in {time.perf_counter() - begun:.1f} s")
-        if not flights.compiled:
-            begun = time.perf_counter()
-            flights.compile()
-            say(
-                f"compiled {total} of {total}: re-flight steps in "
-                f"{time.perf_counter() - begun:.1f} s"
-            )
         say(f"compiled solvers ready: {total} libraries in {time.perf_counter() - started:.1f} s")
         return total
+
+
+def _compile_flights(flights: Flights, total: int, say: Callable[[str], None]) -> int:
+    """The re-flight steps, first: seconds to compile, and every plan flies them."""
+    begun = time.perf_counter()
+    flights.compile()
+    say(f"compiled 1 of {total}: re-flight steps in {time.perf_counter() - begun:.1f} s")
+    return 1

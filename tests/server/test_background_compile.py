@@ -1,5 +1,6 @@
-"""The service compiles missing solver libraries in a niced child, logs "n of N", and
-stops it when the service stops; with every library cached it starts none."""
+"""The service compiles missing solver libraries in a niced child, the default request's
+first, logs "n of N" and counts them for /readyz, and stops it when the service stops;
+with every library cached it starts none."""
 
 import asyncio
 import logging
@@ -9,9 +10,16 @@ from pathlib import Path
 import pytest
 
 from planner.compiled import codegen
-from planner.compiled.compile_all import missing_count, missing_problems
+from planner.compiled.compile_all import (
+    first_rank,
+    library_counts,
+    library_keys,
+    missing_count,
+    missing_problems,
+)
 from planner.model.scenario import Nodes
-from server.background_compile import compile_in_background
+from planner.planner import Planner
+from server.background_compile import CompileProgress, compile_in_background
 
 NODES = Nodes(8, 2, 8)
 
@@ -39,7 +47,7 @@ def test_missing_libraries_are_listed_once_each_with_the_conventional_drop(tmp_p
     assert {shape.key for shape, _ in plain} < set(keys)
     assert all(shape.envelope for shape, _ in both if shape.key not in {s.key for s, _ in plain})
     # A library that lands is no longer missing.
-    first = plain[0][0]
+    first = next(shape for shape, _ in plain if shape.key == both[0][0].key)
     codegen.library_path(first.key).parent.mkdir(parents=True, exist_ok=True)
     codegen.library_path(first.key).touch()
     assert missing_count(Nodes()) == len(both)  # flights (1) still missing, one problem less
@@ -51,14 +59,19 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
     monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
     expected = missing_count(NODES)
     caplog.set_level(logging.INFO, logger="firedrop.server")
+    progress = CompileProgress(NODES)
 
     async def scenario() -> None:
-        task = asyncio.create_task(compile_in_background(NODES))
+        task = asyncio.create_task(compile_in_background(NODES, progress))
         for _ in range(1200):  # the first library: seconds at 8 nodes, longer under load
             await asyncio.sleep(0.25)
-            if "compiled 1 of" in caplog.text:
+            if "compiled 2 of" in caplog.text:
                 break
         assert _children_with(tmp_path), "no compile child is running"
+        # Counted as they land, for /readyz: the re-flight steps and one problem so far.
+        report = progress.report()
+        assert report.state == "compiling" and report.total == expected
+        assert report.compiled >= 2 and report.first_compiled >= 2
         # Stop it while gcc runs (the child, gcc and its cc1): the case a signal to the
         # child alone left cc1 compiling on.
         for _ in range(2400):
@@ -72,7 +85,12 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
 
     asyncio.run(scenario())
     assert f"compiling {expected} solver libraries in the background" in caplog.text
-    assert f"background compile: compiled 1 of {expected}: drop_" in caplog.text
+    # The re-flight steps first (every plan flies them), then the default request's
+    # refinement problem: the immediate release, heading free.
+    assert f"background compile: compiled 1 of {expected}: re-flight steps" in caplog.text
+    assert f"background compile: compiled 2 of {expected}: drop_immediate_8_0_8_free" in (
+        caplog.text
+    )
     assert "background compile stopped with the service" in caplog.text
     assert "Traceback" not in caplog.text
     # Nothing of the compile is left: not the child, nor gcc's cc1 and as under it
@@ -96,3 +114,20 @@ def test_nothing_is_started_when_every_library_is_cached(tmp_path, monkeypatch, 
     assert asyncio.run(compile_in_background(NODES)) is None
     assert "every library for nodes 8/2/8 is cached" in caplog.text
     assert _children_with(tmp_path) == []
+
+
+def test_the_default_requests_libraries_come_first_and_are_the_ones_it_plans_on(
+    tmp_path, monkeypatch
+):
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    keys = library_keys(Nodes())
+    first = [shape.key for shape, sweep in keys if first_rank(shape, sweep)[0] == 0]
+    assert [shape.key for shape, _ in keys][: len(first)] == first
+    # What a plan of the default request builds comes first of all: the release model's
+    # free-heading problems, its own and its conventional drop's.
+    planner = Planner(helper=False)
+    planner.plan({"payload": {"mass_kg": 0.85}, "risk": {"samples": 0}}, max_wall_s=30.0)
+    built = {shape.key for (shape, _), _ in planner.problems.items()}
+    assert built and set(first[: len(built)]) == built
+    assert all(key.startswith("drop_immediate_") for key in first) and len(first) == 6
+    assert library_counts(Nodes()) == (0, len(keys) + 1, 0, len(first) + 1)

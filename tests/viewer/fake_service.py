@@ -30,6 +30,7 @@ class FakeService:
         self.refuse_with: PlanningError | None = None
         self.replan_refusal: PlanningError | None = None
         self.infeasible = False
+        self.reason = "no path clears the terrain"
 
     def _answer(self, request, replanned_from=None):
         if self.refuse_with is not None:
@@ -41,7 +42,7 @@ class FakeService:
             plan = plan.model_copy(
                 update={
                     "status": "infeasible",
-                    "reason": "no path clears the terrain",
+                    "reason": self.reason,
                     "trajectory": [],
                     "heading_deg": None,
                 }

@@ -30,6 +30,20 @@ def hermite(p0, v0, p1, v1, duration, t):
     return p, v
 
 
+def _abort_gate(samples, r, t_s: float) -> schemas.AbortGate:
+    """The abort gate at the sample nearest ``t_s`` of the approach (made up: the tests of
+    the viewer read where it is, not whether a pull-out from there would keep h_min)."""
+    sample = min(samples, key=lambda s: abs(s.t_s - t_s))
+    p = np.asarray(sample.position_m)
+    height = float(p[2] - r @ p[:2])
+    return schemas.AbortGate(
+        time_s=sample.t_s,
+        height_m=height,
+        position_m=list(p),
+        pull_out_min_clearance_m=3.5,
+    )
+
+
 def envelope(vehicle: schemas.Vehicle, payload_kg: float) -> schemas.EnvelopeResponse:
     """Eqs. 3-5 for the loaded and the unloaded vehicle."""
     f = vehicle.max_thrust_n * vehicle.usable_thrust_fraction
@@ -248,6 +262,7 @@ def make_plan(
     env = envelope(vehicle, payload_kg)
     peak = float(max(np.hypot(s.velocity_mps[0], s.velocity_mps[1]) for s in samples))
     return schemas.Plan(
+        abort_gate=_abort_gate(samples, r, 0.6 * t_app),
         id=plan_id,
         status="optimal",
         request=request,

@@ -13,7 +13,9 @@ from made_up_plans import make_plan
 
 import schemas
 from viewer.app import ViewerApp
-from viewer.panels.results import STALE_NOTE
+from viewer.panels.controls import HIGHLIGHT_MARK
+from viewer.panels.planning import CURRENT_NOTE
+from viewer.views.plans import STALE_LABEL
 
 
 @pytest.fixture
@@ -130,22 +132,89 @@ def test_the_services_message_is_shown_as_it_is(app, service):
     operator_sets(app, payload_kg=5.0)
     settle(app)
     # Escaped for HTML (the "<" would otherwise open a tag), otherwise untouched.
-    assert str(service.refuse_with).replace("<", "&lt;") in app.plan_panel.status.content
-    assert "firedrop-error" in app.plan_panel.status.content
-    assert STALE_NOTE in app.results.summary.content
+    status = app.plan_panel.status.content
+    assert status.count(str(service.refuse_with).replace("<", "&lt;")) == 1
+    assert "firedrop-error" in status
+    assert "NOT THE CURRENT INPUTS" in app.results.summary.content
 
 
-def test_plans_are_kept_compared_and_hidden(app, service):
+def test_plans_are_kept_compared_and_only_a_and_b_are_drawn(app, service):
     press_plan(app)
     operator_sets(app, payload_kg=0.6)
     settle(app)
-    first, second = list(app.history)
-    assert app.compare.a.value == first.label and app.compare.b.value == second.label
-    assert f"A: {first.label}" in app.compare.table.content
-    assert f"B: {second.label}" in app.compare.table.content
-    assert "fake0" in app.compare.table.content and "fake1" in app.compare.table.content
-    app.set_visible(first, False)
-    assert app.server.scene.get_handle_by_name(f"/plans/{first.key}").visible is False
+    operator_sets(app, grade_percent=20.0, failsafe=True)
+    settle(app)
+    first, second, third = list(app.history)
+    assert app.compare.a.value == second.label and app.compare.b.value == third.label
+    assert f"A: {second.label}" in app.compare.table.content
+    assert f"B: {third.label}" in app.compare.table.content
+    assert "fake1" in app.compare.table.content and "fake2" in app.compare.table.content
+    # The scene draws the inspected plan and A and B; the first is only listed.
+    assert app.plans.drawn() == {"/plans/plan2", "/plans/plan3"}
+    assert app.server.scene.get_handle_by_name(f"/plans/{first.key}") is None
+    assert first.label in app.plan_list.note.content
+    # Labels differ where the plans do, naming the fields.
+    assert second.label == "#2 payload 0.6 kg"
+    assert third.label == "#3 slope 20 %, failsafe on"
+    app.compare.offer(app.history.labels(), a=first.label, b=third.label)
+    assert app.plans.drawn() == {"/plans/plan1", "/plans/plan3"}
+
+
+def test_a_change_that_does_not_plan_marks_the_plan_stale_until_the_inputs_match(app, service):
+    press_plan(app)
+    app.plan_panel.auto_replan.value = False
+    operator_sets(app, payload_kg=0.6)
+    settle(app)
+    assert len(planning_calls(service)) == 1
+    summary = app.results.summary.content
+    assert "NOT THE CURRENT INPUTS" in summary and "payload 0.6 kg" in summary
+    assert "firedrop-stale" in summary
+    assert app.exports.download.disabled and app.exports.download_plan.disabled
+    assert app.server.scene.get_handle_by_name("/plans/plan1/stale") is not None
+    assert app.server.scene.get_handle_by_name("/plans/plan1/stale").text == STALE_LABEL
+    operator_sets(app, payload_kg=0.85)  # back to the plan's inputs
+    settle(app)
+    assert "firedrop-stale" not in app.results.summary.content
+    assert not app.exports.download.disabled and not app.exports.download_plan.disabled
+    assert app.server.scene.get_handle_by_name("/plans/plan1/stale") is None
+
+
+def test_a_refusal_then_the_plans_inputs_again_leaves_no_stale_message(app, service):
+    press_plan(app)
+    service.refuse_with = problem(422, "Scenario not flyable", "cannot hover")
+    service.refuse_with.problem.errors.append(
+        schemas.FieldError(loc="payload.mass_kg", message="cannot hover")
+    )
+    operator_sets(app, payload_kg=5.0)
+    settle(app)
+    payload = app.controls._handles["payload_kg"]
+    assert payload.label.startswith(HIGHLIGHT_MARK) and "cannot hover" in (payload.hint or "")
+    assert app.controls.highlighted == {"payload_kg"}
+    assert app.exports.download.disabled
+    # Back to the inputs of the plan on screen: no plan is needed, and nothing stale is left.
+    service.refuse_with = None
+    operator_sets(app, payload_kg=0.85)
+    settle(app)
+    assert len(planning_calls(service)) == 2
+    assert CURRENT_NOTE in app.plan_panel.status.content
+    assert "cannot hover" not in app.plan_panel.status.content
+    assert "firedrop-stale" not in app.results.summary.content
+    assert not payload.label.startswith(HIGHLIGHT_MARK) and not app.controls.highlighted
+    assert not app.exports.download.disabled
+
+
+def test_an_infeasible_plan_highlights_the_option_its_reason_names(app, service):
+    press_plan(app)
+    service.infeasible = True
+    service.reason = (
+        "the risk bound (safety.max_ground_contact_probability = 0.001 at 95% confidence) "
+        "cannot be met"
+    )
+    operator_sets(app, risk_bounded=True)
+    settle(app)
+    assert app.controls.highlighted == {"risk_bounded", "max_ground_contact_probability"}
+    assert app.plan_panel.status.content.count("cannot be met") == 1
+    assert "NOT THE CURRENT INPUTS" in app.results.summary.content
 
 
 def test_the_envelope_of_the_payload_shows_before_any_plan(app, service):

@@ -27,10 +27,13 @@ from viewer.geometry.trajectory import Trajectory
 Rgb = tuple[int, int, int]
 
 MODEL_SCALE = 4.0
-"""The model is drawn four times its size: a 1 m hexacopter is a speck at 50 m."""
+"""The model's first size, four times its own (a 1 m hexacopter is a speck at 50 m); the
+view then keeps it a constant size on screen (:mod:`viewer.views.vehicle`)."""
 
 ARM_LENGTH_M = 0.45
 ROTOR_RADIUS_M = 0.17
+MODEL_SPAN_M = 2.0 * (ARM_LENGTH_M + ROTOR_RADIUS_M)
+"""The model across, rotor tip to rotor tip, at scale 1."""
 ROTOR_COUNT = 6
 BODY_COLOR: Rgb = (60, 60, 70)
 FRONT_ROTOR_COLOR: Rgb = (230, 60, 40)

@@ -38,6 +38,10 @@ FAILURE_WARNING_COLOR: Rgb = (255, 140, 0)
 """The release-failure path when it reaches the ground: a crash, so it must shout."""
 FAILURE_SAFE_COLOR: Rgb = (150, 150, 150)
 """The release-failure path when the vehicle would recover even with the payload stuck."""
+ABORT_GATE_COLOR: Rgb = (255, 200, 0)
+"""Amber, as a caution light: the last point where the drop can be called off."""
+STALE_COLOR: Rgb = (160, 160, 160)
+"""A plan that is not for the current inputs: grey, whatever its stages."""
 HEADING_ARROW_LENGTH_M = 8.0
 FRAME_MARGIN = 1.15
 """How much farther back than a tight fit the side view stands (labels stick out)."""
@@ -75,6 +79,7 @@ class PlanGeometry:
     failure_segments : (F, 2, 3) the path flown with the payload stuck, else None.
     failure_color : warning colour when that path reaches the ground, grey when it recovers.
     failure_impact : where the stuck vehicle hits the terrain, else None.
+    abort_gate : the last point from which the drop can be called off, else None.
     """
 
     path_segments: FloatArray
@@ -91,6 +96,7 @@ class PlanGeometry:
     failure_segments: FloatArray | None
     failure_color: Rgb
     failure_impact: Marker | None
+    abort_gate: Marker | None = None
 
 
 def plan_gradient(plan: schemas.Plan) -> FloatArray:
@@ -279,6 +285,19 @@ def _verification_geometry(plan: schemas.Plan, r: FloatArray) -> _VerificationGe
     )
 
 
+def abort_gate_marker(plan: schemas.Plan) -> Marker | None:
+    """The abort gate on the path: amber, labelled with its time and height."""
+    gate = plan.abort_gate
+    if gate is None:
+        return None
+    return Marker(
+        np.asarray(gate.position_m, dtype=np.float64),
+        ABORT_GATE_COLOR,
+        f"abort gate {gate.time_s:.2f} s, {gate.height_m:.1f} m",
+        radius_m=0.55,
+    )
+
+
 def plan_geometry(plan: schemas.Plan) -> PlanGeometry:
     """Build the geometry of one plan. The plan must be optimal (have a trajectory)."""
     if plan.heading_deg is None or plan.entry is None or not plan.trajectory:
@@ -308,4 +327,5 @@ def plan_geometry(plan: schemas.Plan) -> PlanGeometry:
         failure_segments=verified.failure_segments,
         failure_color=verified.failure_color,
         failure_impact=verified.failure_impact,
+        abort_gate=abort_gate_marker(plan),
     )

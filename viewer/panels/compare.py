@@ -3,8 +3,6 @@ their charts overlaid."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import viser
 
 from viewer.panels.handles import set_value
@@ -30,12 +28,7 @@ class ComparePanel:
     overlay go where :meth:`add_table` is called (the Compare tab).
     """
 
-    def __init__(
-        self,
-        server: viser.ViserServer,
-        history: PlanHistory,
-        on_show_only: Callable[[set[str]], None],
-    ) -> None:
+    def __init__(self, server: viser.ViserServer, history: PlanHistory) -> None:
         self._server = server
         gui = self._gui = server.gui
         self._history = history
@@ -43,8 +36,6 @@ class ComparePanel:
         self.b = gui.add_dropdown("Compare B", ("-",), initial_value="-")
         self.a.on_update(lambda _: self.refresh())
         self.b.on_update(lambda _: self.refresh())
-        self.show_pair = gui.add_button("Show only A and B")
-        self.show_pair.on_click(lambda _: on_show_only({self.a.value, self.b.value}))
         self.table: viser.GuiHtmlHandle | None = None
         self.overlay: ChartStack | None = None
         self._overlaid: tuple[str, str] | None = None

@@ -12,7 +12,7 @@ the site is geodetic (the request then carries the target's WGS84 position).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -24,6 +24,10 @@ from viewer.geometry.risk import SAMPLE_FLIGHTS
 from viewer.geometry.terrain import gradient, height
 from viewer.panels.handles import set_value
 from viewer.session.limits import DEFAULT_MAX_DEADLINE_S, control_bounds, deadline_bounds
+from viewer.text.glossary import hint
+
+HIGHLIGHT_MARK = "⚠ "
+"""Before the label of a control a refusal names (or that changed before it)."""
 
 HeadingRule = Literal["free", "fixed", "sector"]
 ReleaseModel = Literal["immediate", "pump", "bucket"]
@@ -202,6 +206,26 @@ def site_offset(values: ControlValues, lat_deg: float, lon_deg: float) -> tuple[
     return float(east), float(north)
 
 
+CONTROL_HINTS: dict[str, str] = {
+    "wind_from_deg": "The compass bearing the wind blows FROM (meteorological), degrees",
+    "uphill_deg": "The compass bearing of the steepest ascent, degrees",
+    "grade_percent": "The terrain's slope: 100 % is 45 degrees",
+    "vehicle_mass_kg": hint("m_UAV"),
+    "max_thrust_n": "All motors together at full throttle, N",
+    "usable_thrust_fraction": "The share of the maximum thrust the plan may use (the paper: 0.8)",
+    "drag_k_kg_per_m": hint("k"),
+    "pitch_gain_per_s": hint("K_theta"),
+    "min_clearance_m": hint("h_min"),
+    "start_distance_m": "d: how far before the target the manoeuvre starts, m",
+    "start_altitude_m": "h: how high above the target's ground it starts, m",
+    "max_ground_contact_probability": hint("P(ground contact)"),
+    "risk_bounded": "Plan until the closed-loop P(ground contact) is at most the bound",
+    "failsafe": hint("failsafe"),
+    "site_alt_m": "The target's ground height: WGS84 ellipsoidal (the request's alt_datum)",
+}
+"""The hover texts of the controls whose label is a symbol or needs its datum."""
+
+
 DEFAULT_CARRIED: dict[str, Any] = {"risk": {"sample_flights": SAMPLE_FLIGHTS}}
 """Request sections no control sets, as the viewer sends them unless a loaded scenario
 says otherwise: the risk box and the scene draw a few sampled flights (viewer.views.risk)."""
@@ -287,6 +311,9 @@ class ControlPanel:
     ) -> None:
         self._gui = gui
         self._handles: dict[str, viser.GuiInputHandle] = {}
+        self._labels: dict[str, tuple[str, str | None]] = {}
+        self.highlighted: frozenset[str] = frozenset()
+        """The controls marked by the last refusal."""
         self._listeners: list[Callable[[str], None]] = []
         self._setting = False
         self._max_deadline_s = max_deadline_s
@@ -406,6 +433,7 @@ class ControlPanel:
 
     def _register(self, field: str, handle: viser.GuiInputHandle) -> None:
         self._handles[field] = handle
+        self._labels[field] = (handle.label, handle.hint)
 
         @handle.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -421,13 +449,17 @@ class ControlPanel:
         step: float,
         bounds: tuple[float, float] | None = None,
     ) -> None:
-        """A typed number, bounded as the service bounds it (``bounds`` for viewer-only fields)."""
+        """A typed number, bounded as the service bounds it (``bounds`` for viewer-only fields),
+        with its symbol's hover text when it has one (:data:`CONTROL_HINTS`)."""
         if bounds is None:
             limit = control_bounds(field)
             low, high = limit.lower, limit.upper
         else:
             low, high = bounds
-        self._register(field, self._gui.add_number(label, value, min=low, max=high, step=step))
+        handle = self._gui.add_number(
+            label, value, min=low, max=high, step=step, hint=CONTROL_HINTS.get(field)
+        )
+        self._register(field, handle)
 
     def _slider(self, field: str, label: str, value: float, step: float) -> None:
         """A slider over exactly the service's range of ``field``."""
@@ -436,12 +468,17 @@ class ControlPanel:
         self._register(
             field,
             self._gui.add_slider(
-                label, min=limit.lower, max=limit.upper, step=step, initial_value=value
+                label,
+                min=limit.lower,
+                max=limit.upper,
+                step=step,
+                initial_value=value,
+                hint=CONTROL_HINTS.get(field),
             ),
         )
 
     def _checkbox(self, field: str, label: str, value: bool) -> None:
-        self._register(field, self._gui.add_checkbox(label, value))
+        self._register(field, self._gui.add_checkbox(label, value, hint=CONTROL_HINTS.get(field)))
 
     def _dropdown(self, field: str, label: str, options: tuple[str, ...], value: str) -> None:
         self._register(field, self._gui.add_dropdown(label, options, initial_value=value))
@@ -551,6 +588,27 @@ class ControlPanel:
 
     def request(self) -> schemas.PlanRequest:
         return plan_request(self.values(), self.carried)
+
+    def highlight(self, fields: Collection[str], why: str) -> None:
+        """Mark ``fields`` (their label starts with :data:`HIGHLIGHT_MARK`, their hover text
+        is ``why``), and unmark the rest."""
+        self.clear_highlight()
+        for field in sorted(fields):
+            handle = self._handles.get(field)
+            if handle is None:
+                continue
+            label, _ = self._labels[field]
+            handle.label = HIGHLIGHT_MARK + label
+            handle.hint = why
+            self.highlighted |= {field}
+
+    def clear_highlight(self) -> None:
+        """Every control back to its own label and hover text."""
+        for field in self.highlighted:
+            label, own_hint = self._labels[field]
+            self._handles[field].label = label
+            self._handles[field].hint = own_hint
+        self.highlighted = frozenset()
 
     def load(self, values: ControlValues, carried: dict[str, Any]) -> None:
         """Show a loaded scenario: every input, and the sections no control sets."""

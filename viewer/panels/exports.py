@@ -3,7 +3,8 @@
 The export text comes from the service (``GET /v1/plans/{id}/trajectory?format=``,
 docs/service.md, Exports and Flight stacks); the viewer only hands it to the
 browser as a file. The plan's URL is the service's ``/v1/plans/{id}``, for a
-ground station to fetch.
+ground station to fetch. While the plan shown is not for the current inputs, nothing
+can be downloaded: a file of the old plan would fly what the operator no longer asks.
 """
 
 from __future__ import annotations
@@ -16,7 +17,12 @@ import viser
 
 import schemas
 from firedrop.client import PlanningError, TrajectoryFormat
-from viewer.text.status import Tone
+from viewer.text.status import Tone, alert
+
+STALE_EXPORT_NOTE = (
+    "Export is off: the plan shown is not for the current inputs. Plan them, or set the "
+    "inputs back to the plan's."
+)
 
 EXPORT_FORMATS: tuple[TrajectoryFormat, ...] = typing.get_args(TrajectoryFormat)
 """Every format the service exports, in the client's order."""
@@ -32,6 +38,7 @@ FILE_SUFFIXES: dict[str, str] = {
     "px4_params": "limits-px4.params",
     "ardupilot_params": "limits-ardupilot.parm",
     "mrs_meta": "mrs.json",
+    "ardupilot_waypoints": "fallback-untimed.waypoints",
 }
 """How each format's file ends, so a ground station's file dialog knows it."""
 
@@ -84,20 +91,32 @@ class ExportPanel:
             self.download_plan = gui.add_button(
                 "Download plan JSON", icon=viser.Icon.FILE_CODE, disabled=True
             )
+            self.note = gui.add_html("")
             self.url = gui.add_html("")
+        self.stale = False
         self.download.on_click(self._download_export)
         self.download_plan.on_click(self._download_plan)
 
-    def show(self, plan: schemas.Plan) -> None:
-        """Offer ``plan``'s files (an infeasible plan has its JSON, but nothing to fly)."""
+    def show(self, plan: schemas.Plan, stale: bool = False) -> None:
+        """Offer ``plan``'s files (an infeasible plan has its JSON, but nothing to fly);
+        none while ``stale`` (the plan is not for the current inputs)."""
         self._plan = plan
-        self.download.disabled = not plan.trajectory
-        self.download_plan.disabled = False
         self.url.content = plan_url_html(plan_url(self._service.base_url, plan))
+        self.set_stale(stale)
+
+    def set_stale(self, stale: bool) -> None:
+        """Turn the downloads off while the plan shown is not for the current inputs."""
+        self.stale = stale
+        plan = self._plan
+        self.download.disabled = stale or plan is None or not plan.trajectory
+        self.download_plan.disabled = stale or plan is None
+        self.note.content = (
+            alert(STALE_EXPORT_NOTE, "warning") if stale and plan is not None else ""
+        )
 
     def _download_export(self, event: viser.GuiEvent) -> None:
         plan, format = self._plan, typing.cast(TrajectoryFormat, self.format.value)
-        if plan is None or plan.id is None or event.client is None:
+        if plan is None or plan.id is None or event.client is None or self.stale:
             return
         try:
             text = self._service.trajectory(plan.id, format=format)
@@ -109,7 +128,7 @@ class ExportPanel:
         )
 
     def _download_plan(self, event: viser.GuiEvent) -> None:
-        if self._plan is None or event.client is None:
+        if self._plan is None or event.client is None or self.stale:
             return
         event.client.send_file_download(
             f"firedrop-{self._plan.id}-plan.json",

@@ -1,7 +1,13 @@
-"""The Plans folder: one checkbox per kept plan, and the choice of the one to inspect."""
+"""The Plans folder: the kept plans listed, and the choice of the one to inspect.
+
+Only the plans chosen are drawn in the scene (the inspected one, and Compare's A and
+B); the list names every kept plan by its label, which says how it differs from the
+plan before it, and marks the ones on screen.
+"""
 
 from __future__ import annotations
 
+import html
 from collections.abc import Callable
 
 import viser
@@ -10,8 +16,30 @@ from viewer.panels.handles import set_value
 from viewer.session.history import KeptPlan, PlanHistory
 
 
+def plans_list_html(history: PlanHistory, drawn: set[str], inspected: str | None) -> str:
+    """Every kept plan, newest first, those drawn in the scene in bold with where."""
+    rows = []
+    for kept in reversed(list(history)):
+        where = []
+        if kept.key == inspected:
+            where.append("inspected")
+        if kept.key in drawn and kept.key != inspected:
+            where.append("drawn")
+        mark = f" <i>({', '.join(where)})</i>" if where else ""
+        text = html.escape(kept.label)
+        rows.append(
+            f'<li class="firedrop-kept" data-key="{kept.key}">'
+            + (f"<b>{text}</b>" if kept.key in drawn else text)
+            + f"{mark}</li>"
+        )
+    return (
+        '<div style="font-size:0.8em">In the scene: the inspected plan and Compare\'s A and B.'
+        f'<ul style="margin:2px 0 0 1.1em;padding:0">{"".join(rows)}</ul></div>'
+    )
+
+
 class PlanList:
-    """Lists the kept plans; the operator hides them or picks the one to inspect.
+    """Lists the kept plans; the operator picks the one to inspect.
 
     ``folder`` is the Plans folder: other controls about the kept plans (the
     comparison) go in it too.
@@ -21,40 +49,25 @@ class PlanList:
         self,
         gui: viser.GuiApi,
         history: PlanHistory,
-        on_visible: Callable[[KeptPlan, bool], None],
         on_inspect: Callable[[KeptPlan], None],
     ) -> None:
         self._gui = gui
         self._history = history
-        self._on_visible = on_visible
         self._on_inspect = on_inspect
-        self._checkboxes: dict[str, viser.GuiCheckboxHandle] = {}
         self.folder = gui.add_folder("Plans")
         with self.folder:
-            self.note = gui.add_markdown("No plans yet.")
-            self.shown = gui.add_folder("Shown", expand_by_default=True)
+            self.note = gui.add_html("No plans yet.")
             self.inspect = gui.add_dropdown("Inspect", ("-",), initial_value="-")
         self.inspect.on_update(self._on_choose)
 
-    def add(self, kept: KeptPlan, evicted: list[KeptPlan]) -> None:
-        """List a new plan (ticked, inspected) in place of the ``evicted`` ones."""
-        for old in evicted:
-            checkbox = self._checkboxes.pop(old.key, None)
-            if checkbox is not None:
-                checkbox.remove()
-        with self.shown:
-            checkbox = self._gui.add_checkbox(kept.label, True)
-        checkbox.on_update(lambda _: self._on_visible(kept, checkbox.value))
-        self._checkboxes[kept.key] = checkbox
-        self.note.content = f"Last {self._history.capacity} plans are kept; untick to hide one."
+    def add(self, kept: KeptPlan) -> None:
+        """List a new plan, inspected."""
         self.inspect.options = self._history.labels()
         set_value(self.inspect, kept.label)
 
-    def tick(self, kept: KeptPlan, shown: bool) -> None:
-        """Tick or untick a plan's checkbox, as the operator would."""
-        checkbox = self._checkboxes.get(kept.key)
-        if checkbox is not None:
-            set_value(checkbox, shown)
+    def show(self, drawn: set[str], inspected: str | None) -> None:
+        """Say which kept plans the scene draws (their keys) and which one is inspected."""
+        self.note.content = plans_list_html(self._history, drawn, inspected)
 
     def _on_choose(self, event: viser.GuiEvent) -> None:
         if event.client is None:

@@ -20,6 +20,7 @@ import schemas
 from firedrop.client import PlanningError, TrajectoryFormat
 from viewer.panels.controls import ControlPanel, request_fields
 from viewer.panels.plan import PlanPanel
+from viewer.session.fields import paths_named
 from viewer.session.history import KeptPlan, PlanHistory
 from viewer.session.replanning import LatestJobWorker, change_kind, replan_request
 from viewer.text.status import validation_text
@@ -60,13 +61,24 @@ class PlanJob:
 
 ShowPlan = Callable[[KeptPlan, list[KeptPlan], bool], None]
 """Show a new kept plan, given the plans it evicted and whether to frame it."""
+Refused = Callable[[str, list[str]], None]
+"""The inputs did not plan: the message, and the request paths it names (maybe none)."""
+CURRENT_NOTE = "The plan shown is for the current inputs."
+
+
+def problem_paths(err: PlanningError) -> list[str]:
+    """The request paths a service's refusal names: its fields, then those in its words."""
+    paths = [e.loc for e in err.problem.errors]
+    return list(dict.fromkeys(paths + paths_named(err.problem.detail or "")))
 
 
 class Planning:
     """Turns the controls into service calls and their answers into kept plans.
 
-    ``show_plan`` puts a new plan on screen; ``on_failure`` is called when the
-    inputs on screen did not plan (the panel's status says why).
+    ``show_plan`` puts a new plan on screen; ``on_refused(message, paths)`` is called
+    when the inputs did not plan (the panel's status says why; ``paths`` are the request
+    fields the refusal names, for the app to highlight); ``on_current`` when the inputs
+    are back to those of the plan on screen, which then needs no plan.
     """
 
     def __init__(
@@ -76,15 +88,19 @@ class Planning:
         controls: ControlPanel,
         panel: PlanPanel,
         show_plan: ShowPlan,
-        on_failure: Callable[[], None],
+        on_refused: Refused,
         quiet_s: float = REPLAN_QUIET_S,
+        on_current: Callable[[], None] = lambda: None,
     ) -> None:
         self._service = service
         self._history = history
         self._controls = controls
         self._panel = panel
         self._show_plan = show_plan
-        self._on_failure = on_failure
+        self._on_refused = on_refused
+        self._on_current = on_current
+        self.shown: Callable[[], KeptPlan | None] = lambda: history.latest
+        """The plan on screen, which a change is compared against (the app sets it)."""
         self.quiet_s = quiet_s
         self.requests_sent = 0
         """How many plan and replan calls went to the service (for the flood check)."""
@@ -96,7 +112,9 @@ class Planning:
             request = self._controls.request()
         except ValidationError as exc:
             fields = request_fields(self._controls.values(), self._controls.carried)
-            self._panel.set_status(validation_text(exc, fields), "error")
+            text = validation_text(exc, fields)
+            self._panel.set_status(text, "error")
+            self._on_refused(text, [".".join(map(str, e["loc"])) for e in exc.errors()])
             return
         job = PlanJob(trigger, request, self._controls.values().deadline_s)
         self.worker.submit(job, delay_s=0.0 if trigger == "button" else self.quiet_s)
@@ -105,10 +123,15 @@ class Planning:
         self.worker.close()
 
     def _run(self, job: PlanJob) -> None:
-        """On the worker thread: call the service, then show the plan or its problem."""
-        latest = self._history.latest
+        """On the worker thread: call the service, then show the plan or its problem.
+
+        A change back to the inputs of the plan on screen needs no plan: the status and
+        the plan's look say it is current again (a refusal shown before is gone)."""
+        latest = self.shown()
         kind = "full" if latest is None else change_kind(latest.sent, job.request)
         if job.trigger == "change" and kind == "none":
+            self._panel.set_status(CURRENT_NOTE, "info")
+            self._on_current()
             return
         replan_from = None
         if job.trigger == "change" and kind == "wind" and latest is not None:
@@ -123,7 +146,7 @@ class Planning:
             plan, note = self._ask(job, replan_from)
         except PlanningError as err:
             self._panel.set_status(str(err), "error")
-            self._on_failure()
+            self._on_refused(str(err), problem_paths(err))
             return
         finally:
             self._panel.set_busy(False)
@@ -162,8 +185,9 @@ class Planning:
         """Keep and show an optimal plan; say why when there is none."""
         if plan.status != "optimal" or not plan.trajectory:
             reason = plan.reason or "the service gave no reason"
-            self._panel.set_status(f"No drop planned ({plan.status}): {reason}", "warning")
-            self._on_failure()
+            text = f"No drop planned ({plan.status}): {reason}"
+            self._panel.set_status(text, "warning")
+            self._on_refused(text, paths_named(reason))
             return
         kept, evicted = self._history.add(plan, job.request)
         # An explicit Plan may turn the heading anywhere: frame it. A background

@@ -1,7 +1,8 @@
 """The right-hand panel: the inspected plan as a summary, as plots, and compared.
 
-The words and numbers come from :mod:`viewer.text.summary`, the series from
-:mod:`viewer.plots.charts`; this lays them out in three tabs.
+The words and numbers come from :mod:`viewer.text.summary` (the verdict first), the
+series from :mod:`viewer.plots.charts`; this lays them out in three tabs. A plan that
+is not for the current inputs is shown greyed under a "not the current inputs" note.
 """
 
 from __future__ import annotations
@@ -16,12 +17,12 @@ from viewer.panels.compare import ComparePanel
 from viewer.plots.charts import CURSOR_SYNC_KEY, chart_axes, chart_title, plan_charts
 from viewer.plots.stack import ChartStack
 from viewer.text import summary
+from viewer.text.glossary import explained
 
-STALE_NOTE = "The current inputs did not plan (see the message); this is the last plan."
 PLOTS_NOTE = (
-    "Dashed: v_nd and v_max (eqs. 4-5), h_min, theta_ref, usable thrust. Green band and "
+    "Dashed: v_nd and v_max (eqs. 3-5), h_min, theta_ref, usable thrust. Green band and "
     "line: the release; grey band: the recovery; pink line: now in the animation. "
-    "Drag to zoom, double-click to reset."
+    "Drag to zoom, double-click to reset. Hover a symbol for what it is."
 )
 LEGEND = (
     (manoeuvre.STAGE_COLORS["approach"], "approach"),
@@ -31,6 +32,8 @@ LEGEND = (
     (manoeuvre.CLEARANCE_COLOR, "minimum clearance"),
     (manoeuvre.FAILURE_WARNING_COLOR, "payload stuck: crash"),
     (manoeuvre.FAILURE_SAFE_COLOR, "payload stuck: recovers"),
+    (manoeuvre.ABORT_GATE_COLOR, "abort gate: the last point to call the drop off"),
+    (manoeuvre.STALE_COLOR, "plan not for the current inputs"),
     (safety.FAILSAFE_SURVIVES_COLOR, "failsafe branch (beaded): survives"),
     (safety.FAILSAFE_CRASH_COLOR, "failsafe branch (beaded): crashes"),
     (safety.CONVENTIONAL_COLOR, "conventional drop (ghost)"),
@@ -81,12 +84,12 @@ class ResultPanel:
         gui.main_panel.dock_left()
         panel = gui.add_panel()
         with panel.add_tab("Summary", viser.Icon.LIST_DETAILS):
-            self.summary = gui.add_markdown("No plan yet: press **Plan**.")
+            self.summary = gui.add_html("<p>No plan yet: press <b>Plan</b>.</p>")
             self.risk_box = gui.add_html("")  # written by viewer.views.risk.RiskView
             gui.add_html(legend_html())
             self.plans_legend = gui.add_html("")
         with panel.add_tab("Plots", viser.Icon.CHART_LINE):
-            self.plots_note = gui.add_markdown("The plots appear with the first plan.")
+            self.plots_note = gui.add_html("<p>The plots appear with the first plan.</p>")
             self.plots_folder = gui.add_folder(None)
         self.charts = ChartStack(server, self.plots_folder, CURSOR_SYNC_KEY, now_line=True)
         with panel.add_tab("Compare", viser.Icon.ARROWS_LEFT_RIGHT):
@@ -95,25 +98,27 @@ class ResultPanel:
         panel.set_width(380)
         self.panel = panel
 
-    def show(self, plan: schemas.Plan) -> None:
-        """Summarise and plot ``plan``."""
-        self.summary.content = summary.summary_markdown(plan)
+    def show(self, plan: schemas.Plan, stale: str | None = None) -> None:
+        """Summarise and plot ``plan``; ``stale`` says why it is not for the current inputs."""
+        self.summary.content = summary.summary_html(plan, stale)
         self._show_charts(plan)
+
+    def mark(self, plan: schemas.Plan, stale: str | None) -> None:
+        """The summary of ``plan`` again, stale with why, or current (the charts stay)."""
+        self.summary.content = summary.summary_html(plan, stale)
 
     def show_plans(self, plans: list[tuple[tuple[int, int, int], str, str | None, bool]]) -> None:
         """The kept plans' colours: (colour, label, A/B tag, inspected) each."""
         self.plans_legend.content = plans_legend_html(plans)
-
-    def mark_stale(self, plan: schemas.Plan) -> None:
-        """Say that ``plan``, on screen, is not for the inputs that just failed."""
-        self.summary.content = f"**{STALE_NOTE}**\n\n" + summary.summary_markdown(plan)
 
     def show_time(self, t_s: float) -> None:
         """Move the plots' now line to the animation's time ``t_s``."""
         self.charts.move_now(t_s)
 
     def _show_charts(self, plan: schemas.Plan) -> None:
-        self.plots_note.content = PLOTS_NOTE
+        self.plots_note.content = (
+            f'<div style="font-size:0.8em;font-style:italic">{explained(PLOTS_NOTE)}</div>'
+        )
         charts = plan_charts(plan)
         start_s = float(charts[0].data[0][0])
         self.charts.show(

@@ -39,7 +39,8 @@ class Chart:
     data: tuple[npt.NDArray[np.float64], ...]
     series: tuple[uplot.Series, ...]
     y_label: str = ""
-    """The y axis's quantity and unit; the x axis is always ``t (s)``."""
+    """The y axis's unit (the title names the quantities: a long axis label is cut off in
+    a chart a panel wide); the x axis is always ``t (s)``."""
 
 
 def _time_series() -> uplot.Series:
@@ -68,24 +69,24 @@ def speed_chart(plan: schemas.Plan, trajectory: Trajectory) -> Chart:
     loaded = plan.envelope.loaded
     if loaded.v_nd_mps is not None:
         data.append(_constant(t, loaded.v_nd_mps))
-        series.append(_line("v_nd", ENVELOPE_COLOR, dashed=True))
+        series.append(_line("v_nd (m/s)", ENVELOPE_COLOR, dashed=True))
     data.append(_constant(t, loaded.v_max_mps))
-    series.append(_line("v_max", ENVELOPE_COLOR, dashed=True))
-    return Chart("speed", "Speed (m/s)", tuple(data), tuple(series), "speed (m/s)")
+    series.append(_line("v_max (m/s)", ENVELOPE_COLOR, dashed=True))
+    return Chart("speed", "Speed: v_x, v_z (m/s)", tuple(data), tuple(series), "m/s")
 
 
 def pitch_chart(trajectory: Trajectory) -> Chart:
     """theta and theta_ref (eq. 6), in degrees."""
     return Chart(
         "pitch",
-        "Pitch (deg)",
+        "Pitch: theta, theta_ref (deg)",
         (trajectory.t_s, np.degrees(trajectory.pitch_rad), np.degrees(trajectory.pitch_ref_rad)),
         (
             _time_series(),
-            _line("theta", "#ff7f0e"),
-            _line("theta_ref", "#7f7f7f", dashed=True),
+            _line("theta (deg)", "#ff7f0e"),
+            _line("theta_ref (deg)", "#7f7f7f", dashed=True),
         ),
-        "pitch (deg)",
+        "deg",
     )
 
 
@@ -94,10 +95,14 @@ def thrust_chart(plan: schemas.Plan, trajectory: Trajectory) -> Chart:
     t = trajectory.t_s
     return Chart(
         "thrust",
-        "Thrust (N)",
+        "Thrust: f_th (N)",
         (t, trajectory.thrust_n, _constant(t, plan.envelope.usable_thrust_n)),
-        (_time_series(), _line("f_th", "#1f77b4"), _line("usable", LIMIT_COLOR, dashed=True)),
-        "thrust (N)",
+        (
+            _time_series(),
+            _line("f_th (N)", "#1f77b4"),
+            _line("usable (N)", LIMIT_COLOR, dashed=True),
+        ),
+        "N",
     )
 
 
@@ -105,10 +110,10 @@ def mass_chart(trajectory: Trajectory) -> Chart:
     """Total mass over time: the step or the ramp of the release model (Fig. 4)."""
     return Chart(
         "mass",
-        "Mass (kg)",
+        "Mass: m (kg)",
         (trajectory.t_s, trajectory.mass_kg),
         (_time_series(), _line("m (kg)", "#8c564b")),
-        "mass (kg)",
+        "kg",
     )
 
 
@@ -121,10 +126,14 @@ def height_chart(plan: schemas.Plan, trajectory: Trajectory) -> Chart:
     h_min = plan.request.constraints.min_clearance_m
     return Chart(
         "height",
-        "Height above terrain (m)",
+        "Height above terrain: h (m)",
         (t, above, _constant(t, h_min)),
-        (_time_series(), _line("h (m)", "#17becf"), _line("h_min", LIMIT_COLOR, dashed=True)),
-        "height above terrain (m)",
+        (
+            _time_series(),
+            _line("h (m)", "#17becf"),
+            _line("h_min (m)", LIMIT_COLOR, dashed=True),
+        ),
+        "m",
     )
 
 

@@ -48,13 +48,32 @@ class ChartStack:
         axes: Sequence[tuple[uplot.Axis, ...]],
         now_s: float = 0.0,
     ) -> None:
-        """Replace the charts; with a now line, it starts at ``now_s``."""
+        """Replace the charts; with a now line, it starts at ``now_s``.
+
+        Charts of the same series as those shown are updated in place: a chart mounted
+        anew in the browser is blank until its canvas is drawn (seconds on a software
+        renderer), and a plan after a plan should not blank the tab."""
         with self._lock, self._server.atomic():
-            self._remove()
             self.now_s = now_s if self._now_line else None
+            if self._same_series(charts):
+                for k, (chart, handle) in enumerate(zip(charts, self._handles, strict=True)):
+                    handle.title = titles[k]
+                    handle.axes = axes[k]
+                    handle.series = self._drawn(chart).series
+                    handle.data = self._drawn(chart).data
+                self._charts = list(charts)
+                return
+            self._remove()
             for order, chart in enumerate(charts):
                 self._handles.append(self._add(chart, titles[order], axes[order], order))
                 self._charts.append(chart)
+
+    def _same_series(self, charts: Sequence[Chart]) -> bool:
+        """Whether ``charts`` have the columns and series labels of those shown."""
+        return len(charts) == len(self._charts) and all(
+            [s.get("label") for s in new.series] == [s.get("label") for s in old.series]
+            for new, old in zip(charts, self._charts, strict=True)
+        )
 
     def _add(
         self, chart: Chart, title: str, axes: tuple[uplot.Axis, ...], order: int
@@ -66,6 +85,8 @@ class ChartStack:
                 series=drawn.series,
                 title=title,
                 cursor={"sync": {"key": self._sync_key}},
+                # Labels only: a live legend reads "--" until the cursor is on the chart.
+                legend={"live": False},
                 scales=CHART_SCALES,
                 axes=axes,
                 aspect=1.6,

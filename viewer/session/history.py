@@ -11,6 +11,7 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import schemas
+from viewer.session.fields import change_words, first_words
 
 DEFAULT_CAPACITY = 5
 
@@ -22,7 +23,8 @@ class KeptPlan:
     number: int
     plan: schemas.Plan
     sent: schemas.PlanRequest
-    visible: bool = True
+    changes: str = ""
+    """What differs from the plan kept before it (or the first plan's main inputs)."""
 
     @property
     def key(self) -> str:
@@ -31,17 +33,14 @@ class KeptPlan:
 
     @property
     def label(self) -> str:
-        """What the operator reads in the plan list and the comparison: the plan's name
-        (or its release model) and its wind, e.g. ``#1 pump, 6 m/s from 270 deg``."""
-        request = self.plan.request
-        wind = request.environment.wind
+        """What the operator reads in the plan list, the scene and the comparison: the
+        plan's name, then what differs from the plan before it, e.g. ``#3 slope 20 %,
+        failsafe on``; two plans' labels differ where their inputs do."""
         # The name as sent: the service's echo of the request may not carry it.
-        what = self.sent.name or request.name or request.payload.release.model
-        replanned = ", re-planned" if self.plan.replanned_from else ""
-        return (
-            f"#{self.number} {what}, {wind.speed_mps:.0f} m/s from "
-            f"{wind.from_bearing_deg:.0f} deg{replanned}"
-        )
+        name = self.sent.name or self.plan.request.name
+        replanned = " (re-planned)" if self.plan.replanned_from else ""
+        named = f"{name}: " if name else ""
+        return f"#{self.number} {named}{self.changes}{replanned}"
 
 
 class PlanHistory:
@@ -57,7 +56,9 @@ class PlanHistory:
     def add(self, plan: schemas.Plan, sent: schemas.PlanRequest) -> tuple[KeptPlan, list[KeptPlan]]:
         """Keep a new plan; return it and the plans dropped to make room."""
         self._count += 1
-        kept = KeptPlan(self._count, plan, sent)
+        before = self.latest
+        changes = first_words(sent) if before is None else change_words(before.sent, sent)
+        kept = KeptPlan(self._count, plan, sent, changes)
         self._kept[kept.key] = kept
         evicted = []
         while len(self._kept) > self.capacity:

@@ -1,18 +1,24 @@
 """A plan as the operator's summary, and two plans side by side.
 
 Figures are rounded for reading, not for computing: headings and distances to
-0.1, times to 0.01 s. The rows are plain (label, value) pairs so the browser
-test can check what the page shows against the plan the API returns.
+0.1, times to 0.01 s, each with its unit. The rows are plain (label, value) pairs
+so the browser test can check what the page shows against the plan the API
+returns; :func:`summary_html` lays them out under the verdict, every symbol with
+its hover text (:mod:`viewer.text.glossary`), and greys them out when the plan is
+not for the current inputs. The plan's id comes last: it identifies, it decides
+nothing.
 """
 
 from __future__ import annotations
 
 import html
-import math
 from collections.abc import Sequence
 
 import schemas
+from firedrop.summary import abort_gate_words, release_speed_words
+from viewer.text.glossary import GLOSSARY, explained
 from viewer.text.safety import safety_rows
+from viewer.text.verdict import verdict_html
 
 
 def degrees(value: float | None) -> str:
@@ -31,10 +37,6 @@ def seconds(value: float | None) -> str:
     return "-" if value is None else f"{value:.2f} s"
 
 
-def horizontal_speed(velocity_mps: list[float]) -> float:
-    return math.hypot(velocity_mps[0], velocity_mps[1])
-
-
 def peak_speed(plan: schemas.Plan) -> str:
     """Peak horizontal speed against v_nd, the level-flight limit (the paper's headline gain)."""
     peak = plan.peak_horizontal_speed_mps
@@ -42,9 +44,13 @@ def peak_speed(plan: schemas.Plan) -> str:
         return "-"
     v_nd = plan.envelope.loaded.v_nd_mps
     if plan.speed_gain is None or v_nd is None:
-        return speed(peak)
+        return f"{speed(peak)} horizontal"
     gain_percent = (plan.speed_gain - 1.0) * 100.0
-    return f"{speed(peak)} = {plan.speed_gain:.2f} v_nd ({gain_percent:+.0f} %, v_nd {speed(v_nd)})"
+    side = "above" if gain_percent >= 0 else "below"
+    return (
+        f"{speed(peak)} horizontal, {abs(gain_percent):.0f} % {side} v_nd ({speed(v_nd)}, "
+        "the fastest level flight loaded)"
+    )
 
 
 def release_failure(plan: schemas.Plan) -> str:
@@ -66,21 +72,26 @@ def solve(plan: schemas.Plan) -> str:
     return f"{s.wall_ms:.0f} ms ({s.iterations} iterations, {s.solves} solves{warm}){service}"
 
 
+def heading(plan: schemas.Plan) -> str:
+    """The approach's compass heading."""
+    if plan.heading_deg is None:
+        return "-"
+    return f"{degrees(plan.heading_deg)} (compass, clockwise from north)"
+
+
 def summary_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
-    """The figures of the summary panel, in reading order."""
-    rows = [("Plan", f"{plan.id or '(unsaved)'}")]
-    if plan.replanned_from:
-        rows.append(("Re-planned from", plan.replanned_from))
-    rows.append(("Status", plan.status if not plan.reason else f"{plan.status}: {plan.reason}"))
-    rows.append(("Heading", degrees(plan.heading_deg)))
+    """The figures of the summary panel, in reading order; the plan's id last."""
+    rows = [("Status", plan.status if not plan.reason else f"{plan.status}: {plan.reason}")]
+    rows.append(("Heading", heading(plan)))
     release = plan.release
     if release is not None:
+        rows.append(("Abort gate", abort_gate_text(plan)))
         rows += [
             ("Release height", f"{metres(release.height_above_terrain_m)} above terrain"),
             ("Release distance", f"{metres(release.horizontal_distance_m)} to target"),
-            ("Release speed", f"{speed(horizontal_speed(release.velocity_mps))} horizontal"),
-            ("Release time", seconds(release.time_s)),
-            ("Fall time", seconds(release.fall_time_s)),
+            ("Release speed", release_speed_words(release.velocity_mps)),
+            ("Release time", f"t_rel {seconds(release.time_s)}"),
+            ("Fall time", f"t_ff {seconds(release.fall_time_s)}"),
         ]
     rows.append(("Peak speed", peak_speed(plan)))
     if plan.footprint is not None and plan.request.payload.release.model != "immediate":
@@ -99,7 +110,68 @@ def summary_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
     if plan.status == "optimal":
         rows += safety_rows(plan)
     rows.append(("Solve time", solve(plan)))
+    rows.append(("Plan", f"{plan.id or '(unsaved)'}"))
+    if plan.replanned_from:
+        rows.append(("Re-planned from", plan.replanned_from))
     return rows
+
+
+def abort_gate_text(plan: schemas.Plan) -> str:
+    """Where the drop can last be called off (the command line's words)."""
+    gate = plan.abort_gate
+    return abort_gate_words(None if gate is None else gate.model_dump())
+
+
+ROW_TERMS = {
+    "Abort gate": "abort gate",
+    "Release speed": "release speed",
+    "Release time": "t_rel",
+    "Fall time": "t_ff",
+    "Miss distance": "miss",
+    "Min clearance": "h_min",
+    "Release failure": "stuck payload",
+    "Stuck-payload failsafe": "failsafe",
+    "Conventional drop": "conventional drop",
+}
+"""The summary labels whose hover text is a glossary entry."""
+
+
+def _label_cell(label: str) -> str:
+    term = ROW_TERMS.get(label)
+    title = "" if term is None else f' title="{html.escape(GLOSSARY[term], quote=True)}"'
+    return f'<td class="firedrop-figure"{title}>{html.escape(label)}</td>'
+
+
+STALE_STYLE = "opacity:0.45;filter:grayscale(1)"
+"""How a plan that is not for the current inputs looks: greyed out."""
+
+
+def summary_html(plan: schemas.Plan, stale: str | None = None) -> str:
+    """The summary panel: the verdict, large, then the figures with their hover texts.
+
+    ``stale``: why the plan shown is not for the current inputs; the panel says so on
+    top and greys the plan out (verdict included: it is the old plan's).
+    """
+    rows = "".join(
+        f"<tr>{_label_cell(label)}<td>{explained(value)}</td></tr>"
+        for label, value in summary_rows(plan)
+    )
+    table = (
+        f'<table class="firedrop-summary" data-plan-id="{html.escape(str(plan.id))}" '
+        'style="font-size:0.85em;border-collapse:collapse">'
+        "<thead><tr><th style='text-align:left'>Figure</th>"
+        "<th style='text-align:left'>Value</th></tr></thead>"
+        f"<tbody>{rows}</tbody></table>"
+    )
+    body = verdict_html(plan) + table
+    if stale is None:
+        return f'<div class="firedrop-current">{body}</div>'
+    return (
+        f'<div class="firedrop-stale-note" role="alert" style="border:2px dashed #777;'
+        'padding:4px 8px;margin-bottom:6px;font-weight:700;color:#444">'
+        f"NOT THE CURRENT INPUTS: {html.escape(stale)}</div>"
+        f'<div class="firedrop-stale" style="{STALE_STYLE}">{body}</div>'
+    )
 
 
 def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> str:
@@ -107,11 +179,6 @@ def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> str:
         return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
 
     return "\n".join([line(header), line(tuple("---" for _ in header)), *map(line, rows)])
-
-
-def summary_markdown(plan: schemas.Plan) -> str:
-    """The summary panel: a two-column table, and the envelope's note below it."""
-    return _table(("Figure", "Value"), summary_rows(plan)) + f"\n\n*{plan.envelope.note}*"
 
 
 def request_rows(plan: schemas.Plan) -> list[tuple[str, str]]:
@@ -139,7 +206,8 @@ def comparison_rows(a: schemas.Plan, b: schemas.Plan) -> list[tuple[str, str, st
     rows_a = dict(request_rows(a) + summary_rows(a))
     rows_b = dict(request_rows(b) + summary_rows(b))
     labels = list(rows_a) + [k for k in rows_b if k not in rows_a]
-    return [(k, rows_a.get(k, "-"), rows_b.get(k, "-")) for k in labels if k != "Plan"]
+    skip = {"Plan", "Re-planned from"}
+    return [(k, rows_a.get(k, "-"), rows_b.get(k, "-")) for k in labels if k not in skip]
 
 
 def comparison_markdown(a: schemas.Plan, b: schemas.Plan) -> str:

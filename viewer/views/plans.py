@@ -1,8 +1,11 @@
-"""The kept plans in the scene, each under ``/plans/<key>`` in a frame at the target.
+"""The plans in the scene, each under ``/plans/<key>`` in a frame at the target.
 
 The geometry comes from :func:`viewer.geometry.manoeuvre.plan_geometry`; this puts it on
-screen. The inspected plan is drawn bold with every marker and label; the
-others keep only their path, arcs, release and impact, so several stay readable.
+screen. Only the plans chosen are drawn (the inspected one and Compare's A and B; the
+others are listed in the Plans folder): the inspected plan bold with every marker and
+label, the abort gate among them; the others with only their path, arcs, release and
+impact. An inspected plan that is not for the current inputs is drawn grey and says so.
+Labels go through the :class:`viewer.views.labels.LabelBoard`, so they never overlap.
 """
 
 from __future__ import annotations
@@ -17,15 +20,20 @@ from viewer.geometry import manoeuvre, terrain
 from viewer.geometry.manoeuvre import Marker, PlanGeometry
 from viewer.geometry.terrain import FloatArray
 from viewer.session.history import KeptPlan
+from viewer.views.labels import LabelBoard
 
-Anchor = Literal["top-left", "top-center", "top-right", "bottom-center", "bottom-right"]
+Anchor = Literal[
+    "top-left", "top-center", "top-right", "bottom-left", "bottom-center", "bottom-right"
+]
 
-LABELLED_MARKERS = frozenset({"entry", "release", "failure_impact"})
+LABELLED_MARKERS = frozenset({"entry", "release", "failure_impact", "abort_gate"})
 """Markers near the target crowd each other: these few carry a label in 3D, the
 rest are named by the legend (and their figures are in the summary)."""
 
 ALWAYS_SHOWN_MARKERS = frozenset({"release", "impact"})
 """The markers a plan that is not inspected keeps."""
+STALE_LABEL = "not the current inputs"
+"""What a grey plan says over its entry."""
 
 
 PLAN_COLORS: tuple[tuple[int, int, int], ...] = (
@@ -58,36 +66,58 @@ def markers(geometry: PlanGeometry) -> dict[str, tuple[Marker | None, Anchor]]:
         "min_clearance": (geometry.min_clearance, "top-left"),
         "centroid": (geometry.footprint_centroid, "top-right"),
         "failure_impact": (geometry.failure_impact, "top-center"),
+        "abort_gate": (geometry.abort_gate, "bottom-left"),
     }
 
 
 class PlanView:
-    """Draws, hides, moves and removes the kept plans."""
+    """Draws, moves and removes the plans on screen."""
 
-    def __init__(self, server: viser.ViserServer) -> None:
+    def __init__(self, server: viser.ViserServer, board: LabelBoard | None = None) -> None:
         self._server = server
         self._scene = server.scene
+        self._board = board or LabelBoard(server)
+        self._drawn: set[str] = set()
 
     def draw(
-        self, kept: KeptPlan, emphasised: bool, target: FloatArray, tag: str | None = None
+        self,
+        kept: KeptPlan,
+        emphasised: bool,
+        target: FloatArray,
+        tag: str | None = None,
+        stale: bool = False,
     ) -> None:
         """Draw one plan afresh at ``target``; only the inspected one gets labels.
 
-        ``tag`` ("A", "B") names the plan in the comparison, beside its entry.
+        ``tag`` ("A", "B") names the plan in the comparison, beside its entry;
+        ``stale``: the plan is not for the current inputs, so it is grey and says so.
         """
         geometry = manoeuvre.plan_geometry(kept.plan)
         root = plan_root(kept)
         with self._server.atomic():
-            self._scene.remove_by_name(root)
-            self._scene.add_frame(root, show_axes=False, position=target, visible=kept.visible)
-            self._draw_path(root, geometry, emphasised, plan_color(kept))
+            self._remove(root)
+            self._scene.add_frame(root, show_axes=False, position=target)
+            self._board.move_frame(root, target)
+            self._drawn.add(root)
+            color = manoeuvre.STALE_COLOR if stale else plan_color(kept)
+            self._draw_path(root, geometry, emphasised and not stale, color)
             if tag is not None:
-                self._scene.add_label(
+                self._board.add(
                     f"{root}/tag",
                     f"{tag}: #{kept.number}",
-                    position=geometry.entry.position_m + [0.0, 0.0, 2.5],
-                    anchor="bottom-center",
+                    geometry.entry.position_m + [0.0, 0.0, 2.5],
+                    "tag",
                     font_screen_scale=1.3,
+                    frame=root,
+                )
+            if stale and emphasised:
+                self._board.add(
+                    f"{root}/stale",
+                    STALE_LABEL,
+                    geometry.entry.position_m + [0.0, 0.0, 5.0],
+                    "stale",
+                    font_screen_scale=1.2,
+                    frame=root,
                 )
             self._draw_markers(root, geometry, emphasised)
             if emphasised and geometry.min_clearance is not None:
@@ -102,14 +132,23 @@ class PlanView:
                     thickness_units="screen",
                 )
 
-    def set_visible(self, kept: KeptPlan, visible: bool) -> None:
-        kept.visible = visible
-        handle = self._scene.get_handle_by_name(plan_root(kept))
-        if handle is not None:
-            handle.visible = visible
+    def keep_only(self, kept_plans: Iterable[KeptPlan]) -> None:
+        """Remove every drawn plan but ``kept_plans`` (the ones chosen to show)."""
+        wanted = {plan_root(k) for k in kept_plans}
+        for root in self._drawn - wanted:
+            self._remove(root)
 
     def remove(self, kept: KeptPlan) -> None:
-        self._scene.remove_by_name(plan_root(kept))
+        self._remove(plan_root(kept))
+
+    def _remove(self, root: str) -> None:
+        self._scene.remove_by_name(root)
+        self._board.drop(root)
+        self._drawn.discard(root)
+
+    def drawn(self) -> set[str]:
+        """The scene roots of the plans on screen."""
+        return set(self._drawn)
 
     def move_to(self, kept_plans: Iterable[KeptPlan], target: FloatArray) -> None:
         """Plans are relative to the target: their frames follow it."""
@@ -117,6 +156,7 @@ class PlanView:
             handle = self._scene.get_handle_by_name(plan_root(kept))
             if handle is not None:
                 handle.position = target
+                self._board.move_frame(plan_root(kept), target)
 
     def _draw_path(
         self, root: str, geometry: PlanGeometry, emphasised: bool, color: tuple[int, int, int]
@@ -153,12 +193,13 @@ class PlanView:
             )
             if emphasised and marker.label and name in LABELLED_MARKERS:
                 lift = marker.radius_m + 0.3
-                self._scene.add_label(
+                self._board.add(
                     f"{root}/{name}_label",
                     marker.label,
-                    position=marker.position_m
-                    + [0.0, 0.0, -lift if anchor.startswith("top") else lift],
+                    marker.position_m + [0.0, 0.0, -lift if anchor.startswith("top") else lift],
+                    name,
                     anchor=anchor,
+                    frame=root,
                 )
 
     def _draw_clearance(self, root: str, kept: KeptPlan, closest: Marker) -> None:

@@ -17,6 +17,7 @@ import schemas
 from viewer.geometry import manoeuvre, safety, terrain
 from viewer.geometry.safety import CONVENTIONAL_COLOR, PLUME_COLOR, FailsafeBranch
 from viewer.geometry.terrain import FloatArray
+from viewer.views.labels import LabelBoard
 
 ROOT = "/safety"
 PLUME_OPACITY = 0.15
@@ -27,9 +28,10 @@ GHOST_OPACITY = 0.35
 class SafetyView:
     """The view toggles of the Safety folder, and ``/safety`` in the scene."""
 
-    def __init__(self, server: viser.ViserServer) -> None:
+    def __init__(self, server: viser.ViserServer, board: LabelBoard | None = None) -> None:
         self._server = server
         self._scene = server.scene
+        self._board = board or LabelBoard(server)
         gui = server.gui
         self.show_conventional = gui.add_checkbox(
             "Show conventional drop",
@@ -48,7 +50,9 @@ class SafetyView:
         """Draw the safety of ``plan`` (the inspected one) at ``target``."""
         with self._server.atomic():
             self._scene.remove_by_name(ROOT)
+            self._board.drop(ROOT)
             self._scene.add_frame(ROOT, show_axes=False, position=target)
+            self._board.move_frame(ROOT, target)
             branch = safety.failsafe_branch(plan)
             if branch is not None:
                 self._draw_branch(branch)
@@ -59,6 +63,7 @@ class SafetyView:
         handle = self._scene.get_handle_by_name(ROOT)
         if handle is not None:
             handle.position = target
+            self._board.move_frame(ROOT, target)
 
     def _draw_branch(self, branch: FailsafeBranch) -> None:
         self._scene.add_line_segments(
@@ -82,11 +87,13 @@ class SafetyView:
             position=branch.lowest_m,
             subdivisions=2,
         )
-        self._scene.add_label(
+        self._board.add(
             f"{ROOT}/failsafe_label",
             branch.label,
-            position=branch.lowest_m - [0.0, 0.0, 0.8],
+            branch.lowest_m - [0.0, 0.0, 0.8],
+            "failsafe",
             anchor="top-center",
+            frame=ROOT,
         )
 
     def _draw_zone(self, plan: schemas.Plan) -> None:
@@ -143,12 +150,13 @@ class SafetyView:
                 opacity=GHOST_OPACITY + 0.2,
                 subdivisions=2,
             )
-            self._scene.add_label(
+            self._board.add(
                 f"{ROOT}/conventional/label",
                 "conventional drop",
-                position=release + np.array([0.0, 0.0, 0.6]),
-                anchor="bottom-center",
+                release + np.array([0.0, 0.0, 0.6]),
+                "conventional",
                 font_screen_scale=0.8,
+                frame=ROOT,
             )
 
     def _set_visible(self, part: str) -> None:

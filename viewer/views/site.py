@@ -19,6 +19,7 @@ import viser
 from viewer.geometry import terrain, wind
 from viewer.geometry.terrain import FloatArray
 from viewer.panels.controls import ControlValues
+from viewer.views.labels import LabelBoard
 
 TARGET_COLOR = (235, 80, 20)
 CONTOUR_COLOR = (150, 90, 40)
@@ -56,9 +57,13 @@ class SiteView:
     """Draws the site and tells ``on_target_moved`` where the target now stands."""
 
     def __init__(
-        self, server: viser.ViserServer, on_target_moved: Callable[[FloatArray], None]
+        self,
+        server: viser.ViserServer,
+        on_target_moved: Callable[[FloatArray], None],
+        board: LabelBoard | None = None,
     ) -> None:
         self._server = server
+        self._board = board or LabelBoard(server)
         self._on_target_moved = on_target_moved
         self._drawn: dict[str, tuple[object, ...]] = {}
 
@@ -127,10 +132,11 @@ class SiteView:
         self._draw_contours(v, r, center, half)
         # Outside the patch, where no wind arrow or plan label reaches.
         for letter, position in terrain.compass_labels(r, center, half + COMPASS_OUTSIDE_M):
-            scene_api.add_label(
+            self._board.add(
                 f"/site/compass/{letter}",
                 letter,
-                position=position,
+                position,
+                "compass",
                 anchor="center-center",
                 font_screen_scale=1.6,
             )
@@ -140,14 +146,9 @@ class SiteView:
         """Eastings along the south edge, northings along the west edge, every 20 m."""
         scene_api = self._server.scene
         scene_api.remove_by_name("/site/grid_labels")
+        self._board.drop("/site/grid_labels")
         for k, (text, position) in enumerate(terrain.grid_labels(center, half, r)):
-            scene_api.add_label(
-                f"/site/grid_labels/{k}",
-                text,
-                position=position,
-                anchor="bottom-center",
-                font_screen_scale=0.8,
-            )
+            self._board.add(f"/site/grid_labels/{k}", text, position, "grid", font_screen_scale=0.8)
 
     def _draw_contours(
         self, v: ControlValues, r: FloatArray, center: FloatArray, half: float
@@ -155,6 +156,7 @@ class SiteView:
         """Lines of equal height, so the slope reads at a glance; none on level ground."""
         scene_api = self._server.scene
         scene_api.remove_by_name("/site/contours")
+        self._board.drop("/site/contours")
         interval = terrain.contour_interval(v.grade_percent)
         if interval is None:
             return
@@ -167,10 +169,11 @@ class SiteView:
         )
         labelled = lines[:: max(1, len(lines) // 4)]
         for k, (z, ends) in enumerate(labelled):
-            scene_api.add_label(
+            self._board.add(
                 f"/site/contours/label{k}",
                 f"{z:+g} m",
-                position=ends[0] * 0.75 + ends[1] * 0.25,
+                ends[0] * 0.75 + ends[1] * 0.25,
+                "contour",
                 anchor="center-center",
                 font_screen_scale=0.8,
             )
@@ -182,6 +185,7 @@ class SiteView:
         if uphill is None:
             scene_api.remove_by_name("/site/uphill")
             scene_api.remove_by_name("/site/uphill_label")
+            self._board.drop("/site/uphill_label")
             return
         scene_api.add_arrows(
             "/site/uphill",
@@ -191,11 +195,11 @@ class SiteView:
             head_radius=0.45,
             head_length=1.2,
         )
-        scene_api.add_label(
+        self._board.add(
             "/site/uphill_label",
             f"uphill {v.grade_percent:.0f} %",
-            position=uphill[1] + [0.0, 0.0, 0.6],
-            anchor="bottom-center",
+            uphill[1] + [0.0, 0.0, 0.6],
+            "uphill",
         )
 
     def _draw_target(self, v: ControlValues, r: FloatArray, target_xy: FloatArray) -> None:
@@ -210,12 +214,7 @@ class SiteView:
             position=target + [0.0, 0.0, 1.0],
             wxyz=(math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0),
         )
-        scene_api.add_label(
-            "/site/target_label",
-            "target",
-            position=target + [0.0, 0.0, 2.4],
-            anchor="bottom-center",
-        )
+        self._board.add("/site/target_label", "target", target + [0.0, 0.0, 2.4], "target")
         if v.fire_radius_auto:
             # The service's default radius comes with the plan: the plume of
             # viewer.views.safety draws the zone the plan was measured against.
@@ -237,6 +236,7 @@ class SiteView:
         if arrow is None:
             scene_api.remove_by_name("/site/wind")
             scene_api.remove_by_name("/site/wind_label")
+            self._board.drop("/site/wind_label")
             return
         scene_api.add_arrows(
             "/site/wind",
@@ -246,11 +246,11 @@ class SiteView:
             head_radius=0.55,
             head_length=1.5,
         )
-        scene_api.add_label(
+        self._board.add(
             "/site/wind_label",
             f"wind {v.wind_speed_mps:.1f} m/s from {v.wind_from_deg:.0f}°",
             # Above the arrow's head, near the target: its tail can reach the edge of
             # the terrain, where the compass letters are.
-            position=arrow[1] + [0.0, 0.0, 1.5],
-            anchor="bottom-center",
+            arrow[1] + [0.0, 0.0, 1.5],
+            "wind",
         )

@@ -2,7 +2,9 @@
 
 The model is built once (:func:`viewer.geometry.animation.multicopter_parts`); posing it
 sends only what changed since the last frame, because every message costs the
-browser a re-render and a software renderer has none to spare.
+browser a re-render and a software renderer has none to spare. Its size follows the
+camera (:meth:`VehicleView.fit_to`): about :data:`SCREEN_SPAN_PX` across wherever the
+camera stands, so a 1.2 m hexacopter reads at 100 m and does not cover the target close up.
 """
 
 from __future__ import annotations
@@ -14,8 +16,16 @@ import viser
 
 import schemas
 from viewer.geometry import animation, manoeuvre
+from viewer.geometry.labels import Camera, metres_per_px
 from viewer.geometry.terrain import FloatArray
 from viewer.geometry.trajectory import Trajectory
+
+SCREEN_SPAN_PX = 60.0
+"""How wide the model is drawn on screen, rotor tip to rotor tip."""
+SCALE_LIMITS = (1.0, 25.0)
+"""Never smaller than life, never so large it hides the manoeuvre."""
+PAYLOAD_RADIUS_M = 0.12
+PAYLOAD_BELOW_M = 0.16
 
 
 class VehicleView:
@@ -28,23 +38,29 @@ class VehicleView:
         self._trajectory: Trajectory | None = None
         self._parcels_shown = 0
         self._parcels_last: FloatArray | None = None
+        self.scale = animation.MODEL_SCALE
+        self._aboard = 1.0
         scene_api = server.scene
         self.frame = scene_api.add_frame("/anim", show_axes=False)
         self.vehicle = scene_api.add_frame("/anim/vehicle", show_axes=False, visible=False)
-        for part in animation.multicopter_parts():
+        self.parts = [
             scene_api.add_mesh_simple(
                 f"/anim/vehicle/{part.name}",
-                part.vertices * animation.MODEL_SCALE,
+                part.vertices,
                 part.faces,
                 color=part.color,
                 side="double",
                 flat_shading=True,
+                scale=self.scale,
             )
+            for part in animation.multicopter_parts()
+        ]
         self.payload_aboard = scene_api.add_icosphere(
             "/anim/vehicle/payload",
-            radius=0.12 * animation.MODEL_SCALE,
+            radius=PAYLOAD_RADIUS_M,
             color=manoeuvre.PAYLOAD_COLOR,
-            position=(0.0, 0.0, -0.16 * animation.MODEL_SCALE),
+            position=(0.0, 0.0, -PAYLOAD_BELOW_M * self.scale),
+            scale=self.scale,
         )
         self.parcels = scene_api.add_point_cloud(
             "/anim/parcels",
@@ -54,6 +70,22 @@ class VehicleView:
             point_shape="circle",
             visible=False,
         )
+
+    def fit_to(self, camera: Camera) -> None:
+        """Draw the model :data:`SCREEN_SPAN_PX` wide for ``camera`` (at the vehicle's
+        depth), within :data:`SCALE_LIMITS`; nothing is sent for a change under 10 %."""
+        with self._lock:
+            where = np.asarray(self.vehicle.position) + np.asarray(self.frame.position)
+            wanted = SCREEN_SPAN_PX * metres_per_px(camera, where) / animation.MODEL_SPAN_M
+            scale = float(np.clip(wanted, *SCALE_LIMITS))
+            if abs(scale - self.scale) < 0.1 * self.scale:
+                return
+            self.scale = scale
+            with self._server.atomic():
+                for part in self.parts:
+                    part.scale = scale
+                self.payload_aboard.position = (0.0, 0.0, -PAYLOAD_BELOW_M * scale)
+                self.payload_aboard.scale = scale * self._aboard ** (1.0 / 3.0)
 
     def move_to(self, target: FloatArray) -> None:
         """Follow the target: the plans, and so the animation, are relative to it."""
@@ -95,8 +127,9 @@ class VehicleView:
         carried = aboard > 0.02
         if self.payload_aboard.visible != carried:
             self.payload_aboard.visible = carried
-        if carried and aboard < 0.999:
-            self.payload_aboard.scale = aboard ** (1.0 / 3.0)
+        if carried and abs(aboard - self._aboard) > 1e-3:
+            self.payload_aboard.scale = self.scale * aboard ** (1.0 / 3.0)
+        self._aboard = aboard
 
     def _show_parcels(self, parcels: FloatArray) -> None:
         """The parcels in the air; nothing is sent while they lie still on the ground."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 
 from schemas import Health, Readiness, WorkerStatus
@@ -25,8 +25,9 @@ async def healthz() -> Health:
     responses=responses(503),
     summary="Readiness: solvers built and the store writable",
 )
-async def readyz(pool: PoolDep, store: StoreDep) -> Response:
+async def readyz(request: Request, pool: PoolDep, store: StoreDep) -> Response:
     status = pool.status()
+    solvers = getattr(request.app.state, "solvers", None)
     store_health = store.health()
     ready = status.ready and store_health == "ok"
     detail = status.detail if store_health == "ok" else f"{status.detail}; store {store_health}"
@@ -41,6 +42,7 @@ async def readyz(pool: PoolDep, store: StoreDep) -> Response:
         queue_limit=status.queue_limit,
         store=store_health,
         detail=detail,
+        solvers=None if solvers is None else solvers.report(),
     )
     body = readiness.model_dump(mode="json")
     if ready:

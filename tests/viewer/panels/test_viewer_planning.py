@@ -39,7 +39,7 @@ class Rig:
     def _show(self, kept, evicted, frame) -> None:
         self.shown.append((kept.plan.id, frame))
 
-    def _fail(self) -> None:
+    def _fail(self, message: str, paths: list[str]) -> None:
         self.failures += 1
 
     def plan(self, trigger="button", **fields) -> None:

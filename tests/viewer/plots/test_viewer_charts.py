@@ -21,8 +21,8 @@ def test_every_chart_has_one_series_per_column_of_equal_length(plan):
 
 def test_speed_chart_has_v_nd_and_v_max_lines(plan):
     speed = by_label(charts.plan_charts(plan)[0])
-    np.testing.assert_allclose(speed["v_nd"], plan.envelope.loaded.v_nd_mps)
-    np.testing.assert_allclose(speed["v_max"], plan.envelope.loaded.v_max_mps)
+    np.testing.assert_allclose(speed["v_nd (m/s)"], plan.envelope.loaded.v_nd_mps)
+    np.testing.assert_allclose(speed["v_max (m/s)"], plan.envelope.loaded.v_max_mps)
     # v_x is the velocity along the heading's x_T.
     psi = math.radians(plan.heading_deg)
     expected = [
@@ -41,24 +41,24 @@ def test_a_vehicle_that_cannot_hover_has_no_v_nd_line(plan):
             plan.model_copy(update={"envelope": envelope}), charts.Trajectory.from_plan(plan)
         )
     )
-    assert "v_nd" not in speed and "v_max" in speed
+    assert "v_nd (m/s)" not in speed and "v_max (m/s)" in speed
 
 
 def test_pitch_in_degrees_thrust_with_its_limit_and_mass(plan):
     _, _, pitch, thrust, mass = (by_label(c) for c in charts.plan_charts(plan))
-    np.testing.assert_allclose(pitch["theta"], [math.degrees(s.pitch_rad) for s in plan.trajectory])
+    np.testing.assert_allclose(pitch["theta (deg)"], [math.degrees(s.pitch_rad) for s in plan.trajectory])
     np.testing.assert_allclose(
-        pitch["theta_ref"], [math.degrees(s.pitch_ref_rad) for s in plan.trajectory]
+        pitch["theta_ref (deg)"], [math.degrees(s.pitch_ref_rad) for s in plan.trajectory]
     )
-    np.testing.assert_allclose(thrust["usable"], plan.envelope.usable_thrust_n)
-    np.testing.assert_allclose(thrust["f_th"], [s.thrust_n for s in plan.trajectory])
+    np.testing.assert_allclose(thrust["usable (N)"], plan.envelope.usable_thrust_n)
+    np.testing.assert_allclose(thrust["f_th (N)"], [s.thrust_n for s in plan.trajectory])
     np.testing.assert_allclose(mass["m (kg)"], [s.mass_kg for s in plan.trajectory])
 
 
 def test_reference_lines_are_dashed_and_titles_carry_the_release_time(plan):
     speed = charts.plan_charts(plan)[0]
     dashed = {s["label"] for s in speed.series if "dash" in s}
-    assert dashed == {"v_nd", "v_max"}
+    assert dashed == {"v_nd (m/s)", "v_max (m/s)"}
     assert f"{plan.release.time_s:.2f} s" in charts.chart_title(speed, plan)
 
 
@@ -78,7 +78,7 @@ def test_height_above_terrain_is_z_minus_the_slope_with_h_min(pump_plan):
     expected = [s.position_m[2] - r @ s.position_m[:2] for s in pump_plan.trajectory]
     np.testing.assert_allclose(columns["height"]["h (m)"], expected)
     np.testing.assert_allclose(
-        columns["height"]["h_min"], pump_plan.request.constraints.min_clearance_m
+        columns["height"]["h_min (m)"], pump_plan.request.constraints.min_clearance_m
     )
 
 
@@ -99,7 +99,17 @@ def test_stage_bands_and_the_release_line_mark_the_release(pump_plan):
 def test_every_axis_is_labelled_with_its_unit(plan):
     for chart in charts.plan_charts(plan):
         x, y, stage = charts.chart_axes(chart)
-        assert x["label"] == "t (s)" and "(" in y["label"] and stage["show"] is False
+        assert x["label"] == "t (s)" and stage["show"] is False
+        # The y axis is short enough not to be cut (a unit); the title names the quantity.
+        assert y["label"] in {"m/s", "m", "deg", "N", "kg"}
+        assert chart.title.endswith(f"({y['label']})")
+        assert len(y["label"]) <= 4
+
+
+def test_every_curve_is_labelled_with_its_unit(plan):
+    for chart in charts.plan_charts(plan):
+        curves = [s["label"] for s in chart.series[1:] if s.get("scale") != charts.STAGE_SCALE]
+        assert curves and all(label.endswith(")") and " (" in label for label in curves)
 
 
 def test_the_now_line_stands_at_the_given_time_and_leaves_the_curves_as_they_were(plan):

@@ -20,7 +20,7 @@ def test_keeps_the_last_few_and_drops_the_oldest():
     assert len(history) == 3
 
 
-def test_labels_are_short_the_release_and_the_wind_and_find_the_plan():
+def test_labels_name_what_differs_from_the_plan_before_and_find_the_plan():
     history = PlanHistory()
     a, _ = history.add(make_plan(plan_id="a", heading_deg=30.0), make_plan().request)
     pump = make_plan(plan_id="b", heading_deg=200.0, release_model="pump")
@@ -32,9 +32,14 @@ def test_labels_are_short_the_release_and_the_wind_and_find_the_plan():
         }
     )
     b, _ = history.add(pump.model_copy(update={"request": windy}), windy)
-    wind = a.plan.request.environment.wind
-    assert a.label == f"#1 immediate, {wind.speed_mps:.0f} m/s from {wind.from_bearing_deg:.0f} deg"
-    assert b.label == "#2 pump, 6 m/s from 270 deg"
+    wind, slope = a.sent.environment.wind, a.sent.environment.terrain.grade_percent
+    assert a.label == (
+        f"#1 immediate, 0.85 kg, wind {wind.speed_mps:g} m/s from {wind.from_bearing_deg:g}°, "
+        f"slope {slope:g} %"
+    )
+    assert b.label == "#2 wind 6 m/s, wind from 270°, pump release"
+    again, _ = history.add(pump.model_copy(update={"request": windy}), windy)
+    assert again.label == "#3 same inputs"
     assert history.by_label(b.label) is b
     assert history.by_label("nothing") is None
     assert a.key != b.key and "/" not in a.key
@@ -45,10 +50,10 @@ def test_a_named_plan_is_listed_by_its_name():
     plan = make_plan()
     named = plan.request.model_copy(update={"name": "ridge east"})
     kept, _ = history.add(plan.model_copy(update={"request": named}), named)
-    assert kept.label.startswith("#1 ridge east, ")
+    assert kept.label.startswith("#1 ridge east: immediate, ")
     # The name as sent, also when the service's echo of the request drops it.
     echoed, _ = history.add(plan, named)
-    assert echoed.label.startswith("#2 ridge east, ")
+    assert echoed.label == "#2 ridge east: same inputs"
 
 
 @pytest.mark.parametrize("capacity", [0, -1])

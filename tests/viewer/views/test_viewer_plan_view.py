@@ -57,12 +57,17 @@ def test_another_plan_keeps_only_its_path_release_and_impact(viser_server, plan)
         assert node(viser_server, f"{root}/{name}") is None, name
 
 
-def test_a_plan_is_hidden_moved_and_removed(viser_server, plan):
-    kept = keep(plan)
+def test_a_plan_is_drawn_kept_only_when_chosen_moved_and_removed(viser_server, plan):
+    from viewer.session.history import PlanHistory
+
+    history = PlanHistory()
+    kept, _ = history.add(plan, plan.request)
+    other, _ = history.add(plan, plan.request)
     view = PlanView(viser_server)
     view.draw(kept, emphasised=True, target=np.zeros(3))
-    view.set_visible(kept, False)
-    assert kept.visible is False and node(viser_server, f"/plans/{kept.key}").visible is False
+    view.draw(other, emphasised=False, target=np.zeros(3))
+    view.keep_only([kept])
+    assert view.drawn() == {f"/plans/{kept.key}"} and node(viser_server, "/plans/plan2") is None
     view.move_to([kept], np.array([3.0, 4.0, 1.0]))
     np.testing.assert_allclose(node(viser_server, f"/plans/{kept.key}").position, [3.0, 4.0, 1.0])
     view.remove(kept)
