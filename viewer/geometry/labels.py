@@ -81,6 +81,41 @@ def rotation(wxyz: npt.ArrayLike) -> FloatArray:
     )
 
 
+def quaternion(matrix: npt.ArrayLike) -> FloatArray:
+    """The unit quaternion (w, x, y, z) of a rotation matrix."""
+    m = np.asarray(matrix, dtype=np.float64)
+    w = math.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
+    x = math.copysign(
+        math.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2.0, m[2, 1] - m[1, 2]
+    )
+    y = math.copysign(
+        math.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2.0, m[0, 2] - m[2, 0]
+    )
+    z = math.copysign(
+        math.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2.0, m[1, 0] - m[0, 1]
+    )
+    return np.array([w, x, y, z])
+
+
+def looking(
+    position_m: npt.ArrayLike,
+    look_at_m: npt.ArrayLike,
+    fov_rad: float,
+    width_px: float,
+    height_px: float,
+) -> Camera:
+    """The camera at ``position_m`` looking at ``look_at_m`` with +z up (viser's)."""
+    p = np.asarray(position_m, dtype=np.float64)
+    forward = np.asarray(look_at_m, dtype=np.float64) - p
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    return Camera(
+        p, quaternion(np.column_stack([right, down, forward])), fov_rad, width_px, height_px
+    )
+
+
 def project(camera: Camera, points_m: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
     """(N, 2) screen px (y down) of world points, and their depth along the view (m)."""
     p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3) - camera.position

@@ -174,8 +174,15 @@ def change_words(before: schemas.PlanRequest, after: schemas.PlanRequest, most: 
     ``most`` changes, then how many more); ``same inputs`` when nothing differs."""
     values = _leaves(after.model_dump(mode="json"))
     paths = changed_paths(before, after)
-    # A sector's two ends, a release model's parameters: one phrase per changed group.
-    words = list(dict.fromkeys(path_words(p, values.get(p)) for p in paths))
+    if "payload.release.model" in paths:
+        # Another release model: its parameters come with it, unsaid.
+        paths = [p for p in paths if not p.startswith("payload.release.") or p.endswith(".model")]
+    wind = ("environment.wind.speed_mps", "environment.wind.from_bearing_deg")
+    phrases = {p: path_words(p, values.get(p)) for p in paths}
+    if all(p in phrases for p in wind):
+        phrases[wind[0]] = f"wind {_number(values[wind[0]])} m/s from {_number(values[wind[1]])}°"
+        del phrases[wind[1]]
+    words = list(dict.fromkeys(phrases.values()))
     if not words:
         return "same inputs"
     shown = ", ".join(words[:most])

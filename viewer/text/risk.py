@@ -7,9 +7,8 @@ probability of any loop above the operator's threshold (default
 
 from __future__ import annotations
 
-import html
-
 import schemas
+from viewer.text.glossary import explained
 
 CONTACT_THRESHOLD = 1e-3
 """Ground-contact probability above which the risk box warns, until the operator sets
@@ -91,13 +90,13 @@ def risk_html(plan: schemas.Plan, threshold: float = CONTACT_THRESHOLD) -> str:
         verdict = "⚠ ground contact likely" if warn else "ground contact unlikely"
         headline = f"{verdict}: {percent(worst)} ({label.lower()}; threshold {threshold:g})"
     cells = "".join(
-        f"<tr><td style='padding-right:0.6em;white-space:nowrap'>{html.escape(k)}</td>"
-        f"<td>{html.escape(v)}</td></tr>"
+        f"<tr><td style='padding-right:0.6em;white-space:nowrap'>{explained(k)}</td>"
+        f"<td>{explained(v)}</td></tr>"
         for k, v in rows
     )
     return (
         f"<div class='firedrop-risk' data-warn='{str(warns(plan, threshold)).lower()}' "
         f"style='border-left:4px solid {color};padding:0.3em 0.6em;font-size:0.85em'>"
         f"<div class='firedrop-risk-headline' style='color:{color};font-weight:bold'>"
-        f"{html.escape(headline)}</div><table>{cells}</table></div>"
+        f"{explained(headline)}</div><table>{cells}</table></div>"
     )

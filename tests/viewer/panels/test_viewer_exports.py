@@ -60,3 +60,20 @@ def test_download_sends_the_services_export_to_the_browser(viser_server, plan):
     service.export_refusal = problem(422, "Bad format", "qgc needs the request's target")
     panel._download_export(event)
     assert statuses == ["error"] and len(event.files) == 2
+
+
+def test_a_plan_not_for_the_current_inputs_cannot_be_exported(viser_server, plan):
+    from viewer.panels.exports import STALE_EXPORT_NOTE
+
+    service = FakeService()
+    panel = ExportPanel(viser_server.gui, service, lambda text, tone: None)
+    panel.show(plan, stale=True)
+    assert panel.download.disabled and panel.download_plan.disabled
+    assert "Export is off" in panel.note.content and STALE_EXPORT_NOTE[:20] in panel.note.content
+    event = Event()
+    panel._download_export(event)  # a click that raced the button's disabling
+    panel._download_plan(event)
+    assert event.files == [] and service.calls == []
+    panel.set_stale(False)
+    assert not panel.download.disabled and not panel.download_plan.disabled
+    assert panel.note.content == ""

@@ -46,7 +46,9 @@ def test_a_vehicle_that_cannot_hover_has_no_v_nd_line(plan):
 
 def test_pitch_in_degrees_thrust_with_its_limit_and_mass(plan):
     _, _, pitch, thrust, mass = (by_label(c) for c in charts.plan_charts(plan))
-    np.testing.assert_allclose(pitch["theta (deg)"], [math.degrees(s.pitch_rad) for s in plan.trajectory])
+    np.testing.assert_allclose(
+        pitch["theta (deg)"], [math.degrees(s.pitch_rad) for s in plan.trajectory]
+    )
     np.testing.assert_allclose(
         pitch["theta_ref (deg)"], [math.degrees(s.pitch_ref_rad) for s in plan.trajectory]
     )

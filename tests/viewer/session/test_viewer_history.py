@@ -37,7 +37,8 @@ def test_labels_name_what_differs_from_the_plan_before_and_find_the_plan():
         f"#1 immediate, 0.85 kg, wind {wind.speed_mps:g} m/s from {wind.from_bearing_deg:g}°, "
         f"slope {slope:g} %"
     )
-    assert b.label == "#2 wind 6 m/s, wind from 270°, pump release"
+    # Another release model and wind, and the pump plan's own heading and slope.
+    assert b.label.startswith("#2 pump release, wind 6 m/s from 270°")
     again, _ = history.add(pump.model_copy(update={"request": windy}), windy)
     assert again.label == "#3 same inputs"
     assert history.by_label(b.label) is b
