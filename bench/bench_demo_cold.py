@@ -7,8 +7,10 @@ for its two ready lines. Then it plans what the viewer's Plan button sends with 
 viewer's defaults (``viewer.panels.controls.plan_request``), over REST as the viewer
 does, or with ``--browser`` by pressing Plan in the viewer's page (headless Chromium,
 ``/usr/bin/chromium``) and waiting for the summary of the plan. ``--plans`` plans follow
-each other (each with another wind, so none is answered from the store), then it waits
-for the background compile to finish and prints:
+each other: the first with every control at its default (what an operator's first press
+of Plan sends), the others each in a wind of its own (so neither the demo's warm-up
+plans nor the store answer them); then it waits for the background compile to finish
+and prints:
 
     ready lines       after 212.4 s (solvers for the default request: 7 of 19 compiled)
     plan 1            2.31 s after the ready lines (...)
@@ -184,7 +186,9 @@ def main(argv: list[str] | None = None) -> int:
             browser = BrowserPlanner(viewer) if args.browser else None
             ready_for_plans = time.monotonic()
             for k in range(args.plans):
-                wind = 1.0 + k
+                # The first is the viewer's default (its Plan pressed at once), the rest in
+                # winds no plan had: neither the demo's warm-up nor the store answers them.
+                wind = 0.0 if k == 0 else 0.25 + k
                 took, what = browser.plan(wind) if browser else plan_over_rest(service, wind)
                 since = time.monotonic() - ready_for_plans
                 print(

@@ -21,6 +21,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 
+from firedrop.client import FiredropClient, PlanningError
+
 READY_TIMEOUT_S = 300.0
 """How long the demo waits for both before it says which one is not up (cold solvers: ~1 min)."""
 
@@ -32,9 +34,11 @@ WARM_UP_REQUEST = {
 }
 """The viewer's default request: what its Plan button sends with every control at its
 default (the schema's defaults, and the eight sampled flights the viewer draws)."""
-WARM_UP_DEADLINE_S = 10.0
-"""The viewer's default deadline."""
-WARM_UP_TIMEOUT_S = 120.0
+WARM_UP_DEADLINE_S = 30.0
+"""The service's longest deadline (the default FIREDROP_MAX_DEADLINE_S): a cold worker's
+plan then carries everything asked, so the store answers the viewer's default request with
+it (a plan that left its Monte Carlo out for want of time is never reused)."""
+WARM_UP_TIMEOUT_S = 180.0
 
 
 def warm_up_request(k: int) -> dict:
@@ -54,21 +58,17 @@ def warm_up(service_url: str) -> str | None:
     except (httpx.HTTPError, ValueError, KeyError) as exc:
         return f"no worker count from /readyz: {exc}"
 
-    def plan(k: int) -> int:
-        response = httpx.post(
-            f"{service_url}/v1/plans",
-            params={"deadline_s": WARM_UP_DEADLINE_S},
-            json=warm_up_request(k),
-            timeout=WARM_UP_TIMEOUT_S,
-        )
-        return response.status_code
+    def plan(k: int) -> str:
+        # The client polls past a 202: a loaded machine queues the plans a while.
+        with FiredropClient(service_url, timeout=WARM_UP_TIMEOUT_S) as client:
+            return client.plan(warm_up_request(k), deadline_s=WARM_UP_DEADLINE_S).status
 
     try:
         with ThreadPoolExecutor(max(workers, 1)) as pool:
-            codes = list(pool.map(plan, range(max(workers, 1))))
-    except httpx.HTTPError as exc:
+            statuses = list(pool.map(plan, range(max(workers, 1))))
+    except PlanningError as exc:
         return f"a warm-up plan failed: {exc}"
-    return None if all(code == 201 for code in codes) else f"warm-up answers {codes}"
+    return None if all(s == "optimal" for s in statuses) else f"warm-up plans {statuses}"
 
 
 def _up(url: str) -> bool:

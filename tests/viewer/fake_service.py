@@ -31,6 +31,8 @@ class FakeService:
         self.replan_refusal: PlanningError | None = None
         self.infeasible = False
         self.reason = "no path clears the terrain"
+        self.solvers: list[schemas.SolverProgress] = []
+        """What ``readyz`` reports of the compile, one after another (the last stays)."""
 
     def _answer(self, request, replanned_from=None):
         if self.refuse_with is not None:
@@ -57,6 +59,19 @@ class FakeService:
         self.calls.append(("envelope", request))
         return make_plan().envelope
 
+    def readyz(self):
+        solvers = self.solvers.pop(0) if len(self.solvers) > 1 else next(iter(self.solvers), None)
+        return schemas.Readiness(
+            ready=True,
+            workers_ready=1,
+            workers=[],
+            queue_depth=0,
+            queue_limit=8,
+            store="ok",
+            detail="",
+            solvers=solvers,
+        )
+
     def replan(self, plan_id, request, deadline_s=5.0):
         self.calls.append(("replan", (plan_id, request)))
         if self.replan_refusal is not None:
@@ -71,7 +86,11 @@ class FakeService:
 
     def planning_calls(self) -> list[tuple[str, object]]:
         """The plan and replan calls, without the envelope look-ups and the exports."""
-        return [(kind, args) for kind, args in self.calls if kind not in ("envelope", "trajectory")]
+        return [
+            (kind, args)
+            for kind, args in self.calls
+            if kind not in ("envelope", "trajectory", "readyz")
+        ]
 
 
 def problem(status: int, title: str, detail: str) -> PlanningError:

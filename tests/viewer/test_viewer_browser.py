@@ -291,11 +291,23 @@ def test_plan_shows_the_figures_of_the_services_plan(page, client):
     assert rows["Heading"] == f"{plan.heading_deg:.1f}°"
     assert rows["Release height"].startswith(f"{release.height_above_terrain_m:.1f} m")
     assert rows["Release distance"].startswith(f"{release.horizontal_distance_m:.1f} m")
-    speed = float(np.hypot(*release.velocity_mps[:2]))
-    assert rows["Release speed"].startswith(f"{speed:.1f} m/s")
-    assert rows["Release time"] == f"{release.time_s:.2f} s"
-    assert rows["Fall time"] == f"{release.fall_time_s:.2f} s"
+    # One release speed, the command line's: |v| over the ground, then its parts.
+    from firedrop.summary import abort_gate_words, plan_summary, release_speed_words
+
+    speed = release_speed_words(release.velocity_mps)
+    assert rows["Release speed"] == speed
+    assert speed in plan_summary("x", plan.model_dump(mode="json"))
+    assert rows["Release time"] == f"t_rel {release.time_s:.2f} s"
+    assert rows["Fall time"] == f"t_ff {release.fall_time_s:.2f} s"
     assert rows["Miss distance"].startswith(f"{plan.verification.miss_distance_m:.2f} m")
+    # The abort gate of the service's plan, and the verdict's line first (this service's
+    # planner judges none yet: "no verdict", plainly).
+    assert plan.abort_gate is not None and plan.abort_gate.time_s < release.time_s
+    assert rows["Abort gate"] == abort_gate_words(plan.abort_gate.model_dump())
+    verdict = page.locator(".firedrop-verdict").first
+    assert verdict.get_attribute("data-verdict") == (
+        "none" if plan.verdict is None else ("go" if plan.verdict.go else "no-go")
+    )
 
     dismiss_notifications(page)
     time.sleep(1.0)  # Let the animation draw a few frames.
@@ -367,6 +379,11 @@ def test_an_impossible_payload_shows_the_services_message(page, client):
         client.plan(schemas.PlanRequest(payload=schemas.Payload(mass_kg=heavy), nodes=NODES))
     assert refused.value.status == 422
     assert normalise(alert.inner_text()) == normalise(str(refused.value))
+    # Said once: the refused field's words are not repeated under the detail.
+    assert alert.inner_text().count("cannot hover") == 1
+    notice = page.locator(".mantine-Notification-root", has_text="cannot hover")
+    notice.first.wait_for(timeout=20_000)
+    page.locator("label", has_text="⚠ Payload (kg)").first.wait_for(timeout=20_000)
     dismiss_notifications(page)
     screenshot(page, "viewer-impossible-payload")
     tick(page, "Re-plan on change", True)
@@ -504,7 +521,7 @@ def test_a_saved_scenario_loads_back_to_the_same_request(page, client, tmp_path)
     planned.pop("name"), expected.pop("name")
     assert planned == expected
     assert float(input_box(page, "Wind speed").input_value()) == 6.0
-    page.get_by_text("ridge east, 6 m/s from 0 deg").first.wait_for(timeout=20_000)
+    page.get_by_text("ridge east: ").first.wait_for(timeout=20_000)
     tick(page, "Re-plan on change", True)
 
 
@@ -519,7 +536,8 @@ def test_the_comparison_uses_short_labels_and_highlights_what_differs(page, clie
     table = page.locator("table.firedrop-compare").first
     table.wait_for(timeout=20_000)
     header = table.locator("thead").inner_text()
-    assert "A: #" in header and "B: #" in header and "m/s from" in header
+    # B's label names what differs from A: the wind.
+    assert "A: #" in header and "B: #" in header and "wind 4 m/s" in header
     differs = table.locator("tr.firedrop-differs")
     assert differs.count() >= 1 and "Wind" in differs.first.inner_text()
     dismiss_notifications(page)
@@ -703,3 +721,196 @@ def test_the_plots_follow_the_animation_keys_act_and_compare_overlays_a_and_b(
     dismiss_notifications(page)
     screenshot(page, "viewer-compare-overlay")
     page.close()
+
+
+# The operator's second pass: the verdict first, hover texts, readable plots and labels, a
+# refusal where the operator looks, a stale plan that cannot be exported. No solver: the
+# viewer runs in this process against the fake service, one page for the tests below.
+
+CAMERA_JS = """() => {
+    const camera = window.__viserMutable.camera;
+    const canvas = camera.userData?.canvas ?? document.querySelector("canvas");
+    const root = window.__viserSceneTree.getState()[""];
+    return {view: Array.from(camera.matrixWorldInverse.elements),
+            projection: Array.from(camera.projectionMatrix.elements),
+            root_wxyz: Array.from(root.wxyz ?? [1, 0, 0, 0]),
+            root_position: Array.from(root.position ?? [0, 0, 0]),
+            width: canvas.clientWidth, height: canvas.clientHeight};
+}"""
+"""The browser's camera, and the turn from the scene's frame (ENU, z up) into three.js's."""
+
+
+def browser_projection(camera: dict) -> np.ndarray:
+    """The browser's matrix from a scene point (ENU) to clip space: its projection, its
+    view and the scene root's turn (viser's up direction), as three.js composes them."""
+    import viser.transforms as vtf
+
+    view = np.array(camera["view"]).reshape(4, 4).T  # three.js stores column-major
+    projection = np.array(camera["projection"]).reshape(4, 4).T
+    root = np.eye(4)
+    root[:3, :3] = vtf.SO3(np.array(camera["root_wxyz"])).as_matrix()
+    root[:3, 3] = camera["root_position"]
+    return projection @ view @ root
+
+
+MEASURE_JS = """([text, px]) => {
+    const stack = '-apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", '
+        + '"Helvetica Neue", Arial, sans-serif';
+    const ctx = document.createElement("canvas").getContext("2d");
+    ctx.font = `${px}px ${stack}`;
+    const m = ctx.measureText(text);
+    return [m.width, m.fontBoundingBoxAscent + m.fontBoundingBoxDescent];
+}"""
+"""The browser's own measure of a label's text, in the font stack viser's labels use."""
+
+
+@pytest.fixture(scope="module")
+def operator_viewer(browser):
+    import viser
+    from fake_service import FakeService
+    from fake_service import free_port as free_viser_port
+
+    from viewer.app import ViewerApp
+
+    service = FakeService()
+    service.solvers = [
+        schemas.SolverProgress(
+            state="compiling", compiled=7, total=19, first_compiled=7, first_total=7
+        )
+    ]
+    server = viser.ViserServer(host="127.0.0.1", port=free_viser_port(), verbose=False)
+    app = ViewerApp(server, service)
+    page = browser.new_page(viewport=VIEWPORT)
+    page.goto(f"http://127.0.0.1:{server.get_port()}")
+    plan_button(page).wait_for(timeout=60_000)
+    try:
+        yield app, service, page
+    finally:
+        page.close()
+        app.close()
+        server.stop()
+
+
+def label_boxes(app, page) -> list[tuple[str, tuple[float, float, float, float]]]:
+    """Every label the browser shows, as a box in canvas px: projected with the browser's
+    camera, sized with the browser's font, hung by viser's anchor rule (0.2 line padding)."""
+    camera = page.evaluate(CAMERA_JS)
+    to_clip = browser_projection(camera)
+    boxes = []
+    for label in app.labels.labels():
+        handle = app.labels._entries[label.name].handle
+        if not handle.visible:
+            continue
+        clip = to_clip @ np.append(label.position_m, 1.0)
+        if clip[3] <= 0:
+            continue
+        x = (clip[0] / clip[3] + 1) / 2 * camera["width"]
+        y = (1 - clip[1] / clip[3]) / 2 * camera["height"]
+        width, line = page.evaluate(MEASURE_JS, [handle.text, 12 * handle.font_screen_scale])
+        pad = 0.2 * line
+        w, h = width + pad, line + pad
+        vertical, _, horizontal = handle.anchor.partition("-")
+        left = {"left": x, "right": x - w}.get(horizontal, x - w / 2)
+        top = {"top": y, "bottom": y - h}.get(vertical, y - h / 2)
+        if 0 <= x <= camera["width"] and 0 <= y <= camera["height"]:
+            boxes.append((handle.text, (left, top, left + w, top + h)))
+    return boxes
+
+
+def test_the_summary_leads_with_the_verdict_and_the_scene_and_plots_read(operator_viewer):
+    from viewer.geometry import animation
+    from viewer.geometry.labels import overlaps
+
+    app, service, page = operator_viewer
+    plan_button(page).click()
+    wait_until(lambda: len(app.history) == 1, "no plan")
+    plan_button(page).click()
+    wait_until(lambda: len(app.history) == 2, "no second plan")
+    # The verdict first, large, and plainly "no verdict" when the plan carries none.
+    verdict = page.locator(".firedrop-verdict").first
+    verdict.wait_for(timeout=20_000)
+    assert verdict.get_attribute("data-verdict") == "none"
+    assert "NO VERDICT" in verdict.inner_text()
+    table = page.locator("table.firedrop-summary").first
+    assert verdict.bounding_box()["y"] < table.bounding_box()["y"]
+    assert float(verdict.evaluate("e => parseFloat(getComputedStyle(e.firstChild).fontSize)")) > 20
+    # The first row decides something; the 32-character id is at the bottom.
+    assert table.locator("tbody tr").first.inner_text().startswith("Status")
+    # Symbols have hover texts: v_nd in the peak speed, t_rel in the release time.
+    for symbol in ("v_nd", "t_rel", "t_ff"):
+        term = table.locator("abbr.firedrop-term", has_text=symbol).first
+        assert symbol in (term.get_attribute("title") or "")
+    # The compile's progress, where the operator plans.
+    assert "solvers: 7 of 19 compiled" in page.locator(".firedrop-solvers").first.inner_text()
+
+    # At the default camera (the side view each Plan frames), no two labels overlap, and
+    # the vehicle is drawn large enough to see.
+    page.get_by_role("button", name="Pause").click()
+    dismiss_notifications(page)
+    time.sleep(2.0)  # the camera's report, the board's layout, a few frames
+    screenshot(page, "viewer-labels-default-camera")
+    boxes = label_boxes(app, page)
+    assert len(boxes) >= 6, boxes  # the site's and the inspected plan's, A and B tags
+    texts = [text for text, _ in boxes]
+    assert "A: #1" in texts and "B: #2" in texts and any("abort gate" in t for t in texts)
+    for i, (text_a, a) in enumerate(boxes):
+        for text_b, b in boxes[i + 1 :]:
+            assert not overlaps(a, b, gap_px=0.0), (text_a, text_b)
+    camera = page.evaluate(CAMERA_JS)
+    focal = np.array(camera["projection"]).reshape(4, 4).T[1, 1] * camera["height"] / 2
+    at = np.asarray(app.vehicle.vehicle.position) + np.asarray(app.vehicle.frame.position)
+    depth = (browser_projection(camera) @ np.append(at, 1.0))[3]  # w: the depth
+    assert app.vehicle.scale * animation.MODEL_SPAN_M * focal / depth > 40.0
+
+    # Plots: a full y label, legend values that never read "--", and the second plan's
+    # charts updated in place (not mounted anew, blank for seconds).
+    page.get_by_role("tab", name="Plots").click()
+    page.locator(".u-title", has_text="Height above terrain").first.wait_for(timeout=20_000)
+    legends = page.locator(".u-legend").all_inner_texts()
+    assert legends and all("--" not in text for text in legends)
+    assert "h_min (m)" in " ".join(legends) and "v_nd (m/s)" in " ".join(legends)
+    handles = list(app.results.charts._handles)
+    plan_button(page).click()
+    wait_until(lambda: len(app.history) == 3, "no third plan")
+    assert app.results.charts._handles == handles
+    screenshot(page, "viewer-plots-legend")
+    page.get_by_role("tab", name="Summary").click()
+
+
+def test_a_refusal_is_notified_once_marks_its_control_and_stales_the_plan(operator_viewer):
+    app, service, page = operator_viewer
+    if not app.history.latest:
+        plan_button(page).click()
+        wait_until(lambda: len(app.history) >= 1, "no plan")
+    tick(page, "Re-plan on change", True)
+    service.refuse_with = PlanningError(
+        422,
+        schemas.Problem(
+            title="Scenario not flyable",
+            status=422,
+            detail="the planner cannot fly this scenario: payload.mass_kg: cannot hover",
+            errors=[schemas.FieldError(loc="payload.mass_kg", message="cannot hover")],
+        ),
+    )
+    type_value(page, "Payload (kg)", 5.0)
+    notice = page.locator(".mantine-Notification-root", has_text="cannot hover").first
+    notice.wait_for(timeout=30_000)
+    assert page.locator(".mantine-Notification-root", has_text="cannot hover").count() == 1
+    assert status_text(page).count("cannot hover") == 1  # once, not twice
+    page.locator("label", has_text="⚠ Payload (kg)").first.wait_for(timeout=10_000)
+    page.locator(".firedrop-stale-note", has_text="NOT THE CURRENT INPUTS").first.wait_for(
+        timeout=10_000
+    )
+    open_folder_of(page, "Export", "Download export")
+    assert page.get_by_role("button", name="Download export", exact=True).is_disabled()
+    assert page.get_by_role("button", name="Download plan JSON", exact=True).is_disabled()
+    screenshot(page, "viewer-refusal")
+
+    # Back to the plan's inputs: current again, nothing of the refusal left on screen.
+    service.refuse_with = None
+    type_value(page, "Payload (kg)", 0.85)
+    page.get_by_text("The plan shown is for the current inputs.").first.wait_for(timeout=30_000)
+    wait_until(lambda: page.locator(".firedrop-stale-note").count() == 0, "still stale")
+    assert page.locator(".mantine-Notification-root", has_text="cannot hover").count() == 0
+    assert page.locator("label", has_text="⚠").count() == 0
+    assert not page.get_by_role("button", name="Download export", exact=True).is_disabled()

@@ -20,7 +20,7 @@ from viewer.geometry.labels import Camera, metres_per_px
 from viewer.geometry.terrain import FloatArray
 from viewer.geometry.trajectory import Trajectory
 
-SCREEN_SPAN_PX = 60.0
+SCREEN_SPAN_PX = 80.0
 """How wide the model is drawn on screen, rotor tip to rotor tip."""
 SCALE_LIMITS = (1.0, 25.0)
 """Never smaller than life, never so large it hides the manoeuvre."""
