@@ -470,6 +470,21 @@ def test_every_example_file_the_readme_and_help_name_ships_and_validates():
         schemas.PlanRequest.model_validate(json.loads(path.read_text()))
 
 
+def test_the_readme_shows_the_scenario_file_it_posts():
+    import json
+    import re
+
+    readme = (REPO / "README.md").read_text()
+    shown = re.search(r"`examples/scenario.json` is .*?\n\n```json\n(.*?)```", readme, re.S)
+    assert shown, "the README shows examples/scenario.json"
+    assert json.loads(shown.group(1)) == json.loads((REPO / "examples/scenario.json").read_text())
+    # Every export format is listed where the README lists them.
+    from flight.exports import FORMATS
+
+    formats = readme.split("The formats of `GET /v1/plans/{id}/trajectory?format=`:")[1][:400]
+    assert all(f"`{fmt}`" in formats for fmt in FORMATS)
+
+
 def test_the_readmes_offline_chain_runs_as_written(tmp_path):
     import json
 
