@@ -197,6 +197,8 @@ def test_health_and_readiness(client):
     assert readiness.ready and readiness.store == "ok"
     assert readiness.workers_ready == 2 == len(readiness.workers)
     assert [w.slot for w in readiness.workers] == list(range(len(readiness.workers)))
+    # The compiled solvers are reported; the suite turns the background compile off.
+    assert readiness.solvers is not None and readiness.solvers.state == "off"
 
 
 def test_metrics_exposes_requests_solves_queue_plans_restarts(http, client):
