@@ -12,9 +12,13 @@ of Plan sends), the others each in a wind of its own (so neither the demo's warm
 plans nor the store answer them); then it waits for the background compile to finish
 and prints:
 
-    ready lines       after 212.4 s (solvers for the default request: 7 of 19 compiled)
-    plan 1            2.31 s after the ready lines (...)
-    compile, total    731.0 s (19 libraries)
+    ready lines       after 63.3 s (solvers: 2 of 19 compiled (compiling))
+    plan 1            0.17 s to answer, 0.20 s after the ready lines (...; 0.05 CPU s ...)
+    compile, total    798.0 s after the demo started
+
+The CPU seconds are those of the demo's own processes (the service, its workers and
+their helpers, the viewer; not the compile) during the plan: on a shared, loaded
+machine the wall time is longer, and they say what the plan costs.
 
 Not in ``make bench``: it takes the machine's two cores for 10-15 minutes.
 """
@@ -88,6 +92,45 @@ def wait_for_line(lines: queue.Queue, needles: tuple[str, ...], timeout_s: float
     raise SystemExit(f"bench_demo_cold: none of {needles} after {timeout_s:.0f} s")
 
 
+def _processes() -> dict[int, tuple[int, float, str]]:
+    """pid -> (parent pid, CPU seconds so far, command line), from /proc."""
+    tick = os.sysconf("SC_CLK_TCK")
+    found = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2 :].split()
+        found[int(entry.name)] = (
+            int(fields[1]),
+            (int(fields[11]) + int(fields[12])) / tick,
+            cmdline,
+        )
+    return found
+
+
+def planning_cpu_s(root: int) -> float:
+    """CPU seconds used so far by ``root``'s process tree but the background compile's: the
+    service, its workers and their helpers, the viewer (what a plan costs, whatever else
+    the machine runs)."""
+    table = _processes()
+    children: dict[int, list[int]] = {}
+    for pid, (parent, _, _) in table.items():
+        children.setdefault(parent, []).append(pid)
+    total, todo = 0.0, [root]
+    while todo:
+        pid = todo.pop()
+        if pid not in table or "compile-solvers" in table[pid][2]:
+            continue
+        total += table[pid][1]
+        todo += children.get(pid, [])
+    return total
+
+
 def viewer_request(wind_mps: float):
     """What the viewer's Plan button sends with its defaults, at ``wind_mps``."""
     import dataclasses
@@ -101,7 +144,7 @@ def viewer_request(wind_mps: float):
 def plan_over_rest(service: str, wind_mps: float) -> tuple[float, str]:
     from firedrop.client import FiredropClient
 
-    request, deadline_s = viewer_request(wind_mps)
+    request, deadline_s = viewer_request(wind_mps)  # imported before the ready lines
     with FiredropClient(service, timeout=120.0) as client:
         started = time.monotonic()
         plan = client.plan(request, deadline_s=deadline_s)
@@ -170,6 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--log", type=Path, help="write the demo's log here")
     args = parser.parse_args(argv)
+    viewer_request(0.0)  # the viewer's modules (viser) loaded now, not in a plan's time
     with tempfile.TemporaryDirectory(prefix="firedrop-cold-") as tmp:
         cache, data = Path(tmp) / "solvers", Path(tmp) / "data"
         cache.mkdir()
@@ -189,11 +233,15 @@ def main(argv: list[str] | None = None) -> int:
                 # The first is the viewer's default (its Plan pressed at once), the rest in
                 # winds no plan had: neither the demo's warm-up nor the store answers them.
                 wind = 0.0 if k == 0 else 0.25 + k
+                cpu = planning_cpu_s(process.pid)
                 took, what = browser.plan(wind) if browser else plan_over_rest(service, wind)
+                cpu = planning_cpu_s(process.pid) - cpu
                 since = time.monotonic() - ready_for_plans
+                load = os.getloadavg()[0]
                 print(
                     f"plan {k + 1}            {took:.2f} s to answer, {since:.2f} s after the "
-                    f"ready lines ({what}; solvers {solvers_line(service)})",
+                    f"ready lines ({what}; {cpu:.2f} CPU s in the demo's processes; solvers "
+                    f"{solvers_line(service)}; load {load:.1f} on {os.cpu_count()} cores)",
                     flush=True,
                 )
             if browser:

@@ -17,6 +17,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+import re
 import time
 from pathlib import Path
 
@@ -44,19 +45,19 @@ def _type(page, label: str, value: float) -> None:
 
 def _plan(page) -> float:
     """Press Plan, wait for the new plan's summary; return its release time (s)."""
-    summary = page.locator("table", has_text="Figure")
-    before = summary.first.inner_text() if summary.count() else ""
+    summary = page.locator("table.firedrop-summary")
+    before = summary.first.get_attribute("data-plan-id") if summary.count() else None
     page.get_by_role("button", name="Plan", exact=True).click()
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
-        table = page.locator("table", has_text="Release time")
-        if table.count() and table.first.inner_text() != before:
+        if summary.count() and summary.first.get_attribute("data-plan-id") not in (None, before):
             break
         time.sleep(0.3)
     rows = dict(
         line.split("\t", 1) for line in summary.first.inner_text().splitlines() if "\t" in line
     )
-    return float(rows["Release time"].split()[0])
+    # "t_rel 3.50 s": the number after the symbol.
+    return float(re.findall(r"[-+]?\d+\.\d+", rows["Release time"])[0])
 
 
 def _pause_after(page, release_s: float) -> None:

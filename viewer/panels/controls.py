@@ -363,7 +363,7 @@ class ControlPanel:
             self._checkbox("geodetic", "Geodetic site (WGS84)", v.geodetic)
             self._number("site_lat_deg", "Site lat (deg)", v.site_lat_deg, 1e-6)
             self._number("site_lon_deg", "Site lon (deg)", v.site_lon_deg, 1e-6)
-            self._number("site_alt_m", "Site alt (m)", v.site_alt_m, 0.1)
+            self._number("site_alt_m", "Site alt, ellipsoid (m)", v.site_alt_m, 0.1)
             self.target_lat = gui.add_number("Target lat (deg)", 0.0, step=1e-6)
             self.target_lon = gui.add_number("Target lon (deg)", 0.0, step=1e-6)
 
