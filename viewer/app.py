@@ -52,7 +52,7 @@ from viewer.panels.player import Player
 from viewer.panels.results import ResultPanel
 from viewer.panels.scenario import ScenarioPanel
 from viewer.panels.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
-from viewer.session.fields import change_words, changed_paths, controls_of
+from viewer.session.fields import change_names, changed_paths, controls_of
 from viewer.session.history import KeptPlan, PlanHistory
 from viewer.session.replanning import change_kind
 from viewer.session.solvers import SolverWatch
@@ -252,7 +252,7 @@ class ViewerApp:
             return "the inputs make no valid request (the status says which field)"
         if change_kind(self.active.sent, current) == "none":
             return None
-        return f"changed since it was planned: {change_words(self.active.sent, current)}"
+        return f"changed since it was planned: {change_names(self.active.sent, current)}"
 
     def refresh_staleness(self) -> None:
         """Mark the plan on screen stale or current, as the inputs and it now stand: the

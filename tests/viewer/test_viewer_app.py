@@ -167,7 +167,7 @@ def test_a_change_that_does_not_plan_marks_the_plan_stale_until_the_inputs_match
     settle(app)
     assert len(planning_calls(service)) == 1
     summary = app.results.summary.content
-    assert "NOT THE CURRENT INPUTS" in summary and "payload 0.6 kg" in summary
+    assert "NOT THE CURRENT INPUTS: changed since it was planned: payload" in summary
     assert "firedrop-stale" in summary
     assert app.exports.download.disabled and app.exports.download_plan.disabled
     assert app.server.scene.get_handle_by_name("/plans/plan1/stale") is not None

@@ -288,7 +288,7 @@ def test_plan_shows_the_figures_of_the_services_plan(page, client):
     assert plan.request.payload.mass_kg == pytest.approx(0.85)
     # The page shows the figures of the plan the API returns.
     release = plan.release
-    assert rows["Heading"] == f"{plan.heading_deg:.1f}°"
+    assert rows["Heading"] == f"{plan.heading_deg:.1f}° (compass, clockwise from north)"
     assert rows["Release height"].startswith(f"{release.height_above_terrain_m:.1f} m")
     assert rows["Release distance"].startswith(f"{release.horizontal_distance_m:.1f} m")
     # One release speed, the command line's: |v| over the ground, then its parts.

@@ -189,6 +189,42 @@ def change_words(before: schemas.PlanRequest, after: schemas.PlanRequest, most: 
     return shown if len(words) <= most else f"{shown} and {len(words) - most} more"
 
 
+NAMES: dict[str, str] = {
+    "environment.wind.speed_mps": "wind speed",
+    "environment.wind.from_bearing_deg": "wind bearing",
+    "environment.terrain.grade_percent": "slope",
+    "environment.terrain.uphill_bearing_deg": "uphill bearing",
+    "payload.mass_kg": "payload",
+    "payload.release.model": "release model",
+    "constraints.min_clearance_m": "h_min",
+    "constraints.heading_deg": "heading",
+    "constraints.heading_sector_deg": "heading sector",
+    "safety.max_ground_contact_probability": "risk bound",
+    "vehicle.mass_kg": "m_UAV",
+}
+"""A changed path's name, without its value (a path not here: its last part in words)."""
+
+
+def change_names(before: schemas.PlanRequest, after: schemas.PlanRequest) -> str:
+    """Which inputs differ, by name only (``wind speed, slope``): the same words while a
+    slider moves on, so what shows them need not be sent again at every step."""
+    paths = changed_paths(before, after)
+    if "payload.release.model" in paths:  # another model: its parameters come with it
+        paths = [p for p in paths if not p.startswith("payload.release.") or p in NAMES]
+    names = [NAMES.get(path) or _last_words(path) for path in paths]
+    return ", ".join(dict.fromkeys(names)) or "nothing"
+
+
+def _last_words(path: str) -> str:
+    """``start.distance_m`` as ``start distance``: the path's last two parts, no unit."""
+    parts = path.split(".")[-2:]
+    last = parts[-1]
+    for unit in ("_mps", "_deg", "_kg", "_m", "_s", "_n", "_percent"):
+        last = last.removesuffix(unit)
+    words = [parts[0], last] if len(parts) == 2 and parts[0] in ("start", "nodes") else [last]
+    return " ".join(words).replace("_", " ")
+
+
 def first_words(request: schemas.PlanRequest) -> str:
     """The first plan's label: the inputs an operator changes most, its release, payload,
     wind and slope (``immediate, 0.85 kg, wind 3 m/s from 135°, slope 0 %``)."""

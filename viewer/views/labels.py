@@ -81,12 +81,19 @@ class LabelBoard:
         """A label at ``position_m`` (in ``frame``'s coordinates: a frame at a world offset
         set by :meth:`move_frame`, or the world), ranked by :data:`RANK` ``rank``."""
         position = np.asarray(position_m, dtype=np.float64)
+        with self._lock:
+            # Drawn again (a slider moved the wind): where the last layout put it, so the
+            # next layout has nothing to send for it unless it must move.
+            before = self._entries.get(name)
+            placed = anchor if before is None else before.handle.anchor
+            shown = True if before is None else bool(before.handle.visible)
         handle = self._server.scene.add_label(
             name,
             text,
             position=tuple(position),
-            anchor=anchor,  # type: ignore[arg-type]
+            anchor=placed,  # type: ignore[arg-type]
             font_screen_scale=font_screen_scale,
+            visible=shown,
         )
         label = Label(name, text, position, font_screen_scale, anchor, RANK[rank])
         with self._lock:

@@ -84,3 +84,17 @@ def test_what_differs_is_said_short():
     assert change_words(before, before) == "same inputs"
     named = schemas.PlanRequest.model_validate({**before.model_dump(), "name": "x"})
     assert change_words(before, named) == "same inputs", "a plan's name changes no drop"
+
+
+def test_the_stale_note_names_the_inputs_and_keeps_its_words_while_a_slider_moves():
+    from viewer.session.fields import change_names
+
+    before = plan_request(BASE)
+    names = {
+        change_names(before, plan_request(dataclasses.replace(BASE, wind_speed_mps=w)))
+        for w in (1.0, 1.5, 2.0, 7.5)
+    }
+    assert names == {"wind speed"}
+    pump = plan_request(dataclasses.replace(BASE, release_model="pump", grade_percent=10.0))
+    assert change_names(before, pump) == "release model, slope"
+    assert change_names(before, before) == "nothing"
