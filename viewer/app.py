@@ -184,10 +184,20 @@ class ViewerApp:
             self.envelope.request(self.controls)
         if field in SITE_FIELDS:
             self._draw_site(values)
-        if not (field in LOCAL_TARGET_FIELDS and not values.geodetic):
-            if self.history.latest is not None and self.plan_panel.auto_replan.value:
-                self.request_plan("change")
-        self.refresh_staleness()
+        planning = (
+            not (field in LOCAL_TARGET_FIELDS and not values.geodetic)
+            and self.history.latest is not None
+            and self.plan_panel.auto_replan.value
+        )
+        if planning:
+            # The change plans: its plan (or its refusal, which marks the plan stale) is
+            # on its way. Meanwhile only the export goes off: redrawing the scene and the
+            # summary at every step of a drag would slow a software renderer's mouse
+            # events into "rests", each a re-plan of its own.
+            self.request_plan("change")
+            self.exports.set_stale(self.stale_reason() is not None)
+        else:
+            self.refresh_staleness()
 
     def inspect(self, kept: KeptPlan) -> None:
         """Make ``kept`` the plan the summary, plots and animation show."""
@@ -261,12 +271,12 @@ class ViewerApp:
             if self.active is None:
                 return
             stale = self.stale_reason()
+            self.exports.set_stale(stale is not None)  # (a pending change may have set it)
             if stale == self.stale:
                 return
             redraw = (stale is None) != (self.stale is None)
             self.stale = stale
             self.results.mark(self.active.plan, stale)
-            self.exports.set_stale(stale is not None)
             if redraw:
                 self._draw_plans(target_point(self.controls.values()))
         if redraw:

@@ -293,3 +293,13 @@ def test_the_keys_are_commands_with_hotkeys(app):
     assert keys == {"space": "Play / pause", "F": "Frame plan", "P": "Plan"}
     assert "(P)" in (app.plan_panel.plan_button.hint or "")
     assert "(Space)" in (app.player.play_button.hint or "")
+
+
+def test_a_change_that_plans_turns_the_export_off_until_its_plan_is_shown(app, service):
+    press_plan(app)
+    operator_sets(app, wind_speed_mps=4.0)  # re-plans after the quiet period
+    assert app.exports.download.disabled, "the old plan is not for the inputs any more"
+    assert "firedrop-stale" not in app.results.summary.content  # its plan is on its way
+    settle(app)
+    assert len(planning_calls(service)) == 2
+    assert not app.exports.download.disabled and app.stale is None

@@ -94,6 +94,8 @@ class ExportPanel:
             self.note = gui.add_html("")
             self.url = gui.add_html("")
         self.stale = False
+        self._shown: schemas.Plan | None = None
+        """The plan the buttons were last set for."""
         self.download.on_click(self._download_export)
         self.download_plan.on_click(self._download_plan)
 
@@ -106,7 +108,9 @@ class ExportPanel:
 
     def set_stale(self, stale: bool) -> None:
         """Turn the downloads off while the plan shown is not for the current inputs."""
-        self.stale = stale
+        if stale == self.stale and self._shown is self._plan:
+            return  # nothing to send
+        self.stale, self._shown = stale, self._plan
         plan = self._plan
         self.download.disabled = stale or plan is None or not plan.trajectory
         self.download_plan.disabled = stale or plan is None
