@@ -222,9 +222,13 @@ def test_the_envelope_of_the_payload_shows_before_any_plan(app, service):
     settle(app)
     kind, request = service.calls[-1]
     assert kind == "envelope" and request.payload_mass_kg == 1.1
+    import re
+
     loaded = make_plan().envelope.loaded
-    assert f"T/W {loaded.thrust_to_weight:.2f}" in app.envelope.note.content
-    assert f"v_nd {loaded.v_nd_mps:.1f} m/s" in app.envelope.note.content
+    shown = re.sub(r"<[^>]+>", "", app.envelope.note.content)  # the words, hover texts aside
+    assert f"T/W {loaded.thrust_to_weight:.2f}" in shown
+    assert f"v_nd {loaded.v_nd_mps:.1f} m/s" in shown
+    assert 'title="T/W: thrust-to-weight' in app.envelope.note.content
 
 
 def test_release_model_and_heading_rule_reach_the_request_and_the_gui(app, service):

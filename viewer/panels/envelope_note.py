@@ -14,6 +14,7 @@ from firedrop.client import PlanningError
 from viewer.panels.controls import ControlPanel
 from viewer.panels.planning import PlanningService
 from viewer.session.replanning import LatestJobWorker
+from viewer.text.glossary import explained
 
 ENVELOPE_FIELDS = frozenset(
     {
@@ -44,12 +45,19 @@ def envelope_markdown(loaded: schemas.EnvelopeFigures) -> str:
     )
 
 
+def envelope_html(text: str) -> str:
+    """The note as HTML, each symbol (T/W, v_nd, eqs. 3-5) with its hover text."""
+    bold = text.startswith("**")
+    body = explained(text.replace("**", ""))
+    return f'<div style="font-size:0.85em{";font-weight:600" if bold else ""}">{body}</div>'
+
+
 class EnvelopeNote:
-    """A markdown line (where it is built) that shows the envelope of the controls' payload."""
+    """A line (where it is built) that shows the envelope of the controls' payload."""
 
     def __init__(self, gui: viser.GuiApi, service: PlanningService) -> None:
         self._service = service
-        self.note = gui.add_markdown("")
+        self.note = gui.add_html("")
         self.worker: LatestJobWorker[schemas.EnvelopeRequest] = LatestJobWorker(
             self._show, name="firedrop-envelope"
         )
@@ -72,6 +80,6 @@ class EnvelopeNote:
         try:
             loaded = self._service.envelope(request).loaded
         except PlanningError as err:
-            self.note.content = f"*Envelope unavailable: {err.problem.title}.*"
+            self.note.content = envelope_html(f"Envelope unavailable: {err.problem.title}.")
             return
-        self.note.content = envelope_markdown(loaded)
+        self.note.content = envelope_html(envelope_markdown(loaded))

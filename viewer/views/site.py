@@ -24,6 +24,8 @@ from viewer.views.labels import LabelBoard
 TARGET_COLOR = (235, 80, 20)
 CONTOUR_COLOR = (150, 90, 40)
 """Brown, as the contours of a topographic map."""
+TARGET_POLE_M = 5.0
+"""The target's pole: above the vehicle's span at the release's distance."""
 COMPASS_OUTSIDE_M = 6.0
 """How far beyond the terrain's edge the compass letters stand."""
 
@@ -206,15 +208,19 @@ class SiteView:
         """The target post and the fire ring; every plan frame moves with the target."""
         scene_api = self._server.scene
         target = terrain.on_terrain(r, target_xy)
+        # A pole taller than the vehicle is drawn wide (viewer.views.vehicle): the target
+        # stays in sight when the vehicle passes in front of it.
         scene_api.add_cylinder(
             "/site/target",
-            radius=0.25,
-            height=2.0,
+            radius=0.2,
+            height=TARGET_POLE_M,
             color=TARGET_COLOR,
-            position=target + [0.0, 0.0, 1.0],
+            position=target + [0.0, 0.0, TARGET_POLE_M / 2.0],
             wxyz=(math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0),
         )
-        self._board.add("/site/target_label", "target", target + [0.0, 0.0, 2.4], "target")
+        self._board.add(
+            "/site/target_label", "target", target + [0.0, 0.0, TARGET_POLE_M + 0.4], "target"
+        )
         if v.fire_radius_auto:
             # The service's default radius comes with the plan: the plume of
             # viewer.views.safety draws the zone the plan was measured against.
