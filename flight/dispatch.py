@@ -31,10 +31,11 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
     samples = resample(plan, dt, max_samples)
     t0 = float(samples.t_s[0])
     gate = plan.get("abort_gate")
+    # The release's events first, as they always came; the abort gate after them.
     times = [*event_times(plan), *([("abort_gate", float(gate["time_s"]))] if gate else [])]
     events = [
         {"event": name, "time_s": round(t, 6), "sample": round((t - t0) / dt, 6)}
-        for name, t in sorted(times, key=lambda event: event[1])
+        for name, t in times
     ]
     return json.dumps(
         {

@@ -161,7 +161,11 @@ def test_compile_solvers_fills_the_cache(tmp_path):
     assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
     assert sum(name.startswith("flight_") for name in libraries) == 3
     assert "compiling 7 solver libraries" in result.stdout
-    assert "compiled 7 of 7: re-flight steps" in result.stdout
+    # The re-flight steps first (seconds; every plan flies them), then the default
+    # request's problems: the immediate release's, heading free first.
+    lines = [line for line in result.stdout.splitlines() if line.startswith("compiled ")]
+    assert lines[0].startswith("compiled 1 of 7: re-flight steps")
+    assert lines[1].startswith("compiled 2 of 7: drop_immediate_8_0_8_free")
     built = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")}
     again = _firedrop(*command, env=env)
     assert again.returncode == 0 and "compiling 0 solver libraries" in again.stdout
@@ -259,7 +263,7 @@ def test_help_shows_the_defaults_and_examples_and_never_the_api_key():
         assert "secret-key-1234" not in result.stdout
         assert "(default: None)" not in result.stdout
     top = _firedrop("--help").stdout
-    assert "examples:" in top and "firedrop export PLAN_ID --format mrs" in top
+    assert "examples (" in top and "firedrop export PLAN_ID --format mrs" in top
 
 
 def test_view_refuses_a_non_loopback_bind_without_allow_remote():

@@ -35,11 +35,11 @@ def test_the_json_export_carries_the_gate():
     assert json.loads(export(gated(abort_gate=None), "json"))["abort_gate"] is None
 
 
-def test_the_mrs_sidecar_lists_the_gate_among_its_events_in_time_order():
+def test_the_mrs_sidecar_lists_the_gate_after_the_release_events():
     meta = json.loads(mrs_meta(gated(), 0.2, 10_000))
     names = [e["event"] for e in meta["events"]]
-    assert names == ["abort_gate", "release"]  # the gate (0.84 s) before the release (1.37 s)
-    gate = meta["events"][0]
+    assert names == ["release", "abort_gate"]  # a reader of events[0] still finds the release
+    gate = meta["events"][1]
     assert gate["time_s"] == pytest.approx(0.84) and gate["sample"] == pytest.approx(0.84 / 0.2)
     assert meta["abort_gate"] == GATE
 
