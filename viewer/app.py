@@ -205,11 +205,14 @@ class ViewerApp:
             self.active = kept
             self.stale = self.stale_reason()
             target = target_point(self.controls.values())
-            self._draw_plans(target)
-            self.results.show(kept.plan, self.stale)
+            # The verdict and figures first: on a slow browser they read before the scene
+            # and the charts have drawn.
+            self.results.mark(kept.plan, self.stale)
             self.exports.show(kept.plan, stale=self.stale is not None)
+            self._draw_plans(target)
             self.risk.show(kept.plan, target)
             self.safety.show(kept.plan, target)
+            self.results.show_charts(kept.plan)
             start_s = self.player.load(self.vehicle.show(kept.plan))
             self.plan_panel.frame_button.disabled = False
             self.plan_panel.frame_release_button.disabled = False

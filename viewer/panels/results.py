@@ -100,8 +100,8 @@ class ResultPanel:
 
     def show(self, plan: schemas.Plan, stale: str | None = None) -> None:
         """Summarise and plot ``plan``; ``stale`` says why it is not for the current inputs."""
-        self.summary.content = summary.summary_html(plan, stale)
-        self._show_charts(plan)
+        self.mark(plan, stale)
+        self.show_charts(plan)
 
     def mark(self, plan: schemas.Plan, stale: str | None) -> None:
         """The summary of ``plan`` again, stale with why, or current (the charts stay)."""
@@ -115,7 +115,8 @@ class ResultPanel:
         """Move the plots' now line to the animation's time ``t_s``."""
         self.charts.move_now(t_s)
 
-    def _show_charts(self, plan: schemas.Plan) -> None:
+    def show_charts(self, plan: schemas.Plan) -> None:
+        """Plot ``plan`` (after the summary: the decision reads before the charts draw)."""
         self.plots_note.content = (
             f'<div style="font-size:0.8em;font-style:italic">{explained(PLOTS_NOTE)}</div>'
         )
