@@ -28,7 +28,7 @@ def mrs_meta(plan: dict[str, Any], dt: float, max_samples: int) -> str:
     from flight.events import event_times
     from flight.samples import resample
 
-    samples = resample(plan, dt, max_samples)
+    samples = resample(plan, dt, max_samples, tail="extrapolate")
     t0 = float(samples.t_s[0])
     gate = plan.get("abort_gate")
     # The release's events first, as they always came; the abort gate after them.

@@ -3,7 +3,7 @@
 :func:`resample` interpolates a plan's own trajectory (``schemas.Plan`` dumped)
 onto the requested dt; the helpers convert headings to PX4's and MRS's yaw,
 positions to WGS84 (pymap3d, about the request's target; heights above
-the ellipsoid and, with :mod:`flight.geoid`, above mean sea level), and rows to CSV.
+the ellipsoid and, with :mod:`planner.terrain.geoid`, above mean sea level), and rows to CSV.
 The exports (:mod:`flight.exports`) and the flight stacks
 (:mod:`flight.stacks`, :mod:`flight.missions`) build on this module and nothing here imports them.
 """
@@ -50,12 +50,21 @@ class Samples:
         return len(self.t_s)
 
 
-def resample(plan: dict[str, Any], dt: float, max_samples: int = 200_000) -> Samples:
+TAILS = ("exact", "extrapolate")
+
+
+def resample(
+    plan: dict[str, Any], dt: float, max_samples: int = 200_000, tail: str = "exact"
+) -> Samples:
     """Interpolate the plan's trajectory onto ``t0, t0 + dt, ...`` up to its end.
 
     Where two source samples share a time (a stage boundary, the mass step of
     an immediate release), the later one wins, so the grid sees the state
-    after the event.
+    after the event. When ``dt`` does not divide the plan's duration the grid
+    stops short of its end; ``tail`` keeps the plan's last state: ``exact`` adds
+    a row at the plan's own end (for formats with a time column), ``extrapolate``
+    one more grid row past it, the last state moved on at its velocity (for
+    fixed-dt formats such as the MRS loader's).
     """
     source = plan.get("trajectory") or []
     if not source:
@@ -82,13 +91,22 @@ def resample(plan: dict[str, Any], dt: float, max_samples: int = 200_000) -> Sam
         )
     count = math.floor(steps) + 1
     t = t0 + dt * np.arange(count)
+    short = t[-1] < t_end - 1e-9
+    if short and tail == "exact":
+        t = np.append(t, t_end)
+    elif short and tail == "extrapolate":
+        t = np.append(t, t0 + dt * count)
 
     def column(key: str) -> np.ndarray:
         return np.interp(t, t_src, np.array([s[key] for s in src], dtype=float))
 
     def vector(key: str) -> np.ndarray:
         values = np.array([s[key] for s in src], dtype=float)
-        return np.column_stack([np.interp(t, t_src, values[:, i]) for i in range(3)])
+        out = np.column_stack([np.interp(t, t_src, values[:, i]) for i in range(3)])
+        if key == "position_m":
+            beyond = np.clip(t - t_end, 0.0, None)[:, None]
+            out = out + beyond * np.asarray(src[-1]["velocity_mps"], dtype=float)
+        return out
 
     index = np.clip(np.searchsorted(t_src, t + 1e-12, side="right") - 1, 0, len(src) - 1)
     release = plan.get("release") or {}
@@ -138,7 +156,7 @@ class GeodeticPoints:
     """WGS84 positions with their heights in every datum this server can give.
 
     ``alt_ellipsoid_m`` is the WGS84 ellipsoidal height, ``alt_amsl_m`` the
-    height above the EGM96 geoid (:mod:`flight.geoid`). Both are there when
+    height above the EGM96 geoid (:mod:`planner.terrain.geoid`). Both are there when
     the geoid grid is installed; without it only the request's own datum is.
     """
 
@@ -199,7 +217,7 @@ def geodetic_points(plan: dict[str, Any], enu_m: np.ndarray) -> GeodeticPoints |
         return None
     import pymap3d
 
-    from flight import geoid
+    from planner.terrain import geoid
 
     datum = target_datum(target)
     lat0, lon0 = float(target["lat_deg"]), float(target["lon_deg"])

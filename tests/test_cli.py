@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-SUBCOMMANDS = ("plan", "envelope", "serve", "view", "demo")
+SUBCOMMANDS = ("plan", "envelope", "fly", "stream", "serve", "view", "demo")
 
 
 def _firedrop(*args: str, **kwargs) -> subprocess.CompletedProcess:
@@ -255,6 +255,7 @@ def test_help_shows_the_defaults_and_examples_and_never_the_api_key():
         ("serve", "(default: 8000)"),
         ("list", "(default: 20)"),
         ("view", "(default: 8080)"),
+        ("fly", "(default: 50.0)"),
     ):
         result = _firedrop(command, "--help", env=env)
         assert result.returncode == 0
@@ -328,18 +329,10 @@ SMALL = {"payload": {"mass_kg": 0.85}, "nodes": {"approach": 12, "release": 4, "
 
 @pytest.fixture(scope="module")
 def service(tmp_path_factory):
-    from pathlib import Path
+    from service_harness import serving
 
-    sys.path.insert(0, str(Path(__file__).parent / "server"))
-    from service_harness import Server
-
-    server = Server(tmp_path_factory.mktemp("cli") / "data", env={"FIREDROP_WORKERS": "1"})
-    server.start()
-    try:
-        server.wait_ready()
+    with serving(tmp_path_factory.mktemp("cli") / "data", env={"FIREDROP_WORKERS": "1"}) as server:
         yield server
-    finally:
-        server.cleanup()
 
 
 @pytest.fixture(scope="module")
