@@ -7,6 +7,7 @@ words a refusal with ``field_errors``, as the service does. A plan validates
 with ``Plan.model_validate(result.to_dict())``.
 """
 
+from schemas._decision import AbortGate, Verdict, VerdictReason
 from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
 from schemas._errors import CROSS_FIELD_RULES, field_errors, json_safe
 from schemas._exposure import (
@@ -35,6 +36,7 @@ from schemas._plan import (
     StageTimes,
     TrajectorySample,
     Verification,
+    release_speed_mps,
 )
 from schemas._problem import FieldError, Problem
 from schemas._request import (
@@ -81,6 +83,7 @@ from schemas._service import (
     PlanJob,
     PlanPage,
     Readiness,
+    SolverProgress,
     WorkerStatus,
 )
 from schemas._site import (
@@ -97,9 +100,13 @@ from schemas._site import (
     WindProfile,
 )
 from schemas._terrain import DemSummary, TerrainInfo, TerrainPage
-from schemas._verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, Verdict, VerdictSettings
+from schemas._verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, VerdictSettings
 
 __all__ = [
+    "AbortGate",
+    "Verdict",
+    "VerdictReason",
+    "release_speed_mps",
     "DEFAULT_PLUME_HEIGHT_M",
     "DEFAULT_MAX_GROUND_CONTACT_PROBABILITY",
     "FIRE_MARGIN_M",
@@ -161,6 +168,7 @@ __all__ = [
     "Problem",
     "PumpRelease",
     "Readiness",
+    "SolverProgress",
     "Release",
     "ReleaseEvent",
     "ReleaseFailure",
@@ -179,7 +187,6 @@ __all__ = [
     "TrajectorySample",
     "Vehicle",
     "VehicleState",
-    "Verdict",
     "VerdictSettings",
     "Verification",
     "Weights",

@@ -1,10 +1,11 @@
-"""The go/no-go verdict: the thresholds a request sets, and the verdict a plan carries."""
+"""The go/no-go verdict's thresholds a request sets (the verdict a plan carries is in
+``schemas._decision``)."""
 
 from typing import Literal
 
 from pydantic import Field
 
-from schemas._base import Output, Strict
+from schemas._base import Strict
 
 DEFAULT_MAX_GROUND_CONTACT_PROBABILITY = 0.01
 """The verdict's default bound on the ground-contact probability: 1 %, compared with the
@@ -38,14 +39,4 @@ class VerdictSettings(Strict):
         le=1000.0,
         description="Go only if the closed loop's CEP90 is at most this, m (the fire's "
         "size is the operator's to judge); null: no check",
-    )
-
-
-class Verdict(Output):
-    """Whether to fly the plan, and why: every check with its figure and threshold."""
-
-    go: bool = Field(description="True: every check of request.verdict passed")
-    reasons: list[str] = Field(
-        description="One line per check, the failed ones first, each naming the figure, its "
-        "value and the threshold"
     )

@@ -97,7 +97,8 @@ def test_plan_writes_one_plan_per_file(tmp_path):
         assert plan["request"]["payload"]["release"]["model"] == model
         assert plan["verification"]["miss_distance_m"] < 0.5
         check, release = plan["verification"], plan["release"]
-        assert line.startswith(f"{scenarios / name}: optimal, heading 0.0 deg, ")
+        # No verdict yet: the planner of this branch judges none, and says so first.
+        assert line.startswith(f"{scenarios / name}: no verdict, optimal, heading 0.0 deg, ")
         assert f"release at {release['time_s']:.2f} s" in line
         assert f"miss {check['miss_distance_m']:.2f} m" in line
         assert f"clearance {check['min_clearance_m']:.2f} m" in line
@@ -160,7 +161,11 @@ def test_compile_solvers_fills_the_cache(tmp_path):
     assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
     assert sum(name.startswith("flight_") for name in libraries) == 3
     assert "compiling 7 solver libraries" in result.stdout
-    assert "compiled 7 of 7: re-flight steps" in result.stdout
+    # The re-flight steps first (seconds; every plan flies them), then the default
+    # request's problems: the immediate release's, heading free first.
+    lines = [line for line in result.stdout.splitlines() if line.startswith("compiled ")]
+    assert lines[0].startswith("compiled 1 of 7: re-flight steps")
+    assert lines[1].startswith("compiled 2 of 7: drop_immediate_8_0_8_free")
     built = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")}
     again = _firedrop(*command, env=env)
     assert again.returncode == 0 and "compiling 0 solver libraries" in again.stdout
@@ -259,7 +264,7 @@ def test_help_shows_the_defaults_and_examples_and_never_the_api_key():
         assert "secret-key-1234" not in result.stdout
         assert "(default: None)" not in result.stdout
     top = _firedrop("--help").stdout
-    assert "examples:" in top and "firedrop export PLAN_ID --format mrs" in top
+    assert "examples (" in top and "firedrop export PLAN_ID --format mrs" in top
 
 
 def test_view_refuses_a_non_loopback_bind_without_allow_remote():
@@ -422,3 +427,97 @@ def test_list_and_export_say_what_the_service_refused(service):
     missing = _firedrop("export", "no-such-plan", "--format", "csv", "--server", service.url)
     assert missing.returncode == 1 and "there is no plan no-such-plan" in missing.stderr
     assert "Traceback" not in listing.stderr + missing.stderr
+
+
+def test_an_export_the_plan_cannot_make_names_its_field_once(service, stored_plan):
+    plan, path = stored_plan  # planned without a target: no mission can be placed
+    for source in (str(path), plan["id"]):
+        result = _firedrop("export", source, "--format", "qgc", "--server", service.url)
+        assert result.returncode != 0
+        assert result.stderr.count("request.target") == 1, result.stderr
+        assert "Traceback" not in result.stderr
+
+
+# The examples the README and --help give run as written.
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _named_examples(text: str) -> set[str]:
+    import re
+
+    return set(re.findall(r"examples/[\w.-]+\.json", text))
+
+
+def test_every_example_file_the_readme_and_help_name_ships_and_validates():
+    import json
+
+    import schemas
+
+    helps = [_firedrop("--help").stdout] + [
+        _firedrop(name, "--help").stdout
+        for name in ("plan", "export", "envelope", "stream", "sweep")
+    ]
+    readme = (REPO / "README.md").read_text()
+    named = _named_examples(readme) | _named_examples("".join(helps))
+    assert {"examples/scenario.json", "examples/geodetic.json"} <= named
+    for name in sorted(named):
+        path = REPO / name
+        assert path.is_file(), f"{name} is named but not shipped"
+        schemas.PlanRequest.model_validate(json.loads(path.read_text()))
+
+
+def test_the_readme_shows_the_scenario_file_it_posts():
+    import json
+    import re
+
+    readme = (REPO / "README.md").read_text()
+    shown = re.search(r"`examples/scenario.json` is .*?\n\n```json\n(.*?)```", readme, re.S)
+    assert shown, "the README shows examples/scenario.json"
+    assert json.loads(shown.group(1)) == json.loads((REPO / "examples/scenario.json").read_text())
+    # Every export format is listed where the README lists them.
+    from flight.exports import FORMATS
+
+    formats = readme.split("The formats of `GET /v1/plans/{id}/trajectory?format=`:")[1][:400]
+    assert all(f"`{fmt}`" in formats for fmt in FORMATS)
+
+
+def test_the_readmes_offline_chain_runs_as_written(tmp_path):
+    import json
+
+    plans = tmp_path / "plans"
+    planned = _firedrop(
+        "plan", "examples/geodetic.json", "--out-dir", str(plans), "--deadline", "20", cwd=REPO
+    )
+    assert planned.returncode == 0, planned.stderr
+    plan = json.loads((plans / "geodetic.json").read_text())
+    assert plan["abort_gate"] is not None
+    mission = _firedrop(
+        "export", str(plans / "geodetic.json"), "--format", "qgc", "--out", str(tmp_path / "d")
+    )
+    assert mission.returncode == 0, mission.stderr
+    note = json.loads((tmp_path / "d").read_text())["firedrop"]["note"]
+    assert "will not reach the target as planned" in note
+
+
+def test_sweep_without_ray_plans_locally_or_says_what_to_install(monkeypatch, capsys):
+    from firedrop import cli, sweep
+
+    monkeypatch.setattr(sweep, "ray_installed", lambda: False)
+    pool, note = sweep.choose_pool("auto", None)
+    assert pool == "processes" and "Ray is not installed" in note
+    assert "pip install 'firedrop[ray]'" in note
+    for asked in (("ray", None), ("auto", "10.0.0.5:6379")):
+        with pytest.raises(sweep.SweepError, match=r"pip install 'firedrop\[ray\]'"):
+            sweep.choose_pool(*asked)
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError("the refusal comes before any pool starts")
+
+    monkeypatch.setattr(sweep, "make_pool", no_pool)
+    assert cli.main(["sweep", "--pool", "ray", "--wind", "0"]) == 2
+    said = capsys.readouterr().err
+    assert "make demo installs the service and the viewer only" in said
+    assert "--pool processes" in said and "FIREDROP_POOL" not in said
+    monkeypatch.setattr(sweep, "ray_installed", lambda: True)
+    assert sweep.choose_pool("auto", None) == ("ray", None)

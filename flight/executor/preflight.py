@@ -39,7 +39,9 @@ class Checks:
 def needed_parameters(plan: dict[str, Any], stack: str) -> list[dict[str, Any]]:
     """The limit rows the executor checks on the vehicle."""
     limits = (plan.get("flight_stack_limits") or {}).get(stack) or {}
-    return [r for r in limits.get("parameters", []) if r["caps_setpoints"] or r.get("floor")]
+    return [
+        r for r in limits.get("parameters", []) if r["caps_setpoints"] or r.get("bound") == "floor"
+    ]
 
 
 def check_vehicle(
@@ -94,12 +96,18 @@ def check_parameters(plan: dict[str, Any], state: VehicleState, stack: str, chec
                 f"{name}: the vehicle did not answer PARAM_REQUEST_READ for it; the plan "
                 f"needs {needed:g} {row['unit']}"
             )
-        elif row.get("floor"):
+        elif name == "ATC_THR_MIX_MAX":
+            # Not a floor to compare with the thrust: the mixer's raise, said in the row's note.
+            if not row["default_suffices"]:
+                checks.warnings.append(f"{name} is {value:g}: {row['note']}")
+        elif row.get("bound") == "floor":
             if value > needed + PARAM_TOLERANCE:
                 checks.warnings.append(
                     f"{name} is {value:g}: the plan's least thrust is {needed:g} of full; "
                     "those moments fly with more thrust than planned"
                 )
+        elif name == "ATC_RATE_P_MAX" and value == 0:
+            checks.passed.append(f"{name} = 0 (no pitch-rate limit)")
         elif name == "PSC_ANGLE_MAX":
             tilt = float(plan["flight_stack_limits"]["needed"]["tilt_deg"])
             checks.check(

@@ -36,6 +36,7 @@ from flight.missions.mission import (
     MissionItem,
     MissionOptions,
     build_mission,
+    dive_gap,
 )
 from flight.samples import ExportError
 from flight.verdict import of_plan
@@ -155,6 +156,7 @@ def qgc_plan(
     vehicle_type = mav_type(vehicle)
     mission = build_mission(plan, options)
     release = plan.get("release") or {}
+    gap = dive_gap(plan, mission)
     document = {
         "fileType": "Plan",
         "version": 1,
@@ -175,11 +177,13 @@ def qgc_plan(
             "plan_id": plan.get("id"),
             "verdict": of_plan(plan),
             "release_time_s": release.get("time_s"),
+            "abort_gate": plan.get("abort_gate"),
+            "cannot_fly_the_dive": {k: v for k, v in gap.items() if k != "note"},
             "heights": mission.heights,
             "home": "ground below the entry point",
             "home_altitude": HOME_ALTITUDES[mission.home_alt_datum],
             "home_enu_m": mission.home_enu_m,
-            "note": FALLBACK_NOTE + HEIGHTS_NOTES[mission.heights],
+            "note": FALLBACK_NOTE + gap["note"] + HEIGHTS_NOTES[mission.heights],
         },
     }
     return json.dumps(document, indent=2)

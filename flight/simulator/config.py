@@ -147,7 +147,9 @@ def dive_ready(plan: dict[str, Any], stack: str, margin: float = 1.2) -> dict[st
         name = row["name"]
         if name in ("GRIP_ENABLE", "PD_GRIPPER_EN"):
             out[name] = 1
-        elif row.get("floor"):
+        elif name == "ATC_THR_MIX_MAX":
+            out[name] = row["default"]  # the mixer's share, not a floor on the thrust
+        elif row.get("bound") == "floor":
             # As low as the plan needs: MPC_THR_MIN's own description allows 0 with airmode
             # (MC_AIRMODE keeps the torque authority), below its documented 0.05.
             out[name] = min(row["default"], row["needed"])

@@ -34,8 +34,14 @@ def _comments(plan: dict[str, Any], section: dict[str, Any], rows: list[dict]) -
     lines = [
         f"# firedrop plan {plan.get('id')}: parameters for {section['release']}, {section['mode']}",
     ]
+    gate = plan.get("abort_gate")
+    if gate is not None:
+        lines.append(
+            f"# abort gate: the drop can be called off until t = {gate['time_s']:.2f} s, "
+            f"{gate['height_m']:.1f} m above the terrain; after it the drop is committed"
+        )
     for r in rows:
-        if not r["within_range"] and r.get("floor"):
+        if not r["within_range"] and r.get("bound") == "floor":
             lines.append(
                 f"# WARNING {r['name']}: the plan needs {r['needed']:g} {r['unit']}, below "
                 f"its range ({r['range_min']:g}): the thrust will be held up to it"

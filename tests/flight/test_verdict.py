@@ -53,7 +53,10 @@ def _plan(**verdict_settings) -> dict:
 def test_a_plan_within_every_threshold_is_a_go():
     result = _plan()["verdict"]
     assert result["go"] is True
-    [contact, stuck] = result["reasons"]
+    [contact, stuck] = [r["words"] for r in result["reasons"]]
+    assert [r["passed"] for r in result["reasons"]] == [True, True]
+    assert result["reasons"][0]["value"] == pytest.approx(3.84 / 503.84)
+    assert result["reasons"][0]["threshold"] == 0.01
     assert "ground contact: up to 0.76 %" in contact and "0 of 500" in contact and "1 %" in contact
     assert "stuck payload" in stuck and "3.2 m" in stuck
 
@@ -62,19 +65,23 @@ def test_each_failed_check_names_its_figure_value_and_threshold_first():
     plan = _plan(max_ground_contact_probability=0.001, max_cep90_m=1.5)
     result = plan["verdict"]
     assert result["go"] is False
-    contact, cep = result["reasons"][:2]
+    contact, cep = [r["words"] for r in result["reasons"][:2]]
+    assert [r["passed"] for r in result["reasons"]] == [False, False, True]
+    assert result["reasons"][1]["figure"] == "risk.closed_loop.cep90_m"
     assert (
         "above the 0.1 % allowed" in contact and "verdict.max_ground_contact_probability" in contact
     )
     assert "CEP90: 2.0 m" in cep and "above the 1.5 m allowed" in cep
-    assert "stuck payload" in result["reasons"][2]  # the passed checks after the failed ones
+    assert (
+        "stuck payload" in result["reasons"][2]["words"]
+    )  # the passed checks after the failed ones
 
 
 def test_too_few_samples_cannot_show_the_bound():
     plan = _plan()
     plan["risk"] = {"samples": 200, "closed_loop": _loop(0, 200)}  # upper bound 1.9 %
     result = verdict(plan)
-    assert not result["go"] and "0 of 200" in result["reasons"][0]
+    assert not result["go"] and "0 of 200" in result["reasons"][0]["words"]
 
 
 def test_a_plan_without_risk_is_no_go_with_the_reason_it_has_none():
@@ -83,7 +90,7 @@ def test_a_plan_without_risk_is_no_go_with_the_reason_it_has_none():
     plan["omitted"] = [{"part": "risk", "reason": "0.1 s of the deadline was left"}]
     result = verdict(plan)
     assert not result["go"]
-    assert "not assessed (0.1 s of the deadline was left)" in result["reasons"][0]
+    assert "not assessed (0.1 s of the deadline was left)" in result["reasons"][0]["words"]
 
 
 def test_a_stuck_payload_that_hits_the_terrain_fails_only_when_survival_is_required():
@@ -94,11 +101,14 @@ def test_a_stuck_payload_that_hits_the_terrain_fails_only_when_survival_is_requi
     plain = _plan()
     plain["verification"] = hits
     assert verdict(plain)["go"]  # a plain plan: said, not required
-    assert "hits the terrain at 6.8 m/s, 5.4 s" in verdict(plain)["reasons"][1]
+    assert "hits the terrain at 6.8 m/s, 5.4 s" in verdict(plain)["reasons"][1]["words"]
     failsafe = copy.deepcopy(plain)
     failsafe["request"]["safety"]["failsafe"] = "stuck_payload"  # required by default
     result = verdict(failsafe)
-    assert not result["go"] and "survival is required (safety.failsafe" in result["reasons"][0]
+    assert (
+        not result["go"]
+        and "survival is required (safety.failsafe" in result["reasons"][0]["words"]
+    )
     asked = copy.deepcopy(plain)
     asked["request"]["verdict"] = {"require_stuck_payload_survival": True}
     assert not verdict(asked)["go"]
@@ -109,7 +119,7 @@ def test_a_flight_stack_that_cannot_be_set_to_the_plan_is_no_go(stack):
     # The dive descends at 10 m/s: beyond MPC_Z_VEL_MAX_DN's and WPNAV_SPEED_DN's ranges.
     result = _plan(require_flight_stack=stack)["verdict"]
     assert not result["go"]
-    words = result["reasons"][0]
+    words = result["reasons"][0]["words"]
     parameter = "MPC_Z_VEL_MAX_DN" if stack == "px4" else "WPNAV_SPEED_DN"
     assert (
         parameter in words
@@ -120,7 +130,9 @@ def test_a_flight_stack_that_cannot_be_set_to_the_plan_is_no_go(stack):
 
 def test_an_infeasible_plan_is_no_go_with_its_reason():
     result = verdict({"status": "infeasible", "reason": "cannot hover", "request": {}})
-    assert result == {"go": False, "reasons": ["no plan: infeasible (cannot hover)"]}
+    [reason] = result["reasons"]
+    assert not result["go"] and reason["words"] == "no plan: infeasible (cannot hover)"
+    assert (reason["passed"], reason["figure"], reason["value"]) == (False, "status", "infeasible")
 
 
 def test_the_plan_schema_carries_the_verdict_and_the_request_its_thresholds():
