@@ -7,6 +7,15 @@ words a refusal with ``field_errors``, as the service does. A plan validates
 with ``Plan.model_validate(result.to_dict())``.
 """
 
+from schemas._enums import (
+    OMITTED_PARTS,
+    AssessedPart,
+    OmittedPart,
+    ReleaseAim,
+    ReleaseTrigger,
+    StageName,
+    conventional_part,
+)
 from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
 from schemas._errors import CROSS_FIELD_RULES, field_errors, json_safe
 from schemas._exposure import (
@@ -97,6 +106,13 @@ from schemas._site import (
 )
 
 __all__ = [
+    "OMITTED_PARTS",
+    "AssessedPart",
+    "OmittedPart",
+    "ReleaseAim",
+    "ReleaseTrigger",
+    "StageName",
+    "conventional_part",
     "DEFAULT_PLUME_HEIGHT_M",
     "FIRE_MARGIN_M",
     "ConventionalPlan",

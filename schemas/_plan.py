@@ -1,19 +1,17 @@
 """The plan: the optimised manoeuvre, its verification and the solver's figures."""
 
 from datetime import datetime
-from typing import Literal
 
 from pydantic import Field
 
 from schemas._base import Output, Vec3
+from schemas._enums import OMITTED_PARTS, OmittedPart, PlanStatus, ReleaseAim
 from schemas._envelope import EnvelopeResponse
 from schemas._exposure import ConventionalPlan, Exposure
 from schemas._flight_stacks import FlightStackLimits
 from schemas._request import PlanRequest
 from schemas._risk import Risk
 from schemas._trajectory import StageName, TrajectorySample
-
-PlanStatus = Literal["optimal", "infeasible", "solver_failed"]
 
 
 class Entry(Output):
@@ -50,7 +48,7 @@ class StageTimes(Output):
 class Footprint(Output):
     """Where the released payload lands on the terrain (planned, ideal ballistics)."""
 
-    aim: Literal["first", "centroid"] = Field(
+    aim: ReleaseAim = Field(
         description="Which landing point the plan aims at the target: first parcel or centroid"
     )
     first_m: Vec3 = Field(
@@ -188,18 +186,12 @@ class SafetyReport(Output):
     reached: float | None = Field(description="The lowest upper bound of any round")
 
 
-OmittedPart = Literal["risk", "conventional", "conventional.risk"]
-
-
 class Omission(Output):
     """Something the request asked for that the plan does not carry, and why: the deadline
     left no time for it (the plan's own solve comes first), or it failed."""
 
     part: OmittedPart = Field(
-        description=(
-            "risk (the plan's Monte Carlo: `risk` is null), conventional (the "
-            "conventional drop: `conventional` is null) or conventional.risk (its Monte Carlo)"
-        )
+        description="; ".join(f"{part} ({what})" for part, what in OMITTED_PARTS.items())
     )
     reason: str = Field(description="Why, in words, and what to change to get it")
 

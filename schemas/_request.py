@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 from pydantic import ConfigDict, Field, model_validator
 
 from schemas._base import Strict, Vec3
+from schemas._enums import ReleaseAim
 from schemas._exposure import ConventionalSettings, FireZone
 from schemas._risk import NO_RISK, RiskSettings, Uncertainty
 from schemas._site import GeodeticStart, Obstacles, WindProfile, wind_profile_problem
@@ -56,7 +57,7 @@ class PumpRelease(Strict):
 
     model: Literal["pump"] = Field("pump", description="Release model: pump (eq. 9)")
     flow_kg_per_s: float = Field(2.0, ge=1e-3, le=1000.0, description="Constant outflow")
-    aim: Literal["first", "centroid"] = Field(
+    aim: ReleaseAim = Field(
         "first", description="Aim the first parcel (paper) or the mass-weighted centroid"
     )
 
@@ -70,7 +71,7 @@ class BucketRelease(Strict):
     hole_area_m2: float = Field(1.3e-3, ge=1e-6, le=1.0, description="a_hole")
     base_area_m2: float = Field(0.01, ge=1e-4, le=10.0, description="a_bucket")
     fluid_density_kg_per_m3: float = Field(1000.0, ge=1.0, le=5000.0, description="rho_f")
-    aim: Literal["first", "centroid"] = Field(
+    aim: ReleaseAim = Field(
         "first", description="Aim the first parcel (paper) or the mass-weighted centroid"
     )
 

@@ -5,12 +5,13 @@ The uncertainty fields mirror ``planner.risk.Uncertainty`` one for one (names
 and defaults; tests/schemas hold them to it). Every spread is one sigma.
 """
 
-from typing import Annotated, Literal
+from typing import Annotated
 
 from pydantic import Field, ValidationInfo, WithJsonSchema, field_validator
 from pydantic_core import PydanticCustomError
 
 from schemas._base import Output, Strict, Vec3
+from schemas._enums import ReleaseTrigger
 
 DEFAULT_RISK_SAMPLES = 500
 """Monte Carlo samples of a plan by default: enough for the figures' precision
@@ -218,7 +219,7 @@ class LandingFigures(Output):
 class LoopFigures(LandingFigures):
     """The figures of one loop (open, closed) with one release trigger."""
 
-    release_trigger: Literal["time", "predicted_impact"] = Field(
+    release_trigger: ReleaseTrigger = Field(
         description="What fires the release: the clock or the predicted impact"
     )
     min_clearance_m: ClearanceQuantiles = Field(

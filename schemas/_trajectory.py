@@ -1,13 +1,9 @@
 """One sample of a sampled trajectory: the plan's, the failure branch's, the conventional drop's."""
 
-from typing import Literal
-
 from pydantic import Field
 
 from schemas._base import Output, Vec3
-
-StageName = Literal["approach", "release", "recovery", "failsafe"]
-"""A plan's stages; ``failsafe`` names the stuck-payload branch's samples."""
+from schemas._enums import StageName
 
 
 class TrajectorySample(Output):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import schemas
 from planner.model.constants import GRAVITY_MPS2, MAX_STEP_S
 from planner.model.environment import conditions, crosswind_drag
 from planner.model.errors import ScenarioError
@@ -198,7 +199,7 @@ INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Loc
 
 def explain_failure(
     scenario: Scenario, return_status: str, violations: dict[str, float]
-) -> tuple[str, str]:
+) -> tuple[schemas.PlanStatus, str]:
     """Status and a reason in words for a plan whose every solve failed.
 
     ``violations`` is the largest violation per constraint group of the best

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict
 
+import schemas
 from planner.model.ballistics import landing_point
 from planner.model.envelope import Envelope
 from planner.model.environment import terrain_gradient
@@ -43,11 +44,18 @@ class SolverFigures:
         self.headings_tried_deg += other.headings_tried_deg
 
 
+class Omitted(TypedDict):
+    """One ``schemas.Omission``: its ``part`` is one the schema lists."""
+
+    part: schemas.OmittedPart
+    reason: str
+
+
 @dataclass
 class PlanResult:
     """One planned drop: the status, and when optimal the manoeuvre and its checks."""
 
-    status: str  # "optimal" | "infeasible" | "solver_failed"
+    status: schemas.PlanStatus
     request: dict[str, Any]
     scenario: Scenario
     envelope: Envelope
@@ -65,7 +73,7 @@ class PlanResult:
     """The rounds of a risk-bounded plan (:mod:`planner.safety.risk_bound`), when asked."""
     conventional: PlanResult | None = None
     """The conventional drop of the same scenario (:mod:`planner.safety.conventional`)."""
-    omitted: list[dict[str, str]] = field(default_factory=list)
+    omitted: list[Omitted] = field(default_factory=list)
     """What the request asked and the plan left out, each ``{"part", "reason"}``
     (``schemas.Omission``): work the deadline left no time for, or that failed."""
 
@@ -109,12 +117,14 @@ class PlanResult:
         out.update(self._exposure_dict(out["trajectory"], dt_s))
         return _finite(out)
 
-    def _omitted(self) -> list[dict[str, str]]:
+    def _omitted(self) -> list[Omitted]:
         """This plan's omissions, then its conventional drop's (``conventional.<part>``)."""
-        out = [dict(o) for o in self.omitted]
+        out = [Omitted(part=o["part"], reason=o["reason"]) for o in self.omitted]
         if self.conventional is not None:
             for o in self.conventional.omitted:
-                out.append({"part": f"conventional.{o['part']}", "reason": o["reason"]})
+                part = schemas.conventional_part(o["part"])
+                if part is not None:
+                    out.append(Omitted(part=part, reason=o["reason"]))
         return out
 
     def _exposure_dict(self, samples: list[dict], dt_s: float) -> dict[str, Any]:

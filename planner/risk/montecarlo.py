@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import schemas
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import IMPACT, STUCK, TIME
 from planner.risk.draws import Draws, draw
@@ -44,7 +45,7 @@ class Outcomes:
         flight there (the per-time band of :func:`planner.risk.figures.clearance_band`).
     """
 
-    trigger: str
+    trigger: schemas.ReleaseTrigger
     along: np.ndarray
     across: np.ndarray
     centroid_along: np.ndarray
@@ -160,7 +161,9 @@ class _Landing:
     uncertainty: Uncertainty
     aims_centroid: bool
 
-    def outcomes(self, trigger: str, flights: Flights, grid: StepGrid, cols: slice) -> Outcomes:
+    def outcomes(
+        self, trigger: schemas.ReleaseTrigger, flights: Flights, grid: StepGrid, cols: slice
+    ) -> Outcomes:
         """The outcomes of columns ``cols`` (their stuck twins are the last columns)."""
         part = flights.take(cols).release
         rise, side = float(grid.plane.rise), grid.side_slope
