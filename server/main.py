@@ -26,7 +26,18 @@ from server.background_compile import compile_in_background
 from server.core import problems
 from server.core.access_log import AccessLog
 from server.core.config import Settings, is_loopback
-from server.core.http_protocol import protocol_with
+from server.core.connections import (
+    FDS_PER_WORKER,
+    ConnectionOverflow,
+    FloodFilter,
+    RateLimitedWarning,
+    backlog_for,
+    connection_limits,
+    descriptor_limit,
+    descriptors_open,
+    quiet_accept_errors,
+)
+from server.core.http_protocol import Connections, protocol_with
 from server.core.metrics import Metrics
 from server.core.middleware import AllowedHosts, BodyLimit, RequestMetrics
 from server.jobs import JobBoard
@@ -61,14 +72,17 @@ def create_app(
     settings: Settings | None = None,
     store: PlanStore | None = None,
     bind_host: str | None = None,
+    connections: Connections | None = None,
 ) -> FastAPI:
     """The app, with its store, solver pool and job board started by the lifespan.
 
     ``bind_host`` is the address ``run`` binds: on loopback only the loopback
-    names are served (``FIREDROP_ALLOWED_HOSTS`` overrides it).
+    names are served (``FIREDROP_ALLOWED_HOSTS`` overrides it). ``connections`` are
+    ``run``'s, capped by the lifespan once the service's own descriptors are open.
     """
     settings = settings or Settings()
     metrics = Metrics()
+    warnings = connections.warnings if connections else RateLimitedWarning(log)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -76,6 +90,9 @@ def create_app(
         pool = make_pool(settings, lambda reason: metrics.worker_restarts.labels(reason).inc())
         metrics.watch(pool.queue_depth, pool.workers_ready)
         await pool.start()
+        if connections is not None:
+            _cap_connections(connections, settings)
+        asyncio.get_running_loop().set_exception_handler(quiet_accept_errors(warnings))
         announcer = asyncio.create_task(_announce_ready(app, pool, settings.worker_count))
         compiler = (
             asyncio.create_task(compile_in_background()) if settings.background_compile else None
@@ -129,12 +146,33 @@ def create_app(
         app.include_router(module.router)
     _document_limits(app, settings)
 
-    _add_middleware(app, settings, metrics, bind_host)
+    _add_middleware(app, settings, metrics, bind_host, warnings)
     return app
 
 
+def _cap_connections(connections: Connections, settings: Settings) -> None:
+    """The connection cap within this process's descriptor limit (the workers' own
+    descriptors counted, started or not)."""
+    in_use = descriptors_open() + FDS_PER_WORKER * settings.worker_count
+    limits = connection_limits(settings.max_connections, descriptor_limit(), in_use)
+    connections.limits = limits
+    if limits.serve < settings.max_connections:
+        log.warning(
+            "serving at most %d connections, not FIREDROP_MAX_CONNECTIONS=%d: the descriptor "
+            "limit (ulimit -n) is %d and the service uses %d; raise the limit for more",
+            limits.serve,
+            settings.max_connections,
+            limits.descriptors,
+            in_use,
+        )
+
+
 def _add_middleware(
-    app: FastAPI, settings: Settings, metrics: Metrics, bind_host: str | None
+    app: FastAPI,
+    settings: Settings,
+    metrics: Metrics,
+    bind_host: str | None,
+    warnings: RateLimitedWarning,
 ) -> None:
     """The middleware, outermost last: metrics see every answer, the body cap runs
     before parsing."""
@@ -152,6 +190,8 @@ def _add_middleware(
     hosts = allowed_hosts(settings, bind_host)
     if hosts is not None:
         app.add_middleware(AllowedHosts, hosts=hosts)
+    # Inside the metrics and the log: a request past the connection cap is counted there.
+    app.add_middleware(ConnectionOverflow, warnings=warnings)
     app.add_middleware(RequestMetrics, metrics=metrics)
     app.add_middleware(AccessLog)  # outermost: one line per request, whatever answered it
 
@@ -230,7 +270,9 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
 
     import uvicorn
 
-    app = create_app(settings, store, bind_host=host)
+    connections = Connections(settings.max_connections, RateLimitedWarning(log))
+    logging.getLogger("uvicorn.error").addFilter(FloodFilter(connections.warnings))
+    app = create_app(settings, store, bind_host=host, connections=connections)
     app.state.public_url = f"http://{'127.0.0.1' if host in ('0.0.0.0', '::') else host}:{port}"
     config = uvicorn.Config(
         app,
@@ -243,9 +285,13 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
         timeout_graceful_shutdown=15,
         server_header=False,
         # Bounded connections: headers and bodies on a clock, idle ones closed, a cap.
-        http=protocol_with(settings.header_timeout_s),
+        http=protocol_with(settings.header_timeout_s, settings.max_header_bytes, connections),
+        h11_max_incomplete_event_size=settings.max_header_bytes,
         timeout_keep_alive=int(max(1, settings.keep_alive_s)),
-        limit_concurrency=settings.max_connections,
+        # The cap is server.core.connections' (within the descriptor limit, the probes
+        # answered past it); uvicorn's own would answer text/plain 503 to everything.
+        limit_concurrency=None,
+        backlog=backlog_for(descriptor_limit()),
     )
     server = uvicorn.Server(config)
     try:

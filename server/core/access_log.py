@@ -15,6 +15,8 @@ from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from server.core.connections import OVERFLOW_KEY
+
 log = logging.getLogger("firedrop.access")
 
 MAX_PEEK_BYTES = 4_000_000
@@ -88,7 +90,8 @@ class AccessLog:
         path = scope.get("path", "")
         query = scope.get("query_string", b"").decode("latin-1")
         status = answer["status"]
-        if path in QUIET_PATHS:
+        if path in QUIET_PATHS or scope.get(OVERFLOW_KEY):
+            # Past the connection cap: ConnectionOverflow warns, rate-limited.
             level = logging.DEBUG  # a 503 /readyz while the solvers build is no news either
         else:
             level = logging.INFO if status < 400 else logging.WARNING

@@ -78,9 +78,19 @@ class Settings(BaseSettings):
     body_timeout_s: float = Field(
         15.0, gt=0.0, le=600.0, description="A request's body must arrive by then (else 408)"
     )
+    max_header_bytes: int = Field(
+        16 * 1024,
+        ge=1024,
+        le=1024 * 1024,
+        description="A request's line and headers, in bytes; more is answered 431",
+    )
     keep_alive_s: float = Field(5.0, gt=0.0, le=300.0, description="Idle keep-alive closed after")
     max_connections: int = Field(
-        256, ge=1, le=100_000, description="Open connections; more are answered 503 and closed"
+        256,
+        ge=1,
+        le=100_000,
+        description="Open connections, at most what the descriptor limit allows; more get "
+        "the health endpoints only, and 503 for the rest",
     )
     allowed_hosts: Annotated[list[str], NoDecode] = Field(
         default_factory=list,
