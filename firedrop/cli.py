@@ -140,6 +140,11 @@ def _add_export(sub: Any) -> None:
     export.add_argument("--dt", help="sample interval, s (default: 0.2 for mrs, 0.02 otherwise)")
     export.add_argument("--vehicle", help="qgc only: the MAV_TYPE name (default hexarotor)")
     export.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
+    export.add_argument(
+        "--api-key",
+        default=os.environ.get("FIREDROP_API_KEY"),
+        help="for a plan id: the service's API key, when it has keys (default: FIREDROP_API_KEY)",
+    )
     export.add_argument("--out", type=Path, help="write here instead of stdout")
 
 

@@ -69,7 +69,7 @@ def run_export(args: argparse.Namespace) -> int:
         from firedrop.client import FiredropClient, PlanningError
 
         try:
-            with FiredropClient(args.server) as client:
+            with FiredropClient(args.server, api_key=args.api_key) as client:
                 text = client.trajectory(args.plan, query.format, query.dt, args.vehicle)
         except PlanningError as exc:
             print(f"firedrop export: {args.plan}: {exc}", file=sys.stderr)

@@ -57,7 +57,9 @@ _bearer = HTTPBearer(auto_error=False, description="One of FIREDROP_API_KEYS, as
 
 
 def check_api_key(settings: Settings, headers: Mapping[str, str]) -> None:
-    """Let a write through only with a configured key (when keys are configured at all).
+    """Let a write or an export through only with a configured key (when keys are
+    configured at all). Exports are as costly as a write (megabytes of text computed
+    on request), so they are held to the same key.
 
     Runs before the body is read (``server.api.json_body``), so a client
     without a key cannot make the service parse anything.
@@ -72,7 +74,8 @@ def check_api_key(settings: Settings, headers: Mapping[str, str]) -> None:
     if not given:
         raise ServiceError(
             401,
-            "this service needs an API key for writes: send it in the X-API-Key header "
+            "this service needs an API key for writes and exports: send it in the X-API-Key "
+            "header "
             "or as Authorization: Bearer <key>",
             slug="api-key-required",
             headers=challenge,
@@ -89,7 +92,7 @@ def check_api_key(settings: Settings, headers: Mapping[str, str]) -> None:
         )
 
 
-def require_writer(
+def require_key(
     request: Request,
     settings: SettingsDep,
     api_key: Annotated[str | None, Security(_api_key_header)],
@@ -99,4 +102,5 @@ def require_writer(
     check_api_key(settings, request.headers)
 
 
-Writer = Depends(require_writer)
+KeyRequired = Depends(require_key)
+"""The key check of writes (plans, re-plans, deletes) and exports."""

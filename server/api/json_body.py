@@ -16,7 +16,7 @@ from typing import Any
 from fastapi import Request, Response
 from fastapi.routing import APIRoute
 
-from server.api.deps import check_api_key, require_writer
+from server.api.deps import check_api_key, require_key
 
 
 def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -92,7 +92,7 @@ class StrictJsonRoute(APIRoute):
 
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         handler = super().get_route_handler()
-        writes = any(d.dependency is require_writer for d in self.dependencies)
+        writes = any(d.dependency is require_key for d in self.dependencies)
 
         async def strict_handler(request: Request) -> Response:
             if writes:

@@ -22,7 +22,7 @@ def open_store(settings: Settings) -> PlanStore:
                 "firedrop[postgres] (pip install 'firedrop[postgres]') or unset it"
             ) from None
         return PostgresPlanStore(settings.database_url.get_secret_value())
-    return SqlitePlanStore(settings.database_path, settings.store_max_bytes)
+    return SqlitePlanStore(settings.database_path, settings.store_max_bytes, exclusive=True)
 
 
 def describe_store(settings: Settings) -> str:

@@ -27,6 +27,7 @@ from server.store.base import (
     StoreUnavailable,
     health_of,
 )
+from server.store.dir_lock import DataDirLock
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
@@ -139,7 +140,7 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
 
     _dialect = SQLITE
 
-    def __init__(self, path: Path, max_bytes: int | None = None):
+    def __init__(self, path: Path, max_bytes: int | None = None, exclusive: bool = False):
         self.path = Path(path)
         self._lock = threading.Lock()
         self._health: StoreHealth = "ok"
@@ -153,10 +154,19 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
                 f"cannot create the data directory {self.path.parent}: {exc.strerror}; "
                 "set FIREDROP_DATA_DIR to a writable directory"
             ) from None
+        # A service holds its directory (``exclusive``); a test or a tool reading it does not.
+        self._dir_lock = (
+            DataDirLock(self.path.with_name(self.path.name + ".lock")) if exclusive else None
+        )
         try:
             self._db = self._open_writable(max_bytes)
         except sqlite3.Error as exc:
-            self._db = self._open_degraded(exc, max_bytes)
+            try:
+                self._db = self._open_degraded(exc, max_bytes)
+            except StoreError:
+                if self._dir_lock is not None:
+                    self._dir_lock.release()
+                raise
         if self._health == "ok":
             self._make_reserve()
 
@@ -368,6 +378,8 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
                 self._db.close()
             except sqlite3.Error:
                 pass
+            if self._dir_lock is not None:
+                self._dir_lock.release()
 
     def _rollback(self) -> None:
         try:

@@ -12,12 +12,13 @@ import io
 import json
 import math
 
+import httpx
 import numpy as np
 import pymap3d
 import pytest
 from egm96_grid import undulation_m
 from pymavlink import mavutil, mavwp
-from service_harness import SMALL_NODES
+from service_harness import API_KEY, SMALL_NODES
 
 from flight.events import with_events
 from flight.exports import (
@@ -337,3 +338,17 @@ def test_qgc_of_a_plan_without_target_is_422_over_http(http, client):
 
 def test_export_of_a_missing_plan_is_404(http):
     assert http.get("/v1/plans/" + "0" * 32 + "/trajectory").status_code == 404
+
+
+def test_exports_need_the_key_as_writes_do(service, served_plan):
+    url = f"{service.url}/v1/plans/{served_plan['id']}/trajectory"
+    refused = httpx.get(url, params={"format": "csv"}, timeout=30)
+    assert refused.status_code == 401, refused.text
+    assert refused.headers["content-type"] == "application/problem+json"
+    assert "writes and exports" in refused.json()["detail"]
+    # The key is checked first: a bad format without it is 401 too, and nothing computed.
+    assert httpx.get(url, params={"format": "kml"}, timeout=30).status_code == 401
+    wrong = httpx.get(url, headers={"X-API-Key": "not-a-key"}, timeout=30)
+    assert wrong.status_code == 401
+    keyed = httpx.get(url, headers={"Authorization": f"Bearer {API_KEY}"}, timeout=30)
+    assert keyed.status_code == 200, keyed.text

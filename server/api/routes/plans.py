@@ -25,7 +25,7 @@ from schemas import (
     ReplanRequest,
 )
 from server.api.admission import check_scenario, require_writable, resolve_deadline
-from server.api.deps import InFlightDep, JobsDep, MetricsDep, SettingsDep, StoreDep, Writer
+from server.api.deps import InFlightDep, JobsDep, KeyRequired, MetricsDep, SettingsDep, StoreDep
 from server.api.json_body import StrictJsonRoute
 from server.api.lookup import load_record
 from server.api.plan_reuse import REUSED_FROM_DESCRIPTION, REUSED_FROM_HEADER, answer_repeat
@@ -121,7 +121,7 @@ _CREATE_ANSWERS = {
     status_code=201,
     response_model=Plan,
     responses=_CREATE_ANSWERS,
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     summary="Plan a drop",
 )
 async def create_plan(
@@ -299,7 +299,7 @@ async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
 @router.delete(
     "/{plan_id}",
     status_code=204,
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     responses=responses(401, 404, 409, 422, 503),
     summary="Delete a plan",
 )
@@ -327,7 +327,7 @@ async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Respon
     status_code=201,
     response_model=Plan,
     responses={**_PLAN_ANSWERS, **responses(409)},
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     summary="Re-plan from the vehicle's current state (warm start)",
 )
 async def replan(

@@ -19,7 +19,7 @@ from flight.missions.waypoints import FILE_NAME as WAYPOINTS_FILE_NAME
 from flight.missions.waypoints import HEIGHTS_IN_NAME
 from flight.samples import MIN_DT_S, ExportError
 from schemas import FieldError
-from server.api.deps import JobsDep, SettingsDep, StoreDep
+from server.api.deps import JobsDep, KeyRequired, SettingsDep, StoreDep
 from server.api.export_examples import export_content, export_description
 from server.api.lookup import load_record
 from server.core.problems import ServiceError, responses, validation_problem
@@ -145,6 +145,7 @@ def _export_file(
 
 @router.get(
     "/{plan_id}/trajectory",
+    dependencies=[KeyRequired],
     responses={
         200: {
             "description": export_description(MEDIA_TYPES),
@@ -157,7 +158,7 @@ def _export_file(
                 }
             },
         },
-        **responses(404, 409, 422, 503),
+        **responses(401, 404, 409, 422, 503),
     },
     summary="Export the trajectory: json, csv, mrs, px4 or a QGroundControl .plan",
 )

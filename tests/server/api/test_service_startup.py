@@ -159,3 +159,18 @@ def test_dockerfile_command_serves_with_keys(make_server, tmp_path):
     assert answer is not None and answer.returncode == 0, server.log()
     assert '"status":"ok"' in answer.stdout
     assert "API keys configured" in server.log()
+
+
+def test_a_second_service_on_one_sqlite_directory_refuses_to_start(make_server):
+    first = make_server("shared")
+    first.start().wait_ready()
+    second = make_server("shared", log_name="second.log").start()
+    assert second.process is not None
+    assert second.process.wait(120) == 1
+    log = second.log()
+    assert f"another firedrop service (pid {first.process.pid})" in log
+    assert "FIREDROP_DATA_DIR" in log and "FIREDROP_DATABASE_URL" in log
+    assert "Traceback" not in log
+    # The first one carries on, and a job it accepts stays its own.
+    assert first.post_plan(small_request(), deadline_s=5).status_code == 201
+    assert httpx.get(first.url + "/readyz", timeout=10).status_code == 200
