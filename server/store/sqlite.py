@@ -31,6 +31,17 @@ from server.store.dir_lock import DataDirLock
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
+from server.store.sqlite_room import (
+    PLAN_BYTES,
+    SHORT_DISK_BYTES,
+    WRITE_SLACK_BYTES,
+    Reserve,
+    checkpoint,
+    configure,
+    disk_free,
+    freed_bytes,
+    full_error,
+)
 
 log = logging.getLogger("firedrop.store")
 
@@ -38,10 +49,6 @@ SCHEMA_VERSION = 4
 """1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from);
 3: the accepted jobs (``sqlite_jobs``); 4: ``request_key`` and ``reused_from``, plans
 answered again from the store (``server.request_key``)."""
-
-RESERVE_BYTES = 512 * 1024
-"""A file of this size kept beside the store and given up when the disk is full, so that
-deletes (which write to the WAL first) and a restart still work there."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS plans (
@@ -62,10 +69,6 @@ CREATE TABLE IF NOT EXISTS plans (
 CREATE INDEX IF NOT EXISTS plans_newest ON plans (created_us DESC, id DESC);
 CREATE INDEX IF NOT EXISTS plans_status ON plans (status, created_us DESC);
 """
-
-FULL_BELOW_BYTES = 64 * 1024
-"""Free space on the store's disk below which it reports itself full before a write has
-failed: with so few pages left the next plan cannot fit."""
 
 # Version 1 -> 2: each plan numbered in the order it was stored; the counter never goes back.
 _MIGRATE_2 = """
@@ -119,6 +122,13 @@ def _classify(exc: sqlite3.Error, path: Path) -> StoreError:
     )
 
 
+def _size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0
+
+
 def _read_only_mount(directory: Path) -> bool:
     """True if the directory cannot be written: a read-only mount, or no write permission."""
     try:
@@ -134,7 +144,7 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
 
     Degraded states keep every stored plan readable: a read-only file or mount
     opens read-only (health ``read_only``); a full disk gives up the reserve
-    file (:data:`RESERVE_BYTES`) so that deletes and a restart still work, and
+    file (``server.store.sqlite_room``) so that deletes and a restart still work, and
     opens read-only if even that is not enough (health ``full``).
     """
 
@@ -142,11 +152,14 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
 
     def __init__(self, path: Path, max_bytes: int | None = None, exclusive: bool = False):
         self.path = Path(path)
+        self._max_bytes = max_bytes
         self._lock = threading.Lock()
         self._health: StoreHealth = "ok"
         self._writable = True
         self._version = SCHEMA_VERSION
-        self._reserve = self.path.with_name(self.path.name + "-reserve")
+        self._reserve = Reserve(self.path.with_name(self.path.name + "-reserve"))
+        self._freed = 0  # bytes on the free list, as of the last write
+        self._plan_bytes = PLAN_BYTES  # the last plan's, for what the next one needs
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -168,15 +181,19 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
                     self._dir_lock.release()
                 raise
         if self._health == "ok":
-            self._make_reserve()
+            self._reserve.make()
+        self._freed = self._count_freed()
 
     def _open_degraded(self, exc: sqlite3.Error, max_bytes: int | None) -> sqlite3.Connection:
         """The connection when the writable open failed: after the reserve, or read-only."""
-        error = _classify(exc, self.path)
         code = getattr(exc, "sqlite_errorcode", 0) & 0xFF
+        if code == sqlite3.SQLITE_IOERR and disk_free(self.path.parent) < SHORT_DISK_BYTES:
+            # WAL mode creates its -shm file on opening: on a full disk that fails as I/O.
+            exc = sqlite3.OperationalError("database or disk is full")
+        error = _classify(exc, self.path)
         if code == sqlite3.SQLITE_CANTOPEN and _read_only_mount(self.path.parent):
             error = _classify(sqlite3.OperationalError("readonly"), self.path)
-        if isinstance(error, StoreFull) and self._release_reserve():
+        if isinstance(error, StoreFull) and self._reserve.release():
             try:
                 db = self._open_writable(max_bytes)
             except sqlite3.Error:
@@ -211,7 +228,8 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
         reads it exactly; with one, SQLite can read both if they exist.
         """
         wal = self.path.with_name(self.path.name + "-wal")
-        query = "mode=ro" if wal.exists() else "mode=ro&immutable=1"
+        # An empty WAL (a writable open that failed on a full disk leaves one) holds nothing.
+        query = "mode=ro" if _size(wal) else "mode=ro&immutable=1"
         try:
             db = sqlite3.connect(
                 f"file:{quote(str(self.path.resolve()))}?{query}",
@@ -241,6 +259,7 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
         if str(mode).lower() != "wal":
             log.warning("plan store %s runs in %s mode, not WAL", self.path, mode)
         db.execute("PRAGMA synchronous = FULL")
+        configure(db)
         if max_bytes:
             page = db.execute("PRAGMA page_size").fetchone()[0]
             db.execute(f"PRAGMA max_page_count = {max(16, max_bytes // page)}")
@@ -249,60 +268,85 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
             steps = "".join(_MIGRATIONS[v] for v in range(version + 1, SCHEMA_VERSION + 1))
             db.executescript(f"BEGIN; {steps} PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;")
 
-    def _make_reserve(self) -> None:
-        """Set the reserve aside, if the disk has room for it."""
-        if self._reserve.exists():
-            return
-        try:
-            with open(self._reserve, "wb") as reserve:
-                reserve.write(b"\0" * RESERVE_BYTES)
-                reserve.flush()
-                os.fsync(reserve.fileno())
-        except OSError:
-            self._reserve.unlink(missing_ok=True)
-
-    def _release_reserve(self) -> bool:
-        """Give the reserve's space back to the disk; False if there was none."""
-        try:
-            self._reserve.unlink()
-        except OSError:
-            return False
-        log.warning(
-            "plan store %s: disk full, reserve of %d bytes given up", self.path, RESERVE_BYTES
-        )
-        return True
-
     # PlanStore; its reads of plans are PlanReads'.
 
     def put(self, record: PlanRecord) -> None:
-        self._transaction(lambda: insert_plan(self._db.execute, SQLITE, record))
+        self._transaction(
+            lambda: insert_plan(self._db.execute, SQLITE, record), len(record.plan_json)
+        )
 
-    def _transaction(self, body: Callable[[], T]) -> T:
-        with self._lock:
-            self._require_writable()
+    def _transaction(self, body: Callable[[], T], size: int = 0) -> T:
+        self._plan_bytes = size or self._plan_bytes
+
+        def run() -> T:
+            self._db.execute("BEGIN IMMEDIATE")
             try:
-                self._db.execute("BEGIN IMMEDIATE")
                 result = body()
                 self._db.execute("COMMIT")
-            except sqlite3.Error as exc:
+            except sqlite3.Error:
                 self._rollback()
-                error = _classify(exc, self.path)
-                self._health = health_of(error)
-                raise error from None
-            self._recovered()
+                raise
             return result
 
+        return self._with_room(run, size + WRITE_SLACK_BYTES, frees=False)
+
     def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
+        def run() -> tuple[int, list[tuple]]:
+            cursor = self._db.execute(sql, args)
+            return cursor.rowcount, cursor.fetchall()
+
+        return self._with_room(run, WRITE_SLACK_BYTES, frees=False)
+
+    def _with_room(self, run: Callable[[], T], needed: int, frees: bool) -> T:
+        """``run`` one write under the lock (see :meth:`_run_with_reserve`); then the WAL
+        is kept short and the reserve set aside again."""
         with self._lock:
             self._require_writable()
             try:
-                cursor = self._db.execute(sql, args)
-                rows = cursor.fetchall()
+                result = self._run_with_reserve(run, needed, frees)
+            except StoreError as error:
+                self._health = health_of(error)
+                raise
+            self._after_write()
+            return result
+
+    def _run_with_reserve(self, run: Callable[[], T], needed: int, frees: bool) -> T:
+        """``run``; on a full disk once more with the reserve's room when it ``frees``
+        pages (a delete) or the free list holds the ``needed`` bytes (a write into deleted
+        plans' pages, which the file has room for once its WAL is checkpointed)."""
+        for borrowing in (False, True):
+            try:
+                return run()
             except sqlite3.Error as exc:
                 error = _classify(exc, self.path)
-                self._health = health_of(error)
-                raise error from None
-            return cursor.rowcount, rows
+            if not isinstance(error, StoreFull):
+                raise error
+            may_borrow = not borrowing and (frees or self._freed >= needed)
+            if not (may_borrow and self._reserve.release()):
+                break
+        raise full_error(needed, self._free_bytes(), self._freed)
+
+    def _free_bytes(self) -> int:
+        """What the file may still grow by: its disk's free space, within the quota."""
+        free = disk_free(self.path.parent)
+        if self._max_bytes:
+            free = min(free, max(0, self._max_bytes - _size(self.path)))
+        return free
+
+    def _after_write(self) -> None:
+        """The WAL into the file (its space back when the disk is short), the reserve set
+        aside again, the free list counted, healthy again."""
+        short = disk_free(self.path.parent) < SHORT_DISK_BYTES or not self._reserve.held()
+        if short:
+            checkpoint(self._db, truncate=True)
+        self._freed = self._count_freed()
+        self._recovered()
+
+    def _count_freed(self) -> int:
+        try:
+            return freed_bytes(self._db)
+        except sqlite3.Error:
+            return 0
 
     def _read(self, sql: str, args: tuple) -> list[tuple]:
         with self._lock:
@@ -323,23 +367,12 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
     def _delete_row(self, table: str, row_id: str) -> bool:
         """Delete one plan or job by id, on a full disk too (``table`` is ours, never input)."""
         sql = f"DELETE FROM {table} WHERE id = ?"
-        with self._lock:
-            self._require_writable()
-            try:
-                cursor = self._db.execute(sql, (row_id,))
-            except sqlite3.Error as exc:
-                error = _classify(exc, self.path)
-                # A delete writes to the WAL first: on a full disk the reserve makes room.
-                if not (isinstance(error, StoreFull) and self._release_reserve()):
-                    raise error from None
-                try:
-                    cursor = self._db.execute(sql, (row_id,))
-                except sqlite3.Error as again:
-                    raise _classify(again, self.path) from None
-            # Deleting frees pages, so a full store may take plans again.
-            if cursor.rowcount and self._health == "full":
-                self._recovered()
-            return cursor.rowcount > 0
+
+        def run() -> int:
+            return self._db.execute(sql, (row_id,)).rowcount
+
+        # A delete writes to the WAL first: on a full disk the reserve makes room.
+        return self._with_room(run, WRITE_SLACK_BYTES, frees=True) > 0
 
     def _require_writable(self) -> None:
         if self._writable:
@@ -349,22 +382,16 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
 
     def _recovered(self) -> None:
         """A write went through: healthy again, with the reserve set aside if it fits."""
-        if self._health != "ok":
-            self._health = "ok"
-            self._make_reserve()
+        self._health = "ok"
+        self._reserve.make()
 
     def health(self) -> StoreHealth:
-        """The store's state; "full" also when its disk has less than a page or two free."""
-        if self._health == "ok" and self._disk_full():
+        """The store's state; "full" also when its disk (within the quota) and its free
+        pages together have less room than two plans of the last one's size."""
+        room = self._free_bytes() + self._freed
+        if self._health == "ok" and room < 2 * self._plan_bytes:
             return "full"
         return self._health
-
-    def _disk_full(self) -> bool:
-        try:
-            disk = os.statvfs(self.path.parent)
-        except OSError:
-            return False
-        return disk.f_bavail * disk.f_frsize < FULL_BELOW_BYTES
 
     def integrity(self) -> str:
         """SQLite's own check of the file: ``"ok"`` or the first problems found."""

@@ -65,8 +65,9 @@ class SqliteJobQueue:
         """One statement in its own transaction: (rows changed, rows returned)."""
         raise NotImplementedError
 
-    def _transaction(self, body: Callable[[], T]) -> T:
-        """``body`` inside BEGIN IMMEDIATE ... COMMIT, rolled back if it raises."""
+    def _transaction(self, body: Callable[[], T], size: int = 0) -> T:
+        """``body`` inside BEGIN IMMEDIATE ... COMMIT, rolled back if it raises; ``size``
+        is about the bytes it writes (a plan's JSON), for a full disk's reserve."""
         raise NotImplementedError
 
     def _delete_row(self, table: str, row_id: str) -> bool:
@@ -134,7 +135,7 @@ class SqliteJobQueue:
                 insert_plan(self._db.execute, SQLITE, record)
             return held > 0
 
-        return self._transaction(body)
+        return self._transaction(body, len(record.plan_json))
 
     def fail_job(self, job_id: str, replica: str, problem_json: str, keep_s: float) -> bool:
         changed, _ = self._write(

@@ -253,3 +253,41 @@ def test_problems_show_no_internals(service, http):
     for text in (missing.text, readiness):
         assert "pid" not in json.loads(text).__repr__()
         assert "/tmp" not in text and "sqlite" not in text.lower()
+
+
+def test_deletes_go_on_working_on_a_full_disk_and_make_room_for_plans(
+    make_server, namespaces, tmp_path
+):
+    """Issue 38: on a 3 MB tmpfs filled to 507, DELETEs answered 204, 507, 507 and the
+    next plan was still 507. Now every delete is 204 while the disk stays full, and a
+    plan fits where deleted ones were."""
+    data = tmp_path / "small"
+    data.mkdir()
+    disk = Namespace('mount -t tmpfs -o size=3m firedrop-small "$0"', data)
+    namespaces.append(disk)
+    server = make_server("small", env={"FIREDROP_API_KEYS": API_KEY}, prefix=disk.prefix)
+    server.start().wait_ready()
+    kept = [_post(server.url).json()["id"] for _ in range(3)]
+    disk.run("sh", "-c", f'cat /dev/zero > "{data}/ballast" 2>/dev/null || true')
+    # What the WAL's file still holds may take a plan or two; then the store is full.
+    more, full = _fill(server, most=6)
+    kept += more
+    detail = full.json()["detail"]
+    assert "this needs about" in detail and "left by deleted plans" in detail
+    assert "DELETE /v1/plans/{id} about" in detail
+    for n, plan_id in enumerate(kept[:3]):
+        # Whatever the last delete gave back to the disk is taken again first.
+        disk.run("sh", "-c", f'cat /dev/zero > "{data}/ballast{n}" 2>/dev/null || true')
+        assert disk.run("sh", "-c", f'df --output=avail "{data}" | tail -1').strip() == "0"
+        answer = httpx.delete(f"{server.url}/v1/plans/{plan_id}", headers=HEADERS)
+        assert answer.status_code == 204, answer.text
+    # The deleted plans' pages take new plans, the disk full again.
+    disk.run("sh", "-c", f'cat /dev/zero > "{data}/ballast3" 2>/dev/null || true')
+    after = _post(server.url)
+    assert after.status_code == 201, after.text
+    for plan_id in kept[3:]:
+        answer = httpx.delete(f"{server.url}/v1/plans/{plan_id}", headers=HEADERS)
+        assert answer.status_code == 204, answer.text
+    listed = httpx.get(server.url + "/v1/plans", params={"limit": 500}).json()["items"]
+    assert {p["id"] for p in listed} == {after.json()["id"]}
+    assert "Traceback" not in server.log()
