@@ -2,7 +2,10 @@
 stops it when the service stops; with every library cached it starts none."""
 
 import asyncio
+import contextlib
 import logging
+import os
+import signal
 import time
 from pathlib import Path
 
@@ -96,3 +99,66 @@ def test_nothing_is_started_when_every_library_is_cached(tmp_path, monkeypatch, 
     assert asyncio.run(compile_in_background(NODES)) is None
     assert "every library for nodes 8/2/8 is cached" in caplog.text
     assert _children_with(tmp_path) == []
+
+
+def _compiles(cache: Path) -> list[int]:
+    """The background compile children running for this cache."""
+    found = []
+    for pid in _children_with(cache):
+        try:
+            command = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"server.background_compile" in command or b"compile-solvers" in command:
+            found.append(pid)
+    return found
+
+
+def _compilers(cache: Path) -> list[int]:
+    """gcc and its passes (cc1, as) running for this cache."""
+    found = []
+    for pid in _children_with(cache):
+        try:
+            program = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")[0]
+        except OSError:
+            continue
+        if Path(program.decode(errors="replace")).name in ("gcc", "cc", "cc1", "as", "collect2"):
+            found.append(pid)
+    return found
+
+
+def _wait_for(condition, timeout_s: float, step_s: float = 0.1) -> bool:
+    give_up = time.monotonic() + timeout_s
+    while time.monotonic() < give_up:
+        if condition():
+            return True
+        time.sleep(step_s)
+    return condition()
+
+
+def test_nothing_outlives_a_kill_9_of_the_service_and_a_restart_compiles_once(
+    make_server, tmp_path
+):
+    """Issue 38: each kill -9 left its ``firedrop compile-solvers`` running under PID 1,
+    and each restart started another. Now the compile (and gcc under it), the workers
+    and their helpers all go with the service, and the restart runs one compile."""
+    cache = tmp_path / "cache"
+    env = {"FIREDROP_BACKGROUND_COMPILE": "true", "FIREDROP_SOLVER_CACHE": str(cache)}
+    try:
+        first = make_server("data", env=env).start()
+        # gcc under the compile child: they all carry the cache's name in their environment.
+        assert _wait_for(lambda: _compilers(cache), 600), first.log()
+        assert len(_compiles(cache)) == 1
+        first.kill()
+        assert _wait_for(lambda: not _children_with(cache), 30), _children_with(cache)
+
+        again = make_server("data", env=env, log_name="again.log").start()
+        assert _wait_for(lambda: len(_compiles(cache)) == 1, 120), again.log()
+        time.sleep(2.0)
+        assert len(_compiles(cache)) == 1
+        again.stop()
+        assert _wait_for(lambda: not _children_with(cache), 30), _children_with(cache)
+    finally:  # Whatever a failure left, this test's cache names it.
+        for pid in _children_with(cache):
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
