@@ -144,6 +144,20 @@ def pool_problem(exc: PoolError) -> ServiceError:
     return ServiceError(500, str(exc), slug="internal")
 
 
+def given_back_problem(job: Job) -> ServiceError:
+    """The 503 of a job this stopping service gave back to the store: its id, where to poll."""
+    return ServiceError(
+        503,
+        f"the service is stopping: plan {job.id} was accepted and is given back to the queue, "
+        f"to be finished when the service is back (or at once by another replica). Poll "
+        f"{job.location} for it; do not submit it again",
+        title="Service stopping",
+        slug="service-stopping",
+        headers={"Retry-After": "5", "Location": job.location},
+        extensions={"plan_id": job.id, "location": job.location},
+    )
+
+
 def _failure_reason(exc: PoolError) -> str:
     return {
         ScenarioRejected: "scenario_rejected",
@@ -293,6 +307,10 @@ class JobBoard:
         if self._background:
             await asyncio.gather(*self._background, return_exceptions=True)
 
+    def held(self) -> int:
+        """Jobs this replica holds that are not finished (queued or running)."""
+        return sum(1 for job in self._jobs.values() if job.state in ("queued", "running"))
+
     def _live_state(self, job: Job) -> Literal["queued", "running"]:
         status = self._pool.status()
         running = any(w.task_id == job.task_id for w in status.workers)
@@ -387,10 +405,10 @@ class JobBoard:
                 self._record, job, outcome.plan, outcome.queue_ms, outcome.solve_ms
             )
             stored = await run_in_threadpool(self._store.finish_job, job.id, self.replica, record)
-        except PoolClosed as exc:
+        except PoolClosed:
             # Shutting down before the plan was made: back to the queue, for another
-            # replica or this one's restart.
-            await self._settle(job, pool_problem(exc), release=True)
+            # replica or this one's restart; a waiting client is told where to poll.
+            await self._settle(job, given_back_problem(job), release=True)
         except PoolError as exc:
             self._metrics.failures.labels(_failure_reason(exc)).inc()
             await self._settle(job, pool_problem(exc))

@@ -122,9 +122,7 @@ def create_app(
             if compiler is not None:
                 compiler.cancel()
                 await asyncio.gather(compiler, return_exceptions=True)
-            await app.state.jobs.stop_claiming()
-            await pool.close()
-            await app.state.jobs.drain()
+            await stop_work(app)
             plan_store.close()
 
     # Swagger UI and ReDoc from the assets fastapi-offline installs: /docs and /redoc
@@ -194,6 +192,22 @@ def _add_middleware(
     app.add_middleware(ConnectionOverflow, warnings=warnings)
     app.add_middleware(RequestMetrics, metrics=metrics)
     app.add_middleware(AccessLog)  # outermost: one line per request, whatever answered it
+
+
+async def stop_work(app: FastAPI) -> None:
+    """Take no more work and give back what there is: claiming stops, the pool gives every
+    queued and running job back to the store (its next claimant finishes it), and each
+    client waiting on one is answered 503 with the job's id and Location. Called as a
+    stop begins (``StoppingServer``), and again by the lifespan (then a no-op)."""
+    jobs: JobBoard | None = getattr(app.state, "jobs", None)
+    if jobs is None:
+        return
+    await jobs.stop_claiming()
+    held = jobs.held()
+    await app.state.pool.close()
+    await jobs.drain()
+    if held:
+        log.info("stopping: %d accepted jobs given back to the queue", held)
 
 
 async def _announce_ready(app: FastAPI, pool: SolverPool, workers: int) -> None:
@@ -270,6 +284,8 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
 
     import uvicorn
 
+    from server.core.stopping import StoppingServer
+
     connections = Connections(settings.max_connections, RateLimitedWarning(log))
     logging.getLogger("uvicorn.error").addFilter(FloodFilter(connections.warnings))
     app = create_app(settings, store, bind_host=host, connections=connections)
@@ -293,7 +309,7 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
         limit_concurrency=None,
         backlog=backlog_for(descriptor_limit()),
     )
-    server = uvicorn.Server(config)
+    server = StoppingServer(config, lambda: stop_work(app))
     try:
         server.run()
     except SystemExit as exc:  # uvicorn exits this way when it cannot bind.

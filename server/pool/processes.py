@@ -241,7 +241,9 @@ class ProcessPool:
         return slot.state
 
     async def close(self, timeout_s: float = 10.0) -> None:
-        """Refuse new work, fail what waits, let running plans end for ``timeout_s``, then kill."""
+        """Refuse new work and give back at once what waits and what runs: every such task
+        fails with ``PoolClosed`` (the job board gives its job back to the store), and the
+        busy workers are killed; ``timeout_s`` bounds the wait for their slots."""
         await asyncio.to_thread(self._close, timeout_s)
 
     # Internals.
@@ -268,6 +270,9 @@ class ProcessPool:
                 if not pending.future.done():
                     pending.future.set_exception(PoolClosed("the service is shutting down"))
             self._cond.notify_all()
+            busy = [slot for slot in self._slots if slot.state == "busy"]
+        for slot in busy:
+            self._abandon(slot)
         give_up = time.monotonic() + timeout_s
         for slot in self._slots:
             if slot.thread is not None:
@@ -276,6 +281,13 @@ class ProcessPool:
             self._kill(slot)
             if slot.thread is not None:
                 slot.thread.join(2.0)
+
+    def _abandon(self, slot: _Slot) -> None:
+        """Stop a busy worker at once: its slot's thread sees it die and gives its task back
+        (``PoolClosed``, the pool is closing)."""
+        process = slot.process
+        if process is not None and process.is_alive():
+            process.kill()
 
     def _run_slot(self, slot: _Slot) -> None:
         backoff = 1.0
@@ -421,7 +433,7 @@ class ProcessPool:
                 pending,
                 "closing",
                 PoolClosed(
-                    "the service shut down while this plan was being computed; submit it again"
+                    "the service stopped while this plan was being computed: back to the queue"
                 ),
             )
             return

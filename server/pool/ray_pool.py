@@ -92,6 +92,7 @@ class RayPool(ProcessPool):
         self._board: Any = None
         self._board_name = ""
         self._owns_ray = False
+        self._disconnected = False
         self._unavailable: str | None = None
 
     async def start(self) -> None:
@@ -118,6 +119,11 @@ class RayPool(ProcessPool):
     async def close(self, timeout_s: float = 10.0) -> None:
         await super().close(timeout_s)
         await asyncio.to_thread(self._disconnect)
+
+    def _abandon(self, slot: _Slot) -> None:
+        # The slot's wait for the answer ends with RayActorError: "closing".
+        if slot.process is not None and self._ray is not None:
+            self._ray.kill(slot.process, no_restart=True)
 
     # Ray itself.
 
@@ -149,8 +155,10 @@ class RayPool(ProcessPool):
         self._board = ray.remote(BuildBoard).options(num_cpus=0, name=self._board_name).remote()
 
     def _disconnect(self) -> None:
-        if self._ray is None:
+        # Once: a stopping service closes the pool, then its lifespan does again.
+        if self._ray is None or self._disconnected:
             return
+        self._disconnected = True
         if self._board is not None:
             self._ray.kill(self._board)
         if self._owns_ray:
@@ -229,7 +237,7 @@ class RayPool(ProcessPool):
                     slot,
                     pending,
                     PoolClosed(
-                        "the service shut down while this plan was being computed; submit it again"
+                        "the service stopped while this plan was being computed: back to the queue"
                     ),
                 )
                 return

@@ -56,8 +56,9 @@ def limit_threads() -> None:
 def start_planner() -> Any:
     """A warm planner (every default problem built), in a process that dies with its parent.
 
-    Ctrl-C in a terminal reaches the whole process group; the pool decides when
-    workers stop, so SIGINT is ignored and a solve in flight is not torn down mid-answer.
+    Ctrl-C in a terminal, and systemd's SIGTERM, reach the whole process group; the pool
+    decides when workers stop (it gives their work back first), so SIGINT and SIGTERM are
+    ignored and a solve in flight is not torn down mid-answer.
     """
     limit_threads()
     from planner import Planner
@@ -65,6 +66,7 @@ def start_planner() -> Any:
 
     die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     planner = Planner()
     planner.warm_up()
     return planner

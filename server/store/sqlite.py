@@ -290,12 +290,13 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads):
 
         return self._with_room(run, size + WRITE_SLACK_BYTES, frees=False)
 
-    def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
+    def _write(self, sql: str, args: tuple, for_plan: bool = False) -> tuple[int, list[tuple]]:
         def run() -> tuple[int, list[tuple]]:
             cursor = self._db.execute(sql, args)
             return cursor.rowcount, cursor.fetchall()
 
-        return self._with_room(run, WRITE_SLACK_BYTES, frees=False)
+        needed = (self._plan_bytes if for_plan else 0) + WRITE_SLACK_BYTES
+        return self._with_room(run, needed, frees=False)
 
     def _with_room(self, run: Callable[[], T], needed: int, frees: bool) -> T:
         """``run`` one write under the lock (see :meth:`_run_with_reserve`); then the WAL

@@ -61,8 +61,9 @@ class SqliteJobQueue:
     def _read(self, sql: str, args: tuple) -> list[tuple]:
         raise NotImplementedError
 
-    def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
-        """One statement in its own transaction: (rows changed, rows returned)."""
+    def _write(self, sql: str, args: tuple, for_plan: bool = False) -> tuple[int, list[tuple]]:
+        """One statement in its own transaction: (rows changed, rows returned); ``for_plan``:
+        it accepts a job, so a full disk refuses it without room for the plan to come."""
         raise NotImplementedError
 
     def _transaction(self, body: Callable[[], T], size: int = 0) -> T:
@@ -79,6 +80,7 @@ class SqliteJobQueue:
             f"INSERT INTO jobs ({SQLITE.columns(NEW_JOB_FIELDS)}, state, claimed_by, "
             f"lease_until_us) VALUES ({SQLITE.marks(len(NEW_JOB_FIELDS))}, 'queued', ?, ?)",
             (*new_job_values(SQLITE, job), replica, _now_us(lease_s)),
+            for_plan=True,
         )
 
     def get_job(self, job_id: str) -> JobRecord | None:

@@ -150,7 +150,8 @@ def test_nothing_outlives_a_kill_9_of_the_service_and_a_restart_compiles_once(
         assert _wait_for(lambda: _compilers(cache), 600), first.log()
         assert len(_compiles(cache)) == 1
         first.kill()
-        assert _wait_for(lambda: not _children_with(cache), 30), _children_with(cache)
+        # At once: the parent-death signal, not the end of the library gcc is on.
+        assert _wait_for(lambda: not _children_with(cache), 5), _children_with(cache)
 
         again = make_server("data", env=env, log_name="again.log").start()
         assert _wait_for(lambda: len(_compiles(cache)) == 1, 120), again.log()

@@ -267,11 +267,8 @@ def test_deletes_go_on_working_on_a_full_disk_and_make_room_for_plans(
     namespaces.append(disk)
     server = make_server("small", env={"FIREDROP_API_KEYS": API_KEY}, prefix=disk.prefix)
     server.start().wait_ready()
-    kept = [_post(server.url).json()["id"] for _ in range(3)]
-    disk.run("sh", "-c", f'cat /dev/zero > "{data}/ballast" 2>/dev/null || true')
-    # What the WAL's file still holds may take a plan or two; then the store is full.
-    more, full = _fill(server, most=6)
-    kept += more
+    kept, full = _fill(server, most=40)
+    assert full.status_code == 507, full.text
     detail = full.json()["detail"]
     assert "this needs about" in detail and "left by deleted plans" in detail
     assert "DELETE /v1/plans/{id} about" in detail
