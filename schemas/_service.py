@@ -47,11 +47,13 @@ class WorkerStatus(Output):
     """One solver worker slot (no process ids: those are the host's business)."""
 
     slot: int = Field(description="The slot's number, 0 to FIREDROP_WORKERS - 1")
-    state: Literal["starting", "idle", "busy", "failed"] = Field(
-        description="starting (building solvers), idle, busy or failed"
+    state: Literal["starting", "idle", "busy", "stalled", "failed"] = Field(
+        description="starting (building solvers), idle, busy, stalled (not heard for 2 s: "
+        "stopped, hung or deadlocked; killed and replaced at 10 s) or failed"
     )
     plans_solved: int = Field(description="Plans this slot has solved since the service started")
     restarts: int = Field(description="Times this slot's worker was replaced")
+    note: str | None = Field(None, description="Why its worker was last replaced, if it was")
 
 
 class Readiness(Output):

@@ -45,6 +45,7 @@ from server.pool import (
     SolveTask,
     TaskCancelled,
     WorkerCrashed,
+    WorkerStalled,
 )
 from server.request_key import reuse_key
 from server.store import (
@@ -137,6 +138,14 @@ def pool_problem(exc: PoolError) -> ServiceError:
         )
     if isinstance(exc, DeadlineExceeded):
         return ServiceError(504, str(exc), slug="deadline-exceeded")
+    if isinstance(exc, WorkerStalled):
+        return ServiceError(
+            503,
+            str(exc),
+            title="Solver worker stopped answering",
+            slug="worker-stalled",
+            headers={"Retry-After": "5"},
+        )
     if isinstance(exc, WorkerCrashed):
         return ServiceError(500, str(exc), title="Solver worker died", slug="worker-crashed")
     if isinstance(exc, PlannerFailed):
@@ -163,6 +172,7 @@ def _failure_reason(exc: PoolError) -> str:
         ScenarioRejected: "scenario_rejected",
         DeadlineExceeded: "deadline",
         WorkerCrashed: "worker_crashed",
+        WorkerStalled: "worker_stalled",
         PlannerFailed: "planner_error",
     }.get(type(exc), "unavailable")
 

@@ -21,6 +21,7 @@ from server.pool.base import (
     TaskCancelled,
     WorkerCrashed,
     WorkerInfo,
+    WorkerStalled,
 )
 
 __all__ = [
@@ -39,6 +40,7 @@ __all__ = [
     "TaskCancelled",
     "WorkerCrashed",
     "WorkerInfo",
+    "WorkerStalled",
 ]
 
 

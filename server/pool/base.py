@@ -34,10 +34,12 @@ class SolveOutcome:
 @dataclass(frozen=True)
 class WorkerInfo:
     pid: int | None
-    state: Literal["starting", "idle", "busy", "failed"]
+    state: Literal["starting", "idle", "busy", "stalled", "failed"]
     plans_solved: int
     restarts: int
     task_id: str | None = None
+    note: str | None = None
+    """Why the slot's worker was last replaced, if it was."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,10 @@ class TaskCancelled(PoolError):
 
 class WorkerCrashed(PoolError):
     """The worker died while solving this task (signal, segfault, out of memory)."""
+
+
+class WorkerStalled(PoolError):
+    """The worker stopped answering (no heartbeat) on this task, and again on its retry."""
 
 
 class DeadlineExceeded(PoolError):

@@ -39,7 +39,9 @@ from server.pool.base import (
     TaskCancelled,
     WorkerCrashed,
     WorkerInfo,
+    WorkerStalled,
 )
+from server.pool.heartbeat import RETRIES, Heartbeat, hear, silence_words
 from server.pool.worker import worker_main
 
 log = logging.getLogger("firedrop.pool")
@@ -89,6 +91,8 @@ class _Pending:
     future: concurrent.futures.Future = field(default_factory=concurrent.futures.Future)
     submitted: float = field(default_factory=time.monotonic)
     started: float | None = None
+    stalls: int = 0
+    """Workers that stopped answering on this task (it is retried :data:`RETRIES` times)."""
 
 
 @dataclass
@@ -103,6 +107,9 @@ class _Slot:
     task_id: str | None = None
     tried_once: bool = False
     thread: threading.Thread | None = None
+    heartbeat: Heartbeat = field(default_factory=Heartbeat)
+    note: str | None = None
+    """Why its worker was last replaced, for ``/readyz``."""
 
 
 def _describe_exit(code: int | None) -> str:
@@ -204,7 +211,7 @@ class ProcessPool:
     def cancel(self, task_id: str) -> bool:
         with self._cond:
             pending = self._tasks.get(task_id)
-            if pending is None or pending.started is not None:
+            if pending is None or pending.started is not None or pending.stalls:
                 return False
             try:
                 self._waiting.remove(pending)
@@ -215,7 +222,14 @@ class ProcessPool:
     def status(self) -> PoolStatus:
         with self._cond:
             workers = [
-                WorkerInfo(s.pid, self._live_state(s), s.plans_solved, s.restarts, s.task_id)  # type: ignore[arg-type]
+                WorkerInfo(
+                    s.pid,
+                    self._live_state(s),  # type: ignore[arg-type]
+                    s.plans_solved,
+                    s.restarts,
+                    s.task_id,
+                    s.note,
+                )
                 for s in self._slots
             ]
             depth = len(self._waiting)
@@ -230,14 +244,21 @@ class ProcessPool:
             detail = f"no worker is running ({self._size} starting or failed)"
         else:
             detail = f"{live} of {self._size} workers ready"
+        stalled = [i for i, w in enumerate(workers) if w.state == "stalled"]
+        if stalled:
+            which = ", ".join(str(i) for i in stalled)
+            detail += f"; worker {which} stopped answering (killed and replaced if it stays so)"
         return PoolStatus(ready, workers, depth, self._queue_limit, detail)
 
     @staticmethod
     def _live_state(slot: _Slot) -> str:
-        """The slot's state, "failed" at once for an idle worker that has exited."""
+        """The slot's state, "failed" at once for an idle worker that has exited, "stalled"
+        for a worker that has not been heard for ``heartbeat.STALE_S``."""
         process = slot.process
         if slot.state == "idle" and (process is None or wait([process.sentinel], 0)):
             return "failed"
+        if slot.state in ("idle", "busy") and slot.heartbeat.stale():
+            return "stalled"
         return slot.state
 
     async def close(self, timeout_s: float = 10.0) -> None:
@@ -338,6 +359,7 @@ class ProcessPool:
             except (EOFError, OSError):
                 message = None
         ok = isinstance(message, tuple) and message[0] == "ready"
+        slot.heartbeat.heard()
         with self._cond:
             slot.tried_once = True
             slot.state = "idle" if ok else "failed"
@@ -361,19 +383,23 @@ class ProcessPool:
         return False
 
     def _take(self, slot: _Slot) -> _Pending | object | None:
-        """The next task; None when closing; ``_DEAD`` when the idle worker has died."""
+        """The next task; None when closing; ``_DEAD`` when the idle worker has died or
+        stopped answering. A worker not heard for a while takes no task meanwhile."""
         with self._cond:
             while True:
                 while not self._waiting and not self._closing.is_set():
-                    if self._died_idle(slot):
+                    if self._died_idle(slot) or self._stalled_idle(slot):
                         return _DEAD
                     self._cond.wait(IDLE_CHECK_S)
                 if self._closing.is_set():
                     return None
-                if self._died_idle(slot):
+                if self._died_idle(slot) or self._stalled_idle(slot):
                     return _DEAD  # Checked before a task is taken: it waits for the next one.
+                if self._silent(slot):
+                    self._cond.wait(IDLE_CHECK_S)  # Another worker takes it, or this one wakes.
+                    continue
                 pending = self._waiting.popleft()
-                if pending.future.set_running_or_notify_cancel():
+                if pending.stalls or pending.future.set_running_or_notify_cancel():
                     pending.started = time.monotonic()
                     slot.state, slot.task_id = "busy", pending.id
                     return pending
@@ -393,22 +419,50 @@ class ProcessPool:
         self._on_restart("crashed")
         return True
 
-    def _answer(self, conn: Connection, process: Any, task: SolveTask) -> tuple[Any, list]:
-        """The worker's answer and what woke the wait (``[]``: the deadline passed).
+    def _silent(self, slot: _Slot) -> bool:
+        """Not heard for ``heartbeat.STALE_S``: hand it no task."""
+        return slot.heartbeat.stale()
 
-        The kill time moves on by :func:`build_allowance_s` of the builds announced.
+    def _stalled_idle(self, slot: _Slot) -> bool:
+        """True (and the slot marked for a new worker) if its idle worker stopped answering."""
+        if slot.conn is None or not hear(slot.conn, slot.heartbeat):
+            return False  # A broken pipe is a death: _died_idle's, once its sentinel says so.
+        if not slot.heartbeat.stopped():
+            return False
+        why = f"stopped answering while idle ({silence_words(slot.heartbeat)})"
+        log.warning("solver worker %d (pid %s) %s; starting a new one", slot.index, slot.pid, why)
+        slot.state, slot.task_id, slot.note = "starting", None, why
+        slot.restarts += 1
+        self._on_restart("stalled")
+        return True
+
+    def _answer(
+        self, conn: Connection, process: Any, task: SolveTask, heartbeat: Heartbeat
+    ) -> tuple[Any, list, bool]:
+        """The worker's answer, what woke the wait (``[]``: a deadline passed), and whether
+        the worker stopped answering (its heartbeat silent).
+
+        The kill time moves on by :func:`build_allowance_s` of the builds announced; a
+        worker silent for ``heartbeat.TIMEOUT_S`` is given up on before it.
         """
         kill_at = time.monotonic() + task.max_wall_s + self._kill_grace_s
         announced: list[float | None] = []
         while True:
-            timeout = kill_at + build_allowance_s(announced) - time.monotonic()
+            deadline = kill_at + build_allowance_s(announced)
+            timeout = min(deadline, heartbeat.timeout_at()) - time.monotonic()
             ready = wait([conn, process.sentinel], timeout=max(0.0, timeout))
+            if process.sentinel in ready and conn not in ready:
+                return None, ready, False
             if conn not in ready:
-                return None, ready
+                if time.monotonic() >= deadline or heartbeat.stopped():
+                    return None, [], heartbeat.stale()
+                continue
             message = conn.recv()
-            if message[1] != "building":
-                return message, ready
-            announced.append(message[2])
+            heartbeat.heard()
+            if message[1] == "building":
+                announced.append(message[2])
+            elif message[1] != "heartbeat":
+                return message, ready, False
 
     def _execute(self, slot: _Slot, pending: _Pending) -> None:
         task = pending.task
@@ -418,9 +472,10 @@ class ProcessPool:
         queue_ms = ((pending.started or pending.submitted) - pending.submitted) * 1e3
         message: Any = None
         ready: list = []
+        stalled = False
         try:
             conn.send((pending.id, task.kind, task.payload, task.max_wall_s))
-            message, ready = self._answer(conn, process, task)
+            message, ready, stalled = self._answer(conn, process, task, slot.heartbeat)
         except (EOFError, OSError):
             message, ready = None, [process.sentinel]
 
@@ -436,6 +491,9 @@ class ProcessPool:
                     "the service stopped while this plan was being computed: back to the queue"
                 ),
             )
+            return
+        if stalled:
+            self._retry_stalled(slot, pending)
             return
         if not ready:
             self._replace(
@@ -488,6 +546,36 @@ class ProcessPool:
                 )
             )
 
+    def _retry_stalled(self, slot: _Slot, pending: _Pending) -> None:
+        """Its worker stopped answering: killed and replaced, and the task handed to the
+        next worker, at the head of the queue; the second time, it fails."""
+        silence = silence_words(slot.heartbeat)
+        pending.stalls += 1
+        if pending.stalls > RETRIES:
+            error = WorkerStalled(
+                f"the solver worker stopped answering ({silence}) while planning this "
+                "request, as did the one it was retried on; both were replaced. Submit it "
+                "again in a moment"
+            )
+            self._replace(slot, pending, "stalled", error)
+            return
+        log.warning(
+            "solver worker %d (pid %s) stopped answering (%s) while planning: killed and "
+            "replaced, its plan retried",
+            slot.index,
+            slot.pid,
+            silence,
+        )
+        self._kill(slot)
+        with self._cond:
+            slot.state, slot.task_id = "starting", None
+            slot.restarts += 1
+            slot.note = f"stopped answering ({silence}) while planning"
+            pending.started = None
+            self._waiting.appendleft(pending)
+            self._cond.notify_all()
+        self._on_restart("stalled")
+
     def _replace(self, slot: _Slot, pending: _Pending, reason: str, error: PoolError) -> None:
         log.warning("solver worker %d (pid %s): %s", slot.index, slot.pid, error)
         self._kill(slot)
@@ -495,6 +583,7 @@ class ProcessPool:
             slot.state, slot.task_id = "starting", None
             if reason != "closing":
                 slot.restarts += 1
+                slot.note = str(error).split(";")[0]
         if reason != "closing":
             self._on_restart(reason)
         if not pending.future.done():

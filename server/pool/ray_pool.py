@@ -177,6 +177,12 @@ class RayPool(ProcessPool):
         # Ray restarts an idle actor that died; the ping before its next task waits for it.
         return False
 
+    def _silent(self, slot: _Slot) -> bool:
+        return False  # An actor sends no heartbeat: its ping and its task's deadline watch it.
+
+    def _stalled_idle(self, slot: _Slot) -> bool:
+        return False
+
     def _spawn(self, slot: _Slot) -> bool:
         """Create the slot's actor (or wait for Ray's restart of it) until it has its solvers."""
         with self._cond:

@@ -10,6 +10,7 @@ The parent talks to it over a ``multiprocessing`` pipe:
   ``(task_id, "ok", plan_dict, solve_ms)``,
   ``(task_id, "scenario", {loc, message, value, limit}, solve_ms)`` or
   ``(task_id, "error", text, solve_ms)``;
+- from a thread of its own, ``(None, "heartbeat", None, 0.0)`` every :data:`HEARTBEAT_S`;
 - ``None`` or a closed pipe ends it.
 
 CasADi and IPOPT are not thread-safe, so each worker is a process with its
@@ -21,11 +22,15 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 import traceback
 from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
+
+HEARTBEAT_S = 0.5
+"""How often a worker says it is alive (``server.pool.processes`` watches for it)."""
 
 SOLVE_STOP_SLACK_S = 0.5
 """Every solve of a task stops this long past its deadline (planner.compiled.deadline):
@@ -113,7 +118,13 @@ def worker_main(conn: Connection) -> None:
         conn.close()
         return
     conn.send(("ready", os.getpid(), (time.perf_counter() - started) * 1e3))
+    sending = threading.Lock()  # one message at a time: the answers and the heartbeat
 
+    def send(message: tuple) -> None:
+        with sending:
+            conn.send(message)
+
+    threading.Thread(target=_beat, args=(send,), name="heartbeat", daemon=True).start()
     while True:
         try:
             message = conn.recv()
@@ -124,11 +135,23 @@ def worker_main(conn: Connection) -> None:
         task_id, kind, payload, max_wall_s = message
 
         def announce(seconds: float | None, task: str = task_id) -> None:
-            conn.send((task, "building", seconds, 0.0))
+            send((task, "building", seconds, 0.0))
 
         answer = run_task(planner, task_id, kind, payload, max_wall_s, announce)
         try:
-            conn.send(answer)
+            send(answer)
         except (OSError, ValueError, TypeError) as exc:
             # An unpicklable value in the answer would otherwise leave the parent waiting.
-            conn.send((task_id, "error", f"cannot send the answer: {exc}", 0.0))
+            send((task_id, "error", f"cannot send the answer: {exc}", 0.0))
+
+
+def _beat(send: Callable[[tuple], None]) -> None:
+    """Say "alive" every :data:`HEARTBEAT_S`, solving or not, until the pipe closes. The
+    solves let this thread run (a plan's longest pause is a fraction of a second), so a
+    worker whose heartbeat stops is stopped (SIGSTOP), hung or deadlocked."""
+    while True:
+        try:
+            send((None, "heartbeat", None, 0.0))
+        except (OSError, ValueError):
+            return
+        time.sleep(HEARTBEAT_S)

@@ -34,7 +34,13 @@ async def readyz(pool: PoolDep, store: StoreDep) -> Response:
         ready=ready,
         workers_ready=status.workers_ready,
         workers=[
-            WorkerStatus(slot=i, state=w.state, plans_solved=w.plans_solved, restarts=w.restarts)
+            WorkerStatus(
+                slot=i,
+                state=w.state,
+                plans_solved=w.plans_solved,
+                restarts=w.restarts,
+                note=w.note,
+            )
             for i, w in enumerate(status.workers)
         ],
         queue_depth=status.queue_depth,

@@ -8,6 +8,7 @@ a clear 5xx problem, every other request and every stored plan is untouched.
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import json
 import os
 import signal
@@ -118,6 +119,72 @@ def test_a_worker_past_its_deadline_is_stopped_and_replaced(fault_server):
     metrics = httpx.get(fault_server.url + "/metrics").text
     assert 'firedrop_worker_restarts_total{reason="deadline"} 1.0' in metrics
     assert fault_server.post_plan(small_request()).status_code == 201
+
+
+# Seconds of closed-loop Monte Carlo rounds, on shapes every worker has built.
+SLOW = small_request(safety={"max_ground_contact_probability": 1e-3}, risk={"samples": 5000})
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state == "Z"
+
+
+def _until(condition, timeout_s: float) -> float:
+    """Seconds until ``condition()`` held (an AssertionError after ``timeout_s``)."""
+    started = time.monotonic()
+    while not condition():
+        assert time.monotonic() - started < timeout_s, "timed out"
+        time.sleep(0.1)
+    return time.monotonic() - started
+
+
+def _states(server: Server) -> list[str]:
+    return [w["state"] for w in server.readiness()["workers"]]
+
+
+def test_a_stopped_worker_is_replaced_within_its_deadline_and_its_plan_retried(fault_server):
+    """Issue 38: a plan at deadline_s=20 whose worker was SIGSTOPped got 202 after 24 s,
+    the worker was never killed and /readyz said "2 of 2 workers ready" throughout."""
+    accepted = fault_server.post_plan(SLOW, deadline_s=20, wait="false")
+    assert accepted.status_code == 202, accepted.text
+    victim = _busy_worker(fault_server)
+    os.kill(victim, signal.SIGSTOP)
+    try:
+        _until(lambda: "stalled" in _states(fault_server), 8)
+        assert "stopped answering" in fault_server.readiness()["detail"]
+        # Killed and replaced within its deadline plus grace (0 here), not at its end.
+        assert _until(lambda: _gone(victim), 20) < 20
+    finally:
+        with contextlib.suppress(ProcessLookupError):  # gone, as it should be
+            os.kill(victim, signal.SIGCONT)
+    plan = fault_server.answer(accepted, timeout_s=120)
+    assert plan.status_code == 200, plan.text  # retried on the other worker
+    assert plan.json()["status"] in ("optimal", "infeasible")
+    notes = [w.get("note") or "" for w in fault_server.readiness()["workers"]]
+    assert any("stopped answering" in note for note in notes), notes
+    fault_server.wait_workers(2)
+    metrics = httpx.get(fault_server.url + "/metrics").text
+    assert 'firedrop_worker_restarts_total{reason="stalled"} 1.0' in metrics
+
+
+def test_a_stopped_idle_worker_takes_no_plan_and_is_replaced(fault_server):
+    fault_server.wait_workers(2)
+    victim = fault_server.worker_pids()[0]
+    os.kill(victim, signal.SIGSTOP)
+    try:
+        _until(lambda: "stalled" in _states(fault_server), 8)
+        # Meanwhile plans go to the worker that answers.
+        assert fault_server.post_plan(small_request(), deadline_s=10).status_code == 201
+        _until(lambda: _gone(victim), 30)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(victim, signal.SIGCONT)
+    notes = [w.get("note") or "" for w in fault_server.wait_workers(2)["workers"]]
+    assert any("stopped answering while idle" in note for note in notes), notes
 
 
 def _all_plans(url: str) -> dict[str, dict]:
