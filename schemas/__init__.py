@@ -8,6 +8,15 @@ with ``Plan.model_validate(result.to_dict())``.
 """
 
 from schemas._decision import AbortGate, Verdict, VerdictReason
+from schemas._enums import (
+    OMITTED_PARTS,
+    AssessedPart,
+    OmittedPart,
+    ReleaseAim,
+    ReleaseTrigger,
+    StageName,
+    conventional_part,
+)
 from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
 from schemas._errors import CROSS_FIELD_RULES, field_errors, json_safe
 from schemas._exposure import (
@@ -107,6 +116,13 @@ __all__ = [
     "Verdict",
     "VerdictReason",
     "release_speed_mps",
+    "OMITTED_PARTS",
+    "AssessedPart",
+    "OmittedPart",
+    "ReleaseAim",
+    "ReleaseTrigger",
+    "StageName",
+    "conventional_part",
     "DEFAULT_PLUME_HEIGHT_M",
     "DEFAULT_MAX_GROUND_CONTACT_PROBABILITY",
     "FIRE_MARGIN_M",

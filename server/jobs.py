@@ -47,6 +47,7 @@ from server.pool import (
     TaskCancelled,
     TerrainFile,
     WorkerCrashed,
+    WorkerStalled,
 )
 from server.request_key import reuse_key
 from server.store import (
@@ -140,6 +141,14 @@ def pool_problem(exc: PoolError) -> ServiceError:
         )
     if isinstance(exc, DeadlineExceeded):
         return ServiceError(504, str(exc), slug="deadline-exceeded")
+    if isinstance(exc, WorkerStalled):
+        return ServiceError(
+            503,
+            str(exc),
+            title="Solver worker stopped answering",
+            slug="worker-stalled",
+            headers={"Retry-After": "5"},
+        )
     if isinstance(exc, WorkerCrashed):
         return ServiceError(500, str(exc), title="Solver worker died", slug="worker-crashed")
     if isinstance(exc, PlannerFailed):
@@ -147,11 +156,26 @@ def pool_problem(exc: PoolError) -> ServiceError:
     return ServiceError(500, str(exc), slug="internal")
 
 
+def given_back_problem(job: Job) -> ServiceError:
+    """The 503 of a job this stopping service gave back to the store: its id, where to poll."""
+    return ServiceError(
+        503,
+        f"the service is stopping: plan {job.id} was accepted and is given back to the queue, "
+        f"to be finished when the service is back (or at once by another replica). Poll "
+        f"{job.location} for it; do not submit it again",
+        title="Service stopping",
+        slug="service-stopping",
+        headers={"Retry-After": "5", "Location": job.location},
+        extensions={"plan_id": job.id, "location": job.location},
+    )
+
+
 def _failure_reason(exc: PoolError) -> str:
     return {
         ScenarioRejected: "scenario_rejected",
         DeadlineExceeded: "deadline",
         WorkerCrashed: "worker_crashed",
+        WorkerStalled: "worker_stalled",
         PlannerFailed: "planner_error",
     }.get(type(exc), "unavailable")
 
@@ -309,6 +333,10 @@ class JobBoard:
         if self._background:
             await asyncio.gather(*self._background, return_exceptions=True)
 
+    def held(self) -> int:
+        """Jobs this replica holds that are not finished (queued or running)."""
+        return sum(1 for job in self._jobs.values() if job.state in ("queued", "running"))
+
     def _live_state(self, job: Job) -> Literal["queued", "running"]:
         status = self._pool.status()
         running = any(w.task_id == job.task_id for w in status.workers)
@@ -409,10 +437,10 @@ class JobBoard:
                 self._record, job, outcome.plan, outcome.queue_ms, outcome.solve_ms
             )
             stored = await run_in_threadpool(self._store.finish_job, job.id, self.replica, record)
-        except PoolClosed as exc:
+        except PoolClosed:
             # Shutting down before the plan was made: back to the queue, for another
-            # replica or this one's restart.
-            await self._settle(job, pool_problem(exc), release=True)
+            # replica or this one's restart; a waiting client is told where to poll.
+            await self._settle(job, given_back_problem(job), release=True)
         except PoolError as exc:
             self._metrics.failures.labels(_failure_reason(exc)).inc()
             await self._settle(job, pool_problem(exc))

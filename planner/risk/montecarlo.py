@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import schemas
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import IMPACT, STUCK, TIME
 from planner.risk.draws import Draws, draw
@@ -44,7 +45,7 @@ class Outcomes:
         flight there (the per-time band of :func:`planner.risk.figures.clearance_band`).
     """
 
-    trigger: str
+    trigger: schemas.ReleaseTrigger
     along: np.ndarray
     across: np.ndarray
     centroid_along: np.ndarray
@@ -214,7 +215,12 @@ class _Landing:
     aims_centroid: bool
 
     def outcomes(
-        self, trigger: str, flights: Flights, grid: StepGrid, cols: slice, stuck: np.ndarray
+        self,
+        trigger: schemas.ReleaseTrigger,
+        flights: Flights,
+        grid: StepGrid,
+        cols: slice,
+        stuck: np.ndarray,
     ) -> Outcomes:
         """The outcomes of columns ``cols``, with ``stuck`` (S,) the same samples' stuck
         payload's crashes."""

@@ -22,6 +22,7 @@ from server.pool.base import (
     TerrainFile,
     WorkerCrashed,
     WorkerInfo,
+    WorkerStalled,
 )
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "TerrainFile",
     "WorkerCrashed",
     "WorkerInfo",
+    "WorkerStalled",
 ]
 
 

@@ -61,12 +61,14 @@ class SqliteJobQueue:
     def _read(self, sql: str, args: tuple) -> list[tuple]:
         raise NotImplementedError
 
-    def _write(self, sql: str, args: tuple) -> tuple[int, list[tuple]]:
-        """One statement in its own transaction: (rows changed, rows returned)."""
+    def _write(self, sql: str, args: tuple, for_plan: bool = False) -> tuple[int, list[tuple]]:
+        """One statement in its own transaction: (rows changed, rows returned); ``for_plan``:
+        it accepts a job, so a full disk refuses it without room for the plan to come."""
         raise NotImplementedError
 
-    def _transaction(self, body: Callable[[], T]) -> T:
-        """``body`` inside BEGIN IMMEDIATE ... COMMIT, rolled back if it raises."""
+    def _transaction(self, body: Callable[[], T], size: int = 0) -> T:
+        """``body`` inside BEGIN IMMEDIATE ... COMMIT, rolled back if it raises; ``size``
+        is about the bytes it writes (a plan's JSON), for a full disk's reserve."""
         raise NotImplementedError
 
     def _delete_row(self, table: str, row_id: str) -> bool:
@@ -78,6 +80,7 @@ class SqliteJobQueue:
             f"INSERT INTO jobs ({SQLITE.columns(NEW_JOB_FIELDS)}, state, claimed_by, "
             f"lease_until_us) VALUES ({SQLITE.marks(len(NEW_JOB_FIELDS))}, 'queued', ?, ?)",
             (*new_job_values(SQLITE, job), replica, _now_us(lease_s)),
+            for_plan=True,
         )
 
     def get_job(self, job_id: str) -> JobRecord | None:
@@ -134,7 +137,7 @@ class SqliteJobQueue:
                 insert_plan(self._db.execute, SQLITE, record)
             return held > 0
 
-        return self._transaction(body)
+        return self._transaction(body, len(record.plan_json))
 
     def fail_job(self, job_id: str, replica: str, problem_json: str, keep_s: float) -> bool:
         changed, _ = self._write(

@@ -26,6 +26,7 @@ from server.api.admission import check_dem, check_scenario, require_writable, re
 from server.api.deps import (
     InFlightDep,
     JobsDep,
+    KeyRequired,
     MetricsDep,
     SettingsDep,
     StoreDep,
@@ -127,7 +128,7 @@ _CREATE_ANSWERS = {
     status_code=201,
     response_model=Plan,
     responses=_CREATE_ANSWERS,
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     summary="Plan a drop",
 )
 async def create_plan(
@@ -302,7 +303,7 @@ async def get_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Response:
 @router.delete(
     "/{plan_id}",
     status_code=204,
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     responses=responses(401, 404, 409, 422, 503),
     summary="Delete a plan",
 )
@@ -326,7 +327,7 @@ async def delete_plan(plan_id: PlanId, store: StoreDep, jobs: JobsDep) -> Respon
     status_code=201,
     response_model=Plan,
     responses={**_PLAN_ANSWERS, **responses(409)},
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     summary="Re-plan from the vehicle's current state (warm start)",
 )
 async def replan(
