@@ -21,6 +21,9 @@ mass centroid's."""
 ReleaseTrigger = Literal["time", "predicted_impact"]
 """What fires the release in a Monte Carlo flight: the clock or the predicted impact."""
 
+ParameterBound = Literal["cap", "floor"]
+"""How a flight-stack parameter bounds a plan: at most it (a cap) or at least it (a floor)."""
+
 AssessedPart = Literal["risk", "risk.closed_loop_replanning"]
 """What a plan's assessment may leave out: its Monte Carlo (``risk``), or the re-planning
 closed loop inside it (``risk.closed_loop_replanning``). A conventional drop's are the

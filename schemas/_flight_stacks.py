@@ -1,10 +1,10 @@
 """What a plan asks of PX4 and ArduPilot: each parameter needed against its default."""
 
-from typing import Literal
 
 from pydantic import Field
 
 from schemas._base import Output
+from schemas._enums import ParameterBound
 
 
 class StackParameter(Output):
@@ -26,7 +26,7 @@ class StackParameter(Output):
     within_range: bool = Field(description="False: even the range's end caps the plan")
     caps_setpoints: bool = Field(description="Whether it limits the setpoints in this mode")
     note: str = Field("", description="What to know when setting it")
-    bound: Literal["cap", "floor"] = Field(
+    bound: ParameterBound = Field(
         "cap",
         description="cap: the plan's value must be at most the parameter (needed is the "
         "plan's peak); floor: at least it (needed is the plan's least, e.g. MPC_THR_MIN)",

@@ -261,8 +261,9 @@ class DropProblem:
         stuck-payload branch's: (thrust floor rows, pitch-rate rows).
 
         - Thrust floor: the total thrust sqrt((u c)^2 + D^2) of eq. 7 at least f_min, as
-          ``u - u_floor(X) >= 0`` (:meth:`PlaneVehicle.thrust_floor_share`); the share u is
-          held over the interval, so the row holds all of it.
+          ``u - u_floor >= 0`` (:meth:`PlaneVehicle.thrust_floor_share`, the share at the
+          least crosswind drag any state can have): the share u is held over the interval
+          and the bound holds at every state, so the row holds all of it.
         - Pitch rate: |K_theta (theta_ref - theta)| of eq. 6 at most the limit, as
           ``K_theta (theta_ref - theta) / rate_max`` in [-1, 1]. With theta_ref held,
           theta moves towards it and the rate only shrinks over the interval: its start

@@ -86,14 +86,18 @@ class PlaneVehicle:
         )
 
     def thrust_floor_share(self, z: list) -> Any:
-        """The least u at state ``z``: the in-plane share that keeps the total thrust
-        sqrt((u c)^2 + D^2) of eq. 7 at the floor f_min, sqrt(max(f_min^2 - D^2, 0)) / c
-        with c the in-plane limit (a smooth max: a crosswind drag above the floor needs
-        no in-plane thrust to keep it)."""
-        excess = self.par.f_min * self.par.f_min - self.crosswind_drag(z) ** 2
+        """The least u that keeps the total thrust sqrt((u c)^2 + D^2) of eq. 7 at the floor
+        f_min in every state: sqrt(max(f_min^2 - D_0^2, 0)) / c_0 at the calm state's
+        crosswind drag D_0 (no airspeed but the crosswind's, the least D of any state) and
+        its in-plane limit c_0 (a smooth max: a crosswind drag above the floor needs no
+        in-plane thrust to keep it). With that u, (u c)^2 + D^2 - f_min^2 grows with D, so
+        it holds between the nodes too, where the airspeed, and with eq. 2 D, changes."""
+        plane = self.plane
+        calm = [z[0], plane.wind_along, z[2], plane.wind_vertical, z[4]]
+        excess = self.par.f_min * self.par.f_min - self.crosswind_drag(calm) ** 2
         smooth = FLOOR_SMOOTHING_N2 * FLOOR_SMOOTHING_N2
         positive = 0.5 * (excess + ca.sqrt(excess * excess + smooth))
-        return ca.sqrt(positive + FLOOR_OFFSET_N2) / self.thrust_max(z)
+        return ca.sqrt(positive + FLOOR_OFFSET_N2) / self.thrust_max(calm)
 
     def felt_gravity(self, z: list, u: list, mass: Any) -> Any:
         """g + dv_z/dt at state ``z[:5]`` under control ``u`` (eq. 11's felt gravity)."""

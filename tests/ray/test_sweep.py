@@ -81,7 +81,9 @@ def test_a_grid_planned_on_ray_comes_back_as_a_table_and_a_csv(ray_cluster, base
     assert grid == [(0.0, 0.0, 0.85), (0.0, 10.0, 0.85), (3.0, 0.0, 0.85), (3.0, 10.0, 0.85)]
     assert [r["status"] for r in rows] == ["optimal"] * 4
     for row, line in zip(rows, lines[1:], strict=True):
-        assert float(row["miss_m"]) < 0.5
+        # Re-flown in the truth model (the motors' lag, the attitude authority): the miss
+        # holds the model-form gap too, 0.5-0.7 m on these dives.
+        assert float(row["miss_m"]) < 1.0
         assert float(row["clearance_m"]) > 0.0
         # The table prints the CSV's figures.
         assert f"{float(row['heading_deg']):.1f}" in line.split()

@@ -22,6 +22,7 @@ NAMED = {
     _enums.ReleaseAim,
     _enums.ReleaseTrigger,
     _enums.OmittedPart,
+    _enums.ParameterBound,
 }
 
 
