@@ -1,6 +1,5 @@
 """What a plan asks of PX4 and ArduPilot: each parameter needed against its default."""
 
-
 from pydantic import Field
 
 from schemas._base import Output
