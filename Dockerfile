@@ -65,6 +65,7 @@ COPY firedrop ./firedrop
 COPY schemas ./schemas
 COPY planner ./planner
 COPY flight ./flight
+COPY sortie ./sortie
 COPY server ./server
 # The geoid check fails the build if PROJ does not use the EGM96 grid.
 RUN pip install --no-deps . && firedrop --version \
@@ -91,6 +92,7 @@ COPY firedrop ./firedrop
 COPY schemas ./schemas
 COPY planner ./planner
 COPY flight ./flight
+COPY sortie ./sortie
 COPY server ./server
 COPY viewer ./viewer
 RUN pip install --no-deps . && firedrop --version
