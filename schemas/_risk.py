@@ -5,7 +5,7 @@ The uncertainty fields mirror ``planner.risk.Uncertainty`` one for one (names
 and defaults; tests/schemas hold them to it). Every spread is one sigma.
 """
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, WithJsonSchema, field_validator
 from pydantic_core import PydanticCustomError
