@@ -20,7 +20,7 @@ from starlette.concurrency import run_in_threadpool
 from planner import DemError, VerticalDatum, describe_dem, read_dem
 from schemas import FieldError, TerrainInfo, TerrainPage
 from server.api.admission import require_writable
-from server.api.deps import SettingsDep, TerrainStoreDep, Writer
+from server.api.deps import KeyRequired, SettingsDep, TerrainStoreDep
 from server.api.json_body import StrictJsonRoute
 from server.api.lookup import load_terrain, store_call, terrain_not_found
 from server.api.pages import Cursor, decode_cursor, encode_cursor
@@ -106,7 +106,7 @@ def _described(body: bytes, vertical_datum: VerticalDatum | None, settings: Sett
     "",
     status_code=201,
     response_model=TerrainInfo,
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     openapi_extra=_UPLOAD,
     responses={
         201: {"description": "Stored: its id, CRS, bounds, resolution, datum, heights"},
@@ -226,7 +226,7 @@ async def list_terrains(
 @router.delete(
     "/{terrain_id}",
     status_code=204,
-    dependencies=[Writer],
+    dependencies=[KeyRequired],
     responses=responses(401, 404, 422, 503),
     summary="Delete a DEM",
 )
