@@ -108,6 +108,21 @@ from schemas._site import (
     WindLayer,
     WindProfile,
 )
+from schemas._sortie import (
+    MAX_SORTIE_DROPS,
+    MAX_SORTIE_VEHICLES,
+    BasePoint,
+    DropSettings,
+    Sortie,
+    SortieDrop,
+    SortieEvent,
+    SortieJob,
+    SortieLimits,
+    SortieRequest,
+    SortieTarget,
+    SortieVehicle,
+    VehicleTimeline,
+)
 from schemas._terrain import DemSummary, TerrainInfo, TerrainPage
 from schemas._verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, VerdictSettings
 
@@ -208,6 +223,19 @@ __all__ = [
     "Weights",
     "Wind",
     "WorkerStatus",
+    "MAX_SORTIE_DROPS",
+    "MAX_SORTIE_VEHICLES",
+    "BasePoint",
+    "DropSettings",
+    "Sortie",
+    "SortieDrop",
+    "SortieEvent",
+    "SortieJob",
+    "SortieLimits",
+    "SortieRequest",
+    "SortieTarget",
+    "SortieVehicle",
+    "VehicleTimeline",
     "field_errors",
     "CROSS_FIELD_RULES",
     "json_safe",

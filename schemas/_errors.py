@@ -29,6 +29,9 @@ CROSS_FIELD_RULES = frozenset(
         "environment.terrain.dem_id",
         "dem",
         "vertical_datum",
+        "fire_line.coordinates",
+        "spacing_m",
+        "vehicles",
     }
 )
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
@@ -41,7 +44,10 @@ layers or as a speed, a log law's reference above its roughness), obstacles whos
 geometry fits their kind (closed rings, [lon, lat] in degrees), and a DEM in place of a
 graded plane (dem_id with grade_percent 0); a DEM's id (valid only as this service gave it
 out, and while it keeps the DEM) and an uploaded DEM's content (a GeoTIFF the service
-reads: ``dem``, and ``vertical_datum`` when the file does not say). A client generating
+reads: ``dem``, and ``vertical_datum`` when the file does not say); a sortie's fire line
+that crosses itself or is too short to hold (``fire_line.coordinates``), a spacing that
+makes too many drops (``spacing_m``), vehicles whose bases are too far for their
+endurance or whose names repeat (``vehicles``). A client generating
 requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
 schemathesis test accept them and no others."""
 
