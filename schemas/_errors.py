@@ -32,6 +32,7 @@ CROSS_FIELD_RULES = frozenset(
         "fire_line.coordinates",
         "spacing_m",
         "vehicles",
+        "drop.nodes",
     }
 )
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
@@ -47,7 +48,8 @@ out, and while it keeps the DEM) and an uploaded DEM's content (a GeoTIFF the se
 reads: ``dem``, and ``vertical_datum`` when the file does not say); a sortie's fire line
 that crosses itself or is too short to hold (``fire_line.coordinates``), a spacing that
 makes too many drops (``spacing_m``), vehicles whose bases are too far for their
-endurance or whose names repeat (``vehicles``). A client generating
+endurance or whose names repeat (``vehicles``), a drop's node total over the service's cap
+(``drop.nodes``). A client generating
 requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
 schemathesis test accept them and no others."""
 

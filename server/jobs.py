@@ -230,14 +230,16 @@ class JobBoard:
         payload: dict[str, Any],
         deadline_s: float,
         replanned_from: str | None = None,
+        job_id: str | None = None,
     ) -> Job:
         """Queue a job and store it; raises ``ServiceError`` (503/507) if either refuses.
 
         The pool takes it first (a full pool refuses at once, nothing stored), and
-        solves while the job's row is written.
+        solves while the job's row is written. ``job_id``: the id its plan is to have (a
+        sortie's drop, whose id the sortie gave out first); a fresh one by default.
         """
         self._prune()
-        job = Job(uuid.uuid4().hex, kind, deadline_s, replanned_from=replanned_from)
+        job = Job(job_id or uuid.uuid4().hex, kind, deadline_s, replanned_from=replanned_from)
         job.payload = payload
         self._hand_to_pool(job, await self._terrains(payload))
         row = JobRecord(

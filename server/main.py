@@ -21,7 +21,7 @@ from pydantic import ValidationError
 
 from schemas.logs import configure as configure_logging
 from server.api.plan_reuse import SolvesInFlight
-from server.api.routes import envelope, health, plans, terrains, trajectory
+from server.api.routes import envelope, health, plans, sorties, terrains, trajectory
 from server.background_compile import CompileProgress, compile_in_background
 from server.core import problems
 from server.core.access_log import AccessLog
@@ -43,6 +43,7 @@ from server.core.middleware import AllowedHosts, BodyLimit, RequestMetrics
 from server.jobs import JobBoard
 from server.pool import SolverPool
 from server.pool.factory import make_pool
+from server.sorties import SortieBoard
 from server.store import PlanStore, StoreError
 from server.store.factory import describe_store, open_store
 
@@ -106,6 +107,8 @@ def create_app(
             pool, plan_store, metrics, settings.job_retention_s, lease_s=settings.job_lease_s
         )
         app.state.jobs.start()  # Takes up unfinished jobs once the workers are ready.
+        app.state.sorties = SortieBoard(app.state.jobs, plan_store, settings.job_lease_s)
+        app.state.sorties.start()  # Takes up the sorties nobody tends.
         try:
             stored = str(plan_store.count())
         except StoreError as exc:
@@ -143,7 +146,7 @@ def create_app(
     # Repeats of a request being solved wait for it (server.api.plan_reuse).
     app.state.in_flight = SolvesInFlight()
     problems.install(app)
-    for module in (plans, trajectory, terrains, envelope, health):
+    for module in (plans, sorties, trajectory, terrains, envelope, health):
         app.include_router(module.router)
     _document_limits(app, settings)
 
@@ -209,6 +212,9 @@ async def stop_work(app: FastAPI) -> None:
     if jobs is None:
         return
     await jobs.stop_claiming()
+    board: SortieBoard | None = getattr(app.state, "sorties", None)
+    if board is not None:
+        await board.stop()  # Their leases run out; whoever runs next takes them up.
     held = jobs.held()
     await app.state.pool.close()
     await jobs.drain()

@@ -140,6 +140,11 @@ def _item(seq: int, item: MissionItem) -> dict[str, Any]:
     return document
 
 
+def items_json(items: list[MissionItem]) -> list[dict[str, Any]]:
+    """Mission items as a ``.plan`` file's ``mission.items`` (numbered from 1)."""
+    return [_item(seq, item) for seq, item in enumerate(items, start=1)]
+
+
 def file_name(plan_id: str, heights: str) -> str:
     """The service's name for the file, saying it is a fallback and which heights it holds."""
     return FILE_NAME.format(id=plan_id, heights=HEIGHTS_IN_NAME[heights])

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from flight.missions.mission import MAV_FRAME_GLOBAL, MissionOptions, build_mission
+from flight.missions.mission import MAV_FRAME_GLOBAL, MissionItem, MissionOptions, build_mission
 
 FILE_NAME = "plan-{id}-fallback-untimed-{heights}.waypoints"
 HEIGHTS_IN_NAME = {"relative": "relalt", "amsl": "amsl"}
@@ -40,6 +40,15 @@ def _line(seq: int, frame: int, command: int, params: list[float], current: int 
 
 def file_name(plan_id: str, heights: str) -> str:
     return FILE_NAME.format(id=plan_id, heights=HEIGHTS_IN_NAME[heights])
+
+
+def waypoints_text(home_lla: tuple[float, float, float], items: list[MissionItem]) -> str:
+    """A ``.waypoints`` text of any items: header, the home (item 0), then the items."""
+    lat, lon, alt = home_lla
+    lines = [HEADER, _line(0, MAV_FRAME_GLOBAL, 16, [0, 0, 0, 0, lat, lon, alt], current=1)]
+    for seq, item in enumerate(items, start=1):
+        lines.append(_line(seq, item.frame, item.command, item.params))
+    return "\n".join(lines) + "\n"
 
 
 def waypoints_file(plan: dict[str, Any], options: MissionOptions | None = None) -> str:

@@ -18,6 +18,7 @@ from server.store.base import (
     StoreReadOnly,
     StoreUnavailable,
 )
+from server.store.sorties import SortieRecord, SortieStore
 from server.store.sqlite import SqlitePlanStore
 from server.store.terrains import TerrainRecord, TerrainStore
 
@@ -25,6 +26,8 @@ __all__ = [
     "JobRecord",
     "PlanRecord",
     "PlanStore",
+    "SortieRecord",
+    "SortieStore",
     "SqlitePlanStore",
     "StoreError",
     "StoreFull",

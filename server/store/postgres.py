@@ -34,6 +34,7 @@ from server.store.postgres_jobs import PostgresJobQueue
 from server.store.postgres_schema import migrate
 from server.store.reads import PlanReads
 from server.store.rows import POSTGRES, insert_plan
+from server.store.sorties import SortieRows
 from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 
 log = logging.getLogger("firedrop.store")
@@ -88,7 +89,7 @@ def classify(exc: psycopg.Error, where: str) -> StoreError:
     )
 
 
-class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads):
+class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads, SortieRows):
     """Implements ``PlanStore`` on PostgreSQL. Thread-safe: each call takes a pooled connection.
 
     Raises ``StoreUnavailable`` at once if the database cannot be reached or
@@ -185,6 +186,12 @@ class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads):
         with self._connection(write=True) as db:
             cursor = db.execute("DELETE FROM terrains WHERE id = %s", (terrain_id,))
         return cursor.rowcount > 0
+
+    # SortieStore; its SQL is SortieRows'.
+
+    def _sortie_write(self, sql: str, args: tuple[Any, ...]) -> int:
+        with self._connection(write=True) as db:
+            return db.execute(sql.encode(), args).rowcount
 
     def health(self) -> StoreHealth:
         return self._health

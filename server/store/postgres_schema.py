@@ -11,6 +11,7 @@ from __future__ import annotations
 import psycopg
 
 from server.store.base import StoreUnavailable
+from server.store.sorties import POSTGRES_SORTIES
 
 LOCK_KEY = 0x66697265_64726F70 & 0x7FFF_FFFF_FFFF_FFFF
 """The advisory lock's key ("firedrop" in ASCII), the same on every replica."""
@@ -75,6 +76,8 @@ MIGRATIONS: tuple[str, ...] = (
     );
     CREATE INDEX terrains_newest ON terrains (created_at DESC, id DESC);
     """,
+    # 5: the sorties (server.store.sorties): request, layout, answer, the tending claim.
+    POSTGRES_SORTIES,
 )
 
 SCHEMA_VERSION = len(MIGRATIONS)

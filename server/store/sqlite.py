@@ -30,6 +30,7 @@ from server.store.base import (
 from server.store.dir_lock import DataDirLock
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
+from server.store.sorties import SQLITE_SORTIES, SortieRows
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
 from server.store.sqlite_room import (
     PLAN_BYTES,
@@ -46,11 +47,11 @@ from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 
 log = logging.getLogger("firedrop.store")
 
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 """1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from);
 3: the accepted jobs (``sqlite_jobs``); 4: ``request_key`` and ``reused_from``, plans
 answered again from the store (``server.request_key``); 5: the stored DEMs
-(``server.store.terrains``)."""
+(``server.store.terrains``); 6: the sorties (``server.store.sorties``)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS plans (
@@ -104,8 +105,15 @@ CREATE INDEX terrains_newest ON terrains (created_us DESC, id DESC);
 
 # Listings read the sequence as rowid in a version-1 store that could not be migrated
 # (read-only or full): nothing is stored there, so rowid order is store order.
-_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq", 5: "seq"}
-_MIGRATIONS = {1: _SCHEMA, 2: _MIGRATE_2, 3: JOBS_SCHEMA, 4: _MIGRATE_4, 5: _MIGRATE_5}
+_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq", 5: "seq", 6: "seq"}
+_MIGRATIONS = {
+    1: _SCHEMA,
+    2: _MIGRATE_2,
+    3: JOBS_SCHEMA,
+    4: _MIGRATE_4,
+    5: _MIGRATE_5,
+    6: SQLITE_SORTIES,  # Version 5 -> 6: the sorties.
+}
 
 
 def _classify(exc: sqlite3.Error, path: Path) -> StoreError:
@@ -153,7 +161,7 @@ def _read_only_mount(directory: Path) -> bool:
     return not os.access(directory, os.W_OK)
 
 
-class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads):
+class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
     """Implements ``PlanStore`` on SQLite. Thread-safe: one connection behind a lock.
 
     Degraded states keep every stored plan readable: a read-only file or mount
@@ -389,6 +397,11 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads):
 
     def _has_terrains(self) -> bool:
         return self._version >= 5  # A read-only store from before version 5 has none.
+
+    # SortieStore; its SQL is SortieRows'.
+
+    def _sortie_write(self, sql: str, args: tuple) -> int:
+        return self._write(sql, args)[0]
 
     def _delete_row(self, table: str, row_id: str) -> bool:
         """Delete one plan or job by id, on a full disk too (``table`` is ours, never input)."""
