@@ -20,6 +20,7 @@ EPILOG = """\
 examples (the scenario files ship in examples/; run from the repository's root):
   firedrop plan examples/scenario.json --out-dir plans/   plan locally, one JSON per file
   firedrop plan examples/scenario.json --server http://127.0.0.1:8000
+  firedrop sortie examples/sortie.json --out-dir sortie/   drops along a fire line, 2 vehicles
   firedrop list --limit 10                                the service's newest plans
   firedrop export PLAN_ID --format mrs > drop.csv          a stored plan for the MRS loader
   firedrop export plans/scenario.json --format px4 --out drop.px4.csv
@@ -46,6 +47,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in (
         _add_plan,
+        _add_sortie,
         _add_export,
         _add_list,
         _add_envelope,
@@ -127,6 +129,33 @@ def _add_plan(sub: Any) -> None:
     plan.add_argument(
         "--details", action="store_true", help="with --out-dir: each plan's full summary too"
     )
+
+
+def _add_sortie(sub: Any) -> None:
+    sortie = _command(
+        sub,
+        "sortie",
+        "plan a sortie: drops along a fire line, several vehicles, refills (docs/sorties.md)",
+        "  firedrop sortie examples/sortie.json --out-dir sortie/\n"
+        "  firedrop sortie examples/sortie.json --server http://127.0.0.1:8000\n",
+        _run_sortie,
+    )
+    sortie.add_argument("file", type=Path, metavar="FILE")
+    sortie.add_argument("--out-dir", type=Path, help="write the sortie, its plans and missions")
+    sortie.add_argument("--server", help="plan on a firedrop service at this URL instead")
+    sortie.add_argument(
+        "--api-key",
+        default=os.environ.get("FIREDROP_API_KEY"),
+        help="the service's API key (default: FIREDROP_API_KEY)",
+    )
+    sortie.add_argument("--deadline", type=float, default=10.0, help="seconds per drop's plan")
+    sortie.add_argument("--workers", type=int, help="local planning processes (default: cores)")
+
+
+def _run_sortie(args: argparse.Namespace) -> int:
+    from firedrop.sortie_cli import run
+
+    return run(args, _validated)
 
 
 def _add_export(sub: Any) -> None:
