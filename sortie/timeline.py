@@ -106,9 +106,9 @@ def _limits(layout: Layout, timelines: list[dict[str, Any]]) -> dict[str, Any]:
     away from a nearer vehicle, or a trip took more than 95 % of a battery."""
     critical = max(timelines, key=lambda tl: tl["end_s"])
     parts = {k: critical[f"{k}_s"] for k in ("transit", "refill", "manoeuvre")}
-    limiting = max(parts, key=lambda k: parts[k])
-    total = sum(parts.values()) or 1.0
-    share = parts[limiting] / total
+    largest = max(parts, key=lambda k: parts[k])
+    limiting = largest
+    share = parts[largest] / (sum(parts.values()) or 1.0)
     advice = {
         "transit": "a base nearer the line, or a faster cruise, raises the rate most",
         "refill": "a faster refill (or a second payload ready at the base) raises it most",
@@ -120,7 +120,7 @@ def _limits(layout: Layout, timelines: list[dict[str, Any]]) -> dict[str, Any]:
     words = (
         f"{limiting}: vehicle {critical['vehicle']!r} is home last at {critical['end_s']:.0f} s; "
         f"of its time {parts['transit']:.0f} s is transit, {parts['refill']:.0f} s refill, "
-        f"{parts['manoeuvre']:.0f} s the drops ({100 * share:.0f} % {max(parts, key=parts.get)})"
+        f"{parts['manoeuvre']:.0f} s the drops ({100 * share:.0f} % {largest})"
         f"; {advice[limiting]}"
     )
     return {**{f"{k}_s": v for k, v in parts.items()}, "limiting": limiting, "words": words}

@@ -61,7 +61,12 @@ CHECKS_BY_MODE = {
     for mode in ("positive", "negative")
 }
 # Fewer cases for the operations that solve: each valid one may run the planner.
-EXAMPLES = {"POST /v1/plans": 25, "POST /v1/plans/{plan_id}/replan": 10}
+EXAMPLES = {
+    "POST /v1/plans": 25,
+    "POST /v1/plans/{plan_id}/replan": 10,
+    # A valid sortie queues a plan per drop: a few cases.
+    "POST /v1/sorties": 5,
+}
 
 
 @pytest.fixture(scope="module")
