@@ -14,7 +14,7 @@ import math
 from datetime import datetime
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import ConfigDict, Field, field_validator
 
 from schemas._base import Output, Strict
 from schemas._enums import PlanStatus
@@ -97,8 +97,31 @@ class DropSettings(Strict):
     )
 
 
+EXAMPLE = {
+    "fire_line": {"type": "LineString", "coordinates": [[14.4378, 50.0755], [14.44198, 50.0755]]},
+    "hold_side": "right",
+    "spacing_m": 100.0,
+    "vehicles": [
+        {
+            "name": "alpha",
+            "payload": {"mass_kg": 0.85},
+            "base": {"lat_deg": 50.0719, "lon_deg": 14.4399},
+        },
+        {
+            "name": "bravo",
+            "payload": {"mass_kg": 0.85},
+            "base": {"lat_deg": 50.0719, "lon_deg": 14.4399},
+        },
+    ],
+    "drop": {"risk": {"samples": 0}},
+}
+"""A 300 m line, two vehicles at a base 400 m south of it."""
+
+
 class SortieRequest(Strict):
     """A fire line to hold with one or more vehicles, each refilling at its base."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [EXAMPLE]})
 
     name: str | None = Field(None, min_length=1, max_length=80, description="Free text")
     fire_line: FireLine = Field(description="The line to hold: a LineString or a Polygon")
@@ -191,9 +214,9 @@ class SortieLimits(Output):
     limiting: Literal["transit", "refill", "manoeuvre", "endurance"] = Field(
         description="The largest share, or endurance when it turned drops away"
     )
-    transit_s: float
-    refill_s: float
-    manoeuvre_s: float
+    transit_s: float = Field(description="The critical vehicle's time on transit legs")
+    refill_s: float = Field(description="The critical vehicle's time refilling")
+    manoeuvre_s: float = Field(description="The critical vehicle's time in the drops")
     words: str = Field(description="The same, and what would raise the rate")
 
 

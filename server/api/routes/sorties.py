@@ -23,7 +23,12 @@ from server.store import SortieRecord
 router = APIRouter(prefix="/v1/sorties", tags=["sorties"], route_class=StrictJsonRoute)
 
 SortieId = Annotated[
-    str, Path(description="The sortie's id, as returned when it was accepted", max_length=64)
+    str,
+    Path(
+        description="The sortie's id, as returned when it was accepted",
+        max_length=64,
+        examples=["5b1e2c9a6f3d4e7a8c0b1d2e3f4a5b6c"],
+    ),
 ]
 Deadline = Annotated[
     float | None,
@@ -31,6 +36,7 @@ Deadline = Annotated[
         ge=MIN_DEADLINE_S,
         description="Solver wall-time budget of each drop's plan, seconds (default "
         "FIREDROP_DEFAULT_DEADLINE_S, at most FIREDROP_MAX_DEADLINE_S)",
+        examples=[5.0],
     ),
 ]
 
@@ -136,9 +142,13 @@ async def sortie_mission(
     sortie_id: SortieId,
     http: Request,
     store: StoreDep,
-    vehicle: Annotated[str, Query(min_length=1, max_length=40, description="The vehicle's name")],
+    vehicle: Annotated[
+        str,
+        Query(min_length=1, max_length=40, description="The vehicle's name", examples=["alpha"]),
+    ],
     format: Annotated[
-        Literal["qgc", "ardupilot_waypoints"], Query(description="qgc or ardupilot_waypoints")
+        Literal["qgc", "ardupilot_waypoints"],
+        Query(description="qgc or ardupilot_waypoints", examples=["qgc"]),
     ] = "qgc",
 ) -> Response:
     from sortie.missions import MissionError, sortie_mission_file
