@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 from datetime import datetime
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal, cast
 
 from pydantic import ConfigDict, Field, field_validator
+from pydantic.config import JsonDict
 
 from schemas._base import Output, Strict
 from schemas._enums import PlanStatus
@@ -97,7 +98,7 @@ class DropSettings(Strict):
     )
 
 
-EXAMPLE = {
+EXAMPLE: dict[str, Any] = {
     "fire_line": {"type": "LineString", "coordinates": [[14.4378, 50.0755], [14.44198, 50.0755]]},
     "hold_side": "right",
     "spacing_m": 100.0,
@@ -121,7 +122,7 @@ EXAMPLE = {
 class SortieRequest(Strict):
     """A fire line to hold with one or more vehicles, each refilling at its base."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [EXAMPLE]})
+    model_config = ConfigDict(json_schema_extra={"examples": [cast(JsonDict, EXAMPLE)]})
 
     name: str | None = Field(None, min_length=1, max_length=80, description="Free text")
     fire_line: FireLine = Field(description="The line to hold: a LineString or a Polygon")
