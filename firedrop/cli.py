@@ -284,6 +284,12 @@ def _add_fly_options(fly: argparse.ArgumentParser) -> None:
     fly.add_argument("--start-tolerance-m", type=float, default=3.0, help="from the plan's start")
     fly.add_argument("--max-tracking-error-m", type=float, default=8.0, help="abort beyond this")
     fly.add_argument(
+        "--feedforward-lead-s",
+        type=float,
+        default=0.1,
+        help="send the plan's acceleration this far ahead of its clock (the tilt's lag)",
+    )
+    fly.add_argument(
         "--link-timeout-s", type=float, default=0.3, help="silence that is a lost link"
     )
     fly.add_argument("--connect-timeout-s", type=float, default=10.0, help="wait for the vehicle")

@@ -46,6 +46,7 @@ def options_of(args: argparse.Namespace) -> Any:
         replan_in_process=args.replan_in_process,
         start_tolerance_m=args.start_tolerance_m,
         max_tracking_error_m=args.max_tracking_error_m,
+        feedforward_lead_s=args.feedforward_lead_s,
         link_timeout_s=args.link_timeout_s,
         connect_timeout_s=args.connect_timeout_s,
         hold_s=args.hold_s,

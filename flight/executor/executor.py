@@ -120,8 +120,8 @@ class Executor:
         self.report = FlightReport(plan.get("id"), options.stack, url)
         self.report.closed_loop = not options.open_loop
         self.report.tlog = str(options.tlog) if options.tlog else None
-        self.reference = PlanReference(plan)
-        self.failsafe = _failsafe_reference(plan)
+        self.reference = PlanReference(plan, lead_s=options.feedforward_lead_s)
+        self.failsafe = _failsafe_reference(plan, options.feedforward_lead_s)
         self.plane = Plane.of_plan(plan)
         self.latency = latency_of(plan)
         self.trigger = ReleaseTrigger(self.plane, aim_along(plan, self.plane), self.latency)
@@ -344,8 +344,8 @@ class Executor:
         self.report.replans = [r.to_dict() for r in self.replanner.history]
         if ready is not None and self.release_cmd is None:
             new_plan, measured_at = ready
-            self.reference = PlanReference(new_plan)
-            self.failsafe = _failsafe_reference(new_plan)
+            self.reference = PlanReference(new_plan, lead_s=self.options.feedforward_lead_s)
+            self.failsafe = _failsafe_reference(new_plan, self.options.feedforward_lead_s)
             self.trigger.aim = aim_along(new_plan, self.plane)
             self.ref_t0 = measured_at
             adopted = [round(now - self.t_start, 4), round(measured_at - self.t_start, 4)]
@@ -534,10 +534,10 @@ class Executor:
         link.close()
 
 
-def _failsafe_reference(plan: dict[str, Any]) -> PlanReference | None:
+def _failsafe_reference(plan: dict[str, Any], lead_s: float) -> PlanReference | None:
     if len(plan.get("failsafe_trajectory") or []) < 2:
         return None
-    return PlanReference(plan, "failsafe_trajectory")
+    return PlanReference(plan, "failsafe_trajectory", lead_s)
 
 
 def _wind_enu(plan: dict[str, Any]) -> np.ndarray:

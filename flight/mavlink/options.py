@@ -30,6 +30,11 @@ class FlyOptions:
     a lost link. connect_timeout_s: how long to wait for the vehicle's first heartbeat and
     its origin, position and parameters. prestream_s: setpoints before the mode switch.
     hold_s: the hold that ends every flight. climb_mps: the abort's climb rate.
+    feedforward_lead_s: how far ahead of the plan's clock its acceleration feed-forward is
+    sent: the stack turns an acceleration into a tilt and the tilt follows with a lag, so
+    the tilt the plan flies at t is asked a little before t (bench/README.md, "Flying
+    against the simulated vehicle": 0.05-0.15 s flies the default dive, 0 and 0.2 s
+    do not, on the simulated PX4).
     open_loop: fly the plan as it is (no re-plans, the release on the plan's clock).
     replan_in_process: solve the re-plans in this process, between two setpoints (else in
     a child process, :class:`flight.executor.replanning.ReplanWorker`).
@@ -51,6 +56,7 @@ class FlyOptions:
     prestream_s: float = 1.0
     hold_s: float = 2.0
     climb_mps: float = 2.0
+    feedforward_lead_s: float = 0.1
     open_loop: bool = False
     tlog: Path | None = None
 
@@ -69,5 +75,7 @@ class FlyOptions:
             )
         if self.heartbeat_hz < 1.0:
             raise ValueError(f"heartbeat {self.heartbeat_hz:g} Hz: MAVLink asks for 1 Hz or more")
+        if not 0.0 <= self.feedforward_lead_s <= 0.5:
+            raise ValueError(f"feed-forward lead {self.feedforward_lead_s:g} s is outside 0-0.5 s")
         if self.role not in ROLES:
             raise ValueError(f"role {self.role!r}: use onboard or gcs")

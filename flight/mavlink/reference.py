@@ -51,7 +51,7 @@ class Setpoint:
 class PlanReference:
     """One trajectory of a plan (``trajectory`` or ``failsafe_trajectory``) in time."""
 
-    def __init__(self, plan: dict[str, Any], key: str = "trajectory") -> None:
+    def __init__(self, plan: dict[str, Any], key: str = "trajectory", lead_s: float = 0.0) -> None:
         from flight.stacks.setpoints import acceleration_enu
 
         samples = plan.get(key) or []
@@ -68,17 +68,19 @@ class PlanReference:
         self.yaw_rad = math.radians(float(plan["heading_deg"]))
         self.release_time = float((plan.get("release") or {}).get("time_s", math.inf))
         self.key = key
+        self.lead_s = lead_s
 
     @property
     def end_time(self) -> float:
         return float(self.t[-1])
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """ENU position, velocity and acceleration at plan time ``t``."""
+        """ENU position and velocity at plan time ``t``, and the acceleration
+        :attr:`lead_s` later (the feed-forward, asked ahead of the tilt's lag)."""
         return (
             self._interp(self.position, t),
             self._interp(self.velocity, t),
-            self._interp(self.acceleration, t),
+            self._interp(self.acceleration, min(t + self.lead_s, self.end_time)),
         )
 
     def mass_kg(self, t: float) -> float:

@@ -26,12 +26,14 @@ PX4_DEFAULTS: dict[str, float] = {
     "MPC_THR_MIN": 0.12,
     "MPC_THR_MAX": 1.0,
     "MPC_THR_XY_MARG": 0.3,
+    "MC_PITCHRATE_MAX": 220.0,
     "PD_GRIPPER_EN": 0,
     "PD_GRIPPER_TO": 3.0,
     "COM_OF_LOSS_T": 1.0,
 }
 """PX4 v1.15 defaults (``multicopter_position_control_limits_params.yaml``,
-``multicopter_position_control_params.yaml`` MPC_THR_XY_MARG,
+``multicopter_position_control_params.yaml`` MPC_THR_XY_MARG, ``mc_att_control_params.c``
+MC_PITCHRATE_MAX (stored, not flown: the plan keeps below it),
 ``payload_deliverer/module.yaml``, ``commander/commander_params.yaml``)."""
 
 ARDUPILOT_DEFAULTS: dict[str, float] = {
@@ -47,9 +49,13 @@ ARDUPILOT_DEFAULTS: dict[str, float] = {
     "GRIP_ENABLE": 0,
     "GUID_TIMEOUT": 3.0,
     "MOT_SPIN_MIN": 0.15,
+    "ATC_RATE_P_MAX": 0.0,
+    "ATC_THR_MIX_MAX": 0.5,
 }
 """ArduPilot Copter 4.5 defaults (``ArduCopter/Parameters.cpp``, ``AC_WPNav.cpp``,
-``AC_PosControl.cpp``, ``AP_Gripper``, ``AP_Motors_Class.cpp`` MOT_SPIN_MIN)."""
+``AC_PosControl.cpp``, ``AP_Gripper``, ``AP_Motors_Class.cpp`` MOT_SPIN_MIN,
+``AC_AttitudeControl.cpp`` ATC_RATE_P_MAX and ``AC_AttitudeControl_Multi.cpp``
+ATC_THR_MIX_MAX: stored, not flown)."""
 
 INTEGER_PARAMETERS = {"PD_GRIPPER_EN", "GRIP_ENABLE", "ANGLE_MAX"}
 
