@@ -47,6 +47,9 @@ from schemas import (
     Problem,
     Readiness,
     ReplanRequest,
+    Sortie,
+    SortieJob,
+    SortieRequest,
 )
 
 __all__ = [
@@ -471,6 +474,28 @@ class _ServiceCalls:
             params["vehicle"] = vehicle
         response = yield from _exchange(_Request("GET", f"/v1/plans/{plan_id}/trajectory", params))
         return response.text
+
+    # Sorties.
+
+    @_Endpoint
+    def submit_sortie(
+        self, request: SortieRequest | dict[str, Any], deadline_s: float | None = None
+    ) -> Flow[SortieJob]:
+        """Queue a sortie (``POST /v1/sorties``); poll the job's ``location`` with
+        :meth:`poll_sortie`. ``deadline_s``: each drop's plan's, None the service's default."""
+        params = {} if deadline_s is None else {"deadline_s": deadline_s}
+        response = yield from _exchange(
+            _Request("POST", "/v1/sorties", params, _dump(request), ok=(202,))
+        )
+        return SortieJob.model_validate(response.json())
+
+    @_Endpoint
+    def poll_sortie(self, sortie_id: str) -> Flow[Sortie | SortieJob]:
+        """One look: the sortie if it is planned (200), else its job with ``drops_done``."""
+        response = yield from _exchange(_Request("GET", f"/v1/sorties/{sortie_id}", ok=(200, 202)))
+        if response.status_code == 202:
+            return SortieJob.model_validate(response.json())
+        return Sortie.model_validate(response.json())
 
     # Figures and health.
 

@@ -18,6 +18,8 @@ Scene tree (site frame, ENU, z up):
   flights, in a frame at the target (:mod:`viewer.views.risk`).
 * ``/safety/...`` the inspected plan's stuck-payload branch, fire plume and conventional
   ghost, in a frame at the target (:mod:`viewer.views.safety`).
+* ``/sortie/...`` a sortie's fire line, numbered drops, bases and routes, in the site
+  frame (:mod:`viewer.sortie.view`); a drop opens in the plan view as any plan.
 
 Every label goes through one :class:`viewer.views.labels.LabelBoard`, which lays them out
 without overlap for the camera and keeps the vehicle a visible size.
@@ -30,16 +32,20 @@ a plan that is not is greyed, says so, and cannot be exported until they match a
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import logging
 import os
 import signal
 import threading
 import time
+from typing import Protocol
 
 import viser
 
+import schemas
 from firedrop.client import FiredropClient
+from viewer.geometry.sortie import SiteOrigin
 from viewer.geometry.terrain import FloatArray
 from viewer.panels.compare import ComparePanel
 from viewer.panels.controls import ControlPanel, ControlValues
@@ -50,12 +56,16 @@ from viewer.panels.plan_list import PlanList
 from viewer.panels.planning import REPLAN_QUIET_S, Planning, PlanningService, Trigger
 from viewer.panels.player import Player
 from viewer.panels.results import ResultPanel
-from viewer.panels.scenario import ScenarioPanel
+from viewer.panels.scenario import ScenarioPanel, values_from_request
 from viewer.panels.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
 from viewer.session.fields import change_names, changed_paths, controls_of
 from viewer.session.history import KeptPlan, PlanHistory
 from viewer.session.replanning import change_kind
 from viewer.session.solvers import SolverWatch
+from viewer.session.sorties import SortieService
+from viewer.sortie.panel import SortiePanel
+from viewer.sortie.request import site_of
+from viewer.sortie.view import SortieView
 from viewer.text.status import Tone
 from viewer.views import camera
 from viewer.views.labels import LabelBoard
@@ -67,8 +77,14 @@ from viewer.views.site import SITE_FIELDS, SiteView, site_gradient, target_point
 from viewer.views.target_pick import TargetPicker
 from viewer.views.vehicle import VehicleView
 
+SITE_ORIGIN_FIELDS = frozenset({"geodetic", "site_lat_deg", "site_lon_deg", "site_alt_m"})
+"""Fields that move the site frame, in which a sortie is drawn."""
 LOCAL_TARGET_FIELDS = frozenset({"target_east_m", "target_north_m"})
 """A plan is relative to the target: on a local site, moving it needs no new plan."""
+
+
+class ViewerService(PlanningService, SortieService, Protocol):
+    """What the viewer asks of the service: plans and sorties (FiredropClient)."""
 
 
 def configure_scene(server: viser.ViserServer) -> None:
@@ -91,7 +107,7 @@ class ViewerApp:
     def __init__(
         self,
         server: viser.ViserServer,
-        client: PlanningService,
+        client: ViewerService,
         replan_quiet_s: float = REPLAN_QUIET_S,
     ) -> None:
         self.server = server
@@ -118,6 +134,17 @@ class ViewerApp:
             choice.on_update(lambda _: self._compare_changed())
         self.exports = ExportPanel(gui, client, self.plan_panel.set_status)
         self.results = ResultPanel(server, self.compare)
+        self.sortie = SortiePanel(
+            server,
+            self.results.sortie_tab,
+            client,
+            self.controls,
+            self._sortie_shown,
+            self._open_drop,
+            self.plan_panel.set_status,
+        )
+        self.sortie_plans: dict[str, schemas.Plan] = {}
+        """The shown sortie's drops' plans, by id."""
         self.risk = RiskView(server, self.results.risk_box)
         with self.controls.payload_folder:
             self.envelope = EnvelopeNote(gui, client)
@@ -130,6 +157,11 @@ class ViewerApp:
         self.vehicle = VehicleView(server, self._lock)
         self.labels.follow(self.vehicle.fit_to)
         self.plans = PlanView(server, self.labels)
+        self.sortie_view = SortieView(server, self.labels)
+        self.sortie.show_box.on_update(
+            lambda _: self.sortie_view.set_visible(self.sortie.show_box.value)
+        )
+        self.sortie.frame_button.on_click(lambda _: self.sortie_view.frame())
         self.site = SiteView(server, on_target_moved=self._follow_target, board=self.labels)
         self.stale: str | None = None
         """Why the plan on screen is not for the current inputs (None: it is)."""
@@ -184,6 +216,8 @@ class ViewerApp:
             self.envelope.request(self.controls)
         if field in SITE_FIELDS:
             self._draw_site(values)
+        if field in SITE_ORIGIN_FIELDS:
+            self._draw_sortie()
         planning = (
             not (field in LOCAL_TARGET_FIELDS and not values.geodetic)
             and self.history.latest is not None
@@ -320,6 +354,59 @@ class ViewerApp:
                 release_zone,
             )
 
+    # Sorties.
+
+    def _sortie_shown(self, sortie: schemas.Sortie, plans: dict[str, schemas.Plan]) -> None:
+        """On the sortie's worker: the site becomes the sortie's (its frame, wind and
+        slope), the sortie is drawn on it and framed; the plan on screen, if any, is marked
+        as not for these inputs."""
+        with self._lock:
+            self.sortie_plans = dict(plans)
+            self.controls.set(**site_of(sortie))
+            self._draw_site(self.controls.values())
+            self._draw_sortie()
+            self.sortie_view.frame()
+        self.refresh_staleness()
+
+    def _draw_sortie(self) -> None:
+        sortie = self.sortie.sortie
+        if sortie is None:
+            return
+        values = self.controls.values()
+        site = SiteOrigin(values.site_lat_deg, values.site_lon_deg, values.site_alt_m)
+        with self._lock:
+            self.sortie_view.draw(sortie, self.sortie_plans, site)
+
+    def _open_drop(self, drop: schemas.SortieDrop) -> None:
+        """Drop ``drop`` in the plan view: its plan fetched (``GET /v1/plans/{plan_id}``),
+        the controls set to its request (the site at its target), kept and inspected as
+        any plan; the sortie drawn again about the new site origin."""
+        assert drop.plan_id is not None
+        threading.Thread(
+            target=self._fetch_and_open, args=(drop,), name="firedrop-open-drop", daemon=True
+        ).start()
+
+    def _fetch_and_open(self, drop: schemas.SortieDrop) -> None:
+        assert drop.plan_id is not None
+        try:
+            plan = self.client.get_plan(drop.plan_id)
+        except Exception as exc:  # the client's PlanningError, as the service worded it
+            self.plan_panel.set_status(f"Drop {drop.index} not opened: {exc}", "error")
+            return
+        with self._lock:
+            values, carried = values_from_request(plan.request, self.controls.values())
+            if values.site_alt_m is None:  # a DEM site: the plan's heights are the DEM's
+                values = dataclasses.replace(values, site_alt_m=0.0)
+            self.controls.load(values, carried)
+            self.sortie_plans[drop.plan_id] = plan
+            kept, evicted = self.history.add(plan, self.controls.request())
+            self._draw_site(self.controls.values())
+            self._draw_sortie()
+            self._show_new_plan(kept, evicted, frame=True)
+        self.plan_panel.set_status(
+            f"Drop {drop.index} ({drop.vehicle}, trip {drop.trip}) opened: plan {plan.id}", "info"
+        )
+
     # The parts' callbacks.
 
     def _show_new_plan(self, kept: KeptPlan, evicted: list[KeptPlan], frame: bool) -> None:
@@ -369,6 +456,7 @@ class ViewerApp:
         return self.planning.requests_sent
 
     def close(self) -> None:
+        self.sortie.close()
         self.solvers.close()
         self.player.close()
         self.planning.close()

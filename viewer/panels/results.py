@@ -1,4 +1,5 @@
-"""The right-hand panel: the inspected plan as a summary, as plots, and compared.
+"""The right-hand panel: the inspected plan as a summary, as plots, and compared; and the
+sortie's tab.
 
 The words and numbers come from :mod:`viewer.text.summary` (the verdict first), the
 series from :mod:`viewer.plots.charts`; this lays them out in three tabs. A plan that
@@ -76,7 +77,7 @@ def plans_legend_html(plans: list[tuple[tuple[int, int, int], str, str | None, b
 
 
 class ResultPanel:
-    """The Summary, Plots and Compare tabs, docked on the right."""
+    """The Summary, Plots, Compare and Sortie tabs, docked on the right."""
 
     def __init__(self, server: viser.ViserServer, compare: ComparePanel) -> None:
         self._server = server
@@ -94,6 +95,8 @@ class ResultPanel:
         self.charts = ChartStack(server, self.plots_folder, CURSOR_SYNC_KEY, now_line=True)
         with panel.add_tab("Compare", viser.Icon.ARROWS_LEFT_RIGHT):
             compare.add_table()
+        # Filled by viewer.sortie.panel.SortiePanel: the sortie in words and its timeline.
+        self.sortie_tab = panel.add_tab("Sortie", viser.Icon.ROUTE)
         panel.dock_right()
         panel.set_width(380)
         self.panel = panel
