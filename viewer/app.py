@@ -134,17 +134,6 @@ class ViewerApp:
             choice.on_update(lambda _: self._compare_changed())
         self.exports = ExportPanel(gui, client, self.plan_panel.set_status)
         self.results = ResultPanel(server, self.compare)
-        self.sortie = SortiePanel(
-            server,
-            self.results.sortie_tab,
-            client,
-            self.controls,
-            self._sortie_shown,
-            self._open_drop,
-            self.plan_panel.set_status,
-        )
-        self.sortie_plans: dict[str, schemas.Plan] = {}
-        """The shown sortie's drops' plans, by id."""
         self.risk = RiskView(server, self.results.risk_box)
         with self.controls.payload_folder:
             self.envelope = EnvelopeNote(gui, client)
@@ -157,11 +146,7 @@ class ViewerApp:
         self.vehicle = VehicleView(server, self._lock)
         self.labels.follow(self.vehicle.fit_to)
         self.plans = PlanView(server, self.labels)
-        self.sortie_view = SortieView(server, self.labels)
-        self.sortie.show_box.on_update(
-            lambda _: self.sortie_view.set_visible(self.sortie.show_box.value)
-        )
-        self.sortie.frame_button.on_click(lambda _: self.sortie_view.frame())
+        self._build_sortie_view()
         self.site = SiteView(server, on_target_moved=self._follow_target, board=self.labels)
         self.stale: str | None = None
         """Why the plan on screen is not for the current inputs (None: it is)."""
@@ -355,6 +340,25 @@ class ViewerApp:
             )
 
     # Sorties.
+
+    def _build_sortie_view(self) -> None:
+        """The Sortie folder and tab, and ``/sortie`` in the scene."""
+        self.sortie = SortiePanel(
+            self.server,
+            self.results.sortie_tab,
+            self.client,
+            self.controls,
+            self._sortie_shown,
+            self._open_drop,
+            self.plan_panel.set_status,
+        )
+        self.sortie_plans: dict[str, schemas.Plan] = {}
+        """The shown sortie's drops' plans, by id."""
+        self.sortie_view = SortieView(self.server, self.labels)
+        self.sortie.show_box.on_update(
+            lambda _: self.sortie_view.set_visible(self.sortie.show_box.value)
+        )
+        self.sortie.frame_button.on_click(lambda _: self.sortie_view.frame())
 
     def _sortie_shown(self, sortie: schemas.Sortie, plans: dict[str, schemas.Plan]) -> None:
         """On the sortie's worker: the site becomes the sortie's (its frame, wind and
