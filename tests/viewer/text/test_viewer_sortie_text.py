@@ -3,9 +3,9 @@ gives them, a drop that was not planned with its reason."""
 
 from __future__ import annotations
 
-import schemas
 from made_up_sorties import make_sortie
 
+import schemas
 from viewer.text import sortie as words
 
 
