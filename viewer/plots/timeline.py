@@ -1,11 +1,11 @@
-"""A sortie's timeline as one uPlot chart: a row per vehicle, its time in transit, in the
-drops and refilling.
+"""A sortie's timeline as one uPlot chart: per vehicle a stepped line at its activity
+(at base, refill, transit, drop), in its route's colour, and the releases as points.
 
-Vehicle k's row is drawn at height k + 1. Each (vehicle, activity) pair is one series,
-defined (at its row) at the ends of that vehicle's intervals of that activity and empty
-(None, a gap uPlot does not bridge) between them; the x column holds every interval's ends
-and midpoints, so an interval of one activity never joins the next of the same one.
-Releases are points on the row. From the sortie's events (docs/sorties.md, "Timeline").
+Vehicle k's band holds four levels, ``4 k + (0 at base, 1 refill, 2 transit, 3 drop)``,
+named on the y axis. The line steps at each event (docs/sorties.md, "Timeline"): the x
+column holds every event's time and the same less :data:`STEP_S`, so the steps are
+upright and every value is a number (viser sends typed arrays, in which uPlot sees no
+gaps: a series cannot be left out between two intervals, so each vehicle is one line).
 """
 
 from __future__ import annotations
@@ -26,10 +26,11 @@ ACTIVITIES: dict[str, tuple[str, str]] = {
     "at_base": ("refill", "refilled"),
 }
 """An event that opens an interval: the activity, and the event that closes it."""
-WIDTHS = {"transit": 2.0, "drop": 9.0, "refill": 5.0}
-DASHES = {"transit": (4.0, 3.0)}
-"""Transit thin and dashed, a drop thick, a refill between: one colour per vehicle, as
-its route in the scene."""
+LEVELS = {"at base": 0, "refill": 1, "transit": 2, "drop": 3}
+BAND = 4
+STEP_S = 1e-3
+RELEASE_COLOR = "#2ca02c"
+"""Green, as the release in the plan's charts."""
 
 
 @dataclass(frozen=True)
@@ -57,10 +58,6 @@ def intervals(sortie: schemas.Sortie) -> list[Interval]:
     return found
 
 
-def _hex(color: tuple[int, int, int]) -> str:
-    return "#{:02x}{:02x}{:02x}".format(*color)
-
-
 def releases(sortie: schemas.Sortie) -> list[tuple[float, int]]:
     """(t_s, vehicle row) of every release."""
     names = [v.name for v in sortie.request.vehicles]
@@ -72,68 +69,72 @@ def releases(sortie: schemas.Sortie) -> list[tuple[float, int]]:
     ]
 
 
-def _activity_series(
-    t: np.ndarray, spans: list[Interval], row: int, name: str
-) -> list[tuple[np.ndarray, uplot.Series]]:
-    found = []
-    for activity, width in WIDTHS.items():
-        mine = [i for i in spans if i.vehicle == row and i.activity == activity]
-        if not mine:
-            continue
-        inside = np.zeros(len(t), dtype=bool)
-        for i in mine:
-            inside |= (t >= i.start_s - 1e-9) & (t <= i.end_s + 1e-9)
-        line = uplot.Series(
-            label=f"{name} {activity}",
-            stroke=_hex(vehicle_color(row)),
-            width=width,
-            points={"show": False},
-        )
-        if activity in DASHES:
-            line["dash"] = DASHES[activity]
-        found.append((np.where(inside, row + 1.0, np.nan), line))
-    return found
+def level_at(spans: list[Interval], row: int, t: np.ndarray) -> np.ndarray:
+    """Vehicle ``row``'s level at times ``t``: its activity's, at base outside them (an
+    interval holds its start, not its end)."""
+    level = np.full(len(t), float(LEVELS["at base"]))
+    for span in spans:
+        if span.vehicle == row:
+            inside = (t >= span.start_s) & (t < span.end_s)
+            level[inside] = LEVELS[span.activity]
+    return BAND * row + level
+
+
+def _hex(color: tuple[int, int, int]) -> str:
+    return "#{:02x}{:02x}{:02x}".format(*color)
 
 
 def timeline_chart(sortie: schemas.Sortie) -> Chart:
-    """The chart: t (s) across, a row per vehicle (one point at 0 s when nothing flew)."""
+    """The chart: t (s) across, a stepped line per vehicle, the releases as points."""
     spans = intervals(sortie)
     released = releases(sortie)
-    ends = {t for i in spans for t in (i.start_s, i.end_s, (i.start_s + i.end_s) / 2)}
-    t = np.array(sorted(ends | {when for when, _ in released}) or [0.0])
+    events = {t for i in spans for t in (i.start_s, i.end_s)} | {w for w, _ in released}
+    # Just before each event the level it leaves, at the event the one it enters.
+    t = np.array(sorted(events | {e - STEP_S for e in events} | {0.0}))
     data: list[np.ndarray] = [t]
     series: list[uplot.Series] = [uplot.Series(label="t (s)")]
     names = [v.name for v in sortie.request.vehicles]
     for row, name in enumerate(names):
-        for column, line in _activity_series(t, spans, row, name):
-            data.append(column)
-            series.append(line)
+        data.append(level_at(spans, row, t))
+        series.append(
+            uplot.Series(
+                label=name, stroke=_hex(vehicle_color(row)), width=3.0, points={"show": False}
+            )
+        )
     if released:
         column = np.full(len(t), np.nan)
         for when, row in released:
-            column[np.searchsorted(t, when)] = row + 1.0
+            column[np.searchsorted(t, when)] = BAND * row + LEVELS["drop"]
         data.append(column)
         series.append(
             uplot.Series(
                 label="release",
-                stroke="#2ca02c",
-                width=0.0,
-                points={"show": True, "size": 9.0, "space": 0.0, "fill": "#2ca02c"},
+                stroke="rgba(0,0,0,0)",
+                points={
+                    "show": True,
+                    "size": 9.0,
+                    "space": 0.0,
+                    "stroke": RELEASE_COLOR,
+                    "fill": RELEASE_COLOR,
+                },
             )
         )
-    title = "Timeline: rows " + ", ".join(f"{k + 1} {n}" for k, n in enumerate(names))
-    return Chart("timeline", title, tuple(data), tuple(series), "vehicle")
+    title = "Timeline: each vehicle at base, refilling, in transit or dropping"
+    return Chart("timeline", title, tuple(data), tuple(series), "activity")
 
 
-def timeline_axes() -> tuple[uplot.Axis, ...]:
-    """Time across in seconds; the rows' numbers up (the title names them)."""
+def timeline_axes(sortie: schemas.Sortie) -> tuple[uplot.Axis, ...]:
+    """Time across in seconds; up, each vehicle's four levels by name."""
+    names = [v.name for v in sortie.request.vehicles]
+    splits = [float(BAND * row + level) for row in range(len(names)) for level in LEVELS.values()]
+    values = [f"{name} {what}" if what == "drop" else what for name in names for what in LEVELS]
     return (
         uplot.Axis(label="t (s)"),
-        uplot.Axis(label="vehicle", incrs=(1.0,)),
+        uplot.Axis(splits=tuple(splits), values=tuple(values), size=95.0),
     )
 
 
 def timeline_scales(sortie: schemas.Sortie) -> dict[str, uplot.Scale]:
-    """The rows with half a row above and below."""
-    count = len(sortie.request.vehicles)
-    return {"x": uplot.Scale(time=False), "y": uplot.Scale(auto=False, range=(0.5, count + 0.5))}
+    """Every vehicle's band, with half a level above and below."""
+    top = BAND * len(sortie.request.vehicles) - 1
+    return {"x": uplot.Scale(time=False), "y": uplot.Scale(auto=False, range=(-0.5, top + 0.5))}

@@ -206,7 +206,7 @@ class SortiePanel:
                 title=chart.title,
                 legend={"live": False},
                 scales=timeline_scales(sortie),
-                axes=timeline_axes(),
+                axes=timeline_axes(sortie),
                 aspect=1.4,
             )
 

@@ -72,6 +72,7 @@ def sortie_rows(sortie: schemas.Sortie) -> list[tuple[str, str]]:
                 f"{timeline.manoeuvre_s:.0f} s, refill {timeline.refill_s:.0f} s",
             )
         )
+    rows.append(("Id", sortie.id or "(none)"))
     return rows
 
 

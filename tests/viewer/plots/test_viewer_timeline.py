@@ -1,34 +1,36 @@
-"""viewer.plots.timeline: a row per vehicle, its transit, drops and refills where the
-sortie's events put them, and the releases as points."""
+"""viewer.plots.timeline: per vehicle a stepped line at its activity where the sortie's
+events put it, the time drawn adding up to the timeline's figures, the releases as points."""
 
 from __future__ import annotations
 
 import numpy as np
 from made_up_sorties import make_sortie
 
-from viewer.plots.timeline import intervals, timeline_chart
+from viewer.plots.timeline import BAND, LEVELS, intervals, timeline_axes, timeline_chart
 
 
 def columns(chart) -> dict[str, np.ndarray]:
     return {s["label"]: np.asarray(d, float) for s, d in zip(chart.series, chart.data, strict=True)}
 
 
-def test_each_interval_is_drawn_on_its_row_and_broken_between_intervals():
+def test_each_vehicle_s_line_is_at_its_activity_between_its_events():
     sortie, _ = make_sortie()
-    chart = timeline_chart(sortie)
-    data = columns(chart)
+    data = columns(timeline_chart(sortie))
     t = data["t (s)"]
     assert (np.diff(t) > 0).all()
+    # Every value is a number: uPlot bridges what it cannot draw.
+    assert np.isfinite(data["alpha"]).all() and np.isfinite(data["bravo"]).all()
+    (alpha, bravo) = sortie.timeline
     spans = intervals(sortie)
     assert {(s.vehicle, s.activity) for s in spans} == {(0, "transit"), (0, "drop"), (0, "refill")}
     for span in spans:
-        column = data[f"alpha {span.activity}"]
-        inside = (t >= span.start_s) & (t <= span.end_s)
-        assert (column[inside] == 1.0).all(), span
-    # Two transits of one trip (out, home) are not joined across the drop between them.
-    transit = data["alpha transit"]
-    assert np.isnan(transit[(t > 30.0) & (t < 38.0)]).all()
-    assert chart.title == "Timeline: rows 1 alpha, 2 bravo"
+        inside = (t >= span.start_s) & (t < span.end_s)
+        assert inside.any()
+        assert (data["alpha"][inside] == LEVELS[span.activity]).all(), span
+    # Bravo flies nothing (its only drop was not planned): at base in its own band.
+    assert (data["bravo"] == BAND + LEVELS["at base"]).all()
+    # Home after its last trip, alpha is at base again.
+    assert data["alpha"][t >= alpha.end_s][-1] == LEVELS["at base"]
 
 
 def test_the_drawn_time_adds_up_to_the_timeline_s_figures():
@@ -44,8 +46,17 @@ def test_the_drawn_time_adds_up_to_the_timeline_s_figures():
         assert drawn == figure, activity
 
 
-def test_the_releases_are_points_at_their_times():
+def test_the_releases_are_points_at_their_times_on_the_drop_level():
     sortie, _ = make_sortie()
     data = columns(timeline_chart(sortie))
-    released = data["t (s)"][~np.isnan(data["release"])]
-    assert released.tolist() == [34.0, 147.0]
+    shown = ~np.isnan(data["release"])
+    assert data["t (s)"][shown].tolist() == [34.0, 147.0]
+    assert (data["release"][shown] == LEVELS["drop"]).all()
+
+
+def test_the_y_axis_names_each_vehicle_s_levels():
+    sortie, _ = make_sortie()
+    _, y = timeline_axes(sortie)
+    assert y["splits"] == tuple(float(v) for v in range(2 * BAND))
+    assert y["values"][:4] == ("at base", "refill", "transit", "alpha drop")
+    assert y["values"][7] == "bravo drop"
