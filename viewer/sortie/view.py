@@ -20,6 +20,9 @@ from viewer.views.labels import LabelBoard
 ROOT = "/sortie"
 GROUND_COLOR = (196, 186, 160)
 """The ground under the sortie: the site's terrain colour, so the line reads on it."""
+MARKER_RADIUS_M = 1.2
+"""A drop's marker: seen from the whole sortie's camera, small beside the plan of one drop
+(whose target it marks) when that drop is opened."""
 LIFT_M = 0.3
 """Lines and markers stand this far above the terrain so the ground does not hide them."""
 
@@ -80,14 +83,14 @@ class SortieView:
             name = f"{ROOT}/drops/drop{drop.index}"
             self._scene.add_icosphere(
                 f"{name}/marker",
-                radius=2.0 if drop.planned else 2.6,
+                radius=MARKER_RADIUS_M if drop.planned else 1.4 * MARKER_RADIUS_M,
                 color=drop.color,
                 position=tuple(drop.position_m + lift),
             )
             self._board.add(
                 f"{name}/label",
                 drop.label,
-                drop.position_m + lift + np.array([0.0, 0.0, 2.5]),
+                drop.position_m + lift + np.array([0.0, 0.0, 2.0 * MARKER_RADIUS_M]),
                 "sortie_drop" if drop.planned else "sortie_unplanned",
             )
 

@@ -87,6 +87,10 @@ GLOSSARY: dict[str, str] = {
         "<= theta_nd), for comparison"
     ),
     "CI": "CI: confidence interval; 95 % CI: the range that holds the true value 95 times in 100",
+    "rate": (
+        "rate (m/h): the fire line a sortie covers per hour, covered_m / duration_s x 3600, "
+        "duration_s from the first take-off to the last vehicle home"
+    ),
 }
 """Symbol -> one sentence with its unit. Keep docs/glossary.md in step (a test checks)."""
 
@@ -95,7 +99,7 @@ _PATTERN = re.compile(r"(?<![\w/(])(" + "|".join(re.escape(s) for s in _SYMBOLS)
 """A symbol standing alone (``v_nd`` but not ``v_nd_mps``); the longest first."""
 _WORDS = frozenset(
     {"miss", "release speed", "abort gate", "verdict", "stuck payload", "failsafe"}
-    | {"conventional drop"}
+    | {"conventional drop", "rate"}
 )
 """Entries that are plain words: explained on the summary's own labels, not wherever the
 word appears in a sentence."""

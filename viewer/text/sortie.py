@@ -10,7 +10,7 @@ from __future__ import annotations
 import html
 
 import schemas
-from viewer.text.glossary import explained
+from viewer.text.glossary import abbr, explained
 
 STATUS_WORDS = {
     "complete": "every drop planned",
@@ -76,6 +76,11 @@ def sortie_rows(sortie: schemas.Sortie) -> list[tuple[str, str]]:
     return rows
 
 
+def _label(what: str) -> str:
+    """A row's label; the rate's carries its hover text."""
+    return abbr("rate", what) if what == "Rate" else html.escape(what)
+
+
 def _color(drop: schemas.SortieDrop) -> str:
     return "inherit" if drop.status == "optimal" else "#c01010"
 
@@ -83,7 +88,7 @@ def _color(drop: schemas.SortieDrop) -> str:
 def sortie_html(sortie: schemas.Sortie) -> str:
     """The summary table, then the drops; a drop not planned in red with its reason."""
     table = "".join(
-        f'<tr><td style="padding-right:0.6em;vertical-align:top"><b>{html.escape(what)}</b></td>'
+        f'<tr><td style="padding-right:0.6em;vertical-align:top"><b>{_label(what)}</b></td>'
         f"<td>{explained(value)}</td></tr>"
         for what, value in sortie_rows(sortie)
     )
