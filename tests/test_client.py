@@ -319,3 +319,55 @@ def test_a_problem_says_each_refused_field_once():
         ),
     )
     assert str(invalid).splitlines()[1:] == ["  a: too big", "  b: bad"]
+
+
+def sortie_job_answer(done: int) -> httpx.Response:
+    body = {
+        "id": "s1",
+        "state": "running",
+        "created_at": "2026-12-24T07:00:00Z",
+        "location": "/v1/sorties/s1",
+        "drops_total": 3,
+        "drops_done": done,
+    }
+    return httpx.Response(202, json=body, headers={"Location": "/v1/sorties/s1"})
+
+
+def test_a_sortie_is_submitted_then_polled_until_it_is_planned() -> None:
+    from schemas import Sortie, SortieJob, SortieRequest
+    from schemas._sortie import EXAMPLE
+
+    planned = {
+        "id": "s1",
+        "status": "failed",
+        "request": EXAMPLE,
+        "origin": {"lat_deg": 50.0755, "lon_deg": 14.4378},
+        "line_length_m": 300.0,
+        "spacing_m": 100.0,
+        "drops": [],
+        "timeline": [],
+        "covered_m": 0.0,
+        "duration_s": 0.0,
+        "rate_m_per_h": 0.0,
+        "exposure_s": 0.0,
+        "limits": {
+            "limiting": "transit",
+            "transit_s": 0.0,
+            "refill_s": 0.0,
+            "manoeuvre_s": 0.0,
+            "words": "none flown",
+        },
+    }
+    request = SortieRequest.model_validate(EXAMPLE)
+    (kind, job), asked = scripted(
+        lambda c: c.submit_sortie(request, deadline_s=8), lambda: [sortie_job_answer(0)]
+    )
+    assert kind == "answer" and isinstance(job, SortieJob) and job.drops_total == 3
+    assert asked == [("POST", "http://firedrop.test/v1/sorties?deadline_s=8")]
+    (kind, running), _ = scripted(lambda c: c.poll_sortie("s1"), lambda: [sortie_job_answer(1)])
+    assert isinstance(running, SortieJob) and running.drops_done == 1
+    (kind, sortie), asked = scripted(
+        lambda c: c.poll_sortie("s1"), lambda: [httpx.Response(200, json=planned)]
+    )
+    assert isinstance(sortie, Sortie) and sortie.id == "s1"
+    assert asked == [("GET", "http://firedrop.test/v1/sorties/s1")]
