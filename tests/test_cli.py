@@ -97,8 +97,9 @@ def test_plan_writes_one_plan_per_file(tmp_path):
         assert plan["request"]["payload"]["release"]["model"] == model
         assert plan["verification"]["miss_distance_m"] < 0.5
         check, release = plan["verification"], plan["release"]
-        # No verdict yet: the planner of this branch judges none, and says so first.
-        assert line.startswith(f"{scenarios / name}: no verdict, optimal, heading 0.0 deg, ")
+        # The plan's own verdict first.
+        word = "GO" if plan["verdict"]["go"] else "NO-GO"
+        assert line.startswith(f"{scenarios / name}: {word}, optimal, heading 0.0 deg, ")
         assert f"release at {release['time_s']:.2f} s" in line
         assert f"miss {check['miss_distance_m']:.2f} m" in line
         assert f"clearance {check['min_clearance_m']:.2f} m" in line
@@ -464,7 +465,9 @@ def test_every_example_file_the_readme_and_help_name_ships_and_validates():
     for name in sorted(named):
         path = REPO / name
         assert path.is_file(), f"{name} is named but not shipped"
-        schemas.PlanRequest.model_validate(json.loads(path.read_text()))
+        # A sortie's file is a sortie request; every other example a plan request.
+        model = schemas.SortieRequest if "sortie" in path.name else schemas.PlanRequest
+        model.model_validate(json.loads(path.read_text()))
 
 
 def test_the_readme_shows_the_scenario_file_it_posts():
