@@ -109,18 +109,7 @@ def create_app(
         app.state.jobs.start()  # Takes up unfinished jobs once the workers are ready.
         app.state.sorties = SortieBoard(app.state.jobs, plan_store, settings.job_lease_s)
         app.state.sorties.start()  # Takes up the sorties nobody tends.
-        try:
-            stored = str(plan_store.count())
-        except StoreError as exc:
-            stored = f"unknown: {exc}"
-        log.info(
-            "plan store %s (%s plans, %s); %d solver workers, queue limit %d",
-            describe_store(settings),
-            stored,
-            plan_store.health(),
-            settings.worker_count,
-            settings.queue_capacity,
-        )
+        _log_started(plan_store, settings)
         try:
             yield
         finally:
@@ -152,6 +141,22 @@ def create_app(
 
     _add_middleware(app, settings, metrics, bind_host, warnings)
     return app
+
+
+def _log_started(plan_store: PlanStore, settings: Settings) -> None:
+    """One line: the store, its plans and health, the workers and the queue's limit."""
+    try:
+        stored = str(plan_store.count())
+    except StoreError as exc:
+        stored = f"unknown: {exc}"
+    log.info(
+        "plan store %s (%s plans, %s); %d solver workers, queue limit %d",
+        describe_store(settings),
+        stored,
+        plan_store.health(),
+        settings.worker_count,
+        settings.queue_capacity,
+    )
 
 
 def _cap_connections(connections: Connections, settings: Settings) -> None:
