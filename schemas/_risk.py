@@ -5,7 +5,7 @@ The uncertainty fields mirror ``planner.risk.Uncertainty`` one for one (names
 and defaults; tests/schemas hold them to it). Every spread is one sigma.
 """
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, WithJsonSchema, field_validator
 from pydantic_core import PydanticCustomError
@@ -310,7 +310,7 @@ class ReplanningFigures(Output):
 class ModelFormFlight(Output):
     """The plan's nominal controls flown without uncertainty in the truth model."""
 
-    release_trigger: Literal["time", "predicted_impact"] = Field(
+    release_trigger: ReleaseTrigger = Field(
         description="What fired the release: the clock (open loop) or the predicted impact"
     )
     miss_m: float = Field(
