@@ -10,6 +10,7 @@ import argparse
 import importlib.util
 import json
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -110,7 +111,8 @@ def _add_plan(sub: Any) -> None:
         "  firedrop plan examples/scenario.json --out-dir plans/\n"
         "  firedrop plan examples/scenario.json examples/pump-slope.json --details "
         "--out-dir plans/\n"
-        "  firedrop plan examples/failsafe.json --server http://127.0.0.1:8000 --deadline 20\n",
+        "  firedrop plan examples/failsafe.json --server http://127.0.0.1:8000 --deadline 20\n"
+        "  firedrop plan REQ.json --dem site.tif --vertical-datum egm96\n",
         _run_plan,
     )
     plan.add_argument("files", nargs="+", type=Path, metavar="FILE")
@@ -126,6 +128,19 @@ def _add_plan(sub: Any) -> None:
     plan.add_argument("--deadline", type=float, default=10.0, help="seconds per plan")
     plan.add_argument(
         "--details", action="store_true", help="with --out-dir: each plan's full summary too"
+    )
+    plan.add_argument(
+        "--dem",
+        type=Path,
+        metavar="FILE.tif",
+        help="plan over this GeoTIFF DEM instead of the plane (locally; the request needs its "
+        "target's lat_deg and lon_deg)",
+    )
+    plan.add_argument(
+        "--vertical-datum",
+        choices=("ellipsoid", "egm96", "egm2008"),
+        help="with --dem: its heights' datum when the file does not say (SRTM: egm96, "
+        "Copernicus GLO-30: egm2008)",
     )
 
 
@@ -482,16 +497,47 @@ def _run_plan(args: argparse.Namespace) -> int:
         except ValueError as exc:  # a FIREDROP_* setting the planner reads
             print(f"firedrop: {exc}", file=sys.stderr)
             return 2
+        dems = _local_dem(args)
+        if dems is None:
+            return 2
         outputs = []
         for path, request in requests:
+            if dems:
+                request = _on_dem(request, next(iter(dems)))
             try:
-                result = planner.plan(request, max_wall_s=args.deadline)
+                result = planner.plan(request, max_wall_s=args.deadline, dems=dems)
             except ScenarioError as exc:
                 print(f"firedrop: {path}: {exc}", file=sys.stderr)
                 return 2
             outputs.append((path, finish(result.to_dict())))
 
     return _report(outputs, args.out_dir, args.details)
+
+
+def _local_dem(args: argparse.Namespace) -> dict[str, Any] | None:
+    """``--dem``'s DEM by its id (the file's stem, made a valid id), {} without one, None
+    (said on stderr) when it does not read."""
+    if args.dem is None:
+        return {}
+    if args.server:
+        print("firedrop: --dem plans locally: upload the DEM to a service", file=sys.stderr)
+        return None
+    from planner import DemError, read_dem
+
+    try:
+        dem = read_dem(args.dem, vertical_datum=args.vertical_datum)
+    except (DemError, OSError) as exc:
+        print(f"firedrop: {args.dem}: {exc}", file=sys.stderr)
+        return None
+    dem_id = re.sub(r"[^A-Za-z0-9_-]", "_", args.dem.stem)[:64] or "dem"
+    return {dem_id: dem}
+
+
+def _on_dem(request: Any, dem_id: str) -> Any:
+    """``request`` with its ground the DEM ``dem_id`` (``environment.terrain.dem_id``)."""
+    terrain = request.environment.terrain.model_copy(update={"dem_id": dem_id})
+    environment = request.environment.model_copy(update={"terrain": terrain})
+    return request.model_copy(update={"environment": environment})
 
 
 def _report(outputs: list[tuple[Path, dict]], out_dir: Path | None, details: bool) -> int:

@@ -37,6 +37,7 @@ from planner.compiled.problems import ProblemCache
 from planner.compiled.solvers import CompiledProblem
 from planner.library.dives import library_from_env
 from planner.library.start import LibrarySearch, start_variant
+from planner.model.environment import unit_vector
 from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, ReplanInputs, Scenario, validated
@@ -56,6 +57,8 @@ from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.sweep import Solved, Sources
+from planner.terrain.errors import SiteError
+from planner.terrain.site import site_of
 
 __all__ = ["ACCEPTED", "Planner"]
 
@@ -180,8 +183,7 @@ class Planner:
             When the request is malformed or the physics rules it out before solving.
         """
         started = time.perf_counter()
-        scenario = _scenario(request)
-        _require_dem(scenario, dems or {})
+        scenario = _on_site(_scenario(request), dems or {})
         if scenario.safety.max_ground_contact_probability is not None:
             result = self._risk_bounded(scenario, started, max_wall_s)
         else:
@@ -332,16 +334,34 @@ def _scenario(request: PlanInput) -> Scenario:
     return Scenario.from_dict(request)
 
 
-def _require_dem(scenario: Scenario, dems: Mapping[str, Dem]) -> None:
-    """Refuse a request naming a DEM the caller did not hand over."""
+def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
+    """The scenario on the DEM it names (``scenario.site``), or as it is on the plane.
+
+    Raises
+    ------
+    ScenarioError
+        When the request names a DEM the caller did not hand over, or one that does not
+        cover its target or its manoeuvre.
+    """
     dem_id = scenario.environment.terrain.dem_id
-    if dem_id is not None and dem_id not in dems:
+    if dem_id is None or scenario.site is not None:
+        return scenario
+    if dem_id not in dems:
         raise ScenarioError(
             "environment.terrain.dem_id",
             f"names the DEM {dem_id}, which the planner was not given: read its file "
             "(planner.terrain.dem.read_dem) and pass it in dems under that id",
             dem_id,
         )
+    try:
+        site = site_of(scenario, dems[dem_id])
+        # The raw ground along a fixed heading is read once, here: a DEM short of the
+        # manoeuvre is refused before any solve.
+        if scenario.constraints.heading_deg is not None:
+            site.line(unit_vector(scenario.constraints.heading_deg), scenario.start.distance_m)
+    except SiteError as exc:
+        raise ScenarioError(exc.loc, exc.message, exc.value, exc.limit) from None
+    return replace(scenario, site=site)
 
 
 def _replan_inputs(request: ReplanInput) -> ReplanInputs:

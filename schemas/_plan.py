@@ -85,6 +85,37 @@ class Footprint(Output):
     parcels_m: list[Vec3] = Field(description="Landing points of the released parcels, in order")
 
 
+class PlaneStrike(Output):
+    """A stretch along the heading where a plan on the plane would be in the DEM's ground."""
+
+    from_m: float = Field(description="Where it starts: p_x along the heading, target at 0")
+    to_m: float = Field(description="Where it ends: p_x along the heading, target at 0")
+    worst_m: float = Field(description="p_x of its deepest point")
+    depth_m: float = Field(description="How far the ground rises above plane + h_min there")
+
+
+class SiteReport(Output):
+    """The DEM a plan flew over (``environment.terrain.dem_id``) and the plane against it."""
+
+    dem_id: str = Field(description="The DEM the plan's ground is")
+    vertical_datum: str = Field(
+        description="The DEM's heights' datum: ellipsoid, egm96 or egm2008; every height in "
+        "the plan stays relative to the target's ground"
+    )
+    target_ground_m: float = Field(description="The target's ground in that datum (bilinear)")
+    ground_samples: int = Field(
+        description="Coefficients of the solver's ground profile along the heading (eq. 18)"
+    )
+    plane_would_hit: bool = Field(
+        description="Whether a plan keeping min_clearance_m above the request's terrain plane "
+        "along this heading would meet the DEM"
+    )
+    plane_check: str = Field(description="That check in words")
+    plane_strikes: list[PlaneStrike] = Field(
+        description="Where along the heading a plan on the plane would be in the ground"
+    )
+
+
 class ReleaseFailure(Output):
     """The same controls flown with the payload stuck (full mass), then full thrust level."""
 
@@ -297,6 +328,9 @@ class Plan(Output):
     )
     exposure: Exposure | None = Field(
         None, description="The trajectory against request.fire_zone (every optimal plan)"
+    )
+    site: SiteReport | None = Field(
+        None, description="Over a DEM: its datum and the terrain plane checked against it"
     )
     conventional: ConventionalPlan | None = Field(
         None, description="The conventional drop of the same scenario (request.conventional)"

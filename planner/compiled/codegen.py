@@ -45,6 +45,7 @@ MATHS_MODULES = (
     "model/release/bucket.py",
     "model/ballistics.py",
     "model/constants.py",
+    "terrain/spline.py",
 )
 """What the NLP is made of, under planner/ (with CasADi's version and the compiler flags,
 the cache key)."""

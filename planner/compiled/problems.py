@@ -162,10 +162,10 @@ class ProblemCache:
     def search_solvers(self, scenario: Scenario) -> list[SolverKey]:
         """The (shape, sweep, variant) solvers a heading search of ``scenario`` uses: the
         sweep's warm continuation and the requested heading-free second opinion."""
-        return [
-            (shape_for(scenario, sweep_nodes(scenario.nodes), False), True, "warm"),
-            (shape_for(scenario, scenario.nodes, True), False, "opinion"),
-        ]
+        sweep = (shape_for(scenario, sweep_nodes(scenario.nodes), False), True, "warm")
+        if scenario.site is not None:  # over a DEM the basins are refined at fixed headings
+            return [sweep, (shape_for(scenario, scenario.nodes, False), False, None)]
+        return [sweep, (shape_for(scenario, scenario.nodes, True), False, "opinion")]
 
     def prepare(self, solvers: list[SolverKey]) -> float:
         """Build these solvers now (their problems too); the seconds it took, which a search

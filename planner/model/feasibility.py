@@ -86,12 +86,6 @@ UNFLOWN_SITE_FIELDS = (
         "a target height taken from a DEM (alt_m null)",
         "give the height of the target's ground",
     ),
-    (
-        "environment.terrain.dem_id",
-        "terrain from a stored DEM",
-        "remove dem_id to plan over the plane (grade_percent, uphill_bearing_deg); "
-        "planner.terrain.plane checks that plane against the DEM",
-    ),
 )
 """Request fields the schema takes and the planner does not fly yet: a plan that ignored
 them would be a plan for another site, so it is refused instead."""
@@ -105,7 +99,6 @@ def _check_site_fields(scenario: Scenario) -> None:
         "start.position": start.position is not None,
         "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
         "target.alt_m": target is not None and target.alt_m is None,
-        "environment.terrain.dem_id": env.terrain.dem_id is not None,
     }
     for loc, what, hint in UNFLOWN_SITE_FIELDS:
         if given[loc]:

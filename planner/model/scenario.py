@@ -199,6 +199,10 @@ class Scenario:
     within_envelope: bool = False
     """The conventional drop's OCP (``ProblemShape.envelope``): the planner's own flag,
     not a request field (:meth:`to_request` leaves it out)."""
+    site: Any = field(default=None, compare=False, repr=False)
+    """The ground of ``environment.terrain.dem_id``, a ``planner.terrain.site.Site`` the
+    planner attaches from the DEM its caller handed it (None: the plane). Not a request
+    field (:meth:`to_request` leaves it out)."""
 
     @property
     def loaded_mass_kg(self) -> float:
@@ -247,7 +251,8 @@ class Scenario:
     def to_request(self) -> dict[str, Any]:
         """The request of this scenario with every default filled in, as JSON
         (``schemas.PlanRequest`` dumped): what a plan carries."""
-        out = _as_dict(self)
+        out = _as_dict(replace(self, site=None))
+        out.pop("site")  # the DEM's ground: the request names it by environment.terrain.dem_id
         out.pop("within_envelope")  # the planner's own flag (the conventional drop's OCP)
         sector = out["constraints"]["heading_sector_deg"]
         if sector is not None:

@@ -25,6 +25,11 @@ within v_nd of eq. 4 at every node) and ``keep_out`` (the nodes from the
 release on outside the fire zone's plume cylinder, ``zone_radius`` and
 ``plume_height``). Without them the NLP is the one before them.
 
+``terrain_samples`` (fixed heading only) puts a DEM's ground along the heading in
+p, a cubic spline h(p_x) of that many coefficients
+(:func:`planner.terrain.spline.profile_function`): eq. 18 and the terminal rows
+then keep clear of h(p_x) instead of the plane. Without it the NLP is the plane's.
+
 Every scenario value (vehicle, payload, wind, terrain, start, weights,
 clearance, heading, the release model's own) is a parameter: a problem is
 built once per :class:`ProblemShape` and then serves any scenario of that
@@ -57,6 +62,7 @@ class ProblemShape:
     failsafe: bool = False  # the stuck-payload branch (docs/design.md)
     envelope: bool = False  # the conventional drop: inside the safe envelope of eqs. 3-5
     keep_out: bool = False  # the release and recovery nodes outside the plume cylinder
+    terrain_samples: int = 0  # a DEM's ground profile h(p_x) of this many coefficients; 0: the plane
 
     @property
     def key(self) -> str:
@@ -65,6 +71,7 @@ class ProblemShape:
         flags = "_failsafe" if self.failsafe else ""
         flags += "_envelope" if self.envelope else ""
         flags += "_keepout" if self.keep_out else ""
+        flags += f"_dem{self.terrain_samples}" if self.terrain_samples else ""
         return (
             f"drop_{self.release_model}_{self.approach}_{self.release}_{self.recovery}"
             f"_{heading}{flags}"

@@ -18,6 +18,7 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 
 from planner.ocp.layout import ProblemShape
+from planner.terrain.spline import ProfileParameters
 
 T = TypeVar("T")
 
@@ -81,12 +82,16 @@ class OcpParameters(Generic[T]):
     """The drag model: 0 eq. 13 per axis, 1 eq. 2's vector form k |v - w| (v - w)."""
     release: Mapping[str, T] = field(default_factory=dict)
     """The release model's own parameters by name, in its ``parameters`` order."""
+    terrain: ProfileParameters[T] | None = None
+    """A DEM's ground along the fixed heading (``ProblemShape.terrain_samples``), last in
+    p: its origin, step and coefficients; None on the plane."""
 
     @staticmethod
     def names(shape: ProblemShape) -> tuple[str, ...]:
         """The names of p's entries for ``shape``, in order: the base ones, the release
         model's own."""
-        return BASE_PARAMETERS + shape.release_class.parameters
+        terrain = tuple(f"terrain_{i}" for i in range(_terrain_size(shape)))
+        return BASE_PARAMETERS + shape.release_class.parameters + terrain
 
     @classmethod
     def symbols(cls, p: Any, shape: ProblemShape) -> OcpParameters[Any]:
@@ -94,7 +99,11 @@ class OcpParameters(Generic[T]):
         base = {name: p[i] for i, name in enumerate(BASE_PARAMETERS)}
         own = shape.release_class.parameters
         release = {name: p[len(BASE_PARAMETERS) + i] for i, name in enumerate(own)}
-        return cls(**base, release=release)
+        terrain = None
+        if shape.terrain_samples:
+            start = len(BASE_PARAMETERS) + len(own)
+            terrain = ProfileParameters.symbols(p[start:], shape.terrain_samples)
+        return cls(**base, release=release, terrain=terrain)
 
     def pack(self, shape: ProblemShape) -> np.ndarray:
         """The vector p of ``shape`` (the release model's parameters must be its own)."""
@@ -105,7 +114,15 @@ class OcpParameters(Generic[T]):
                 f"{shape.release_model} model's {sorted(own)}"
             )
         base = [float(getattr(self, name)) for name in BASE_PARAMETERS]
-        return np.array(base + [float(self.release[name]) for name in own])  # type: ignore[arg-type]
+        p = np.array(base + [float(self.release[name]) for name in own])  # type: ignore[arg-type]
+        if not shape.terrain_samples:
+            return p
+        if self.terrain is None or self.terrain.samples != shape.terrain_samples:
+            raise KeyError(
+                f"a problem of shape {shape.key} needs a ground profile of "
+                f"{shape.terrain_samples} samples"
+            )
+        return np.concatenate((p, self.terrain.pack()))
 
     def named(self) -> dict[str, T]:
         """Every value by its name in p, flat (the release model's among them)."""
@@ -120,5 +137,11 @@ class OcpParameters(Generic[T]):
         )
 
 
-BASE_PARAMETERS = tuple(f.name for f in fields(OcpParameters) if f.name != "release")
+BASE_PARAMETERS = tuple(
+    f.name for f in fields(OcpParameters) if f.name not in ("release", "terrain")
+)
 """The names of the parameters every problem has, in the order of p."""
+
+
+def _terrain_size(shape: ProblemShape) -> int:
+    return ProfileParameters.size(shape.terrain_samples) if shape.terrain_samples else 0

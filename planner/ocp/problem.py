@@ -67,6 +67,8 @@ KEEP_OUT_OFFSET = 5.0
 asks for 99.3 % of the plume height (the step is conservative by 1.25 m outward)."""
 TERMINAL_RISE_EPS = 1e-3
 """The smooth max(x_T . r, 0) of the terminal row's terrain rise."""
+GROUND_SLOPE_HALF_M = 0.5
+"""m: the half-width of the central difference that gives a DEM profile's slope."""
 KEEP_OUT_ABS_EPS_M2 = 1e-4
 """m^2: |p_x| is taken as sqrt(p_x^2 + eps), smooth through the target's vertical."""
 
@@ -236,9 +238,10 @@ class DropProblem:
                 )
             )
             self._interval_groups.append("failsafe_dynamics")
-        rise, h_min = self.vehicle.plane.rise, self.par.h_min
-        clearance = [x[2] - x[0] * rise - h_min for x in nodes[1:]]
-        _, vx, _, vz, theta = nodes[-1]
+        h_min = self.par.h_min
+        clearance = [x[2] - self.ground(x[0]) - h_min for x in nodes[1:]]
+        px, vx, _, vz, theta = nodes[-1]
+        rise = self.ground_rise(px)
         weight = self.vehicle.m_loaded * GRAVITY_MPS2
         terminal = [vz - vx * rise, self.vehicle.thrust_max(nodes[-1]) * ca.cos(theta) - weight]
         return dynamics, clearance + terminal
@@ -295,7 +298,9 @@ class DropProblem:
         landing points of parcels released at its two ends; the release model says
         how much is left at each node.
         """
-        shape, par, rise = self.shape, self.par, self.vehicle.plane.rise
+        # Over a DEM the parcels land on the tangent of its profile at the target (the
+        # report measures them on the raster itself).
+        shape, par, rise = self.shape, self.par, self.ground_rise(0.0)
         start, m_p = shape.release_node, par.m_pyld
         variables = {name: self.blocks[name] for name in self.release.node_variables}
 
@@ -321,11 +326,30 @@ class DropProblem:
         two are the same (uphill h' >= 0 gives v_z >= 0, downhill v_z >= 0 gives h' >= 0),
         and two rows that coincide on level ground would make the active set degenerate
         (the re-plan's Newton steps could not solve it). The max is smooth (within 5e-4 of
-        x_T . r where the heading runs along the contour)."""
-        rise, h_min = self.vehicle.plane.rise, self.par.h_min
-        _, vx, _, vz, _ = self.X[-1]
+        x_T . r where the heading runs along the contour).
+
+        Over a DEM the plane's ``p_x (x_T . r)`` is its profile h(p_x) and x_T . r its
+        slope under the last node (:meth:`ground`, :meth:`ground_rise`)."""
+        h_min = self.par.h_min
+        px, vx, _, vz, _ = self.X[-1]
+        rise = self.ground_rise(px)
         uphill = 0.5 * (rise + ca.sqrt(rise * rise + TERMINAL_RISE_EPS**2))
-        return [x[2] - x[0] * rise - h_min for x in self.X] + [vz - vx * uphill]
+        return [x[2] - self.ground(x[0]) - h_min for x in self.X] + [vz - vx * uphill]
+
+    def ground(self, px: Any) -> Any:
+        """The terrain's height under p_x in plane T: the plane's ``p_x (x_T . r)`` of eq. 18,
+        or a DEM's profile h(p_x) (``ProblemShape.terrain_samples``)."""
+        if self.par.terrain is None:
+            return px * self.vehicle.plane.rise
+        return self.par.terrain.height_m(px)
+
+    def ground_rise(self, px: Any) -> Any:
+        """dh/dp_x under p_x: the plane's x_T . r, or the DEM profile's slope (a central
+        difference over :data:`GROUND_SLOPE_HALF_M` either side, smooth like the spline)."""
+        if self.par.terrain is None:
+            return self.vehicle.plane.rise
+        half = GROUND_SLOPE_HALF_M
+        return (self.ground(px + half) - self.ground(px - half)) / (2.0 * half)
 
     def envelope_rows(self) -> list:
         """The conventional drop's speed bound at every node: v_x^2 + v_z^2 <= v_nd^2, as
@@ -356,12 +380,12 @@ class DropProblem:
         if not self.shape.keep_out:
             return []
         radius, height = self.par.zone_radius, self.par.plume_height
-        rise, s = self.vehicle.plane.rise, KEEP_OUT_EDGE_M
+        s = KEEP_OUT_EDGE_M
         rows = []
         for x in self.X[self.shape.release_node :]:
             distance = ca.sqrt(x[0] * x[0] + KEEP_OUT_ABS_EPS_M2)
             step = 1.0 / (1.0 + ca.exp(-(distance - radius - KEEP_OUT_OFFSET * s) / s))
-            rows.append((x[2] - x[0] * rise - height) / height + step)
+            rows.append((x[2] - self.ground(x[0]) - height) / height + step)
         return rows
 
     def heading_rows(self) -> list:

@@ -8,6 +8,7 @@ from planner.model.release import release_intervals
 from planner.model.scenario import Nodes, Scenario
 from planner.ocp.layout import ProblemShape
 from planner.ocp.parameters import OcpParameters
+from planner.terrain.site import PROFILE_SAMPLES
 
 
 def sweep_nodes(nodes: Nodes) -> Nodes:
@@ -24,7 +25,8 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
     """The problem shape of ``scenario`` on mesh ``nodes``: with the stuck-payload branch
     when its safety asks for it (``safety.failsafe = "stuck_payload"``), the envelope
     bounds of eqs. 3-5 for the conventional drop (``scenario.within_envelope``) and the
-    plume keep-out when the fire zone asks for it (``fire_zone.keep_out``)."""
+    plume keep-out when the fire zone asks for it (``fire_zone.keep_out``); over a DEM
+    (``scenario.site``) a fixed heading's problem carries the ground's profile."""
     release = scenario.payload.release
     return ProblemShape(
         release_model=release.model,
@@ -35,6 +37,7 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
         failsafe=scenario.safety.stuck_payload,
         envelope=scenario.within_envelope,
         keep_out=scenario.fire_zone.keep_out,
+        terrain_samples=0 if scenario.site is None or heading_free else PROFILE_SAMPLES,
     )
 
 
@@ -46,7 +49,8 @@ def scenario_values(
 ) -> OcpParameters[float]:
     """The parameters of the compiled problem for one scenario (:class:`OcpParameters`):
     at the fixed heading ``heading_xy``, or for a free heading in ``window_deg``, from the
-    scenario's start or from a measured ``start_state``."""
+    scenario's start or from a measured ``start_state``; over a DEM a fixed heading's
+    ground profile (:meth:`planner.terrain.site.Site.profile`)."""
     v, p, s = scenario.vehicle, scenario.payload, scenario.start
     we, wn = wind_velocity(scenario.environment.wind)
     ge, gn = terrain_gradient(scenario.environment.terrain)
@@ -86,6 +90,9 @@ def scenario_values(
         pitch_rate_max=v.max_pitch_rate_rad_s,
         drag_vector=1.0 if v.drag_model == "vector" else 0.0,
         release=p.release.parameter_values(),
+        terrain=None
+        if scenario.site is None or heading_xy is None
+        else scenario.site.profile(heading_xy, s.distance_m),
     )
     return values if start_state is None else values.with_start(start_state)
 

@@ -61,7 +61,7 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
     each of ``nodes``: level, at the usable in-plane thrust, payload aboard (the plan's
     drag law)."""
     v = plan.scenario.vehicle
-    rise = plan.plane.rise
+    ground = plan.ground
     mass = v.mass_kg + plan.scenario.payload.mass_kg
     zero = np.zeros(len(nodes))
 
@@ -82,14 +82,14 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
         )
 
     x = list(plan.states[nodes].T.copy())
-    lowest = x[2] - x[0] * rise
+    lowest = x[2] - ground.height_m(x[0])
     flying = np.ones(len(nodes), dtype=bool)
     for _ in range(int(round(LIMIT_S / STEP_S))):
         x = rk4_step(derivative, x, STEP_S)
-        height = x[2] - x[0] * rise
+        height = x[2] - ground.height_m(x[0])
         lowest = np.where(flying, np.minimum(lowest, height), lowest)
         # Recovered: no longer sinking, and the clearance no longer shrinking (a slope).
-        flying &= ~((x[3] >= 0.0) & (x[3] - x[1] * rise >= 0.0))
+        flying &= ~((x[3] >= 0.0) & (x[3] - x[1] * ground.slope(x[0]) >= 0.0))
         if not flying.any():
             break
     return lowest
@@ -109,7 +109,7 @@ def abort_gate(plan: Manoeuvre) -> AbortGate | None:
     return AbortGate(
         node=k,
         time_s=float(plan.node_times[k]),
-        height_m=float(pz - px * plan.plane.rise),
+        height_m=float(pz - plan.ground.height_m(px)),
         px_pz=(float(px), float(pz)),
         pull_out_clearance_m=float(lowest[k]),
     )

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.ballistics import landing_along_plane
 from planner.report.manoeuvre import Manoeuvre
 
 
@@ -30,12 +29,14 @@ class Footprint:
 
 
 def planned_footprint(plan: Manoeuvre) -> Footprint:
-    rise = plan.plane.rise
+    """The planned parcels' landings on the plan's ground (the plane, or where each arc
+    meets the DEM's raster along the heading)."""
+    ground = plan.ground
     k0, n_rel = plan.release_node, plan.shape.release
 
     def lands(k: int) -> float:
         px, vx, pz, vz, _ = plan.states[k]
-        return float(landing_along_plane(px, vx, pz, vz, rise))
+        return float(ground.landing_px(px, vx, pz, vz))
 
     aim = plan.scenario.payload.release.aim
     if n_rel == 0:
@@ -47,7 +48,8 @@ def planned_footprint(plan: Manoeuvre) -> Footprint:
     total = sum(masses)
     weights = np.array(masses) / total if total > 0 else np.full(n_rel, 1.0 / n_rel)
     centroid = float(np.dot(weights, parcels))
-    stretch = math.sqrt(1.0 + rise * rise)  # distances along the terrain plane
+    # Distances along the ground: the plane's stretch, or the DEM's at the centroid.
+    stretch = math.sqrt(1.0 + float(ground.slope(centroid)) ** 2)
     spread = float(math.sqrt(np.dot(weights, (np.array(parcels) - centroid) ** 2))) * stretch
     return Footprint(
         aim, parcels, masses, ends[0], ends[-1], centroid, spread, abs(ends[-1] - ends[0]) * stretch
@@ -55,6 +57,6 @@ def planned_footprint(plan: Manoeuvre) -> Footprint:
 
 
 def on_terrain(plan: Manoeuvre, px: float) -> list[float]:
-    """ENU point of the terrain plane at p_x along the run."""
+    """ENU point of the ground (the terrain plane, or the DEM's raster) at p_x along the run."""
     e, n = plan.heading_xy
-    return [px * e, px * n, px * plan.plane.rise]
+    return [px * e, px * n, float(plan.ground.exact_m(px))]

@@ -7,7 +7,7 @@ so that verification, sampling and the result never index into it again.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from planner.model.environment import (
 )
 from planner.model.scenario import Scenario
 from planner.ocp.layout import ProblemShape, RawSolution
+from planner.terrain.site import Ground, PlaneLine, ground_line
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,9 @@ class Manoeuvre:
     usable_thrust: float = float("nan")
     """f_th bar as the plan was solved with (N): a risk-bounded round's reduced one stays
     the plan's when the manoeuvre is reported with the request's scenario."""
+    ground: Ground = field(default_factory=lambda: PlaneLine(0.0))
+    """The ground under plane T (:func:`planner.terrain.site.ground_line`): the terrain
+    plane, or the DEM's raster along the heading."""
 
     @classmethod
     def from_solution(
@@ -134,6 +138,7 @@ class Manoeuvre:
             fall_time=float(parts["t_ff"][0]),
             cost=cost,
             usable_thrust=v.usable_thrust_n,
+            ground=ground_line(scenario, heading_xy, plane.rise),
         )
         return replace(nominal, failsafe=_branch(nominal, parts)) if shape.failsafe else nominal
 

@@ -18,6 +18,7 @@ from planner.report.conventional import conventional_dict, exposure_ratio
 from planner.report.exposure import exposure
 from planner.report.footprint import Footprint, on_terrain
 from planner.report.manoeuvre import Manoeuvre
+from planner.report.site import site_dict
 from planner.report.trajectory import DEFAULT_DT_S, peak_horizontal_speed, sample
 from planner.report.verify import Verification
 
@@ -116,6 +117,9 @@ class PlanResult:
         if self.risk is not None:
             out["risk"] = self.risk
         out.update(self._exposure_dict(out["trajectory"], dt_s))
+        site = site_dict(plan)
+        if site is not None:
+            out["site"] = site
         return _finite(out)
 
     def _omitted(self) -> list[Omitted]:
@@ -195,11 +199,13 @@ def _release_dict(plan: Manoeuvre, scenario: Scenario) -> dict[str, Any]:
     rel_vel = plan.velocity_enu(x_rel[1], x_rel[3])
     gradient = terrain_gradient(scenario.environment.terrain)
     _, fall_time = landing_point(rel_pos, rel_vel, gradient)
+    if scenario.site is not None:  # the arc meets the DEM at the target, after t_ff of G
+        fall_time = plan.fall_time
     return {
         "time_s": plan.release_time,
         "position_m": [float(v) for v in rel_pos],
         "velocity_mps": [float(v) for v in rel_vel],
-        "height_above_terrain_m": float(x_rel[2] - x_rel[0] * plan.plane.rise),
+        "height_above_terrain_m": float(x_rel[2] - plan.ground.exact_m(x_rel[0])),
         "horizontal_distance_m": float(abs(x_rel[0])),
         "fall_time_s": float(fall_time),
         "end_time_s": plan.release_end_time,

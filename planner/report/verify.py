@@ -30,7 +30,6 @@ import numpy as np
 
 from planner.compiled.flights import SAMPLES_PER_INTERVAL, Flights, flight_inputs
 from planner.model.airframe import FlownVehicle, TruthModel
-from planner.model.ballistics import landing_along_plane
 from planner.model.constants import GRAVITY_MPS2
 from planner.model.scenario import Scenario
 from planner.report.manoeuvre import Manoeuvre
@@ -144,11 +143,11 @@ def safe_from(flight: Flight, plan: Manoeuvre) -> int:
     :mod:`planner.risk.recovery`): climbing, its clearance not shrinking, above the
     terrain, and at a pitch at which the levelling thrust holds its weight; the last
     sample if it never is."""
-    x, rise = flight.states, plan.plane.rise
+    x, ground = flight.states, plan.ground
     mass = plan.scenario.vehicle.mass_kg + flight.payload
     held = levelling_thrust_n(plan.scenario) * np.cos(x[:, 4]) >= mass * GRAVITY_MPS2
-    climbing = (x[:, 3] >= 0.0) & (x[:, 3] - x[:, 1] * rise >= 0.0) & held
-    above = x[:, 2] - x[:, 0] * rise > 0.0
+    climbing = (x[:, 3] >= 0.0) & (x[:, 3] - x[:, 1] * ground.slope(x[:, 0]) >= 0.0) & held
+    above = x[:, 2] - ground.height_m(x[:, 0]) > 0.0
     after = flight.times >= plan.final_time - 1e-9
     found = np.nonzero(after & climbing & above)[0]
     return int(found[0]) if found.size else len(flight.times) - 1
@@ -157,11 +156,13 @@ def safe_from(flight: Flight, plan: Manoeuvre) -> int:
 def verify(plan: Manoeuvre, flights: Flights, model: TruthModel | None = None) -> Verification:
     """Re-fly ``plan`` in the truth model ``model`` (default: the scenario's) and report the
     figures of :class:`Verification`; the clearance includes the pull-out after t_f until
-    the vehicle is safe (:func:`safe_from`)."""
-    rise = plan.plane.rise
+    the vehicle is safe (:func:`safe_from`). Over a DEM the clearance is against the raw
+    raster at every 1 ms sample (bilinear, :meth:`planner.terrain.site.DemLine.exact_m`) and
+    the parcels land where their arcs meet it."""
+    ground = plan.ground
     whole = fly(plan, flights, payload_stuck=False, model=model)
     end = safe_from(whole, plan) + 1
-    clearance = whole.states[:end, 2] - whole.states[:end, 0] * rise
+    clearance = whole.states[:end, 2] - ground.exact_m(whole.states[:end, 0])
     i_min = int(np.argmin(clearance))
     flight = _until(whole, SAMPLES_PER_INTERVAL * plan.intervals + 1)
     speed = np.hypot(flight.states[:, 1], flight.states[:, 3])
@@ -173,25 +174,25 @@ def verify(plan: Manoeuvre, flights: Flights, model: TruthModel | None = None) -
     # Landing of the parcel released at t_rel, and of the fluid as it leaves.
     k0 = plan.release_node * SAMPLES_PER_INTERVAL
     px, vx, pz, vz, _ = flight.states[k0]
-    first = float(landing_along_plane(px, vx, pz, vz, rise))
+    first = float(ground.landing_px(px, vx, pz, vz))
     if plan.shape.release == 0:
         centroid = first
     else:
         lost = -np.diff(whole.payload)
         mid = 0.5 * (whole.states[1:] + whole.states[:-1])
-        lands = np.array([landing_along_plane(m[0], m[1], m[2], m[3], rise) for m in mid[lost > 0]])
+        m = mid[lost > 0]
+        lands = ground.landing_px(m[:, 0], m[:, 1], m[:, 2], m[:, 3])
         centroid = float(np.dot(lost[lost > 0], lands) / lost[lost > 0].sum())
     aimed = centroid if plan.scenario.payload.release.aim == "centroid" else first
-    stretch = math.sqrt(1.0 + rise * rise)  # distances along the terrain plane
 
     # A failsafe plan's stuck payload flies the branch planned for it.
     failure = _release_failure(plan.failsafe or plan, flights, model)
     return Verification(
         integrator=flights.description,
         impact_px=aimed,
-        miss_distance_m=abs(aimed) * stretch,
+        miss_distance_m=ground.distance_m(aimed),
         centroid_px=centroid,
-        centroid_miss_m=abs(centroid) * stretch,
+        centroid_miss_m=ground.distance_m(centroid),
         min_clearance_m=float(clearance[i_min]),
         min_clearance_px_pz=(float(whole.states[i_min, 0]), float(whole.states[i_min, 2])),
         min_clearance_time_s=float(whole.times[i_min]),
@@ -208,9 +209,8 @@ def _release_failure(
     """The ``failure_*`` figures of :class:`Verification`: ``stuck_plan``'s controls flown
     with the payload aboard to the end, then level at full thrust until the fall stops
     (climbing above the terrain after the plan) or the vehicle hits the terrain."""
-    rise = stuck_plan.plane.rise
     stuck = fly(stuck_plan, flights, payload_stuck=True, model=model)
-    s_clear = stuck.states[:, 2] - stuck.states[:, 0] * rise
+    s_clear = stuck.states[:, 2] - stuck_plan.ground.exact_m(stuck.states[:, 0])
     end = safe_from(stuck, stuck_plan) + 1
     below = np.nonzero(s_clear[:end] < 0.0)[0]
     impact = impact_time = impact_speed = None

@@ -6,7 +6,10 @@ each local minimum within a margin of the best is refined with the heading
 free (:mod:`planner.search.basin`), best first, while time is left. With a
 library of solved dives (:mod:`planner.library.start`), a free heading
 around the whole circle first refines the basins its near neighbours name, and
-sweeps only when the library has no answer.
+sweeps only when the library has no answer. Over a DEM (``scenario.site``) the
+library does not apply and each basin is refined at its sweep heading, whose
+ground profile the problem carries: a corridor over a ridge costs what flying
+over it costs, and a heading with no plan is no candidate.
 """
 
 from __future__ import annotations
@@ -87,7 +90,7 @@ class HeadingSearch:
             return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
         circular = sector is None
-        if circular and self.start is not None:
+        if circular and self.start is not None and scenario.site is None:
             deadline += self._prepare(self.start.solvers(scenario))
             found = self.start.search(scenario, figures, deadline)
             if found:
@@ -118,7 +121,14 @@ class HeadingSearch:
                 time.perf_counter() > deadline or cost is None or cost > best_cost + margin
             ):
                 break
-            attempts.append(
-                self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
-            )
+            attempts.append(self._refine(scenario, headings, sweep, source, i, figures, deadline))
         return attempts
+
+    def _refine(self, scenario, headings, sweep, source, i, figures, deadline) -> Attempt:
+        """A basin's refinement: with the heading free (:mod:`planner.search.basin`) on the
+        plane; over a DEM, whose ground depends on the heading, the requested mesh at the
+        sweep's heading, from its solution (each corridor costs what its ground costs)."""
+        if scenario.site is None:
+            return self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
+        heading = unit_vector(headings[i])
+        return solve_fixed(self._problems, scenario, heading, figures, start=sweep[i])

@@ -1,0 +1,234 @@
+"""Plans over a DEM: eq. 18 against the real ground, the payload's landing on it, the plane's
+check, the same DEM in two CRSs, and a real SRTM sample.
+
+The ridge plan is flown again here by SciPy's ``solve_ivp`` on the paper's equations
+(eq. 2's drag, eq. 6's pitch loop, the mass step of eq. 8), the plan's controls held over
+each interval, and its clearance checked against the raw raster (bilinear, every 1 ms):
+an integrator and a ground of the test's own, not the verifier's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from dem_files import LAT0, LON0, SRTM_ZION, UTM, cliff, ridge, site_tiff, valley
+from scipy.integrate import solve_ivp
+
+from planner import Planner, ScenarioError
+from planner.model.constants import GRAVITY_MPS2
+from planner.terrain.dem import read_dem
+from planner.terrain.surface import surface_about
+
+TARGET = {"lat_deg": LAT0, "lon_deg": LON0}
+NORTHBOUND = {
+    "payload": {"mass_kg": 0.85},
+    "target": TARGET,
+    "constraints": {"heading_deg": 0.0},
+    "risk": {"samples": 0},
+    "conventional": {"enabled": False},
+}
+H_MIN = 3.0
+REFLIGHT_TOLERANCE_M = 0.03
+"""The plan's RK4 steps of up to 0.1 s against solve_ivp's 1 ms: centimetres."""
+
+
+def _dem(site, crs=UTM, step_m=2.5):
+    return read_dem(site_tiff(site, crs, half_m=250.0, step_m=step_m), vertical_datum="egm96")
+
+
+def _on(request: dict, dem_id: str) -> dict:
+    return {**request, "environment": {"terrain": {"dem_id": dem_id}}}
+
+
+@pytest.fixture(scope="module")
+def planner() -> Planner:
+    return Planner(helper=False, library=False)
+
+
+@pytest.fixture(scope="module")
+def ridge_dem():
+    return _dem(ridge)
+
+
+@pytest.fixture(scope="module")
+def ridge_plan(planner, ridge_dem):
+    return planner.plan(_on(NORTHBOUND, "ridge"), max_wall_s=30.0, dems={"ridge": ridge_dem})
+
+
+def _reflown(plan: dict, request: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(times, states) of the plan's controls flown by solve_ivp at 1 ms (eqs. 2, 6, 8)."""
+    vehicle = request["vehicle"]
+    k, k_theta = vehicle["drag_k_kg_per_m"], vehicle["pitch_gain_per_s"]
+    m_uav, m_p = vehicle["mass_kg"], request["payload"]["mass_kg"]
+    t_rel = plan["release"]["time_s"]
+    w = np.array(plan["solution"]["w"])
+    n = plan["solution"]["approach"] + plan["solution"]["release"] + plan["solution"]["recovery"]
+    X = w[: 5 * (n + 1)].reshape(n + 1, 5)
+    U = w[5 * (n + 1) : 5 * (n + 1) + 2 * n].reshape(n, 2)
+    stage_ends = [s["end_s"] for s in plan["stages"]]
+    counts = [s["intervals"] for s in plan["stages"]]
+    starts = [0.0] + stage_ends[:-1]
+    node_times = np.concatenate(
+        [np.linspace(t0, t1, c + 1)[:-1] for t0, t1, c in zip(starts, stage_ends, counts)]
+        + [[stage_ends[-1]]]
+    )
+    thrust_max = vehicle["max_thrust_n"] * vehicle["usable_thrust_fraction"]
+
+    def rhs(t, x, theta_ref, thrust, mass):
+        _, vx, _, vz, theta = x
+        speed = math.sqrt(vx * vx + vz * vz + 1e-4)
+        ax = (thrust * math.sin(theta) - k * speed * vx) / mass
+        az = (thrust * math.cos(theta) - k * speed * vz) / mass - GRAVITY_MPS2
+        return [vx, ax, vz, az, k_theta * (theta_ref - theta)]
+
+    x = X[0].copy()
+    times, states = [np.zeros(1)], [x[None, :]]
+    for j in range(n):
+        t0, t1 = node_times[j], node_times[j + 1]
+        mass = m_uav + (m_p if t0 < t_rel - 1e-9 else 0.0)
+        grid = np.arange(t0, t1, 1e-3)[1:]
+        out = solve_ivp(
+            rhs,
+            (t0, t1),
+            x,
+            args=(U[j, 0], U[j, 1] * thrust_max, mass),
+            t_eval=np.append(grid, t1),
+            rtol=1e-9,
+            atol=1e-9,
+            max_step=1e-3,
+        )
+        x = out.y[:, -1]
+        times.append(out.t)
+        states.append(out.y.T)
+    return np.concatenate(times), np.vstack(states)
+
+
+def _reflown_clearance(plan: dict, dem, target=(LAT0, LON0)) -> tuple[np.ndarray, np.ndarray]:
+    """(p_x, clearance) of the plan re-flown at 1 ms over the raw raster (bilinear)."""
+    times, states = _reflown(plan, plan["request"])
+    assert times[-1] == pytest.approx(plan["stages"][-1]["end_s"])
+    psi = math.radians(plan["heading_deg"])
+    px = states[:, 0]
+    ground = surface_about(dem, *target).height_m(px * math.sin(psi), px * math.cos(psi))
+    return px, states[:, 2] - ground
+
+
+def _landing_miss(plan: dict, dem, target=(LAT0, LON0)) -> float:
+    """From the target to where the payload, released from the re-flown state at t_rel,
+    meets the raw raster (ideal ballistics, 0.1 ms steps)."""
+    times, states = _reflown(plan, plan["request"])
+    px, vx, pz, vz, _ = states[int(np.argmin(np.abs(times - plan["release"]["time_s"])))]
+    t = np.arange(0.0, 10.0, 1e-4)
+    x, z = px + vx * t, pz + vz * t - 0.5 * GRAVITY_MPS2 * t * t
+    psi = math.radians(plan["heading_deg"])
+    ground = surface_about(dem, *target).height_m(x * math.sin(psi), x * math.cos(psi))
+    i = int(np.argmax(z - ground <= 0.0))
+    return math.hypot(x[i], ground[i])
+
+
+def test_a_ridge_across_the_approach_is_cleared_at_every_millisecond(ridge_plan, ridge_dem):
+    plan = ridge_plan.to_dict()
+    assert plan["status"] == "optimal"
+    px, clearance = _reflown_clearance(plan, ridge_dem)
+    assert clearance.min() >= H_MIN - REFLIGHT_TOLERANCE_M
+    states = np.column_stack([px, clearance])
+    # The ridge binds: the pass over it is within the dilation's metre (on a flank of
+    # slope up to 1) of the bound (planner.terrain.site.DILATION_M).
+    over_ridge = np.abs(states[:, 0] + 22.0) < 10.0
+    assert clearance[over_ridge].min() < H_MIN + 1.0
+
+
+def test_the_payload_lands_on_the_target_on_the_dem_surface(ridge_plan, ridge_dem):
+    plan = ridge_plan.to_dict()
+    assert plan["verification"]["miss_distance_m"] < 0.3
+    assert _landing_miss(plan, ridge_dem) < 0.3
+    impact = plan["verification"]["impact_m"]
+    assert math.hypot(impact[0], impact[1]) < 0.3 and abs(impact[2]) < 0.3
+
+
+def test_the_plan_says_the_same_plan_on_the_plane_would_hit_the_ridge(
+    planner, ridge_plan, ridge_dem
+):
+    site = ridge_plan.to_dict()["site"]
+    assert site["plane_would_hit"] and site["vertical_datum"] == "egm96"
+    assert site["target_ground_m"] == pytest.approx(300.0 + ridge(0.0, 0.0), abs=0.05)
+    worst = site["plane_strikes"][0]
+    assert -30.0 < worst["worst_m"] < -15.0 and worst["depth_m"] > 5.0
+    assert "would hit the DEM" in site["plane_check"]
+    # And the plane's own plan does: flown as planned, it is in the ridge.
+    flat = planner.plan(NORTHBOUND, max_wall_s=30.0)
+    states = flat.manoeuvre.states
+    surface = surface_about(ridge_dem, LAT0, LON0)
+    assert (states[:, 2] - surface.height_m(0.0 * states[:, 0], states[:, 0])).min() < 0.0
+    assert flat.to_dict().get("site") is None
+
+
+def test_the_same_dem_in_utm_and_in_wgs84_gives_the_same_plan(planner):
+    # 1 m pixels: at 2.5 m the two rasters' bilinear crests differ by 0.6 m themselves.
+    plans = [
+        planner.plan(_on(NORTHBOUND, "ridge"), max_wall_s=30.0, dems={"ridge": _dem(ridge, crs, 1.0)})
+        for crs in (UTM, "EPSG:4326")
+    ]
+    assert all(p.status == "optimal" for p in plans)
+    a, b = (p.manoeuvre.states for p in plans)
+    assert np.hypot(a[:, 0] - b[:, 0], a[:, 2] - b[:, 2]).max() < 0.5
+
+
+@pytest.mark.parametrize(
+    "site,heading",
+    [(valley, 90.0), (cliff, 0.0)],
+    ids=["valley-across", "cliff-behind-the-target"],
+)
+def test_a_valley_and_a_cliff_behind_the_target(planner, site, heading):
+    dem = _dem(site)
+    request = _on({**NORTHBOUND, "constraints": {"heading_deg": heading}}, "site")
+    result = planner.plan(request, max_wall_s=30.0, dems={"site": dem})
+    plan = result.to_dict()
+    assert plan["status"] == "optimal"
+    assert _reflown_clearance(plan, dem)[1].min() >= H_MIN - REFLIGHT_TOLERANCE_M
+    assert _landing_miss(plan, dem) < 0.3
+
+
+def test_a_free_heading_over_a_ridge_costs_what_crossing_it_costs(planner, ridge_dem, ridge_plan):
+    free = {**NORTHBOUND, "constraints": {}}
+    result = planner.plan(_on(free, "ridge"), max_wall_s=60.0, dems={"ridge": ridge_dem})
+    assert result.status == "optimal"
+    flat = planner.plan(NORTHBOUND, max_wall_s=30.0)
+    # Crossing the ridge costs more than the plane's run, and the search found a heading at
+    # least as good as the crossing.
+    assert ridge_plan.manoeuvre.cost > flat.manoeuvre.cost + 0.1
+    assert result.manoeuvre.cost <= ridge_plan.manoeuvre.cost + 1e-6
+    clearance = _reflown_clearance(result.to_dict(), ridge_dem)[1]
+    assert clearance.min() >= H_MIN - REFLIGHT_TOLERANCE_M
+
+
+def test_a_dem_plan_needs_the_target_and_a_dem_that_covers_the_manoeuvre(planner):
+    small = read_dem(site_tiff(ridge, UTM, half_m=40.0), vertical_datum="egm96")
+    with pytest.raises(ScenarioError) as caught:
+        planner.plan(_on(NORTHBOUND, "small"), dems={"small": small})
+    assert caught.value.loc == "environment.terrain.dem_id"
+    assert "no height along the approach" in caught.value.message
+    no_target = {k: v for k, v in NORTHBOUND.items() if k != "target"}
+    with pytest.raises(ScenarioError) as caught:
+        planner.plan(_on(no_target, "small"), dems={"small": small})
+    assert caught.value.loc == "target"
+
+
+def test_a_plan_on_the_real_srtm_sample(planner):
+    dem = read_dem(SRTM_ZION, vertical_datum="egm96")
+    request = {
+        **NORTHBOUND,
+        "target": {"lat_deg": 37.30, "lon_deg": -113.05},
+        "start": {"altitude_m": 40.0},
+        "constraints": {},
+        "environment": {"terrain": {"dem_id": "zion"}},
+    }
+    result = planner.plan(request, max_wall_s=60.0, dems={"zion": dem})
+    plan = result.to_dict()
+    assert plan["status"] == "optimal", plan["reason"]
+    clearance = _reflown_clearance(plan, dem, (37.30, -113.05))[1]
+    assert clearance.min() >= H_MIN - REFLIGHT_TOLERANCE_M
+    assert _landing_miss(plan, dem, (37.30, -113.05)) < 0.3
+    assert plan["site"]["vertical_datum"] == "egm96"
