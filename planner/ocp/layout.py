@@ -62,7 +62,9 @@ class ProblemShape:
     failsafe: bool = False  # the stuck-payload branch (docs/design.md)
     envelope: bool = False  # the conventional drop: inside the safe envelope of eqs. 3-5
     keep_out: bool = False  # the release and recovery nodes outside the plume cylinder
-    terrain_samples: int = 0  # a DEM's ground profile h(p_x) of this many coefficients; 0: the plane
+    terrain_samples: int = (
+        0  # a DEM's ground profile h(p_x) of this many coefficients; 0: the plane
+    )
 
     @property
     def key(self) -> str:

@@ -114,7 +114,8 @@ class OcpParameters(Generic[T]):
                 f"{shape.release_model} model's {sorted(own)}"
             )
         base = [float(getattr(self, name)) for name in BASE_PARAMETERS]
-        p = np.array(base + [float(self.release[name]) for name in own])  # type: ignore[arg-type]
+        own_values = [float(self.release[name]) for name in own]  # type: ignore[arg-type]
+        p: np.ndarray = np.array(base + own_values)
         if not shape.terrain_samples:
             return p
         if self.terrain is None or self.terrain.samples != shape.terrain_samples:

@@ -25,7 +25,12 @@ def site_dict(plan: Manoeuvre) -> dict[str, Any] | None:
         "plane_would_hit": not check.clear,
         "plane_check": check.describe(),
         "plane_strikes": [
-            {"from_m": s.px_from_m, "to_m": s.px_to_m, "worst_m": s.worst_px_m, "depth_m": s.depth_m}
+            {
+                "from_m": s.px_from_m,
+                "to_m": s.px_to_m,
+                "worst_m": s.worst_px_m,
+                "depth_m": s.depth_m,
+            }
             for s in check.strikes
         ],
     }

@@ -9,9 +9,10 @@ raster about the target (:class:`~planner.terrain.surface.Surface`) and gives:
   coefficients (one compiled problem serves every site and heading). Each sample is
   the highest raw ground within :data:`DILATION_M` either side (a dilation), and the
   samples next to where the spline still dips below the raw ground on a 0.25 m mesh
-  are lifted by the dip (a few rounds; what is left then lifts it all): the OCP's h(p_x) is never below the raster along the line, so clearance
-  H of eq. 18 kept at the nodes keeps the real ground clear between them too (the
-  path between two nodes 1-3 m apart sags by centimetres against the dilated crest).
+  are lifted by the dip (a few rounds; what is left then lifts it all): the OCP's
+  h(p_x) is never below the raster along the line, so clearance H of eq. 18 kept at
+  the nodes keeps the real ground clear between them too (the path between two nodes
+  1-3 m apart sags by centimetres against the dilated crest).
 - :meth:`Site.line`: the raw ground along a heading for the verifier and the Monte
   Carlo (:class:`DemLine`): bilinear on the raster at full resolution.
 
@@ -86,7 +87,9 @@ class DemLine:
 
     def slope(self, px: Any) -> np.ndarray:
         """dh/dp_x under p_x (the raster's slope along the heading)."""
-        return np.interp(np.asarray(px, dtype=float), self.px_m, np.gradient(self.ground_m, self.px_m))
+        return np.interp(
+            np.asarray(px, dtype=float), self.px_m, np.gradient(self.ground_m, self.px_m)
+        )
 
     def distance_m(self, px: float) -> float:
         """From the target to the raster's point under p_x (straight, in plane T)."""
@@ -133,7 +136,7 @@ class PlaneLine:
         if np.ndim(px) == 0:
             return float(landing_along_plane(float(px), float(vx), float(pz), float(vz), self.rise))
         rows = zip(*(np.ravel(a) for a in (px, vx, pz, vz)), strict=True)
-        return np.array([float(landing_along_plane(*row, self.rise)) for row in rows])
+        return np.array([float(landing_along_plane(a, b, c, d, self.rise)) for a, b, c, d in rows])
 
     def distance_m(self, px: float) -> float:
         """From the target to the ground's point under p_x, along the plane."""
@@ -176,7 +179,9 @@ class Site:
             self._lines[key] = DemLine(self.surface, heading_xy, px, ground)
         return self._lines[key]
 
-    def profile(self, heading_xy: tuple[float, float], distance_m: float) -> ProfileParameters[float]:
+    def profile(
+        self, heading_xy: tuple[float, float], distance_m: float
+    ) -> ProfileParameters[float]:
         """The OCP's ground along ``heading_xy`` (module docstring): never below the raster."""
         key = (round(heading_xy[0], 12), round(heading_xy[1], 12), distance_m)
         if key not in self._profiles:
@@ -186,12 +191,13 @@ class Site:
     def plane_check(self, heading_xy: tuple[float, float], scenario: Scenario) -> PlaneCheck:
         """plane.py's check: would a plan keeping h_min above the request's plane (level
         with a DEM) meet this DEM along the heading?"""
-        lo, hi = profile_range(scenario.start.distance_m)
+        _, hi = profile_range(scenario.start.distance_m)
         line = self.line(heading_xy, scenario.start.distance_m)
         heading_deg = math.degrees(math.atan2(heading_xy[0], heading_xy[1])) % 360.0
+        plane = scenario.environment.terrain
         return plane_against_dem(
             _OnLine(line),
-            Terrain(scenario.environment.terrain.grade_percent, scenario.environment.terrain.uphill_bearing_deg),
+            Terrain(plane.grade_percent, plane.uphill_bearing_deg),
             heading_deg,
             scenario.constraints.min_clearance_m,
             -scenario.start.distance_m,

@@ -31,7 +31,6 @@ from server.store.dir_lock import DataDirLock
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
-from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 from server.store.sqlite_room import (
     PLAN_BYTES,
     SHORT_DISK_BYTES,
@@ -43,6 +42,7 @@ from server.store.sqlite_room import (
     freed_bytes,
     full_error,
 )
+from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 
 log = logging.getLogger("firedrop.store")
 

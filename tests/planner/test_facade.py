@@ -77,7 +77,7 @@ def test_a_mapping_is_validated_once_on_the_way_in(planner: Planner):
     assert caught.value.loc.startswith("state.")
 
 
-def test_a_request_on_a_dem_needs_the_dem_handed_over_and_is_not_planned_yet(planner: Planner):
+def test_a_request_on_a_dem_needs_the_dem_handed_over_and_the_target(planner: Planner):
     from dem_files import ridge, site_tiff
 
     from planner import read_dem
@@ -89,5 +89,4 @@ def test_a_request_on_a_dem_needs_the_dem_handed_over_and_is_not_planned_yet(pla
     dem = read_dem(site_tiff(ridge), vertical_datum="egm96")
     with pytest.raises(ScenarioError) as caught:
         planner.plan(asked, dems={"ridge": dem})
-    assert caught.value.loc == "environment.terrain.dem_id"
-    assert "is not planned yet" in caught.value.message
+    assert caught.value.loc == "target" and "needs the target" in caught.value.message

@@ -31,7 +31,6 @@ from server.api.deps import (
     SettingsDep,
     StoreDep,
     TerrainStoreDep,
-    Writer,
 )
 from server.api.json_body import StrictJsonRoute
 from server.api.lookup import load_record, store_call

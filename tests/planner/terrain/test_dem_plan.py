@@ -71,7 +71,10 @@ def _reflown(plan: dict, request: dict) -> tuple[np.ndarray, np.ndarray]:
     counts = [s["intervals"] for s in plan["stages"]]
     starts = [0.0] + stage_ends[:-1]
     node_times = np.concatenate(
-        [np.linspace(t0, t1, c + 1)[:-1] for t0, t1, c in zip(starts, stage_ends, counts)]
+        [
+            np.linspace(t0, t1, c + 1)[:-1]
+            for t0, t1, c in zip(starts, stage_ends, counts, strict=True)
+        ]
         + [[stage_ends[-1]]]
     )
     thrust_max = vehicle["max_thrust_n"] * vehicle["usable_thrust_fraction"]
@@ -168,7 +171,9 @@ def test_the_plan_says_the_same_plan_on_the_plane_would_hit_the_ridge(
 def test_the_same_dem_in_utm_and_in_wgs84_gives_the_same_plan(planner):
     # 1 m pixels: at 2.5 m the two rasters' bilinear crests differ by 0.6 m themselves.
     plans = [
-        planner.plan(_on(NORTHBOUND, "ridge"), max_wall_s=30.0, dems={"ridge": _dem(ridge, crs, 1.0)})
+        planner.plan(
+            _on(NORTHBOUND, "ridge"), max_wall_s=30.0, dems={"ridge": _dem(ridge, crs, 1.0)}
+        )
         for crs in (UTM, "EPSG:4326")
     ]
     assert all(p.status == "optimal" for p in plans)

@@ -127,7 +127,6 @@ def test_the_schema_takes_one_start_rule(start, words):
     [
         ({"start": {"bearing_from_target_deg": 90.0}}, "start.bearing_from_target_deg"),
         ({"target": {**TARGET, "alt_m": None}}, "target.alt_m"),
-        ({"environment": {"terrain": {"dem_id": "a1b2"}}}, "environment.terrain.dem_id"),
         (
             {"environment": {"wind": {"speed_mps": 3.0, "profile": {"model": "power_law"}}}},
             "environment.wind.profile",

@@ -198,7 +198,8 @@ def test_a_plan_naming_a_dem_is_checked_before_any_job_is_accepted(site):
     known = _plan(site, {"dem_id": dem_id})
     assert known.status_code == 422 and known.json()["type"].endswith("scenario-rejected")
     error = known.json()["errors"][0]
-    assert error["loc"] == "environment.terrain.dem_id" and "not planned yet" in error["message"]
+    # Known, and handed to the planner: without the request's target it cannot be placed.
+    assert error["loc"] == "target" and "a DEM needs the target" in error["message"]
     both = _plan(site, {"dem_id": dem_id, "grade_percent": 10.0})
     assert both.status_code == 422 and both.json()["errors"][0]["loc"] == "environment.terrain"
     assert "a DEM replaces the plane" in both.json()["errors"][0]["message"]

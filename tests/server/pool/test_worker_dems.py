@@ -1,8 +1,8 @@
 """A worker reads the DEM file handed with its task and gives the planner the DEM by its id.
 
 No pool here: ``run_task`` is what a worker process (and a Ray actor) runs for each
-task, called with a real planner. Until the planner flies DEMs its answer is the
-"not planned yet" refusal, which it gives only once it was handed the DEM.
+task, called with a real planner. The request has no target, so the planner's answer is
+the refusal of a DEM plan without one, which it gives only once it was handed the DEM.
 """
 
 from __future__ import annotations
@@ -26,11 +26,11 @@ def _answer(planner: Planner, terrains: dict) -> tuple:
     return run_task(planner, "t1", "plan", {"request": REQUEST}, 2.0, lambda _: None, terrains)
 
 
-def test_the_handed_dem_reaches_the_planner_which_does_not_fly_it_yet(planner):
+def test_the_handed_dem_reaches_the_planner(planner):
     file = TerrainFile(site_tiff(ridge), "egm96")
     task_id, kind, body, _ = _answer(planner, {"ridge": file})
-    assert (task_id, kind, body["loc"]) == ("t1", "scenario", "environment.terrain.dem_id")
-    assert "is not planned yet" in body["message"]
+    assert (task_id, kind, body["loc"]) == ("t1", "scenario", "target")
+    assert "a DEM needs the target's WGS84 position" in body["message"]
     _, kind, body, _ = _answer(planner, {})
     assert kind == "scenario" and "was not given" in body["message"]
 
