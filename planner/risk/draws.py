@@ -170,7 +170,7 @@ def _nominal_air(plan: Manoeuvre, times: np.ndarray) -> tuple[np.ndarray, np.nda
     x = plan.states
     plane = plan.plane
     airspeed = np.hypot(x[:, 1] - plane.wind_along, x[:, 3] - plane.wind_vertical)
-    height = x[:, 2] - x[:, 0] * plane.rise
+    height = x[:, 2] - plan.ground.height_m(x[:, 0])
     return (
         np.interp(times, plan.node_times, airspeed),
         np.interp(times, plan.node_times, height),

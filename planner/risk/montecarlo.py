@@ -226,7 +226,7 @@ class _Landing:
         payload's crashes."""
         part = flights.take(cols).release
         rise, side = float(grid.plane.rise), grid.side_slope
-        ideal = ideal_landing(part, rise, side)
+        ideal = ideal_landing(part, rise, side, grid.ground)
         along, across = ideal.along, ideal.across
         u = self.uncertainty
         beta = u.payload_ballistic_coefficient_kg_per_m2
@@ -234,7 +234,8 @@ class _Landing:
             p = grid.plane
             planned = np.array([[p.wind_along], [p.wind_across], [p.wind_vertical]])
             wind = self.draws.wind_error + planned
-            dragged = drag_landing(part, wind, beta, u.air_density_kg_per_m3, rise, side)
+            air_density = u.air_density_kg_per_m3
+            dragged = drag_landing(part, wind, beta, air_density, rise, side, grid.ground)
             along, across = dragged.along, dragged.across
         # The centroid's parcels flew ideal; the first parcel's drag offset moves them alike.
         centroid_along = flights.centroid_along[cols] + (along - ideal.along)

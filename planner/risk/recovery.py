@@ -44,7 +44,8 @@ class Tail:
 
 def safe(z: np.ndarray, grid: StepGrid, thrust: float, mass: np.ndarray) -> np.ndarray:
     """(C,) climbing, the clearance not shrinking, and level enough to hold the weight."""
-    rate = z[3] - grid.plane.rise * z[1] - grid.side_slope * z[6]
+    rise = grid.plane.rise if grid.ground is None else grid.ground.slope(z[0])
+    rate = z[3] - rise * z[1] - grid.side_slope * z[6]
     return (z[3] >= 0.0) & (rate >= 0.0) & (thrust * np.cos(z[4]) >= mass * GRAVITY_MPS2)
 
 
@@ -89,5 +90,8 @@ def level_off(
 
 
 def grid_clearance(grid: StepGrid, z: np.ndarray) -> np.ndarray:
-    """Eq. 18 with the terrain extended across the track: h = p_z - rise p_x - side p_y."""
+    """Eq. 18 with the terrain extended across the track: h = p_z - rise p_x - side p_y;
+    over a DEM h = p_z - h(p_x), its raster along the heading."""
+    if grid.ground is not None:
+        return z[2] - grid.ground.height_m(z[0])
     return z[2] - grid.plane.rise * z[0] - grid.side_slope * z[5]

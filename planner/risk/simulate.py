@@ -227,7 +227,7 @@ class Run:
         armed = (cols.trigger == IMPACT) & np.isinf(self.release_time)
         if not armed.any() or t < g.release_time - ARM_S:
             return
-        now = predicted_impact(measured, g.plane.rise, g.side_slope)
+        now = predicted_impact(measured, g.plane.rise, g.side_slope, g.ground)
         crossed = crossing_time(float(g.times[max(k - 1, 0)]), self.prediction, t, now, aim)
         late = t >= g.release_time + WINDOW_S
         fired = armed & (np.isfinite(crossed) | late | (now >= aim))
@@ -267,7 +267,8 @@ class Run:
         if not (lost > 0.0).any():
             return
         mid = 0.5 * (z0[MEASURED_ROWS] + z1[MEASURED_ROWS])
-        landing = ideal_landing(Release(*mid), self.grid.plane.rise, self.grid.side_slope)
+        g = self.grid
+        landing = ideal_landing(Release(*mid), g.plane.rise, g.side_slope, g.ground)
         self.parcels += lost * np.array([np.ones_like(lost), landing.along, landing.across])
 
     def finish(self) -> None:

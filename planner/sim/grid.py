@@ -13,6 +13,7 @@ terrain (:mod:`planner.risk.recovery`), as in :mod:`planner.report.verify`.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +51,7 @@ class StepGrid:
     flown : the truth model the flights fly (:class:`FlownVehicle`).
     plane : wind and terrain along the plan's plane T.
     side_slope : y_T . r, the terrain's rise per metre across the track.
+    ground : a DEM's raster along the heading, or None (the plane).
     release_time : the planned t_rel (s).
     """
 
@@ -66,6 +68,10 @@ class StepGrid:
     side_slope: float
     release_time: float
     flown: FlownVehicle
+    ground: Any = None
+    """Over a DEM the raster along the heading (``planner.terrain.site.DemLine``): the
+    flights' clearance and landings are on it (across the track as on the track); None:
+    the plane of ``plane.rise`` and ``side_slope``."""
 
     @property
     def steps(self) -> int:
@@ -114,6 +120,7 @@ def step_grid(
         side_slope=-gradient[0] * north + gradient[1] * east,
         release_time=plan.release_time,
         flown=FlownVehicle.of(model or plan.scenario.truth_model, vehicle),
+        ground=None if plan.scenario.site is None else plan.ground,
     )
 
 

@@ -15,6 +15,7 @@ against gust time scales of seconds, so the mean-wind error dominates.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,8 +52,15 @@ def fall_time(height_m, closing_mps):
     return (closing_mps + np.sqrt(np.maximum(disc, 0.0))) / GRAVITY_MPS2
 
 
-def ideal_landing(release: Release, rise: float, side: float) -> Landing:
-    """The ideal ballistic landing; ``rise`` = x_T . r, ``side`` = y_T . r (eq. 18)."""
+def ideal_landing(release: Release, rise: float, side: float, ground: Any = None) -> Landing:
+    """The ideal ballistic landing; ``rise`` = x_T . r, ``side`` = y_T . r (eq. 18); over a
+    DEM (``ground``, a ``planner.terrain.site.DemLine``) where the arc in plane T meets the
+    raster along the heading (the ground across the track taken as on it)."""
+    if ground is not None:
+        along = np.asarray(ground.landing_px(release.p_x, release.v_x, release.p_z, release.v_z))
+        speed = np.where(np.abs(release.v_x) > 1e-9, release.v_x, 1e-9)
+        t = (along - release.p_x) / speed
+        return Landing(along, release.p_y + release.v_y * t, t)
     height = release.p_z - rise * release.p_x - side * release.p_y
     closing = release.v_z - rise * release.v_x - side * release.v_y
     t = fall_time(height, closing)
@@ -66,8 +74,16 @@ def drag_landing(
     air_density: float,
     rise: float,
     side: float,
+    ground: Any = None,
 ) -> Landing:
-    """The landing with drag; ``wind`` (3, n) along, across, vertical (m/s)."""
+    """The landing with drag; ``wind`` (3, n) along, across, vertical (m/s); over a DEM
+    (``ground``) on the raster along the heading."""
+
+    def height(s: np.ndarray) -> np.ndarray:
+        if ground is None:
+            return s[2] - rise * s[0] - side * s[1]
+        return s[2] - ground.height_m(s[0])
+
     c = air_density / (2.0 * ballistic_coefficient)
 
     def rhs(s):
@@ -81,14 +97,14 @@ def drag_landing(
     landed = np.full(s.shape[1], np.nan)
     out = s[:3].copy()
     t, h = 0.0, DRAG_STEP_S
-    above = s[2] - rise * s[0] - side * s[1]
+    above = height(s)
     while np.isnan(landed).any() and t < MAX_FALL_S:
         k1 = rhs(s)
         k2 = rhs(s + 0.5 * h * k1)
         k3 = rhs(s + 0.5 * h * k2)
         k4 = rhs(s + h * k3)
         s_next = s + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
-        above_next = s_next[2] - rise * s_next[0] - side * s_next[1]
+        above_next = height(s_next)
         hit = np.isnan(landed) & (above_next <= 0.0)
         # Linear interpolation of the crossing within the step (a 10 ms step).
         a = above[hit] / (above[hit] - above_next[hit])

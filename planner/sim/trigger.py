@@ -14,6 +14,8 @@ fire.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from planner.sim.payload_flight import Release, ideal_landing
@@ -24,11 +26,13 @@ WINDOW_S = 0.5
 """The latest the trigger fires after the planned release: a guard, not a tuning."""
 
 
-def predicted_impact(measured: np.ndarray, rise: float, side: float) -> np.ndarray:
+def predicted_impact(
+    measured: np.ndarray, rise: float, side: float, ground: Any = None
+) -> np.ndarray:
     """Landing along x_T of a payload released now; ``measured`` rows p_x, v_x, p_z,
-    v_z, p_y, v_y (6, n)."""
+    v_z, p_y, v_y (6, n); over a DEM (``ground``) on its raster."""
     release = Release(*measured)
-    return ideal_landing(release, rise, side).along
+    return ideal_landing(release, rise, side, ground).along
 
 
 def crossing_time(

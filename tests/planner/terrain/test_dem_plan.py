@@ -237,3 +237,19 @@ def test_a_plan_on_the_real_srtm_sample(planner):
     assert clearance.min() >= H_MIN - REFLIGHT_TOLERANCE_M
     assert _landing_miss(plan, dem, (37.30, -113.05)) < 0.3
     assert plan["site"]["vertical_datum"] == "egm96"
+
+
+def test_the_monte_carlo_flies_over_the_dem(planner, ridge_dem):
+    from planner.risk.recovery import grid_clearance
+    from planner.sim.grid import step_grid
+
+    request = {**_on(NORTHBOUND, "ridge"), "risk": {"samples": 40}}
+    result = planner.plan(request, max_wall_s=30.0, dems={"ridge": ridge_dem})
+    closed = result.to_dict()["risk"]["closed_loop"]
+    assert closed["ground_contact_probability"]["estimate"] < 0.1
+    assert closed["cep50_m"] < 3.0
+    # Its clearance is over the raster: 20 m up over the crest is 8 m above the ridge.
+    grid = step_grid(result.manoeuvre, 2)
+    z = np.zeros((8, 1))
+    z[0], z[2] = -22.0, 20.0
+    assert grid_clearance(grid, z)[0] == pytest.approx(20.0 - 12.0, abs=0.3)
