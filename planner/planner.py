@@ -310,6 +310,13 @@ class Planner:
         scenario = old.scenario if asked.wind is None else old.scenario.with_wind(asked.wind)
         heading_deg = basis.heading_deg
         scenario = replace(_along(scenario, heading_deg), risk=asked.risk)
+        if scenario.environment.terrain.dem_id is not None and scenario.site is None:
+            raise ScenarioError(
+                "environment.terrain.dem_id",
+                "re-planning a stored plan over a DEM is not planned yet: re-plan in the "
+                "process that made the plan, or plan again from the current state",
+                scenario.environment.terrain.dem_id,
+            )
         check_scenario(scenario)
         current = state_in_plane(asked.state, old.heading_xy)
         t_now = time_along(basis, current)

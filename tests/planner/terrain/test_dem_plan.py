@@ -253,3 +253,19 @@ def test_the_monte_carlo_flies_over_the_dem(planner, ridge_dem):
     z = np.zeros((8, 1))
     z[0], z[2] = -22.0, 20.0
     assert grid_clearance(grid, z)[0] == pytest.approx(20.0 - 12.0, abs=0.3)
+
+
+def test_a_dem_plan_re_plans_in_its_process_and_a_stored_one_is_refused(planner, ridge_plan):
+    state = ridge_plan.manoeuvre.states[5]
+    asked = {
+        "state": {
+            "position_m": [0.0, state[0], state[2]],
+            "velocity_mps": [0.0, state[1], state[3]],
+            "pitch_rad": state[4],
+        }
+    }
+    again = planner.replan(ridge_plan, asked)
+    assert again.status == "optimal" and again.to_dict()["site"]["plane_would_hit"]
+    with pytest.raises(ScenarioError) as caught:
+        planner.replan(ridge_plan.to_dict(), asked)
+    assert caught.value.loc == "environment.terrain.dem_id"
