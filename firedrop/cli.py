@@ -527,7 +527,8 @@ def _local_dem(args: argparse.Namespace) -> dict[str, Any] | None:
     try:
         dem = read_dem(args.dem, vertical_datum=args.vertical_datum)
     except (DemError, OSError) as exc:
-        print(f"firedrop: {args.dem}: {exc}", file=sys.stderr)
+        hint = " (--vertical-datum)" if getattr(exc, "loc", None) == "vertical_datum" else ""
+        print(f"firedrop: {args.dem}: {exc}{hint}", file=sys.stderr)
         return None
     dem_id = re.sub(r"[^A-Za-z0-9_-]", "_", args.dem.stem)[:64] or "dem"
     return {dem_id: dem}

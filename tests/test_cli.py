@@ -521,3 +521,35 @@ def test_sweep_without_ray_plans_locally_or_says_what_to_install(monkeypatch, ca
     assert "--pool processes" in said and "FIREDROP_POOL" not in said
     monkeypatch.setattr(sweep, "ray_installed", lambda: True)
     assert sweep.choose_pool("auto", None) == ("ray", None)
+
+
+def test_plan_over_a_local_dem(tmp_path):
+    import json
+
+    from dem_files import LAT0, LON0, ridge, site_tiff
+
+    dem = tmp_path / "ridge site.tif"
+    dem.write_bytes(site_tiff(ridge, half_m=250.0))
+    scenario = tmp_path / "s.json"
+    scenario.write_text(
+        json.dumps(
+            {
+                "payload": {"mass_kg": 0.85},
+                "target": {"lat_deg": LAT0, "lon_deg": LON0},
+                "constraints": {"heading_deg": 0.0},
+                "risk": {"samples": 0},
+                "conventional": {"enabled": False},
+            }
+        )
+    )
+    out = tmp_path / "out"
+    args = ("plan", str(scenario), "--dem", str(dem), "--out-dir", str(out))
+    undeclared = _firedrop(*args)
+    assert undeclared.returncode == 2 and "egm96 for SRTM" in undeclared.stderr
+    assert "(--vertical-datum)" in undeclared.stderr
+    result = _firedrop(*args, "--vertical-datum", "egm96")
+    assert result.returncode == 0, result.stderr
+    plan = json.loads((out / "s.json").read_text())
+    assert plan["status"] == "optimal"
+    assert plan["request"]["environment"]["terrain"]["dem_id"] == "ridge_site"
+    assert plan["site"]["plane_would_hit"] and plan["site"]["vertical_datum"] == "egm96"
