@@ -269,3 +269,24 @@ def test_a_dem_plan_re_plans_in_its_process_and_a_stored_one_is_refused(planner,
     with pytest.raises(ScenarioError) as caught:
         planner.replan(ridge_plan.to_dict(), asked)
     assert caught.value.loc == "environment.terrain.dem_id"
+
+
+def test_a_gradual_release_lands_its_parcels_on_the_dem(planner):
+    dem = _dem(valley)
+    request = {
+        **_on({**NORTHBOUND, "constraints": {"heading_deg": 90.0}}, "valley"),
+        "payload": {"mass_kg": 0.85, "release": {"model": "pump", "aim": "centroid"}},
+    }
+    result = planner.plan(request, max_wall_s=30.0, dems={"valley": dem})
+    plan = result.to_dict()
+    assert plan["status"] == "optimal"
+    footprint = plan["footprint"]
+    surface = surface_about(dem, LAT0, LON0)
+    parcels = np.array(footprint["parcels_m"])
+    # Every parcel lies on the raster, and the valley's floor rises away from the target.
+    ground = surface.height_m(parcels[:, 0], parcels[:, 1])
+    assert np.abs(parcels[:, 2] - ground).max() < 1e-6
+    assert footprint["length_m"] > 0.5
+    # The centroid is aimed on the profile's tangent at the target; on the raster it lands
+    # within what the valley's curvature over the 2.6 m footprint moves it (5 mm).
+    assert math.hypot(*footprint["centroid_m"][:2]) < 0.1
