@@ -3,9 +3,10 @@
 The synthetic ridge of the tests (tests/dem_files.py: 12 m high across a northbound
 approach, 22 m before the target; UTM, 2.5 m pixels) and the SRTM sample of Zion
 (tests/data/dem/srtm_zion.tif), each planned as the same request without its DEM
-(the plane), alternately, after one warm-up plan of each (the shapes' builds are not
-the plans' time). Prints per case the median wall time of each and their ratio, and
-whether each plan's problems ran on a compiled library or CasADi's VM.
+(the plane), alternately, after one first plan of each (the DEM's builds its problem
+shapes on CasADi's VM: the cold path, printed, not in the medians). Prints per case
+the median wall time of each and their ratio, and whether each plan's problem ran on a
+compiled library or CasADi's VM.
 
     .venv/bin/python -m bench.bench_dem [--repeats 7] [--compile]
 
@@ -93,11 +94,14 @@ def main() -> None:
         fixed = table["ridge, heading 0, solve only"]
         compile_fixed(planner, [(fixed[0], {}), (on_dem(fixed[0], fixed[1]), {fixed[1]: fixed[2]})])
     ratios = []
-    print("case | plane median s | DEM median s | ratio | plane / DEM problem | DEM status")
+    print(
+        "case | plane median s | DEM median s | ratio | plane / DEM problem | DEM status | "
+        "first plane / DEM plan (the DEM's builds its shapes)"
+    )
     for name, (request, dem_id, dem) in table.items():
         dems = {dem_id: dem}
-        timed(planner, request, {})
-        timed(planner, on_dem(request, dem_id), dems)
+        cold_plane, _ = timed(planner, request, {})
+        cold_dem, _ = timed(planner, on_dem(request, dem_id), dems)
         plane_s, dem_s = [], []
         for _ in range(args.repeats):
             t, flat = timed(planner, request, {})
@@ -109,7 +113,7 @@ def main() -> None:
         print(
             f"{name} | {statistics.median(plane_s):.3f} | {statistics.median(dem_s):.3f} | "
             f"{ratio:.2f} | {compiled(planner, flat)} / {compiled(planner, over)} | "
-            f"{over.status}",
+            f"{over.status} | first plans {cold_plane:.2f} / {cold_dem:.2f} s",
             flush=True,
         )
     print(f"median ratio {statistics.median(ratios):.2f}, worst {max(ratios):.2f}")

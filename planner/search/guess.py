@@ -21,6 +21,10 @@ from planner.model.environment import in_plane, in_plane_thrust_limit
 from planner.ocp.parameters import OcpParameters
 
 
+GUESS_GROUND_MARGIN_M = 0.5
+"""m: a guess's node over a DEM is at least this far above h_min over its profile."""
+
+
 def envelope_guess(
     problem: CompiledProblem, values: OcpParameters[float], heading: tuple[float, float]
 ) -> np.ndarray:
@@ -79,8 +83,13 @@ def envelope_guess(
         X.append([xj, vx_rel * (1.0 - 0.8 * s), zj, vz, -0.3])
         U.append([-0.3, 1.0])
 
+    states = np.array(X)
+    if values.terrain is not None:
+        # Over a DEM the dive keeps above its profile as it keeps above the plane.
+        ground = np.asarray(values.terrain.height_m(states[:, 0]), dtype=float)
+        states[:, 2] = np.maximum(states[:, 2], ground + h_min + GUESS_GROUND_MARGIN_M)
     parts = {
-        "X": np.array(X),
+        "X": states,
         "U": np.array(U),
         "tau": np.array([taus[name] for name, _ in shape.stages]),
         "t_ff": np.array([t_ff]),

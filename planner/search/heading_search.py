@@ -22,7 +22,7 @@ from planner.compiled.budget import OUT_OF_TIME
 from planner.compiled.problems import ProblemCache
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
-from planner.ocp.layout import SolverKey
+from planner.ocp.layout import RawSolution, SolverKey
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
 from planner.search.basin import BasinRefinement
@@ -124,7 +124,16 @@ class HeadingSearch:
             attempts.append(self._refine(scenario, headings, sweep, source, i, figures, deadline))
         return attempts
 
-    def _refine(self, scenario, headings, sweep, source, i, figures, deadline) -> Attempt:
+    def _refine(
+        self,
+        scenario: Scenario,
+        headings: list[float],
+        sweep: list[RawSolution | None],
+        source: list[int | None],
+        i: int,
+        figures: SolverFigures,
+        deadline: float,
+    ) -> Attempt:
         """A basin's refinement: with the heading free (:mod:`planner.search.basin`) on the
         plane; over a DEM, whose ground depends on the heading, the requested mesh at the
         sweep's heading, from its solution (each corridor costs what its ground costs)."""

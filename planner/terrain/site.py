@@ -93,7 +93,7 @@ class DemLine:
 
     def distance_m(self, px: float) -> float:
         """From the target to the raster's point under p_x (straight, in plane T)."""
-        return math.hypot(px, float(self.exact_m(px)))
+        return math.hypot(px, float(self.height_m(px)))
 
     def landing_px(self, px: Any, vx: Any, pz: Any, vz: Any) -> Any:
         """Where ideal ballistic parcels released at (p_x, v_x, p_z, v_z) first meet the
