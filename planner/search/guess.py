@@ -20,7 +20,6 @@ from planner.model.dynamics import rk4_step, state_derivative
 from planner.model.environment import in_plane, in_plane_thrust_limit
 from planner.ocp.parameters import OcpParameters
 
-
 GUESS_GROUND_MARGIN_M = 0.5
 """m: a guess's node over a DEM is at least this far above h_min over its profile."""
 
