@@ -58,6 +58,7 @@ from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.sweep import Solved, Sources
 from planner.terrain.errors import SiteError
+from planner.terrain.request import dem_target_height
 from planner.terrain.site import site_of
 
 __all__ = ["ACCEPTED", "Planner"]
@@ -368,6 +369,11 @@ def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
             site.line(unit_vector(scenario.constraints.heading_deg), scenario.start.distance_m)
     except SiteError as exc:
         raise ScenarioError(exc.loc, exc.message, exc.value, exc.limit) from None
+    target = scenario.target
+    if target is not None and target.alt_m is None:
+        # target.alt_m null: the DEM gives the target's ground (the exports' AMSL heights).
+        fields, _ = dem_target_height(target, site.surface)
+        scenario = replace(scenario, target=replace(target, **fields))
     return replace(scenario, site=site)
 
 

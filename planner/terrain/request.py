@@ -14,6 +14,7 @@ is refused in the schema's words, naming the geodetic field it came from.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from pydantic import ValidationError
 
@@ -72,6 +73,13 @@ def enu_request(request: schemas.PlanRequest, surface: Surface | None = None) ->
             data["start"].update(enu_start)
         data["constraints"]["heading_deg"] = round(heading, 9)
     return EnuRequest(_validated(data, request), tuple(notes))
+
+
+def dem_target_height(target: Any, surface: Surface) -> tuple[dict[str, Any], tuple[str, ...]]:
+    """The ``alt_m`` and ``alt_datum`` of a target whose height the DEM gives, and the notes
+    of its conversion (an EGM2008 height without the EGM2008 grid)."""
+    notes: list[str] = []
+    return _target_height(target, surface, notes), tuple(notes)
 
 
 def _target_height(target, surface: Surface | None, notes: list[str]) -> dict:

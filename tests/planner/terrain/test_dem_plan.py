@@ -290,3 +290,15 @@ def test_a_gradual_release_lands_its_parcels_on_the_dem(planner):
     # The centroid is aimed on the profile's tangent at the target; on the raster it lands
     # within what the valley's curvature over the 2.6 m footprint moves it (5 mm).
     assert math.hypot(*footprint["centroid_m"][:2]) < 0.1
+
+
+def test_a_target_height_left_null_is_the_dems_ground(planner, ridge_dem):
+    request = {**_on(NORTHBOUND, "ridge"), "target": {**TARGET, "alt_m": None}}
+    plan = planner.plan(request, max_wall_s=30.0, dems={"ridge": ridge_dem}).to_dict()
+    assert plan["status"] == "optimal"
+    target = plan["request"]["target"]
+    assert target["alt_datum"] == "amsl"
+    assert target["alt_m"] == pytest.approx(plan["site"]["target_ground_m"])
+    with pytest.raises(ScenarioError) as caught:
+        planner.plan({**NORTHBOUND, "target": {**TARGET, "alt_m": None}})
+    assert caught.value.loc == "target.alt_m"
