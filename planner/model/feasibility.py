@@ -179,6 +179,8 @@ def heading_problem(scenario: Scenario, heading_deg: float):
     # The start lies distance_m behind the target: the terrain there is at -d * rise.
     start_clearance = start.altitude_m + start.distance_m * plane.rise
     h_min = scenario.constraints.min_clearance_m
+    if scenario.site is not None:
+        return _start_over_dem(scenario, heading_deg, h_min)
     if start_clearance < h_min:
         return (
             "start.altitude_m",
@@ -187,6 +189,32 @@ def heading_problem(scenario: Scenario, heading_deg: float):
             f"below the clearance of {h_min:g} m; start higher or closer",
             start.altitude_m,
             start.altitude_m + h_min - start_clearance,
+        )
+    return None
+
+
+def _start_over_dem(scenario: Scenario, heading_deg: float, h_min: float):
+    """Why the start cannot be flown over the scenario's DEM at ``heading_deg`` (off the
+    raster, or below the clearance over its ground), or None."""
+    start = scenario.start
+    ground = scenario.site.ground_behind_m(heading_deg, start.distance_m)
+    if not math.isfinite(ground):
+        return (
+            "environment.terrain.dem_id",
+            f"at heading {heading_deg:.0f} deg the start, {start.distance_m:g} m before the "
+            "target, is off the DEM or in a void: give a DEM that covers it, or start closer",
+            None,
+            None,
+        )
+    start_clearance = start.altitude_m - ground
+    if start_clearance < h_min:
+        return (
+            "start.altitude_m",
+            f"at heading {heading_deg:.0f} deg the start point is {start_clearance:.1f} m above "
+            f"the DEM's ground under it ({ground:.1f} m above the target's), below the "
+            f"clearance of {h_min:g} m; start higher or closer",
+            start.altitude_m,
+            ground + h_min,
         )
     return None
 

@@ -5,8 +5,9 @@ Reading a GeoTIFF DEM and naming its heights' datum (``dem``), the geoid
 at full resolution in ENU (``surface``), the solver's interpolants as CasADi
 functions with parametric coefficients (``spline``), the planner's plane
 checked against a DEM (``plane``), the DEM as the ground a plan flies over: its
-profile along a heading for the OCP and its raster for the checks (``site``), WGS84 points and ENU (``coordinates``), a
-request's geodetic target and start as today's ENU fields (``request``),
+profile along a heading for the OCP and its raster for the checks (``site``), WGS84
+points and ENU (``coordinates``), a request's geodetic target and start as today's ENU
+fields (``request``),
 obstacles and keep-out zones from GeoJSON (``obstacles``) and their signed
 distances (``clearance``), and the wind profile (``wind_profile``).
 

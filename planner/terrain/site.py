@@ -56,6 +56,8 @@ DENSE_STEP_M = 0.25
 LINE_STEP_M = 0.05
 """m: the raw ground along a heading is sampled this finely for :meth:`DemLine.height_m`
 (bilinear along a line is quadratic in each pixel: the chord errs by micrometres)."""
+RING_STEPS = 720
+"""Bearings (every 0.5 deg) at which the ground under a start is read at once."""
 FALL_STEP_S = 0.002
 """s: the ballistic arc's step when its meeting with the ground is searched."""
 
@@ -161,6 +163,7 @@ class Site:
     surface: Surface
     _lines: dict[tuple[float, float], DemLine] = field(default_factory=dict, repr=False)
     _profiles: dict[tuple, ProfileParameters[float]] = field(default_factory=dict, repr=False)
+    _rings: dict[float, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def datum(self) -> str:
@@ -187,6 +190,21 @@ class Site:
         if key not in self._profiles:
             self._profiles[key] = _dilated_profile(self.line(heading_xy, distance_m))
         return self._profiles[key]
+
+    def ground_behind_m(self, heading_deg: float, distance_m: float) -> float:
+        """The raster's height under the start ``distance_m`` behind the target along
+        ``heading_deg`` (NaN off it): from a ring of :data:`RING_STEPS` bearings read at
+        once, interpolated (the feasibility checks ask it for every allowed heading)."""
+        if distance_m not in self._rings:
+            bearings = np.radians(np.arange(RING_STEPS) * 360.0 / RING_STEPS)
+            east, north = -distance_m * np.sin(bearings), -distance_m * np.cos(bearings)
+            self._rings[distance_m] = np.asarray(self.surface.height_m(east, north), float)
+        ring = self._rings[distance_m]
+        step = 360.0 / RING_STEPS
+        at = (heading_deg % 360.0) / step
+        i = int(math.floor(at)) % RING_STEPS
+        share = at - math.floor(at)
+        return float((1.0 - share) * ring[i] + share * ring[(i + 1) % RING_STEPS])
 
     def plane_check(self, heading_xy: tuple[float, float], scenario: Scenario) -> PlaneCheck:
         """plane.py's check: would a plan keeping h_min above the request's plane (level

@@ -302,3 +302,17 @@ def test_a_target_height_left_null_is_the_dems_ground(planner, ridge_dem):
     with pytest.raises(ScenarioError) as caught:
         planner.plan({**NORTHBOUND, "target": {**TARGET, "alt_m": None}})
     assert caught.value.loc == "target.alt_m"
+
+
+def test_a_start_in_the_ridge_is_refused_and_a_free_heading_avoids_it(planner, ridge_dem):
+    over = {**NORTHBOUND, "start": {"distance_m": 22.0, "altitude_m": 10.0}}
+    with pytest.raises(ScenarioError) as caught:
+        planner.plan(_on(over, "ridge"), dems={"ridge": ridge_dem})
+    assert caught.value.loc == "start.altitude_m"
+    assert "above the DEM's ground under it" in caught.value.message
+    assert caught.value.limit == pytest.approx(12.0 - ridge(0.0, 0.0) + H_MIN, abs=0.3)
+    # With the heading free the headings whose start is in the ridge are no candidates.
+    free = {**over, "constraints": {}}
+    result = planner.plan(_on(free, "ridge"), max_wall_s=60.0, dems={"ridge": ridge_dem})
+    assert result.status == "optimal"
+    assert not -45.0 < ((result.manoeuvre.heading_deg + 180.0) % 360.0) - 180.0 < 45.0
