@@ -7,9 +7,9 @@ free (:mod:`planner.search.basin`), best first, while time is left. With a
 library of solved dives (:mod:`planner.library.start`), a free heading
 around the whole circle first refines the basins its near neighbours name, and
 sweeps only when the library has no answer. Over a DEM (``scenario.site``) the
-library does not apply and each basin is refined at its sweep heading, whose
-ground profile the problem carries: a corridor over a ridge costs what flying
-over it costs, and a heading with no plan is no candidate.
+library does not apply and each basin is refined at fixed headings, each with its
+corridor's ground profile (:mod:`planner.search.site_heading`): a corridor over a
+ridge costs what flying over it costs, and a heading with no plan is no candidate.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from planner.search.basin import BasinRefinement
 from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
+from planner.search.site_heading import refine_on_site
 from planner.search.sweep import HeadingSweep, past_slack
 
 SECOND_BASIN_MARGIN = 0.05
@@ -135,9 +136,8 @@ class HeadingSearch:
         deadline: float,
     ) -> Attempt:
         """A basin's refinement: with the heading free (:mod:`planner.search.basin`) on the
-        plane; over a DEM, whose ground depends on the heading, the requested mesh at the
-        sweep's heading, from its solution (each corridor costs what its ground costs)."""
+        plane; over a DEM, whose ground depends on the heading, at fixed headings with
+        their corridors' profiles (:mod:`planner.search.site_heading`)."""
         if scenario.site is None:
             return self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
-        heading = unit_vector(headings[i])
-        return solve_fixed(self._problems, scenario, heading, figures, start=sweep[i])
+        return refine_on_site(self._problems, scenario, headings, sweep, i, figures, deadline)

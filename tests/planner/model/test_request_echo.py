@@ -59,9 +59,11 @@ def requests(draw):
 def test_a_scenarios_request_is_the_asked_one_with_its_defaults_and_a_copy(asked):
     scenario = Scenario.from_dict(asked)
     echoed = scenario.to_request()
-    # The same as dataclasses.asdict, which it replaces for speed, less the planner's flag.
+    # The same as dataclasses.asdict, which it replaces for speed, less the planner's flag
+    # and the DEM's ground it attaches (the request names it by its id).
     expected = asdict(scenario)
     expected.pop("within_envelope")
+    expected.pop("site")
     sector = expected["constraints"]["heading_sector_deg"]
     if sector is not None:
         expected["constraints"]["heading_sector_deg"] = {"min_deg": sector[0], "max_deg": sector[1]}
