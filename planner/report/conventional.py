@@ -10,11 +10,15 @@ import math
 from typing import Any
 
 from planner.model.fire_zone import Zone
-from planner.report.exposure import Exposure, exposure
+from planner.report.exposure import Exposure, GroundOf, exposure
 
 
 def conventional_dict(
-    plan: dict[str, Any], gradient: tuple[float, float], zone: Zone, with_samples: bool
+    plan: dict[str, Any],
+    gradient: tuple[float, float],
+    zone: Zone,
+    with_samples: bool,
+    ground: GroundOf | None = None,
 ) -> dict[str, Any]:
     """The ``conventional`` field of a plan from the conventional plan's dict ``plan``,
     its exposure to the same ``zone``; its samples only ``with_samples``."""
@@ -32,7 +36,7 @@ def conventional_dict(
             **{k: release[k] for k in _RELEASE_FIELDS},
             "speed_mps": math.hypot(*release["velocity_mps"]),
         },
-        exposure=exposure(samples, gradient, zone).to_dict(),
+        exposure=exposure(samples, gradient, zone, ground).to_dict(),
         peak_speed_mps=max(speeds) if speeds else None,
         miss_distance_m=(plan.get("verification") or {}).get("miss_distance_m"),
         risk=plan.get("risk"),

@@ -21,7 +21,7 @@ plan that ends sooner would look less exposed only because it stops counting.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -46,13 +46,21 @@ class Exposure:
         return asdict(self)
 
 
+GroundOf = Callable[[np.ndarray], np.ndarray]
+"""The ground's height under ENU positions (n x 3): a DEM's raster (None: the plane)."""
+
+
 def zone_margin_m(
-    positions: np.ndarray, gradient: tuple[float, float], zone: Zone
+    positions: np.ndarray, gradient: tuple[float, float], zone: Zone, ground: GroundOf | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(margin, horizontal distance, height above terrain) of ENU ``positions`` (n x 3);
-    the margin ``min(R - d, H - h)`` is positive inside the cylinder."""
+    the margin ``min(R - d, H - h)`` is positive inside the cylinder. The terrain is the
+    plane of gradient r, or ``ground`` (a DEM's raster under each position)."""
     distance = np.hypot(positions[:, 0], positions[:, 1])
-    terrain = positions[:, 0] * gradient[0] + positions[:, 1] * gradient[1]
+    if ground is not None:
+        terrain = ground(positions)
+    else:
+        terrain = positions[:, 0] * gradient[0] + positions[:, 1] * gradient[1]
     height = positions[:, 2] - terrain
     margin = np.minimum(zone.radius_m - distance, zone.plume_height_m - height)
     return margin, distance, height
@@ -74,7 +82,11 @@ def time_inside_s(times: np.ndarray, margin: np.ndarray) -> float:
 
 
 def time_to_leave_s(
-    position: np.ndarray, velocity: np.ndarray, gradient: tuple[float, float], zone: Zone
+    position: np.ndarray,
+    velocity: np.ndarray,
+    gradient: tuple[float, float],
+    zone: Zone,
+    ground: GroundOf | None = None,
 ) -> float:
     """Time the held ``velocity`` takes from ``position`` (inside) to leave the cylinder:
     through its wall (|p_xy + v_xy t| = R) or its top (h + (v_z - r . v_xy) t = H); 0 when
@@ -87,24 +99,33 @@ def time_to_leave_s(
         exits.append((-b + np.sqrt(max(b * b - a * c, 0.0))) / a)
     climb = float(velocity[2] - gradient[0] * velocity[0] - gradient[1] * velocity[1])
     if climb > 0.0:
-        height = float(position[2] - gradient[0] * position[0] - gradient[1] * position[1])
+        if ground is not None:  # a DEM's ground under the position (its slope left out)
+            height = float(position[2] - ground(np.asarray(position)[None, :])[0])
+        else:
+            height = float(position[2] - gradient[0] * position[0] - gradient[1] * position[1])
         exits.append((zone.plume_height_m - height) / climb)
     return float(max(min(exits), 0.0)) if exits else 0.0
 
 
-def exposure(samples: Sequence[dict], gradient: tuple[float, float], zone: Zone) -> Exposure:
+def exposure(
+    samples: Sequence[dict],
+    gradient: tuple[float, float],
+    zone: Zone,
+    ground: GroundOf | None = None,
+) -> Exposure:
     """The exposure of a sampled trajectory (``t_s``, ``position_m``, ``velocity_mps`` of
-    :func:`planner.report.trajectory.sample`) to ``zone`` over terrain of gradient r."""
+    :func:`planner.report.trajectory.sample`) to ``zone`` over terrain of gradient r, or
+    over a DEM's ``ground``."""
     times = np.array([s["t_s"] for s in samples], dtype=float)
     positions = np.array([s["position_m"] for s in samples], dtype=float).reshape(-1, 3)
     velocities = np.array([s["velocity_mps"] for s in samples], dtype=float).reshape(-1, 3)
-    margin, distance, height = zone_margin_m(positions, gradient, zone)
+    margin, distance, height = zone_margin_m(positions, gradient, zone, ground)
     over = distance <= zone.radius_m
     inside = margin > 0
     speeds = np.linalg.norm(velocities, axis=1)
     after = 0.0
     if inside.size and inside[-1]:
-        after = time_to_leave_s(positions[-1], velocities[-1], gradient, zone)
+        after = time_to_leave_s(positions[-1], velocities[-1], gradient, zone, ground)
     return Exposure(
         radius_m=zone.radius_m,
         plume_height_m=zone.plume_height_m,

@@ -137,12 +137,14 @@ class PlanResult:
         ``exposure_ratio`` (its time in zone over this plan's) when it was planned."""
         zone = zone_of(self.scenario)
         gradient = terrain_gradient(self.scenario.environment.terrain)
-        figures = exposure(samples, gradient, zone)
+        site = self.scenario.site
+        ground = None if site is None else site.enu_ground
+        figures = exposure(samples, gradient, zone, ground)
         out: dict[str, Any] = {"exposure": figures.to_dict()}
         if self.conventional is not None:
             with_samples = self.scenario.conventional.trajectory
             other = self.conventional.to_dict(dt_s)
-            out["conventional"] = conventional_dict(other, gradient, zone, with_samples)
+            out["conventional"] = conventional_dict(other, gradient, zone, with_samples, ground)
             out["exposure_ratio"] = exposure_ratio(figures, out["conventional"])
         return out
 

@@ -191,6 +191,11 @@ class Site:
             self._profiles[key] = _dilated_profile(self.line(heading_xy, distance_m))
         return self._profiles[key]
 
+    def enu_ground(self, positions: np.ndarray) -> np.ndarray:
+        """The raster's height under ENU positions (n x 3), at any heading."""
+        positions = np.asarray(positions, dtype=float)
+        return np.asarray(self.surface.height_m(positions[:, 0], positions[:, 1]), float)
+
     def ground_behind_m(self, heading_deg: float, distance_m: float) -> float:
         """The raster's height under the start ``distance_m`` behind the target along
         ``heading_deg`` (NaN off it): from a ring of :data:`RING_STEPS` bearings read at

@@ -316,3 +316,14 @@ def test_a_start_in_the_ridge_is_refused_and_a_free_heading_avoids_it(planner, r
     result = planner.plan(_on(free, "ridge"), max_wall_s=60.0, dems={"ridge": ridge_dem})
     assert result.status == "optimal"
     assert not -45.0 < ((result.manoeuvre.heading_deg + 180.0) % 360.0) - 180.0 < 45.0
+
+
+def test_the_fire_zones_exposure_is_measured_above_the_dem(planner):
+    dem = _dem(cliff)
+    request = {**_on(NORTHBOUND, "cliff"), "fire_zone": {"radius_m": 30.0}}
+    plan = planner.plan(request, max_wall_s=30.0, dems={"cliff": dem}).to_dict()
+    samples = np.array([s["position_m"] for s in plan["trajectory"]])
+    over = np.hypot(samples[:, 0], samples[:, 1]) <= 30.0
+    ground = surface_about(dem, LAT0, LON0).height_m(samples[:, 0], samples[:, 1])
+    lowest = (samples[:, 2] - ground)[over].min()
+    assert plan["exposure"]["lowest_height_m"] == pytest.approx(lowest, abs=1e-9)
