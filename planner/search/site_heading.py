@@ -25,7 +25,7 @@ from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt, continue_from
 from planner.search.fixed_heading import solve_fixed
 
-FINEST_STEP_DEG = 5.0
+FINEST_STEP_DEG = 10.0
 """The heading search over a DEM stops once its step is below this."""
 
 
