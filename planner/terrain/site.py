@@ -76,6 +76,8 @@ class DemLine:
     px_m: np.ndarray
     """The line's samples (every :data:`LINE_STEP_M`)."""
     ground_m: np.ndarray
+    slope_of: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """dh/dp_x at the samples (:meth:`Site.line` computes it once)."""
 
     def exact_m(self, px: Any) -> np.ndarray:
         """The raster's own bilinear height under p_x (each point through the CRS)."""
@@ -89,9 +91,7 @@ class DemLine:
 
     def slope(self, px: Any) -> np.ndarray:
         """dh/dp_x under p_x (the raster's slope along the heading)."""
-        return np.interp(
-            np.asarray(px, dtype=float), self.px_m, np.gradient(self.ground_m, self.px_m)
-        )
+        return np.interp(np.asarray(px, dtype=float), self.px_m, self.slope_of)
 
     def distance_m(self, px: float) -> float:
         """From the target to the raster's point under p_x (straight, in plane T)."""
@@ -179,7 +179,8 @@ class Site:
             ground = line.exact_m(px)
             if not np.isfinite(ground).all():
                 raise _short_of(self.surface, heading_xy, px, ground)
-            self._lines[key] = DemLine(self.surface, heading_xy, px, ground)
+            slope = np.gradient(ground, px)
+            self._lines[key] = DemLine(self.surface, heading_xy, px, ground, slope)
         return self._lines[key]
 
     def profile(
