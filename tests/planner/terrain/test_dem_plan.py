@@ -327,3 +327,16 @@ def test_the_fire_zones_exposure_is_measured_above_the_dem(planner):
     ground = surface_about(dem, LAT0, LON0).height_m(samples[:, 0], samples[:, 1])
     lowest = (samples[:, 2] - ground)[over].min()
     assert plan["exposure"]["lowest_height_m"] == pytest.approx(lowest, abs=1e-9)
+
+
+def test_a_dem_plan_exports_with_amsl_heights_from_the_dem(planner, ridge_dem):
+    import json as json_module
+
+    from flight.exports import trajectory_json
+
+    request = {**_on(NORTHBOUND, "ridge"), "target": {**TARGET, "alt_m": None}}
+    plan = planner.plan(request, max_wall_s=30.0, dems={"ridge": ridge_dem}).to_dict()
+    first = json_module.loads(trajectory_json(plan, dt=0.5))["samples"][0]
+    # The start is 25 m above the target's ground, which the DEM puts at 300.1 m AMSL.
+    ground = plan["site"]["target_ground_m"]
+    assert first["alt_amsl_m"] == pytest.approx(ground + 25.0, abs=1e-3)
