@@ -37,6 +37,7 @@ from planner.compiled.problems import ProblemCache
 from planner.compiled.solvers import CompiledProblem
 from planner.library.dives import library_from_env
 from planner.library.start import LibrarySearch, start_variant
+from planner.model.environment import unit_vector
 from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, ReplanInputs, Scenario, validated
@@ -56,6 +57,9 @@ from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.sweep import Solved, Sources
+from planner.terrain.errors import SiteError
+from planner.terrain.request import dem_target_height
+from planner.terrain.site import site_of
 
 __all__ = ["ACCEPTED", "Planner"]
 
@@ -180,8 +184,7 @@ class Planner:
             When the request is malformed or the physics rules it out before solving.
         """
         started = time.perf_counter()
-        scenario = _scenario(request)
-        _require_dem(scenario, dems or {})
+        scenario = _on_site(_scenario(request), dems or {})
         if scenario.safety.max_ground_contact_probability is not None:
             result = self._risk_bounded(scenario, started, max_wall_s)
         else:
@@ -308,6 +311,13 @@ class Planner:
         scenario = old.scenario if asked.wind is None else old.scenario.with_wind(asked.wind)
         heading_deg = basis.heading_deg
         scenario = replace(_along(scenario, heading_deg), risk=asked.risk)
+        if scenario.environment.terrain.dem_id is not None and scenario.site is None:
+            raise ScenarioError(
+                "environment.terrain.dem_id",
+                "re-planning a stored plan over a DEM is not planned yet: re-plan in the "
+                "process that made the plan, or plan again from the current state",
+                scenario.environment.terrain.dem_id,
+            )
         check_scenario(scenario)
         current = state_in_plane(asked.state, old.heading_xy)
         t_now = time_along(basis, current)
@@ -332,16 +342,39 @@ def _scenario(request: PlanInput) -> Scenario:
     return Scenario.from_dict(request)
 
 
-def _require_dem(scenario: Scenario, dems: Mapping[str, Dem]) -> None:
-    """Refuse a request naming a DEM the caller did not hand over."""
+def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
+    """The scenario on the DEM it names (``scenario.site``), or as it is on the plane.
+
+    Raises
+    ------
+    ScenarioError
+        When the request names a DEM the caller did not hand over, or one that does not
+        cover its target or its manoeuvre.
+    """
     dem_id = scenario.environment.terrain.dem_id
-    if dem_id is not None and dem_id not in dems:
+    if dem_id is None or scenario.site is not None:
+        return scenario
+    if dem_id not in dems:
         raise ScenarioError(
             "environment.terrain.dem_id",
             f"names the DEM {dem_id}, which the planner was not given: read its file "
             "(planner.terrain.dem.read_dem) and pass it in dems under that id",
             dem_id,
         )
+    try:
+        site = site_of(scenario, dems[dem_id])
+        # The raw ground along a fixed heading is read once, here: a DEM short of the
+        # manoeuvre is refused before any solve.
+        if scenario.constraints.heading_deg is not None:
+            site.line(unit_vector(scenario.constraints.heading_deg), scenario.start.distance_m)
+    except SiteError as exc:
+        raise ScenarioError(exc.loc, exc.message, exc.value, exc.limit) from None
+    target = scenario.target
+    if target is not None and target.alt_m is None:
+        # target.alt_m null: the DEM gives the target's ground (the exports' AMSL heights).
+        fields, _ = dem_target_height(target, site.surface)
+        scenario = replace(scenario, target=replace(target, **fields))
+    return replace(scenario, site=site)
 
 
 def _replan_inputs(request: ReplanInput) -> ReplanInputs:

@@ -86,12 +86,6 @@ UNFLOWN_SITE_FIELDS = (
         "a target height taken from a DEM (alt_m null)",
         "give the height of the target's ground",
     ),
-    (
-        "environment.terrain.dem_id",
-        "terrain from a stored DEM",
-        "remove dem_id to plan over the plane (grade_percent, uphill_bearing_deg); "
-        "planner.terrain.plane checks that plane against the DEM",
-    ),
 )
 """Request fields the schema takes and the planner does not fly yet: a plan that ignored
 them would be a plan for another site, so it is refused instead."""
@@ -105,7 +99,6 @@ def _check_site_fields(scenario: Scenario) -> None:
         "start.position": start.position is not None,
         "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
         "target.alt_m": target is not None and target.alt_m is None,
-        "environment.terrain.dem_id": env.terrain.dem_id is not None,
     }
     for loc, what, hint in UNFLOWN_SITE_FIELDS:
         if given[loc]:
@@ -186,6 +179,8 @@ def heading_problem(scenario: Scenario, heading_deg: float):
     # The start lies distance_m behind the target: the terrain there is at -d * rise.
     start_clearance = start.altitude_m + start.distance_m * plane.rise
     h_min = scenario.constraints.min_clearance_m
+    if scenario.site is not None:
+        return _start_over_dem(scenario, heading_deg, h_min)
     if start_clearance < h_min:
         return (
             "start.altitude_m",
@@ -194,6 +189,32 @@ def heading_problem(scenario: Scenario, heading_deg: float):
             f"below the clearance of {h_min:g} m; start higher or closer",
             start.altitude_m,
             start.altitude_m + h_min - start_clearance,
+        )
+    return None
+
+
+def _start_over_dem(scenario: Scenario, heading_deg: float, h_min: float):
+    """Why the start cannot be flown over the scenario's DEM at ``heading_deg`` (off the
+    raster, or below the clearance over its ground), or None."""
+    start = scenario.start
+    ground = scenario.site.ground_behind_m(heading_deg, start.distance_m)
+    if not math.isfinite(ground):
+        return (
+            "environment.terrain.dem_id",
+            f"at heading {heading_deg:.0f} deg the start, {start.distance_m:g} m before the "
+            "target, is off the DEM or in a void: give a DEM that covers it, or start closer",
+            None,
+            None,
+        )
+    start_clearance = start.altitude_m - ground
+    if start_clearance < h_min:
+        return (
+            "start.altitude_m",
+            f"at heading {heading_deg:.0f} deg the start point is {start_clearance:.1f} m above "
+            f"the DEM's ground under it ({ground:.1f} m above the target's), below the "
+            f"clearance of {h_min:g} m; start higher or closer",
+            start.altitude_m,
+            ground + h_min,
         )
     return None
 

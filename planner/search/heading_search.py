@@ -6,7 +6,10 @@ each local minimum within a margin of the best is refined with the heading
 free (:mod:`planner.search.basin`), best first, while time is left. With a
 library of solved dives (:mod:`planner.library.start`), a free heading
 around the whole circle first refines the basins its near neighbours name, and
-sweeps only when the library has no answer.
+sweeps only when the library has no answer. Over a DEM (``scenario.site``) the
+library does not apply and each basin is refined at fixed headings, each with its
+corridor's ground profile (:mod:`planner.search.site_heading`): a corridor over a
+ridge costs what flying over it costs, and a heading with no plan is no candidate.
 """
 
 from __future__ import annotations
@@ -19,13 +22,14 @@ from planner.compiled.budget import OUT_OF_TIME
 from planner.compiled.problems import ProblemCache
 from planner.model.environment import unit_vector
 from planner.model.scenario import Scenario
-from planner.ocp.layout import SolverKey
+from planner.ocp.layout import RawSolution, SolverKey
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
 from planner.search.basin import BasinRefinement
 from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
+from planner.search.site_heading import refine_on_site
 from planner.search.sweep import HeadingSweep, past_slack
 
 SECOND_BASIN_MARGIN = 0.05
@@ -87,7 +91,7 @@ class HeadingSearch:
             return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
         circular = sector is None
-        if circular and self.start is not None:
+        if circular and self.start is not None and scenario.site is None:
             deadline += self._prepare(self.start.solvers(scenario))
             found = self.start.search(scenario, figures, deadline)
             if found:
@@ -118,7 +122,22 @@ class HeadingSearch:
                 time.perf_counter() > deadline or cost is None or cost > best_cost + margin
             ):
                 break
-            attempts.append(
-                self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
-            )
+            attempts.append(self._refine(scenario, headings, sweep, source, i, figures, deadline))
         return attempts
+
+    def _refine(
+        self,
+        scenario: Scenario,
+        headings: list[float],
+        sweep: list[RawSolution | None],
+        source: list[int | None],
+        i: int,
+        figures: SolverFigures,
+        deadline: float,
+    ) -> Attempt:
+        """A basin's refinement: with the heading free (:mod:`planner.search.basin`) on the
+        plane; over a DEM, whose ground depends on the heading, at fixed headings with
+        their corridors' profiles (:mod:`planner.search.site_heading`)."""
+        if scenario.site is None:
+            return self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
+        return refine_on_site(self._problems, scenario, headings, sweep, i, figures, deadline)
