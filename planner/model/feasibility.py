@@ -100,6 +100,15 @@ def _check_site_fields(scenario: Scenario) -> None:
         "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
         "target.alt_m": target is not None and target.alt_m is None,
     }
+    if env.terrain.dem_id is not None and target is None:
+        # Before any job is accepted: a DEM is placed about the target's WGS84 position.
+        raise ScenarioError(
+            "target",
+            "a DEM needs the target's WGS84 position (target.lat_deg, target.lon_deg) to put "
+            "the plan on it: give the request's target",
+            None,
+            None,
+        )
     for loc, what, hint in UNFLOWN_SITE_FIELDS:
         if given[loc]:
             raise ScenarioError(loc, f"{what} is not planned yet: {hint}", None, None)
