@@ -161,11 +161,25 @@ def _arc(a, b):
     return min(d, 360.0 - d)
 
 
+def _heading_tests():
+    """tests/planner/search/test_heading.py by its path: its scenarios, whether or not
+    pytest has put its folder on sys.path (it does only when it collects it)."""
+    import importlib.util
+
+    path = Path(__file__).parents[1] / "search" / "test_heading.py"
+    spec = importlib.util.spec_from_file_location("heading_scenarios", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_each_neighbours_basin_stays_in_its_own_window_past_a_bump(planners):
     # BUMPY (seed-1 pump #7): its third neighbour names the best basin, near 285 deg, but
     # in the sweep's 50-degree window that start slid to the local optimum at 331 like the
     # others, 2.2 % worse; in the library's own window it stays.
-    from test_heading import BUMPY, HEADING_ONLY
+    heading = _heading_tests()
+    BUMPY, HEADING_ONLY = heading.BUMPY, heading.HEADING_ONLY
 
     with_library, full_search = planners
     request = {**BUMPY, **HEADING_ONLY}
