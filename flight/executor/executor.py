@@ -186,6 +186,7 @@ class Executor:
             self.link.pump()
             if self.commands is not None:
                 self.commands.tick(started)
+            self._keep_flown()
             if step(started):
                 return True
             if started >= until:
@@ -380,6 +381,14 @@ class Executor:
             "velocity_mps": [float(v) for v in ned_to_enu(sample.velocity)],
             "pitch_rad": float(np.clip(pitch, -1.5707, 1.5707)),
         }
+
+    def _keep_flown(self) -> None:
+        """The flown track, ENU about the target, from the manoeuvre's start to the hand-back."""
+        sample = self.link.state.sample
+        if not self.engaged or self.frame is None or sample is None:
+            return
+        position, velocity = self.frame.to_plan(sample.position), ned_to_enu(sample.velocity)
+        self.report.add_flown(sample.at - self.t_start, position, velocity)
 
     def _track(self, flight_s: float, sp: Setpoint) -> None:
         """Planned against flown, for each new LOCAL_POSITION_NED (a stale one is no figure)."""

@@ -1,5 +1,9 @@
 """The post-flight report: planned against flown, the release, the predicted landing, each re-plan
-and abort, the mode found and handed back, and the link's own figures. JSON."""
+and abort, the mode found and handed back, and the link's own figures. JSON.
+
+:meth:`FlightReport.to_dict` is the file (``firedrop fly --report``); :meth:`FlightReport.posted`
+the same without the 50 Hz ``track``, as ``schemas.FlightReport`` takes it for the service.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from schemas import FLOWN_HZ, MAX_FLOWN_SAMPLES
 
 FLOWN, ABORTED, REFUSED = "flown", "aborted", "refused"
 
@@ -58,6 +64,9 @@ class FlightReport:
     """Each re-plan flown: [flight time it took over, flight time of the state it is from]."""
     aborts: list[dict[str, Any]] = field(default_factory=list)
     track: list[list[float]] = field(default_factory=list)
+    flown: list[dict[str, Any]] = field(default_factory=list)
+    """The vehicle at :data:`schemas.FLOWN_HZ`: ``t_s`` since the manoeuvre began, ENU
+    ``position_m`` about the target and ``velocity_mps``, from the start to the hand-back."""
     tracking_error_max_m: float | None = None
     tracking_error_rms_m: float | None = None
     heartbeat_hz: float | None = None
@@ -65,6 +74,19 @@ class FlightReport:
     setpoints_sent: int = 0
     setpoint_hz: float | None = None
     tlog: str | None = None
+
+    def add_flown(self, t_s: float, position_enu: Any, velocity_enu: Any) -> bool:
+        """Keep the vehicle's state at ``t_s`` if it is a :data:`FLOWN_HZ` tick after the last."""
+        if self.flown and t_s - self.flown[-1]["t_s"] < 0.95 / FLOWN_HZ:
+            return False
+        self.flown.append(
+            {
+                "t_s": round(float(t_s), 4),
+                "position_m": [round(float(v), 4) for v in position_enu],
+                "velocity_mps": [round(float(v), 4) for v in velocity_enu],
+            }
+        )
+        return True
 
     def abort(self, flight_s: float, reason: str) -> None:
         self.aborts.append({"at_s": round(flight_s, 4), "reason": reason})
@@ -83,6 +105,7 @@ class FlightReport:
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
         out["format"] = "firedrop-flight-report/1"
+        out["flown_hz"] = FLOWN_HZ
         out["track_columns"] = [
             "flight_s",
             "planned_n",
@@ -92,6 +115,16 @@ class FlightReport:
             "flown_e",
             "flown_d",
         ]
+        return out
+
+    def posted(self) -> dict[str, Any]:
+        """The report as the service takes it (``schemas.FlightReport``): no 50 Hz track, and
+        the flown track thinned to at most :data:`schemas.MAX_FLOWN_SAMPLES`."""
+        out = self.to_dict()
+        del out["track"], out["track_columns"]
+        stride = max(1, -(-len(self.flown) // MAX_FLOWN_SAMPLES))
+        out["flown"] = self.flown[::stride]
+        out["flown_hz"] = FLOWN_HZ / stride
         return out
 
     def write(self, path: Path | str) -> None:

@@ -2,6 +2,7 @@
 
 ``PlanStore`` is what the service needs, plans and accepted jobs; ``TerrainStore`` the
 uploaded DEMs, which both stores keep beside the plans (``server.store.terrains``);
+``FlightStore`` the flights' reports, kept with their plan (``server.store.flights``);
 ``SqlitePlanStore`` is the default implementation (one WAL-mode file under
 the data directory), ``server.store.postgres.PostgresPlanStore`` the one that
 replicas share (``FIREDROP_DATABASE_URL``; psycopg is an optional extra, so it
@@ -18,11 +19,14 @@ from server.store.base import (
     StoreReadOnly,
     StoreUnavailable,
 )
+from server.store.flights import FlightRecord, FlightStore
 from server.store.sorties import SortieRecord, SortieStore
 from server.store.sqlite import SqlitePlanStore
 from server.store.terrains import TerrainRecord, TerrainStore
 
 __all__ = [
+    "FlightRecord",
+    "FlightStore",
     "JobRecord",
     "PlanRecord",
     "PlanStore",

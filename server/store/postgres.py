@@ -30,6 +30,7 @@ from server.store.base import (
     StoreUnavailable,
     health_of,
 )
+from server.store.flights import FlightRows, flight_deletes
 from server.store.postgres_jobs import PostgresJobQueue
 from server.store.postgres_schema import migrate
 from server.store.reads import PlanReads
@@ -89,7 +90,7 @@ def classify(exc: psycopg.Error, where: str) -> StoreError:
     )
 
 
-class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads, SortieRows):
+class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads, SortieRows, FlightRows):
     """Implements ``PlanStore`` on PostgreSQL. Thread-safe: each call takes a pooled connection.
 
     Raises ``StoreUnavailable`` at once if the database cannot be reached or
@@ -97,6 +98,7 @@ class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads, SortieRows):
     """
 
     _dialect = POSTGRES
+    _guarded_insert = False  # The flights' foreign key finds the plan.
 
     def __init__(self, url: str, pool_size: int = POOL_SIZE):
         self.where = where_of(url)
@@ -171,8 +173,10 @@ class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads, SortieRows):
             return db.execute(sql.encode(), args).fetchall()
 
     def delete(self, plan_id: str) -> bool:
-        with self._connection(write=True) as db:
-            cursor = db.execute("DELETE FROM plans WHERE id = %s", (plan_id,))
+        """Delete a plan and its flights, in one transaction."""
+        with self._connection(write=True) as db, db.transaction():
+            for sql in flight_deletes(POSTGRES):
+                cursor = db.execute(sql.encode(), (plan_id,))
         return cursor.rowcount > 0
 
     # TerrainStore; its reads are TerrainReads'.
@@ -192,6 +196,15 @@ class PostgresPlanStore(PostgresJobQueue, PlanReads, TerrainReads, SortieRows):
     def _sortie_write(self, sql: str, args: tuple[Any, ...]) -> int:
         with self._connection(write=True) as db:
             return db.execute(sql.encode(), args).rowcount
+
+    # FlightStore; its SQL is FlightRows'.
+
+    def _flight_write(self, sql: str, args: tuple[Any, ...], size: int) -> int:
+        with self._connection(write=True) as db:
+            try:
+                return db.execute(sql.encode(), args).rowcount
+            except psycopg.errors.ForeignKeyViolation:
+                return 0  # No plan of that id: never made, or just deleted.
 
     def health(self) -> StoreHealth:
         return self._health

@@ -11,6 +11,7 @@ from __future__ import annotations
 import psycopg
 
 from server.store.base import StoreUnavailable
+from server.store.flights import POSTGRES_FLIGHTS
 from server.store.sorties import POSTGRES_SORTIES
 
 LOCK_KEY = 0x66697265_64726F70 & 0x7FFF_FFFF_FFFF_FFFF
@@ -78,6 +79,9 @@ MIGRATIONS: tuple[str, ...] = (
     """,
     # 5: the sorties (server.store.sorties): request, layout, answer, the tending claim.
     POSTGRES_SORTIES,
+    # 6: the flights of plans (server.store.flights): the executor's reports, cascading with
+    # their plan's delete.
+    POSTGRES_FLIGHTS,
 )
 
 SCHEMA_VERSION = len(MIGRATIONS)

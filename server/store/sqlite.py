@@ -28,6 +28,7 @@ from server.store.base import (
     health_of,
 )
 from server.store.dir_lock import DataDirLock
+from server.store.flights import SQLITE_FLIGHTS, FlightRows, flight_deletes
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
 from server.store.sorties import SQLITE_SORTIES, SortieRows
@@ -47,11 +48,12 @@ from server.store.terrains import TerrainReads, TerrainRecord, terrain_insert
 
 log = logging.getLogger("firedrop.store")
 
-SCHEMA_VERSION = 6
+SCHEMA_VERSION = 7
 """1: the plans; 2: ``seq``, the order plans were stored in (listings a poller syncs from);
 3: the accepted jobs (``sqlite_jobs``); 4: ``request_key`` and ``reused_from``, plans
 answered again from the store (``server.request_key``); 5: the stored DEMs
-(``server.store.terrains``); 6: the sorties (``server.store.sorties``)."""
+(``server.store.terrains``); 6: the sorties (``server.store.sorties``); 7: the flights
+(``server.store.flights``)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS plans (
@@ -105,7 +107,7 @@ CREATE INDEX terrains_newest ON terrains (created_us DESC, id DESC);
 
 # Listings read the sequence as rowid in a version-1 store that could not be migrated
 # (read-only or full): nothing is stored there, so rowid order is store order.
-_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq", 5: "seq", 6: "seq"}
+_SEQ = {1: "rowid", 2: "seq", 3: "seq", 4: "seq", 5: "seq", 6: "seq", 7: "seq"}
 _MIGRATIONS = {
     1: _SCHEMA,
     2: _MIGRATE_2,
@@ -113,6 +115,7 @@ _MIGRATIONS = {
     4: _MIGRATE_4,
     5: _MIGRATE_5,
     6: SQLITE_SORTIES,  # Version 5 -> 6: the sorties.
+    7: SQLITE_FLIGHTS,  # Version 6 -> 7: the flights of plans.
 }
 
 
@@ -161,7 +164,7 @@ def _read_only_mount(directory: Path) -> bool:
     return not os.access(directory, os.W_OK)
 
 
-class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
+class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows, FlightRows):
     """Implements ``PlanStore`` on SQLite. Thread-safe: one connection behind a lock.
 
     Degraded states keep every stored plan readable: a read-only file or mount
@@ -385,7 +388,23 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
         return self._version >= 4  # A read-only store from before version 4 has no keys.
 
     def delete(self, plan_id: str) -> bool:
-        return self._delete_row("plans", plan_id)
+        """Delete a plan and its flights, in one transaction."""
+        if not self._has_flights():
+            return self._delete_row("plans", plan_id)
+
+        def run() -> int:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                for sql in flight_deletes(SQLITE):
+                    deleted = self._db.execute(sql, (plan_id,)).rowcount
+                self._db.execute("COMMIT")
+            except sqlite3.Error:
+                self._rollback()
+                raise
+            return deleted
+
+        # A delete writes to the WAL first: on a full disk the reserve makes room.
+        return self._with_room(run, WRITE_SLACK_BYTES, frees=True) > 0
 
     # TerrainStore; its reads are TerrainReads'.
 
@@ -402,6 +421,17 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
 
     def _sortie_write(self, sql: str, args: tuple) -> int:
         return self._write(sql, args)[0]
+
+    # FlightStore; its SQL is FlightRows'.
+
+    def _flight_write(self, sql: str, args: tuple, size: int) -> int:
+        def run() -> int:
+            return self._db.execute(sql, args).rowcount
+
+        return self._with_room(run, size + WRITE_SLACK_BYTES, frees=False)
+
+    def _has_flights(self) -> bool:
+        return self._version >= 7  # A read-only store from before version 7 has none.
 
     def _delete_row(self, table: str, row_id: str) -> bool:
         """Delete one plan or job by id, on a full disk too (``table`` is ours, never input)."""
