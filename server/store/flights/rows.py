@@ -6,8 +6,9 @@ length) and the report as posted (``schemas.FlightReport`` as JSON, last in the 
 listing leaves it). A flight is stored only while its plan is (one statement: the insert
 finds the plan or stores nothing), and a plan's delete deletes its flights in the same
 transaction (PostgreSQL's foreign key cascades too, and refuses a flight whose plan is
-gone, so a delete racing a post leaves no flight behind). The SQL is written once on :mod:`server.store.rows`' dialects; each store
-gives ``_read`` and ``_flight_write`` (one statement, committed: rows changed).
+gone, so a delete racing a post leaves no flight behind). The SQL is written once on
+:mod:`server.store.rows`' dialects; each store gives ``_read`` and ``_flight_write`` (one
+statement, committed: rows changed).
 """
 
 from __future__ import annotations
