@@ -37,6 +37,10 @@ from pydantic import BaseModel, ValidationError
 from schemas import (
     EnvelopeRequest,
     EnvelopeResponse,
+    Flight,
+    FlightPage,
+    FlightReport,
+    FlightSummary,
     Health,
     Plan,
     PlanJob,
@@ -474,6 +478,35 @@ class _ServiceCalls:
             params["vehicle"] = vehicle
         response = yield from _exchange(_Request("GET", f"/v1/plans/{plan_id}/trajectory", params))
         return response.text
+
+    # Flights.
+
+    @_Endpoint
+    def post_flight(
+        self, plan_id: str, report: FlightReport | dict[str, Any]
+    ) -> Flow[FlightSummary]:
+        """Store a flight's report with its plan (``firedrop fly --post``); its id and figures."""
+        path = f"/v1/plans/{plan_id}/flights"
+        response = yield from _exchange(_Request("POST", path, body=_dump(report), ok=(201,)))
+        return FlightSummary.model_validate(response.json())
+
+    @_Endpoint
+    def list_flights(
+        self, plan_id: str, limit: int = 20, cursor: str | None = None
+    ) -> Flow[FlightPage]:
+        """One page of the plan's flights, newest first; pass ``page.next_cursor`` for the next."""
+        params: dict[str, Any] = {"limit": limit}
+        if cursor:
+            params["cursor"] = cursor
+        response = yield from _exchange(_Request("GET", f"/v1/plans/{plan_id}/flights", params))
+        return FlightPage.model_validate(response.json())
+
+    @_Endpoint
+    def get_flight(self, plan_id: str, flight_id: str) -> Flow[Flight]:
+        """One flight of the plan, with its report and flown track."""
+        path = f"/v1/plans/{plan_id}/flights/{flight_id}"
+        response = yield from _exchange(_Request("GET", path))
+        return Flight.model_validate(response.json())
 
     # Sorties.
 

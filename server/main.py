@@ -21,7 +21,7 @@ from pydantic import ValidationError
 
 from schemas.logs import configure as configure_logging
 from server.api.plan_reuse import SolvesInFlight
-from server.api.routes import envelope, health, plans, sorties, terrains, trajectory
+from server.api.routes import envelope, flights, health, plans, sorties, terrains, trajectory
 from server.background_compile import CompileProgress, compile_in_background
 from server.core import problems
 from server.core.access_log import AccessLog
@@ -146,7 +146,7 @@ def create_app(
     # Repeats of a request being solved wait for it (server.api.plan_reuse).
     app.state.in_flight = SolvesInFlight()
     problems.install(app)
-    for module in (plans, sorties, trajectory, terrains, envelope, health):
+    for module in (plans, flights, sorties, trajectory, terrains, envelope, health):
         app.include_router(module.router)
     _document_limits(app, settings)
 

@@ -6,6 +6,8 @@ planner would refuse never waits in the queue or ties up a solver.
 
 from __future__ import annotations
 
+from typing import Protocol
+
 from starlette.concurrency import run_in_threadpool
 
 from planner import ScenarioError, check_request
@@ -15,11 +17,15 @@ from server.core.config import Settings
 from server.core.problems import scenario_problem, validation_problem
 from server.job_terrains import UnknownDem
 from server.jobs import store_problem
-from server.store import PlanStore, StoreReadOnly, TerrainStore
+from server.store import StoreHealth, StoreReadOnly, TerrainStore
 
 
-def require_writable(store: PlanStore | TerrainStore) -> None:
-    """Refuse at once a plan (or a DEM) that could not be stored: no work for nothing."""
+class _Healthy(Protocol):
+    def health(self) -> StoreHealth: ...
+
+
+def require_writable(store: _Healthy) -> None:
+    """Refuse at once a plan (a DEM, a flight) that could not be stored: no work for nothing."""
     if store.health() == "read_only":
         raise store_problem(
             StoreReadOnly(

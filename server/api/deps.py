@@ -1,11 +1,11 @@
-"""The routes' dependencies as ``Annotated`` aliases: settings, store (its plans and its
-DEMs), jobs, pool, API key, the solves in flight."""
+"""The routes' dependencies as ``Annotated`` aliases: settings, store (its plans, its DEMs
+and its flights), jobs, pool, API key, the solves in flight."""
 
 from __future__ import annotations
 
 import hmac
 from collections.abc import Mapping
-from typing import Annotated
+from typing import Annotated, Protocol
 
 from fastapi import Depends, Request, Security
 from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
@@ -16,7 +16,7 @@ from server.core.metrics import Metrics
 from server.core.problems import ServiceError
 from server.jobs import JobBoard
 from server.pool import SolverPool
-from server.store import PlanStore, TerrainStore
+from server.store import FlightStore, PlanStore, SortieStore, StoreHealth, TerrainStore
 
 
 def _settings(request: Request) -> Settings:
@@ -29,6 +29,16 @@ def _store(request: Request) -> PlanStore:
 
 def _terrains(request: Request) -> TerrainStore:
     return request.app.state.store  # The same store: DEMs live beside the plans.
+
+
+class FlightPlanStore(FlightStore, SortieStore, Protocol):
+    """What the flights' routes need: the flights, and whether a plan is stored."""
+
+    def health(self) -> StoreHealth: ...
+
+
+def _flights(request: Request) -> FlightPlanStore:
+    return request.app.state.store  # The same store: flights live with their plans.
 
 
 def _jobs(request: Request) -> JobBoard:
@@ -50,6 +60,7 @@ def _in_flight(request: Request) -> SolvesInFlight:
 SettingsDep = Annotated[Settings, Depends(_settings)]
 StoreDep = Annotated[PlanStore, Depends(_store)]
 TerrainStoreDep = Annotated[TerrainStore, Depends(_terrains)]
+FlightStoreDep = Annotated[FlightPlanStore, Depends(_flights)]
 JobsDep = Annotated[JobBoard, Depends(_jobs)]
 PoolDep = Annotated[SolverPool, Depends(_pool)]
 MetricsDep = Annotated[Metrics, Depends(_metrics)]
