@@ -28,6 +28,7 @@ examples (the scenario files ship in examples/; run from the repository's root):
   firedrop export plans/geodetic.json --format qgc --out drop.plan   its fallback mission
   firedrop stream plans/scenario.json --to udp:127.0.0.1:14550 --dry-run
   firedrop fly plans/scenario.json --connect udpout:127.0.0.1:14540 --stack px4 --report f.json
+  firedrop fly PLAN_ID --connect udpout:127.0.0.1:14540 --stack px4   its report posted back
   firedrop sweep --wind 0,2,4 --slope 0,10,20 --payload 0.5,0.85   a grid (Ray, or local)
   firedrop demo                                           service and viewer on this machine
 symbols (v_nd, theta_nd, T/W, CEP50, h_min, ...): docs/glossary.md
@@ -264,7 +265,18 @@ def _add_fly_options(fly: argparse.ArgumentParser) -> None:
     fly.add_argument("--report", type=Path, help="write the post-flight report (JSON) here")
     fly.add_argument("--tlog", type=Path, help="write a telemetry log of both directions here")
     fly.add_argument("--dry-run", action="store_true", help="check and print the plan, fly nothing")
-    fly.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id")
+    fly.add_argument("--server", default=DEFAULT_SERVER, help="for a plan id, and the report")
+    fly.add_argument(
+        "--post",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="post the report to the plan on --server (default: when PLAN is an id)",
+    )
+    fly.add_argument(
+        "--api-key",
+        default=os.environ.get("FIREDROP_API_KEY"),
+        help="the service's API key for --post (default: FIREDROP_API_KEY)",
+    )
     fly.add_argument("--role", choices=("onboard", "gcs"), default="onboard", help="heartbeat as")
     fly.add_argument("--system-id", type=int, help="default 1 (onboard) or 255 (gcs)")
     fly.add_argument("--component-id", type=int, help="default 191 (onboard) or 190 (gcs)")

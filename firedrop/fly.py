@@ -2,6 +2,11 @@
 
 Exit status: 0 flown, 1 aborted (after a hold and the mode handed back), 2 refused
 before anything moved (a bad plan, URL or option, no vehicle, a failed check).
+
+The report goes back to the service (``POST /v1/plans/{id}/flights``) when the plan came
+from it (PLAN an id), or with ``--post``; ``--no-post`` keeps it local. A failed post
+changes no exit status: it is said on stderr, and the report is kept in the ``--report``
+file (or, without one, in ``firedrop-flight-<plan id>-<time>.json`` here).
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +66,7 @@ def run_fly(args: argparse.Namespace) -> int:
     from flight.mavlink.connection import LinkError, check_url
 
     plan = load_plan(args.plan, args.server)
+    from_service = not Path(args.plan).exists()
     options = options_of(args)
     try:
         options.check()
@@ -81,7 +88,37 @@ def run_fly(args: argparse.Namespace) -> int:
     if args.report:
         report.write(args.report)
     print(summary(report, args.report), file=sys.stderr)
+    post = getattr(args, "post", None)
+    if post or (post is None and from_service):
+        post_report(report, args)
     return {"flown": EXIT_FLOWN, "aborted": EXIT_ABORTED}.get(report.outcome, EXIT_REFUSED)
+
+
+def post_report(report: Any, args: argparse.Namespace) -> bool:
+    """Post ``report`` to its plan on ``args.server``; on failure say so and keep it in a file."""
+    from firedrop.client import FiredropClient
+
+    plan_id = report.plan_id
+    try:
+        if not plan_id:
+            raise ValueError("the plan has no id: it was never stored on a service")
+        with FiredropClient(args.server, api_key=getattr(args, "api_key", None)) as client:
+            stored = client.post_flight(plan_id, report.posted())
+    except Exception as exc:  # noqa: BLE001 - any failure of the post, said in words
+        kept = args.report or Path(
+            f"firedrop-flight-{plan_id or 'unstored'}-{int(time.time())}.json"
+        )
+        if not args.report:
+            report.write(kept)
+        print(
+            f"firedrop fly: the report was not posted to {args.server}: {exc}; "
+            f"it is kept in {kept}",
+            file=sys.stderr,
+        )
+        return False
+    where = f"{args.server.rstrip('/')}/v1/plans/{plan_id}/flights/{stored.id}"
+    print(f"firedrop fly: report posted -> {where}", file=sys.stderr)
+    return True
 
 
 def _replanner(options: Any) -> Any:

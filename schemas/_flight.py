@@ -51,7 +51,7 @@ class FlightCommand(Strict):
     sent_at: list[float] = Field(
         max_length=MAX_REPORT_ITEMS, description="The executor's clock at each send, s"
     )
-    answers: list[tuple[float, Name]] = Field(
+    answers: list[Annotated[list[float | Name], Field(min_length=2, max_length=2)]] = Field(
         max_length=MAX_REPORT_ITEMS,
         description="Each COMMAND_ACK: [the executor's clock, s; MAV_RESULT name]",
     )
@@ -187,7 +187,7 @@ class FlightReport(Strict):
     replans: list[FlightReplan] = Field(
         default_factory=list, max_length=MAX_REPORT_ITEMS, description="Every re-plan asked for"
     )
-    adopted: list[tuple[float, float]] = Field(
+    adopted: list[Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
         default_factory=list,
         max_length=MAX_REPORT_ITEMS,
         description="Each re-plan flown: [flight time it took over, s; of its state, s]",
