@@ -15,7 +15,7 @@ from pydantic import ConfigDict, Field
 
 from schemas._base import Output, Strict, Vec3
 
-FLIGHT_REPORT_FORMAT = "firedrop-flight-report/1"
+FLIGHT_REPORT_FORMAT: Literal["firedrop-flight-report/1"] = "firedrop-flight-report/1"
 
 FLOWN_HZ = 10.0
 """The flown track's rate: a 10 s dive is 100 samples, enough to draw it to a decimetre."""

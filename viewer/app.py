@@ -59,6 +59,7 @@ from viewer.panels.results import ResultPanel
 from viewer.panels.scenario import ScenarioPanel, values_from_request
 from viewer.panels.shortcuts import FRAME, PLAN, PLAY_PAUSE, add_shortcuts
 from viewer.session.fields import change_names, changed_paths, controls_of
+from viewer.session.flights import FlightService, latest_flight
 from viewer.session.history import KeptPlan, PlanHistory
 from viewer.session.replanning import change_kind
 from viewer.session.solvers import SolverWatch
@@ -68,6 +69,7 @@ from viewer.sortie.request import site_of
 from viewer.sortie.view import SortieView
 from viewer.text.status import Tone
 from viewer.views import camera
+from viewer.views.flown import FlownView
 from viewer.views.labels import LabelBoard
 from viewer.views.map_overlay import MapOverlay
 from viewer.views.plans import PlanView, plan_color
@@ -83,8 +85,8 @@ LOCAL_TARGET_FIELDS = frozenset({"target_east_m", "target_north_m"})
 """A plan is relative to the target: on a local site, moving it needs no new plan."""
 
 
-class ViewerService(PlanningService, SortieService, Protocol):
-    """What the viewer asks of the service: plans and sorties (FiredropClient)."""
+class ViewerService(PlanningService, SortieService, FlightService, Protocol):
+    """What the viewer asks of the service: plans, sorties and flights (FiredropClient)."""
 
 
 def configure_scene(server: viser.ViserServer) -> None:
@@ -146,6 +148,7 @@ class ViewerApp:
         self.vehicle = VehicleView(server, self._lock)
         self.labels.follow(self.vehicle.fit_to)
         self.plans = PlanView(server, self.labels)
+        self.flown = FlownView(server, self.results.flight_box, self.labels)
         self._build_sortie_view()
         self.site = SiteView(server, on_target_moved=self._follow_target, board=self.labels)
         self.stale: str | None = None
@@ -231,12 +234,34 @@ class ViewerApp:
             self._draw_plans(target)
             self.risk.show(kept.plan, target)
             self.safety.show(kept.plan, target)
+            self.flown.clear()
             self.results.show_charts(kept.plan)
             start_s = self.player.load(self.vehicle.show(kept.plan))
             self.plan_panel.frame_button.disabled = False
             self.plan_panel.frame_release_button.disabled = False
             self._pose(start_s)
         self.labels.relayout()
+        self._fetch_flight(kept)
+
+    def _fetch_flight(self, kept: KeptPlan) -> None:
+        """The plan's latest flight from the service, drawn over it once it has come."""
+        if kept.plan.id is None:
+            return
+
+        def fetch() -> None:
+            try:
+                flight, count = latest_flight(self.client, str(kept.plan.id))
+                note = None
+            except Exception as exc:  # the client's PlanningError, as the service worded it
+                flight, count, note = None, 0, f"Flights not read: {exc}"
+            with self._lock:
+                if self.active is not kept:
+                    return  # Another plan is inspected by now.
+                target = target_point(self.controls.values())
+                self.flown.show(kept.plan, flight, target, count, note)
+            self.labels.relayout()
+
+        threading.Thread(target=fetch, name="firedrop-flights", daemon=True).start()
 
     def shown_plans(self) -> list[KeptPlan]:
         """The plans the scene draws: the inspected one, then Compare's A and B."""
@@ -446,6 +471,7 @@ class ViewerApp:
         self.vehicle.move_to(target)
         self.risk.move_to(target)
         self.safety.move_to(target)
+        self.flown.move_to(target)
 
     def _pose(self, t_s: float) -> None:
         self.vehicle.pose(t_s)

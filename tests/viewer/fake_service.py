@@ -31,6 +31,8 @@ class FakeService:
         self.replan_refusal: PlanningError | None = None
         self.infeasible = False
         self.reason = "no path clears the terrain"
+        self.flights: dict[str, list[schemas.Flight]] = {}
+        """Each plan's flights, newest first, for ``list_flights`` and ``get_flight``."""
         self.solvers: list[schemas.SolverProgress] = []
         """What ``readyz`` reports of the compile, one after another (the last stays)."""
 
@@ -54,6 +56,25 @@ class FakeService:
     def plan(self, request, deadline_s=5.0):
         self.calls.append(("plan", request))
         return self._answer(request)
+
+    def list_flights(self, plan_id, limit=20, cursor=None):
+        """Flights of ``plan_id`` from :attr:`flights` (newest first), as the service lists them."""
+        items = [
+            schemas.FlightSummary(
+                id=f.id,
+                plan_id=f.plan_id,
+                created_at=f.created_at,
+                outcome=f.report.outcome,
+                stack=f.report.stack,
+                predicted_miss_m=f.report.release.predicted_miss_m,
+                flown_samples=len(f.report.flown),
+            )
+            for f in self.flights.get(plan_id, [])
+        ]
+        return schemas.FlightPage(items=items[:limit])
+
+    def get_flight(self, plan_id, flight_id):
+        return next(f for f in self.flights[plan_id] if f.id == flight_id)
 
     def envelope(self, request):
         self.calls.append(("envelope", request))

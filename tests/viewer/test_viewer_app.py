@@ -6,9 +6,12 @@ A real viser server runs on a free port (no browser); the service is a fake
 
 from __future__ import annotations
 
+import time
+
 import pytest
 import viser
 from fake_service import FakeService, free_port, problem
+from made_up_flights import make_flight
 from made_up_plans import make_plan
 
 import schemas
@@ -307,3 +310,20 @@ def test_a_change_that_plans_turns_the_export_off_until_its_plan_is_shown(app, s
     settle(app)
     assert len(planning_calls(service)) == 2
     assert not app.exports.download.disabled and app.stale is None
+
+
+def test_a_plan_with_flights_shows_its_latest_flown_path_and_miss(app, service):
+    press_plan(app)
+    plan = app.active.plan
+    service.flights[plan.id] = [make_flight(plan, "newest"), make_flight(plan, "older")]
+    app.inspect(app.active)
+    deadline = time.monotonic() + 10.0
+    while app.flown.flight is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert app.flown.flight is not None and app.flown.flight.id == "newest"
+    assert app.server.scene.get_handle_by_name("/flown/path") is not None
+    assert app.server.scene.get_handle_by_name("/flown/landing") is not None
+    box = app.results.flight_box.content
+    assert 'data-flight-id="newest"' in box and "Miss (flown)" in box and "0.50 m" in box
+    labels = {label.name: label.text for label in app.labels.labels()}
+    assert labels["/flown/label"] == "flown"

@@ -86,6 +86,7 @@ class ResultPanel:
         panel = gui.add_panel()
         with panel.add_tab("Summary", viser.Icon.LIST_DETAILS):
             self.summary = gui.add_html("<p>No plan yet: press <b>Plan</b>.</p>")
+            self.flight_box = gui.add_html("")  # written by viewer.views.flown.FlownView
             self.risk_box = gui.add_html("")  # written by viewer.views.risk.RiskView
             gui.add_html(legend_html())
             self.plans_legend = gui.add_html("")

@@ -33,6 +33,7 @@ RANK = {
     "target": 70.0,
     "entry": 65.0,
     "failsafe": 60.0,
+    "flown": 58.0,
     "wind": 55.0,
     "uphill": 50.0,
     "conventional": 45.0,

@@ -8,6 +8,7 @@ one of a plan not stored a 404, and neither stores anything.
 
 from __future__ import annotations
 
+import json
 import uuid
 from datetime import UTC, datetime
 from typing import Annotated
@@ -158,7 +159,7 @@ async def get_flight(plan_id: PlanId, flight_id: FlightId, store: FlightStoreDep
             slug="flight-not-found",
         )
     # The report as stored, not parsed and dumped again: it is the largest part.
-    head = {"id": record.id, "plan_id": record.plan_id, "created_at": record.created_at}
-    opening = Flight.model_construct(**head).model_dump_json(include=set(head))
-    body = f'{opening[:-1]}, "report": {record.report_json}}}'
+    created = record.created_at.astimezone(UTC).isoformat().replace("+00:00", "Z")
+    head = json.dumps({"id": record.id, "plan_id": record.plan_id, "created_at": created})
+    body = f'{head[:-1]}, "report": {record.report_json}}}'
     return Response(body, media_type="application/json")
