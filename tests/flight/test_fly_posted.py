@@ -74,3 +74,36 @@ def test_a_stored_plan_flown_posts_its_report_and_the_flown_track_is_the_vehicle
         f"{max(gaps):.3f} m, {max(speed_gaps):.3f} m/s; predicted landing {landing_gap:.3f} m "
         f"from the simulated one; report {len(stored.model_dump_json())} bytes"
     )
+
+
+def test_a_failed_post_says_so_and_keeps_the_report(tmp_path, capsys, monkeypatch):
+    from argparse import Namespace
+
+    from firedrop.fly import post_report
+    from flight.executor.report import FlightReport as ExecutorReport
+
+    report = ExecutorReport("p1", "px4", "udpout:127.0.0.1:14540", outcome="flown")
+    path = tmp_path / "kept.json"
+    report.write(path)
+    args = Namespace(server="http://127.0.0.1:9", report=path, api_key=None)
+    assert not post_report(report, args)
+    err = capsys.readouterr().err
+    assert "the report was not posted to http://127.0.0.1:9" in err and str(path) in err
+    assert json.loads(path.read_text())["plan_id"] == "p1"
+    monkeypatch.chdir(tmp_path)  # without --report: a file of its own, here
+    assert not post_report(report, Namespace(server="http://127.0.0.1:9", report=None))
+    kept = list(tmp_path.glob("firedrop-flight-p1-*.json"))
+    assert len(kept) == 1 and str(kept[0].name) in capsys.readouterr().err
+
+
+def test_a_long_flight_is_thinned_to_what_the_service_takes():
+    from flight.executor.report import FlightReport as ExecutorReport
+    from schemas import MAX_FLOWN_SAMPLES
+
+    report = ExecutorReport("p1", "px4", "udpout:127.0.0.1:14540", outcome="flown")
+    for k in range(3 * MAX_FLOWN_SAMPLES + 7):
+        assert report.add_flown(k / FLOWN_HZ, [k, 0, 25], [10, 0, 0])
+    assert not report.add_flown((k + 0.5) / FLOWN_HZ, [0, 0, 0], [0, 0, 0])  # within a tick
+    posted = FlightReport.model_validate_json(json.dumps(report.posted()))
+    assert len(posted.flown) <= MAX_FLOWN_SAMPLES and posted.flown_hz == FLOWN_HZ / 4
+    assert "track" not in report.posted() and report.to_dict()["track"] == []

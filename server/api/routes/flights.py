@@ -94,6 +94,7 @@ def _check_plan_id(report: FlightReport, plan_id: str) -> None:
 async def post_flight(plan_id: PlanId, report: FlightReport, store: FlightStoreDep) -> Response:
     """Keep the executor's post-flight report (``firedrop fly --post``) with plan ``plan_id``."""
     require_writable(store)
+    await _require_plan(store, plan_id)
     _check_plan_id(report, plan_id)
     flight_id, created_at = uuid.uuid4().hex, datetime.now(UTC)
     record = FlightRecord(
@@ -107,7 +108,7 @@ async def post_flight(plan_id: PlanId, report: FlightReport, store: FlightStoreD
         report_json=report.model_dump_json(),
     )
     if not await store_call(store.put_flight, record):
-        raise _plan_not_found(plan_id)
+        raise _plan_not_found(plan_id)  # Deleted meanwhile: the insert stored nothing.
     summary = FlightSummary.model_validate(record.summary())
     return JSONResponse(
         summary.model_dump(mode="json"),
