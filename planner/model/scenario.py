@@ -36,7 +36,7 @@ class Wind:
     """Uniform wind parallel to the terrain; the bearing is where it blows FROM.
 
     ``profile`` is the request's ``schemas.WindProfile`` as JSON (None: uniform);
-    :mod:`planner.terrain.wind_profile` reads it."""
+    :mod:`planner.airspace.wind_profile` reads it."""
 
     speed_mps: float = 0.0
     from_bearing_deg: float = 0.0
@@ -57,7 +57,7 @@ class Terrain:
 @dataclass(frozen=True)
 class Environment:
     """Wind and terrain; ``obstacles`` is the request's GeoJSON FeatureCollection as JSON
-    (``schemas.Obstacles``; :mod:`planner.terrain.obstacles` reads it)."""
+    (``schemas.Obstacles``; :mod:`planner.airspace.obstacles` reads it)."""
 
     wind: Wind = field(default_factory=Wind)
     terrain: Terrain = field(default_factory=Terrain)

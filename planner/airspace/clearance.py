@@ -32,7 +32,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from planner.terrain.obstacles import NoFly, Prism, Wire
+from planner.airspace.obstacles import NoFly, Prism, Wire
 
 SHARPNESS_PER_M = 4.0
 """k of the log-sum-exp: the smooth distance is within ln(n)/k of the hard one (n terms)."""

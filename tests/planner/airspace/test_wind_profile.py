@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 import schemas
 from planner import ScenarioError, check_request
+from planner.airspace.wind_profile import wind_at
 from planner.model.scenario import Wind as PlannerWind
-from planner.terrain.wind_profile import wind_at
 
 
 def _wind(**fields) -> schemas.Wind:

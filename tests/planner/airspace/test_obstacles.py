@@ -12,11 +12,11 @@ from hypothesis import strategies as st
 
 import schemas
 from planner import ScenarioError, check_request
-from planner.terrain.clearance import exact_clearance_m, smooth_clearance_m
+from planner.airspace.clearance import exact_clearance_m, smooth_clearance_m
+from planner.airspace.obstacles import obstacles_in_enu
 from planner.terrain.coordinates import Origin, geodetic_of
 from planner.terrain.dem import read_dem
 from planner.terrain.errors import ObstacleError
-from planner.terrain.obstacles import obstacles_in_enu
 from planner.terrain.surface import surface_about
 
 ORIGIN = Origin(LAT0, LON0, 300.0)

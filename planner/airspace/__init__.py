@@ -1,0 +1,12 @@
+"""The air a drop flies through: obstacles and keep-out zones, and a wind that changes with height.
+
+Obstacles and keep-out zones from GeoJSON in the site's ENU frame (``obstacles``: prisms
+with a height, wires with a height and a radius, no-fly polygons), their signed
+distances, smooth for the solver and exact for the verifier (``clearance``), and the
+wind profile (``wind_profile``: power law, log law or measured layers from a reference
+height). The OCP does not fly them yet (``planner.model.feasibility`` refuses them);
+their geometry and numbers are tested here.
+
+The room stands on ``planner.terrain`` (coordinates, errors), ``planner.model`` and
+``schemas``.
+"""
