@@ -4,7 +4,7 @@
 uploaded DEMs, which both stores keep beside the plans (``server.store.terrains``);
 ``FlightStore`` the flights' reports, kept with their plan (``server.store.flights``);
 ``SqlitePlanStore`` is the default implementation (one WAL-mode file under
-the data directory), ``server.store.postgres.PostgresPlanStore`` the one that
+the data directory), ``server.store.postgres.store.PostgresPlanStore`` the one that
 replicas share (``FIREDROP_DATABASE_URL``; psycopg is an optional extra, so it
 is not imported here).
 """
@@ -21,7 +21,7 @@ from server.store.base import (
 )
 from server.store.flights import FlightRecord, FlightStore
 from server.store.sorties import SortieRecord, SortieStore
-from server.store.sqlite import SqlitePlanStore
+from server.store.sqlite.store import SqlitePlanStore
 from server.store.terrains import TerrainRecord, TerrainStore
 
 __all__ = [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from server.core.config import Settings
 from server.store.base import PlanStore
-from server.store.sqlite import SqlitePlanStore
+from server.store.sqlite.store import SqlitePlanStore
 
 
 def open_store(settings: Settings) -> PlanStore:
@@ -13,7 +13,7 @@ def open_store(settings: Settings) -> PlanStore:
     if settings.database_url is not None:
         # Imported here: psycopg is the optional extra firedrop[postgres].
         try:
-            from server.store.postgres import PostgresPlanStore
+            from server.store.postgres.store import PostgresPlanStore
         except ImportError:
             from server.store.base import StoreUnavailable
 
@@ -28,7 +28,7 @@ def open_store(settings: Settings) -> PlanStore:
 def describe_store(settings: Settings) -> str:
     """Where the plans live, for the start-up log line (no password)."""
     if settings.database_url is not None:
-        from server.store.postgres import where_of
+        from server.store.postgres.store import where_of
 
         return f"PostgreSQL {where_of(settings.database_url.get_secret_value())}"
     return str(settings.database_path)

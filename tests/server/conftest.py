@@ -39,7 +39,7 @@ def store(request, tmp_path):
     if request.param == "sqlite":
         opened: PlanStore = SqlitePlanStore(tmp_path / "plans.sqlite3")
     else:
-        from server.store.postgres import PostgresPlanStore
+        from server.store.postgres.store import PostgresPlanStore
 
         opened = PostgresPlanStore(request.getfixturevalue("pg_url"))
     yield opened

@@ -13,8 +13,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from server.store import PlanRecord
-from server.store import sqlite as sqlite_store
 from server.store.base import JobRecord
+from server.store.sqlite import store as sqlite_store
 
 T0 = datetime(2026, 1, 1, tzinfo=UTC)
 

@@ -16,10 +16,10 @@ import psycopg
 from made_up_records import T0, plan, sqlite_at_version
 
 from server.store import FlightRecord, SqlitePlanStore
-from server.store import sqlite as sqlite_store
-from server.store.postgres import PostgresPlanStore
-from server.store.postgres_schema import MIGRATIONS, SCHEMA_VERSION
+from server.store.postgres.schema import MIGRATIONS, SCHEMA_VERSION
+from server.store.postgres.store import PostgresPlanStore
 from server.store.rows import SQLITE, plan_insert
+from server.store.sqlite import store as sqlite_store
 
 
 def flight(flight_id: str, plan_id: str = "p", offset_s: int = 0) -> FlightRecord:

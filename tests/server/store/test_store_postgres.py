@@ -18,8 +18,8 @@ from service_harness import free_port
 from server.core.config import Settings
 from server.store import StoreUnavailable
 from server.store.factory import describe_store, open_store
-from server.store.postgres import PostgresPlanStore
-from server.store.postgres_schema import SCHEMA_VERSION
+from server.store.postgres.schema import SCHEMA_VERSION
+from server.store.postgres.store import PostgresPlanStore
 
 
 def test_a_live_lease_is_not_taken_and_claimers_never_share_a_job(pg_url):

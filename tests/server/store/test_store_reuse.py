@@ -19,10 +19,10 @@ from made_up_records import T0, job, plan, sqlite_at_version
 
 from server.api.plan_reuse import _dumps, copied_plan
 from server.store import PlanRecord, SqlitePlanStore
-from server.store import sqlite as sqlite_store
-from server.store.postgres import PostgresPlanStore
-from server.store.postgres_schema import MIGRATIONS, SCHEMA_VERSION
+from server.store.postgres.schema import MIGRATIONS, SCHEMA_VERSION
+from server.store.postgres.store import PostgresPlanStore
 from server.store.rows import LISTED_FIELDS, SQLITE, to_us
+from server.store.sqlite import store as sqlite_store
 
 
 def keyed(plan_id: str, key: str | None, offset_s: int = 0, **fields) -> PlanRecord:

@@ -31,8 +31,8 @@ from server.store.base import (
     health_of,
 )
 from server.store.flights import FlightRows, flight_deletes
-from server.store.postgres_jobs import PostgresJobQueue
-from server.store.postgres_schema import migrate
+from server.store.postgres.jobs import PostgresJobQueue
+from server.store.postgres.schema import migrate
 from server.store.reads import PlanReads
 from server.store.rows import POSTGRES, insert_plan
 from server.store.sorties import SortieRows

@@ -32,8 +32,8 @@ from server.store.flights import SQLITE_FLIGHTS, FlightRows, flight_deletes
 from server.store.reads import PlanReads
 from server.store.rows import SQLITE, insert_plan
 from server.store.sorties import SQLITE_SORTIES, SortieRows
-from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
-from server.store.sqlite_room import (
+from server.store.sqlite.jobs import JOBS_SCHEMA, SqliteJobQueue, T
+from server.store.sqlite.room import (
     PLAN_BYTES,
     SHORT_DISK_BYTES,
     WRITE_SLACK_BYTES,
@@ -169,7 +169,7 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows, Fligh
 
     Degraded states keep every stored plan readable: a read-only file or mount
     opens read-only (health ``read_only``); a full disk gives up the reserve
-    file (``server.store.sqlite_room``) so that deletes and a restart still work, and
+    file (``server.store.sqlite.room``) so that deletes and a restart still work, and
     opens read-only if even that is not enough (health ``full``).
     """
 
