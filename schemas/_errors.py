@@ -33,6 +33,9 @@ CROSS_FIELD_RULES = frozenset(
         "spacing_m",
         "vehicles",
         "drop.nodes",
+        "drop.constraints",
+        "drop.start",
+        "drop.risk.sample_flights",
     }
 )
 """Where a refusal (422) names a field whose limit the JSON schema cannot state field by
@@ -41,17 +44,17 @@ heading_sector_deg), a bucket's hole smaller than its base, risk.sample_flights 
 risk.samples, vehicle.min_thrust_fraction below usable_thrust_fraction, a cursor (valid
 only as this service gave it out) and stored_after with a cursor; one start rule (a
 position, a bearing or a distance), a wind profile that fits (layers rising, given as
-layers or as a speed, a log law's reference above its roughness), obstacles whose
-geometry fits their kind (closed rings, [lon, lat] in degrees), and a DEM in place of a
-graded plane (dem_id with grade_percent 0); a DEM's id (valid only as this service gave it
-out, and while it keeps the DEM) and an uploaded DEM's content (a GeoTIFF the service
+layers or as a speed, a log law's reference above its roughness), obstacles whose geometry
+fits their kind (closed rings, [lon, lat] in degrees), a sortie's drop options under the
+same rules (drop.constraints, drop.start, drop.risk.sample_flights), and a DEM in place of
+a graded plane (dem_id with grade_percent 0); a DEM's id (valid only as this service gave
+it out, and while it keeps the DEM) and an uploaded DEM's content (a GeoTIFF the service
 reads: ``dem``, and ``vertical_datum`` when the file does not say); a sortie's fire line
 that crosses itself or is too short to hold (``fire_line.coordinates``), a spacing that
-makes too many drops (``spacing_m``), vehicles whose bases are too far for their
-endurance or whose names repeat (``vehicles``), a drop's node total over the service's cap
-(``drop.nodes``). A client generating
-requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
-schemathesis test accept them and no others."""
+makes too many drops (``spacing_m``), vehicles whose bases are too far for their endurance
+or whose names repeat (``vehicles``), a drop's node total over the service's cap
+(``drop.nodes``). A client generating requests from the OpenAPI document can meet these
+refusals; the service's fuzzer and its schemathesis test accept them and no others."""
 
 _BOUND_WORDS = {"gt": "greater than", "ge": "at least", "lt": "less than", "le": "at most"}
 _BOUND_KINDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")

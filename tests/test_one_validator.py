@@ -195,6 +195,7 @@ def _same_values(scenario: Scenario, request: PlanRequest) -> None:
         wanted["constraints"]["heading_sector_deg"] = (sector["min_deg"], sector["max_deg"])
     got = asdict(scenario)
     assert got.pop("within_envelope") is False  # the planner's own flag (the conventional drop)
+    assert got.pop("site") is None  # the DEM the planner was handed: none here
     got_release = got["payload"]["release"]
     for key, value in wanted["payload"].pop("release").items():
         assert got_release[key] == value, key

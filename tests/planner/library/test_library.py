@@ -79,9 +79,11 @@ def test_features_ignore_a_turn_and_a_mirror_image(wind, against, grade, uphill,
     np.testing.assert_allclose(f0, f2, atol=1e-6)
     heading = (uphill + 37.0) % 360.0
     kept = frame0.relative(heading)
-    assert _arc(frame1.absolute(*kept), heading + turn) < 1e-6
-    # In the mirror image the heading is reflected about the uphill axis.
+    # With the wind along the uphill axis (against 0 or 180) the frame's mirror is the
+    # rounding's choice, and either is right: the heading is kept only off that axis.
     if 1e-3 < against % 360.0 < 360.0 - 1e-3 and abs(against % 360.0 - 180.0) > 1e-3:
+        assert _arc(frame1.absolute(*kept), heading + turn) < 1e-6
+        # In the mirror image the heading is reflected about the uphill axis.
         assert _arc(frame2.absolute(*kept), uphill - 37.0) < 1e-6
 
 
