@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import Any
+
+import numpy as np
 
 from planner.compiled.budget import OUT_OF_TIME, Budget, RiskCost, risk_skip_reason
 from planner.compiled.flights import Flights
@@ -85,12 +88,36 @@ def plan_risk(result: PlanResult, budget: Budget, cost: RiskCost) -> None:
         return
     started = time.perf_counter()
     try:
-        result.risk = assess_scenario(result)
+        risk = assess_scenario(result)
     except Exception as exc:
         logger.exception("the risk assessment of an optimal plan failed")
         result.omitted.append({"part": "risk", "reason": _failure_words(exc)})
         return
+    if not _finite(risk):
+        # Flights of this uncertainty diverged (an overflow in a sample): no figure from them.
+        logger.warning("the Monte Carlo of an optimal plan gave non-finite figures")
+        result.omitted.append({"part": "risk", "reason": DIVERGED})
+        return
+    result.risk = risk
     cost.observe(samples, time.perf_counter() - started)
+
+
+DIVERGED = (
+    "not assessed: some of the Monte Carlo's flights diverged under this uncertainty "
+    "(non-finite figures); smaller uncertainty sigmas or a payload nearer the planned one "
+    "would help; the plan itself is unchanged"
+)
+
+
+def _finite(value: Any) -> bool:
+    """Whether every number in ``value`` (dicts, lists, floats, arrays) is finite."""
+    if isinstance(value, dict):
+        return all(_finite(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return all(_finite(v) for v in value)
+    if isinstance(value, float) or hasattr(value, "dtype"):
+        return bool(np.all(np.isfinite(value)))
+    return True
 
 
 def _failure_words(exc: Exception) -> str:

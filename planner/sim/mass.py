@@ -60,7 +60,9 @@ class ReleaseLaw:
         elapsed = t - release_time
         if not self.gradual:
             return np.where(elapsed < 0.0, payload, 0.0)
-        elapsed = elapsed / self.time_scale(payload, self.planned_payload_kg)
+        # A drawn payload of 0 kg scales the curve's time by 0: nothing is aboard anyway.
+        scale = np.maximum(self.time_scale(payload, self.planned_payload_kg), 1e-12)
+        elapsed = elapsed / scale
         return payload * np.interp(elapsed, self.elapsed_s, self.share_left, left=1.0, right=0.0)
 
     def inverse_mass(
