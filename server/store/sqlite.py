@@ -34,6 +34,7 @@ from server.store.sorties import SQLITE_SORTIES, SortieRows
 from server.store.sqlite_jobs import JOBS_SCHEMA, SqliteJobQueue, T
 from server.store.sqlite_room import (
     PLAN_BYTES,
+    RESERVE_BYTES,
     SHORT_DISK_BYTES,
     WRITE_SLACK_BYTES,
     Reserve,
@@ -171,6 +172,7 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
     """
 
     _dialect = SQLITE
+    _one_replica = True
 
     def __init__(self, path: Path, max_bytes: int | None = None, exclusive: bool = False):
         self.path = Path(path)
@@ -297,8 +299,11 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
             lambda: insert_plan(self._db.execute, SQLITE, record), len(record.plan_json)
         )
 
-    def _transaction(self, body: Callable[[], T], size: int = 0) -> T:
-        self._plan_bytes = size or self._plan_bytes
+    def _transaction(self, body: Callable[[], T], size: int = 0, what: str = "plan") -> T:
+        if what == "plan":
+            self._plan_bytes = size or self._plan_bytes
+        else:  # A DEM's size says nothing of the next plan's.
+            size = size or self._plan_bytes
 
         def run() -> T:
             self._db.execute("BEGIN IMMEDIATE")
@@ -310,7 +315,7 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
                 raise
             return result
 
-        return self._with_room(run, size + WRITE_SLACK_BYTES, frees=False)
+        return self._with_room(run, size + WRITE_SLACK_BYTES, frees=False, what=what)
 
     def _write(self, sql: str, args: tuple, for_plan: bool = False) -> tuple[int, list[tuple]]:
         def run() -> tuple[int, list[tuple]]:
@@ -320,23 +325,28 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
         needed = (self._plan_bytes if for_plan else 0) + WRITE_SLACK_BYTES
         return self._with_room(run, needed, frees=False)
 
-    def _with_room(self, run: Callable[[], T], needed: int, frees: bool) -> T:
+    def _with_room(self, run: Callable[[], T], needed: int, frees: bool, what: str = "plan") -> T:
         """``run`` one write under the lock (see :meth:`_run_with_reserve`); then the WAL
-        is kept short and the reserve set aside again."""
+        is kept short and the reserve set aside again. ``what`` it stores (a plan, a DEM)
+        words the 507."""
         with self._lock:
             self._require_writable()
             try:
-                result = self._run_with_reserve(run, needed, frees)
+                result = self._run_with_reserve(run, needed, frees, what)
             except StoreError as error:
                 self._health = health_of(error)
                 raise
             self._after_write()
             return result
 
-    def _run_with_reserve(self, run: Callable[[], T], needed: int, frees: bool) -> T:
+    def _run_with_reserve(
+        self, run: Callable[[], T], needed: int, frees: bool, what: str = "plan"
+    ) -> T:
         """``run``; on a full disk once more with the reserve's room when it ``frees``
-        pages (a delete) or the free list holds the ``needed`` bytes (a write into deleted
-        plans' pages, which the file has room for once its WAL is checkpointed)."""
+        pages (a delete) or the free list holds the write's own bytes (``needed`` less the
+        slack: a write into deleted rows' pages, which the file has room for once its WAL is
+        checkpointed) and its WAL frames fit in the reserve. A write the reserve cannot hold
+        (a DEM larger than it) does not spend it, so that deletes still can."""
         for borrowing in (False, True):
             try:
                 return run()
@@ -344,10 +354,13 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
                 error = _classify(exc, self.path)
             if not isinstance(error, StoreFull):
                 raise error
-            may_borrow = not borrowing and (frees or self._freed >= needed)
+            fits = self._freed + WRITE_SLACK_BYTES >= needed and needed <= RESERVE_BYTES + (
+                disk_free(self.path.parent)
+            )
+            may_borrow = not borrowing and (frees or fits)
             if not (may_borrow and self._reserve.release()):
                 break
-        raise full_error(needed, self._free_bytes(), self._freed)
+        raise full_error(needed, self._free_bytes(), self._freed, what)
 
     def _free_bytes(self) -> int:
         """What the file may still grow by: its disk's free space, within the quota."""
@@ -390,7 +403,10 @@ class SqlitePlanStore(SqliteJobQueue, PlanReads, TerrainReads, SortieRows):
     # TerrainStore; its reads are TerrainReads'.
 
     def put_terrain(self, record: TerrainRecord) -> None:
-        self._transaction(lambda: self._db.execute(*terrain_insert(SQLITE, record)))
+        size = len(record.tiff or b"") + len(record.metadata_json)
+        self._transaction(
+            lambda: self._db.execute(*terrain_insert(SQLITE, record)), size, what="DEM"
+        )
 
     def delete_terrain(self, terrain_id: str) -> bool:
         return self._delete_row("terrains", terrain_id)

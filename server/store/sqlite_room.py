@@ -103,17 +103,27 @@ class Reserve:
         return True
 
 
-def full_error(needed: int, free: int, freed: int) -> StoreFull:
-    """The 507's words: what the write needed, what there is, and what to delete for it."""
+def full_error(needed: int, free: int, freed: int, what: str = "plan") -> StoreFull:
+    """The 507's words: what the write (of a plan, or a DEM) needed, what there is, and what
+    to delete for it."""
     room = free + freed
-    plans = max(1, math.ceil((needed - room) / max(needed, 1)))
+    if what == "DEM":
+        advice = (
+            f"DELETE /v1/terrains/{{id}} old DEMs or /v1/plans/{{id}} old plans, about "
+            f"{_kb(max(needed - room, 0))} of them (each frees its own size)"
+        )
+    else:
+        plans = max(1, math.ceil((needed - room) / max(needed, 1)))
+        advice = (
+            f"DELETE /v1/plans/{{id}} about {plans} old plan{'s' if plans > 1 else ''} (each "
+            "frees its own size for new ones)"
+        )
     return StoreFull(
         f"the plan store is full (its disk, or FIREDROP_STORE_MAX_BYTES): this needs about "
-        f"{_kb(needed)} and the store has {_kb(room)} ({_kb(free)} free on its disk, {_kb(freed)} "
-        "left by deleted plans); nothing was stored and no stored plan was lost. Stored "
-        f"plans can still be read and deleted: DELETE /v1/plans/{{id}} about {plans} old "
-        f"plan{'s' if plans > 1 else ''} (each frees its own size for new ones), free space on "
-        "the data directory's disk or raise FIREDROP_STORE_MAX_BYTES"
+        f"{_kb(needed)} (a {what}) and the store has {_kb(room)} ({_kb(free)} free on its "
+        f"disk, {_kb(freed)} left by deleted plans and DEMs); nothing was stored and no "
+        f"stored plan was lost. Stored plans and DEMs can still be read and deleted: {advice}, "
+        "free space on the data directory's disk or raise FIREDROP_STORE_MAX_BYTES"
     )
 
 

@@ -93,13 +93,24 @@ def _dem_refused(exc: DemError, settings: Settings) -> ServiceError:
 
 def _described(body: bytes, vertical_datum: VerticalDatum | None, settings: Settings) -> dict:
     """``schemas.DemSummary`` of a checked body; raises ``DemError``."""
+    import pyproj
+
     dem = read_dem(
         body,
         vertical_datum=vertical_datum,
         max_pixels=settings.max_terrain_pixels,
         max_bytes=settings.max_terrain_bytes,
     )
-    return describe_dem(dem)
+    try:
+        return describe_dem(dem)
+    except pyproj.exceptions.ProjError as exc:
+        # read_dem takes any CRS PROJ can parse, an engineering (local) one too; a DEM is
+        # described, and planned, on WGS84, so one without a way there is refused here.
+        raise DemError(
+            "dem",
+            f"has a CRS PROJ cannot transform to WGS84 ({exc}); give it a geographic or "
+            "projected CRS (gdalwarp -t_srs EPSG:...)",
+        ) from None
 
 
 @router.post(

@@ -10,7 +10,11 @@ for: no test here solves.
 
 from __future__ import annotations
 
+import os
+import shutil
+import struct
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 import numpy as np
@@ -147,7 +151,30 @@ def _refusals() -> list[tuple[str, bytes, dict, dict, int, str, str]]:
          egm96, 415, "", "Content-Type: image/tiff"),
         ("no key", site_tiff(flat, half_m=50.0), {"Content-Type": "image/tiff"}, egm96, 401, "",
          "API key"),
+        ("truncated", site_tiff(ridge)[:20_000], TIFF, egm96, 422, "dem", "not a readable"),
+        ("cut in its header", site_tiff(ridge)[:100], TIFF, egm96, 422, "dem", "not a readable"),
+        ("declares 60000 x 60000", _declaring(60_000, 60_000), TIFF, egm96, 422, "dem",
+         "3600000000 pixels"),
+        ("garbage after the magic", b"II*\x00" + bytes(range(256)) * 8, TIFF, egm96, 422, "dem",
+         "not a readable"),
+        ("local CRS", tiff_bytes(heights, SMALL, 'LOCAL_CS["site",UNIT["metre",1]]'), TIFF, egm96,
+         422, "dem", "cannot transform to WGS84"),
     ]  # fmt: skip
+
+
+def _declaring(width: int, height: int) -> bytes:
+    """A small GeoTIFF whose header says it is ``width`` x ``height`` pixels (a bomb's)."""
+    tiff = bytearray(tiff_bytes(np.full((20, 20), 300.0), SMALL, UTM))
+    ifd = struct.unpack("<I", tiff[4:8])[0]
+    for entry in range(struct.unpack("<H", tiff[ifd : ifd + 2])[0]):
+        at = ifd + 2 + 12 * entry
+        tag, kind = struct.unpack("<HH", tiff[at : at + 4])
+        if tag in (256, 257):  # ImageWidth, ImageLength: SHORT or LONG.
+            value = width if tag == 256 else height
+            tiff[at + 8 : at + 12] = struct.pack("<I", value) if kind == 4 else b"\0\0\0\0"
+            if kind == 3:
+                tiff[at + 8 : at + 10] = struct.pack("<H", min(value, 65_535))
+    return bytes(tiff)
 
 
 def test_every_bad_upload_is_refused_by_name_and_stores_nothing(site):
@@ -218,3 +245,46 @@ def test_a_restart_keeps_an_uploaded_dem(site):
     url = f"{site.url}/v1/terrains/{info['id']}"
     assert httpx.get(url).json() == info
     assert httpx.get(url, params={"format": "tiff"}).content == body
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("unshare"), reason="needs a tmpfs")
+def test_concurrent_uploads_on_a_full_disk_store_only_what_they_answered(make_server, tmp_path):
+    """Eight clients upload 16 DEMs of 360 kB into a 3 MB tmpfs at once: each is 201 or a
+    507 naming the DEM's size and DELETE /v1/terrains; exactly the 201s are kept, byte for
+    byte; a DEM deleted on the full disk makes room for the next."""
+    data = tmp_path / "tmpfs"
+    data.mkdir()
+    mount = 'mount -t tmpfs -o size=3m firedrop-test "$0" && exec "$@"'
+    server = make_server(
+        "tmpfs",
+        env={"FIREDROP_API_KEYS": API_KEY, "FIREDROP_MAX_TERRAIN_BYTES": str(MAX_BYTES)},
+        prefix=["unshare", "-m", "--propagation", "private", "sh", "-c", mount, str(data)],
+    ).start()
+    server.wait_healthy()
+    rng = np.random.default_rng(38)
+    square = from_origin(X0 - 750.0, Y0 + 750.0, 5.0, 5.0)
+    bodies = [tiff_bytes(300.0 + rng.random((300, 300)), square, UTM) for _ in range(16)]
+    with ThreadPoolExecutor(8) as clients:
+        answers = list(
+            clients.map(lambda body: upload(server, body, vertical_datum="egm96"), bodies)
+        )
+    statuses = [answer.status_code for answer in answers]
+    assert set(statuses) == {201, 507}, statuses
+    kept = {
+        a.json()["id"]: body
+        for a, body in zip(answers, bodies, strict=True)
+        if a.status_code == 201
+    }
+    for answer in answers:
+        if answer.status_code == 507:
+            assert answer.headers["content-type"] == "application/problem+json"
+            detail = answer.json()["detail"]
+            assert "(a DEM)" in detail and "DELETE /v1/terrains/{id}" in detail, detail
+    assert stored(server) == set(kept)
+    for terrain_id, body in kept.items():
+        url = f"{server.url}/v1/terrains/{terrain_id}"
+        assert httpx.get(url, params={"format": "tiff"}).content == body
+    gone = next(iter(kept))
+    assert httpx.delete(f"{server.url}/v1/terrains/{gone}", headers=KEY).status_code == 204
+    assert upload(server, bodies[-1], vertical_datum="egm96").status_code == 201
+    assert "Traceback" not in server.log()

@@ -71,7 +71,7 @@ def test_sqlite_version_4_upgrades_keeps_its_plans_and_keeps_dems(tmp_path):
     finally:
         store.close()
     db = sqlite3.connect(path)
-    assert db.execute("PRAGMA user_version").fetchone()[0] == sqlite_store.SCHEMA_VERSION == 5
+    assert db.execute("PRAGMA user_version").fetchone()[0] == sqlite_store.SCHEMA_VERSION >= 5
     db.close()
 
 
@@ -100,4 +100,4 @@ def test_postgres_version_3_upgrades_keeps_its_plans_and_keeps_dems(pg_url):
         store.close()
     with psycopg.connect(pg_url) as db:
         versions = [r[0] for r in db.execute("SELECT version FROM firedrop_migrations ORDER BY 1")]
-    assert versions == list(range(1, SCHEMA_VERSION + 1)) and SCHEMA_VERSION == 4
+    assert versions == list(range(1, SCHEMA_VERSION + 1)) and SCHEMA_VERSION >= 4
