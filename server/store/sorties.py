@@ -102,6 +102,10 @@ class SortieRows:
     ``_read`` and ``_sortie_write`` (one statement, committed: rows changed)."""
 
     _dialect: ClassVar[Dialect]
+    _one_replica: ClassVar[bool] = False
+    """True for a store that one service process holds (SQLite's data directory lock): a
+    sortie claimed by another replica id is then a dead process's, taken up at once rather
+    than after its lease, as the SQLite job queue takes such jobs."""
 
     def _read(self, sql: str, args: tuple[Any, ...]) -> builtins.list[tuple[Any, ...]]:
         raise NotImplementedError
@@ -164,19 +168,21 @@ class SortieRows:
     ) -> builtins.list[SortieRecord]:
         d, m = self._dialect, self._dialect.mark
         now = time.time()
+        # A lease run out; in a one-replica store also a claim that is not this replica's.
+        free = f"(lease_until_s < {m} OR ({m} AND claimed_by <> {m}))"
         rows = self._read(
             f"SELECT {d.columns(SORTIE_FIELDS)} FROM sorties WHERE state = 'running' AND "
-            f"lease_until_s < {m} ORDER BY lease_until_s LIMIT {m}",
-            (now, limit),
+            f"{free} ORDER BY lease_until_s LIMIT {m}",
+            (now, self._one_replica, replica, limit),
         )
         claimed = []
         for row in rows:
             record = self._record(row)
-            # Only one replica's update finds the lease still run out.
+            # Only one replica's update finds the sortie still free.
             taken = self._sortie_write(
                 f"UPDATE sorties SET claimed_by = {m}, lease_until_s = {m} WHERE id = {m} "
-                f"AND state = 'running' AND lease_until_s < {m}",
-                (replica, time.time() + lease_s, record.id, now),
+                f"AND state = 'running' AND {free}",
+                (replica, time.time() + lease_s, record.id, now, self._one_replica, replica),
             )
             if taken:
                 claimed.append(record)
