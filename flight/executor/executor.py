@@ -183,7 +183,7 @@ class Executor:
         clock passes ``until`` (then False); the link is pumped every tick."""
         while True:
             started = self.clock()
-            self.link.pump()
+            self.link.pump(budget_s=self.tick_s / 2)
             if self.commands is not None:
                 self.commands.tick(started)
             if step(started):
@@ -212,7 +212,10 @@ class Executor:
             if now - asked[0] >= 0.5:
                 asked[0] = now
                 self._ask(names)
+            # EXTENDED_SYS_STATE too (1 Hz): the checks ask whether the vehicle is flying, and
+            # one lost on a noisy link must not refuse a vehicle that is.
             have = [state.origin, state.sample, state.attitude, state.custom_mode]
+            have.append(state.landed_state)
             return all(v is not None for v in have) and all(n in state.params for n in names)
 
         if not self._loop(ready, deadline):
@@ -247,6 +250,10 @@ class Executor:
         check_parameters(self.plan, state, self.options.stack, checks)
         self.report.checks_passed, self.report.warnings = checks.passed, checks.warnings
         self.report.mode_found = self.modes.name(state.custom_mode or 0)
+        if state.nonfinite is not None:
+            checks.refusals.append(
+                f"the vehicle sent a {state.nonfinite}: check its estimator before a flight"
+            )
         if checks.refusals:
             raise Refused(checks.refusals)
 
@@ -320,8 +327,23 @@ class Executor:
     def _abort_reason(self, now: float, plan_t: float) -> str | None:
         state, o = self.link.state, self.options
         silent = now - (state.last_heard or now)
+        flooded = now - (self.link.flooded_since or now)
+        if flooded > o.link_timeout_s:  # Before the silence a flood may cause.
+            return (
+                f"link flooded: more arrived than the executor reads at {o.rate_hz:g} Hz for "
+                f"{flooded:.2f} s ({self.link.received} messages so far); the vehicle's "
+                "telemetry cannot be told in time"
+            )
         if silent > o.link_timeout_s:
             return f"link lost: nothing from the vehicle for {silent:.2f} s"
+        stale = now - (state.sample.at if state.sample is not None else now)
+        if stale > o.link_timeout_s:
+            return (
+                f"no LOCAL_POSITION_NED for {stale:.2f} s while other messages arrive: the "
+                "vehicle's position is not known"
+            )
+        if state.nonfinite is not None:
+            return f"the vehicle sent a {state.nonfinite}: its estimate is not to fly on"
         if state.custom_mode != self.modes.custom_mode(self.modes.flight_mode):
             now_in = self.modes.name(state.custom_mode or 0)
             return f"the vehicle left {self.modes.flight_mode} for {now_in}"
@@ -334,7 +356,12 @@ class Executor:
         if sample is not None and sent is not None and not self.recovering:
             error = float(np.linalg.norm(sample.position - sent.position))
             if sent.type_mask == 2048 and error > o.max_tracking_error_m:
-                return f"tracking error {error:.1f} m beyond {o.max_tracking_error_m:g} m"
+                behind = (
+                    " (the link is flooded: the position read is late)"
+                    if (self.link.flooded_since is not None)
+                    else ""
+                )
+                return f"tracking error {error:.1f} m beyond {o.max_tracking_error_m:g} m{behind}"
         return None
 
     def _maybe_replan(self, now: float, flight_s: float, plan_t: float) -> None:
@@ -553,6 +580,7 @@ def _missing(state: Any, names: list[str]) -> list[str]:
         ("LOCAL_POSITION_NED", state.sample),
         ("ATTITUDE", state.attitude),
         ("HEARTBEAT with its mode", state.custom_mode),
+        ("EXTENDED_SYS_STATE", state.landed_state),
     ):
         if value is None:
             out.append(label)

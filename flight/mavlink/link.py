@@ -9,6 +9,7 @@ directions to the tlog. Nothing here blocks.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -23,6 +24,8 @@ MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
 MAV_FRAME_LOCAL_NED = 1
 VEHICLE_COMPONENT = 1
+FLOOD_GAP_S = 0.1
+"""Reads that caught up for this long end a flood; a shorter lull (a flood's bursts) does not."""
 """MAV_COMP_ID_AUTOPILOT1: the component an autopilot's heartbeat comes from."""
 
 
@@ -46,13 +49,19 @@ class Link:
         self.setpoints_sent = 0
         self.last_sent: Setpoint | None = None
         self.started = clock()
+        self.received = 0
+        self.flooded_since: float | None = None
+        self.behind_at = -math.inf
 
     @property
     def target(self) -> tuple[int, int]:
         return self.state.system_id or 1, self.state.component_id or VEHICLE_COMPONENT
 
-    def pump(self) -> None:
-        """Read what has arrived, send the heartbeat when due."""
+    def pump(self, budget_s: float = math.inf) -> None:
+        """Read what has arrived, for at most ``budget_s`` (the rest waits for the next
+        call, so that a flood cannot stop the executor's loop), send the heartbeat when due.
+        :attr:`flooded_since` is when reads began to run out of budget, None once a call
+        has read everything and none ran out for :data:`FLOOD_GAP_S`."""
         now = self.clock()
         if not self.heartbeats_sent or now - self.heartbeats_sent[-1] >= self.heartbeat_interval:
             self.connection.mav.heartbeat_send(
@@ -60,9 +69,17 @@ class Link:
             )
             self.heartbeats_sent.append(now)
         while True:
+            if self.clock() - now > budget_s:
+                if self.flooded_since is None or now - self.behind_at > FLOOD_GAP_S:
+                    self.flooded_since = now
+                self.behind_at = now
+                return
             msg = self.connection.recv_msg()
             if msg is None:
+                if now - self.behind_at > FLOOD_GAP_S:
+                    self.flooded_since = None
                 return
+            self.received += 1
             kind = msg.get_type()
             if kind == "BAD_DATA":
                 continue

@@ -64,6 +64,9 @@ class VehicleState:
     last_heard: float | None = None
     params: dict[str, tuple[float, int]] = field(default_factory=dict)
     samples: list[Sample] = field(default_factory=list)
+    nonfinite: str | None = None
+    """The last message refused for a NaN or an infinity in it, in words."""
+    nonfinite_at: float | None = None
 
     def update(self, msg: Any, now: float) -> None:
         """Take one message from the vehicle."""
@@ -99,17 +102,27 @@ class VehicleState:
         self.origin_source = "HOME_POSITION"
 
     def _local_position_ned(self, msg: Any, now: float) -> None:
-        self.sample = Sample(
-            now,
-            np.array([msg.x, msg.y, msg.z], float),
-            np.array([msg.vx, msg.vy, msg.vz], float),
-            self.attitude,
-            self.thrust_fraction,
-        )
+        position = np.array([msg.x, msg.y, msg.z], float)
+        velocity = np.array([msg.vx, msg.vy, msg.vz], float)
+        if not (np.all(np.isfinite(position)) and np.all(np.isfinite(velocity))):
+            self._nonfinite("LOCAL_POSITION_NED", [*position, *velocity], now)
+            return
+        self.sample = Sample(now, position, velocity, self.attitude, self.thrust_fraction)
         self.samples.append(self.sample)
 
     def _attitude(self, msg: Any, now: float) -> None:
-        self.attitude = (float(msg.roll), float(msg.pitch), float(msg.yaw))
+        attitude = (float(msg.roll), float(msg.pitch), float(msg.yaw))
+        if not all(math.isfinite(a) for a in attitude):
+            self._nonfinite("ATTITUDE", list(attitude), now)
+            return
+        self.attitude = attitude
+
+    def _nonfinite(self, kind: str, values: list[float], now: float) -> None:
+        """A message with NaN or infinity in it: kept out of the state, its words kept for
+        the executor (an estimator that says NaN is not one to fly a dive on)."""
+        shown = ", ".join(f"{v:g}" for v in values)
+        self.nonfinite = f"{kind} with non-finite values ({shown})"
+        self.nonfinite_at = now
 
     def _vfr_hud(self, msg: Any, now: float) -> None:
         self.thrust_fraction = float(msg.throttle) / 100.0

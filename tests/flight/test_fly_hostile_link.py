@@ -1,0 +1,71 @@
+"""The executor against a spoilt link: garbage bytes, a flood, no COMMAND_ACK, a NaN position.
+
+Each flight runs through :class:`hostile_link.HostileLink` between the executor and the
+simulated PX4, in a thread that must end within a bound: the executor flies, aborts or
+refuses with its reason in the report, and never hangs or raises.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from flying import SimVehicle
+from hostile_link import HostileLink, Spoil
+
+from flight.executor.executor import Executor
+from flight.executor.report import FlightReport
+from flight.mavlink.options import FlyOptions
+from flight.simulator.config import Faults
+
+BOUND_S = 60.0
+
+
+def fly_spoilt(plan, tmp_path, spoil: Spoil, faults: Faults | None = None) -> FlightReport:
+    """Fly ``plan`` on the simulated PX4 through a relay that spoils the vehicle's side."""
+    answers: list[FlightReport | BaseException] = []
+    with SimVehicle(plan, "px4", tmp_path, faults=faults) as vehicle:
+        with HostileLink(vehicle.port, spoil) as link:
+            options = FlyOptions(stack="px4", hold_s=0.3, prestream_s=0.5, connect_timeout_s=5)
+
+            def run() -> None:
+                try:
+                    answers.append(Executor(plan, link.url, options).run())
+                except BaseException as exc:  # noqa: BLE001 - what the test looks for
+                    answers.append(exc)
+
+            flight = threading.Thread(target=run, daemon=True)
+            flight.start()
+            flight.join(BOUND_S)
+            assert not flight.is_alive(), f"the executor hung ({link.sent})"
+        vehicle.stop()
+    (answer,) = answers
+    assert isinstance(answer, FlightReport), f"the executor raised {answer!r}"
+    return answer
+
+
+def test_garbage_datagrams_between_the_vehicles_messages_do_not_stop_the_flight(
+    paper_plan, tmp_path
+):
+    report = fly_spoilt(paper_plan, tmp_path, Spoil(garbage_hz=300.0))
+    assert report.outcome == "flown", report.reasons
+    assert report.release is not None and report.release.confirmed
+
+
+def test_a_flood_of_valid_messages_aborts_with_its_reason_not_a_stalled_loop(paper_plan, tmp_path):
+    report = fly_spoilt(paper_plan, tmp_path, Spoil(flood_from_s=1.0))
+    assert report.outcome in ("aborted", "refused"), report.outcome
+    # Flooded, or the vehicle's own messages drowned (the socket's buffer overflows).
+    words = ("link flooded", "link is flooded", "link lost", "no LOCAL_POSITION_NED", "in time")
+    assert any(w in report.reasons[0] for w in words), report.reasons
+
+
+def test_a_vehicle_that_never_acks_is_not_flown(paper_plan, tmp_path):
+    report = fly_spoilt(paper_plan, tmp_path, Spoil(drop_acks=True))
+    assert report.outcome == "aborted", report.outcome
+    assert "DO_SET_MODE OFFBOARD answered no answer" in report.reasons[0], report.reasons
+
+
+def test_a_nan_position_aborts_the_flight(paper_plan, tmp_path):
+    report = fly_spoilt(paper_plan, tmp_path, Spoil(nan_position_at_s=3.0))
+    assert report.outcome == "aborted", report.outcome
+    assert "LOCAL_POSITION_NED with non-finite values (nan" in report.reasons[0], report.reasons
