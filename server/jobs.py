@@ -36,6 +36,7 @@ from server.job_problems import problem_from_json, problem_json
 from server.job_terrains import UnknownDem, dem_ids, terrain_files
 from server.pool import (
     DeadlineExceeded,
+    HeadLost,
     PlannerFailed,
     PoolBroken,
     PoolClosed,
@@ -156,15 +157,18 @@ def pool_problem(exc: PoolError) -> ServiceError:
     return ServiceError(500, str(exc), slug="internal")
 
 
-def given_back_problem(job: Job) -> ServiceError:
-    """The 503 of a job this stopping service gave back to the store: its id, where to poll."""
+def given_back_problem(job: Job, exc: PoolClosed | None = None) -> ServiceError:
+    """The 503 of a job given back to the store (the service stopping, or its Ray head lost):
+    its id, where to poll."""
+    lost = isinstance(exc, HeadLost)
+    why = f"the planner's Ray head was lost ({exc})" if lost else "the service is stopping"
     return ServiceError(
         503,
-        f"the service is stopping: plan {job.id} was accepted and is given back to the queue, "
+        f"{why}: plan {job.id} was accepted and is given back to the queue, "
         f"to be finished when the service is back (or at once by another replica). Poll "
         f"{job.location} for it; do not submit it again",
-        title="Service stopping",
-        slug="service-stopping",
+        title="Planner unavailable" if lost else "Service stopping",
+        slug="pool-unavailable" if lost else "service-stopping",
         headers={"Retry-After": "5", "Location": job.location},
         extensions={"plan_id": job.id, "location": job.location},
     )
@@ -439,10 +443,13 @@ class JobBoard:
                 self._record, job, outcome.plan, outcome.queue_ms, outcome.solve_ms
             )
             stored = await run_in_threadpool(self._store.finish_job, job.id, self.replica, record)
-        except PoolClosed:
-            # Shutting down before the plan was made: back to the queue, for another
-            # replica or this one's restart; a waiting client is told where to poll.
-            await self._settle(job, given_back_problem(job), release=True)
+        except PoolClosed as exc:
+            # Shutting down (or the Ray head lost) before the plan was made: back to the
+            # queue, for another replica or this one's restart; a waiting client is told
+            # where to poll.
+            await self._settle(job, given_back_problem(job, exc), release=True)
+            if isinstance(exc, HeadLost):  # This replica runs on: it takes the job up again.
+                self._jobs.pop(job.id, None)
         except PoolError as exc:
             self._metrics.failures.labels(_failure_reason(exc)).inc()
             await self._settle(job, pool_problem(exc))

@@ -8,6 +8,7 @@ without the routes noticing.
 
 from server.pool.base import (
     DeadlineExceeded,
+    HeadLost,
     PlannerFailed,
     PoolBroken,
     PoolClosed,
@@ -29,6 +30,7 @@ __all__ = [
     "DeadlineExceeded",
     "PlannerFailed",
     "PoolBroken",
+    "HeadLost",
     "PoolClosed",
     "PoolError",
     "PoolFull",

@@ -88,6 +88,11 @@ class PoolClosed(PoolError):
     """The service is shutting down."""
 
 
+class HeadLost(PoolClosed):
+    """The Ray head went away under the task: it goes back to the queue, as at a stop, and
+    is finished once the pool has rejoined a head."""
+
+
 class TaskCancelled(PoolError):
     pass
 

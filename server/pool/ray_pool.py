@@ -9,6 +9,12 @@ actor died is sent once more to the restarted actor before it fails with
 ``WorkerCrashed``. A task past ``max_wall_s + kill_grace_s`` (plus its builds'
 allowance) fails with ``DeadlineExceeded`` and its actor is killed and restarted.
 
+The head is watched (``server.pool.ray_head``): when its GCS stops taking
+connections the pool says so (``/readyz`` and every new plan a 503 naming it), gives
+what ran back to the queue (``HeadLost``), and rejoins: ``ray.shutdown`` and
+``ray.init`` again, a new local Ray for a service that started its own, the same
+``FIREDROP_RAY_ADDRESS`` (tried until it answers) for a cluster; then new actors.
+
 Ray is imported when the pool starts, so a service without the ``ray`` extra runs
 the process pool as before and says what to install if asked for this one.
 """
@@ -17,6 +23,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -25,6 +32,7 @@ from typing import Any
 
 from server.pool.base import (
     DeadlineExceeded,
+    HeadLost,
     PoolBroken,
     PoolClosed,
     PoolError,
@@ -33,6 +41,7 @@ from server.pool.base import (
     WorkerCrashed,
 )
 from server.pool.processes import ProcessPool, _Pending, _Slot, build_allowance_s
+from server.pool.ray_head import HeadWatch, gcs_address, reachable
 
 log = logging.getLogger("firedrop.pool")
 
@@ -94,6 +103,8 @@ class RayPool(ProcessPool):
         self._owns_ray = False
         self._disconnected = False
         self._unavailable: str | None = None
+        self._joined = threading.Event()
+        """Set while Ray is joined; cleared while the pool rejoins a lost head."""
 
     async def start(self) -> None:
         """Join (or start) Ray, then start the slots; a failure leaves the pool broken, said why."""
@@ -105,7 +116,9 @@ class RayPool(ProcessPool):
             for slot in self._slots:
                 slot.tried_once, slot.state = True, "failed"
             return
+        self._joined.set()
         await super().start()
+        self._watch_head()
 
     def submit(self, task: SolveTask) -> str:
         if self._unavailable:
@@ -114,7 +127,9 @@ class RayPool(ProcessPool):
 
     def status(self) -> PoolStatus:
         status = super().status()
-        return replace(status, detail=self._unavailable) if self._unavailable else status
+        if self._unavailable:
+            return replace(status, ready=False, detail=self._unavailable)
+        return status
 
     async def close(self, timeout_s: float = 10.0) -> None:
         await super().close(timeout_s)
@@ -164,6 +179,55 @@ class RayPool(ProcessPool):
         if self._owns_ray:
             self._ray.shutdown()
 
+    # The head: watched, and rejoined when lost.
+
+    def _watch_head(self) -> None:
+        HeadWatch(lambda: gcs_address(self._ray), self._head_lost, self._closing).start()
+
+    def _head_lost(self, address: str) -> None:
+        """The head's GCS stopped answering: say so, rejoin (in the watch's thread, which
+        outlives the local Ray it starts)."""
+        local = self._address is None
+        where = "the service's own local Ray" if local else f"FIREDROP_RAY_ADDRESS={self._address}"
+        then = "restarted its local Ray" if local else "rejoined the cluster's head"
+        self._unavailable = (
+            f"the Ray head ({where}, GCS {address}) stopped answering at "
+            f"{time.strftime('%H:%M:%S')}: plans are refused until the service has {then} "
+            "(seconds; plans that were running go back to the queue)"
+        )
+        log.error("solver pool: %s", self._unavailable)
+        self._joined.clear()
+        try:
+            self._ray.shutdown()  # A local Ray's processes end with it, the actors too.
+        except Exception as exc:  # noqa: BLE001 - a half-gone Ray: join anew all the same
+            log.warning("ray.shutdown after the head was lost: %s", exc)
+        with self._cond:
+            for slot in self._slots:
+                slot.process, slot.pid = None, None
+                if slot.state == "idle":
+                    slot.state = "starting"
+            self._cond.notify_all()
+        backoff = 1.0
+        while not self._closing.is_set():
+            try:
+                self._connect()
+                break
+            except PoolBroken as exc:
+                log.warning("solver pool: %s; trying again in %.0f s", exc, backoff)
+                self._closing.wait(backoff)
+                backoff = min(backoff * 2, 30.0)
+        if self._closing.is_set():
+            return
+        log.warning("solver pool: Ray joined again (%s); starting the actors", where)
+        self._unavailable = None
+        self._joined.set()
+
+    def _head_gone(self) -> bool:
+        if self._unavailable or not self._joined.is_set():
+            return True
+        address = gcs_address(self._ray)
+        return address is not None and not reachable(address)
+
     # The slot's worker: an actor instead of a process.
 
     def _worker_alive(self, slot: _Slot) -> bool:
@@ -175,7 +239,8 @@ class RayPool(ProcessPool):
 
     def _died_idle(self, slot: _Slot) -> bool:
         # Ray restarts an idle actor that died; the ping before its next task waits for it.
-        return False
+        # An actor dropped with a lost head (no handle) is replaced before it takes a task.
+        return slot.process is None
 
     def _silent(self, slot: _Slot) -> bool:
         return False  # An actor sends no heartbeat: its ping and its task's deadline watch it.
@@ -184,6 +249,22 @@ class RayPool(ProcessPool):
         return False
 
     def _spawn(self, slot: _Slot) -> bool:
+        """The slot's actor (:meth:`_spawn_actor`) once Ray is joined; False, to be tried
+        again, if Ray went away under the call."""
+        while not self._joined.wait(0.5):
+            if self._closing.is_set():
+                return False
+        try:
+            return self._spawn_actor(slot)
+        except Exception as exc:  # noqa: BLE001 - Ray shut down under the call (head lost)
+            if not self._head_gone():
+                raise
+            log.warning("solver actor %d: not started, the Ray head is gone (%s)", slot.index, exc)
+            with self._cond:
+                slot.process, slot.tried_once, slot.state = None, True, "failed"
+            return False
+
+    def _spawn_actor(self, slot: _Slot) -> bool:
         """Create the slot's actor (or wait for Ray's restart of it) until it has its solvers."""
         with self._cond:
             slot.state, slot.task_id = "starting", None
@@ -232,6 +313,14 @@ class RayPool(ProcessPool):
     # One task.
 
     def _execute(self, slot: _Slot, pending: _Pending) -> None:
+        try:
+            self._execute_on_actor(slot, pending)
+        except Exception:
+            if not self._head_gone():
+                raise
+            self._fail(slot, pending, HeadLost("the Ray head went away"))
+
+    def _execute_on_actor(self, slot: _Slot, pending: _Pending) -> None:
         queue_ms = ((pending.started or pending.submitted) - pending.submitted) * 1e3
         for attempt in range(1, ATTEMPTS + 1):
             outcome = self._attempt(slot, pending)
@@ -330,6 +419,9 @@ class RayPool(ProcessPool):
         self._on_restart(reason)
 
     def _fail(self, slot: _Slot, pending: _Pending, error: PoolError) -> None:
+        if isinstance(error, WorkerCrashed) and self._head_gone():
+            # Not the plan's doing: its actor went with the head. Back to the queue.
+            error = HeadLost(f"the Ray head went away while plan task {pending.id} ran")
         with self._cond:
             slot.state, slot.task_id = "starting", None
         if not pending.future.done():
