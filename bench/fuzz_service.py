@@ -234,6 +234,9 @@ def fuzz(url: str, args, tally: Tally) -> int:
     from hypothesis.errors import Unsatisfiable
     from schemathesis.core.result import Ok
 
+    # A DEM upload's body is a GeoTIFF's bytes (POST /v1/terrains): sent as raw bytes, as the
+    # suite's schemathesis test sends it. Without it the first upload case stops the run.
+    schemathesis.serializer.alias("image/tiff", "application/octet-stream")
     document = httpx.get(url + "/openapi.json", timeout=30).json()
     schema = schemathesis.openapi.from_dict(document)
     schema.config.update(base_url=url)
