@@ -32,7 +32,7 @@ from pathlib import Path
 
 import httpx
 
-from schemas import CROSS_FIELD_RULES  # what the schema cannot state field by field
+from schemas import cross_field_rule  # what the schema cannot state field by field
 
 REPO = Path(__file__).resolve().parents[1]
 KEY = "fuzz-key"
@@ -82,7 +82,8 @@ def _physics_refusal(response) -> bool:
     except ValueError:
         return False
     locs = {error.get("loc") for error in problem.get("errors", [])}
-    return problem.get("type") == PHYSICS or (bool(locs) and locs <= CROSS_FIELD_RULES)
+    ruled = bool(locs) and all(cross_field_rule(str(loc)) for loc in locs)
+    return problem.get("type") == PHYSICS or ruled
 
 
 @functools.cache

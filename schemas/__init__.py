@@ -18,7 +18,7 @@ from schemas._enums import (
     conventional_part,
 )
 from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
-from schemas._errors import CROSS_FIELD_RULES, field_errors, json_safe
+from schemas._errors import CROSS_FIELD_RULES, cross_field_rule, field_errors, json_safe
 from schemas._exposure import (
     DEFAULT_PLUME_HEIGHT_M,
     FIRE_MARGIN_M,
@@ -238,5 +238,6 @@ __all__ = [
     "VehicleTimeline",
     "field_errors",
     "CROSS_FIELD_RULES",
+    "cross_field_rule",
     "json_safe",
 ]

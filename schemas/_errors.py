@@ -8,6 +8,7 @@ change, and echo the value and the limit.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -51,7 +52,19 @@ makes too many drops (``spacing_m``), vehicles whose bases are too far for their
 endurance or whose names repeat (``vehicles``), a drop's node total over the service's cap
 (``drop.nodes``). A client generating
 requests from the OpenAPI document can meet these refusals; the service's fuzzer and its
-schemathesis test accept them and no others."""
+schemathesis test accept them and no others, a sortie's vehicles and drop included
+(:func:`cross_field_rule`)."""
+
+_SORTIE_PLAN = re.compile(r"^(?:vehicles\.\d+\.|drop\.)")
+
+
+def cross_field_rule(loc: str) -> bool:
+    """Whether a refusal at ``loc`` is one of :data:`CROSS_FIELD_RULES`, a sortie's too: its
+    vehicles and its drop are plan requests' parts (``vehicles.3.vehicle.min_thrust_fraction``
+    is ``vehicle.min_thrust_fraction``'s rule, ``drop.risk.sample_flights`` that of
+    ``risk.sample_flights``)."""
+    return loc in CROSS_FIELD_RULES or _SORTIE_PLAN.sub("", loc) in CROSS_FIELD_RULES
+
 
 _BOUND_WORDS = {"gt": "greater than", "ge": "at least", "lt": "less than", "le": "at most"}
 _BOUND_KINDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")

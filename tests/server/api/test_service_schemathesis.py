@@ -17,7 +17,7 @@ from schemathesis.checks import CHECKS, load_all_checks
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 from service_harness import API_KEY
 
-from schemas import CROSS_FIELD_RULES  # the rules the schema cannot state field by field
+from schemas import cross_field_rule  # the rules the schema cannot state field by field
 
 load_all_checks()
 # A DEM upload's body is a GeoTIFF's bytes (POST /v1/terrains): sent as raw bytes, as any
@@ -42,7 +42,8 @@ def _physics_refusal(response) -> bool:
     except ValueError:
         return False
     locs = {error.get("loc") for error in problem.get("errors", [])}
-    return problem.get("type") == PHYSICS or (bool(locs) and locs <= CROSS_FIELD_RULES)
+    ruled = bool(locs) and all(cross_field_rule(str(loc)) for loc in locs)
+    return problem.get("type") == PHYSICS or ruled
 
 
 def positive_data_acceptance_but_physics(ctx, response, case):
