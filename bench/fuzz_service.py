@@ -32,7 +32,7 @@ from pathlib import Path
 
 import httpx
 
-from schemas import CROSS_FIELD_RULES  # what the schema cannot state field by field
+from schemas import cross_field_rule  # what the schema cannot state field by field
 
 REPO = Path(__file__).resolve().parents[1]
 KEY = "fuzz-key"
@@ -82,7 +82,8 @@ def _physics_refusal(response) -> bool:
     except ValueError:
         return False
     locs = {error.get("loc") for error in problem.get("errors", [])}
-    return problem.get("type") == PHYSICS or (bool(locs) and locs <= CROSS_FIELD_RULES)
+    ruled = bool(locs) and all(cross_field_rule(str(loc)) for loc in locs)
+    return problem.get("type") == PHYSICS or ruled
 
 
 @functools.cache
@@ -234,6 +235,9 @@ def fuzz(url: str, args, tally: Tally) -> int:
     from hypothesis.errors import Unsatisfiable
     from schemathesis.core.result import Ok
 
+    # A DEM upload's body is a GeoTIFF's bytes (POST /v1/terrains): sent as raw bytes, as the
+    # suite's schemathesis test sends it. Without it the first upload case stops the run.
+    schemathesis.serializer.alias("image/tiff", "application/octet-stream")
     document = httpx.get(url + "/openapi.json", timeout=30).json()
     schema = schemathesis.openapi.from_dict(document)
     schema.config.update(base_url=url)
