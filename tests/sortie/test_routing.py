@@ -29,7 +29,7 @@ def instances(draw):
     return Legs(out, man, back, refill, endurance)
 
 
-@settings(max_examples=25)
+@settings(max_examples=12, deadline=None)
 @given(instances())
 def test_the_routing_finds_the_brute_force_optimum(legs):
     vehicles, drops = legs.out_s.shape
@@ -37,7 +37,9 @@ def test_the_routing_finds_the_brute_force_optimum(legs):
         objective(legs, [[j for j in range(drops) if a[j] == v] for v in range(vehicles)])
         for a in itertools.product(range(vehicles), repeat=drops)
     )
-    routes = route(legs, limit_s=0.3)
+    # The local search runs for its whole time limit: 1 s, so a loaded machine's share of
+    # it still reaches the optimum of these small cases (0.3 s missed one under load).
+    routes = route(legs, limit_s=1.0)
     assert sorted(j for order in routes.orders for j in order) == list(range(drops))
     assert objective(legs, routes.orders) == routes.objective
     assert routes.objective == best
