@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from conftest import PAPER_REQUEST
 from flying import SimVehicle
 from service_harness import API_KEY
 
@@ -22,6 +21,10 @@ rounding, not a noise model."""
 
 VELOCITY_TOLERANCE_MPS = 0.8
 
+FLIGHT_REQUEST = {"payload": {"mass_kg": 0.85}, "target": {"lat_deg": 47.0, "lon_deg": 8.0}}
+"""tests/flight/conftest.py's paper drop, written here: ``from conftest import`` finds
+whichever conftest module was imported first (tests/planner's, in a whole run)."""
+
 
 def sim_track_enu(vehicle: SimVehicle, target_ned: list[float]) -> tuple[np.ndarray, np.ndarray]:
     """The simulator's logged positions and velocities, ENU about the target."""
@@ -34,7 +37,7 @@ def sim_track_enu(vehicle: SimVehicle, target_ned: list[float]) -> tuple[np.ndar
 def test_a_stored_plan_flown_posts_its_report_and_the_flown_track_is_the_vehicles(
     client, service, tmp_path, capsys
 ):
-    plan = client.plan(PAPER_REQUEST, deadline_s=10.0).model_dump(mode="json")
+    plan = client.plan(FLIGHT_REQUEST, deadline_s=10.0).model_dump(mode="json")
     assert plan["status"] == "optimal", plan.get("reason")
     with SimVehicle(plan, "px4", tmp_path) as vehicle:
         args = ["fly", plan["id"], "--server", service.url, "--api-key", API_KEY]
