@@ -26,7 +26,7 @@ MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTED, MAV_RESULT_IN_PROGRESS = 0
 
 @pytest.mark.parametrize("stack", ["px4", "ardupilot"])
 def test_mavsdk_sees_a_vehicle(paper_plan, tmp_path, stack):
-    mavsdk = pytest.importorskip("mavsdk")
+    import mavsdk  # the test extra pins it (MAVSDK from PyPI, the independent client)
     from mavsdk.plugins.telemetry import FlightMode, Telemetry
 
     with SimVehicle(paper_plan, stack, tmp_path, listen=False) as vehicle:

@@ -10,8 +10,6 @@ for: no test here solves.
 
 from __future__ import annotations
 
-import os
-import shutil
 import struct
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -248,7 +246,6 @@ def test_a_restart_keeps_an_uploaded_dem(site):
     assert httpx.get(url, params={"format": "tiff"}).content == body
 
 
-@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("unshare"), reason="needs a tmpfs")
 def test_concurrent_uploads_on_a_full_disk_store_only_what_they_answered(make_server, tmp_path):
     """Eight clients upload 16 DEMs of 360 kB into a 3 MB tmpfs at once: each is 201 or a
     507 naming the DEM's size and DELETE /v1/terrains; exactly the 201s are kept, byte for
