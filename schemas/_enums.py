@@ -22,6 +22,9 @@ ReleaseTrigger = Literal["time", "predicted_impact"]
 """What fires the release in a Monte Carlo flight: the clock or the predicted impact."""
 
 ParameterBound = Literal["cap", "floor"]
+
+ObstacleKind = Literal["obstacle", "power_line", "no_fly"]
+"""A GeoJSON obstacle's kind: a prism with a height, a wire with a radius, a keep-out zone."""
 """How a flight-stack parameter bounds a plan: at most it (a cap) or at least it (a floor)."""
 
 AssessedPart = Literal["risk", "risk.closed_loop_replanning"]

@@ -8,7 +8,7 @@ from pydantic import Field
 
 from schemas._base import Output, Vec3
 from schemas._decision import AbortGate, Verdict
-from schemas._enums import OMITTED_PARTS, OmittedPart, PlanStatus, ReleaseAim
+from schemas._enums import OMITTED_PARTS, ObstacleKind, OmittedPart, PlanStatus, ReleaseAim
 from schemas._envelope import EnvelopeResponse
 from schemas._exposure import ConventionalPlan, Exposure
 from schemas._flight_stacks import FlightStackLimits
@@ -114,6 +114,23 @@ class SiteReport(Output):
     plane_strikes: list[PlaneStrike] = Field(
         description="Where along the heading a plan on the plane would be in the ground"
     )
+
+
+class ObstacleClearance(Output):
+    """One obstacle or keep-out zone of ``environment.obstacles`` against the flown path."""
+
+    name: str = Field(description="Its GeoJSON name, id, or 'feature N' (N from 1)")
+    kind: ObstacleKind = Field(description="obstacle (a prism), power_line (a wire) or no_fly")
+    least_clearance_m: float = Field(
+        description="Least distance from the path to it (no_fly: horizontal distance outside "
+        "the polygon), checked at the verifier's 1 ms steps; negative = inside"
+    )
+    margin_m: float = Field(description="The distance the plan keeps from it (safety margin)")
+    binds: bool = Field(
+        description="Whether it shapes the plan: its clearance within 0.05 m of the margin"
+    )
+    at_time_s: float = Field(description="When the path is nearest to it, s from the start")
+    at_m: Vec3 = Field(description="Where the path is then, ENU metres from the target")
 
 
 class ReleaseFailure(Output):
@@ -331,6 +348,11 @@ class Plan(Output):
     )
     site: SiteReport | None = Field(
         None, description="Over a DEM: its datum and the terrain plane checked against it"
+    )
+    obstacles: list[ObstacleClearance] | None = Field(
+        None,
+        description="With environment.obstacles: each one's least clearance and whether it "
+        "binds, in the request's order",
     )
     conventional: ConventionalPlan | None = Field(
         None, description="The conventional drop of the same scenario (request.conventional)"

@@ -18,6 +18,7 @@ from typing import Annotated, Literal
 from pydantic import ConfigDict, Field, model_validator
 
 from schemas._base import Strict
+from schemas._enums import ObstacleKind
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
 MAX_OBSTACLES = 200
@@ -78,9 +79,7 @@ class ObstacleProperties(Strict):
     buildings), ``power_line`` (a line with a height and a radius), ``no_fly`` (a polygon
     the path may not cross at any height)."""
 
-    kind: Literal["obstacle", "power_line", "no_fly"] = Field(
-        description="obstacle, power_line or no_fly"
-    )
+    kind: ObstacleKind = Field(description="obstacle, power_line or no_fly")
     height_m: float | None = Field(
         None, ge=0.5, le=500.0, description="Top of the obstacle or the wire above the ground"
     )

@@ -23,6 +23,7 @@ NAMED = {
     _enums.ReleaseTrigger,
     _enums.OmittedPart,
     _enums.ParameterBound,
+    _enums.ObstacleKind,
 }
 
 
