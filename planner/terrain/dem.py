@@ -231,8 +231,42 @@ def _check_dataset(dataset: Any, max_pixels: int) -> None:
         raise DemError(
             "dem", "is a rotated raster; warp it north-up first (gdalwarp)", [t.b, t.d], 0.0
         )
-    if not np.issubdtype(np.dtype(dataset.dtypes[0]), np.number):
-        raise DemError("dem", f"holds {dataset.dtypes[0]} values, not heights")
+    dtype = np.dtype(dataset.dtypes[0])
+    # Complex numbers are numbers to numpy, but no height is one.
+    if not np.issubdtype(dtype, np.number) or np.issubdtype(dtype, np.complexfloating):
+        raise DemError(
+            "dem",
+            f"holds {dataset.dtypes[0]} values, not heights: export the height band as "
+            "integers or floats (gdal_translate -ot Float32)",
+        )
+    _check_pixels(t, dataset.width, dataset.height, dataset.crs)
+
+
+def _check_pixels(t: Any, width: int, height: int, crs: Any) -> None:
+    """A pixel of some size, a finite transform, and a geographic raster on the globe."""
+    if not all(math.isfinite(float(v)) for v in (t.a, t.c, t.e, t.f)):
+        raise DemError("dem", "has a geotransform that is not finite; georeference it again")
+    if t.a == 0.0 or t.e == 0.0:
+        raise DemError(
+            "dem",
+            f"has a pixel of size {abs(t.a):g} x {abs(t.e):g}: a pixel must have a width and "
+            "a height; georeference it again (gdal_edit.py -a_ullr)",
+            [abs(t.a), abs(t.e)],
+            0.0,
+        )
+    if not crs.is_geographic:
+        return
+    lons = sorted((float(t.c), float(t.c + t.a * width)))
+    lats = sorted((float(t.f), float(t.f + t.e * height)))
+    if lats[0] < -90.0 or lats[1] > 90.0 or lons[0] < -180.0 or lons[1] > 360.0:
+        raise DemError(
+            "dem",
+            f"reaches latitudes {lats[0]:g} to {lats[1]:g} and longitudes {lons[0]:g} to "
+            f"{lons[1]:g} degrees; a geographic raster lies within -90 to 90 degrees of "
+            "latitude and -180 to 360 of longitude: check its geotransform (degrees, not metres?)",
+            [lats[0], lats[1]],
+            [-90.0, 90.0],
+        )
 
 
 def _horizontal_crs(wkt: str) -> tuple[str, VerticalDatum | None]:

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rasterio.transform import from_origin
 
-from planner.terrain.dem import MAX_HEIGHT_M, bilinear_pixels, read_dem
+from planner.terrain.dem import MAX_HEIGHT_M, _check_pixels, bilinear_pixels, read_dem
 from planner.terrain.errors import DemError
 
 X0, Y0 = pyproj.Transformer.from_crs("EPSG:4326", UTM, always_xy=True).transform(LON0, LAT0)
@@ -128,3 +128,28 @@ def test_bilinear_is_nan_off_the_centres_and_next_to_a_void():
     heights[0, 0] = np.nan
     got = bilinear_pixels(heights, np.array([-0.1, 3.2, 0.5, 2.5]), np.array([1.0, 1.0, 0.5, 2.5]))
     assert np.isnan(got[:3]).all() and got[3] == 1.0
+
+
+def test_complex_heights_are_refused():
+    heights = np.full((8, 8), 300.0)
+    error = _refusal(tiff_bytes(heights, SMALL, UTM, dtype="complex64"), vertical_datum="egm96")
+    assert "complex64 values, not heights" in error.message and "Float32" in error.message
+
+
+def test_a_pixel_of_no_size_is_refused():
+    # GDAL writes no georeference for such a transform (the file then reads as "no CRS"):
+    # the guard is for rasters handed over in memory, so it is called as read_dem calls it.
+    with pytest.raises(DemError) as caught:
+        _check_pixels(from_origin(X0, Y0, 0.0, 5.0), 8, 8, pyproj.CRS.from_user_input(UTM))
+    assert "a pixel must have a width and a height" in caught.value.message
+
+
+def test_a_geographic_raster_beyond_the_poles_is_refused():
+    # Metres written as degrees: 5 "degree" pixels from latitude 50 run past the pole.
+    metres_as_degrees = from_origin(14.0, 50.0 + 80.0, 5.0, 5.0)
+    error = _refusal(
+        tiff_bytes(np.full((8, 8), 300.0), metres_as_degrees, "EPSG:4326"),
+        vertical_datum="egm96",
+    )
+    assert "reaches latitudes 90 to 130" in error.message
+    assert error.limit == [-90.0, 90.0]
