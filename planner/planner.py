@@ -285,6 +285,7 @@ class Planner:
         request: ReplanInput,
         max_wall_s: float = 5.0,
         warm: bool = True,
+        dems: Mapping[str, Dem] | None = None,
     ) -> PlanResult:
         """Re-plan from the vehicle's current state along ``previous``, keeping its heading.
 
@@ -296,6 +297,7 @@ class Planner:
         validated as the former: the vehicle's ENU state, optionally the wind now and
         the new plan's risk settings (none unless asked: a re-plan must be fast), under
         the previous request's uncertainty. The new plan's time starts at the state.
+        A stored plan over a DEM needs that DEM in ``dems`` under its id (as :meth:`plan`).
 
         Raises
         ------
@@ -311,13 +313,8 @@ class Planner:
         scenario = old.scenario if asked.wind is None else old.scenario.with_wind(asked.wind)
         heading_deg = basis.heading_deg
         scenario = replace(_along(scenario, heading_deg), risk=asked.risk)
-        if scenario.environment.terrain.dem_id is not None and scenario.site is None:
-            raise ScenarioError(
-                "environment.terrain.dem_id",
-                "re-planning a stored plan over a DEM is not planned yet: re-plan in the "
-                "process that made the plan, or plan again from the current state",
-                scenario.environment.terrain.dem_id,
-            )
+        # A stored plan's scenario names its DEM by id: the caller hands the DEM, as to plan.
+        scenario = _on_site(scenario, dems or {})
         check_scenario(scenario)
         current = state_in_plane(asked.state, old.heading_xy)
         t_now = time_along(basis, current)

@@ -25,6 +25,7 @@ from planner.model.scenario import Scenario, VehicleState
 from planner.ocp.layout import Layout, ProblemShape, layout_of
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult
+from planner.terrain.site import PROFILE_SAMPLES
 
 
 @dataclass(frozen=True)
@@ -95,7 +96,11 @@ def _optimal_solution(status: Any, solution: Any) -> Any:
 
 
 def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShape:
-    """The fixed-heading shape of a stored solution, checked against its request."""
+    """The fixed-heading shape of a stored solution, checked against its request.
+
+    A plan over a DEM flew a fixed heading's problem with the ground's profile (eq. 18):
+    its request names the DEM, its solution does not say so."""
+    samples = PROFILE_SAMPLES if scenario.environment.terrain.dem_id is not None else 0
     free = ProblemShape(
         solution["release_model"],
         solution["approach"],
@@ -104,6 +109,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         bool(solution["heading_free"]),
         bool(solution.get("failsafe", False)),
         keep_out=bool(solution.get("keep_out", False)),
+        terrain_samples=samples,
     )
     shape = replace(free, heading_free=False)
     release, nodes = scenario.payload.release, scenario.nodes
@@ -115,6 +121,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         False,
         scenario.safety.stuck_payload,
         keep_out=scenario.fire_zone.keep_out,
+        terrain_samples=samples,
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")

@@ -45,14 +45,13 @@ def _solve(
     from planner.compiled.deadline import solving_until  # after limit_threads (numpy)
 
     with solving_until(time.perf_counter() + max_wall_s + SOLVE_STOP_SLACK_S):
+        dems = _read_dems(terrains)
         if kind == "plan":
-            dems = _read_dems(terrains)
             return planner.plan(payload["request"], max_wall_s=max_wall_s, dems=dems)
         # The stored plan and the re-plan request as JSON: validated here, at the process edge.
-        # A re-plan's terrains are its previous plan's DEM: re-planning over one comes with
-        # the planner's flight over DEMs, so none is read here yet.
+        # A re-plan's terrains are its previous plan's DEM (server.job_terrains.dem_ids).
         asked = {key: payload[key] for key in ("state", "wind", "risk") if payload.get(key)}
-        return planner.replan(payload["previous_plan"], asked, max_wall_s=max_wall_s)
+        return planner.replan(payload["previous_plan"], asked, max_wall_s=max_wall_s, dems=dems)
 
 
 def _read_dems(terrains: Mapping[str, Any]) -> dict[str, Any]:

@@ -255,7 +255,9 @@ def test_the_monte_carlo_flies_over_the_dem(planner, ridge_dem):
     assert grid_clearance(grid, z)[0] == pytest.approx(20.0 - 12.0, abs=0.3)
 
 
-def test_a_dem_plan_re_plans_in_its_process_and_a_stored_one_is_refused(planner, ridge_plan):
+def test_a_dem_plan_re_plans_in_its_process_and_as_a_stored_plan_with_its_dem(
+    planner, ridge_plan, ridge_dem
+):
     state = ridge_plan.manoeuvre.states[5]
     asked = {
         "state": {
@@ -266,9 +268,14 @@ def test_a_dem_plan_re_plans_in_its_process_and_a_stored_one_is_refused(planner,
     }
     again = planner.replan(ridge_plan, asked)
     assert again.status == "optimal" and again.to_dict()["site"]["plane_would_hit"]
+    stored = planner.replan(ridge_plan.to_dict(), asked, dems={"ridge": ridge_dem})
+    assert stored.status == "optimal" and stored.to_dict()["site"] == again.to_dict()["site"]
+    # The same problem from the same warm start: the same re-plan as in the plan's process.
+    assert np.allclose(stored.manoeuvre.states, again.manoeuvre.states, atol=1e-6)
     with pytest.raises(ScenarioError) as caught:
         planner.replan(ridge_plan.to_dict(), asked)
     assert caught.value.loc == "environment.terrain.dem_id"
+    assert "which the planner was not given" in caught.value.message
 
 
 def test_a_gradual_release_lands_its_parcels_on_the_dem(planner):

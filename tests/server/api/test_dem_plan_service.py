@@ -50,3 +50,19 @@ def test_a_plan_over_an_uploaded_ridge_clears_it_and_is_stored_with_its_site(ser
     assert north.min() < -32.0 and np.interp(-22.0, north, up) > ridge(0.0, -22.0) + H_MIN
     stored = httpx.get(f"{service.url}/v1/plans/{plan['id']}", timeout=30).json()
     assert stored["site"] == plan["site"] and stored["trajectory"] == plan["trajectory"]
+    # A re-plan of the stored plan flies over the same DEM (the worker is handed it again).
+    sample = samples[10]
+    state = {k: sample[k] for k in ("position_m", "velocity_mps", "pitch_rad")}
+    replanned = service.answer(
+        httpx.post(
+            f"{service.url}/v1/plans/{plan['id']}/replan",
+            json={"state": state},
+            headers={"X-API-Key": API_KEY},
+            timeout=60,
+        )
+    )
+    assert replanned.status_code in (200, 201), replanned.text[:500]
+    again = replanned.json()
+    assert again["status"] == "optimal" and again["replanned_from"] == plan["id"]
+    assert again["site"]["dem_id"] == dem_id
+    assert again["verification"]["min_clearance_m"] >= H_MIN - 0.05
