@@ -308,6 +308,16 @@ def _add_fly_options(fly: argparse.ArgumentParser) -> None:
         help="solve re-plans between setpoints, not in a child process (a loaded machine stalls)",
     )
     fly.add_argument("--open-loop", action="store_true", help="no re-plans; release on the clock")
+    fly.add_argument(
+        "--dem",
+        type=Path,
+        help="a plan over a DEM: its GeoTIFF, for the re-plans (default: the service's copy)",
+    )
+    fly.add_argument(
+        "--vertical-datum",
+        choices=("ellipsoid", "egm96", "egm2008"),
+        help="with --dem: its heights' datum (default: the plan's site.vertical_datum)",
+    )
     fly.add_argument("--start-tolerance-m", type=float, default=3.0, help="from the plan's start")
     fly.add_argument("--max-tracking-error-m", type=float, default=8.0, help="abort beyond this")
     fly.add_argument(

@@ -73,7 +73,7 @@ def run_fly(args: argparse.Namespace) -> int:
         if args.dry_run:
             return dry_run(plan, options)
         check_url(args.connect)
-        replanner = _replanner(options)
+        replanner = _replanner(options, plan, args, from_service)
         executor = Executor(plan, args.connect, options, replanner)
     except (Refused, LinkError, ValueError) as exc:
         problems = getattr(exc, "reasons", None) or [str(exc)]
@@ -121,16 +121,18 @@ def post_report(report: Any, args: argparse.Namespace) -> bool:
     return True
 
 
-def _replanner(options: Any) -> Any:
+def _replanner(options: Any, plan: dict, args: argparse.Namespace, from_service: bool) -> Any:
     if options.open_loop or options.replan_hz <= 0:
         return None
-    from flight.executor.replanning import Replanner, ReplanWorker
+    from firedrop.fly_dem import plan_dems
+    from flight.executor.replanning import Replanner, ReplanWorker, read_dems
 
+    dems = plan_dems(plan, args, from_service)
     if options.replan_in_process:
         from planner import Planner
 
-        return Replanner(Planner(helper=False), options.replan_hz)
-    return ReplanWorker(options.replan_hz)
+        return Replanner(Planner(helper=False), options.replan_hz, dems=read_dems(dems))
+    return ReplanWorker(options.replan_hz, dems=dems)
 
 
 def _refused(problems: list[str]) -> int:

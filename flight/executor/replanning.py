@@ -15,6 +15,10 @@ holds the GIL, and on a loaded machine a re-plan takes a few hundred
 milliseconds instead of ten, so the stream would stall. :class:`ReplanWorker`
 runs the same :class:`Replanner` in a child process and hands back its plans
 when they are done; the executor never waits for one. It is the default.
+
+A plan over a DEM re-plans over it: both take the DEM's GeoTIFF (:class:`DemFile`, the
+bytes and the heights' datum, as the service hands a worker its DEM) under the plan's
+``site.dem_id``.
 """
 
 from __future__ import annotations
@@ -29,6 +33,24 @@ import numpy as np
 STOP_BEFORE_RELEASE_S = 0.6
 """No re-plan this close to the release: the predicted-impact trigger has it (armed 0.5 s
 before) and a plan moved now would move the aim under it."""
+
+
+@dataclass(frozen=True)
+class DemFile:
+    """A DEM's GeoTIFF and its heights' datum, for a plan over it (``plan.site``)."""
+
+    tiff: bytes
+    vertical_datum: str
+
+
+def read_dems(files: dict[str, DemFile] | None) -> dict[str, Any]:
+    """The DEMs of ``files`` read and checked (``planner.read_dem``), by id."""
+    from planner import read_dem
+
+    return {
+        dem_id: read_dem(file.tiff, vertical_datum=file.vertical_datum)  # type: ignore[arg-type]
+        for dem_id, file in (files or {}).items()
+    }
 
 
 @dataclass
@@ -60,6 +82,8 @@ class Replanner:
     history: list[Replan] = field(default_factory=list)
     stopped: str | None = None
     previous: Any = None
+    dems: dict[str, Any] = field(default_factory=dict)
+    """The plan's DEM (``planner.terrain.dem.Dem``) by id, when it flies over one."""
     _ready: tuple[dict[str, Any], float] | None = None
 
     def begin_warm(self, plan: dict[str, Any]) -> None:
@@ -77,7 +101,7 @@ class Replanner:
         self.planner.warm_up()
         first = plan["trajectory"][0]
         state = {k: first[k] for k in ("position_m", "velocity_mps", "pitch_rad")}
-        self.previous = self.planner.replan(plan, {"state": state}, max_wall_s=5.0)
+        self.previous = self.planner.replan(plan, {"state": state}, max_wall_s=5.0, dems=self.dems)
 
     def due(self, flight_s: float, plan_t: float, release_time: float) -> bool:
         if self.rate_hz <= 0 or self.stopped is not None:
@@ -108,7 +132,7 @@ class Replanner:
         started = time.perf_counter()
         try:
             result = self.planner.replan(
-                self.previous, {"state": state}, max_wall_s=self.max_wall_s
+                self.previous, {"state": state}, max_wall_s=self.max_wall_s, dems=self.dems
             )
         except (ScenarioError, ValueError) as exc:
             record.reason, self.stopped, result = str(exc), "refused", None
@@ -129,7 +153,9 @@ class Replanner:
 class ReplanWorker:
     """:class:`Replanner` in a child process: :meth:`submit` never waits for the solve."""
 
-    def __init__(self, rate_hz: float, max_wall_s: float = 0.2) -> None:
+    def __init__(
+        self, rate_hz: float, max_wall_s: float = 0.2, dems: dict[str, DemFile] | None = None
+    ) -> None:
         self.rate_hz, self.max_wall_s = rate_hz, max_wall_s
         self.history: list[Replan] = []
         self.stopped: str | None = None
@@ -138,7 +164,7 @@ class ReplanWorker:
         context = multiprocessing.get_context("spawn")
         self._pipe, child = context.Pipe()
         self._process = context.Process(
-            target=_serve, args=(child, rate_hz, max_wall_s), daemon=True
+            target=_serve, args=(child, rate_hz, max_wall_s, dems or {}), daemon=True
         )
         self._process.start()
         self._pending: dict[float, float] = {}
@@ -204,17 +230,24 @@ class ReplanWorker:
             self._process.terminate()
 
 
-def _serve(pipe: Any, rate_hz: float, max_wall_s: float) -> None:
+def _serve(pipe: Any, rate_hz: float, max_wall_s: float, dems: dict[str, DemFile]) -> None:
     """The child's loop: warm, then one re-plan per request, in order."""
     from planner import Planner
 
     replanner = Replanner(Planner(helper=False), rate_hz, max_wall_s)
+    unread: str | None = None
+    try:
+        replanner.dems = read_dems(dems)
+    except Exception as exc:  # noqa: BLE001 - said when the parent asks it to warm up
+        unread = str(exc)
     while True:
         request = pipe.recv()
         if request[0] == "stop":
             return
         if request[0] == "warm":
             try:
+                if unread is not None:
+                    raise ValueError(f"the plan's DEM does not read: {unread}")
                 replanner.warm(request[1])
                 pipe.send(("ready", None))
             except Exception as exc:  # noqa: BLE001 - reported to the parent in words
