@@ -54,6 +54,7 @@ from schemas import (
     Sortie,
     SortieJob,
     SortieRequest,
+    TerrainInfo,
 )
 
 __all__ = [
@@ -138,6 +139,9 @@ class _Request:
     params: dict[str, Any] = field(default_factory=dict)
     body: Any = None
     ok: tuple[int, ...] = (200,)
+    content: bytes | None = None
+    """A raw body (a GeoTIFF) sent as ``content_type`` instead of ``body``'s JSON."""
+    content_type: str | None = None
 
 
 @dataclass(frozen=True)
@@ -166,6 +170,17 @@ def _exchange(request: _Request) -> Flow[httpx.Response]:
     if answer.status_code not in request.ok:
         raise _problem_from(answer)
     return answer
+
+
+def _send_options(step: _Request) -> dict[str, Any]:
+    """httpx's arguments for a request's query and body: JSON, or raw bytes with their type."""
+    options: dict[str, Any] = {"params": step.params or None}
+    if step.content is None:
+        options["json"] = step.body
+    else:
+        options["content"] = step.content
+        options["headers"] = {"Content-Type": step.content_type or "application/octet-stream"}
+    return options
 
 
 def _pause(seconds: float) -> Flow[None]:
@@ -539,6 +554,22 @@ class _ServiceCalls:
         return EnvelopeResponse.model_validate(response.json())
 
     @_Endpoint
+    def upload_terrain(
+        self, tiff: bytes, vertical_datum: str | None = None, name: str | None = None
+    ) -> Flow[TerrainInfo]:
+        """Store a GeoTIFF DEM (``POST /v1/terrains``); its ``id`` is a plan's
+        ``environment.terrain.dem_id``. ``vertical_datum`` when the file does not say."""
+        params = {
+            k: v for k, v in (("vertical_datum", vertical_datum), ("name", name)) if v is not None
+        }
+        response = yield from _exchange(
+            _Request(
+                "POST", "/v1/terrains", params, ok=(201,), content=tiff, content_type="image/tiff"
+            )
+        )
+        return TerrainInfo.model_validate(response.json())
+
+    @_Endpoint
     def healthz(self) -> Flow[Health]:
         """Liveness: the service answers."""
         response = yield from _exchange(_Request("GET", "/healthz"))
@@ -652,9 +683,7 @@ class FiredropClient(_ServiceCalls):
             time.sleep(step.seconds)
             return None
         try:
-            return self._http.request(
-                step.method, step.path, params=step.params or None, json=step.body
-            )
+            return self._http.request(step.method, step.path, **_send_options(step))
         except httpx.HTTPError as exc:
             return _unreachable(self.base_url, exc)
 
@@ -732,8 +761,6 @@ class AsyncFiredropClient(_ServiceCalls):
             await asyncio.sleep(step.seconds)
             return None
         try:
-            return await self._http.request(
-                step.method, step.path, params=step.params or None, json=step.body
-            )
+            return await self._http.request(step.method, step.path, **_send_options(step))
         except httpx.HTTPError as exc:
             return _unreachable(self.base_url, exc)

@@ -138,6 +138,19 @@ def test_writing_calls_answer_the_same(service: Server, stored: Plan) -> None:
     assert substance(plans[0]) == substance(plans[1]) == substance(stored)
 
 
+def test_a_dem_uploads_the_same_and_a_bad_file_is_refused_the_same(service: Server) -> None:
+    from dem_files import ridge, site_tiff
+
+    tiff = site_tiff(ridge, half_m=120.0, step_m=10.0)
+    sync, async_ = both(service.url, lambda c: c.upload_terrain(tiff, "egm96", name="ridge"))
+    assert sync[0] == async_[0] == "answer"
+    assert sync[1].id != async_[1].id  # two uploads, two DEMs
+    assert sync[1].name == "ridge" and sync[1].vertical_datum == "egm96"
+    assert sync[1].file_bytes == async_[1].file_bytes == len(tiff)
+    refused = same(service.url, lambda c: c.upload_terrain(b"not a tiff", "egm96"))
+    assert refused[0] == "error" and refused[2] == 422 and "GeoTIFF" in refused[4]
+
+
 def test_deleting_answers_the_same(service: Server) -> None:
     with FiredropClient(service.url, api_key=API_KEY, timeout=60) as client:
         ids = [client.plan(small_request(), deadline_s=5).id for _ in range(2)]
