@@ -47,6 +47,7 @@ import schemas
 from firedrop.client import FiredropClient
 from viewer.geometry.sortie import SiteOrigin
 from viewer.geometry.terrain import FloatArray
+from viewer.geometry.trajectory import Trajectory
 from viewer.panels.compare import ComparePanel
 from viewer.panels.controls import ControlPanel, ControlValues
 from viewer.panels.envelope_note import ENVELOPE_FIELDS, EnvelopeNote
@@ -64,6 +65,8 @@ from viewer.session.history import KeptPlan, PlanHistory
 from viewer.session.replanning import change_kind
 from viewer.session.solvers import SolverWatch
 from viewer.session.sorties import SortieService
+from viewer.site.panel import SitePanel, TerrainService
+from viewer.site.view import DemView
 from viewer.sortie.panel import SortiePanel
 from viewer.sortie.request import site_of
 from viewer.sortie.view import SortieView
@@ -85,8 +88,8 @@ LOCAL_TARGET_FIELDS = frozenset({"target_east_m", "target_north_m"})
 """A plan is relative to the target: on a local site, moving it needs no new plan."""
 
 
-class ViewerService(PlanningService, SortieService, FlightService, Protocol):
-    """What the viewer asks of the service: plans, sorties and flights (FiredropClient)."""
+class ViewerService(PlanningService, SortieService, FlightService, TerrainService, Protocol):
+    """What the viewer asks of the service: plans, sorties, flights, DEMs (FiredropClient)."""
 
 
 def configure_scene(server: viser.ViserServer) -> None:
@@ -156,6 +159,15 @@ class ViewerApp:
         self.picker = TargetPicker(
             server, self.controls, self.plan_panel.set_status, self.on_control_change
         )
+        self.site_panel = SitePanel(
+            server,
+            client,
+            self.controls,
+            DemView(server, self.labels),
+            self.plan_panel.notify,
+            self._site_changed,
+        )
+        self.controls.site_fields = self.site_panel.request_fields
 
         self.planning = Planning(
             client,
@@ -234,6 +246,7 @@ class ViewerApp:
             self._draw_plans(target)
             self.risk.show(kept.plan, target)
             self.safety.show(kept.plan, target)
+            self._show_on_site(kept.plan, target)
             self.flown.clear()
             self.results.show_charts(kept.plan)
             start_s = self.player.load(self.vehicle.show(kept.plan))
@@ -465,6 +478,17 @@ class ViewerApp:
         with self._lock:
             self.site.draw(values)
         self.labels.relayout()
+
+    def _site_changed(self, field: str) -> None:
+        """The Site folder loaded, moved or toggled its DEM or obstacles: the plane gives way
+        to the DEM (or comes back), and the change plans as an operator's edit."""
+        self.site.plane_shown = not self.site_panel.active
+        self.on_control_change(field)
+
+    def _show_on_site(self, plan: schemas.Plan, target: FloatArray) -> None:
+        """The plan's clearance floor and obstacle clearances over the DEM, if one is shown."""
+        path = Trajectory.from_plan(plan).position_m + target if len(plan.trajectory) > 1 else None
+        self.site_panel.show_plan(plan, path, self.controls.values().min_clearance_m)
 
     def _follow_target(self, target: FloatArray) -> None:
         self.plans.move_to(self.history, target)

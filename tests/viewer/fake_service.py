@@ -29,6 +29,7 @@ class FakeService:
         self.export_refusal: PlanningError | None = None
         self.refuse_with: PlanningError | None = None
         self.replan_refusal: PlanningError | None = None
+        self.terrain_refusal: PlanningError | None = None
         self.infeasible = False
         self.reason = "no path clears the terrain"
         self.flights: dict[str, list[schemas.Flight]] = {}
@@ -75,6 +76,20 @@ class FakeService:
 
     def get_flight(self, plan_id, flight_id):
         return next(f for f in self.flights[plan_id] if f.id == flight_id)
+
+    def upload_terrain(self, tiff, vertical_datum=None, name=None):
+        """Store nothing; answer as the service would, from the planner's reader."""
+        import uuid
+        from datetime import UTC, datetime
+
+        from planner.terrain.dem import describe_dem, read_dem
+
+        self.calls.append(("upload_terrain", (len(tiff), vertical_datum, name)))
+        if self.terrain_refusal is not None:
+            raise self.terrain_refusal
+        summary = describe_dem(read_dem(tiff, vertical_datum=vertical_datum))
+        upload = {"id": uuid.uuid4().hex, "created_at": datetime.now(UTC), "name": name}
+        return schemas.TerrainInfo.model_validate({**summary, **upload, "file_bytes": len(tiff)})
 
     def envelope(self, request):
         self.calls.append(("envelope", request))

@@ -319,6 +319,8 @@ class ControlPanel:
         self._max_deadline_s = max_deadline_s
         self.carried: dict[str, Any] = dict(DEFAULT_CARRIED)
         """The request's sections no control sets (a loaded scenario's, or the default)."""
+        self.site_fields: Callable[[dict[str, Any]], dict[str, Any]] | None = None
+        """The Site folder's hook: a request's fields over its DEM and obstacles."""
         v = initial or ControlValues()
 
         self.scenario_folder = gui.add_folder("Scenario", expand_by_default=False)
@@ -587,7 +589,10 @@ class ControlPanel:
             self._refresh_target_geodetic()
 
     def request(self) -> schemas.PlanRequest:
-        return plan_request(self.values(), self.carried)
+        fields = request_fields(self.values(), self.carried)
+        if self.site_fields is not None:
+            fields = self.site_fields(fields)
+        return schemas.PlanRequest.model_validate(fields)
 
     def highlight(self, fields: Collection[str], why: str) -> None:
         """Mark ``fields`` (their label starts with :data:`HIGHLIGHT_MARK`, their hover text

@@ -35,6 +35,7 @@ RANK = {
     "failsafe": 60.0,
     "flown": 58.0,
     "wind": 55.0,
+    "obstacle": 52.0,
     "uphill": 50.0,
     "conventional": 45.0,
     "sortie_unplanned": 42.0,
@@ -42,6 +43,7 @@ RANK = {
     "sortie_base": 35.0,
     "compass": 30.0,
     "contour": 20.0,
+    "graticule": 12.0,
     "grid": 10.0,
 }
 """Which label keeps its place when two collide: the plan's decision points first."""

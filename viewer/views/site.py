@@ -68,6 +68,9 @@ class SiteView:
         self._board = board or LabelBoard(server)
         self._on_target_moved = on_target_moved
         self._drawn: dict[str, tuple[object, ...]] = {}
+        self.plane_shown = True
+        """False while a DEM is the ground (viewer.site): the plane, its grid and contours
+        give way to it."""
 
     def draw(self, v: ControlValues) -> None:
         """Draw what changed of the site: ground, target and fire ring, wind arrow."""
@@ -77,7 +80,14 @@ class SiteView:
         half = max(60.0, v.start_distance_m + 35.0)
         center = np.round(target_xy / 10.0) * 10.0
         parts: dict[str, tuple[object, ...]] = {
-            "ground": (v.grade_percent, v.uphill_deg, tuple(center), half, tuple(target_xy)),
+            "ground": (
+                v.grade_percent,
+                v.uphill_deg,
+                tuple(center),
+                half,
+                tuple(target_xy),
+                self.plane_shown,
+            ),
             "target": (
                 v.grade_percent,
                 v.uphill_deg,
@@ -113,6 +123,11 @@ class SiteView:
     ) -> None:
         """The terrain patch, its grid, the compass letters and the uphill arrow."""
         scene_api = self._server.scene
+        if not self.plane_shown:
+            for part in ("terrain", "grid", "grid_labels", "contours", "uphill", "uphill_label"):
+                scene_api.remove_by_name(f"/site/{part}")
+                self._board.drop(f"/site/{part}")
+            return
         mesh = terrain.terrain_mesh(r, center, half)
         scene_api.add_mesh_simple(
             "/site/terrain",

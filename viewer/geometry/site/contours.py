@@ -29,7 +29,7 @@ def contour_levels(ground: Ground, interval_m: float) -> FloatArray:
     """Every multiple of ``interval_m`` between the ground's lowest and highest point."""
     low, high = np.nanmin(ground.heights_m), np.nanmax(ground.heights_m)
     k = np.arange(math.ceil(low / interval_m), math.floor(high / interval_m) + 1)
-    return k * interval_m
+    return np.asarray(k * interval_m, dtype=np.float64)
 
 
 def contour_segments(ground: Ground, level_m: float, lift_m: float = 0.0) -> FloatArray:

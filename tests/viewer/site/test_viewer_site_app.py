@@ -1,0 +1,166 @@
+"""The Site folder in the viewer against the fake service: a DEM and obstacles loaded,
+drawn, named in the requests; bad files refused in words."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pymap3d
+import pytest
+import viser
+from dem_files import LAT0, LON0
+from fake_service import FakeService, free_port
+from site_files import dem_tiff, hill, obstacles_bytes, obstacles_geojson
+
+import schemas
+from firedrop.client import PlanningError
+from viewer.app import ViewerApp
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    service = FakeService()
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    app = ViewerApp(server, service)
+    yield app, service
+    app.close()
+    server.stop()
+
+
+def nodes(app) -> set[str]:
+    return set(app.server.scene._handle_from_node_name)
+
+
+def status(app) -> str:
+    return app.site_panel.status.content
+
+
+def test_a_bad_dem_is_refused_in_words_before_it_is_sent(viewer):
+    app, service = viewer
+    app.site_panel.load_dem(b"II*\x00 not really a tiff", "broken.tif")
+    assert "DEM not loaded: broken.tif" in status(app) and "GeoTIFF" in status(app)
+    assert "Traceback" not in status(app)
+    assert not [c for c in service.calls if c[0] == "upload_terrain"]
+    assert app.controls.request().environment.terrain.dem_id is None
+
+
+def test_a_dem_is_stored_drawn_and_named_in_the_request(viewer):
+    app, service = viewer
+    app.site_panel.load_dem(dem_tiff(), "hill.tif")
+    (_, (size, datum, name)), *_ = [c for c in service.calls if c[0] == "upload_terrain"]
+    assert (size, datum, name) == (len(dem_tiff()), "egm96", "hill.tif")
+    request = app.controls.request()
+    info = app.site_panel.info
+    assert request.environment.terrain.dem_id == info.id
+    assert request.environment.terrain.grade_percent == 0.0
+    assert request.target.alt_m is None  # the DEM's height at the target
+    # The target starts at the DEM's middle pixel: the synthetic raster (10 m pixels) is
+    # centred on LAT0, LON0.
+    east, north, _ = pymap3d.geodetic2enu(
+        request.target.lat_deg, request.target.lon_deg, 0.0, LAT0, LON0, 0.0
+    )
+    assert np.hypot(east, north) < 10.0 * np.sqrt(2.0)  # within a pixel
+    drawn = nodes(app)
+    assert {"/site/dem/mesh", "/site/dem/contours", "/site/dem/graticule"} <= drawn
+    assert "/site/terrain" not in drawn and "/site/grid" not in drawn  # the plane gave way
+    # The mesh is the ground: 0 at the target, the hill as the raster was written about
+    # (LAT0, LON0), less the ground at the target (twice bilinear on 10 m: within 0.6 m).
+    ground = app.site_panel.site.ground
+    assert float(ground.height(0.0, 0.0)) == pytest.approx(0.0, abs=0.05)
+    for e, n in [(-110.0, 110.0), (150.0, -200.0), (-300.0, -50.0)]:
+        expected = hill(e + east, n + north) - hill(east, north)
+        assert float(ground.height(e, n)) == pytest.approx(expected, abs=0.6)
+
+
+def test_the_target_picked_on_the_dem_moves_the_request_and_the_frame(viewer):
+    app, _ = viewer
+    site = app.site_panel.site
+    # A ray from above straight down onto the ground 100 m east, 50 m north of the target.
+    event = type("Click", (), {"ray_origin": (100.0, 50.0, 300.0), "ray_direction": (0, 0, -1)})
+    app.site_panel._start_pick()
+    app.site_panel._pick(event)
+    moved = app.controls.request().target
+    o = site.origin
+    east, north, _ = pymap3d.geodetic2enu(
+        moved.lat_deg, moved.lon_deg, o.h_ellipsoid_m, o.lat_deg, o.lon_deg, o.h_ellipsoid_m
+    )
+    assert east == pytest.approx(100.0, abs=0.05) and north == pytest.approx(50.0, abs=0.05)
+    assert app.site_panel.target_text.value == f"{moved.lat_deg:.6f}, {moved.lon_deg:.6f}"
+    assert float(app.site_panel.site.ground.height(0.0, 0.0)) == pytest.approx(0.0, abs=0.05)
+    app.site_panel.pick_to(LAT0, LON0)  # back, for the tests after
+
+
+def test_obstacles_are_checked_drawn_and_sent(viewer):
+    app, _ = viewer
+    bad = obstacles_geojson()
+    del bad["features"][0]["properties"]["height_m"]
+    app.site_panel.load_obstacles(json.dumps(bad).encode(), "bad.geojson")
+    assert "Obstacles not loaded: bad.geojson: features[0]: a obstacle needs height_m" in status(
+        app
+    )
+    bad["features"][1]["properties"]["radius_m"] = 1000.0
+    app.site_panel.load_obstacles(json.dumps(bad).encode(), "bad.geojson")
+    assert "features.1.properties.radius_m: Input should be less than or equal to 100" in (
+        status(app)
+    )
+    app.site_panel.load_obstacles(b"{not json", "junk.geojson")
+    assert "junk.geojson is not JSON" in status(app)
+    assert app.controls.request().environment.obstacles is None
+
+    app.site_panel.load_obstacles(obstacles_bytes(), "site.geojson")
+    assert "3 obstacles from site.geojson" in status(app)
+    sent = app.controls.request().environment.obstacles
+    assert [f.properties.name for f in sent.features] == ["barn", "22 kV line", "farm"]
+    drawn = nodes(app)
+    assert {"/site/obstacles/prism0", "/site/obstacles/wire0", "/site/obstacles/no_fly0"} <= drawn
+    barn = app.site_panel.placed.prisms[0]
+    # 8 m above the highest ground under it (its north edge, on the slope), from the target's
+    # ground (the previous test put the target back at LAT0, LON0).
+    highest = max(hill(e, n) for e in (40.0, 60.0) for n in (-10.0, 10.0)) - hill(0.0, 0.0)
+    assert barn.top_m == pytest.approx(8.0 + highest, abs=0.15)
+    labels = {label.text for label in app.labels.labels()}
+    assert {"barn", "22 kV line", "no-fly: farm"} <= labels
+
+
+def test_a_plans_obstacle_clearances_label_them_and_the_floor_follows_the_ground(viewer):
+    app, service = viewer
+    clearance = schemas.ObstacleClearance(
+        name="barn",
+        kind="obstacle",
+        least_clearance_m=4.2,
+        margin_m=3.0,
+        binds=True,
+        at_time_s=3.0,
+        at_m=[40.0, 0.0, 9.0],
+    )
+    answer = service._answer
+
+    def with_clearances(request, replanned_from=None):
+        return answer(request, replanned_from).model_copy(update={"obstacles": [clearance]})
+
+    service._answer = with_clearances
+    app.request_plan("button")
+    assert app.planning.worker.wait_idle(timeout_s=10.0)
+    service._answer = answer
+    labels = {label.text for label in app.labels.labels()}
+    assert "barn: 4.2 m clear (binds)" in labels
+    assert {"/site/dem/band/curtain", "/site/dem/band/floor"} <= nodes(app)
+
+
+def test_a_refused_upload_is_said_once_and_the_plane_comes_back(viewer):
+    app, service = viewer
+    service.terrain_refusal = PlanningError(
+        413,
+        schemas.Problem(
+            title="Too large", status=413, detail="the DEM is 90 MB; the limit is 64 MB"
+        ),
+    )
+    app.site_panel.load_dem(dem_tiff(), "big.tif")
+    service.terrain_refusal = None
+    assert status(app).count("the limit is 64 MB") == 1
+    assert "The service refused the DEM" in status(app)
+    # The DEM loaded before stays; turning it off gives the plane back and a plane request.
+    app.site_panel.use_dem.value = False
+    assert "/site/dem/mesh" not in nodes(app) and "/site/terrain" in nodes(app)
+    assert app.controls.request().environment.terrain.dem_id is None
