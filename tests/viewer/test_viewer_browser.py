@@ -914,3 +914,72 @@ def test_a_refusal_is_notified_once_marks_its_control_and_stales_the_plan(operat
     assert page.locator(".mantine-Notification-root", has_text="cannot hover").count() == 0
     assert page.locator("label", has_text="⚠").count() == 0
     assert not page.get_by_role("button", name="Download export", exact=True).is_disabled()
+
+
+# A real site: a DEM and obstacles uploaded from the browser, drawn. On the shared session.
+
+SCENE_NODES_JS = "() => Object.keys(window.__viserSceneTree.getState())"
+
+
+def look_at_site(app) -> None:
+    """Every browser's camera high over the site's south-east, at the target."""
+    for client in app.server.get_clients().values():
+        client.camera.position = (260.0, -340.0, 260.0)
+        client.camera.look_at = (0.0, 0.0, 0.0)
+
+
+def test_a_dem_and_obstacles_uploaded_in_the_browser_are_drawn(operator_viewer, tmp_path):
+    from site_files import dem_tiff, obstacles_bytes
+
+    from viewer.panels.handles import set_value
+
+    app, service, page = operator_viewer
+    dismiss_notifications(page)
+    look_at_site(app)
+    time.sleep(1.5)
+    plane = canvas_pixels(page, "viewer-site-before")
+
+    open_folder_of(page, "Site (DEM and obstacles)", "Upload DEM (GeoTIFF)")
+    (tmp_path / "hill.tif").write_bytes(dem_tiff())
+    (tmp_path / "site.geojson").write_bytes(obstacles_bytes())
+    page.locator('input[type=file][accept="image/tiff"]').set_input_files(tmp_path / "hill.tif")
+    wait_until(lambda: app.site_panel.info is not None, "the DEM was not stored")
+    page.locator('input[type=file][accept="application/geo+json"]').set_input_files(
+        tmp_path / "site.geojson"
+    )
+    wait_until(lambda: app.site_panel.placed is not None, "the obstacles were not placed")
+    assert app.controls.request().environment.terrain.dem_id == app.site_panel.info.id
+    page.get_by_text("3 obstacles from site.geojson").first.wait_for(timeout=20_000)
+
+    # The browser's own scene holds the DEM's parts and every obstacle; the plane is gone.
+    wanted = {
+        "/site/dem/mesh",
+        "/site/dem/contours",
+        "/site/dem/graticule",
+        "/site/obstacles/prism0",
+        "/site/obstacles/wire0",
+        "/site/obstacles/no_fly0",
+    }
+    wait_until(lambda: wanted <= set(page.evaluate(SCENE_NODES_JS)), "the site is not drawn")
+    assert "/site/terrain" not in page.evaluate(SCENE_NODES_JS)
+    notices = page.locator(".mantine-Notification-root").all_inner_texts()
+    assert not [n for n in notices if "refused" in n or "not loaded" in n], notices
+    look_at_site(app)
+    time.sleep(2.0)  # the mesh's GLB decoded, a few frames
+    site = canvas_pixels(page, "viewer-site-dem")
+
+    # The plane was one lit colour over most of the picture; the hillshaded DEM is not.
+    colours, counts = np.unique(plane.reshape(-1, 3) // 8, axis=0, return_counts=True)
+    flat = colours[np.argmax(counts)] * 8 + 4
+    near_flat = lambda img: float((np.abs(img - flat).max(axis=-1) <= 10).mean())  # noqa: E731
+    assert near_flat(plane) > 0.2, "the plane should fill the view before the DEM"
+    assert near_flat(site) < 0.5 * near_flat(plane), (near_flat(site), near_flat(plane))
+    changed = float((np.abs(site - plane).max(axis=-1) > 20).mean())
+    assert changed > 0.2, changed
+    # The no-fly wall's red is on screen (translucent over the ground).
+    reds = (site[..., 0] > 150) & (site[..., 1] < 120) & (site[..., 2] < 120)
+    assert reds.sum() > 200, int(reds.sum())
+
+    # Back to the plane for whatever runs after.
+    set_value(app.site_panel.use_dem, False)
+    wait_until(lambda: "/site/dem/mesh" not in page.evaluate(SCENE_NODES_JS), "DEM still drawn")
