@@ -159,15 +159,7 @@ class ViewerApp:
         self.picker = TargetPicker(
             server, self.controls, self.plan_panel.set_status, self.on_control_change
         )
-        self.site_panel = SitePanel(
-            server,
-            client,
-            self.controls,
-            DemView(server, self.labels),
-            self.plan_panel.notify,
-            self._site_changed,
-        )
-        self.controls.site_fields = self.site_panel.request_fields
+        self._build_site_panel()
 
         self.planning = Planning(
             client,
@@ -478,6 +470,19 @@ class ViewerApp:
         with self._lock:
             self.site.draw(values)
         self.labels.relayout()
+
+    def _build_site_panel(self) -> None:
+        """The Site folder (a DEM and obstacles), its scene, and its say in the requests."""
+        self.site_panel = SitePanel(
+            self.server,
+            self.client,
+            self.controls,
+            DemView(self.server, self.labels),
+            self.plan_panel.notify,
+            self._site_changed,
+            self.results.profile_folder,
+        )
+        self.controls.site_fields = self.site_panel.request_fields
 
     def _site_changed(self, field: str) -> None:
         """The Site folder loaded, moved or toggled its DEM or obstacles: the plane gives way

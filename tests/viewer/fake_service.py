@@ -87,7 +87,20 @@ class FakeService:
         self.calls.append(("upload_terrain", (len(tiff), vertical_datum, name)))
         if self.terrain_refusal is not None:
             raise self.terrain_refusal
-        summary = describe_dem(read_dem(tiff, vertical_datum=vertical_datum))
+        from planner.terrain.errors import DemError
+
+        try:
+            summary = describe_dem(read_dem(tiff, vertical_datum=vertical_datum))
+        except DemError as exc:  # as server/api/routes/terrains.py words it
+            raise PlanningError(
+                422,
+                schemas.Problem(
+                    title="DEM not accepted",
+                    status=422,
+                    detail=str(exc),
+                    errors=[schemas.FieldError(loc=exc.loc, message=exc.message)],
+                ),
+            ) from None
         upload = {"id": uuid.uuid4().hex, "created_at": datetime.now(UTC), "name": name}
         return schemas.TerrainInfo.model_validate({**summary, **upload, "file_bytes": len(tiff)})
 

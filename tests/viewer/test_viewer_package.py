@@ -21,10 +21,12 @@ LAYERS = {
     "panels": {"geometry", "plots", "text", "session"},
     "views": {"geometry", "plots", "text", "session", "panels"},
     "sortie": {"geometry", "plots", "text", "session", "panels", "views"},
+    "site": {"geometry", "plots", "text", "session", "panels", "views"},
 }
 """What each sub-package may import of the others: pure geometry and words at the
 bottom, the GUI folders above them, the scene views, then the sortie's folder, tab and
-scene on top; viewer.app composes all."""
+scene and the real site's (DEM and obstacles) folder and scene on top; viewer.app
+composes all."""
 
 
 def _modules() -> dict[str, Path]:

@@ -93,6 +93,8 @@ class ResultPanel:
         with panel.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots_note = gui.add_html("<p>The plots appear with the first plan.</p>")
             self.plots_folder = gui.add_folder(None)
+            # Filled by viewer.site.panel.SitePanel over a DEM: the terrain profile.
+            self.profile_folder = gui.add_folder(None)
         self.charts = ChartStack(server, self.plots_folder, CURSOR_SYNC_KEY, now_line=True)
         with panel.add_tab("Compare", viser.Icon.ARROWS_LEFT_RIGHT):
             compare.add_table()

@@ -1,12 +1,13 @@
 """The Site folder: a DEM and obstacles uploaded from the browser, the target picked on the DEM.
 
-*Upload DEM (GeoTIFF)* reads the file here (the planner's reader: a bad file is refused
-before it is sent, in words) and stores it on the service (``POST /v1/terrains``), whose
-id the requests then name; the target starts at the DEM's middle. *Plan over the DEM*
-switches between the DEM and the Environment folder's plane. *Pick target on DEM*: the
-next click on the DEM's mesh moves the target there (WGS84 shown). *Upload obstacles
-(GeoJSON)* checks the file against ``schemas.Obstacles`` and places it on the ground.
-Every refusal is said once: in the folder's status and one notification.
+*Upload DEM (GeoTIFF)* stores the file on the service (``POST /v1/terrains``: its check,
+the planner's reader, is the one check of a DEM, and its refusal is shown as it words
+it), whose id the requests then name, and reads it here to draw it; the target starts at
+the DEM's middle. *Plan over the DEM* switches between the DEM and the Environment
+folder's plane. *Pick target on DEM*: the next click on the DEM's mesh moves the target
+there (WGS84 shown). *Upload obstacles (GeoJSON)* checks the file against
+``schemas.Obstacles`` and places it on the ground. Every refusal is said once: in the
+folder's status and one notification.
 """
 
 from __future__ import annotations
@@ -17,16 +18,19 @@ from typing import Any, Protocol
 
 import pymap3d
 import viser
+from viser import uplot
 
 import schemas
-from planner.airspace.obstacles import SiteObstacles
-from planner.terrain.dem import Dem
 from viewer.geometry.site.graticule import GeoOrigin
 from viewer.geometry.site.ground import intersect_ray
+from viewer.geometry.site.profile import profile_of
 from viewer.panels.controls import ControlPanel
 from viewer.panels.handles import set_value
+from viewer.plots.profile import profile_axes, profile_chart
 from viewer.site import session
-from viewer.site.session import SiteGround, SiteInputError
+from viewer.site.features import Placed
+from viewer.site.raster import Raster, SiteInputError, raster_centre, read_raster
+from viewer.site.session import SiteGround
 from viewer.site.view import DemView
 from viewer.text.status import Tone, alert
 
@@ -53,15 +57,19 @@ class SitePanel:
         view: DemView,
         notify: Callable[[str, Tone], None],
         on_change: Callable[[str], None],
+        profile_folder: viser.GuiFolderHandle | None = None,
     ) -> None:
         self._server, self._client, self._controls = server, client, controls
+        self._profile_folder = profile_folder
+        self.profile: viser.GuiUplotHandle | None = None
+        """The terrain profile chart of the inspected plan over the DEM."""
         self._view, self._notify, self._on_change = view, notify, on_change
         self._lock = threading.RLock()
-        self.dem: Dem | None = None
+        self.dem: Raster | None = None
         self.info: schemas.TerrainInfo | None = None
         self.site: SiteGround | None = None
         self.obstacles: schemas.Obstacles | None = None
-        self.placed: SiteObstacles | None = None
+        self.placed: Placed | None = None
         self.clearances: list[schemas.ObstacleClearance] | None = None
         gui = server.gui
         self.folder = gui.add_folder("Site (DEM and obstacles)", expand_by_default=False)
@@ -109,19 +117,20 @@ class SitePanel:
         self.load_dem(upload.content, upload.name)
 
     def load_dem(self, content: bytes, name: str) -> None:
-        """Read a GeoTIFF, store it on the service and plan over it (an upload, or a test)."""
+        """Store a GeoTIFF on the service (its check is the one check of a DEM), then read
+        it to draw and plan over it (an upload, or a test)."""
         datum = None if self.datum.value == DATUMS[0] else self.datum.value
-        try:
-            dem = session.read_dem_file(content, name, datum)  # type: ignore[arg-type]
-            lat, lon = session.dem_centre(dem)
-            site = session.ground_about(dem, lat, lon, self._half_m())
-        except SiteInputError as exc:
-            self._say(f"DEM not loaded: {exc}", "error")
-            return
         try:
             info = self._client.upload_terrain(content, datum, name=name[:80] or None)
         except Exception as exc:  # the client's PlanningError, in the service's words
-            self._say(f"The service refused the DEM: {exc}", "error")
+            self._say(f"The service refused the DEM {name}: {exc}", "error")
+            return
+        try:
+            dem = read_raster(content, name)
+            lat, lon = raster_centre(dem)
+            site = session.site_about(dem, lat, lon, self._half_m())
+        except SiteInputError as exc:
+            self._say(f"DEM not drawn: {exc}", "error")
             return
         with self._lock:
             self.dem, self.info = dem, info
@@ -165,6 +174,7 @@ class SitePanel:
                 self._place_obstacles()
             else:
                 self._view.hide()
+                self._show_profile(None, 0.0)
         # The plane's slope went to level (or the plane is back): the site redraws, and a
         # plan on screen is re-planned or marked stale.
         self._on_change("grade_percent")
@@ -189,7 +199,7 @@ class SitePanel:
         with self._lock:
             assert self.dem is not None
             try:
-                site = session.ground_about(self.dem, lat_deg, lon_deg, self._half_m())
+                site = session.site_about(self.dem, lat_deg, lon_deg, self._half_m())
             except SiteInputError as exc:
                 self._say(f"Target not moved: {exc}", "error")
                 return
@@ -235,14 +245,14 @@ class SitePanel:
         self._on_change("site_lat_deg")
 
     def _place_obstacles(self) -> bool:
-        """Draw the obstacles on the ground; False (and said) when the planner's checks refuse."""
+        """Draw the obstacles on the ground (the service checks them with each plan)."""
         if self.obstacles is None or self.site is None:
             self.placed = None
             self._view.show_obstacles(None, None)
             return True
         try:
             self.placed = session.obstacles_about(self.obstacles, self.site)
-        except SiteInputError as exc:
+        except ValueError as exc:  # a ring shapely cannot make a polygon of
             self._say(f"Obstacles not loaded: {exc}", "error")
             self.placed = None
             self._view.show_obstacles(None, None)
@@ -254,7 +264,29 @@ class SitePanel:
         """The inspected plan over the site: its clearance floor and obstacle clearances."""
         with self._lock:
             if not self.active:
+                self._show_profile(None, min_clearance_m)
                 return
             self._view.show_band(path_m, min_clearance_m)
             self.clearances = None if plan is None else plan.obstacles
             self._view.show_obstacles(self.placed, self.clearances)
+            self._show_profile(path_m, min_clearance_m)
+
+    def _show_profile(self, path_m, min_clearance_m: float) -> None:
+        """The terrain profile chart under the plan's charts (none off the DEM)."""
+        if self.profile is not None:
+            self.profile.remove()
+            self.profile = None
+        site = self.site
+        if path_m is None or site is None or self._profile_folder is None:
+            return
+        chart = profile_chart(profile_of(path_m, site.ground, min_clearance_m), min_clearance_m)
+        with self._profile_folder:
+            self.profile = self._server.gui.add_uplot(
+                data=chart.data,
+                series=chart.series,
+                title=chart.title,
+                axes=profile_axes(),
+                scales={"x": uplot.Scale(time=False)},
+                legend={"live": False},
+                aspect=1.6,
+            )

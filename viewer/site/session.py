@@ -1,12 +1,12 @@
-"""A loaded site: the DEM (read here and stored on the service), the target on it, obstacles.
+"""A loaded site: the DEM (stored on the service, read here to draw), the target, obstacles.
 
-The frame is the planner's on a real site: ENU about the target's ground
-(``planner.terrain.surface``). The ground drawn is the DEM sampled on a regular grid
-about the target at its own resolution (or finer, for a coarse DEM over a small
-site), decimated to a vertex budget; picking a new target samples it again about it.
-A request over the DEM names the service's id as ``environment.terrain.dem_id`` (a
-level plane otherwise: the schema refuses both), the target by WGS84 with ``alt_m``
-null (the DEM's height there) and the obstacles as they were uploaded.
+The frame is the planner's on a real site: ENU about the target's ground. The ground
+drawn is the DEM sampled on a regular grid about the target at its own resolution (or
+finer, for a coarse DEM over a small site), decimated to a vertex budget; picking a new
+target samples it again about it. A request over the DEM names the service's id as
+``environment.terrain.dem_id`` (a level plane otherwise: the schema refuses both), the
+target by WGS84 with ``alt_m`` null (the DEM's height there) and the obstacles as they
+were uploaded.
 """
 
 from __future__ import annotations
@@ -21,23 +21,18 @@ import numpy as np
 import pydantic
 
 import schemas
-from planner.airspace.obstacles import SiteObstacles, obstacles_in_enu
-from planner.terrain.coordinates import Origin
-from planner.terrain.dem import Dem, VerticalDatum, read_dem
-from planner.terrain.errors import SiteError
-from planner.terrain.grid import default_spacing_m
-from planner.terrain.surface import Surface, surface_about
 from viewer.geometry.site.graticule import GeoOrigin
 from viewer.geometry.site.ground import Ground, decimated
+from viewer.site.features import Placed, place
+from viewer.site.raster import Raster, RasterGround, SiteInputError, ground_about
 
 VERTEX_BUDGET = 40_000
 """At most this many mesh vertices (200 x 200): a software renderer draws it smoothly."""
 MIN_NODES_ACROSS = 41
 """A coarse DEM (SRTM's 90 m) over a small site is resampled this fine (bilinear)."""
+METRES_PER_DEGREE = 111_320.0
 
-
-class SiteInputError(ValueError):
-    """A file the Site folder cannot use; the message says which and what to change."""
+__all__ = ["SiteGround", "SiteInputError", "site_about", "read_obstacles_file", "over_dem"]
 
 
 @dataclass(frozen=True)
@@ -46,50 +41,33 @@ class SiteGround:
 
     ground: Ground
     origin: GeoOrigin
-    surface: Surface
+    surface: RasterGround
 
 
-def read_dem_file(content: bytes, name: str, datum: VerticalDatum | None) -> Dem:
-    """The DEM of an uploaded file, checked as the service checks it."""
-    try:
-        return read_dem(content, vertical_datum=datum)
-    except SiteError as exc:
-        raise SiteInputError(f"{name}: {exc.message} (field {exc.loc})") from None
+def pixel_m(raster: Raster, lat_deg: float) -> float:
+    """The raster's finer pixel side in metres (degrees taken at ``lat_deg``)."""
+    a, e = abs(raster.transform.a), abs(raster.transform.e)
+    if raster.crs.is_geographic:
+        return min(a * METRES_PER_DEGREE * math.cos(math.radians(lat_deg)), e * METRES_PER_DEGREE)
+    return min(a, e) * raster.crs.axis_info[0].unit_conversion_factor
 
 
-def dem_centre(dem: Dem) -> tuple[float, float]:
-    """The WGS84 (lat, lon) of the raster's middle pixel with data nearest its centre."""
-    import pyproj
-
-    rows, cols = dem.heights_m.shape
-    r, c = np.nonzero(np.isfinite(dem.heights_m))
-    k = int(np.argmin((r - rows / 2) ** 2 + (c - cols / 2) ** 2))
-    x, y = dem.transform @ (c[k] + 0.5, r[k] + 0.5)
-    to_wgs84 = pyproj.Transformer.from_crs(dem.crs, "EPSG:4326", always_xy=True)
-    lon, lat = to_wgs84.transform(x, y)
-    return float(lat), float(lon)
-
-
-def ground_about(
-    dem: Dem, lat_deg: float, lon_deg: float, half_m: float, budget: int = VERTEX_BUDGET
+def site_about(
+    raster: Raster, lat_deg: float, lon_deg: float, half_m: float, budget: int = VERTEX_BUDGET
 ) -> SiteGround:
     """The DEM sampled about a target (module docstring), voids and the area off the
     raster trimmed from the edges; raises SiteInputError when the target has no height."""
-    try:
-        surface = surface_about(dem, lat_deg, lon_deg)
-    except SiteError as exc:
-        raise SiteInputError(exc.message) from None
-    step = min(default_spacing_m(surface), 2.0 * half_m / (MIN_NODES_ACROSS - 1))
+    surface = ground_about(raster, lat_deg, lon_deg)
+    step = min(pixel_m(raster, lat_deg), 2.0 * half_m / (MIN_NODES_ACROSS - 1))
     nodes = int(math.ceil(half_m / step))
-    ticks = step * np.arange(-nodes, nodes + 1)
+    while (2 * nodes + 1) ** 2 > 16 * budget:  # sample no finer than decimation needs
+        step, nodes = 2 * step, int(math.ceil(half_m / (2 * step)))
+    ticks = np.asarray(step * np.arange(-nodes, nodes + 1), dtype=np.float64)
     e, n = np.meshgrid(ticks, ticks, indexing="ij")
     heights = surface.height_m(e, n)
     rows, cols = np.isfinite(heights).any(axis=1), np.isfinite(heights).any(axis=0)
     ground = Ground(ticks[rows], ticks[cols], heights[np.ix_(rows, cols)])
-    o = surface.origin
-    return SiteGround(
-        decimated(ground, budget), GeoOrigin(o.lat_deg, o.lon_deg, o.h_ellipsoid_m), surface
-    )
+    return SiteGround(decimated(ground, budget), surface.origin, surface)
 
 
 def read_obstacles_file(content: bytes, name: str) -> schemas.Obstacles:
@@ -109,15 +87,9 @@ def read_obstacles_file(content: bytes, name: str) -> schemas.Obstacles:
         raise SiteInputError(f"{name}: {where}{message}{more}") from None
 
 
-def obstacles_about(obstacles: schemas.Obstacles, site: SiteGround) -> SiteObstacles:
+def obstacles_about(obstacles: schemas.Obstacles, site: SiteGround) -> Placed:
     """The obstacles in the site's ENU frame, on its ground, as the planner places them."""
-    o = site.origin
-    try:
-        return obstacles_in_enu(
-            obstacles, Origin(o.lat_deg, o.lon_deg, o.h_ellipsoid_m), site.surface.height_m
-        )
-    except SiteError as exc:
-        raise SiteInputError(f"{exc.loc}: {exc.message}") from None
+    return place(obstacles, site.origin, site.surface.height_m)
 
 
 def over_dem(

@@ -15,10 +15,10 @@ import trimesh
 import viser
 
 import schemas
-from planner.airspace.obstacles import SiteObstacles
 from viewer.geometry.site import contours, mesh, obstacles, profile
 from viewer.geometry.site.graticule import graticule
 from viewer.geometry.site.ground import FloatArray, Ground
+from viewer.site.features import Placed
 from viewer.site.session import SiteGround
 from viewer.views.labels import LabelBoard
 
@@ -108,7 +108,7 @@ class DemView:
         self.ground = None
 
     def show_obstacles(
-        self, found: SiteObstacles | None, clearances: list[schemas.ObstacleClearance] | None
+        self, found: Placed | None, clearances: list[schemas.ObstacleClearance] | None
     ) -> None:
         """Every obstacle, labelled; with a plan's clearances, each one's figure."""
         scene = self._server.scene
@@ -119,7 +119,7 @@ class DemView:
         by_name = {c.name: c for c in clearances or []}
         low, high = float(np.nanmin(self.ground.heights_m)), float(np.nanmax(self.ground.heights_m))
         for k, item in enumerate(found.prisms):
-            ring = np.asarray(item.polygon.exterior.coords)
+            ring = item.ring
             vertices, faces = obstacles.prism(ring, low - 2.0, item.top_m)
             color = _color(by_name.get(item.name), PRISM_COLOR)
             scene.add_mesh_simple(
@@ -135,7 +135,7 @@ class DemView:
                 f"prism{k}",
                 item.name,
                 by_name.get(item.name),
-                [*ring[:-1].mean(axis=0), item.top_m + 1.0],
+                [*ring.mean(axis=0), item.top_m + 1.0],
             )
         for k, wire in enumerate(found.wires):
             vertices, faces = obstacles.tube(wire.points_m, wire.radius_m)
@@ -164,7 +164,7 @@ class DemView:
                 p[len(p) // 2] + [0.0, 0.0, wire.radius_m + 1.0],
             )
         for k, zone in enumerate(found.no_fly):
-            ring = np.asarray(zone.polygon.exterior.coords)
+            ring = zone.ring
             vertices, faces = obstacles.walls(ring, low - 2.0, high + NO_FLY_CEILING_M)
             scene.add_mesh_simple(
                 f"{OBSTACLES}/no_fly{k}",

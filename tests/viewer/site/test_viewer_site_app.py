@@ -36,19 +36,20 @@ def status(app) -> str:
     return app.site_panel.status.content
 
 
-def test_a_bad_dem_is_refused_in_words_before_it_is_sent(viewer):
+def test_a_bad_dem_is_refused_in_the_services_words_once(viewer):
     app, service = viewer
     app.site_panel.load_dem(b"II*\x00 not really a tiff", "broken.tif")
-    assert "DEM not loaded: broken.tif" in status(app) and "GeoTIFF" in status(app)
+    assert "The service refused the DEM broken.tif" in status(app)
+    assert status(app).count("is not a readable GeoTIFF") == 1
     assert "Traceback" not in status(app)
-    assert not [c for c in service.calls if c[0] == "upload_terrain"]
+    assert app.site_panel.info is None
     assert app.controls.request().environment.terrain.dem_id is None
 
 
 def test_a_dem_is_stored_drawn_and_named_in_the_request(viewer):
     app, service = viewer
     app.site_panel.load_dem(dem_tiff(), "hill.tif")
-    (_, (size, datum, name)), *_ = [c for c in service.calls if c[0] == "upload_terrain"]
+    *_, (_, (size, datum, name)) = [c for c in service.calls if c[0] == "upload_terrain"]
     assert (size, datum, name) == (len(dem_tiff()), "egm96", "hill.tif")
     request = app.controls.request()
     info = app.site_panel.info
@@ -146,6 +147,20 @@ def test_a_plans_obstacle_clearances_label_them_and_the_floor_follows_the_ground
     labels = {label.text for label in app.labels.labels()}
     assert "barn: 4.2 m clear (binds)" in labels
     assert {"/site/dem/band/curtain", "/site/dem/band/floor"} <= nodes(app)
+    # The terrain profile: the path's own heights over the DEM's ground under it.
+    chart = app.site_panel.profile
+    assert chart is not None and chart.title.startswith("Terrain profile: least clearance")
+    path = np.array([s.position_m for s in app.active.plan.trajectory])
+    distance, ground, floor, heights = (np.asarray(column) for column in chart.data)
+    assert np.allclose(heights, path[:, 2])
+    h_min = app.controls.values().min_clearance_m
+    assert np.allclose(floor - ground, h_min, equal_nan=True)
+    site_ground = app.site_panel.site.ground
+    assert np.allclose(ground, site_ground.height(path[:, 0], path[:, 1]), equal_nan=True)
+    steps = np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1)
+    assert distance[-1] == pytest.approx(steps.sum())
+    least = np.nanmin(heights - ground)
+    assert f"least clearance {least:.1f} m" in chart.title
 
 
 def test_a_refused_upload_is_said_once_and_the_plane_comes_back(viewer):
@@ -163,4 +178,5 @@ def test_a_refused_upload_is_said_once_and_the_plane_comes_back(viewer):
     # The DEM loaded before stays; turning it off gives the plane back and a plane request.
     app.site_panel.use_dem.value = False
     assert "/site/dem/mesh" not in nodes(app) and "/site/terrain" in nodes(app)
+    assert app.site_panel.profile is None
     assert app.controls.request().environment.terrain.dem_id is None
