@@ -105,7 +105,7 @@ class SitePanel:
             if not self.active:
                 return session.over_dem(fields, None, None, self.obstacles)
             assert self.info is not None and self.site is not None
-            return session.over_dem(fields, self.info.id, self.site.origin, self.obstacles)
+            return session.over_dem(fields, self.info, self.site.origin, self.obstacles)
 
     def _say(self, text: str, tone: Tone) -> None:
         self.status.content = alert(text, tone)

@@ -5,7 +5,7 @@ drawn is the DEM sampled on a regular grid about the target at its own resolutio
 finer, for a coarse DEM over a small site), decimated to a vertex budget; picking a new
 target samples it again about it. A request over the DEM names the service's id as
 ``environment.terrain.dem_id`` (a level plane otherwise: the schema refuses both), the
-target by WGS84 with ``alt_m`` null (the DEM's height there) and the obstacles as they
+target by WGS84 with the DEM's height there (:func:`over_dem`) and the obstacles as they
 were uploaded.
 """
 
@@ -92,18 +92,33 @@ def obstacles_about(obstacles: schemas.Obstacles, site: SiteGround) -> Placed:
     return place(obstacles, site.origin, site.surface.height_m)
 
 
+REQUEST_DATUM = {"ellipsoid": "ellipsoid", "egm96": "amsl", "egm2008": "amsl"}
+"""A DEM's vertical datum as a request's ``alt_datum``. The planner takes ``amsl`` as
+EGM96; an EGM2008 height sent so is off by their difference (decimetres, about 1 m at
+most), which moves the plan's absolute heights, never those above the target's ground."""
+
+
 def over_dem(
     fields: dict[str, Any],
-    dem_id: str | None,
+    dem: schemas.TerrainInfo | None,
     target: GeoOrigin | None,
     obstacles: schemas.Obstacles | None,
 ) -> dict[str, Any]:
-    """A request's fields over the DEM and with the obstacles (module docstring)."""
+    """A request's fields over the DEM and with the obstacles (module docstring).
+
+    The target's ``alt_m`` is the DEM's height under it (``target.h_ellipsoid_m`` of a
+    :func:`site_about` origin is that raw height) in the DEM's datum: the planner does not
+    yet take ``alt_m`` null from the DEM ("not planned yet")."""
     out = copy.deepcopy(fields)
     environment = out.setdefault("environment", {})
-    if dem_id is not None and target is not None:
-        environment["terrain"] = {"dem_id": dem_id}
-        out["target"] = {"lat_deg": target.lat_deg, "lon_deg": target.lon_deg, "alt_m": None}
+    if dem is not None and target is not None:
+        environment["terrain"] = {"dem_id": dem.id}
+        out["target"] = {
+            "lat_deg": target.lat_deg,
+            "lon_deg": target.lon_deg,
+            "alt_m": round(target.h_ellipsoid_m, 3),
+            "alt_datum": REQUEST_DATUM.get(dem.vertical_datum, "amsl"),
+        }
     if obstacles is not None:
         environment["obstacles"] = obstacles.model_dump(mode="json", exclude_none=True)
     return out
