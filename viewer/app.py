@@ -204,6 +204,11 @@ class ViewerApp:
     def on_control_change(self, field: str) -> None:
         """After the operator changed ``field``: redraw the site, re-plan in the background."""
         values = self.controls.values()
+        if field in LOCAL_TARGET_FIELDS and self.site_panel.active:
+            # Over a DEM the target is the site's origin: an East/North typed, or a click on
+            # the plane's picker, moves it there on the DEM (and reports back here).
+            self.site_panel.move_by(values.target_east_m, values.target_north_m)
+            return
         if field in ENVELOPE_FIELDS:
             self.envelope.request(self.controls)
         if field in SITE_FIELDS:

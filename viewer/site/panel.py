@@ -209,6 +209,14 @@ class SitePanel:
         self._say(f"Target at {lat_deg:.6f}, {lon_deg:.6f} (WGS84).", "info")
         self._toggle()
 
+    def move_by(self, east_m: float, north_m: float) -> None:
+        """Move the target by an ENU offset from where it stands (the Target folder's)."""
+        with self._lock:
+            if self.site is None:
+                return
+            origin = self.site.origin
+        self.pick_to(*self._geodetic(origin, (east_m, north_m, 0.0)))
+
     @staticmethod
     def _geodetic(origin: GeoOrigin, hit) -> tuple[float, float]:
         lat, lon, _ = pymap3d.enu2geodetic(

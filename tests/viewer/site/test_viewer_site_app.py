@@ -92,6 +92,22 @@ def test_the_target_picked_on_the_dem_moves_the_request_and_the_frame(viewer):
     assert east == pytest.approx(100.0, abs=0.05) and north == pytest.approx(50.0, abs=0.05)
     assert app.site_panel.target_text.value == f"{moved.lat_deg:.6f}, {moved.lon_deg:.6f}"
     assert float(app.site_panel.site.ground.height(0.0, 0.0)) == pytest.approx(0.0, abs=0.05)
+    # East/North typed in the Target folder move the target on the DEM from where it is.
+    before = app.site_panel.site.origin
+    app.controls.set(target_east_m=-30.0)
+    app.controls.notify_changed("target_east_m")
+    after = app.site_panel.site.origin
+    east, north, _ = pymap3d.geodetic2enu(
+        after.lat_deg,
+        after.lon_deg,
+        before.h_ellipsoid_m,
+        before.lat_deg,
+        before.lon_deg,
+        before.h_ellipsoid_m,
+    )
+    assert east == pytest.approx(-30.0, abs=0.05) and north == pytest.approx(0.0, abs=0.05)
+    assert app.controls.values().target_east_m == 0.0
+    assert app.controls.request().target.lat_deg == pytest.approx(after.lat_deg)
     app.site_panel.pick_to(LAT0, LON0)  # back, for the tests after
 
 
