@@ -928,16 +928,29 @@ def look_at_site(app) -> None:
         client.camera.look_at = (0.0, 0.0, 0.0)
 
 
+def still_canvas(page: Page, name: str) -> np.ndarray:
+    """The scene canvas's pixels by a page screenshot clipped to it: an element screenshot
+    waits for the canvas to be "stable", which a software renderer under load (2 cores at a
+    load of 10) did not reach in 20 s."""
+    box = scene_canvas(page).bounding_box()
+    png = page.screenshot(path=str(SCREENSHOTS / f"{name}.png"), clip=box)
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+
 def test_a_dem_and_obstacles_uploaded_in_the_browser_are_drawn(operator_viewer, tmp_path):
     from site_files import dem_tiff, obstacles_bytes
 
     from viewer.panels.handles import set_value
 
     app, service, page = operator_viewer
+    # A still scene: no background re-plan of the site's changes, no animation.
+    tick(page, "Re-plan on change", False)
+    if app.player.playback.playing:
+        app.player.toggle()
     dismiss_notifications(page)
     look_at_site(app)
     time.sleep(1.5)
-    plane = canvas_pixels(page, "viewer-site-before")
+    plane = still_canvas(page, "viewer-site-before")
 
     open_folder_of(page, "Site (DEM and obstacles)", "Upload DEM (GeoTIFF)")
     (tmp_path / "hill.tif").write_bytes(dem_tiff())
@@ -966,7 +979,7 @@ def test_a_dem_and_obstacles_uploaded_in_the_browser_are_drawn(operator_viewer, 
     assert not [n for n in notices if "refused" in n or "not loaded" in n], notices
     look_at_site(app)
     time.sleep(2.0)  # the mesh's GLB decoded, a few frames
-    site = canvas_pixels(page, "viewer-site-dem")
+    site = still_canvas(page, "viewer-site-dem")
 
     # The plane was one lit colour over most of the picture; the hillshaded DEM is not.
     colours, counts = np.unique(plane.reshape(-1, 3) // 8, axis=0, return_counts=True)
