@@ -181,6 +181,8 @@ class DemView:
                 by_name.get(zone.name),
                 [*ring[0], high + NO_FLY_CEILING_M],
             )
+        # The new labels laid out with the rest now, not at the next camera move.
+        self._board.relayout()
 
     def _label(
         self, key: str, name: str, clearance: schemas.ObstacleClearance | None, at: object
