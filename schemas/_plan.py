@@ -119,7 +119,10 @@ class SiteReport(Output):
 class ObstacleClearance(Output):
     """One obstacle or keep-out zone of ``environment.obstacles`` against the flown path."""
 
-    name: str = Field(description="Its GeoJSON name, id, or 'feature N' (N from 1)")
+    name: str = Field(
+        description="Its GeoJSON name, id, or 'feature N' (N counts from 0, as in "
+        "environment.obstacles.features.N)"
+    )
     kind: ObstacleKind = Field(description="obstacle (a prism), power_line (a wire) or no_fly")
     least_clearance_m: float = Field(
         description="Least distance from the path to it (no_fly: horizontal distance outside "
