@@ -559,9 +559,9 @@ def _run_plan(args: argparse.Namespace) -> int:
             return 2
         outputs = []
         for path, request in requests:
-            if dems:
-                request = _on_dem(request, next(iter(dems)))
             try:
+                if dems:
+                    request = _on_dem(request, next(iter(dems)))
                 result = planner.plan(request, max_wall_s=args.deadline, dems=dems)
             except ScenarioError as exc:
                 print(f"firedrop: {path}: {exc}", file=sys.stderr)
@@ -592,10 +592,20 @@ def _local_dem(args: argparse.Namespace) -> dict[str, Any] | None:
 
 
 def _on_dem(request: Any, dem_id: str) -> Any:
-    """``request`` with its ground the DEM ``dem_id`` (``environment.terrain.dem_id``)."""
-    terrain = request.environment.terrain.model_copy(update={"dem_id": dem_id})
-    environment = request.environment.model_copy(update={"terrain": terrain})
-    return request.model_copy(update={"environment": environment})
+    """``request`` with its ground the DEM ``dem_id`` (``environment.terrain.dem_id``),
+    validated again: a target without ``alt_m`` then stands on the DEM's ground."""
+    from pydantic import ValidationError
+
+    from planner import ScenarioError
+
+    data = request.model_dump(mode="json", exclude_unset=True)
+    data.setdefault("environment", {}).setdefault("terrain", {})["dem_id"] = dem_id
+    try:
+        return type(request).model_validate(data)
+    except ValidationError as exc:  # e.g. a terrain plane given beside --dem
+        error = exc.errors()[0]
+        loc = ".".join(str(part) for part in error["loc"]) or "request"
+        raise ScenarioError(loc, f"with --dem: {error['msg']}", None, None) from None
 
 
 def _report(outputs: list[tuple[Path, dict]], out_dir: Path | None, details: bool) -> int:

@@ -58,7 +58,7 @@ from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.sweep import Solved, Sources
 from planner.terrain.errors import SiteError
-from planner.terrain.request import dem_target_height
+from planner.terrain.request import check_target_height, dem_target_height
 from planner.terrain.site import site_of
 
 __all__ = ["ACCEPTED", "Planner"]
@@ -360,6 +360,8 @@ def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
         )
     try:
         site = site_of(scenario, dems[dem_id])
+        if scenario.target is not None and scenario.target.alt_m is not None:
+            check_target_height(scenario.target, site.surface)
         # The raw ground along a fixed heading is read once, here: a DEM short of the
         # manoeuvre is refused before any solve.
         if scenario.constraints.heading_deg is not None:

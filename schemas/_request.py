@@ -5,7 +5,7 @@ Every field but ``payload.mass_kg`` defaults to the paper's experiment
 bearings are compass degrees clockwise from north.
 """
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
@@ -376,7 +376,8 @@ class GeodeticPoint(Strict):
         0.0,
         ge=-500.0,
         le=9000.0,
-        description="Height of the target's ground, in alt_datum; null: from the site's DEM",
+        description="Height of the target's ground, in alt_datum; null: from the site's DEM "
+        "(left out over a DEM: null too)",
     )
     alt_datum: Literal["ellipsoid", "amsl"] = Field(
         "ellipsoid",
@@ -464,6 +465,21 @@ class PlanRequest(Strict):
         default_factory=ConventionalSettings,
         description="The conventional drop inside the safe envelope (eqs. 3-5), for comparison",
     )
+
+
+    @model_validator(mode="before")
+    @classmethod
+    def _dem_gives_the_target_height(cls, data: Any) -> Any:
+        """Over a DEM a target without ``alt_m`` stands on the DEM's ground (``alt_m`` null),
+        not on the 0 m default: the exports' absolute heights come from it."""
+        if not isinstance(data, dict):
+            return data
+        environment, target = data.get("environment"), data.get("target")
+        terrain = environment.get("terrain") if isinstance(environment, dict) else None
+        dem_id = terrain.get("dem_id") if isinstance(terrain, dict) else None
+        if dem_id is not None and isinstance(target, dict) and "alt_m" not in target:
+            return {**data, "target": {**target, "alt_m": None}}
+        return data
 
 
 class VehicleState(Strict):

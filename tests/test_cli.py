@@ -556,3 +556,7 @@ def test_plan_over_a_local_dem(tmp_path):
     assert plan["status"] == "optimal"
     assert plan["request"]["environment"]["terrain"]["dem_id"] == "ridge_site"
     assert plan["site"]["plane_would_hit"] and plan["site"]["vertical_datum"] == "egm96"
+    # The target gave no height: it stands on the DEM's ground (300 m EGM96), not at 0 m.
+    target = plan["request"]["target"]
+    assert (target["alt_m"], target["alt_datum"]) == (plan["site"]["target_ground_m"], "amsl")
+    assert 299.0 < target["alt_m"] < 313.0

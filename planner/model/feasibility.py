@@ -83,8 +83,9 @@ UNFLOWN_SITE_FIELDS = (
     ),
     (
         "target.alt_m",
-        "a target height taken from a DEM (alt_m null)",
-        "give the height of the target's ground",
+        "a target height taken from a DEM (alt_m null) without a DEM",
+        "give the height of the target's ground, or name the DEM that has it "
+        "(environment.terrain.dem_id)",
     ),
 )
 """Request fields the schema takes and the planner does not fly yet: a plan that ignored
@@ -98,7 +99,8 @@ def _check_site_fields(scenario: Scenario) -> None:
         "environment.obstacles": bool(env.obstacles and env.obstacles.get("features")),
         "start.position": start.position is not None,
         "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
-        "target.alt_m": target is not None and target.alt_m is None,
+        # With a DEM the planner takes the target's height from it (planner._on_site).
+        "target.alt_m": target is not None and target.alt_m is None and env.terrain.dem_id is None,
     }
     if env.terrain.dem_id is not None and target is None:
         # Before any job is accepted: a DEM is placed about the target's WGS84 position.

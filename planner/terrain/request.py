@@ -82,6 +82,32 @@ def dem_target_height(target: Any, surface: Surface) -> tuple[dict[str, Any], tu
     return _target_height(target, surface, notes), tuple(notes)
 
 
+TARGET_HEIGHT_TOLERANCE_M = 10.0
+"""A target's given ground height may differ from the DEM's there by this much (a DEM's own
+vertical error is metres: SRTM's 90 % error is ~ 6-9 m), no more."""
+
+
+def check_target_height(target: Any, surface: Surface) -> None:
+    """A target's given ``alt_m`` agrees with the DEM's ground under it, or is refused: the
+    exports' absolute heights come from it while the plan flies over the DEM's ground."""
+    given = float(target.alt_m)
+    if target.alt_datum == "amsl":
+        if not geoid.available(geoid.EGM96):
+            return  # No grid to compare with: the exports say they lack one too.
+        given = float(geoid.ellipsoidal_m(target.lat_deg, target.lon_deg, given)[0])
+    dem = surface.origin.h_ellipsoid_m
+    if abs(given - dem) > TARGET_HEIGHT_TOLERANCE_M:
+        raise SiteError(
+            "target.alt_m",
+            f"is {target.alt_m:g} m ({target.alt_datum}), {given - dem:+.1f} m from the DEM's "
+            f"ground at the target ({surface.target_height}); they may differ by "
+            f"{TARGET_HEIGHT_TOLERANCE_M:g} m at most: give alt_m null (or leave it out) to "
+            "take the DEM's height, or check the height and its datum",
+            target.alt_m,
+            TARGET_HEIGHT_TOLERANCE_M,
+        )
+
+
 def _target_height(target, surface: Surface | None, notes: list[str]) -> dict:
     """The target's ``alt_m`` and ``alt_datum`` from the DEM."""
     if surface is None:

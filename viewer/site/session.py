@@ -92,12 +92,6 @@ def obstacles_about(obstacles: schemas.Obstacles, site: SiteGround) -> Placed:
     return place(obstacles, site.origin, site.surface.height_m)
 
 
-REQUEST_DATUM = {"ellipsoid": "ellipsoid", "egm96": "amsl", "egm2008": "amsl"}
-"""A DEM's vertical datum as a request's ``alt_datum``. The planner takes ``amsl`` as
-EGM96; an EGM2008 height sent so is off by their difference (decimetres, about 1 m at
-most), which moves the plan's absolute heights, never those above the target's ground."""
-
-
 def over_dem(
     fields: dict[str, Any],
     dem: schemas.TerrainInfo | None,
@@ -106,9 +100,8 @@ def over_dem(
 ) -> dict[str, Any]:
     """A request's fields over the DEM and with the obstacles (module docstring).
 
-    The target's ``alt_m`` is the DEM's height under it (``target.h_ellipsoid_m`` of a
-    :func:`site_about` origin is that raw height) in the DEM's datum: the planner does not
-    yet take ``alt_m`` null from the DEM ("not planned yet")."""
+    The target's ``alt_m`` is null: the planner takes the target's ground from the DEM, in
+    the DEM's own datum, and writes it into the plan's request."""
     out = copy.deepcopy(fields)
     environment = out.setdefault("environment", {})
     if dem is not None and target is not None:
@@ -116,8 +109,7 @@ def over_dem(
         out["target"] = {
             "lat_deg": target.lat_deg,
             "lon_deg": target.lon_deg,
-            "alt_m": round(target.h_ellipsoid_m, 3),
-            "alt_datum": REQUEST_DATUM.get(dem.vertical_datum, "amsl"),
+            "alt_m": None,
         }
     if obstacles is not None:
         environment["obstacles"] = obstacles.model_dump(mode="json", exclude_none=True)

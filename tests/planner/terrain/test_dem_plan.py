@@ -311,6 +311,25 @@ def test_a_target_height_left_null_is_the_dems_ground(planner, ridge_dem):
     assert caught.value.loc == "target.alt_m"
 
 
+def test_a_target_height_left_out_over_a_dem_is_the_dems_and_a_wrong_one_is_refused(
+    planner, ridge_dem, ridge_plan
+):
+    # The ridge plan's target gives no alt_m: the DEM's ground, not the 0 m default.
+    target = ridge_plan.to_dict()["request"]["target"]
+    assert target["alt_m"] == pytest.approx(ridge_plan.to_dict()["site"]["target_ground_m"])
+    # The synthetic site's ground is 300 m + the ridge's foot (EGM96): 0 m is refused by name.
+    for alt_m, alt_datum in ((0.0, "ellipsoid"), (285.0, "amsl")):
+        request = {**_on(NORTHBOUND, "ridge"), "target": {**TARGET, "alt_m": alt_m}}
+        request["target"]["alt_datum"] = alt_datum
+        with pytest.raises(ScenarioError) as caught:
+            planner.plan(request, max_wall_s=30.0, dems={"ridge": ridge_dem})
+        assert caught.value.loc == "target.alt_m" and "from the DEM's ground" in (
+            caught.value.message
+        )
+    near = {**_on(NORTHBOUND, "ridge"), "target": {**TARGET, "alt_m": 302.0, "alt_datum": "amsl"}}
+    assert planner.plan(near, max_wall_s=30.0, dems={"ridge": ridge_dem}).status == "optimal"
+
+
 def test_a_start_in_the_ridge_is_refused_and_a_free_heading_avoids_it(planner, ridge_dem):
     over = {**NORTHBOUND, "start": {"distance_m": 22.0, "altitude_m": 10.0}}
     with pytest.raises(ScenarioError) as caught:

@@ -9,12 +9,13 @@ import numpy as np
 import pymap3d
 import pytest
 import viser
-from dem_files import BASE_M, LAT0, LON0
+from dem_files import LAT0, LON0
 from fake_service import FakeService, free_port
 from site_files import dem_tiff, hill, obstacles_bytes, obstacles_geojson
 
 import schemas
 from firedrop.client import PlanningError
+from planner import check_request
 from viewer.app import ViewerApp
 
 
@@ -55,10 +56,9 @@ def test_a_dem_is_stored_drawn_and_named_in_the_request(viewer):
     info = app.site_panel.info
     assert request.environment.terrain.dem_id == info.id
     assert request.environment.terrain.grade_percent == 0.0
-    # The DEM's height at the target, in its datum (the planner does not take null yet):
-    # the synthetic site's ground is BASE_M at (LAT0, LON0), on a 3 % slope north.
-    assert request.target.alt_datum == "amsl"
-    assert request.target.alt_m == pytest.approx(BASE_M + hill(0.0, 0.0), abs=0.6)
+    # The target's height is the DEM's: null, and the planner takes it from the DEM.
+    assert request.target.alt_m is None
+    check_request(request)  # the service's admission takes it
     # The target starts at the DEM's middle pixel: the synthetic raster (10 m pixels) is
     # centred on LAT0, LON0.
     east, north, _ = pymap3d.geodetic2enu(
