@@ -18,6 +18,7 @@ read here (``read_dem``, ``describe_dem``) and handed to ``Planner.plan`` by its
 """
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import schemas
@@ -33,16 +34,32 @@ from planner.report.result import PlanResult
 from planner.terrain.dem import MAX_BYTES as MAX_DEM_BYTES
 from planner.terrain.dem import MAX_PIXELS as MAX_DEM_PIXELS
 from planner.terrain.dem import VERTICAL_DATUMS, Dem, VerticalDatum, describe_dem, read_dem
-from planner.terrain.errors import DemError
+from planner.terrain.errors import DemError, SiteError
+from planner.terrain.request import scenario_in_enu
 
 
 def check_request(request: Mapping[str, Any] | schemas.PlanRequest) -> None:
     """Validate (a mapping) and physics-check a request without solving; raises
     :class:`ScenarioError`."""
     if isinstance(request, schemas.PlanRequest):
-        check_scenario(Scenario.from_request(request))
+        scenario = Scenario.from_request(request)
     else:
-        check_scenario(Scenario.from_dict(request))
+        scenario = Scenario.from_dict(request)
+    check_scenario(_in_enu_if_known(scenario))
+
+
+def _in_enu_if_known(scenario: Scenario) -> Scenario:
+    """A WGS84 start in ENU fields where no DEM is needed for it (a target height left to the
+    DEM is known to the plan only: it checks that start then)."""
+    target = scenario.target
+    if target is not None and target.alt_m is None:
+        return replace(
+            scenario, start=replace(scenario.start, position=None, bearing_from_target_deg=None)
+        )
+    try:
+        return scenario_in_enu(scenario)
+    except SiteError as exc:
+        raise ScenarioError(exc.loc, exc.message, exc.value, exc.limit) from None
 
 
 def envelope_dict(

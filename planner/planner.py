@@ -58,13 +58,14 @@ from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
 from planner.search.sweep import Solved, Sources
 from planner.terrain.errors import SiteError
-from planner.terrain.request import dem_target_height
+from planner.terrain.request import dem_target_height, scenario_in_enu
 from planner.terrain.site import site_of
 
 __all__ = ["ACCEPTED", "Planner"]
 
 if TYPE_CHECKING:
     from planner.terrain.dem import Dem
+    from planner.terrain.surface import Surface
 
 PlanInput = schemas.PlanRequest | Scenario | Mapping[str, Any]
 ReplanInput = schemas.ReplanRequest | ReplanInputs | Mapping[str, Any]
@@ -343,17 +344,19 @@ def _scenario(request: PlanInput) -> Scenario:
 
 
 def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
-    """The scenario on the DEM it names (``scenario.site``), or as it is on the plane.
+    """The scenario on the DEM it names (``scenario.site``), or as it is on the plane, with
+    a WGS84 start or a bearing from the target in ENU fields
+    (:func:`planner.terrain.request.scenario_in_enu`).
 
     Raises
     ------
     ScenarioError
         When the request names a DEM the caller did not hand over, or one that does not
-        cover its target or its manoeuvre.
+        cover its target or its manoeuvre, or a start that does not convert.
     """
     dem_id = scenario.environment.terrain.dem_id
     if dem_id is None or scenario.site is not None:
-        return scenario
+        return _in_enu(scenario, None if scenario.site is None else scenario.site.surface)
     if dem_id not in dems:
         raise ScenarioError(
             "environment.terrain.dem_id",
@@ -363,6 +366,7 @@ def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
         )
     try:
         site = site_of(scenario, dems[dem_id])
+        scenario = scenario_in_enu(scenario, site.surface)
         # The raw ground along a fixed heading is read once, here: a DEM short of the
         # manoeuvre is refused before any solve.
         if scenario.constraints.heading_deg is not None:
@@ -375,6 +379,14 @@ def _on_site(scenario: Scenario, dems: Mapping[str, Dem]) -> Scenario:
         fields, _ = dem_target_height(target, site.surface)
         scenario = replace(scenario, target=replace(target, **fields))
     return replace(scenario, site=site)
+
+
+def _in_enu(scenario: Scenario, surface: Surface | None) -> Scenario:
+    """:func:`scenario_in_enu`, its refusal as a :class:`ScenarioError`."""
+    try:
+        return scenario_in_enu(scenario, surface)
+    except SiteError as exc:
+        raise ScenarioError(exc.loc, exc.message, exc.value, exc.limit) from None
 
 
 def _replan_inputs(request: ReplanInput) -> ReplanInputs:

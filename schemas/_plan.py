@@ -14,6 +14,7 @@ from schemas._exposure import ConventionalPlan, Exposure
 from schemas._flight_stacks import FlightStackLimits
 from schemas._request import PlanRequest
 from schemas._risk import Risk
+from schemas._site import GeodeticStart
 from schemas._trajectory import StageName, TrajectorySample
 
 
@@ -114,6 +115,23 @@ class SiteReport(Output):
     plane_strikes: list[PlaneStrike] = Field(
         description="Where along the heading a plan on the plane would be in the ground"
     )
+
+
+class StartConversion(Output):
+    """A start the request gave in WGS84 (``start.position``) or as a bearing from the
+    target, and the ENU fields the plan flew from it (the plan's request carries those)."""
+
+    position: GeodeticStart | None = Field(description="The WGS84 start as given, if one was")
+    bearing_from_target_deg: float | None = Field(
+        description="The bearing of the start from the target as given, if one was"
+    )
+    distance_m: float = Field(description="The start's distance from the target, m (derived)")
+    altitude_m: float = Field(
+        description="The start's height above the target, m (derived from position.alt_m, "
+        "else as requested)"
+    )
+    heading_deg: float = Field(description="The heading, from the start towards the target")
+    notes: list[str] = Field(description="What the conversion had to assume, in words")
 
 
 class ObstacleClearance(Output):
@@ -348,6 +366,11 @@ class Plan(Output):
     )
     site: SiteReport | None = Field(
         None, description="Over a DEM: its datum and the terrain plane checked against it"
+    )
+    start_conversion: StartConversion | None = Field(
+        None,
+        description="With a WGS84 start or a bearing from the target: what was given and the "
+        "ENU start derived from it",
     )
     obstacles: list[ObstacleClearance] | None = Field(
         None,

@@ -71,17 +71,6 @@ UNFLOWN_SITE_FIELDS = (
         "remove them, and keep clear of them by the heading and the start",
     ),
     (
-        "start.position",
-        "a start given as a WGS84 point",
-        "give start.distance_m and constraints.heading_deg (planner.terrain.request "
-        "converts a point)",
-    ),
-    (
-        "start.bearing_from_target_deg",
-        "a start given as a bearing from the target",
-        "give constraints.heading_deg, the opposite bearing",
-    ),
-    (
         "target.alt_m",
         "a target height taken from a DEM (alt_m null)",
         "give the height of the target's ground",

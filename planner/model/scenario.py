@@ -203,6 +203,10 @@ class Scenario:
     """The ground of ``environment.terrain.dem_id``, a ``planner.terrain.site.Site`` the
     planner attaches from the DEM its caller handed it (None: the plane). Not a request
     field (:meth:`to_request` leaves it out)."""
+    start_given: Mapping[str, Any] | None = field(default=None, compare=False, repr=False)
+    """A start given in WGS84 (``position``) or as ``bearing_from_target_deg``, as given, and
+    the notes of its conversion (:func:`planner.terrain.request.scenario_in_enu`): the
+    plan's ``start_conversion``. Not a request field: the request has the ENU start."""
 
     @property
     def loaded_mass_kg(self) -> float:
@@ -254,6 +258,7 @@ class Scenario:
         out = _as_dict(replace(self, site=None))
         out.pop("site")  # the DEM's ground: the request names it by environment.terrain.dem_id
         out.pop("within_envelope")  # the planner's own flag (the conventional drop's OCP)
+        out.pop("start_given")  # what a WGS84 start was: the plan's start_conversion
         sector = out["constraints"]["heading_sector_deg"]
         if sector is not None:
             out["constraints"]["heading_sector_deg"] = {"min_deg": sector[0], "max_deg": sector[1]}

@@ -18,7 +18,7 @@ from planner.report.conventional import conventional_dict, exposure_ratio
 from planner.report.exposure import exposure
 from planner.report.footprint import Footprint, on_terrain
 from planner.report.manoeuvre import Manoeuvre
-from planner.report.site import site_dict
+from planner.report.site import site_dict, start_conversion
 from planner.report.trajectory import DEFAULT_DT_S, peak_horizontal_speed, sample
 from planner.report.verify import Verification
 
@@ -100,6 +100,9 @@ class PlanResult:
             "failsafe_trajectory": None,
             "omitted": self._omitted(),
         }
+        conversion = start_conversion(self.scenario)
+        if conversion is not None:
+            out["start_conversion"] = conversion
         if self.safety is not None:  # a risk-bounded plan's rounds, met or not
             out["safety"] = self.safety
         plan = self.manoeuvre

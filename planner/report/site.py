@@ -1,9 +1,11 @@
-"""The DEM a plan flew over, in the plan: its datum, and the terrain plane checked against it."""
+"""Where a plan is, in the plan: the DEM it flew over (its datum, and the terrain plane
+checked against it), and the WGS84 start it was given."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from planner.model.scenario import Scenario
 from planner.report.manoeuvre import Manoeuvre
 from planner.terrain.site import PROFILE_SAMPLES
 
@@ -33,4 +35,20 @@ def site_dict(plan: Manoeuvre) -> dict[str, Any] | None:
             }
             for s in check.strikes
         ],
+    }
+
+
+def start_conversion(scenario: Scenario) -> dict[str, Any] | None:
+    """``schemas.StartConversion``: the WGS84 start or bearing the request gave and the ENU
+    fields the plan flew from it (its request has those); None for an ENU start."""
+    given = scenario.start_given
+    if given is None:
+        return None
+    return {
+        "position": given["position"],
+        "bearing_from_target_deg": given["bearing_from_target_deg"],
+        "distance_m": scenario.start.distance_m,
+        "altitude_m": scenario.start.altitude_m,
+        "heading_deg": scenario.constraints.heading_deg,
+        "notes": list(given["notes"]),
     }

@@ -13,12 +13,13 @@ is refused in the schema's words, naming the geodetic field it came from.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from pydantic import ValidationError
 
 import schemas
+from planner.model.scenario import Scenario
 from planner.terrain import geoid
 from planner.terrain.coordinates import (
     REQUEST_DATUMS,
@@ -172,3 +173,35 @@ def _validated(data: dict, original: schemas.PlanRequest) -> schemas.PlanRequest
             first.value,
             first.limit,
         ) from None
+
+
+def scenario_in_enu(scenario: Scenario, surface: Surface | None = None) -> Scenario:
+    """``scenario`` with a WGS84 start (``start.position``) or a bearing from the target
+    (``start.bearing_from_target_deg``) turned into the ENU fields it plans with
+    (:func:`enu_request`); what it was given and the conversion's notes are kept in
+    ``start_given`` for the plan. A scenario with neither comes back as it was. Raises
+    :class:`SiteError`."""
+    start = scenario.start
+    if start.position is None and start.bearing_from_target_deg is None:
+        return scenario
+    data = scenario.to_request()
+    if start.position is not None:
+        # The scenario's defaults are not the request's: the point gives these.
+        data["start"].pop("distance_m")
+        if start.position.get("alt_m") is not None:
+            data["start"].pop("altitude_m")
+    request = schemas.PlanRequest.model_validate(data)
+    converted = enu_request(request, surface)
+    enu = Scenario.from_request(converted.request)
+    given = {
+        "position": None if start.position is None else dict(start.position),
+        "bearing_from_target_deg": start.bearing_from_target_deg,
+        "notes": list(converted.notes),
+    }
+    return replace(
+        scenario,
+        start=enu.start,
+        constraints=enu.constraints,
+        target=enu.target,
+        start_given=given,
+    )

@@ -125,7 +125,6 @@ def test_the_schema_takes_one_start_rule(start, words):
 @pytest.mark.parametrize(
     "sections,loc",
     [
-        ({"start": {"bearing_from_target_deg": 90.0}}, "start.bearing_from_target_deg"),
         ({"target": {**TARGET, "alt_m": None}}, "target.alt_m"),
         (
             {"environment": {"wind": {"speed_mps": 3.0, "profile": {"model": "power_law"}}}},
