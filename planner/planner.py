@@ -25,6 +25,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import schemas
+from planner.airspace.wind_profile import profile_kind
 from planner.compiled.budget import (
     MIN_SEARCH_S,
     OUT_OF_TIME,
@@ -326,7 +327,9 @@ class Planner:
         values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
         tau = fixed_durations(scenario)
         deadline = started + max_wall_s
-        raw = resolve(self.problem(old.shape), basis, values, t_now, figures, warm, deadline, tau)
+        # A measured wind (uniform) replaces a profile: the same layout, its own parameters.
+        shape = replace(old.shape, wind_profile=profile_kind(scenario.environment.wind.profile))
+        raw = resolve(self.problem(shape), basis, values, t_now, figures, warm, deadline, tau)
         attempts = [Attempt(raw, old.heading_xy)]
         result = plan_result(scenario, attempts, figures, started, self._flights)
         plan_risk(result, Budget(deadline), self._risk_cost)

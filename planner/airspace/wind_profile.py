@@ -42,9 +42,9 @@ def _is_symbol(value: Any) -> bool:
     return isinstance(value, ca.SX | ca.MX)
 
 
-def _smooth_floor(z: Any, floor: float) -> Any:
+def _smooth_floor(z: Any, floor: Any) -> Any:
     """max(z, floor), rounded over about _SMOOTH_M: at least the floor, C-infinity."""
-    if _is_symbol(z):
+    if _is_symbol(z) or _is_symbol(floor):
         return 0.5 * (z + floor + ca.sqrt((z - floor) ** 2 + _SMOOTH_M**2))
     z = np.asarray(z, dtype=float)
     return 0.5 * (z + floor + np.sqrt((z - floor) ** 2 + _SMOOTH_M**2))
@@ -63,15 +63,9 @@ def speed_factor(profile: Any, height_m: Any) -> Any:
     model = _profile_model(profile)
     if model is None:
         return 1.0
-    lib = ca if _is_symbol(height_m) else np
-    if isinstance(model, schemas.PowerLawProfile):
-        z = _smooth_floor(height_m, FLOOR_M)
-        return (z / model.reference_height_m) ** model.exponent
-    if isinstance(model, schemas.LogLawProfile):
-        z0 = model.roughness_length_m
-        z = _smooth_floor(height_m, max(FLOOR_M, 1.5 * z0))
-        return lib.log(z / z0) / np.log(model.reference_height_m / z0)
-    raise ValueError("layers have no speed factor: use wind_at")
+    if isinstance(model, schemas.LayeredProfile):
+        raise ValueError("layers have no speed factor: use wind_at")
+    return law_factor(profile_kind(model), profile_values(model), height_m)
 
 
 def wind_at(wind: schemas.Wind | Mapping[str, Any] | Any, height_m: Any) -> tuple[Any, Any]:
@@ -80,11 +74,80 @@ def wind_at(wind: schemas.Wind | Mapping[str, Any] | Any, height_m: Any) -> tupl
     their JSON)."""
     speed, bearing, profile = _fields(wind)
     model = _profile_model(profile)
-    if isinstance(model, schemas.LayeredProfile):
-        return _layers(model, height_m)
     east, north = unit_vector(bearing)
-    factor = speed_factor(model, height_m)
-    return (-speed * east * factor, -speed * north * factor)
+    reference = (-speed * east, -speed * north)
+    if model is None:
+        return reference
+    return profile_wind(profile_kind(model), profile_values(model), reference, height_m)
+
+
+def profile_kind(profile: Any) -> str:
+    """The profile's model as a problem-shape choice: ``""`` (none), ``power_law``,
+    ``log_law`` or ``layers<K>`` (K layers): a compiled problem is built per kind, its
+    numbers (:func:`profile_values`) are parameters."""
+    model = _profile_model(profile)
+    if model is None:
+        return ""
+    if isinstance(model, schemas.LayeredProfile):
+        return f"layers{len(model.layers)}"
+    return str(model.model)
+
+
+def profile_size(kind: str) -> int:
+    """How many numbers :func:`profile_values` gives for ``kind``."""
+    if not kind:
+        return 0
+    if kind.startswith("layers"):
+        return 3 * int(kind.removeprefix("layers"))
+    return 2
+
+
+def profile_values(profile: Any) -> tuple[float, ...]:
+    """The profile's numbers: a law's (z_ref, alpha) or (z_ref, z0); layers' heights, then
+    their wind vectors' east and north components (m/s)."""
+    model = _profile_model(profile)
+    if model is None:
+        return ()
+    if isinstance(model, schemas.PowerLawProfile):
+        return (model.reference_height_m, model.exponent)
+    if isinstance(model, schemas.LogLawProfile):
+        return (model.reference_height_m, model.roughness_length_m)
+    vectors = [unit_vector(layer.from_bearing_deg) for layer in model.layers]
+    return (
+        *(layer.height_m for layer in model.layers),
+        *(-layer.speed_mps * v[0] for layer, v in zip(model.layers, vectors, strict=True)),
+        *(-layer.speed_mps * v[1] for layer, v in zip(model.layers, vectors, strict=True)),
+    )
+
+
+def profile_wind(kind: str, values: Any, reference: tuple[Any, Any], height_m: Any):
+    """The wind (east, north) at ``height_m`` of a profile of ``kind`` with its numbers
+    ``values`` (:func:`profile_values`; numbers or symbols, as the height) and the
+    reference wind vector ``reference`` (a law's wind at z_ref; unused by layers)."""
+    if not kind:
+        return reference
+    if kind.startswith("layers"):
+        count = len(values) // 3
+        heights = [values[i] for i in range(count)]
+        vectors = [(values[count + i], values[2 * count + i]) for i in range(count)]
+        return _layers(heights, vectors, height_m)
+    factor = law_factor(kind, values, height_m)
+    return (reference[0] * factor, reference[1] * factor)
+
+
+def law_factor(kind: str, values: Any, height_m: Any) -> Any:
+    """u(z) / u_ref of the power law (``values`` z_ref, alpha) or the log law (z_ref, z0)."""
+    symbolic = _is_symbol(height_m) or any(_is_symbol(values[i]) for i in range(2))
+    lib = ca if symbolic else np
+    z_ref, shape = values[0], values[1]
+    if kind == "power_law":
+        z = _smooth_floor(height_m, FLOOR_M)
+        return (z / z_ref) ** shape
+    if kind == "log_law":
+        floor = ca.fmax(FLOOR_M, 1.5 * shape) if symbolic else max(FLOOR_M, 1.5 * shape)
+        z = _smooth_floor(height_m, floor)
+        return lib.log(z / shape) / lib.log(z_ref / shape)
+    raise ValueError(f"unknown wind profile {kind!r}")
 
 
 def _fields(wind: Any) -> tuple[float, float, Any]:
@@ -102,22 +165,16 @@ def _smoothstep(s: Any, lib: Any) -> Any:
     return s * s * (3.0 - 2.0 * s)
 
 
-def _layers(model: schemas.LayeredProfile, height_m: Any) -> tuple[Any, Any]:
+def _layers(heights: list, vectors: list, height_m: Any) -> tuple[Any, Any]:
     """The layers' wind vector at ``height_m``: the lowest layer's, plus each gap's change
     weighted by the smoothstep of the height's share of that gap."""
-    lib = ca if _is_symbol(height_m) else np
-    z = height_m if lib is ca else np.asarray(height_m, dtype=float)
-    vectors = [
-        tuple(-layer.speed_mps * c for c in unit_vector(layer.from_bearing_deg))
-        for layer in model.layers
-    ]
+    symbolic = _is_symbol(height_m) or any(_is_symbol(h) for h in heights)
+    lib = ca if symbolic else np
+    z = height_m if symbolic else np.asarray(height_m, dtype=float)
     east, north = vectors[0]
-    for (low, high), (v0, v1) in zip(
-        zip(model.layers[:-1], model.layers[1:], strict=True),
-        zip(vectors[:-1], vectors[1:], strict=True),
-        strict=True,
-    ):
-        weight = _smoothstep((z - low.height_m) / (high.height_m - low.height_m), lib)
-        east = east + (v1[0] - v0[0]) * weight
-        north = north + (v1[1] - v0[1]) * weight
+    for i in range(len(heights) - 1):
+        (e0, n0), (e1, n1) = vectors[i], vectors[i + 1]
+        weight = _smoothstep((z - heights[i]) / (heights[i + 1] - heights[i]), lib)
+        east = east + (e1 - e0) * weight
+        north = north + (n1 - n0) * weight
     return east, north

@@ -18,6 +18,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from planner.airspace.wind_profile import profile_size, profile_wind
 from planner.compiled import codegen
 from planner.compiled.buffered import BufferedFunction
 from planner.model.airframe import (
@@ -27,6 +28,7 @@ from planner.model.airframe import (
     timed_rk4_step,
 )
 from planner.model.dynamics import drag_forces, plane_air, vertical_drag
+from planner.model.environment import in_plane
 from planner.model.release import RELEASE_MODELS, ReleaseModel, release_model_class
 
 TOLERANCE = 1e-10
@@ -75,25 +77,67 @@ STATE_ROWS = 7
 """z = (X, payload aboard, the motors' actual thrust)."""
 
 
-def flight_inputs(release: type[ReleaseModel]) -> tuple[str, ...]:
-    """The inputs q of the flight function of ``release``, in order."""
-    return _BASE_INPUTS + release.parameters
+PROFILE_INPUTS = (
+    "heading_e",
+    "heading_n",
+    "grad_e",
+    "grad_n",
+    "ground_0",
+    "ground_slope",
+    "reference_e",
+    "reference_n",
+)
+"""With a wind profile, after the release model's parameters: x_T and the terrain's gradient
+r (the wind is parallel to the terrain, eq. 2's w), and the ground under the interval,
+``ground_0 + ground_slope p_x`` (the plane's exactly; a DEM's line fitted over the
+interval's planned p_x), that the height above it gives the wind, and a law's wind at
+its reference height (east, north); then the profile's numbers (``profile_0``...)."""
 
 
-def _flight_rhs(release: type[ReleaseModel], q: ca.SX) -> Callable[[list, Any], list]:
+def flight_inputs(release: type[ReleaseModel], wind_profile: str = "") -> tuple[str, ...]:
+    """The inputs q of the flight function of ``release`` (and of a wind profile's
+    model, planner.airspace.wind_profile ``profile_kind``), in order."""
+    if not wind_profile:
+        return _BASE_INPUTS + release.parameters
+    values = tuple(f"profile_{i}" for i in range(profile_size(wind_profile)))
+    return _BASE_INPUTS + release.parameters + PROFILE_INPUTS + values
+
+
+def _flight_wind(par: dict[str, Any], wind_profile: str) -> Callable[[list], tuple[Any, Any, Any]]:
+    """x -> the wind (along, across, vertical) at state x: the inputs' uniform wind, or the
+    profile's at x's height above the interval's ground."""
+    uniform = (par["wind_along"], par["wind_across"], par["wind_vertical"])
+    if not wind_profile:
+        return lambda x: uniform
+    values = [par[f"profile_{i}"] for i in range(profile_size(wind_profile))]
+    heading, gradient = (par["heading_e"], par["heading_n"]), (par["grad_e"], par["grad_n"])
+
+    def wind(x: list) -> tuple[Any, Any, Any]:
+        height = x[2] - par["ground_0"] - par["ground_slope"] * x[0]
+        reference = (par["reference_e"], par["reference_n"])
+        plane = in_plane(profile_wind(wind_profile, values, reference, height), gradient, heading)
+        return (plane.wind_along, plane.wind_across, plane.wind_vertical)
+
+    return wind
+
+
+def _flight_rhs(
+    release: type[ReleaseModel], q: ca.SX, wind_profile: str = ""
+) -> Callable[[list, Any], list]:
     """(z without the thrust, the thrust) -> dz/ds: the truth model's flight over one
     interval in time normalised to it (s in [0, 1]), the release model as its ODE."""
-    par = {name: q[i] for i, name in enumerate(flight_inputs(release))}
+    par = {name: q[i] for i, name in enumerate(flight_inputs(release, wind_profile))}
     flown = FlownVehicle(
         par["drag_vector"],
         par["motor_time_constant_s"],
         par["authority_thrust_n"],
         par["pitch_rate_max"],
     )
-    wind = (par["wind_along"], par["wind_across"], par["wind_vertical"])
+    wind_of = _flight_wind(par, wind_profile)
 
     def rhs(z: list, thrust: Any) -> list:
         x = z[:5]
+        wind = wind_of(x)
         payload = ca.fmax(z[5], 0.0)
         mass = par["m_uav"] + payload
         k, k_theta = par["k_drag"], par["k_theta"]
@@ -118,12 +162,12 @@ def _interval_start(z: ca.SX, q: ca.SX) -> list:
     return [*(z[i] for i in range(5)), z[5] * (1.0 - drop), thrust]
 
 
-def _flight_step(release_model: str, method: str) -> ca.Function:
+def _flight_step(release_model: str, method: str, wind_profile: str = "") -> ca.Function:
     """One interval: (z, q) -> (z at its end, z at the samples)."""
     release = release_model_class(release_model)
     z = ca.SX.sym("z", STATE_ROWS)
-    q = ca.SX.sym("q", len(flight_inputs(release)))
-    rhs = _flight_rhs(release, q)
+    q = ca.SX.sym("q", len(flight_inputs(release, wind_profile)))
+    rhs = _flight_rhs(release, q, wind_profile)
     command = q[_BASE_INPUTS.index("thrust")]
     tau, dt = q[_BASE_INPUTS.index("motor_time_constant_s")], q[_BASE_INPUTS.index("dt")]
     if method == "rk":
@@ -144,7 +188,7 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
                 state[6] = thrust_response(start, command, h * dt, tau)
             samples.append(ca.vertcat(*state))
         out = ca.horzcat(*samples)
-        return ca.Function(flight_key(release_model), [z, q], [out[:, -1], out])
+        return ca.Function(flight_key(release_model, wind_profile), [z, q], [out[:, -1], out])
     grid = list(np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:])
     plugin, options = INTEGRATORS[method]
     lag = ca.if_else(tau > 0.0, (command - z[6]) / ca.fmax(tau, 1e-12), 0.0) * dt
@@ -153,7 +197,7 @@ def _flight_step(release_model: str, method: str) -> ca.Function:
         f"flight_{release_model}", plugin, {"x": z, "p": q, "ode": ode}, 0.0, grid, options
     )
     Z = ca.MX.sym("z", STATE_ROWS)
-    Q = ca.MX.sym("q", len(flight_inputs(release)))
+    Q = ca.MX.sym("q", len(flight_inputs(release, wind_profile)))
     start = ca.Function("start", [z, q], [ca.vertcat(*_interval_start(z, q))])
     flown = integrator(x0=start(Z, Q), p=Q)["xf"]
     return ca.Function("flight_step", [Z, Q], [flown[:, -1], flown])
@@ -170,31 +214,33 @@ class Flights:
     def __init__(self, method: str = "rk") -> None:
         self.method = method
         self.description = DESCRIPTIONS[method]
-        self._steps: dict[str, ca.Function] = {}
-        self._chains: dict[tuple[str, int], BufferedFunction] = {}
-        self._on_vm: set[str] = set()  # release models whose step runs on CasADi's VM
+        self._steps: dict[tuple[str, str], ca.Function] = {}
+        self._chains: dict[tuple[str, int, str], BufferedFunction] = {}
+        self._on_vm: set[tuple[str, str]] = set()  # (release model, profile) steps on the VM
         self._watch = codegen.LibraryWatch()
 
-    def step(self, release_model: str) -> ca.Function:
-        if release_model not in self._steps:
-            library = (
-                codegen.cached_library(flight_key(release_model)) if self.method == "rk" else None
-            )
+    def step(self, release_model: str, wind_profile: str = "") -> ca.Function:
+        """The step of ``release_model`` (in a wind profile of that model: the VM's until
+        :meth:`compile` has cached it)."""
+        key = (release_model, wind_profile)
+        if key not in self._steps:
+            name = flight_key(release_model, wind_profile)
+            library = codegen.cached_library(name) if self.method == "rk" else None
             if library is not None:
-                step = ca.external(flight_key(release_model), str(library))
+                step = ca.external(name, str(library))
             else:
-                step = _flight_step(release_model, self.method)
-                self._on_vm.add(release_model)
-            self._steps[release_model] = step
-        return self._steps[release_model]
+                step = _flight_step(release_model, self.method, wind_profile)
+                self._on_vm.add(key)
+            self._steps[key] = step
+        return self._steps[key]
 
-    def chain(self, release_model: str, intervals: int) -> BufferedFunction:
+    def chain(self, release_model: str, intervals: int, wind_profile: str = "") -> BufferedFunction:
         """(z0, q (inputs x intervals)) -> (z at each interval's end, z at every sample)."""
         if self._watch.changed():
             self._adopt_compiled()
-        key = (release_model, intervals)
+        key = (release_model, intervals, wind_profile)
         if key not in self._chains:
-            chain = self.step(release_model).mapaccum("flight", intervals)
+            chain = self.step(release_model, wind_profile).mapaccum("flight", intervals)
             self._chains[key] = BufferedFunction(chain)
         return self._chains[key]
 
@@ -203,10 +249,11 @@ class Flights:
         compile; they are rebuilt on the library at their next use."""
         if self.method != "rk":
             return
-        for model in [m for m in self._on_vm if codegen.cached_library(flight_key(m)) is not None]:
-            self._on_vm.discard(model)
-            del self._steps[model]
-            for key in [k for k in self._chains if k[0] == model]:
+        cached = [k for k in self._on_vm if codegen.cached_library(flight_key(*k)) is not None]
+        for model, profile in cached:
+            self._on_vm.discard((model, profile))
+            del self._steps[(model, profile)]
+            for key in [k for k in self._chains if (k[0], k[2]) == (model, profile)]:
                 del self._chains[key]
 
     @property
@@ -223,6 +270,7 @@ class Flights:
         self._on_vm.clear()
 
 
-def flight_key(release_model: str) -> str:
-    """The cache key of a release model's compiled flight step (its function's name)."""
-    return f"flight_{release_model}"
+def flight_key(release_model: str, wind_profile: str = "") -> str:
+    """The cache key of a release model's compiled flight step (its function's name), in a
+    wind profile of model ``wind_profile`` ("": the uniform wind)."""
+    return f"flight_{release_model}" + (f"_wind{wind_profile}" if wind_profile else "")

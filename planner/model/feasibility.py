@@ -61,11 +61,6 @@ def check_scenario(scenario: Scenario) -> None:
 
 UNFLOWN_SITE_FIELDS = (
     (
-        "environment.wind.profile",
-        "a wind that changes with height",
-        "remove it to plan with the uniform wind speed_mps",
-    ),
-    (
         "environment.obstacles",
         "obstacles and keep-out zones",
         "remove them, and keep clear of them by the heading and the start",

@@ -65,6 +65,7 @@ class ProblemShape:
     terrain_samples: int = (
         0  # a DEM's ground profile h(p_x) of this many coefficients; 0: the plane
     )
+    wind_profile: str = ""  # the wind's profile model (wind_profile.profile_kind); "": uniform
 
     @property
     def key(self) -> str:
@@ -74,6 +75,7 @@ class ProblemShape:
         flags += "_envelope" if self.envelope else ""
         flags += "_keepout" if self.keep_out else ""
         flags += f"_dem{self.terrain_samples}" if self.terrain_samples else ""
+        flags += f"_wind{self.wind_profile}" if self.wind_profile else ""
         return (
             f"drop_{self.release_model}_{self.approach}_{self.release}_{self.recovery}"
             f"_{heading}{flags}"

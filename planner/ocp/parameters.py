@@ -17,6 +17,7 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from planner.airspace.wind_profile import profile_size
 from planner.ocp.layout import ProblemShape
 from planner.terrain.spline import ProfileParameters
 
@@ -85,13 +86,18 @@ class OcpParameters(Generic[T]):
     terrain: ProfileParameters[T] | None = None
     """A DEM's ground along the fixed heading (``ProblemShape.terrain_samples``), last in
     p: its origin, step and coefficients; None on the plane."""
+    wind_profile: tuple[T, ...] = ()
+    """The wind profile's numbers (``ProblemShape.wind_profile``; planner.airspace.wind_profile
+    ``profile_values``), after the terrain's: a law's z_ref and exponent or roughness, or the
+    layers' heights and vectors; (wind_e, wind_n) is then a law's wind at z_ref."""
 
     @staticmethod
     def names(shape: ProblemShape) -> tuple[str, ...]:
         """The names of p's entries for ``shape``, in order: the base ones, the release
         model's own."""
         terrain = tuple(f"terrain_{i}" for i in range(_terrain_size(shape)))
-        return BASE_PARAMETERS + shape.release_class.parameters + terrain
+        wind = tuple(f"wind_profile_{i}" for i in range(profile_size(shape.wind_profile)))
+        return BASE_PARAMETERS + shape.release_class.parameters + terrain + wind
 
     @classmethod
     def symbols(cls, p: Any, shape: ProblemShape) -> OcpParameters[Any]:
@@ -100,10 +106,12 @@ class OcpParameters(Generic[T]):
         own = shape.release_class.parameters
         release = {name: p[len(BASE_PARAMETERS) + i] for i, name in enumerate(own)}
         terrain = None
+        start = len(BASE_PARAMETERS) + len(own)
         if shape.terrain_samples:
-            start = len(BASE_PARAMETERS) + len(own)
             terrain = ProfileParameters.symbols(p[start:], shape.terrain_samples)
-        return cls(**base, release=release, terrain=terrain)
+        start += _terrain_size(shape)
+        wind = tuple(p[start + i] for i in range(profile_size(shape.wind_profile)))
+        return cls(**base, release=release, terrain=terrain, wind_profile=wind)
 
     def pack(self, shape: ProblemShape) -> np.ndarray:
         """The vector p of ``shape`` (the release model's parameters must be its own)."""
@@ -116,14 +124,20 @@ class OcpParameters(Generic[T]):
         base = [float(getattr(self, name)) for name in BASE_PARAMETERS]
         own_values = [float(self.release[name]) for name in own]  # type: ignore[arg-type]
         p: np.ndarray = np.array(base + own_values)
+        if len(self.wind_profile) != profile_size(shape.wind_profile):
+            raise KeyError(
+                f"a problem of shape {shape.key} needs {profile_size(shape.wind_profile)} "
+                f"wind profile numbers, not {len(self.wind_profile)}"
+            )
+        wind = np.array([float(v) for v in self.wind_profile])  # type: ignore[arg-type]
         if not shape.terrain_samples:
-            return p
+            return np.concatenate((p, wind))
         if self.terrain is None or self.terrain.samples != shape.terrain_samples:
             raise KeyError(
                 f"a problem of shape {shape.key} needs a ground profile of "
                 f"{shape.terrain_samples} samples"
             )
-        return np.concatenate((p, self.terrain.pack()))
+        return np.concatenate((p, self.terrain.pack(), wind))
 
     def named(self) -> dict[str, T]:
         """Every value by its name in p, flat (the release model's among them)."""
@@ -139,7 +153,7 @@ class OcpParameters(Generic[T]):
 
 
 BASE_PARAMETERS = tuple(
-    f.name for f in fields(OcpParameters) if f.name not in ("release", "terrain")
+    f.name for f in fields(OcpParameters) if f.name not in ("release", "terrain", "wind_profile")
 )
 """The names of the parameters every problem has, in the order of p."""
 

@@ -107,7 +107,7 @@ class DropProblem:
             self.heading = (self.blocks["heading"][0], self.blocks["heading"][1])
         else:
             self.heading = (self.par.heading_e, self.par.heading_n)
-        self.vehicle = PlaneVehicle(self.par, self.heading, self.release)
+        self.vehicle = PlaneVehicle(self.par, self.heading, self.release, shape.wind_profile)
         self.step_of_stage: dict[str, Any] = {}
         self._steps: dict[tuple[str, int], ca.Function] = {}
         self.intervals: list[ShootingInterval] = []
@@ -152,7 +152,8 @@ class DropProblem:
     def start_rows(self) -> list:
         """X[0] is the given state; theta may instead be the trim for the start
         velocity in this wind, which depends on the (free) heading."""
-        par, plane, x0 = self.par, self.vehicle.plane, self.X[0]
+        par, x0 = self.par, self.X[0]
+        plane = self.vehicle.plane_at([par.px0, par.vx0, par.pz0, par.vz0, par.theta0])
         air = plane_air(par.vx0, par.vz0, plane.wind_along, plane.wind_across, plane.wind_vertical)
         drag_x, _, drag_z = drag_forces(par.k_drag, air, par.drag_vector)
         trim = ca.atan2(drag_x, self.vehicle.m_loaded * GRAVITY_MPS2 + drag_z)

@@ -15,6 +15,7 @@ from typing import Any
 
 import casadi as ca
 
+from planner.airspace.wind_profile import profile_wind
 from planner.model.dynamics import (
     crosswind_drag_force,
     felt_gravity,
@@ -22,7 +23,7 @@ from planner.model.dynamics import (
     state_derivative,
     vertical_drag,
 )
-from planner.model.environment import in_plane
+from planner.model.environment import InPlane, in_plane
 from planner.model.release import ReleaseModel
 from planner.ocp.layout import N_CONTROLS, N_STATES, Layout, ProblemShape
 from planner.ocp.parameters import OcpParameters
@@ -49,20 +50,45 @@ class PlaneVehicle:
     """
 
     def __init__(
-        self, par: OcpParameters[Any], heading: tuple[Any, Any], release: type[ReleaseModel]
+        self,
+        par: OcpParameters[Any],
+        heading: tuple[Any, Any],
+        release: type[ReleaseModel],
+        wind_profile: str = "",
     ) -> None:
         self.par = par
         self.release = release
+        self.heading = heading
+        self.wind_profile = wind_profile
         self.plane = in_plane((par.wind_e, par.wind_n), (par.grad_e, par.grad_n), heading)
         self.m_loaded = par.m_uav + par.m_pyld
 
-    def _drag_args(self) -> tuple:
-        plane = self.plane
+    def ground(self, px: Any) -> Any:
+        """The terrain's height under p_x in plane T: the plane's ``p_x (x_T . r)`` of
+        eq. 18, or a DEM's profile h(p_x)."""
+        if self.par.terrain is None:
+            return px * self.plane.rise
+        return self.par.terrain.height_m(px)
+
+    def plane_at(self, z: Sequence) -> InPlane:
+        """The wind in plane T at state ``z``: the uniform wind (the very expressions of a
+        profile-less problem), or the profile's (``ProblemShape.wind_profile``) at the
+        state's height above the ground, p_z - h(p_x), parallel to the terrain as the
+        uniform wind is (eq. 2's w)."""
+        if not self.wind_profile:
+            return self.plane
+        par = self.par
+        height = z[2] - self.ground(z[0])
+        wind = profile_wind(self.wind_profile, par.wind_profile, (par.wind_e, par.wind_n), height)
+        return in_plane(wind, (par.grad_e, par.grad_n), self.heading)
+
+    def _drag_args(self, z: Sequence) -> tuple:
+        plane = self.plane_at(z)
         return (plane.wind_along, plane.wind_across, plane.wind_vertical, self.par.drag_vector)
 
     def crosswind_drag(self, z: list) -> Any:
         """D = ||f_D across||, the crosswind drag the roll holds (eq. 7) at state ``z``."""
-        return crosswind_drag_force(self.par.k_drag, z[1], z[3], *self._drag_args())
+        return crosswind_drag_force(self.par.k_drag, z[1], z[3], *self._drag_args(z))
 
     def thrust_max(self, z: list) -> Any:
         """c = sqrt(f^2 - D^2), the in-plane thrust limit of eq. 7 at state ``z``."""
@@ -71,7 +97,7 @@ class PlaneVehicle:
         return ca.sqrt(ca.fmax(usable * usable - drag * drag, 1e-9))
 
     def rhs(self, z: list, mass: Any, u: list) -> list:
-        par, plane = self.par, self.plane
+        par, plane = self.par, self.plane_at(z)
         return state_derivative(
             z,
             u[0],
@@ -91,8 +117,9 @@ class PlaneVehicle:
         crosswind drag D_0 (no airspeed but the crosswind's, the least D of any state) and
         its in-plane limit c_0 (a smooth max: a crosswind drag above the floor needs no
         in-plane thrust to keep it). With that u, (u c)^2 + D^2 - f_min^2 grows with D, so
-        it holds between the nodes too, where the airspeed, and with eq. 2 D, changes."""
-        plane = self.plane
+        it holds between the nodes too, where the airspeed, and with eq. 2 D, changes
+        (with a profile, the calm state is at the node's height)."""
+        plane = self.plane_at(z)
         calm = [z[0], plane.wind_along, z[2], plane.wind_vertical, z[4]]
         excess = self.par.f_min * self.par.f_min - self.crosswind_drag(calm) ** 2
         smooth = FLOOR_SMOOTHING_N2 * FLOOR_SMOOTHING_N2
@@ -102,7 +129,7 @@ class PlaneVehicle:
     def felt_gravity(self, z: list, u: list, mass: Any) -> Any:
         """g + dv_z/dt at state ``z[:5]`` under control ``u`` (eq. 11's felt gravity)."""
         x = z[:5]
-        drag_z = vertical_drag(self.par.k_drag, x, *self._drag_args())
+        drag_z = vertical_drag(self.par.k_drag, x, *self._drag_args(x))
         return felt_gravity(x, u[1] * self.thrust_max(x), mass, drag_z)
 
     def step(self, stage: str, x: list, u: list, dt: Any, j: Any, variables: Sequence = ()):
@@ -193,7 +220,7 @@ def interval_step(shape: ProblemShape, stage: str, count: int, z, j, p) -> list:
     x, u = [z[i] for i in range(N_STATES)], [z[5], z[6]]
     first = N_STATES + N_CONTROLS + 1  # the node variables follow X[k], U[k] and tau
     variables = [z[first + i] for i in range(len(stage_variables(shape, stage)))]
-    vehicle = PlaneVehicle(par, heading, shape.release_class)
+    vehicle = PlaneVehicle(par, heading, shape.release_class, shape.wind_profile)
     return vehicle.step(stage, x, u, z[7] / count, j, variables)
 
 

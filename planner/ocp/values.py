@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from planner.airspace.wind_profile import profile_kind, profile_values
 from planner.model.environment import terrain_gradient, unit_vector, wind_velocity
 from planner.model.fire_zone import zone_of
 from planner.model.release import release_intervals
@@ -26,7 +27,8 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
     when its safety asks for it (``safety.failsafe = "stuck_payload"``), the envelope
     bounds of eqs. 3-5 for the conventional drop (``scenario.within_envelope``) and the
     plume keep-out when the fire zone asks for it (``fire_zone.keep_out``); over a DEM
-    (``scenario.site``) a fixed heading's problem carries the ground's profile."""
+    (``scenario.site``) a fixed heading's problem carries the ground's profile; a wind
+    profile's model is the shape's too (its numbers are parameters)."""
     release = scenario.payload.release
     return ProblemShape(
         release_model=release.model,
@@ -38,6 +40,7 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
         envelope=scenario.within_envelope,
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=0 if scenario.site is None or heading_free else PROFILE_SAMPLES,
+        wind_profile=profile_kind(scenario.environment.wind.profile),
     )
 
 
@@ -93,6 +96,7 @@ def scenario_values(
         terrain=None
         if scenario.site is None or heading_xy is None
         else scenario.site.profile(heading_xy, s.distance_m),
+        wind_profile=profile_values(scenario.environment.wind.profile),
     )
     return values if start_state is None else values.with_start(start_state)
 

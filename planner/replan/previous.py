@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.airspace.wind_profile import profile_kind
 from planner.model.errors import ScenarioError
 from planner.model.release import release_intervals
 from planner.model.scenario import Scenario, VehicleState
@@ -104,6 +105,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         bool(solution["heading_free"]),
         bool(solution.get("failsafe", False)),
         keep_out=bool(solution.get("keep_out", False)),
+        wind_profile=profile_kind(scenario.environment.wind.profile),
     )
     shape = replace(free, heading_free=False)
     release, nodes = scenario.payload.release, scenario.nodes
@@ -115,6 +117,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         False,
         scenario.safety.stuck_payload,
         keep_out=scenario.fire_zone.keep_out,
+        wind_profile=profile_kind(scenario.environment.wind.profile),
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")

@@ -66,7 +66,9 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
     zero = np.zeros(len(nodes))
 
     def derivative(x: list) -> list:
-        # The plan's own drag law (eq. 2 or eq. 13), and with eq. 2 the airspeed's limit.
+        # The plan's own drag law (eq. 2 or eq. 13), and with eq. 2 the airspeed's limit;
+        # the wind at each state's height with a profile.
+        air = plan.air_at(x[0], x[2])
         return state_derivative(
             x,
             zero,
@@ -74,10 +76,10 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
             mass,
             v.drag_k_kg_per_m,
             v.pitch_gain_per_s,
-            plan.plane.wind_along,
-            plan.plane.wind_vertical,
+            air.wind_along,
+            air.wind_vertical,
             ops=np,
-            wind_across=plan.plane.wind_across,
+            wind_across=air.wind_across,
             vector=plan.drag_vector,
         )
 

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
+from planner.airspace.wind_profile import profile_values, profile_wind
 from planner.model.dynamics import crosswind_drag_force
 from planner.model.environment import (
     InPlane,
@@ -195,10 +197,31 @@ class Manoeuvre:
         """1 when the plan is made with eq. 2's vector drag, 0 with eq. 13's per axis."""
         return 1.0 if self.scenario.vehicle.drag_model == "vector" else 0.0
 
+    @property
+    def profiled(self) -> bool:
+        """Whether the wind changes with height (``ProblemShape.wind_profile``)."""
+        return bool(self.shape.wind_profile)
+
+    def air_at(self, px: Any, pz: Any) -> InPlane:
+        """The wind in plane T at (p_x, p_z) (numbers or arrays): :attr:`plane` for the
+        uniform wind; a profile's at the height above the ground (:attr:`ground`, the plane
+        or the DEM's raster along the heading), parallel to the terrain as the OCP's is."""
+        if not self.profiled:
+            return self.plane
+        wind = self.scenario.environment.wind
+        height = np.asarray(pz, dtype=float) - self.ground.height_m(px)
+        reference = wind_velocity(wind)
+        horizontal = profile_wind(
+            self.shape.wind_profile, profile_values(wind.profile), reference, height
+        )
+        gradient = terrain_gradient(self.scenario.environment.terrain)
+        return in_plane(horizontal, gradient, self.heading_xy)
+
     def crosswind_drag_n(self, states: np.ndarray) -> np.ndarray:
         """D, the crosswind drag the roll holds (eq. 7), at ``states`` (n, 5): constant with
-        eq. 13, growing with the airspeed with eq. 2."""
-        p, v = self.plane, self.scenario.vehicle
+        eq. 13, growing with the airspeed with eq. 2 (and with a profile, the crosswind of
+        each state's height)."""
+        p, v = self.air_at(states[:, 0], states[:, 2]), self.scenario.vehicle
         return np.broadcast_to(
             crosswind_drag_force(
                 v.drag_k_kg_per_m,
@@ -216,7 +239,7 @@ class Manoeuvre:
     def in_plane_limit(self, states: np.ndarray) -> np.ndarray:
         """c = sqrt(f^2 - D^2), the in-plane thrust limit of eq. 7 at ``states`` (n, 5)
         (:attr:`thrust_limit` with eq. 13)."""
-        if not self.drag_vector:
+        if not self.drag_vector and not self.profiled:
             return np.full(len(states), self.thrust_limit)
         f = self.usable_thrust
         drag = self.crosswind_drag_n(states)

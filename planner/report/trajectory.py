@@ -57,7 +57,7 @@ def dense(plan: Manoeuvre) -> Dense:
     release = scenario.payload.release
     n = plan.intervals
     theta_ref, share = plan.controls[:, 0], plan.controls[:, 1]
-    wa, wc, wv = plan.plane.wind_along, plan.plane.wind_across, plan.plane.wind_vertical
+    uniform = plan.plane.wind_along, plan.plane.wind_across, plan.plane.wind_vertical
     vector = plan.drag_vector
     in_release = np.array([name == "release" for name in plan.stage_names], dtype=bool)
 
@@ -73,6 +73,11 @@ def dense(plan: Manoeuvre) -> Dense:
 
     def rhs(x, a):
         m = mass_of(a)
+        if plan.profiled:  # the wind at each state's height
+            air = plan.air_at(x[:, 0], x[:, 2])
+            wa, wc, wv = air.wind_along, air.wind_across, air.wind_vertical
+        else:
+            wa, wc, wv = uniform
         # With eq. 2 the crosswind drag, and so the in-plane limit, follows the airspeed.
         thrust = share * plan.in_plane_limit(x)
         k = v.drag_k_kg_per_m
@@ -80,7 +85,9 @@ def dense(plan: Manoeuvre) -> Dense:
             list(x.T), theta_ref, thrust, m, k, v.pitch_gain_per_s, wa, wv, np, wc, vector
         )
         da = np.zeros(n)
-        drag_z = vertical_drag(k, list(x[in_release].T), wa, wc, wv, vector, ops=np)
+        drag_z = vertical_drag(
+            k, list(x[in_release].T), *_rows((wa, wc, wv), in_release), vector, ops=np
+        )
         da[in_release] = release.dense_rate(
             x[in_release], thrust[in_release], m[in_release], drag_z
         )
@@ -145,3 +152,8 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
 def peak_horizontal_speed(plan: Manoeuvre, samples: list[dict]) -> float:
     speeds = [math.hypot(s["velocity_mps"][0], s["velocity_mps"][1]) for s in samples]
     return float(max(max(speeds), np.abs(plan.states[:, 1]).max()))
+
+
+def _rows(air: tuple, rows: np.ndarray) -> tuple:
+    """The air's components at ``rows`` (a component that is one number stays one)."""
+    return tuple(a[rows] if np.ndim(a) else a for a in air)

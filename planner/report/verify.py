@@ -28,9 +28,11 @@ from typing import Any
 
 import numpy as np
 
+from planner.airspace.wind_profile import profile_values
 from planner.compiled.flights import SAMPLES_PER_INTERVAL, Flights, flight_inputs
 from planner.model.airframe import FlownVehicle, TruthModel
 from planner.model.constants import GRAVITY_MPS2
+from planner.model.environment import terrain_gradient, wind_velocity
 from planner.model.scenario import Scenario
 from planner.report.manoeuvre import Manoeuvre
 
@@ -87,7 +89,7 @@ def fly(
     flown = FlownVehicle.of(model or scenario.truth_model, vehicle)
     n = plan.intervals
     steps = np.diff(plan.node_times)
-    inputs = flight_inputs(type(release))
+    inputs = flight_inputs(type(release), plan.shape.wind_profile)
     q = np.zeros((len(inputs), n + FAILURE_STEPS))
     row = {name: i for i, name in enumerate(inputs)}
     q[row["theta_ref"], :n] = plan.controls[:, 0]
@@ -112,8 +114,10 @@ def fly(
         q[row[name]] = value
     for name, value in release.parameter_values().items():
         q[row[name]] = value
+    if plan.profiled:
+        _profile_inputs(plan, q, row)
 
-    chain = flights.chain(release.model, q.shape[1])
+    chain = flights.chain(release.model, q.shape[1], plan.shape.wind_profile)
     z0 = np.array([*plan.states[0], payload.mass_kg, q[row["thrust"], 0]])
     _, grid = chain(z0, q)
     fractions = np.linspace(0.0, 1.0, SAMPLES_PER_INTERVAL + 1)[1:]
@@ -124,6 +128,29 @@ def fly(
         states=np.vstack([plan.states[0], grid[:5].T]),
         payload=np.concatenate([[payload.mass_kg], grid[5]]),
     )
+
+
+def _profile_inputs(plan: Manoeuvre, q: np.ndarray, row: dict[str, int]) -> None:
+    """The wind profile's inputs of the re-flight (``flights.PROFILE_INPUTS``): x_T, r, a
+    law's reference wind, the profile's numbers, and each interval's ground as a line
+    through the ground under its planned start and end p_x (the plane's exactly; the tail
+    after the plan on the last interval's line)."""
+    scenario = plan.scenario
+    wind = scenario.environment.wind
+    q[row["heading_e"]], q[row["heading_n"]] = plan.heading_xy
+    q[row["grad_e"]], q[row["grad_n"]] = terrain_gradient(scenario.environment.terrain)
+    q[row["reference_e"]], q[row["reference_n"]] = wind_velocity(wind)
+    for i, value in enumerate(profile_values(wind.profile)):
+        q[row[f"profile_{i}"]] = value
+    px = plan.states[:, 0]
+    h = plan.ground.height_m(px)
+    n = plan.intervals
+    gap = np.diff(px)
+    slope = np.where(np.abs(gap) > 1e-9, np.diff(h) / np.where(gap == 0.0, 1.0, gap), 0.0)
+    q[row["ground_slope"], :n] = slope
+    q[row["ground_0"], :n] = h[:-1] - slope * px[:-1]
+    q[row["ground_slope"], n:] = slope[-1]
+    q[row["ground_0"], n:] = h[-2] - slope[-1] * px[-2]
 
 
 def _until(flight: Flight, samples: int) -> Flight:
