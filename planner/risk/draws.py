@@ -19,15 +19,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner.airspace.wind_profile import wind_at
 from planner.model.environment import terrain_gradient, wind_velocity
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.uncertainty import Uncertainty
 from planner.sim.dryden import KNOT_STEP_S, gust_knots
 from planner.sim.grid import RECOVERY_LIMIT_S, StepGrid
+from planner.sim.profile_air import wind_scale
 
 NAVIGATION_CHANNELS = ("p_x", "v_x", "p_z", "v_z", "p_y", "v_y")
 
@@ -46,6 +48,10 @@ class Draws:
     position_bias : (3, S) per-flight navigation offset along, across, vertical (m).
     navigation_noise : (6, M+1, S) white noise of the estimate at each step
         (:data:`NAVIGATION_CHANNELS`); (6, 0, S) when not drawn (open loop).
+    wind_scale, wind_rotation : (S,) with a wind profile, each flight's scale of the
+        profile's speed and turn of its direction (rad, clockwise); the same draws as the
+        uniform wind's speed and bearing errors (:mod:`planner.sim.profile_air`), whose
+        ``wind_error`` is then zero. Empty without a profile.
     """
 
     thrust_scale: np.ndarray
@@ -59,6 +65,8 @@ class Draws:
     gusts: np.ndarray
     position_bias: np.ndarray
     navigation_noise: np.ndarray
+    wind_scale: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    wind_rotation: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def samples(self) -> int:
@@ -103,7 +111,7 @@ def draw(
         plan.scenario.payload.mass_kg + u.payload_mass_sigma_kg * rng.standard_normal(s), 0.0
     )
     delay = np.maximum(latency + jitter * rng.standard_normal(s), 0.0)
-    wind_error = _wind_error(plan, u, rng, s)
+    wind_error, scale, rotation = _wind_error(plan, grid, u, rng, s)
     knot_times = np.arange(0.0, grid.final_time + RECOVERY_LIMIT_S + KNOT_STEP_S, KNOT_STEP_S)
     airspeed, height = _nominal_air(plan, knot_times)
     gusts = gust_knots(
@@ -121,7 +129,19 @@ def draw(
     sigma = np.array([u.position_noise_m, u.velocity_noise_mps] * 3)[:, None, None]
     noise = sigma * rng.standard_normal((6, rows, s))
     return Draws(
-        thrust, drag_k, pitch, m_uav, m_pyld, delay, wind_error, knot_times, gusts, bias, noise
+        thrust,
+        drag_k,
+        pitch,
+        m_uav,
+        m_pyld,
+        delay,
+        wind_error,
+        knot_times,
+        gusts,
+        bias,
+        noise,
+        scale,
+        rotation,
     )
 
 
@@ -133,12 +153,18 @@ def _release_timing(plan: Manoeuvre, u: Uncertainty) -> tuple[float, float]:
     return u.gripper_latency_s, u.gripper_jitter_s
 
 
-def _wind_error(plan: Manoeuvre, u: Uncertainty, rng: np.random.Generator, s: int) -> np.ndarray:
-    """(3, S): the true mean wind minus the planned one, along, across, vertical."""
+def _wind_error(
+    plan: Manoeuvre, grid: StepGrid, u: Uncertainty, rng: np.random.Generator, s: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(3, S): the true mean wind minus the planned one, along, across, vertical; with a
+    profile zero, and the profile's (S,) scale and turn instead (empty without one)."""
     wind = plan.scenario.environment.wind
     speed_error = u.wind_speed_error_sigma_mps * rng.standard_normal(s)
     bearing_error = np.radians(u.wind_bearing_error_sigma_deg) * rng.standard_normal(s)
     uniform = rng.uniform(0.0, 2.0 * math.pi, s)
+    if grid.wind is not None:
+        scale = wind_scale(grid.wind, speed_error, u.wind_speed_error_sigma_mps)
+        return np.zeros((3, s)), scale, bearing_error
     planned = np.array(wind_velocity(wind))
     if wind.speed_mps < u.wind_speed_error_sigma_mps:
         true = np.abs(speed_error) * -np.array([np.sin(uniform), np.cos(uniform)])
@@ -149,26 +175,34 @@ def _wind_error(plan: Manoeuvre, u: Uncertainty, rng: np.random.Generator, s: in
     error = true - planned[:, None]
     east, north = plan.heading_xy
     r_e, r_n = terrain_gradient(plan.scenario.environment.terrain)
-    return np.array(
+    in_plane = np.array(
         [
             error[0] * east + error[1] * north,
             -error[0] * north + error[1] * east,
             error[0] * r_e + error[1] * r_n,
         ]
     )
+    return in_plane, np.zeros(0), np.zeros(0)
+
+
+TWENTY_FEET_M = 6.096
+"""The Dryden model's reference height (20 ft)."""
 
 
 def _wind_20ft(plan: Manoeuvre, u: Uncertainty) -> float:
     """W20 of the Dryden model: as set, or the planned wind with the calm floor."""
     if u.turbulence_wind_20ft_mps is not None:
         return u.turbulence_wind_20ft_mps
-    return max(plan.scenario.environment.wind.speed_mps, u.calm_wind_20ft_mps)
+    wind = plan.scenario.environment.wind
+    if wind.profile is not None:  # the profile's own wind at 20 ft
+        return max(float(np.hypot(*wind_at(wind, TWENTY_FEET_M))), u.calm_wind_20ft_mps)
+    return max(wind.speed_mps, u.calm_wind_20ft_mps)
 
 
 def _nominal_air(plan: Manoeuvre, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The plan's airspeed (m/s) and clearance (m) at ``times``, held after t_f."""
     x = plan.states
-    plane = plan.plane
+    plane = plan.air_at(x[:, 0], x[:, 2])
     airspeed = np.hypot(x[:, 1] - plane.wind_along, x[:, 3] - plane.wind_vertical)
     height = x[:, 2] - plan.ground.height_m(x[:, 0])
     return (

@@ -13,6 +13,7 @@ samples: the same vehicles, winds and gusts.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from planner.risk.uncertainty import Uncertainty
 from planner.sim.grid import StepGrid, step_grid, stuck_grid
 from planner.sim.mass import release_law
 from planner.sim.payload_flight import drag_landing, ideal_landing
+from planner.sim.profile_air import perturbed_profile_air
 from planner.sim.tracker import TrackerWeights
 
 OPEN_LOOP_STEPS = 1
@@ -214,6 +216,23 @@ class _Landing:
     uncertainty: Uncertainty
     aims_centroid: bool
 
+    def _fall_wind(self, grid: StepGrid) -> Any:
+        """The payload's true mean wind in its fall (3, n): the planned uniform wind and its
+        error, or with a profile the columns' perturbed profile at the parcel's height (a
+        function of the fall's state p_x, p_y, p_z, ...); per sample, as each trigger's
+        block of columns is."""
+        if grid.wind is None:
+            p = grid.plane
+            planned = np.array([[p.wind_along], [p.wind_across], [p.wind_vertical]])
+            return self.draws.wind_error + planned
+        scale, rotation = self.draws.wind_scale, self.draws.wind_rotation
+        profile = grid.wind
+
+        def wind(s: np.ndarray) -> np.ndarray:
+            return np.array(perturbed_profile_air(profile, s[0], s[1], s[2], scale, rotation))
+
+        return wind
+
     def outcomes(
         self,
         trigger: schemas.ReleaseTrigger,
@@ -231,9 +250,7 @@ class _Landing:
         u = self.uncertainty
         beta = u.payload_ballistic_coefficient_kg_per_m2
         if beta is not None:
-            p = grid.plane
-            planned = np.array([[p.wind_along], [p.wind_across], [p.wind_vertical]])
-            wind = self.draws.wind_error + planned
+            wind = self._fall_wind(grid)
             air_density = u.air_density_kg_per_m3
             dragged = drag_landing(part, wind, beta, air_density, rise, side, grid.ground)
             along, across = dragged.along, dragged.across

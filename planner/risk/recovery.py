@@ -69,8 +69,11 @@ def level_off(
         command = Command(
             np.zeros(n), np.full(n, thrust), np.full(n, float(grid.lateral_force[-1]))
         )
-        air = cols.air(grid, t)
-        air = Air(air.along[idx], air.across[idx], air.vertical[idx])
+        if grid.wind is None:
+            air = cols.air(grid, t)
+            air = Air(air.along[idx], air.across[idx], air.vertical[idx])
+        else:  # the profile at the columns' own heights
+            air = cols.air(grid, t, z, idx)
         z = step(
             z, RECOVERY_STEP_S, command, cols.airframe.take(idx), 1.0 / mass[idx], air, grid.flown
         )

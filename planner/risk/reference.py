@@ -39,7 +39,8 @@ def reference_grid(grid: StepGrid, plan: Manoeuvre, t0: float) -> StepGrid:
     theta_ref, thrust = grid.theta_ref.copy(), grid.thrust_in_plane.copy()
     lateral = grid.lateral_force.copy()
     in_plane, _ = plan.interval_thrust()
-    holding = -np.sign(plan.plane.wind_across) * plan.crosswind_drag_n(plan.states[:-1])
+    crosswind = plan.air_at(plan.states[:-1, 0], plan.states[:-1, 2]).wind_across
+    holding = -np.sign(crosswind) * plan.crosswind_drag_n(plan.states[:-1])
     theta_ref[k0:] = plan.controls[j, 0]
     thrust[k0:] = in_plane[j]
     lateral[k0:] = holding[j]
@@ -91,7 +92,9 @@ def reference_tracking(
     u = np.vstack([sub.theta_ref, sub.thrust_in_plane])
     p = sub.plane
     n = sub.steps
-    air = Air(np.full(n, p.wind_along), np.full(n, p.wind_across), np.full(n, p.wind_vertical))
+    # With a profile the tracker linearises about the wind at the nominal's heights.
+    w = plan.air_at(nominal[:-1, 0], nominal[:-1, 2]) if plan.profiled else p
+    air = Air(*(np.broadcast_to(c, (n,)) for c in (w.wind_along, w.wind_across, w.wind_vertical)))
     gains = tracker_gains(
         nominal[:-1].T,
         u,

@@ -174,7 +174,7 @@ def _fly_steps(
     grid, cols = run.grid, run.cols
     for k in steps:
         t0, h = float(grid.times[k]), float(grid.dt[k])
-        air = cols.air_of(grid, gusts[k])
+        air = cols.air_of(grid, gusts[k], run.z)
         if tracking is None:
             command = _planned(grid, k, cols.count)
         else:

@@ -22,6 +22,7 @@ from planner.model.environment import InPlane, terrain_gradient
 from planner.model.vehicle import Vehicle
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.verify import levelling_thrust_n
+from planner.sim.profile_air import ProfileAir, profile_air_of
 
 RECOVERY_STEP_S = 0.1
 RECOVERY_LIMIT_S = 3.0
@@ -72,6 +73,9 @@ class StepGrid:
     """Over a DEM the raster along the heading (``planner.terrain.site.DemLine``): the
     flights' clearance and landings are on it (across the track as on the track); None:
     the plane of ``plane.rise`` and ``side_slope``."""
+    wind: ProfileAir | None = None
+    """The plan's wind profile as the flights meet it (:mod:`planner.sim.profile_air`);
+    None: the uniform wind of ``plane``."""
 
     @property
     def steps(self) -> int:
@@ -105,7 +109,8 @@ def step_grid(
     east, north = plan.heading_xy
     in_plane, _ = plan.interval_thrust()
     # The roll holds the drag of the crosswind, opposite to w_perp.
-    holding = -np.sign(plan.plane.wind_across) * plan.crosswind_drag_n(plan.states[:-1])
+    holding = -np.sign(_crosswind(plan)) * plan.crosswind_drag_n(plan.states[:-1])
+    side_slope = -gradient[0] * north + gradient[1] * east
     return StepGrid(
         times=times,
         dt=np.diff(times),
@@ -117,11 +122,17 @@ def step_grid(
         min_thrust=vehicle.min_thrust_n,
         levelling_thrust=levelling_thrust_n(plan.scenario),
         plane=plan.plane,
-        side_slope=-gradient[0] * north + gradient[1] * east,
+        side_slope=side_slope,
         release_time=plan.release_time,
         flown=FlownVehicle.of(model or plan.scenario.truth_model, vehicle),
         ground=None if plan.scenario.site is None else plan.ground,
+        wind=profile_air_of(plan, side_slope),
     )
+
+
+def _crosswind(plan: Manoeuvre) -> Any:
+    """w_perp at each interval's start node (one number for the uniform wind)."""
+    return plan.air_at(plan.states[:-1, 0], plan.states[:-1, 2]).wind_across
 
 
 def planning_model(vehicle: Vehicle) -> FlownVehicle:

@@ -14,6 +14,7 @@ against gust time scales of seconds, so the mean-wind error dominates.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -69,14 +70,15 @@ def ideal_landing(release: Release, rise: float, side: float, ground: Any = None
 
 def drag_landing(
     release: Release,
-    wind: np.ndarray,
+    wind: np.ndarray | Callable[[np.ndarray], np.ndarray],
     ballistic_coefficient: float,
     air_density: float,
     rise: float,
     side: float,
     ground: Any = None,
 ) -> Landing:
-    """The landing with drag; ``wind`` (3, n) along, across, vertical (m/s); over a DEM
+    """The landing with drag; ``wind`` (3, n) along, across, vertical (m/s), or a function
+    of the fall's state (6, n) giving it (a wind that changes with height); over a DEM
     (``ground``) on the raster along the heading."""
 
     def height(s: np.ndarray) -> np.ndarray:
@@ -87,7 +89,7 @@ def drag_landing(
     c = air_density / (2.0 * ballistic_coefficient)
 
     def rhs(s):
-        air = s[3:] - wind
+        air = s[3:] - (wind(s) if callable(wind) else wind)
         speed = np.sqrt((air * air).sum(axis=0))
         acc = -c * speed * air
         acc[2] -= GRAVITY_MPS2

@@ -126,10 +126,6 @@ def test_the_schema_takes_one_start_rule(start, words):
     "sections,loc",
     [
         ({"target": {**TARGET, "alt_m": None}}, "target.alt_m"),
-        (
-            {"environment": {"wind": {"speed_mps": 3.0, "profile": {"model": "power_law"}}}},
-            "environment.wind.profile",
-        ),
     ],
 )
 def test_the_planner_refuses_site_fields_it_does_not_fly_yet(sections, loc):
