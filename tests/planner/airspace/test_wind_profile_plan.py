@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from planner import Planner
@@ -251,3 +253,97 @@ def test_a_payload_falls_through_a_strong_shear_as_solve_ivp_says():
     assert math.hypot(landed.along[0] - x, landed.across[0] - y) < 0.05
     # The shear is what moved it: in the reference wind at every height it lands metres off.
     assert math.hypot(*np.subtract(fall(sheared=False), (x, y))) > 2.0
+
+
+_PROFILES = st.one_of(
+    st.builds(
+        lambda z, a: {"model": "power_law", "reference_height_m": z, "exponent": a},
+        st.floats(2.0, 50.0),
+        st.floats(0.0, 0.6),
+    ),
+    st.builds(
+        lambda z, z0: {"model": "log_law", "reference_height_m": z, "roughness_length_m": z0},
+        st.floats(2.0, 50.0),
+        st.floats(0.001, 1.0),
+    ),
+    st.lists(
+        st.tuples(st.floats(0.0, 40.0), st.floats(0.0, 15.0), st.floats(0.0, 359.0)),
+        min_size=2,
+        max_size=5,
+        unique_by=lambda layer: round(layer[0], 1),
+    ).map(
+        lambda layers: {
+            "model": "layers",
+            "layers": [
+                {"height_m": h, "speed_mps": s, "from_bearing_deg": b} for h, s, b in sorted(layers)
+            ],
+        }
+    ),
+)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    _PROFILES,
+    st.floats(-60.0, 0.0),
+    st.floats(0.0, 60.0),
+    st.floats(0.0, 359.0),
+    st.floats(0.0, 40.0),
+)
+def test_the_ocp_and_the_monte_carlo_meet_one_wind(profile, px, pz, heading_deg, grade):
+    """The OCP's wind at a state (symbols, its numbers packed into p) is the Monte Carlo's
+    unperturbed one (numbers) and the profile's own ``wind_at``, on a sloped plane."""
+    import casadi as ca
+
+    from planner.airspace.wind_profile import wind_at
+    from planner.model.environment import in_plane, terrain_gradient, unit_vector
+    from planner.model.scenario import Scenario
+    from planner.ocp.parameters import OcpParameters
+    from planner.ocp.shooting import PlaneVehicle
+    from planner.ocp.values import scenario_values, shape_for
+    from planner.terrain.site import PlaneLine
+
+    layered = profile["model"] == "layers"
+    speed = 0.0 if layered else 6.0
+    wind = {"profile": profile} if layered else {"speed_mps": 6.0, "from_bearing_deg": 200.0}
+    wind["profile"] = profile
+    terrain = {"grade_percent": grade, "uphill_bearing_deg": 30.0}
+    scenario = Scenario.from_dict(
+        {"payload": {"mass_kg": 0.5}, "environment": {"wind": wind, "terrain": terrain}}
+    )
+    heading = unit_vector(heading_deg)
+    shape = shape_for(scenario, scenario.nodes, heading_free=False)
+    p = scenario_values(scenario, heading_xy=heading).pack(shape)
+    symbols = ca.SX.sym("p", len(p))
+    state = ca.SX.sym("x", 5)
+    par = OcpParameters.symbols(symbols, shape)
+    vehicle = PlaneVehicle(
+        par, (par.heading_e, par.heading_n), shape.release_class, shape.wind_profile
+    )
+    plane = vehicle.plane_at([state[i] for i in range(5)])
+    f = ca.Function("w", [state, symbols], [ca.vertcat(plane.wind_along, plane.wind_across)])
+    ocp = np.array(f([px, 0.0, pz, 0.0, 0.0], p)).ravel()
+    gradient = terrain_gradient(scenario.environment.terrain)
+    rise = gradient[0] * heading[0] + gradient[1] * heading[1]
+    air = ProfileAir(
+        shape.wind_profile,
+        tuple(p[-len(par.wind_profile) :]),
+        (par_value(p, "wind_e", shape), par_value(p, "wind_n", shape)),
+        gradient,
+        heading,
+        PlaneLine(rise),
+        0.0,
+        speed,
+    )
+    along, across, _ = perturbed_profile_air(
+        air, np.array([px]), np.zeros(1), np.array([pz]), np.ones(1), np.zeros(1)
+    )
+    own = in_plane(wind_at(scenario.environment.wind, pz - rise * px), gradient, heading)
+    np.testing.assert_allclose(ocp, [along[0], across[0]], atol=1e-9)
+    np.testing.assert_allclose(ocp, [own.wind_along, own.wind_across], atol=1e-9)
+
+
+def par_value(p: np.ndarray, name: str, shape) -> float:
+    from planner.ocp.parameters import OcpParameters
+
+    return float(p[OcpParameters.names(shape).index(name)])
