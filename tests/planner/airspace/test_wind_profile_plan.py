@@ -347,3 +347,30 @@ def par_value(p: np.ndarray, name: str, shape) -> float:
     from planner.ocp.parameters import OcpParameters
 
     return float(p[OcpParameters.names(shape).index(name)])
+
+
+def test_a_profile_plan_round_trips_and_re_plans_from_its_json(planner, power_plan):
+    """The stored plan keeps its profile; planning its own request gives it again; a
+    re-plan of the stored plan flies the profile (its problem's shape), and with a measured
+    wind (uniform) that wind."""
+    import schemas
+
+    stored = schemas.Plan.model_validate(power_plan).model_dump(mode="json")
+    assert stored["request"]["environment"]["wind"]["profile"]["exponent"] == POWER["exponent"]
+    again = planner.plan(stored["request"], max_wall_s=60.0).to_dict()
+    _assert_same_plan(again, power_plan)
+    sample = min(stored["trajectory"], key=lambda s: abs(s["t_s"] - 0.3))
+    state = {k: sample[k] for k in ("position_m", "velocity_mps", "pitch_rad")}
+    replan = planner.replan(stored, {"state": state}).to_dict()
+    assert replan["status"] == "optimal"
+    # From a state on the plan the re-plan's release is the plan's, to its mesh (a uniform
+    # wind's re-plan moves it 0.1 m too); a weaker measured wind moves it further.
+    np.testing.assert_allclose(
+        replan["release"]["position_m"], power_plan["release"]["position_m"], atol=0.25
+    )
+    weaker = {"speed_mps": 3.0, "from_bearing_deg": 120.0}
+    measured = planner.replan(stored, {"state": state, "wind": weaker}).to_dict()
+    assert measured["status"] == "optimal"
+    assert measured["request"]["environment"]["wind"]["profile"] is None
+    moved = np.subtract(measured["release"]["position_m"], power_plan["release"]["position_m"])
+    assert np.abs(moved).max() > 0.5
