@@ -64,6 +64,7 @@ def test_a_scenarios_request_is_the_asked_one_with_its_defaults_and_a_copy(asked
     expected = asdict(scenario)
     expected.pop("within_envelope")
     expected.pop("site")
+    expected.pop("start_given")  # what a WGS84 start was given as: the plan's, not the request's
     sector = expected["constraints"]["heading_sector_deg"]
     if sector is not None:
         expected["constraints"]["heading_sector_deg"] = {"min_deg": sector[0], "max_deg": sector[1]}
