@@ -466,7 +466,6 @@ class PlanRequest(Strict):
         description="The conventional drop inside the safe envelope (eqs. 3-5), for comparison",
     )
 
-
     @model_validator(mode="before")
     @classmethod
     def _dem_gives_the_target_height(cls, data: Any) -> Any:

@@ -61,25 +61,9 @@ def check_scenario(scenario: Scenario) -> None:
 
 UNFLOWN_SITE_FIELDS = (
     (
-        "environment.wind.profile",
-        "a wind that changes with height",
-        "remove it to plan with the uniform wind speed_mps",
-    ),
-    (
         "environment.obstacles",
         "obstacles and keep-out zones",
         "remove them, and keep clear of them by the heading and the start",
-    ),
-    (
-        "start.position",
-        "a start given as a WGS84 point",
-        "give start.distance_m and constraints.heading_deg (planner.terrain.request "
-        "converts a point)",
-    ),
-    (
-        "start.bearing_from_target_deg",
-        "a start given as a bearing from the target",
-        "give constraints.heading_deg, the opposite bearing",
     ),
     (
         "target.alt_m",

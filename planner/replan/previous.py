@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.airspace.wind_profile import profile_kind
 from planner.model.errors import ScenarioError
 from planner.model.release import release_intervals
 from planner.model.scenario import Scenario, VehicleState
@@ -110,6 +111,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         bool(solution.get("failsafe", False)),
         keep_out=bool(solution.get("keep_out", False)),
         terrain_samples=samples,
+        wind_profile=profile_kind(scenario.environment.wind.profile),
     )
     shape = replace(free, heading_free=False)
     release, nodes = scenario.payload.release, scenario.nodes
@@ -122,6 +124,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         scenario.safety.stuck_payload,
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=samples,
+        wind_profile=profile_kind(scenario.environment.wind.profile),
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")
