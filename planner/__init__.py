@@ -25,6 +25,7 @@ from planner.compiled.problems import MIN_MAX_SHAPES
 from planner.library.dives import setting_problem as library_setting_problem
 from planner.model.envelope import Envelope, EnvelopeFigures, envelope_figures, vehicle_envelope
 from planner.model.errors import ScenarioError
+from planner.airspace.request import with_airspace
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import ReplanInputs, Scenario, VehicleState, validated, vehicle_of
 from planner.model.vehicle import Vehicle
@@ -40,9 +41,11 @@ def check_request(request: Mapping[str, Any] | schemas.PlanRequest) -> None:
     """Validate (a mapping) and physics-check a request without solving; raises
     :class:`ScenarioError`."""
     if isinstance(request, schemas.PlanRequest):
-        check_scenario(Scenario.from_request(request))
+        scenario = Scenario.from_request(request)
     else:
-        check_scenario(Scenario.from_dict(request))
+        scenario = Scenario.from_dict(request)
+    # The obstacles over the plane: a DEM changes their heights, not their refusals.
+    check_scenario(with_airspace(scenario))
 
 
 def envelope_dict(

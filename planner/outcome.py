@@ -15,6 +15,7 @@ from planner.model.feasibility import explain_failure
 from planner.model.scenario import Scenario
 from planner.report.footprint import planned_footprint
 from planner.report.manoeuvre import Manoeuvre
+from planner.report.obstacles import violation
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import verify
 from planner.risk import assess_scenario
@@ -55,6 +56,8 @@ def plan_result(
             result.raw = best.raw
             result.verification = verify(plan, flights)
             result.footprint = planned_footprint(plan)
+            # Not optimal-and-silent: a re-flight inside an obstacle's margin says so.
+            result.reason = violation(list(result.verification.obstacles))
     elif not attempts and figures.return_status == OUT_OF_TIME:
         result.reason = (
             "no heading was solved before the deadline: give a longer deadline_s "

@@ -39,6 +39,7 @@ from planner.library.dives import library_from_env
 from planner.library.start import LibrarySearch, start_variant
 from planner.model.environment import unit_vector
 from planner.model.errors import ScenarioError
+from planner.airspace.request import with_airspace
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, ReplanInputs, Scenario, validated
 from planner.ocp.layout import ProblemShape, SolverKey
@@ -184,7 +185,7 @@ class Planner:
             When the request is malformed or the physics rules it out before solving.
         """
         started = time.perf_counter()
-        scenario = _on_site(_scenario(request), dems or {})
+        scenario = with_airspace(_on_site(_scenario(request), dems or {}))
         if scenario.safety.max_ground_contact_probability is not None:
             result = self._risk_bounded(scenario, started, max_wall_s)
         else:
@@ -318,6 +319,7 @@ class Planner:
                 "process that made the plan, or plan again from the current state",
                 scenario.environment.terrain.dem_id,
             )
+        scenario = with_airspace(scenario)
         check_scenario(scenario)
         current = state_in_plane(asked.state, old.heading_xy)
         t_now = time_along(basis, current)

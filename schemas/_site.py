@@ -26,6 +26,8 @@ MAX_OBSTACLES = 200
 MAX_VERTICES = 500
 """At most this many positions in one feature."""
 MAX_WIND_LAYERS = 50
+DEFAULT_OBSTACLE_MARGIN_M = 2.0
+"""m: the planned path's distance from every obstacle unless the request says otherwise."""
 
 
 def _tag_required(tag: str):
@@ -115,6 +117,13 @@ class Obstacles(Strict):
     )
     features: list[ObstacleFeature] = Field(
         default_factory=list, max_length=MAX_OBSTACLES, description="The obstacles"
+    )
+    margin_m: float = Field(
+        DEFAULT_OBSTACLE_MARGIN_M,
+        ge=0.0,
+        le=50.0,
+        description="The distance the path keeps from every obstacle (m; a no-fly zone: "
+        "horizontally), at every point of the planned flight (a GeoJSON foreign member)",
     )
 
     @model_validator(mode="after")

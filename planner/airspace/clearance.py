@@ -92,7 +92,7 @@ def _horizontal(triangles: list[np.ndarray], east: Any, north: Any, k: float) ->
     return _soft_min(per_triangle, k)
 
 
-def _over_top(horizontal: Any, height_over_top: Any) -> Any:
+def over_top(horizontal: Any, height_over_top: Any) -> Any:
     """Distance to a prism from its horizontal distance and the height over its top: the
     larger of the two, and the Euclidean distance to the top's edge when both are positive
     (smoothly: sqrt of the positive parts' squares, plus the max when inside)."""
@@ -108,7 +108,7 @@ def _prism_function(key: tuple) -> ca.Function:
     triangles_flat, top, k = key
     triangles = [np.array(t).reshape(3, 2) for t in triangles_flat]
     e, n, u = ca.SX.sym("east"), ca.SX.sym("north"), ca.SX.sym("up")
-    distance = _over_top(_horizontal(triangles, e, n, k), u - top)
+    distance = over_top(_horizontal(triangles, e, n, k), u - top)
     return ca.Function("prism_clearance", [e, n, u], [distance])
 
 

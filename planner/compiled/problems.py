@@ -163,7 +163,7 @@ class ProblemCache:
         """The (shape, sweep, variant) solvers a heading search of ``scenario`` uses: the
         sweep's warm continuation and the requested heading-free second opinion."""
         sweep = (shape_for(scenario, sweep_nodes(scenario.nodes), False), True, "warm")
-        if scenario.site is not None:  # over a DEM the basins are refined at fixed headings
+        if scenario.ground_per_heading:  # a DEM, obstacles: basins refined at fixed headings
             return [sweep, (shape_for(scenario, scenario.nodes, False), False, None)]
         return [sweep, (shape_for(scenario, scenario.nodes, True), False, "opinion")]
 

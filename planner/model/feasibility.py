@@ -66,11 +66,6 @@ UNFLOWN_SITE_FIELDS = (
         "remove it to plan with the uniform wind speed_mps",
     ),
     (
-        "environment.obstacles",
-        "obstacles and keep-out zones",
-        "remove them, and keep clear of them by the heading and the start",
-    ),
-    (
         "start.position",
         "a start given as a WGS84 point",
         "give start.distance_m and constraints.heading_deg (planner.terrain.request "
@@ -95,7 +90,6 @@ def _check_site_fields(scenario: Scenario) -> None:
     env, start, target = scenario.environment, scenario.start, scenario.target
     given = {
         "environment.wind.profile": env.wind.profile is not None,
-        "environment.obstacles": bool(env.obstacles and env.obstacles.get("features")),
         "start.position": start.position is not None,
         "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
         "target.alt_m": target is not None and target.alt_m is None,
@@ -154,6 +148,15 @@ def allowed_headings(scenario: Scenario, step_deg: float = 5.0) -> list[float]:
 
 def heading_problem(scenario: Scenario, heading_deg: float):
     """Why ``heading_deg`` cannot be flown, as (loc, message, value, limit), or None."""
+    ground = _ground_problem(scenario, heading_deg)
+    if ground is not None or scenario.airspace is None:
+        return ground
+    start = scenario.start
+    return scenario.airspace.heading_problem(heading_deg, start.distance_m, start.altitude_m)
+
+
+def _ground_problem(scenario: Scenario, heading_deg: float):
+    """Why ``heading_deg`` cannot be flown in this wind over this ground, or None."""
     vehicle = scenario.vehicle
     thrust = vehicle.usable_thrust_n
     k = vehicle.drag_k_kg_per_m
@@ -270,6 +273,9 @@ def explain_failure(
             "the floor if the flight stack's MPC_THR_MIN is set lower",
             "pitch_rate": "the dive needs a faster pitch than the attitude controller's "
             "limit (vehicle.max_pitch_rate_deg_per_s); start further out",
+            "obstacles": "the vehicle cannot dive, release and pull out clear of the "
+            "obstacles by environment.obstacles.margin_m along this heading; start higher, "
+            "from another bearing, or lower the margin",
         }.get(
             worst,
             "no dive-release-recover manoeuvre meets every constraint: the vehicle "

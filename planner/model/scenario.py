@@ -203,6 +203,15 @@ class Scenario:
     """The ground of ``environment.terrain.dem_id``, a ``planner.terrain.site.Site`` the
     planner attaches from the DEM its caller handed it (None: the plane). Not a request
     field (:meth:`to_request` leaves it out)."""
+    airspace: Any = field(default=None, compare=False, repr=False)
+    """``environment.obstacles`` in ENU about the target, a
+    ``planner.airspace.corridor.Airspace`` the planner attaches (None: no obstacles)."""
+
+    @property
+    def ground_per_heading(self) -> bool:
+        """Whether what a plan keeps clear of depends on its heading (a DEM, obstacles):
+        its heading is then searched at fixed headings, each with its own corridor."""
+        return self.site is not None or self.airspace is not None
 
     @property
     def loaded_mass_kg(self) -> float:
@@ -251,8 +260,9 @@ class Scenario:
     def to_request(self) -> dict[str, Any]:
         """The request of this scenario with every default filled in, as JSON
         (``schemas.PlanRequest`` dumped): what a plan carries."""
-        out = _as_dict(replace(self, site=None))
+        out = _as_dict(replace(self, site=None, airspace=None))
         out.pop("site")  # the DEM's ground: the request names it by environment.terrain.dem_id
+        out.pop("airspace")  # environment.obstacles in ENU: the request has them as GeoJSON
         out.pop("within_envelope")  # the planner's own flag (the conventional drop's OCP)
         sector = out["constraints"]["heading_sector_deg"]
         if sector is not None:

@@ -29,6 +29,10 @@ release on outside the fire zone's plume cylinder, ``zone_radius`` and
 p, a cubic spline h(p_x) of that many coefficients
 (:func:`planner.terrain.spline.profile_function`): eq. 18 and the terminal rows
 then keep clear of h(p_x) instead of the plane. Without it the NLP is the plane's.
+``obstacle_polygons`` and ``obstacle_segments`` (fixed heading only) put that many
+polygons' distance profiles and power-line segments in p
+(:mod:`planner.airspace.corridor`), kept clear of by a margin on every interval
+(:mod:`planner.ocp.obstacle_rows`).
 
 Every scenario value (vehicle, payload, wind, terrain, start, weights,
 clearance, heading, the release model's own) is a parameter: a problem is
@@ -65,6 +69,8 @@ class ProblemShape:
     terrain_samples: int = (
         0  # a DEM's ground profile h(p_x) of this many coefficients; 0: the plane
     )
+    obstacle_polygons: int = 0  # polygons (prisms, no-fly zones) kept clear of (fixed heading)
+    obstacle_segments: int = 0  # power-line segments kept clear of (fixed heading)
 
     @property
     def key(self) -> str:
@@ -74,6 +80,8 @@ class ProblemShape:
         flags += "_envelope" if self.envelope else ""
         flags += "_keepout" if self.keep_out else ""
         flags += f"_dem{self.terrain_samples}" if self.terrain_samples else ""
+        if self.obstacle_polygons or self.obstacle_segments:
+            flags += f"_obs{self.obstacle_polygons}x{self.obstacle_segments}"
         return (
             f"drop_{self.release_model}_{self.approach}_{self.release}_{self.recovery}"
             f"_{heading}{flags}"

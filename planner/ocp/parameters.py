@@ -17,6 +17,7 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from planner.airspace.corridor import AirspaceParameters
 from planner.ocp.layout import ProblemShape
 from planner.terrain.spline import ProfileParameters
 
@@ -85,13 +86,17 @@ class OcpParameters(Generic[T]):
     terrain: ProfileParameters[T] | None = None
     """A DEM's ground along the fixed heading (``ProblemShape.terrain_samples``), last in
     p: its origin, step and coefficients; None on the plane."""
+    airspace: AirspaceParameters[T] | None = None
+    """The obstacles along the fixed heading (``ProblemShape.obstacle_polygons`` and
+    ``obstacle_segments``), after the terrain in p; None without them."""
 
     @staticmethod
     def names(shape: ProblemShape) -> tuple[str, ...]:
         """The names of p's entries for ``shape``, in order: the base ones, the release
         model's own."""
         terrain = tuple(f"terrain_{i}" for i in range(_terrain_size(shape)))
-        return BASE_PARAMETERS + shape.release_class.parameters + terrain
+        airspace = tuple(f"airspace_{i}" for i in range(_airspace_size(shape)))
+        return BASE_PARAMETERS + shape.release_class.parameters + terrain + airspace
 
     @classmethod
     def symbols(cls, p: Any, shape: ProblemShape) -> OcpParameters[Any]:
@@ -99,11 +104,16 @@ class OcpParameters(Generic[T]):
         base = {name: p[i] for i, name in enumerate(BASE_PARAMETERS)}
         own = shape.release_class.parameters
         release = {name: p[len(BASE_PARAMETERS) + i] for i, name in enumerate(own)}
-        terrain = None
+        terrain = airspace = None
+        start = len(BASE_PARAMETERS) + len(own)
         if shape.terrain_samples:
-            start = len(BASE_PARAMETERS) + len(own)
             terrain = ProfileParameters.symbols(p[start:], shape.terrain_samples)
-        return cls(**base, release=release, terrain=terrain)
+        if _airspace_size(shape):
+            at = start + _terrain_size(shape)
+            airspace = AirspaceParameters.symbols(
+                p[at:], shape.obstacle_polygons, shape.obstacle_segments
+            )
+        return cls(**base, release=release, terrain=terrain, airspace=airspace)
 
     def pack(self, shape: ProblemShape) -> np.ndarray:
         """The vector p of ``shape`` (the release model's parameters must be its own)."""
@@ -116,14 +126,20 @@ class OcpParameters(Generic[T]):
         base = [float(getattr(self, name)) for name in BASE_PARAMETERS]
         own_values = [float(self.release[name]) for name in own]  # type: ignore[arg-type]
         p: np.ndarray = np.array(base + own_values)
-        if not shape.terrain_samples:
-            return p
-        if self.terrain is None or self.terrain.samples != shape.terrain_samples:
-            raise KeyError(
-                f"a problem of shape {shape.key} needs a ground profile of "
-                f"{shape.terrain_samples} samples"
-            )
-        return np.concatenate((p, self.terrain.pack()))
+        if shape.terrain_samples:
+            if self.terrain is None or self.terrain.samples != shape.terrain_samples:
+                raise KeyError(
+                    f"a problem of shape {shape.key} needs a ground profile of "
+                    f"{shape.terrain_samples} samples"
+                )
+            p = np.concatenate((p, self.terrain.pack()))
+        if _airspace_size(shape):
+            air = self.airspace
+            counts = (shape.obstacle_polygons, shape.obstacle_segments)
+            if air is None or (len(air.profiles), len(air.segments)) != counts:
+                raise KeyError(f"a problem of shape {shape.key} needs {counts} obstacles")
+            p = np.concatenate((p, air.pack()))
+        return p
 
     def named(self) -> dict[str, T]:
         """Every value by its name in p, flat (the release model's among them)."""
@@ -139,10 +155,16 @@ class OcpParameters(Generic[T]):
 
 
 BASE_PARAMETERS = tuple(
-    f.name for f in fields(OcpParameters) if f.name not in ("release", "terrain")
+    f.name for f in fields(OcpParameters) if f.name not in ("release", "terrain", "airspace")
 )
 """The names of the parameters every problem has, in the order of p."""
 
 
 def _terrain_size(shape: ProblemShape) -> int:
     return ProfileParameters.size(shape.terrain_samples) if shape.terrain_samples else 0
+
+
+def _airspace_size(shape: ProblemShape) -> int:
+    if not (shape.obstacle_polygons or shape.obstacle_segments):
+        return 0
+    return AirspaceParameters.size(shape.obstacle_polygons, shape.obstacle_segments)

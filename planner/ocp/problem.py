@@ -25,6 +25,7 @@ from planner.ocp.layout import (
     ProblemShape,
     layout_of,
 )
+from planner.ocp.obstacle_rows import obstacle_rows
 from planner.ocp.parameters import OcpParameters
 from planner.ocp.shooting import (
     FAILSAFE_STAGE,
@@ -53,6 +54,7 @@ CONSTRAINT_GROUPS = (
     "keep_out",
     "thrust_floor",
     "pitch_rate",
+    "obstacles",
     "heading",
 )
 """The rows of g, in order (the failsafe, envelope and keep-out groups are empty without
@@ -127,6 +129,7 @@ class DropProblem:
         thrust_floor, pitch_rate = self.flight_stack_rows()
         groups["thrust_floor"] = (INEQUALITY, thrust_floor)
         groups["pitch_rate"] = (UNIT_BOX, pitch_rate)
+        groups["obstacles"] = (INEQUALITY, self.obstacle_rows())
         groups["heading"] = (None, self.heading_rows())
         g = self._assemble(groups)
         self.nlp = {"x": self.w, "p": self.p, "f": self.cost(), "g": g}
@@ -388,6 +391,14 @@ class DropProblem:
             step = 1.0 / (1.0 + ca.exp(-(distance - radius - KEEP_OUT_OFFSET * s) / s))
             rows.append((x[2] - self.ground(x[0]) - height) / height + step)
         return rows
+
+    def obstacle_rows(self) -> list:
+        """The request's obstacles kept clear of by their margin on every interval of the
+        plan and of the stuck-payload branch (:mod:`planner.ocp.obstacle_rows`); empty
+        without them."""
+        rows = obstacle_rows(self.par.airspace, self.heading, self.X)
+        branch, _ = self.branch_nodes()
+        return rows + obstacle_rows(self.par.airspace, self.heading, branch)
 
     def heading_rows(self) -> list:
         """A free heading is a unit vector inside the window of its two half-planes."""

@@ -38,7 +38,16 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
         envelope=scenario.within_envelope,
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=0 if scenario.site is None or heading_free else PROFILE_SAMPLES,
+        **_obstacle_slots(scenario, heading_free),
     )
+
+
+def _obstacle_slots(scenario: Scenario, heading_free: bool) -> dict[str, int]:
+    """The obstacles a fixed heading's problem carries (``scenario.airspace``)."""
+    if scenario.airspace is None or heading_free:
+        return {}
+    polygons, segments = scenario.airspace.slots(scenario.start.distance_m)
+    return {"obstacle_polygons": polygons, "obstacle_segments": segments}
 
 
 def scenario_values(
@@ -93,6 +102,9 @@ def scenario_values(
         terrain=None
         if scenario.site is None or heading_xy is None
         else scenario.site.profile(heading_xy, s.distance_m),
+        airspace=None
+        if scenario.airspace is None or heading_xy is None
+        else scenario.airspace.corridor(heading_xy, s.distance_m),
     )
     return values if start_state is None else values.with_start(start_state)
 

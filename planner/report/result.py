@@ -114,6 +114,8 @@ class PlanResult:
             out["footprint"] = _footprint_dict(plan, self.footprint)
         if self.verification is not None:
             out["verification"] = _verification_dict(plan, self.verification)
+            if self.scenario.airspace is not None:
+                out["obstacles"] = list(self.verification.obstacles)
         if self.risk is not None:
             out["risk"] = self.risk
         out.update(self._exposure_dict(out["trajectory"], dt_s))

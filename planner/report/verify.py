@@ -9,7 +9,8 @@ model integrated as the ODE it is (its :meth:`~planner.model.release.ReleaseMode
 eq. 8, the constant flow of eq. 9, and eq. 11 in the mass itself (not the sqrt
 substitution of the compiled problem). From that
 flight come the payload's impact on the terrain plane and its miss distance,
-the minimum clearance and the peak speed.
+the minimum clearance and the peak speed, and each obstacle's least clearance
+(:mod:`planner.report.obstacles`).
 
 Then the release-failure check: the same controls with the payload stuck
 (full mass to the end), followed by the best a tracker could do (level
@@ -33,6 +34,7 @@ from planner.model.airframe import FlownVehicle, TruthModel
 from planner.model.constants import GRAVITY_MPS2
 from planner.model.scenario import Scenario
 from planner.report.manoeuvre import Manoeuvre
+from planner.report.obstacles import obstacle_clearances
 
 FAILURE_STEP_S = 0.5
 FAILURE_STEPS = 30
@@ -68,6 +70,9 @@ class Verification:
     failure_impact_speed_mps: float | None
     failure_min_clearance_m: float
     failure_path: np.ndarray  # (n, 2): p_x, p_z
+    obstacles: tuple[dict[str, Any], ...] = ()
+    """Each of the request's obstacles against the re-flight (``schemas.ObstacleClearance``,
+    :mod:`planner.report.obstacles`), in the request's order; empty without them."""
 
 
 def fly(
@@ -187,6 +192,14 @@ def verify(plan: Manoeuvre, flights: Flights, model: TruthModel | None = None) -
 
     # A failsafe plan's stuck payload flies the branch planned for it.
     failure = _release_failure(plan.failsafe or plan, flights, model)
+    airspace = plan.scenario.airspace
+    obstacles = (
+        ()
+        if airspace is None
+        else tuple(
+            obstacle_clearances(airspace, plan.heading_xy, whole.times[:end], whole.states[:end])
+        )
+    )
     return Verification(
         integrator=flights.description,
         impact_px=aimed,
@@ -199,6 +212,7 @@ def verify(plan: Manoeuvre, flights: Flights, model: TruthModel | None = None) -
         peak_speed_mps=float(speed.max()),
         peak_horizontal_speed_mps=float(np.abs(flight.states[:, 1]).max()),
         max_state_error_m=float(gaps.max()),
+        obstacles=obstacles,
         **failure,
     )
 

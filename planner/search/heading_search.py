@@ -91,7 +91,7 @@ class HeadingSearch:
             return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
         circular = sector is None
-        if circular and self.start is not None and scenario.site is None:
+        if circular and self.start is not None and not scenario.ground_per_heading:
             deadline += self._prepare(self.start.solvers(scenario))
             found = self.start.search(scenario, figures, deadline)
             if found:
@@ -138,6 +138,6 @@ class HeadingSearch:
         """A basin's refinement: with the heading free (:mod:`planner.search.basin`) on the
         plane; over a DEM, whose ground depends on the heading, at fixed headings with
         their corridors' profiles (:mod:`planner.search.site_heading`)."""
-        if scenario.site is None:
+        if not scenario.ground_per_heading:
             return self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
         return refine_on_site(self._problems, scenario, headings, sweep, i, figures, deadline)
