@@ -48,6 +48,10 @@ SPARE_M = 5.0
 DENSE_STEP_M = 0.25
 """m: the mesh on which a distance profile is checked against the exact distance."""
 LOWERING_ROUNDS = 4
+PROFILE_CAP_M = 5.0
+"""m: a distance profile spans where d(p_x) is within this of the margin, clipped to it."""
+PAD_SAMPLES = 8
+"""Dense samples (2 m) the profile reaches beyond that stretch."""
 KIND_OF = {Prism: "obstacle", Wire: "power_line", NoFly: "no_fly"}
 
 
@@ -171,7 +175,7 @@ class Airspace:
             [float(distances[i].min()) for i in order[n_poly:]],
         )
         chosen = sorted(order[:n_poly])  # the request's order among those kept
-        profiles = tuple(_profile_below(lo, hi, dense, distances[i]) for i in chosen)
+        profiles = tuple(_profile_below(dense, distances[i], self.margin_m) for i in chosen)
         tops = tuple(_top(polygons[i]) for i in chosen)
         track = shapely.LineString([points[0, :2], points[-1, :2]])
         gaps = [
@@ -248,33 +252,46 @@ def _top(obstacle: Prism | NoFly) -> float:
     return obstacle.top_m if isinstance(obstacle, Prism) else NO_TOP_M
 
 
-def _profile_below(
-    lo: float, hi: float, dense: np.ndarray, exact: np.ndarray
-) -> ProfileParameters[float]:
-    """The cubic spline of d(p_x) through samples of the exact distance, lowered where it
-    rises above it on the dense mesh (a few rounds, then all of it): never above."""
+def _profile_below(dense: np.ndarray, exact: np.ndarray, margin_m: float):
+    """The cubic spline of d(p_x) (:data:`OBSTACLE_SAMPLES` samples) never above the exact
+    distance where it matters (module docstring of :mod:`planner.ocp.obstacle_rows`).
+
+    Only where d is within :data:`PROFILE_CAP_M` of the margin does its value shape a
+    row, so the spline spans that stretch of the line alone (finer samples, the kinks of
+    a polygon's inside far from its edge in samples) and the distance is clipped to
+    [-cap, margin + cap]: inside, any negative value refuses a node below the top, and
+    beyond the stretch the spline holds its edge's value, the cap. It is fitted through
+    samples, then lowered where it rises above the clipped distance on the dense mesh (a
+    few rounds, then all of it)."""
+    ceiling = margin_m + PROFILE_CAP_M
+    clipped = np.clip(exact, -PROFILE_CAP_M, ceiling)
+    near = np.nonzero(exact < ceiling)[0]
+    if near.size == 0:  # never near: a constant profile at the cap
+        return ProfileParameters(float(dense[0]), 1.0, np.full(OBSTACLE_SAMPLES, ceiling))
+    lo = float(dense[max(near[0] - PAD_SAMPLES, 0)])
+    hi = float(dense[min(near[-1] + PAD_SAMPLES, len(dense) - 1)])
+    inside = (dense >= lo) & (dense <= hi)
+    dense, clipped = dense[inside], clipped[inside]
     step = (hi - lo) / (OBSTACLE_SAMPLES - 1)
     nodes = lo + step * np.arange(OBSTACLE_SAMPLES)
-    values = np.interp(nodes, dense, exact)
+    values = np.interp(nodes, dense, clipped)
     nearest = np.clip(np.round((dense - lo) / step).astype(int), 0, OBSTACLE_SAMPLES - 1)
     for _ in range(LOWERING_ROUNDS):
         profile = ProfileParameters(lo, step, fit_coefficients(values))
-        above = np.maximum(np.asarray(profile.height_m(dense)) - exact, 0.0)
+        above = np.maximum(np.asarray(profile.height_m(dense)) - clipped, 0.0)
         drop = np.zeros(OBSTACLE_SAMPLES)
         np.maximum.at(drop, nearest, above)
         if not drop.any():
             return profile
         values = values - np.maximum(drop, np.maximum(np.roll(drop, 1), np.roll(drop, -1)))
     profile = ProfileParameters(lo, step, fit_coefficients(values))
-    excess = float(np.max(np.asarray(profile.height_m(dense)) - exact))
+    excess = float(np.max(np.asarray(profile.height_m(dense)) - clipped))
     if excess > 0.0:  # the B-spline's basis sums to one: lowering every coefficient lowers it
         profile = ProfileParameters(lo, step, profile.coefficients - excess)
     return profile
 
 
-def airspace_of(
-    obstacles: SiteObstacles, collection_kinds: list[str], margin_m: float
-) -> Airspace:
+def airspace_of(obstacles: SiteObstacles, collection_kinds: list[str], margin_m: float) -> Airspace:
     """The :class:`Airspace` of ``obstacles`` (from :func:`obstacles_in_enu`), the request's
     kinds in order (to list them in the request's order), and the margin."""
     queues: dict[str, list[Any]] = {

@@ -3,13 +3,14 @@
 A node-only row lets the path between two nodes cut a corner: two nodes clear of an
 obstacle's corner by the margin m, a chord of length L apart, leave the chord's middle
 as near as ``sqrt(m^2 - L^2/4)`` to it. So each interval is checked at its two nodes and
-five points between (the chord's sixths), each against ``sqrt(m^2 + (L/6)^2 / 4)``:
-a point of the obstacle at least that far from the two ends of a sub-chord of length L/6
+seven points between (the chord's eighths), each against ``sqrt(m^2 + (L/8)^2 / 4)``:
+a point of the obstacle at least that far from the two ends of a sub-chord of length L/8
 is at least m from all of it (the worst point lies on the perpendicular bisector), so the
 whole chord keeps the margin. Over a flat top the rows bind within
-``sqrt(m^2 + L^2/144) - m`` (8 mm for m = 2 m and L = 3 m), so a binding obstacle is seen
-as one. The path itself leaves the chord by what RK4's step bends it
-(:data:`CURVE_ALLOWANCE_M` covers it).
+``sqrt(m^2 + L^2/256) - m`` (9 mm for m = 2 m and L = 4 m), so a binding obstacle is seen
+as one. The flown path leaves the chord by what one step bends it and the re-flight
+leaves the plan by centimetres (as over a DEM's ridge): the verifier reports it
+(:mod:`planner.report.obstacles`).
 
 The clearance of a point (p_x, p_z) of plane T (:class:`~planner.airspace.corridor.
 AirspaceParameters`, all in p): for a polygon the spline d(p_x) of its horizontal signed
@@ -25,14 +26,14 @@ from typing import Any
 
 import casadi as ca
 
-from planner.airspace.clearance import WIRE_EPS_M, over_top
+from planner.airspace.clearance import over_top
 from planner.airspace.corridor import AirspaceParameters
 
-CHORD_PARTS = 6
+CHORD_PARTS = 8
 """Each interval's chord is checked at this many equal parts' ends."""
-CURVE_ALLOWANCE_M = 0.01
-"""m: the RK4 path's departure from its chord over one interval (and the re-flight's from
-the plan), kept in addition to the margin."""
+SEGMENT_EPS_M = 1e-3
+"""m: a segment's distance as ``sqrt(d^2 + eps^2) - eps`` (smooth on the wire itself, at
+most eps below d): the rows need it where d is the radius plus the margin."""
 
 
 def point_clearances(
@@ -48,7 +49,7 @@ def point_clearances(
         ab = b - a
         t = ca.fmin(ca.fmax(ca.dot(point - a, ab) / (ca.dot(ab, ab) + 1e-9), 0.0), 1.0)
         gap = point - (a + t * ab)
-        out.append(ca.sqrt(ca.dot(gap, gap) + WIRE_EPS_M**2) - WIRE_EPS_M - radius)
+        out.append(ca.sqrt(ca.dot(gap, gap) + SEGMENT_EPS_M**2) - SEGMENT_EPS_M - radius)
     return out
 
 
@@ -63,7 +64,7 @@ def obstacle_rows(
     for a, b in zip(nodes[:-1], nodes[1:], strict=True):
         dx, dz = b[0] - a[0], b[2] - a[2]
         part_squared = (dx * dx + dz * dz) / (CHORD_PARTS * CHORD_PARTS)
-        needed = ca.sqrt(air.margin_m**2 + part_squared / 4.0 + 1e-8) + CURVE_ALLOWANCE_M
+        needed = ca.sqrt(air.margin_m**2 + part_squared / 4.0 + 1e-8)
         for j in range(CHORD_PARTS + 1):
             share = j / CHORD_PARTS
             px, pz = a[0] + share * dx, a[2] + share * dz

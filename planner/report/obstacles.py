@@ -54,9 +54,7 @@ def obstacle_clearances(
 def violation(clearances: list[dict[str, Any]]) -> str | None:
     """Words for the obstacles the re-flight comes nearer to than their margin, or None."""
     broken = [
-        c
-        for c in clearances
-        if c["least_clearance_m"] < c["margin_m"] - VIOLATION_TOLERANCE_M
+        c for c in clearances if c["least_clearance_m"] < c["margin_m"] - VIOLATION_TOLERANCE_M
     ]
     if not broken:
         return None

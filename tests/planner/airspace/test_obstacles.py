@@ -139,12 +139,19 @@ def test_properties_that_do_not_fit_are_refused(props, words):
     assert words in caught.value.message
 
 
-def test_a_valid_collection_is_not_planned_yet():
+def test_obstacles_without_a_target_to_put_them_about_are_refused():
     with pytest.raises(ScenarioError) as caught:
         check_request(
             {"payload": {"mass_kg": 0.85}, "environment": {"obstacles": _collection(BARN)}}
         )
-    assert caught.value.loc == "environment.obstacles" and "not planned yet" in caught.value.message
+    assert caught.value.loc == "target" and "WGS84" in caught.value.message
+
+
+def test_a_negative_margin_is_refused_naming_it():
+    collection = {**_collection(BARN), "margin_m": -1.0}
+    with pytest.raises(ScenarioError) as caught:
+        check_request({"payload": {"mass_kg": 0.85}, "environment": {"obstacles": collection}})
+    assert "environment.obstacles.margin_m" in [e.loc for e in caught.value.errors]
 
 
 RNG = np.random.default_rng(3)
