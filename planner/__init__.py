@@ -21,11 +21,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import schemas
+from planner.airspace.request import with_airspace
 from planner.compiled.problems import MIN_MAX_SHAPES
 from planner.library.dives import setting_problem as library_setting_problem
 from planner.model.envelope import Envelope, EnvelopeFigures, envelope_figures, vehicle_envelope
 from planner.model.errors import ScenarioError
-from planner.airspace.request import with_airspace
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import ReplanInputs, Scenario, VehicleState, validated, vehicle_of
 from planner.model.vehicle import Vehicle

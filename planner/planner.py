@@ -25,6 +25,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import schemas
+from planner.airspace.request import with_airspace
 from planner.compiled.budget import (
     MIN_SEARCH_S,
     OUT_OF_TIME,
@@ -39,7 +40,6 @@ from planner.library.dives import library_from_env
 from planner.library.start import LibrarySearch, start_variant
 from planner.model.environment import unit_vector
 from planner.model.errors import ScenarioError
-from planner.airspace.request import with_airspace
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, ReplanInputs, Scenario, validated
 from planner.ocp.layout import ProblemShape, SolverKey

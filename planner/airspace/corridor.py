@@ -21,6 +21,7 @@ the start to the target across a no-fly zone), and the parameters of one heading
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
@@ -102,7 +103,7 @@ class AirspaceParameters(Generic[T]):
         for profile, top in zip(self.profiles, self.tops_m, strict=True):
             parts += [profile.pack(), np.array([top], dtype=float)]
         for a, b, radius in self.segments:
-            parts.append(np.concatenate((a, b, [radius])).astype(float))
+            parts.append(np.array([*a, *b, radius], dtype=float))
         return np.concatenate(parts)
 
 
