@@ -292,7 +292,9 @@ def _profile_below(dense: np.ndarray, exact: np.ndarray, margin_m: float):
     return profile
 
 
-def airspace_of(obstacles: SiteObstacles, collection_kinds: list[str], margin_m: float) -> Airspace:
+def airspace_of(
+    obstacles: SiteObstacles, collection_kinds: Sequence[str], margin_m: float
+) -> Airspace:
     """The :class:`Airspace` of ``obstacles`` (from :func:`obstacles_in_enu`), the request's
     kinds in order (to list them in the request's order), and the margin."""
     queues: dict[str, list[Any]] = {
