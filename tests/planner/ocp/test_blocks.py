@@ -1,6 +1,6 @@
 """The blocked constraints, Jacobian and Hessian are CasADi's, for every release model,
 heading mode and with or without the stuck-payload branch, the conventional drop's
-envelope rows and the fire zone's keep-out rows; and the shooting rows both start from
+envelope rows, the fire zone's keep-out rows and the obstacles' rows; and the shooting rows both start from
 are F of eq. 16 flown in plain floats."""
 
 import functools
@@ -17,20 +17,49 @@ from planner.ocp.layout import ProblemShape
 from planner.ocp.problem import DropProblem
 from planner.ocp.shooting import interval_step
 
-SHAPES = [
-    ProblemShape(model, 4, release_model_class(model).stage_intervals(3), 5, free, failsafe)
-    for model in RELEASE_MODELS
-    for free in (False, True)
-    for failsafe in (False, True)
-] + [
-    # The conventional drop's envelope rows and the fire zone's keep-out rows: not shooting
-    # rows, so the blocks leave them (and their derivatives) to CasADi.
-    ProblemShape(
-        model, 4, release_model_class(model).stage_intervals(3), 5, free, False, envelope, keep_out
-    )
-    for model in RELEASE_MODELS
-    for free, envelope, keep_out in ((False, True, False), (True, False, True), (False, True, True))
-]
+SHAPES = (
+    [
+        ProblemShape(model, 4, release_model_class(model).stage_intervals(3), 5, free, failsafe)
+        for model in RELEASE_MODELS
+        for free in (False, True)
+        for failsafe in (False, True)
+    ]
+    + [
+        # The conventional drop's envelope rows and the fire zone's keep-out rows: not shooting
+        # rows, so the blocks leave them (and their derivatives) to CasADi.
+        ProblemShape(
+            model,
+            4,
+            release_model_class(model).stage_intervals(3),
+            5,
+            free,
+            False,
+            envelope,
+            keep_out,
+        )
+        for model in RELEASE_MODELS
+        for free, envelope, keep_out in (
+            (False, True, False),
+            (True, False, True),
+            (False, True, True),
+        )
+    ]
+    + [
+        # Obstacles (fixed headings): their rows join an interval's two nodes, not shooting rows.
+        ProblemShape(
+            model,
+            4,
+            release_model_class(model).stage_intervals(3),
+            5,
+            False,
+            failsafe,
+            obstacle_polygons=2,
+            obstacle_segments=1,
+        )
+        for model in RELEASE_MODELS[:2]
+        for failsafe in (False, True)
+    ]
+)
 
 
 @functools.cache
@@ -98,6 +127,7 @@ def _shape_id(s: ProblemShape) -> str:
         + ("-failsafe" if s.failsafe else "")
         + ("-envelope" if s.envelope else "")
         + ("-keepout" if s.keep_out else "")
+        + (f"-obstacles{s.obstacle_polygons}x{s.obstacle_segments}" if s.obstacle_polygons else "")
     )
 
 
@@ -124,7 +154,12 @@ def test_blocked_functions_equal_casadis(shape, seed, sigma):
         before = _nonzeros(blocked(x, p, sigma, lam))
         lam[branch[0].rows[3]] += 1.0
         assert not np.allclose(_nonzeros(blocked(x, p, sigma, lam)), before)
-    for group, flag in (("envelope", shape.envelope), ("keep_out", shape.keep_out)):
+    obstacles = bool(shape.obstacle_polygons)
+    for group, flag in (
+        ("envelope", shape.envelope),
+        ("keep_out", shape.keep_out),
+        ("obstacles", obstacles),
+    ):
         rows = problem.g_slices[group]
         assert (rows.stop > rows.start) == flag, group
         if flag:  # their multipliers reach the Hessian through CasADi's rest
