@@ -4,7 +4,7 @@ The plan lies in the vertical plane T of its heading, so a node at ``p_x`` along
 x_T is at ENU ``(p_x x_T, p_z)``. Along that line a polygon's horizontal signed
 distance (negative inside) is a function of p_x alone, ``d(p_x)``: it is put in p as
 a cubic spline (:func:`~planner.terrain.spline.profile_function`, fitted never above
-the exact distance on a 0.25 m mesh, so a row it satisfies is satisfied), with the
+the exact distance on a 5 cm mesh, so a row it satisfies is satisfied), with the
 prism's top; a no-fly zone is a polygon whose top no vehicle reaches
 (:data:`~planner.airspace.clearance.NO_TOP_M`). A power line enters as its segments'
 3D end points and radius. So one compiled problem serves every site of the same
@@ -47,7 +47,13 @@ cannot come near any heading's path, and enters no problem."""
 SPARE_M = 5.0
 """An obstacle left out of a full problem must stay this much beyond the margin."""
 DENSE_STEP_M = 0.25
-"""m: the mesh on which a distance profile is checked against the exact distance."""
+"""m: the mesh on which the line's distances are first read (which obstacles, where)."""
+FINE_STEP_M = 0.05
+"""m: the mesh on which a distance profile is fitted and checked against the exact one."""
+FIT_SLACK_M = 0.005
+"""m: a profile is lowered by this besides, for what the distance does between the fine
+mesh's points (a kink where two edges are equally near: up to a slope change times a
+quarter of the step)."""
 LOWERING_ROUNDS = 4
 PROFILE_CAP_M = 5.0
 """m: a distance profile spans where d(p_x) is within this of the margin, clipped to it."""
@@ -176,7 +182,10 @@ class Airspace:
             [float(distances[i].min()) for i in order[n_poly:]],
         )
         chosen = sorted(order[:n_poly])  # the request's order among those kept
-        profiles = tuple(_profile_below(dense, distances[i], self.margin_m) for i in chosen)
+        profiles = tuple(
+            _profile_below(polygons[i], heading_xy, dense, distances[i], self.margin_m)
+            for i in chosen
+        )
         tops = tuple(_top(polygons[i]) for i in chosen)
         track = shapely.LineString([points[0, :2], points[-1, :2]])
         gaps = [
@@ -253,7 +262,13 @@ def _top(obstacle: Prism | NoFly) -> float:
     return obstacle.top_m if isinstance(obstacle, Prism) else NO_TOP_M
 
 
-def _profile_below(dense: np.ndarray, exact: np.ndarray, margin_m: float):
+def _profile_below(
+    obstacle: Prism | NoFly,
+    heading_xy: tuple[float, float],
+    dense: np.ndarray,
+    exact: np.ndarray,
+    margin_m: float,
+) -> ProfileParameters[float]:
     """The cubic spline of d(p_x) (:data:`OBSTACLE_SAMPLES` samples) never above the exact
     distance where it matters (module docstring of :mod:`planner.ocp.obstacle_rows`).
 
@@ -262,8 +277,9 @@ def _profile_below(dense: np.ndarray, exact: np.ndarray, margin_m: float):
     a polygon's inside far from its edge in samples) and the distance is clipped to
     [-cap, margin + cap]: inside, any negative value refuses a node below the top, and
     beyond the stretch the spline holds its edge's value, the cap. It is fitted through
-    samples, then lowered where it rises above the clipped distance on the dense mesh (a
-    few rounds, then all of it)."""
+    samples, then lowered where it rises above the clipped distance on a
+    :data:`FINE_STEP_M` mesh of the stretch (a few rounds, then all of it; ``dense`` and
+    ``exact``, the line's coarse samples, find the stretch)."""
     ceiling = margin_m + PROFILE_CAP_M
     clipped = np.clip(exact, -PROFILE_CAP_M, ceiling)
     near = np.nonzero(exact < ceiling)[0]
@@ -271,8 +287,9 @@ def _profile_below(dense: np.ndarray, exact: np.ndarray, margin_m: float):
         return ProfileParameters(float(dense[0]), 1.0, np.full(OBSTACLE_SAMPLES, ceiling))
     lo = float(dense[max(near[0] - PAD_SAMPLES, 0)])
     hi = float(dense[min(near[-1] + PAD_SAMPLES, len(dense) - 1)])
-    inside = (dense >= lo) & (dense <= hi)
-    dense, clipped = dense[inside], clipped[inside]
+    dense = np.linspace(lo, hi, int(np.ceil((hi - lo) / FINE_STEP_M)) + 1)
+    points = np.column_stack((dense * heading_xy[0], dense * heading_xy[1], 0.0 * dense))
+    clipped = np.clip(exact_clearance_m(_flat(obstacle), points), -PROFILE_CAP_M, ceiling)
     step = (hi - lo) / (OBSTACLE_SAMPLES - 1)
     nodes = lo + step * np.arange(OBSTACLE_SAMPLES)
     values = np.interp(nodes, dense, clipped)
@@ -283,13 +300,19 @@ def _profile_below(dense: np.ndarray, exact: np.ndarray, margin_m: float):
         drop = np.zeros(OBSTACLE_SAMPLES)
         np.maximum.at(drop, nearest, above)
         if not drop.any():
-            return profile
+            return _lowered(profile, 0.0)
         values = values - np.maximum(drop, np.maximum(np.roll(drop, 1), np.roll(drop, -1)))
     profile = ProfileParameters(lo, step, fit_coefficients(values))
     excess = float(np.max(np.asarray(profile.height_m(dense)) - clipped))
-    if excess > 0.0:  # the B-spline's basis sums to one: lowering every coefficient lowers it
-        profile = ProfileParameters(lo, step, profile.coefficients - excess)
-    return profile
+    return _lowered(profile, max(excess, 0.0))
+
+
+def _lowered(profile: ProfileParameters[float], by_m: float) -> ProfileParameters[float]:
+    """The profile lowered by ``by_m`` and :data:`FIT_SLACK_M` (the B-spline's basis sums
+    to one: lowering every coefficient lowers it)."""
+    return ProfileParameters(
+        profile.origin_m, profile.step_m, profile.coefficients - by_m - FIT_SLACK_M
+    )
 
 
 def airspace_of(

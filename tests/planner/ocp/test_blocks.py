@@ -1,7 +1,7 @@
 """The blocked constraints, Jacobian and Hessian are CasADi's, for every release model,
 heading mode and with or without the stuck-payload branch, the conventional drop's
-envelope rows, the fire zone's keep-out rows and the obstacles' rows; and the shooting rows both start from
-are F of eq. 16 flown in plain floats."""
+envelope rows, the fire zone's keep-out rows and the obstacles' rows; and the shooting
+rows both start from are F of eq. 16 flown in plain floats."""
 
 import functools
 

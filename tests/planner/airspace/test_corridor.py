@@ -1,0 +1,114 @@
+"""The obstacles along a heading as the OCP's parameters: each polygon's distance spline is
+never above shapely's signed distance where a row can read it and close to it at the
+edge, the parameters fill p as declared, and too many obstacles near a path are refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.airspace.corridor import (
+    MAX_POLYGONS,
+    OBSTACLE_SAMPLES,
+    PROFILE_CAP_M,
+    AirspaceParameters,
+    airspace_of,
+)
+from planner.airspace.obstacles import Prism, SiteObstacles
+from planner.terrain.errors import ObstacleError
+from planner.terrain.site import profile_range
+
+MARGIN = 2.0
+DISTANCE = 40.0
+
+
+def _airspace(*polygons, top=10.0):
+    prisms = tuple(Prism(f"p{i}", polygon, top) for i, polygon in enumerate(polygons))
+    names = tuple(p.name for p in prisms)
+    return airspace_of(SiteObstacles(prisms, (), (), names), ["obstacle"] * len(prisms), MARGIN)
+
+
+def _signed(polygon, east, north) -> np.ndarray:
+    points = shapely.points(east, north)
+    distance = shapely.distance(polygon.boundary, points)
+    return np.where(shapely.contains(polygon, points), -distance, distance)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    centre=st.tuples(st.floats(-30, 30), st.floats(-50, 50)),
+    size=st.tuples(st.floats(2, 30), st.floats(2, 30)),
+    turn=st.floats(0, 180),
+    notch=st.booleans(),
+    heading=st.floats(0, 360),
+)
+def test_a_distance_spline_is_never_above_the_exact_distance(centre, size, turn, notch, heading):
+    w, h = size
+    corners = [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]
+    if notch:  # an L: a concave corner
+        corners = [
+            (-w / 2, -h / 2),
+            (w / 2, -h / 2),
+            (w / 2, 0),
+            (0, 0),
+            (0, h / 2),
+            (-w / 2, h / 2),
+        ]
+    c, s = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+    ring = [(centre[0] + c * x - s * y, centre[1] + s * x + c * y) for x, y in corners]
+    polygon = shapely.Polygon(ring)
+    if polygon.distance(shapely.Point(0, 0)) < 2.5:
+        return  # at the target: refused before it gets here
+    air = _airspace(polygon)
+    he, hn = math.sin(math.radians(heading)), math.cos(math.radians(heading))
+    (profile,) = air.corridor((he, hn), DISTANCE).profiles
+    lo, hi = profile_range(DISTANCE)
+    px = np.linspace(lo, hi, 4001)
+    exact = _signed(polygon, px * he, px * hn)
+    spline = np.asarray(profile.height_m(px))
+    # Outside, where a row reads its value, never above; inside, only its sign counts
+    # (below the top any negative value refuses a node, above it the height over the top
+    # is the distance).
+    read = (exact >= 0.0) & (exact < MARGIN + PROFILE_CAP_M - 0.5)
+    assert np.all(spline[read] <= exact[read] + 1e-9)
+    assert np.all(spline[exact < 0.0] < 0.0)
+    assert np.all(spline <= MARGIN + PROFILE_CAP_M + 1e-9)
+    # Close at the edge, where rows bind (a concave corner's kink may cost decimetres).
+    edge = np.abs(exact) < 0.5 * MARGIN
+    if edge.any():
+        assert np.max(exact[edge] - spline[edge]) < 0.3
+
+
+def test_parameters_fill_p_as_declared():
+    import casadi as ca
+
+    air = _airspace(shapely.box(-20, -24, 20, -18), shapely.box(20, -30, 40, -10))
+    values = air.corridor((0.0, 1.0), DISTANCE)
+    packed = values.pack()
+    assert packed.size == AirspaceParameters.size(2, 0)
+    symbols = AirspaceParameters.symbols(ca.SX.sym("p", packed.size), 2, 0)
+    f = ca.Function("f", [ca.vertcat(*[symbols.margin_m, *symbols.tops_m])], [0])
+    assert f.numel_in() == 3 and float(packed[0]) == MARGIN
+    assert len(values.profiles) == 2 and values.profiles[0].samples == OBSTACLE_SAMPLES
+    assert values.tops_m == (10.0, 10.0)
+
+
+def test_an_obstacle_beyond_any_path_enters_no_problem():
+    air = _airspace(shapely.box(-20, -24, 20, -18), shapely.box(900, 900, 950, 950))
+    assert air.slots(DISTANCE) == (1, 0)
+
+
+def test_too_many_obstacles_near_a_path_are_refused_by_name():
+    # Nine sheds along the approach, each 3 m off the line.
+    sheds = [shapely.box(3, -5 - 4 * i, 5, -3 - 4 * i) for i in range(MAX_POLYGONS + 1)]
+    air = _airspace(*sheds)
+    assert air.slots(DISTANCE) == (MAX_POLYGONS, 0)
+    with pytest.raises(ObstacleError) as caught:
+        air.corridor((0.0, 1.0), DISTANCE)
+    assert caught.value.loc == "environment.obstacles"
+    assert "one obstacle too many" in caught.value.message and "merge" in caught.value.message
