@@ -73,8 +73,7 @@ def main() -> None:
     args = parser.parse_args()
     from planner import Planner
 
-    planner = Planner()
-    planner.warm_up()
+    planner = Planner()  # the tests' meshes (24/4/16): no compiled library, both on the VM
     ratios = []
     print(
         "case | without median s | with median s | ratio | iterations without / with | "

@@ -38,11 +38,11 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
         envelope=scenario.within_envelope,
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=0 if scenario.site is None or heading_free else PROFILE_SAMPLES,
-        **_obstacle_slots(scenario, heading_free),
+        **obstacle_slots(scenario, heading_free),
     )
 
 
-def _obstacle_slots(scenario: Scenario, heading_free: bool) -> dict[str, int]:
+def obstacle_slots(scenario: Scenario, heading_free: bool) -> dict[str, int]:
     """The obstacles a fixed heading's problem carries (``scenario.airspace``)."""
     if scenario.airspace is None or heading_free:
         return {}

@@ -19,10 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from planner.airspace.request import with_airspace
 from planner.model.errors import ScenarioError
 from planner.model.release import release_intervals
 from planner.model.scenario import Scenario, VehicleState
 from planner.ocp.layout import Layout, ProblemShape, layout_of
+from planner.ocp.values import obstacle_slots
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult
 
@@ -50,7 +52,8 @@ class Previous:
         """A stored plan (``schemas.Plan`` as JSON): its request validated, its manoeuvre
         rebuilt from its solution."""
         solution = _optimal_solution(plan.get("status"), plan.get("solution"))
-        scenario = Scenario.from_dict(plan["request"])
+        # Its obstacles about its target again: their counts are part of its shape.
+        scenario = with_airspace(Scenario.from_dict(plan["request"]))
         shape = _fixed_shape(solution, scenario)
         w = np.asarray(solution["w"], dtype=float)
         manoeuvre = _manoeuvre(scenario, shape, w, float(plan["heading_deg"]))
@@ -104,6 +107,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         bool(solution["heading_free"]),
         bool(solution.get("failsafe", False)),
         keep_out=bool(solution.get("keep_out", False)),
+        **obstacle_slots(scenario, False),
     )
     shape = replace(free, heading_free=False)
     release, nodes = scenario.payload.release, scenario.nodes
@@ -115,6 +119,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         False,
         scenario.safety.stuck_payload,
         keep_out=scenario.fire_zone.keep_out,
+        **obstacle_slots(scenario, False),
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")

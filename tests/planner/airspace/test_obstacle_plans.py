@@ -246,3 +246,23 @@ def test_a_start_inside_an_obstacle_is_refused():
         check_request(_with(_polygon("obstacle", around_start, "silo", height_m=40.0)))
     assert caught.value.loc == "start.altitude_m"
     assert "silo" in caught.value.message and "margin" in caught.value.message
+
+
+def test_a_replan_from_the_stored_plan_still_keeps_clear(planner, over_trees):
+    # From the stored plan (JSON: its obstacles put about the target again), 0.5 s in and
+    # a metre lower than planned.
+    stored = {**over_trees, "id": "trees-1"}
+    sample = min(stored["trajectory"], key=lambda s: abs(s["t_s"] - 0.5))
+    east, north, up = sample["position_m"]
+    state = {
+        "position_m": [east, north, up - 1.0],
+        "velocity_mps": sample["velocity_mps"],
+        "pitch_rad": sample["pitch_rad"],
+    }
+    again = planner.replan(stored, {"state": state}).to_dict()
+    assert again["status"] == "optimal", again["reason"]
+    (reported,) = again["obstacles"]
+    assert reported["name"] == "tree line"
+    times, points = _enu_path(again)
+    flown = points[times <= again["stages"][-1]["end_s"]]
+    assert _prism_clearance(TREES, TREES_TOP, flown).min() >= MARGIN - REFLIGHT_TOLERANCE_M
