@@ -35,8 +35,10 @@ from planner.terrain.spline import ProfileParameters, fit_coefficients
 
 T = TypeVar("T")
 
-OBSTACLE_SAMPLES = 96
-"""Coefficients of a polygon's distance profile d(p_x): a problem shape's size."""
+OBSTACLE_SAMPLES = 32
+"""Coefficients of a polygon's distance profile d(p_x), over the stretch where it is near
+the margin: a problem shape's size (the rows' cost grows with it, :mod:`planner.airspace.
+profile_sx`)."""
 MAX_POLYGONS = 8
 MAX_SEGMENTS = 8
 """At most this many polygons and power-line segments near the manoeuvre enter a problem
@@ -55,7 +57,7 @@ FIT_SLACK_M = 0.005
 mesh's points (a kink where two edges are equally near: up to a slope change times a
 quarter of the step)."""
 LOWERING_ROUNDS = 4
-PROFILE_CAP_M = 5.0
+PROFILE_CAP_M = 3.0
 """m: a distance profile spans where d(p_x) is within this of the margin, clipped to it."""
 PAD_SAMPLES = 8
 """Dense samples (2 m) the profile reaches beyond that stretch."""

@@ -38,16 +38,18 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
         envelope=scenario.within_envelope,
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=0 if scenario.site is None or heading_free else PROFILE_SAMPLES,
-        **obstacle_slots(scenario, heading_free),
+        obstacle_polygons=obstacle_slots(scenario, heading_free)[0],
+        obstacle_segments=obstacle_slots(scenario, heading_free)[1],
     )
 
 
-def obstacle_slots(scenario: Scenario, heading_free: bool) -> dict[str, int]:
-    """The obstacles a fixed heading's problem carries (``scenario.airspace``)."""
+def obstacle_slots(scenario: Scenario, heading_free: bool) -> tuple[int, int]:
+    """(polygons, segments): the obstacles a fixed heading's problem carries
+    (``scenario.airspace``)."""
     if scenario.airspace is None or heading_free:
-        return {}
+        return 0, 0
     polygons, segments = scenario.airspace.slots(scenario.start.distance_m)
-    return {"obstacle_polygons": polygons, "obstacle_segments": segments}
+    return polygons, segments
 
 
 def scenario_values(

@@ -99,6 +99,7 @@ def _optimal_solution(status: Any, solution: Any) -> Any:
 
 def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShape:
     """The fixed-heading shape of a stored solution, checked against its request."""
+    obstacles = obstacle_slots(scenario, False)  # the counts follow from the request
     free = ProblemShape(
         solution["release_model"],
         solution["approach"],
@@ -107,7 +108,8 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         bool(solution["heading_free"]),
         bool(solution.get("failsafe", False)),
         keep_out=bool(solution.get("keep_out", False)),
-        **obstacle_slots(scenario, False),
+        obstacle_polygons=obstacles[0],
+        obstacle_segments=obstacles[1],
     )
     shape = replace(free, heading_free=False)
     release, nodes = scenario.payload.release, scenario.nodes
@@ -119,7 +121,8 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         False,
         scenario.safety.stuck_payload,
         keep_out=scenario.fire_zone.keep_out,
-        **obstacle_slots(scenario, False),
+        obstacle_polygons=obstacles[0],
+        obstacle_segments=obstacles[1],
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")

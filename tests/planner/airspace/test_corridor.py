@@ -39,7 +39,7 @@ def _signed(polygon, east, north) -> np.ndarray:
     return np.where(shapely.contains(polygon, points), -distance, distance)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
     centre=st.tuples(st.floats(-30, 30), st.floats(-50, 50)),
     size=st.tuples(st.floats(2, 30), st.floats(2, 30)),
@@ -78,7 +78,8 @@ def test_a_distance_spline_is_never_above_the_exact_distance(centre, size, turn,
     assert np.all(spline[read] <= exact[read] + 1e-9)
     assert np.all(spline[exact < 0.0] < 0.0)
     assert np.all(spline <= MARGIN + PROFILE_CAP_M + 1e-9)
-    # Close at the edge, where rows bind (a concave corner's kink may cost decimetres).
+    # Close at the edge, where rows bind: 32 coefficients over the stretch lowered where
+    # they ring about a kink (where two edges are equally near) cost decimetres at worst.
     edge = np.abs(exact) < 0.5 * MARGIN
     if edge.any():
         assert np.max(exact[edge] - spline[edge]) < 0.3
