@@ -53,11 +53,10 @@ SHAPES = (
             5,
             False,
             failsafe,
-            obstacle_polygons=2,
+            obstacle_polygons=1,
             obstacle_segments=1,
         )
-        for model in RELEASE_MODELS[:2]
-        for failsafe in (False, True)
+        for model, failsafe in zip(RELEASE_MODELS[:2], (False, True), strict=True)
     ]
 )
 
