@@ -216,11 +216,30 @@ class Airspace:
                     MAX_POLYGONS,
                 )
 
+    def _crowded(self, he: float, hn: float, distance_m: float) -> str | None:
+        """Words for more polygons or segments near the line of heading (he, hn) than a
+        problem carries (:meth:`corridor` would refuse it), or None."""
+        import shapely
+
+        lo, hi = profile_range(distance_m)
+        track = shapely.LineString([(lo * he, lo * hn), (hi * he, hi * hn)])
+        within = self.margin_m + SPARE_M
+        polygons, segments = self._near(distance_m)
+        near = sum(track.distance(o.polygon) < within for o in polygons)
+        wires = sum(
+            track.distance(shapely.LineString([s.a_m[:2], s.b_m[:2]])) - s.radius_m < within
+            for s in segments
+        )
+        return _too_many("polygons", near, MAX_POLYGONS, within) or _too_many(
+            "power-line segments", wires, MAX_SEGMENTS, within
+        )
+
     def heading_problem(self, heading_deg: float, distance_m: float, altitude_m: float):
         """Why ``heading_deg`` cannot be flown for these obstacles, as feasibility's
-        ``(loc, message, value, limit)``, or None: the start within the margin of one, or
-        the straight run from the start to the target across a no-fly zone (a plan in
-        plane T cannot go around it)."""
+        ``(loc, message, value, limit)``, or None: the start within the margin of one,
+        more obstacles near its line than a problem carries, or the straight run from the
+        start to the target across a no-fly zone (a plan in plane T cannot go around
+        it)."""
         rad = math.radians(heading_deg)
         he, hn = math.sin(rad), math.cos(rad)
         start = np.array([[-distance_m * he, -distance_m * hn, altitude_m]])
@@ -236,6 +255,14 @@ class Airspace:
                     round(clearance, 2),
                     self.margin_m,
                 )
+        crowded = self._crowded(he, hn, distance_m)
+        if crowded is not None:
+            return (
+                "environment.obstacles",
+                f"at heading {heading_deg:.0f} deg {crowded}",
+                None,
+                MAX_POLYGONS,
+            )
         run = np.linspace(-distance_m, 0.0, max(int(distance_m / DENSE_STEP_M), 2))
         line = np.column_stack((run * he, run * hn, run * 0.0))
         for zone in self.obstacles.no_fly:
@@ -253,6 +280,16 @@ class Airspace:
                     self.margin_m,
                 )
         return None
+
+
+def _too_many(kind: str, near: int, most: int, within_m: float) -> str | None:
+    if near <= most:
+        return None
+    return (
+        f"{near} {kind} come within {within_m:g} m of the path's line; a plan keeps clear "
+        f"of at most {most}: merge neighbouring obstacles into one, or choose another "
+        "heading"
+    )
 
 
 def _flat(obstacle: Prism | NoFly) -> NoFly:

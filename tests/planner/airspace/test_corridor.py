@@ -113,3 +113,13 @@ def test_too_many_obstacles_near_a_path_are_refused_by_name():
         air.corridor((0.0, 1.0), DISTANCE)
     assert caught.value.loc == "environment.obstacles"
     assert "one obstacle too many" in caught.value.message and "merge" in caught.value.message
+
+
+def test_a_heading_with_too_many_obstacles_near_its_line_is_refused():
+    sheds = [shapely.box(3, -5 - 4 * i, 5, -3 - 4 * i) for i in range(MAX_POLYGONS + 1)]
+    air = _airspace(*sheds)
+    loc, message, _, limit = air.heading_problem(0.0, DISTANCE, 25.0)
+    assert loc == "environment.obstacles" and limit == MAX_POLYGONS
+    assert "9 polygons come within" in message and "merge" in message
+    # From the east the sheds stand beside the target, not along the line.
+    assert air.heading_problem(270.0, DISTANCE, 25.0) is None
