@@ -53,15 +53,21 @@ class SxProfile:
             for i in range(len(self.starts))
         ]
 
-    def height(self, px: Any) -> Any:
-        """d(p_x): the spline at p_x, its end values held outside (as the MX one)."""
+    def heights(self, pxs: list[Any]) -> list[Any]:
+        """d(p_x) at each of ``pxs``: the spline, its end values held outside (as the MX
+        one); formed as vectors over all the points at once (one Python operation a span,
+        not a point: the problem's build)."""
+        px = ca.vertcat(*pxs)
         u = ca.fmin(ca.fmax((px - self.origin) / self.step, 0.0), float(self.samples - 1))
-        total = 0.0
+        total = ca.SX.zeros(px.numel())
         last = len(self.starts) - 1
         for i, (start, span) in enumerate(zip(self.starts, self.spans, strict=True)):
             s = u - float(start)
             cubic = ((span[0] * s + span[1]) * s + span[2]) * s + span[3]
-            upper = u <= float(self.starts[i + 1]) if i < last else 1.0
-            lower = u > float(start) if i > 0 else 1.0
-            total = total + lower * upper * cubic
-        return total
+            weight = 1.0
+            if i < last:
+                weight = weight * (u <= float(self.starts[i + 1]))
+            if i > 0:
+                weight = weight * (u > float(start))
+            total = total + weight * cubic
+        return [total[k] for k in range(px.numel())]

@@ -64,8 +64,7 @@ def obstacle_rows(
     pxs = [px for px, _ in points]
     rows = []
     for profile, top in zip(air.profiles, air.tops_m, strict=True):
-        sx = SxProfile(profile)
-        values = [sx.height(px) for px in pxs]
+        values = SxProfile(profile).heights(pxs)
         rows += [
             over_top(d, pz - top) - needed
             for d, (_, pz), needed in zip(values, points, needs, strict=True)

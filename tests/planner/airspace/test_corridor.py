@@ -123,3 +123,27 @@ def test_a_heading_with_too_many_obstacles_near_its_line_is_refused():
     assert "9 polygons come within" in message and "merge" in message
     # From the east the sheds stand beside the target, not along the line.
     assert air.heading_problem(270.0, DISTANCE, 25.0) is None
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    samples=st.sampled_from([4, 9, OBSTACLE_SAMPLES]),
+    seed=st.integers(0, 2**31),
+    origin=st.floats(-50, 50),
+    step=st.floats(0.1, 5.0),
+)
+def test_the_sx_spline_is_scipys(samples, seed, origin, step):
+    import casadi as ca
+
+    from planner.airspace.profile_sx import SxProfile
+    from planner.terrain.spline import ProfileParameters
+
+    c = np.random.default_rng(seed).normal(size=samples)
+    p = ca.SX.sym("p", samples + 2)
+    px = ca.SX.sym("px")
+    (height,) = SxProfile(ProfileParameters.symbols(p, samples)).heights([px])
+    f = ca.Function("f", [px, p], [height])
+    xs = np.linspace(origin - 3.0 * step, origin + (samples + 2) * step, 301)  # and outside
+    got = np.array(f.map(len(xs))(xs[None, :], np.r_[origin, step, c])).ravel()
+    want = np.asarray(ProfileParameters(origin, step, c).height_m(xs))
+    np.testing.assert_allclose(got, want, atol=1e-10 * (1.0 + np.abs(want).max()))
