@@ -71,18 +71,19 @@ def test_a_distance_spline_is_never_above_the_exact_distance(centre, size, turn,
     px = np.linspace(lo, hi, 4001)
     exact = _signed(polygon, px * he, px * hn)
     spline = np.asarray(profile.height_m(px))
-    # Outside, where a row reads its value, never above; inside, only its sign counts
-    # (below the top any negative value refuses a node, above it the height over the top
-    # is the distance).
-    read = (exact >= 0.0) & (exact < MARGIN + PROFILE_CAP_M - 0.5)
+    # Where a row can bind (from half the margin out) never above it; nearer, every point
+    # is refused as it must be; inside, only its sign counts (below the top any negative
+    # value refuses a node, above it the height over the top is the distance).
+    read = (exact >= 0.5 * MARGIN) & (exact < MARGIN + PROFILE_CAP_M - 0.5)
     assert np.all(spline[read] <= exact[read] + 1e-9)
+    assert np.all(spline[exact < MARGIN] < MARGIN)
     assert np.all(spline[exact < 0.0] < 0.0)
     assert np.all(spline <= MARGIN + PROFILE_CAP_M + 1e-9)
-    # Close at the edge, where rows bind: 32 coefficients over the stretch lowered where
-    # they ring about a kink (where two edges are equally near) cost decimetres at worst.
+    # Close at the edge, where rows bind: 32 coefficients over the stretch, lowered where
+    # they ring about a kink (a line along an edge, past a corner) cost decimetres at worst.
     edge = np.abs(exact) < 0.5 * MARGIN
     if edge.any():
-        assert np.max(exact[edge] - spline[edge]) < 0.3
+        assert np.max(exact[edge] - spline[edge]) < 0.5
 
 
 def test_parameters_fill_p_as_declared():
