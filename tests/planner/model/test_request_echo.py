@@ -60,10 +60,12 @@ def test_a_scenarios_request_is_the_asked_one_with_its_defaults_and_a_copy(asked
     scenario = Scenario.from_dict(asked)
     echoed = scenario.to_request()
     # The same as dataclasses.asdict, which it replaces for speed, less the planner's flag
-    # and the DEM's ground it attaches (the request names it by its id).
+    # and the DEM's ground and the obstacles in ENU it attaches (the request names the DEM
+    # by its id and has the obstacles as GeoJSON).
     expected = asdict(scenario)
     expected.pop("within_envelope")
     expected.pop("site")
+    expected.pop("airspace")
     sector = expected["constraints"]["heading_sector_deg"]
     if sector is not None:
         expected["constraints"]["heading_sector_deg"] = {"min_deg": sector[0], "max_deg": sector[1]}
