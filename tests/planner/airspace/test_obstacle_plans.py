@@ -266,3 +266,31 @@ def test_a_replan_from_the_stored_plan_still_keeps_clear(planner, over_trees):
     times, points = _enu_path(again)
     flown = points[times <= again["stages"][-1]["end_s"]]
     assert _prism_clearance(TREES, TREES_TOP, flown).min() >= MARGIN - REFLIGHT_TOLERANCE_M
+
+
+def _hill(east, north):
+    """A hill 4 m high under the tree line (its crest 21 m south of the target)."""
+    return 4.0 * np.exp(-(((np.asarray(north) + 21.0) / 15.0) ** 2)) + 0 * np.asarray(east)
+
+
+def test_over_a_dem_the_tree_line_stands_on_its_ground(planner):
+    from dem_files import UTM, site_tiff
+
+    from planner.terrain.dem import read_dem
+
+    dem = read_dem(site_tiff(_hill, UTM, half_m=250.0, step_m=2.5), vertical_datum="egm96")
+    request = _with(_polygon("obstacle", TREES, "tree line", height_m=TREES_TOP))
+    request["environment"]["terrain"] = {"dem_id": "hill"}
+    result = planner.plan(request, max_wall_s=30.0, dems={"hill": dem})
+    assert result.status == "optimal", result.reason
+    plan = result.to_dict()
+    # ENU heights are above the target's ground: the trees' top is the hill's crest under
+    # them, less the target's ground, plus their height.
+    top = float(_hill(0.0, -21.0) - _hill(0.0, 0.0)) + TREES_TOP
+    times, points = _enu_path(plan)
+    flown = _prism_clearance(TREES, top, points[times <= plan["stages"][-1]["end_s"]])
+    assert MARGIN - REFLIGHT_TOLERANCE_M <= flown.min() <= MARGIN + 0.05  # it shapes the plan
+    (reported,) = plan["obstacles"]
+    # The verifier's re-flight is the truth model's (the motors' lag, eq. 2's drag): a few
+    # centimetres off this one, which may put it past the 0.05 m of "binds".
+    assert abs(reported["least_clearance_m"] - MARGIN) <= 0.1 and reported["at_m"][2] >= top
