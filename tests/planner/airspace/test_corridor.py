@@ -12,13 +12,8 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.airspace.corridor import (
-    MAX_POLYGONS,
-    OBSTACLE_SAMPLES,
-    PROFILE_CAP_M,
-    AirspaceParameters,
-    airspace_of,
-)
+from planner.airspace.corridor import MAX_POLYGONS, AirspaceParameters, airspace_of
+from planner.airspace.distance_profile import OBSTACLE_SAMPLES, PROFILE_CAP_M
 from planner.airspace.obstacles import Prism, SiteObstacles
 from planner.terrain.errors import ObstacleError
 from planner.terrain.site import profile_range
