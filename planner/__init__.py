@@ -22,6 +22,7 @@ from dataclasses import replace
 from typing import Any
 
 import schemas
+from planner.airspace.request import with_airspace
 from planner.compiled.problems import MIN_MAX_SHAPES
 from planner.library.dives import setting_problem as library_setting_problem
 from planner.model.envelope import Envelope, EnvelopeFigures, envelope_figures, vehicle_envelope
@@ -45,7 +46,8 @@ def check_request(request: Mapping[str, Any] | schemas.PlanRequest) -> None:
         scenario = Scenario.from_request(request)
     else:
         scenario = Scenario.from_dict(request)
-    check_scenario(_in_enu_if_known(scenario))
+    # The obstacles over the plane: a DEM changes their heights, not their refusals.
+    check_scenario(with_airspace(_in_enu_if_known(scenario)))
 
 
 def _in_enu_if_known(scenario: Scenario) -> Scenario:

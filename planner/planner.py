@@ -25,6 +25,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import schemas
+from planner.airspace.request import with_airspace
 from planner.airspace.wind_profile import profile_kind
 from planner.compiled.budget import (
     MIN_SEARCH_S,
@@ -186,7 +187,7 @@ class Planner:
             When the request is malformed or the physics rules it out before solving.
         """
         started = time.perf_counter()
-        scenario = _on_site(_scenario(request), dems or {})
+        scenario = with_airspace(_on_site(_scenario(request), dems or {}))
         if scenario.safety.max_ground_contact_probability is not None:
             result = self._risk_bounded(scenario, started, max_wall_s)
         else:
@@ -316,7 +317,7 @@ class Planner:
         heading_deg = basis.heading_deg
         scenario = replace(_along(scenario, heading_deg), risk=asked.risk)
         # A stored plan's scenario names its DEM by id: the caller hands the DEM, as to plan.
-        scenario = _on_site(scenario, dems or {})
+        scenario = with_airspace(_on_site(scenario, dems or {}))
         check_scenario(scenario)
         current = state_in_plane(asked.state, old.heading_xy)
         t_now = time_along(basis, current)

@@ -59,33 +59,9 @@ def check_scenario(scenario: Scenario) -> None:
     raise ScenarioError(loc, message, value, limit)
 
 
-UNFLOWN_SITE_FIELDS = (
-    (
-        "environment.obstacles",
-        "obstacles and keep-out zones",
-        "remove them, and keep clear of them by the heading and the start",
-    ),
-    (
-        "target.alt_m",
-        "a target height taken from a DEM (alt_m null) without a DEM",
-        "give the height of the target's ground, or name the DEM that has it "
-        "(environment.terrain.dem_id)",
-    ),
-)
-"""Request fields the schema takes and the planner does not fly yet: a plan that ignored
-them would be a plan for another site, so it is refused instead."""
-
-
 def _check_site_fields(scenario: Scenario) -> None:
-    env, start, target = scenario.environment, scenario.start, scenario.target
-    given = {
-        "environment.wind.profile": env.wind.profile is not None,
-        "environment.obstacles": bool(env.obstacles and env.obstacles.get("features")),
-        "start.position": start.position is not None,
-        "start.bearing_from_target_deg": start.bearing_from_target_deg is not None,
-        # With a DEM the planner takes the target's height from it (planner._on_site).
-        "target.alt_m": target is not None and target.alt_m is None and env.terrain.dem_id is None,
-    }
+    """A DEM is placed about the target, and a target height left to a DEM needs one."""
+    env, target = scenario.environment, scenario.target
     if env.terrain.dem_id is not None and target is None:
         # Before any job is accepted: a DEM is placed about the target's WGS84 position.
         raise ScenarioError(
@@ -95,9 +71,15 @@ def _check_site_fields(scenario: Scenario) -> None:
             None,
             None,
         )
-    for loc, what, hint in UNFLOWN_SITE_FIELDS:
-        if given[loc]:
-            raise ScenarioError(loc, f"{what} is not planned yet: {hint}", None, None)
+    if target is not None and target.alt_m is None and env.terrain.dem_id is None:
+        raise ScenarioError(
+            "target.alt_m",
+            "is null, which takes the target's height from a DEM, and the request names none: "
+            "give the height of the target's ground, or the DEM that has it "
+            "(environment.terrain.dem_id)",
+            None,
+            None,
+        )
 
 
 def _check_time_budget(scenario: Scenario) -> None:
@@ -140,6 +122,15 @@ def allowed_headings(scenario: Scenario, step_deg: float = 5.0) -> list[float]:
 
 def heading_problem(scenario: Scenario, heading_deg: float):
     """Why ``heading_deg`` cannot be flown, as (loc, message, value, limit), or None."""
+    ground = _ground_problem(scenario, heading_deg)
+    if ground is not None or scenario.airspace is None:
+        return ground
+    start = scenario.start
+    return scenario.airspace.heading_problem(heading_deg, start.distance_m, start.altitude_m)
+
+
+def _ground_problem(scenario: Scenario, heading_deg: float):
+    """Why ``heading_deg`` cannot be flown in this wind over this ground, or None."""
     vehicle = scenario.vehicle
     thrust = vehicle.usable_thrust_n
     k = vehicle.drag_k_kg_per_m
@@ -256,6 +247,9 @@ def explain_failure(
             "the floor if the flight stack's MPC_THR_MIN is set lower",
             "pitch_rate": "the dive needs a faster pitch than the attitude controller's "
             "limit (vehicle.max_pitch_rate_deg_per_s); start further out",
+            "obstacles": "the vehicle cannot dive, release and pull out clear of the "
+            "obstacles by environment.obstacles.margin_m along this heading; start higher, "
+            "from another bearing, or lower the margin",
         }.get(
             worst,
             "no dive-release-recover manoeuvre meets every constraint: the vehicle "

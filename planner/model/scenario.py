@@ -207,6 +207,15 @@ class Scenario:
     """A start given in WGS84 (``position``) or as ``bearing_from_target_deg``, as given, and
     the notes of its conversion (:func:`planner.terrain.request.scenario_in_enu`): the
     plan's ``start_conversion``. Not a request field: the request has the ENU start."""
+    airspace: Any = field(default=None, compare=False, repr=False)
+    """``environment.obstacles`` in ENU about the target, a
+    ``planner.airspace.corridor.Airspace`` the planner attaches (None: no obstacles)."""
+
+    @property
+    def ground_per_heading(self) -> bool:
+        """Whether what a plan keeps clear of depends on its heading (a DEM, obstacles):
+        its heading is then searched at fixed headings, each with its own corridor."""
+        return self.site is not None or self.airspace is not None
 
     @property
     def loaded_mass_kg(self) -> float:
@@ -255,8 +264,9 @@ class Scenario:
     def to_request(self) -> dict[str, Any]:
         """The request of this scenario with every default filled in, as JSON
         (``schemas.PlanRequest`` dumped): what a plan carries."""
-        out = _as_dict(replace(self, site=None))
+        out = _as_dict(replace(self, site=None, airspace=None))
         out.pop("site")  # the DEM's ground: the request names it by environment.terrain.dem_id
+        out.pop("airspace")  # environment.obstacles in ENU: the request has them as GeoJSON
         out.pop("within_envelope")  # the planner's own flag (the conventional drop's OCP)
         out.pop("start_given")  # what a WGS84 start was: the plan's start_conversion
         sector = out["constraints"]["heading_sector_deg"]

@@ -17,6 +17,7 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from planner.airspace.corridor import AirspaceParameters
 from planner.airspace.wind_profile import profile_size
 from planner.ocp.layout import ProblemShape
 from planner.terrain.spline import ProfileParameters
@@ -86,9 +87,12 @@ class OcpParameters(Generic[T]):
     terrain: ProfileParameters[T] | None = None
     """A DEM's ground along the fixed heading (``ProblemShape.terrain_samples``), last in
     p: its origin, step and coefficients; None on the plane."""
+    airspace: AirspaceParameters[T] | None = None
+    """The obstacles along the fixed heading (``ProblemShape.obstacle_polygons`` and
+    ``obstacle_segments``), after the terrain in p; None without them."""
     wind_profile: tuple[T, ...] = ()
     """The wind profile's numbers (``ProblemShape.wind_profile``; planner.airspace.wind_profile
-    ``profile_values``), after the terrain's: a law's z_ref and exponent or roughness, or the
+    ``profile_values``), after the obstacles': a law's z_ref and exponent or roughness, or the
     layers' heights and vectors; (wind_e, wind_n) is then a law's wind at z_ref."""
 
     @staticmethod
@@ -96,8 +100,9 @@ class OcpParameters(Generic[T]):
         """The names of p's entries for ``shape``, in order: the base ones, the release
         model's own."""
         terrain = tuple(f"terrain_{i}" for i in range(_terrain_size(shape)))
+        airspace = tuple(f"airspace_{i}" for i in range(_airspace_size(shape)))
         wind = tuple(f"wind_profile_{i}" for i in range(profile_size(shape.wind_profile)))
-        return BASE_PARAMETERS + shape.release_class.parameters + terrain + wind
+        return BASE_PARAMETERS + shape.release_class.parameters + terrain + airspace + wind
 
     @classmethod
     def symbols(cls, p: Any, shape: ProblemShape) -> OcpParameters[Any]:
@@ -105,13 +110,18 @@ class OcpParameters(Generic[T]):
         base = {name: p[i] for i, name in enumerate(BASE_PARAMETERS)}
         own = shape.release_class.parameters
         release = {name: p[len(BASE_PARAMETERS) + i] for i, name in enumerate(own)}
-        terrain = None
+        terrain = airspace = None
         start = len(BASE_PARAMETERS) + len(own)
         if shape.terrain_samples:
             terrain = ProfileParameters.symbols(p[start:], shape.terrain_samples)
         start += _terrain_size(shape)
+        if _airspace_size(shape):
+            airspace = AirspaceParameters.symbols(
+                p[start:], shape.obstacle_polygons, shape.obstacle_segments
+            )
+        start += _airspace_size(shape)
         wind = tuple(p[start + i] for i in range(profile_size(shape.wind_profile)))
-        return cls(**base, release=release, terrain=terrain, wind_profile=wind)
+        return cls(**base, release=release, terrain=terrain, airspace=airspace, wind_profile=wind)
 
     def pack(self, shape: ProblemShape) -> np.ndarray:
         """The vector p of ``shape`` (the release model's parameters must be its own)."""
@@ -130,14 +140,20 @@ class OcpParameters(Generic[T]):
                 f"wind profile numbers, not {len(self.wind_profile)}"
             )
         wind = np.array([float(v) for v in self.wind_profile])  # type: ignore[arg-type]
-        if not shape.terrain_samples:
-            return np.concatenate((p, wind))
-        if self.terrain is None or self.terrain.samples != shape.terrain_samples:
-            raise KeyError(
-                f"a problem of shape {shape.key} needs a ground profile of "
-                f"{shape.terrain_samples} samples"
-            )
-        return np.concatenate((p, self.terrain.pack(), wind))
+        if shape.terrain_samples:
+            if self.terrain is None or self.terrain.samples != shape.terrain_samples:
+                raise KeyError(
+                    f"a problem of shape {shape.key} needs a ground profile of "
+                    f"{shape.terrain_samples} samples"
+                )
+            p = np.concatenate((p, self.terrain.pack()))
+        if _airspace_size(shape):
+            air = self.airspace
+            counts = (shape.obstacle_polygons, shape.obstacle_segments)
+            if air is None or (len(air.profiles), len(air.segments)) != counts:
+                raise KeyError(f"a problem of shape {shape.key} needs {counts} obstacles")
+            p = np.concatenate((p, air.pack()))
+        return np.concatenate((p, wind))
 
     def named(self) -> dict[str, T]:
         """Every value by its name in p, flat (the release model's among them)."""
@@ -153,10 +169,18 @@ class OcpParameters(Generic[T]):
 
 
 BASE_PARAMETERS = tuple(
-    f.name for f in fields(OcpParameters) if f.name not in ("release", "terrain", "wind_profile")
+    f.name
+    for f in fields(OcpParameters)
+    if f.name not in ("release", "terrain", "airspace", "wind_profile")
 )
 """The names of the parameters every problem has, in the order of p."""
 
 
 def _terrain_size(shape: ProblemShape) -> int:
     return ProfileParameters.size(shape.terrain_samples) if shape.terrain_samples else 0
+
+
+def _airspace_size(shape: ProblemShape) -> int:
+    if not (shape.obstacle_polygons or shape.obstacle_segments):
+        return 0
+    return AirspaceParameters.size(shape.obstacle_polygons, shape.obstacle_segments)

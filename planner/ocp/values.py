@@ -41,7 +41,18 @@ def shape_for(scenario: Scenario, nodes: Nodes, heading_free: bool) -> ProblemSh
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=0 if scenario.site is None or heading_free else PROFILE_SAMPLES,
         wind_profile=profile_kind(scenario.environment.wind.profile),
+        obstacle_polygons=obstacle_slots(scenario, heading_free)[0],
+        obstacle_segments=obstacle_slots(scenario, heading_free)[1],
     )
+
+
+def obstacle_slots(scenario: Scenario, heading_free: bool) -> tuple[int, int]:
+    """(polygons, segments): the obstacles a fixed heading's problem carries
+    (``scenario.airspace``)."""
+    if scenario.airspace is None or heading_free:
+        return 0, 0
+    polygons, segments = scenario.airspace.slots(scenario.start.distance_m)
+    return polygons, segments
 
 
 def scenario_values(
@@ -97,6 +108,9 @@ def scenario_values(
         if scenario.site is None or heading_xy is None
         else scenario.site.profile(heading_xy, s.distance_m),
         wind_profile=profile_values(scenario.environment.wind.profile),
+        airspace=None
+        if scenario.airspace is None or heading_xy is None
+        else scenario.airspace.corridor(heading_xy, s.distance_m),
     )
     return values if start_state is None else values.with_start(start_state)
 

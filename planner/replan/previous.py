@@ -19,11 +19,13 @@ from typing import Any
 
 import numpy as np
 
+from planner.airspace.request import with_airspace
 from planner.airspace.wind_profile import profile_kind
 from planner.model.errors import ScenarioError
 from planner.model.release import release_intervals
 from planner.model.scenario import Scenario, VehicleState
 from planner.ocp.layout import Layout, ProblemShape, layout_of
+from planner.ocp.values import obstacle_slots
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult
 from planner.terrain.site import PROFILE_SAMPLES
@@ -52,7 +54,8 @@ class Previous:
         """A stored plan (``schemas.Plan`` as JSON): its request validated, its manoeuvre
         rebuilt from its solution."""
         solution = _optimal_solution(plan.get("status"), plan.get("solution"))
-        scenario = Scenario.from_dict(plan["request"])
+        # Its obstacles about its target again: their counts are part of its shape.
+        scenario = with_airspace(Scenario.from_dict(plan["request"]))
         shape = _fixed_shape(solution, scenario)
         w = np.asarray(solution["w"], dtype=float)
         manoeuvre = _manoeuvre(scenario, shape, w, float(plan["heading_deg"]))
@@ -102,6 +105,7 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
     A plan over a DEM flew a fixed heading's problem with the ground's profile (eq. 18):
     its request names the DEM, its solution does not say so."""
     samples = PROFILE_SAMPLES if scenario.environment.terrain.dem_id is not None else 0
+    obstacles = obstacle_slots(scenario, False)  # the counts follow from the request
     free = ProblemShape(
         solution["release_model"],
         solution["approach"],
@@ -112,6 +116,8 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         keep_out=bool(solution.get("keep_out", False)),
         terrain_samples=samples,
         wind_profile=profile_kind(scenario.environment.wind.profile),
+        obstacle_polygons=obstacles[0],
+        obstacle_segments=obstacles[1],
     )
     shape = replace(free, heading_free=False)
     release, nodes = scenario.payload.release, scenario.nodes
@@ -125,6 +131,8 @@ def _fixed_shape(solution: Mapping[str, Any], scenario: Scenario) -> ProblemShap
         keep_out=scenario.fire_zone.keep_out,
         terrain_samples=samples,
         wind_profile=profile_kind(scenario.environment.wind.profile),
+        obstacle_polygons=obstacles[0],
+        obstacle_segments=obstacles[1],
     )
     if shape != expected:
         raise ScenarioError("plan.solution", "the stored solution does not match its request")

@@ -122,13 +122,7 @@ def test_the_schema_takes_one_start_rule(start, words):
     assert caught.value.loc == "start" and words in caught.value.message
 
 
-@pytest.mark.parametrize(
-    "sections,loc",
-    [
-        ({"target": {**TARGET, "alt_m": None}}, "target.alt_m"),
-    ],
-)
-def test_the_planner_refuses_site_fields_it_does_not_fly_yet(sections, loc):
+def test_a_target_height_left_to_a_dem_needs_a_dem():
     with pytest.raises(ScenarioError) as caught:
-        check_request({"payload": {"mass_kg": 0.85}, "target": TARGET, **sections})
-    assert caught.value.loc == loc and "is not planned yet" in caught.value.message
+        check_request({"payload": {"mass_kg": 0.85}, "target": {**TARGET, "alt_m": None}})
+    assert caught.value.loc == "target.alt_m" and "the request names none" in (caught.value.message)
