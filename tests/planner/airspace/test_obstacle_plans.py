@@ -294,3 +294,18 @@ def test_over_a_dem_the_tree_line_stands_on_its_ground(planner):
     # The verifier's re-flight is the truth model's (the motors' lag, eq. 2's drag): a few
     # centimetres off this one, which may put it past the 0.05 m of "binds".
     assert abs(reported["least_clearance_m"] - MARGIN) <= 0.1 and reported["at_m"][2] >= top
+
+
+def test_a_tree_line_in_a_wind_that_grows_with_height_is_cleared(planner):
+    """Obstacles and a wind profile in one problem: both sets of parameters in p, in order."""
+    request = _with(_polygon("obstacle", TREES, "trees", height_m=TREES_TOP))
+    request["environment"]["wind"] = {
+        "speed_mps": 4.0,
+        "from_bearing_deg": 0.0,
+        "profile": {"model": "power_law", "reference_height_m": 10.0, "exponent": 0.2},
+    }
+    plan = planner.plan(request, max_wall_s=60.0).to_dict()
+    assert plan["status"] == "optimal", plan["reason"]
+    (trees,) = plan["obstacles"]
+    assert trees["name"] == "trees" and trees["least_clearance_m"] >= MARGIN - 0.05
+    assert plan["verification"]["miss_distance_m"] < 0.3
