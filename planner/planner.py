@@ -41,7 +41,7 @@ from planner.model.environment import unit_vector
 from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
 from planner.model.scenario import Nodes, ReplanInputs, Scenario, validated
-from planner.ocp.layout import ProblemShape, SolverKey
+from planner.ocp.layout import ProblemShape, RawSolution, SolverKey
 from planner.ocp.values import fixed_durations, scenario_values
 from planner.outcome import plan_result, plan_risk
 from planner.replan.closed_loop import assess_replanning
@@ -195,28 +195,36 @@ class Planner:
             budget = Budget.starting(started, max_wall_s)
             skipped = conventional_skip_reason(budget)
             if skipped is None:
-                result.conventional = self._conventional(scenario, budget)
+                result.conventional = self._conventional(scenario, budget, result)
             else:
                 result.omitted.append({"part": "conventional", "reason": skipped})
         return result
 
-    def _conventional(self, scenario: Scenario, budget: Budget) -> PlanResult:
-        """The conventional drop of the scenario (:mod:`planner.safety.conventional`) in what
-        is left of the plan's wall time (a service kills a plan past its deadline); the
-        plan's own solver figures stay those of its own solves."""
+    def _conventional(self, scenario: Scenario, budget: Budget, plan: PlanResult) -> PlanResult:
+        """The conventional drop of the scenario (:mod:`planner.safety.conventional`): one
+        solve from ``plan``'s solution, the heading free about its heading (the heading
+        search only when that fails), in what is left of the plan's wall time (a service
+        kills a plan past its deadline); the plan's own solver figures stay its own."""
 
         def plan_once(conventional: Scenario) -> PlanResult:
-            return self._plan(conventional, time.perf_counter(), budget.left_s())
+            return self._plan(conventional, time.perf_counter(), budget.left_s(), plan.raw)
 
         return plan_conventional(scenario, plan_once)
 
-    def _plan(self, scenario: Scenario, started: float, max_wall_s: float) -> PlanResult:
+    def _plan(
+        self,
+        scenario: Scenario,
+        started: float,
+        max_wall_s: float,
+        start: RawSolution | None = None,
+    ) -> PlanResult:
         """One plan of the scenario as asked (the heading search, the outcome, its risk if
-        the budget has room for it)."""
+        the budget has room for it), from ``start`` (another plan's solution) when given
+        (:meth:`HeadingSearch.search`)."""
         check_scenario(scenario)
         figures = SolverFigures()
         built = self.problems.build_s
-        attempts = self._search.search(scenario, figures, started + max_wall_s)
+        attempts = self._search.search(scenario, figures, started + max_wall_s, start)
         result = plan_result(scenario, attempts, figures, started, self._flights)
         # Building a problem of a new shape (seconds, once) is not the plan's time: a
         # fresh CLI process would otherwise spend its deadline there and omit the risk.

@@ -106,6 +106,27 @@ class BasinRefinement:
             return Attempt(raw, None)
         return solve_fixed(self._problems, scenario, heading, figures, start=best)
 
+    def from_solution(
+        self,
+        scenario: Scenario,
+        start: RawSolution,
+        figures: SolverFigures,
+        half_width_deg: float,
+    ) -> Attempt | None:
+        """One solve with the heading free within ``half_width_deg`` of ``start``'s heading,
+        from ``start`` (another problem's solution of the same release model: the plan's,
+        for its conventional drop); None when it is not accepted."""
+        free = self._problems.requested(scenario, True)
+        centre = bearing_deg(*start.parts["heading"]) if "heading" in start.parts else None
+        if centre is None:
+            return None
+        sector = scenario.constraints.heading_sector_deg
+        values = scenario_values(scenario, window_deg=window(centre, sector, half_width_deg))
+        guess = resample(start.parts, start.shape, free, unit_vector(centre))
+        raw = free.solve(values, guess, fixed_tau=fixed_durations(scenario))
+        figures.count(raw)
+        return Attempt(raw, None) if raw.return_status in ACCEPTED else None
+
     def _second_opinions(
         self,
         scenario: Scenario,

@@ -20,7 +20,7 @@ from typing import Protocol
 
 from planner.compiled.budget import OUT_OF_TIME
 from planner.compiled.problems import ProblemCache
-from planner.model.environment import unit_vector
+from planner.model.environment import bearing_deg, unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution, SolverKey
 from planner.report.result import SolverFigures
@@ -31,6 +31,11 @@ from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
 from planner.search.site_heading import refine_on_site
 from planner.search.sweep import HeadingSweep, past_slack
+
+START_HALF_WIDTH_DEG = 90.0
+"""The window about a given start's heading (:meth:`HeadingSearch.search`'s ``start``): the
+conventional drop's best heading lies up to 60 degrees from its plan's
+(tests/planner/safety/test_conventional_start.py)."""
 
 SECOND_BASIN_MARGIN = 0.05
 """A second basin is refined only if its sweep cost is within this share (of |J|, at
@@ -79,8 +84,16 @@ class HeadingSearch:
             self._helper.prepare(list(solvers))
         return self._problems.prepare(solvers)
 
-    def search(self, scenario: Scenario, figures: SolverFigures, deadline: float) -> list[Attempt]:
-        """The refined basins (or the one fixed-heading solve), best sweep cost first."""
+    def search(
+        self,
+        scenario: Scenario,
+        figures: SolverFigures,
+        deadline: float,
+        start: RawSolution | None = None,
+    ) -> list[Attempt]:
+        """The refined basins (or the one fixed-heading solve), best sweep cost first;
+        ``start`` (another plan's solution) starts a fixed heading's solve, or a free
+        heading's one solve about its heading, before any search."""
         c = scenario.constraints
         sector = c.heading_sector_deg
         if sector is not None and (sector[1] - sector[0]) % 360.0 == 0.0:
@@ -88,9 +101,17 @@ class HeadingSearch:
             scenario = replace(scenario, constraints=c)
         if c.heading_deg is not None:
             figures.headings_tried_deg.append(c.heading_deg)
-            return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
+            heading = unit_vector(c.heading_deg)
+            return [solve_fixed(self._problems, scenario, heading, figures, start)]
 
         circular = sector is None
+        if start is not None and scenario.site is None:
+            # From another plan's solution (the conventional drop's, from its plan's): one
+            # solve in a wide window about its heading; the search when it fails.
+            warm = self._basins.from_solution(scenario, start, figures, START_HALF_WIDTH_DEG)
+            if warm is not None:
+                figures.headings_tried_deg.append(bearing_deg(*warm.raw.parts["heading"]))
+                return [warm]
         if circular and self.start is not None and scenario.site is None:
             deadline += self._prepare(self.start.solvers(scenario))
             found = self.start.search(scenario, figures, deadline)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from planner.compiled.solvers import CompiledProblem
@@ -20,6 +22,10 @@ def resample(
     are taken from the source interval that covers each target interval's start.
     """
     shape = target.shape
+    if source.failsafe and not shape.failsafe:
+        # A plan with the stuck-payload branch starts one without it (the conventional
+        # drop from its plan): the branch's blocks are left behind.
+        source = replace(source, failsafe=False)
     if [n for n, _ in source.stages] != [n for n, _ in shape.stages]:
         raise ValueError("resample needs the same stages (same release model)")
     if source.failsafe != shape.failsafe:
