@@ -31,8 +31,9 @@ from planner.risk.figures import (
     landing_figures,
     probability,
 )
-from planner.risk.montecarlo import MonteCarlo, Outcomes, monte_carlo
+from planner.risk.montecarlo import MonteCarlo, Outcomes, monte_carlo, nominal_tracking
 from planner.risk.sampled import sampled_flights
+from planner.risk.simulate import Tracking
 from planner.risk.uncertainty import Uncertainty
 from planner.sim.tracker import TrackerWeights
 
@@ -64,12 +65,15 @@ def assess(
     if samples < 2:
         raise ValueError(f"samples must be at least 2 for a dispersion, not {samples}")
     u = uncertainty or Uncertainty()
-    result = monte_carlo(manoeuvre, u, samples, seed, weights)
+    # The tracker about the plan, built once for the three flights below (a nominal flight
+    # and the LQR's Riccati sweep: a third of a default Monte Carlo's fixed cost).
+    tracking = nominal_tracking(manoeuvre, weights or TrackerWeights())
+    result = monte_carlo(manoeuvre, u, samples, seed, weights, tracking=tracking)
     out = risk_dict(result)
-    out["model_form"] = model_form(manoeuvre, weights)
+    out["model_form"] = model_form(manoeuvre, weights, tracking)
     if sample_flights > 0:
         out["sample_flights"] = sampled_flights(
-            manoeuvre, u, samples, seed, sample_flights, weights
+            manoeuvre, u, samples, seed, sample_flights, weights, tracking
         )
     return out
 
@@ -97,10 +101,13 @@ def assess_scenario(plan: Any) -> dict[str, Any] | None:
     return out
 
 
-def model_form(plan: Manoeuvre, weights: TrackerWeights | None = None) -> dict[str, Any]:
+def model_form(
+    plan: Manoeuvre, weights: TrackerWeights | None = None, tracking: Tracking | None = None
+) -> dict[str, Any]:
     """The model-form gap of ``plan``: its nominal controls flown without uncertainty in the
     truth model (the scenario's ``truth_model``), open loop on the clock and closed loop
-    (the tracker, predicted-impact trigger), the pull-out's tail included::
+    (the tracker, predicted-impact trigger; ``tracking``: :func:`nominal_tracking` of
+    ``plan`` and ``weights`` when the caller has it), the pull-out's tail included::
 
         {"truth_model": {...its settings...},
          "open_loop": {"release_trigger", "miss_m", "min_clearance_m"},
@@ -109,7 +116,7 @@ def model_form(plan: Manoeuvre, weights: TrackerWeights | None = None) -> dict[s
     ``miss_m`` is the aimed parcel's landing along the heading from the target (positive
     long), ``min_clearance_m`` the least height above the terrain (eq. 18).
     """
-    nominal = monte_carlo(plan, Uncertainty.none(), 1, 0, weights)
+    nominal = monte_carlo(plan, Uncertainty.none(), 1, 0, weights, tracking=tracking)
 
     def gap(outcomes: Outcomes) -> dict[str, Any]:
         return {

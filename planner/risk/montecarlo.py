@@ -77,15 +77,18 @@ def monte_carlo(
     seed: int = 1,
     weights: TrackerWeights | None = None,
     closed_loop: bool = True,
+    tracking: Tracking | None = None,
 ) -> MonteCarlo:
     """Fly ``samples`` draws of ``uncertainty`` about ``plan`` (numpy Generator ``seed``);
-    ``closed_loop`` False flies the open loop only (and reports it for all three)."""
+    ``closed_loop`` False flies the open loop only (and reports it for all three).
+    ``tracking``: :func:`nominal_tracking` of ``plan`` and ``weights``, when the caller has
+    it already (it depends on neither the uncertainty nor the samples)."""
     rng = np.random.default_rng(seed)
     draws = draw_samples(plan, uncertainty, samples, rng, navigation=closed_loop)
     open_loop = open_loop_outcomes(plan, draws, uncertainty)
     time_trigger = impact = open_loop
     if closed_loop:
-        tracking = nominal_tracking(plan, weights or TrackerWeights())
+        tracking = tracking or nominal_tracking(plan, weights or TrackerWeights())
         impact, time_trigger = closed_loop_outcomes(plan, draws, uncertainty, tracking, weights)
     return MonteCarlo(
         uncertainty=uncertainty,

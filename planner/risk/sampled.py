@@ -22,7 +22,7 @@ from planner.risk.montecarlo import (
     landing_of,
     nominal_tracking,
 )
-from planner.risk.simulate import fly
+from planner.risk.simulate import Tracking, fly
 from planner.risk.uncertainty import Uncertainty
 from planner.sim.grid import step_grid
 from planner.sim.mass import release_law
@@ -39,15 +39,17 @@ def sampled_flights(
     seed: int,
     count: int,
     weights: TrackerWeights | None = None,
+    tracking: Tracking | None = None,
 ) -> list[dict[str, Any]]:
     """The first ``count`` closed-loop flights of the Monte Carlo (``samples``, ``seed``):
-    each ``{"path_m", "release_m", "landing_m", "min_clearance_m"}``, ENU about the target."""
+    each ``{"path_m", "release_m", "landing_m", "min_clearance_m"}``, ENU about the target
+    (``tracking``: the Monte Carlo's own tracker, when the caller has it)."""
     count = min(count, samples)
     if count <= 0:
         return []
     rng = np.random.default_rng(seed)
     draws = draw_samples(plan, uncertainty, samples, rng).take(slice(0, count))
-    tracking = nominal_tracking(plan, weights or TrackerWeights())
+    tracking = tracking or nominal_tracking(plan, weights or TrackerWeights())
     grid = step_grid(plan, CLOSED_LOOP_STEPS)
     flights = fly(
         grid,

@@ -7,8 +7,10 @@ from planning_model import in_planning_model
 from planner.compiled.flights import Flights
 from planner.report.verify import verify
 from planner.risk import Uncertainty, assess, monte_carlo
+from planner.risk.assess import model_form, risk_dict
 from planner.risk.columns import STUCK, TIME
 from planner.risk.draws import draw
+from planner.risk.sampled import sampled_flights
 from planner.risk.simulate import fly
 from planner.sim.grid import step_grid
 from planner.sim.mass import release_law
@@ -197,3 +199,14 @@ def assess_band(outcomes):
     from planner.risk.figures import clearance_band
 
     return clearance_band(outcomes.clearance_times, outcomes.clearance)
+
+
+def test_one_tracker_for_the_three_flights_changes_no_figure(paper_plan):
+    # assess builds the tracker once for the Monte Carlo, the model-form gap and the
+    # sampled flights; each building its own gives the very same figures.
+    u = Uncertainty()
+    shared = assess(paper_plan, u, samples=30, seed=4, sample_flights=2)
+    alone = risk_dict(monte_carlo(paper_plan, u, 30, 4))
+    alone["model_form"] = model_form(paper_plan)
+    alone["sample_flights"] = sampled_flights(paper_plan, u, 30, 4, 2)
+    assert shared == alone
