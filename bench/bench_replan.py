@@ -11,13 +11,13 @@ per release model (:mod:`bench.scenarios`). The arms take turns on every re-plan
 - ``newton``: the same, with the active-set Newton steps of
   :mod:`planner.compiled.newton` first and IPOPT where they do not converge.
 
-Printed per scenario class and arm: p50 / p95 ms (the median over ``--repeats`` of
+Printed per scenario class and arm: p50 / p95 / p99 ms (the median over ``--repeats`` of
 each re-plan, then the percentiles over re-plans), the median ratio to the baseline
 re-plan by re-plan, and the largest deviation of the answer from the baseline's
 (cost, release position, release time).
 
     .venv/bin/python -m bench.bench_replan [--per-model 10] [--seed 1] [--repeats 3]
-        [--arms ipopt newton]
+        [--arms ipopt newton] [--from-result]
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,7 @@ class Case:
     plan: dict
     state: dict
     wind: dict | None
+    result: Any = None  # the plan as the planner made it (the executor's previous plan)
 
 
 @dataclass
@@ -79,7 +81,10 @@ def cases(
             state = _state_after(plan, shift)
             wind = request["environment"]["wind"]
             stronger = {**wind, "speed_mps": wind["speed_mps"] + 0.5}
-            out += [Case(name, plan, state, None), Case(name, plan, state, stronger)]
+            out += [
+                Case(name, plan, state, None, result),
+                Case(name, plan, state, stronger, result),
+            ]
     return out
 
 
@@ -94,15 +99,27 @@ def use_arm(planner: Planner, arm: str) -> None:
         problem.replan_solver = "newton" if arm == "newton" else "ipopt"
 
 
-def run(planner: Planner, all_cases: list[Case], arms: list[str], repeats: int):
+def run(
+    planner: Planner,
+    all_cases: list[Case],
+    arms: list[str],
+    repeats: int,
+    from_result: bool = False,
+):
+    """Each arm's re-plans of every case, in turns; ``from_result``: from the plan as the
+    planner made it (the executor's in-process path) instead of its stored dict, and the
+    new plan's dict (what the executor hands its flight loop) timed too."""
     figures = {arm: ArmFigures() for arm in arms}
     for i, case in enumerate(all_cases):
+        previous = case.result if from_result else case.plan
         for r in range(repeats):
             k = (i + r) % len(arms)
             for arm in arms[k:] + arms[:k]:
                 use_arm(planner, arm)
                 started = time.perf_counter()
-                result = planner.replan(case.plan, replan_request(case))
+                result = planner.replan(previous, replan_request(case))
+                if from_result and result.status == "optimal":
+                    result.to_dict()
                 elapsed = (time.perf_counter() - started) * 1e3
                 if result.status != "optimal":
                     figures[arm].failed += 1
@@ -121,7 +138,7 @@ def run(planner: Planner, all_cases: list[Case], arms: list[str], repeats: int):
 def report(all_cases: list[Case], figures: dict[str, ArmFigures], planner: Planner) -> None:
     base = figures.get("ipopt") or next(iter(figures.values()))
     print(
-        "| scenario class | arm | n | p50 / p95 ms | ratio to baseline (median) "
+        "| scenario class | arm | n | p50 / p95 / p99 ms | ratio to baseline (median) "
         "| max |dJ| | max release dx m | max release dt s | failed |"
     )
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
@@ -139,7 +156,8 @@ def report(all_cases: list[Case], figures: dict[str, ArmFigures], planner: Plann
             dt = max(abs(fig.answers[i][2] - base.answers[i][2]) for i in both)
             print(
                 f"| {name} | {arm} | {len(done)} | {np.percentile(ms, 50):.2f} / "
-                f"{np.percentile(ms, 95):.2f} | {ratio:.3f} | {dj:.1e} | {dx:.1e} | {dt:.1e} "
+                f"{np.percentile(ms, 95):.2f} / {np.percentile(ms, 99):.2f} | {ratio:.3f} "
+                f"| {dj:.1e} | {dx:.1e} | {dt:.1e} "
                 f"| {fig.failed} |"
             )
     tries = sum(p.newton_tries for _, p in planner.problems.items())
@@ -156,6 +174,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--arms", nargs="+", default=["ipopt", "newton"])
+    parser.add_argument(
+        "--from-result",
+        action="store_true",
+        help="re-plan from the planner's own plan as the executor does, its dict included",
+    )
     args = parser.parse_args(argv)
     unknown = set(args.arms) - {"ipopt", "newton"}
     if unknown:
@@ -172,7 +195,9 @@ def main(argv: list[str] | None = None) -> int:
                 planner.replan(case.plan, replan_request(case))
         for _, problem in planner.problems.items():
             problem.newton_tries = problem.newton_converged = 0
-        figures = run(planner, all_cases, args.arms, args.repeats)
+        figures = run(planner, all_cases, args.arms, args.repeats, args.from_result)
+        if args.from_result:
+            print("re-plans from the planner's own plans, each new plan's dict included")
         report(all_cases, figures, planner)
     finally:
         use_arm(planner, "ipopt")

@@ -40,8 +40,8 @@ from planner.ocp.values import scenario_values, shape_for
 LIBRARY_VERSION = 1
 LIBRARY_FILE = f"dive_library_v{LIBRARY_VERSION}.npz"
 LIBRARY_VARIABLE = "FIREDROP_LIBRARY"
-"""``on`` (or ``1``, ``true``, ``yes``) turns the library on, a path loads that file;
-unset or ``off`` leaves it off."""
+"""Unset, ``on`` (or ``1``, ``true``, ``yes``) turns the library on (the default), a path
+loads that file; ``off`` (or ``0``, ``false``, ``no``) leaves it off."""
 
 FEATURE_NAMES = (
     "wind",
