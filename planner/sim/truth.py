@@ -32,7 +32,7 @@ import numpy as np
 
 from planner.model.airframe import FlownVehicle, authority, pitch_rate, thrust_response
 from planner.model.constants import GRAVITY_MPS2
-from planner.model.dynamics import drag_forces
+from planner.model.dynamics import AIRSPEED_FLOOR_M2_S2, drag_forces
 from planner.sim.plane import Air, Airframe, Command
 
 STATE_ROWS = 9
@@ -67,9 +67,9 @@ def derivative(
     _, vx, _, vz, theta, _, vy, f_y = z[:8]
     k = airframe.drag_k
     airspeed = [vx - air.along, vy - air.across, vz - air.vertical]
-    drag_x, drag_y, drag_z = drag_forces(k, airspeed, flown.drag_vector, ops=np)
+    drag_x, drag_y, drag_z = _drag(k, airspeed, flown.drag_vector)
     in_plane = np.sqrt(np.maximum(thrust * thrust - f_y * f_y, 0.0))
-    share = authority(thrust, flown.authority_thrust_n, ops=np)
+    share = _authority(thrust, flown.authority_thrust_n)
     gain = airframe.pitch_gain
     lateral_target = airframe.thrust_scale * command.lateral_force
     return np.array(
@@ -84,6 +84,27 @@ def derivative(
             share * gain * (lateral_target - f_y),
         ]
     )
+
+
+def _drag(k: np.ndarray, air: list, vector) -> list:
+    """:func:`planner.model.dynamics.drag_forces` on arrays, the same numbers in fewer
+    operations for eq. 2 (``vector`` 1: k a_i |v - w|, the per-axis term's factor 0
+    dropped) and eq. 13 (0); the Monte Carlo spends most of its time here."""
+    if isinstance(vector, float | int) and vector == 1:
+        a0, a1, a2 = air
+        speed = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2 + AIRSPEED_FLOOR_M2_S2)
+        return [k * a * speed for a in air]
+    return drag_forces(k, air, vector, ops=np)
+
+
+def _authority(thrust: np.ndarray, authority_thrust) -> np.ndarray:
+    """:func:`planner.model.airframe.authority` on arrays, without its select for a plain
+    ``authority_thrust`` (the same numbers)."""
+    if not isinstance(authority_thrust, float | int):
+        return authority(thrust, authority_thrust, ops=np)
+    if authority_thrust > 0.0:
+        return np.fmin(np.fmax(thrust / max(authority_thrust, 1e-12), 0.0), 1.0)
+    return 1.0 + 0.0 * thrust
 
 
 def step(
@@ -106,9 +127,11 @@ def step(
     tau = flown.motor_time_constant_s
     start = z[THRUST_ROW] if tau > 0.0 else target
 
+    # The lag's thrust at the RK4 stages' three times (the middle one serves two stages).
+    thrust = {t: thrust_response(start, target, t, tau, ops=np) for t in (0.0, 0.5 * dt, dt)}
+
     def rhs(state: np.ndarray, elapsed: float) -> np.ndarray:
-        thrust = thrust_response(start, target, elapsed, tau, ops=np)
-        return derivative(state, thrust, command, airframe, inverse_mass, air, flown)
+        return derivative(state, thrust[elapsed], command, airframe, inverse_mass, air, flown)
 
     x = z[:8]
     k1 = rhs(x, 0.0)
@@ -117,5 +140,5 @@ def step(
     k4 = rhs(x + dt * k3, dt)
     out = np.empty_like(z)
     out[:8] = x + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-    out[THRUST_ROW] = thrust_response(start, target, dt, tau, ops=np)
+    out[THRUST_ROW] = thrust[dt]
     return out

@@ -20,7 +20,7 @@ from planner.model.constants import GRAVITY_MPS2
 from planner.model.dynamics import drag_forces, state_derivative
 from planner.model.vehicle import Vehicle
 from planner.sim.plane import Air, Airframe, Command
-from planner.sim.truth import initial_state, step
+from planner.sim.truth import derivative, initial_state, step
 
 OFF = FlownVehicle(0.0, 0.0, 0.0, NO_RATE_LIMIT)
 """Every part off, eq. 13's per-axis drag: the planning model."""
@@ -149,3 +149,48 @@ def test_the_planning_model_is_the_truth_model_with_every_part_off():
     assert default.motor_time_constant_s == 0.025
     assert default.authority_thrust_n == pytest.approx(0.12 * 51.0)
     assert default.pitch_rate_max == pytest.approx(math.radians(220.0))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    vector=st.sampled_from([0.0, 1.0, 0.5]),
+    authority_thrust=st.sampled_from([0.0, 9.0]),
+)
+def test_the_monte_carlos_derivative_is_the_airframes_equations_to_the_bit(
+    seed, vector, authority_thrust
+):
+    # truth.derivative takes shortcuts for eq. 2 and eq. 13 and a plain F_a: the very
+    # numbers of the general drag_forces and authority (the Monte Carlo's figures and
+    # their seeds stay as they were).
+    rng = np.random.default_rng(seed)
+    n = 7
+    z = rng.normal(0.0, 5.0, (9, n))
+    thrust = rng.uniform(0.0, 60.0, n)
+    command = Command(rng.normal(0.0, 0.5, n), rng.uniform(0.0, 60.0, n), rng.normal(0.0, 3.0, n))
+    airframe = Airframe(
+        rng.uniform(0.1, 0.3, n), rng.uniform(3.0, 5.0, n), rng.uniform(0.9, 1.1, n)
+    )
+    air = Air(*rng.normal(0.0, 4.0, (3, n)))
+    inverse_mass = rng.uniform(0.2, 0.3, n)
+    flown = FlownVehicle(vector, 0.05, authority_thrust, 2.0)
+    got = derivative(z, thrust, command, airframe, inverse_mass, air, flown)
+    _, vx, _, vz, theta, _, vy, f_y = z[:8]
+    airspeed = [vx - air.along, vy - air.across, vz - air.vertical]
+    drag_x, drag_y, drag_z = drag_forces(airframe.drag_k, airspeed, vector, ops=np)
+    in_plane = np.sqrt(np.maximum(thrust * thrust - f_y * f_y, 0.0))
+    share = authority(thrust, authority_thrust, ops=np)
+    gain = airframe.pitch_gain
+    expected = np.array(
+        [
+            vx,
+            (in_plane * np.sin(theta) - drag_x) * inverse_mass,
+            vz,
+            (in_plane * np.cos(theta) - drag_z) * inverse_mass - GRAVITY_MPS2,
+            pitch_rate(command.theta_ref, theta, gain, 2.0, share, ops=np),
+            vy,
+            (f_y - drag_y) * inverse_mass,
+            share * gain * (airframe.thrust_scale * command.lateral_force - f_y),
+        ]
+    )
+    assert np.array_equal(got, expected)
