@@ -18,12 +18,14 @@ above h_min, counts as kept (as the stuck-payload recovery counts it).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from planner.model.dynamics import rk4_step, state_derivative
+from planner.model.constants import GRAVITY_MPS2
+from planner.model.dynamics import drag, drag_forces, plane_air, rk4_step
 from planner.report.manoeuvre import Manoeuvre
 
 STEP_S = 0.05
@@ -60,27 +62,8 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
     """(len(nodes),) the least height above the terrain of the loaded pull-out begun at
     each of ``nodes``: level, at the usable in-plane thrust, payload aboard (the plan's
     drag law)."""
-    v = plan.scenario.vehicle
     ground = plan.ground
-    mass = v.mass_kg + plan.scenario.payload.mass_kg
-    zero = np.zeros(len(nodes))
-
-    def derivative(x: list) -> list:
-        # The plan's own drag law (eq. 2 or eq. 13), and with eq. 2 the airspeed's limit.
-        return state_derivative(
-            x,
-            zero,
-            plan.in_plane_limit(np.column_stack(x)),
-            mass,
-            v.drag_k_kg_per_m,
-            v.pitch_gain_per_s,
-            plan.plane.wind_along,
-            plan.plane.wind_vertical,
-            ops=np,
-            wind_across=plan.plane.wind_across,
-            vector=plan.drag_vector,
-        )
-
+    derivative = _pull_out_derivative(plan, len(nodes))
     x = list(plan.states[nodes].T.copy())
     lowest = x[2] - ground.height_m(x[0])
     flying = np.ones(len(nodes), dtype=bool)
@@ -93,6 +76,35 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
         if not flying.any():
             break
     return lowest
+
+
+def _pull_out_derivative(plan: Manoeuvre, count: int) -> Callable[[list], list]:
+    """dX/dt of ``count`` loaded pull-outs: eq. 2 or eq. 13 (the plan's drag law) with
+    eq. 6 at theta_ref = 0 and the in-plane thrust at eq. 7's limit, the
+    numbers of :func:`planner.model.dynamics.state_derivative` with
+    :meth:`Manoeuvre.in_plane_limit`, eq. 2's drag computed once for both."""
+    v, p = plan.scenario.vehicle, plan.plane
+    mass = v.mass_kg + plan.scenario.payload.mass_kg
+    k, k_theta, vector = v.drag_k_kg_per_m, v.pitch_gain_per_s, plan.drag_vector
+    usable = plan.usable_thrust
+    limit = np.full(count, plan.thrust_limit)
+    zero = np.zeros(count)
+
+    def derivative(x: list) -> list:
+        _, vx, _, vz, theta = x
+        if vector:
+            air = plane_air(vx, vz, p.wind_along, p.wind_across, p.wind_vertical)
+            drag_x, drag_y, drag_z = drag_forces(k, air, vector, ops=np)
+            across = np.fabs(drag_y)
+            thrust = np.sqrt(np.maximum(usable * usable - across * across, 1e-9))
+        else:
+            drag_x, drag_z = drag(k, vx, p.wind_along, np), drag(k, vz, p.wind_vertical, np)
+            thrust = limit
+        ax = (thrust * np.sin(theta) - drag_x) / mass
+        az = (thrust * np.cos(theta) - drag_z) / mass - GRAVITY_MPS2
+        return [vx, ax, vz, az, k_theta * (zero - theta)]
+
+    return derivative
 
 
 def abort_gate(plan: Manoeuvre) -> AbortGate | None:

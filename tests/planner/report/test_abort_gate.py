@@ -103,3 +103,45 @@ def test_a_vehicle_too_low_to_pull_out_anywhere_has_no_gate(paper_plan):
     constraints = replace(paper_plan.scenario.constraints, min_clearance_m=40.0)
     low = replace(paper_plan, scenario=replace(paper_plan.scenario, constraints=constraints))
     assert abort_gate(low) is None
+
+
+def _pull_outs_by_the_general_model(plan, nodes: np.ndarray) -> np.ndarray:
+    """pull_out_clearances flown with state_derivative and Manoeuvre.in_plane_limit."""
+    from planner.model.dynamics import rk4_step, state_derivative
+
+    v, ground = plan.scenario.vehicle, plan.ground
+    mass, zero = v.mass_kg + plan.scenario.payload.mass_kg, np.zeros(len(nodes))
+
+    def derivative(x):
+        limit = plan.in_plane_limit(np.column_stack(x))
+        p = plan.plane
+        return state_derivative(
+            x, zero, limit, mass, v.drag_k_kg_per_m, v.pitch_gain_per_s, p.wind_along,
+            p.wind_vertical, ops=np, wind_across=p.wind_across, vector=plan.drag_vector,
+        )  # fmt: skip
+
+    x = list(plan.states[nodes].T.copy())
+    lowest = x[2] - ground.height_m(x[0])
+    flying = np.ones(len(nodes), dtype=bool)
+    for _ in range(int(round(gate_module.LIMIT_S / gate_module.STEP_S))):
+        x = rk4_step(derivative, x, gate_module.STEP_S)
+        height = x[2] - ground.height_m(x[0])
+        lowest = np.where(flying, np.minimum(lowest, height), lowest)
+        flying &= ~((x[3] >= 0.0) & (x[3] - x[1] * ground.slope(x[0]) >= 0.0))
+        if not flying.any():
+            break
+    return lowest
+
+
+@pytest.mark.parametrize("drag", ["vector", "per_axis"])
+def test_the_pull_outs_are_the_general_models_to_the_bit(paper_plan, drag):
+    # The gate's own derivative computes eq. 2's drag once: the same numbers as the
+    # general state_derivative with the in-plane limit, with eq. 2 and with eq. 13.
+    from dataclasses import replace
+
+    vehicle = replace(paper_plan.scenario.vehicle, drag_model=drag)
+    plan = replace(paper_plan, scenario=replace(paper_plan.scenario, vehicle=vehicle))
+    nodes = np.arange(plan.release_node + 1)
+    assert plan.drag_vector == (1.0 if drag == "vector" else 0.0)
+    ours = gate_module.pull_out_clearances(plan, nodes)
+    assert np.array_equal(ours, _pull_outs_by_the_general_model(plan, nodes))
