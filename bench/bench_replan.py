@@ -80,7 +80,11 @@ def cases(
                 continue
             state = _state_after(plan, shift)
             wind = request["environment"]["wind"]
-            stronger = {**wind, "speed_mps": wind["speed_mps"] + 0.5}
+            # A re-plan's wind is the mean wind alone (no profile: schemas.ReplanRequest).
+            stronger = {
+                "speed_mps": wind["speed_mps"] + 0.5,
+                "from_bearing_deg": wind["from_bearing_deg"],
+            }
             out += [
                 Case(name, plan, state, None, result),
                 Case(name, plan, state, stronger, result),
