@@ -92,8 +92,8 @@ class HeadingSearch:
         start: RawSolution | None = None,
     ) -> list[Attempt]:
         """The refined basins (or the one fixed-heading solve), best sweep cost first;
-        ``start`` (another plan's solution) starts a fixed heading's solve, or a free
-        heading's one solve about its heading, before any search."""
+        with ``start`` (another plan's solution) a free heading is first solved once about
+        its heading, before any search."""
         c = scenario.constraints
         sector = c.heading_sector_deg
         if sector is not None and (sector[1] - sector[0]) % 360.0 == 0.0:
@@ -101,8 +101,9 @@ class HeadingSearch:
             scenario = replace(scenario, constraints=c)
         if c.heading_deg is not None:
             figures.headings_tried_deg.append(c.heading_deg)
-            heading = unit_vector(c.heading_deg)
-            return [solve_fixed(self._problems, scenario, heading, figures, start)]
+            # No ``start`` here: at a fixed heading the envelope guess costs as many
+            # iterations as another plan's solution does, and keeps the answer as it was.
+            return [solve_fixed(self._problems, scenario, unit_vector(c.heading_deg), figures)]
 
         circular = sector is None
         if start is not None and scenario.site is None:

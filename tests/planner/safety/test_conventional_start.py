@@ -64,3 +64,16 @@ def test_a_stuck_payload_plans_branch_is_left_out_of_its_conventional_start(plan
     assert plan.conventional.solver.solves == 1
     j = searched.raw.cost
     assert abs(plan.conventional.raw.cost - j) <= COST_TOLERANCE * max(1.0, abs(j))
+
+
+def test_a_fixed_headings_conventional_drop_is_solved_as_before(planner: Planner):
+    # At a fixed heading no start is handed on: the conventional drop is the very solve
+    # of the scenario planned alone (the envelope guess), to the bit.
+    asked = random_scenarios(1, "bucket", 5)[0]
+    request = {**asked, "risk": {"samples": 0}}
+    request["constraints"] = {**request["constraints"], "heading_deg": 30.0}
+    plan = planner.plan(request, max_wall_s=30.0)
+    assert plan.status == "optimal", plan.reason
+    alone = planner.plan(conventional_scenario(Scenario.from_dict(request)), max_wall_s=30.0)
+    assert plan.conventional.raw.cost == alone.raw.cost
+    assert plan.conventional.solver.iterations == alone.solver.iterations
