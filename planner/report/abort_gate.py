@@ -18,12 +18,14 @@ above h_min, counts as kept (as the stuck-payload recovery counts it).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from planner.model.dynamics import rk4_step, state_derivative
+from planner.model.constants import GRAVITY_MPS2
+from planner.model.dynamics import drag, drag_forces, plane_air, rk4_step, state_derivative
 from planner.report.manoeuvre import Manoeuvre
 
 STEP_S = 0.05
@@ -60,14 +62,61 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
     """(len(nodes),) the least height above the terrain of the loaded pull-out begun at
     each of ``nodes``: level, at the usable in-plane thrust, payload aboard (the plan's
     drag law)."""
-    v = plan.scenario.vehicle
     ground = plan.ground
+    derivative = _pull_out_derivative(plan, len(nodes))
+    x = list(plan.states[nodes].T.copy())
+    lowest = x[2] - ground.height_m(x[0])
+    flying = np.ones(len(nodes), dtype=bool)
+    for _ in range(int(round(LIMIT_S / STEP_S))):
+        x = rk4_step(derivative, x, STEP_S)
+        height = x[2] - ground.height_m(x[0])
+        lowest = np.where(flying, np.minimum(lowest, height), lowest)
+        # Recovered: no longer sinking, and the clearance no longer shrinking (a slope).
+        flying &= ~((x[3] >= 0.0) & (x[3] - x[1] * ground.slope(x[0]) >= 0.0))
+        if not flying.any():
+            break
+    return lowest
+
+
+def _pull_out_derivative(plan: Manoeuvre, count: int) -> Callable[[list], list]:
+    """dX/dt of ``count`` loaded pull-outs: eq. 2 or eq. 13 (the plan's drag law) with
+    eq. 6 at theta_ref = 0 and the in-plane thrust at eq. 7's limit, the
+    numbers of :func:`planner.model.dynamics.state_derivative` with
+    :meth:`Manoeuvre.in_plane_limit`, eq. 2's drag computed once for both."""
+    if plan.profiled:
+        return _profiled_derivative(plan, count)
+    v, p = plan.scenario.vehicle, plan.plane
     mass = v.mass_kg + plan.scenario.payload.mass_kg
-    zero = np.zeros(len(nodes))
+    k, k_theta, vector = v.drag_k_kg_per_m, v.pitch_gain_per_s, plan.drag_vector
+    usable = plan.usable_thrust
+    limit = np.full(count, plan.thrust_limit)
+    zero = np.zeros(count)
 
     def derivative(x: list) -> list:
-        # The plan's own drag law (eq. 2 or eq. 13), and with eq. 2 the airspeed's limit;
-        # the wind at each state's height with a profile.
+        _, vx, _, vz, theta = x
+        if vector:
+            air = plane_air(vx, vz, p.wind_along, p.wind_across, p.wind_vertical)
+            drag_x, drag_y, drag_z = drag_forces(k, air, vector, ops=np)
+            across = np.fabs(drag_y)
+            thrust = np.sqrt(np.maximum(usable * usable - across * across, 1e-9))
+        else:
+            drag_x, drag_z = drag(k, vx, p.wind_along, np), drag(k, vz, p.wind_vertical, np)
+            thrust = limit
+        ax = (thrust * np.sin(theta) - drag_x) / mass
+        az = (thrust * np.cos(theta) - drag_z) / mass - GRAVITY_MPS2
+        return [vx, ax, vz, az, k_theta * (zero - theta)]
+
+    return derivative
+
+
+def _profiled_derivative(plan: Manoeuvre, count: int) -> Callable[[list], list]:
+    """dX/dt of the pull-outs in a wind profile: the wind at each state's height, and eq. 7's
+    limit from that height's crosswind (:func:`state_derivative` as it is)."""
+    v = plan.scenario.vehicle
+    mass = v.mass_kg + plan.scenario.payload.mass_kg
+    zero = np.zeros(count)
+
+    def derivative(x: list) -> list:
         air = plan.air_at(x[0], x[2])
         return state_derivative(
             x,
@@ -83,18 +132,7 @@ def pull_out_clearances(plan: Manoeuvre, nodes: np.ndarray) -> np.ndarray:
             vector=plan.drag_vector,
         )
 
-    x = list(plan.states[nodes].T.copy())
-    lowest = x[2] - ground.height_m(x[0])
-    flying = np.ones(len(nodes), dtype=bool)
-    for _ in range(int(round(LIMIT_S / STEP_S))):
-        x = rk4_step(derivative, x, STEP_S)
-        height = x[2] - ground.height_m(x[0])
-        lowest = np.where(flying, np.minimum(lowest, height), lowest)
-        # Recovered: no longer sinking, and the clearance no longer shrinking (a slope).
-        flying &= ~((x[3] >= 0.0) & (x[3] - x[1] * ground.slope(x[0]) >= 0.0))
-        if not flying.any():
-            break
-    return lowest
+    return derivative
 
 
 def abort_gate(plan: Manoeuvre) -> AbortGate | None:
