@@ -264,7 +264,9 @@ class LoopFigures(LandingFigures):
     min_clearance_m: ClearanceQuantiles = Field(
         description="Quantiles of the flights' least clearance above the terrain, m"
     )
-    ground_contact_probability: Probability = Field(description="Least clearance below 0")
+    ground_contact_probability: Probability = Field(
+        description="Least clearance below 0: to the terrain, and to any obstacle"
+    )
     below_min_clearance_probability: Probability = Field(
         description="Least clearance more than 1 mm below constraints.min_clearance_m"
     )

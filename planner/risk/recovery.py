@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.airspace.clearance import exact_clearance_m
 from planner.model.constants import GRAVITY_MPS2
 from planner.risk.columns import Columns
 from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
@@ -94,7 +95,17 @@ def level_off(
 
 def grid_clearance(grid: StepGrid, z: np.ndarray) -> np.ndarray:
     """Eq. 18 with the terrain extended across the track: h = p_z - rise p_x - side p_y;
-    over a DEM h = p_z - h(p_x), its raster along the heading."""
+    over a DEM h = p_z - h(p_x), its raster along the heading; with obstacles the least
+    of that and the exact distance to each (a flight in a tree line touches it)."""
     if grid.ground is not None:
-        return z[2] - grid.ground.height_m(z[0])
-    return z[2] - grid.plane.rise * z[0] - grid.side_slope * z[5]
+        clearance = z[2] - grid.ground.height_m(z[0])
+    else:
+        clearance = z[2] - grid.plane.rise * z[0] - grid.side_slope * z[5]
+    if not grid.obstacles:
+        return clearance
+    east, north = grid.heading_xy
+    # (p_x, p_y) along x_T and y_T = (-north, east), the left normal (eq. 7's frame).
+    points = np.column_stack((z[0] * east - z[5] * north, z[0] * north + z[5] * east, z[2]))
+    for obstacle in grid.obstacles:
+        clearance = np.minimum(clearance, exact_clearance_m(obstacle, points))
+    return clearance

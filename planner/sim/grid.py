@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.airspace.obstacles import NoFly
 from planner.model.airframe import FlownVehicle, TruthModel
 from planner.model.environment import InPlane, terrain_gradient
 from planner.model.vehicle import Vehicle
@@ -76,6 +77,11 @@ class StepGrid:
     wind: ProfileAir | None = None
     """The plan's wind profile as the flights meet it (:mod:`planner.sim.profile_air`);
     None: the uniform wind of ``plane``."""
+    obstacles: tuple = ()
+    """The request's tree lines, buildings and power lines (``planner.airspace`` prisms
+    and wires, ENU): a flight's clearance is to them too. No-fly zones are not in it."""
+    heading_xy: tuple[float, float] = (0.0, 1.0)
+    """x_T in ENU (east, north): a flight's (p_x, p_y) in ENU, for ``obstacles``."""
 
     @property
     def steps(self) -> int:
@@ -127,7 +133,18 @@ def step_grid(
         flown=FlownVehicle.of(model or plan.scenario.truth_model, vehicle),
         ground=None if plan.scenario.site is None else plan.ground,
         wind=profile_air_of(plan, side_slope),
+        obstacles=_solid_obstacles(plan),
+        heading_xy=(float(east), float(north)),
     )
+
+
+def _solid_obstacles(plan: Manoeuvre) -> tuple:
+    """The prisms and wires a sampled flight can strike (a no-fly zone is a rule, not a
+    thing: the plan keeps out of it, a flight's drift into it is no contact)."""
+    airspace = plan.scenario.airspace
+    if airspace is None:
+        return ()
+    return tuple(o for o in airspace.order if not isinstance(o, NoFly))
 
 
 def _crosswind(plan: Manoeuvre) -> Any:

@@ -309,3 +309,38 @@ def test_a_tree_line_in_a_wind_that_grows_with_height_is_cleared(planner):
     (trees,) = plan["obstacles"]
     assert trees["name"] == "trees" and trees["least_clearance_m"] >= MARGIN - 0.05
     assert plan["verification"]["miss_distance_m"] < 0.3
+
+
+def test_the_monte_carlo_flies_into_obstacles_as_into_the_ground(planner):
+    """The sampled flights' clearance is to the obstacles too: without uncertainty each
+    flight is the plan, whose least clearance is to the tree line (2 m), not the ground."""
+    import dataclasses
+
+    import shapely
+
+    from planner.airspace.obstacles import Prism
+    from planner.risk import Uncertainty, monte_carlo
+    from planner.risk.recovery import grid_clearance
+    from planner.sim.grid import step_grid
+
+    result = planner.plan(_with(_polygon("obstacle", TREES, "trees", height_m=TREES_TOP)))
+    plan = result.to_dict()
+    (trees,) = plan["obstacles"]
+    assert plan["verification"]["min_clearance_m"] > trees["least_clearance_m"] + 0.5
+    flights = monte_carlo(result.manoeuvre, Uncertainty.none(), 2, 1, closed_loop=False)
+    # At the Monte Carlo's steps (one per interval open loop), not the verifier's 1 ms.
+    assert flights.open_loop.min_clearance.min() == pytest.approx(
+        trees["least_clearance_m"], abs=0.2
+    )
+    # The clearance of a state, against the distance worked out by hand: a box 10 m high
+    # from north -24 to -18 under a northbound track; 1.5 m across the track is east -1.5.
+    grid = step_grid(result.manoeuvre, 1)
+    box = Prism("box", shapely.box(-40.0, -24.0, 40.0, -18.0), 10.0)
+    grid = dataclasses.replace(grid, obstacles=(box,), heading_xy=(0.0, 1.0))
+    z = np.zeros((9, 3))
+    z[0], z[5], z[2] = [-21.0, -30.0, -21.0], [1.5, 0.0, 50.0], [13.0, 12.0, 12.0]
+    # Above the box by 3 m; 6 m south of it at 12 m (2 m above its top: hypot(6, 2));
+    # 12 m up at x = -21 but 50 m across (east -50: 10 m off the box's end, 2 m over its
+    # top), nearer the box than the ground.
+    expected = [3.0, math.hypot(6.0, 2.0), math.hypot(10.0, 2.0)]
+    assert grid_clearance(grid, z) == pytest.approx(expected, abs=1e-9)
