@@ -101,11 +101,14 @@ class SitePanel:
 
     def request_fields(self, fields: dict[str, Any]) -> dict[str, Any]:
         """A request's fields with the DEM and obstacles (the controls' hook)."""
+        # The lock guards the panel's state only: no GUI call is made under it (a GUI
+        # callback of another thread may hold the app's lock and wait for this one).
         with self._lock:
-            if not self.active:
-                return session.over_dem(fields, None, None, self.obstacles)
-            assert self.info is not None and self.site is not None
-            return session.over_dem(fields, self.info, self.site.origin, self.obstacles)
+            active, info, site, obstacles = self.active, self.info, self.site, self.obstacles
+        if not active:
+            return session.over_dem(fields, None, None, obstacles)
+        assert info is not None and site is not None
+        return session.over_dem(fields, info, site.origin, obstacles)
 
     def _say(self, text: str, tone: Tone) -> None:
         self.status.content = alert(text, tone)
@@ -134,8 +137,8 @@ class SitePanel:
             return
         with self._lock:
             self.dem, self.info = dem, info
-            self.use_dem.disabled = self.pick_button.disabled = False
-            self._place(site)
+        self.use_dem.disabled = self.pick_button.disabled = False
+        self._place(site)
         self._say(f"DEM {name} stored as {info.id[:8]}: {info.crs.name}.", "info")
         if self.use_dem.value:
             self._toggle()
@@ -148,7 +151,8 @@ class SitePanel:
 
     def _place(self, site: SiteGround) -> None:
         """The target (and the frame) at ``site``'s origin, its ground and obstacles drawn."""
-        self.site = site
+        with self._lock:
+            self.site = site
         o = site.origin
         set_value(self.target_text, f"{o.lat_deg:.6f}, {o.lon_deg:.6f}")
         self._view.show(site)
@@ -158,23 +162,24 @@ class SitePanel:
         """DEM on: the site's origin is the target and the plane level (the schema refuses
         both); off: the plane is back."""
         with self._lock:
-            if self.active:
-                assert self.site is not None
-                o = self.site.origin
-                self._controls.set(
-                    geodetic=True,
-                    site_lat_deg=o.lat_deg,
-                    site_lon_deg=o.lon_deg,
-                    site_alt_m=round(o.h_ellipsoid_m, 1),
-                    target_east_m=0.0,
-                    target_north_m=0.0,
-                    grade_percent=0.0,
-                )
-                self._view.show(self.site)
-                self._place_obstacles()
-            else:
-                self._view.hide()
-                self._show_profile(None, 0.0)
+            active, site = self.active, self.site
+        if active:
+            assert site is not None
+            o = site.origin
+            self._controls.set(
+                geodetic=True,
+                site_lat_deg=o.lat_deg,
+                site_lon_deg=o.lon_deg,
+                site_alt_m=round(o.h_ellipsoid_m, 1),
+                target_east_m=0.0,
+                target_north_m=0.0,
+                grade_percent=0.0,
+            )
+            self._view.show(site)
+            self._place_obstacles()
+        else:
+            self._view.hide()
+            self._show_profile(None, 0.0)
         # The plane's slope went to level (or the plane is back): the site redraws, and a
         # plan on screen is re-planned or marked stale.
         self._on_change("grade_percent")
@@ -197,15 +202,16 @@ class SitePanel:
     def pick_to(self, lat_deg: float, lon_deg: float) -> None:
         """Move the target to WGS84 (lat, lon) on the DEM (a click, or a test)."""
         with self._lock:
-            assert self.dem is not None
-            try:
-                site = session.site_about(self.dem, lat_deg, lon_deg, self._half_m())
-            except SiteInputError as exc:
-                self._say(f"Target not moved: {exc}", "error")
-                return
-            self._server.scene.remove_click_callback(self._pick)
-            self.pick_button.disabled = False
-            self._place(site)
+            dem = self.dem
+        assert dem is not None
+        try:
+            site = session.site_about(dem, lat_deg, lon_deg, self._half_m())
+        except SiteInputError as exc:
+            self._say(f"Target not moved: {exc}", "error")
+            return
+        self._server.scene.remove_click_callback(self._pick)
+        self.pick_button.disabled = False
+        self._place(site)
         self._say(f"Target at {lat_deg:.6f}, {lon_deg:.6f} (WGS84).", "info")
         self._toggle()
 
@@ -244,40 +250,44 @@ class SitePanel:
         """Place ``obstacles`` on the site (None: clear them) and re-plan as an edit."""
         with self._lock:
             self.obstacles, self.clearances = obstacles, None
-            self.clear_button.disabled = obstacles is None
-            if not self._place_obstacles():
+        self.clear_button.disabled = obstacles is None
+        if not self._place_obstacles():
+            with self._lock:
                 self.obstacles = None
-                return
+            return
         if obstacles is not None:
             self._say(f"{len(obstacles.features)} obstacles from {name or 'the file'}.", "info")
         self._on_change("site_lat_deg")
 
     def _place_obstacles(self) -> bool:
         """Draw the obstacles on the ground (the service checks them with each plan)."""
-        if self.obstacles is None or self.site is None:
-            self.placed = None
-            self._view.show_obstacles(None, None)
-            return True
+        with self._lock:
+            obstacles, site, clearances = self.obstacles, self.site, self.clearances
+        placed, placed_ok = None, True
         try:
-            self.placed = session.obstacles_about(self.obstacles, self.site)
+            if obstacles is not None and site is not None:
+                placed = session.obstacles_about(obstacles, site)
         except ValueError as exc:  # a ring shapely cannot make a polygon of
             self._say(f"Obstacles not loaded: {exc}", "error")
-            self.placed = None
-            self._view.show_obstacles(None, None)
-            return False
-        self._view.show_obstacles(self.placed, self.clearances)
-        return True
+            placed_ok = False
+        with self._lock:
+            self.placed = placed
+        self._view.show_obstacles(placed, clearances if placed is not None else None)
+        return placed_ok
 
     def show_plan(self, plan: schemas.Plan | None, path_m, min_clearance_m: float) -> None:
         """The inspected plan over the site: its clearance floor and obstacle clearances."""
         with self._lock:
-            if not self.active:
-                self._show_profile(None, min_clearance_m)
-                return
-            self._view.show_band(path_m, min_clearance_m)
-            self.clearances = None if plan is None else plan.obstacles
-            self._view.show_obstacles(self.placed, self.clearances)
-            self._show_profile(path_m, min_clearance_m)
+            active = self.active
+            if active:
+                self.clearances = None if plan is None else plan.obstacles
+            placed, clearances = self.placed, self.clearances
+        if not active:
+            self._show_profile(None, min_clearance_m)
+            return
+        self._view.show_band(path_m, min_clearance_m)
+        self._view.show_obstacles(placed, clearances)
+        self._show_profile(path_m, min_clearance_m)
 
     def _show_profile(self, path_m, min_clearance_m: float) -> None:
         """The terrain profile chart under the plan's charts (none off the DEM)."""
