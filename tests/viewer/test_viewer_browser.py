@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 from PIL import Image
 from playwright.sync_api import Browser, Page, expect, sync_playwright
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 import schemas
 from firedrop.client import FiredropClient, PlanningError
@@ -255,7 +256,10 @@ def dismiss_notifications(page: Page) -> None:
     """Close viser's "software WebGL" notice so it does not cover the screenshots."""
     for button in page.locator(".mantine-Notification-root button").all():
         if button.is_visible():
-            button.click()
+            try:
+                button.click(timeout=2_000)
+            except PlaywrightTimeoutError:
+                pass  # It closed itself between the look and the click (auto-close).
 
 
 def screenshot(page: Page, name: str) -> bytes:
