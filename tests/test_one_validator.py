@@ -197,6 +197,7 @@ def _same_values(scenario: Scenario, request: PlanRequest) -> None:
     assert got.pop("within_envelope") is False  # the planner's own flag (the conventional drop)
     assert got.pop("site") is None  # the DEM the planner was handed: none here
     assert got.pop("airspace") is None  # the obstacles in ENU the planner attaches: none yet
+    assert got.pop("start_given") is None  # what a WGS84 start was given as: none here
     got_release = got["payload"]["release"]
     for key, value in wanted["payload"].pop("release").items():
         assert got_release[key] == value, key

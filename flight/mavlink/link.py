@@ -10,6 +10,8 @@ directions to the tlog. Nothing here blocks.
 from __future__ import annotations
 
 import math
+import select
+import socket
 import time
 from collections.abc import Callable
 from typing import Any
@@ -27,6 +29,10 @@ VEHICLE_COMPONENT = 1
 FLOOD_GAP_S = 0.1
 """Reads that caught up for this long end a flood; a shorter lull (a flood's bursts) does not."""
 """MAV_COMP_ID_AUTOPILOT1: the component an autopilot's heartbeat comes from."""
+
+
+MAVLINK_MIN_FRAME = 8
+"""The parser's first need: MAVLink 1's header (6 bytes) and its CRC (pymavlink's start)."""
 
 
 class Link:
@@ -75,6 +81,10 @@ class Link:
                 self.behind_at = now
                 return
             msg = self.connection.recv_msg()
+            if msg is None and self._udp_socket() is not None:
+                self._drop_partial_frame()
+                if self._datagram_waiting():
+                    continue  # A datagram with no whole message in it (noise): read on.
             if msg is None:
                 if now - self.behind_at > FLOOD_GAP_S:
                     self.flooded_since = None
@@ -89,6 +99,29 @@ class Link:
             self.state.update(msg, now)
             if kind == "COMMAND_ACK" and self.on_ack is not None and self._from_vehicle(msg):
                 self.on_ack(msg, now)
+
+    def _datagram_waiting(self) -> bool:
+        """Whether a UDP link's socket has another datagram: pymavlink's UDP ``recv_msg``
+        reads one datagram a call and answers None when it held no whole message, so
+        noise on the link would otherwise end each read early and let a backlog grow."""
+        port = self._udp_socket()
+        if port is None:
+            return False  # A serial link's recv_msg reads on until no byte is left.
+        readable, _, _ = select.select([port], [], [], 0.0)
+        return bool(readable)
+
+    def _udp_socket(self) -> socket.socket | None:
+        port = getattr(self.connection, "port", None)
+        return port if isinstance(port, socket.socket) else None
+
+    def _drop_partial_frame(self) -> None:
+        """Forget a frame a UDP datagram began and did not finish: MAVLink over UDP sends
+        whole frames, so its bytes are noise, and kept they would swallow the next
+        datagram's messages into a frame that fails its CRC (a heartbeat lost)."""
+        mav = self.connection.mav
+        if mav.buf_len() > 0:
+            mav.buf, mav.buf_index = bytearray(), 0
+            mav.expected_length = MAVLINK_MIN_FRAME
 
     def _adopt(self, msg: Any, kind: str) -> None:
         """The first autopilot heartbeat names the vehicle (its system and component)."""

@@ -8,6 +8,7 @@ refuses with its reason in the report, and never hangs or raises.
 from __future__ import annotations
 
 import threading
+import time
 
 from flying import SimVehicle
 from hostile_link import HostileLink, Spoil
@@ -74,3 +75,33 @@ def test_a_nan_position_aborts_the_flight(paper_plan, tmp_path):
     report = fly_spoilt(paper_plan, tmp_path, Spoil(nan_position_at_s=3.0))
     assert report.outcome == "aborted", report.outcome
     assert "LOCAL_POSITION_NED with non-finite values (nan" in report.reasons[0], report.reasons
+
+
+def test_noise_datagrams_queued_before_a_heartbeat_do_not_hide_it():
+    """pymavlink's UDP reader takes one datagram a call and answers None when it held no
+    whole message (a frame begun): one pump must read past 40 such datagrams to the
+    heartbeat behind them."""
+    import socket
+
+    from service_harness import free_port
+
+    from flight.mavlink.connection import mavutil
+    from flight.mavlink.link import Link
+
+    port = free_port()
+    link = Link(f"udpin:127.0.0.1:{port}", FlyOptions(stack="px4"))
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        for _ in range(40):
+            # MAVLink 2's magic and a length of 200, then too few bytes: a frame begun.
+            sender.sendto(bytes([0xFD, 200, 0, 0, 0, 1, 1]) + b"noise", ("127.0.0.1", port))
+        encoder = mavutil().mavlink.MAVLink(None, srcSystem=7, srcComponent=1)
+        encoder.WIRE_PROTOCOL_VERSION = "2.0"
+        heartbeat = encoder.heartbeat_encode(2, 12, 0, 0, 4).pack(encoder)  # a quad on PX4
+        sender.sendto(heartbeat, ("127.0.0.1", port))
+        time.sleep(0.2)  # every datagram in the socket's buffer before the one pump
+        link.pump()
+    finally:
+        sender.close()
+        link.connection.close()
+    assert link.state.system_id == 7

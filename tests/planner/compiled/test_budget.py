@@ -261,7 +261,7 @@ def test_a_search_out_of_time_is_a_solver_failure_not_an_infeasible_drop():
 def test_a_failsafe_search_out_of_time_is_not_blamed_on_the_payload(warm: Planner, monkeypatch):
     from planner.compiled.budget import OUT_OF_TIME
 
-    def out_of_time(_scenario, figures, _deadline):
+    def out_of_time(_scenario, figures, _deadline, *_start):
         figures.return_status = OUT_OF_TIME
         return []
 
