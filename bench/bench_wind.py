@@ -21,6 +21,8 @@ import statistics
 import time
 from typing import Any
 
+from bench.bench_dem import compile_fixed
+
 UNIFORM = {"speed_mps": 5.0, "from_bearing_deg": 120.0}
 POWER = {"profile": {"model": "power_law", "exponent": 0.3}}
 LAYERS = {
@@ -70,16 +72,6 @@ def compiled(planner: Any, result: Any) -> str:
     return "?" if problem is None else ("compiled" if problem.library else "VM")
 
 
-def compile_fixed(planner: Any, requests: list[dict[str, Any]]) -> None:
-    for request in requests:
-        result = planner.plan(request, max_wall_s=60.0)
-        problem = planner.problems._problems[(result.raw.shape, False)]
-        if problem.library is None:
-            began = time.perf_counter()
-            problem.compile()
-            print(f"compiled {problem.key} in {time.perf_counter() - began:.0f} s", flush=True)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -92,7 +84,7 @@ def main() -> None:
     table = cases()
     if args.compile:
         request, wind = table["power law, heading 300, solve only"]
-        compile_fixed(planner, [with_wind(request, UNIFORM), with_wind(request, wind)])
+        compile_fixed(planner, [(with_wind(request, UNIFORM), {}), (with_wind(request, wind), {})])
     ratios = []
     print(
         "case | uniform median s | profile median s | ratio | uniform / profile problem | "
