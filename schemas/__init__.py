@@ -7,8 +7,7 @@ words a refusal with ``field_errors``, as the service does. A plan validates
 with ``Plan.model_validate(result.to_dict())``.
 """
 
-from schemas._decision import AbortGate, Verdict, VerdictReason
-from schemas._enums import (
+from schemas.core.enums import (
     OMITTED_PARTS,
     AssessedPart,
     OmittedPart,
@@ -17,32 +16,12 @@ from schemas._enums import (
     StageName,
     conventional_part,
 )
-from schemas._envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
-from schemas._errors import CROSS_FIELD_RULES, cross_field_rule, field_errors, json_safe
-from schemas._exposure import (
-    DEFAULT_PLUME_HEIGHT_M,
-    FIRE_MARGIN_M,
-    ConventionalPlan,
-    ConventionalSettings,
-    Exposure,
-    FireZone,
-)
-from schemas._flight import (
-    FLIGHT_REPORT_FORMAT,
-    FLOWN_HZ,
-    MAX_FLOWN_SAMPLES,
-    Flight,
-    FlightAbort,
-    FlightCommand,
-    FlightOrigin,
-    FlightPage,
-    FlightRelease,
-    FlightReplan,
-    FlightReport,
-    FlightSummary,
-    FlownSample,
-)
-from schemas._plan import (
+from schemas.core.errors import CROSS_FIELD_RULES, cross_field_rule, field_errors, json_safe
+from schemas.core.problem import FieldError, Problem
+from schemas.plan.decision import AbortGate, Verdict, VerdictReason
+from schemas.plan.envelope import EnvelopeFigures, EnvelopeRequest, EnvelopeResponse
+from schemas.plan.exposure import ConventionalPlan, Exposure
+from schemas.plan.plan import (
     CostTerms,
     Entry,
     Footprint,
@@ -66,8 +45,20 @@ from schemas._plan import (
     Verification,
     release_speed_mps,
 )
-from schemas._problem import FieldError, Problem
-from schemas._request import (
+from schemas.plan.risk_figures import (
+    LoopFigures,
+    Probability,
+    ReplanningFigures,
+    Risk,
+    SampledFlight,
+)
+from schemas.request.fire_zone import (
+    DEFAULT_PLUME_HEIGHT_M,
+    FIRE_MARGIN_M,
+    ConventionalSettings,
+    FireZone,
+)
+from schemas.request.plan_request import (
     BucketRelease,
     Constraints,
     Environment,
@@ -89,32 +80,18 @@ from schemas._request import (
     Weights,
     Wind,
 )
-from schemas._risk import (
+from schemas.request.risk_settings import (
     DEFAULT_REPLAN_SAMPLES,
     DEFAULT_RISK_SAMPLES,
     MAX_REPLAN_HZ,
     MAX_REPLAN_SAMPLES,
     MAX_RISK_SAMPLES,
     MAX_SAMPLE_FLIGHTS,
-    LoopFigures,
-    Probability,
-    ReplanningFigures,
-    Risk,
     RiskSettings,
-    SampledFlight,
     TruthModel,
     Uncertainty,
 )
-from schemas._service import (
-    MIN_DEADLINE_S,
-    Health,
-    PlanJob,
-    PlanPage,
-    Readiness,
-    SolverProgress,
-    WorkerStatus,
-)
-from schemas._site import (
+from schemas.request.site import (
     GeodeticStart,
     LayeredProfile,
     LineStringGeometry,
@@ -127,7 +104,32 @@ from schemas._site import (
     WindLayer,
     WindProfile,
 )
-from schemas._sortie import (
+from schemas.request.verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, VerdictSettings
+from schemas.service.flight import (
+    FLIGHT_REPORT_FORMAT,
+    FLOWN_HZ,
+    MAX_FLOWN_SAMPLES,
+    Flight,
+    FlightAbort,
+    FlightCommand,
+    FlightOrigin,
+    FlightPage,
+    FlightRelease,
+    FlightReplan,
+    FlightReport,
+    FlightSummary,
+    FlownSample,
+)
+from schemas.service.service import (
+    MIN_DEADLINE_S,
+    Health,
+    PlanJob,
+    PlanPage,
+    Readiness,
+    SolverProgress,
+    WorkerStatus,
+)
+from schemas.service.sortie import (
     MAX_SORTIE_DROPS,
     MAX_SORTIE_VEHICLES,
     BasePoint,
@@ -142,8 +144,7 @@ from schemas._sortie import (
     SortieVehicle,
     VehicleTimeline,
 )
-from schemas._terrain import DemSummary, TerrainInfo, TerrainPage
-from schemas._verdict import DEFAULT_MAX_GROUND_CONTACT_PROBABILITY, VerdictSettings
+from schemas.service.terrain import DemSummary, TerrainInfo, TerrainPage
 
 __all__ = [
     "AbortGate",

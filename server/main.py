@@ -19,7 +19,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi_offline import FastAPIOffline
 from pydantic import ValidationError
 
-from schemas.logs import configure as configure_logging
+from schemas.service.logs import configure as configure_logging
 from server.api.plan_reuse import SolvesInFlight
 from server.api.routes import envelope, flights, health, plans, sorties, terrains, trajectory
 from server.background_compile import CompileProgress, compile_in_background
@@ -312,7 +312,7 @@ def run(host: str = "127.0.0.1", port: int = 8000) -> int:
         host=host,
         port=port,
         log_level=settings.log_level.lower(),
-        # Uvicorn's loggers go through schemas.logs; its access lines are AccessLog's.
+        # Uvicorn's loggers go through schemas.service.logs; its access lines are AccessLog's.
         log_config=None,
         access_log=False,
         timeout_graceful_shutdown=15,

@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     if importlib.util.find_spec("viser") is None:
         print(NO_VISER, file=sys.stderr)
         return 2
-    from schemas import logs
+    from schemas.service import logs
 
     logs.configure("info")
     if args.allow_remote and not is_loopback(args.host):

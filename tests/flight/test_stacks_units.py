@@ -136,6 +136,6 @@ def test_plan_schema_takes_the_limits():
     limits = flight_stack_limits(dive_plan())
     model = Plan.model_fields["flight_stack_limits"].annotation
     assert model is not None
-    from schemas._flight_stacks import FlightStackLimits
+    from schemas.plan.flight_stacks import FlightStackLimits
 
     assert FlightStackLimits.model_validate(limits).px4.release == "PX4 v1.15"

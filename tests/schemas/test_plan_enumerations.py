@@ -1,4 +1,4 @@
-"""Every enumerated field of a plan comes from one list (schemas/_enums.py), and the
+"""Every enumerated field of a plan comes from one list (schemas/core/enums.py), and the
 planner writes those fields with the same types, so a value it can write is one the
 schema takes."""
 
@@ -14,7 +14,7 @@ from planner.ocp.layout import ProblemShape
 from planner.ocp.shooting import FAILSAFE_STAGE
 from planner.report.result import Omitted, PlanResult
 from planner.risk.montecarlo import Outcomes
-from schemas import _enums
+from schemas.core import enums as _enums
 
 NAMED = {
     _enums.PlanStatus,
@@ -60,7 +60,7 @@ def test_every_enumerated_field_the_planner_writes_is_a_named_list():
         "plan.risk.open_loop.release_trigger",
     }
     inline = [path for path, annotation in written if annotation not in NAMED]
-    assert inline == [], f"enumerations not listed in schemas/_enums.py: {inline}"
+    assert inline == [], f"enumerations not listed in schemas/core/enums.py: {inline}"
 
 
 def test_the_planner_types_them_with_the_schema_lists():

@@ -1,11 +1,11 @@
-"""schemas.logs: the one line format, and lines that split back into their fields."""
+"""schemas.service.logs: the one line format, and lines that split back into their fields."""
 
 import logging
 
 from hypothesis import given
 from hypothesis import strategies as st
 
-from schemas.logs import KeyValueFormatter, parse_line
+from schemas.service.logs import KeyValueFormatter, parse_line
 
 
 def _line(msg: str, **fields) -> str:

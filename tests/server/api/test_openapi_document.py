@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from schemas._base import readable_title
+from schemas.core.base import readable_title
 from server.main import create_app
 
 

@@ -14,7 +14,7 @@ import signal
 import httpx
 from service_harness import small_request
 
-from schemas.logs import parse_line
+from schemas.service.logs import parse_line
 
 HEAD = re.compile(
     r"^ts=\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z "

@@ -4,7 +4,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from schemas._base import readable_title
+from schemas.core.base import readable_title
 
 
 class FieldError(BaseModel):

@@ -6,16 +6,16 @@ from datetime import datetime
 
 from pydantic import Field
 
-from schemas._base import Output, Vec3
-from schemas._decision import AbortGate, Verdict
-from schemas._enums import OMITTED_PARTS, ObstacleKind, OmittedPart, PlanStatus, ReleaseAim
-from schemas._envelope import EnvelopeResponse
-from schemas._exposure import ConventionalPlan, Exposure
-from schemas._flight_stacks import FlightStackLimits
-from schemas._request import PlanRequest
-from schemas._risk import Risk
-from schemas._site import GeodeticStart
-from schemas._trajectory import StageName, TrajectorySample
+from schemas.core.base import Output, Vec3
+from schemas.core.enums import OMITTED_PARTS, ObstacleKind, OmittedPart, PlanStatus, ReleaseAim
+from schemas.plan.decision import AbortGate, Verdict
+from schemas.plan.envelope import EnvelopeResponse
+from schemas.plan.exposure import ConventionalPlan, Exposure
+from schemas.plan.flight_stacks import FlightStackLimits
+from schemas.plan.risk_figures import Risk
+from schemas.plan.trajectory import StageName, TrajectorySample
+from schemas.request.plan_request import PlanRequest
+from schemas.request.site import GeodeticStart
 
 
 class Entry(Output):

@@ -5,8 +5,8 @@ from typing import Literal
 
 from pydantic import Field
 
-from schemas._base import Output
-from schemas._plan import PlanSummary
+from schemas.core.base import Output
+from schemas.plan.plan import PlanSummary
 
 JobState = Literal["queued", "running", "done", "failed"]
 

@@ -17,8 +17,8 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field, model_validator
 
-from schemas._base import Strict
-from schemas._enums import ObstacleKind
+from schemas.core.base import Strict
+from schemas.core.enums import ObstacleKind
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
 MAX_OBSTACLES = 200

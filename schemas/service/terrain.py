@@ -9,7 +9,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from schemas._base import Output
+from schemas.core.base import Output
 
 
 class DemCrs(Output):

@@ -12,7 +12,7 @@ import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from schemas._problem import FieldError
+from schemas.core.problem import FieldError
 
 CROSS_FIELD_RULES = frozenset(
     {

@@ -2,8 +2,8 @@
 
 from pydantic import Field
 
-from schemas._base import Output, Vec3
-from schemas._enums import StageName
+from schemas.core.base import Output, Vec3
+from schemas.core.enums import StageName
 
 
 class TrajectorySample(Output):

@@ -13,7 +13,7 @@ from typing import Annotated, Literal
 
 from pydantic import ConfigDict, Field
 
-from schemas._base import Output, Strict, Vec3
+from schemas.core.base import Output, Strict, Vec3
 
 FLIGHT_REPORT_FORMAT: Literal["firedrop-flight-report/1"] = "firedrop-flight-report/1"
 

@@ -72,7 +72,7 @@ def _check() -> None:
         or any(v != f"conventional.{k}" for k, v in _CONVENTIONAL.items())
         or set(get_args(OmittedPart)) != {*assessed, "conventional", *_CONVENTIONAL.values()}
     ):
-        raise TypeError("schemas/_enums.py: OmittedPart, OMITTED_PARTS and _CONVENTIONAL differ")
+        raise TypeError("schemas/core/enums.py: OmittedPart, OMITTED_PARTS, _CONVENTIONAL differ")
 
 
 _check()

@@ -2,8 +2,8 @@
 
 from pydantic import Field
 
-from schemas._base import Output
-from schemas._enums import ParameterBound
+from schemas.core.base import Output
+from schemas.core.enums import ParameterBound
 
 
 class StackParameter(Output):

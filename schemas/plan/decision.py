@@ -2,7 +2,7 @@
 
 from pydantic import Field
 
-from schemas._base import Output, Vec3
+from schemas.core.base import Output, Vec3
 
 VerdictFigure = bool | float | str | None
 """A figure of a verdict's reason, as the plan states it: a number, a flag or a word."""

@@ -17,10 +17,10 @@ from typing import Annotated, Any, Literal, cast
 from pydantic import ConfigDict, Field, field_validator
 from pydantic.config import JsonDict
 
-from schemas._base import Output, Strict
-from schemas._enums import PlanStatus
-from schemas._exposure import ConventionalSettings, FireZone
-from schemas._request import (
+from schemas.core.base import Output, Strict
+from schemas.core.enums import PlanStatus
+from schemas.request.fire_zone import ConventionalSettings, FireZone
+from schemas.request.plan_request import (
     Constraints,
     Environment,
     Nodes,
@@ -30,9 +30,9 @@ from schemas._request import (
     Vehicle,
     Weights,
 )
-from schemas._risk import RiskSettings, TruthModel, Uncertainty
-from schemas._site import LineStringGeometry, PolygonGeometry
-from schemas._verdict import VerdictSettings
+from schemas.request.risk_settings import RiskSettings, TruthModel, Uncertainty
+from schemas.request.site import LineStringGeometry, PolygonGeometry
+from schemas.request.verdict import VerdictSettings
 
 MAX_SORTIE_DROPS = 500
 """Drops one sortie may plan: a longer line needs a larger spacing, or two sorties."""

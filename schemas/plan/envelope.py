@@ -2,8 +2,8 @@
 
 from pydantic import ConfigDict, Field
 
-from schemas._base import Output, Strict
-from schemas._request import Vehicle
+from schemas.core.base import Output, Strict
+from schemas.request.plan_request import Vehicle
 
 
 class EnvelopeRequest(Strict):

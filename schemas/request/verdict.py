@@ -1,11 +1,11 @@
 """The go/no-go verdict's thresholds a request sets (the verdict a plan carries is in
-``schemas._decision``)."""
+``schemas.plan.decision``)."""
 
 from typing import Literal
 
 from pydantic import Field
 
-from schemas._base import Strict
+from schemas.core.base import Strict
 
 DEFAULT_MAX_GROUND_CONTACT_PROBABILITY = 0.01
 """The verdict's default bound on the ground-contact probability: 1 %, compared with the

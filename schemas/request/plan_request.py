@@ -10,12 +10,12 @@ from typing import Annotated, Any, Literal
 from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
-from schemas._base import Strict, Vec3
-from schemas._enums import ReleaseAim
-from schemas._exposure import ConventionalSettings, FireZone
-from schemas._risk import NO_RISK, RiskSettings, TruthModel, Uncertainty
-from schemas._site import GeodeticStart, Obstacles, WindProfile, wind_profile_problem
-from schemas._verdict import VerdictSettings
+from schemas.core.base import Strict, Vec3
+from schemas.core.enums import ReleaseAim
+from schemas.request.fire_zone import ConventionalSettings, FireZone
+from schemas.request.risk_settings import NO_RISK, RiskSettings, TruthModel, Uncertainty
+from schemas.request.site import GeodeticStart, Obstacles, WindProfile, wind_profile_problem
+from schemas.request.verdict import VerdictSettings
 
 Bearing = Annotated[float, Field(ge=0.0, le=360.0, description="Compass bearing, degrees")]
 
