@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.risk import compiled
 from planner.risk.columns import IMPACT, MEASURED_ROWS, STUCK, TIME, Columns
 from planner.risk.draws import Draws
 from planner.risk.recovery import grid_clearance, level_off
@@ -170,7 +171,19 @@ def fly_steps(run: Run, steps: range, tracking: Tracking | None, gusts: np.ndarr
 def _fly_steps(
     run: Run, steps: range, tracking: Tracking | None, path: list | None, gusts: np.ndarray
 ) -> None:
-    """Steps ``steps`` of the grid; ``gusts`` (M, 3, samples) at the steps' starts."""
+    """Steps ``steps`` of the grid; ``gusts`` (M, 3, samples) at the steps' starts: compiled
+    where :func:`planner.risk.compiled.covers` the grid, else :func:`numpy_fly_steps`."""
+    if compiled.covers(run.grid):
+        compiled.fly_steps(run, steps, tracking, path, gusts)
+    else:
+        numpy_fly_steps(run, steps, tracking, path, gusts)
+
+
+def numpy_fly_steps(
+    run: Run, steps: range, tracking: Tracking | None, path: list | None, gusts: np.ndarray
+) -> None:
+    """The reference step loop (numpy over the columns, one step at a time); it flies
+    every grid (a DEM, a wind profile, obstacles) and defines what the compiled one does."""
     grid, cols = run.grid, run.cols
     for k in steps:
         t0, h = float(grid.times[k]), float(grid.dt[k])
