@@ -1,32 +1,64 @@
 """The Monte Carlo's step loop as compiled code: every column over a range of steps, one call.
 
-The same arithmetic as the numpy reference (:mod:`planner.sim.truth`'s RK4 step of
-eq. 2 or eq. 13 with eq. 6 and the roll, :mod:`planner.sim.mass`'s mean 1/m,
-:mod:`planner.sim.trigger`'s predicted impact on eq. 12's G, eq. 18's clearance), written
-per column on scalars and compiled by numba (``cache=True``: compiled once per machine,
-then loaded). It covers the terrain plane and the uniform wind only; the caller
-(:mod:`planner.risk.compiled`) decides when it applies.
+The same arithmetic as the numpy reference, per column and step: the air (planned wind +
+its error + the gusts), the command (the plan's, or the tracker's from the noisy
+estimate), the predicted-impact trigger (G of eq. 12 on eq. 18's plane), the mean 1/m of
+the release law (eqs. 8-11, :mod:`planner.sim.mass`), one RK4 step of the truth model
+(eq. 2 or 13 with eq. 6 and the roll, :mod:`planner.sim.truth`), the payload caught at its
+release time, a gradual release's parcels, and eq. 18's clearance
+(:mod:`planner.risk.simulate`'s ``Run``). Written on scalars and compiled by numba. It
+covers the terrain plane and the uniform wind only; :mod:`planner.risk.compiled` packs
+the arrays and decides when it applies.
+
+Every compiled function is in this one module and reads no other module's globals:
+numba's cache (``cache=True``: compiled once per machine, then loaded) is keyed by the
+text of the file a function is in, not by what it calls, so a callee elsewhere could
+change under a stale cache.
 
 The columns are independent once the shared part of a flight is split off, so the loop
-runs over columns outside and steps inside, the state held in registers.
+runs over columns outside and steps inside, the state held in registers. The numpy loop
+gates the trigger on *any* column being armed, this loop on the column itself: the same
+flights, since a column's release is caught at the step it passes (the numpy gate's
+extra catches find nothing to catch).
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
-from numba import njit
 
-from planner.model.constants import GRAVITY_MPS2
-from planner.model.dynamics import AIRSPEED_FLOOR_M2_S2
-
-_G = GRAVITY_MPS2
-_FLOOR = AIRSPEED_FLOOR_M2_S2
+# The reference's constants, written here: numba's cache is keyed by this file's text
+# alone, so a constant imported from another module could change under a stale cache
+# (tests/planner/risk/test_compiled.py checks these against their sources).
+_G = 9.80665
+"""planner.model.constants.GRAVITY_MPS2 (m/s^2)."""
+_FLOOR = 1e-4
+"""planner.model.dynamics.AIRSPEED_FLOOR_M2_S2 (m^2/s^2)."""
+_ARM_S = 0.5
+"""planner.sim.trigger.ARM_S."""
+_WINDOW_S = 0.5
+"""planner.sim.trigger.WINDOW_S."""
+_IMPACT = 1
+"""planner.risk.columns.IMPACT: the predicted-impact trigger's code."""
+_MEASURED = (0, 1, 2, 3, 5, 6)
+"""planner.risk.columns.MEASURED_ROWS: the rows of z a navigation estimate has."""
 _HALF_PI = 0.5 * math.pi
 
 
-@njit(cache=True)
+def njit(function):
+    """numba.njit with its machine code cached on disk (compiled once per machine and
+    source; ``NUMBA_CACHE_DIR`` or the package's __pycache__ or ~/.cache/numba, the first
+    writable). Where none is writable numba refuses ``cache=True`` at import; the kernel
+    then compiles in memory at its first call instead of failing."""
+    try:
+        return numba.njit(cache=True)(function)
+    except RuntimeError:
+        return numba.njit(function)
+
+
+@njit
 def _minimum(a: float, b: float) -> float:
     """np.minimum: nan if either is nan."""
     if math.isnan(a) or math.isnan(b):
@@ -34,12 +66,12 @@ def _minimum(a: float, b: float) -> float:
     return a if a < b else b
 
 
-@njit(cache=True)
+@njit
 def _clip(a: float, lo: float, hi: float) -> float:
     return min(max(a, lo), hi)
 
 
-@njit(cache=True)
+@njit
 def _derivative(vx, vz, theta, vy, fy, thrust, cmd, air, frame, im, flown):
     """dz/dt of rows 0-7 (planner.sim.truth.derivative) for one column; ``cmd`` (theta_ref,
     f_y target), ``air`` (along, across, vertical), ``frame`` (k, K_theta, thrust scale),
@@ -74,7 +106,7 @@ def _derivative(vx, vz, theta, vy, fy, thrust, cmd, air, frame, im, flown):
     )
 
 
-@njit(cache=True)
+@njit
 def _thrust_at(start, target, elapsed, tau):
     """planner.model.airframe.thrust_response: the motors' lag, exact."""
     if tau > 0.0:
@@ -82,7 +114,7 @@ def _thrust_at(start, target, elapsed, tau):
     return target
 
 
-@njit(cache=True)
+@njit
 def _stage(x, h, d):
     return (
         x[0] + h * d[0],
@@ -96,7 +128,7 @@ def _stage(x, h, d):
     )
 
 
-@njit(cache=True)
+@njit
 def rk4_step(z, dt, cmd, total, air, frame, im, flown):
     """planner.sim.truth.step for one column: z (9-tuple) -> the next z (9-tuple)."""
     target = frame[2] * total
@@ -127,7 +159,7 @@ def rk4_step(z, dt, cmd, total, air, frame, im, flown):
     )
 
 
-@njit(cache=True)
+@njit
 def _interp(x, xp, fp):
     """np.interp(x, xp, fp, left=1.0, right=0.0), its branches in numpy's order."""
     n = len(xp)
@@ -147,7 +179,7 @@ def _interp(x, xp, fp):
     return out
 
 
-@njit(cache=True)
+@njit
 def aboard(t, release_time, payload, scale, gradual, xp, fp):
     """planner.sim.mass.ReleaseLaw.aboard for one column (``scale``: the time scale, floored)."""
     elapsed = t - release_time
@@ -156,7 +188,7 @@ def aboard(t, release_time, payload, scale, gradual, xp, fp):
     return payload * _interp(elapsed / scale, xp, fp)
 
 
-@njit(cache=True)
+@njit
 def inverse_mass(t0, dt, release_time, payload, vehicle, scale, gradual, xp, fp):
     """planner.sim.mass.ReleaseLaw.inverse_mass: the step's mean 1/m (1/kg)."""
     if not gradual:
@@ -165,7 +197,7 @@ def inverse_mass(t0, dt, release_time, payload, vehicle, scale, gradual, xp, fp)
     return 1.0 / (vehicle + aboard(t0 + 0.5 * dt, release_time, payload, scale, gradual, xp, fp))
 
 
-@njit(cache=True)
+@njit
 def landing(px, vx, pz, vz, py, vy, rise, side):
     """planner.sim.payload_flight.ideal_landing on the plane (G of eq. 12): (along, across)."""
     height = pz - rise * px - side * py
@@ -175,7 +207,7 @@ def landing(px, vx, pz, vz, py, vy, rise, side):
     return px + vx * t, py + vy * t
 
 
-@njit(cache=True)
+@njit
 def tracked(k, m, pitch, nominal, nominal_u, gains, nominal_mass, lateral, limits):
     """planner.risk.simulate._tracked for one column: (theta_ref, total, f_y); ``m`` the
     estimate (6-tuple), ``limits`` (usable thrust, floor, k_p, k_d)."""
@@ -194,3 +226,111 @@ def tracked(k, m, pitch, nominal, nominal_u, gains, nominal_mass, lateral, limit
     f_y = _clip(lateral[k] - across, -usable, usable)
     total = _clip(math.hypot(in_plane, f_y), min(limits[1], usable), usable)
     return theta_ref, total, f_y
+
+
+@njit
+def _catch(caught, c, release_time, t0, t1, before, after):
+    """The payload's release state, interpolated at its release time within [t0, t1)."""
+    if math.isnan(caught[0, c]) and release_time < t1:
+        a = min(max((release_time - t0) / (t1 - t0), 0.0), 1.0)
+        for i in range(6):
+            r = _MEASURED[i]
+            caught[i, c] = before[r] + a * (after[r] - before[r])
+
+
+@njit
+def _fire(k, c, m, times, scal, trigger, book, caught, rt, zp, z, delay):
+    """The predicted-impact trigger of column ``c`` at step ``k`` (Run.trigger): its new
+    release time."""
+    t = times[k]
+    if trigger[c] != _IMPACT or not math.isinf(rt) or t < scal[2] - _ARM_S:
+        return rt
+    aim = scal[3]
+    now = landing(m[0], m[1], m[2], m[3], m[4], m[5], scal[0], scal[1])[0]
+    before = book[5, c]
+    tp = times[max(k - 1, 0)]
+    crossed = math.nan
+    if math.isfinite(before) and before < aim and now >= aim:
+        crossed = tp + (aim - before) / (now - before) * (t - tp)
+    late = t >= scal[2] + _WINDOW_S
+    if math.isfinite(crossed) or late or now >= aim:
+        rt = (crossed if math.isfinite(crossed) else t) + delay
+    book[5, c] = now
+    if k > 0:
+        _catch(caught, c, rt, times[k - 1], t, zp, z)
+    return rt
+
+
+@njit
+def _parcel(c, t1, rt, col, book, gradual, xp, fp, za, zb, scal):
+    """A gradual release's outflow over the step landed from the step's mean state."""
+    left = aboard(t1, rt, col[7, c], col[9, c], gradual, xp, fp)
+    lost = book[1, c] - left
+    book[1, c] = left
+    if lost > 0.0:
+        px, vx, pz = 0.5 * (za[0] + zb[0]), 0.5 * (za[1] + zb[1]), 0.5 * (za[2] + zb[2])
+        vz, py, vy = 0.5 * (za[3] + zb[3]), 0.5 * (za[5] + zb[5]), 0.5 * (za[6] + zb[6])
+        along, across = landing(px, vx, pz, vz, py, vy, scal[0], scal[1])
+        book[2, c] += lost
+        book[3, c] += lost * along
+        book[4, c] += lost * across
+
+
+@njit
+def _command(k, c, s, z, col, grid_u, noise, track, scal, tracking):
+    """(theta_ref, total, f_y) and the estimate of column ``c`` at step ``k`` (the open
+    loop: the plan's control, no estimate)."""
+    if not tracking:
+        f_y = grid_u[2, k]
+        return (grid_u[0, k], math.hypot(grid_u[1, k], f_y), f_y), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    m = (
+        z[0] + noise[0, k, s] + col[10, c],
+        z[1] + noise[1, k, s],
+        z[2] + noise[2, k, s] + col[12, c],
+        z[3] + noise[3, k, s],
+        z[5] + noise[4, k, s] + col[11, c],
+        z[6] + noise[5, k, s],
+    )
+    nominal, nominal_u, gains, nominal_mass = track
+    limits = (scal[4], scal[5], scal[6], scal[7])
+    return tracked(k, m, z[4], nominal, nominal_u, gains, nominal_mass, grid_u[2], limits), m
+
+
+@njit
+def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise, track,
+         tracking, gradual, xp, fp, zs, caught, book, clear_out, path_out, record):  # fmt: skip
+    """Fly every column over steps k0..k1-1 in place (zs: z and z_prev, (2, 9, C); book:
+    min clearance, aboard, parcels (3), prediction, release time; (7, C))."""
+    for c in range(sample.size):
+        s = sample[c]
+        z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
+             zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
+        zp = (zs[1, 0, c], zs[1, 1, c], zs[1, 2, c], zs[1, 3, c], zs[1, 4, c], zs[1, 5, c],
+              zs[1, 6, c], zs[1, 7, c], zs[1, 8, c])  # fmt: skip
+        rt, least = book[6, c], book[0, c]
+        frame = (col[3, c], col[4, c], col[5, c])
+        for k in range(k0, k1):
+            t0, h, t1 = times[k], dt[k], times[k + 1]
+            g = gusts[k]
+            air = (col[0, c] + g[0, s], col[1, c] + g[1, s], col[2, c] + g[2, s])
+            u, m = _command(k, c, s, z, col, grid_u, noise, track, scal, tracking)
+            if tracking:
+                rt = _fire(k, c, m, times, scal, trigger, book, caught, rt, zp, z, col[8, c])
+            im = inverse_mass(t0, h, rt, col[7, c], col[6, c], col[9, c], gradual, xp, fp)
+            zn = rk4_step(z, h, (u[0], u[2]), u[1], air, frame, im, flown)
+            _catch(caught, c, rt, t0, t1, z, zn)
+            if gradual:
+                _parcel(c, t1, rt, col, book, gradual, xp, fp, z, zn, scal)
+            clearance = zn[2] - scal[0] * zn[0] - scal[1] * zn[5]
+            clear_out[k - k0, c] = clearance
+            if math.isnan(least) or math.isnan(clearance):
+                least = math.nan
+            elif clearance < least:
+                least = clearance
+            if record:
+                for r in range(9):
+                    path_out[k - k0, r, c] = zn[r]
+            zp, z = z, zn
+        for r in range(9):
+            zs[0, r, c], zs[1, r, c] = z[r], zp[r]
+        book[0, c], book[6, c] = least, rt

@@ -1,0 +1,211 @@
+"""The compiled step loop flies what the numpy reference flies, and hands the rest back to it.
+
+Every Flights field and every figure of an assessment agree to 1e-9 on drawn samples,
+columns and triggers, for the three release laws, open and closed loop, in the truth
+model and in the planning model (the other drag and authority branches); a wind profile
+takes the numpy path and gets its answer.
+"""
+
+import contextlib
+import math
+import os
+from dataclasses import fields, replace
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from planning_model import in_planning_model
+
+from planner.risk import Uncertainty, assess
+from planner.risk import compiled as compiled_loop
+from planner.risk.columns import IMPACT, STUCK, TIME
+from planner.risk.montecarlo import draw_samples, nominal_tracking
+from planner.risk.simulate import Flights, fly
+from planner.sim import kernel
+from planner.sim.grid import step_grid
+from planner.sim.mass import release_law
+from planner.sim.tracker import TrackerWeights
+
+GRADUAL = {
+    model: {
+        "payload": {"mass_kg": 0.85, "release": {"model": model}},
+        "constraints": {"heading_deg": 0.0},
+        "risk": {"samples": 0},
+        "conventional": {"enabled": False},
+    }
+    for model in ("pump", "bucket")
+}
+PROFILED = {
+    "payload": {"mass_kg": 0.85},
+    "environment": {
+        "wind": {
+            "speed_mps": 5.0,
+            "from_bearing_deg": 120.0,
+            "profile": {"model": "power_law", "reference_height_m": 10.0, "exponent": 0.35},
+        }
+    },
+    "constraints": {"heading_deg": 300.0},
+    "nodes": {"approach": 16, "release": 4, "recovery": 16},
+    "risk": {"samples": 0},
+    "conventional": {"enabled": False},
+}
+RTOL = ATOL = 1e-9
+
+
+@contextlib.contextmanager
+def engine(name: str):
+    """Every Monte Carlo inside flies ``name`` ("numpy": the reference)."""
+    before = os.environ.get(compiled_loop.ENGINE_ENV)
+    os.environ[compiled_loop.ENGINE_ENV] = name
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[compiled_loop.ENGINE_ENV]
+        else:
+            os.environ[compiled_loop.ENGINE_ENV] = before
+
+
+@pytest.fixture(scope="module")
+def plans(planner, paper_plan):
+    """(name, plan): the three release laws in the truth model and the planning model."""
+    out = {"immediate": paper_plan}
+    for model, request in GRADUAL.items():
+        result = planner.plan(request, max_wall_s=30.0)
+        assert result.status == "optimal", result.reason
+        out[model] = result.manoeuvre
+    return [*out.items(), *((f"{n} planning", in_planning_model(p)) for n, p in out.items())]
+
+
+@pytest.fixture(scope="module")
+def trackings(plans):
+    return {name: nominal_tracking(plan, TrackerWeights()) for name, plan in plans}
+
+
+def assert_same_flights(reference: Flights, other: Flights) -> None:
+    for f in fields(Flights):
+        a, b = getattr(reference, f.name), getattr(other, f.name)
+        if f.name == "release":
+            for g in fields(a):
+                np.testing.assert_allclose(getattr(b, g.name), getattr(a, g.name), RTOL, ATOL)
+        elif a is None:
+            assert b is None, f.name
+        elif a.dtype == bool:
+            assert np.array_equal(a, b), f.name
+        else:
+            np.testing.assert_allclose(b, a, RTOL, ATOL, err_msg=f.name)
+
+
+def assert_same_figures(reference, other, path="") -> None:
+    if isinstance(reference, dict):
+        assert set(reference) == set(other), path
+        for key in reference:
+            assert_same_figures(reference[key], other[key], f"{path}/{key}")
+    elif isinstance(reference, list):
+        assert len(reference) == len(other), path
+        for i, (a, b) in enumerate(zip(reference, other, strict=True)):
+            assert_same_figures(a, b, f"{path}[{i}]")
+    elif isinstance(reference, float) and not isinstance(reference, bool):
+        assert math.isclose(other, reference, rel_tol=RTOL, abs_tol=ATOL) or (
+            math.isnan(reference) and math.isnan(other)
+        ), (path, reference, other)
+    else:
+        assert reference == other, path
+
+
+def fly_both(plan, tracking, draws, sample, trigger, record):
+    steps = 2 if tracking is not None else 1
+    grid = step_grid(plan, steps)
+    assert compiled_loop.covers(grid)
+    args = (grid, release_law(plan), plan.states[0], draws, sample, trigger, tracking, record)
+    with engine("numpy"):
+        reference = fly(*args)
+    return reference, fly(*args)
+
+
+@pytest.mark.parametrize("closed", [False, True], ids=["open_loop", "closed_loop"])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_the_compiled_flights_are_the_numpy_flights(plans, trackings, closed, data):
+    name, plan = data.draw(st.sampled_from(plans), label="plan")
+    samples = data.draw(st.integers(2, 9), label="samples")
+    scale = data.draw(st.sampled_from([0.0, 1.0, 3.0]), label="uncertainty scale")
+    u = Uncertainty()
+    u = replace(
+        u,
+        gripper_jitter_s=scale * u.gripper_jitter_s,
+        pump_start_jitter_s=scale * u.pump_start_jitter_s,
+        drag_k_sigma=scale * u.drag_k_sigma,
+        thrust_scale_sigma=scale * u.thrust_scale_sigma,
+        position_noise_m=scale * u.position_noise_m,
+    )
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1), label="seed"))
+    draws = draw_samples(plan, u, samples, rng)
+    # Every trigger, on columns that repeat and reorder the samples.
+    sample = np.array(data.draw(st.lists(st.integers(0, samples - 1), min_size=3, max_size=12)))
+    trigger = np.array([TIME, IMPACT, STUCK] * 4)[: len(sample)]
+    tracking = trackings[name] if closed else None
+    record = data.draw(st.booleans(), label="record")
+    reference, flown = fly_both(plan, tracking, draws, sample, trigger, record)
+    assert_same_flights(reference, flown)
+    # The triggers did what they are for: the clock and the predicted impact released
+    # within the flight, the stuck payload never.
+    released = trigger != STUCK
+    assert (flown.release_time[released] <= plan.final_time).all()
+    assert np.isinf(flown.release_time[~released]).all()
+    if closed:
+        fired = flown.release_time[trigger == IMPACT]
+        assert (fired < plan.final_time).all() and np.isfinite(fired).all()
+
+
+@pytest.mark.parametrize("model", ["immediate", "pump", "bucket"])
+def test_the_compiled_assessment_is_the_numpy_assessment(plans, model):
+    plan = dict(plans)[model]
+    with engine("numpy"):
+        reference = assess(plan, Uncertainty(), samples=24, seed=4)
+    figures = assess(plan, Uncertainty(), samples=24, seed=4)
+    assert_same_figures(reference, figures)
+    # A real dispersion, so the comparison compared something.
+    assert reference["closed_loop"]["landing_along_m"]["std"] > 0.01
+
+
+def test_a_wind_profile_takes_the_numpy_path_and_gets_its_answer(planner):
+    result = planner.plan(PROFILED, max_wall_s=60.0)
+    assert result.status == "optimal", result.reason
+    plan = result.manoeuvre
+    grid = step_grid(plan, 1)
+    assert grid.wind is not None and not compiled_loop.covers(grid)
+    # The same plan with its profile dropped is the compiled loop's: it flies other air.
+    assert compiled_loop.covers(replace(grid, wind=None))
+    draws = draw_samples(plan, Uncertainty(), 4, np.random.default_rng(3))
+    args = (grid, release_law(plan), plan.states[0], draws, np.arange(4), np.full(4, TIME))
+    with engine("numpy"):
+        reference = fly(*args)
+    flown = fly(*args)
+    assert_same_flights(reference, flown)
+    uniform = fly(replace(grid, wind=None), *args[1:])
+    assert np.abs(uniform.release.p_x - flown.release.p_x).max() > 1e-3
+
+
+def test_the_warm_up_compiles_the_signature_every_flight_uses(plans, trackings):
+    assert compiled_loop.warm_up() < 60.0
+    name, plan = plans[1]
+    draws = draw_samples(plan, Uncertainty(), 3, np.random.default_rng(1))
+    s, t = np.arange(3), np.full(3, IMPACT)
+    fly_both(plan, trackings[name], draws, s, t, True)
+    fly_both(plan, None, draws, s, t, False)
+    # One compiled version: the warm-up's types are the flights' (no compile on a plan).
+    assert len(kernel.fly_columns.signatures) == 1
+
+
+def test_the_kernels_constants_are_the_references():
+    # Written into the kernel's own file so its cache key covers them (its docstring).
+    from planner.model.constants import GRAVITY_MPS2
+    from planner.model.dynamics import AIRSPEED_FLOOR_M2_S2
+    from planner.risk.columns import MEASURED_ROWS
+    from planner.sim.trigger import ARM_S, WINDOW_S
+
+    assert kernel._G == GRAVITY_MPS2 and kernel._FLOOR == AIRSPEED_FLOOR_M2_S2
+    assert (kernel._ARM_S, kernel._WINDOW_S, kernel._IMPACT) == (ARM_S, WINDOW_S, IMPACT)
+    assert list(kernel._MEASURED) == MEASURED_ROWS
