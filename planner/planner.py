@@ -51,6 +51,7 @@ from planner.replan.previous import Previous, state_in_plane, time_along
 from planner.replan.warm import resolve
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import FAILURE_STEPS, verify
+from planner.risk import compiled as compiled_monte_carlo
 from planner.safety.conventional import plan_conventional
 from planner.safety.failsafe_limit import LIMIT_BUDGET_S, largest_payload
 from planner.safety.risk_bound import risk_bounded
@@ -154,6 +155,9 @@ class Planner:
                 self._flights.chain(shape.release_model, intervals)
         if self._helper is not None:
             self._helper.warm_up(handed)
+        # The Monte Carlo's compiled loop: loaded from numba's cache (or compiled, the
+        # first time on a machine), not on the first plan with risk.
+        compiled_monte_carlo.warm_up()
         return time.perf_counter() - started
 
     def walk(

@@ -10,14 +10,16 @@ the numpy reference, which stays the definition.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from planner.sim.grid import StepGrid
-from planner.sim.kernel import fly_columns
+from planner.risk.recovery import Tail
+from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
+from planner.sim.kernel import fly_columns, level_off_columns
 
 if TYPE_CHECKING:
     from planner.risk.simulate import Run, Tracking
@@ -82,6 +84,30 @@ def fly_steps(
         path.extend(path_out)
 
 
+def level_off(grid: StepGrid, cols: Any, z: np.ndarray, aboard: np.ndarray, least: np.ndarray):
+    """:func:`planner.risk.recovery.level_off` compiled (where :func:`covers` the grid):
+    every column after t_f until it is safe or touches the terrain."""
+    steps = math.floor(RECOVERY_LIMIT_S / RECOVERY_STEP_S + 1e-9)
+    starts = [grid.final_time]
+    for _ in range(steps):  # the reference's clock: t += step, in this order
+        starts.append(starts[-1] + RECOVERY_STEP_S)
+    scal = np.array(
+        [grid.plane.rise, grid.side_slope, grid.levelling_thrust, grid.lateral_force[-1]]
+        + [RECOVERY_STEP_S],
+        dtype=float,
+    )
+    least = np.array(least, dtype=float)
+    out = np.empty((steps, cols.count))
+    kernel: Any = level_off_columns
+    used, touched = kernel(
+        np.ascontiguousarray(z, dtype=float), _vector(cols.vehicle_mass + aboard), least, scal,
+        _flown(grid), np.asarray(cols.sample, dtype=np.int64), _column_arrays(grid, cols, None),
+        _vector(cols.draws.knot_times), np.ascontiguousarray(cols.draws.gusts, dtype=float),
+        _vector(starts[:-1]), out,
+    )  # fmt: skip
+    return Tail(least, touched, np.array(starts[1 : used + 1]), out[:used])
+
+
 def _grid_arrays(grid: StepGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     u = np.vstack([grid.theta_ref, grid.thrust_in_plane, grid.lateral_force]).astype(float)
     return _vector(grid.times), _vector(grid.dt), u
@@ -120,7 +146,7 @@ def _column_arrays(grid: StepGrid, cols: Any, law: Any) -> np.ndarray:
     a = cols.airframe
     scale = (
         np.maximum(law.time_scale(cols.payload_mass, law.planned_payload_kg), 1e-12)
-        if law.gradual
+        if law is not None and law.gradual
         else np.ones(cols.count)
     )
     rows = [*wind, a.drag_k, a.pitch_gain, a.thrust_scale, cols.vehicle_mass]
@@ -149,7 +175,7 @@ def _law_arrays(law: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def warm_up() -> float:
-    """Compile (or load from the cache) the kernel for the types every flight passes, with
+    """Compile (or load from the cache) the kernels for the types every flight passes, with
     one column over one step; returns the seconds it took (the service's first plan then
     does not pay it)."""
     started = time.perf_counter()
@@ -160,4 +186,8 @@ def warm_up() -> float:
            np.zeros((1, 3, 1)), np.zeros((6, 1, 1)), track, True, True, one, one,
            np.ones((2, 9, 1)), np.full((6, 1), np.nan), np.ones((7, 1)), np.empty((1, 1)),
            np.empty((1, 9, 1)), True)  # fmt: skip
+    tail: Any = level_off_columns
+    tail(np.ones((9, 1)), np.ones(1), np.ones(1), np.ones(5), (1.0, 0.025, 1.0, 1.0),
+         np.zeros(1, np.int64), np.ones((13, 1)), np.array([0.0, 1.0]), np.zeros((3, 2, 1)),
+         np.zeros(1), np.empty((1, 1)))  # fmt: skip
     return time.perf_counter() - started

@@ -296,7 +296,9 @@ class Run:
         states, if any)."""
         g = self.grid
         aboard = self.law.aboard(g.final_time, self.release_time, self.cols.payload_mass)
-        tail = level_off(g, self.cols, self.z, aboard, self.min_clearance)
+        tail = (compiled.level_off if compiled.covers(g) else level_off)(
+            g, self.cols, self.z, aboard, self.min_clearance
+        )
         return Flights(
             release=Release(*self.caught),
             release_time=self.release_time,

@@ -47,15 +47,25 @@ _MEASURED = (0, 1, 2, 3, 5, 6)
 _HALF_PI = 0.5 * math.pi
 
 
-def njit(function):
+def njit(function=None, *, entry: bool = False):
     """numba.njit with its machine code cached on disk (compiled once per machine and
     source; ``NUMBA_CACHE_DIR`` or the package's __pycache__ or ~/.cache/numba, the first
-    writable). Where none is writable numba refuses ``cache=True`` at import; the kernel
-    then compiles in memory at its first call instead of failing."""
-    try:
-        return numba.njit(cache=True)(function)
-    except RuntimeError:
-        return numba.njit(function)
+    writable); where none is writable numba refuses ``cache=True`` at import, and the
+    kernel then compiles in memory at its first call instead of failing.
+
+    Helpers are inlined into the one ``entry`` point at numba's level (a call per column
+    and step passing a dozen arrays costs as much as the step: twice the time measured),
+    and division by zero gives inf or nan as numpy's does (error_model "numpy"), not an
+    exception."""
+
+    def wrap(f):
+        options = {"error_model": "numpy", **({} if entry else {"inline": "always"})}
+        try:
+            return numba.njit(cache=True, **options)(f)
+        except RuntimeError:
+            return numba.njit(**options)(f)
+
+    return wrap if function is None else wrap(function)
 
 
 @njit
@@ -213,12 +223,12 @@ def tracked(k, m, pitch, nominal, nominal_u, gains, nominal_mass, lateral, limit
     estimate (6-tuple), ``limits`` (usable thrust, floor, k_p, k_d)."""
     e = (m[0] - nominal[k, 0], m[1] - nominal[k, 1], m[2] - nominal[k, 2])
     e = (e[0], e[1], e[2], m[3] - nominal[k, 3], pitch - nominal[k, 4])
-    u = [0.0, 0.0]
-    for i in range(2):
-        acc = 0.0
-        for j in range(5):
-            acc += gains[k, i, j] * e[j]
-        u[i] = nominal_u[i, k] - acc
+    # The gain's rows summed in a loop (a list here would be a heap allocation per step).
+    u0, u1 = 0.0, 0.0
+    for j in range(5):
+        u0 += gains[k, 0, j] * e[j]
+        u1 += gains[k, 1, j] * e[j]
+    u = (nominal_u[0, k] - u0, nominal_u[1, k] - u1)
     usable = limits[0]
     theta_ref = _clip(u[0], -_HALF_PI, _HALF_PI)
     in_plane = _clip(u[1], 0.0, usable)
@@ -296,41 +306,104 @@ def _command(k, c, s, z, col, grid_u, noise, track, scal, tracking):
     return tracked(k, m, z[4], nominal, nominal_u, gains, nominal_mass, grid_u[2], limits), m
 
 
-@njit
+@njit(entry=True)
 def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise, track,
          tracking, gradual, xp, fp, zs, caught, book, clear_out, path_out, record):  # fmt: skip
     """Fly every column over steps k0..k1-1 in place (zs: z and z_prev, (2, 9, C); book:
-    min clearance, aboard, parcels (3), prediction, release time; (7, C))."""
-    for c in range(sample.size):
-        s = sample[c]
-        z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
-             zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
-        zp = (zs[1, 0, c], zs[1, 1, c], zs[1, 2, c], zs[1, 3, c], zs[1, 4, c], zs[1, 5, c],
-              zs[1, 6, c], zs[1, 7, c], zs[1, 8, c])  # fmt: skip
-        rt, least = book[6, c], book[0, c]
-        frame = (col[3, c], col[4, c], col[5, c])
-        for k in range(k0, k1):
-            t0, h, t1 = times[k], dt[k], times[k + 1]
-            g = gusts[k]
-            air = (col[0, c] + g[0, s], col[1, c] + g[1, s], col[2, c] + g[2, s])
-            u, m = _command(k, c, s, z, col, grid_u, noise, track, scal, tracking)
-            if tracking:
-                rt = _fire(k, c, m, times, scal, trigger, book, caught, rt, zp, z, col[8, c])
-            im = inverse_mass(t0, h, rt, col[7, c], col[6, c], col[9, c], gradual, xp, fp)
-            zn = rk4_step(z, h, (u[0], u[2]), u[1], air, frame, im, flown)
-            _catch(caught, c, rt, t0, t1, z, zn)
-            if gradual:
-                _parcel(c, t1, rt, col, book, gradual, xp, fp, z, zn, scal)
+    min clearance, aboard, parcels (3), prediction, release time; (7, C)).
+
+    Steps outside, columns inside, as the numpy loop: each step reads its gusts, noise
+    and states as contiguous rows across the columns (a column's whole flight at a time
+    strides through them and spends most of its time waiting on memory)."""
+    for k in range(k0, k1):
+        for c in range(sample.size):
+            z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
+                 zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
+            zp = (zs[1, 0, c], zs[1, 1, c], zs[1, 2, c], zs[1, 3, c], zs[1, 4, c], zs[1, 5, c],
+                  zs[1, 6, c], zs[1, 7, c], zs[1, 8, c])  # fmt: skip
+            zn = _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger,
+                              col, gusts, noise, track, tracking, gradual, xp, fp, caught,
+                              book)  # fmt: skip
             clearance = zn[2] - scal[0] * zn[0] - scal[1] * zn[5]
             clear_out[k - k0, c] = clearance
+            least = book[0, c]
             if math.isnan(least) or math.isnan(clearance):
-                least = math.nan
+                book[0, c] = math.nan
             elif clearance < least:
-                least = clearance
-            if record:
-                for r in range(9):
+                book[0, c] = clearance
+            for r in range(9):
+                zs[1, r, c], zs[0, r, c] = z[r], zn[r]
+                if record:
                     path_out[k - k0, r, c] = zn[r]
-            zp, z = z, zn
-        for r in range(9):
-            zs[0, r, c], zs[1, r, c] = z[r], zp[r]
-        book[0, c], book[6, c] = least, rt
+
+
+@njit
+def _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise,
+                 track, tracking, gradual, xp, fp, caught, book):  # fmt: skip
+    """Column ``c``'s step ``k`` (the trigger, the step, the catch, the parcels): its next z."""
+    s = sample[c]
+    t0, h, t1 = times[k], dt[k], times[k + 1]
+    air = (col[0, c] + gusts[k, 0, s], col[1, c] + gusts[k, 1, s], col[2, c] + gusts[k, 2, s])
+    u, m = _command(k, c, s, z, col, grid_u, noise, track, scal, tracking)
+    rt = book[6, c]
+    if tracking:
+        rt = _fire(k, c, m, times, scal, trigger, book, caught, rt, zp, z, col[8, c])
+        book[6, c] = rt
+    im = inverse_mass(t0, h, rt, col[7, c], col[6, c], col[9, c], gradual, xp, fp)
+    frame = (col[3, c], col[4, c], col[5, c])
+    zn = rk4_step(z, h, (u[0], u[2]), u[1], air, frame, im, flown)
+    _catch(caught, c, rt, t0, t1, z, zn)
+    if gradual:
+        _parcel(c, t1, rt, col, book, gradual, xp, fp, z, zn, scal)
+    return zn
+
+
+@njit
+def _safe(z, rise, side, thrust, mass):
+    """planner.risk.recovery.safe for one column."""
+    rate = z[3] - rise * z[1] - side * z[6]
+    return z[3] >= 0.0 and rate >= 0.0 and thrust * math.cos(z[4]) >= mass * _G
+
+
+@njit
+def _gust(knots, gusts, t, s):
+    """planner.risk.columns.Columns.air's gusts of sample ``s`` at time ``t`` (3-tuple)."""
+    j = min(max(np.searchsorted(knots, t, side="right") - 1, 0), len(knots) - 2)
+    share = min(max((t - knots[j]) / (knots[j + 1] - knots[j]), 0.0), 1.0)
+    return (
+        gusts[0, j, s] + share * (gusts[0, j + 1, s] - gusts[0, j, s]),
+        gusts[1, j, s] + share * (gusts[1, j + 1, s] - gusts[1, j, s]),
+        gusts[2, j, s] + share * (gusts[2, j + 1, s] - gusts[2, j, s]),
+    )
+
+
+@njit(entry=True)
+def level_off_columns(z, mass, least, scal, flown, sample, col, knots, gusts, tail_t, out):
+    """planner.risk.recovery.level_off for every column, in place: ``least`` (C,) the least
+    clearance, ``out`` (T, C) the clearance at each tail step (held once a column is safe
+    or has touched); ``scal`` (rise, side, levelling thrust, f_y, step); ``tail_t`` (T,)
+    the steps' start times. Returns the tail steps any column flew and the touched mask."""
+    rise, side, thrust, f_y, h = scal[0], scal[1], scal[2], scal[3], scal[4]
+    touched = least < 0.0
+    used = 0
+    for c in range(sample.size):
+        zc = (z[0, c], z[1, c], z[2, c], z[3, c], z[4, c], z[5, c], z[6, c], z[7, c], z[8, c])
+        clearance = zc[2] - rise * zc[0] - side * zc[5]
+        active = not touched[c] and not _safe(zc, rise, side, thrust, mass[c])
+        frame = (col[3, c], col[4, c], col[5, c])
+        for i in range(tail_t.size):
+            if active:
+                g = _gust(knots, gusts, tail_t[i], sample[c])
+                air = (col[0, c] + g[0], col[1, c] + g[1], col[2, c] + g[2])
+                zc = rk4_step(zc, h, (0.0, f_y), thrust, air, frame, 1.0 / mass[c], flown)
+                clearance = zc[2] - rise * zc[0] - side * zc[5]
+                if math.isnan(least[c]) or math.isnan(clearance):
+                    least[c] = math.nan
+                elif clearance < least[c]:
+                    least[c] = clearance
+                hit = clearance < 0.0
+                touched[c] = touched[c] or hit
+                used = max(used, i + 1)
+                active = not hit and not _safe(zc, rise, side, thrust, mass[c])
+            out[i, c] = clearance
+    return used, touched

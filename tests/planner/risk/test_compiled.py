@@ -197,6 +197,7 @@ def test_the_warm_up_compiles_the_signature_every_flight_uses(plans, trackings):
     fly_both(plan, None, draws, s, t, False)
     # One compiled version: the warm-up's types are the flights' (no compile on a plan).
     assert len(kernel.fly_columns.signatures) == 1
+    assert len(kernel.level_off_columns.signatures) == 1
 
 
 def test_the_kernels_constants_are_the_references():
