@@ -117,10 +117,19 @@ def _derivative(vx, vz, theta, vy, fy, thrust, cmd, air, frame, im, flown):
 
 
 @njit
-def _thrust_at(start, target, elapsed, tau):
-    """planner.model.airframe.thrust_response: the motors' lag, exact."""
+def decays(dt, tau):
+    """The motors' lag's exp(-s / tau) at the RK4 stages' times s = 0, dt/2, dt (the same for
+    every column of a step, so computed once a step)."""
+    scale = max(tau, 1e-12)
+    return math.exp(-0.0 / scale), math.exp(-(0.5 * dt) / scale), math.exp(-dt / scale)
+
+
+@njit
+def _thrust_at(start, target, decay, tau):
+    """planner.model.airframe.thrust_response: the motors' lag, exact (``decay`` its
+    exp(-elapsed / tau))."""
     if tau > 0.0:
-        return target + (start - target) * math.exp(-elapsed / max(tau, 1e-12))
+        return target + (start - target) * decay
     return target
 
 
@@ -139,14 +148,15 @@ def _stage(x, h, d):
 
 
 @njit
-def rk4_step(z, dt, cmd, total, air, frame, im, flown):
-    """planner.sim.truth.step for one column: z (9-tuple) -> the next z (9-tuple)."""
+def rk4_step(z, dt, cmd, total, air, frame, im, flown, decay):
+    """planner.sim.truth.step for one column: z (9-tuple) -> the next z (9-tuple);
+    ``decay``: :func:`decays` of ``dt``."""
     target = frame[2] * total
     tau = flown[1]
     start = z[8] if tau > 0.0 else target
-    f0 = _thrust_at(start, target, 0.0, tau)
-    fh = _thrust_at(start, target, 0.5 * dt, tau)
-    f1 = _thrust_at(start, target, dt, tau)
+    f0 = _thrust_at(start, target, decay[0], tau)
+    fh = _thrust_at(start, target, decay[1], tau)
+    f1 = _thrust_at(start, target, decay[2], tau)
     x = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7])
     k1 = _derivative(x[1], x[3], x[4], x[6], x[7], f0, cmd, air, frame, im, flown)
     s = _stage(x, 0.5 * dt, k1)
@@ -316,6 +326,7 @@ def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gu
     and states as contiguous rows across the columns (a column's whole flight at a time
     strides through them and spends most of its time waiting on memory)."""
     for k in range(k0, k1):
+        decay = decays(dt[k], flown[1])
         for c in range(sample.size):
             z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
                  zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
@@ -323,7 +334,7 @@ def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gu
                   zs[1, 6, c], zs[1, 7, c], zs[1, 8, c])  # fmt: skip
             zn = _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger,
                               col, gusts, noise, track, tracking, gradual, xp, fp, caught,
-                              book)  # fmt: skip
+                              book, decay)  # fmt: skip
             clearance = zn[2] - scal[0] * zn[0] - scal[1] * zn[5]
             clear_out[k - k0, c] = clearance
             least = book[0, c]
@@ -339,7 +350,7 @@ def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gu
 
 @njit
 def _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise,
-                 track, tracking, gradual, xp, fp, caught, book):  # fmt: skip
+                 track, tracking, gradual, xp, fp, caught, book, decay):  # fmt: skip
     """Column ``c``'s step ``k`` (the trigger, the step, the catch, the parcels): its next z."""
     s = sample[c]
     t0, h, t1 = times[k], dt[k], times[k + 1]
@@ -351,7 +362,7 @@ def _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger, c
         book[6, c] = rt
     im = inverse_mass(t0, h, rt, col[7, c], col[6, c], col[9, c], gradual, xp, fp)
     frame = (col[3, c], col[4, c], col[5, c])
-    zn = rk4_step(z, h, (u[0], u[2]), u[1], air, frame, im, flown)
+    zn = rk4_step(z, h, (u[0], u[2]), u[1], air, frame, im, flown, decay)
     _catch(caught, c, rt, t0, t1, z, zn)
     if gradual:
         _parcel(c, t1, rt, col, book, gradual, xp, fp, z, zn, scal)
@@ -384,6 +395,7 @@ def level_off_columns(z, mass, least, scal, flown, sample, col, knots, gusts, ta
     or has touched); ``scal`` (rise, side, levelling thrust, f_y, step); ``tail_t`` (T,)
     the steps' start times. Returns the tail steps any column flew and the touched mask."""
     rise, side, thrust, f_y, h = scal[0], scal[1], scal[2], scal[3], scal[4]
+    decay = decays(h, flown[1])
     touched = least < 0.0
     used = 0
     for c in range(sample.size):
@@ -395,7 +407,7 @@ def level_off_columns(z, mass, least, scal, flown, sample, col, knots, gusts, ta
             if active:
                 g = _gust(knots, gusts, tail_t[i], sample[c])
                 air = (col[0, c] + g[0], col[1, c] + g[1], col[2, c] + g[2])
-                zc = rk4_step(zc, h, (0.0, f_y), thrust, air, frame, 1.0 / mass[c], flown)
+                zc = rk4_step(zc, h, (0.0, f_y), thrust, air, frame, 1.0 / mass[c], flown, decay)
                 clearance = zc[2] - rise * zc[0] - side * zc[5]
                 if math.isnan(least[c]) or math.isnan(clearance):
                     least[c] = math.nan
