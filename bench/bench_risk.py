@@ -15,21 +15,33 @@ the loop) for ``--baseline-repeats`` runs; the two must agree to rounding,
 which the table shows. The issue's targets are 50 ms (open, 1000) and 300 ms
 (closed, 200) on this 2-core machine; nothing here is asserted.
 
-    .venv/bin/python -m bench.bench_risk [--repeats 15] [--baseline-repeats 2]
+Then (issue 39) the compiled step loop against the numpy reference in this process:
+a plan's default risk (assess_scenario, schemas.DEFAULT_RISK_SAMPLES) per release
+model, the two engines interleaved run by run (FIREDROP_MC_ENGINE), medians, the ratio,
+the largest relative difference of the figures, and the first-call cost of the kernels
+(loaded from numba's cache, or compiled when it has none). ``--engines`` prints that
+part alone.
+
+    .venv/bin/python -m bench.bench_risk [--repeats 15] [--baseline-repeats 2] [--engines]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import statistics
 import time
 from dataclasses import replace
+from typing import Any
 
+import numba
 import numpy as np
 
 from planner import Planner
 from planner.model.scenario import RiskSettings
 from planner.risk import TrackerWeights, Uncertainty, assess_scenario
+from planner.risk import compiled as compiled_monte_carlo
 from planner.risk.assess import outcome_figures
 from planner.risk.montecarlo import (
     closed_loop_outcomes,
@@ -50,7 +62,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--baseline-repeats", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--engines", action="store_true", help="compiled vs numpy only")
     args = parser.parse_args(argv)
+    if args.engines:
+        _engines(args)
+        return 0
     plan = Planner().plan(PAPER).manoeuvre
     assert plan is not None
     u = Uncertainty()
@@ -62,7 +78,51 @@ def main(argv: list[str] | None = None) -> int:
     for name, fast, slow, diff in rows:
         print(f"{name:<24} {fast:>12.1f} ms {slow:>7.0f} ms {slow / fast:>6.0f}x {diff:>13.1e}")
     _plan_risk(args)
+    _engines(args)
     return 0
+
+
+def _engines(args) -> None:
+    """The compiled loop against the numpy reference: a plan's default risk per model."""
+    first = compiled_monte_carlo.warm_up()
+    print(f"\ncompiled vs numpy, a plan's risk ({DEFAULT_RISK_SAMPLES} samples), kernels' first")
+    print(f"call {first * 1e3:.0f} ms (cache at {numba.config.CACHE_DIR or 'the package'})")
+    head = ("model", "numpy p50", "compiled p50", "ratio", "max rel diff")
+    print(f"  {head[0]:<10} {head[1]:>10} {head[2]:>13} {head[3]:>6} {head[4]:>13}")
+    planner = Planner()
+    for name, release in PLAN_RELEASES.items():
+        plan = _risk_plan(planner, release)
+        times: dict[str, list[float]] = {"numpy": [], "compiled": []}
+        figures: dict[str, Any] = {}
+        for _ in range(args.repeats):
+            for engine in times:
+                os.environ[compiled_monte_carlo.ENGINE_ENV] = engine
+                started = time.perf_counter()
+                figures[engine] = assess_scenario(plan)
+                times[engine].append((time.perf_counter() - started) * 1e3)
+        os.environ.pop(compiled_monte_carlo.ENGINE_ENV)
+        slow, fast = (statistics.median(times[e]) for e in ("numpy", "compiled"))
+        diff = _largest_difference(figures["numpy"], figures["compiled"])
+        print(f"  {name:<10} {slow:>7.1f} ms {fast:>10.1f} ms {slow / fast:>5.1f}x {diff:>13.1e}")
+
+
+def _risk_plan(planner: Planner, release: dict):
+    payload = {"mass_kg": 0.85, "release": release}
+    result = planner.plan({**PAPER, "payload": payload, "risk": {"samples": 0}})
+    assert result.manoeuvre is not None, result.reason
+    asked = replace(result.manoeuvre.scenario, risk=RiskSettings(DEFAULT_RISK_SAMPLES))
+    return replace(result.manoeuvre, scenario=asked)
+
+
+def _largest_difference(a: Any, b: Any, key: str = "") -> float:
+    """The largest |a - b| / max(|a|, 1) over the figures' numbers (wall_ms aside)."""
+    if isinstance(a, dict):
+        return max((_largest_difference(a[k], b[k], k) for k in a if k != "wall_ms"), default=0.0)
+    if isinstance(a, list):
+        return max((_largest_difference(x, y) for x, y in zip(a, b, strict=True)), default=0.0)
+    if isinstance(a, float) and math.isfinite(a):
+        return abs(a - b) / max(abs(a), 1.0)
+    return 0.0 if a == b or (a != a and b != b) else math.inf
 
 
 PLAN_RELEASES = {
@@ -78,11 +138,7 @@ def _plan_risk(args) -> None:
     planner = Planner()
     print(f"\na plan's risk, {DEFAULT_RISK_SAMPLES} samples (assess_scenario), p50 / max")
     for name, release in PLAN_RELEASES.items():
-        payload = {"mass_kg": 0.85, "release": release}
-        result = planner.plan({**PAPER, "payload": payload, "risk": {"samples": 0}})
-        assert result.manoeuvre is not None, result.reason
-        asked = replace(result.manoeuvre.scenario, risk=RiskSettings(DEFAULT_RISK_SAMPLES))
-        plan = replace(result.manoeuvre, scenario=asked)
+        plan = _risk_plan(planner, release)
         times = []
         for _ in range(args.repeats):
             started = time.perf_counter()
