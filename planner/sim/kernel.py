@@ -54,12 +54,15 @@ def njit(function=None, *, entry: bool = False):
     kernel then compiles in memory at its first call instead of failing.
 
     Helpers are inlined into the one ``entry`` point at numba's level (a call per column
-    and step passing a dozen arrays costs as much as the step: twice the time measured),
-    and division by zero gives inf or nan as numpy's does (error_model "numpy"), not an
-    exception."""
+    and step passing a dozen arrays costs as much as the step: twice the time measured);
+    division by zero gives inf or nan as numpy's does (error_model "numpy"), not an
+    exception, and a multiply-add may be one fused instruction (fastmath "contract" only:
+    a quarter faster, the flights within 1e-14 of the unfused ones; no other fast-math
+    licence, so nan and inf keep their meaning)."""
 
     def wrap(f):
-        options = {"error_model": "numpy", **({} if entry else {"inline": "always"})}
+        options: dict = {"error_model": "numpy", "fastmath": {"contract"}}
+        options.update({} if entry else {"inline": "always"})
         try:
             return numba.njit(cache=True, **options)(f)
         except RuntimeError:
