@@ -56,9 +56,10 @@ def njit(function=None, *, entry: bool = False):
     Helpers are inlined into the one ``entry`` point at numba's level (a call per column
     and step passing a dozen arrays costs as much as the step: twice the time measured);
     division by zero gives inf or nan as numpy's does (error_model "numpy"), not an
-    exception, and a multiply-add may be one fused instruction (fastmath "contract" only:
-    a quarter faster, the flights within 1e-14 of the unfused ones; no other fast-math
-    licence, so nan and inf keep their meaning)."""
+    exception, and a multiply-add may be one fused instruction (fastmath "contract" only,
+    a quarter faster: one rounding fewer per fused pair, which the closed loop carries to
+    a few 1e-10 relative in a 500-sample assessment's figures, 1e-15 unfused; no other
+    fast-math licence, so nan and inf keep their meaning)."""
 
     def wrap(f):
         options: dict = {"error_model": "numpy", "fastmath": {"contract"}}
