@@ -1,7 +1,8 @@
 """The Monte Carlo's step loop compiled: :func:`fly_steps` does what the numpy loop of
 :mod:`planner.risk.simulate` does, for every column over a range of steps in one call
 (:func:`planner.sim.kernel.fly_columns`; this module packs a ``Run`` into its arrays and
-back).
+back; ``run`` and ``tracking`` are that module's ``Run`` and ``Tracking``, typed ``Any``
+here so that the import runs one way only).
 
 :func:`covers` is the one place that says when it applies: the terrain plane, the uniform
 wind, no obstacles, and the truth model's numbers plain numbers. Everything else flies
@@ -13,16 +14,13 @@ from __future__ import annotations
 import math
 import os
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from planner.risk.recovery import Tail
 from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
 from planner.sim.kernel import fly_columns, level_off_columns
-
-if TYPE_CHECKING:
-    from planner.risk.simulate import Run, Tracking
 
 ENGINE_ENV = "FIREDROP_MC_ENGINE"
 """Set to ``numpy`` to fly every Monte Carlo with the numpy reference (default: compiled
@@ -52,7 +50,7 @@ def covers(grid: StepGrid) -> bool:
 
 
 def fly_steps(
-    run: Run, steps: range, tracking: Tracking | None, path: list | None, gusts: np.ndarray
+    run: Any, steps: range, tracking: Any, path: list | None, gusts: np.ndarray
 ) -> None:
     """Steps ``steps`` of ``run`` (as :func:`planner.risk.simulate._fly_steps`), compiled;
     ``gusts`` (M, 3, samples) at the steps' starts."""
@@ -118,7 +116,7 @@ def _vector(values: Any) -> np.ndarray:
     return np.ascontiguousarray(values, dtype=float)
 
 
-def _scalars(grid: StepGrid, tracking: Tracking | None) -> np.ndarray:
+def _scalars(grid: StepGrid, tracking: Any) -> np.ndarray:
     """rise, side slope, t_rel, aim, the tracker's thrust limit, floor, k_p, k_d."""
     aim = limit = kp = kd = 0.0
     if tracking is not None:
@@ -154,7 +152,7 @@ def _column_arrays(grid: StepGrid, cols: Any, law: Any) -> np.ndarray:
     return np.vstack(np.broadcast_arrays(*rows)).astype(float)
 
 
-def _tracking_arrays(cols: Any, tracking: Tracking | None) -> tuple:
+def _tracking_arrays(cols: Any, tracking: Any) -> tuple:
     """The estimate's noise (6, M+1, S) and (nominal, nominal_u, gains, nominal_mass);
     placeholders of the same types for the open loop (one compiled signature)."""
     if tracking is None:
