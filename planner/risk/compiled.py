@@ -49,9 +49,7 @@ def covers(grid: StepGrid) -> bool:
     )
 
 
-def fly_steps(
-    run: Any, steps: range, tracking: Any, path: list | None, gusts: np.ndarray
-) -> None:
+def fly_steps(run: Any, steps: range, tracking: Any, path: list | None, gusts: np.ndarray) -> None:
     """Steps ``steps`` of ``run`` (as :func:`planner.risk.simulate._fly_steps`), compiled;
     ``gusts`` (M, 3, samples) at the steps' starts."""
     if steps.step != 1:
