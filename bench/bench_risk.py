@@ -19,10 +19,13 @@ Then (issue 39) the compiled step loop against the numpy reference in this proce
 a plan's default risk (assess_scenario, schemas.DEFAULT_RISK_SAMPLES) per release
 model, the two engines interleaved run by run (FIREDROP_MC_ENGINE), medians, the ratio,
 the largest relative difference of the figures, and the first-call cost of the kernels
-(loaded from numba's cache, or compiled when it has none). ``--engines`` prints that
-part alone.
+(loaded from numba's cache, or compiled when it has none); then whole default plans
+(risk on, the conventional drop on) of ``--scenarios`` random scenarios per model
+(bench.scenarios, ``--seed``), each planned with either engine in turn by one warm
+planner. ``--engines`` prints that part alone.
 
     .venv/bin/python -m bench.bench_risk [--repeats 15] [--baseline-repeats 2] [--engines]
+        [--scenarios 4]
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from bench.scenarios import random_scenarios
 from planner import Planner
 from planner.model.scenario import RiskSettings
 from planner.risk import TrackerWeights, Uncertainty, assess_scenario
@@ -63,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--baseline-repeats", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--engines", action="store_true", help="compiled vs numpy only")
+    parser.add_argument("--scenarios", type=int, default=4, help="default plans per model")
     args = parser.parse_args(argv)
     if args.engines:
         _engines(args)
@@ -104,6 +109,30 @@ def _engines(args) -> None:
         slow, fast = (statistics.median(times[e]) for e in ("numpy", "compiled"))
         diff = _largest_difference(figures["numpy"], figures["compiled"])
         print(f"  {name:<10} {slow:>7.1f} ms {fast:>10.1f} ms {slow / fast:>5.1f}x {diff:>13.1e}")
+    _default_plans(planner, args)
+
+
+def _default_plans(planner: Planner, args) -> None:
+    """Whole default plans (risk on, conventional drop on) of ``--scenarios`` random
+    scenarios per model, each planned with either engine in turn (one warm planner)."""
+    print(f"\ndefault plans (risk on), {args.scenarios} random scenarios a model, engines in turn")
+    print(f"  {'model':<10} {'numpy p50':>10} {'compiled p50':>13} {'ratio':>6} {'optimal':>8}")
+    for name in PLAN_RELEASES:
+        requests = random_scenarios(args.scenarios + 1, name, args.seed)
+        planner.plan(requests[0], max_wall_s=10.0)  # this model's problems built
+        times: dict[str, list[float]] = {"numpy": [], "compiled": []}
+        optimal = 0
+        for request in requests[1:]:
+            for engine in times:
+                os.environ[compiled_monte_carlo.ENGINE_ENV] = engine
+                started = time.perf_counter()
+                result = planner.plan(request, max_wall_s=10.0)
+                times[engine].append((time.perf_counter() - started) * 1e3)
+                optimal += result.status == "optimal"
+        os.environ.pop(compiled_monte_carlo.ENGINE_ENV)
+        slow, fast = (statistics.median(times[e]) for e in ("numpy", "compiled"))
+        count = f"{optimal}/{2 * args.scenarios}"
+        print(f"  {name:<10} {slow:>7.0f} ms {fast:>10.0f} ms {slow / fast:>5.2f}x {count:>8}")
 
 
 def _risk_plan(planner: Planner, release: dict):
