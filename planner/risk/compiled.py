@@ -20,11 +20,18 @@ import numpy as np
 
 from planner.risk.recovery import Tail
 from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
-from planner.sim.kernel import fly_columns, level_off_columns
 
 ENGINE_ENV = "FIREDROP_MC_ENGINE"
 """Set to ``numpy`` to fly every Monte Carlo with the numpy reference (default: compiled
 where :func:`covers` says so)."""
+
+
+def _kernels() -> Any:
+    """planner.sim.kernel, imported at the first Monte Carlo: numba's import (~0.16 s) is
+    then not part of every ``import planner`` (the CLI, the service's start)."""
+    from planner.sim import kernel
+
+    return kernel
 
 
 def covers(grid: StepGrid) -> bool:
@@ -66,7 +73,7 @@ def fly_steps(run: Any, steps: range, tracking: Any, path: list | None, gusts: n
     caught = np.ascontiguousarray(run.caught, dtype=float)
     clear_out = np.empty((k1 - k0, n))
     path_out = np.empty((k1 - k0 if path is not None else 0, 9, n))
-    kernel: Any = fly_columns  # numba's Dispatcher types no arguments
+    kernel: Any = _kernels().fly_columns  # numba's Dispatcher types no arguments
     kernel(k0, k1, *_grid_arrays(grid), _scalars(grid, tracking), _flown(grid),
          np.asarray(cols.sample, dtype=np.int64), np.asarray(cols.trigger, dtype=np.int64),
          _column_arrays(grid, cols, law), np.ascontiguousarray(gusts, dtype=float),
@@ -94,7 +101,7 @@ def level_off(grid: StepGrid, cols: Any, z: np.ndarray, aboard: np.ndarray, leas
     )
     least = np.array(least, dtype=float)
     out = np.empty((steps, cols.count))
-    kernel: Any = level_off_columns
+    kernel: Any = _kernels().level_off_columns
     used, touched = kernel(
         np.ascontiguousarray(z, dtype=float), _vector(cols.vehicle_mass + aboard), least, scal,
         _flown(grid), np.asarray(cols.sample, dtype=np.int64), _column_arrays(grid, cols, None),
@@ -176,13 +183,13 @@ def warm_up() -> float:
     does not pay it)."""
     started = time.perf_counter()
     one, track = np.ones(1), (np.zeros((1, 5)), np.zeros((2, 1)), np.zeros((1, 2, 5)), np.zeros(1))
-    kernel: Any = fly_columns
+    kernel: Any = _kernels().fly_columns
     kernel(0, 1, np.array([0.0, 0.1]), np.array([0.1]), np.ones((3, 1)), np.ones(8),
            (1.0, 0.025, 1.0, 1.0), np.zeros(1, np.int64), np.ones(1, np.int64), np.ones((13, 1)),
            np.zeros((1, 3, 1)), np.zeros((6, 1, 1)), track, True, True, one, one,
            np.ones((2, 9, 1)), np.full((6, 1), np.nan), np.ones((7, 1)), np.empty((1, 1)),
            np.empty((1, 9, 1)), True)  # fmt: skip
-    tail: Any = level_off_columns
+    tail: Any = _kernels().level_off_columns
     tail(np.ones((9, 1)), np.ones(1), np.ones(1), np.ones(5), (1.0, 0.025, 1.0, 1.0),
          np.zeros(1, np.int64), np.ones((13, 1)), np.array([0.0, 1.0]), np.zeros((3, 2, 1)),
          np.zeros(1), np.empty((1, 1)))  # fmt: skip
