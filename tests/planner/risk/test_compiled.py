@@ -19,9 +19,9 @@ from planning_model import in_planning_model
 
 from planner.risk import Uncertainty, assess
 from planner.risk import compiled as compiled_loop
-from planner.risk.columns import IMPACT, STUCK, TIME
+from planner.risk.columns import IMPACT, STUCK, TIME, Columns
 from planner.risk.montecarlo import draw_samples, nominal_tracking
-from planner.risk.simulate import Flights, fly
+from planner.risk.simulate import Flights, Run, fly, fly_steps, start_state
 from planner.sim import kernel
 from planner.sim.grid import step_grid
 from planner.sim.mass import release_law
@@ -186,6 +186,46 @@ def test_a_wind_profile_takes_the_numpy_path_and_gets_its_answer(planner):
     assert_same_flights(reference, flown)
     uniform = fly(replace(grid, wind=None), *args[1:])
     assert np.abs(uniform.release.p_x - flown.release.p_x).max() > 1e-3
+
+
+def test_the_predicate_sends_a_dem_obstacles_and_symbols_to_numpy(paper_plan):
+    grid = step_grid(paper_plan, 1)
+    assert compiled_loop.covers(grid)
+    assert not compiled_loop.covers(replace(grid, ground=object()))
+    assert not compiled_loop.covers(replace(grid, obstacles=(object(),)))
+    symbolic = replace(grid.flown, motor_time_constant_s=np.float64(0.02).reshape(1))
+    assert not compiled_loop.covers(replace(grid, flown=symbolic))
+    with engine("numpy"):
+        assert not compiled_loop.covers(grid)
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cuts=st.lists(st.integers(1, 60), min_size=1, max_size=3, unique=True))
+def test_a_flight_flown_in_segments_is_the_reference_flown_in_segments(plans, trackings, cuts):
+    # The closed loop that re-plans flies its columns a segment at a time
+    # (planner.replan.closed_loop): the compiled loop resumes where it stopped.
+    name, plan = plans[0]
+    grid = step_grid(plan, 2)
+    draws = draw_samples(plan, Uncertainty(), 5, np.random.default_rng(8))
+    bounds = [0, *sorted(min(c, grid.steps) for c in cuts), grid.steps]
+
+    def segmented() -> Flights:
+        cols = Columns(draws, np.r_[np.arange(5), np.arange(5)], np.repeat([TIME, IMPACT], 5))
+        run = Run(
+            grid,
+            release_law(plan),
+            cols,
+            start_state(grid, plan.states[0], draws.thrust_scale[cols.sample]),
+        )
+        gusts = cols.air_at_steps(grid)
+        for k0, k1 in zip(bounds, bounds[1:], strict=False):
+            fly_steps(run, range(k0, k1), trackings[name], gusts)
+        run.finish()
+        return run.flights()
+
+    with engine("numpy"):
+        reference = segmented()
+    assert_same_flights(reference, segmented())
 
 
 def test_the_warm_up_compiles_the_signature_every_flight_uses(plans, trackings):
