@@ -53,8 +53,10 @@ def njit(function=None, *, entry: bool = False):
     writable); where none is writable numba refuses ``cache=True`` at import, and the
     kernel then compiles in memory at its first call instead of failing.
 
-    Helpers are inlined into the one ``entry`` point at numba's level (a call per column
-    and step passing a dozen arrays costs as much as the step: twice the time measured);
+    The entry points release the GIL (a flight loop's thread, e.g. the executor's, keeps
+    running through a 100 ms Monte Carlo). Helpers are inlined into them at numba's level
+    (a call per column and step passing a dozen arrays costs as much as the step: twice
+    the time measured);
     division by zero gives inf or nan as numpy's does (error_model "numpy"), not an
     exception, and a multiply-add may be one fused instruction (fastmath "contract" only,
     a quarter faster: one rounding fewer per fused pair, which the closed loop carries to
@@ -63,7 +65,7 @@ def njit(function=None, *, entry: bool = False):
 
     def wrap(f):
         options: dict = {"error_model": "numpy", "fastmath": {"contract"}}
-        options.update({} if entry else {"inline": "always"})
+        options.update({"nogil": True} if entry else {"inline": "always"})
         try:
             return numba.njit(cache=True, **options)(f)
         except RuntimeError:
