@@ -181,7 +181,7 @@ def _open_loop(plan, u: Uncertainty, args) -> tuple[str, float, float, float]:
 
     def vectorised():
         result = monte_carlo(plan, u, n, args.seed, closed_loop=False)
-        outcome_figures(result.open_loop, result)
+        outcome_figures(result.open_loop, result.min_clearance_m, result.gradual)
         return result.open_loop.along
 
     def loop():
