@@ -47,6 +47,7 @@ from planner.ocp.layout import ProblemShape, RawSolution, SolverKey
 from planner.ocp.values import fixed_durations, scenario_values
 from planner.outcome import plan_result, plan_risk
 from planner.replan.closed_loop import assess_replanning
+from planner.replan.lean import LeanReplan
 from planner.replan.previous import Previous, state_in_plane, time_along
 from planner.replan.warm import resolve
 from planner.report.result import PlanResult, SolverFigures
@@ -292,7 +293,7 @@ class Planner:
 
     def replan(
         self,
-        previous: PlanResult | Mapping[str, Any],
+        previous: PlanResult | LeanReplan | Mapping[str, Any],
         request: ReplanInput,
         max_wall_s: float = 5.0,
         warm: bool = True,
@@ -303,12 +304,13 @@ class Planner:
         The MPC path: the previous solution, shifted to the current time, is the
         initial guess and its multipliers the dual start (``warm=False`` solves the
         same problem cold, from the shifted guess). ``previous`` is a plan of this
-        process or a stored plan (``schemas.Plan`` as JSON); ``request`` a
-        ``schemas.ReplanRequest``, the planner's :class:`ReplanInputs` or a mapping
-        validated as the former: the vehicle's ENU state, optionally the wind now and
-        the new plan's risk settings (none unless asked: a re-plan must be fast), under
-        the previous request's uncertainty. The new plan's time starts at the state.
-        A stored plan over a DEM needs that DEM in ``dems`` under its id (as :meth:`plan`).
+        process (or its :meth:`replan_lean`) or a stored plan (``schemas.Plan`` as
+        JSON); ``request`` a ``schemas.ReplanRequest``, the planner's
+        :class:`ReplanInputs` or a mapping validated as the former: the vehicle's ENU
+        state, optionally the wind now and the new plan's risk settings (none unless
+        asked: a re-plan must be fast), under the previous request's uncertainty. The
+        new plan's time starts at the state. A stored plan over a DEM needs that DEM in
+        ``dems`` under its id (as :meth:`plan`).
 
         Raises
         ------
@@ -316,9 +318,27 @@ class Planner:
             When ``previous`` is not an optimal plan with its solution, or the
             vehicle has passed the release point.
         """
+        lean = self.replan_lean(previous, request, max_wall_s, warm, dems)
+        result = lean.result()
+        plan_risk(result, Budget(lean.started + max_wall_s), self._risk_cost)
+        return result
+
+    def replan_lean(
+        self,
+        previous: PlanResult | LeanReplan | Mapping[str, Any],
+        request: ReplanInput,
+        max_wall_s: float = 5.0,
+        warm: bool = True,
+        dems: Mapping[str, Dem] | None = None,
+    ) -> LeanReplan:
+        """:meth:`replan`'s solve, with what a flight loop reads of it and no more
+        (:class:`~planner.replan.lean.LeanReplan`: ``flight_dict()`` for the loop,
+        ``result()`` for :meth:`replan`'s whole answer, built when asked). No risk
+        figures: :meth:`replan` adds those a request asks for. Raises as :meth:`replan`."""
         started = time.perf_counter()
         asked = _replan_inputs(request)
-        basis = Previous.of_result(previous) if isinstance(previous, PlanResult) else None
+        mine = isinstance(previous, (PlanResult, LeanReplan))
+        basis = Previous.of_result(previous) if mine else None  # type: ignore[arg-type]
         basis = basis or Previous.of_plan(previous)  # type: ignore[arg-type]
         old = basis.manoeuvre
         scenario = old.scenario if asked.wind is None else old.scenario.with_wind(asked.wind)
@@ -336,11 +356,8 @@ class Planner:
         # A measured wind (uniform) replaces a profile: the same layout, its own parameters.
         shape = replace(old.shape, wind_profile=profile_kind(scenario.environment.wind.profile))
         raw = resolve(self.problem(shape), basis, values, t_now, figures, warm, deadline, tau)
-        attempts = [Attempt(raw, old.heading_xy)]
-        result = plan_result(scenario, attempts, figures, started, self._flights)
-        plan_risk(result, Budget(deadline), self._risk_cost)
-        result.replanned_from = basis.plan_id
-        return result
+        attempt = Attempt(raw, old.heading_xy)
+        return LeanReplan(scenario, attempt, figures, started, self._flights, basis.plan_id)
 
 
 def _scenario(request: PlanInput) -> Scenario:

@@ -125,13 +125,17 @@ class Replanner:
         return ready
 
     def solve(self, flight_s: float, state: dict[str, Any]) -> tuple[dict | None, Replan]:
-        """The new plan's dict (None: keep the current one) and the record of the try."""
+        """The new plan's setpoints as the loop reads them (``LeanReplan.flight_dict``,
+        the same numbers as the plan's dict; None: keep the current plan) and the record
+        of the try."""
         from planner import ScenarioError
 
         record = Replan(flight_s, state["position_m"], state["velocity_mps"], state["pitch_rad"])
         started = time.perf_counter()
         try:
-            result = self.planner.replan(
+            # The lean re-plan: the solve and the setpoints the loop adopts; the rest of a
+            # plan (re-flight, report) is never built here (planner.replan.lean).
+            result = self.planner.replan_lean(
                 self.previous, {"state": state}, max_wall_s=self.max_wall_s, dems=self.dems
             )
         except (ScenarioError, ValueError) as exc:
@@ -144,7 +148,7 @@ class Replanner:
             return None, record
         self.previous = result
         record.release_time_s = float(result.manoeuvre.release_time)
-        return result.to_dict(), record
+        return result.flight_dict(), record
 
     def close(self) -> None:
         """Nothing to stop in this process."""

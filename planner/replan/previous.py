@@ -15,7 +15,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from planner.ocp.values import obstacle_slots
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult
 from planner.terrain.site import PROFILE_SAMPLES
+
+if TYPE_CHECKING:
+    from planner.replan.lean import LeanReplan
 
 
 @dataclass(frozen=True)
@@ -73,8 +76,9 @@ class Previous:
         )
 
     @classmethod
-    def of_result(cls, result: PlanResult) -> Previous:
-        """A plan of this process, as it is: the approach's nodes are its samples."""
+    def of_result(cls, result: PlanResult | LeanReplan) -> Previous:
+        """A plan of this process, as it is (or a lean re-plan's): the approach's nodes
+        are its samples."""
         raw, plan = result.raw, result.manoeuvre
         if result.status != "optimal" or raw is None or plan is None:
             _optimal_solution(result.status, None)

@@ -93,7 +93,7 @@ class PlanResult:
             "reason": self.reason,
             "request": self.request,
             "envelope": self.envelope.to_dict(),
-            "solver": _solver_dict(self.solver),
+            "solver": solver_dict(self.solver),
             "dt_s": dt_s,
             "stages": [],
             "trajectory": [],
@@ -107,7 +107,7 @@ class PlanResult:
             out["safety"] = self.safety
         plan = self.manoeuvre
         if plan is None:
-            return _finite(out)
+            return finite(out)
         out.update(_manoeuvre_dict(plan, self.scenario, self.envelope, dt_s))
         if plan.failsafe is not None:  # the stuck-payload branch, sampled as the plan is
             out["failsafe_trajectory"] = sample(plan.failsafe, dt_s)
@@ -125,7 +125,7 @@ class PlanResult:
         site = site_dict(plan)
         if site is not None:
             out["site"] = site
-        return _finite(out)
+        return finite(out)
 
     def _omitted(self) -> list[Omitted]:
         """This plan's omissions, then its conventional drop's (``conventional.<part>``)."""
@@ -154,7 +154,7 @@ class PlanResult:
         return out
 
 
-def _solver_dict(s: SolverFigures) -> dict[str, Any]:
+def solver_dict(s: SolverFigures) -> dict[str, Any]:
     return {
         "iterations": s.iterations,
         "wall_ms": s.wall_ms,
@@ -187,7 +187,7 @@ def _manoeuvre_dict(
             "velocity_mps": plan.velocity_enu(plan.states[0, 1], plan.states[0, 3]),
             "pitch_rad": float(plan.states[0, 4]),
         },
-        "release": _release_dict(plan, scenario),
+        "release": release_dict(plan, scenario),
         "abort_gate": abort_gate_dict(plan),
         "stages": [
             {"name": name, "start_s": t0, "end_s": t1, "intervals": count}
@@ -199,7 +199,7 @@ def _manoeuvre_dict(
     }
 
 
-def _release_dict(plan: Manoeuvre, scenario: Scenario) -> dict[str, Any]:
+def release_dict(plan: Manoeuvre, scenario: Scenario) -> dict[str, Any]:
     """The release point in ENU, its height above the terrain and the payload's fall time."""
     x_rel = plan.states[plan.release_node]
     rel_pos = plan.to_enu(x_rel[0], x_rel[2])
@@ -273,14 +273,14 @@ def _verification_dict(plan: Manoeuvre, v: Verification) -> dict[str, Any]:
     }
 
 
-def _finite(value: Any) -> Any:
+def finite(value: Any) -> Any:
     """Plain floats throughout; NaN or inf would break JSON and the contract."""
     # A plan holds about 185,000 values, most of them finite plain floats, kept without a
     # call (x - x is 0.0 for them, NaN for NaN and inf): the walk was 60 % of to_dict.
     if isinstance(value, dict):
-        return {k: v if type(v) is float and v - v == 0.0 else _finite(v) for k, v in value.items()}
+        return {k: v if type(v) is float and v - v == 0.0 else finite(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [v if type(v) is float and v - v == 0.0 else _finite(v) for v in value]
+        return [v if type(v) is float and v - v == 0.0 else finite(v) for v in value]
     if isinstance(value, float) or hasattr(value, "item"):
         number = float(value)
         if not math.isfinite(number):
