@@ -1,4 +1,4 @@
-"""Warm re-plans: p50/p95 of ``Planner.replan``, each arm against the baseline in one run.
+"""Warm re-plans: p50/p95/p99 of each re-plan path, every arm against the baseline in one run.
 
 From each plan the state moves 0.1-0.5 s along it (as in :mod:`bench.bench_planner`),
 and each arm re-plans from it twice: in the same wind, and with the wind 0.5 m/s
@@ -6,23 +6,30 @@ stronger. Scenarios: the paper's experiment and ``--per-model`` seeded random on
 per release model (:mod:`bench.scenarios`). The arms take turns on every re-plan
 (the order rotates), so that the machine's noise hits all of them alike:
 
-- ``ipopt``: the warm re-plan (:mod:`planner.replan.warm`) with IPOPT's warm solve,
-  the baseline;
-- ``newton``: the same, with the active-set Newton steps of
-  :mod:`planner.compiled.newton` first and IPOPT where they do not converge.
+- ``executor``: today's executor path before issue 39 (``Planner.replan`` from the
+  planner's own plan, then the new plan's ``to_dict``, which the loop adopted), the
+  baseline by default;
+- ``lean``: the executor's path now (:class:`flight.executor.replanning.Replanner`:
+  ``Planner.replan_lean`` and its ``flight_dict``, :mod:`planner.replan.lean`);
+- ``lean-newton``: that with the active-set Newton steps of
+  :mod:`planner.compiled.newton` first and IPOPT where they do not converge;
+- ``ipopt`` / ``newton``: ``Planner.replan`` from the stored plan's dict, no ``to_dict``
+  (the service's solve), IPOPT's warm solve or the Newton steps first.
 
 Printed per scenario class and arm: p50 / p95 / p99 ms (the median over ``--repeats`` of
 each re-plan, then the percentiles over re-plans), the median ratio to the baseline
 re-plan by re-plan, and the largest deviation of the answer from the baseline's
-(cost, release position, release time).
+(cost, release position, release time); then ``uptime``'s load. ``--split`` prints where
+one re-plan's time goes, part by part (:mod:`bench.replan_split`).
 
     .venv/bin/python -m bench.bench_replan [--per-model 10] [--seed 1] [--repeats 3]
-        [--arms ipopt newton] [--from-result]
+        [--arms executor lean lean-newton ipopt newton] [--split]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -30,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from bench.bench_planner import NO_RISK, _state_after
+from bench.replan_split import print_split
 from bench.scenarios import paper_experiment, random_scenarios
 from planner import Planner, ScenarioError
 from planner.compiled.codegen import cache_dir
@@ -51,6 +59,7 @@ class ArmFigures:
     ms: dict[int, list[float]] = field(default_factory=dict)  # case -> times
     answers: dict[int, tuple[float, np.ndarray, float]] = field(default_factory=dict)
     failed: int = 0
+    iterations: dict[int, int] = field(default_factory=dict)  # case -> IPOPT's (Newton's)
 
 
 def cases(
@@ -97,55 +106,102 @@ def replan_request(case: Case) -> dict:
     return {"state": case.state, "wind": case.wind}
 
 
+ARMS = {
+    "executor": ("executor", "ipopt"),
+    "lean": ("lean", "ipopt"),
+    "lean-newton": ("lean", "newton"),
+    "ipopt": ("dict", "ipopt"),
+    "newton": ("dict", "newton"),
+}
+"""Each arm's path (what is re-planned from, what is returned) and warm solver."""
+
+TUNED = {
+    # The warm point trusted more: pushed 1e-6 inside its bounds, the barrier at 1e-9.
+    "lean-trust": {
+        "mu_init": 1e-9,
+        "warm_start_bound_push": 1e-6,
+        "warm_start_bound_frac": 1e-6,
+        "warm_start_slack_bound_push": 1e-6,
+        "warm_start_slack_bound_frac": 1e-6,
+        "warm_start_mult_bound_push": 1e-6,
+    },
+    # Every Newton step taken whole: no line search (the SQP-RTI spirit on IPOPT).
+    "lean-fullstep": {"accept_every_trial_step": "yes"},
+    # The KKT system as IPOPT scales it by default, without the gradient-based scaling.
+    "lean-noscale": {"nlp_scaling_method": "none"},
+}
+"""Lean arms on IPOPT's warm solver with these options over today's warm ones
+(``planner.compiled.solver_options.WARM_IPOPT``)."""
+ARMS.update({name: ("lean", "ipopt") for name in TUNED})
+
+_WARM: dict[tuple[int, str], tuple[dict, Any]] = {}
+"""Each problem's warm options and solver per tuning (built once, swapped in per arm)."""
+
+
 def use_arm(planner: Planner, arm: str) -> None:
-    """Point the planner's warm re-plans at ``arm``'s solver."""
+    """Point the planner's warm re-plans at ``arm``'s solver (and IPOPT options)."""
+    tuning = arm if arm in TUNED else "today"
     for _, problem in planner.problems.items():
-        problem.replan_solver = "newton" if arm == "newton" else "ipopt"
+        problem.replan_solver = ARMS[arm][1]
+        options, solvers = problem._variant_options, problem._solvers
+        today = _WARM.get((id(problem), "today"))
+        if today is None:
+            problem.variant("warm")  # built now, once: today's options
+            today = _WARM[(id(problem), "today")] = (options["warm"], solvers["warm"])
+        if (id(problem), tuning) not in _WARM:
+            options["warm"] = {**today[0], **TUNED[tuning]}
+            solvers.pop("warm")
+            problem.variant("warm")
+            _WARM[(id(problem), tuning)] = (options["warm"], solvers["warm"])
+        options["warm"], solvers["warm"] = _WARM[(id(problem), tuning)]
 
 
-def run(
-    planner: Planner,
-    all_cases: list[Case],
-    arms: list[str],
-    repeats: int,
-    from_result: bool = False,
-):
-    """Each arm's re-plans of every case, in turns; ``from_result``: from the plan as the
-    planner made it (the executor's in-process path) instead of its stored dict, and the
-    new plan's dict (what the executor hands its flight loop) timed too."""
+def replan_once(planner: Planner, case: Case, arm: str) -> tuple[Any, dict | None]:
+    """One re-plan of ``case`` by ``arm``'s path: what it made, and for the executor's
+    paths the dict the loop adopts (None for the service's solve)."""
+    path = ARMS[arm][0]
+    if path == "lean":
+        lean = planner.replan_lean(case.result, replan_request(case))
+        return lean, lean.flight_dict() if lean.status == "optimal" else None
+    result = planner.replan(case.plan if path == "dict" else case.result, replan_request(case))
+    return result, result.to_dict() if path == "executor" and result.status == "optimal" else None
+
+
+def answer(made: Any, adopted: dict | None) -> tuple[float, np.ndarray, float]:
+    """(J, release position, release time) of a re-plan."""
+    release = (adopted or made.to_dict())["release"]
+    return float(made.manoeuvre.cost), np.asarray(release["position_m"]), release["time_s"]
+
+
+def run(planner: Planner, all_cases: list[Case], arms: list[str], repeats: int):
+    """Each arm's re-plans of every case, in turns."""
     figures = {arm: ArmFigures() for arm in arms}
     for i, case in enumerate(all_cases):
-        previous = case.result if from_result else case.plan
         for r in range(repeats):
             k = (i + r) % len(arms)
             for arm in arms[k:] + arms[:k]:
                 use_arm(planner, arm)
                 started = time.perf_counter()
-                result = planner.replan(previous, replan_request(case))
-                if from_result and result.status == "optimal":
-                    result.to_dict()
+                made, adopted = replan_once(planner, case, arm)
                 elapsed = (time.perf_counter() - started) * 1e3
-                if result.status != "optimal":
+                if made.status != "optimal":
                     figures[arm].failed += 1
                     continue
                 figures[arm].ms.setdefault(i, []).append(elapsed)
                 if r == 0:
-                    plan = result.to_dict()
-                    figures[arm].answers[i] = (
-                        plan["cost"]["total"],
-                        np.asarray(plan["release"]["position_m"]),
-                        plan["release"]["time_s"],
-                    )
+                    figures[arm].answers[i] = answer(made, adopted)
+                    solver = made.figures if ARMS[arm][0] == "lean" else made.solver
+                    figures[arm].iterations[i] = solver.iterations
     return figures
 
 
 def report(all_cases: list[Case], figures: dict[str, ArmFigures], planner: Planner) -> None:
-    base = figures.get("ipopt") or next(iter(figures.values()))
+    base = next(iter(figures.values()))
     print(
         "| scenario class | arm | n | p50 / p95 / p99 ms | ratio to baseline (median) "
-        "| max |dJ| | max release dx m | max release dt s | failed |"
+        "| max |dJ| | max release dx m | max release dt s | iterations (mean) | failed |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in [*dict.fromkeys(c.name for c in all_cases), "all"]:
         indices = [i for i, c in enumerate(all_cases) if name in ("all", c.name)]
         for arm, fig in figures.items():
@@ -158,10 +214,11 @@ def report(all_cases: list[Case], figures: dict[str, ArmFigures], planner: Plann
             dj = max(abs(fig.answers[i][0] - base.answers[i][0]) for i in both)
             dx = max(float(np.max(np.abs(fig.answers[i][1] - base.answers[i][1]))) for i in both)
             dt = max(abs(fig.answers[i][2] - base.answers[i][2]) for i in both)
+            iterations = np.mean([fig.iterations[i] for i in both])
             print(
                 f"| {name} | {arm} | {len(done)} | {np.percentile(ms, 50):.2f} / "
                 f"{np.percentile(ms, 95):.2f} / {np.percentile(ms, 99):.2f} | {ratio:.3f} "
-                f"| {dj:.1e} | {dx:.1e} | {dt:.1e} "
+                f"| {dj:.1e} | {dx:.1e} | {dt:.1e} | {iterations:.1f} "
                 f"| {fig.failed} |"
             )
     tries = sum(p.newton_tries for _, p in planner.problems.items())
@@ -177,16 +234,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paper-repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--arms", nargs="+", default=["ipopt", "newton"])
     parser.add_argument(
-        "--from-result",
-        action="store_true",
-        help="re-plan from the planner's own plan as the executor does, its dict included",
+        "--arms", nargs="+", default=["executor", "lean"], help="the first is the baseline"
     )
+    parser.add_argument("--split", action="store_true", help="where a re-plan's time goes")
     args = parser.parse_args(argv)
-    unknown = set(args.arms) - {"ipopt", "newton"}
+    unknown = set(args.arms) - set(ARMS)
     if unknown:
-        parser.error(f"unknown arms {sorted(unknown)}: use ipopt, newton")
+        parser.error(f"unknown arms {sorted(unknown)}: use {', '.join(ARMS)}")
+    print(f"load before: {load()}")
     planner = Planner(helper=False)
     try:
         all_cases = cases(planner, args.per_model, args.seed, args.paper_repeats)
@@ -196,17 +252,24 @@ def main(argv: list[str] | None = None) -> int:
         for case in first:
             for arm in args.arms:
                 use_arm(planner, arm)
-                planner.replan(case.plan, replan_request(case))
+                replan_once(planner, case, arm)
         for _, problem in planner.problems.items():
             problem.newton_tries = problem.newton_converged = 0
-        figures = run(planner, all_cases, args.arms, args.repeats, args.from_result)
-        if args.from_result:
-            print("re-plans from the planner's own plans, each new plan's dict included")
+        figures = run(planner, all_cases, args.arms, args.repeats)
         report(all_cases, figures, planner)
+        if args.split:
+            use_arm(planner, "ipopt")
+            print_split(planner, all_cases, args.repeats)
     finally:
         use_arm(planner, "ipopt")
         planner.close()
+    print(f"load after: {load()}")
     return 0
+
+
+def load() -> str:
+    """``uptime``'s load averages (1, 5, 15 min)."""
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 if __name__ == "__main__":
