@@ -3,7 +3,8 @@
 Each sampled flight is flown by the tracker of :mod:`planner.risk` as in the
 plain closed loop, and every 1 / ``replan_hz`` seconds of the approach the
 vehicle re-plans from its measured (noisy, biased) state with
-:meth:`planner.Planner.replan`, warm-started from the plan it flies, and the
+:meth:`planner.Planner.replan_lean` (the manoeuvre alone: no re-flight, no
+footprint), warm-started from the plan it flies, and the
 tracker is rebuilt about the new plan (:mod:`planner.risk.reference`). It
 stops re-planning when the predicted-impact trigger arms
 (:data:`planner.sim.trigger.ARM_S` before the planned release), as a flight
@@ -28,6 +29,7 @@ import numpy as np
 from planner.compiled.budget import Budget
 from planner.model.errors import ScenarioError
 from planner.model.scenario import ReplanInputs, VehicleState
+from planner.replan.lean import LeanReplan
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult
 from planner.risk.assess import outcome_figures
@@ -59,9 +61,9 @@ slower."""
 
 
 class Replanner(Protocol):
-    def replan(
-        self, previous: PlanResult, request: ReplanInputs, max_wall_s: float = 5.0
-    ) -> PlanResult: ...
+    def replan_lean(
+        self, previous: PlanResult | LeanReplan, request: ReplanInputs, max_wall_s: float = 5.0
+    ) -> LeanReplan: ...
 
 
 @dataclass(frozen=True)
@@ -83,7 +85,7 @@ class _Flown:
     """One sample's flight so far: its run, the plan it tracks and that plan's tracker."""
 
     run: Run
-    previous: PlanResult
+    previous: PlanResult | LeanReplan
     plan: Manoeuvre
     tracking: Tracking
     replans: int = 0
@@ -175,7 +177,8 @@ def _replan(planner: Replanner, flown: _Flown, k: int, weights: TrackerWeights) 
     measured = run.cols.measured(run.z, k)[:, 0]
     t0 = float(run.grid.times[k])
     try:
-        result = planner.replan(
+        # Lean: the tracker needs the new manoeuvre only, not its re-flight or footprint.
+        result = planner.replan_lean(
             flown.previous,
             enu_state(measured, float(run.z[4, 0]), flown.plan.heading_xy),
             max_wall_s=REPLAN_WALL_S,

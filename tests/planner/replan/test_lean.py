@@ -105,3 +105,25 @@ def test_in_any_state_and_wind_the_lean_setpoints_are_the_full_ones(
     if full.status == "optimal":
         flight, whole = lean.flight_dict(), full.to_dict()
         assert all(flight[key] == whole[key] for key in FLIGHT_KEYS)
+
+
+class _FullReplans:
+    """The planner with every closed-loop re-plan the full one (``Planner.replan``)."""
+
+    def __init__(self, planner):
+        self.planner = planner
+
+    def replan_lean(self, previous, request, max_wall_s=5.0):
+        return self.planner.replan(previous, request, max_wall_s=max_wall_s)
+
+
+def test_the_closed_loop_flies_the_same_flights_on_lean_replans(planner, plans):
+    from planner.replan.closed_loop import replanning_monte_carlo
+    from planner.risk import Uncertainty
+
+    plan, u = plans["immediate"], Uncertainty()
+    lean = replanning_monte_carlo(planner, plan, u, samples=2, seed=3, rate_hz=2.0)
+    full = replanning_monte_carlo(_FullReplans(planner), plan, u, samples=2, seed=3, rate_hz=2.0)
+    assert lean.replans == full.replans > 0
+    for name in ("along", "across", "min_clearance"):
+        assert np.array_equal(getattr(lean.replanning, name), getattr(full.replanning, name))
