@@ -236,13 +236,14 @@ class Manoeuvre:
             (len(states),),
         )
 
-    def in_plane_limit(self, states: np.ndarray) -> np.ndarray:
+    def in_plane_limit(self, states: np.ndarray, crosswind: np.ndarray | None = None) -> np.ndarray:
         """c = sqrt(f^2 - D^2), the in-plane thrust limit of eq. 7 at ``states`` (n, 5)
-        (:attr:`thrust_limit` with eq. 13)."""
+        (:attr:`thrust_limit` with eq. 13); ``crosswind``: D at them, when the caller has
+        it (:meth:`crosswind_drag_n`'s numbers)."""
         if not self.drag_vector and not self.profiled:
             return np.full(len(states), self.thrust_limit)
         f = self.usable_thrust
-        drag = self.crosswind_drag_n(states)
+        drag = self.crosswind_drag_n(states) if crosswind is None else crosswind
         return np.sqrt(np.maximum(f * f - drag * drag, 1e-9))
 
     def interval_thrust(self) -> tuple[np.ndarray, np.ndarray]:

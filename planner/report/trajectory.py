@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.dynamics import state_derivative, vertical_drag
+from planner.model.dynamics import drag_forces, is_per_axis, plane_air, state_derivative
 from planner.report.manoeuvre import Manoeuvre
 
 DEFAULT_DT_S = 0.02
@@ -78,20 +78,21 @@ def dense(plan: Manoeuvre) -> Dense:
             wa, wc, wv = air.wind_along, air.wind_across, air.wind_vertical
         else:
             wa, wc, wv = uniform
-        # With eq. 2 the crosswind drag, and so the in-plane limit, follows the airspeed.
-        thrust = share * plan.in_plane_limit(x)
         k = v.drag_k_kg_per_m
+        # The drag of eq. 2 (or 13) once for the crosswind's share (eq. 7) and the release
+        # stage's vertical drag: each was its own call, half of this function's time.
+        forces = drag_forces(k, plane_air(x[:, 1], x[:, 3], wa, wc, wv), vector, np)
+        crosswind = None if is_per_axis(vector) else np.abs(forces[1])
+        # With eq. 2 the crosswind drag, and so the in-plane limit, follows the airspeed.
+        thrust = share * plan.in_plane_limit(x, crosswind)
         dx = state_derivative(
             list(x.T), theta_ref, thrust, m, k, v.pitch_gain_per_s, wa, wv, np, wc, vector
         )
         da = np.zeros(n)
-        drag_z = vertical_drag(
-            k, list(x[in_release].T), *_rows((wa, wc, wv), in_release), vector, ops=np
-        )
         da[in_release] = release.dense_rate(
-            x[in_release], thrust[in_release], m[in_release], drag_z
+            x[in_release], thrust[in_release], m[in_release], forces[2][in_release]
         )
-        return np.column_stack([np.broadcast_to(d, (n,)) for d in dx]), da
+        return np.column_stack(dx), da
 
     h = np.diff(plan.node_times) / SUBSTEPS
     x, a = plan.states[:-1].copy(), a0
@@ -152,8 +153,3 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
 def peak_horizontal_speed(plan: Manoeuvre, samples: list[dict]) -> float:
     speeds = [math.hypot(s["velocity_mps"][0], s["velocity_mps"][1]) for s in samples]
     return float(max(max(speeds), np.abs(plan.states[:, 1]).max()))
-
-
-def _rows(air: tuple, rows: np.ndarray) -> tuple:
-    """The air's components at ``rows`` (a component that is one number stays one)."""
-    return tuple(a[rows] if np.ndim(a) else a for a in air)
