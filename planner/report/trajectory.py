@@ -131,23 +131,23 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
     # The total thrust of eq. 7 at each sample: sqrt((u c)^2 + D^2), c and D at its state.
     in_plane = plan.controls[k, 1] * plan.in_plane_limit(states)
     thrust = np.hypot(in_plane, plan.crosswind_drag_n(states))
-    out = []
-    for i, t in enumerate(times):
-        px, vx, pz, vz, theta = (float(v) for v in states[i])
-        kk = int(k[i])
-        out.append(
-            {
-                "t_s": float(t),
-                "stage": plan.stage_names[kk],
-                "position_m": [px * e, px * n, pz],
-                "velocity_mps": [vx * e, vx * n, vz],
-                "pitch_rad": theta,
-                "pitch_ref_rad": float(plan.controls[kk, 0]),
-                "thrust_n": float(thrust[i]),
-                "mass_kg": float(mass[i]),
-            }
-        )
-    return out
+    # Plain floats by tolist (the same numbers as float() of each, a tenth of the time).
+    names, refs = plan.stage_names, plan.controls[:, 0].tolist()
+    columns = (times, k, states, thrust, mass)
+    rows = zip(*(column.tolist() for column in columns), strict=True)
+    return [
+        {
+            "t_s": t,
+            "stage": names[kk],
+            "position_m": [px * e, px * n, pz],
+            "velocity_mps": [vx * e, vx * n, vz],
+            "pitch_rad": theta,
+            "pitch_ref_rad": refs[kk],
+            "thrust_n": f,
+            "mass_kg": m,
+        }
+        for t, kk, (px, vx, pz, vz, theta), f, m in rows
+    ]
 
 
 def peak_horizontal_speed(plan: Manoeuvre, samples: list[dict]) -> float:
