@@ -127,3 +127,42 @@ def test_the_closed_loop_flies_the_same_flights_on_lean_replans(planner, plans):
     assert lean.replans == full.replans > 0
     for name in ("along", "across", "min_clearance"):
         assert np.array_equal(getattr(lean.replanning, name), getattr(full.replanning, name))
+
+
+def test_among_obstacles_the_reason_is_the_full_replans(planner):
+    """A plan among obstacles: its reason (an obstacle's margin broken or not) needs the
+    re-flight, so the lean re-plan builds the whole plan for it, and says what it says."""
+    from dem_files import LAT0, LON0
+
+    from planner.terrain.coordinates import Origin, geodetic_of
+
+    corners = [(-40, -24), (40, -24), (40, -18), (-40, -18), (-40, -24)]  # a tree line
+    east, north = np.asarray(corners, dtype=float).T
+    lat, lon, _ = geodetic_of(Origin(LAT0, LON0, 0.0), east, north, 0.0 * east)
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+    trees = {
+        "type": "Feature",
+        "geometry": {"type": "Polygon", "coordinates": [ring]},
+        "properties": {"kind": "obstacle", "name": "tree line", "height_m": 10.0},
+    }
+    request = {
+        "payload": {"mass_kg": 0.85},
+        "target": {"lat_deg": LAT0, "lon_deg": LON0},
+        "constraints": {"heading_deg": 0.0},
+        "nodes": NODES,
+        "risk": {"samples": 0},
+        "conventional": {"enabled": False},
+        "environment": {
+            "obstacles": {"type": "FeatureCollection", "features": [trees], "margin_m": 2.0}
+        },
+    }
+    plan = planner.plan(request, max_wall_s=30.0)
+    assert plan.status == "optimal", plan.reason
+    state = _state(plan, 0.5)
+    state["position_m"][2] -= 1.0  # a metre under the plan, towards the trees
+    lean = planner.replan_lean(plan, {"state": state})
+    full = planner.replan(plan, {"state": state})
+    assert lean.status == full.status == "optimal"
+    assert lean.reason == full.reason
+    assert lean._full is not None  # the reason built the re-flight
+    assert lean.result().to_dict()["obstacles"] == full.to_dict()["obstacles"]
