@@ -1,11 +1,12 @@
 """Re-planning from the measured state, with the planner, up to the release.
 
-``planner.Planner().replan(previous, {"state": ...})`` keeps the plan's heading
+``planner.Planner().replan_lean(previous, {"state": ...})`` keeps the plan's heading
 and solves warm from the previous solution (milliseconds once the planner has
 built its problems: :meth:`Replanner.warm` runs ``warm_up`` and one re-plan
-from the plan's start before the flight). The new plan's time starts at the
-measured state; the executor maps its clock onto it from the time that state
-was measured. A re-plan that is not optimal leaves the current plan in force;
+from the plan's start before the flight); the loop adopts its ``flight_dict``, the
+plan's setpoints without its re-flight or report (``planner.replan.lean``). The new
+plan's time starts at the measured state; the executor maps its clock onto it from
+the time that state was measured. A re-plan that is not optimal leaves the current plan in force;
 re-plans stop ``stop_before_release_s`` before the release, where the
 predicted-impact trigger takes over, and after one the planner refuses (the
 vehicle past the release point).
