@@ -1,12 +1,15 @@
-"""Probe: one SQP iteration (real-time iteration) per warm re-plan, on CasADi's sqpmethod.
+"""Probe: real-time iterations for a warm re-plan, against IPOPT's warm solve.
 
 From each re-plan's warm start (the shifted guess and moved multipliers of
-:mod:`planner.replan.warm`), ``sqpmethod`` with ``max_iter`` 1 (one QP, the previous
-solution's exact Hessian, no line search) against today's IPOPT warm solve of the same
-problem: ms per solve (median of ``--repeats``), J and the release point's difference,
-per QP solver. On the compiled library where the cache has it.
+:mod:`planner.replan.warm`): ``--steps`` active-set Newton steps of
+:mod:`planner.compiled.newton` (one banded KKT solve each, taken whatever they reach),
+and with ``--qpsols`` one SQP iteration of CasADi's ``sqpmethod`` (one QP, the exact
+Hessian, no line search; on CasADi's VM: the compiled library holds IPOPT's functions
+only). Printed per route: ms (median of ``--repeats``), J and the solution's difference
+from IPOPT's, the answer re-flown in the truth model (miss, least clearance), the largest
+constraint violation, and the re-plans where the KKT matrix was singular.
 
-    .venv/bin/python -m bench.probe_rti [--per-model 2] [--qpsols qrqp osqp qpoases]
+    .venv/bin/python -m bench.probe_rti [--per-model 4] [--steps 1 2 3] [--qpsols osqp]
 """
 
 from __future__ import annotations
@@ -20,10 +23,13 @@ import numpy as np
 import schemas
 from bench.bench_replan import cases
 from planner import Planner
+from planner.compiled.newton import NewtonSolver, _held
 from planner.model.scenario import ReplanInputs
 from planner.ocp.values import fixed_durations, scenario_values
-from planner.replan.previous import Previous, state_in_plane, time_along
+from planner.replan.previous import Previous, state_in_plane, time_along, unpacked
 from planner.replan.warm import multipliers, shifted_guess
+from planner.report.manoeuvre import Manoeuvre
+from planner.report.verify import verify
 
 QP_OPTIONS = {
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
@@ -72,61 +78,121 @@ def start(planner: Planner, case):
     return problem, values, np.clip(guess, lbx, ubx), lam_w, lam_g, lbx, ubx
 
 
+def newton_rti(solver: NewtonSolver, w, p, lbx, ubx, lam_w, lam_g, steps: int) -> np.ndarray:
+    """``steps`` active-set Newton steps of :mod:`planner.compiled.newton` (one banded KKT
+    solve each, the active set of the start), taken whatever they reach: the real-time
+    iteration on the structured Newton step."""
+    n, m = solver.n, solver.m
+    w, lam_x, lam_g = (np.array(v, dtype=float) for v in (w, lam_w, lam_g))
+    for _ in range(steps):
+        _, gradient = (a.copy() for a in solver._grad(w, p))
+        g, jacobian = (a.copy() for a in solver._jac(w, p))
+        held_g, target_g, _ = _held(g, lam_g, solver.lbg, solver.ubg)
+        held_x, target_x, _ = _held(w, lam_x, lbx, ubx)
+        (hessian,) = solver._hess(w, p, 1.0, lam_g)
+        rhs = np.concatenate([-gradient, held_g * (target_g - g), held_x * (target_x - w)])
+        z = solver.pattern.solve(solver._values(hessian, jacobian, held_g, held_x), rhs)
+        if z is None:
+            raise RuntimeError("singular KKT matrix")
+        w, lam_g, lam_x = w + z[:n], z[n : n + m], z[n + m :]
+    return w
+
+
+def flown(planner: Planner, problem, case, w: np.ndarray) -> tuple[float, float]:
+    """(miss m, least clearance m) of solution ``w`` re-flown in the truth model."""
+    old = Previous.of_result(case.result).manoeuvre
+    parts = unpacked(np.asarray(w, dtype=float), problem.shape)
+    plan = Manoeuvre.from_parts(old.scenario, problem.shape, parts, old.heading_xy)
+    checked = verify(plan, planner._flights)
+    return checked.miss_distance_m, checked.min_clearance_m
+
+
+def timed(repeats: int, function, *args, **kwargs):
+    """(median ms over ``repeats`` calls, the last answer) of ``function(*args, **kwargs)``."""
+    ms, out = [], None
+    for _ in range(repeats):
+        started = time.perf_counter()
+        out = function(*args, **kwargs)
+        ms.append((time.perf_counter() - started) * 1e3)
+    return float(np.median(ms)), out
+
+
+def probe_case(planner: Planner, case, args, rows: dict[str, list[tuple[float, ...]]]) -> None:
+    """Every route on one re-plan; a row of figures per route into ``rows``."""
+    problem, values, x0, lam_w, lam_g, lbx, ubx = start(planner, case)
+    p = values.pack(problem.shape)
+    bounds = dict(x0=x0, lam_x0=lam_w, lam_g0=lam_g, p=p, lbx=lbx, ubx=ubx)
+    bounds.update(lbg=problem.ocp.lbg, ubg=problem.ocp.ubg)
+    ms, ref = timed(args.repeats, problem.warm_solver, **bounds)
+    w_ref = np.asarray(ref["x"]).ravel()
+    newton = NewtonSolver(problem.solver, problem.ocp.lbg, problem.ocp.ubg)
+    j_ref = float(newton._grad(w_ref, p)[0][0])
+    rows.setdefault("IPOPT warm (today)", []).append(
+        (ms, 0.0, 0.0, *flown(planner, problem, case, w_ref), 0.0)
+    )
+    for steps in args.steps:
+        name = f"Newton RTI, {steps} step(s), banded KKT"
+        try:
+            ms, w = timed(args.repeats, newton_rti, newton, x0, p, lbx, ubx, lam_w, lam_g, steps)
+        except RuntimeError:
+            rows.setdefault(name, []).append((np.nan,) * 6)
+            continue
+        j = float(newton._grad(w, p)[0][0])
+        g = newton._jac(w, p)[0].copy()
+        violation = max(
+            float(np.max(np.maximum(problem.ocp.lbg - g, g - problem.ocp.ubg))),
+            float(np.max(np.maximum(lbx - w, w - ubx))),
+        )
+        dw = float(np.max(np.abs(w - w_ref)))
+        miss, clearance = flown(planner, problem, case, w)
+        rows.setdefault(name, []).append((ms, abs(j - j_ref), dw, miss, clearance, violation))
+    for qpsol in args.qpsols:
+        ms, out = timed(1, rti_solver(problem, qpsol, 1), **bounds)
+        dj = abs(float(out["f"]) - float(ref["f"]))
+        dw = float(np.max(np.abs(np.asarray(out["x"]).ravel() - w_ref)))
+        rows.setdefault(f"sqpmethod 1 it, {qpsol} (VM)", []).append(
+            (ms, dj, dw, np.nan, np.nan, np.nan)
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--per-model", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--qpsols", nargs="+", default=["qrqp", "osqp", "qpoases"])
-    parser.add_argument("--iterations", type=int, default=1)
-    parser.add_argument("--cases", type=int, default=4)
+    parser.add_argument("--qpsols", nargs="*", default=[], help="sqpmethod's (slow: minutes)")
+    parser.add_argument("--steps", nargs="+", type=int, default=[1, 2])
+    parser.add_argument("--cases", type=int, default=12)
     args = parser.parse_args(argv)
     planner = Planner(helper=False)
     all_cases = [c for c in cases(planner, args.per_model, 1, 1) if c.wind is None]
     all_cases = all_cases[: args.cases]
-    rows: dict[str, list[tuple[float, float, float]]] = {}
+    rows: dict[str, list[tuple[float, ...]]] = {}
     for case in all_cases:
-        problem, values, x0, lam_w, lam_g, lbx, ubx = start(planner, case)
-        p = values.pack(problem.shape)
-        kwargs = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=problem.ocp.lbg, ubg=problem.ocp.ubg)
-        ref = None
-        for name, warm in (
-            ("ipopt (today, compiled)", problem.warm_solver),
-            ("ipopt (VM)", vm_ipopt(problem)),
-        ):
-            ipopt_ms = []
-            for _ in range(args.repeats):
-                t = time.perf_counter()
-                out = warm(**kwargs, lam_x0=lam_w, lam_g0=lam_g)
-                ipopt_ms.append((time.perf_counter() - t) * 1e3)
-            ref = ref or out
-            rows.setdefault(name, []).append((float(np.median(ipopt_ms)), 0.0, 0.0))
-        for qpsol in args.qpsols:
-            built = time.perf_counter()
-            solver = rti_solver(problem, qpsol, args.iterations)
-            print(f"{qpsol}: built in {time.perf_counter() - built:.1f} s", flush=True)
-            ms, out = [], None
-            for _ in range(args.repeats):
-                t = time.perf_counter()
-                out = solver(**kwargs, lam_x0=lam_w, lam_g0=lam_g)
-                ms.append((time.perf_counter() - t) * 1e3)
-            print(f"{qpsol}: {ms} ms, {solver.stats().get('return_status')}", flush=True)
-            dj = abs(float(out["f"]) - float(ref["f"]))
-            dw = float(np.max(np.abs(np.asarray(out["x"]) - np.asarray(ref["x"]))))
-            rows.setdefault(f"sqpmethod {args.iterations} it, {qpsol}", []).append(
-                (float(np.median(ms)), dj, dw)
-            )
-    compiled = sum(1 for _, q in planner.problems.items() if q.library)
-    print(f"{len(all_cases)} re-plans; problems on compiled libraries: {compiled}")
-    print("| route | p50 ms | max ms | max |dJ| vs IPOPT | max |dw| vs IPOPT |")
-    print("|---|---:|---:|---:|---:|")
-    for name, r in rows.items():
-        ms = [x[0] for x in r]
-        print(
-            f"| {name} | {np.median(ms):.2f} | {max(ms):.2f} | {max(x[1] for x in r):.1e} "
-            f"| {max(x[2] for x in r):.1e} |"
-        )
+        probe_case(planner, case, args, rows)
+    report(rows, len(all_cases))
     planner.close()
     return 0
+
+
+def report(rows: dict[str, list[tuple[float, ...]]], n: int) -> None:
+    print(f"{n} re-plans (the plan's wind); answers against IPOPT's warm solve")
+    print(
+        "| route | p50 / max ms | max abs dJ | max abs dw | truth model: miss m (median, max) "
+        "| least clearance m (median, min) | max violation | failed |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, r in rows.items():
+        ok = np.array([x for x in r if np.isfinite(x[0])])
+        if ok.size == 0:
+            print(f"| {name} | - | - | - | - | - | - | {len(r)} |")
+            continue
+        ms, dj, dw, miss, clear, viol = ok.T
+        print(
+            f"| {name} | {np.median(ms):.2f} / {ms.max():.2f} | {dj.max():.1e} | {dw.max():.1e} "
+            f"| {np.nanmedian(miss):.3f}, {np.nanmax(miss):.3f} "
+            f"| {np.nanmedian(clear):.3f}, {np.nanmin(clear):.3f} | {np.nanmax(viol):.1e} "
+            f"| {len(r) - len(ok)} |"
+        )
 
 
 if __name__ == "__main__":
