@@ -78,10 +78,27 @@ def start(planner: Planner, case):
     return problem, values, np.clip(guess, lbx, ubx), lam_w, lam_g, lbx, ubx
 
 
-def newton_rti(solver: NewtonSolver, w, p, lbx, ubx, lam_w, lam_g, steps: int) -> np.ndarray:
+def regularised(solver: NewtonSolver, values: np.ndarray, held_g, delta: float) -> np.ndarray:
+    """The KKT entries with ``delta`` on the Hessian's diagonal and ``-delta`` on the held
+    constraints' (a primal-dual regularisation: the matrix of a degenerate active set is
+    no longer singular; the step moves O(delta) off Newton's)."""
+    if delta == 0.0:
+        return values
+    rows, cols = (np.asarray(v) for v in solver._hess.function.sparsity_out(0).get_triplet())
+    values = values.copy()
+    values[np.flatnonzero(rows == cols)] += delta
+    n_h, n_j = rows.size + solver._mirror.size, solver._jr.size
+    held = n_h + 2 * n_j + 2 * solver.n  # the held rows' diagonal block: held_g - 1
+    values[held : held + solver.m] -= delta * held_g
+    return values
+
+
+def newton_rti(
+    solver: NewtonSolver, w, p, lbx, ubx, lam_w, lam_g, steps: int, delta: float = 0.0
+) -> np.ndarray:
     """``steps`` active-set Newton steps of :mod:`planner.compiled.newton` (one banded KKT
-    solve each, the active set of the start), taken whatever they reach: the real-time
-    iteration on the structured Newton step."""
+    solve each, the active set of the start; :func:`regularised` by ``delta``), taken
+    whatever they reach: the real-time iteration on the structured Newton step."""
     n, m = solver.n, solver.m
     w, lam_x, lam_g = (np.array(v, dtype=float) for v in (w, lam_w, lam_g))
     for _ in range(steps):
@@ -91,7 +108,8 @@ def newton_rti(solver: NewtonSolver, w, p, lbx, ubx, lam_w, lam_g, steps: int) -
         held_x, target_x, _ = _held(w, lam_x, lbx, ubx)
         (hessian,) = solver._hess(w, p, 1.0, lam_g)
         rhs = np.concatenate([-gradient, held_g * (target_g - g), held_x * (target_x - w)])
-        z = solver.pattern.solve(solver._values(hessian, jacobian, held_g, held_x), rhs)
+        values = solver._values(hessian, jacobian, held_g, held_x)
+        z = solver.pattern.solve(regularised(solver, values, held_g, delta), rhs)
         if z is None:
             raise RuntimeError("singular KKT matrix")
         w, lam_g, lam_x = w + z[:n], z[n : n + m], z[n + m :]
@@ -99,11 +117,15 @@ def newton_rti(solver: NewtonSolver, w, p, lbx, ubx, lam_w, lam_g, steps: int) -
 
 
 def flown(planner: Planner, problem, case, w: np.ndarray) -> tuple[float, float]:
-    """(miss m, least clearance m) of solution ``w`` re-flown in the truth model."""
+    """(miss m, least clearance m) of solution ``w`` re-flown in the truth model (inf and
+    -inf when it cannot be flown)."""
     old = Previous.of_result(case.result).manoeuvre
     parts = unpacked(np.asarray(w, dtype=float), problem.shape)
     plan = Manoeuvre.from_parts(old.scenario, problem.shape, parts, old.heading_xy)
-    checked = verify(plan, planner._flights)
+    try:
+        checked = verify(plan, planner._flights)
+    except ValueError:  # no flight at all (a stage of negative or endless duration)
+        return np.inf, -np.inf
     return checked.miss_distance_m, checked.min_clearance_m
 
 
@@ -130,11 +152,16 @@ def probe_case(planner: Planner, case, args, rows: dict[str, list[tuple[float, .
     rows.setdefault("IPOPT warm (today)", []).append(
         (ms, 0.0, 0.0, *flown(planner, problem, case, w_ref), 0.0)
     )
-    for steps in args.steps:
-        name = f"Newton RTI, {steps} step(s), banded KKT"
+    for steps, delta in [(s, d) for d in args.deltas for s in args.steps]:
+        name = f"Newton RTI, {steps} step(s), banded KKT, regularised {delta:g}"
         try:
-            ms, w = timed(args.repeats, newton_rti, newton, x0, p, lbx, ubx, lam_w, lam_g, steps)
+            ms, w = timed(
+                args.repeats, newton_rti, newton, x0, p, lbx, ubx, lam_w, lam_g, steps, delta
+            )
         except RuntimeError:
+            rows.setdefault(name, []).append((np.nan,) * 6)
+            continue
+        if not np.all(np.isfinite(w)):  # the step left the functions' domain
             rows.setdefault(name, []).append((np.nan,) * 6)
             continue
         j = float(newton._grad(w, p)[0][0])
@@ -162,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--qpsols", nargs="*", default=[], help="sqpmethod's (slow: minutes)")
     parser.add_argument("--steps", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--cases", type=int, default=12)
+    parser.add_argument("--deltas", nargs="+", type=float, default=[0.0, 1e-8])
     args = parser.parse_args(argv)
     planner = Planner(helper=False)
     all_cases = [c for c in cases(planner, args.per_model, 1, 1) if c.wind is None]
@@ -178,7 +206,7 @@ def report(rows: dict[str, list[tuple[float, ...]]], n: int) -> None:
     print(f"{n} re-plans (the plan's wind); answers against IPOPT's warm solve")
     print(
         "| route | p50 / max ms | max abs dJ | max abs dw | truth model: miss m (median, max) "
-        "| least clearance m (median, min) | max violation | failed |"
+        "| least clearance m (median, min) | max violation | failed (singular, non-finite) |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for name, r in rows.items():
