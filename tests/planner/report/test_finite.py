@@ -1,4 +1,4 @@
-"""A plan's dict holds plain, finite numbers only (planner.report.result._finite)."""
+"""A plan's dict holds plain, finite numbers only (planner.report.result.finite)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import hypothesis.strategies as st
 import numpy as np
 import pytest
 
-from planner.report.result import _finite
+from planner.report.result import finite
 
 LEAVES = (
     st.none()
@@ -42,7 +42,7 @@ def _plain(value):
 
 @hypothesis.given(PLANS)
 def test_finite_values_come_back_equal_and_plain(value):
-    out = _finite(value)
+    out = finite(value)
     assert out == _plain(value)
     pending = [out]
     while pending:  # no numpy number, no tuple left anywhere
@@ -61,4 +61,4 @@ def test_finite_values_come_back_equal_and_plain(value):
 def test_a_non_finite_number_anywhere_is_refused(value, bad, kind):
     for nested in ([value, kind(bad)], {"a": value, "b": {"c": [kind(bad)]}}, (kind(bad),)):
         with pytest.raises(ValueError, match="non-finite number in the plan"):
-            _finite(nested)
+            finite(nested)
