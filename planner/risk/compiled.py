@@ -101,12 +101,13 @@ def level_off(grid: StepGrid, cols: Any, z: np.ndarray, aboard: np.ndarray, leas
     )
     least = np.array(least, dtype=float)
     out = np.empty((steps, cols.count))
+    touched = np.empty(cols.count, dtype=bool)
     kernel: Any = _kernels().level_off_columns
-    used, touched = kernel(
+    used = kernel(
         np.ascontiguousarray(z, dtype=float), _vector(cols.vehicle_mass + aboard), least, scal,
         _flown(grid), np.asarray(cols.sample, dtype=np.int64), _column_arrays(grid, cols, None),
         _vector(cols.draws.knot_times), np.ascontiguousarray(cols.draws.gusts, dtype=float),
-        _vector(starts[:-1]), out,
+        _vector(starts[:-1]), out, touched,
     )  # fmt: skip
     return Tail(least, touched, np.array(starts[1 : used + 1]), out[:used])
 
@@ -192,5 +193,5 @@ def warm_up() -> float:
     tail: Any = _kernels().level_off_columns
     tail(np.ones((9, 1)), np.ones(1), np.ones(1), np.ones(5), (1.0, 0.025, 1.0, 1.0),
          np.zeros(1, np.int64), np.ones((13, 1)), np.array([0.0, 1.0]), np.zeros((3, 2, 1)),
-         np.zeros(1), np.empty((1, 1)))  # fmt: skip
+         np.zeros(1), np.empty((1, 1)), np.empty(1, dtype=bool))  # fmt: skip
     return time.perf_counter() - started

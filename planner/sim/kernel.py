@@ -47,7 +47,7 @@ _MEASURED = (0, 1, 2, 3, 5, 6)
 _HALF_PI = 0.5 * math.pi
 
 
-def njit(function=None, *, entry: bool = False):
+def njit(function=None, *, entry: bool = False, refcounts: bool = True):
     """numba.njit with its machine code cached on disk (compiled once per machine and
     source; ``NUMBA_CACHE_DIR`` or the package's __pycache__ or ~/.cache/numba, the first
     writable); where none is writable numba refuses ``cache=True`` at import, and the
@@ -61,11 +61,21 @@ def njit(function=None, *, entry: bool = False):
     exception, and a multiply-add may be one fused instruction (fastmath "contract" only,
     a quarter faster: one rounding fewer per fused pair, which the closed loop carries to
     a few 1e-10 relative in a 500-sample assessment's figures, 1e-15 unfused; no other
-    fast-math licence, so nan and inf keep their meaning)."""
+    fast-math licence, so nan and inf keep their meaning).
+
+    ``refcounts`` False compiles without numba's reference counting (``_nrt``): an inlined
+    helper's array arguments are new references in numba's IR, each an atomic increment
+    and decrement per column and step that numba's pruning cannot remove across the
+    helpers' branches; in :func:`fly_columns` those atomics were half its time (perf:
+    NRT_incref/NRT_decref, bench/README.md issue 39). Such a function allocates no array
+    (numba refuses to compile one that does), so it only reads and writes what its caller
+    holds."""
 
     def wrap(f):
         options: dict = {"error_model": "numpy", "fastmath": {"contract"}}
         options.update({"nogil": True} if entry else {"inline": "always"})
+        if not refcounts:
+            options["_nrt"] = False
         try:
             return numba.njit(cache=True, **options)(f)
         except RuntimeError:
@@ -322,7 +332,7 @@ def _command(k, c, s, z, col, grid_u, noise, track, scal, tracking):
     return tracked(k, m, z[4], nominal, nominal_u, gains, nominal_mass, grid_u[2], limits), m
 
 
-@njit(entry=True)
+@njit(entry=True, refcounts=False)
 def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise, track,
          tracking, gradual, xp, fp, zs, caught, book, clear_out, path_out, record):  # fmt: skip
     """Fly every column over steps k0..k1-1 in place (zs: z and z_prev, (2, 9, C); book:
@@ -394,15 +404,18 @@ def _gust(knots, gusts, t, s):
     )
 
 
-@njit(entry=True)
-def level_off_columns(z, mass, least, scal, flown, sample, col, knots, gusts, tail_t, out):
+@njit(entry=True, refcounts=False)
+def level_off_columns(z, mass, least, scal, flown, sample, col, knots, gusts, tail_t, out,
+                      touched):  # fmt: skip
     """planner.risk.recovery.level_off for every column, in place: ``least`` (C,) the least
     clearance, ``out`` (T, C) the clearance at each tail step (held once a column is safe
-    or has touched); ``scal`` (rise, side, levelling thrust, f_y, step); ``tail_t`` (T,)
-    the steps' start times. Returns the tail steps any column flew and the touched mask."""
+    or has touched), ``touched`` (C,) whether it touched the terrain; ``scal`` (rise, side,
+    levelling thrust, f_y, step); ``tail_t`` (T,) the steps' start times. Returns the tail
+    steps any column flew."""
     rise, side, thrust, f_y, h = scal[0], scal[1], scal[2], scal[3], scal[4]
     decay = decays(h, flown[1])
-    touched = least < 0.0
+    for c in range(sample.size):
+        touched[c] = least[c] < 0.0
     used = 0
     for c in range(sample.size):
         zc = (z[0, c], z[1, c], z[2, c], z[3, c], z[4, c], z[5, c], z[6, c], z[7, c], z[8, c])
@@ -424,4 +437,4 @@ def level_off_columns(z, mass, least, scal, flown, sample, col, knots, gusts, ta
                 used = max(used, i + 1)
                 active = not hit and not _safe(zc, rise, side, thrust, mass[c])
             out[i, c] = clearance
-    return used, touched
+    return used

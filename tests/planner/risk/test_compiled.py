@@ -250,3 +250,11 @@ def test_the_kernels_constants_are_the_references():
     assert kernel._G == GRAVITY_MPS2 and kernel._FLOOR == AIRSPEED_FLOOR_M2_S2
     assert (kernel._ARM_S, kernel._WINDOW_S, kernel._IMPACT) == (ARM_S, WINDOW_S, IMPACT)
     assert list(kernel._MEASURED) == MEASURED_ROWS
+
+
+def test_the_kernels_are_compiled_without_reference_counting():
+    # Its inlined helpers' array arguments cost an atomic incref/decref pair each per
+    # column and step with numba's reference counting on (half the loop's time); the
+    # flights it flies with it off are the reference's (the tests above).
+    assert kernel.fly_columns.targetoptions["_nrt"] is False
+    assert kernel.level_off_columns.targetoptions["_nrt"] is False
