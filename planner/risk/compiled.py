@@ -73,12 +73,13 @@ def fly_steps(run: Any, steps: range, tracking: Any, path: list | None, gusts: n
     caught = np.ascontiguousarray(run.caught, dtype=float)
     clear_out = np.empty((k1 - k0, n))
     path_out = np.empty((k1 - k0 if path is not None else 0, 9, n))
+    work = np.empty((16, n))  # the kernel's scratch: it allocates nothing itself
     kernel: Any = _kernels().fly_columns  # numba's Dispatcher types no arguments
     kernel(k0, k1, *_grid_arrays(grid), _scalars(grid, tracking), _flown(grid),
          np.asarray(cols.sample, dtype=np.int64), np.asarray(cols.trigger, dtype=np.int64),
          _column_arrays(grid, cols, law), np.ascontiguousarray(gusts, dtype=float),
          *_tracking_arrays(cols, tracking), law.gradual, *_law_arrays(law),
-         zs, caught, book, clear_out, path_out, path is not None)  # fmt: skip
+         zs, caught, book, clear_out, path_out, path is not None, work)  # fmt: skip
     run.z, run.z_prev, run.caught = zs[0], zs[1], caught
     run.min_clearance, run.aboard, run.parcels = book[0], book[1], book[2:5]
     run.prediction, run.release_time = book[5], book[6]
@@ -189,7 +190,7 @@ def warm_up() -> float:
            (1.0, 0.025, 1.0, 1.0), np.zeros(1, np.int64), np.ones(1, np.int64), np.ones((13, 1)),
            np.zeros((1, 3, 1)), np.zeros((6, 1, 1)), track, True, True, one, one,
            np.ones((2, 9, 1)), np.full((6, 1), np.nan), np.ones((7, 1)), np.empty((1, 1)),
-           np.empty((1, 9, 1)), True)  # fmt: skip
+           np.empty((1, 9, 1)), True, np.empty((16, 1)))  # fmt: skip
     tail: Any = _kernels().level_off_columns
     tail(np.ones((9, 1)), np.ones(1), np.ones(1), np.ones(5), (1.0, 0.025, 1.0, 1.0),
          np.zeros(1, np.int64), np.ones((13, 1)), np.array([0.0, 1.0]), np.zeros((3, 2, 1)),

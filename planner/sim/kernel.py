@@ -15,8 +15,9 @@ numba's cache (``cache=True``: compiled once per machine, then loaded) is keyed 
 text of the file a function is in, not by what it calls, so a callee elsewhere could
 change under a stale cache.
 
-The columns are independent once the shared part of a flight is split off, so the loop
-runs over columns outside and steps inside, the state held in registers. The numpy loop
+The columns are independent once the shared part of a flight is split off; each step
+is three passes over them, the middle one (the RK4 step of every column) free of
+branches and calls so that LLVM vectorises it, sin and cos included (:func:`sincos`). The numpy loop
 gates the trigger on *any* column being armed, this loop on the column itself: the same
 flights, since a column's release is caught at the step it passes (the numpy gate's
 extra catches find nothing to catch).
@@ -28,6 +29,13 @@ import math
 
 import numba
 import numpy as np
+from llvmlite import binding
+
+# The RK4 pass over the columns reads and writes rows of three arrays that numba cannot
+# prove apart, so LLVM vectorises it only behind run-time overlap checks, more than its
+# default of 128 allows ("too many memory checks needed"); the checks run once a step.
+# Process-wide, read when a function is compiled (a cached kernel keeps its vector code).
+binding.set_option("firedrop", "-vectorize-memory-check-threshold=1024")
 
 # The reference's constants, written here: numba's cache is keyed by this file's text
 # alone, so a constant imported from another module could change under a stale cache
@@ -84,6 +92,47 @@ def njit(function=None, *, entry: bool = False, refcounts: bool = True):
     return wrap if function is None else wrap(function)
 
 
+# fdlibm's __kernel_sin / __kernel_cos on [-pi/4, pi/4] and its pi/2 in two parts.
+_S = (
+    -1.66666666666666324348e-01,
+    8.33333333332248946124e-03,
+    -1.98412698298579493134e-04,
+    2.75573137070700676789e-06,
+    -2.50507602534068634195e-08,
+    1.58969099521155010221e-10,
+)
+_C = (
+    4.16666666666666019037e-02,
+    -1.38888888888741095749e-03,
+    2.48015872894767294178e-05,
+    -2.75573143513906633035e-07,
+    2.08757232129817482790e-09,
+    -1.13596475577881948265e-11,
+)
+_PIO2_1, _PIO2_1T, _INVPIO2 = 1.57079632673412561417, 6.07710050650619224932e-11, 2 / math.pi
+
+
+@njit
+def sincos(x):
+    """(sin x, cos x) within 2 ulp of libm's for |x| below ~1e5 (nan for nan and inf),
+    written on floats alone so that a loop over columns vectorises: libm's sin and cos
+    are calls, and numba's SVML (vector sin and cos) is not in the pip llvmlite
+    (bench/README.md, issue 39). x - j pi/2 in two parts (Cody-Waite), then fdlibm's
+    polynomials, the quadrant chosen by selects instead of an integer switch."""
+    j = np.floor(x * _INVPIO2 + 0.5)  # a float (math.floor: an int, undefined at nan)
+    r = (x - j * _PIO2_1) - j * _PIO2_1T
+    z = r * r
+    s = r + r * z * (_S[0] + z * (_S[1] + z * (_S[2] + z * (_S[3] + z * (_S[4] + z * _S[5])))))
+    tail = _C[0] + z * (_C[1] + z * (_C[2] + z * (_C[3] + z * (_C[4] + z * _C[5]))))
+    c = 1.0 - 0.5 * z + z * z * tail
+    q = j - 4.0 * np.floor(0.25 * j)
+    odd = q == 1.0 or q == 3.0
+    sine, cosine = (c, s) if odd else (s, c)
+    sine = -sine if q >= 2.0 else sine
+    cosine = -cosine if q == 1.0 or q == 2.0 else cosine
+    return sine, cosine
+
+
 @njit
 def _minimum(a: float, b: float) -> float:
     """np.minimum: nan if either is nan."""
@@ -120,11 +169,12 @@ def _derivative(vx, vz, theta, vy, fy, thrust, cmd, air, frame, im, flown):
     at = flown[2]
     share = _clip(thrust / max(at, 1e-12), 0.0, 1.0) if at > 0.0 else 1.0
     rate = share * _clip(gain * (cmd[0] - theta), -flown[3], flown[3])
+    sine, cosine = sincos(theta)
     return (
         vx,
-        (in_plane * math.sin(theta) - dx) * im,
+        (in_plane * sine - dx) * im,
         vz,
-        (in_plane * math.cos(theta) - dz) * im - _G,
+        (in_plane * cosine - dz) * im - _G,
         rate,
         vy,
         (fy - dy) * im,
@@ -334,55 +384,88 @@ def _command(k, c, s, z, col, grid_u, noise, track, scal, tracking):
 
 @njit(entry=True, refcounts=False)
 def fly_columns(k0, k1, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise, track,
-         tracking, gradual, xp, fp, zs, caught, book, clear_out, path_out, record):  # fmt: skip
+         tracking, gradual, xp, fp, zs, caught, book, clear_out, path_out, record,
+         work):  # fmt: skip
     """Fly every column over steps k0..k1-1 in place (zs: z and z_prev, (2, 9, C); book:
-    min clearance, aboard, parcels (3), prediction, release time; (7, C)).
+    min clearance, aboard, parcels (3), prediction, release time; (7, C); work (16, C):
+    scratch).
 
     Steps outside, columns inside, as the numpy loop: each step reads its gusts, noise
     and states as contiguous rows across the columns (a column's whole flight at a time
-    strides through them and spends most of its time waiting on memory)."""
+    strides through them and spends most of its time waiting on memory). A step is three
+    passes over the columns: the command, trigger and 1/m of each (branches, lookups),
+    then the RK4 step of all (:func:`_rk4_columns`: no branch, no call, so it vectorises),
+    then the catch, parcels and clearance of each."""
     for k in range(k0, k1):
         decay = decays(dt[k], flown[1])
         for c in range(sample.size):
-            z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
-                 zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
-            zp = (zs[1, 0, c], zs[1, 1, c], zs[1, 2, c], zs[1, 3, c], zs[1, 4, c], zs[1, 5, c],
-                  zs[1, 6, c], zs[1, 7, c], zs[1, 8, c])  # fmt: skip
-            zn = _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger,
-                              col, gusts, noise, track, tracking, gradual, xp, fp, caught,
-                              book, decay)  # fmt: skip
-            clearance = zn[2] - scal[0] * zn[0] - scal[1] * zn[5]
-            clear_out[k - k0, c] = clearance
-            least = book[0, c]
-            if math.isnan(least) or math.isnan(clearance):
-                book[0, c] = math.nan
-            elif clearance < least:
-                book[0, c] = clearance
-            for r in range(9):
-                zs[1, r, c], zs[0, r, c] = z[r], zn[r]
-                if record:
-                    path_out[k - k0, r, c] = zn[r]
+            _prepare(k, c, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise,
+                     track, tracking, gradual, xp, fp, zs, caught, book, work)  # fmt: skip
+        _rk4_columns(zs, work, col, dt[k], flown, decay)
+        for c in range(sample.size):
+            _finish(k, k0, c, times, scal, col, gradual, xp, fp, zs, caught, book, clear_out,
+                    path_out, record, work)  # fmt: skip
 
 
 @njit
-def _column_step(k, c, z, zp, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise,
-                 track, tracking, gradual, xp, fp, caught, book, decay):  # fmt: skip
-    """Column ``c``'s step ``k`` (the trigger, the step, the catch, the parcels): its next z."""
+def _prepare(k, c, times, dt, grid_u, scal, flown, sample, trigger, col, gusts, noise, track,
+             tracking, gradual, xp, fp, zs, caught, book, work):  # fmt: skip
+    """Column ``c``'s air, command, trigger and mean 1/m at step ``k``, into work rows 9-15."""
+    z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
+         zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
     s = sample[c]
-    t0, h, t1 = times[k], dt[k], times[k + 1]
-    air = (col[0, c] + gusts[k, 0, s], col[1, c] + gusts[k, 1, s], col[2, c] + gusts[k, 2, s])
+    t0, h = times[k], dt[k]
     u, m = _command(k, c, s, z, col, grid_u, noise, track, scal, tracking)
     rt = book[6, c]
     if tracking:
+        zp = (zs[1, 0, c], zs[1, 1, c], zs[1, 2, c], zs[1, 3, c], zs[1, 4, c], zs[1, 5, c],
+              zs[1, 6, c], zs[1, 7, c], zs[1, 8, c])  # fmt: skip
         rt = _fire(k, c, m, times, scal, trigger, book, caught, rt, zp, z, col[8, c])
         book[6, c] = rt
-    im = inverse_mass(t0, h, rt, col[7, c], col[6, c], col[9, c], gradual, xp, fp)
-    frame = (col[3, c], col[4, c], col[5, c])
-    zn = rk4_step(z, h, (u[0], u[2]), u[1], air, frame, im, flown, decay)
-    _catch(caught, c, rt, t0, t1, z, zn)
+    for i in range(3):
+        work[9 + i, c] = col[i, c] + gusts[k, i, s]
+    work[12, c], work[13, c], work[14, c] = u[0], u[1], u[2]
+    work[15, c] = inverse_mass(t0, h, rt, col[7, c], col[6, c], col[9, c], gradual, xp, fp)
+
+
+@njit
+def _rk4_columns(zs, work, col, h, flown, decay):
+    """Every column's RK4 step from zs[0] into work rows 0-8 (reading rows 9-15)."""
+    for c in range(zs.shape[2]):
+        z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
+             zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
+        air = (work[9, c], work[10, c], work[11, c])
+        frame = (col[3, c], col[4, c], col[5, c])
+        zn = rk4_step(z, h, (work[12, c], work[14, c]), work[13, c], air, frame, work[15, c],
+                      flown, decay)  # fmt: skip
+        work[0, c], work[1, c], work[2, c] = zn[0], zn[1], zn[2]
+        work[3, c], work[4, c], work[5, c] = zn[3], zn[4], zn[5]
+        work[6, c], work[7, c], work[8, c] = zn[6], zn[7], zn[8]
+
+
+@njit
+def _finish(k, k0, c, times, scal, col, gradual, xp, fp, zs, caught, book, clear_out, path_out,
+            record, work):  # fmt: skip
+    """Column ``c`` after step ``k``: the catch, the parcels, the clearance, z moved on."""
+    z = (zs[0, 0, c], zs[0, 1, c], zs[0, 2, c], zs[0, 3, c], zs[0, 4, c], zs[0, 5, c],
+         zs[0, 6, c], zs[0, 7, c], zs[0, 8, c])  # fmt: skip
+    zn = (work[0, c], work[1, c], work[2, c], work[3, c], work[4, c], work[5, c],
+          work[6, c], work[7, c], work[8, c])  # fmt: skip
+    rt = book[6, c]
+    _catch(caught, c, rt, times[k], times[k + 1], z, zn)
     if gradual:
-        _parcel(c, t1, rt, col, book, gradual, xp, fp, z, zn, scal)
-    return zn
+        _parcel(c, times[k + 1], rt, col, book, gradual, xp, fp, z, zn, scal)
+    clearance = zn[2] - scal[0] * zn[0] - scal[1] * zn[5]
+    clear_out[k - k0, c] = clearance
+    least = book[0, c]
+    if math.isnan(least) or math.isnan(clearance):
+        book[0, c] = math.nan
+    elif clearance < least:
+        book[0, c] = clearance
+    for r in range(9):
+        zs[1, r, c], zs[0, r, c] = z[r], zn[r]
+        if record:
+            path_out[k - k0, r, c] = zn[r]
 
 
 @njit

@@ -9,6 +9,7 @@ takes the numpy path and gets its answer.
 import contextlib
 import math
 import os
+import re
 from dataclasses import fields, replace
 
 import numpy as np
@@ -258,3 +259,27 @@ def test_the_kernels_are_compiled_without_reference_counting():
     # flights it flies with it off are the reference's (the tests above).
     assert kernel.fly_columns.targetoptions["_nrt"] is False
     assert kernel.level_off_columns.targetoptions["_nrt"] is False
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1e5, 1e5, allow_nan=False))
+def test_the_kernels_sine_and_cosine_are_libms_within_2_ulp(x):
+    sine, cosine = kernel.sincos(x)
+    for mine, libm in ((sine, math.sin(x)), (cosine, math.cos(x))):
+        assert abs(mine - libm) <= 2.0 * math.ulp(max(abs(libm), 2.0**-1022)) + 2.0**-60
+
+
+@pytest.mark.parametrize("x", [math.nan, math.inf, -math.inf])
+def test_the_kernels_sine_and_cosine_of_nan_and_inf_are_nan(x):
+    assert all(math.isnan(v) for v in kernel.sincos(x))
+
+
+def test_the_rk4_pass_over_the_columns_vectorises():
+    # Its point (bench/README.md, issue 39): a branch or call added to the step, or the
+    # run-time check limit gone, leaves it scalar, 5x slower and still right.
+    import numba
+
+    rk4 = numba.njit(kernel._rk4_columns.py_func)
+    args = (np.ones((2, 9, 4)), np.ones((16, 4)), np.ones((13, 4)), 0.1, (1.0, 0.025, 1.0, 1.0))
+    rk4(*args, kernel.decays(0.1, 0.025))
+    assert re.search(r"<\d+ x double>", rk4.inspect_llvm(rk4.signatures[0]))
