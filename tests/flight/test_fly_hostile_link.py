@@ -62,6 +62,8 @@ def test_a_flood_of_valid_messages_aborts_with_its_reason_not_a_stalled_loop(pap
     # Flooded, or the vehicle's own messages drowned (the socket's buffer overflows).
     words = ("link flooded", "link is flooded", "link lost", "no LOCAL_POSITION_NED", "in time")
     words += ("answered no answer",)  # the mode switch's ACK drowned in the flood
+    # ... or the heartbeat that shows the new mode did (seen on a loaded machine): refused.
+    words += ("nothing flown",)
     assert any(w in report.reasons[0] for w in words), report.reasons
 
 
