@@ -28,6 +28,11 @@ READY_TIMEOUT_S = 240.0
 
 # Small node counts: the figures do not matter in most service tests, the speed does.
 SMALL_NODES = {"approach": 12, "release": 4, "recovery": 12}
+# Each worker of a test's service warms up for them (FIREDROP_WARM_UP_NODES): 3 s of a core
+# instead of the default request's 9, at every start and every restart after a kill, and
+# the tests' first small plan then builds nothing. A test that needs the default warm-up
+# passes FIREDROP_WARM_UP_NODES="" (so does FIREDROP_WARM_UP_NODES= in the environment).
+WARM_UP_NODES = ",".join(str(SMALL_NODES[stage]) for stage in ("approach", "release", "recovery"))
 
 
 def small_request(**overrides) -> dict:
@@ -61,6 +66,7 @@ class Server:
         self.url = f"http://127.0.0.1:{self.port}"
         self.log_path = data_dir.parent / f"{data_dir.name}-{log_name}"
         self.env = {
+            "FIREDROP_WARM_UP_NODES": WARM_UP_NODES,
             **os.environ,
             "FIREDROP_DATA_DIR": str(data_dir),
             "FIREDROP_WORKERS": "1",

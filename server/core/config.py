@@ -23,6 +23,21 @@ from schemas import MIN_DEADLINE_S
 WORKER_MEMORY_BUDGET_BYTES = 700 * 1024 * 1024
 
 
+def warm_up_nodes_problem(parts: object) -> list[int]:
+    """FIREDROP_WARM_UP_NODES as three counts, else a ValueError saying what to write."""
+    from schemas import Nodes
+
+    hint = "write approach,release,recovery, e.g. FIREDROP_WARM_UP_NODES=12,4,12"
+    if not isinstance(parts, list) or len(parts) != 3:
+        raise ValueError(f"FIREDROP_WARM_UP_NODES needs 3 counts, got {parts!r}: {hint}")
+    try:
+        counts = [int(part) for part in parts]
+        Nodes(approach=counts[0], release=counts[1], recovery=counts[2])
+    except ValueError as exc:  # pydantic's ValidationError is one; it names the stage
+        raise ValueError(f"FIREDROP_WARM_UP_NODES={parts!r} is no request's nodes: {exc}") from exc
+    return counts
+
+
 def _split_commas(value: object) -> object:
     if isinstance(value, str):
         return [part.strip() for part in value.split(",") if part.strip()]
@@ -91,6 +106,11 @@ class Settings(BaseSettings):
         ge=MIN_MAX_SHAPES,
         le=1000,
         description="Compiled problems a worker keeps (the workers read FIREDROP_MAX_SHAPES)",
+    )
+    warm_up_nodes: Annotated[list[int], NoDecode] | None = Field(
+        None,
+        description="approach,release,recovery nodes each worker builds its problems for at "
+        "start (the workers read FIREDROP_WARM_UP_NODES); unset = the default request's",
     )
     header_timeout_s: float = Field(
         10.0, gt=0.0, le=300.0, description="A connection's request headers must arrive by then"
@@ -166,6 +186,15 @@ class Settings(BaseSettings):
     @classmethod
     def _comma_separated(cls, value: object) -> object:
         return _split_commas(value)
+
+    @field_validator("warm_up_nodes", mode="before")
+    @classmethod
+    def _warm_up_nodes(cls, value: object) -> object:
+        """Three counts a request's ``nodes`` could have (schemas.Nodes' limits)."""
+        value = _split_commas(value)
+        if value is None or value == []:
+            return None
+        return warm_up_nodes_problem(value)
 
     @field_validator("library")
     @classmethod

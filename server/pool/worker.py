@@ -88,7 +88,8 @@ def limit_threads() -> None:
 
 
 def start_planner() -> Any:
-    """A warm planner (every default problem built), in a process that dies with its parent.
+    """A warm planner, in a process that dies with its parent: every problem of the
+    default request (or of FIREDROP_WARM_UP_NODES) built.
 
     Ctrl-C in a terminal, and systemd's SIGTERM, reach the whole process group; the pool
     decides when workers stop (it gives their work back first), so SIGINT and SIGTERM are
@@ -102,8 +103,26 @@ def start_planner() -> Any:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     planner = Planner()
-    planner.warm_up()
+    planner.warm_up(warm_up_nodes())
     return planner
+
+
+WARM_UP_NODES_VARIABLE = "FIREDROP_WARM_UP_NODES"
+
+
+def warm_up_nodes() -> Any:
+    """The ``Nodes`` of FIREDROP_WARM_UP_NODES (``approach,release,recovery``), None if unset.
+
+    The service checks the setting at start (server.core.config); a test suite whose
+    requests are small warms its workers for those (a third of the default's seconds).
+    """
+    from schemas import Nodes
+
+    text = os.environ.get(WARM_UP_NODES_VARIABLE, "").strip()
+    if not text:
+        return None
+    approach, release, recovery = (int(part) for part in text.split(","))
+    return Nodes(approach=approach, release=release, recovery=recovery)
 
 
 def run_task(

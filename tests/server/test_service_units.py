@@ -43,6 +43,33 @@ def test_settings_defaults(monkeypatch):
 
 
 @pytest.mark.parametrize(
+    "text,problem",
+    [
+        ("12,4", "needs 3 counts"),
+        ("12,4,12,4", "needs 3 counts"),
+        ("12,x,12", "is no request's nodes"),
+        ("2,4,12", "approach"),  # under Nodes' ge=4: the stage is named
+    ],
+)
+def test_warm_up_nodes_are_three_counts_of_a_request(monkeypatch, text, problem):
+    from pydantic import ValidationError
+
+    from server.pool.worker import warm_up_nodes
+
+    monkeypatch.setenv("FIREDROP_WARM_UP_NODES", " 12, 4 ,12 ")
+    assert Settings().warm_up_nodes == [12, 4, 12]
+    assert warm_up_nodes().model_dump() == {"approach": 12, "release": 4, "recovery": 12}
+    monkeypatch.setenv("FIREDROP_WARM_UP_NODES", "")
+    assert Settings().warm_up_nodes is None and warm_up_nodes() is None
+    monkeypatch.setenv("FIREDROP_WARM_UP_NODES", text)
+    with pytest.raises(ValidationError) as raised:
+        Settings()
+    message = str(raised.value)
+    assert "warm_up_nodes" in message and problem in message
+    assert "approach,release,recovery" in message or "FIREDROP_WARM_UP_NODES=" in message
+
+
+@pytest.mark.parametrize(
     "host,loopback",
     [
         ("127.0.0.1", True),
