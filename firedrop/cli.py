@@ -233,12 +233,18 @@ def _add_envelope(sub: Any) -> None:
     envelope.add_argument("file", type=Path, metavar="FILE")
 
 
+COMPILE_MODELS = ("immediate", "pump", "bucket")
+"""The release models ``compile-solvers --model`` takes (planner.model.release.RELEASE_MODELS,
+spelled out: the parser is built without importing the planner)."""
+
+
 def _add_compile(sub: Any) -> None:
     compile_ = _command(
         sub,
         "compile-solvers",
         "compile the solvers to C and cache them (FIREDROP_SOLVER_CACHE); takes minutes",
-        "  firedrop compile-solvers\n  firedrop compile-solvers --nodes 20 6 20\n",
+        "  firedrop compile-solvers\n  firedrop compile-solvers --nodes 20 6 20\n"
+        "  firedrop compile-solvers --model bucket\n",
         _run_compile,
     )
     compile_.add_argument(
@@ -254,6 +260,14 @@ def _add_compile(sub: Any) -> None:
         action=argparse.BooleanOptionalAction,
         default=True,
         help="also the conventional drop's problems (inside the envelope; plans compare to it)",
+    )
+    compile_.add_argument(
+        "--model",
+        action="append",
+        choices=COMPILE_MODELS,
+        dest="models",
+        help="only this release model's problems (repeat for more; default: all); "
+        "the re-flight steps are always compiled",
     )
 
 
@@ -658,10 +672,14 @@ def _run_envelope(args: argparse.Namespace) -> int:
 
 def _run_compile(args: argparse.Namespace) -> int:
     from planner.compiled.compile_all import compile_missing
+    from planner.model.release import RELEASE_MODELS
     from planner.model.scenario import Nodes
 
+    models = tuple(args.models or RELEASE_MODELS)
     try:
-        compile_missing(Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional)
+        compile_missing(
+            Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional, models
+        )
     except KeyboardInterrupt:
         # What was compiled is kept (each library lands whole); the next run goes on.
         print("compile-solvers stopped; the libraries compiled so far are kept", flush=True)

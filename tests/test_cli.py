@@ -150,27 +150,41 @@ def test_envelope_prints_the_paper_figures(tmp_path):
 
 
 def test_compile_solvers_fills_the_cache(tmp_path):
-    # The Dockerfile runs `firedrop compile-solvers` (default nodes) at build time.
+    # The Dockerfile runs `firedrop compile-solvers` (default nodes, every model) at build
+    # time. One model here (--model): every model's problems are the same loop, and the
+    # three took 94 s of the suite's 33 min; the others' are listed and left alone.
     env = {**__import__("os").environ, "FIREDROP_SOLVER_CACHE": str(tmp_path)}
     command = ("compile-solvers", "--nodes", "8", "2", "8", "--no-conventional")
+    command += ("--model", "immediate")
     result = _firedrop(*command, env=env)
     assert result.returncode == 0, result.stderr
     libraries = sorted(p.name for p in tmp_path.glob("*.so"))
-    # 3 release models x (fixed, free heading); at 8 nodes the sweep mesh is the
-    # fixed one, and shares its library. Then the 3 re-flight steps (one "n of N" line).
-    assert len(libraries) == 9
-    assert any(name.startswith("drop_bucket_8_2_8_free") for name in libraries)
+    # The immediate release x (fixed, free heading); at 8 nodes the sweep mesh is the
+    # fixed one, and shares its library. Then the 3 re-flight steps (one "n of N" line),
+    # every model's: every plan's verification flies them.
+    assert len(libraries) == 5, libraries
+    assert any(name.startswith("drop_immediate_8_0_8_fixed") for name in libraries)
+    assert not any(name.startswith(("drop_bucket", "drop_pump")) for name in libraries)
     assert sum(name.startswith("flight_") for name in libraries) == 3
-    assert "compiling 7 solver libraries" in result.stdout
+    assert "compiling 3 solver libraries" in result.stdout
     # The re-flight steps first (seconds; every plan flies them), then the default
     # request's problems: the immediate release's, heading free first.
     lines = [line for line in result.stdout.splitlines() if line.startswith("compiled ")]
-    assert lines[0].startswith("compiled 1 of 7: re-flight steps")
-    assert lines[1].startswith("compiled 2 of 7: drop_immediate_8_0_8_free")
+    assert lines[0].startswith("compiled 1 of 3: re-flight steps")
+    assert lines[1].startswith("compiled 2 of 3: drop_immediate_8_0_8_free")
     built = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")}
     again = _firedrop(*command, env=env)
     assert again.returncode == 0 and "compiling 0 solver libraries" in again.stdout
     assert {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")} == built
+
+
+def test_compile_solvers_models_are_the_planners():
+    from firedrop.cli import COMPILE_MODELS
+    from planner.model.release import RELEASE_MODELS
+
+    assert COMPILE_MODELS == RELEASE_MODELS
+    refused = _firedrop("compile-solvers", "--model", "hose")
+    assert refused.returncode == 2 and "--model: invalid choice: 'hose'" in refused.stderr
 
 
 def _free_port() -> int:

@@ -22,6 +22,7 @@ from contextlib import contextmanager
 from planner.compiled import codegen
 from planner.compiled.flights import Flights
 from planner.compiled.problems import ProblemCache, request_shapes
+from planner.model.release import RELEASE_MODELS
 from planner.model.scenario import Nodes
 from planner.ocp.layout import ProblemShape
 
@@ -40,24 +41,29 @@ def first_rank(shape: ProblemShape, sweep: bool) -> tuple[int, int]:
     return (0, 2 * use + int(shape.envelope))
 
 
-def library_keys(nodes: Nodes, conventional: bool = True) -> list[tuple[ProblemShape, bool]]:
+def library_keys(
+    nodes: Nodes, conventional: bool = True, models: tuple[str, ...] = RELEASE_MODELS
+) -> list[tuple[ProblemShape, bool]]:
     """The (shape, sweep) of every problem library of these node counts, one per library,
-    in compile order (:func:`first_rank`).
+    in compile order (:func:`first_rank`); only those of the release ``models``.
 
     At tiny node counts the sweep's problem has the fixed one's shape: one library
     serves both.
     """
     keys: dict[str, tuple[ProblemShape, bool]] = {}
     for shape, sweep in request_shapes(nodes, conventional):
-        keys.setdefault(shape.key, (shape, sweep))
+        if shape.release_model in models:
+            keys.setdefault(shape.key, (shape, sweep))
     return sorted(keys.values(), key=lambda key: first_rank(*key))
 
 
-def missing_problems(nodes: Nodes, conventional: bool = True) -> list[tuple[ProblemShape, bool]]:
+def missing_problems(
+    nodes: Nodes, conventional: bool = True, models: tuple[str, ...] = RELEASE_MODELS
+) -> list[tuple[ProblemShape, bool]]:
     """The (shape, sweep) of the problems whose library is not cached, in compile order."""
     return [
         (shape, sweep)
-        for shape, sweep in library_keys(nodes, conventional)
+        for shape, sweep in library_keys(nodes, conventional, models)
         if codegen.cached_library(shape.key) is None
     ]
 
@@ -97,13 +103,17 @@ def compile_lock(say: Callable[[str], None]) -> Iterator[None]:
 
 
 def compile_missing(
-    nodes: Nodes, say: Callable[[str], None] = print, conventional: bool = True
+    nodes: Nodes,
+    say: Callable[[str], None] = print,
+    conventional: bool = True,
+    models: tuple[str, ...] = RELEASE_MODELS,
 ) -> int:
-    """Compile what is not cached for these node counts, saying "n of N" as each lands;
-    returns how many libraries were compiled."""
+    """Compile what is not cached for these node counts (the problems of the release
+    ``models``, and the re-flight steps), saying "n of N" as each lands; returns how many
+    libraries were compiled."""
     with compile_lock(say):
         # After the lock: what another compile finished meanwhile is not done again.
-        problems = missing_problems(nodes, conventional)
+        problems = missing_problems(nodes, conventional, models)
         flights = Flights()
         total = len(problems) + (0 if flights.compiled else 1)
         first = sum(first_rank(*key)[0] == 0 for key in problems) + (0 if flights.compiled else 1)
