@@ -26,6 +26,7 @@ import pytest
 from PIL import Image
 from playwright.sync_api import Browser, Page, expect, sync_playwright
 from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
+from service_harness import WARM_UP_NODES as WARM_UP
 
 import schemas
 from firedrop.client import FiredropClient, PlanningError
@@ -100,7 +101,9 @@ def service_url(tmp_path_factory) -> Iterator[str]:
     process = subprocess.Popen(
         [sys.executable, "-m", "firedrop", "serve", "--host", "127.0.0.1", "--port", str(port)],
         cwd=REPO,
-        env={**os.environ, "FIREDROP_DATA_DIR": str(data_dir)},
+        # Its workers warm up for the tests' small problems (NODES: the immediate release's
+        # 12/0/12 is the harness's 12,4,12), not the default request's, at a third of the cost.
+        env={**os.environ, "FIREDROP_DATA_DIR": str(data_dir), "FIREDROP_WARM_UP_NODES": WARM_UP},
         stdout=log.open("w"),
         stderr=subprocess.STDOUT,
     )

@@ -45,10 +45,10 @@ def browser() -> Iterator[Browser]:
 
 
 @pytest.fixture
-def docs_server(make_server):
-    server = make_server(env={"FIREDROP_WORKERS": "1"}).start()
-    server.wait_healthy()
-    return server
+def docs_server(service):
+    """The session's shared service: its pages are the same as a fresh one's, and each test
+    starting its own cost a worker's warm-up it never used."""
+    return service
 
 
 def offline_page(browser: Browser) -> tuple[Page, list[str]]:

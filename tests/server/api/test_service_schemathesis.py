@@ -61,10 +61,12 @@ CHECKS_BY_MODE = {
     ]
     for mode in ("positive", "negative")
 }
-# Fewer cases for the operations that solve: each valid one may run the planner.
+# Fewer cases for the operations that solve: each valid one may run the planner (the
+# positive POST /v1/plans was 24 s of 25 cases in CI; schemathesis draws its explicit
+# examples first, then 15 generated bodies).
 EXAMPLES = {
-    "POST /v1/plans": 25,
-    "POST /v1/plans/{plan_id}/replan": 10,
+    "POST /v1/plans": 15,
+    "POST /v1/plans/{plan_id}/replan": 8,
     # A valid sortie queues a plan per drop: a few cases.
     "POST /v1/sorties": 5,
 }
