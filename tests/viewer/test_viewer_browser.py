@@ -110,8 +110,9 @@ def service_url(tmp_path_factory) -> Iterator[str]:
     url = f"http://127.0.0.1:{port}"
     try:
         # Ready once its solver workers have built their problems (the conventional
-        # drop's too): 100-120 s on a loaded 2-core machine, 2026-12-17, and 283 s when a
-        # worker missed the pool's 180 s build limit and was started again.
+        # drop's too): at the default nodes 100-120 s on a loaded 2-core machine,
+        # 2026-12-17, and 283 s when a worker missed the pool's 180 s build limit and was
+        # started again; at WARM_UP 3.4-3.6 s a worker (2026-12-25, in the full suite).
         wait_for(f"{url}/readyz", process, log, 480.0, "firedrop serve")
         yield url
     finally:
