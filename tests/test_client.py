@@ -90,12 +90,12 @@ def substance(plan: Plan) -> dict[str, Any]:
     return plan.model_dump(exclude={**dropped, **timings, "conventional": conventional})
 
 
-# A deadline long enough that a loaded machine does not omit the conventional drop from one
-# of two plans that must answer the same (at 5 s, under load, one of them did).
+# The shared service's longest deadline (10 s), so that a loaded machine does not omit the
+# conventional drop from one of two plans that must answer the same (at 5 s, one did).
 @pytest.fixture(scope="module")
 def stored(service: Server) -> Plan:
     with FiredropClient(service.url, api_key=API_KEY, timeout=60) as client:
-        return client.plan(small_request(), deadline_s=30)
+        return client.plan(small_request(), deadline_s=10)
 
 
 def test_reading_calls_answer_the_same(service: Server, stored: Plan) -> None:
@@ -121,7 +121,7 @@ def test_listing_answers_the_same(service: Server, stored: Plan) -> None:
 
 def test_writing_calls_answer_the_same(service: Server, stored: Plan) -> None:
     request = PlanRequest.model_validate(small_request())
-    sync, async_ = both(service.url, lambda c: c.plan(request, deadline_s=30))
+    sync, async_ = both(service.url, lambda c: c.plan(request, deadline_s=10))
     assert sync[0] == async_[0] == "answer"
     assert substance(sync[1]) == substance(async_[1]) == substance(stored)
 
@@ -130,7 +130,7 @@ def test_writing_calls_answer_the_same(service: Server, stored: Plan) -> None:
         position_m=sample.position_m, velocity_mps=sample.velocity_mps, pitch_rad=sample.pitch_rad
     )
     replan = ReplanRequest(state=state)
-    sync, async_ = both(service.url, lambda c: c.replan(stored.id, replan, deadline_s=30))
+    sync, async_ = both(service.url, lambda c: c.replan(stored.id, replan, deadline_s=10))
     assert substance(sync[1]) == substance(async_[1])
     assert sync[1].replanned_from == async_[1].replanned_from == stored.id
 
