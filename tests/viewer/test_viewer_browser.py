@@ -919,7 +919,9 @@ def test_a_refusal_is_notified_once_marks_its_control_and_stales_the_plan(operat
     type_value(page, "Payload (kg)", 0.85)
     page.get_by_text("The plan shown is for the current inputs.").first.wait_for(timeout=30_000)
     wait_until(lambda: page.locator(".firedrop-stale-note").count() == 0, "still stale")
-    assert page.locator(".mantine-Notification-root", has_text="cannot hover").count() == 0
+    # The app takes the notice down; the browser removes it after its exit transition.
+    notices = page.locator(".mantine-Notification-root", has_text="cannot hover")
+    wait_until(lambda: notices.count() == 0, "the refusal's notice still shown")
     assert page.locator("label", has_text="⚠").count() == 0
     assert not page.get_by_role("button", name="Download export", exact=True).is_disabled()
 
