@@ -108,6 +108,22 @@ def load_sortie(page: Page, path: Path) -> None:
     page.locator(f"#file_upload_{button.get_attribute('id')}").set_input_files(str(path))
 
 
+STATUS_RECORDER = """() => {
+    window.firedropStatusLines = [];
+    new MutationObserver(() => {
+        const status = document.querySelector(".firedrop-sortie-status");
+        const lines = window.firedropStatusLines;
+        if (status && lines[lines.length - 1] !== status.innerText) lines.push(status.innerText);
+    }).observe(document.body, {subtree: true, childList: true, characterData: true});
+}"""
+
+
+def record_status_lines(page: Page) -> None:
+    """Keep every text the sortie's status line shows in ``window.firedropStatusLines``: with
+    small problems a progress line can stand for less than the test's 0.2 s poll."""
+    page.evaluate(STATUS_RECORDER)
+
+
 def wait_for_the_sortie(page: Page, timeout_s: float = 300.0) -> list[str]:
     """Every progress line seen until the Sortie tab shows a sortie; the lines."""
     seen: list[str] = []
@@ -142,9 +158,10 @@ def test_a_sortie_file_is_drawn_charted_and_a_drop_opens_in_the_plan_view(
     page = browser.new_page(viewport=VIEWPORT)
     page.goto(viewer_url)
     plan_button(page).wait_for(timeout=60_000)
+    record_status_lines(page)
     load_sortie(page, sortie_file(tmp_path))
     page.get_by_role("tab", name="Sortie").click()
-    progress = wait_for_the_sortie(page)
+    progress = wait_for_the_sortie(page) + page.evaluate("window.firedropStatusLines")
     assert any(line.startswith("planning drops: ") for line in progress), progress
 
     # The page's words are the figures of the sortie the API returns.
