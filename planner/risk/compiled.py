@@ -184,7 +184,7 @@ def warm_up() -> float:
     one column over one step; returns the seconds it took (the service's first plan then
     does not pay it)."""
     started = time.perf_counter()
-    one, track = np.ones(1), (np.zeros((1, 5)), np.zeros((2, 1)), np.zeros((1, 2, 5)), np.zeros(1))
+    one, (_, track, _) = np.ones(1), _tracking_arrays(None, None)
     kernel: Any = _kernels().fly_columns
     kernel(0, 1, np.array([0.0, 0.1]), np.array([0.1]), np.ones((3, 1)), np.ones(8),
            (1.0, 0.025, 1.0, 1.0), np.zeros(1, np.int64), np.ones(1, np.int64), np.ones((13, 1)),

@@ -117,11 +117,12 @@ def warm_up_nodes() -> Any:
     requests are small warms its workers for those (a third of the default's seconds).
     """
     from schemas import Nodes
+    from server.core.config import warm_up_nodes_problem
 
-    text = os.environ.get(WARM_UP_NODES_VARIABLE, "").strip()
-    if not text:
+    parts = [part.strip() for part in os.environ.get(WARM_UP_NODES_VARIABLE, "").split(",")]
+    if not any(parts):
         return None
-    approach, release, recovery = (int(part) for part in text.split(","))
+    approach, release, recovery = warm_up_nodes_problem(parts)  # the service's one check
     return Nodes(approach=approach, release=release, recovery=recovery)
 
 
