@@ -324,17 +324,18 @@ def test_view_with_allow_remote_serves_and_warns(tmp_path):
                     time.sleep(0.3)
             assert up, log.read_text()
         finally:
+            # At once: the page answers before the app is built, so this Ctrl-C often lands
+            # while it is still being built, which must stop it as cleanly as a later one.
             view.send_signal(signal.SIGINT)
             try:
-                view.wait(30)
+                code = view.wait(30)
             except subprocess.TimeoutExpired:
-                # Seen twice in full-suite runs on a loaded machine (never alone): the
-                # viewer outlived Ctrl-C by 30 s. What this test checks is the bind and the
-                # warning; the slow shutdown is in the session notes to look into.
                 view.kill()
                 view.wait(10)
+                pytest.fail(f"the viewer outlived Ctrl-C by 30 s:\n{log.read_text()}")
     text = log.read_text()
     assert "level=warning logger=firedrop.viewer" in text and "WITHOUT access control" in text
+    assert code == 0 and "Traceback" not in text, text
 
 
 # Against a real service: the commands that talk to one.

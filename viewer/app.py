@@ -527,6 +527,27 @@ class ViewerApp:
         self.envelope.close()
 
 
+def _shut_down(
+    previous: dict[int, object],
+    app: ViewerApp | None,
+    server: viser.ViserServer | None,
+    client: FiredropClient,
+) -> None:
+    """Close what ``run`` opened; a second Ctrl-C meanwhile is the same request (the viewer
+    is already stopping), so it is not a traceback either."""
+    for sig in previous:
+        signal.signal(sig, signal.SIG_IGN)
+    try:
+        if app is not None:
+            app.close()
+        if server is not None:
+            server.stop()
+        client.close()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)  # type: ignore[arg-type]
+
+
 def run(
     server_url: str,
     host: str = "127.0.0.1",
@@ -547,33 +568,34 @@ def run(
     logging.getLogger("httpx").setLevel(logging.WARNING)
     # Nor do its websocket server's "listening on" and "closing" lines say anything ours do not.
     logging.getLogger("websockets.server").setLevel(logging.WARNING)
-    # Viser prints its own URL box whatever ``verbose`` says; ours below is the one line.
-    with contextlib.redirect_stdout(io.StringIO()):
-        server = viser.ViserServer(host=host, port=port, label="firedrop", verbose=False)
-    client = FiredropClient(server_url, api_key=os.environ.get("FIREDROP_API_KEY"), timeout=60.0)
-    app = ViewerApp(server, client, replan_quiet_s)
-    # Viser moves to the next free port when the asked one is taken: say which.
-    if banner:
-        print(
-            f"firedrop viewer: http://{host}:{server.get_port()} (planning service {server_url})",
-            flush=True,
-        )
 
     def _stop(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
-    # A shell starts background jobs with SIGINT ignored; Ctrl-C (and the
-    # SIGINT that `firedrop demo` sends) must stop the viewer all the same.
+    # A shell starts background jobs with SIGINT ignored; Ctrl-C (and the SIGINT that
+    # `firedrop demo` sends) must stop the viewer all the same. Installed before the page
+    # answers: a Ctrl-C while the app is still being built must stop it too, not leave
+    # Viser's threads running behind a traceback.
     previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    server: viser.ViserServer | None = None
+    app: ViewerApp | None = None
+    client = FiredropClient(server_url, api_key=os.environ.get("FIREDROP_API_KEY"), timeout=60.0)
     try:
+        # Viser prints its own URL box whatever ``verbose`` says; ours below is the one line.
+        with contextlib.redirect_stdout(io.StringIO()):
+            server = viser.ViserServer(host=host, port=port, label="firedrop", verbose=False)
+        app = ViewerApp(server, client, replan_quiet_s)
+        # Viser moves to the next free port when the asked one is taken: say which.
+        if banner:
+            print(
+                f"firedrop viewer: http://{host}:{server.get_port()} (planning service "
+                f"{server_url})",
+                flush=True,
+            )
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
         pass
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        app.close()
-        server.stop()
-        client.close()
+        _shut_down(previous, app, server, client)
     return 0
