@@ -39,7 +39,7 @@ import os
 import signal
 import threading
 import time
-from typing import Protocol
+from typing import Any, Protocol
 
 import viser
 
@@ -528,7 +528,7 @@ class ViewerApp:
 
 
 def _shut_down(
-    previous: dict[int, object],
+    previous: dict[signal.Signals, Any],
     app: ViewerApp | None,
     server: viser.ViserServer | None,
     client: FiredropClient,
@@ -545,7 +545,7 @@ def _shut_down(
         client.close()
     finally:
         for sig, handler in previous.items():
-            signal.signal(sig, handler)  # type: ignore[arg-type]
+            signal.signal(sig, handler)
 
 
 def run(
