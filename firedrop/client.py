@@ -570,6 +570,20 @@ class _ServiceCalls:
         return TerrainInfo.model_validate(response.json())
 
     @_Endpoint
+    def terrain(self, terrain_id: str) -> Flow[TerrainInfo]:
+        """A stored DEM's metadata (``GET /v1/terrains/{id}``)."""
+        response = yield from _exchange(_Request("GET", f"/v1/terrains/{terrain_id}"))
+        return TerrainInfo.model_validate(response.json())
+
+    @_Endpoint
+    def terrain_file(self, terrain_id: str) -> Flow[bytes]:
+        """A stored DEM's GeoTIFF as it was uploaded (``GET /v1/terrains/{id}?format=tiff``)."""
+        response = yield from _exchange(
+            _Request("GET", f"/v1/terrains/{terrain_id}", {"format": "tiff"})
+        )
+        return response.content
+
+    @_Endpoint
     def healthz(self) -> Flow[Health]:
         """Liveness: the service answers."""
         response = yield from _exchange(_Request("GET", "/healthz"))

@@ -151,6 +151,15 @@ def test_a_dem_uploads_the_same_and_a_bad_file_is_refused_the_same(service: Serv
     assert sync[1].file_bytes == async_[1].file_bytes == len(tiff)
     refused = same(service.url, lambda c: c.upload_terrain(b"not a tiff", "egm96"))
     assert refused[0] == "error" and refused[2] == 422 and "GeoTIFF" in refused[4]
+    # Read back by id: the same metadata and the file byte for byte (a viewer loading a
+    # saved scenario over this DEM draws it from there).
+    dem_id = sync[1].id
+    info = same(service.url, lambda c: c.terrain(dem_id))
+    assert info[0] == "answer" and info[1] == sync[1]
+    tiff_back = same(service.url, lambda c: c.terrain_file(dem_id))
+    assert tiff_back == ("answer", tiff)
+    missing = same(service.url, lambda c: c.terrain_file("0" * 32))
+    assert missing[0] == "error" and missing[2] == 404
 
 
 def test_deleting_answers_the_same(service: Server) -> None:

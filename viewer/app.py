@@ -130,7 +130,11 @@ class ViewerApp:
         self.controls = ControlPanel(gui)
         with self.controls.scenario_folder:
             self.scenario = ScenarioPanel(
-                gui, self.controls, self._scenario_loaded, self.plan_panel.set_status
+                gui,
+                self.controls,
+                self._scenario_loaded,
+                self.plan_panel.set_status,
+                lambda request: self.site_panel.load_scenario_site(request),
             )
         self.plan_list = PlanList(gui, self.history, self.inspect)
         with self.plan_list.folder:

@@ -30,6 +30,8 @@ class FakeService:
         self.refuse_with: PlanningError | None = None
         self.replan_refusal: PlanningError | None = None
         self.terrain_refusal: PlanningError | None = None
+        self.terrains: dict[str, tuple[schemas.TerrainInfo, bytes]] = {}
+        """The DEMs uploaded, by id: their metadata and file, as the service keeps them."""
         self.infeasible = False
         self.reason = "no path clears the terrain"
         self.flights: dict[str, list[schemas.Flight]] = {}
@@ -102,7 +104,23 @@ class FakeService:
                 ),
             ) from None
         upload = {"id": uuid.uuid4().hex, "created_at": datetime.now(UTC), "name": name}
-        return schemas.TerrainInfo.model_validate({**summary, **upload, "file_bytes": len(tiff)})
+        info = schemas.TerrainInfo.model_validate({**summary, **upload, "file_bytes": len(tiff)})
+        self.terrains[info.id] = (info, tiff)
+        return info
+
+    def _stored_terrain(self, terrain_id):
+        if terrain_id not in self.terrains:
+            problem = schemas.Problem(title="Not found", status=404, detail="no such DEM")
+            raise PlanningError(404, problem)
+        return self.terrains[terrain_id]
+
+    def terrain(self, terrain_id):
+        self.calls.append(("terrain", terrain_id))
+        return self._stored_terrain(terrain_id)[0]
+
+    def terrain_file(self, terrain_id):
+        self.calls.append(("terrain_file", terrain_id))
+        return self._stored_terrain(terrain_id)[1]
 
     def envelope(self, request):
         self.calls.append(("envelope", request))
@@ -138,7 +156,7 @@ class FakeService:
         return [
             (kind, args)
             for kind, args in self.calls
-            if kind not in ("envelope", "trajectory", "readyz")
+            if kind not in ("envelope", "trajectory", "readyz", "terrain", "terrain_file")
         ]
 
 

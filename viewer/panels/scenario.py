@@ -101,14 +101,18 @@ def _safety_values(request: schemas.PlanRequest, current: ControlValues) -> dict
 
 
 def _site_values(request: schemas.PlanRequest, current: ControlValues) -> dict[str, Any]:
-    """A geodetic request puts the site origin at its target; a local one keeps the site."""
+    """A geodetic request puts the site origin at its target; a local one keeps the site.
+
+    Over a DEM the target's height is null (the planner takes the DEM's ground): the site's
+    height stays as the Site folder set it, on the DEM."""
     if request.target is None:
         return {"geodetic": False}
+    alt_m = request.target.alt_m
     return {
         "geodetic": True,
         "site_lat_deg": request.target.lat_deg,
         "site_lon_deg": request.target.lon_deg,
-        "site_alt_m": request.target.alt_m,
+        "site_alt_m": current.site_alt_m if alt_m is None else alt_m,
         "target_east_m": 0.0,
         "target_north_m": 0.0,
     }
@@ -155,7 +159,8 @@ class ScenarioPanel:
     """Save the controls' request as a file, and load one back (then it is planned).
 
     Built inside the Scenario folder; ``on_loaded`` is called after the controls
-    show a loaded scenario, ``report`` says what went wrong with a file.
+    show a loaded scenario, ``report`` says what went wrong with a file, ``load_site``
+    puts a scenario's DEM and obstacles in place (the Site folder's) or says why not.
     """
 
     def __init__(
@@ -164,10 +169,12 @@ class ScenarioPanel:
         controls: ControlPanel,
         on_loaded: Callable[[], None],
         report: Callable[[str, Tone], None],
+        load_site: Callable[[schemas.PlanRequest], str | None] | None = None,
     ) -> None:
         self._controls = controls
         self._on_loaded = on_loaded
         self._report = report
+        self._load_site = load_site
         self.save_button = gui.add_button(
             "Save scenario",
             icon=viser.Icon.DEVICE_FLOPPY,
@@ -199,12 +206,22 @@ class ScenarioPanel:
 
     def _load(self, event: viser.GuiEvent) -> None:
         upload = self.load_button.value
+        self.load_file(upload.content, upload.name)
+
+    def load_file(self, content: bytes, name: str) -> None:
+        """Load a scenario file into the controls and plan it (an upload, or a test)."""
         try:
-            request = read_scenario(upload.content)
+            request = read_scenario(content)
         except (ValueError, pydantic.ValidationError) as exc:
-            self._report(f"{upload.name} is not a scenario: {exc}", "error")
+            self._report(f"{name} is not a scenario: {exc}", "error")
+            return
+        # The site first (its DEM, target, obstacles): a scenario whose site cannot be put in
+        # place is not loaded, and putting it in place moves controls the file then sets.
+        why = self._load_site(request) if self._load_site is not None else None
+        if why is not None:
+            self._report(f"{name} not loaded: {why}.", "error")
             return
         values, carried = values_from_request(request, self._controls.values())
         self._controls.load(values, carried)
-        self._report(f"Loaded {upload.name}.", "info")
+        self._report(f"Loaded {name}.", "info")
         self._on_loaded()

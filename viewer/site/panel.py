@@ -45,6 +45,10 @@ class TerrainService(Protocol):
         self, tiff: bytes, vertical_datum: str | None = None, name: str | None = None
     ) -> schemas.TerrainInfo: ...
 
+    def terrain(self, terrain_id: str) -> schemas.TerrainInfo: ...
+
+    def terrain_file(self, terrain_id: str) -> bytes: ...
+
 
 class SitePanel:
     """The Site folder and the site it loaded; ``on_change(field)`` as an operator's edit."""
@@ -128,22 +132,81 @@ class SitePanel:
         except Exception as exc:  # the client's PlanningError, in the service's words
             self._say(f"The service refused the DEM {name}: {exc}", "error")
             return
+        self._show_dem(info, content, name, f"DEM {name} stored as {info.id[:8]}")
+
+    def _show_dem(self, info: schemas.TerrainInfo, content: bytes, name: str, said: str) -> bool:
+        """Draw the stored DEM ``info`` (its file ``content``) and plan over it; whether it
+        could be read."""
         try:
             dem = read_raster(content, name)
             lat, lon = raster_centre(dem)
             site = session.site_about(dem, lat, lon, self._half_m())
         except SiteInputError as exc:
             self._say(f"DEM not drawn: {exc}", "error")
-            return
+            return False
         with self._lock:
             self.dem, self.info = dem, info
         self.use_dem.disabled = self.pick_button.disabled = False
         self._place(site)
-        self._say(f"DEM {name} stored as {info.id[:8]}: {info.crs.name}.", "info")
+        self._say(f"{said}: {info.crs.name}.", "info")
         if self.use_dem.value:
             self._toggle()
         else:
             set_value(self.use_dem, True)  # its callback toggles
+        return True
+
+    def load_scenario_site(self, request: schemas.PlanRequest) -> str | None:
+        """Put a loaded scenario's site in place: its DEM (read back from the service by its
+        id), its target on it, its obstacles. Returns why not, or None.
+
+        A scenario whose DEM or obstacles cannot be put in place is not loaded: planned
+        without them it would be another plan than the file's."""
+        environment = request.environment
+        dem_id, obstacles = environment.terrain.dem_id, environment.obstacles
+        if dem_id is not None:
+            why = self._use_stored_dem(dem_id)
+            if why is not None:
+                return why
+            if request.target is None:  # the schema refuses a DEM without a WGS84 target
+                return "it plans over a DEM but names no WGS84 target"
+            self.pick_to(request.target.lat_deg, request.target.lon_deg)
+        elif self.active:
+            set_value(self.use_dem, False)  # its callback brings the plane back
+        if obstacles is None:
+            if self.obstacles is not None:
+                self.set_obstacles(None)
+            return None
+        if self.site is None:
+            return (
+                f"its {len(obstacles.features)} obstacles stand on no DEM the viewer has; "
+                "upload the DEM they stand on in the Site folder, then load it again"
+            )
+        self.set_obstacles(obstacles, "the scenario")
+        if self.obstacles is None:
+            return "its obstacles could not be placed on the DEM (the Site folder says why)"
+        return None
+
+    def _use_stored_dem(self, dem_id: str) -> str | None:
+        """The stored DEM ``dem_id`` drawn and planned over (fetched unless it is the one
+        shown), or why not."""
+        with self._lock:
+            shown = self.info
+        if shown is not None and shown.id == dem_id:
+            if not self.use_dem.value:
+                set_value(self.use_dem, True)  # its callback toggles
+            return None
+        try:
+            info = self._client.terrain(dem_id)
+            content = self._client.terrain_file(dem_id)
+        except Exception as exc:  # the client's PlanningError, in the service's words
+            return (
+                f"its DEM {dem_id[:8]} could not be read from the service ({exc}); upload "
+                "that GeoTIFF in the Site folder, pick the target, and plan from there"
+            )
+        name = info.name or f"terrain-{dem_id[:8]}"
+        if not self._show_dem(info, content, name, f"DEM {name} ({dem_id[:8]}) from the service"):
+            return "its DEM could not be drawn (the Site folder says why)"
+        return None
 
     def _half_m(self) -> float:
         v = self._controls.values()

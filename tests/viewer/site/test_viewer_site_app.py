@@ -199,3 +199,60 @@ def test_a_refused_upload_is_said_once_and_the_plane_comes_back(viewer):
     assert "/site/dem/mesh" not in nodes(app) and "/site/terrain" in nodes(app)
     assert app.site_panel.profile is None
     assert app.controls.request().environment.terrain.dem_id is None
+
+
+def plan_status(app) -> str:
+    return app.plan_panel.status.content
+
+
+def test_a_saved_scenario_over_a_dem_loads_back_its_dem_target_and_obstacles(viewer):
+    app, service = viewer
+    app.site_panel.load_dem(dem_tiff(), "hill.tif")
+    app.site_panel.pick_to(LAT0 + 0.0004, LON0 - 0.0003)
+    app.site_panel.load_obstacles(obstacles_bytes(), "site.geojson")
+    saved = app.controls.request()
+    dem_id = saved.environment.terrain.dem_id
+    assert dem_id is not None and len(saved.environment.obstacles.features) == 3
+    scenario = saved.model_dump_json().encode()
+    # Another viewer, which never had this DEM, on the same service: it reads the DEM back by
+    # its id (no second upload) and makes the file's request again, target and obstacles too.
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    other = ViewerApp(server, service)
+    try:
+        uploads = sum(kind == "upload_terrain" for kind, _ in service.calls)
+        other.scenario.load_file(scenario, "hill-scenario.json")
+        assert "Loaded hill-scenario.json" in plan_status(other), plan_status(other)
+        assert ("terrain_file", dem_id) in service.calls
+        assert sum(kind == "upload_terrain" for kind, _ in service.calls) == uploads
+        assert other.controls.request() == saved
+        assert "/site/dem/mesh" in nodes(other) and "/site/obstacles/prism0" in nodes(other)
+        # A plane scenario loaded over it: the DEM and the obstacles give way.
+        plane = saved.model_copy(
+            update={
+                "environment": saved.environment.model_copy(
+                    update={"terrain": schemas.Terrain(grade_percent=12.0), "obstacles": None}
+                ),
+                "target": None,
+            }
+        )
+        other.scenario.load_file(plane.model_dump_json().encode(), "plane.json")
+        again = other.controls.request()
+        assert again.environment.terrain.dem_id is None and again.environment.obstacles is None
+        assert again.environment.terrain.grade_percent == 12.0 and again.target is None
+    finally:
+        other.close()
+        server.stop()
+
+
+def test_a_scenario_whose_dem_the_service_lacks_is_not_loaded_and_says_so(viewer):
+    app, service = viewer
+    before = app.controls.request()
+    lost = before.model_dump(mode="json")
+    lost["environment"]["terrain"] = {"dem_id": "f" * 32}
+    lost["target"] = {"lat_deg": LAT0, "lon_deg": LON0, "alt_m": None}
+    lost["payload"]["mass_kg"] = 0.5
+    app.scenario.load_file(json.dumps(lost).encode(), "lost.json")
+    said = plan_status(app)
+    assert "lost.json not loaded: its DEM ffffffff could not be read from the service" in said
+    assert "upload that GeoTIFF in the Site folder" in said
+    assert app.controls.request() == before  # nothing of the file was taken
