@@ -244,7 +244,7 @@ def _add_compile(sub: Any) -> None:
         "compile-solvers",
         "compile the solvers to C and cache them (FIREDROP_SOLVER_CACHE); takes minutes",
         "  firedrop compile-solvers\n  firedrop compile-solvers --nodes 20 6 20\n"
-        "  firedrop compile-solvers --model bucket\n",
+        "  firedrop compile-solvers --model bucket\n  firedrop compile-solvers --site\n",
         _run_compile,
     )
     compile_.add_argument(
@@ -268,6 +268,13 @@ def _add_compile(sub: Any) -> None:
         dest="models",
         help="only this release model's problems (repeat for more; default: all); "
         "the re-flight steps are always compiled",
+    )
+    compile_.add_argument(
+        "--site",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="also the problems of plans over a DEM (fixed headings carrying the corridor's "
+        "ground profile; without them such plans solve on CasADi's VM, 2-3x slower)",
     )
 
 
@@ -678,7 +685,11 @@ def _run_compile(args: argparse.Namespace) -> int:
     models = tuple(args.models or RELEASE_MODELS)
     try:
         compile_missing(
-            Nodes(*args.nodes), lambda line: print(line, flush=True), args.conventional, models
+            Nodes(*args.nodes),
+            lambda line: print(line, flush=True),
+            args.conventional,
+            models,
+            site=args.site,
         )
     except KeyboardInterrupt:
         # What was compiled is kept (each library lands whole); the next run goes on.

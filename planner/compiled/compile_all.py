@@ -42,28 +42,35 @@ def first_rank(shape: ProblemShape, sweep: bool) -> tuple[int, int]:
 
 
 def library_keys(
-    nodes: Nodes, conventional: bool = True, models: tuple[str, ...] = RELEASE_MODELS
+    nodes: Nodes,
+    conventional: bool = True,
+    models: tuple[str, ...] = RELEASE_MODELS,
+    site: bool = False,
 ) -> list[tuple[ProblemShape, bool]]:
     """The (shape, sweep) of every problem library of these node counts, one per library,
-    in compile order (:func:`first_rank`); only those of the release ``models``.
+    in compile order (:func:`first_rank`); only those of the release ``models``; with
+    ``site`` those of plans over a DEM too (:func:`planner.compiled.problems.request_shapes`).
 
     At tiny node counts the sweep's problem has the fixed one's shape: one library
     serves both.
     """
     keys: dict[str, tuple[ProblemShape, bool]] = {}
-    for shape, sweep in request_shapes(nodes, conventional):
+    for shape, sweep in request_shapes(nodes, conventional, site):
         if shape.release_model in models:
             keys.setdefault(shape.key, (shape, sweep))
     return sorted(keys.values(), key=lambda key: first_rank(*key))
 
 
 def missing_problems(
-    nodes: Nodes, conventional: bool = True, models: tuple[str, ...] = RELEASE_MODELS
+    nodes: Nodes,
+    conventional: bool = True,
+    models: tuple[str, ...] = RELEASE_MODELS,
+    site: bool = False,
 ) -> list[tuple[ProblemShape, bool]]:
     """The (shape, sweep) of the problems whose library is not cached, in compile order."""
     return [
         (shape, sweep)
-        for shape, sweep in library_keys(nodes, conventional, models)
+        for shape, sweep in library_keys(nodes, conventional, models, site)
         if codegen.cached_library(shape.key) is None
     ]
 
@@ -107,13 +114,14 @@ def compile_missing(
     say: Callable[[str], None] = print,
     conventional: bool = True,
     models: tuple[str, ...] = RELEASE_MODELS,
+    site: bool = False,
 ) -> int:
     """Compile what is not cached for these node counts (the problems of the release
-    ``models``, and the re-flight steps), saying "n of N" as each lands; returns how many
-    libraries were compiled."""
+    ``models``, with ``site`` those over a DEM too, and the re-flight steps), saying "n of
+    N" as each lands; returns how many libraries were compiled."""
     with compile_lock(say):
         # After the lock: what another compile finished meanwhile is not done again.
-        problems = missing_problems(nodes, conventional, models)
+        problems = missing_problems(nodes, conventional, models, site)
         flights = Flights()
         total = len(problems) + (0 if flights.compiled else 1)
         first = sum(first_rank(*key)[0] == 0 for key in problems) + (0 if flights.compiled else 1)

@@ -26,6 +26,7 @@ from planner.model.release import RELEASE_MODELS
 from planner.model.scenario import Nodes, Scenario
 from planner.ocp.layout import ProblemShape, SolverKey
 from planner.ocp.values import shape_for, sweep_nodes
+from planner.terrain.site import PROFILE_SAMPLES
 
 MAX_SHAPES_VARIABLE = "FIREDROP_MAX_SHAPES"
 DEFAULT_MAX_SHAPES = 16
@@ -61,19 +62,25 @@ def _trim_heap() -> None:
         trim(0)
 
 
-def request_shapes(nodes: Nodes, conventional: bool = False) -> list[Key]:
+def request_shapes(nodes: Nodes, conventional: bool = False, site: bool = False) -> list[Key]:
     """The (shape, sweep) of every problem a request with these node counts meets, per
     release model: fixed and free heading, the sweep's; with ``conventional`` also those
-    of its conventional drop (the envelope's, :mod:`planner.safety.conventional`)."""
+    of its conventional drop (the envelope's, :mod:`planner.safety.conventional`); with
+    ``site`` also those of a plan over a DEM, which solves fixed headings only, each with
+    its corridor's ground profile (:mod:`planner.search.site_heading`): the requested
+    mesh's and the sweep's."""
     keys: list[Key] = []
     for model in RELEASE_MODELS:
         request = {"payload": {"mass_kg": 1.0, "release": {"model": model}}}
         scenario = replace(Scenario.from_dict(request), nodes=nodes)
         for envelope in (False, True) if conventional else (False,):
             scenario = replace(scenario, within_envelope=envelope)
-            keys.append((shape_for(scenario, nodes, False), False))
-            keys.append((shape_for(scenario, nodes, True), False))
-            keys.append((shape_for(scenario, sweep_nodes(nodes), False), True))
+            fixed = shape_for(scenario, nodes, False)
+            sweep = shape_for(scenario, sweep_nodes(nodes), False)
+            keys += [(fixed, False), (shape_for(scenario, nodes, True), False), (sweep, True)]
+            if site:
+                keys.append((replace(fixed, terrain_samples=PROFILE_SAMPLES), False))
+                keys.append((replace(sweep, terrain_samples=PROFILE_SAMPLES), True))
     return keys
 
 
