@@ -40,7 +40,8 @@ RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml
 
 # The solvers compiled to C (faster solves, instant worker start), from the planner
 # alone: their cache key is a hash of the planner's modules, so the service finds
-# them. The compiler stays in this stage.
+# them; --site: those of plans over a DEM too (the image has no compiler to add them
+# later). The compiler stays in this stage.
 FROM deps AS solvers
 RUN apt-get update \
     && apt-get install -y --no-install-recommends gcc libc6-dev \
@@ -48,7 +49,7 @@ RUN apt-get update \
 COPY firedrop ./firedrop
 COPY schemas ./schemas
 COPY planner ./planner
-RUN python -m firedrop compile-solvers
+RUN python -m firedrop compile-solvers --site
 
 # The service: no viewer code, no viser, no compiler. With the extras that scale it
 # out (docs/deployment.md): psycopg for FIREDROP_DATABASE_URL, Ray for FIREDROP_POOL=ray

@@ -51,7 +51,8 @@ def test_dependencies_come_before_the_source_and_the_solvers_have_their_own_stag
     deps = " ".join(found["deps"])
     assert "COPY pyproject.toml constraints.txt ./" in deps and "COPY firedrop" not in deps
     solvers = found["solvers"]
-    assert solvers[-1] == "RUN python -m firedrop compile-solvers"
+    # Every model, default nodes, the conventional drop, and the plans over a DEM.
+    assert solvers[-1] == "RUN python -m firedrop compile-solvers --site"
     copied = {line.split()[1] for line in solvers if line.startswith("COPY")}
     assert copied == {"firedrop", "schemas", "planner"}  # not server/ or viewer/
 
