@@ -238,13 +238,27 @@ COMPILE_MODELS = ("immediate", "pump", "bucket")
 spelled out: the parser is built without importing the planner)."""
 
 
+def _profile_kind(text: str) -> str:
+    """A ``--wind-profile`` value: power_law, log_law or layers<K> (K the layers, 2-50)."""
+    from schemas.request.site import MAX_WIND_LAYERS
+
+    found = re.fullmatch(r"power_law|log_law|layers(\d+)", text)
+    if found is None or (found.group(1) and not 2 <= int(found.group(1)) <= MAX_WIND_LAYERS):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a wind profile model: give power_law, log_law or layers<K> "
+            f"(K the profile's layers, 2 to {MAX_WIND_LAYERS}, e.g. layers3)"
+        )
+    return text
+
+
 def _add_compile(sub: Any) -> None:
     compile_ = _command(
         sub,
         "compile-solvers",
         "compile the solvers to C and cache them (FIREDROP_SOLVER_CACHE); takes minutes",
         "  firedrop compile-solvers\n  firedrop compile-solvers --nodes 20 6 20\n"
-        "  firedrop compile-solvers --model bucket\n  firedrop compile-solvers --site\n",
+        "  firedrop compile-solvers --model bucket\n  firedrop compile-solvers --site\n"
+        "  firedrop compile-solvers --wind-profile power_law --wind-profile layers3\n",
         _run_compile,
     )
     compile_.add_argument(
@@ -275,6 +289,15 @@ def _add_compile(sub: Any) -> None:
         default=False,
         help="also the problems of plans over a DEM (fixed headings carrying the corridor's "
         "ground profile; without them such plans solve on CasADi's VM, 2-3x slower)",
+    )
+    compile_.add_argument(
+        "--wind-profile",
+        action="append",
+        type=_profile_kind,
+        dest="profiles",
+        metavar="MODEL",
+        help="also the plane's problems and the re-flight steps in a wind profile of this "
+        "model: power_law, log_law or layers<K> (repeat for more)",
     )
 
 
@@ -690,6 +713,7 @@ def _run_compile(args: argparse.Namespace) -> int:
             args.conventional,
             models,
             site=args.site,
+            profiles=tuple(dict.fromkeys(args.profiles or ())),
         )
     except KeyboardInterrupt:
         # What was compiled is kept (each library lands whole); the next run goes on.

@@ -185,6 +185,12 @@ def test_compile_solvers_models_are_the_planners():
     assert COMPILE_MODELS == RELEASE_MODELS
     refused = _firedrop("compile-solvers", "--model", "hose")
     assert refused.returncode == 2 and "--model: invalid choice: 'hose'" in refused.stderr
+    # The profile models a request can name: power_law, log_law, layers<2..50>.
+    for bad in ("gust", "layers1", "layers51"):
+        refused = _firedrop("compile-solvers", "--wind-profile", bad)
+        assert refused.returncode == 2, bad
+        assert f"'{bad}' is not a wind profile model" in refused.stderr
+        assert "layers<K> (K the profile's layers, 2 to 50" in refused.stderr
 
 
 def _free_port() -> int:

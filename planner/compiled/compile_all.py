@@ -46,16 +46,18 @@ def library_keys(
     conventional: bool = True,
     models: tuple[str, ...] = RELEASE_MODELS,
     site: bool = False,
+    profiles: tuple[str, ...] = (),
 ) -> list[tuple[ProblemShape, bool]]:
     """The (shape, sweep) of every problem library of these node counts, one per library,
     in compile order (:func:`first_rank`); only those of the release ``models``; with
-    ``site`` those of plans over a DEM too (:func:`planner.compiled.problems.request_shapes`).
+    ``site`` those of plans over a DEM too, and those in the wind ``profiles``
+    (:func:`planner.compiled.problems.request_shapes`).
 
     At tiny node counts the sweep's problem has the fixed one's shape: one library
     serves both.
     """
     keys: dict[str, tuple[ProblemShape, bool]] = {}
-    for shape, sweep in request_shapes(nodes, conventional, site):
+    for shape, sweep in request_shapes(nodes, conventional, site, profiles):
         if shape.release_model in models:
             keys.setdefault(shape.key, (shape, sweep))
     return sorted(keys.values(), key=lambda key: first_rank(*key))
@@ -66,11 +68,12 @@ def missing_problems(
     conventional: bool = True,
     models: tuple[str, ...] = RELEASE_MODELS,
     site: bool = False,
+    profiles: tuple[str, ...] = (),
 ) -> list[tuple[ProblemShape, bool]]:
     """The (shape, sweep) of the problems whose library is not cached, in compile order."""
     return [
         (shape, sweep)
-        for shape, sweep in library_keys(nodes, conventional, models, site)
+        for shape, sweep in library_keys(nodes, conventional, models, site, profiles)
         if codegen.cached_library(shape.key) is None
     ]
 
@@ -115,15 +118,18 @@ def compile_missing(
     conventional: bool = True,
     models: tuple[str, ...] = RELEASE_MODELS,
     site: bool = False,
+    profiles: tuple[str, ...] = (),
 ) -> int:
     """Compile what is not cached for these node counts (the problems of the release
-    ``models``, with ``site`` those over a DEM too, and the re-flight steps), saying "n of
-    N" as each lands; returns how many libraries were compiled."""
+    ``models``, with ``site`` those over a DEM too, those in the wind ``profiles``, and
+    the re-flight steps, in those profiles too), saying "n of N" as each lands; returns
+    how many libraries were compiled."""
     with compile_lock(say):
         # After the lock: what another compile finished meanwhile is not done again.
-        problems = missing_problems(nodes, conventional, models, site)
+        problems = missing_problems(nodes, conventional, models, site, profiles)
         flights = Flights()
-        total = len(problems) + (0 if flights.compiled else 1)
+        in_profiles = [kind for kind in profiles if not flights.compiled_in(kind)]
+        total = len(problems) + (0 if flights.compiled else 1) + len(in_profiles)
         first = sum(first_rank(*key)[0] == 0 for key in problems) + (0 if flights.compiled else 1)
         say(
             f"compiling {total} solver libraries for nodes {nodes.approach}/{nodes.release}/"
@@ -136,6 +142,13 @@ def compile_missing(
             begun = time.perf_counter()
             cache.get(shape, sweep).compile()
             say(f"compiled {done} of {total}: {shape.key} in {time.perf_counter() - begun:.1f} s")
+        for done, kind in enumerate(in_profiles, start=first_done + len(problems) + 1):
+            begun = time.perf_counter()
+            flights.compile_in(kind)
+            say(
+                f"compiled {done} of {total}: re-flight steps in a {kind} wind in "
+                f"{time.perf_counter() - begun:.1f} s"
+            )
         say(f"compiled solvers ready: {total} libraries in {time.perf_counter() - started:.1f} s")
         return total
 

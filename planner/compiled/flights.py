@@ -261,10 +261,22 @@ class Flights:
         """Whether every built-in release model's step is cached as C."""
         return all(codegen.cached_library(flight_key(m)) is not None for m in RELEASE_MODELS)
 
+    def compiled_in(self, wind_profile: str) -> bool:
+        """Whether every built-in release model's step in a ``wind_profile`` wind (a
+        profile model, :func:`planner.airspace.wind_profile.profile_kind`) is cached as C."""
+        return all(
+            codegen.cached_library(flight_key(m, wind_profile)) is not None for m in RELEASE_MODELS
+        )
+
     def compile(self) -> None:
         """Generate the ``"rk"`` steps as C, compile and cache them, and use them."""
+        self.compile_in("")
+
+    def compile_in(self, wind_profile: str) -> None:
+        """:meth:`compile` for the steps in a ``wind_profile`` wind ("": the uniform one)."""
         for model in RELEASE_MODELS:
-            codegen.compile_function(_flight_step(model, "rk"), flight_key(model))
+            key = flight_key(model, wind_profile)
+            codegen.compile_function(_flight_step(model, "rk", wind_profile), key)
         self._steps.clear()
         self._chains.clear()
         self._on_vm.clear()

@@ -62,13 +62,16 @@ def _trim_heap() -> None:
         trim(0)
 
 
-def request_shapes(nodes: Nodes, conventional: bool = False, site: bool = False) -> list[Key]:
+def request_shapes(
+    nodes: Nodes, conventional: bool = False, site: bool = False, profiles: tuple[str, ...] = ()
+) -> list[Key]:
     """The (shape, sweep) of every problem a request with these node counts meets, per
     release model: fixed and free heading, the sweep's; with ``conventional`` also those
     of its conventional drop (the envelope's, :mod:`planner.safety.conventional`); with
     ``site`` also those of a plan over a DEM, which solves fixed headings only, each with
     its corridor's ground profile (:mod:`planner.search.site_heading`): the requested
-    mesh's and the sweep's."""
+    mesh's and the sweep's; and for each wind profile model of ``profiles``
+    (:func:`planner.airspace.wind_profile.profile_kind`) the plane's problems in it."""
     keys: list[Key] = []
     for model in RELEASE_MODELS:
         request = {"payload": {"mass_kg": 1.0, "release": {"model": model}}}
@@ -77,7 +80,9 @@ def request_shapes(nodes: Nodes, conventional: bool = False, site: bool = False)
             scenario = replace(scenario, within_envelope=envelope)
             fixed = shape_for(scenario, nodes, False)
             sweep = shape_for(scenario, sweep_nodes(nodes), False)
-            keys += [(fixed, False), (shape_for(scenario, nodes, True), False), (sweep, True)]
+            plane = [(fixed, False), (shape_for(scenario, nodes, True), False), (sweep, True)]
+            keys += plane
+            keys += [(replace(k, wind_profile=kind), s) for kind in profiles for k, s in plane]
             if site:
                 keys.append((replace(fixed, terrain_samples=PROFILE_SAMPLES), False))
                 keys.append((replace(sweep, terrain_samples=PROFILE_SAMPLES), True))

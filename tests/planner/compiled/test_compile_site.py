@@ -1,4 +1,5 @@
-"""``compile-solvers --site``: the problems a plan over a DEM solves, compiled before it asks.
+"""``compile-solvers --site`` and ``--wind-profile``: the problems a plan over a DEM (or in a
+wind profile) solves, compiled before it asks.
 
 Without them such a plan solves on CasADi's VM (2-3x slower) for as long as the service
 runs. The check is against what planning over a real GeoTIFF builds, not against the
@@ -12,7 +13,9 @@ from dem_files import LAT0, LON0, ridge, site_tiff
 from planner import Planner
 from planner.compiled import codegen
 from planner.compiled.compile_all import missing_problems
+from planner.compiled.flights import Flights, flight_key
 from planner.compiled.problems import ProblemCache
+from planner.model.release import RELEASE_MODELS
 from planner.model.scenario import Nodes
 from planner.terrain.dem import read_dem
 
@@ -56,3 +59,37 @@ def test_the_site_problems_are_those_a_plan_over_a_dem_solves(tmp_path, monkeypa
         problem.key for problem in over_dem if problem.library is None
     ]
     assert {problem.key for problem in over_dem} <= {shape.key for shape, _ in added}
+
+
+def test_the_wind_profile_problems_are_those_a_plan_in_that_profile_solves(tmp_path, monkeypatch):
+    # Nothing compiled here (an empty cache): what a power-law plan builds is compared with
+    # what --wind-profile power_law would compile, problems and re-flight steps.
+    monkeypatch.setenv("FIREDROP_SOLVER_CACHE", str(tmp_path))
+    plain = {shape.key for shape, _ in missing_problems(NODES, False, MODELS)}
+    listed = missing_problems(NODES, False, MODELS, profiles=("power_law",))
+    added = {shape.key for shape, _ in listed} - plain
+    assert added and all(key.endswith("_windpower_law") for key in added)
+    request = {
+        "payload": {"mass_kg": 0.85},
+        "environment": {
+            "wind": {
+                "speed_mps": 3.0,
+                "from_bearing_deg": 200.0,
+                "profile": {"model": "power_law", "exponent": 0.2},
+            }
+        },
+        "nodes": {"approach": NODES.approach, "release": NODES.release, "recovery": NODES.recovery},
+        "risk": {"samples": 0},
+        "conventional": {"enabled": False},
+    }
+    planner = Planner(helper=False, library=False)
+    result = planner.plan(request, max_wall_s=30.0)
+    assert result.status == "optimal", result.reason
+    built = {shape.key for (shape, _), _ in planner.problems.items()}
+    assert built and built <= added, built - added
+    flights = Flights()
+    assert not flights.compiled_in("power_law")
+    assert {flight_key(m, "power_law") for m in RELEASE_MODELS} == {
+        f"flight_{m}_windpower_law" for m in RELEASE_MODELS
+    }
+    assert planner._flights._on_vm == {("immediate", "power_law")}
