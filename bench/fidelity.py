@@ -17,7 +17,7 @@ tracked) and a Monte Carlo of ``--samples`` flights (seed 1) for the closed loop
 ground contact and a stuck payload's crash. ``record`` writes one JSON line per plan
 (and resumes a file it finds); ``table`` prints the markdown tables of bench/README.md.
 
-    .venv/bin/python -m bench.fidelity record /tmp/fidelity.jsonl [--per-model 40]
+    .venv/bin/python -m bench.fidelity record /tmp/fidelity.jsonl [--per-model 40] [--kinds pump]
     .venv/bin/python -m bench.fidelity table /tmp/fidelity.jsonl
 """
 
@@ -33,6 +33,9 @@ import time
 from typing import Any
 
 from bench.scenarios import RELEASES, paper_experiment, random_scenarios
+
+KINDS = ("paper", *RELEASES)
+"""What ``record --kinds`` plans: the paper's experiment, each release model's scenarios."""
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "today": {
@@ -89,7 +92,9 @@ def _line(kind: str, index: int, variant: str, plan: dict, wall_s: float) -> dic
     return line
 
 
-def record(path: str, per_model: int, seed: int, samples: int) -> int:
+def record(
+    path: str, per_model: int, seed: int, samples: int, kinds: tuple[str, ...] = KINDS
+) -> int:
     from flight.finish import finish  # only here: ``table`` runs without the planner
     from planner import Planner
 
@@ -98,8 +103,8 @@ def record(path: str, per_model: int, seed: int, samples: int) -> int:
         with open(path) as lines:
             done = {(d["kind"], d["index"], d["variant"]) for d in map(json.loads, lines)}
     planner = Planner()
-    requests = [("paper", 0, paper_experiment())]
-    for model in RELEASES:
+    requests = [("paper", 0, paper_experiment())] if "paper" in kinds else []
+    for model in (m for m in RELEASES if m in kinds):
         requests += [(model, i, r) for i, r in enumerate(random_scenarios(per_model, model, seed))]
     with open(path, "a") as out:
         for kind, index, request in requests:
@@ -210,11 +215,14 @@ def main(argv: list[str] | None = None) -> int:
     rec.add_argument("--per-model", type=int, default=40)
     rec.add_argument("--seed", type=int, default=1)
     rec.add_argument("--samples", type=int, default=200)
+    rec.add_argument(
+        "--kinds", nargs="+", choices=KINDS, default=list(KINDS), help="the paper, release models"
+    )
     tab = sub.add_parser("table", help="the markdown tables of a record")
     tab.add_argument("path")
     args = parser.parse_args(argv)
     if args.command == "record":
-        return record(args.path, args.per_model, args.seed, args.samples)
+        return record(args.path, args.per_model, args.seed, args.samples, tuple(args.kinds))
     return table(args.path)
 
 
