@@ -128,14 +128,7 @@ class ViewerApp:
         self.plan_panel = PlanPanel(gui, server)
         self.player = Player(gui, pose=self._pose, follow=self._follow_time)
         self.controls = ControlPanel(gui)
-        with self.controls.scenario_folder:
-            self.scenario = ScenarioPanel(
-                gui,
-                self.controls,
-                self._scenario_loaded,
-                self.plan_panel.set_status,
-                lambda request: self.site_panel.load_scenario_site(request),
-            )
+        self._build_scenario_panel()
         self.plan_list = PlanList(gui, self.history, self.inspect)
         with self.plan_list.folder:
             self.compare = ComparePanel(server, self.history)
@@ -479,6 +472,18 @@ class ViewerApp:
         with self._lock:
             self.site.draw(values)
         self.labels.relayout()
+
+    def _build_scenario_panel(self) -> None:
+        """Save and load scenario files; a loaded one's DEM and obstacles go to the Site
+        folder (built later: looked up when a file is loaded)."""
+        with self.controls.scenario_folder:
+            self.scenario = ScenarioPanel(
+                self.server.gui,
+                self.controls,
+                self._scenario_loaded,
+                self.plan_panel.set_status,
+                lambda request: self.site_panel.load_scenario_site(request),
+            )
 
     def _build_site_panel(self) -> None:
         """The Site folder (a DEM and obstacles), its scene, and its say in the requests."""
