@@ -214,7 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     rec.add_argument("path")
     rec.add_argument("--per-model", type=int, default=40)
     rec.add_argument("--seed", type=int, default=1)
-    rec.add_argument("--samples", type=int, default=200)
+    # The default request's: the verdict's upper bound needs ~370 contact-free samples.
+    rec.add_argument("--samples", type=int, default=500)
     rec.add_argument(
         "--kinds", nargs="+", choices=KINDS, default=list(KINDS), help="the paper, release models"
     )
