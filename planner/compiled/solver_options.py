@@ -63,10 +63,18 @@ LIBRARY_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-2}
 neighbour's solution is a dive of the same kind, and a barrier started small reaches it
 without first walking back to the bounds' centre as the adaptive one does."""
 
+LIBRARY_OPINION_IPOPT = {"max_iter": 25, "mu_strategy": "monotone"}
+"""The library start's envelope-guess opinion (:mod:`planner.library.start`): the sweep's
+opinion given up after 25 iterations instead of 40. On the 600 unseen scenarios of
+bench/README.md no opinion that changed a plan took more than 22; the 9 % that ran
+to 40 were the slowest job of their plans (bench/README.md, "Fewer solves a plan")."""
+
 FULL_VARIANTS = {
     "opinion": {"max_iter": 40, "mu_strategy": "monotone"},
     "library": LIBRARY_IPOPT,
+    "library_opinion": LIBRARY_OPINION_IPOPT,
 }
-"""The requested mesh's other solver: the envelope guess as a second opinion on the
-refinement, given up after 40 iterations (the refinement from the sweep stands). A
-monotone barrier: fewer iterations, each cheaper, at the same costs."""
+"""The requested mesh's other solvers: the envelope guess as a second opinion on the
+refinement, given up after 40 iterations (the refinement from the sweep stands; a
+monotone barrier: fewer iterations, each cheaper, at the same costs); the library's
+starts and its opinion."""

@@ -54,6 +54,16 @@ more unseen scenarios worse than the full search (bench/README.md, "Cold starts"
 ENVELOPE_OPINION = True
 """Refine the first basin's window from the envelope guess too (bench/README.md)."""
 
+OPINION_VARIANT = "library_opinion"
+"""The opinion's solver: the sweep's second opinion given up sooner
+(:data:`planner.compiled.solver_options.LIBRARY_OPINION_IPOPT`)."""
+
+SAME_BASIN_DEG = 5.0
+"""A start whose heading lies this close to an earlier start's is not refined: in its
+window the earlier one's refinement reaches the same basin (on the 600 unseen
+scenarios of bench/README.md, "Fewer solves a library plan", dropping them changed no
+plan's pass of the gate up to 6 degrees; 7 left one more plan 1.4 % worse)."""
+
 WINDOW_DEG = 35.0
 """Half the width of a library start's heading window, narrower than the sweep's
 (WINDOW_HALF_WIDTH_DEG, 50), so that each neighbour's basin is refined in its own window:
@@ -114,9 +124,11 @@ class LibraryFigures:
 
 def candidates(sub: SubLibrary, features: np.ndarray, frame: Frame) -> list[Candidate]:
     """The basins the near neighbours refined, nearest neighbour first: each one's best and
-    those within :data:`CLOSE_BASIN_SHARE` of its best. A second neighbour's best basin is
-    kept even at the first one's heading: its solution can be another family of dives
-    (measured: a neighbour's family 0.2-0.6 % worse than the sweep's, bench/README.md)."""
+    those within :data:`CLOSE_BASIN_SHARE` of its best. A second neighbour's best basin
+    counts even at the first one's heading (its solution can be another family of dives,
+    bench/README.md "Cold starts"); :func:`distinct` then drops the starts that repeat a
+    heading, which on the unseen scenarios the opinion's family covers ("Fewer solves a
+    library plan")."""
     out: list[Candidate] = []
     for neighbour in sub.nearest(features, NEIGHBOURS):
         if neighbour.distance > NEAR_DISTANCE or not neighbour.basins:
@@ -140,6 +152,16 @@ def _in_window(job: Job, raw: RawSolution | None) -> bool:
         return False
     found = bearing_deg(*raw.parts["heading"])
     return _apart(found, job.center_deg) <= WINDOW_DEG - EDGE_MARGIN_DEG
+
+
+def distinct(starts: list[Candidate]) -> list[Candidate]:
+    """``starts`` in their order without those within :data:`SAME_BASIN_DEG` of an earlier
+    one's heading (after :func:`_flyable` moved them)."""
+    kept: list[Candidate] = []
+    for start in starts:
+        if all(_apart(start.heading_deg, k.heading_deg) >= SAME_BASIN_DEG for k in kept):
+            kept.append(start)
+    return kept
 
 
 def _flyable(scenario: Scenario, candidate: Candidate) -> Candidate | None:
@@ -173,7 +195,7 @@ class LibrarySearch:
         if sub is None or sub.mismatch(scenario) is not None:
             return []
         free = shape_for(scenario, scenario.nodes, True)
-        return [(free, False, start_variant(free.release_model)), (free, False, "opinion")]
+        return [(free, False, start_variant(free.release_model)), (free, False, OPINION_VARIANT)]
 
     def search(
         self, scenario: Scenario, figures: SolverFigures, deadline: float
@@ -186,11 +208,13 @@ class LibrarySearch:
             self.figures.miss(why.split(" ")[0] if why else "none")
             return None
         features, frame = scenario_features(scenario)
-        starts = [
-            c
-            for c in map(partial(_flyable, scenario), candidates(sub, features, frame))
-            if c is not None
-        ]
+        starts = distinct(
+            [
+                c
+                for c in map(partial(_flyable, scenario), candidates(sub, features, frame))
+                if c is not None
+            ]
+        )
         if not starts:
             self.figures.miss("no neighbour near")
             return None
@@ -218,14 +242,14 @@ class LibrarySearch:
         if ENVELOPE_OPINION:
             first = jobs[0].values
             envelope = envelope_guess(free, first, unit_vector(starts[0].heading_deg))
-            jobs.append(Job(first, envelope, "opinion", starts[0].heading_deg))
+            jobs.append(Job(first, envelope, OPINION_VARIANT, starts[0].heading_deg))
         raws = self._solve_jobs(free, jobs, fixed_durations(scenario), deadline)
         attempts = []
         for job, raw in zip(jobs, raws, strict=True):
             if raw is None:
                 continue
             figures.count(raw)
-            if job.variant != "opinion":
+            if job.variant != OPINION_VARIANT:
                 figures.headings_tried_deg.append(job.center_deg)
             if _in_window(job, raw):
                 attempts.append(Attempt(raw, None))
