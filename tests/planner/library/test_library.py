@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner import Planner
+from planner.library import start as library_start
 from planner.library.dives import (
     LIBRARY_VARIABLE,
     DiveLibrary,
@@ -22,10 +23,15 @@ from planner.library.dives import (
 from planner.library.start import (
     MAX_CANDIDATES,
     NEAR_DISTANCE,
+    OPINION_VARIANT,
+    SAME_BASIN_DEG,
     START_VARIANTS,
+    Candidate,
     candidates,
+    distinct,
 )
 from planner.model.scenario import Scenario
+from planner.ocp.layout import RawSolution
 from planner.search.helper import SolveHelper
 
 sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
@@ -271,7 +277,8 @@ def test_the_helper_takes_the_opinion_and_a_start_and_changes_no_plan(monkeypatc
         handed.append((kwargs.get("variant"), taken))
         return taken
 
-    request = {**random_scenarios(1, "immediate", UNSEEN_SEED)[0], "risk": {"samples": 0}}
+    # #2: its three neighbours' starts name three headings (#0's name two).
+    request = {**random_scenarios(3, "immediate", UNSEEN_SEED)[2], "risk": {"samples": 0}}
     request["conventional"] = {"enabled": False}
     two_cores, one_core = Planner(library=True), Planner(helper=False, library=True)
     try:
@@ -286,6 +293,54 @@ def test_the_helper_takes_the_opinion_and_a_start_and_changes_no_plan(monkeypatc
     finally:
         two_cores.close()
     assert alone.solver.solves == MAX_CANDIDATES + 1, "three starts and the opinion"
-    assert handed == [("opinion", True), (START_VARIANTS["immediate"], True)]
+    assert handed == [(OPINION_VARIANT, True), (START_VARIANTS["immediate"], True)]
     assert ours.solver.solves == alone.solver.solves
     assert ours.raw.cost == pytest.approx(alone.raw.cost, rel=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(0.0, 359.99), min_size=1, max_size=6))
+def test_distinct_starts_keep_the_first_of_each_heading(headings):
+    starts = [Candidate(h, np.zeros(1), float(i)) for i, h in enumerate(headings)]
+    kept = distinct(starts)
+    assert kept[0] is starts[0]
+    assert [starts.index(k) for k in kept] == sorted(starts.index(k) for k in kept)
+    for i, a in enumerate(kept):
+        for b in kept[:i]:
+            assert _arc(a.heading_deg, b.heading_deg) >= SAME_BASIN_DEG
+    for dropped in (s for s in starts if s not in kept):
+        earlier = [k for k in kept if starts.index(k) < starts.index(dropped)]
+        assert min(_arc(dropped.heading_deg, k.heading_deg) for k in earlier) < SAME_BASIN_DEG
+
+
+def _jobs_of(monkeypatch) -> list[tuple[str | None, RawSolution | None]]:
+    """(variant, solution) of every library job the next plans solve."""
+    seen: list[tuple[str | None, RawSolution | None]] = []
+    solve_jobs = library_start.LibrarySearch._solve_jobs
+
+    def keep(self, free, jobs, tau, deadline):
+        raws = solve_jobs(self, free, jobs, tau, deadline)
+        seen.extend((job.variant, raw) for job, raw in zip(jobs, raws, strict=True))
+        return raws
+
+    monkeypatch.setattr(library_start.LibrarySearch, "_solve_jobs", keep)
+    return seen
+
+
+@pytest.mark.parametrize(("index", "starts"), [(5, 1), (2, 3)])
+def test_a_repeated_heading_is_refined_once_and_the_opinion_gives_up_at_25(
+    planners, monkeypatch, index, starts
+):
+    # Seed 7's immediate #5: its three neighbours name 264.0, 264.6 and 264.6 deg, one
+    # start; #2 names three headings, and its opinion ran to the sweep's cap of 40.
+    with_library, full_search = planners
+    asked = random_scenarios(index + 1, "immediate", UNSEEN_SEED)[index]
+    request = {**asked, "risk": {"samples": 0}, "conventional": {"enabled": False}}
+    seen = _jobs_of(monkeypatch)
+    ours, today = with_library.plan(request, 60.0), full_search.plan(request, 60.0)
+    assert ours.status == today.status == "optimal"
+    assert [variant for variant, _ in seen].count(OPINION_VARIANT) == 1
+    assert len(seen) == ours.solver.solves == starts + 1
+    opinion = next(raw for variant, raw in seen if variant == OPINION_VARIANT)
+    assert opinion is not None and opinion.iterations <= 25
+    assert ours.raw.cost <= today.raw.cost + QUALITY_SHARE * abs(today.raw.cost)
