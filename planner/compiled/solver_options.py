@@ -69,12 +69,20 @@ opinion given up after 25 iterations instead of 40. On the 600 unseen scenarios 
 bench/README.md no opinion that changed a plan took more than 22; the 9 % that ran
 to 40 were the slowest job of their plans (bench/README.md, "Fewer solves a plan")."""
 
+FROM_SOLUTION_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-3}
+"""One solve from another problem's solution (the conventional drop from its plan's,
+:meth:`planner.search.basin.BasinRefinement.from_solution`): a monotone barrier from
+1e-3 instead of the adaptive one, 0.73-0.95x the time a solve (its iterations cheaper) at
+the search's cost as often as the adaptive one (bench/README.md, "Fewer solves a library
+plan"). From 1e-2 or 3e-3 some costs moved by 2e-4-1.4e-3."""
+
 FULL_VARIANTS = {
     "opinion": {"max_iter": 40, "mu_strategy": "monotone"},
     "library": LIBRARY_IPOPT,
     "library_opinion": LIBRARY_OPINION_IPOPT,
+    "from_solution": FROM_SOLUTION_IPOPT,
 }
 """The requested mesh's other solvers: the envelope guess as a second opinion on the
 refinement, given up after 40 iterations (the refinement from the sweep stands; a
 monotone barrier: fewer iterations, each cheaper, at the same costs); the library's
-starts and its opinion."""
+starts and its opinion; the start from another problem's solution."""

@@ -35,6 +35,10 @@ from planner.search.helper import SolveHelper
 from planner.search.resample import resample
 from planner.search.sweep import past_slack
 
+FROM_SOLUTION = "from_solution"
+"""The solver of :meth:`BasinRefinement.from_solution`
+(:data:`planner.compiled.solver_options.FROM_SOLUTION_IPOPT`)."""
+
 
 class BasinRefinement:
     """Refines sweep minima; see the module docstring."""
@@ -123,7 +127,9 @@ class BasinRefinement:
         sector = scenario.constraints.heading_sector_deg
         values = scenario_values(scenario, window_deg=window(centre, sector, half_width_deg))
         guess = resample(start.parts, start.shape, free, unit_vector(centre))
-        raw = free.solve(values, guess, fixed_tau=fixed_durations(scenario))
+        # Its own solver (FROM_SOLUTION_IPOPT), built on the first such solve of a shape.
+        self._problems.prepare([(free.shape, False, FROM_SOLUTION)])
+        raw = free.solve(values, guess, fixed_tau=fixed_durations(scenario), variant=FROM_SOLUTION)
         figures.count(raw)
         return Attempt(raw, None) if raw.return_status in ACCEPTED else None
 
