@@ -17,7 +17,13 @@ and, on the first ``--naive`` scenarios of each model, the naive transcription
 median (p50) and p90 ms per plan of each row, each row's ratio to the default row,
 and the bare row's speed-up over the naive one (medians of the paired scenarios).
 
-    python -m bench.bench_defaults [--per-model 8] [--naive 2] [--seed 11]
+With ``--before``, instead, the risk-off and bare rows of the default planner with the
+start's settings of before issue 39's solve pass (:data:`BEFORE`: every neighbour's start
+refined, the opinion's 40 iterations, the conventional drop on the adaptive barrier) and
+as shipped, in turns on each scenario in one process: the medians and the median of the
+paired ratios (shipped over before), with the solves and iterations per plan.
+
+    python -m bench.bench_defaults [--per-model 8] [--naive 2] [--seed 11] [--before]
 """
 
 from __future__ import annotations
@@ -28,9 +34,13 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
+from types import ModuleType
 
 import numpy as np
 
+import planner.library.start as library_start
+import planner.search.basin as basin
 from bench.naive import solve_naive
 from bench.scenarios import random_scenarios
 from planner import Planner
@@ -92,6 +102,59 @@ def run_model(planners: dict[str, Planner], requests: list[dict], naive: int) ->
     return figures
 
 
+BEFORE: tuple[tuple[ModuleType, str, object], ...] = (
+    (library_start, "SAME_BASIN_DEG", 0.0),
+    (library_start, "OPINION_VARIANT", "opinion"),
+    (basin, "FROM_SOLUTION", None),
+)
+"""(module, constant, value) of the settings before the solve pass (``--before``)."""
+
+
+def _settings(before: bool, shipped: dict[tuple[ModuleType, str], object]) -> None:
+    for module, name, value in BEFORE:
+        setattr(module, name, value if before else shipped[(module, name)])
+
+
+def run_before(planner: Planner, requests: list[dict]) -> dict[tuple[str, str], list]:
+    """(row, arm) -> [(ms, solves, iterations)] of the risk-off and bare rows, the arms
+    ("before", "shipped") in turns on every request."""
+    shipped: dict[tuple[ModuleType, str], object] = {
+        (module, name): getattr(module, name) for module, name, _ in BEFORE
+    }
+    out: dict[tuple[str, str], list] = {}
+    try:
+        for request in requests:
+            for row, conventional in ((ROWS[1], True), (ROWS[2], False)):
+                for arm in ("before", "shipped"):
+                    _settings(arm == "before", shipped)
+                    asked = variant(request, False, conventional)
+                    ms, result = _timed(partial(planner.plan, asked, max_wall_s=10.0))
+                    solver = result.solver  # type: ignore[attr-defined]
+                    conv = result.conventional  # type: ignore[attr-defined]
+                    extra = (conv.solver.solves, conv.solver.iterations) if conv else (0, 0)
+                    figures = (ms, solver.solves + extra[0], solver.iterations + extra[1])
+                    out.setdefault((row, arm), []).append(figures)
+    finally:
+        _settings(False, shipped)
+    return out
+
+
+def report_before(model: str, rows: dict[tuple[str, str], list]) -> None:
+    """Per row and arm: p50 ms, solves and iterations per plan, the paired ratio."""
+    print(f"\n{model}, before against shipped ({_load()})")
+    print("| request | arm | p50 ms | solves | iterations | p50 of shipped / before |")
+    print("|---|---|---:|---:|---:|---:|")
+    for row in (ROWS[1], ROWS[2]):
+        before = np.array(rows[(row, "before")], dtype=float)
+        for arm in ("before", "shipped"):
+            got = np.array(rows[(row, arm)], dtype=float)
+            ratio = float(np.median(got[:, 0] / before[:, 0]))
+            print(
+                f"| {row} | {arm} | {np.median(got[:, 0]):.1f} | {got[:, 1].mean():.2f} "
+                f"| {got[:, 2].mean():.1f} | {ratio:.3f} |"
+            )
+
+
 def _load() -> str:
     one, five, fifteen = os.getloadavg()
     return f"load {one:.2f} {five:.2f} {fifteen:.2f}"
@@ -126,8 +189,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--naive", type=int, default=2, help="naive solves per model")
     parser.add_argument("--seed", type=int, default=11)
     parser.add_argument("--models", nargs="*", default=list(RELEASE_MODELS))
+    parser.add_argument("--before", action="store_true", help="before/shipped start settings")
     args = parser.parse_args(argv)
     print(f"start: {_load()}")
+    if args.before:
+        planner = Planner()
+        planner.warm_up()
+        for model in args.models:
+            requests = random_scenarios(args.per_model, model, args.seed)
+            run_before(planner, requests[:1])  # the first solves of each solver
+            report_before(model, run_before(planner, requests))
+        print(f"\nend: {_load()}")
+        return 0
     planners = {"library": Planner(), "full": Planner(library=False)}
     for planner in planners.values():
         planner.warm_up()
