@@ -4,9 +4,10 @@ The nearest library scenarios (:mod:`planner.library.dives`) name the heading
 basins to refine and give each one its initial guess: the neighbour's own
 solution on the requested mesh, its start moved onto the query's. Each basin
 is refined as the sweep's basins are (:mod:`planner.search.basin`): the heading
-free inside a window around the basin's heading. The answer stands only if it
-is IPOPT's success (or its acceptable level) and its heading stayed inside its
-window; otherwise, or when no library scenario is near, the search sweeps.
+free inside a window around the basin's heading; a start at an earlier start's
+heading is not refined again. The answer stands only if it is IPOPT's success (or
+its acceptable level) and its heading stayed inside its window; otherwise, or when
+no library scenario is near, the search sweeps.
 """
 
 from __future__ import annotations
