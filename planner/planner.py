@@ -38,7 +38,7 @@ from planner.compiled.flights import Flights
 from planner.compiled.problems import ProblemCache
 from planner.compiled.solvers import CompiledProblem
 from planner.library.dives import library_from_env
-from planner.library.start import LibrarySearch, start_variant
+from planner.library.start import OPINION_VARIANT, LibrarySearch, start_variant
 from planner.model.environment import unit_vector
 from planner.model.errors import ScenarioError
 from planner.model.feasibility import check_scenario
@@ -132,7 +132,8 @@ class Planner:
 
     def warm_up(self, nodes: Nodes | None = None) -> float:
         """Build every problem the default requests need, and the re-flights; returns
-        the seconds it took."""
+        the seconds it took. (Not the conventional drop's problems: they are built at the
+        first plan that compares, outside its deadline.)"""
         started = time.perf_counter()
         self.problems_for(nodes or Nodes())
         # What the helper solves: the refinements and the sweep's walks.
@@ -144,7 +145,8 @@ class Planner:
                     # The library's starts, solved on both processes; handed even when they
                     # are the cold solver, or a plan's prepare() sends the helper them again.
                     variant = start_variant(shape.release_model)
-                    handed.append((shape, sweep, variant))
+                    handed += [(shape, sweep, variant), (shape, sweep, OPINION_VARIANT)]
+                    problem.variant(OPINION_VARIANT)
                     if variant is not None:
                         problem.variant(variant)
                 continue

@@ -344,3 +344,13 @@ def test_a_repeated_heading_is_refined_once_and_the_opinion_gives_up_at_25(
     opinion = next(raw for variant, raw in seen if variant == OPINION_VARIANT)
     assert opinion is not None and opinion.iterations <= 25
     assert ours.raw.cost <= today.raw.cost + QUALITY_SHARE * abs(today.raw.cost)
+
+
+def test_the_warm_up_builds_the_librarys_opinion_solver(planners):
+    # Else a worker's first library plan of each model builds it (7-18 ms) inside the plan.
+    from planner.library.start import OPINION_VARIANT
+
+    with_library, _ = planners
+    with_library.warm_up()
+    free = [problem for (shape, _), problem in with_library.problems.items() if shape.heading_free]
+    assert free and all(problem.has_variant(OPINION_VARIANT) for problem in free)
