@@ -199,6 +199,7 @@ def main(argv: list[str] | None = None) -> int:
             requests = random_scenarios(args.per_model, model, args.seed)
             run_before(planner, requests[:1])  # the first solves of each solver
             report_before(model, run_before(planner, requests))
+        print(compiled_line("default", planner))
         print(f"\nend: {_load()}")
         return 0
     planners = {"library": Planner(), "full": Planner(library=False)}
@@ -212,8 +213,22 @@ def main(argv: list[str] | None = None) -> int:
         # the figures.
         run_model(planners, requests[:1], 0)
         report(model, run_model(planners, requests, args.naive))
+    for name, planner in planners.items():
+        print(compiled_line(name, planner))
     print(f"\nend: {_load()}")
     return 0
+
+
+def compiled_line(name: str, planner: Planner) -> str:
+    """How many of ``planner``'s problems solved on compiled libraries: a stale cache (the
+    maths changed since the last ``firedrop compile-solvers``) puts them on CasADi's VM,
+    2-3x slower, and the figures above mean nothing then."""
+    problems = list(planner.problems.items())
+    compiled = sum(problem.library is not None for _, problem in problems)
+    vm = sorted(problem.key for _, problem in problems if problem.library is None)
+    shown = ", ".join(vm[:4]) + (" ..." if len(vm) > 4 else "")
+    warning = f" (ON CASADI'S VM: {shown}; run firedrop compile-solvers)" if vm else ""
+    return f"{name} planner: {compiled} of {len(problems)} problems on compiled libraries{warning}"
 
 
 if __name__ == "__main__":
