@@ -66,7 +66,7 @@ def captured_starts(model: str, plans: int) -> list[Start]:
         starts.extend(
             Start(free, job.variant, job.values, job.guess, tau)
             for job in jobs
-            if job.variant != "opinion"
+            if job.variant not in ("opinion", library_start.OPINION_VARIANT)
         )
         return solve_jobs(self, free, jobs, tau, deadline)
 
