@@ -2,7 +2,9 @@
 
 import sys
 
-from bench import bench_planner, bench_risk, bench_service
+from bench.plans import bench_planner
+from bench.risk import bench_risk
+from bench.service import bench_service
 
 
 def main() -> int:

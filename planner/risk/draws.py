@@ -3,7 +3,7 @@
 Everything random is drawn here, up front, from one seeded numpy Generator, in
 a fixed order: the same seed gives the same flights, and one sample of a
 :class:`Draws` (:meth:`Draws.take`) flies alone exactly as it flies among the
-others (the loop baseline of bench/bench_risk.py relies on it).
+others (the loop baseline of bench/risk/bench_risk.py relies on it).
 
 Distributions: Gaussian with the model's sigmas, relative ones around 1
 (clipped so that no draw is unphysical); the release delay is the mean

@@ -2,7 +2,7 @@
 
 Every worker says it is alive every ``server.pool.worker.HEARTBEAT_S`` (0.5 s) from a
 thread of its own, solving or not; a plan's solves let that thread run (its longest
-pause is a fraction of a second, `python -m bench.bench_heartbeat`). So a silence
+pause is a fraction of a second, `python -m bench.service.bench_heartbeat`). So a silence
 means the process stopped answering: stopped (SIGSTOP), hung with the interpreter
 held, or deadlocked whole.
 

@@ -35,7 +35,7 @@ from planner.ocp.layout import RawSolution
 from planner.search.helper import SolveHelper
 
 sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
-from bench.scenarios import random_scenarios  # noqa: E402
+from bench.plans.scenarios import random_scenarios  # noqa: E402
 
 UNSEEN_SEED = 7
 """bench/scenarios.random_scenarios' seed for scenarios the library never saw (the library

@@ -1,7 +1,7 @@
 """The lean re-plan (planner.replan.lean): the flight loop's setpoints are the full re-plan's
 numbers, and what it leaves out gives the full re-plan's figures when asked.
 
-Speed is measured in bench/bench_replan.py, never here.
+Speed is measured in bench/replan/bench_replan.py, never here.
 """
 
 import numpy as np

@@ -1,6 +1,6 @@
 """The re-plan's Newton path: IPOPT's answers, the fallback to IPOPT, only where it belongs.
 
-Speed is measured in bench/bench_replan.py, never here.
+Speed is measured in bench/replan/bench_replan.py, never here.
 """
 
 import numpy as np

@@ -18,7 +18,7 @@ from planner.model.scenario import Scenario
 from planner.safety.conventional import conventional_scenario
 
 sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's, not installed
-from bench.scenarios import random_scenarios  # noqa: E402
+from bench.plans.scenarios import random_scenarios  # noqa: E402
 
 COST_TOLERANCE = 1e-4
 """|J - J_search| <= this * max(1, |J_search|): both are IPOPT's optimum of one NLP to its

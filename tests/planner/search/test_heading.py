@@ -303,7 +303,7 @@ def test_sweep_vertex_needs_both_neighbours_and_a_minimum():
     assert found is not None and 315.0 < found < 360.0
 
 
-# Seed 1 pump #7 of bench/scenarios.py: a small bump in the cost at 320-330 degrees
+# Seed 1 pump #7 of bench/plans/scenarios.py: a small bump in the cost at 320-330 degrees
 # kept the refinement from the sweep's 315 in a local optimum at 331, 2 % above the
 # best heading near 285.
 BUMPY = {

@@ -1,0 +1,227 @@
+"""Probe: real-time iterations for a warm re-plan, against IPOPT's warm solve.
+
+From each re-plan's warm start (the shifted guess and moved multipliers of
+:mod:`planner.replan.warm`): ``--steps`` active-set Newton steps of
+:mod:`planner.compiled.newton` (one banded KKT solve each, taken whatever they reach),
+and with ``--qpsols`` one SQP iteration of CasADi's ``sqpmethod`` (one QP, the exact
+Hessian, no line search; on CasADi's VM: the compiled library holds IPOPT's functions
+only). Printed per route: ms (median of ``--repeats``), J and the solution's difference
+from IPOPT's, the answer re-flown in the truth model (miss, least clearance), the largest
+constraint violation, and the re-plans where the KKT matrix was singular.
+
+    .venv/bin/python -m bench.replan.probe_rti [--per-model 4] [--steps 1 2 3] [--qpsols osqp]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import casadi as ca
+import numpy as np
+
+import schemas
+from bench.replan.bench_replan import cases
+from planner import Planner
+from planner.compiled.newton import NewtonSolver, _held
+from planner.model.scenario import ReplanInputs
+from planner.ocp.values import fixed_durations, scenario_values
+from planner.replan.previous import Previous, state_in_plane, time_along, unpacked
+from planner.replan.warm import multipliers, shifted_guess
+from planner.report.manoeuvre import Manoeuvre
+from planner.report.verify import verify
+
+QP_OPTIONS = {
+    "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
+    "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6}},
+    "qpoases": {"printLevel": "none"},
+}
+
+
+def rti_solver(problem, qpsol: str, iterations: int) -> ca.Function:
+    """sqpmethod of the problem's NLP (its library when compiled), ``iterations`` SQP steps."""
+    options = {
+        "qpsol": qpsol,
+        "qpsol_options": {"error_on_fail": False, **QP_OPTIONS[qpsol]},
+        "max_iter": iterations,
+        "max_iter_ls": 0,
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "print_time": False,
+        "error_on_fail": False,
+        "calc_lam_p": False,
+    }
+    # On CasADi's VM: the compiled library holds IPOPT's functions, not sqpmethod's.
+    return ca.nlpsol(f"rti_{qpsol}", "sqpmethod", problem.ocp.nlp, options)
+
+
+def vm_ipopt(problem) -> ca.Function:
+    """IPOPT's warm solver of today on the VM, the RTI's like-for-like baseline."""
+    options = {"print_time": False, "calc_lam_p": False, "ipopt": problem._variant_options["warm"]}
+    return ca.nlpsol("vm_warm", "ipopt", problem.ocp.nlp, options)
+
+
+def start(planner: Planner, case):
+    """The warm start of ``case``'s re-plan: problem, values, guess, multipliers, bounds."""
+    basis = Previous.of_result(case.result)
+    old = basis.manoeuvre
+    asked = ReplanInputs.from_request(schemas.ReplanRequest(state=case.state))
+    current = state_in_plane(asked.state, old.heading_xy)
+    t_now = time_along(basis, current)
+    scenario = old.scenario
+    values = scenario_values(scenario, heading_xy=old.heading_xy, start_state=current)
+    problem = planner.problem(old.shape)
+    guess = shifted_guess(problem, old, current, t_now, values)
+    lam_w, lam_g = multipliers(basis, problem, old, t_now)
+    lbx, ubx = problem.bounds(values, fixed_durations(scenario))
+    return problem, values, np.clip(guess, lbx, ubx), lam_w, lam_g, lbx, ubx
+
+
+def regularised(solver: NewtonSolver, values: np.ndarray, held_g, delta: float) -> np.ndarray:
+    """The KKT entries with ``delta`` on the Hessian's diagonal and ``-delta`` on the held
+    constraints' (a primal-dual regularisation: the matrix of a degenerate active set is
+    no longer singular; the step moves O(delta) off Newton's)."""
+    if delta == 0.0:
+        return values
+    rows, cols = (np.asarray(v) for v in solver._hess.function.sparsity_out(0).get_triplet())
+    values = values.copy()
+    values[np.flatnonzero(rows == cols)] += delta
+    n_h, n_j = rows.size + solver._mirror.size, solver._jr.size
+    held = n_h + 2 * n_j + 2 * solver.n  # the held rows' diagonal block: held_g - 1
+    values[held : held + solver.m] -= delta * held_g
+    return values
+
+
+def newton_rti(
+    solver: NewtonSolver, w, p, lbx, ubx, lam_w, lam_g, steps: int, delta: float = 0.0
+) -> np.ndarray:
+    """``steps`` active-set Newton steps of :mod:`planner.compiled.newton` (one banded KKT
+    solve each, the active set of the start; :func:`regularised` by ``delta``), taken
+    whatever they reach: the real-time iteration on the structured Newton step."""
+    n, m = solver.n, solver.m
+    w, lam_x, lam_g = (np.array(v, dtype=float) for v in (w, lam_w, lam_g))
+    for _ in range(steps):
+        _, gradient = (a.copy() for a in solver._grad(w, p))
+        g, jacobian = (a.copy() for a in solver._jac(w, p))
+        held_g, target_g, _ = _held(g, lam_g, solver.lbg, solver.ubg)
+        held_x, target_x, _ = _held(w, lam_x, lbx, ubx)
+        (hessian,) = solver._hess(w, p, 1.0, lam_g)
+        rhs = np.concatenate([-gradient, held_g * (target_g - g), held_x * (target_x - w)])
+        values = solver._values(hessian, jacobian, held_g, held_x)
+        z = solver.pattern.solve(regularised(solver, values, held_g, delta), rhs)
+        if z is None:
+            raise RuntimeError("singular KKT matrix")
+        w, lam_g, lam_x = w + z[:n], z[n : n + m], z[n + m :]
+    return w
+
+
+def flown(planner: Planner, problem, case, w: np.ndarray) -> tuple[float, float]:
+    """(miss m, least clearance m) of solution ``w`` re-flown in the truth model (inf and
+    -inf when it cannot be flown)."""
+    old = Previous.of_result(case.result).manoeuvre
+    parts = unpacked(np.asarray(w, dtype=float), problem.shape)
+    plan = Manoeuvre.from_parts(old.scenario, problem.shape, parts, old.heading_xy)
+    try:
+        checked = verify(plan, planner._flights)
+    except ValueError:  # no flight at all (a stage of negative or endless duration)
+        return np.inf, -np.inf
+    return checked.miss_distance_m, checked.min_clearance_m
+
+
+def timed(repeats: int, function, *args, **kwargs):
+    """(median ms over ``repeats`` calls, the last answer) of ``function(*args, **kwargs)``."""
+    ms, out = [], None
+    for _ in range(repeats):
+        started = time.perf_counter()
+        out = function(*args, **kwargs)
+        ms.append((time.perf_counter() - started) * 1e3)
+    return float(np.median(ms)), out
+
+
+def probe_case(planner: Planner, case, args, rows: dict[str, list[tuple[float, ...]]]) -> None:
+    """Every route on one re-plan; a row of figures per route into ``rows``."""
+    problem, values, x0, lam_w, lam_g, lbx, ubx = start(planner, case)
+    p = values.pack(problem.shape)
+    bounds = dict(x0=x0, lam_x0=lam_w, lam_g0=lam_g, p=p, lbx=lbx, ubx=ubx)
+    bounds.update(lbg=problem.ocp.lbg, ubg=problem.ocp.ubg)
+    ms, ref = timed(args.repeats, problem.warm_solver, **bounds)
+    w_ref = np.asarray(ref["x"]).ravel()
+    newton = NewtonSolver(problem.solver, problem.ocp.lbg, problem.ocp.ubg)
+    j_ref = float(newton._grad(w_ref, p)[0][0])
+    rows.setdefault("IPOPT warm (today)", []).append(
+        (ms, 0.0, 0.0, *flown(planner, problem, case, w_ref), 0.0)
+    )
+    for steps, delta in [(s, d) for d in args.deltas for s in args.steps]:
+        name = f"Newton RTI, {steps} step(s), banded KKT, regularised {delta:g}"
+        try:
+            ms, w = timed(
+                args.repeats, newton_rti, newton, x0, p, lbx, ubx, lam_w, lam_g, steps, delta
+            )
+        except RuntimeError:
+            rows.setdefault(name, []).append((np.nan,) * 6)
+            continue
+        if not np.all(np.isfinite(w)):  # the step left the functions' domain
+            rows.setdefault(name, []).append((np.nan,) * 6)
+            continue
+        j = float(newton._grad(w, p)[0][0])
+        g = newton._jac(w, p)[0].copy()
+        violation = max(
+            float(np.max(np.maximum(problem.ocp.lbg - g, g - problem.ocp.ubg))),
+            float(np.max(np.maximum(lbx - w, w - ubx))),
+        )
+        dw = float(np.max(np.abs(w - w_ref)))
+        miss, clearance = flown(planner, problem, case, w)
+        rows.setdefault(name, []).append((ms, abs(j - j_ref), dw, miss, clearance, violation))
+    for qpsol in args.qpsols:
+        ms, out = timed(1, rti_solver(problem, qpsol, 1), **bounds)
+        dj = abs(float(out["f"]) - float(ref["f"]))
+        dw = float(np.max(np.abs(np.asarray(out["x"]).ravel() - w_ref)))
+        rows.setdefault(f"sqpmethod 1 it, {qpsol} (VM)", []).append(
+            (ms, dj, dw, np.nan, np.nan, np.nan)
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--per-model", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--qpsols", nargs="*", default=[], help="sqpmethod's (slow: minutes)")
+    parser.add_argument("--steps", nargs="+", type=int, default=[1, 2])
+    parser.add_argument("--cases", type=int, default=12)
+    parser.add_argument("--deltas", nargs="+", type=float, default=[0.0, 1e-8])
+    args = parser.parse_args(argv)
+    planner = Planner(helper=False)
+    all_cases = [c for c in cases(planner, args.per_model, 1, 1) if c.wind is None]
+    all_cases = all_cases[: args.cases]
+    rows: dict[str, list[tuple[float, ...]]] = {}
+    for case in all_cases:
+        probe_case(planner, case, args, rows)
+    report(rows, len(all_cases))
+    planner.close()
+    return 0
+
+
+def report(rows: dict[str, list[tuple[float, ...]]], n: int) -> None:
+    print(f"{n} re-plans (the plan's wind); answers against IPOPT's warm solve")
+    print(
+        "| route | p50 / max ms | max abs dJ | max abs dw | truth model: miss m (median, max) "
+        "| least clearance m (median, min) | max violation | failed (singular, non-finite) |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, r in rows.items():
+        ok = np.array([x for x in r if np.isfinite(x[0])])
+        if ok.size == 0:
+            print(f"| {name} | - | - | - | - | - | - | {len(r)} |")
+            continue
+        ms, dj, dw, miss, clear, viol = ok.T
+        print(
+            f"| {name} | {np.median(ms):.2f} / {ms.max():.2f} | {dj.max():.1e} | {dw.max():.1e} "
+            f"| {np.nanmedian(miss):.3f}, {np.nanmax(miss):.3f} "
+            f"| {np.nanmedian(clear):.3f}, {np.nanmin(clear):.3f} | {np.nanmax(viol):.1e} "
+            f"| {len(r) - len(ok)} |"
+        )
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

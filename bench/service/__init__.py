@@ -1,0 +1,1 @@
+"""The service under load: pools, heartbeats, the demo's cold start, a fuzzer."""

@@ -1,0 +1,1 @@
+"""Real sites: DEMs, obstacles, wind profiles, the viewer's site, sorties, flights."""
