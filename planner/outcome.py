@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from typing import Any
-
-import numpy as np
 
 from planner.compiled.budget import OUT_OF_TIME, Budget, RiskCost, risk_skip_reason
 from planner.compiled.flights import Flights
@@ -113,14 +112,24 @@ DIVERGED = (
 
 
 def _finite(value: Any) -> bool:
-    """Whether every number in ``value`` (dicts, lists, floats, arrays) is finite."""
-    if isinstance(value, dict):
-        return all(_finite(v) for v in value.values())
-    if isinstance(value, (list, tuple)):
-        return all(_finite(v) for v in value)
-    if isinstance(value, float) or hasattr(value, "dtype"):
-        return bool(np.all(np.isfinite(value)))
+    """Whether every number in ``value`` (dicts, lists, floats, arrays) is finite.
+
+    One pass of the C JSON encoder, which refuses nan and inf (``allow_nan`` False):
+    the Python walk with ``np.isfinite`` per float it replaces took 10-12 ms of a default
+    assessment's ~1000 numbers. Arrays and numpy numbers go in as lists and numbers
+    (:func:`_as_plain`), anything else as null (no number to check).
+    """
+    try:
+        json.dumps(value, allow_nan=False, default=_as_plain, skipkeys=True)
+    except ValueError:
+        return False
     return True
+
+
+def _as_plain(value: Any) -> Any:
+    """What the encoder checks of a value it cannot encode: an array's or numpy number's
+    numbers (``tolist``), else nothing."""
+    return value.tolist() if hasattr(value, "dtype") and hasattr(value, "tolist") else None
 
 
 def _failure_words(exc: Exception) -> str:

@@ -1,9 +1,17 @@
 """Per-sample draws of the uncertainty model: the parameters, winds and noises of each flight.
 
 Everything random is drawn here, up front, from one seeded numpy Generator, in
-a fixed order: the same seed gives the same flights, and one sample of a
-:class:`Draws` (:meth:`Draws.take`) flies alone exactly as it flies among the
-others (the loop baseline of bench/bench_risk.py relies on it).
+a fixed order, but for the navigation noise: the same seed gives the same flights,
+and one sample of a :class:`Draws` (:meth:`Draws.take`) flies alone exactly as it
+flies among the others (the loop baseline of bench/bench_risk.py relies on it).
+
+The navigation noise (6 normals per closed-loop step per sample, 540 k of a default
+pump plan's 660 k) comes from a stream of its own, a child of the Generator's seed
+(:data:`NOISE_STREAM`), drawn step-major: a plan's M+1 rows are the first M+1 rows of
+that stream whatever else was drawn, so :data:`NOISE_BANK` keeps them per seed and
+sample count and every plan of the same seed (the default 1, the conventional drop's
+assessment beside the plan's) reads them instead of drawing them again. A cached read
+is the same numbers as a fresh draw (tests/planner/risk/test_draws.py).
 
 Distributions: Gaussian with the model's sigmas, relative ones around 1
 (clipped so that no draw is unphysical); the release delay is the mean
@@ -19,6 +27,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -127,7 +137,8 @@ def draw(
     )
     rows = grid.steps + 1 if navigation else 0
     sigma = np.array([u.position_noise_m, u.velocity_noise_mps] * 3)[:, None, None]
-    noise = sigma * rng.standard_normal((6, rows, s))
+    noise = np.empty((6, rows, s))  # C order: the layout the compiled loop reads
+    np.multiply(sigma, navigation_normals(rng, s, rows).transpose(1, 0, 2), out=noise)
     return Draws(
         thrust,
         drag_k,
@@ -209,3 +220,73 @@ def _nominal_air(plan: Manoeuvre, times: np.ndarray) -> tuple[np.ndarray, np.nda
         np.interp(times, plan.node_times, airspeed),
         np.interp(times, plan.node_times, height),
     )
+
+
+NOISE_STREAM = 0x4E4F4953
+"""The navigation noise's stream: the child of the draws' SeedSequence with this spawn key
+appended (a key no ``SeedSequence.spawn`` of a few children gives)."""
+NOISE_BANK_BYTES = 48 * 2**20
+"""The most :data:`NOISE_BANK` holds: a default plan's bank is ~5 MB (200 rows of 500
+samples); 5000 samples of a long plan (~50 MB) are drawn afresh each time instead."""
+
+
+class NoiseBank:
+    """Standard normals of the navigation noise, (rows, 6, S), per seed and sample count S.
+
+    Rows are drawn step-major from the seed's noise stream and only ever appended, so the
+    first ``rows`` are the same numbers however many were drawn before (numpy's Generator
+    fills an array in order: two draws of n and m give the draw of n + m). The least
+    recently used banks go first past :data:`NOISE_BANK_BYTES`; a lock keeps threads'
+    plans from growing one bank twice.
+    """
+
+    def __init__(self, budget_bytes: int = NOISE_BANK_BYTES) -> None:
+        self.budget_bytes = budget_bytes
+        self._lock = threading.Lock()
+        self._banks: OrderedDict[tuple, tuple[np.random.Generator, np.ndarray]] = OrderedDict()
+
+    def normals(self, seed: np.random.SeedSequence, samples: int, rows: int) -> np.ndarray:
+        """The first ``rows`` rows (rows, 6, samples) of ``seed``'s noise stream, read-only."""
+        entropy = seed.entropy
+        key = (
+            tuple(entropy) if isinstance(entropy, list | tuple | np.ndarray) else entropy,
+            tuple(seed.spawn_key),
+            seed.pool_size,
+            samples,
+        )
+        with self._lock:
+            stream, bank = self._banks.pop(key, (None, None))
+            if stream is None or bank is None:
+                child = np.random.SeedSequence(
+                    entropy, spawn_key=(*seed.spawn_key, NOISE_STREAM), pool_size=seed.pool_size
+                )
+                stream, bank = np.random.default_rng(child), np.empty((0, 6, samples))
+            if len(bank) < rows:
+                more = stream.standard_normal((rows - len(bank), 6, samples))
+                bank = np.concatenate([bank, more])
+            bank.flags.writeable = False  # shared by every plan of the seed
+            if bank.nbytes <= self.budget_bytes:
+                self._banks[key] = (stream, bank)
+                self._evict()
+            return bank[:rows]
+
+    def clear(self) -> None:
+        with self._lock:
+            self._banks.clear()
+
+    def _evict(self) -> None:
+        while sum(b.nbytes for _, b in self._banks.values()) > self.budget_bytes:
+            self._banks.popitem(last=False)
+
+
+NOISE_BANK = NoiseBank()
+"""The process's banks (module state: every planner of the process shares them)."""
+
+
+def navigation_normals(rng: np.random.Generator, samples: int, rows: int) -> np.ndarray:
+    """(rows, 6, samples) standard normals of the navigation noise of ``rng``'s seed (its
+    SeedSequence; where it has none, drawn from ``rng`` itself, step-major alike)."""
+    seed = getattr(rng.bit_generator, "seed_seq", None)
+    if not isinstance(seed, np.random.SeedSequence):
+        return rng.standard_normal((rows, 6, samples))
+    return NOISE_BANK.normals(seed, samples, rows)
