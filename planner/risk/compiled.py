@@ -20,6 +20,7 @@ import numpy as np
 
 from planner.risk.recovery import Tail
 from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
+from planner.sim.tracker import TrackerWeights, riccati_compiled
 
 ENGINE_ENV = "FIREDROP_MC_ENGINE"
 """Set to ``numpy`` to fly every Monte Carlo with the numpy reference (default: compiled
@@ -48,12 +49,14 @@ def covers(grid: StepGrid) -> bool:
         )
     )
     return (
-        plain
-        and grid.ground is None
-        and grid.wind is None
-        and not grid.obstacles
-        and os.environ.get(ENGINE_ENV, "compiled") != "numpy"
+        plain and grid.ground is None and grid.wind is None and not grid.obstacles and engine_on()
     )
+
+
+def engine_on() -> bool:
+    """Whether compiled code may run at all (``FIREDROP_MC_ENGINE`` not ``numpy``): the
+    step loop where :func:`covers` says so, the tracker's Riccati sweep always."""
+    return os.environ.get(ENGINE_ENV, "compiled") != "numpy"
 
 
 def fly_steps(run: Any, steps: range, tracking: Any, path: list | None, gusts: np.ndarray) -> None:
@@ -195,4 +198,5 @@ def warm_up() -> float:
     tail(np.ones((9, 1)), np.ones(1), np.ones(1), np.ones(5), (1.0, 0.025, 1.0, 1.0),
          np.zeros(1, np.int64), np.ones((13, 1)), np.array([0.0, 1.0]), np.zeros((3, 2, 1)),
          np.zeros(1), np.empty((1, 1)), np.empty(1, dtype=bool))  # fmt: skip
+    riccati_compiled(np.eye(5)[None], np.ones((1, 5, 2)), np.ones(1), TrackerWeights())
     return time.perf_counter() - started

@@ -19,6 +19,7 @@ import numpy as np
 from planner.model.ballistics import landing_along_plane
 from planner.report.manoeuvre import Manoeuvre
 from planner.risk.columns import STUCK, TIME
+from planner.risk.compiled import engine_on
 from planner.risk.draws import draw
 from planner.risk.simulate import Tracking, fly
 from planner.risk.uncertainty import Uncertainty
@@ -81,14 +82,7 @@ def reference_tracking(
         nominal = _nominal_flight(plan, sub, law, STUCK if stuck else TIME)
     else:
         nominal = interpolated(plan, sub.times - t0)
-    one = np.ones(1)
-    mass = np.array(
-        [
-            1.0
-            / law.inverse_mass(t, h, release_time * one, payload.mass_kg * one, vehicle.mass_kg)[0]
-            for t, h in zip(sub.times[:-1], sub.dt, strict=True)
-        ]
-    )
+    mass = nominal_mass(law, sub, release_time, payload.mass_kg, vehicle.mass_kg)
     u = np.vstack([sub.theta_ref, sub.thrust_in_plane])
     p = sub.plane
     n = sub.steps
@@ -105,6 +99,7 @@ def reference_tracking(
         air,
         weights,
         plan.drag_vector,
+        compiled=engine_on(),
     )
     px, vx, pz, vz, _ = plan.states[plan.release_node]
     aim = float(landing_along_plane(float(px), float(vx), float(pz), float(vz), float(p.rise)))
@@ -119,6 +114,18 @@ def reference_tracking(
         aim,
         limit,
     )
+
+
+def nominal_mass(
+    law: ReleaseLaw, grid: StepGrid, release_time: float, payload_kg: float, vehicle_kg: float
+) -> np.ndarray:
+    """(M,) the nominal mass of each step of ``grid``: 1 / the step's mean 1/m, all steps in
+    one call of the release law (elementwise: each step's number is its own call's)."""
+    steps = np.ones(grid.steps)
+    inverse = law.inverse_mass(
+        grid.times[:-1], grid.dt, release_time * steps, payload_kg * steps, vehicle_kg
+    )
+    return 1.0 / inverse
 
 
 def _nominal_flight(plan: Manoeuvre, grid: StepGrid, law: ReleaseLaw, trigger: int) -> np.ndarray:

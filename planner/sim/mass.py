@@ -55,7 +55,9 @@ class ReleaseLaw:
     share_left: np.ndarray
     time_scale: Callable[[np.ndarray, float], np.ndarray] = unscaled
 
-    def aboard(self, t: float, release_time: np.ndarray, payload: np.ndarray) -> np.ndarray:
+    def aboard(
+        self, t: float | np.ndarray, release_time: np.ndarray, payload: np.ndarray
+    ) -> np.ndarray:
         """Payload aboard (kg) at time ``t``; ``release_time`` inf: not released yet."""
         elapsed = t - release_time
         if not self.gradual:
@@ -66,9 +68,15 @@ class ReleaseLaw:
         return payload * np.interp(elapsed, self.elapsed_s, self.share_left, left=1.0, right=0.0)
 
     def inverse_mass(
-        self, t0: float, dt: float, release_time: np.ndarray, payload: np.ndarray, vehicle_mass
+        self,
+        t0: float | np.ndarray,
+        dt: float | np.ndarray,
+        release_time: np.ndarray,
+        payload: np.ndarray,
+        vehicle_mass,
     ) -> np.ndarray:
-        """The mean of 1/m over the step [t0, t0 + dt] (1/kg)."""
+        """The mean of 1/m over the step [t0, t0 + dt] (1/kg); ``t0`` and ``dt`` arrays: a
+        step per column."""
         if not self.gradual:
             loaded = np.clip((release_time - t0) / dt, 0.0, 1.0)
             return loaded / (vehicle_mass + payload) + (1.0 - loaded) / vehicle_mass

@@ -94,17 +94,9 @@ def linearise(
 
 
 def riccati(a: np.ndarray, b: np.ndarray, dt: np.ndarray, weights: TrackerWeights) -> np.ndarray:
-    """Gains K_k (M, 2, 5) of the finite-horizon discrete LQR (backward Riccati)."""
-    w = weights
-    q = np.diag(
-        1.0
-        / np.array(
-            [w.along_m, w.along_velocity_mps, w.height_m, w.vertical_velocity_mps, w.pitch_rad]
-        )
-        ** 2
-    )
-    r = np.diag(1.0 / np.array([w.pitch_ref_rad, w.thrust_n]) ** 2)
-    p = w.terminal_factor * q
+    """Gains K_k (M, 2, 5) of the finite-horizon discrete LQR (backward Riccati); the
+    reference of :func:`riccati_compiled`."""
+    q, r, p = _cost(weights)
     gains = np.empty((len(dt), 2, 5))
     for k in range(len(dt) - 1, -1, -1):
         ak, bk = a[k], b[k]
@@ -114,6 +106,33 @@ def riccati(a: np.ndarray, b: np.ndarray, dt: np.ndarray, weights: TrackerWeight
         p = 0.5 * (p + p.T)  # keeps the recursion symmetric against rounding
         gains[k] = gain
     return gains
+
+
+def riccati_compiled(
+    a: np.ndarray, b: np.ndarray, dt: np.ndarray, weights: TrackerWeights
+) -> np.ndarray:
+    """:func:`riccati` as one compiled sweep (:mod:`planner.sim.lqr_kernel`, imported here:
+    numba's import is not part of ``import planner``)."""
+    from planner.sim.lqr_kernel import riccati_sweep
+
+    q, r, p = _cost(weights)
+    c = np.ascontiguousarray  # the one layout the sweep is compiled for
+    return riccati_sweep(c(a, dtype=float), c(b, dtype=float), c(dt, dtype=float), q, r, p)
+
+
+def _cost(weights: TrackerWeights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Q and R of Bryson's rule (per second: the sweep scales them by the step) and the
+    terminal P."""
+    w = weights
+    q = np.diag(
+        1.0
+        / np.array(
+            [w.along_m, w.along_velocity_mps, w.height_m, w.vertical_velocity_mps, w.pitch_rad]
+        )
+        ** 2
+    )
+    r = np.diag(1.0 / np.array([w.pitch_ref_rad, w.thrust_n]) ** 2)
+    return q, r, w.terminal_factor * q
 
 
 def lateral_gains(weights: TrackerWeights, mass_kg: float) -> tuple[float, float]:
@@ -134,9 +153,12 @@ def tracker_gains(
     air: Air,
     weights: TrackerWeights,
     vector: float = 0.0,
+    compiled: bool = False,
 ) -> Gains:
     """The tracker about the nominal flight x (5, M), u (2, M) with nominal masses (M,)
-    and the plan's drag (``vector`` 1: eq. 2)."""
+    and the plan's drag (``vector`` 1: eq. 2); ``compiled``: the Riccati sweep of
+    :func:`riccati_compiled` (the same gains)."""
     a, b = linearise(x, u, dt, mass, drag_k, pitch_gain, air, vector)
     kp, kd = lateral_gains(weights, float(np.mean(mass)))
-    return Gains(riccati(a, b, dt, weights), kp, kd)
+    sweep = riccati_compiled if compiled else riccati
+    return Gains(sweep(a, b, dt, weights), kp, kd)

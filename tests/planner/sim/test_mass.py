@@ -86,3 +86,30 @@ def test_the_release_delay_is_its_actuators(release, latency):
 
     Plan.scenario.payload.release = release
     assert _release_timing(Plan(), Uncertainty())[0] == latency  # type: ignore[arg-type]
+
+
+@given(
+    st.sampled_from(["immediate", "pump", "bucket"]),
+    st.floats(0.0, 3.0) | st.just(float("inf")),
+    st.floats(0.0, 2.0),
+    st.lists(st.floats(0.005, 0.2), min_size=1, max_size=30),
+)
+def test_every_steps_mass_in_one_call_is_each_steps_own_call(model, t_rel, payload, dts):
+    # planner.risk.reference.nominal_mass: steps as columns give each step's own number.
+    from types import SimpleNamespace
+
+    from planner.risk.reference import nominal_mass
+
+    law = {"immediate": _immediate_law, "pump": lambda: _pump_law(1.7), "bucket": _bucket_law}
+    law = law[model]()
+    times = np.r_[0.0, np.cumsum(dts)]
+    grid = SimpleNamespace(times=times, dt=np.array(dts), steps=len(dts))
+    one = np.ones(1)
+    each = [
+        1.0 / law.inverse_mass(t, h, t_rel * one, payload * one, 3.0)[0]
+        for t, h in zip(times[:-1], dts, strict=True)
+    ]
+    got = nominal_mass(law, grid, t_rel, payload, 3.0)
+    assert got.shape == (len(dts),)
+    assert got.tolist() == each
+    assert ((got >= 3.0 - 1e-12) & (got <= 3.0 + payload + 1e-12)).all()  # 1/(1/m) rounds

@@ -44,7 +44,8 @@ def _command(theta_ref, thrust, n=1):
     start=st.floats(0.0, 50.0),
     command=st.floats(0.0, 50.0),
     tau=st.floats(0.005, 0.2),
-    seconds=st.floats(0.0, 1.0),
+    # Not below 1 us: _fly flies round(seconds / dt) steps of at least 1 ns, none for less.
+    seconds=st.just(0.0) | st.floats(1e-6, 1.0),
 )
 def test_the_motors_follow_their_command_by_the_first_order_lag(start, command, tau, seconds):
     exact = command + (start - command) * math.exp(-seconds / tau)
