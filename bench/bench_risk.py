@@ -24,8 +24,12 @@ the largest relative difference of the figures, and the first-call cost of the k
 (bench.scenarios, ``--seed``), each planned with either engine in turn by one warm
 planner. ``--engines`` prints that part alone.
 
+``--fixed-costs`` prints that part alone instead: a plan's assessment (and the plan's
+finiteness check of it) with the fixed costs of issue 39's third pass in their main
+forms and in this branch's, interleaved run by run (:mod:`bench.risk_fixed_costs`).
+
     .venv/bin/python -m bench.bench_risk [--repeats 15] [--baseline-repeats 2] [--engines]
-        [--scenarios 4]
+        [--scenarios 4] [--fixed-costs]
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from bench import risk_fixed_costs as fixed_costs
 from bench.scenarios import random_scenarios
 from planner import Planner
 from planner.model.scenario import RiskSettings
@@ -68,9 +73,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--engines", action="store_true", help="compiled vs numpy only")
     parser.add_argument("--scenarios", type=int, default=4, help="default plans per model")
+    parser.add_argument(
+        "--fixed-costs", action="store_true", help="the assessment's fixed costs, before/after"
+    )
     args = parser.parse_args(argv)
     if args.engines:
         _engines(args)
+        return 0
+    if args.fixed_costs:
+        fixed_costs.compare(PLAN_RELEASES, _risk_plan, args.repeats)
         return 0
     plan = Planner().plan(PAPER).manoeuvre
     assert plan is not None

@@ -18,9 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from planner.risk.draws import NOISE_BANK
 from planner.risk.recovery import Tail
 from planner.sim.grid import RECOVERY_LIMIT_S, RECOVERY_STEP_S, StepGrid
 from planner.sim.tracker import TrackerWeights, riccati_compiled
+from schemas import DEFAULT_RISK_SAMPLES
 
 ENGINE_ENV = "FIREDROP_MC_ENGINE"
 """Set to ``numpy`` to fly every Monte Carlo with the numpy reference (default: compiled
@@ -182,11 +184,20 @@ def _law_arrays(law: Any) -> tuple[np.ndarray, np.ndarray]:
     return _vector(law.elapsed_s), _vector(law.share_left)
 
 
+WARM_NOISE_ROWS = 200
+"""Steps + 1 of the closed loop's grid the warm-up draws noise for: a default plan's 121-181
+(later plans extend the bank as they need)."""
+DEFAULT_SEED = 1
+"""schemas.RiskSettings' default seed."""
+
+
 def warm_up() -> float:
     """Compile (or load from the cache) the kernels for the types every flight passes, with
-    one column over one step; returns the seconds it took (the service's first plan then
-    does not pay it)."""
+    one column over one step, and draw the default seed's navigation noise
+    (:data:`WARM_NOISE_ROWS` rows of schemas.DEFAULT_RISK_SAMPLES); returns the seconds it
+    took (the service's first plan then does not pay it)."""
     started = time.perf_counter()
+    NOISE_BANK.normals(np.random.SeedSequence(DEFAULT_SEED), DEFAULT_RISK_SAMPLES, WARM_NOISE_ROWS)
     one, (_, track, _) = np.ones(1), _tracking_arrays(None, None)
     kernel: Any = _kernels().fly_columns
     kernel(0, 1, np.array([0.0, 0.1]), np.array([0.1]), np.ones((3, 1)), np.ones(8),

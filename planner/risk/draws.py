@@ -247,13 +247,7 @@ class NoiseBank:
 
     def normals(self, seed: np.random.SeedSequence, samples: int, rows: int) -> np.ndarray:
         """The first ``rows`` rows (rows, 6, samples) of ``seed``'s noise stream, read-only."""
-        entropy = seed.entropy
-        key = (
-            tuple(entropy) if isinstance(entropy, list | tuple | np.ndarray) else entropy,
-            tuple(seed.spawn_key),
-            seed.pool_size,
-            samples,
-        )
+        key, entropy = _key(seed, samples), seed.entropy
         with self._lock:
             stream, bank = self._banks.pop(key, (None, None))
             if stream is None or bank is None:
@@ -270,6 +264,12 @@ class NoiseBank:
                 self._evict()
             return bank[:rows]
 
+    def held(self, seed: np.random.SeedSequence, samples: int) -> int:
+        """The rows held of ``seed``'s bank of ``samples`` (0: none)."""
+        with self._lock:
+            entry = self._banks.get(_key(seed, samples))
+            return 0 if entry is None else len(entry[1])
+
     def clear(self) -> None:
         with self._lock:
             self._banks.clear()
@@ -277,6 +277,12 @@ class NoiseBank:
     def _evict(self) -> None:
         while sum(b.nbytes for _, b in self._banks.values()) > self.budget_bytes:
             self._banks.popitem(last=False)
+
+
+def _key(seed: np.random.SeedSequence, samples: int) -> tuple:
+    entropy = seed.entropy
+    hashable = tuple(entropy) if isinstance(entropy, list | tuple | np.ndarray) else entropy
+    return (hashable, tuple(seed.spawn_key), seed.pool_size, samples)
 
 
 NOISE_BANK = NoiseBank()

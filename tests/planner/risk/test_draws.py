@@ -87,3 +87,15 @@ def test_the_noise_stream_is_not_the_draws_stream(seed):
     main = np.random.default_rng(seed).standard_normal(6 * 20)
     noise = NoiseBank().normals(np.random.SeedSequence(seed), 20, 1).ravel()
     assert not np.isin(noise, main).any()
+
+
+def test_the_warm_up_draws_the_default_seeds_noise():
+    from planner.risk import compiled
+    from schemas import DEFAULT_RISK_SAMPLES, RiskSettings
+
+    NOISE_BANK.clear()
+    default = np.random.SeedSequence(RiskSettings().seed)
+    assert NOISE_BANK.held(default, DEFAULT_RISK_SAMPLES) == 0
+    compiled.warm_up()
+    assert NOISE_BANK.held(default, DEFAULT_RISK_SAMPLES) == compiled.WARM_NOISE_ROWS
+    assert RiskSettings().samples == DEFAULT_RISK_SAMPLES
