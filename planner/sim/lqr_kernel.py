@@ -18,7 +18,17 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+def _njit(function):
+    """numba.njit with the machine code cached on disk; where no cache directory is
+    writable numba refuses ``cache=True`` at import, and the sweep then compiles in memory
+    at its first call (as :func:`planner.sim.kernel.njit`)."""
+    try:
+        return numba.njit(cache=True, nogil=True)(function)
+    except RuntimeError:
+        return numba.njit(nogil=True)(function)
+
+
+@_njit
 def riccati_sweep(
     a: np.ndarray, b: np.ndarray, dt: np.ndarray, q: np.ndarray, r: np.ndarray, p_end: np.ndarray
 ) -> np.ndarray:
