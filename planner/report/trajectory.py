@@ -1,7 +1,8 @@
 """The plan between its nodes, and sampled at a fixed dt in ENU for trackers.
 
 Each interval is integrated from its node with the interval's control in
-:data:`SUBSTEPS` RK4 substeps (all intervals at once, vectorised), and the
+:data:`SUBSTEPS` RK4 substeps (compiled, :mod:`planner.report.dense_kernel`, where it
+covers the plan; else all intervals at once in numpy), and the
 samples are cubic Hermite interpolants of that dense solution: positions,
 velocities and pitch then satisfy eqs. 6 and 13 to well under 0.1 %, which
 a tracker differentiating the setpoints relies on.
@@ -15,6 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.model.dynamics import drag_forces, is_per_axis, plane_air, state_derivative
+from planner.model.release.immediate import ImmediateRelease
+from planner.model.release.pump import PumpRelease
+from planner.report import dense_kernel
 from planner.report.manoeuvre import Manoeuvre
 
 DEFAULT_DT_S = 0.02
@@ -50,8 +54,49 @@ class Dense:
         return states, mass
 
 
+def constant_rate(plan: Manoeuvre) -> float | None:
+    """da/dt in the release stage when the compiled kernel covers ``plan``
+    (:mod:`planner.report.dense_kernel`: a uniform wind, a release model whose mass
+    variable is the mass at a constant rate: immediate 0, pump -Q of eq. 8), else None."""
+    release = plan.scenario.payload.release
+    if plan.profiled or plan.drag_vector not in (0.0, 1.0):
+        return None
+    if type(release) is ImmediateRelease:
+        return 0.0
+    if type(release) is PumpRelease:
+        return -release.flow_kg_per_s
+    return None
+
+
 def dense(plan: Manoeuvre) -> Dense:
-    """Integrate every interval from its node (all at once) in SUBSTEPS RK4 steps."""
+    """Integrate every interval from its node in SUBSTEPS RK4 steps: compiled where
+    :func:`constant_rate` says the kernel covers the plan (the same numbers as
+    :func:`dense_reference`), else the numpy reference (a wind profile, the bucket)."""
+    rate = constant_rate(plan)
+    if rate is None:
+        return dense_reference(plan)
+    v = plan.scenario.vehicle
+    in_release = np.array([name == "release" for name in plan.stage_names], dtype=bool)
+    h = np.diff(plan.node_times) / SUBSTEPS
+    uniform = plan.plane.wind_along, plan.plane.wind_across, plan.plane.wind_vertical
+    params = (v.drag_k_kg_per_m, v.pitch_gain_per_s, *uniform, plan.drag_vector)
+    states, derivatives, aug = dense_kernel.run(
+        plan.states[:-1],
+        plan.interval_mass,
+        h,
+        plan.controls[:, 0],
+        plan.controls[:, 1],
+        np.where(in_release, rate, 0.0),
+        (*params, plan.thrust_limit, plan.usable_thrust),
+        SUBSTEPS,
+    )
+    times = plan.node_times[:-1, None] + h[:, None] * np.arange(SUBSTEPS + 1)[None, :]
+    return Dense(plan, times, states, derivatives, aug)
+
+
+def dense_reference(plan: Manoeuvre) -> Dense:
+    """Integrate every interval from its node (all at once, numpy) in SUBSTEPS RK4 steps:
+    any release model, a wind profile (the air at each state's height)."""
     scenario = plan.scenario
     v = scenario.vehicle
     release = scenario.payload.release
