@@ -8,9 +8,9 @@ numbers are the reference's to the bit (``math.sin``/``math.cos`` are libm's, as
 float64 sin and cos are on this machine: tests/planner/report/test_dense_kernel.py).
 
 It covers the uniform wind and the release models whose mass variable is the mass and
-whose rate is a constant of the model (immediate: 0, pump: -Q of eq. 8); a wind profile's
-air at each height and the bucket's sqrt-mass variable (eqs. 9-11) stay on the numpy
-reference, which :func:`planner.report.trajectory.dense` chooses.
+whose rate is a constant of the model (immediate: 0, pump: -Q of eq. 8), and the bucket's
+s = sqrt(payload) of eq. 11; a wind profile's air at each height (and any other release
+model) stays on the numpy reference, which :func:`planner.report.trajectory.dense` chooses.
 
 Every compiled function is in this one module and reads no other module's globals but
 its own constants: numba's cache (``cache=True``) is keyed by this file's text alone.
@@ -72,16 +72,24 @@ def _rhs(vx, vz, theta, m, theta_ref, share, params):
         limit = math.sqrt(room if room >= _LIMIT_FLOOR or room != room else _LIMIT_FLOOR)
     thrust = share * limit
     ax = (thrust * math.sin(theta) - f0) / m
-    az = (thrust * math.cos(theta) - f2) / m - _G
-    return ax, az, gain * (theta_ref - theta)
+    felt = (thrust * math.cos(theta) - f2) / m  # g_f of eq. 11 (release.bucket's felt_gravity)
+    return ax, felt - _G, gain * (theta_ref - theta), felt
 
 
 @_njit(entry=False)
-def _stage(vx, vz, theta, m, i, theta_ref, share, rate, params, out):
-    """out = dX/dt at (v_x, v_z, theta) and mass m of interval i; returns its da/dt."""
-    ax, az, dth = _rhs(vx, vz, theta, m, theta_ref[i], share[i], params)
+def _stage(vx, vz, theta, a, i, theta_ref, share, rate, params, out):
+    """out = dX/dt at (v_x, v_z, theta) and mass variable a of interval i; returns its
+    da/dt: ``rate[i]``, or nan for the bucket's s = sqrt(payload) (``params[8:]``: the
+    vehicle's mass, the hole's and the bucket's areas, the fluid's density), whose mass
+    is M + s^2 and whose -ds/dt is eq. 11's (release.bucket's dense_mass, dense_rate)."""
+    bucket = math.isnan(rate[i])
+    m = params[8] + a * a if bucket else a
+    ax, az, dth, felt = _rhs(vx, vz, theta, m, theta_ref[i], share[i], params)
     out[0], out[1], out[2], out[3], out[4] = vx, ax, vz, az, dth
-    return rate[i]
+    if not bucket:
+        return rate[i]
+    g_f = 0.5 * (felt + math.sqrt(felt * felt + 1e-4))  # bucket_sqrt_rate's smooth floor
+    return -(0.5 * params[9] * math.sqrt(2.0 * params[11] * g_f / params[10]))
 
 
 @_njit(entry=False)
@@ -95,7 +103,8 @@ def _moved(x, a, h, d, q):
 def integrate(x0, a0, h, theta_ref, share, rate, params, states, derivatives, aug, work):
     """RK4 from each interval's node x0 (n, 5), a0 (n,) in S substeps of h (n,) s:
     ``states`` (n, S+1, 5), ``derivatives`` (n, S+1, 5), ``aug`` (n, S+1) written;
-    ``rate`` (n,) the mass variable's constant rate; ``work`` (4, 5) scratch."""
+    ``rate`` (n,) the mass variable's constant rate (nan: the bucket's); ``work`` (4, 5)
+    scratch."""
     n, steps = states.shape[0], states.shape[1] - 1
     k1, k2, k3, k4 = work[0], work[1], work[2], work[3]
     for i in range(n):

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.model.dynamics import drag_forces, is_per_axis, plane_air, state_derivative
+from planner.model.release.bucket import BucketRelease
 from planner.model.release.immediate import ImmediateRelease
 from planner.model.release.pump import PumpRelease
 from planner.report import dense_kernel
@@ -54,10 +55,11 @@ class Dense:
         return states, mass
 
 
-def constant_rate(plan: Manoeuvre) -> float | None:
+def kernel_rate(plan: Manoeuvre) -> float | None:
     """da/dt in the release stage when the compiled kernel covers ``plan``
-    (:mod:`planner.report.dense_kernel`: a uniform wind, a release model whose mass
-    variable is the mass at a constant rate: immediate 0, pump -Q of eq. 8), else None."""
+    (:mod:`planner.report.dense_kernel`: a uniform wind and a release model whose mass
+    variable is the mass at a constant rate, immediate 0 and pump -Q of eq. 8, or the
+    bucket, nan: its s of eq. 11), else None (a wind profile, another release model)."""
     release = plan.scenario.payload.release
     if plan.profiled or plan.drag_vector not in (0.0, 1.0):
         return None
@@ -65,33 +67,44 @@ def constant_rate(plan: Manoeuvre) -> float | None:
         return 0.0
     if type(release) is PumpRelease:
         return -release.flow_kg_per_s
+    if type(release) is BucketRelease:
+        return math.nan
     return None
 
 
 def dense(plan: Manoeuvre) -> Dense:
     """Integrate every interval from its node in SUBSTEPS RK4 steps: compiled where
-    :func:`constant_rate` says the kernel covers the plan (the same numbers as
-    :func:`dense_reference`), else the numpy reference (a wind profile, the bucket)."""
-    rate = constant_rate(plan)
+    :func:`kernel_rate` says the kernel covers the plan (the same numbers as
+    :func:`dense_reference`), else the numpy reference (a wind profile)."""
+    rate = kernel_rate(plan)
     if rate is None:
         return dense_reference(plan)
-    v = plan.scenario.vehicle
+    v, release = plan.scenario.vehicle, plan.scenario.payload.release
     in_release = np.array([name == "release" for name in plan.stage_names], dtype=bool)
+    a0 = plan.interval_mass.copy()  # as dense_reference's
+    a0[in_release] = release.dense_start(a0[in_release], plan.release_variables)
     h = np.diff(plan.node_times) / SUBSTEPS
     uniform = plan.plane.wind_along, plan.plane.wind_across, plan.plane.wind_vertical
     params = (v.drag_k_kg_per_m, v.pitch_gain_per_s, *uniform, plan.drag_vector)
+    limits = (plan.thrust_limit, plan.usable_thrust)
+    # eq. 11's hole, bucket and fluid (read only for the bucket's nan rate).
+    tank = (0.0, 1.0, 0.0)
+    if isinstance(release, BucketRelease):
+        tank = (release.hole_area_m2, release.base_area_m2, release.fluid_density_kg_per_m3)
     states, derivatives, aug = dense_kernel.run(
         plan.states[:-1],
-        plan.interval_mass,
+        a0,
         h,
         plan.controls[:, 0],
         plan.controls[:, 1],
         np.where(in_release, rate, 0.0),
-        (*params, plan.thrust_limit, plan.usable_thrust),
+        (*params, *limits, v.mass_kg, *tank),
         SUBSTEPS,
     )
+    mass = aug.copy()
+    mass[in_release] = release.dense_mass(v.mass_kg, aug[in_release])
     times = plan.node_times[:-1, None] + h[:, None] * np.arange(SUBSTEPS + 1)[None, :]
-    return Dense(plan, times, states, derivatives, aug)
+    return Dense(plan, times, states, derivatives, mass)
 
 
 def dense_reference(plan: Manoeuvre) -> Dense:
