@@ -1,9 +1,12 @@
 """Probe: the sampled trajectory (``planner.report.trajectory.sample``) against a git
 revision's, on plans of every release model, both drag forms, a wind profile and a
 stuck-payload branch: whether the samples and the dense solution are the same numbers
-(``==``, ``array_equal``), and the best of ``--repeats`` ms of each.
+(``==`` of the samples, the dense solution's float64 bits), which path today's ``dense``
+takes (the compiled kernel of :mod:`planner.report.dense_kernel` or the numpy
+reference), and the best of ``--repeats`` ms of each revision's ``sample`` in one
+process, with their ratio.
 
-    .venv/bin/python -m bench.probe_dense [--rev 711a8af] [--repeats 10]
+    .venv/bin/python -m bench.probe_dense [--rev main] [--repeats 10]
 """
 
 from __future__ import annotations
@@ -35,6 +38,12 @@ REQUESTS = {
 }
 
 
+def bitwise(a: np.ndarray, b: np.ndarray) -> bool:
+    """The same float64 bits (-0.0 is not 0.0 here, as it is for ``array_equal``)."""
+    a, b = np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
 def best_ms(function, repeats: int) -> float:
     times = []
     for _ in range(repeats):
@@ -46,13 +55,13 @@ def best_ms(function, repeats: int) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rev", default="711a8af")
+    parser.add_argument("--rev", default="main")
     parser.add_argument("--repeats", type=int, default=10)
     args = parser.parse_args(argv)
     old = load_revision(args.rev, "planner/report/trajectory.py")
     planner = Planner(helper=False)
-    print(f"| plan | same numbers | {args.rev} ms | today ms |")
-    print("|---|---|---:|---:|")
+    print(f"| plan | same numbers | path today | {args.rev} ms | today ms | ratio |")
+    print("|---|---|---|---:|---:|---:|")
     for name, sections in REQUESTS.items():
         request = {
             "payload": PAYLOAD,
@@ -69,12 +78,14 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             a, b = old.dense(flown), trajectory.dense(flown)
             same = old.sample(flown) == trajectory.sample(flown) and all(
-                np.array_equal(getattr(a, f), getattr(b, f))
+                bitwise(getattr(a, f), getattr(b, f))
                 for f in ("times", "states", "derivatives", "mass")
             )
+            path = "numpy" if trajectory.kernel_rate(flown) is None else "kernel"
             before = best_ms(lambda f=flown: old.sample(f), args.repeats)
             today = best_ms(lambda f=flown: trajectory.sample(f), args.repeats)
-            print(f"| {label} | {'yes' if same else 'NO'} | {before:.2f} | {today:.2f} |")
+            row = f"{'yes' if same else 'NO'} | {path} | {before:.2f} | {today:.2f}"
+            print(f"| {label} | {row} | {today / before:.3f} |")
     planner.close()
     return 0
 
