@@ -69,7 +69,7 @@ COPY flight ./flight
 COPY sortie ./sortie
 COPY server ./server
 # The geoid check fails the build if PROJ does not use the EGM96 grid. The Monte Carlo's
-# numba kernels compiled into NUMBA_CACHE_DIR now (from /, so the installed package's
+# and the dense trajectory's numba kernels compiled into NUMBA_CACHE_DIR now (from /, so the installed package's
 # files, the ones the service runs, key the cache), and the directory handed to the
 # service's user: numba reads a cache only where it could write one. On a host whose CPU
 # differs from the builder's numba compiles once more at the first plan, and keeps it.
@@ -77,6 +77,7 @@ ENV NUMBA_CACHE_DIR=/opt/firedrop/numba
 RUN pip install --no-deps . && firedrop --version \
     && python -c "from planner.terrain import geoid; assert geoid.available(), 'no EGM96 grid'" \
     && cd / && python -c "from planner.risk import compiled; print('numba warm-up', compiled.warm_up())" \
+    && python -c "from planner.report import dense_kernel; print('numba warm-up', dense_kernel.warm_up())" \
     && chown -R firedrop:firedrop /opt/firedrop/numba
 USER firedrop
 VOLUME ["/data"]

@@ -50,6 +50,7 @@ from planner.replan.closed_loop import assess_replanning
 from planner.replan.lean import LeanReplan
 from planner.replan.previous import Previous, state_in_plane, time_along
 from planner.replan.warm import resolve
+from planner.report import dense_kernel
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import FAILURE_STEPS, verify
 from planner.risk import compiled as compiled_monte_carlo
@@ -161,6 +162,7 @@ class Planner:
         # The Monte Carlo's compiled loop: loaded from numba's cache (or compiled, the
         # first time on a machine), not on the first plan with risk.
         compiled_monte_carlo.warm_up()
+        dense_kernel.warm_up()  # the dense trajectory's, which every plan's samples use
         return time.perf_counter() - started
 
     def walk(

@@ -21,6 +21,7 @@ numpy rounds twice, and the point is numpy's numbers.
 from __future__ import annotations
 
 import math
+import time
 
 import numba
 import numpy as np
@@ -156,3 +157,14 @@ def run(x0, a0, h, theta_ref, share, rate, params, substeps: int):
         np.empty((4, 5)),
     )
     return states, derivatives, aug
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) :func:`integrate` for the types every plan
+    passes, on one interval of one substep; returns the seconds it took (a worker's first
+    plan, or an executor's first re-plan, then does not pay it)."""
+    started = time.perf_counter()
+    one = np.ones(1)
+    params = (0.1, 5.0, 0.0, 0.0, 0.0, 1.0, 30.0, 30.0, 3.0, 0.0, 1.0, 0.0)
+    run(np.ones((1, 5)), one, one * 0.01, one * 0.1, one * 0.5, one * 0.0, params, 1)
+    return time.perf_counter() - started

@@ -116,3 +116,13 @@ def test_the_samples_follow_the_dense_solution(plans):
     assert last["t_s"] == pytest.approx(plan.final_time)
     assert last["position_m"] == pytest.approx([end[0] * e, end[0] * n, end[2]], abs=1e-9)
     assert end == pytest.approx(plan.states[-1], abs=1e-3)
+
+
+def test_the_warm_up_compiles_the_signature_every_plan_uses(plans):
+    from planner.report import dense_kernel
+
+    assert dense_kernel.warm_up() < 60.0
+    for plan in plans.values():
+        dense(plan)
+    # One compiled version: the warm-up's types are the plans' (no compile on a plan).
+    assert len(dense_kernel.integrate.signatures) == 1
