@@ -8,6 +8,11 @@ Token authentication is on, as Ray 2.61 (installed here) requires by default and
 compose.yaml deploys it: the cluster's token is in ``RAY_AUTH_TOKEN`` of this
 process, so the ``ray`` commands, the in-process drivers and every service the
 tests start join with it (older Rays ignore the variable).
+
+The nodes are started with the suite's ``FIREDROP_WARM_UP_NODES``: a solver actor is a
+worker process of its node's raylet and reads the raylet's environment, not the
+service's, so without it every actor (and every restart after a kill) warmed up the
+default request's problems, three times the cost of the tests' small ones.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from service_harness import free_port
+from service_harness import WARM_UP_NODES, free_port
 
 RAY = Path(sys.executable).with_name("ray")
 START_TIMEOUT_S = 120.0
@@ -31,7 +36,11 @@ def _ray(*args: str, timeout_s: float = START_TIMEOUT_S) -> str:
         capture_output=True,
         text=True,
         timeout=timeout_s,
-        env={**os.environ, "RAY_USAGE_STATS_ENABLED": "0"},
+        env={
+            "FIREDROP_WARM_UP_NODES": WARM_UP_NODES,
+            **os.environ,
+            "RAY_USAGE_STATS_ENABLED": "0",
+        },
     )
     if done.returncode != 0:
         raise RuntimeError(f"ray {' '.join(args)} failed ({done.returncode}):\n{done.stderr}")

@@ -1,6 +1,12 @@
 """The Ray head dies under a running service: ``/readyz`` and new plans say so (503 naming
-it), and the service restarts its local Ray and plans again, well past the minute after
+it), and the service restarts its local Ray and plans again, well past the time after
 which Ray's driver would have ended the process.
+
+That time is Ray's ``gcs_rpc_server_reconnect_timeout_s`` (60 s by default: "Failed to
+connect to GCS within 60 seconds ... The program will terminate"); the service's
+environment sets it to :data:`DRIVER_GIVES_UP_S` through ``RAY_gcs_rpc_server_reconnect_timeout_s``
+(Ray reads ``RAY_<config>`` at ``ray.init``), so the test waits seconds past it, not a
+minute. The service sees the loss in about 2 s (``server.pool.ray_head``): well inside it.
 
 The service starts its own local Ray (``FIREDROP_POOL=ray`` without an address), so the
 head killed is this test's alone: its ``gcs_server`` is found in the service's session.
@@ -19,7 +25,10 @@ from service_harness import API_KEY, small_request
 
 pytestmark = pytest.mark.slow
 
+DRIVER_GIVES_UP_S = 12
+
 ENV = {
+    "RAY_gcs_rpc_server_reconnect_timeout_s": str(DRIVER_GIVES_UP_S),
     "FIREDROP_POOL": "ray",
     "FIREDROP_WORKERS": "1",
     "FIREDROP_API_KEYS": API_KEY,
@@ -73,7 +82,7 @@ def test_a_lost_ray_head_is_said_refused_by_name_and_recovered(make_server):
         time.sleep(1)
     planned = server.answer(server.post_plan(small_request()))
     assert planned.status_code in (200, 201), planned.text
-    # Past the minute after which Ray's old driver would have ended the process.
-    time.sleep(max(0.0, 75 - (time.monotonic() - lost_at)))
+    # Past the time after which Ray's old driver would have ended the process.
+    time.sleep(max(0.0, DRIVER_GIVES_UP_S + 8 - (time.monotonic() - lost_at)))
     assert server.process.poll() is None and _readiness(server.url).status_code == 200
     assert "Traceback" not in server.log()

@@ -16,16 +16,19 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import httpx
 import pytest
 from cluster import actor_pids
-from service_harness import API_KEY, REPO, Server, serving
+from service_harness import API_KEY, REPO, SMALL_NODES, WARM_UP_NODES, Server, serving
 
-# The default node counts: built by every actor's warm-up, so a restarted actor plans it at once.
-LIGHT = {"payload": {"mass_kg": 0.85}, "risk": {"samples": 0}}
+# The small node counts: built by every actor's warm-up (the cluster's nodes run with
+# FIREDROP_WARM_UP_NODES, tests/ray/cluster.py), so a restarted actor plans it at once.
+LIGHT = {"payload": {"mass_kg": 0.85}, "nodes": dict(SMALL_NODES), "risk": {"samples": 0}}
 # The same plan and a Monte Carlo of 5000 samples after it: seconds of one actor's time
-# with nothing to build (a build would move the kill time on), about 1.5 s unloaded.
+# with nothing to build (a build would move the kill time on), about 1.1 s of CPU unloaded
+# (0.9 s at the default nodes: the samples, not the nodes, take the time).
 SLOW = LIGHT | {"risk": {"samples": 5000}}
 # A shape no warm-up built, whose solve alone takes seconds.
 HEAVY = {
@@ -90,6 +93,9 @@ def test_a_plan_round_trip_through_ray_actors(ray_server):
     actors = actor_pids()
     assert len(actors) == 1, actors
     assert not set(actors) & set(ray_server.children())
+    # It warmed up the suite's small problems (LIGHT's), from its raylet's environment.
+    environ = Path(f"/proc/{actors[0]}/environ").read_bytes().split(b"\0")
+    assert f"FIREDROP_WARM_UP_NODES={WARM_UP_NODES}".encode() in environ
     assert "solver actor 0 (pid" in ray_server.log() and "ready" in ray_server.log()
 
 
