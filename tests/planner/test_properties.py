@@ -49,6 +49,9 @@ def scenarios(draw):
         "nodes": {"approach": 30, "release": 8, "recovery": 30},
         # Re-flown in the planning model itself: these are the plan's own properties.
         "truth_model": PLANNING_TRUTH,
+        # No Monte Carlo: neither test reads it (the verification is the re-flight above),
+        # and its 500 samples were half of a warm plan's CPU here.
+        "risk": {"samples": 0},
     }
 
 
@@ -147,7 +150,6 @@ def limited_scenarios(draw):
         "min_thrust_fraction": draw(st.floats(0.05, 0.3)),
         "max_pitch_rate_deg_per_s": draw(st.floats(60.0, 300.0)),
     }
-    base["risk"] = {"samples": 0}
     return base
 
 
