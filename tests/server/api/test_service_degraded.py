@@ -59,10 +59,14 @@ def namespaces() -> Iterator[list[Namespace]]:
         namespace.close()
 
 
+# No Monte Carlo: these tests fill, delete and read the store, and no test here reads a
+# plan's risk; its 500 samples were three quarters of a small plan's CPU, and a plan without
+# them is within a few per cent of the size (the full disk takes about as many).
+QUIET = small_request(risk={"samples": 0})
+
+
 def _post(url: str, **params) -> httpx.Response:
-    return httpx.post(
-        url + "/v1/plans", json=small_request(), params=params, headers=HEADERS, timeout=120
-    )
+    return httpx.post(url + "/v1/plans", json=QUIET, params=params, headers=HEADERS, timeout=120)
 
 
 def _wait_workers(server: Server, timeout_s: float = 240.0) -> None:
