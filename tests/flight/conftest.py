@@ -10,6 +10,10 @@ import pytest
 PAPER_REQUEST: dict[str, Any] = {
     "payload": {"mass_kg": 0.85},
     "target": {"lat_deg": 47.0, "lon_deg": 8.0},
+    # Nothing flown reads the Monte Carlo or the conventional drop (the executor flies the
+    # trajectory, its stages and limits): the same trajectory, 0.09 s of CPU instead of 1.4.
+    "risk": {"samples": 0},
+    "conventional": {"enabled": False},
 }
 
 
