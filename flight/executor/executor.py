@@ -353,7 +353,10 @@ class Executor:
         operator = self.operator.reason()
         if operator is not None:
             return operator
-        sample, sent = state.sample, self.link.last_sent
+        # The position heard against what the vehicle was told then: its age (up to the
+        # link timeout above) is no tracking error; at speed it was metres of one.
+        sample = state.sample
+        sent = self.link.sent_at(sample.at) if sample is not None else None
         if sample is not None and sent is not None and not self.recovering:
             error = float(np.linalg.norm(sample.position - sent.position))
             if sent.type_mask == 2048 and error > o.max_tracking_error_m:

@@ -13,6 +13,7 @@ import math
 import select
 import socket
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -21,6 +22,10 @@ from flight.mavlink.options import ROLES, FlyOptions
 from flight.mavlink.reference import Setpoint
 from flight.mavlink.tlog import Tlog
 from flight.mavlink.vehicle_state import VehicleState
+
+SENT_KEPT = 256
+"""Setpoints kept with their times: a few seconds at the executor's rate, more than the
+link timeout that makes a position too old to judge."""
 
 MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
@@ -54,6 +59,8 @@ class Link:
         self.heartbeats_sent: list[float] = []
         self.setpoints_sent = 0
         self.last_sent: Setpoint | None = None
+        self.sent: deque[tuple[float, Setpoint]] = deque(maxlen=SENT_KEPT)
+        """The last setpoints sent, with when (the clock's time), oldest first."""
         self.started = clock()
         self.received = 0
         self.flooded_since: float | None = None
@@ -143,6 +150,16 @@ class Link:
         )
         self.setpoints_sent += 1
         self.last_sent = sp
+        self.sent.append((self.clock(), sp))
+
+    def sent_at(self, t: float) -> Setpoint | None:
+        """The setpoint the vehicle was given at time ``t``: the last one sent by then (None
+        before any kept). A position heard at ``t`` is judged against it, not against the
+        newest, which has moved on by the age of what was heard."""
+        for when, sp in reversed(self.sent):
+            if when <= t:
+                return sp
+        return None
 
     def request_message(self, message_id: int) -> None:
         """MAV_CMD_REQUEST_MESSAGE (512), unacknowledged here: the message itself answers."""

@@ -146,3 +146,28 @@ def test_the_mass_from_thrust_and_acceleration(mass, verdict):
         result = detector.update(samples[:i], up, samples[i - 1].at)
     assert result == verdict
     assert np.median([m for _, m in detector.estimates]) == pytest.approx(mass, abs=0.05)
+
+
+def test_a_heard_position_is_judged_against_the_setpoint_of_its_time():
+    # A real link on loopback (nothing listens: sending is all it does here), its own clock.
+    from flight.mavlink.link import SENT_KEPT, Link
+    from flight.mavlink.options import FlyOptions
+    from flight.mavlink.reference import Setpoint
+
+    now = [0.0]
+    link = Link("udpout:127.0.0.1:9", FlyOptions(), clock=lambda: now[0])
+    try:
+        assert link.sent_at(0.0) is None  # nothing sent yet
+        for i in range(SENT_KEPT + 10):  # a setpoint every 20 ms, 15 m/s north
+            now[0] = 0.02 * i
+            link.send_setpoint(Setpoint(np.array([0.3 * i, 0.0, -20.0]), *np.zeros((2, 3)), 0.0))
+        # A position heard 0.25 s ago is judged against what was sent then: 13 setpoints back
+    # (the one sent 0.26 s ago, the last by then), 3.9 m behind the newest.
+        then = link.sent_at(now[0] - 0.25)
+        assert then is not None and link.last_sent is not None
+        assert link.last_sent.position[0] - then.position[0] == pytest.approx(3.9)
+        assert link.sent_at(now[0]) is link.last_sent
+        # Only SENT_KEPT are kept: older than those is not judged at all.
+        assert link.sent_at(0.02 * 9) is None and link.sent_at(0.02 * 10) is not None
+    finally:
+        link.connection.close()
