@@ -2,14 +2,20 @@
 
 From each re-plan's warm start (the shifted guess and moved multipliers of
 :mod:`planner.replan.warm`): ``--steps`` active-set Newton steps of
-:mod:`planner.compiled.newton` (one banded KKT solve each, taken whatever they reach),
-and with ``--qpsols`` one SQP iteration of CasADi's ``sqpmethod`` (one QP, the exact
-Hessian, no line search; on CasADi's VM: the compiled library holds IPOPT's functions
-only). Printed per route: ms (median of ``--repeats``), J and the solution's difference
-from IPOPT's, the answer re-flown in the truth model (miss, least clearance), the largest
-constraint violation, and the re-plans where the KKT matrix was singular.
+:mod:`planner.compiled.newton` (one banded KKT solve each, taken whatever they reach);
+with ``--hpipm`` ``--hpipm-iterations`` SQP steps of CasADi's ``sqpmethod`` with the
+HPIPM QP on the stage-wise lift (:mod:`bench.replan.rti_hpipm`; the exact Hessian
+convexified as ``--hpipm`` says, no line search; ``--hpipm-jit`` compiles the lift's
+functions); and with ``--qpsols`` one SQP iteration of ``sqpmethod`` on the planner's
+own NLP (on CasADi's VM: the compiled library holds IPOPT's functions only). Printed per
+route: ms (p50 / p95 / max over re-plans of the median of ``--repeats``), J, the solution
+and the release point (eq. 16's X at k_rel) against IPOPT's, the answer re-flown in the
+truth model (miss, least clearance), the largest constraint violation, and the re-plans
+the route could not answer.
 
     .venv/bin/python -m bench.replan.probe_rti [--per-model 4] [--steps 1 2 3] [--qpsols osqp]
+        [--models immediate] [--hpipm eigen-clip regularize] [--hpipm-iterations 1 2 3]
+        [--hpipm-jit]
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 import schemas
+from bench.replan import rti_hpipm
 from bench.replan.bench_replan import cases
 from planner import Planner
 from planner.compiled.newton import NewtonSolver, _held
@@ -31,6 +38,7 @@ from planner.replan.warm import multipliers, shifted_guess
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.verify import verify
 
+HPIPM_CACHE: dict = {}  # problem shape -> its stage-wise lift and solvers (rti_hpipm)
 QP_OPTIONS = {
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
     "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6}},
@@ -139,6 +147,27 @@ def timed(repeats: int, function, *args, **kwargs):
     return float(np.median(ms)), out
 
 
+def scored(context, w: np.ndarray, ms: float) -> tuple[float, ...]:
+    """(ms, |dJ|, max |dw|, release point's distance m, miss m, least clearance m, largest
+    violation) of answer ``w`` against IPOPT's (``context``: planner, problem, case, newton,
+    p, lbx, ubx, w_ref, j_ref); NaNs where ``w`` left the functions' domain."""
+    planner, problem, case, newton, p, lbx, ubx, w_ref, j_ref = context
+    if not np.all(np.isfinite(w)):
+        return (np.nan,) * 7
+    j = float(newton._grad(w, p)[0][0])
+    g = newton._jac(w, p)[0].copy()
+    violation = max(
+        float(np.max(np.maximum(problem.ocp.lbg - g, g - problem.ocp.ubg))),
+        float(np.max(np.maximum(lbx - w, w - ubx))),
+    )
+    k = problem.shape.release_node
+    at, at_ref = (unpacked(v, problem.shape)["X"][k, [0, 2]] for v in (w, w_ref))
+    release = float(np.hypot(*(at - at_ref)))
+    miss, clearance = flown(planner, problem, case, w)
+    dw = float(np.max(np.abs(w - w_ref)))
+    return (ms, abs(j - j_ref), dw, release, miss, clearance, violation)
+
+
 def probe_case(planner: Planner, case, args, rows: dict[str, list[tuple[float, ...]]]) -> None:
     """Every route on one re-plan; a row of figures per route into ``rows``."""
     problem, values, x0, lam_w, lam_g, lbx, ubx = start(planner, case)
@@ -149,9 +178,8 @@ def probe_case(planner: Planner, case, args, rows: dict[str, list[tuple[float, .
     w_ref = np.asarray(ref["x"]).ravel()
     newton = NewtonSolver(problem.solver, problem.ocp.lbg, problem.ocp.ubg)
     j_ref = float(newton._grad(w_ref, p)[0][0])
-    rows.setdefault("IPOPT warm (today)", []).append(
-        (ms, 0.0, 0.0, *flown(planner, problem, case, w_ref), 0.0)
-    )
+    context = (planner, problem, case, newton, p, lbx, ubx, w_ref, j_ref)
+    rows.setdefault("IPOPT warm (today)", []).append(scored(context, w_ref, ms))
     for steps, delta in [(s, d) for d in args.deltas for s in args.steps]:
         name = f"Newton RTI, {steps} step(s), banded KKT, regularised {delta:g}"
         try:
@@ -159,41 +187,60 @@ def probe_case(planner: Planner, case, args, rows: dict[str, list[tuple[float, .
                 args.repeats, newton_rti, newton, x0, p, lbx, ubx, lam_w, lam_g, steps, delta
             )
         except RuntimeError:
-            rows.setdefault(name, []).append((np.nan,) * 6)
-            continue
-        if not np.all(np.isfinite(w)):  # the step left the functions' domain
-            rows.setdefault(name, []).append((np.nan,) * 6)
-            continue
-        j = float(newton._grad(w, p)[0][0])
-        g = newton._jac(w, p)[0].copy()
-        violation = max(
-            float(np.max(np.maximum(problem.ocp.lbg - g, g - problem.ocp.ubg))),
-            float(np.max(np.maximum(lbx - w, w - ubx))),
-        )
-        dw = float(np.max(np.abs(w - w_ref)))
-        miss, clearance = flown(planner, problem, case, w)
-        rows.setdefault(name, []).append((ms, abs(j - j_ref), dw, miss, clearance, violation))
+            w = np.full_like(x0, np.nan)
+        rows.setdefault(name, []).append(scored(context, w, ms))
+    hpipm_arms(args, context, bounds, rows)
     for qpsol in args.qpsols:
         ms, out = timed(1, rti_solver(problem, qpsol, 1), **bounds)
         dj = abs(float(out["f"]) - float(ref["f"]))
         dw = float(np.max(np.abs(np.asarray(out["x"]).ravel() - w_ref)))
         rows.setdefault(f"sqpmethod 1 it, {qpsol} (VM)", []).append(
-            (ms, dj, dw, np.nan, np.nan, np.nan)
+            (ms, dj, dw, np.nan, np.nan, np.nan, np.nan)
         )
+
+
+def hpipm_arms(args, context, bounds: dict, rows: dict[str, list[tuple[float, ...]]]) -> None:
+    """sqpmethod + HPIPM on the stage-wise lift (:mod:`bench.replan.rti_hpipm`), every
+    ``--hpipm`` convexification at every ``--hpipm-iterations``; the solver's call alone
+    is timed (the lift's start and answer maps are numpy gathers)."""
+    problem = context[1]
+    for convexify, iterations in [(c, i) for c in args.hpipm for i in args.hpipm_iterations]:
+        name = f"sqpmethod {iterations} it + HPIPM, convexify {convexify}"
+        name += ", jit -O1" if args.hpipm_jit else " (VM)"
+        rti = rti_hpipm.lifted(problem, HPIPM_CACHE)
+        if rti is None:
+            rows.setdefault(name, []).append((np.nan,) * 7)
+            continue
+        solver = rti_hpipm.solver(rti, iterations, convexify, args.hpipm_jit)
+        arguments = rti_hpipm.lifted_arguments(rti, bounds)
+        ms, out = timed(args.repeats, solver, **arguments)
+        rows.setdefault(name, []).append(scored(context, rti_hpipm.planner_w(rti, out["x"]), ms))
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--per-model", type=int, default=2)
+    parser.add_argument("--models", nargs="+", default=["immediate", "pump", "bucket"])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--qpsols", nargs="*", default=[], help="sqpmethod's (slow: minutes)")
-    parser.add_argument("--steps", nargs="+", type=int, default=[1, 2])
+    parser.add_argument("--steps", nargs="*", type=int, default=[1, 2])
     parser.add_argument("--cases", type=int, default=12)
-    parser.add_argument("--deltas", nargs="+", type=float, default=[0.0, 1e-8])
+    parser.add_argument("--deltas", nargs="*", type=float, default=[0.0, 1e-8])
+    parser.add_argument(
+        "--hpipm",
+        nargs="*",
+        default=[],
+        choices=("none", "regularize", "eigen-clip", "eigen-reflect"),
+        help="sqpmethod + HPIPM on the stage-wise lift, these convexify_strategy values",
+    )
+    parser.add_argument("--hpipm-iterations", nargs="+", type=int, default=[1])
+    parser.add_argument(
+        "--hpipm-jit", action="store_true", help="compile the lift's functions (-O1)"
+    )
     args = parser.parse_args(argv)
     planner = Planner(helper=False)
-    all_cases = [c for c in cases(planner, args.per_model, 1, 1) if c.wind is None]
-    all_cases = all_cases[: args.cases]
+    all_cases = cases(planner, args.per_model, 1, 1, models=tuple(args.models))
+    all_cases = [c for c in all_cases if c.wind is None][: args.cases]
     rows: dict[str, list[tuple[float, ...]]] = {}
     for case in all_cases:
         probe_case(planner, case, args, rows)
@@ -205,18 +252,20 @@ def main(argv: list[str] | None = None) -> int:
 def report(rows: dict[str, list[tuple[float, ...]]], n: int) -> None:
     print(f"{n} re-plans (the plan's wind); answers against IPOPT's warm solve")
     print(
-        "| route | p50 / max ms | max abs dJ | max abs dw | truth model: miss m (median, max) "
-        "| least clearance m (median, min) | max violation | failed (singular, non-finite) |"
+        "| route | p50 / p95 / max ms | max abs dJ | max abs dw | release point off m (max) "
+        "| truth model: miss m (median, max) | least clearance m (median, min) "
+        "| max violation | failed (not lifted, singular, non-finite) |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, r in rows.items():
         ok = np.array([x for x in r if np.isfinite(x[0])])
         if ok.size == 0:
-            print(f"| {name} | - | - | - | - | - | - | {len(r)} |")
+            print(f"| {name} | - | - | - | - | - | - | - | {len(r)} |")
             continue
-        ms, dj, dw, miss, clear, viol = ok.T
+        ms, dj, dw, release, miss, clear, viol = ok.T
         print(
-            f"| {name} | {np.median(ms):.2f} / {ms.max():.2f} | {dj.max():.1e} | {dw.max():.1e} "
+            f"| {name} | {np.median(ms):.2f} / {np.percentile(ms, 95):.2f} / {ms.max():.2f} "
+            f"| {dj.max():.1e} | {dw.max():.1e} | {np.nanmax(release):.3f} "
             f"| {np.nanmedian(miss):.3f}, {np.nanmax(miss):.3f} "
             f"| {np.nanmedian(clear):.3f}, {np.nanmin(clear):.3f} | {np.nanmax(viol):.1e} "
             f"| {len(r) - len(ok)} |"
