@@ -39,6 +39,7 @@ from planner.report.manoeuvre import Manoeuvre
 from planner.report.verify import verify
 
 HPIPM_CACHE: dict = {}  # problem shape -> its stage-wise lift and solvers (rti_hpipm)
+HPIPM_SPLIT: dict[str, list[dict[str, float]]] = {}  # arm -> sqpmethod's t_wall_* per re-plan
 QP_OPTIONS = {
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
     "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6}},
@@ -206,15 +207,27 @@ def hpipm_arms(args, context, bounds: dict, rows: dict[str, list[tuple[float, ..
     problem = context[1]
     for convexify, iterations in [(c, i) for c in args.hpipm for i in args.hpipm_iterations]:
         name = f"sqpmethod {iterations} it + HPIPM, convexify {convexify}"
+        name += f", {args.hpipm_mode} {args.hpipm_iter_max}"
         name += ", jit -O1" if args.hpipm_jit else " (VM)"
         rti = rti_hpipm.lifted(problem, HPIPM_CACHE)
         if rti is None:
             rows.setdefault(name, []).append((np.nan,) * 7)
             continue
-        solver = rti_hpipm.solver(rti, iterations, convexify, args.hpipm_jit)
+        solver = rti_hpipm.solver(rti, convexify, args.hpipm_jit)
         arguments = rti_hpipm.lifted_arguments(rti, bounds)
-        ms, out = timed(args.repeats, solver, **arguments)
+        ms, out = timed(args.repeats, rti_hpipm.steps, solver, arguments, iterations)
         rows.setdefault(name, []).append(scored(context, rti_hpipm.planner_w(rti, out["x"]), ms))
+        walls = {k[7:]: v * 1e3 for k, v in solver.stats().items() if k.startswith("t_wall_")}
+        HPIPM_SPLIT.setdefault(name, []).append(walls)
+
+
+def print_split() -> None:
+    """Where an HPIPM arm's call goes: sqpmethod's own wall-time statistics (median ms
+    over re-plans of the last call) per function, the QP's among them."""
+    for name, walls in HPIPM_SPLIT.items():
+        keys = sorted({k for w in walls for k in w})
+        parts = ", ".join(f"{k} {np.median([w.get(k, np.nan) for w in walls]):.2f}" for k in keys)
+        print(f"{name}: {parts}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -237,7 +250,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--hpipm-jit", action="store_true", help="compile the lift's functions (-O1)"
     )
+    parser.add_argument(
+        "--hpipm-mode", default="robust", choices=("speed_abs", "speed", "balance", "robust")
+    )
+    parser.add_argument("--hpipm-iter-max", type=int, default=100, help="HPIPM's IPM iterations")
     args = parser.parse_args(argv)
+    rti_hpipm.HPIPM_OPTIONS.update(mode=args.hpipm_mode, iter_max=args.hpipm_iter_max)
     planner = Planner(helper=False)
     all_cases = cases(planner, args.per_model, 1, 1, models=tuple(args.models))
     all_cases = [c for c in all_cases if c.wind is None][: args.cases]
@@ -245,6 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     for case in all_cases:
         probe_case(planner, case, args, rows)
     report(rows, len(all_cases))
+    print_split()
     planner.close()
     return 0
 

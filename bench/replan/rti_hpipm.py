@@ -16,6 +16,7 @@ bucket's centroid aim) cannot be lifted: such re-plans are counted as not lifted
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 
 import casadi as ca
@@ -25,6 +26,7 @@ from bench.replan.probe_fatrop_planner import Lifted, _rows_by_stage, _stage_of_
 from planner.ocp.layout import ProblemShape
 
 HPIPM_OPTIONS = {"mode": "robust", "iter_max": 100}
+JIT_DIRECTORY = tempfile.mkdtemp(prefix="rti_hpipm_jit_")
 
 
 @dataclass
@@ -33,7 +35,7 @@ class HpipmRti:
 
     lifted: Lifted
     rows: np.ndarray  # lifted row -> the planner's row (-1: a copy row G_{k+1} = G_k)
-    solvers: dict[tuple[int, str, bool], ca.Function]
+    solvers: dict[tuple[str, bool], ca.Function]
 
 
 def lifted_rows(ocp) -> np.ndarray:
@@ -67,20 +69,20 @@ def lifted(problem, cache: dict[ProblemShape, HpipmRti | None]) -> HpipmRti | No
     return cache[problem.shape]
 
 
-def solver(rti: HpipmRti, iterations: int, convexify: str, jit: bool) -> ca.Function:
-    """sqpmethod on the lifted NLP, hpipm's QP with the lift's stages, ``iterations`` SQP
-    steps, no line search; ``convexify`` is sqpmethod's ``convexify_strategy`` (HPIPM's
-    Riccati recursion needs positive definite reduced Hessians, the NLP's exact one is
+def solver(rti: HpipmRti, convexify: str, jit: bool) -> ca.Function:
+    """One SQP step of sqpmethod on the lifted NLP, hpipm's QP with the lift's stages, no
+    line search; ``convexify`` is sqpmethod's ``convexify_strategy`` (HPIPM's Riccati
+    recursion needs positive definite reduced Hessians, the NLP's exact one is
     indefinite); ``jit`` compiles sqpmethod's functions (its Jacobian and Lagrangian
     Hessian of the lifted NLP, which the planner's library does not hold) with ``-O1``."""
-    key = (iterations, convexify, jit)
+    key = (convexify, jit)
     if key not in rti.solvers:
         structure = rti.lifted.structure
-        qp_options = {"error_on_fail": False, "hpipm": HPIPM_OPTIONS, **structure}
+        qp_options = {"error_on_fail": False, "hpipm": dict(HPIPM_OPTIONS), **structure}
         options = {
             "qpsol": "hpipm",
             "qpsol_options": qp_options,
-            "max_iter": iterations,
+            "max_iter": 1,
             "max_iter_ls": 0,
             "print_header": False,
             "print_iteration": False,
@@ -92,9 +94,24 @@ def solver(rti: HpipmRti, iterations: int, convexify: str, jit: bool) -> ca.Func
         if convexify != "none":
             options.update({"convexify_strategy": convexify, "convexify_margin": 1e-6})
         if jit:
-            options.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}})
+            # The compiler's sources and objects go to a directory of their own, not the cwd.
+            jit_options = {"flags": ["-O1"], "directory": JIT_DIRECTORY + "/"}
+            options.update(
+                {"jit": True, "compiler": "shell", "jit_options": jit_options, "jit_cleanup": True}
+            )
         rti.solvers[key] = ca.nlpsol("rti_hpipm", "sqpmethod", rti.lifted.nlp, options)
     return rti.solvers[key]
+
+
+def steps(step: ca.Function, arguments: dict, iterations: int) -> dict:
+    """``iterations`` SQP steps of the one-step solver ``step``, each from the last one's
+    primal-dual answer (what sqpmethod's ``max_iter`` does with no line search, but one
+    solver, one compilation, for every count)."""
+    out: dict = {}
+    for _ in range(iterations):
+        out = step(**arguments)
+        arguments = {**arguments, "x0": out["x"], "lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}
+    return out
 
 
 def lifted_arguments(rti: HpipmRti, start: dict) -> dict:
@@ -125,9 +142,3 @@ def lifted_arguments(rti: HpipmRti, start: dict) -> dict:
 def planner_w(rti: HpipmRti, x: np.ndarray) -> np.ndarray:
     """The planner's w of a lifted answer (each variable where its bounds were)."""
     return np.asarray(x).ravel()[np.array(rti.lifted.bound_at)]
-
-
-def solve(rti: HpipmRti, start: dict, iterations: int, convexify: str, jit: bool) -> np.ndarray:
-    """One re-plan's answer in the planner's w: the RTI's steps from the lifted start."""
-    out = solver(rti, iterations, convexify, jit)(**lifted_arguments(rti, start))
-    return planner_w(rti, out["x"])
