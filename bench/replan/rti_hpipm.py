@@ -16,6 +16,7 @@ bucket's centroid aim) cannot be lifted: such re-plans are counted as not lifted
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 from dataclasses import dataclass
 
@@ -26,7 +27,6 @@ from bench.replan.probe_fatrop_planner import Lifted, _rows_by_stage, _stage_of_
 from planner.ocp.layout import ProblemShape
 
 HPIPM_OPTIONS = {"mode": "robust", "iter_max": 100}
-JIT_DIRECTORY = tempfile.mkdtemp(prefix="rti_hpipm_jit_")
 
 
 @dataclass
@@ -94,12 +94,17 @@ def solver(rti: HpipmRti, convexify: str, jit: bool) -> ca.Function:
         if convexify != "none":
             options.update({"convexify_strategy": convexify, "convexify_margin": 1e-6})
         if jit:
-            # The compiler's sources and objects go to a directory of their own, not the cwd.
-            jit_options = {"flags": ["-O1"], "directory": JIT_DIRECTORY + "/"}
+            directory = tempfile.mkdtemp(prefix="rti_hpipm_jit_")
+            jit_options = {"flags": ["-O1"], "directory": directory + "/"}
             options.update(
                 {"jit": True, "compiler": "shell", "jit_options": jit_options, "jit_cleanup": True}
             )
-        rti.solvers[key] = ca.nlpsol("rti_hpipm", "sqpmethod", rti.lifted.nlp, options)
+            # CasADi writes the jit's C source to the cwd whatever its directory option:
+            # compile from the temporary directory, so none lands in the worktree.
+            with contextlib.chdir(directory):
+                rti.solvers[key] = ca.nlpsol("rti_hpipm", "sqpmethod", rti.lifted.nlp, options)
+        else:
+            rti.solvers[key] = ca.nlpsol("rti_hpipm", "sqpmethod", rti.lifted.nlp, options)
     return rti.solvers[key]
 
 
