@@ -162,7 +162,7 @@ def test_a_heard_position_is_judged_against_the_setpoint_of_its_time():
             now[0] = 0.02 * i
             link.send_setpoint(Setpoint(np.array([0.3 * i, 0.0, -20.0]), *np.zeros((2, 3)), 0.0))
         # A position heard 0.25 s ago is judged against what was sent then: 13 setpoints back
-    # (the one sent 0.26 s ago, the last by then), 3.9 m behind the newest.
+        # (the one sent 0.26 s ago, the last by then), 3.9 m behind the newest.
         then = link.sent_at(now[0] - 0.25)
         assert then is not None and link.last_sent is not None
         assert link.last_sent.position[0] - then.position[0] == pytest.approx(3.9)
