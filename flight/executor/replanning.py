@@ -2,8 +2,8 @@
 
 ``planner.Planner().replan_lean(previous, {"state": ...})`` keeps the plan's heading
 and solves warm from the previous solution (milliseconds once the planner has
-built its problems: :meth:`Replanner.warm` runs ``warm_up`` and one re-plan
-from the plan's start before the flight); the loop adopts its ``flight_dict``, the
+built its problems: :meth:`Replanner.warm` re-plans from the plan's start, fully
+and lean, before the flight); the loop adopts its ``flight_dict``, the
 plan's setpoints without its re-flight or report (``planner.replan.lean``). The new
 plan's time starts at the measured state; the executor maps its clock onto it from
 the time that state was measured. A re-plan that is not optimal leaves the current plan in force;
@@ -96,13 +96,22 @@ class Replanner:
         """Nothing to wait for: :meth:`begin_warm` has done it."""
 
     def warm(self, plan: dict[str, Any]) -> None:
-        """Build what re-plans need (``warm_up``, then one re-plan from the plan's start);
-        a new flight's history starts empty."""
+        """Build what re-plans need: one re-plan from the plan's start, then one as the
+        loop's are (lean, its setpoints sampled), which builds the plan's problem, its warm
+        solver and the dense trajectory's kernel; a new flight's history starts empty.
+
+        Not ``Planner.warm_up``: every release model's problems and the Monte Carlo's
+        kernels, which a flight's re-plans never use (seconds of a core before each flight,
+        more on a machine whose numba cache is empty)."""
         self.history, self.stopped, self.last_at, self._ready = [], None, -np.inf, None
-        self.planner.warm_up()
         first = plan["trajectory"][0]
         state = {k: first[k] for k in ("position_m", "velocity_mps", "pitch_rad")}
         self.previous = self.planner.replan(plan, {"state": state}, max_wall_s=5.0, dems=self.dems)
+        lean = self.planner.replan_lean(
+            self.previous, {"state": state}, max_wall_s=5.0, dems=self.dems
+        )
+        if lean.status == "optimal":
+            lean.flight_dict()
 
     def due(self, flight_s: float, plan_t: float, release_time: float) -> bool:
         if self.rate_hz <= 0 or self.stopped is not None:
