@@ -49,18 +49,8 @@ QP_OPTIONS = {
 
 def rti_solver(problem, qpsol: str, iterations: int) -> ca.Function:
     """sqpmethod of the problem's NLP (its library when compiled), ``iterations`` SQP steps."""
-    options = {
-        "qpsol": qpsol,
-        "qpsol_options": {"error_on_fail": False, **QP_OPTIONS[qpsol]},
-        "max_iter": iterations,
-        "max_iter_ls": 0,
-        "print_header": False,
-        "print_iteration": False,
-        "print_status": False,
-        "print_time": False,
-        "error_on_fail": False,
-        "calc_lam_p": False,
-    }
+    qp_options = {"error_on_fail": False, **QP_OPTIONS[qpsol]}
+    options = rti_hpipm.sqp_steps(qpsol, qp_options, iterations)
     # On CasADi's VM: the compiled library holds IPOPT's functions, not sqpmethod's.
     return ca.nlpsol(f"rti_{qpsol}", "sqpmethod", problem.ocp.nlp, options)
 

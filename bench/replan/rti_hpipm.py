@@ -26,6 +26,24 @@ import numpy as np
 from bench.replan.probe_fatrop_planner import Lifted, _rows_by_stage, _stage_of_variables, lift
 from planner.ocp.layout import ProblemShape
 
+
+def sqp_steps(qpsol: str, qp_options: dict, iterations: int) -> dict:
+    """sqpmethod's options for ``iterations`` full steps of ``qpsol`` (no line search, no
+    printing, no error on a failed QP): the real-time iterations of both probes."""
+    return {
+        "qpsol": qpsol,
+        "qpsol_options": qp_options,
+        "max_iter": iterations,
+        "max_iter_ls": 0,
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "print_time": False,
+        "error_on_fail": False,
+        "calc_lam_p": False,
+    }
+
+
 HPIPM_OPTIONS = {"mode": "robust", "iter_max": 100}
 
 
@@ -79,18 +97,7 @@ def solver(rti: HpipmRti, convexify: str, jit: bool) -> ca.Function:
     if key not in rti.solvers:
         structure = rti.lifted.structure
         qp_options = {"error_on_fail": False, "hpipm": dict(HPIPM_OPTIONS), **structure}
-        options = {
-            "qpsol": "hpipm",
-            "qpsol_options": qp_options,
-            "max_iter": 1,
-            "max_iter_ls": 0,
-            "print_header": False,
-            "print_iteration": False,
-            "print_status": False,
-            "print_time": False,
-            "error_on_fail": False,
-            "calc_lam_p": False,
-        }
+        options = sqp_steps("hpipm", qp_options, 1)
         if convexify != "none":
             options.update({"convexify_strategy": convexify, "convexify_margin": 1e-6})
         if jit:
