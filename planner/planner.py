@@ -35,7 +35,7 @@ from planner.compiled.budget import (
     conventional_skip_reason,
 )
 from planner.compiled.flights import Flights
-from planner.compiled.problems import ProblemCache
+from planner.compiled.problems import ProblemCache, request_shapes
 from planner.compiled.solvers import CompiledProblem
 from planner.library.dives import library_from_env
 from planner.library.start import OPINION_VARIANT, LibrarySearch, start_variant
@@ -58,6 +58,7 @@ from planner.safety.conventional import plan_conventional
 from planner.safety.failsafe_limit import LIMIT_BUDGET_S, largest_payload
 from planner.safety.risk_bound import risk_bounded
 from planner.search.attempts import ACCEPTED, Attempt
+from planner.search.basin import FROM_SOLUTION
 from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
@@ -133,10 +134,12 @@ class Planner:
 
     def warm_up(self, nodes: Nodes | None = None) -> float:
         """Build every problem the default requests need, and the re-flights; returns
-        the seconds it took. (Not the conventional drop's problems: they are built at the
-        first plan that compares, outside its deadline.)"""
+        the seconds it took. That includes the conventional drop's one warm solve from the
+        plan's solution (:meth:`BasinRefinement.from_solution`), which a default request
+        asks for; not its heading search, the fallback when that solve fails."""
         started = time.perf_counter()
-        self.problems_for(nodes or Nodes())
+        nodes = nodes or Nodes()
+        self.problems_for(nodes)
         # What the helper solves: the refinements and the sweep's walks.
         handed: list[SolverKey] = []
         for (shape, sweep), problem in self.problems.items():
@@ -159,6 +162,16 @@ class Planner:
                 self._flights.chain(shape.release_model, intervals)
         if self._helper is not None:
             self._helper.warm_up(handed)
+        else:
+            self.problems.prepare(handed)  # no helper: this process solves them itself
+        # After the loop above: the envelope's problems need none of the helper's solvers.
+        self.problems.prepare(
+            [
+                (shape, False, FROM_SOLUTION)
+                for shape, sweep in request_shapes(nodes, conventional=True)
+                if shape.envelope and shape.heading_free and not sweep
+            ]
+        )
         # The Monte Carlo's compiled loop: loaded from numba's cache (or compiled, the
         # first time on a machine), not on the first plan with risk.
         compiled_monte_carlo.warm_up()

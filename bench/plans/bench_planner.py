@@ -143,7 +143,8 @@ def _warm_replans(
     if shift >= 0.8 * t_rel:
         return
     state = _state_after(plan, shift)
-    wind = request["environment"]["wind"]
+    # A re-plan's wind is uniform (schemas.UniformWind): the request's profile field stays out.
+    wind = {k: v for k, v in request["environment"]["wind"].items() if k != "profile"}
     stronger = {**wind, "speed_mps": wind["speed_mps"] + 0.5}
     for column, new_wind in ((figures.warm_ms, None), (figures.wind_ms, stronger)):
         started = time.perf_counter()

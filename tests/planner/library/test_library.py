@@ -352,5 +352,9 @@ def test_the_warm_up_builds_the_librarys_opinion_solver(planners):
 
     with_library, _ = planners
     with_library.warm_up()
-    free = [problem for (shape, _), problem in with_library.problems.items() if shape.heading_free]
+    free = [
+        problem
+        for (shape, _), problem in with_library.problems.items()
+        if shape.heading_free and not shape.envelope  # the conventional's: one warm solve
+    ]
     assert free and all(problem.has_variant(OPINION_VARIANT) for problem in free)

@@ -77,3 +77,23 @@ def test_a_fixed_headings_conventional_drop_is_solved_as_before(planner: Planner
     alone = planner.plan(conventional_scenario(Scenario.from_dict(request)), max_wall_s=30.0)
     assert plan.conventional.raw.cost == alone.raw.cost
     assert plan.conventional.solver.iterations == alone.solver.iterations
+
+
+def test_the_warm_up_builds_the_conventional_drops_warm_solver():
+    # Else a worker's first default plan of each model builds the envelope's problem and
+    # its warm solver (about 0.3 s of both) after its own answer, inside the deadline.
+    from planner.model.release import RELEASE_MODELS
+    from planner.model.scenario import Nodes
+
+    small = {"approach": 12, "release": 4, "recovery": 12}
+    planner = Planner(helper=False)
+    planner.warm_up(Nodes(**small))
+    built, problems = planner.build_s, len(planner.problems)
+    for model in RELEASE_MODELS:
+        request = {"payload": {"mass_kg": 0.85, "release": {"model": model}}, "nodes": small}
+        plan = planner.plan({**request, "risk": {"samples": 0}}, max_wall_s=30.0)
+        assert plan.status == "optimal", plan.reason
+        assert plan.conventional is not None and plan.conventional.status == "optimal"
+        assert plan.conventional.solver.solves == 1, "the warm solve, not the search"
+    assert len(planner.problems) == problems
+    assert planner.build_s == built
