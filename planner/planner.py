@@ -20,8 +20,9 @@ as the schema's model on the way in (a file, a pipe). Plans go out as
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import schemas
@@ -54,11 +55,11 @@ from planner.report import dense_kernel
 from planner.report.result import PlanResult, SolverFigures
 from planner.report.verify import FAILURE_STEPS, verify
 from planner.risk import compiled as compiled_monte_carlo
-from planner.safety.conventional import plan_conventional
+from planner.safety.conventional import conventional_scenario, envelope_refusal, plan_conventional
 from planner.safety.failsafe_limit import LIMIT_BUDGET_S, largest_payload
 from planner.safety.risk_bound import risk_bounded
 from planner.search.attempts import ACCEPTED, Attempt
-from planner.search.basin import FROM_SOLUTION
+from planner.search.basin import FROM_SOLUTION, Offer
 from planner.search.heading import Walk
 from planner.search.heading_search import HeadingSearch
 from planner.search.helper import SolveHelper
@@ -160,18 +161,18 @@ class Planner:
                 problem.warm_solver  # noqa: B018 - built now, not on the first re-plan
             for intervals in (shape.intervals, shape.intervals + FAILURE_STEPS):
                 self._flights.chain(shape.release_model, intervals)
+        # The conventional drop's one solve (after the loop: none of the solvers above),
+        # here and in the helper (:meth:`_offer` hands it that solve).
+        conventional: list[SolverKey] = [
+            (shape, False, FROM_SOLUTION)
+            for shape, sweep in request_shapes(nodes, conventional=True)
+            if shape.envelope and shape.heading_free and not sweep
+        ]
         if self._helper is not None:
-            self._helper.warm_up(handed)
+            self._helper.warm_up(handed + conventional)
         else:
             self.problems.prepare(handed)  # no helper: this process solves them itself
-        # After the loop above: the envelope's problems need none of the helper's solvers.
-        self.problems.prepare(
-            [
-                (shape, False, FROM_SOLUTION)
-                for shape, sweep in request_shapes(nodes, conventional=True)
-                if shape.envelope and shape.heading_free and not sweep
-            ]
-        )
+        self.problems.prepare(conventional)
         # The Monte Carlo's compiled loop: loaded from numba's cache (or compiled, the
         # first time on a machine), not on the first plan with risk.
         compiled_monte_carlo.warm_up()
@@ -210,29 +211,47 @@ class Planner:
         """
         started = time.perf_counter()
         scenario = with_airspace(_on_site(_scenario(request), dems or {}))
+        offers: list[Offer] = []
         if scenario.safety.max_ground_contact_probability is not None:
             result = self._risk_bounded(scenario, started, max_wall_s)
         else:
-            result = self._plan(scenario, started, max_wall_s)
+            result = self._plan(
+                scenario, started, max_wall_s, outcome=partial(self._offer, scenario, offers)
+            )
         if result.status == "optimal" and scenario.conventional.enabled:
             # The plan's builds count here: the service waits deadline_s + grace + 1 s for a
             # plan's answer, and a conventional drop of new shapes builds four more solvers.
             budget = Budget.starting(started, max_wall_s)
             skipped = conventional_skip_reason(budget)
             if skipped is None:
-                result.conventional = self._conventional(scenario, budget, result)
+                offer = offers[0] if offers else None
+                result.conventional = self._conventional(scenario, budget, result, offer)
             else:
                 result.omitted.append({"part": "conventional", "reason": skipped})
         return result
 
-    def _conventional(self, scenario: Scenario, budget: Budget, plan: PlanResult) -> PlanResult:
+    def _offer(self, scenario: Scenario, offers: list[Offer], plan: PlanResult) -> None:
+        """Hand the helper the conventional drop's solve from ``plan`` as soon as ``plan``
+        is known, so that it runs while this process assesses the plan's risk."""
+        if plan.status != "optimal" or plan.raw is None or not scenario.conventional.enabled:
+            return
+        conventional = conventional_scenario(scenario)
+        if envelope_refusal(conventional) is None:
+            offer = self._search.offer(conventional, plan.raw)
+            offers += [offer] if offer is not None else []
+
+    def _conventional(
+        self, scenario: Scenario, budget: Budget, plan: PlanResult, offer: Offer | None = None
+    ) -> PlanResult:
         """The conventional drop of the scenario (:mod:`planner.safety.conventional`): one
         solve from ``plan``'s solution, the heading free about its heading (the heading
         search only when that fails), in what is left of the plan's wall time (a service
-        kills a plan past its deadline); the plan's own solver figures stay its own."""
+        kills a plan past its deadline); the plan's own solver figures stay its own. That
+        solve is the helper's answer to ``offer`` when it took it (:meth:`_offer`)."""
 
         def plan_once(conventional: Scenario) -> PlanResult:
-            return self._plan(conventional, time.perf_counter(), budget.left_s(), plan.raw)
+            started = time.perf_counter()
+            return self._plan(conventional, started, budget.left_s(), plan.raw, offer)
 
         return plan_conventional(scenario, plan_once)
 
@@ -242,15 +261,20 @@ class Planner:
         started: float,
         max_wall_s: float,
         start: RawSolution | None = None,
+        offer: Offer | None = None,
+        outcome: Callable[[PlanResult], None] | None = None,
     ) -> PlanResult:
         """One plan of the scenario as asked (the heading search, the outcome, its risk if
-        the budget has room for it), from ``start`` (another plan's solution) when given
-        (:meth:`HeadingSearch.search`)."""
+        the budget has room for it), from ``start`` (another plan's solution) when given,
+        the first solve of which ``offer`` handed the helper (:meth:`HeadingSearch.search`);
+        ``outcome`` is called with the plan before its risk is assessed."""
         check_scenario(scenario)
         figures = SolverFigures()
         built = self.problems.build_s
-        attempts = self._search.search(scenario, figures, started + max_wall_s, start)
+        attempts = self._search.search(scenario, figures, started + max_wall_s, start, offer)
         result = plan_result(scenario, attempts, figures, started, self._flights)
+        if outcome is not None:
+            outcome(result)
         # Building a problem of a new shape (seconds, once) is not the plan's time: a
         # fresh CLI process would otherwise spend its deadline there and omit the risk.
         budget = Budget.starting(started + (self.problems.build_s - built), max_wall_s)

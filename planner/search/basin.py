@@ -13,11 +13,16 @@ each start decides.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+
+import numpy as np
 
 from planner.compiled.problems import ProblemCache
+from planner.compiled.solvers import CompiledProblem
 from planner.model.environment import bearing_deg, unit_vector
 from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution
+from planner.ocp.parameters import OcpParameters
 from planner.ocp.values import fixed_durations, scenario_values
 from planner.report.result import SolverFigures
 from planner.search.attempts import (
@@ -38,6 +43,16 @@ from planner.search.sweep import past_slack
 FROM_SOLUTION = "from_solution"
 """The solver of :meth:`BasinRefinement.from_solution`
 (:data:`planner.compiled.solver_options.FROM_SOLUTION_IPOPT`)."""
+
+
+@dataclass(frozen=True)
+class Offer:
+    """A :meth:`BasinRefinement.from_solution` solve handed to the helper ahead of time:
+    of ``scenario`` from ``start``, its answer the helper's task ``ticket``."""
+
+    scenario: Scenario
+    start: RawSolution
+    ticket: int
 
 
 class BasinRefinement:
@@ -110,26 +125,65 @@ class BasinRefinement:
             return Attempt(raw, None)
         return solve_fixed(self._problems, scenario, heading, figures, start=best)
 
-    def from_solution(
-        self,
-        scenario: Scenario,
-        start: RawSolution,
-        figures: SolverFigures,
-        half_width_deg: float,
-    ) -> Attempt | None:
-        """One solve with the heading free within ``half_width_deg`` of ``start``'s heading,
-        from ``start`` (another problem's solution of the same release model: the plan's,
-        for its conventional drop); None when it is not accepted."""
+    def _from_solution_inputs(
+        self, scenario: Scenario, start: RawSolution, half_width_deg: float
+    ) -> tuple[CompiledProblem, OcpParameters[float], np.ndarray] | None:
+        """The problem, parameters and guess of :meth:`from_solution`'s solve (None: the
+        start has no heading to centre on)."""
         free = self._problems.requested(scenario, True)
         centre = bearing_deg(*start.parts["heading"]) if "heading" in start.parts else None
         if centre is None:
             return None
         sector = scenario.constraints.heading_sector_deg
         values = scenario_values(scenario, window_deg=window(centre, sector, half_width_deg))
-        guess = resample(start.parts, start.shape, free, unit_vector(centre))
-        # Its own solver (FROM_SOLUTION_IPOPT), built on the first such solve of a shape.
-        self._problems.prepare([(free.shape, False, FROM_SOLUTION)])
-        raw = free.solve(values, guess, fixed_tau=fixed_durations(scenario), variant=FROM_SOLUTION)
+        return free, values, resample(start.parts, start.shape, free, unit_vector(centre))
+
+    def offer_from_solution(
+        self, scenario: Scenario, start: RawSolution, half_width_deg: float
+    ) -> Offer | None:
+        """Hand the helper :meth:`from_solution`'s solve now, so that it runs while this
+        process goes on (the plan's risk, before its conventional drop is asked for); None
+        when it was not handed (no helper, not warmed up, no heading to centre on)."""
+        inputs = self._from_solution_inputs(scenario, start, half_width_deg)
+        if inputs is None or self._helper is None:
+            return None
+        free, values, guess = inputs
+        self._helper.prepare([(free.shape, False, FROM_SOLUTION)])
+        handed = self._helper.submit(
+            "solve",
+            free.shape,
+            False,
+            values,
+            guess,
+            fixed_tau=fixed_durations(scenario),
+            variant=FROM_SOLUTION,
+        )
+        return Offer(scenario, start, self._helper.ticket) if handed else None
+
+    def from_solution(
+        self,
+        scenario: Scenario,
+        start: RawSolution,
+        figures: SolverFigures,
+        half_width_deg: float,
+        offer: Offer | None = None,
+    ) -> Attempt | None:
+        """One solve with the heading free within ``half_width_deg`` of ``start``'s heading,
+        from ``start`` (another problem's solution of the same release model: the plan's,
+        for its conventional drop); None when it is not accepted. The helper's answer to
+        ``offer`` is taken when it was the same solve; else it is solved here."""
+        inputs = self._from_solution_inputs(scenario, start, half_width_deg)
+        if inputs is None:
+            return None
+        free, values, guess = inputs
+        raw = None
+        if offer is not None and offer.start is start and offer.scenario == scenario:
+            raw = self._helper.result(offer.ticket) if self._helper is not None else None
+        if raw is None:
+            # Its own solver (FROM_SOLUTION_IPOPT), built on the first such solve of a shape.
+            self._problems.prepare([(free.shape, False, FROM_SOLUTION)])
+            tau = fixed_durations(scenario)
+            raw = free.solve(values, guess, fixed_tau=tau, variant=FROM_SOLUTION)
         figures.count(raw)
         return Attempt(raw, None) if raw.return_status in ACCEPTED else None
 

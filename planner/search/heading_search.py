@@ -25,7 +25,7 @@ from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution, SolverKey
 from planner.report.result import SolverFigures
 from planner.search.attempts import Attempt
-from planner.search.basin import BasinRefinement
+from planner.search.basin import BasinRefinement, Offer
 from planner.search.fixed_heading import solve_fixed
 from planner.search.heading import local_minima, sweep_candidates
 from planner.search.helper import SolveHelper
@@ -84,21 +84,29 @@ class HeadingSearch:
             self._helper.prepare(list(solvers))
         return self._problems.prepare(solvers)
 
+    def offer(self, scenario: Scenario, start: RawSolution) -> Offer | None:
+        """Hand the helper the solve that :meth:`search` of ``scenario`` from ``start``
+        begins with, to run while this process goes on (pass the offer to that search);
+        None when there is no such solve or it was not handed."""
+        scenario = _sector_as_heading(scenario)
+        if scenario.constraints.heading_deg is not None or scenario.ground_per_heading:
+            return None
+        return self._basins.offer_from_solution(scenario, start, START_HALF_WIDTH_DEG)
+
     def search(
         self,
         scenario: Scenario,
         figures: SolverFigures,
         deadline: float,
         start: RawSolution | None = None,
+        offer: Offer | None = None,
     ) -> list[Attempt]:
         """The refined basins (or the one fixed-heading solve), best sweep cost first;
         with ``start`` (another plan's solution) a free heading is first solved once about
-        its heading, before any search."""
+        its heading, before any search (by the helper, when ``offer`` handed it that)."""
+        scenario = _sector_as_heading(scenario)
         c = scenario.constraints
         sector = c.heading_sector_deg
-        if sector is not None and (sector[1] - sector[0]) % 360.0 == 0.0:
-            c = replace(c, heading_deg=sector[0], heading_sector_deg=None)
-            scenario = replace(scenario, constraints=c)
         if c.heading_deg is not None:
             figures.headings_tried_deg.append(c.heading_deg)
             # No ``start`` here: at a fixed heading the envelope guess costs as many
@@ -109,7 +117,7 @@ class HeadingSearch:
         if start is not None and not scenario.ground_per_heading:
             # From another plan's solution (the conventional drop's, from its plan's): one
             # solve in a wide window about its heading; the search when it fails.
-            warm = self._basins.from_solution(scenario, start, figures, START_HALF_WIDTH_DEG)
+            warm = self._basins.from_solution(scenario, start, figures, START_HALF_WIDTH_DEG, offer)
             if warm is not None:
                 figures.headings_tried_deg.append(bearing_deg(*warm.raw.parts["heading"]))
                 return [warm]
@@ -163,3 +171,13 @@ class HeadingSearch:
         if not scenario.ground_per_heading:
             return self._basins.refine(scenario, headings, sweep, source, i, figures, deadline)
         return refine_on_site(self._problems, scenario, headings, sweep, i, figures, deadline)
+
+
+def _sector_as_heading(scenario: Scenario) -> Scenario:
+    """A sector of no width (or all 360 degrees from one edge) is its one heading."""
+    c = scenario.constraints
+    sector = c.heading_sector_deg
+    if sector is not None and (sector[1] - sector[0]) % 360.0 == 0.0:
+        c = replace(c, heading_deg=sector[0], heading_sector_deg=None)
+        return replace(scenario, constraints=c)
+    return scenario

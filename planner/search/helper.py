@@ -61,6 +61,7 @@ class SolveHelper:
         self._pending = False
         self._warming = 0  # warm-ups sent and not yet done
         self._sent: set[SolverKey] = set()  # this process's
+        self._ticket = 0  # the number of the last task sent for an answer
 
     def _start(self) -> None:
         # The planner package's parent on the path: the helper imports what we run.
@@ -117,8 +118,17 @@ class SolveHelper:
         # The helper's solves stop where this process's do (planner.compiled.deadline).
         return self._warmed() and self._send((task, args, kwargs, current_stop()))
 
-    def result(self) -> Any:
-        """The submitted task's result; None if the helper failed (it is dropped)."""
+    @property
+    def ticket(self) -> int:
+        """The number of the task just submitted, for :meth:`result`."""
+        return self._ticket
+
+    def result(self, ticket: int | None = None) -> Any:
+        """The submitted task's result; None if the helper failed (it is dropped), or if
+        ``ticket`` is given and that task's answer is no longer the one pending (a later
+        task was sent meanwhile, which discards an answer nobody collected)."""
+        if ticket is not None and (ticket != self._ticket or not self._pending):
+            return None
         return self._receive()
 
     def _warmed(self) -> bool:
@@ -153,6 +163,7 @@ class SolveHelper:
             self._drop(f"could not send it a task ({exc})")
             return False
         self._pending = answered
+        self._ticket += answered
         return True
 
     def _receive(self):

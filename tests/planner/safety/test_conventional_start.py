@@ -9,6 +9,7 @@ to 60 degrees from the aggressive plan's.
 """
 
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -97,3 +98,70 @@ def test_the_warm_up_builds_the_conventional_drops_warm_solver():
         assert plan.conventional.solver.solves == 1, "the warm solve, not the search"
     assert len(planner.problems) == problems
     assert planner.build_s == built
+
+
+def _warmed_two_core_planner(request: dict) -> Planner:
+    """A planner whose helper has built what a plan of ``request`` hands it (a cold
+    helper builds beside its planner and declines tasks until it has)."""
+    two_cores = Planner()
+    two_cores.plan(request, max_wall_s=30.0)
+    give_up = time.monotonic() + 300
+    while not two_cores._helper._warmed():
+        assert time.monotonic() < give_up, "the helper did not warm up in 300 s"
+        time.sleep(0.1)
+    return two_cores
+
+
+def test_the_helper_solves_the_conventional_drop_while_the_plan_is_assessed(monkeypatch):
+    # Planner._offer hands the helper the conventional drop's solve before the plan's
+    # Monte Carlo; the answer is the one this process would have solved, bit for bit.
+    from planner.search.helper import SolveHelper
+
+    small = {"approach": 12, "release": 4, "recovery": 12}
+    request = {**random_scenarios(1, "pump", 3)[0], "nodes": small, "risk": {"samples": 40}}
+    answered = []
+    result = SolveHelper.result
+
+    def counting(self, ticket=None):
+        answer = result(self, ticket)
+        answered.append((ticket, answer is not None))
+        return answer
+
+    two_cores, one_core = _warmed_two_core_planner(request), Planner(helper=False)
+    try:
+        monkeypatch.setattr(SolveHelper, "result", counting)
+        ours = two_cores.plan(request, max_wall_s=30.0)
+    finally:
+        two_cores.close()
+    alone = one_core.plan(request, max_wall_s=30.0)
+    assert ours.conventional is not None and alone.conventional is not None
+    assert [taken for ticket, taken in answered if ticket is not None] == [True]
+    assert ours.conventional.solver.solves == alone.conventional.solver.solves == 1
+    assert ours.conventional.raw.cost == alone.conventional.raw.cost
+    timed = ("wall_ms",)
+    assert {k: v for k, v in ours.conventional.risk.items() if k not in timed} == {
+        k: v for k, v in alone.conventional.risk.items() if k not in timed
+    }
+    assert ours.raw.cost == alone.raw.cost
+
+
+def test_an_offer_overtaken_by_another_task_is_solved_here():
+    # A task sent after the offer discards its answer: from_solution must not take the
+    # later task's answer for its own, and solves the conventional drop itself.
+    small = {"approach": 12, "release": 4, "recovery": 12}
+    request = {**random_scenarios(1, "immediate", 3)[0], "nodes": small, "risk": {"samples": 0}}
+    two_cores = _warmed_two_core_planner(request)
+    try:
+        plan = two_cores.plan({**request, "conventional": {"enabled": False}}, max_wall_s=30.0)
+        scenario = conventional_scenario(Scenario.from_dict(request))
+        offer = two_cores._search.offer(scenario, plan.raw)
+        assert offer is not None
+        other = two_cores._search.offer(scenario, plan.raw)  # the next task sent
+        assert other is not None and other.ticket == offer.ticket + 1
+        assert two_cores._helper.result(offer.ticket) is None
+        again = two_cores.plan(request, max_wall_s=30.0)  # its own offer, answered
+    finally:
+        two_cores.close()
+    alone = Planner(helper=False).plan(request, max_wall_s=30.0)
+    assert again.conventional is not None and alone.conventional is not None
+    assert again.conventional.raw.cost == alone.conventional.raw.cost
