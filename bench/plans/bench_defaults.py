@@ -7,6 +7,8 @@ machine's noise hits every row alike:
 
 - default: the request as the schema fills it (risk 500 samples, conventional drop on,
   the library of solved dives as the planner's default says);
+- the same with the conventional drop's solve done here after the plan's risk, not
+  handed to the helper process ahead of it (``Planner._offer`` off: before that change);
 - risk off (``risk.samples`` 0);
 - risk off, conventional off;
 - risk off, conventional off, library off (``Planner(library=False)``: the full
@@ -48,6 +50,7 @@ from planner.model.release import RELEASE_MODELS
 
 ROWS = (
     "default",
+    "default, conventional solved after the risk",
     "risk off",
     "risk off, conventional off",
     "risk off, conventional off, library off",
@@ -83,23 +86,34 @@ def _timed(plan: Callable[[], object]) -> tuple[float, object]:
 def run_model(planners: dict[str, Planner], requests: list[dict], naive: int) -> ModelFigures:
     """Every row of every request, interleaved; the naive one on the first ``naive``."""
     figures = ModelFigures()
-    forms = {
-        ROWS[0]: ("library", variant, (True, True)),
-        ROWS[1]: ("library", variant, (False, True)),
-        ROWS[2]: ("library", variant, (False, False)),
-        ROWS[3]: ("full", variant, (False, False)),
+    forms = {  # row: (planner, risk, conventional, the conventional's solve handed ahead)
+        ROWS[0]: ("library", True, True, True),
+        ROWS[1]: ("library", True, True, False),
+        ROWS[2]: ("library", False, True, True),
+        ROWS[3]: ("library", False, False, True),
+        ROWS[4]: ("full", False, False, True),
     }
     for i, request in enumerate(requests):
-        for row, (which, make, (risk, conventional)) in forms.items():
-            asked = make(request, risk, conventional)
+        for row, (which, risk, conventional, ahead) in forms.items():
+            asked = variant(request, risk, conventional)
+            # Planner._offer off: the conventional drop's solve after the plan's risk, here.
+            setattr(Planner, "_offer", OFFER if ahead else _no_offer)  # noqa: B010
             ms, result = _timed(lambda a=asked, w=which: planners[w].plan(a, max_wall_s=10.0))
+            setattr(Planner, "_offer", OFFER)  # noqa: B010
             figures.ms[row].append(ms)
             figures.not_optimal[row] += result.status != "optimal"  # type: ignore[attr-defined]
             figures.omitted[row] += bool(result.omitted)  # type: ignore[attr-defined]
         if i < naive:
-            bare = figures.ms[ROWS[2]][-1]
+            bare = figures.ms[ROWS[3]][-1]
             figures.naive.append((bare, solve_naive(variant(request, False, False)).wall_s * 1e3))
     return figures
+
+
+OFFER = Planner._offer
+
+
+def _no_offer(planner: Planner, *args: object) -> None:
+    """Planner._offer that hands nothing ahead (the second row)."""
 
 
 BEFORE: tuple[tuple[ModuleType, str, object], ...] = (
@@ -124,7 +138,7 @@ def run_before(planner: Planner, requests: list[dict]) -> dict[tuple[str, str], 
     out: dict[tuple[str, str], list] = {}
     try:
         for request in requests:
-            for row, conventional in ((ROWS[1], True), (ROWS[2], False)):
+            for row, conventional in ((ROWS[2], True), (ROWS[3], False)):
                 for arm in ("before", "shipped"):
                     _settings(arm == "before", shipped)
                     asked = variant(request, False, conventional)
@@ -144,7 +158,7 @@ def report_before(model: str, rows: dict[tuple[str, str], list]) -> None:
     print(f"\n{model}, before against shipped ({_load()})")
     print("| request | arm | p50 ms | solves | iterations | p50 of shipped / before |")
     print("|---|---|---:|---:|---:|---:|")
-    for row in (ROWS[1], ROWS[2]):
+    for row in (ROWS[2], ROWS[3]):
         before = np.array(rows[(row, "before")], dtype=float)
         for arm in ("before", "shipped"):
             got = np.array(rows[(row, arm)], dtype=float)
