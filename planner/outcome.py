@@ -24,6 +24,14 @@ from planner.search.heading import in_sector
 logger = logging.getLogger(__name__)
 
 
+def manoeuvre_in_sector(scenario: Scenario, attempt: Attempt) -> tuple[Manoeuvre, bool]:
+    """The manoeuvre of ``attempt`` (an accepted solve) and whether its heading lies in the
+    scenario's heading sector, within the 0.5 degrees of the solver's tolerance."""
+    plan = Manoeuvre.from_solution(scenario, attempt.raw, attempt.heading_xy)
+    sector = scenario.constraints.heading_sector_deg
+    return plan, in_sector(plan.heading_deg, sector, slack_deg=0.5)
+
+
 def plan_result(
     scenario: Scenario,
     attempts: list[Attempt],
@@ -35,7 +43,6 @@ def plan_result(
     ``infeasible`` or ``solver_failed`` with a reason in words otherwise."""
     envelope = vehicle_envelope(scenario.vehicle, scenario.payload.mass_kg)
     good = [a for a in attempts if a.raw.return_status in ACCEPTED]
-    sector = scenario.constraints.heading_sector_deg
     result = PlanResult(
         status="solver_failed",
         request=scenario.to_request(),
@@ -45,9 +52,9 @@ def plan_result(
     )
     if good:
         best = min(good, key=lambda a: a.raw.cost)
-        plan = Manoeuvre.from_solution(scenario, best.raw, best.heading_xy)
+        plan, inside = manoeuvre_in_sector(scenario, best)
         figures.return_status = best.raw.return_status
-        if not in_sector(plan.heading_deg, sector, slack_deg=0.5):
+        if not inside:
             result.reason = f"the best heading {plan.heading_deg:.1f} deg left the sector"
         else:
             result.status = "optimal"

@@ -20,12 +20,11 @@ from typing import Any
 from planner.compiled.flights import Flights
 from planner.model.scenario import Scenario
 from planner.ocp.layout import RawSolution
-from planner.outcome import plan_result
+from planner.outcome import manoeuvre_in_sector, plan_result
 from planner.report.manoeuvre import Manoeuvre
 from planner.report.result import PlanResult, SolverFigures, finite, release_dict, solver_dict
 from planner.report.trajectory import DEFAULT_DT_S, sample
 from planner.search.attempts import ACCEPTED, Attempt
-from planner.search.heading import in_sector
 
 FLIGHT_KEYS = (
     "replanned_from",
@@ -54,11 +53,11 @@ class LeanReplan:
     _full: PlanResult | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        raw, sector = self.attempt.raw, self.scenario.constraints.heading_sector_deg
+        raw = self.attempt.raw
         if raw.return_status in ACCEPTED:
             # As plan_result: its manoeuvre, and optimal when in the (re-plan: no) sector.
-            plan = Manoeuvre.from_solution(self.scenario, raw, self.attempt.heading_xy)
-            if in_sector(plan.heading_deg, sector, slack_deg=0.5):
+            plan, inside = manoeuvre_in_sector(self.scenario, self.attempt)
+            if inside:
                 self.manoeuvre = plan
                 self.figures.return_status = raw.return_status
         self.figures.wall_ms = (time.perf_counter() - self.started) * 1e3
