@@ -97,14 +97,21 @@ class LeanReplan:
         if plan is None:
             full = self.result().to_dict(dt_s)
             return {key: full[key] for key in (*FLIGHT_KEYS, "solver")}
-        out = {
-            "replanned_from": self.replanned_from,
-            "status": "optimal",
-            "dt_s": dt_s,
-            "heading_deg": plan.heading_deg,
-            "release": release_dict(plan, self.scenario),
-            "trajectory": sample(plan, dt_s),
-            "failsafe_trajectory": None if plan.failsafe is None else sample(plan.failsafe, dt_s),
-            "solver": solver_dict(self.figures),
-        }
-        return finite(out)
+        # The samples are finite plain floats already (sample checks its arrays): the walk
+        # of finite() is for the rest, a tenth of the numbers.
+        out = finite(
+            {
+                "replanned_from": self.replanned_from,
+                "status": "optimal",
+                "dt_s": dt_s,
+                "heading_deg": plan.heading_deg,
+                "release": release_dict(plan, self.scenario),
+                "trajectory": None,
+                "failsafe_trajectory": None,
+                "solver": solver_dict(self.figures),
+            }
+        )
+        out["trajectory"] = sample(plan, dt_s)
+        if plan.failsafe is not None:
+            out["failsafe_trajectory"] = sample(plan.failsafe, dt_s)
+        return out

@@ -178,7 +178,8 @@ def dense_reference(plan: Manoeuvre) -> Dense:
 
 def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
     """Samples ``{t_s, stage, position_m, velocity_mps, pitch_rad, pitch_ref_rad,
-    thrust_n, mass_kg}`` from 0 to t_f at ``dt_s`` (the last one at t_f)."""
+    thrust_n, mass_kg}`` from 0 to t_f at ``dt_s`` (the last one at t_f), every number a
+    finite plain float (ValueError otherwise, as :func:`planner.report.result.finite`)."""
     t_f = plan.final_time
     times = np.arange(0.0, t_f + 1e-9, dt_s)
     if t_f - times[-1] > 1e-9:
@@ -189,9 +190,12 @@ def sample(plan: Manoeuvre, dt_s: float = DEFAULT_DT_S) -> list[dict]:
     # The total thrust of eq. 7 at each sample: sqrt((u c)^2 + D^2), c and D at its state.
     in_plane = plan.controls[k, 1] * plan.in_plane_limit(states)
     thrust = np.hypot(in_plane, plan.crosswind_drag_n(states))
+    columns = (times, k, states, thrust, mass)
+    # Checked here as arrays, so a caller need not walk the samples (finite(), ~1 ms).
+    if not all(np.isfinite(column).all() for column in (*columns, plan.controls[:, 0])):
+        raise ValueError("non-finite number in the plan's sampled trajectory")
     # Plain floats by tolist (the same numbers as float() of each, a tenth of the time).
     names, refs = plan.stage_names, plan.controls[:, 0].tolist()
-    columns = (times, k, states, thrust, mass)
     rows = zip(*(column.tolist() for column in columns), strict=True)
     return [
         {

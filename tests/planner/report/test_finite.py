@@ -62,3 +62,17 @@ def test_a_non_finite_number_anywhere_is_refused(value, bad, kind):
     for nested in ([value, kind(bad)], {"a": value, "b": {"c": [kind(bad)]}}, (kind(bad),)):
         with pytest.raises(ValueError, match="non-finite number in the plan"):
             finite(nested)
+
+
+@pytest.mark.parametrize(("column", "bad"), [("states", math.nan), ("controls", math.inf)])
+def test_a_non_finite_state_or_control_is_refused_by_the_samples(paper_plan, column, bad):
+    # The samples are not walked by finite() (LeanReplan.flight_dict): sample checks them.
+    import dataclasses
+
+    from planner.report.trajectory import sample
+
+    assert all(math.isfinite(s["thrust_n"]) for s in sample(paper_plan))
+    broken = getattr(paper_plan, column).copy()
+    broken[3, 0] = bad
+    with pytest.raises(ValueError, match="non-finite"):
+        sample(dataclasses.replace(paper_plan, **{column: broken}))
