@@ -1,0 +1,297 @@
+"""Issue 39: what one fixed-heading solve costs, and where its time goes, on any commit.
+
+Not in ``make bench``. For the paper's experiment (heading 0) and the first random
+scenario of each release model (seed 1, at the heading today's planner chooses), it
+builds the requested mesh's problem, solves it cold from the envelope guess (and once
+warm from its own solution, as a re-plan does) and prints per problem: the NLP's size
+(variables, parameters, constraints, nonzeros of the constraint Jacobian and of the
+Lagrangian's Hessian as the loaded solver evaluates them, rows and Jacobian nonzeros
+per constraint group), IPOPT's iterations, ms a solve and ms an iteration (medians),
+CasADi's split of the solve (function evaluations: g, its Jacobian, the Hessian, f and
+its gradient) and IPOPT's own timing statistics (``timing_statistics yes``: the
+primal-dual system, of it MUMPS's factorisation and back-solves, the rest).
+
+It uses only what every commit since 2026-12-21 has (``Planner().problems``, the names
+``planner.search.fixed_heading`` imports), so it runs on an old commit's worktree too:
+
+    PYTHONPATH=/work/wt-old python bench/plans/probe_solve_cost.py --json out.json
+    python -m bench.plans.probe_solve_cost --commits main=/work/wt-bisect,old=/work/wt-old
+
+With ``--commits`` it runs one process per worktree per round, in turns (``--rounds``),
+so that the machine's noise falls on every commit alike, and prints one table.
+``--compile`` compiles a problem whose library is not cached (a minute or two each).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+HEADINGS_DEG = {"paper": 0.0, "immediate": 271.0, "pump": 308.0, "bucket": 293.0}
+"""The heading of each probed problem: the paper's, and for the random scenarios the one
+main's planner chose on 2026-12-25 (270.96, 308.00, 292.88 degrees)."""
+SCENARIO_INDEX = {"immediate": 0, "pump": 0, "bucket": 1}
+"""Which of ``random_scenarios(..., seed=1)`` each model's probe solves: the first, but
+the bucket's second (its first does not solve from the envelope guess at its heading)."""
+SPLIT_KEYS = {
+    "g": "t_wall_nlp_g",
+    "jac_g": "t_wall_nlp_jac_g",
+    "hess_l": "t_wall_nlp_hess_l",
+    "f+grad_f": ("t_wall_nlp_f", "t_wall_nlp_grad_f"),
+}
+TIMING_LINES = {
+    "pd_system": "PDSystemSolverTotal",
+    "factor": "LinearSystemFactorization",
+    "symbolic": "LinearSystemSymbolicFactorization",
+    "backsolve": "LinearSystemBackSolve",
+    "overall": "OverallAlgorithm",
+    "functions": "Function Evaluations",
+}
+
+
+def _requests() -> dict[str, dict]:
+    try:
+        from bench.plans.scenarios import paper_experiment, random_scenarios
+    except ImportError:  # before bench/plans/ (2026-12-21)
+        from bench.scenarios import paper_experiment, random_scenarios  # type: ignore
+    out = {"paper": paper_experiment()}
+    for model, index in SCENARIO_INDEX.items():
+        out[model] = random_scenarios(index + 1, model, 1)[index]
+    return out
+
+
+class _Recording:
+    """A buffered solver that keeps its last call's statistics.
+
+    A solver's buffer sums its timing statistics over its calls: each call's are the
+    difference from the call before."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner, self.function = inner, inner.function
+        self.last: dict[str, float] = {}
+        self._sums: dict[str, float] = {}
+
+    def __call__(self, **inputs: Any) -> Any:
+        out, stats = self.inner(**inputs)
+        sums = {k: float(v) for k, v in stats.items() if k.startswith(("t_wall", "n_call"))}
+        self.last = {k: v - self._sums.get(k, 0.0) for k, v in sums.items()}
+        self._sums = sums
+        return out, stats
+
+
+def _sizes(problem: Any) -> dict[str, Any]:
+    solver = problem.solver
+    jac = solver.get_function("nlp_jac_g").sparsity_out(1)
+    hess = solver.get_function("nlp_hess_l").sparsity_out(0)
+    rows = jac.row()
+    per_row = [0] * jac.size1()
+    for r in rows:
+        per_row[r] += 1
+    groups = {
+        name: [where.stop - where.start, sum(per_row[where])]
+        for name, where in problem.g_slices.items()
+        if where.stop > where.start
+    }
+    nlp = problem.ocp.nlp
+    return {
+        "x": nlp["x"].numel(),
+        "p": nlp["p"].numel(),
+        "g": nlp["g"].numel(),
+        "jac_nnz": jac.nnz(),
+        "hess_nnz": hess.nnz(),
+        "groups": groups,
+        "library": problem.library is not None,
+    }
+
+
+def _timing_statistics(problem: Any, values: Any, guess: Any, tau: Any) -> dict[str, float]:
+    """IPOPT's own timing statistics of one cold solve (its summary written to a file)."""
+    from planner.search import fixed_heading as fh
+
+    with tempfile.TemporaryDirectory() as work:
+        path = Path(work) / "ipopt.out"
+        options = {
+            **problem._ipopt,
+            "timing_statistics": "yes",
+            "print_timing_statistics": "yes",
+            "output_file": str(path),
+            "file_print_level": 3,
+        }
+        saved = problem._solvers[None]
+        problem._solvers[None] = type(saved.inner)(problem._nlpsol(options))  # a BufferedSolver
+        try:
+            for _ in range(2):  # the second solve's statistics: the first loads MUMPS
+                fh.first_success(problem, values, [guess], _figures(), tau)
+        finally:
+            problem._solvers[None] = saved
+        text = path.read_text()
+    text = text[text.rfind("Timing Statistics") :]
+    out = {}
+    for key, label in TIMING_LINES.items():
+        found = re.search(re.escape(label) + r"\.*:\s*([0-9.eE+-]+).*?wall:\s*([0-9.eE+-]+)", text)
+        out[key] = float(found.group(2)) * 1e3 if found else math.nan
+        out[key + "_cpu"] = float(found.group(1)) * 1e3 if found else math.nan
+    return out
+
+
+def _figures() -> Any:
+    from planner.report.result import SolverFigures
+
+    return SolverFigures()
+
+
+def probe_one(planner: Any, name: str, request: dict, repeats: int, compile_: bool) -> dict:
+    from planner.model.environment import unit_vector
+    from planner.model.scenario import Scenario
+    from planner.search import fixed_heading as fh
+
+    scenario = Scenario.from_dict(request)
+    heading = unit_vector(HEADINGS_DEG[name])
+    problem = planner.problems.requested(scenario, False)
+    if compile_ and problem.library is None:
+        problem.compile()
+    values = fh.scenario_values(scenario, heading_xy=heading)
+    tau = fh.fixed_durations(scenario)
+    guess = fh.envelope_guess(problem, values, heading)
+    if not isinstance(problem._solvers[None], _Recording):  # the paper's is immediate's too
+        problem._solvers[None] = _Recording(problem._solvers[None])
+    recording = problem._solvers[None]
+    cold, splits = [], []
+    raw = None
+    for _ in range(repeats):
+        raw = fh.first_success(problem, values, [guess], _figures(), tau)
+        cold.append(raw.wall_s * 1e3)
+        splits.append({k: _stat_ms(recording.last, v) for k, v in SPLIT_KEYS.items()})
+    assert raw is not None
+    warm = []
+    for _ in range(repeats):
+        again = problem.solve(
+            values, raw.w, fixed_tau=tau, lam_w=raw.lam_w, lam_g=raw.lam_g, variant="warm"
+        )
+        warm.append((again.wall_s * 1e3, again.iterations))
+    ipopt = _timing_statistics(problem, values, guess, tau)
+    node = getattr(problem.shape, "release_node", None)
+    release = raw.parts["X"][node] if node is not None else None
+    return {
+        "problem": problem.key,
+        **_sizes(problem),
+        "status": raw.return_status,
+        "iterations": raw.iterations,
+        "cost": raw.cost,
+        "t_f": float(sum(raw.parts["tau"])),
+        "release": None if release is None else [float(v) for v in release[:4]],
+        "cold_ms": cold,
+        "split_ms": {k: statistics.median(s[k] for s in splits) for k in SPLIT_KEYS},
+        "warm_ms": [w for w, _ in warm],
+        "warm_iterations": warm[0][1],
+        "ipopt_ms": ipopt,
+    }
+
+
+def _stat_ms(stats: dict, key: str | tuple[str, ...]) -> float:
+    keys = (key,) if isinstance(key, str) else key
+    return sum(float(stats.get(k, 0.0)) for k in keys) * 1e3
+
+
+def probe(repeats: int, compile_: bool, only: list[str] | None) -> dict:
+    from planner import Planner
+
+    planner = Planner()
+    out = {}
+    for name, request in _requests().items():
+        if only and name not in only:
+            continue
+        out[name] = probe_one(planner, name, request, repeats, compile_)
+    return out
+
+
+def _run_commit(path: str, repeats: int, only: list[str] | None) -> dict:
+    with tempfile.NamedTemporaryFile(suffix=".json") as handle:
+        command = [sys.executable, __file__, "--repeats", str(repeats), "--json", handle.name]
+        if only:
+            command += ["--only", ",".join(only)]
+        env = {**os.environ, "PYTHONPATH": path}
+        subprocess.run(command, cwd=path, env=env, check=True)
+        return json.loads(Path(handle.name).read_text())
+
+
+def _merge(rounds: list[dict]) -> dict:
+    """One commit's rounds as one: all solves' times, and each round's cold median (the
+    machine here runs in two states about 1.5x apart: the best round's is the quiet one)."""
+    merged = rounds[0]
+    for name in merged:
+        merged[name]["round_p50"] = [statistics.median(r[name]["cold_ms"]) for r in rounds]
+    for later in rounds[1:]:
+        for name, figures in later.items():
+            for key in ("cold_ms", "warm_ms"):
+                merged[name][key] = merged[name][key] + figures[key]
+    return merged
+
+
+def print_table(results: dict[str, dict]) -> None:
+    print(
+        "| commit | problem | lib | x / p / g | jac nnz | hess nnz | it | cold p50 ms | ms/it "
+        "| best round p50 | g / jac / hess / f ms | IPOPT cpu: all, PD system, functions ms "
+        "| warm p50 ms (it) |"
+    )
+    print("|" + "---|" * 13)
+    for commit, by_problem in results.items():
+        for name, r in by_problem.items():
+            s, i = r["split_ms"], r["ipopt_ms"]
+            cold = statistics.median(r["cold_ms"])
+            print(
+                f"| {commit} | {name} | {'C' if r['library'] else 'VM'} | {r['x']} / {r['p']} / "
+                f"{r['g']} | {r['jac_nnz']} | {r['hess_nnz']} | {r['iterations']} | {cold:.1f} "
+                f"| {cold / max(r['iterations'], 1):.2f} | {min(r.get('round_p50', [cold])):.1f} "
+                f"| {s['g']:.1f} / {s['jac_g']:.1f} / {s['hess_l']:.1f} / {s['f+grad_f']:.1f} "
+                f"| {i['overall_cpu']:.0f}, {i['pd_system_cpu']:.0f}, {i['functions_cpu']:.0f} | "
+                f"{statistics.median(r['warm_ms']):.1f} ({r['warm_iterations']}) |"
+            )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7, help="solves per problem a round")
+    parser.add_argument("--json", help="write this process's figures here")
+    parser.add_argument("--compile", action="store_true", help="compile uncached problems")
+    parser.add_argument("--only", help="comma-separated: paper, immediate, pump, bucket")
+    parser.add_argument("--commits", help="name=worktree,...: run each in turns")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--groups", action="store_true", help="print rows per group")
+    args = parser.parse_args()
+    only = args.only.split(",") if args.only else None
+    if args.commits:
+        pairs = [item.split("=", 1) for item in args.commits.split(",")]
+        rounds: dict[str, list[dict]] = {name: [] for name, _ in pairs}
+        for _ in range(args.rounds):
+            for name, path in pairs:
+                rounds[name].append(_run_commit(path, args.repeats, only))
+        results = {name: _merge(found) for name, found in rounds.items()}
+        print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load {os.getloadavg()}")
+        print_table(results)
+        if args.groups:
+            for name, by_problem in results.items():
+                for problem, r in by_problem.items():
+                    print(name, problem, r["groups"], r["cost"], r["t_f"])
+        return
+    results = probe(args.repeats, args.compile, only)
+    if args.json:
+        Path(args.json).write_text(json.dumps(results))
+    else:
+        print_table({"here": results})
+        for problem, r in results.items():
+            print(problem, r["groups"], r["status"], r["cost"], r["t_f"], r["release"])
+
+
+if __name__ == "__main__":
+    main()
