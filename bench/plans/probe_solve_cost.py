@@ -203,13 +203,79 @@ def _stat_ms(stats: dict, key: str | tuple[str, ...]) -> float:
     return sum(float(stats.get(k, 0.0)) for k in keys) * 1e3
 
 
+def probe_plan(planner: Any, request: dict, repeats: int) -> dict:
+    """``Planner.plan`` of the paper's request (risk off, conventional drop off, as
+    bench_planner's paper row): ms a plan, and of it in ``CompiledProblem.solve``."""
+    from planner.compiled.solvers import CompiledProblem
+
+    solve = CompiledProblem.solve
+    in_solve = []
+
+    def timed(self: Any, *args: Any, **kwargs: Any) -> Any:
+        started = time.perf_counter()
+        try:
+            return solve(self, *args, **kwargs)
+        finally:
+            in_solve[-1] += time.perf_counter() - started
+
+    request = {**request, "risk": {"samples": 0}, "conventional": {"enabled": False}}
+    planner.plan(request, max_wall_s=10.0)  # the re-flight's and the report's first calls
+    CompiledProblem.solve = timed  # type: ignore[method-assign]
+    plans = []
+    try:
+        for _ in range(repeats):
+            in_solve.append(0.0)
+            started = time.perf_counter()
+            result = planner.plan(request, max_wall_s=10.0)
+            plans.append((time.perf_counter() - started) * 1e3)
+        plan = result.to_dict()
+        replans = []
+        for _ in range(repeats):
+            in_solve.append(0.0)
+            started = time.perf_counter()
+            _replan(planner, plan, _state_after(plan, 0.3))
+            replans.append((time.perf_counter() - started) * 1e3)
+    finally:
+        CompiledProblem.solve = solve  # type: ignore[method-assign]
+    return {
+        "plan_ms": plans,
+        "solve_ms": [t * 1e3 for t in in_solve[:repeats]],
+        "replan_ms": replans,
+        "replan_solve_ms": [t * 1e3 for t in in_solve[repeats:]],
+        "solves": result.solver.solves,
+        "status": result.status,
+    }
+
+
+def _state_after(plan: dict, seconds: float) -> dict:
+    """The plan's state ``seconds`` in (bench_planner's warm re-plan)."""
+    sample = min(plan["trajectory"], key=lambda s: abs(s["t_s"] - seconds))
+    return {
+        "position_m": sample["position_m"],
+        "velocity_mps": sample["velocity_mps"],
+        "pitch_rad": sample["pitch_rad"],
+    }
+
+
+def _replan(planner: Any, plan: dict, state: dict) -> Any:
+    """``Planner.replan`` from ``state``, the wind unchanged: (plan, request) today,
+    (plan, state, wind=) before the re-plan request (2026-12-21)."""
+    import inspect
+
+    if "state" in inspect.signature(planner.replan).parameters:
+        return planner.replan(plan, state, wind=None)
+    return planner.replan(plan, {"state": state, "wind": None})
+
+
 def probe(repeats: int, compile_: bool, only: list[str] | None) -> dict:
     from planner import Planner
 
     planner = Planner()
-    out = {}
+    out: dict[str, Any] = {}
+    if not only or "plan" in only:
+        out["plan"] = probe_plan(planner, _requests()["paper"], repeats)
     for name, request in _requests().items():
-        if only and name not in only:
+        if (only and name not in only) or (not only and name == "plan"):
             continue
         out[name] = probe_one(planner, name, request, repeats, compile_)
     return out
@@ -220,7 +286,10 @@ def _run_commit(path: str, repeats: int, only: list[str] | None) -> dict:
         command = [sys.executable, __file__, "--repeats", str(repeats), "--json", handle.name]
         if only:
             command += ["--only", ",".join(only)]
+        path, _, cache = path.partition("@")  # worktree[@solver cache directory]
         env = {**os.environ, "PYTHONPATH": path}
+        if cache:
+            env["FIREDROP_SOLVER_CACHE"] = cache
         subprocess.run(command, cwd=path, env=env, check=True)
         return json.loads(Path(handle.name).read_text())
 
@@ -229,10 +298,18 @@ def _merge(rounds: list[dict]) -> dict:
     """One commit's rounds as one: all solves' times, and each round's cold median (the
     machine here runs in two states about 1.5x apart: the best round's is the quiet one)."""
     merged = rounds[0]
+    if "plan" in merged:
+        for later in rounds[1:]:
+            for key in ("plan_ms", "solve_ms", "replan_ms", "replan_solve_ms"):
+                merged["plan"][key] = merged["plan"][key] + later["plan"][key]
     for name in merged:
+        if name == "plan":
+            continue
         merged[name]["round_p50"] = [statistics.median(r[name]["cold_ms"]) for r in rounds]
     for later in rounds[1:]:
         for name, figures in later.items():
+            if name == "plan":
+                continue
             for key in ("cold_ms", "warm_ms"):
                 merged[name][key] = merged[name][key] + figures[key]
     return merged
@@ -247,6 +324,8 @@ def print_table(results: dict[str, dict]) -> None:
     print("|" + "---|" * 13)
     for commit, by_problem in results.items():
         for name, r in by_problem.items():
+            if name == "plan":
+                continue
             s, i = r["split_ms"], r["ipopt_ms"]
             cold = statistics.median(r["cold_ms"])
             print(
@@ -259,13 +338,33 @@ def print_table(results: dict[str, dict]) -> None:
             )
 
 
+def print_plans(results: dict[str, dict]) -> None:
+    """The paper's ``Planner.plan``: p50 and best of a plan, of it in the solves, the rest."""
+    print(
+        "\n| commit | paper plan p50 / min ms | in solve p50 ms | the rest p50 ms | solves "
+        "| warm re-plan p50 / min ms | in solve p50 ms |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for commit, by_problem in results.items():
+        r = by_problem.get("plan")
+        if r is None:
+            continue
+        rest = [a - b for a, b in zip(r["plan_ms"], r["solve_ms"], strict=True)]
+        print(
+            f"| {commit} | {statistics.median(r['plan_ms']):.1f} / {min(r['plan_ms']):.1f} "
+            f"| {statistics.median(r['solve_ms']):.1f} | {statistics.median(rest):.1f} "
+            f"| {r['solves']} | {statistics.median(r['replan_ms']):.1f} / "
+            f"{min(r['replan_ms']):.1f} | {statistics.median(r['replan_solve_ms']):.1f} |"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7, help="solves per problem a round")
     parser.add_argument("--json", help="write this process's figures here")
     parser.add_argument("--compile", action="store_true", help="compile uncached problems")
-    parser.add_argument("--only", help="comma-separated: paper, immediate, pump, bucket")
-    parser.add_argument("--commits", help="name=worktree,...: run each in turns")
+    parser.add_argument("--only", help="comma-separated: plan, paper, immediate, pump, bucket")
+    parser.add_argument("--commits", help="name=worktree[@solver cache],...: run each in turns")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--groups", action="store_true", help="print rows per group")
     args = parser.parse_args()
@@ -276,12 +375,17 @@ def main() -> None:
         for _ in range(args.rounds):
             for name, path in pairs:
                 rounds[name].append(_run_commit(path, args.repeats, only))
+        if args.json:  # every round, before they are merged
+            Path(args.json).write_text(json.dumps(rounds))
         results = {name: _merge(found) for name, found in rounds.items()}
         print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load {os.getloadavg()}")
         print_table(results)
+        print_plans(results)
         if args.groups:
             for name, by_problem in results.items():
                 for problem, r in by_problem.items():
+                    if problem == "plan":
+                        continue
                     print(name, problem, r["groups"], r["cost"], r["t_f"])
         return
     results = probe(args.repeats, args.compile, only)
@@ -289,7 +393,10 @@ def main() -> None:
         Path(args.json).write_text(json.dumps(results))
     else:
         print_table({"here": results})
+        print_plans({"here": results})
         for problem, r in results.items():
+            if problem == "plan":
+                continue
             print(problem, r["groups"], r["status"], r["cost"], r["t_f"], r["release"])
 
 

@@ -46,13 +46,21 @@ MATHS_MODULES = (
     "model/ballistics.py",
     "model/constants.py",
     "terrain/spline.py",
+    "ocp/obstacle_rows.py",
+    "airspace/clearance.py",
+    "airspace/corridor.py",
+    "airspace/profile_sx.py",
+    "airspace/wind_profile.py",
 )
 """What the NLP is made of, under planner/ (with CasADi's version and the compiler flags,
-the cache key)."""
+the cache key): every module whose code runs while :class:`planner.ocp.problem.DropProblem`
+and its blocked derivatives are built (tests/planner/compiled/test_maths_modules.py)."""
 FLIGHT_MODULES = (
-    "compiled/flights.py",
+    "compiled/flight_step.py",
+    "airspace/wind_profile.py",
     "model/airframe.py",
     "model/dynamics.py",
+    "model/environment.py",
     "model/release/__init__.py",
     "model/release/base.py",
     "model/release/immediate.py",
@@ -60,7 +68,9 @@ FLIGHT_MODULES = (
     "model/release/bucket.py",
     "model/constants.py",
 )
-"""What the re-flight is made of (re-flight libraries are keyed ``flight_*``)."""
+"""What the re-flight is made of (re-flight libraries are keyed ``flight_*``): the modules
+whose code runs while :func:`planner.compiled.flight_step.flight_step` is built, not the
+cache's own code (:mod:`planner.compiled.flights`)."""
 COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 
 
