@@ -1,15 +1,19 @@
 """Issue 39: what one fixed-heading solve costs, and where its time goes, on any commit.
 
-Not in ``make bench``. For the paper's experiment (heading 0) and the first random
-scenario of each release model (seed 1, at the heading today's planner chooses), it
+Not in ``make bench``. For the paper's experiment (heading 0) and one random scenario
+of each release model (seed 1, :data:`SCENARIO_INDEX`, at the heading main's planner
+chose), it
 builds the requested mesh's problem, solves it cold from the envelope guess (and once
 warm from its own solution, as a re-plan does) and prints per problem: the NLP's size
 (variables, parameters, constraints, nonzeros of the constraint Jacobian and of the
 Lagrangian's Hessian as the loaded solver evaluates them, rows and Jacobian nonzeros
 per constraint group), IPOPT's iterations, ms a solve and ms an iteration (medians),
 CasADi's split of the solve (function evaluations: g, its Jacobian, the Hessian, f and
-its gradient) and IPOPT's own timing statistics (``timing_statistics yes``: the
-primal-dual system, of it MUMPS's factorisation and back-solves, the rest).
+its gradient) and IPOPT's own timing statistics (``timing_statistics yes``, CPU: the
+whole algorithm, the primal-dual system, the function evaluations). With ``plan`` it
+also times the paper's ``Planner.plan`` (risk and the conventional drop off) and a warm
+re-plan 0.3 s along it, each split into the time inside ``CompiledProblem.solve`` and
+the rest.
 
 It uses only what every commit since 2026-12-21 has (``Planner().problems``, the names
 ``planner.search.fixed_heading`` imports), so it runs on an old commit's worktree too:
@@ -18,7 +22,8 @@ It uses only what every commit since 2026-12-21 has (``Planner().problems``, the
     python -m bench.plans.probe_solve_cost --commits main=/work/wt-bisect,old=/work/wt-old
 
 With ``--commits`` it runs one process per worktree per round, in turns (``--rounds``),
-so that the machine's noise falls on every commit alike, and prints one table.
+so that the machine's noise falls on every commit alike, and prints one table; a
+worktree may name its solver cache (``name=worktree@cache``).
 ``--compile`` compiles a problem whose library is not cached (a minute or two each).
 """
 
