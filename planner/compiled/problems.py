@@ -32,7 +32,7 @@ MAX_SHAPES_VARIABLE = "FIREDROP_MAX_SHAPES"
 DEFAULT_MAX_SHAPES = 16
 """Compiled problems kept per process: the warm-up's 9 (3 release models x requested
 fixed-heading, requested heading-free and sweep) and 7 more: 35-70 MB each at 100-200
-nodes (bench/plans/bench_shape_memory.py), so about 0.7 GB at most on top of the warm-up."""
+nodes (bench/problems/bench_shape_memory.py), so about 0.7 GB at most on top of the warm-up."""
 
 MIN_MAX_SHAPES = 3
 """One plan uses up to 3 problems at once (requested fixed and free heading, sweep)."""

@@ -9,7 +9,7 @@ took to be ready and the median CPU seconds of the whole sample (the worker, its
 and the imports), and their ratios to the default's: what every service start and
 every restart after a kill costs a core.
 
-    .venv/bin/python -m bench.plans.bench_warm_up [--repeats 3] [--nodes 12,4,12]
+    .venv/bin/python -m bench.problems.bench_warm_up [--repeats 3] [--nodes 12,4,12]
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ turns ``--repeats`` times. It prints each problem's median build time in both an
 their ratio, the time of IPOPT's build on CasADi's VM from today's NLP, and whether
 the two NLPs give the same f, g and constraint Jacobian at a random point.
 
-    .venv/bin/python -m bench.plans.bench_build [--repeats 5] [--baseline-rev 5bb2ab7]
+    .venv/bin/python -m bench.problems.bench_build [--repeats 5] [--baseline-rev 5bb2ab7]
 """
 
 from __future__ import annotations

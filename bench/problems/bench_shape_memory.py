@@ -5,7 +5,7 @@ planner without its helper process, and prints the resident set after each,
 once with the cache unbounded (each shape's cost) and once bounded by
 ``--max-shapes`` (the plateau). Run:
 
-    .venv/bin/python -m bench.plans.bench_shape_memory --shapes 8 --max-shapes 9
+    .venv/bin/python -m bench.problems.bench_shape_memory --shapes 8 --max-shapes 9
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def main() -> None:
         command = [
             sys.executable,
             "-m",
-            "bench.plans.bench_shape_memory",
+            "bench.problems.bench_shape_memory",
             "--shapes",
             str(args.shapes),
             "--child",

@@ -1,0 +1,1 @@
+"""What building the problems costs: build time, warm-up, memory per shape."""
