@@ -3,7 +3,8 @@
 Rules: a skipped test fails under CI=true; services start no background compile.
 Fixtures on tests/service_harness.py: ``service``, one real server shared by the
 whole session (two workers, API keys on), with ``client`` and ``http`` on it;
-``make_server``, extra servers for tests that break one on purpose.
+``make_server``, extra servers for tests that break one on purpose. When a test of the
+session uses ``service``, it is started at collection (tests/early_service.py).
 """
 
 import os
@@ -11,7 +12,8 @@ from collections.abc import Iterator
 
 import httpx
 import pytest
-from service_harness import API_KEY, OTHER_KEY, Server, serving
+from early_service import EarlyService
+from service_harness import API_KEY, OTHER_KEY, Server
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 
@@ -79,20 +81,38 @@ def make_server(tmp_path) -> Iterator:
         server.cleanup()
 
 
+SERVICE_ENV = {
+    "FIREDROP_WORKERS": "2",
+    "FIREDROP_API_KEYS": f"{API_KEY},{OTHER_KEY}",
+    "FIREDROP_QUEUE_LIMIT": "6",
+    "FIREDROP_MAX_DEADLINE_S": "10",
+    "FIREDROP_KILL_GRACE_S": "3",
+    "FIREDROP_MAX_NODES_TOTAL": "120",
+    "FIREDROP_LOG_LEVEL": "warning",
+}
+"""The shared server's settings: two workers, API keys, short deadlines for quick tests."""
+
+_EARLY: list[EarlyService] = []
+
+
+def pytest_collection_finish(session):
+    """Start the shared service now when a selected test will use it: its numba kernels
+    and its workers' warm-up then overlap the tests before that one."""
+    if any("service" in getattr(item, "fixturenames", ()) for item in session.items):
+        factory = session.config._tmp_path_factory
+        _EARLY.append(EarlyService(factory.mktemp("service") / "data", SERVICE_ENV))
+
+
+def pytest_sessionfinish(session):
+    for early in _EARLY:
+        early.close()
+
+
 @pytest.fixture(scope="session")
-def service(tmp_path_factory) -> Iterator[Server]:
-    """The shared server: two workers, API keys, short deadlines for quick tests."""
-    env = {
-        "FIREDROP_WORKERS": "2",
-        "FIREDROP_API_KEYS": f"{API_KEY},{OTHER_KEY}",
-        "FIREDROP_QUEUE_LIMIT": "6",
-        "FIREDROP_MAX_DEADLINE_S": "10",
-        "FIREDROP_KILL_GRACE_S": "3",
-        "FIREDROP_MAX_NODES_TOTAL": "120",
-        "FIREDROP_LOG_LEVEL": "warning",
-    }
-    with serving(tmp_path_factory.mktemp("service") / "data", env=env) as server:
-        yield server
+def service() -> Iterator[Server]:
+    """The shared server (:data:`SERVICE_ENV`), started at collection."""
+    assert _EARLY, "the service fixture's server is started by pytest_collection_finish"
+    yield _EARLY[0].ready()
 
 
 @pytest.fixture
