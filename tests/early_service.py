@@ -3,11 +3,11 @@ filled numba's cache.
 
 On a fresh clone numba's cache is empty (it is keyed by each kernel file's path and time),
 and the first service's two workers each compiled the Monte Carlo and dense-trajectory
-kernels at once: 105 s to ready on a loaded 2-core machine, against 16-18 s with the
-cache filled (2026-12-25), all of it in the setup of the first test that used ``service``.
-One niced child compiles them once (39 s of a core from empty, 1.2 s when cached) while
-the flight tests run; the shared service starts as soon as it ends, and its workers, and
-every later service, load the kernels from the cache.
+kernels at once, all in the setup of the first test that used ``service`` (figures in
+bench/README.md). One child compiles them once while the flight tests run; the shared
+service starts as soon as it ends, and its workers, and every later service, load the
+kernels from the cache. The child is not niced: niced, it starved under the other load of
+a shared 2-core machine and the first service test still waited for it.
 """
 
 from __future__ import annotations
@@ -21,12 +21,10 @@ from pathlib import Path
 from service_harness import REPO, Server
 
 WARM_KERNELS = (
-    "import os; os.nice(19); "
-    "from planner.report import dense_kernel; dense_kernel.warm_up(); "
-    "from planner.risk import compiled; compiled.warm_up()"
+    "from planner.report import dense_kernel; print('dense kernel', dense_kernel.warm_up()); "
+    "from planner.risk import compiled; print('Monte Carlo kernels', compiled.warm_up())"
 )
-"""What the child runs: the kernels every worker's warm-up loads (Planner.warm_up), at the
-lowest priority, so it takes what the tests leave of the cores."""
+"""What the child runs: the kernels every worker's warm-up loads (Planner.warm_up)."""
 
 WARM_TIMEOUT_S = 600.0
 
