@@ -152,18 +152,19 @@ def test_envelope_prints_the_paper_figures(tmp_path):
 def test_compile_solvers_fills_the_cache(tmp_path):
     # The Dockerfile runs `firedrop compile-solvers` (default nodes, every model) at build
     # time. One model here (--model): every model's problems are the same loop, and the
-    # three took 94 s of the suite's 33 min; the others' are listed and left alone.
+    # three took 94 s of the suite's 33 min; the others' are listed and left alone. The
+    # smallest nodes a request takes (4/2/4): gcc's time grows with them.
     env = {**__import__("os").environ, "FIREDROP_SOLVER_CACHE": str(tmp_path)}
-    command = ("compile-solvers", "--nodes", "8", "2", "8", "--no-conventional")
+    command = ("compile-solvers", "--nodes", "4", "2", "4", "--no-conventional")
     command += ("--model", "immediate")
     result = _firedrop(*command, env=env)
     assert result.returncode == 0, result.stderr
     libraries = sorted(p.name for p in tmp_path.glob("*.so"))
-    # The immediate release x (fixed, free heading); at 8 nodes the sweep mesh is the
+    # The immediate release x (fixed, free heading); at 4 nodes the sweep mesh is the
     # fixed one, and shares its library. Then the 3 re-flight steps (one "n of N" line),
     # every model's: every plan's verification flies them.
     assert len(libraries) == 5, libraries
-    assert any(name.startswith("drop_immediate_8_0_8_fixed") for name in libraries)
+    assert any(name.startswith("drop_immediate_4_0_4_fixed") for name in libraries)
     assert not any(name.startswith(("drop_bucket", "drop_pump")) for name in libraries)
     assert sum(name.startswith("flight_") for name in libraries) == 3
     assert "compiling 3 solver libraries" in result.stdout
@@ -171,7 +172,7 @@ def test_compile_solvers_fills_the_cache(tmp_path):
     # request's problems: the immediate release's, heading free first.
     lines = [line for line in result.stdout.splitlines() if line.startswith("compiled ")]
     assert lines[0].startswith("compiled 1 of 3: re-flight steps")
-    assert lines[1].startswith("compiled 2 of 3: drop_immediate_8_0_8_free")
+    assert lines[1].startswith("compiled 2 of 3: drop_immediate_4_0_4_free")
     built = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.so")}
     again = _firedrop(*command, env=env)
     assert again.returncode == 0 and "compiling 0 solver libraries" in again.stdout

@@ -24,7 +24,9 @@ from planner.model.scenario import Nodes
 from planner.planner import Planner
 from server.background_compile import CompileProgress, compile_in_background
 
-NODES = Nodes(8, 2, 8)
+NODES = Nodes(4, 2, 4)
+"""The smallest nodes a request takes: gcc's time on a problem's library grows with them
+(the compile tests' libraries are compiled for real, from an empty cache)."""
 
 
 def _children_with(cache: Path) -> list[int]:
@@ -66,7 +68,7 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
 
     async def scenario() -> None:
         task = asyncio.create_task(compile_in_background(NODES, progress))
-        for _ in range(1200):  # the first library: seconds at 8 nodes, longer under load
+        for _ in range(1200):  # the first library: seconds at 4 nodes, longer under load
             await asyncio.sleep(0.25)
             if "compiled 2 of" in caplog.text:
                 break
@@ -91,7 +93,7 @@ def test_the_compile_runs_in_a_child_says_n_of_n_and_stops_with_the_service(
     # The re-flight steps first (every plan flies them), then the default request's
     # refinement problem: the immediate release, heading free.
     assert f"background compile: compiled 1 of {expected}: re-flight steps" in caplog.text
-    assert f"background compile: compiled 2 of {expected}: drop_immediate_8_0_8_free" in (
+    assert f"background compile: compiled 2 of {expected}: drop_immediate_4_0_4_free" in (
         caplog.text
     )
     assert "background compile stopped with the service" in caplog.text
@@ -115,7 +117,7 @@ def test_nothing_is_started_when_every_library_is_cached(tmp_path, monkeypatch, 
         codegen.library_path(f"flight_{model}").touch()
     caplog.set_level(logging.INFO, logger="firedrop.server")
     assert asyncio.run(compile_in_background(NODES)) is None
-    assert "every library for nodes 8/2/8 is cached" in caplog.text
+    assert "every library for nodes 4/2/4 is cached" in caplog.text
     assert _children_with(tmp_path) == []
 
 
