@@ -4,7 +4,7 @@ Rules: a skipped test fails under CI=true; services start no background compile.
 Fixtures on tests/service_harness.py: ``service``, one real server shared by the
 whole session (two workers, API keys on), with ``client`` and ``http`` on it;
 ``make_server``, extra servers for tests that break one on purpose. When a test of the
-session uses ``service``, it is started at collection (tests/early_service.py).
+session uses ``service``, it is started at the end of collection (tests/early_service.py).
 """
 
 import os
@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import httpx
 import pytest
-from early_service import EarlyService
+from early_service import KernelWarmUp
 from service_harness import API_KEY, OTHER_KEY, Server
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
@@ -92,27 +92,45 @@ SERVICE_ENV = {
 }
 """The shared server's settings: two workers, API keys, short deadlines for quick tests."""
 
-_EARLY: list[EarlyService] = []
+_EARLY: dict[str, object] = {}
+
+
+def pytest_configure(config):
+    """Compile numba's kernels in a child while the suite is collected
+    (tests/early_service.py)."""
+    if not config.option.collectonly:
+        _EARLY["kernels"] = KernelWarmUp()
 
 
 def pytest_collection_finish(session):
-    """Start the shared service now when a selected test will use it: its numba kernels
-    and its workers' warm-up then overlap the tests before that one."""
-    if any("service" in getattr(item, "fixturenames", ()) for item in session.items):
-        factory = session.config._tmp_path_factory
-        _EARLY.append(EarlyService(factory.mktemp("service") / "data", SERVICE_ENV))
+    """When a selected test will use ``service``, wait for the kernels and start it now:
+    its workers' warm-up then overlaps the tests before that one."""
+    kernels = _EARLY.pop("kernels", None)
+    if not isinstance(kernels, KernelWarmUp):
+        return
+    if not any("service" in getattr(item, "fixturenames", ()) for item in session.items):
+        kernels.stop()
+        return
+    data_dir = session.config._tmp_path_factory.mktemp("service") / "data"
+    (data_dir.parent / "warm-kernels.log").write_text(kernels.wait())
+    _EARLY["service"] = Server(data_dir, env=SERVICE_ENV).start()
 
 
 def pytest_sessionfinish(session):
-    for early in _EARLY:
-        early.close()
+    kernels, server = _EARLY.pop("kernels", None), _EARLY.pop("service", None)
+    if isinstance(kernels, KernelWarmUp):
+        kernels.stop()
+    if isinstance(server, Server):
+        server.cleanup()
 
 
 @pytest.fixture(scope="session")
 def service() -> Iterator[Server]:
-    """The shared server (:data:`SERVICE_ENV`), started at collection."""
-    assert _EARLY, "the service fixture's server is started by pytest_collection_finish"
-    yield _EARLY[0].ready()
+    """The shared server (:data:`SERVICE_ENV`), started at the end of collection."""
+    server = _EARLY.get("service")
+    assert isinstance(server, Server), "the shared service is started by pytest_collection_finish"
+    server.wait_ready()
+    yield server
 
 
 @pytest.fixture
