@@ -3,7 +3,8 @@
 Rules: a skipped test fails under CI=true; services start no background compile.
 Fixtures on tests/service_harness.py: ``service``, one real server shared by the
 whole session (two workers, API keys on), with ``client`` and ``http`` on it;
-``make_server``, extra servers for tests that break one on purpose.
+``make_server``, extra servers for tests that break one on purpose. When a test of the
+session uses ``service``, it is started at the end of collection (tests/early_service.py).
 """
 
 import os
@@ -11,7 +12,8 @@ from collections.abc import Iterator
 
 import httpx
 import pytest
-from service_harness import API_KEY, OTHER_KEY, Server, serving
+from early_service import KernelWarmUp
+from service_harness import API_KEY, OTHER_KEY, Server
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 
@@ -79,20 +81,56 @@ def make_server(tmp_path) -> Iterator:
         server.cleanup()
 
 
+SERVICE_ENV = {
+    "FIREDROP_WORKERS": "2",
+    "FIREDROP_API_KEYS": f"{API_KEY},{OTHER_KEY}",
+    "FIREDROP_QUEUE_LIMIT": "6",
+    "FIREDROP_MAX_DEADLINE_S": "10",
+    "FIREDROP_KILL_GRACE_S": "3",
+    "FIREDROP_MAX_NODES_TOTAL": "120",
+    "FIREDROP_LOG_LEVEL": "warning",
+}
+"""The shared server's settings: two workers, API keys, short deadlines for quick tests."""
+
+_EARLY: dict[str, object] = {}
+
+
+def pytest_configure(config):
+    """Compile numba's kernels in a child while the suite is collected
+    (tests/early_service.py)."""
+    if not config.option.collectonly:
+        _EARLY["kernels"] = KernelWarmUp()
+
+
+def pytest_collection_finish(session):
+    """When a selected test will use ``service``, wait for the kernels and start it now:
+    its workers' warm-up then overlaps the tests before that one."""
+    kernels = _EARLY.pop("kernels", None)
+    if not isinstance(kernels, KernelWarmUp):
+        return
+    if not any("service" in getattr(item, "fixturenames", ()) for item in session.items):
+        kernels.stop()
+        return
+    data_dir = session.config._tmp_path_factory.mktemp("service") / "data"
+    (data_dir.parent / "warm-kernels.log").write_text(kernels.wait())
+    _EARLY["service"] = Server(data_dir, env=SERVICE_ENV).start()
+
+
+def pytest_sessionfinish(session):
+    kernels, server = _EARLY.pop("kernels", None), _EARLY.pop("service", None)
+    if isinstance(kernels, KernelWarmUp):
+        kernels.stop()
+    if isinstance(server, Server):
+        server.cleanup()
+
+
 @pytest.fixture(scope="session")
-def service(tmp_path_factory) -> Iterator[Server]:
-    """The shared server: two workers, API keys, short deadlines for quick tests."""
-    env = {
-        "FIREDROP_WORKERS": "2",
-        "FIREDROP_API_KEYS": f"{API_KEY},{OTHER_KEY}",
-        "FIREDROP_QUEUE_LIMIT": "6",
-        "FIREDROP_MAX_DEADLINE_S": "10",
-        "FIREDROP_KILL_GRACE_S": "3",
-        "FIREDROP_MAX_NODES_TOTAL": "120",
-        "FIREDROP_LOG_LEVEL": "warning",
-    }
-    with serving(tmp_path_factory.mktemp("service") / "data", env=env) as server:
-        yield server
+def service() -> Iterator[Server]:
+    """The shared server (:data:`SERVICE_ENV`), started at the end of collection."""
+    server = _EARLY.get("service")
+    assert isinstance(server, Server), "the shared service is started by pytest_collection_finish"
+    server.wait_ready()
+    yield server
 
 
 @pytest.fixture
