@@ -132,6 +132,10 @@ class CompiledProblem:
             "print_time": False,
             "error_on_fail": False,
             "calc_lam_p": False,
+            # A trial point where a row is NaN (the bucket's outflow about an empty bucket)
+            # IPOPT backs off from; CasADi's line on stderr for each, dozens a plan, tells
+            # an operator nothing. A solve that fails still says so in its return status.
+            "show_eval_warnings": False,
             "iteration_callback": self._stop_at_deadline(),
             "iteration_callback_step": CHECK_EVERY,  # iteration 0, then every CHECK_EVERY
         }

@@ -129,3 +129,22 @@ def test_sparse_inputs_are_refused():
     x = ca.SX.sym("x", ca.Sparsity.diag(3))
     with pytest.raises(ValueError, match="sparse"):
         BufferedFunction(ca.Function("diag", [x], [ca.sum1(ca.sum2(x))]))
+
+
+def test_a_nan_trial_point_is_not_a_line_on_stderr(capfd):
+    # bench/plans/scenarios' bucket scenario #0 of seed 1: IPOPT meets NaN and inf rows
+    # (the outflow about an empty bucket) at trial points from the envelope guess and
+    # backs off; CasADi printed a WARNING line for each, which says nothing to an operator.
+    import sys
+    from pathlib import Path
+
+    from planner import Planner
+
+    sys.path.insert(0, str(Path(__file__).parents[3]))  # bench/ is the repository's
+    from bench.plans.scenarios import random_scenarios
+
+    request = {**random_scenarios(1, "bucket", 1)[0], "risk": {"samples": 0}}
+    plan = Planner(helper=False).plan({**request, "conventional": {"enabled": False}}, 30.0)
+    assert plan.status == "optimal", plan.reason
+    out, err = capfd.readouterr()
+    assert "detected for output" not in out + err
