@@ -46,6 +46,7 @@ import ctypes
 import hashlib
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -86,12 +87,22 @@ ARMS: dict[str, dict[str, Any]] = {
         "hpipm_mode": "SPEED",
         "qp_solver_cond_N": 10,
     },
+    "rti-project-phases": {
+        "nlp_solver_type": "SQP_RTI",
+        "regularize_method": "PROJECT",
+        "_phases": True,
+    },
     "rti-mirror": {"nlp_solver_type": "SQP_RTI", "regularize_method": "MIRROR"},
     "rti-convexify": {"nlp_solver_type": "SQP_RTI", "regularize_method": "CONVEXIFY"},
     "rti-gn-lm": {
         "nlp_solver_type": "SQP_RTI",
         "hessian_approx": "GAUSS_NEWTON",
         "levenberg_marquardt": 1e-2,
+    },
+    "sqp-project": {
+        "nlp_solver_type": "SQP",
+        "regularize_method": "PROJECT",
+        "nlp_solver_max_iter": 30,
     },
     "sqp2-project": {
         "nlp_solver_type": "SQP",
@@ -104,7 +115,9 @@ ARMS: dict[str, dict[str, Any]] = {
         "nlp_solver_max_iter": 3,
     },
 }
-"""The acados solvers tried, by name: their ``AcadosOcpOptions`` over :data:`COMMON`."""
+"""The acados solvers tried, by name: their ``AcadosOcpOptions`` over :data:`COMMON`
+(``_phases``: the same solver as without it, timed in RTI's two phases)."""
+PHASES = "_phases"
 COMMON: dict[str, Any] = {
     "qp_solver": "PARTIAL_CONDENSING_HPIPM",
     "hessian_approx": "EXACT",
@@ -125,7 +138,7 @@ def load_acados() -> Any:
     loaded by soname); SystemExit with :data:`INSTALL` if it is not there."""
     where = os.environ.get("FIREDROP_ACADOS")
     if where:
-        os.sys.path.insert(0, where)  # type: ignore[attr-defined]
+        sys.path.insert(0, where)
     try:
         import acados_template
     except ImportError as why:
@@ -196,6 +209,7 @@ class AcadosForm:
     h_e_rows: list[int] = field(default_factory=list)
     cost: Any = 0
     cost_e: Any = 0
+    source: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # lifted -> w index
     start: list[tuple[int, int]] = field(default_factory=list)  # (index in x_0, lifted row)
     start_value: ca.Function | None = None  # p -> the fixed entries of x_0
 
@@ -233,6 +247,9 @@ def acados_form(problem) -> AcadosForm:
         lifted.nlp["p"].numel(),
     )
     planner_p = p[: form.n_planner_p]
+    form.source = np.zeros(lifted.nlp["x"].numel(), dtype=int)
+    for i, where in enumerate(lifted.positions):
+        form.source[where] = i
     _dynamics(form)
     _start_rows(form, problem)
     _path_rows(form)
@@ -408,6 +425,20 @@ def stage_bounds(form: AcadosForm, boxes: Boxes, args: dict, k: int) -> dict[str
     return {name: np.clip(v, -BIG, BIG).astype(float) for name, v in out.items()}
 
 
+def lift_start(form: AcadosForm, start: dict) -> dict:
+    """:func:`bench.replan.rti_hpipm.lifted_arguments` by gathers (it loops over the
+    variables in Python; this runs inside the timed call): every copy of a variable at
+    its guess, its bounds and multiplier where the lift put them, a copy row's 0."""
+    lifted, rows = form.lifted, form.rti.rows
+    size = lifted.nlp["x"].numel()
+    lo, hi, lam_x = np.full(size, -np.inf), np.full(size, np.inf), np.zeros(size)
+    at = lifted.bound_at
+    lo[at], hi[at], lam_x[at] = start["lbx"], start["ubx"], start["lam_x0"]
+    lam_g = np.where(rows >= 0, np.asarray(start["lam_g0"])[np.maximum(rows, 0)], 0.0)
+    x0 = np.asarray(start["x0"])[form.source]
+    return {"x0": x0, "lam_x0": lam_x, "lam_g0": lam_g, "p": start["p"], "lbx": lo, "ubx": hi}
+
+
 def dual_gather(form: AcadosForm, boxes: Boxes) -> list[np.ndarray]:
     """Per stage, where each entry of acados' signed lam [bu, bx, h] sits in
     ``(lam_x, lam_g, 0)`` of the lifted start: a box on the lift's variable, eq. 16's
@@ -431,7 +462,7 @@ def dual_gather(form: AcadosForm, boxes: Boxes) -> list[np.ndarray]:
 def solver_for(acados: Any, form: AcadosForm, boxes: Boxes, args: dict, arm: str) -> Any:
     """The acados solver of ``form`` with arm ``arm``'s options, generated and compiled
     under :data:`CACHE` once (by a hash of its expressions and options), then loaded."""
-    options = {**COMMON, **ARMS[arm]}
+    options = {k: v for k, v in {**COMMON, **ARMS[arm]}.items() if k != PHASES}
     st = form.stages
     x_names = [str(e) for e in (form.disc, form.h, form.h_e, form.cost, form.cost_e)]
     digest = hashlib.sha1(
@@ -566,11 +597,13 @@ class FastIO:
 
 @dataclass
 class Arm:
-    """One acados solver of one shape and its direct interface."""
+    """One acados solver of one shape and its direct interface (``phases``: called as
+    acados' RTI in two phases, the preparation then the feedback)."""
 
     name: str
     solver: Any
     io: FastIO
+    phases: bool = False
 
 
 @dataclass
@@ -597,13 +630,17 @@ def shaped(acados: Any, problem, args: dict, names: list[str], cache: dict) -> S
             cache[key] = None
             return None
         lifted_args = lifted_arguments(form.rti, args)
+        fast = lift_start(form, args)
+        if any(not np.array_equal(fast[k], lifted_args[k]) for k in fast):
+            raise SystemExit("lift_start differs from rti_hpipm.lifted_arguments")
         boxes = Boxes.of(form, lifted_args)
         arms = []
         for name in names:
             began = time.perf_counter()
             solver = solver_for(acados, form, boxes, lifted_args, name)
             print(f"acados: {name} for {key.key} ready in {time.perf_counter() - began:.1f} s")
-            arms.append(Arm(name, solver, FastIO(solver, form, boxes)))
+            phases = bool(ARMS[name].get(PHASES))
+            arms.append(Arm(name, solver, FastIO(solver, form, boxes), phases))
         bounds = (lifted_args["lbx"].copy(), lifted_args["ubx"].copy())
         newton = NewtonSolver(problem.solver, problem.ocp.lbg, problem.ocp.ubg)
         cache[key] = Shaped(form, boxes, arms, bounds, newton)
@@ -627,20 +664,30 @@ def same_boxes(side: Shaped, lifted_args: dict) -> bool:
     return True
 
 
-def acados_call(arm: Arm, form: AcadosForm, lifted_args: dict) -> tuple[np.ndarray, float, float]:
-    """(the planner's w, ms of acados' solve alone, ms with the start set and the answer
-    read back and mapped) of one re-plan."""
+def acados_call(arm: Arm, form: AcadosForm, start: dict) -> tuple[np.ndarray, float, float]:
+    """(the planner's w, ms of acados' solve alone, ms with the start mapped into the
+    stages and set, and the answer read back and mapped to w) of one re-plan."""
     started = time.perf_counter()
-    arm.io.fill(lifted_args)
+    arm.io.fill(lift_start(form, start))
     arm.io.put()
+    if arm.phases:  # the preparation (linearisation, Hessian, condensing) untimed here
+        arm.solver.options_set("rti_phase", 1)
+        prepared = time.perf_counter()
+        arm.io.call(arm.io.capsule)
+        PREPARATION.setdefault(arm.name, []).append((time.perf_counter() - prepared) * 1e3)
+        arm.solver.options_set("rti_phase", 2)
     began = time.perf_counter()
     arm.io.call(arm.io.capsule)
     solved = time.perf_counter()
+    if arm.phases:
+        arm.solver.options_set("rti_phase", 0)
     w = planner_w(form.rti, arm.io.take(form.lifted.nlp["x"].numel()))
     done = time.perf_counter()
     return w, (solved - began) * 1e3, (done - started) * 1e3
 
 
+PREPARATION: dict[str, list[float]] = {}
+"""A phased arm's preparation call, ms, per call (its feedback is the arm's "solve")."""
 STATS = ("time_tot", "time_lin", "time_reg", "time_qp", "sqp_iter")
 
 
@@ -664,7 +711,7 @@ def dual_check(arm: Arm, side: Shaped, raw, start: dict) -> None:
     signs goes to :data:`DUALS` (outside every timed call)."""
     answer = {**start, "x0": np.asarray(raw.w).ravel(), "lam_x0": raw.lam_w}
     answer["lam_g0"] = np.asarray(raw.lam_g).ravel()
-    lifted_args = lifted_arguments(side.form.rti, answer)
+    lifted_args = lift_start(side.form, answer)
     arm.io.fill(lifted_args)
     arm.io.put()
     arm.io.call(arm.io.capsule)
@@ -697,7 +744,7 @@ def probe_case(planner: Planner, case, acados: Any, cli, cache: dict, rows: dict
         answers["ipopt"] = raw
         order = side.arms[turn % len(side.arms) :] + side.arms[: turn % len(side.arms)]
         for arm in order:
-            w, alone, whole = acados_call(arm, side.form, lifted_args)
+            w, alone, whole = acados_call(arm, side.form, start)
             times.setdefault(arm.name, []).append((alone, whole))
             answers[arm.name] = (w, acados_stats(arm.solver))
     dual_check(side.arms[0], side, raw, start)
@@ -723,11 +770,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-model", type=int, default=12, help="random immediate plans")
     parser.add_argument("--cases", type=int, default=13, help="re-plans at most")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--arms", nargs="+", default=["rti-project", "sqp3-project"], choices=ARMS)
+    parser.add_argument("--arms", nargs="+", default=["rti-project", "sqp3-project"])
+    parser.add_argument(
+        "--arm",
+        action="append",
+        default=[],
+        metavar="NAME=JSON",
+        help="one more arm: its AcadosOcpOptions over the common ones (then name it in --arms)",
+    )
     parser.add_argument("--hpipm-mode", default=COMMON["hpipm_mode"])
     parser.add_argument("--qp-iter-max", type=int, default=COMMON["qp_solver_iter_max"])
     parser.add_argument("--cond-n", type=int, default=0, help="partial condensing's N (0: N)")
     cli = parser.parse_args(argv)
+    for spec in cli.arm:
+        name, _, options = spec.partition("=")
+        ARMS[name] = json.loads(options)
+    unknown = [name for name in cli.arms if name not in ARMS]
+    if unknown:
+        parser.error(f"--arms: unknown {unknown}; known {sorted(ARMS)} (or define with --arm)")
     COMMON.update(hpipm_mode=cli.hpipm_mode, qp_solver_iter_max=cli.qp_iter_max)
     if cli.cond_n:
         COMMON["qp_solver_cond_N"] = cli.cond_n
@@ -782,6 +842,8 @@ def report(rows: dict[str, list[dict]], n: int, cli) -> None:
         parts = ", ".join(f"{k} {np.median([r[k] for r in found]):.2f}" for k in STATS)
         bad = sum(r["status"] != 0 for r in found)
         print(f"acados {name} (medians; ms but sqp_iter): {parts}; status != 0 on {bad}")
+    for name, ms in PREPARATION.items():
+        print(f"acados {name}: preparation phase p50 {np.median(ms):.2f} ms (not in its solve)")
     if DUALS:
         minus, plus = np.max(np.array(DUALS), axis=0)
         print(
