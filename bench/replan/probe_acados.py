@@ -74,50 +74,41 @@ BIG = 1e6
 """An infinite bound's stand-in: far outside every value of a plan (m, m/s, rad, s)."""
 CACHE = Path(os.environ.get("FIREDROP_ACADOS_CACHE", "/tmp/firedrop_acados"))
 """Where the generated solvers are kept, by a hash of their expressions and options."""
+PHASES = "_phases"
+COND10 = {"qp_solver_cond_N": 10}
+"""Partial condensing into 10 stages of 8 intervals: HPIPM's Riccati recursion on
+fewer, larger blocks (the QP's time 1.2 ms where it is 2.2 ms on the 80 stages)."""
+
+
+def _rti(regularize: str, **more: Any) -> dict[str, Any]:
+    return {"nlp_solver_type": "SQP_RTI", "regularize_method": regularize, **more}
+
+
+def _sqp(iterations: int, **more: Any) -> dict[str, Any]:
+    kind = {"nlp_solver_type": "SQP", "regularize_method": "PROJECT"}
+    return {**kind, "nlp_solver_max_iter": iterations, **more}
+
+
 ARMS: dict[str, dict[str, Any]] = {
-    "rti-project": {"nlp_solver_type": "SQP_RTI", "regularize_method": "PROJECT"},
-    "rti-project-speed": {
-        "nlp_solver_type": "SQP_RTI",
-        "regularize_method": "PROJECT",
-        "hpipm_mode": "SPEED",
-    },
-    "rti-project-speed-cond10": {
-        "nlp_solver_type": "SQP_RTI",
-        "regularize_method": "PROJECT",
-        "hpipm_mode": "SPEED",
-        "qp_solver_cond_N": 10,
-    },
-    "rti-project-phases": {
-        "nlp_solver_type": "SQP_RTI",
-        "regularize_method": "PROJECT",
-        "_phases": True,
-    },
-    "rti-mirror": {"nlp_solver_type": "SQP_RTI", "regularize_method": "MIRROR"},
-    "rti-convexify": {"nlp_solver_type": "SQP_RTI", "regularize_method": "CONVEXIFY"},
-    "rti-gn-lm": {
-        "nlp_solver_type": "SQP_RTI",
-        "hessian_approx": "GAUSS_NEWTON",
-        "levenberg_marquardt": 1e-2,
-    },
-    "sqp-project": {
-        "nlp_solver_type": "SQP",
-        "regularize_method": "PROJECT",
-        "nlp_solver_max_iter": 30,
-    },
-    "sqp2-project": {
-        "nlp_solver_type": "SQP",
-        "regularize_method": "PROJECT",
-        "nlp_solver_max_iter": 2,
-    },
-    "sqp3-project": {
-        "nlp_solver_type": "SQP",
-        "regularize_method": "PROJECT",
-        "nlp_solver_max_iter": 3,
-    },
+    "rti-project": _rti("PROJECT"),
+    "rti-project-cond10": _rti("PROJECT", **COND10),
+    "rti-project-cond10-phases": _rti("PROJECT", **COND10, _phases=True),
+    "rti-mirror-cond10": _rti("MIRROR", **COND10),
+    "rti-convexify-cond10": _rti("CONVEXIFY", **COND10),
+    "rti-project-cond10-speed": _rti("PROJECT", **COND10, hpipm_mode="SPEED"),
+    "rti-project-cond10-robust": _rti("PROJECT", **COND10, hpipm_mode="ROBUST"),
+    "rti-gn-lm-cond10": _rti(
+        "NO_REGULARIZE", **COND10, hessian_approx="GAUSS_NEWTON", levenberg_marquardt=1e-2
+    ),
+    "sqp2-project-cond10": _sqp(2, **COND10),
+    "sqp3-project-cond10": _sqp(3, **COND10),
+    "sqp30-project-cond10": _sqp(30, **COND10),
 }
 """The acados solvers tried, by name: their ``AcadosOcpOptions`` over :data:`COMMON`
-(``_phases``: the same solver as without it, timed in RTI's two phases)."""
-PHASES = "_phases"
+(``PROJECT``: each stage's Hessian block with its eigenvalues clipped, as CasADi's
+``eigen-clip``; ``_phases``: the same solver as without it, timed in RTI's two phases,
+the feedback as its solve; the Gauss-Newton Hessian of eq. 15's linear cost is 0, so
+that arm adds Levenberg-Marquardt's multiple of the identity)."""
 COMMON: dict[str, Any] = {
     "qp_solver": "PARTIAL_CONDENSING_HPIPM",
     "hessian_approx": "EXACT",
@@ -526,6 +517,7 @@ class FastIO:
         self.call.argtypes, self.call.restype = [ctypes.c_void_p], ctypes.c_int
         self.pointers = (solver.nlp_config, solver.nlp_dims, solver.nlp_out)
         self.nlp_in, self.capsule = solver.nlp_in, solver.capsule
+        self.status = 0  # the last call's (the wrapper's solver.status is its own calls')
         self.form, self.boxes = form, boxes
         st = form.stages
         self.n, self.nx, self.nu = st.n, len(st.x_at[0]), len(st.u_at[0])
@@ -677,7 +669,7 @@ def acados_call(arm: Arm, form: AcadosForm, start: dict) -> tuple[np.ndarray, fl
         PREPARATION.setdefault(arm.name, []).append((time.perf_counter() - prepared) * 1e3)
         arm.solver.options_set("rti_phase", 2)
     began = time.perf_counter()
-    arm.io.call(arm.io.capsule)
+    arm.io.status = arm.io.call(arm.io.capsule)
     solved = time.perf_counter()
     if arm.phases:
         arm.solver.options_set("rti_phase", 0)
@@ -691,9 +683,11 @@ PREPARATION: dict[str, list[float]] = {}
 STATS = ("time_tot", "time_lin", "time_reg", "time_qp", "sqp_iter")
 
 
-def acados_stats(solver: Any) -> dict[str, float]:
-    """acados' own figures of its last call (ms, and its SQP iterations, status)."""
-    out = {"status": float(solver.status)}
+def acados_stats(arm: Arm) -> dict[str, float]:
+    """acados' own figures of the arm's last call (ms, and its SQP iterations, status:
+    0 done, 2 at its iteration limit, 3 a QP at HPIPM's minimum step, 4 a QP failed)."""
+    solver = arm.solver
+    out = {"status": float(arm.io.status)}
     for name in STATS:
         value = float(np.asarray(solver.get_stats(name)).ravel()[0])
         out[name] = value if name == "sqp_iter" else value * 1e3
@@ -736,17 +730,21 @@ def probe_case(planner: Planner, case, acados: Any, cli, cache: dict, rows: dict
         return
     times: dict[str, list[tuple[float, float]]] = {}
     answers: dict[str, Any] = {}
+    everyone: list[Arm | None] = [None, *side.arms]  # None: IPOPT
     for turn in range(cli.repeats):
-        began = time.perf_counter()
-        raw = problem.solve(values, x0, fixed_tau=tau, lam_w=lam_w, lam_g=lam_g, variant="warm")
-        total = (time.perf_counter() - began) * 1e3
-        times.setdefault("ipopt", []).append((raw.wall_s * 1e3, total))
-        answers["ipopt"] = raw
-        order = side.arms[turn % len(side.arms) :] + side.arms[: turn % len(side.arms)]
-        for arm in order:
+        shift = turn % len(everyone)
+        for arm in everyone[shift:] + everyone[:shift]:
+            if arm is None:
+                began = time.perf_counter()
+                raw = problem.solve(
+                    values, x0, fixed_tau=tau, lam_w=lam_w, lam_g=lam_g, variant="warm"
+                )
+                total = (time.perf_counter() - began) * 1e3
+                times.setdefault("ipopt", []).append((raw.wall_s * 1e3, total))
+                continue
             w, alone, whole = acados_call(arm, side.form, start)
             times.setdefault(arm.name, []).append((alone, whole))
-            answers[arm.name] = (w, acados_stats(arm.solver))
+            answers[arm.name] = (w, acados_stats(arm))
     dual_check(side.arms[0], side, raw, start)
     w_ref = np.asarray(raw.w).ravel()
     j_ref = float(side.newton._grad(w_ref, p)[0][0])
@@ -770,7 +768,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-model", type=int, default=12, help="random immediate plans")
     parser.add_argument("--cases", type=int, default=13, help="re-plans at most")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--arms", nargs="+", default=["rti-project", "sqp3-project"])
+    parser.add_argument(
+        "--arms", nargs="+", default=["rti-project", "rti-project-cond10", "sqp3-project-cond10"]
+    )
     parser.add_argument(
         "--arm",
         action="append",
@@ -840,14 +840,16 @@ def report(rows: dict[str, list[dict]], n: int, cli) -> None:
         if name in ("ipopt", "not measured"):
             continue
         parts = ", ".join(f"{k} {np.median([r[k] for r in found]):.2f}" for k in STATS)
-        bad = sum(r["status"] != 0 for r in found)
-        print(f"acados {name} (medians; ms but sqp_iter): {parts}; status != 0 on {bad}")
+        codes = sorted({int(r["status"]) for r in found})
+        counts = ", ".join(f"{c}: {sum(int(r['status']) == c for r in found)}" for c in codes)
+        print(f"acados {name} (medians; ms but sqp_iter): {parts}; status {counts}")
     for name, ms in PREPARATION.items():
         print(f"acados {name}: preparation phase p50 {np.median(ms):.2f} ms (not in its solve)")
     if DUALS:
-        minus, plus = np.max(np.array(DUALS), axis=0)
+        (minus, plus), worst = np.median(DUALS, axis=0), np.max(DUALS, axis=0)[0]
         print(
-            f"pi from IPOPT's answer: off -lam_g by {minus:.1e}, off +lam_g by {plus:.1e} (max rel)"
+            f"pi from IPOPT's answer (relative to max |lam_g|, median over re-plans): off "
+            f"-lam_g by {minus:.1e} (at most {worst:.1e}), off +lam_g by {plus:.1e}"
         )
     ipopt = rows.get("ipopt", [])
     if ipopt:
