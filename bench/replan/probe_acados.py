@@ -70,8 +70,9 @@ INSTALL = """acados is not importable here. Install it beside the project, not i
 (the wheel bundles its own casadi 3.7: moved aside, the project's is imported), then run
     PYTHONPATH=$PWD:/work/acados-pkgs/acados python -m bench.replan.probe_acados
 (or set FIREDROP_ACADOS to the directory that holds acados_template and install/)."""
-BIG = 1e6
-"""An infinite bound's stand-in: far outside every value of a plan (m, m/s, rad, s)."""
+SETTINGS = {"big": 1e6}
+"""``big``: an infinite bound's stand-in, far outside every value of a plan (m, m/s, rad,
+s); set once per run (``--big``), before any solver is built."""
 CACHE = Path(os.environ.get("FIREDROP_ACADOS_CACHE", "/tmp/firedrop_acados"))
 """Where the generated solvers are kept, by a hash of their expressions and options."""
 PHASES = "_phases"
@@ -91,6 +92,7 @@ def _sqp(iterations: int, **more: Any) -> dict[str, Any]:
 
 ARMS: dict[str, dict[str, Any]] = {
     "rti-project": _rti("PROJECT"),
+    "rti-project-phases": _rti("PROJECT", _phases=True),
     "rti-project-cond10": _rti("PROJECT", **COND10),
     "rti-project-cond10-phases": _rti("PROJECT", **COND10, _phases=True),
     "rti-mirror-cond10": _rti("MIRROR", **COND10),
@@ -396,7 +398,7 @@ class Boxes:
 
 def stage_bounds(form: AcadosForm, boxes: Boxes, args: dict, k: int) -> dict[str, np.ndarray]:
     """Stage k's lbx, ubx, lbu, ubu (x_0's start entries fixed to eq. 16's start, an
-    infinite side as +-:data:`BIG`) and lh, uh (a slot that is off: [-1, 1])."""
+    infinite side as +-``SETTINGS['big']``) and lh, uh (a slot that is off: [-1, 1])."""
     st, lo, hi = form.stages, args["lbx"], args["ubx"]
     bx, bu = boxes.at(form, k)
     out = {
@@ -413,7 +415,8 @@ def stage_bounds(form: AcadosForm, boxes: Boxes, args: dict, k: int) -> dict[str
     lbg, ubg = form.lifted.lbg, form.lifted.ubg
     out["lh"] = np.array([-1.0 if r is None else lbg[r] for r in rows])
     out["uh"] = np.array([1.0 if r is None else ubg[r] for r in rows])
-    return {name: np.clip(v, -BIG, BIG).astype(float) for name, v in out.items()}
+    big = SETTINGS["big"]
+    return {name: np.clip(v, -big, big).astype(float) for name, v in out.items()}
 
 
 def lift_start(form: AcadosForm, start: dict) -> dict:
@@ -691,6 +694,11 @@ def acados_stats(arm: Arm) -> dict[str, float]:
     for name in STATS:
         value = float(np.asarray(solver.get_stats(name)).ravel()[0])
         out[name] = value if name == "sqp_iter" else value * 1e3
+    # HPIPM's iterations per QP (the first entry is the start's 0): acados takes a QP at
+    # its iteration limit as solved, so the limit is counted apart.
+    qp = np.asarray(solver.get_stats("qp_iter")).ravel()[1:]
+    out["qp_iter"] = float(qp.sum())
+    out["qp_at_limit"] = float(np.sum(qp >= COMMON["qp_solver_iter_max"]))
     return out
 
 
@@ -781,6 +789,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--hpipm-mode", default=COMMON["hpipm_mode"])
     parser.add_argument("--qp-iter-max", type=int, default=COMMON["qp_solver_iter_max"])
     parser.add_argument("--cond-n", type=int, default=0, help="partial condensing's N (0: N)")
+    parser.add_argument("--big", type=float, default=SETTINGS["big"], help="an infinite bound's")
     cli = parser.parse_args(argv)
     for spec in cli.arm:
         name, _, options = spec.partition("=")
@@ -789,6 +798,7 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         parser.error(f"--arms: unknown {unknown}; known {sorted(ARMS)} (or define with --arm)")
     COMMON.update(hpipm_mode=cli.hpipm_mode, qp_solver_iter_max=cli.qp_iter_max)
+    SETTINGS["big"] = cli.big
     if cli.cond_n:
         COMMON["qp_solver_cond_N"] = cli.cond_n
     acados = load_acados()
@@ -813,7 +823,8 @@ def report(rows: dict[str, list[dict]], n: int, cli) -> None:
     """The table of bench/README.md's acados section, and acados' own split."""
     print(
         f"{n} immediate re-plans (the plan's wind), {cli.repeats} turns each; hpipm "
-        f"{cli.hpipm_mode}, qp_iter_max {cli.qp_iter_max}, cond_N {cli.cond_n or 'N'}"
+        f"{cli.hpipm_mode}, qp_iter_max {cli.qp_iter_max}, cond_N {cli.cond_n or 'N'}, "
+        f"infinite bounds as +-{cli.big:g}"
     )
     print(
         "| route | solve p50 / p95 ms | with start and answer p50 / p95 ms | max abs dJ "
@@ -840,6 +851,9 @@ def report(rows: dict[str, list[dict]], n: int, cli) -> None:
         if name in ("ipopt", "not measured"):
             continue
         parts = ", ".join(f"{k} {np.median([r[k] for r in found]):.2f}" for k in STATS)
+        qp = [r["qp_iter"] for r in found]
+        parts += f", HPIPM iterations {np.median(qp):.0f} (max {max(qp):.0f}"
+        parts += f", {sum(r['qp_at_limit'] > 0 for r in found)} re-plans at the limit)"
         codes = sorted({int(r["status"]) for r in found})
         counts = ", ".join(f"{c}: {sum(int(r['status']) == c for r in found)}" for c in codes)
         print(f"acados {name} (medians; ms but sqp_iter): {parts}; status {counts}")
