@@ -81,6 +81,11 @@ COND10 = {"qp_solver_cond_N": 10}
 fewer, larger blocks (the QP's time 1.2 ms where it is 2.2 ms on the 80 stages)."""
 
 
+QP_TOL6 = {f"qp_solver_tol_{name}": 1e-6 for name in ("stat", "eq", "ineq", "comp")}
+"""HPIPM stopped at 1e-6 (its default is tighter): on one re-plan of 25 it stalled at its
+iteration limit (uncondensed) or ended in a NaN (condensed) without; with, 11 at most."""
+
+
 def _rti(regularize: str, **more: Any) -> dict[str, Any]:
     return {"nlp_solver_type": "SQP_RTI", "regularize_method": regularize, **more}
 
@@ -102,6 +107,10 @@ ARMS: dict[str, dict[str, Any]] = {
     "rti-gn-lm-cond10": _rti(
         "NO_REGULARIZE", **COND10, hessian_approx="GAUSS_NEWTON", levenberg_marquardt=1e-2
     ),
+    "rti-project-tol6": _rti("PROJECT", **QP_TOL6),
+    "rti-project-cond10-tol6": _rti("PROJECT", **COND10, **QP_TOL6),
+    "rti-project-cond10-tol6-phases": _rti("PROJECT", **COND10, **QP_TOL6, _phases=True),
+    "sqp2-project-cond10-tol6": _sqp(2, **COND10, **QP_TOL6),
     "sqp2-project-cond10": _sqp(2, **COND10),
     "sqp3-project-cond10": _sqp(3, **COND10),
     "sqp30-project-cond10": _sqp(30, **COND10),
@@ -777,7 +786,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", type=int, default=13, help="re-plans at most")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
-        "--arms", nargs="+", default=["rti-project", "rti-project-cond10", "sqp3-project-cond10"]
+        "--arms",
+        nargs="+",
+        default=["rti-project", "rti-project-cond10-tol6", "sqp2-project-cond10-tol6"],
     )
     parser.add_argument(
         "--arm",
