@@ -34,8 +34,14 @@ Not covered: the pump and the bucket (their centroid aim couples the release sta
 nodes: the lift stops), the stuck-payload branch (not lifted), a wind other than the
 plan's.
 
+The arms (:data:`ARMS`, more with ``--arm NAME=JSON``): SQP_RTI (one QP) and SQP (a few
+iterations), exact Hessian projected per stage, HPIPM on the stages or partially condensed
+into 10, to its own tolerance or to 1e-6, whole or in RTI's two phases. Figures and
+findings: bench/README.md, "acados SQP-RTI on the lift".
+
     PYTHONPATH=$PWD:/work/acados-pkgs/acados .venv/bin/python -m bench.replan.probe_acados
-        [--per-model 12] [--cases 13] [--repeats 5] [--arms rti-project sqp3-project]
+        [--per-model 24] [--cases 40] [--repeats 5] [--arms rti-project-cond10-tol6 ...]
+        [--hpipm-mode BALANCE] [--qp-iter-max 50] [--cond-n 0] [--big 1e6]
 """
 
 from __future__ import annotations
