@@ -253,7 +253,8 @@ def probe_plan(planner: Any, request: dict, repeats: int) -> dict:
 
 
 def _state_after(plan: dict, seconds: float) -> dict:
-    """The plan's state ``seconds`` in (bench_planner's warm re-plan)."""
+    """The plan's state ``seconds`` in (bench_planner's warm re-plan; a copy, not an import:
+    the probe runs in old commits' worktrees, where bench_planner sits elsewhere)."""
     sample = min(plan["trajectory"], key=lambda s: abs(s["t_s"] - seconds))
     return {
         "position_m": sample["position_m"],
