@@ -45,13 +45,18 @@ FROM_SOLUTION = "from_solution"
 (:data:`planner.compiled.solver_options.FROM_SOLUTION_IPOPT`)."""
 
 
+Inputs = tuple[CompiledProblem, OcpParameters[float], np.ndarray]
+"""The problem, parameters and guess of a :meth:`BasinRefinement.from_solution` solve."""
+
+
 @dataclass(frozen=True)
 class Offer:
     """A :meth:`BasinRefinement.from_solution` solve handed to the helper ahead of time:
-    of ``scenario`` from ``start``, its answer the helper's task ``ticket``."""
+    of ``scenario`` from ``start`` with ``inputs``, its answer the helper's task ``ticket``."""
 
     scenario: Scenario
     start: RawSolution
+    inputs: Inputs
     ticket: int
 
 
@@ -127,7 +132,7 @@ class BasinRefinement:
 
     def _from_solution_inputs(
         self, scenario: Scenario, start: RawSolution, half_width_deg: float
-    ) -> tuple[CompiledProblem, OcpParameters[float], np.ndarray] | None:
+    ) -> Inputs | None:
         """The problem, parameters and guess of :meth:`from_solution`'s solve (None: the
         start has no heading to centre on)."""
         free = self._problems.requested(scenario, True)
@@ -158,7 +163,7 @@ class BasinRefinement:
             fixed_tau=fixed_durations(scenario),
             variant=FROM_SOLUTION,
         )
-        return Offer(scenario, start, self._helper.ticket) if handed else None
+        return Offer(scenario, start, inputs, self._helper.ticket) if handed else None
 
     def from_solution(
         self,
@@ -172,13 +177,15 @@ class BasinRefinement:
         from ``start`` (another problem's solution of the same release model: the plan's,
         for its conventional drop); None when it is not accepted. The helper's answer to
         ``offer`` is taken when it was the same solve; else it is solved here."""
-        inputs = self._from_solution_inputs(scenario, start, half_width_deg)
+        raw = None
+        if offer is not None and offer.start is start and offer.scenario == scenario:
+            inputs: Inputs | None = offer.inputs  # the same solve: not resampled again
+            raw = self._helper.result(offer.ticket) if self._helper is not None else None
+        else:
+            inputs = self._from_solution_inputs(scenario, start, half_width_deg)
         if inputs is None:
             return None
         free, values, guess = inputs
-        raw = None
-        if offer is not None and offer.start is start and offer.scenario == scenario:
-            raw = self._helper.result(offer.ticket) if self._helper is not None else None
         if raw is None:
             # Its own solver (FROM_SOLUTION_IPOPT), built on the first such solve of a shape.
             self._problems.prepare([(free.shape, False, FROM_SOLUTION)])
